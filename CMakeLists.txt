@@ -1,0 +1,48 @@
+cmake_minimum_required(VERSION 3.25)
+project(scalestudy VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SCALESTUDY_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(SCALESTUDY_BUILD_BENCHMARKS "Build the Google Benchmark programs in bench/" ON)
+option(SCALESTUDY_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
+option(SCALESTUDY_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC 12 reports false -Wrestrict/-Wstringop-overflow in libstdc++'s std::string at -O3
+  # (GCC bug 105329); they are not about our code.
+  add_compile_options(-Wno-restrict -Wno-stringop-overflow)
+endif()
+if(SCALESTUDY_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(SCALESTUDY_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(Threads REQUIRED)
+
+add_subdirectory(learner)
+add_subdirectory(server)
+
+if(SCALESTUDY_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+
+if(SCALESTUDY_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

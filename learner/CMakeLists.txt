@@ -1,0 +1,16 @@
+add_library(learner
+  src/alpha_prior.cc
+  src/example_set.cc
+  src/feedback_model.cc
+  src/information_gain_kernel.cc
+  src/learning_run.cc
+  src/metrics.cc
+  src/posterior.cc
+  src/query_selection.cc
+  src/rng.cc
+  src/simulated_user.cc
+  src/slider_scale.cc
+  src/trajectory_set.cc
+)
+target_include_directories(learner PUBLIC include PRIVATE src)
+target_link_libraries(learner PUBLIC Eigen3::Eigen)

@@ -1,0 +1,83 @@
+// Posterior over (w, alpha) given scale answers (paper eq. 19), sampled by Metropolis-Hastings.
+#ifndef LEARNER_POSTERIOR_H_
+#define LEARNER_POSTERIOR_H_
+
+#include <span>
+#include <vector>
+
+#include "learner/alpha_prior.h"
+#include "learner/answer.h"
+#include "learner/feedback_model.h"
+#include "learner/rng.h"
+#include "learner/status.h"
+#include "learner/trajectory_set.h"
+#include "learner/types.h"
+
+namespace learner {
+
+struct PosteriorSample {
+  Vector w;                     // on the unit sphere (psi is invariant to the scale of w)
+  double alpha = 1.0;           // in (0, 1]
+  double delta = 0.0;           // delta(w) over the trajectory set
+  double log_posterior = 0.0;   // log-likelihood of the answers + log prior, up to a constant
+};
+
+// M samples from f(w, alpha | D). Samples are equally weighted.
+struct Posterior {
+  std::vector<PosteriorSample> samples;
+  double acceptance_rate = 1.0;  // of the MH chain (1 for exact prior draws)
+  double step_size = 0.05;       // final, possibly adapted, random-walk step
+
+  Vector MeanW() const;       // E[w | D] (not normalised)
+  double MeanAlpha() const;   // E[alpha | D]
+};
+
+struct SamplerOptions {
+  int num_samples = 200;    // M, samples kept (reference value)
+  int burn_in = 1000;       // MH steps discarded first (reference value)
+  int thinning = 50;        // keep one sample every `thinning` steps (reference value)
+  double step_size = 0.05;  // initial random-walk step for w and alpha (reference value)
+  // Adapt the step during burn-in towards `target_acceptance` (Robbins-Monro on log step).
+  // Without it, acceptance collapses to a few percent once the posterior narrows (about 13
+  // scale answers at alpha* = 0.25). The kept samples come from a fixed step, so the chain
+  // stays a valid MH chain.
+  bool adapt_step = true;
+  double target_acceptance = 0.3;  // in (0, 1)
+
+  // An error naming the first invalid field, or OK.
+  Status Validate() const;
+};
+
+// Samples the posterior over (w, alpha) given answers D (eq. 19) with prior w uniform on the
+// unit sphere and alpha from `alpha_prior`:
+//   f(w, alpha | D) ~ p(w) p(alpha) prod_k P(mu_k | psi(w, alpha; P_k, Q_k)).
+// Proposals: w' = normalise(w + step * N(0, I)) (symmetric on the sphere), alpha' = alpha +
+// step * U(-1/2, 1/2), rejected outside (0, 1]. With no answers, returns M exact prior draws.
+// Holds references to the set, model and prior: they must outlive the sampler. Thread-safe
+// (Sample is const); use one Rng per thread.
+class PosteriorSampler {
+ public:
+  PosteriorSampler(const TrajectorySet& set, const FeedbackModel& model,
+                   const AlphaPrior& alpha_prior, SamplerOptions options);
+
+  // `answers` index trajectories of the set and levels of the model's scale; an error names
+  // the first out-of-range answer or an invalid option. `warm_start`, when given and not empty,
+  // starts the chain at its last sample with its tuned step (the paper's reuse of the previous
+  // chain).
+  StatusOr<Posterior> Sample(std::span<const Answer> answers, Rng& rng,
+                             const Posterior* warm_start = nullptr) const;
+
+  // log f(w, alpha | D) up to a constant, with the tabulated likelihood used by the sampler;
+  // w need not be normalised. -infinity outside the prior's support.
+  double LogPosterior(std::span<const Answer> answers, const Vector& w, double alpha) const;
+
+ private:
+  const TrajectorySet& set_;
+  const FeedbackModel& model_;
+  const AlphaPrior& alpha_prior_;
+  SamplerOptions options_;
+};
+
+}  // namespace learner
+
+#endif  // LEARNER_POSTERIOR_H_

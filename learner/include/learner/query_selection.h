@@ -1,0 +1,63 @@
+// Choosing the next query (P, Q) from a trajectory set given the current posterior
+// (paper section 4.2).
+#ifndef LEARNER_QUERY_SELECTION_H_
+#define LEARNER_QUERY_SELECTION_H_
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "learner/feedback_model.h"
+#include "learner/posterior.h"
+#include "learner/rng.h"
+#include "learner/status.h"
+#include "learner/trajectory_set.h"
+
+namespace learner {
+
+enum class QueryStrategy {
+  kInformationGain,  // eq. 13 (estimated as in eq. 16 over the posterior samples)
+  kMaxRegret,        // eq. 14 over pairs of posterior samples
+  kRandom,           // a uniformly random pair of distinct trajectories
+};
+
+// "information", "regret", "random".
+std::string ToString(QueryStrategy strategy);
+StatusOr<QueryStrategy> ParseQueryStrategy(std::string_view name);
+
+// A query: trajectories p != q (indices into the set; p is shown first, as "A") and the score
+// the strategy gave it (information gain in bits; max-regret objective; 0 for random).
+struct Query {
+  int p = 0;
+  int q = 1;
+  double score = 0.0;
+};
+
+// One interface for the three strategies. Implementations hold references to the set and the
+// model (they must outlive the selector), are immutable and thread-safe.
+class QuerySelector {
+ public:
+  virtual ~QuerySelector() = default;
+  // The best query under `posterior` (which must have at least one sample). Deterministic for
+  // a given posterior and Rng state; ties go to the lexicographically smallest (p, q).
+  virtual StatusOr<Query> Select(const Posterior& posterior, Rng& rng) const = 0;
+};
+
+// `candidates`, for information gain only: the pairs to score (each p != q); by default all
+// N (N - 1) / 2 unordered pairs of distinct trajectories.
+std::unique_ptr<QuerySelector> CreateQuerySelector(
+    QueryStrategy strategy, const TrajectorySet& set, const FeedbackModel& model,
+    std::optional<std::vector<std::pair<int, int>>> candidates = std::nullopt);
+
+// Information gain of one query (eq. 16) under the posterior samples, in bits, with the
+// tabulated model: I(mu; (w, alpha)) = H(mean_m P(. | psi_m)) - mean_m H(P(. | psi_m)).
+// Always in [0, log2(levels)].
+double InformationGain(const TrajectorySet& set, const FeedbackModel& model,
+                       const Posterior& posterior, int p, int q);
+
+}  // namespace learner
+
+#endif  // LEARNER_QUERY_SELECTION_H_

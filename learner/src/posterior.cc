@@ -1,0 +1,196 @@
+#include "learner/posterior.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace learner {
+namespace {
+
+constexpr double kMinStep = 1e-4;
+constexpr double kMaxStep = 1.0;
+
+// The answers in the form the likelihood needs: feature differences phi_P - phi_Q (K x d).
+struct AnswerData {
+  Matrix differences;
+  std::vector<int> levels;
+};
+
+AnswerData Prepare(const TrajectorySet& set, std::span<const Answer> answers) {
+  AnswerData data;
+  data.differences.resize(static_cast<Eigen::Index>(answers.size()), set.dimension());
+  data.levels.reserve(answers.size());
+  for (size_t k = 0; k < answers.size(); ++k) {
+    data.differences.row(static_cast<Eigen::Index>(k)) =
+        set.feature(answers[k].p) - set.feature(answers[k].q);
+    data.levels.push_back(answers[k].level);
+  }
+  return data;
+}
+
+// Evaluates the unnormalised log posterior at a point of the chain, reusing buffers.
+class ChainState {
+ public:
+  ChainState(const TrajectorySet& set, const FeedbackModel& model, const AlphaPrior& prior,
+             const AnswerData& data)
+      : set_(set), model_(model), prior_(prior), data_(data) {
+    rewards_.resize(set.size());
+    gaps_.resize(data.differences.rows());
+  }
+
+  // Returns log f(w, alpha | D) up to a constant and sets *delta; w must be a unit vector.
+  double Evaluate(const Vector& w, double alpha, double* delta) {
+    const double log_prior = prior_.LogDensity(alpha);
+    rewards_.noalias() = set_.features() * w;
+    *delta = rewards_.maxCoeff() - rewards_.minCoeff();
+    if (log_prior == -std::numeric_limits<double>::infinity()) return log_prior;
+    gaps_.noalias() = data_.differences * w;
+    double log_likelihood = 0.0;
+    for (Eigen::Index k = 0; k < gaps_.size(); ++k) {
+      log_likelihood +=
+          model_.TabulatedLogProbability(data_.levels[k], Psi(gaps_[k], alpha, *delta));
+    }
+    return log_likelihood + log_prior;
+  }
+
+ private:
+  const TrajectorySet& set_;
+  const FeedbackModel& model_;
+  const AlphaPrior& prior_;
+  const AnswerData& data_;
+  Vector rewards_;
+  Vector gaps_;
+};
+
+}  // namespace
+
+Vector Posterior::MeanW() const {
+  Vector mean = Vector::Zero(samples.empty() ? 0 : samples[0].w.size());
+  for (const auto& s : samples) mean += s.w;
+  return samples.empty() ? mean : Vector(mean / static_cast<double>(samples.size()));
+}
+
+double Posterior::MeanAlpha() const {
+  double sum = 0.0;
+  for (const auto& s : samples) sum += s.alpha;
+  return samples.empty() ? 0.0 : sum / static_cast<double>(samples.size());
+}
+
+Status SamplerOptions::Validate() const {
+  if (num_samples < 1) return Status::Error("num_samples must be at least 1");
+  if (burn_in < 0) return Status::Error("burn_in must be non-negative");
+  if (thinning < 1) return Status::Error("thinning must be at least 1");
+  if (!(step_size > 0.0 && step_size <= kMaxStep)) {
+    return Status::Error("step_size must be in (0, 1]");
+  }
+  if (!(target_acceptance > 0.0 && target_acceptance < 1.0)) {
+    return Status::Error("target_acceptance must be in (0, 1)");
+  }
+  return Status::Ok();
+}
+
+PosteriorSampler::PosteriorSampler(const TrajectorySet& set, const FeedbackModel& model,
+                                   const AlphaPrior& alpha_prior, SamplerOptions options)
+    : set_(set), model_(model), alpha_prior_(alpha_prior), options_(options) {}
+
+double PosteriorSampler::LogPosterior(std::span<const Answer> answers, const Vector& w,
+                                      double alpha) const {
+  const AnswerData data = Prepare(set_, answers);
+  ChainState state(set_, model_, alpha_prior_, data);
+  double delta = 0.0;
+  return state.Evaluate(w.normalized(), alpha, &delta);
+}
+
+StatusOr<Posterior> PosteriorSampler::Sample(std::span<const Answer> answers, Rng& rng,
+                                             const Posterior* warm_start) const {
+  if (Status status = options_.Validate(); !status.ok()) return status;
+  for (size_t k = 0; k < answers.size(); ++k) {
+    const Answer& a = answers[k];
+    const std::string where = "answers[" + std::to_string(k) + "]";
+    if (a.p < 0 || a.p >= set_.size() || a.q < 0 || a.q >= set_.size()) {
+      return Status::Error(where + ": trajectory index out of range [0, " +
+                           std::to_string(set_.size()) + ")");
+    }
+    if (a.p == a.q) return Status::Error(where + ": p and q must be distinct trajectories");
+    if (a.level < 0 || a.level >= model_.num_levels()) {
+      return Status::Error(where + ": level out of range [0, " +
+                           std::to_string(model_.num_levels()) + ")");
+    }
+  }
+  const int d = set_.dimension();
+  const AnswerData data = Prepare(set_, answers);
+  ChainState state(set_, model_, alpha_prior_, data);
+  Posterior posterior;
+  posterior.samples.reserve(options_.num_samples);
+
+  if (answers.empty()) {  // the posterior is the prior: draw it exactly
+    for (int m = 0; m < options_.num_samples; ++m) {
+      PosteriorSample s;
+      s.w = rng.UnitVector(d);
+      s.alpha = alpha_prior_.Sample(rng);
+      s.log_posterior = state.Evaluate(s.w, s.alpha, &s.delta);
+      posterior.samples.push_back(std::move(s));
+    }
+    posterior.acceptance_rate = 1.0;
+    posterior.step_size = warm_start ? warm_start->step_size : options_.step_size;
+    return posterior;
+  }
+
+  Vector w;
+  double alpha;
+  double step = options_.step_size;
+  if (warm_start != nullptr && !warm_start->samples.empty() &&
+      warm_start->samples.back().w.size() == d) {
+    w = warm_start->samples.back().w.normalized();
+    alpha = warm_start->samples.back().alpha;
+    step = std::clamp(warm_start->step_size, kMinStep, kMaxStep);
+  } else {
+    w = rng.UnitVector(d);
+    alpha = alpha_prior_.Sample(rng);
+  }
+  double delta = 0.0;
+  double log_p = state.Evaluate(w, alpha, &delta);
+
+  Vector proposal(d);
+  const int total_steps = options_.burn_in + options_.num_samples * options_.thinning;
+  int accepted_after_burn_in = 0;
+  double log_step = std::log(step);
+  for (int t = 0; t < total_steps; ++t) {
+    for (int i = 0; i < d; ++i) proposal[i] = w[i] + step * rng.Normal();
+    const double norm = proposal.norm();
+    const double proposal_alpha = alpha + step * (rng.Uniform() - 0.5);
+    const double log_u = std::log(1.0 - rng.Uniform());  // log of U(0, 1], never -inf issues
+    bool accept = false;
+    if (norm > 1e-12) {
+      proposal /= norm;
+      double proposal_delta = 0.0;
+      const double proposal_log_p = state.Evaluate(proposal, proposal_alpha, &proposal_delta);
+      if (log_u < proposal_log_p - log_p) {
+        accept = true;
+        w.swap(proposal);
+        alpha = proposal_alpha;
+        delta = proposal_delta;
+        log_p = proposal_log_p;
+      }
+    }
+    if (t < options_.burn_in) {
+      if (options_.adapt_step) {
+        const double gain = 1.0 / std::sqrt(1.0 + t);
+        log_step += gain * ((accept ? 1.0 : 0.0) - options_.target_acceptance);
+        log_step = std::clamp(log_step, std::log(kMinStep), std::log(kMaxStep));
+        step = std::exp(log_step);
+      }
+      continue;
+    }
+    if (accept) ++accepted_after_burn_in;
+    if ((t - options_.burn_in + 1) % options_.thinning == 0) {
+      posterior.samples.push_back({w, alpha, delta, log_p});
+    }
+  }
+  posterior.acceptance_rate =
+      static_cast<double>(accepted_after_burn_in) / (total_steps - options_.burn_in);
+  posterior.step_size = step;
+  return posterior;
+}
+
+}  // namespace learner

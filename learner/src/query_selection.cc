@@ -1,0 +1,176 @@
+#include "learner/query_selection.h"
+
+#include <cmath>
+#include <limits>
+
+#include "information_gain_kernel.h"
+
+namespace learner {
+namespace {
+
+constexpr double kNegInf = -std::numeric_limits<double>::infinity();
+
+bool Better(double score, int p, int q, const Query& best) {
+  if (score != best.score) return score > best.score;
+  return std::minmax(p, q) < std::minmax(best.p, best.q);
+}
+
+class InformationGainSelector final : public QuerySelector {
+ public:
+  InformationGainSelector(const TrajectorySet& set, const FeedbackModel& model,
+                          std::optional<std::vector<std::pair<int, int>>> candidates)
+      : set_(set), model_(model), candidates_(std::move(candidates)) {}
+
+  StatusOr<Query> Select(const Posterior& posterior, Rng& /*rng*/) const override {
+    if (posterior.samples.empty()) return Status::Error("the posterior has no samples");
+    internal::InformationGainKernel kernel(set_, model_, posterior);
+    Query best{0, 1, kNegInf};
+    if (candidates_) {
+      if (candidates_->empty()) return Status::Error("candidates: the list of pairs is empty");
+      for (size_t c = 0; c < candidates_->size(); ++c) {
+        const auto [p, q] = (*candidates_)[c];
+        if (p < 0 || q < 0 || p >= set_.size() || q >= set_.size() || p == q) {
+          return Status::Error("candidates[" + std::to_string(c) +
+                               "]: needs two distinct trajectory indices in [0, " +
+                               std::to_string(set_.size()) + ")");
+        }
+        const double score = kernel.Score(p, q);
+        if (Better(score, p, q, best)) best = {p, q, score};
+      }
+      return best;
+    }
+    for (int p = 0; p < set_.size(); ++p) {
+      for (int q = p + 1; q < set_.size(); ++q) {
+        const double score = kernel.Score(p, q);
+        if (score > best.score) best = {p, q, score};  // scan order is lexicographic
+      }
+    }
+    return best;
+  }
+
+ private:
+  const TrajectorySet& set_;
+  const FeedbackModel& model_;
+  std::optional<std::vector<std::pair<int, int>>> candidates_;
+};
+
+// Eq. 14 over pairs (i, j) of posterior samples: maximise
+//   f(w_i, alpha_i | D) f(w_j, alpha_j | D) (R(w_i, w_j) + R(w_j, w_i)),
+// R(w, w') = phi(rho(w')) . w' - phi(rho(w)) . w' (eq. 3), and query (rho(w_i), rho(w_j)).
+// Only pairs with distinct optima are eligible (others have zero regret). In log space, since
+// the unnormalised densities underflow after a few answers. The reported score is the objective
+// with the densities divided by the largest sample density.
+class MaxRegretSelector final : public QuerySelector {
+ public:
+  explicit MaxRegretSelector(const TrajectorySet& set) : set_(set) {}
+
+  StatusOr<Query> Select(const Posterior& posterior, Rng& /*rng*/) const override {
+    const int m_count = static_cast<int>(posterior.samples.size());
+    if (m_count == 0) return Status::Error("the posterior has no samples");
+    Eigen::MatrixXd weights(set_.dimension(), m_count);
+    double max_log_density = kNegInf;
+    for (int m = 0; m < m_count; ++m) {
+      weights.col(m) = posterior.samples[m].w;
+      max_log_density = std::max(max_log_density, posterior.samples[m].log_posterior);
+    }
+    const Eigen::MatrixXd rewards = set_.features() * weights;  // N x M
+    std::vector<int> optimum(m_count);
+    for (int m = 0; m < m_count; ++m) {
+      Eigen::Index best = 0;
+      rewards.col(m).maxCoeff(&best);
+      optimum[m] = static_cast<int>(best);
+    }
+    Query best{0, 1, kNegInf};
+    double best_log_objective = kNegInf;
+    for (int i = 0; i < m_count; ++i) {
+      for (int j = i + 1; j < m_count; ++j) {
+        const int p = optimum[i];
+        const int q = optimum[j];
+        if (p == q) continue;
+        const double regret_sum = (rewards(q, j) - rewards(p, j)) + (rewards(p, i) - rewards(q, i));
+        if (!(regret_sum > 0.0)) continue;
+        const double log_objective = posterior.samples[i].log_posterior +
+                                     posterior.samples[j].log_posterior + std::log(regret_sum);
+        const auto [lo, hi] = std::minmax(p, q);
+        if (log_objective > best_log_objective ||
+            (log_objective == best_log_objective && std::pair(lo, hi) < std::pair(best.p, best.q))) {
+          best_log_objective = log_objective;
+          best = {lo, hi, std::exp(log_objective - 2.0 * max_log_density)};
+        }
+      }
+    }
+    if (best_log_objective > kNegInf) return best;
+    // Every sample has the same optimum: pair it with the runner-up under the posterior-mean
+    // reward, so the query is still two distinct trajectories.
+    const int p = optimum[0];
+    const Eigen::VectorXd mean_rewards = rewards.rowwise().mean();
+    int q = -1;
+    for (int k = 0; k < set_.size(); ++k) {
+      if (k != p && (q < 0 || mean_rewards[k] > mean_rewards[q])) q = k;
+    }
+    const auto [lo, hi] = std::minmax(p, q);
+    return Query{lo, hi, 0.0};
+  }
+
+ private:
+  const TrajectorySet& set_;
+};
+
+class RandomSelector final : public QuerySelector {
+ public:
+  explicit RandomSelector(const TrajectorySet& set) : set_(set) {}
+
+  StatusOr<Query> Select(const Posterior& /*posterior*/, Rng& rng) const override {
+    const int p = rng.UniformInt(set_.size());
+    int q = rng.UniformInt(set_.size() - 1);
+    if (q >= p) ++q;
+    return Query{p, q, 0.0};
+  }
+
+ private:
+  const TrajectorySet& set_;
+};
+
+}  // namespace
+
+std::string ToString(QueryStrategy strategy) {
+  switch (strategy) {
+    case QueryStrategy::kInformationGain:
+      return "information";
+    case QueryStrategy::kMaxRegret:
+      return "regret";
+    case QueryStrategy::kRandom:
+      return "random";
+  }
+  return "unknown";
+}
+
+StatusOr<QueryStrategy> ParseQueryStrategy(std::string_view name) {
+  if (name == "information") return QueryStrategy::kInformationGain;
+  if (name == "regret") return QueryStrategy::kMaxRegret;
+  if (name == "random") return QueryStrategy::kRandom;
+  return Status::Error("unknown query strategy '" + std::string(name) +
+                       "' (expected information, regret or random)");
+}
+
+std::unique_ptr<QuerySelector> CreateQuerySelector(
+    QueryStrategy strategy, const TrajectorySet& set, const FeedbackModel& model,
+    std::optional<std::vector<std::pair<int, int>>> candidates) {
+  switch (strategy) {
+    case QueryStrategy::kInformationGain:
+      return std::make_unique<InformationGainSelector>(set, model, std::move(candidates));
+    case QueryStrategy::kMaxRegret:
+      return std::make_unique<MaxRegretSelector>(set);
+    case QueryStrategy::kRandom:
+      return std::make_unique<RandomSelector>(set);
+  }
+  return nullptr;
+}
+
+double InformationGain(const TrajectorySet& set, const FeedbackModel& model,
+                       const Posterior& posterior, int p, int q) {
+  internal::InformationGainKernel kernel(set, model, posterior);
+  return kernel.Score(p, q);
+}
+
+}  // namespace learner

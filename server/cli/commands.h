@@ -1,0 +1,15 @@
+// Subcommands of the `scalestudy` executable. Each returns the process exit code.
+#ifndef SERVER_CLI_COMMANDS_H_
+#define SERVER_CLI_COMMANDS_H_
+
+#include <string>
+#include <vector>
+
+namespace scalestudy {
+
+// `scalestudy simulate ...`: the paper's simulation protocol; see --help.
+int SimulateCommand(const std::vector<std::string>& args);
+
+}  // namespace scalestudy
+
+#endif  // SERVER_CLI_COMMANDS_H_

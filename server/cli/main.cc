@@ -1,0 +1,33 @@
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "cli/commands.h"
+
+namespace {
+
+constexpr char kUsage[] =
+    "usage: scalestudy <command> [options]\n"
+    "\n"
+    "commands:\n"
+    "  simulate   run the paper's simulation protocol with simulated users\n"
+    "\n"
+    "Run 'scalestudy <command> --help' for a command's options.\n";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::cerr << kUsage;
+    return 2;
+  }
+  const std::string command = argv[1];
+  const std::vector<std::string> args(argv + 2, argv + argc);
+  if (command == "simulate") return scalestudy::SimulateCommand(args);
+  if (command == "--help" || command == "-h" || command == "help") {
+    std::cout << kUsage;
+    return 0;
+  }
+  std::cerr << "scalestudy: unknown command '" << command << "'\n\n" << kUsage;
+  return 2;
+}

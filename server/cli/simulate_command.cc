@@ -1,0 +1,256 @@
+#include <unistd.h>
+
+#include <boost/program_options.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "cli/commands.h"
+#include "cli/simulation_experiment.h"
+#include "learner/example_set.h"
+#include "learner/trajectory_set.h"
+
+namespace scalestudy {
+namespace {
+
+namespace po = boost::program_options;
+using nlohmann::json;
+
+std::vector<std::string> SplitList(const std::string& text) {
+  std::vector<std::string> items;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    if (!item.empty()) items.push_back(item);
+  }
+  return items;
+}
+
+json ToJson(const Summary& s) { return {{"mean", s.mean}, {"std", s.std}}; }
+
+json ResultJson(const SimulationResult& result) {
+  json conditions = json::array();
+  for (const auto& c : result.conditions) {
+    json iterations = json::array();
+    for (const auto& it : c.iterations) {
+      iterations.push_back({{"k", it.k},
+                            {"alignment", ToJson(it.alignment)},
+                            {"relative_reward", ToJson(it.relative_reward)},
+                            {"log_likelihood", ToJson(it.log_likelihood)},
+                            {"acceptance_rate", ToJson(it.acceptance_rate)}});
+    }
+    conditions.push_back({{"feedback", c.feedback.name},
+                          {"epsilon", c.feedback.epsilon},
+                          {"algorithm", learner::ToString(c.algorithm)},
+                          {"runs", c.runs},
+                          {"iterations", iterations}});
+  }
+  return conditions;
+}
+
+void WriteCsv(const SimulationResult& result, std::ostream& out) {
+  out << "feedback,epsilon,algorithm,runs,k,alignment_mean,alignment_std,relative_reward_mean,"
+         "relative_reward_std,log_likelihood_mean,log_likelihood_std,acceptance_rate_mean\n";
+  out << std::setprecision(10);
+  for (const auto& c : result.conditions) {
+    for (const auto& it : c.iterations) {
+      out << c.feedback.name << ',' << c.feedback.epsilon << ',' << learner::ToString(c.algorithm)
+          << ',' << c.runs << ',' << it.k << ',' << it.alignment.mean << ',' << it.alignment.std
+          << ',' << it.relative_reward.mean << ',' << it.relative_reward.std << ','
+          << it.log_likelihood.mean << ',' << it.log_likelihood.std << ','
+          << it.acceptance_rate.mean << '\n';
+    }
+  }
+}
+
+void PrintTable(const SimulationResult& result, int iterations, std::ostream& out) {
+  std::vector<int> ks = {0};
+  for (int k : {5, 10, 20}) {
+    if (k < iterations) ks.push_back(k);
+  }
+  if (iterations > 0) ks.push_back(iterations);
+  out << "mean +- std over runs; alignment | relative reward | validation log-likelihood\n";
+  out << std::left << std::setw(22) << "condition" << std::setw(6) << "k" << std::setw(16)
+      << "alignment" << std::setw(16) << "rel. reward" << "log-likelihood\n";
+  out << std::fixed << std::setprecision(2);
+  for (const auto& c : result.conditions) {
+    const std::string name = c.feedback.name + "-" + learner::ToString(c.algorithm);
+    for (int k : ks) {
+      const auto& it = c.iterations[k];
+      std::ostringstream a, r, l;
+      a << std::fixed << std::setprecision(2) << it.alignment.mean << " +- " << it.alignment.std;
+      r << std::fixed << std::setprecision(2) << it.relative_reward.mean << " +- "
+        << it.relative_reward.std;
+      l << std::fixed << std::setprecision(2) << it.log_likelihood.mean << " +- "
+        << it.log_likelihood.std;
+      out << std::setw(22) << (k == ks.front() ? name : "") << std::setw(6) << k << std::setw(16)
+          << a.str() << std::setw(16) << r.str() << l.str() << "\n";
+    }
+  }
+}
+
+}  // namespace
+
+int SimulateCommand(const std::vector<std::string>& args) {
+  std::string features, feedback_list, algorithm_list, alpha_list, out_path;
+  SimulationSpec spec;
+  int max_trajectories = 0;
+  double epsilon = 0.1;
+  bool quiet = false;
+  po::options_description options("scalestudy simulate: the paper's simulation protocol");
+  options.add_options()("help,h", "show this help")(
+      "features", po::value(&features),
+      "features CSV (header of feature names, optional first column 'id'); "
+      "default: a built-in 120 x 4 example set")(
+      "max-trajectories", po::value(&max_trajectories)->default_value(0),
+      "use only the first N trajectories of the set (0: all)")(
+      "feedback", po::value(&feedback_list)->default_value("scale,soft"),
+      "comma-separated feedback types: scale (step --epsilon), soft (epsilon 1), strict (2)")(
+      "epsilon", po::value(&epsilon)->default_value(0.1), "slider step of 'scale' feedback")(
+      "algorithm", po::value(&algorithm_list)->default_value("information,regret,random"),
+      "comma-separated query strategies: information, regret, random")(
+      "users", po::value(&spec.users)->default_value(10), "number of hidden users w*")(
+      "alphas", po::value(&alpha_list)->default_value("0.25,0.5,0.75,1"),
+      "comma-separated alpha* values; every user is run with each")(
+      "sigma", po::value(&spec.sigma)->default_value(0.1), "user noise sigma (also the model's)")(
+      "iterations", po::value(&spec.iterations)->default_value(20), "queries per run (K)")(
+      "samples", po::value(&spec.sampler.num_samples)->default_value(200),
+      "posterior samples kept (M)")(
+      "validation", po::value(&spec.validation_queries)->default_value(20),
+      "random validation queries per user, answered with scale feedback (epsilon 0.1)")(
+      "seed", po::value(&spec.seed)->default_value(1), "random seed")(
+      "threads", po::value(&spec.threads)->default_value(std::max(1u, std::thread::hardware_concurrency())),
+      "worker threads (the result does not depend on it)")(
+      "out", po::value(&out_path), "write results as JSON to this file, and a CSV beside it")(
+      "quiet,q", po::bool_switch(&quiet), "no progress bar");
+  po::variables_map vm;
+  try {
+    po::store(po::command_line_parser(args).options(options).run(), vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    std::cerr << "scalestudy simulate: " << e.what() << "\n";
+    return 2;
+  }
+  if (vm.count("help")) {
+    std::cout << options << "\n";
+    return 0;
+  }
+
+  for (const auto& name : SplitList(feedback_list)) {
+    if (name == "scale") {
+      spec.feedback.push_back({name, epsilon});
+    } else if (name == "soft") {
+      spec.feedback.push_back({name, 1.0});
+    } else if (name == "strict") {
+      spec.feedback.push_back({name, 2.0});
+    } else {
+      std::cerr << "scalestudy simulate: --feedback: unknown type '" << name
+                << "' (expected scale, soft or strict)\n";
+      return 2;
+    }
+  }
+  for (const auto& name : SplitList(algorithm_list)) {
+    auto strategy = learner::ParseQueryStrategy(name);
+    if (!strategy.ok()) {
+      std::cerr << "scalestudy simulate: --algorithm: " << strategy.status().message() << "\n";
+      return 2;
+    }
+    spec.algorithms.push_back(*strategy);
+  }
+  spec.alphas.clear();
+  for (const auto& item : SplitList(alpha_list)) {
+    try {
+      size_t used = 0;
+      spec.alphas.push_back(std::stod(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      std::cerr << "scalestudy simulate: --alphas: '" << item << "' is not a number\n";
+      return 2;
+    }
+  }
+
+  auto loaded = features.empty() ? learner::StatusOr<learner::TrajectorySet>(
+                                       learner::MakeExampleTrajectorySet())
+                                 : learner::LoadTrajectorySetCsv(features);
+  if (!loaded.ok()) {
+    std::cerr << "scalestudy simulate: " << loaded.status().message() << "\n";
+    return 1;
+  }
+  learner::TrajectorySet set = std::move(loaded).value();
+  if (max_trajectories > 0 && max_trajectories < set.size()) {
+    std::vector<std::string> ids(set.ids().begin(), set.ids().begin() + max_trajectories);
+    auto truncated = learner::TrajectorySet::Create(set.features().topRows(max_trajectories),
+                                                    set.feature_names(), std::move(ids));
+    if (!truncated.ok()) {
+      std::cerr << "scalestudy simulate: --max-trajectories: " << truncated.status().message() << "\n";
+      return 2;
+    }
+    set = std::move(truncated).value();
+  }
+
+  const bool show_progress = !quiet && isatty(STDERR_FILENO);
+  std::mutex progress_mutex;
+  auto progress = [&](int done, int total) {
+    if (!show_progress) return;
+    std::lock_guard lock(progress_mutex);
+    const int width = 40;
+    const int filled = width * done / total;
+    std::cerr << "\r[" << std::string(filled, '#') << std::string(width - filled, ' ') << "] "
+              << done << "/" << total << " runs" << std::flush;
+    if (done == total) std::cerr << "\n";
+  };
+  std::cerr << "simulating " << spec.users << " users x " << spec.alphas.size() << " alphas x "
+            << spec.feedback.size() << " feedback types x " << spec.algorithms.size()
+            << " algorithms on " << set.size() << " trajectories x " << set.dimension()
+            << " features (" << (features.empty() ? "built-in example set" : features) << ")\n";
+  auto result = RunSimulation(set, spec, progress);
+  if (!result.ok()) {
+    std::cerr << "scalestudy simulate: " << result.status().message() << "\n";
+    return 1;
+  }
+  PrintTable(*result, spec.iterations, std::cout);
+  std::cout << "wall time: " << std::fixed << std::setprecision(1) << result->wall_time_seconds
+            << " s on " << spec.threads << " threads\n";
+
+  if (!out_path.empty()) {
+    json config = {{"features", features.empty() ? "built-in example" : features},
+                   {"trajectories", set.size()},
+                   {"dimension", set.dimension()},
+                   {"feedback", SplitList(feedback_list)},
+                   {"epsilon", epsilon},
+                   {"algorithms", SplitList(algorithm_list)},
+                   {"users", spec.users},
+                   {"alphas", spec.alphas},
+                   {"sigma", spec.sigma},
+                   {"iterations", spec.iterations},
+                   {"samples", spec.sampler.num_samples},
+                   {"burn_in", spec.sampler.burn_in},
+                   {"thinning", spec.sampler.thinning},
+                   {"step_size", spec.sampler.step_size},
+                   {"validation", spec.validation_queries},
+                   {"seed", spec.seed}};
+    json doc = {{"config", config},
+                {"run", {{"threads", spec.threads}, {"wall_time_seconds", result->wall_time_seconds}}},
+                {"results", ResultJson(*result)}};
+    std::ofstream json_out(out_path);
+    json_out << doc.dump(2) << "\n";
+    std::filesystem::path csv_path(out_path);
+    csv_path.replace_extension(".csv");
+    std::ofstream csv_out(csv_path);
+    WriteCsv(*result, csv_out);
+    if (!json_out || !csv_out) {
+      std::cerr << "scalestudy simulate: cannot write " << out_path << " or " << csv_path << "\n";
+      return 1;
+    }
+    std::cerr << "wrote " << out_path << " and " << csv_path.string() << "\n";
+  }
+  return 0;
+}
+
+}  // namespace scalestudy

@@ -1,0 +1,169 @@
+#include "cli/simulation_experiment.h"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <thread>
+
+#include "learner/feedback_model.h"
+#include "learner/simulated_user.h"
+
+namespace scalestudy {
+namespace {
+
+using learner::Answer;
+using learner::IterationMetrics;
+using learner::Rng;
+
+Summary Summarise(const std::vector<double>& values) {
+  Summary s;
+  if (values.empty()) return s;
+  double sum = 0.0;
+  for (double v : values) sum += v;
+  s.mean = sum / values.size();
+  if (values.size() > 1) {
+    double squares = 0.0;
+    for (double v : values) squares += (v - s.mean) * (v - s.mean);
+    s.std = std::sqrt(squares / (values.size() - 1));
+  }
+  return s;
+}
+
+struct Task {
+  int user;
+  int alpha;
+  int feedback;
+  int algorithm;
+};
+
+}  // namespace
+
+learner::StatusOr<SimulationResult> RunSimulation(const learner::TrajectorySet& set,
+                                                  const SimulationSpec& spec,
+                                                  const std::function<void(int, int)>& progress) {
+  if (spec.feedback.empty()) return learner::Status::Error("feedback: no feedback type given");
+  if (spec.algorithms.empty()) return learner::Status::Error("algorithm: no algorithm given");
+  if (spec.users < 1) return learner::Status::Error("users must be at least 1");
+  if (spec.alphas.empty()) return learner::Status::Error("alphas: no alpha given");
+  for (double a : spec.alphas) {
+    if (!(a > 0.0 && a <= 1.0)) return learner::Status::Error("alphas must be in (0, 1]");
+  }
+  if (spec.iterations < 0) return learner::Status::Error("iterations must be non-negative");
+  if (spec.validation_queries < 0) return learner::Status::Error("validation must be >= 0");
+  if (spec.threads < 1) return learner::Status::Error("threads must be at least 1");
+  if (auto s = spec.sampler.Validate(); !s.ok()) return s;
+
+  std::vector<learner::FeedbackModel> models;
+  for (const auto& f : spec.feedback) {
+    auto scale = learner::SliderScale::Create(f.epsilon);
+    if (!scale.ok()) return learner::Status::Error("feedback " + f.name + ": " + scale.status().message());
+    auto model = learner::FeedbackModel::Create(*scale, spec.sigma);
+    if (!model.ok()) return model.status();
+    models.push_back(*model);
+  }
+  auto validation_scale = learner::SliderScale::Create(spec.validation_epsilon);
+  if (!validation_scale.ok()) return validation_scale.status();
+  auto validation_model = learner::FeedbackModel::Create(*validation_scale, spec.sigma);
+  if (!validation_model.ok()) return validation_model.status();
+
+  std::vector<std::vector<std::unique_ptr<learner::QuerySelector>>> selectors(models.size());
+  for (size_t f = 0; f < models.size(); ++f) {
+    for (auto algorithm : spec.algorithms) {
+      selectors[f].push_back(learner::CreateQuerySelector(algorithm, set, models[f]));
+    }
+  }
+
+  // Hidden users and their validation sets, fixed by the seed alone.
+  std::vector<learner::Vector> w_true;
+  std::vector<std::vector<std::pair<int, int>>> validation_pairs;
+  for (int u = 0; u < spec.users; ++u) {
+    Rng rng(learner::DeriveSeed(spec.seed, {0, static_cast<std::uint64_t>(u)}));
+    w_true.push_back(rng.UnitVector(set.dimension()));
+    std::vector<std::pair<int, int>> pairs;
+    for (int v = 0; v < spec.validation_queries; ++v) {
+      const int p = rng.UniformInt(set.size());
+      int q = rng.UniformInt(set.size() - 1);
+      if (q >= p) ++q;
+      pairs.emplace_back(p, q);
+    }
+    validation_pairs.push_back(std::move(pairs));
+  }
+
+  std::vector<Task> tasks;
+  for (int u = 0; u < spec.users; ++u)
+    for (int a = 0; a < static_cast<int>(spec.alphas.size()); ++a)
+      for (int f = 0; f < static_cast<int>(models.size()); ++f)
+        for (int g = 0; g < static_cast<int>(spec.algorithms.size()); ++g) tasks.push_back({u, a, f, g});
+
+  learner::LearningRunConfig config;
+  config.iterations = spec.iterations;
+  config.sampler = spec.sampler;
+  std::vector<std::vector<IterationMetrics>> histories(tasks.size());
+  std::atomic<size_t> next{0};
+  std::atomic<int> done{0};
+  std::mutex error_mutex;
+  learner::Status first_error;
+  const auto start = std::chrono::steady_clock::now();
+
+  auto worker = [&] {
+    for (size_t t = next++; t < tasks.size(); t = next++) {
+      const Task& task = tasks[t];
+      const double alpha = spec.alphas[task.alpha];
+      const learner::SimulatedUser user(set, w_true[task.user], alpha, spec.sigma);
+      const auto u = static_cast<std::uint64_t>(task.user);
+      const auto a = static_cast<std::uint64_t>(task.alpha);
+      Rng validation_rng(learner::DeriveSeed(spec.seed, {1, u, a}));
+      std::vector<Answer> validation;
+      for (const auto& [p, q] : validation_pairs[task.user]) {
+        validation.push_back({p, q, user.AnswerLevel(p, q, *validation_scale, validation_rng)});
+      }
+      Rng rng(learner::DeriveSeed(spec.seed, {2, u, a}));
+      auto history = learner::RunLearning(set, models[task.feedback],
+                                          *selectors[task.feedback][task.algorithm], user,
+                                          *validation_model, validation, config, rng);
+      if (!history.ok()) {
+        std::lock_guard lock(error_mutex);
+        if (first_error.ok()) first_error = history.status();
+        continue;
+      }
+      histories[t] = std::move(history).value();
+      const int finished = ++done;
+      if (progress) progress(finished, static_cast<int>(tasks.size()));
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int i = 1; i < spec.threads; ++i) pool.emplace_back(worker);
+  worker();
+  for (auto& thread : pool) thread.join();
+  if (!first_error.ok()) return first_error;
+
+  SimulationResult result;
+  result.wall_time_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  for (int f = 0; f < static_cast<int>(models.size()); ++f) {
+    for (int g = 0; g < static_cast<int>(spec.algorithms.size()); ++g) {
+      ConditionResult condition{spec.feedback[f], spec.algorithms[g], 0, {}};
+      std::vector<const std::vector<IterationMetrics>*> runs;
+      for (size_t t = 0; t < tasks.size(); ++t) {
+        if (tasks[t].feedback == f && tasks[t].algorithm == g) runs.push_back(&histories[t]);
+      }
+      condition.runs = static_cast<int>(runs.size());
+      for (int k = 0; k <= spec.iterations; ++k) {
+        std::vector<double> alignment, reward, log_likelihood, acceptance;
+        for (const auto* run : runs) {
+          alignment.push_back((*run)[k].alignment);
+          reward.push_back((*run)[k].relative_reward);
+          log_likelihood.push_back((*run)[k].log_likelihood);
+          acceptance.push_back((*run)[k].acceptance_rate);
+        }
+        condition.iterations.push_back({k, Summarise(alignment), Summarise(reward),
+                                        Summarise(log_likelihood), Summarise(acceptance)});
+      }
+      result.conditions.push_back(std::move(condition));
+    }
+  }
+  return result;
+}
+
+}  // namespace scalestudy
