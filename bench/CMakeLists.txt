@@ -1,1 +1,2 @@
-
+add_executable(learner_benchmark learner_benchmark.cc)
+target_link_libraries(learner_benchmark PRIVATE learner benchmark::benchmark_main)

@@ -5,6 +5,7 @@ add_library(learner
   src/information_gain_kernel.cc
   src/learning_run.cc
   src/metrics.cc
+  src/probability_table.cc
   src/posterior.cc
   src/query_selection.cc
   src/rng.cc

@@ -1,1 +1,27 @@
+include(GoogleTest)
 
+add_executable(learner_tests
+  learner/feedback_model_test.cc
+  learner/information_gain_test.cc
+  learner/learning_test.cc
+  learner/max_regret_test.cc
+  learner/metrics_test.cc
+  learner/posterior_test.cc
+  learner/rng_test.cc
+  learner/simulated_user_test.cc
+  learner/slider_scale_test.cc
+  learner/trajectory_set_test.cc
+)
+target_link_libraries(learner_tests PRIVATE learner GTest::gtest_main)
+target_compile_definitions(learner_tests PRIVATE
+  SCALESTUDY_REFERENCE_DIR="${PROJECT_SOURCE_DIR}/../shared/reference/original_code_data")
+gtest_discover_tests(learner_tests DISCOVERY_TIMEOUT 60)
+
+add_executable(cli_tests cli/simulation_experiment_test.cc)
+target_link_libraries(cli_tests PRIVATE scalestudy_cli GTest::gtest_main)
+gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60)
+
+# The executable's own argument handling and output files.
+add_test(NAME cli.simulate_writes_json_and_csv
+  COMMAND ${CMAKE_COMMAND} -DSCALESTUDY=$<TARGET_FILE:scalestudy> -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}/cli_out
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/simulate_cli_test.cmake)

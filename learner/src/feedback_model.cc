@@ -47,13 +47,10 @@ double Interpolate(const double* column, int size, double spacing, int stride, d
 }  // namespace
 
 struct FeedbackModel::Tables {
-  int size = 0;
-  int stride = 0;
-  double spacing = 0.0;
-  std::vector<float> probability;      // size x stride
-  std::vector<float> entropy_bits;     // size
-  std::vector<double> log_probability;  // size x levels
-  std::vector<double> entropy_double;   // size
+  int log_size = 0;
+  double log_spacing = 0.0;
+  std::vector<double> log_probability;  // log_size x levels
+  ProbabilityTable probability;
 };
 
 double Psi(double reward_gap, double alpha, double max_reward_gap) {
@@ -69,28 +66,23 @@ StatusOr<FeedbackModel> FeedbackModel::Create(const SliderScale& scale, double s
   }
   auto tables = std::make_shared<Tables>();
   const int levels = scale.num_levels();
-  const double wanted_spacing = std::min(5e-4, sigma / 200.0);
-  tables->size = std::min(kMaxTableSize, static_cast<int>(std::ceil(2.0 / wanted_spacing)) + 1);
-  tables->spacing = 2.0 / (tables->size - 1);
-  tables->stride = (levels + 7) / 8 * 8;
-  tables->probability.assign(static_cast<size_t>(tables->size) * tables->stride, 0.0f);
-  tables->entropy_bits.resize(tables->size);
-  tables->entropy_double.resize(tables->size);
-  tables->log_probability.resize(static_cast<size_t>(tables->size) * levels);
   const FeedbackModel exact(scale, sigma, nullptr);
-  for (int g = 0; g < tables->size; ++g) {
-    const double psi = g == tables->size - 1 ? 1.0 : -1.0 + g * tables->spacing;
-    double entropy = 0.0;
+  auto grid_size = [](double wanted_spacing) {
+    return std::min(kMaxTableSize, static_cast<int>(std::ceil(2.0 / wanted_spacing)) + 1);
+  };
+  auto grid_point = [](int g, int size) { return g == size - 1 ? 1.0 : -1.0 + g * 2.0 / (size - 1); };
+
+  tables->log_size = grid_size(std::min(5e-4, sigma / 200.0));
+  tables->log_spacing = 2.0 / (tables->log_size - 1);
+  tables->log_probability.resize(static_cast<size_t>(tables->log_size) * levels);
+  for (int g = 0; g < tables->log_size; ++g) {
     for (int k = 0; k < levels; ++k) {
-      const double log_p = exact.LogProbability(k, psi);
-      const double p = std::exp(log_p);
-      tables->log_probability[static_cast<size_t>(g) * levels + k] = log_p;
-      tables->probability[static_cast<size_t>(g) * tables->stride + k] = static_cast<float>(p);
-      if (p > 0.0) entropy -= p * log_p;
+      tables->log_probability[static_cast<size_t>(g) * levels + k] =
+          exact.LogProbability(k, grid_point(g, tables->log_size));
     }
-    tables->entropy_double[g] = entropy / std::numbers::ln2;
-    tables->entropy_bits[g] = static_cast<float>(tables->entropy_double[g]);
   }
+
+  tables->probability = ProbabilityTable::Build(exact);
   return FeedbackModel(scale, sigma, std::move(tables));
 }
 
@@ -105,18 +97,27 @@ double FeedbackModel::Probability(int level, double psi) const {
 }
 
 double FeedbackModel::TabulatedLogProbability(int level, double psi) const {
-  return Interpolate(tables_->log_probability.data() + level, tables_->size, tables_->spacing,
-                     num_levels(), psi);
+  return Interpolate(tables_->log_probability.data() + level, tables_->log_size,
+                     tables_->log_spacing, num_levels(), psi);
 }
 
-double FeedbackModel::TabulatedEntropyBits(double psi) const {
-  return Interpolate(tables_->entropy_double.data(), tables_->size, tables_->spacing, 1, psi);
+double FeedbackModel::SumTabulatedLogProbability(std::span<const int> levels,
+                                                 const Eigen::ArrayXd& psi) const {
+  const Tables& t = *tables_;
+  const Eigen::ArrayXd position = (psi + 1.0) * (1.0 / t.log_spacing);
+  const int last_cell = t.log_size - 2;
+  const int stride = num_levels();
+  const double* table = t.log_probability.data();
+  double sum = 0.0;
+  for (Eigen::Index k = 0; k < psi.size(); ++k) {
+    const int cell = std::min(static_cast<int>(position[k]), last_cell);
+    const double fraction = position[k] - cell;
+    const double* left = table + static_cast<size_t>(cell) * stride + levels[k];
+    sum += left[0] + fraction * (left[stride] - left[0]);
+  }
+  return sum;
 }
 
-double FeedbackModel::TableSpacing() const { return tables_->spacing; }
-int FeedbackModel::TableSize() const { return tables_->size; }
-int FeedbackModel::TableStride() const { return tables_->stride; }
-const float* FeedbackModel::ProbabilityTable() const { return tables_->probability.data(); }
-const float* FeedbackModel::EntropyTable() const { return tables_->entropy_bits.data(); }
+const ProbabilityTable& FeedbackModel::probability_table() const { return tables_->probability; }
 
 }  // namespace learner

@@ -4,19 +4,22 @@
 #include <cmath>
 
 namespace learner::internal {
+namespace {
+
+// Samples are spread over this many accumulator copies, so that consecutive samples adding into
+// the same band do not wait on each other's stores.
+constexpr int kLanes = 4;
+
+}  // namespace
 
 InformationGainKernel::InformationGainKernel(const TrajectorySet& set, const FeedbackModel& model,
                                              const Posterior& posterior)
-    : num_samples_(static_cast<int>(posterior.samples.size())),
-      levels_(model.num_levels()),
-      stride_(model.TableStride()),
-      table_size_(model.TableSize()),
-      inverse_spacing_(static_cast<float>(1.0 / model.TableSpacing())),
-      probability_(model.ProbabilityTable()),
-      entropy_(model.EntropyTable()) {
+    : table_(model.probability_table()),
+      num_samples_(static_cast<int>(posterior.samples.size())),
+      inverse_spacing_(static_cast<float>(1.0 / table_.spacing)),
+      padded_levels_((table_.num_levels + 3) / 4 * 4) {
   const int n = set.size();
-  const int d = set.dimension();
-  Eigen::MatrixXd weights(d, num_samples_);
+  Eigen::MatrixXd weights(set.dimension(), num_samples_);
   inverse_scale_.resize(num_samples_);
   for (int m = 0; m < num_samples_; ++m) {
     const PosteriorSample& s = posterior.samples[m];
@@ -32,72 +35,85 @@ InformationGainKernel::InformationGainKernel(const TrajectorySet& set, const Fee
       rewards_[static_cast<size_t>(i) * num_samples_ + m] = static_cast<float>(rewards(i, m));
     }
   }
-  accumulator_.resize(stride_);
-}
-
-double InformationGainKernel::Score(int p, int q) {
-  const float* reward_p = rewards_.data() + static_cast<size_t>(p) * num_samples_;
-  const float* reward_q = rewards_.data() + static_cast<size_t>(q) * num_samples_;
-  switch (stride_) {
-    case 8:
-      return ScoreFixed<8>(reward_p, reward_q);
-    case 16:
-      return ScoreFixed<16>(reward_p, reward_q);
-    case 24:
-      return ScoreFixed<24>(reward_p, reward_q);
-    case 32:
-      return ScoreFixed<32>(reward_p, reward_q);
-    default:
-      return ScoreGeneric(reward_p, reward_q);
-  }
-}
-
-// Sums P(. | psi_m) into accumulator_ (interpolated table rows) and returns sum_m H(psi_m).
-template <int kStride>
-double InformationGainKernel::ScoreFixed(const float* reward_p, const float* reward_q) {
-  alignas(32) float accumulator[kStride] = {};
-  float entropy_sum = 0.0f;
-  const int last_cell = table_size_ - 2;
-  for (int m = 0; m < num_samples_; ++m) {
-    const float psi = std::clamp((reward_p[m] - reward_q[m]) * inverse_scale_[m], -1.0f, 1.0f);
-    const float position = (psi + 1.0f) * inverse_spacing_;
-    const int cell = std::min(static_cast<int>(position), last_cell);
-    const float t = position - static_cast<float>(cell);
-    const float* row0 = probability_ + static_cast<size_t>(cell) * kStride;
-    const float* row1 = row0 + kStride;
-    for (int l = 0; l < kStride; ++l) accumulator[l] += row0[l] + t * (row1[l] - row0[l]);
-    entropy_sum += entropy_[cell] + t * (entropy_[cell + 1] - entropy_[cell]);
-  }
-  std::copy(accumulator, accumulator + kStride, accumulator_.begin());
-  return Finish(entropy_sum);
-}
-
-double InformationGainKernel::ScoreGeneric(const float* reward_p, const float* reward_q) {
-  std::fill(accumulator_.begin(), accumulator_.end(), 0.0f);
-  float entropy_sum = 0.0f;
-  const int last_cell = table_size_ - 2;
-  for (int m = 0; m < num_samples_; ++m) {
-    const float psi = std::clamp((reward_p[m] - reward_q[m]) * inverse_scale_[m], -1.0f, 1.0f);
-    const float position = (psi + 1.0f) * inverse_spacing_;
-    const int cell = std::min(static_cast<int>(position), last_cell);
-    const float t = position - static_cast<float>(cell);
-    const float* row0 = probability_ + static_cast<size_t>(cell) * stride_;
-    const float* row1 = row0 + stride_;
-    for (int l = 0; l < stride_; ++l) accumulator_[l] += row0[l] + t * (row1[l] - row0[l]);
-    entropy_sum += entropy_[cell] + t * (entropy_[cell + 1] - entropy_[cell]);
-  }
-  return Finish(entropy_sum);
+  accumulator_.resize(static_cast<size_t>(kLanes) * padded_levels_);
+  cell_.resize(num_samples_);
+  t_.resize(num_samples_);
 }
 
 // Eq. 16 rearranged: I = H(mean_m P(. | psi_m)) - mean_m H(P(. | psi_m)).
-double InformationGainKernel::Finish(double entropy_sum) {
-  const double inverse_m = 1.0 / num_samples_;
-  double marginal_entropy = 0.0;
-  for (int l = 0; l < levels_; ++l) {
-    const double q = accumulator_[l] * inverse_m;
-    if (q > 0.0) marginal_entropy -= q * std::log2(q);
+double InformationGainKernel::Score(int p, int q) {
+  Locate(rewards_.data() + static_cast<size_t>(p) * num_samples_,
+         rewards_.data() + static_cast<size_t>(q) * num_samples_);
+  std::fill(accumulator_.begin(), accumulator_.end(), 0.0f);
+  float entropy_sum;
+  switch (table_.width) {
+    case 4: entropy_sum = Accumulate<4>(); break;
+    case 8: entropy_sum = Accumulate<8>(); break;
+    case 12: entropy_sum = Accumulate<12>(); break;
+    case 16: entropy_sum = Accumulate<16>(); break;
+    case 20: entropy_sum = Accumulate<20>(); break;
+    case 24: entropy_sum = Accumulate<24>(); break;
+    default: entropy_sum = AccumulateGeneric(); break;
   }
-  return std::max(0.0, marginal_entropy - entropy_sum * inverse_m);
+  const float inverse_m = 1.0f / static_cast<float>(num_samples_);
+  float marginal_entropy = 0.0f;
+  for (int l = 0; l < table_.num_levels; ++l) {
+    float sum = 0.0f;
+    for (int lane = 0; lane < kLanes; ++lane) sum += accumulator_[lane * padded_levels_ + l];
+    const float q_l = sum * inverse_m;
+    if (q_l > 0.0f) marginal_entropy -= q_l * std::log2(q_l);
+  }
+  return std::max(0.0, static_cast<double>(marginal_entropy - entropy_sum * inverse_m));
+}
+
+void InformationGainKernel::Locate(const float* reward_p, const float* reward_q) {
+  using Array = Eigen::Array<float, Eigen::Dynamic, 1>;
+  const Eigen::Map<const Array> rp(reward_p, num_samples_);
+  const Eigen::Map<const Array> rq(reward_q, num_samples_);
+  const Eigen::Map<const Array> inverse_scale(inverse_scale_.data(), num_samples_);
+  const Array position =
+      (((rp - rq) * inverse_scale).max(-1.0f).min(1.0f) + 1.0f) * inverse_spacing_;
+  Eigen::Map<Eigen::ArrayXi> cell(cell_.data(), num_samples_);
+  cell = position.cast<int>().min(table_.cells - 1);
+  Eigen::Map<Array>(t_.data(), num_samples_) = position - cell.cast<float>();
+}
+
+// Fixed-size Eigen arrays make the band arithmetic explicit SIMD packets.
+template <int kWidth>
+float InformationGainKernel::Accumulate() {
+  using Band = Eigen::Array<float, kWidth, 1>;
+  const int* start = table_.start.data();
+  const float* blocks = table_.blocks.data();
+  const int block_size = table_.block_size;
+  const int* cells = cell_.data();
+  const float* ts = t_.data();
+  float* accumulator = accumulator_.data();
+  const int stride = padded_levels_;
+  float entropy[kLanes] = {};
+  for (int m = 0; m < num_samples_; ++m) {
+    const int c = cells[m];
+    const float t = ts[m];
+    const float* value = blocks + static_cast<size_t>(c) * block_size;
+    const int lane = m % kLanes;
+    Eigen::Map<Band>(accumulator + lane * stride + start[c]) +=
+        Eigen::Map<const Band>(value) + t * Eigen::Map<const Band>(value + kWidth);
+    entropy[lane] += value[2 * kWidth] + t * value[2 * kWidth + 1];
+  }
+  return (entropy[0] + entropy[1]) + (entropy[2] + entropy[3]);
+}
+
+float InformationGainKernel::AccumulateGeneric() {
+  const int width = table_.width;
+  float entropy_sum = 0.0f;
+  for (int m = 0; m < num_samples_; ++m) {
+    const int c = cell_[m];
+    float* out = accumulator_.data() + (m % kLanes) * padded_levels_ + table_.start[c];
+    const float* value = table_.value(c);
+    const float* slope = table_.slope(c);
+    for (int j = 0; j < width; ++j) out[j] += value[j] + t_[m] * slope[j];
+    entropy_sum += table_.entropy(c)[0] + t_[m] * table_.entropy(c)[1];
+  }
+  return entropy_sum;
 }
 
 }  // namespace learner::internal

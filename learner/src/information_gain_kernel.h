@@ -1,4 +1,4 @@
-// Internal: the vectorisable inner loop of information gain (eq. 16).
+// Internal: the vectorised inner loop of information gain (eq. 16).
 #ifndef LEARNER_SRC_INFORMATION_GAIN_KERNEL_H_
 #define LEARNER_SRC_INFORMATION_GAIN_KERNEL_H_
 
@@ -6,13 +6,14 @@
 
 #include "learner/feedback_model.h"
 #include "learner/posterior.h"
+#include "learner/probability_table.h"
 #include "learner/trajectory_set.h"
 
 namespace learner::internal {
 
 // Precomputes, for one posterior, the rewards of every trajectory under every sample and the
-// per-sample scale 1 / (alpha delta), then scores pairs. Not thread-safe (owns a scratch
-// buffer); cheap to build per selection.
+// per-sample scale 1 / (alpha delta), then scores pairs with the model's ProbabilityTable.
+// Not thread-safe (owns a scratch buffer); cheap to build per selection.
 class InformationGainKernel {
  public:
   InformationGainKernel(const TrajectorySet& set, const FeedbackModel& model,
@@ -22,21 +23,22 @@ class InformationGainKernel {
   double Score(int p, int q);
 
  private:
-  template <int kStride>
-  double ScoreFixed(const float* reward_p, const float* reward_q);
-  double ScoreGeneric(const float* reward_p, const float* reward_q);
-  double Finish(double entropy_sum);
+  // Fills cell_ and t_ for every sample of the pair (vectorised, branch-free).
+  void Locate(const float* reward_p, const float* reward_q);
+  // Add P(. | psi_m) of every sample into the accumulator lanes; return sum_m H(P(. | psi_m)).
+  template <int kWidth>
+  float Accumulate();
+  float AccumulateGeneric();
 
+  const ProbabilityTable& table_;
   int num_samples_;
-  int levels_;
-  int stride_;
-  int table_size_;
   float inverse_spacing_;
-  const float* probability_;
-  const float* entropy_;
-  std::vector<float> rewards_;  // N x M, row-major
+  std::vector<float> rewards_;        // N x M, row-major
   std::vector<float> inverse_scale_;  // M
-  std::vector<float> accumulator_;    // stride
+  int padded_levels_;                 // levels rounded up to a multiple of 4
+  std::vector<float> accumulator_;    // kLanes x padded_levels_ (independent dependency chains)
+  std::vector<int> cell_;             // M, scratch
+  std::vector<float> t_;              // M, scratch
 };
 
 }  // namespace learner::internal

@@ -33,33 +33,37 @@ class ChainState {
  public:
   ChainState(const TrajectorySet& set, const FeedbackModel& model, const AlphaPrior& prior,
              const AnswerData& data)
-      : set_(set), model_(model), prior_(prior), data_(data) {
+      : model_(model), prior_(prior), data_(data), features_(set.features()) {
     rewards_.resize(set.size());
     gaps_.resize(data.differences.rows());
+    psi_.resize(data.differences.rows());
   }
 
   // Returns log f(w, alpha | D) up to a constant and sets *delta; w must be a unit vector.
   double Evaluate(const Vector& w, double alpha, double* delta) {
     const double log_prior = prior_.LogDensity(alpha);
-    rewards_.noalias() = set_.features() * w;
+    rewards_.noalias() = features_ * w;
     *delta = rewards_.maxCoeff() - rewards_.minCoeff();
     if (log_prior == -std::numeric_limits<double>::infinity()) return log_prior;
     gaps_.noalias() = data_.differences * w;
-    double log_likelihood = 0.0;
-    for (Eigen::Index k = 0; k < gaps_.size(); ++k) {
-      log_likelihood +=
-          model_.TabulatedLogProbability(data_.levels[k], Psi(gaps_[k], alpha, *delta));
+    const double scale = alpha * *delta;
+    if (scale > 1e-300) {  // eq. 7, vectorised
+      psi_ = (gaps_.array() * (1.0 / scale)).max(-1.0).min(1.0);
+    } else {  // the degenerate limits (delta = 0, alpha * delta underflow)
+      for (Eigen::Index k = 0; k < gaps_.size(); ++k) psi_[k] = Psi(gaps_[k], alpha, *delta);
     }
-    return log_likelihood + log_prior;
+    return model_.SumTabulatedLogProbability(data_.levels, psi_) + log_prior;
   }
 
  private:
-  const TrajectorySet& set_;
   const FeedbackModel& model_;
   const AlphaPrior& prior_;
   const AnswerData& data_;
+  // Column-major copy: phi * w is then d vectorised axpys over the N trajectories.
+  const Eigen::MatrixXd features_;
   Vector rewards_;
   Vector gaps_;
+  Eigen::ArrayXd psi_;
 };
 
 }  // namespace
@@ -85,6 +89,9 @@ Status SamplerOptions::Validate() const {
   }
   if (!(target_acceptance > 0.0 && target_acceptance < 1.0)) {
     return Status::Error("target_acceptance must be in (0, 1)");
+  }
+  if (!(antipodal_probability >= 0.0 && antipodal_probability < 1.0)) {
+    return Status::Error("antipodal_probability must be in [0, 1)");
   }
   return Status::Ok();
 }
@@ -156,10 +163,17 @@ StatusOr<Posterior> PosteriorSampler::Sample(std::span<const Answer> answers, Rn
   int accepted_after_burn_in = 0;
   double log_step = std::log(step);
   for (int t = 0; t < total_steps; ++t) {
-    for (int i = 0; i < d; ++i) proposal[i] = w[i] + step * rng.Normal();
-    const double norm = proposal.norm();
-    const double proposal_alpha = alpha + step * (rng.Uniform() - 0.5);
-    const double log_u = std::log(1.0 - rng.Uniform());  // log of U(0, 1], never -inf issues
+    const bool antipodal = rng.Uniform() < options_.antipodal_probability;
+    double proposal_alpha = alpha;
+    double norm = 1.0;
+    if (antipodal) {
+      proposal = -w;
+    } else {
+      for (int i = 0; i < d; ++i) proposal[i] = w[i] + step * rng.Normal();
+      norm = proposal.norm();
+      proposal_alpha = alpha + step * (rng.Uniform() - 0.5);
+    }
+    const double log_u = std::log(1.0 - rng.Uniform());  // log U(0, 1]
     bool accept = false;
     if (norm > 1e-12) {
       proposal /= norm;
@@ -174,7 +188,7 @@ StatusOr<Posterior> PosteriorSampler::Sample(std::span<const Answer> answers, Rn
       }
     }
     if (t < options_.burn_in) {
-      if (options_.adapt_step) {
+      if (options_.adapt_step && !antipodal) {
         const double gain = 1.0 / std::sqrt(1.0 + t);
         log_step += gain * ((accept ? 1.0 : 0.0) - options_.target_acceptance);
         log_step = std::clamp(log_step, std::log(kMinStep), std::log(kMaxStep));

@@ -105,6 +105,7 @@ StatusOr<TrajectorySet> ParseTrajectorySetCsv(std::string_view text, std::string
   bool has_id_column = false;
   int header_line = 0;
   int line_number = 0;
+  int last_data_line = 0;
   size_t pos = 0;
   while (pos <= text.size()) {
     size_t end = text.find('\n', pos);
@@ -115,6 +116,7 @@ StatusOr<TrajectorySet> ParseTrajectorySetCsv(std::string_view text, std::string
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     if (line_number == 1 && line.substr(0, 3) == "\xEF\xBB\xBF") line.remove_prefix(3);
     if (line.find_first_not_of(" \t") == std::string_view::npos) continue;
+    last_data_line = line_number;
 
     auto fields = SplitRecord(line, source, line_number);
     if (!fields.ok()) return fields.status();
@@ -170,7 +172,7 @@ StatusOr<TrajectorySet> ParseTrajectorySetCsv(std::string_view text, std::string
   }
   if (!has_header) return Status::Error(Location(source, 1, 0) + "empty file: no header row");
   if (ids.size() < 2) {
-    return Status::Error(Location(source, line_number, 0) + "found " + std::to_string(ids.size()) +
+    return Status::Error(Location(source, last_data_line, 0) + "found " + std::to_string(ids.size()) +
                          " trajectories; a trajectory set needs at least 2");
   }
   const int n = static_cast<int>(ids.size());

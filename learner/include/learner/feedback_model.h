@@ -6,9 +6,12 @@
 #ifndef LEARNER_FEEDBACK_MODEL_H_
 #define LEARNER_FEEDBACK_MODEL_H_
 
+#include <Eigen/Dense>
 #include <memory>
+#include <span>
 #include <vector>
 
+#include "learner/probability_table.h"
 #include "learner/slider_scale.h"
 #include "learner/status.h"
 
@@ -38,22 +41,16 @@ class FeedbackModel {
   double Probability(int level, double psi) const;
   double LogProbability(int level, double psi) const;
 
-  // Tabulated versions, linear interpolation on a uniform psi grid over [-1, 1] with spacing
-  // TableSpacing() = min(5e-4, sigma / 200), but at most 40001 points. The unit tests bound
-  // their error against the exact functions. Used on the hot paths (sampling, information gain).
+  // Tabulated log-probability for the sampler's hot path: linear interpolation on a uniform
+  // psi grid over [-1, 1] of spacing min(5e-4, sigma / 200) (at most 40001 points). The unit
+  // tests bound its error against LogProbability.
   double TabulatedLogProbability(int level, double psi) const;
-  // Entropy in bits of P(. | psi).
-  double TabulatedEntropyBits(double psi) const;
-  double TableSpacing() const;
+  // sum_k TabulatedLogProbability(levels[k], psi[k]) for psi already in [-1, 1]; the sampler's
+  // per-step likelihood. levels.size() == psi.size().
+  double SumTabulatedLogProbability(std::span<const int> levels, const Eigen::ArrayXd& psi) const;
 
-  // Raw tables for vectorised kernels: grid point g (0 .. TableSize()-1) is
-  // psi_g = -1 + g * TableSpacing(). Row g of ProbabilityTable() holds P(mu_k | psi_g) for
-  // k < num_levels(), padded with zeros to TableStride() floats; EntropyTable()[g] is the
-  // entropy of that row in bits.
-  int TableSize() const;
-  int TableStride() const;
-  const float* ProbabilityTable() const;
-  const float* EntropyTable() const;
+  // The banded table of P(mu | psi) and entropies used by information gain.
+  const ProbabilityTable& probability_table() const;
 
  private:
   struct Tables;

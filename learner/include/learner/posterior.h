@@ -43,6 +43,11 @@ struct SamplerOptions {
   // stays a valid MH chain.
   bool adapt_step = true;
   double target_acceptance = 0.3;  // in (0, 1)
+  // Probability that a step proposes the antipodal point (-w, alpha) instead of a random-walk
+  // move. Answers near 0 leave f symmetric under w -> -w (psi -> -psi); without this move the
+  // chain stays in one of the two modes. A deterministic involution, so a valid MH move; it is
+  // simply rejected once the answers break the symmetry. In [0, 1).
+  double antipodal_probability = 0.1;
 
   // An error naming the first invalid field, or OK.
   Status Validate() const;
@@ -52,7 +57,8 @@ struct SamplerOptions {
 // unit sphere and alpha from `alpha_prior`:
 //   f(w, alpha | D) ~ p(w) p(alpha) prod_k P(mu_k | psi(w, alpha; P_k, Q_k)).
 // Proposals: w' = normalise(w + step * N(0, I)) (symmetric on the sphere), alpha' = alpha +
-// step * U(-1/2, 1/2), rejected outside (0, 1]. With no answers, returns M exact prior draws.
+// step * U(-1/2, 1/2), rejected outside (0, 1]; and, with antipodal_probability, (-w, alpha).
+// With no answers, returns M exact prior draws.
 // Holds references to the set, model and prior: they must outlive the sampler. Thread-safe
 // (Sample is const); use one Rng per thread.
 class PosteriorSampler {

@@ -1,0 +1,153 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "learner/query_selection.h"
+#include "test_util.h"
+
+namespace learner {
+namespace {
+
+// A small posterior: M arbitrary samples (w, alpha) with their exact delta(w).
+Posterior RandomPosterior(const TrajectorySet& set, int m, std::uint64_t seed) {
+  Rng rng(seed);
+  Posterior posterior;
+  for (int i = 0; i < m; ++i) {
+    PosteriorSample s;
+    s.w = rng.UnitVector(set.dimension());
+    s.alpha = 0.05 + 0.95 * rng.Uniform();
+    s.delta = set.MaxRewardGap(s.w);
+    posterior.samples.push_back(s);
+  }
+  return posterior;
+}
+
+// Mutual information between the answer mu and the sample index, from its definition:
+// I = sum_{m, mu} p(m, mu) log2(p(m, mu) / (p(m) p(mu))), with p(m) = 1/M and the exact model.
+double BruteForceMutualInformation(const TrajectorySet& set, const FeedbackModel& model,
+                                   const Posterior& posterior, int p, int q) {
+  const int m_count = static_cast<int>(posterior.samples.size());
+  std::vector<std::vector<double>> joint(m_count, std::vector<double>(model.num_levels()));
+  std::vector<double> marginal(model.num_levels(), 0.0);
+  for (int m = 0; m < m_count; ++m) {
+    const auto& s = posterior.samples[m];
+    const double psi = Psi((set.feature(p) - set.feature(q)).dot(s.w), s.alpha, s.delta);
+    for (int k = 0; k < model.num_levels(); ++k) {
+      joint[m][k] = model.Probability(k, psi) / m_count;
+      marginal[k] += joint[m][k];
+    }
+  }
+  double information = 0.0;
+  for (int m = 0; m < m_count; ++m) {
+    for (int k = 0; k < model.num_levels(); ++k) {
+      if (joint[m][k] > 0.0) {
+        information += joint[m][k] * std::log2(joint[m][k] / (marginal[k] / m_count));
+      }
+    }
+  }
+  return information;
+}
+
+class InformationGainTest : public ::testing::TestWithParam<double> {
+ protected:
+  InformationGainTest()
+      : set_(testing::MakeSet(testing::RandomFeatures(6, 3, 21))),
+        model_(FeedbackModel::Create(SliderScale::Scale(GetParam()), 0.1).value()) {}
+  TrajectorySet set_;
+  FeedbackModel model_;
+};
+
+TEST_P(InformationGainTest, MatchesBruteForceMutualInformation) {
+  const Posterior posterior = RandomPosterior(set_, 40, 11);
+  for (int p = 0; p < set_.size(); ++p) {
+    for (int q = 0; q < set_.size(); ++q) {
+      if (p == q) continue;
+      const double expected = BruteForceMutualInformation(set_, model_, posterior, p, q);
+      EXPECT_NEAR(InformationGain(set_, model_, posterior, p, q), expected, 1e-4)
+          << "pair " << p << "," << q;
+    }
+  }
+}
+
+TEST_P(InformationGainTest, SelectorPicksTheBruteForceArgmax) {
+  const Posterior posterior = RandomPosterior(set_, 60, 5);
+  double best = -1.0;
+  std::pair<int, int> best_pair;
+  for (int p = 0; p < set_.size(); ++p) {
+    for (int q = p + 1; q < set_.size(); ++q) {
+      const double mi = BruteForceMutualInformation(set_, model_, posterior, p, q);
+      if (mi > best) best = mi, best_pair = {p, q};
+    }
+  }
+  auto selector = CreateQuerySelector(QueryStrategy::kInformationGain, set_, model_);
+  Rng rng(1);
+  const Query query = selector->Select(posterior, rng).value();
+  EXPECT_NEAR(query.score, best, 1e-4);
+  // The chosen pair is optimal up to the table's accuracy.
+  EXPECT_NEAR(BruteForceMutualInformation(set_, model_, posterior, query.p, query.q), best, 2e-4);
+  EXPECT_LT(query.p, query.q);
+}
+
+TEST_P(InformationGainTest, IdenticalTrajectoriesGiveZeroAndGainIsBounded) {
+  Matrix features = testing::RandomFeatures(5, 3, 22);
+  features.row(4) = features.row(1);
+  const TrajectorySet set = testing::MakeSet(features);
+  const Posterior posterior = RandomPosterior(set, 100, 9);
+  EXPECT_NEAR(InformationGain(set, model_, posterior, 1, 4), 0.0, 1e-5);
+  for (int p = 0; p < set.size(); ++p) {
+    for (int q = p + 1; q < set.size(); ++q) {
+      const double ig = InformationGain(set, model_, posterior, p, q);
+      EXPECT_GE(ig, 0.0);
+      EXPECT_LE(ig, std::log2(model_.num_levels()) + 1e-9);
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Steps, InformationGainTest, ::testing::Values(0.1, 0.25, 1.0, 2.0));
+
+TEST(InformationGainSelectorTest, CandidateSubsetAndErrors) {
+  const TrajectorySet set = testing::MakeSet(testing::RandomFeatures(8, 2, 23));
+  const FeedbackModel model = FeedbackModel::Create(SliderScale::Scale(0.1), 0.1).value();
+  const Posterior posterior = RandomPosterior(set, 50, 2);
+  std::vector<std::pair<int, int>> candidates = {{3, 1}, {0, 7}, {5, 6}};
+  double best = -1;
+  std::pair<int, int> best_pair;
+  for (auto [p, q] : candidates) {
+    const double ig = InformationGain(set, model, posterior, p, q);
+    if (ig > best) best = ig, best_pair = {p, q};
+  }
+  Rng rng(1);
+  const Query query =
+      CreateQuerySelector(QueryStrategy::kInformationGain, set, model, candidates)->Select(posterior, rng).value();
+  EXPECT_EQ(std::pair(query.p, query.q), best_pair);
+  EXPECT_DOUBLE_EQ(query.score, best);
+
+  auto bad = CreateQuerySelector(QueryStrategy::kInformationGain, set, model,
+                                 std::vector<std::pair<int, int>>{{2, 2}});
+  EXPECT_FALSE(bad->Select(posterior, rng).ok());
+  EXPECT_FALSE(CreateQuerySelector(QueryStrategy::kInformationGain, set, model)->Select(Posterior{}, rng).ok());
+}
+
+TEST(InformationGainSelectorTest, TiesGoToTheSmallestPair) {
+  // Four identical trajectories: every pair scores 0.
+  Matrix features(4, 2);
+  features.setOnes();
+  const TrajectorySet set = testing::MakeSet(features);
+  const FeedbackModel model = FeedbackModel::Create(SliderScale::Scale(1.0), 0.1).value();
+  Rng rng(1);
+  const Query query = CreateQuerySelector(QueryStrategy::kInformationGain, set, model)
+                          ->Select(RandomPosterior(set, 10, 1), rng)
+                          .value();
+  EXPECT_EQ(query.p, 0);
+  EXPECT_EQ(query.q, 1);
+}
+
+TEST(QueryStrategyTest, NamesRoundTrip) {
+  for (auto s : {QueryStrategy::kInformationGain, QueryStrategy::kMaxRegret, QueryStrategy::kRandom}) {
+    EXPECT_EQ(ParseQueryStrategy(ToString(s)).value(), s);
+  }
+  EXPECT_FALSE(ParseQueryStrategy("entropy").ok());
+}
+
+}  // namespace
+}  // namespace learner

@@ -1,0 +1,219 @@
+#include "learner/posterior.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "learner/simulated_user.h"
+#include "test_util.h"
+
+namespace learner {
+namespace {
+
+struct Moments {
+  double w0 = 0, w1 = 0, alpha = 0;
+};
+
+// E[w] and E[alpha] under f(w, alpha | D) by quadrature over the circle (w = (cos t, sin t))
+// and a midpoint grid of alpha in (0, 1], with the exact (untabulated) likelihood.
+Moments QuadratureMoments(const TrajectorySet& set, const FeedbackModel& model,
+                          const std::vector<Answer>& answers) {
+  const int angles = 2000, alphas = 400;
+  std::vector<double> log_density(static_cast<size_t>(angles) * alphas);
+  double max_log = -INFINITY;
+  for (int i = 0; i < angles; ++i) {
+    const double t = 2.0 * std::numbers::pi * i / angles;
+    Vector w(2);
+    w << std::cos(t), std::sin(t);
+    const double delta = set.MaxRewardGap(w);
+    for (int j = 0; j < alphas; ++j) {
+      const double alpha = (j + 0.5) / alphas;
+      double l = 0.0;
+      for (const Answer& a : answers) {
+        const double gap = (set.feature(a.p) - set.feature(a.q)).dot(w);
+        l += model.LogProbability(a.level, Psi(gap, alpha, delta));
+      }
+      log_density[static_cast<size_t>(i) * alphas + j] = l;
+      max_log = std::max(max_log, l);
+    }
+  }
+  Moments m;
+  double total = 0.0;
+  for (int i = 0; i < angles; ++i) {
+    const double t = 2.0 * std::numbers::pi * i / angles;
+    for (int j = 0; j < alphas; ++j) {
+      const double p = std::exp(log_density[static_cast<size_t>(i) * alphas + j] - max_log);
+      total += p;
+      m.w0 += p * std::cos(t);
+      m.w1 += p * std::sin(t);
+      m.alpha += p * (j + 0.5) / alphas;
+    }
+  }
+  m.w0 /= total;
+  m.w1 /= total;
+  m.alpha /= total;
+  return m;
+}
+
+class PosteriorQuadratureTest : public ::testing::Test {
+ protected:
+  PosteriorQuadratureTest() : set_(testing::MakeSet(testing::RandomFeatures(8, 2, 41))) {}
+
+  void ExpectMatchesQuadrature(double epsilon, const std::vector<Answer>& answers) {
+    const FeedbackModel model = FeedbackModel::Create(SliderScale::Scale(epsilon), 0.1).value();
+    SamplerOptions options;
+    options.num_samples = 4000;
+    options.thinning = 10;
+    options.burn_in = 2000;
+    const UniformAlphaPrior prior;
+    const PosteriorSampler sampler(set_, model, prior, options);
+    Rng rng(2024);
+    const Posterior posterior = sampler.Sample(answers, rng).value();
+    const Moments expected = QuadratureMoments(set_, model, answers);
+    const Vector mean_w = posterior.MeanW();
+    // Tolerance: ~4 Monte Carlo standard errors of a chain with ~10% efficiency.
+    constexpr double kTolerance = 0.05;
+    EXPECT_NEAR(mean_w[0], expected.w0, kTolerance);
+    EXPECT_NEAR(mean_w[1], expected.w1, kTolerance);
+    EXPECT_NEAR(posterior.MeanAlpha(), expected.alpha, kTolerance);
+    EXPECT_GT(posterior.acceptance_rate, 0.05);
+    EXPECT_LT(posterior.acceptance_rate, 0.95);
+    for (const auto& s : posterior.samples) {
+      ASSERT_NEAR(s.w.norm(), 1.0, 1e-9);
+      ASSERT_GT(s.alpha, 0.0);
+      ASSERT_LE(s.alpha, 1.0);
+      ASSERT_NEAR(s.delta, set_.MaxRewardGap(s.w), 1e-12);
+    }
+  }
+
+  TrajectorySet set_;
+};
+
+TEST_F(PosteriorQuadratureTest, MixedScaleAnswersFromASimulatedUser) {
+  Vector w_true(2);
+  w_true << 0.6, -0.8;
+  const SimulatedUser user(set_, w_true, 0.5, 0.1);
+  const SliderScale scale = SliderScale::Scale(0.1);
+  Rng rng(3);
+  std::vector<Answer> answers;
+  for (auto [p, q] : {std::pair{0, 1}, {2, 3}, {4, 5}, {6, 7}, {1, 6}}) {
+    answers.push_back({p, q, user.AnswerLevel(p, q, scale, rng)});
+  }
+  ExpectMatchesQuadrature(0.1, answers);
+}
+
+TEST_F(PosteriorQuadratureTest, AllAnswersStrongPreference) {
+  // All +1 and -1: the likelihood rises towards alpha -> 0.
+  ExpectMatchesQuadrature(0.1, {{0, 1, 20}, {2, 3, 0}, {4, 5, 20}});
+}
+
+TEST_F(PosteriorQuadratureTest, AllAnswersIndifferent) {
+  ExpectMatchesQuadrature(0.1, {{0, 1, 10}, {2, 3, 10}, {4, 5, 10}});
+}
+
+TEST_F(PosteriorQuadratureTest, SoftChoiceAnswers) {
+  ExpectMatchesQuadrature(1.0, {{0, 1, 2}, {2, 3, 1}, {4, 5, 0}, {6, 7, 2}});
+}
+
+class PosteriorSamplerTest : public ::testing::Test {
+ protected:
+  PosteriorSamplerTest()
+      : set_(testing::MakeSet(testing::RandomFeatures(20, 4, 42))),
+        model_(FeedbackModel::Create(SliderScale::Scale(0.1), 0.1).value()),
+        sampler_(set_, model_, prior_, SamplerOptions{}) {}
+  TrajectorySet set_;
+  FeedbackModel model_;
+  UniformAlphaPrior prior_;
+  PosteriorSampler sampler_;
+};
+
+TEST_F(PosteriorSamplerTest, DeterministicForASeed) {
+  const std::vector<Answer> answers = {{0, 1, 15}, {2, 3, 4}};
+  Rng a(9), b(9);
+  const Posterior pa = sampler_.Sample(answers, a).value();
+  const Posterior pb = sampler_.Sample(answers, b).value();
+  ASSERT_EQ(pa.samples.size(), 200u);
+  for (size_t i = 0; i < pa.samples.size(); ++i) {
+    ASSERT_EQ(pa.samples[i].w, pb.samples[i].w);
+    ASSERT_EQ(pa.samples[i].alpha, pb.samples[i].alpha);
+  }
+  EXPECT_EQ(pa.acceptance_rate, pb.acceptance_rate);
+}
+
+TEST_F(PosteriorSamplerTest, NoAnswersGivesExactPriorDraws) {
+  Rng rng(1);
+  SamplerOptions options;
+  options.num_samples = 5000;
+  const PosteriorSampler sampler(set_, model_, prior_, options);
+  const Posterior posterior = sampler.Sample({}, rng).value();
+  EXPECT_EQ(posterior.samples.size(), 5000u);
+  EXPECT_NEAR(posterior.MeanAlpha(), 0.5, 0.02);
+  EXPECT_LT(posterior.MeanW().norm(), 0.05);
+}
+
+TEST_F(PosteriorSamplerTest, WarmStartContinuesFromTheLastSampleAndStep) {
+  const std::vector<Answer> answers = {{0, 1, 15}};
+  Rng rng(4);
+  Posterior previous = sampler_.Sample(answers, rng).value();
+  previous.step_size = 0.123;
+  SamplerOptions options;
+  options.burn_in = 0;
+  options.thinning = 1;
+  options.num_samples = 1;
+  options.adapt_step = false;
+  const PosteriorSampler one_step(set_, model_, prior_, options);
+  const Posterior next = one_step.Sample(answers, rng, &previous).value();
+  EXPECT_EQ(next.step_size, 0.123);
+  // After one MH step the chain is at the warm start or one step of ~0.123 away from it.
+  EXPECT_LT((next.samples[0].w - previous.samples.back().w).norm(), 0.123 * 6);
+}
+
+TEST_F(PosteriorSamplerTest, RejectsBadAnswersAndOptions) {
+  Rng rng(1);
+  for (const Answer& bad : {Answer{0, 20, 1}, Answer{-1, 2, 1}, Answer{3, 3, 1}, Answer{0, 1, 21}}) {
+    auto posterior = sampler_.Sample(std::vector<Answer>{bad}, rng);
+    EXPECT_FALSE(posterior.ok());
+    if (!posterior.ok()) {
+      EXPECT_NE(posterior.status().message().find("answers[0]"), std::string::npos);
+    }
+  }
+  SamplerOptions options;
+  options.thinning = 0;
+  EXPECT_NE(options.Validate().message().find("thinning"), std::string::npos);
+  options = {};
+  options.step_size = 0;
+  EXPECT_NE(options.Validate().message().find("step_size"), std::string::npos);
+  const PosteriorSampler bad_sampler(set_, model_, prior_, options);
+  EXPECT_FALSE(bad_sampler.Sample(std::vector<Answer>{{0, 1, 3}}, rng).ok());
+}
+
+TEST_F(PosteriorSamplerTest, AdaptationKeepsAcceptanceUsefulAsThePosteriorNarrows) {
+  // Many consistent answers from a saturating user (alpha* = 0.25) make the posterior narrow;
+  // a fixed step of 0.05 then accepts a few percent at most.
+  Vector w_true(4);
+  w_true << 0.5, -0.5, 0.5, 0.5;
+  const SimulatedUser user(set_, w_true, 0.25, 0.1);
+  const SliderScale scale = SliderScale::Scale(0.1);
+  Rng rng(8);
+  std::vector<Answer> answers;
+  for (int k = 0; k < 40; ++k) {
+    const int p = rng.UniformInt(20);
+    const int q = (p + 1 + rng.UniformInt(19)) % 20;
+    answers.push_back({p, q, user.AnswerLevel(p, q, scale, rng)});
+  }
+  const Posterior adapted = sampler_.Sample(answers, rng).value();
+  EXPECT_GT(adapted.acceptance_rate, 0.15);
+  EXPECT_LT(adapted.acceptance_rate, 0.5);
+}
+
+TEST_F(PosteriorSamplerTest, LogPosteriorIsScaleInvariantInW) {
+  const std::vector<Answer> answers = {{0, 1, 15}, {2, 3, 4}};
+  Vector w = Vector::Ones(4);
+  EXPECT_NEAR(sampler_.LogPosterior(answers, w, 0.3), sampler_.LogPosterior(answers, 7.0 * w, 0.3),
+              1e-9);
+  EXPECT_EQ(sampler_.LogPosterior(answers, w, 1.5), -INFINITY);
+}
+
+}  // namespace
+}  // namespace learner

@@ -1,0 +1,45 @@
+// Helpers shared by the learner tests.
+#ifndef TESTS_LEARNER_TEST_UTIL_H_
+#define TESTS_LEARNER_TEST_UTIL_H_
+
+#include <cmath>
+#include <functional>
+#include <numbers>
+
+#include "learner/rng.h"
+#include "learner/trajectory_set.h"
+
+namespace learner::testing {
+
+// Composite Simpson's rule on [a, b] with `intervals` (even) sub-intervals.
+inline double Simpson(const std::function<double(double)>& f, double a, double b,
+                      int intervals = 4000) {
+  const double h = (b - a) / intervals;
+  double sum = f(a) + f(b);
+  for (int i = 1; i < intervals; ++i) sum += f(a + i * h) * (i % 2 == 1 ? 4.0 : 2.0);
+  return sum * h / 3.0;
+}
+
+inline double NormalPdf(double x, double sigma) {
+  return std::exp(-0.5 * x * x / (sigma * sigma)) / (sigma * std::sqrt(2.0 * std::numbers::pi));
+}
+
+// n x d features uniform in [-1, 1], deterministic for the seed.
+inline Matrix RandomFeatures(int n, int d, std::uint64_t seed) {
+  Rng rng(seed);
+  Matrix m(n, d);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < d; ++j) m(i, j) = 2.0 * rng.Uniform() - 1.0;
+  return m;
+}
+
+inline TrajectorySet MakeSet(const Matrix& features) {
+  std::vector<std::string> names, ids;
+  for (int j = 0; j < features.cols(); ++j) names.push_back("f" + std::to_string(j));
+  for (int i = 0; i < features.rows(); ++i) ids.push_back(std::to_string(i));
+  return TrajectorySet::Create(features, names, ids).value();
+}
+
+}  // namespace learner::testing
+
+#endif  // TESTS_LEARNER_TEST_UTIL_H_
