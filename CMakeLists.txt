@@ -14,6 +14,25 @@ option(SCALESTUDY_BUILD_BENCHMARKS "Build the Google Benchmark programs in bench
 option(SCALESTUDY_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(SCALESTUDY_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
+# The learner's kernels are SIMD-bound: target x86-64-v3 (AVX2, FMA) when the build machine runs
+# it, since the binary is built where it runs (README, docker/). -DSCALESTUDY_PORTABLE=ON builds
+# for the x86-64 baseline instead. Results are deterministic per build; FMA changes the last bits.
+option(SCALESTUDY_PORTABLE "Build for the baseline x86-64 ISA instead of x86-64-v3 when available" OFF)
+if(NOT SCALESTUDY_PORTABLE AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  include(CheckCXXSourceRuns)
+  set(CMAKE_REQUIRED_FLAGS "-march=x86-64-v3")
+  check_cxx_source_runs("
+    int main() {
+      __builtin_cpu_init();
+      return __builtin_cpu_supports(\"avx2\") && __builtin_cpu_supports(\"fma\") &&
+             __builtin_cpu_supports(\"bmi2\") ? 0 : 1;
+    }" SCALESTUDY_HOST_HAS_X86_64_V3)
+  unset(CMAKE_REQUIRED_FLAGS)
+  if(SCALESTUDY_HOST_HAS_X86_64_V3)
+    add_compile_options(-march=x86-64-v3)
+  endif()
+endif()
+
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # GCC 12 reports false -Wrestrict/-Wstringop-overflow in libstdc++'s std::string at -O3

@@ -72,7 +72,10 @@ void BM_MaxRegret(benchmark::State& state) {
   Rng rng(1);
   for (auto _ : state) benchmark::DoNotOptimize(selector->Select(posterior, rng));
 }
-BENCHMARK(BM_MaxRegret)->Arg(200)->Arg(1000)->Unit(benchmark::kMillisecond)
+BENCHMARK(BM_MaxRegret)
+    ->Arg(200)
+    ->Arg(1000)
+    ->Unit(benchmark::kMillisecond)
     ->Repetitions(5)
     ->ComputeStatistics("min", Min);
 
@@ -90,7 +93,11 @@ void BM_PosteriorUpdate(benchmark::State& state) {
     benchmark::DoNotOptimize(next);
   }
 }
-BENCHMARK(BM_PosteriorUpdate)->Arg(10)->Arg(20)->Arg(40)->Unit(benchmark::kMillisecond)
+BENCHMARK(BM_PosteriorUpdate)
+    ->Arg(10)
+    ->Arg(20)
+    ->Arg(40)
+    ->Unit(benchmark::kMillisecond)
     ->Repetitions(5)
     ->ComputeStatistics("min", Min);
 
@@ -111,7 +118,8 @@ void BM_AnswerToNextQuery(benchmark::State& state) {
     benchmark::DoNotOptimize(query);
   }
 }
-BENCHMARK(BM_AnswerToNextQuery)->Unit(benchmark::kMillisecond)
+BENCHMARK(BM_AnswerToNextQuery)
+    ->Unit(benchmark::kMillisecond)
     ->Repetitions(5)
     ->ComputeStatistics("min", Min);
 

@@ -25,3 +25,9 @@ gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60)
 add_test(NAME cli.simulate_writes_json_and_csv
   COMMAND ${CMAKE_COMMAND} -DSCALESTUDY=$<TARGET_FILE:scalestudy> -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}/cli_out
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/simulate_cli_test.cmake)
+
+# The benchmarks still run (tiny sizes; timings are reported in issue notes, not asserted).
+if(SCALESTUDY_BUILD_BENCHMARKS)
+  add_test(NAME bench.smoke COMMAND learner_benchmark --benchmark_filter=MaxRegret/200|PosteriorUpdate/10
+           --benchmark_min_time=0.001 --benchmark_repetitions=1)
+endif()

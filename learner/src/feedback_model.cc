@@ -70,7 +70,9 @@ StatusOr<FeedbackModel> FeedbackModel::Create(const SliderScale& scale, double s
   auto grid_size = [](double wanted_spacing) {
     return std::min(kMaxTableSize, static_cast<int>(std::ceil(2.0 / wanted_spacing)) + 1);
   };
-  auto grid_point = [](int g, int size) { return g == size - 1 ? 1.0 : -1.0 + g * 2.0 / (size - 1); };
+  auto grid_point = [](int g, int size) {
+    return g == size - 1 ? 1.0 : -1.0 + g * 2.0 / (size - 1);
+  };
 
   tables->log_size = grid_size(std::min(5e-4, sigma / 200.0));
   tables->log_spacing = 2.0 / (tables->log_size - 1);

@@ -47,13 +47,27 @@ double InformationGainKernel::Score(int p, int q) {
   std::fill(accumulator_.begin(), accumulator_.end(), 0.0f);
   float entropy_sum;
   switch (table_.width) {
-    case 4: entropy_sum = Accumulate<4>(); break;
-    case 8: entropy_sum = Accumulate<8>(); break;
-    case 12: entropy_sum = Accumulate<12>(); break;
-    case 16: entropy_sum = Accumulate<16>(); break;
-    case 20: entropy_sum = Accumulate<20>(); break;
-    case 24: entropy_sum = Accumulate<24>(); break;
-    default: entropy_sum = AccumulateGeneric(); break;
+    case 4:
+      entropy_sum = Accumulate<4>();
+      break;
+    case 8:
+      entropy_sum = Accumulate<8>();
+      break;
+    case 12:
+      entropy_sum = Accumulate<12>();
+      break;
+    case 16:
+      entropy_sum = Accumulate<16>();
+      break;
+    case 20:
+      entropy_sum = Accumulate<20>();
+      break;
+    case 24:
+      entropy_sum = Accumulate<24>();
+      break;
+    default:
+      entropy_sum = AccumulateGeneric();
+      break;
   }
   const float inverse_m = 1.0f / static_cast<float>(num_samples_);
   float marginal_entropy = 0.0f;

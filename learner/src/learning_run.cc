@@ -17,16 +17,16 @@ StatusOr<std::vector<IterationMetrics>> RunLearning(
   if (!posterior.ok()) return posterior.status();
   auto record = [&](int k, const Posterior& p, double score) {
     const Vector mean_w = p.MeanW();
-    history.push_back({k, Alignment(mean_w, user.w_true()),
-                       RelativeReward(set, mean_w, user.w_true()),
-                       ValidationLogLikelihood(set, validation_model, p, validation),
-                       p.acceptance_rate, score});
+    history.push_back(
+        {k, Alignment(mean_w, user.w_true()), RelativeReward(set, mean_w, user.w_true()),
+         ValidationLogLikelihood(set, validation_model, p, validation), p.acceptance_rate, score});
   };
   record(0, *posterior, 0.0);
   for (int k = 1; k <= config.iterations; ++k) {
     auto query = selector.Select(*posterior, rng);
     if (!query.ok()) return query.status();
-    answers.push_back({query->p, query->q, user.AnswerLevel(query->p, query->q, model.scale(), rng)});
+    answers.push_back(
+        {query->p, query->q, user.AnswerLevel(query->p, query->q, model.scale(), rng)});
     auto next = sampler.Sample(answers, rng, &posterior.value());
     if (!next.ok()) return next.status();
     posterior = std::move(next);

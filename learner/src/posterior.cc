@@ -33,8 +33,9 @@ class ChainState {
  public:
   ChainState(const TrajectorySet& set, const FeedbackModel& model, const AlphaPrior& prior,
              const AnswerData& data)
-      : model_(model), prior_(prior), data_(data), features_(set.features()) {
+      : model_(model), prior_(prior), data_(data), features_(set.features().cast<float>()) {
     rewards_.resize(set.size());
+    w_float_.resize(set.dimension());
     gaps_.resize(data.differences.rows());
     psi_.resize(data.differences.rows());
   }
@@ -42,8 +43,9 @@ class ChainState {
   // Returns log f(w, alpha | D) up to a constant and sets *delta; w must be a unit vector.
   double Evaluate(const Vector& w, double alpha, double* delta) {
     const double log_prior = prior_.LogDensity(alpha);
-    rewards_.noalias() = features_ * w;
-    *delta = rewards_.maxCoeff() - rewards_.minCoeff();
+    w_float_ = w.cast<float>();
+    rewards_.noalias() = features_ * w_float_;
+    *delta = static_cast<double>(rewards_.maxCoeff()) - static_cast<double>(rewards_.minCoeff());
     if (log_prior == -std::numeric_limits<double>::infinity()) return log_prior;
     gaps_.noalias() = data_.differences * w;
     const double scale = alpha * *delta;
@@ -59,9 +61,12 @@ class ChainState {
   const FeedbackModel& model_;
   const AlphaPrior& prior_;
   const AnswerData& data_;
-  // Column-major copy: phi * w is then d vectorised axpys over the N trajectories.
-  const Eigen::MatrixXd features_;
-  Vector rewards_;
+  // Column-major single-precision copy for delta(w): phi * w is then d vectorised axpys over
+  // the N trajectories, 4 per SSE operation. delta's relative error (~1e-7) is far below the
+  // tabulated likelihood's.
+  const Eigen::MatrixXf features_;
+  Eigen::VectorXf w_float_;
+  Eigen::VectorXf rewards_;
   Vector gaps_;
   Eigen::ArrayXd psi_;
 };

@@ -12,7 +12,8 @@ ProbabilityTable ProbabilityTable::Build(const FeedbackModel& model) {
   ProbabilityTable table;
   const int levels = model.num_levels();
   table.num_levels = levels;
-  table.cells = std::min(40000, static_cast<int>(std::ceil(2.0 / std::min(2e-3, model.sigma() / 50.0))));
+  table.cells =
+      std::min(40000, static_cast<int>(std::ceil(2.0 / std::min(2e-3, model.sigma() / 50.0))));
   table.spacing = 2.0 / table.cells;
 
   // Exact probabilities and entropies at the cells + 1 grid points.
@@ -28,7 +29,9 @@ ProbabilityTable ProbabilityTable::Build(const FeedbackModel& model) {
       if (value > 0.0) h[g] -= value * log_p / std::numbers::ln2;
     }
   }
-  auto significant = [&](int g, int k) { return p[static_cast<size_t>(g) * levels + k] >= kBandCutoff; };
+  auto significant = [&](int g, int k) {
+    return p[static_cast<size_t>(g) * levels + k] >= kBandCutoff;
+  };
 
   // Band of each cell: the levels significant at either end.
   std::vector<int> first(table.cells), last(table.cells);

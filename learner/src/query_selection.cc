@@ -92,8 +92,8 @@ class MaxRegretSelector final : public QuerySelector {
         const double log_objective = posterior.samples[i].log_posterior +
                                      posterior.samples[j].log_posterior + std::log(regret_sum);
         const auto [lo, hi] = std::minmax(p, q);
-        if (log_objective > best_log_objective ||
-            (log_objective == best_log_objective && std::pair(lo, hi) < std::pair(best.p, best.q))) {
+        if (log_objective > best_log_objective || (log_objective == best_log_objective &&
+                                                   std::pair(lo, hi) < std::pair(best.p, best.q))) {
           best_log_objective = log_objective;
           best = {lo, hi, std::exp(log_objective - 2.0 * max_log_density)};
         }

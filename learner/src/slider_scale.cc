@@ -12,16 +12,20 @@ StatusOr<SliderScale> SliderScale::Create(double epsilon) {
   const double intervals = 2.0 / epsilon;
   const double rounded = std::round(intervals);
   if (std::abs(intervals - rounded) > 1e-9 * rounded) {
-    return Status::Error("epsilon must divide 2 (2 / epsilon an integer, e.g. 0.1, 0.25, 1, 2), got " +
-                         std::to_string(epsilon));
+    return Status::Error(
+        "epsilon must divide 2 (2 / epsilon an integer, e.g. 0.1, 0.25, 1, 2), got " +
+        std::to_string(epsilon));
   }
   if (rounded > 2000) return Status::Error("epsilon must be at least 0.001");
   return SliderScale(epsilon, static_cast<int>(rounded) + 1);
 }
 
 double SliderScale::Level(int k) const {
+  if (k == 0) return -1.0;
   if (k == num_levels_ - 1) return 1.0;
-  return -1.0 + k * epsilon_;
+  // Counted from the centre, so that e.g. level 15 of epsilon = 0.1 is exactly 5 * 0.1 = 0.5.
+  const int twice_offset = 2 * k - (num_levels_ - 1);
+  return twice_offset % 2 == 0 ? (twice_offset / 2) * epsilon_ : twice_offset * epsilon_ / 2.0;
 }
 
 int SliderScale::NearestLevel(double x) const {

@@ -172,7 +172,8 @@ StatusOr<TrajectorySet> ParseTrajectorySetCsv(std::string_view text, std::string
   }
   if (!has_header) return Status::Error(Location(source, 1, 0) + "empty file: no header row");
   if (ids.size() < 2) {
-    return Status::Error(Location(source, last_data_line, 0) + "found " + std::to_string(ids.size()) +
+    return Status::Error(Location(source, last_data_line, 0) + "found " +
+                         std::to_string(ids.size()) +
                          " trajectories; a trajectory set needs at least 2");
   }
   const int n = static_cast<int>(ids.size());

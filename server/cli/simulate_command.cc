@@ -77,7 +77,8 @@ void PrintTable(const SimulationResult& result, int iterations, std::ostream& ou
   if (iterations > 0) ks.push_back(iterations);
   out << "mean +- std over runs; alignment | relative reward | validation log-likelihood\n";
   out << std::left << std::setw(22) << "condition" << std::setw(6) << "k" << std::setw(16)
-      << "alignment" << std::setw(16) << "rel. reward" << "log-likelihood\n";
+      << "alignment" << std::setw(16) << "rel. reward"
+      << "log-likelihood\n";
   out << std::fixed << std::setprecision(2);
   for (const auto& c : result.conditions) {
     const std::string name = c.feedback.name + "-" + learner::ToString(c.algorithm);
@@ -125,7 +126,8 @@ int SimulateCommand(const std::vector<std::string>& args) {
       "validation", po::value(&spec.validation_queries)->default_value(20),
       "random validation queries per user, answered with scale feedback (epsilon 0.1)")(
       "seed", po::value(&spec.seed)->default_value(1), "random seed")(
-      "threads", po::value(&spec.threads)->default_value(std::max(1u, std::thread::hardware_concurrency())),
+      "threads",
+      po::value(&spec.threads)->default_value(std::max(1u, std::thread::hardware_concurrency())),
       "worker threads (the result does not depend on it)")(
       "out", po::value(&out_path), "write results as JSON to this file, and a CSV beside it")(
       "quiet,q", po::bool_switch(&quiet), "no progress bar");
@@ -175,9 +177,9 @@ int SimulateCommand(const std::vector<std::string>& args) {
     }
   }
 
-  auto loaded = features.empty() ? learner::StatusOr<learner::TrajectorySet>(
-                                       learner::MakeExampleTrajectorySet())
-                                 : learner::LoadTrajectorySetCsv(features);
+  auto loaded = features.empty()
+                    ? learner::StatusOr<learner::TrajectorySet>(learner::MakeExampleTrajectorySet())
+                    : learner::LoadTrajectorySetCsv(features);
   if (!loaded.ok()) {
     std::cerr << "scalestudy simulate: " << loaded.status().message() << "\n";
     return 1;
@@ -188,7 +190,8 @@ int SimulateCommand(const std::vector<std::string>& args) {
     auto truncated = learner::TrajectorySet::Create(set.features().topRows(max_trajectories),
                                                     set.feature_names(), std::move(ids));
     if (!truncated.ok()) {
-      std::cerr << "scalestudy simulate: --max-trajectories: " << truncated.status().message() << "\n";
+      std::cerr << "scalestudy simulate: --max-trajectories: " << truncated.status().message()
+                << "\n";
       return 2;
     }
     set = std::move(truncated).value();
@@ -235,9 +238,10 @@ int SimulateCommand(const std::vector<std::string>& args) {
                    {"step_size", spec.sampler.step_size},
                    {"validation", spec.validation_queries},
                    {"seed", spec.seed}};
-    json doc = {{"config", config},
-                {"run", {{"threads", spec.threads}, {"wall_time_seconds", result->wall_time_seconds}}},
-                {"results", ResultJson(*result)}};
+    json doc = {
+        {"config", config},
+        {"run", {{"threads", spec.threads}, {"wall_time_seconds", result->wall_time_seconds}}},
+        {"results", ResultJson(*result)}};
     std::ofstream json_out(out_path);
     json_out << doc.dump(2) << "\n";
     std::filesystem::path csv_path(out_path);

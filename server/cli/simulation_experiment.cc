@@ -57,7 +57,8 @@ learner::StatusOr<SimulationResult> RunSimulation(const learner::TrajectorySet& 
   std::vector<learner::FeedbackModel> models;
   for (const auto& f : spec.feedback) {
     auto scale = learner::SliderScale::Create(f.epsilon);
-    if (!scale.ok()) return learner::Status::Error("feedback " + f.name + ": " + scale.status().message());
+    if (!scale.ok())
+      return learner::Status::Error("feedback " + f.name + ": " + scale.status().message());
     auto model = learner::FeedbackModel::Create(*scale, spec.sigma);
     if (!model.ok()) return model.status();
     models.push_back(*model);
@@ -94,7 +95,8 @@ learner::StatusOr<SimulationResult> RunSimulation(const learner::TrajectorySet& 
   for (int u = 0; u < spec.users; ++u)
     for (int a = 0; a < static_cast<int>(spec.alphas.size()); ++a)
       for (int f = 0; f < static_cast<int>(models.size()); ++f)
-        for (int g = 0; g < static_cast<int>(spec.algorithms.size()); ++g) tasks.push_back({u, a, f, g});
+        for (int g = 0; g < static_cast<int>(spec.algorithms.size()); ++g)
+          tasks.push_back({u, a, f, g});
 
   learner::LearningRunConfig config;
   config.iterations = spec.iterations;

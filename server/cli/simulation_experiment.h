@@ -23,12 +23,12 @@ struct FeedbackCondition {
 struct SimulationSpec {
   std::vector<FeedbackCondition> feedback;
   std::vector<learner::QueryStrategy> algorithms;
-  int users = 10;                              // U hidden w*, uniform on the sphere
+  int users = 10;                                       // U hidden w*, uniform on the sphere
   std::vector<double> alphas = {0.25, 0.5, 0.75, 1.0};  // each user is run with every alpha*
-  double sigma = 0.1;                          // user noise, also the learner's model
-  int iterations = 20;                         // K
-  learner::SamplerOptions sampler;             // M = sampler.num_samples
-  int validation_queries = 20;                 // V random pairs, answered with epsilon = 0.1
+  double sigma = 0.1;                                   // user noise, also the learner's model
+  int iterations = 20;                                  // K
+  learner::SamplerOptions sampler;                      // M = sampler.num_samples
+  int validation_queries = 20;  // V random pairs, answered with epsilon = 0.1
   double validation_epsilon = 0.1;
   std::uint64_t seed = 1;
   int threads = 1;

@@ -37,8 +37,8 @@ TEST_P(FeedbackModelEpsilonTest, MatchesNumericalIntegrationAndSumsToOne) {
       for (int k = 0; k < model.num_levels(); ++k) {
         const double p = model.Probability(k, psi);
         const double expected = IntegratedBinMass(model.scale(), k, psi, sigma);
-        EXPECT_NEAR(p, expected, 1e-9) << "eps=" << epsilon << " sigma=" << sigma
-                                       << " psi=" << psi << " level=" << k;
+        EXPECT_NEAR(p, expected, 1e-9)
+            << "eps=" << epsilon << " sigma=" << sigma << " psi=" << psi << " level=" << k;
         total += p;
       }
       EXPECT_NEAR(total, 1.0, 1e-12) << "eps=" << epsilon << " sigma=" << sigma << " psi=" << psi;
@@ -95,7 +95,8 @@ TEST(FeedbackModelTest, LogProbabilityIsFiniteAndAccurateInTheTails) {
   for (const auto& [k, psi] : cases) {
     const double a = (model.scale().BinLower(k) - psi) / 0.01;
     const double b = (model.scale().BinUpper(k) - psi) / 0.01;
-    const double direct = std::log(std::isinf(b) ? cdf(-a) : cdf(b) - (std::isinf(a) ? 0.0 : cdf(a)));
+    const double direct =
+        std::log(std::isinf(b) ? cdf(-a) : cdf(b) - (std::isinf(a) ? 0.0 : cdf(a)));
     ASSERT_TRUE(std::isfinite(direct)) << k << " " << psi;
     EXPECT_NEAR(model.LogProbability(k, psi) / direct, 1.0, 1e-9) << k << " " << psi;
   }
@@ -133,9 +134,9 @@ TEST(FeedbackModelTest, RejectsBadSigma) {
 TEST(PsiTest, FollowsEquationSevenAndNeverDividesByZero) {
   EXPECT_DOUBLE_EQ(Psi(0.5, 1.0, 2.0), 0.25);
   EXPECT_DOUBLE_EQ(Psi(-0.5, 0.5, 2.0), -0.5);
-  EXPECT_DOUBLE_EQ(Psi(1.5, 0.5, 2.0), 1.0);   // saturates at alpha * delta
+  EXPECT_DOUBLE_EQ(Psi(1.5, 0.5, 2.0), 1.0);  // saturates at alpha * delta
   EXPECT_DOUBLE_EQ(Psi(-1.5, 0.5, 2.0), -1.0);
-  EXPECT_DOUBLE_EQ(Psi(0.0, 0.5, 0.0), 0.0);   // delta(w) = 0
+  EXPECT_DOUBLE_EQ(Psi(0.0, 0.5, 0.0), 0.0);          // delta(w) = 0
   EXPECT_DOUBLE_EQ(Psi(1e-300, 1e-300, 1e-10), 1.0);  // alpha -> 0: sign of the gap
   EXPECT_DOUBLE_EQ(Psi(-1e-300, 1e-300, 1e-10), -1.0);
   EXPECT_DOUBLE_EQ(Psi(0.3, 0.0, 1.0), 1.0);

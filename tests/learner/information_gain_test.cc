@@ -117,15 +117,18 @@ TEST(InformationGainSelectorTest, CandidateSubsetAndErrors) {
     if (ig > best) best = ig, best_pair = {p, q};
   }
   Rng rng(1);
-  const Query query =
-      CreateQuerySelector(QueryStrategy::kInformationGain, set, model, candidates)->Select(posterior, rng).value();
+  const Query query = CreateQuerySelector(QueryStrategy::kInformationGain, set, model, candidates)
+                          ->Select(posterior, rng)
+                          .value();
   EXPECT_EQ(std::pair(query.p, query.q), best_pair);
   EXPECT_DOUBLE_EQ(query.score, best);
 
   auto bad = CreateQuerySelector(QueryStrategy::kInformationGain, set, model,
                                  std::vector<std::pair<int, int>>{{2, 2}});
   EXPECT_FALSE(bad->Select(posterior, rng).ok());
-  EXPECT_FALSE(CreateQuerySelector(QueryStrategy::kInformationGain, set, model)->Select(Posterior{}, rng).ok());
+  EXPECT_FALSE(CreateQuerySelector(QueryStrategy::kInformationGain, set, model)
+                   ->Select(Posterior{}, rng)
+                   .ok());
 }
 
 TEST(InformationGainSelectorTest, TiesGoToTheSmallestPair) {
@@ -143,7 +146,8 @@ TEST(InformationGainSelectorTest, TiesGoToTheSmallestPair) {
 }
 
 TEST(QueryStrategyTest, NamesRoundTrip) {
-  for (auto s : {QueryStrategy::kInformationGain, QueryStrategy::kMaxRegret, QueryStrategy::kRandom}) {
+  for (auto s :
+       {QueryStrategy::kInformationGain, QueryStrategy::kMaxRegret, QueryStrategy::kRandom}) {
     EXPECT_EQ(ParseQueryStrategy(ToString(s)).value(), s);
   }
   EXPECT_FALSE(ParseQueryStrategy("entropy").ok());

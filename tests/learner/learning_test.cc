@@ -33,17 +33,21 @@ TEST(LearningTest, InformationGainScaleFeedbackAlignsAfterThirtyAnswers) {
 TEST(LearningTest, RunsAreDeterministicForASeed) {
   const TrajectorySet set = MakeExampleTrajectorySet(40, 3, 1);
   const FeedbackModel model = FeedbackModel::Create(SliderScale::Scale(1.0), 0.1).value();
-  const FeedbackModel validation_model = FeedbackModel::Create(SliderScale::Scale(0.1), 0.1).value();
+  const FeedbackModel validation_model =
+      FeedbackModel::Create(SliderScale::Scale(0.1), 0.1).value();
   const std::vector<Answer> validation = {{0, 1, 12}, {2, 3, 5}};
-  for (auto strategy : {QueryStrategy::kInformationGain, QueryStrategy::kMaxRegret, QueryStrategy::kRandom}) {
+  for (auto strategy :
+       {QueryStrategy::kInformationGain, QueryStrategy::kMaxRegret, QueryStrategy::kRandom}) {
     const auto selector = CreateQuerySelector(strategy, set, model);
     LearningRunConfig config;
     config.iterations = 4;
     Rng seed_rng(5);
     const SimulatedUser user(set, seed_rng.UnitVector(3), 0.5, 0.1);
     Rng a(77), b(77);
-    const auto ha = RunLearning(set, model, *selector, user, validation_model, validation, config, a).value();
-    const auto hb = RunLearning(set, model, *selector, user, validation_model, validation, config, b).value();
+    const auto ha =
+        RunLearning(set, model, *selector, user, validation_model, validation, config, a).value();
+    const auto hb =
+        RunLearning(set, model, *selector, user, validation_model, validation, config, b).value();
     for (size_t k = 0; k < ha.size(); ++k) {
       EXPECT_EQ(ha[k].alignment, hb[k].alignment) << ToString(strategy);
       EXPECT_EQ(ha[k].log_likelihood, hb[k].log_likelihood) << ToString(strategy);

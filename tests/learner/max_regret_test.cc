@@ -31,7 +31,8 @@ TEST(MaxRegretTest, MatchesEquationFourteenByBruteForce) {
   const FeedbackModel model = FeedbackModel::Create(SliderScale::Scale(0.1), 0.1).value();
   const Posterior posterior = SamplesWithDensities(set, 30, 4);
   auto regret = [&](const Vector& w, const Vector& w_prime) {
-    return set.feature(set.Optimal(w_prime)).dot(w_prime) - set.feature(set.Optimal(w)).dot(w_prime);
+    return set.feature(set.Optimal(w_prime)).dot(w_prime) -
+           set.feature(set.Optimal(w)).dot(w_prime);
   };
   double best = -1.0;
   std::set<int> best_pair;
@@ -45,11 +46,13 @@ TEST(MaxRegretTest, MatchesEquationFourteenByBruteForce) {
     }
   }
   Rng rng(1);
-  const Query query = CreateQuerySelector(QueryStrategy::kMaxRegret, set, model)->Select(posterior, rng).value();
+  const Query query =
+      CreateQuerySelector(QueryStrategy::kMaxRegret, set, model)->Select(posterior, rng).value();
   EXPECT_NE(query.p, query.q);
   EXPECT_EQ((std::set<int>{query.p, query.q}), best_pair);
   double max_density = 0.0;
-  for (const auto& s : posterior.samples) max_density = std::max(max_density, std::exp(s.log_posterior));
+  for (const auto& s : posterior.samples)
+    max_density = std::max(max_density, std::exp(s.log_posterior));
   EXPECT_NEAR(query.score, best / (max_density * max_density), 1e-9);
 }
 
@@ -66,7 +69,8 @@ TEST(MaxRegretTest, AlwaysTwoDistinctTrajectoriesEvenWhenEverySampleAgrees) {
     posterior.samples.push_back({w, 0.5, set.MaxRewardGap(w), 0.0});
   }
   Rng rng(1);
-  const Query query = CreateQuerySelector(QueryStrategy::kMaxRegret, set, model)->Select(posterior, rng).value();
+  const Query query =
+      CreateQuerySelector(QueryStrategy::kMaxRegret, set, model)->Select(posterior, rng).value();
   EXPECT_NE(query.p, query.q);
   EXPECT_TRUE(query.p == 2 || query.q == 2);
   EXPECT_EQ(query.score, 0.0);
@@ -78,10 +82,12 @@ TEST(MaxRegretTest, SurvivesDensitiesThatUnderflow) {
   Posterior posterior = SamplesWithDensities(set, 20, 8);
   for (auto& s : posterior.samples) s.log_posterior -= 5000.0;  // exp() underflows to 0
   Rng rng(1);
-  const Query query = CreateQuerySelector(QueryStrategy::kMaxRegret, set, model)->Select(posterior, rng).value();
+  const Query query =
+      CreateQuerySelector(QueryStrategy::kMaxRegret, set, model)->Select(posterior, rng).value();
   Posterior shifted = posterior;
   for (auto& s : shifted.samples) s.log_posterior += 5000.0;
-  const Query reference = CreateQuerySelector(QueryStrategy::kMaxRegret, set, model)->Select(shifted, rng).value();
+  const Query reference =
+      CreateQuerySelector(QueryStrategy::kMaxRegret, set, model)->Select(shifted, rng).value();
   EXPECT_EQ(query.p, reference.p);
   EXPECT_EQ(query.q, reference.q);
   EXPECT_NEAR(query.score, reference.score, 1e-9);

@@ -83,7 +83,8 @@ TEST(ValidationLogLikelihoodTest, StableWhenEveryLikelihoodUnderflows) {
   for (const auto& s : posterior.samples) {
     double l = 0;
     for (const auto& a : validation) {
-      l += model.LogProbability(a.level, Psi((set.feature(a.p) - set.feature(a.q)).dot(s.w), s.alpha, s.delta));
+      l += model.LogProbability(
+          a.level, Psi((set.feature(a.p) - set.feature(a.q)).dot(s.w), s.alpha, s.delta));
     }
     max_l = std::max(max_l, l);
   }

@@ -83,7 +83,8 @@ class PosteriorQuadratureTest : public ::testing::Test {
       ASSERT_NEAR(s.w.norm(), 1.0, 1e-9);
       ASSERT_GT(s.alpha, 0.0);
       ASSERT_LE(s.alpha, 1.0);
-      ASSERT_NEAR(s.delta, set_.MaxRewardGap(s.w), 1e-12);
+      // delta is computed in single precision (see posterior.cc).
+      ASSERT_NEAR(s.delta, set_.MaxRewardGap(s.w), 1e-6 * s.delta);
     }
   }
 
@@ -171,7 +172,8 @@ TEST_F(PosteriorSamplerTest, WarmStartContinuesFromTheLastSampleAndStep) {
 
 TEST_F(PosteriorSamplerTest, RejectsBadAnswersAndOptions) {
   Rng rng(1);
-  for (const Answer& bad : {Answer{0, 20, 1}, Answer{-1, 2, 1}, Answer{3, 3, 1}, Answer{0, 1, 21}}) {
+  for (const Answer& bad :
+       {Answer{0, 20, 1}, Answer{-1, 2, 1}, Answer{3, 3, 1}, Answer{0, 1, 21}}) {
     auto posterior = sampler_.Sample(std::vector<Answer>{bad}, rng);
     EXPECT_FALSE(posterior.ok());
     if (!posterior.ok()) {

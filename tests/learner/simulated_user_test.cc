@@ -20,7 +20,8 @@ TEST(SimulatedUserTest, NoiselessPsiFollowsEquationSeven) {
   EXPECT_DOUBLE_EQ(user.NoiselessPsi(2, 0), 1.0);
   const SliderScale scale = SliderScale::Scale(0.1);
   Rng rng(1);
-  EXPECT_EQ(scale.Level(user.AnswerLevel(1, 0, scale, rng)), 0.5);  // psi > 0 prefers the first
+  EXPECT_DOUBLE_EQ(scale.Level(user.AnswerLevel(1, 0, scale, rng)),
+                   0.5);  // psi > 0 prefers the first
 }
 
 TEST(SimulatedUserTest, AnswerFrequenciesMatchTheModel) {

@@ -9,8 +9,8 @@ namespace {
 
 TEST(SliderScaleTest, LevelCountsMatchThePaper) {
   EXPECT_EQ(SliderScale::Scale(0.1).num_levels(), 21);
-  EXPECT_EQ(SliderScale::Scale(1.0).num_levels(), 3);   // soft choice {-1, 0, 1}
-  EXPECT_EQ(SliderScale::Scale(2.0).num_levels(), 2);   // strict choice {-1, 1}
+  EXPECT_EQ(SliderScale::Scale(1.0).num_levels(), 3);  // soft choice {-1, 0, 1}
+  EXPECT_EQ(SliderScale::Scale(2.0).num_levels(), 2);  // strict choice {-1, 1}
   EXPECT_EQ(SliderScale::Scale(0.05).num_levels(), 41);
   const SliderScale soft = SliderScale::Scale(1.0);
   EXPECT_DOUBLE_EQ(soft.Level(0), -1.0);

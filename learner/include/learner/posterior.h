@@ -16,10 +16,10 @@
 namespace learner {
 
 struct PosteriorSample {
-  Vector w;                     // on the unit sphere (psi is invariant to the scale of w)
-  double alpha = 1.0;           // in (0, 1]
-  double delta = 0.0;           // delta(w) over the trajectory set
-  double log_posterior = 0.0;   // log-likelihood of the answers + log prior, up to a constant
+  Vector w;                    // on the unit sphere (psi is invariant to the scale of w)
+  double alpha = 1.0;          // in (0, 1]
+  double delta = 0.0;          // delta(w) over the trajectory set
+  double log_posterior = 0.0;  // log-likelihood of the answers + log prior, up to a constant
 };
 
 // M samples from f(w, alpha | D). Samples are equally weighted.
@@ -28,8 +28,8 @@ struct Posterior {
   double acceptance_rate = 1.0;  // of the MH chain (1 for exact prior draws)
   double step_size = 0.05;       // final, possibly adapted, random-walk step
 
-  Vector MeanW() const;       // E[w | D] (not normalised)
-  double MeanAlpha() const;   // E[alpha | D]
+  Vector MeanW() const;      // E[w | D] (not normalised)
+  double MeanAlpha() const;  // E[alpha | D]
 };
 
 struct SamplerOptions {

@@ -26,8 +26,8 @@ struct ProbabilityTable {
   int cells = 0;
   double spacing = 0.0;
   int width = 0;
-  int block_size = 0;        // 2 * width + 4
-  std::vector<int> start;    // cells
+  int block_size = 0;         // 2 * width + 4
+  std::vector<int> start;     // cells
   std::vector<float> blocks;  // cells x block_size: width values, width slopes, entropy, slope
 
   const float* value(int c) const { return blocks.data() + static_cast<size_t>(c) * block_size; }

@@ -20,7 +20,7 @@ class TrajectorySet {
   static StatusOr<TrajectorySet> Create(Matrix features, std::vector<std::string> feature_names,
                                         std::vector<std::string> ids);
 
-  int size() const { return static_cast<int>(features_.rows()); }  // N
+  int size() const { return static_cast<int>(features_.rows()); }       // N
   int dimension() const { return static_cast<int>(features_.cols()); }  // d
   const Matrix& features() const { return features_; }
   auto feature(int i) const { return features_.row(i); }
