@@ -28,7 +28,10 @@ InformationGainKernel::InformationGainKernel(const TrajectorySet& set, const Fee
     const double scale = s.alpha * s.delta;
     inverse_scale_[m] = scale > 0.0 ? static_cast<float>(std::min(1.0 / scale, 1e30)) : 0.0f;
   }
-  const Eigen::MatrixXd rewards = set.features() * weights;  // N x M
+  // Rewards of the centred features: differences are unchanged, and single precision keeps its
+  // relative accuracy even when the features carry a large common offset.
+  const Matrix centred = set.features().rowwise() - set.features().colwise().mean();
+  const Eigen::MatrixXd rewards = centred * weights;  // N x M
   rewards_.resize(static_cast<size_t>(n) * num_samples_);
   for (int i = 0; i < n; ++i) {
     for (int m = 0; m < num_samples_; ++m) {

@@ -33,7 +33,10 @@ class ChainState {
  public:
   ChainState(const TrajectorySet& set, const FeedbackModel& model, const AlphaPrior& prior,
              const AnswerData& data)
-      : model_(model), prior_(prior), data_(data), features_(set.features().cast<float>()) {
+      : model_(model),
+        prior_(prior),
+        data_(data),
+        features_((set.features().rowwise() - set.features().colwise().mean()).cast<float>()) {
     rewards_.resize(set.size());
     w_float_.resize(set.dimension());
     gaps_.resize(data.differences.rows());
@@ -61,9 +64,9 @@ class ChainState {
   const FeedbackModel& model_;
   const AlphaPrior& prior_;
   const AnswerData& data_;
-  // Column-major single-precision copy for delta(w): phi * w is then d vectorised axpys over
-  // the N trajectories, 4 per SSE operation. delta's relative error (~1e-7) is far below the
-  // tabulated likelihood's.
+  // Column-major single-precision copy of the centred features for delta(w) (which is invariant
+  // to shifting the features): phi * w is then d vectorised axpys over the N trajectories.
+  // delta's relative error (~1e-7) is far below the tabulated likelihood's.
   const Eigen::MatrixXf features_;
   Eigen::VectorXf w_float_;
   Eigen::VectorXf rewards_;

@@ -169,6 +169,7 @@ std::unique_ptr<QuerySelector> CreateQuerySelector(
 
 double InformationGain(const TrajectorySet& set, const FeedbackModel& model,
                        const Posterior& posterior, int p, int q) {
+  if (posterior.samples.empty()) return 0.0;
   internal::InformationGainKernel kernel(set, model, posterior);
   return kernel.Score(p, q);
 }

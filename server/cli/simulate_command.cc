@@ -113,16 +113,25 @@ int SimulateCommand(const std::vector<std::string>& args) {
       "use only the first N trajectories of the set (0: all)")(
       "feedback", po::value(&feedback_list)->default_value("scale,soft"),
       "comma-separated feedback types: scale (step --epsilon), soft (epsilon 1), strict (2)")(
-      "epsilon", po::value(&epsilon)->default_value(0.1), "slider step of 'scale' feedback")(
+      "epsilon", po::value(&epsilon)->default_value(0.1, "0.1"), "slider step of 'scale' feedback")(
       "algorithm", po::value(&algorithm_list)->default_value("information,regret,random"),
       "comma-separated query strategies: information, regret, random")(
       "users", po::value(&spec.users)->default_value(10), "number of hidden users w*")(
       "alphas", po::value(&alpha_list)->default_value("0.25,0.5,0.75,1"),
       "comma-separated alpha* values; every user is run with each")(
-      "sigma", po::value(&spec.sigma)->default_value(0.1), "user noise sigma (also the model's)")(
+      "sigma", po::value(&spec.sigma)->default_value(0.1, "0.1"),
+      "user noise sigma (also the model's)")(
       "iterations", po::value(&spec.iterations)->default_value(20), "queries per run (K)")(
       "samples", po::value(&spec.sampler.num_samples)->default_value(200),
       "posterior samples kept (M)")(
+      "burn-in", po::value(&spec.sampler.burn_in)->default_value(1000), "MH burn-in steps")(
+      "thinning", po::value(&spec.sampler.thinning)->default_value(50), "MH thinning")(
+      "step-size", po::value(&spec.sampler.step_size)->default_value(0.05, "0.05"),
+      "initial MH random-walk step")(
+      "adapt-step", po::value(&spec.sampler.adapt_step)->default_value(true, "true"),
+      "adapt the MH step during burn-in towards 30% acceptance (true/false)")(
+      "antipodal", po::value(&spec.sampler.antipodal_probability)->default_value(0.1, "0.1"),
+      "probability of an antipodal (-w) MH proposal")(
       "validation", po::value(&spec.validation_queries)->default_value(20),
       "random validation queries per user, answered with scale feedback (epsilon 0.1)")(
       "seed", po::value(&spec.seed)->default_value(1), "random seed")(
@@ -236,6 +245,8 @@ int SimulateCommand(const std::vector<std::string>& args) {
                    {"burn_in", spec.sampler.burn_in},
                    {"thinning", spec.sampler.thinning},
                    {"step_size", spec.sampler.step_size},
+                   {"adapt_step", spec.sampler.adapt_step},
+                   {"antipodal_probability", spec.sampler.antipodal_probability},
                    {"validation", spec.validation_queries},
                    {"seed", spec.seed}};
     json doc = {

@@ -155,3 +155,31 @@ TEST(QueryStrategyTest, NamesRoundTrip) {
 
 }  // namespace
 }  // namespace learner
+
+namespace learner {
+namespace {
+
+// Differences and delta(w) do not depend on a common offset of the features; the
+// single-precision kernel must not either.
+TEST(InformationGainRobustnessTest, LargeFeatureOffsetsDoNotChangeTheGain) {
+  const Matrix features = testing::RandomFeatures(6, 3, 24);
+  const TrajectorySet set = testing::MakeSet(features);
+  const TrajectorySet shifted = testing::MakeSet(features.array() + 1e6);
+  const FeedbackModel model = FeedbackModel::Create(SliderScale::Scale(0.1), 0.1).value();
+  Rng rng(3);
+  Posterior posterior;
+  for (int m = 0; m < 50; ++m) {
+    Vector w = rng.UnitVector(3);
+    posterior.samples.push_back({w, 1.0 - rng.Uniform(), set.MaxRewardGap(w), 0.0});
+  }
+  for (int p = 0; p < 6; ++p) {
+    for (int q = p + 1; q < 6; ++q) {
+      EXPECT_NEAR(InformationGain(shifted, model, posterior, p, q),
+                  InformationGain(set, model, posterior, p, q), 1e-5);
+    }
+  }
+  EXPECT_EQ(InformationGain(set, model, Posterior{}, 0, 1), 0.0);
+}
+
+}  // namespace
+}  // namespace learner

@@ -54,7 +54,7 @@ std::unique_ptr<QuerySelector> CreateQuerySelector(
 
 // Information gain of one query (eq. 16) under the posterior samples, in bits, with the
 // tabulated model: I(mu; (w, alpha)) = H(mean_m P(. | psi_m)) - mean_m H(P(. | psi_m)).
-// Always in [0, log2(levels)].
+// Always in [0, log2(levels)]; 0 for a posterior without samples.
 double InformationGain(const TrajectorySet& set, const FeedbackModel& model,
                        const Posterior& posterior, int p, int q);
 
