@@ -8,19 +8,7 @@
 namespace learner {
 namespace {
 
-// A small posterior: M arbitrary samples (w, alpha) with their exact delta(w).
-Posterior RandomPosterior(const TrajectorySet& set, int m, std::uint64_t seed) {
-  Rng rng(seed);
-  Posterior posterior;
-  for (int i = 0; i < m; ++i) {
-    PosteriorSample s;
-    s.w = rng.UnitVector(set.dimension());
-    s.alpha = 0.05 + 0.95 * rng.Uniform();
-    s.delta = set.MaxRewardGap(s.w);
-    posterior.samples.push_back(s);
-  }
-  return posterior;
-}
+using testing::RandomPosterior;
 
 // Mutual information between the answer mu and the sample index, from its definition:
 // I = sum_{m, mu} p(m, mu) log2(p(m, mu) / (p(m) p(mu))), with p(m) = 1/M and the exact model.
@@ -166,12 +154,7 @@ TEST(InformationGainRobustnessTest, LargeFeatureOffsetsDoNotChangeTheGain) {
   const TrajectorySet set = testing::MakeSet(features);
   const TrajectorySet shifted = testing::MakeSet(features.array() + 1e6);
   const FeedbackModel model = FeedbackModel::Create(SliderScale::Scale(0.1), 0.1).value();
-  Rng rng(3);
-  Posterior posterior;
-  for (int m = 0; m < 50; ++m) {
-    Vector w = rng.UnitVector(3);
-    posterior.samples.push_back({w, 1.0 - rng.Uniform(), set.MaxRewardGap(w), 0.0});
-  }
+  const Posterior posterior = testing::RandomPosterior(set, 50, 3);
   for (int p = 0; p < 6; ++p) {
     for (int q = p + 1; q < 6; ++q) {
       EXPECT_NEAR(InformationGain(shifted, model, posterior, p, q),

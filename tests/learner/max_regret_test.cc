@@ -11,16 +11,9 @@ namespace learner {
 namespace {
 
 Posterior SamplesWithDensities(const TrajectorySet& set, int m, std::uint64_t seed) {
-  Rng rng(seed);
-  Posterior posterior;
-  for (int i = 0; i < m; ++i) {
-    PosteriorSample s;
-    s.w = rng.UnitVector(set.dimension());
-    s.alpha = 1.0 - rng.Uniform();
-    s.delta = set.MaxRewardGap(s.w);
-    s.log_posterior = -5.0 * rng.Uniform();
-    posterior.samples.push_back(s);
-  }
+  Posterior posterior = testing::RandomPosterior(set, m, seed);
+  Rng rng(seed + 1);
+  for (auto& s : posterior.samples) s.log_posterior = -5.0 * rng.Uniform();
   return posterior;
 }
 

@@ -41,15 +41,7 @@ TEST(RelativeRewardTest, MatchesTheReferenceFormulaByHand) {
 TEST(ValidationLogLikelihoodTest, EqualsLogOfTheMeanLikelihood) {
   const TrajectorySet set = testing::MakeSet(testing::RandomFeatures(6, 3, 51));
   const FeedbackModel model = FeedbackModel::Create(SliderScale::Scale(0.1), 0.3).value();
-  Rng rng(2);
-  Posterior posterior;
-  for (int m = 0; m < 25; ++m) {
-    PosteriorSample s;
-    s.w = rng.UnitVector(3);
-    s.alpha = 1.0 - rng.Uniform();
-    s.delta = set.MaxRewardGap(s.w);
-    posterior.samples.push_back(s);
-  }
+  const Posterior posterior = testing::RandomPosterior(set, 25, 2);
   const std::vector<Answer> validation = {{0, 1, 14}, {2, 3, 3}, {4, 5, 10}, {1, 4, 20}};
   // Direct: the mean over samples of the product of probabilities (no underflow at this size).
   double mean = 0.0;

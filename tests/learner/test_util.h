@@ -6,6 +6,7 @@
 #include <functional>
 #include <numbers>
 
+#include "learner/posterior.h"
 #include "learner/rng.h"
 #include "learner/trajectory_set.h"
 
@@ -38,6 +39,21 @@ inline TrajectorySet MakeSet(const Matrix& features) {
   for (int j = 0; j < features.cols(); ++j) names.push_back("f" + std::to_string(j));
   for (int i = 0; i < features.rows(); ++i) ids.push_back(std::to_string(i));
   return TrajectorySet::Create(features, names, ids).value();
+}
+
+// M samples (w uniform on the sphere, alpha uniform in (0, 1], exact delta(w), log density 0):
+// a stand-in posterior for testing the query strategies and metrics.
+inline Posterior RandomPosterior(const TrajectorySet& set, int m, std::uint64_t seed) {
+  Rng rng(seed);
+  Posterior posterior;
+  for (int i = 0; i < m; ++i) {
+    PosteriorSample s;
+    s.w = rng.UnitVector(set.dimension());
+    s.alpha = 1.0 - rng.Uniform();
+    s.delta = set.MaxRewardGap(s.w);
+    posterior.samples.push_back(s);
+  }
+  return posterior;
 }
 
 }  // namespace learner::testing
