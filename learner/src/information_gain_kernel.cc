@@ -17,7 +17,7 @@ InformationGainKernel::InformationGainKernel(const TrajectorySet& set, const Fee
     : table_(model.probability_table()),
       num_samples_(static_cast<int>(posterior.samples.size())),
       inverse_spacing_(static_cast<float>(1.0 / table_.spacing)),
-      padded_levels_((table_.num_levels + 3) / 4 * 4) {
+      padded_levels_(std::max(table_.width, (table_.num_levels + 3) / 4 * 4)) {
   const int n = set.size();
   Eigen::MatrixXd weights(set.dimension(), num_samples_);
   inverse_scale_.resize(num_samples_);
@@ -49,27 +49,33 @@ double InformationGainKernel::Score(int p, int q) {
          rewards_.data() + static_cast<size_t>(q) * num_samples_);
   std::fill(accumulator_.begin(), accumulator_.end(), 0.0f);
   float entropy_sum;
-  switch (table_.width) {
+  switch (table_.rows ? table_.width : 0) {
     case 4:
-      entropy_sum = Accumulate<4>();
+      entropy_sum = AccumulateRows<4>();
       break;
     case 8:
-      entropy_sum = Accumulate<8>();
+      entropy_sum = AccumulateRows<8>();
       break;
     case 12:
-      entropy_sum = Accumulate<12>();
+      entropy_sum = AccumulateRows<12>();
       break;
     case 16:
-      entropy_sum = Accumulate<16>();
+      entropy_sum = AccumulateRows<16>();
       break;
     case 20:
-      entropy_sum = Accumulate<20>();
+      entropy_sum = AccumulateRows<20>();
       break;
     case 24:
-      entropy_sum = Accumulate<24>();
+      entropy_sum = AccumulateRows<24>();
+      break;
+    case 28:
+      entropy_sum = AccumulateRows<28>();
+      break;
+    case 32:
+      entropy_sum = AccumulateRows<32>();
       break;
     default:
-      entropy_sum = AccumulateGeneric();
+      entropy_sum = AccumulateBands();
       break;
   }
   const float inverse_m = 1.0f / static_cast<float>(num_samples_);
@@ -95,40 +101,41 @@ void InformationGainKernel::Locate(const float* reward_p, const float* reward_q)
   Eigen::Map<Array>(t_.data(), num_samples_) = position - cell.cast<float>();
 }
 
-// Fixed-size Eigen arrays make the band arithmetic explicit SIMD packets.
+// Fixed-size Eigen arrays: explicit SIMD packets, kept in registers. Two sets of sums halve the
+// dependency chain through the additions.
 template <int kWidth>
-float InformationGainKernel::Accumulate() {
-  using Band = Eigen::Array<float, kWidth, 1>;
-  const int* start = table_.start.data();
-  const float* blocks = table_.blocks.data();
+float InformationGainKernel::AccumulateRows() {
+  using Row = Eigen::Array<float, kWidth, 1>;
+  const float* blocks = table_.value(0);
   const int block_size = table_.block_size;
   const int* cells = cell_.data();
   const float* ts = t_.data();
-  float* accumulator = accumulator_.data();
-  const int stride = padded_levels_;
-  float entropy[kLanes] = {};
-  for (int m = 0; m < num_samples_; ++m) {
-    const int c = cells[m];
-    const float t = ts[m];
-    const float* value = blocks + static_cast<size_t>(c) * block_size;
-    const int lane = m % kLanes;
-    Eigen::Map<Band>(accumulator + lane * stride + start[c]) +=
-        Eigen::Map<const Band>(value) + t * Eigen::Map<const Band>(value + kWidth);
-    entropy[lane] += value[2 * kWidth] + t * value[2 * kWidth + 1];
+  Row sum0 = Row::Zero(), sum1 = Row::Zero();
+  int m = 0;
+  for (; m + 1 < num_samples_; m += 2) {
+    const float* a = blocks + static_cast<size_t>(cells[m]) * block_size;
+    const float* b = blocks + static_cast<size_t>(cells[m + 1]) * block_size;
+    sum0 += Eigen::Map<const Row>(a) + ts[m] * Eigen::Map<const Row>(a + kWidth);
+    sum1 += Eigen::Map<const Row>(b) + ts[m + 1] * Eigen::Map<const Row>(b + kWidth);
   }
-  return (entropy[0] + entropy[1]) + (entropy[2] + entropy[3]);
+  if (m < num_samples_) {
+    const float* a = blocks + static_cast<size_t>(cells[m]) * block_size;
+    sum0 += Eigen::Map<const Row>(a) + ts[m] * Eigen::Map<const Row>(a + kWidth);
+  }
+  Eigen::Map<Row>(accumulator_.data()) = sum0 + sum1;
+  return accumulator_[table_.num_levels];  // the row's entropy slot
 }
 
-float InformationGainKernel::AccumulateGeneric() {
+float InformationGainKernel::AccumulateBands() {
   const int width = table_.width;
   float entropy_sum = 0.0f;
   for (int m = 0; m < num_samples_; ++m) {
     const int c = cell_[m];
-    float* out = accumulator_.data() + (m % kLanes) * padded_levels_ + table_.start[c];
+    float* out = accumulator_.data() + (m % kLanes) * padded_levels_ + table_.band_start[c];
     const float* value = table_.value(c);
     const float* slope = table_.slope(c);
     for (int j = 0; j < width; ++j) out[j] += value[j] + t_[m] * slope[j];
-    entropy_sum += table_.entropy(c)[0] + t_[m] * table_.entropy(c)[1];
+    entropy_sum += static_cast<float>(table_.Entropy(c, t_[m]));
   }
   return entropy_sum;
 }

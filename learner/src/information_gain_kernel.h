@@ -25,18 +25,20 @@ class InformationGainKernel {
  private:
   // Fills cell_ and t_ for every sample of the pair (vectorised, branch-free).
   void Locate(const float* reward_p, const float* reward_q);
-  // Add P(. | psi_m) of every sample into the accumulator lanes; return sum_m H(P(. | psi_m)).
+  // Add P(. | psi_m) of every sample into accumulator_; return sum_m H(P(. | psi_m)).
+  // Full rows (start always 0), summed in registers:
   template <int kWidth>
-  float Accumulate();
-  float AccumulateGeneric();
+  float AccumulateRows();
+  // Bands at varying starts, summed in kLanes memory copies:
+  float AccumulateBands();
 
   const ProbabilityTable& table_;
   int num_samples_;
   float inverse_spacing_;
   std::vector<float> rewards_;        // N x M, row-major
   std::vector<float> inverse_scale_;  // M
-  int padded_levels_;                 // levels rounded up to a multiple of 4
-  std::vector<float> accumulator_;    // kLanes x padded_levels_ (independent dependency chains)
+  int padded_levels_;                 // floats per accumulator lane
+  std::vector<float> accumulator_;    // kLanes x padded_levels_
   std::vector<int> cell_;             // M, scratch
   std::vector<float> t_;              // M, scratch
 };

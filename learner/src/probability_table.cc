@@ -2,11 +2,36 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 
 #include "learner/feedback_model.h"
 
 namespace learner {
+namespace {
+
+constexpr int kAlignFloats = 16;  // 64 bytes
+
+int RoundUp(int x, int multiple) { return (x + multiple - 1) / multiple * multiple; }
+
+}  // namespace
+
+const float* ProbabilityTable::block_data() const {
+  const auto address = reinterpret_cast<std::uintptr_t>(storage_.data());
+  const auto misalignment = (address / sizeof(float)) % kAlignFloats;
+  return storage_.data() + (misalignment == 0 ? 0 : kAlignFloats - misalignment);
+}
+
+double ProbabilityTable::Probability(int c, double t, int level) const {
+  const int j = level - band_start[c];
+  if (j < 0 || j >= width || (rows && j >= num_levels)) return 0.0;
+  return value(c)[j] + t * slope(c)[j];
+}
+
+double ProbabilityTable::Entropy(int c, double t) const {
+  const int j = rows ? num_levels : 2 * width;
+  return value(c)[j] + t * value(c)[j + (rows ? width : 1)];
+}
 
 ProbabilityTable ProbabilityTable::Build(const FeedbackModel& model) {
   ProbabilityTable table;
@@ -16,7 +41,7 @@ ProbabilityTable ProbabilityTable::Build(const FeedbackModel& model) {
       std::min(40000, static_cast<int>(std::ceil(2.0 / std::min(2e-3, model.sigma() / 50.0))));
   table.spacing = 2.0 / table.cells;
 
-  // Exact probabilities and entropies at the cells + 1 grid points.
+  // Exact probabilities and entropies at the cells + 1 grid points; tiny ones are 0.
   const int points = table.cells + 1;
   std::vector<double> p(static_cast<size_t>(points) * levels);
   std::vector<double> h(points, 0.0);
@@ -25,47 +50,44 @@ ProbabilityTable ProbabilityTable::Build(const FeedbackModel& model) {
     for (int k = 0; k < levels; ++k) {
       const double log_p = model.LogProbability(k, psi);
       const double value = std::exp(log_p);
-      p[static_cast<size_t>(g) * levels + k] = value;
+      p[static_cast<size_t>(g) * levels + k] = value >= kBandCutoff ? value : 0.0;
       if (value > 0.0) h[g] -= value * log_p / std::numbers::ln2;
     }
   }
-  auto significant = [&](int g, int k) {
-    return p[static_cast<size_t>(g) * levels + k] >= kBandCutoff;
-  };
+  auto at = [&](int g, int k) { return p[static_cast<size_t>(g) * levels + k]; };
 
-  // Band of each cell: the levels significant at either end.
-  std::vector<int> first(table.cells), last(table.cells);
-  int widest = 1;
-  for (int c = 0; c < table.cells; ++c) {
-    int lo = levels, hi = -1;
-    for (int k = 0; k < levels; ++k) {
-      if (significant(c, k) || significant(c + 1, k)) lo = std::min(lo, k), hi = std::max(hi, k);
+  table.rows = levels + 1 <= kMaxRowWidth;
+  std::vector<int> first(table.cells, 0);
+  if (table.rows) {
+    table.width = RoundUp(levels + 1, 4);
+  } else {
+    int widest = 1;
+    for (int c = 0; c < table.cells; ++c) {
+      int lo = levels, hi = -1;
+      for (int k = 0; k < levels; ++k) {
+        if (at(c, k) > 0.0 || at(c + 1, k) > 0.0) lo = std::min(lo, k), hi = std::max(hi, k);
+      }
+      first[c] = lo;
+      widest = std::max(widest, hi - lo + 1);
     }
-    first[c] = lo;
-    last[c] = hi;
-    widest = std::max(widest, hi - lo + 1);
+    table.width = std::min(RoundUp(levels, 4), RoundUp(widest, 4));
   }
-  const int padded_levels = (levels + 3) / 4 * 4;
-  table.width = std::min(padded_levels, (widest + 3) / 4 * 4);
-  table.block_size = 2 * table.width + 4;
-  table.start.resize(table.cells);
-  table.blocks.assign(static_cast<size_t>(table.cells) * table.block_size, 0.0f);
+  table.block_size = RoundUp(2 * table.width + (table.rows ? 0 : 2), kAlignFloats);
+  table.band_start.resize(table.cells);
+  table.storage_.assign(static_cast<size_t>(table.cells) * table.block_size + kAlignFloats, 0.0f);
   for (int c = 0; c < table.cells; ++c) {
-    const int start = std::clamp(first[c], 0, padded_levels - table.width);
-    table.start[c] = start;
-    float* value = table.blocks.data() + static_cast<size_t>(c) * table.block_size;
+    const int start = std::clamp(first[c], 0, RoundUp(levels, 4) - table.width);
+    table.band_start[c] = start;
+    float* value = const_cast<float*>(table.value(c));
     float* slope = value + table.width;
-    for (int j = 0; j < table.width; ++j) {
-      const int k = start + j;
-      if (k >= levels) break;
-      const double left = significant(c, k) ? p[static_cast<size_t>(c) * levels + k] : 0.0;
-      const double right = significant(c + 1, k) ? p[static_cast<size_t>(c + 1) * levels + k] : 0.0;
-      value[j] = static_cast<float>(left);
-      slope[j] = static_cast<float>(right - left);
+    for (int j = 0; j < table.width && start + j < levels; ++j) {
+      value[j] = static_cast<float>(at(c, start + j));
+      slope[j] = static_cast<float>(at(c + 1, start + j) - at(c, start + j));
     }
-    float* entropy = value + 2 * table.width;
-    entropy[0] = static_cast<float>(h[c]);
-    entropy[1] = static_cast<float>(h[c + 1] - h[c]);
+    const int entropy_slot = table.rows ? levels : 2 * table.width;
+    const int entropy_step = table.rows ? table.width : 1;
+    value[entropy_slot] = static_cast<float>(h[c]);
+    value[entropy_slot + entropy_step] = static_cast<float>(h[c + 1] - h[c]);
   }
   return table;
 }

@@ -64,19 +64,16 @@ TEST_P(FeedbackModelEpsilonTest, TablesAgreeWithTheExactModel) {
         entropy -= exact * log_p / std::log(2.0);
         max_log_error =
             std::max(max_log_error, std::abs(model.TabulatedLogProbability(k, psi) - log_p));
-        const int j = k - table.start[c];
-        const double banded =
-            j >= 0 && j < table.width ? table.value(c)[j] + t * table.slope(c)[j] : 0.0;
-        max_p_error = std::max(max_p_error, std::abs(banded - exact));
+        max_p_error = std::max(max_p_error, std::abs(table.Probability(c, t, k) - exact));
       }
-      const double tabulated_entropy = table.entropy(c)[0] + t * table.entropy(c)[1];
+      const double tabulated_entropy = table.Entropy(c, t);
       max_entropy_error = std::max(max_entropy_error, std::abs(tabulated_entropy - entropy));
     }
     EXPECT_LT(max_p_error, 5e-5) << "sigma " << sigma;
     EXPECT_LT(max_entropy_error, 2e-4) << "sigma " << sigma;
     EXPECT_LT(max_log_error, 1e-3) << "sigma " << sigma;
     EXPECT_EQ(table.width % 4, 0);
-    EXPECT_LE(table.width, (model.num_levels() + 3) / 4 * 4);
+    EXPECT_EQ(table.rows, model.num_levels() < ProbabilityTable::kMaxRowWidth);
   }
 }
 

@@ -91,7 +91,7 @@ TEST_P(InformationGainTest, IdenticalTrajectoriesGiveZeroAndGainIsBounded) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Steps, InformationGainTest, ::testing::Values(0.1, 0.25, 1.0, 2.0));
+INSTANTIATE_TEST_SUITE_P(Steps, InformationGainTest, ::testing::Values(0.05, 0.1, 0.25, 1.0, 2.0));
 
 TEST(InformationGainSelectorTest, CandidateSubsetAndErrors) {
   const TrajectorySet set = testing::MakeSet(testing::RandomFeatures(8, 2, 23));
