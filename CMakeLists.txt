@@ -53,6 +53,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(Threads REQUIRED)
 
 add_subdirectory(learner)
+add_subdirectory(environments)
 add_subdirectory(server)
 
 if(SCALESTUDY_BUILD_TESTS)

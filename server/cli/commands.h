@@ -10,6 +10,9 @@ namespace scalestudy {
 // `scalestudy simulate ...`: the paper's simulation protocol; see --help.
 int SimulateCommand(const std::vector<std::string>& args);
 
+// `scalestudy envs generate driver|fetch ...`: trajectory sets of the paper's environments.
+int EnvsCommand(const std::vector<std::string>& args);
+
 }  // namespace scalestudy
 
 #endif  // SERVER_CLI_COMMANDS_H_

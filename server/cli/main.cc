@@ -11,6 +11,7 @@ constexpr char kUsage[] =
     "\n"
     "commands:\n"
     "  simulate   run the paper's simulation protocol with simulated users\n"
+    "  envs       generate the driver or Fetch trajectory set (envs generate --help)\n"
     "\n"
     "Run 'scalestudy <command> --help' for a command's options.\n";
 
@@ -24,6 +25,7 @@ int main(int argc, char** argv) {
   const std::string command = argv[1];
   const std::vector<std::string> args(argv + 2, argv + argc);
   if (command == "simulate") return scalestudy::SimulateCommand(args);
+  if (command == "envs") return scalestudy::EnvsCommand(args);
   if (command == "--help" || command == "-h" || command == "help") {
     std::cout << kUsage;
     return 0;

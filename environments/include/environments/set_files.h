@@ -1,0 +1,29 @@
+// Writing generated trajectory sets to a folder (the files the study server and the renderer
+// read). Every file is CSV with a header row; the first column is the trajectory id.
+#ifndef ENVIRONMENTS_SET_FILES_H_
+#define ENVIRONMENTS_SET_FILES_H_
+
+#include <string>
+
+#include "environments/driver_set.h"
+#include "environments/fetch.h"
+#include "learner/status.h"
+
+namespace environments {
+
+// dir/features.csv (id + features), dir/controls.csv (id + steer_k, acceleration_k),
+// dir/weights.csv (the weights each trajectory was optimised for), dir/states.csv (id, step,
+// robot x y theta v, other x y theta v: the rollout, for rendering), dir/environment.txt.
+// Creates dir if needed.
+learner::Status WriteDriverSet(const DriverSet& set, const std::string& dir);
+
+// dir/features.csv and dir/factors.csv (id, drink, pan_orientation, route, max_height, speed),
+// dir/environment.txt.
+learner::Status WriteFetchSet(const FetchSet& set, const std::string& dir);
+
+// The features CSV alone, as the learner's loader reads it.
+learner::Status WriteFeaturesCsv(const learner::TrajectorySet& set, const std::string& path);
+
+}  // namespace environments
+
+#endif  // ENVIRONMENTS_SET_FILES_H_
