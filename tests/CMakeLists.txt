@@ -31,3 +31,7 @@ if(SCALESTUDY_BUILD_BENCHMARKS)
   add_test(NAME bench.smoke COMMAND learner_benchmark --benchmark_filter=MaxRegret/200|PosteriorUpdate/10
            --benchmark_min_time=0.001 --benchmark_repetitions=1)
 endif()
+
+add_executable(environments_tests environments/driver_test.cc environments/fetch_test.cc)
+target_link_libraries(environments_tests PRIVATE environments GTest::gtest_main)
+gtest_discover_tests(environments_tests DISCOVERY_TIMEOUT 60)
