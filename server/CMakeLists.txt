@@ -1,6 +1,7 @@
 # Command-line application: subcommands wiring the learner (and later the study server).
 add_library(scalestudy_cli
   cli/envs_command.cc
+  cli/render_command.cc
   cli/simulate_command.cc
   cli/simulation_experiment.cc
 )

@@ -32,6 +32,7 @@ if(SCALESTUDY_BUILD_BENCHMARKS)
            --benchmark_min_time=0.001 --benchmark_repetitions=1)
 endif()
 
-add_executable(environments_tests environments/driver_test.cc environments/fetch_test.cc)
+add_executable(environments_tests environments/driver_test.cc environments/fetch_test.cc
+  environments/render_test.cc)
 target_link_libraries(environments_tests PRIVATE environments GTest::gtest_main)
 gtest_discover_tests(environments_tests DISCOVERY_TIMEOUT 60)

@@ -65,14 +65,17 @@ FetchPoint FetchPathPoint(const FetchTrajectory& t, double s) {
   return {s, over ? 0.0 : 0.25 * arc, 0.05 + (peak - 0.05) * arc};
 }
 
-bool HitsPan(const FetchTrajectory& t) {
+std::optional<double> FirstContact(const FetchTrajectory& t) {
   const Segment handle = Handle(t.pan_orientation);
   for (int i = 0; i < kPathPoints; ++i) {
-    const FetchPoint p = FetchPathPoint(t, static_cast<double>(i) / (kPathPoints - 1));
-    if (TouchesPanBody(p, kDrinkRadius)) return true;
-    if (DistanceToSegment(p, handle) < kDrinkRadius + kHandleRadius) return true;
+    const double s = static_cast<double>(i) / (kPathPoints - 1);
+    const FetchPoint p = FetchPathPoint(t, s);
+    if (TouchesPanBody(p, kDrinkRadius) ||
+        DistanceToSegment(p, handle) < kDrinkRadius + kHandleRadius) {
+      return s;
+    }
   }
-  return false;
+  return std::nullopt;
 }
 
 const std::vector<std::string>& FetchFeatureNames() {

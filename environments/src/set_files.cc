@@ -2,6 +2,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <sstream>
 
 namespace environments {
 namespace {
@@ -17,7 +19,113 @@ learner::Status Check(const std::ofstream& out, const std::string& path) {
   return out ? learner::Status::Ok() : learner::Status::Error(path + ": cannot write the file");
 }
 
+// Reads a CSV with a header into rows of fields; calls row(fields, line) for each data row.
+learner::Status ReadCsv(
+    const std::string& path, size_t columns,
+    const std::function<learner::Status(const std::vector<std::string>&, int)>& row) {
+  std::ifstream in(path);
+  if (!in) return learner::Status::Error(path + ": cannot open the file");
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (number == 1 || line.empty()) continue;
+    std::vector<std::string> fields;
+    std::stringstream fields_in(line);
+    std::string field;
+    while (std::getline(fields_in, field, ',')) fields.push_back(field);
+    if (fields.size() != columns) {
+      return learner::Status::Error(path + ":" + std::to_string(number) + ": expected " +
+                                    std::to_string(columns) + " columns, found " +
+                                    std::to_string(fields.size()));
+    }
+    if (auto s = row(fields, number); !s.ok())
+      return learner::Status::Error(path + ":" + std::to_string(number) + ": " + s.message());
+  }
+  return learner::Status::Ok();
+}
+
+learner::StatusOr<double> Number(const std::string& text) {
+  try {
+    size_t used = 0;
+    const double value = std::stod(text, &used);
+    if (used == text.size()) return value;
+  } catch (const std::exception&) {
+  }
+  return learner::Status::Error("'" + text + "' is not a number");
+}
+
 }  // namespace
+
+learner::StatusOr<std::string> ReadEnvironmentName(const std::string& dir) {
+  std::ifstream in(dir + "/environment.txt");
+  std::string name;
+  if (!(in >> name) || (name != "driver" && name != "fetch")) {
+    return learner::Status::Error(dir +
+                                  "/environment.txt: missing or not 'driver' or 'fetch'; "
+                                  "make the set with 'scalestudy envs generate'");
+  }
+  return name;
+}
+
+learner::StatusOr<DriverRollouts> ReadDriverRollouts(const std::string& dir) {
+  DriverRollouts result;
+  auto status = ReadCsv(dir + "/states.csv", 10, [&](const std::vector<std::string>& f, int) {
+    double v[8];
+    for (int i = 0; i < 8; ++i) {
+      auto n = Number(f[2 + i]);
+      if (!n.ok()) return n.status();
+      v[i] = *n;
+    }
+    if (result.ids.empty() || result.ids.back() != f[0]) {
+      result.ids.push_back(f[0]);
+      result.rollouts.emplace_back();
+    }
+    result.rollouts.back().push_back({{v[0], v[1], v[2], v[3]}, {v[4], v[5], v[6], v[7]}});
+    return learner::Status::Ok();
+  });
+  if (!status.ok()) return status;
+  for (size_t i = 0; i < result.rollouts.size(); ++i) {
+    if (result.rollouts[i].size() != static_cast<size_t>(DriverScenario::kSteps)) {
+      return learner::Status::Error(dir + "/states.csv: trajectory '" + result.ids[i] + "' has " +
+                                    std::to_string(result.rollouts[i].size()) +
+                                    " steps, expected " + std::to_string(DriverScenario::kSteps));
+    }
+  }
+  return result;
+}
+
+learner::StatusOr<FetchTrajectories> ReadFetchTrajectories(const std::string& dir) {
+  FetchTrajectories result;
+  auto status = ReadCsv(dir + "/factors.csv", 6, [&](const std::vector<std::string>& f, int) {
+    FetchTrajectory t;
+    if (f[1] == "orange juice") {
+      t.drink = Drink::kOrangeJuice;
+    } else if (f[1] == "water") {
+      t.drink = Drink::kWater;
+    } else if (f[1] == "milk") {
+      t.drink = Drink::kMilk;
+    } else {
+      return learner::Status::Error("unknown drink '" + f[1] + "'");
+    }
+    if (f[2] != "0" && f[2] != "1") return learner::Status::Error("pan_orientation must be 0 or 1");
+    t.pan_orientation = f[2] == "1";
+    if (f[3] != "over" && f[3] != "behind")
+      return learner::Status::Error("route must be over or behind");
+    t.route = f[3] == "over" ? FetchRoute::kOver : FetchRoute::kBehind;
+    auto height = Number(f[4]);
+    auto speed = Number(f[5]);
+    if (!height.ok()) return height.status();
+    if (!speed.ok()) return speed.status();
+    t.max_height = *height;
+    t.speed = *speed;
+    result.ids.push_back(f[0]);
+    result.trajectories.push_back(t);
+    return learner::Status::Ok();
+  });
+  if (!status.ok()) return status;
+  return result;
+}
 
 learner::Status WriteFeaturesCsv(const learner::TrajectorySet& set, const std::string& path) {
   std::ofstream out(path);
@@ -91,6 +199,7 @@ learner::Status WriteFetchSet(const FetchSet& set, const std::string& dir) {
   if (auto s = WriteFeaturesCsv(set.features, dir + "/features.csv"); !s.ok()) return s;
   const std::string path = dir + "/factors.csv";
   std::ofstream out(path);
+  out.precision(17);
   out << "id,drink,pan_orientation,route,max_height,speed\n";
   for (size_t i = 0; i < set.trajectories.size(); ++i) {
     const FetchTrajectory& t = set.trajectories[i];

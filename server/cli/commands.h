@@ -13,6 +13,9 @@ int SimulateCommand(const std::vector<std::string>& args);
 // `scalestudy envs generate driver|fetch ...`: trajectory sets of the paper's environments.
 int EnvsCommand(const std::vector<std::string>& args);
 
+// `scalestudy render --set DIR`: the videos and posters of a generated set.
+int RenderCommand(const std::vector<std::string>& args);
+
 }  // namespace scalestudy
 
 #endif  // SERVER_CLI_COMMANDS_H_

@@ -12,6 +12,7 @@ constexpr char kUsage[] =
     "commands:\n"
     "  simulate   run the paper's simulation protocol with simulated users\n"
     "  envs       generate the driver or Fetch trajectory set (envs generate --help)\n"
+    "  render     render a generated set's videos with ffmpeg\n"
     "\n"
     "Run 'scalestudy <command> --help' for a command's options.\n";
 
@@ -26,6 +27,7 @@ int main(int argc, char** argv) {
   const std::vector<std::string> args(argv + 2, argv + argc);
   if (command == "simulate") return scalestudy::SimulateCommand(args);
   if (command == "envs") return scalestudy::EnvsCommand(args);
+  if (command == "render") return scalestudy::RenderCommand(args);
   if (command == "--help" || command == "-h" || command == "help") {
     std::cout << kUsage;
     return 0;

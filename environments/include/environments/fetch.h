@@ -19,6 +19,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -47,8 +48,10 @@ struct FetchPoint {
 // The drink's centre at path parameter s in [0, 1].
 FetchPoint FetchPathPoint(const FetchTrajectory& t, double s);
 
+// The path parameter s at which the drink first touches the pan or its handle, if it does.
+std::optional<double> FirstContact(const FetchTrajectory& t);
 // Whether the drink touches the pan or its handle anywhere along the path (see above).
-bool HitsPan(const FetchTrajectory& t);
+inline bool HitsPan(const FetchTrajectory& t) { return FirstContact(t).has_value(); }
 
 // The 8 features in the paper's order: speed, max_height, drink_orange_juice, drink_water,
 // drink_milk, pan_orientation, over_pan (1 over, 0 behind), hits_pan.

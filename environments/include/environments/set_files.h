@@ -4,6 +4,7 @@
 #define ENVIRONMENTS_SET_FILES_H_
 
 #include <string>
+#include <vector>
 
 #include "environments/driver_set.h"
 #include "environments/fetch.h"
@@ -20,6 +21,22 @@ learner::Status WriteDriverSet(const DriverSet& set, const std::string& dir);
 // dir/features.csv and dir/factors.csv (id, drink, pan_orientation, route, max_height, speed),
 // dir/environment.txt.
 learner::Status WriteFetchSet(const FetchSet& set, const std::string& dir);
+
+// What a set folder holds, read back for rendering. Errors name the file and line.
+struct DriverRollouts {
+  std::vector<std::string> ids;
+  std::vector<std::vector<DriverStep>> rollouts;
+};
+learner::StatusOr<DriverRollouts> ReadDriverRollouts(const std::string& dir);
+
+struct FetchTrajectories {
+  std::vector<std::string> ids;
+  std::vector<FetchTrajectory> trajectories;
+};
+learner::StatusOr<FetchTrajectories> ReadFetchTrajectories(const std::string& dir);
+
+// "driver" or "fetch", from dir/environment.txt.
+learner::StatusOr<std::string> ReadEnvironmentName(const std::string& dir);
 
 // The features CSV alone, as the learner's loader reads it.
 learner::Status WriteFeaturesCsv(const learner::TrajectorySet& set, const std::string& path);

@@ -1,0 +1,150 @@
+#include <atomic>
+#include <boost/program_options.hpp>
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+#include <mutex>
+#include <thread>
+
+#include "cli/commands.h"
+#include "environments/renderers.h"
+#include "environments/set_files.h"
+#include "environments/video_writer.h"
+
+namespace scalestudy {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A video is up to date when it and its poster exist and are newer than the set's input file.
+bool UpToDate(const fs::path& mp4, const fs::path& poster, const fs::path& input) {
+  std::error_code e1, e2, e3;
+  const auto video_time = fs::last_write_time(mp4, e1);
+  const auto poster_time = fs::last_write_time(poster, e2);
+  const auto input_time = fs::last_write_time(input, e3);
+  return !e1 && !e2 && !e3 && video_time >= input_time && poster_time >= input_time &&
+         fs::file_size(mp4, e1) > 0;
+}
+
+}  // namespace
+
+int RenderCommand(const std::vector<std::string>& args) {
+  namespace po = boost::program_options;
+  std::string dir;
+  int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  bool force = false;
+  po::options_description options(
+      "scalestudy render: one MP4 (H.264) and one JPEG poster per trajectory, into SET/videos/");
+  options.add_options()("help,h", "show this help")("set", po::value(&dir), "the set's folder")(
+      "threads", po::value(&threads), "videos rendered in parallel")(
+      "force", po::bool_switch(&force), "render even the videos that are up to date");
+  po::variables_map vm;
+  try {
+    po::store(po::command_line_parser(args).options(options).run(), vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    std::cerr << "scalestudy render: " << e.what() << "\n";
+    return 2;
+  }
+  if (vm.count("help")) {
+    std::cout << options << "\n";
+    return 0;
+  }
+  if (dir.empty()) {
+    std::cerr << "scalestudy render: --set DIR is required\n";
+    return 2;
+  }
+  if (auto s = environments::CheckFfmpeg(); !s.ok()) {
+    std::cerr << "scalestudy render: " << s.message() << "\n";
+    return 1;
+  }
+  auto environment = environments::ReadEnvironmentName(dir);
+  if (!environment.ok()) {
+    std::cerr << "scalestudy render: " << environment.status().message() << "\n";
+    return 1;
+  }
+  // One render job per trajectory.
+  std::vector<std::string> ids;
+  std::function<learner::Status(size_t, const std::string&, const std::string&)> render;
+  fs::path input;
+  environments::DriverRollouts driver;
+  environments::FetchTrajectories fetch;
+  if (*environment == "driver") {
+    auto read = environments::ReadDriverRollouts(dir);
+    if (!read.ok()) {
+      std::cerr << "scalestudy render: " << read.status().message() << "\n";
+      return 1;
+    }
+    driver = std::move(read).value();
+    ids = driver.ids;
+    input = fs::path(dir) / "states.csv";
+    render = [&](size_t i, const std::string& mp4, const std::string& poster) {
+      return environments::RenderDriverVideo(driver.rollouts[i], mp4, poster);
+    };
+  } else {
+    auto read = environments::ReadFetchTrajectories(dir);
+    if (!read.ok()) {
+      std::cerr << "scalestudy render: " << read.status().message() << "\n";
+      return 1;
+    }
+    fetch = std::move(read).value();
+    ids = fetch.ids;
+    input = fs::path(dir) / "factors.csv";
+    render = [&](size_t i, const std::string& mp4, const std::string& poster) {
+      return environments::RenderFetchVideo(fetch.trajectories[i], mp4, poster);
+    };
+  }
+  const fs::path videos = fs::path(dir) / "videos";
+  std::error_code error;
+  fs::create_directories(videos, error);
+  if (error) {
+    std::cerr << "scalestudy render: cannot create " << videos << ": " << error.message() << "\n";
+    return 1;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  std::atomic<size_t> next{0};
+  std::atomic<int> rendered{0}, skipped{0};
+  std::mutex error_mutex;
+  std::string first_error;
+  auto worker = [&] {
+    for (size_t i = next++; i < ids.size(); i = next++) {
+      const fs::path mp4 = videos / (ids[i] + ".mp4");
+      const fs::path poster = videos / (ids[i] + ".jpg");
+      if (!force && UpToDate(mp4, poster, input)) {
+        ++skipped;
+        continue;
+      }
+      // Write under temporary names and rename, so an interrupted run leaves no half video.
+      const fs::path tmp_mp4 = videos / (ids[i] + ".tmp.mp4");
+      const fs::path tmp_poster = videos / (ids[i] + ".tmp.jpg");
+      learner::Status s = render(i, tmp_mp4.string(), tmp_poster.string());
+      if (s.ok()) {
+        std::error_code e;
+        fs::rename(tmp_poster, poster, e);
+        if (!e) fs::rename(tmp_mp4, mp4, e);
+        if (e) s = learner::Status::Error(mp4.string() + ": " + e.message());
+      }
+      if (!s.ok()) {
+        std::lock_guard lock(error_mutex);
+        if (first_error.empty()) first_error = s.message();
+        continue;
+      }
+      ++rendered;
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (!first_error.empty()) {
+    std::cerr << "scalestudy render: " << first_error << "\n";
+    return 1;
+  }
+  std::cerr << "rendered " << rendered << " videos, " << skipped << " up to date, into "
+            << videos.string() << " in "
+            << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()
+            << " s\n";
+  return 0;
+}
+
+}  // namespace scalestudy
