@@ -36,3 +36,7 @@ add_executable(environments_tests environments/driver_test.cc environments/fetch
   environments/render_test.cc)
 target_link_libraries(environments_tests PRIVATE environments GTest::gtest_main)
 gtest_discover_tests(environments_tests DISCOVERY_TIMEOUT 60)
+
+add_test(NAME cli.envs_generate_and_render
+  COMMAND ${CMAKE_COMMAND} -DSCALESTUDY=$<TARGET_FILE:scalestudy> -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}/envs_out
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/envs_cli_test.cmake)
