@@ -45,6 +45,22 @@ learner::Status ReadCsv(
   return learner::Status::Ok();
 }
 
+// id + one column per name; row i is ids[i] followed by values.row(i).
+learner::Status WriteMatrixCsv(const std::string& path, const std::vector<std::string>& names,
+                               const std::vector<std::string>& ids, const learner::Matrix& values) {
+  std::ofstream out(path);
+  out.precision(17);
+  out << "id";
+  for (const auto& name : names) out << ',' << name;
+  out << '\n';
+  for (Eigen::Index i = 0; i < values.rows(); ++i) {
+    out << ids[i];
+    for (Eigen::Index j = 0; j < values.cols(); ++j) out << ',' << values(i, j);
+    out << '\n';
+  }
+  return Check(out, path);
+}
+
 learner::StatusOr<double> Number(const std::string& text) {
   try {
     size_t used = 0;
@@ -128,52 +144,23 @@ learner::StatusOr<FetchTrajectories> ReadFetchTrajectories(const std::string& di
 }
 
 learner::Status WriteFeaturesCsv(const learner::TrajectorySet& set, const std::string& path) {
-  std::ofstream out(path);
-  out.precision(17);
-  out << "id";
-  for (const auto& name : set.feature_names()) out << ',' << name;
-  out << '\n';
-  for (int i = 0; i < set.size(); ++i) {
-    out << set.ids()[i];
-    for (int j = 0; j < set.dimension(); ++j) out << ',' << set.features()(i, j);
-    out << '\n';
-  }
-  return Check(out, path);
+  return WriteMatrixCsv(path, set.feature_names(), set.ids(), set.features());
 }
 
 learner::Status WriteDriverSet(const DriverSet& set, const std::string& dir) {
   if (auto s = Prepare(dir); !s.ok()) return s;
   if (auto s = WriteFeaturesCsv(set.features, dir + "/features.csv"); !s.ok()) return s;
   const auto& ids = set.features.ids();
-  {
-    const std::string path = dir + "/controls.csv";
-    std::ofstream out(path);
-    out.precision(17);
-    out << "id";
-    for (int k = 0; k < DriverScenario::kSegments; ++k)
-      out << ",steer_" << k << ",acceleration_" << k;
-    out << '\n';
-    for (int i = 0; i < set.controls.rows(); ++i) {
-      out << ids[i];
-      for (int j = 0; j < set.controls.cols(); ++j) out << ',' << set.controls(i, j);
-      out << '\n';
-    }
-    if (auto s = Check(out, path); !s.ok()) return s;
+  std::vector<std::string> control_names, weight_names;
+  for (int k = 0; k < DriverScenario::kSegments; ++k) {
+    control_names.push_back("steer_" + std::to_string(k));
+    control_names.push_back("acceleration_" + std::to_string(k));
   }
-  {
-    const std::string path = dir + "/weights.csv";
-    std::ofstream out(path);
-    out.precision(17);
-    out << "id";
-    for (const auto& name : set.features.feature_names()) out << ",w_" << name;
-    out << '\n';
-    for (int i = 0; i < set.weights.rows(); ++i) {
-      out << ids[i];
-      for (int j = 0; j < set.weights.cols(); ++j) out << ',' << set.weights(i, j);
-      out << '\n';
-    }
-    if (auto s = Check(out, path); !s.ok()) return s;
-  }
+  for (const auto& name : set.features.feature_names()) weight_names.push_back("w_" + name);
+  if (auto s = WriteMatrixCsv(dir + "/controls.csv", control_names, ids, set.controls); !s.ok())
+    return s;
+  if (auto s = WriteMatrixCsv(dir + "/weights.csv", weight_names, ids, set.weights); !s.ok())
+    return s;
   {
     const std::string path = dir + "/states.csv";
     std::ofstream out(path);

@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "cli/commands.h"
+#include "cli/options.h"
 #include "environments/driver_set.h"
 #include "environments/fetch.h"
 #include "environments/set_files.h"
@@ -29,19 +30,9 @@ int EnvsCommand(const std::vector<std::string>& args) {
       "n", po::value(&n), "number of trajectories (driver default 200, fetch 120)")(
       "seed", po::value(&seed), "random seed")("out", po::value(&out), "output folder");
   po::variables_map vm;
-  try {
-    po::store(po::command_line_parser(std::vector<std::string>(args.begin() + 2, args.end()))
-                  .options(options)
-                  .run(),
-              vm);
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::cerr << "scalestudy envs generate: " << e.what() << "\n";
-    return 2;
-  }
-  if (vm.count("help")) {
-    std::cout << usage << options << "\n";
-    return 0;
+  if (auto exit_code = ParseOptions(std::vector<std::string>(args.begin() + 2, args.end()), options,
+                                    vm, "scalestudy envs generate", usage)) {
+    return *exit_code;
   }
   if (out.empty()) {
     std::cerr << "scalestudy envs generate: --out DIR is required\n";

@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "cli/commands.h"
+#include "cli/options.h"
 #include "environments/renderers.h"
 #include "environments/set_files.h"
 #include "environments/video_writer.h"
@@ -39,17 +40,7 @@ int RenderCommand(const std::vector<std::string>& args) {
       "threads", po::value(&threads), "videos rendered in parallel")(
       "force", po::bool_switch(&force), "render even the videos that are up to date");
   po::variables_map vm;
-  try {
-    po::store(po::command_line_parser(args).options(options).run(), vm);
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::cerr << "scalestudy render: " << e.what() << "\n";
-    return 2;
-  }
-  if (vm.count("help")) {
-    std::cout << options << "\n";
-    return 0;
-  }
+  if (auto exit_code = ParseOptions(args, options, vm, "scalestudy render")) return *exit_code;
   if (dir.empty()) {
     std::cerr << "scalestudy render: --set DIR is required\n";
     return 2;

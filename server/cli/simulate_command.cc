@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "cli/commands.h"
+#include "cli/options.h"
 #include "cli/simulation_experiment.h"
 #include "learner/example_set.h"
 #include "learner/trajectory_set.h"
@@ -141,17 +142,7 @@ int SimulateCommand(const std::vector<std::string>& args) {
       "out", po::value(&out_path), "write results as JSON to this file, and a CSV beside it")(
       "quiet,q", po::bool_switch(&quiet), "no progress bar");
   po::variables_map vm;
-  try {
-    po::store(po::command_line_parser(args).options(options).run(), vm);
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::cerr << "scalestudy simulate: " << e.what() << "\n";
-    return 2;
-  }
-  if (vm.count("help")) {
-    std::cout << options << "\n";
-    return 0;
-  }
+  if (auto exit_code = ParseOptions(args, options, vm, "scalestudy simulate")) return *exit_code;
 
   for (const auto& name : SplitList(feedback_list)) {
     if (name == "scale") {
