@@ -1,12 +1,27 @@
-# Command-line application: subcommands wiring the learner (and later the study server).
+# Storage: SQLite, schema from the numbered files in migrations/ compiled into the binary.
+find_package(SQLite3 REQUIRED)
+file(GLOB SCALESTUDY_MIGRATIONS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/migrations/*.sql)
+set(SCALESTUDY_EMBEDDED_MIGRATIONS ${CMAKE_CURRENT_BINARY_DIR}/embedded_migrations.cc)
+add_custom_command(
+  OUTPUT ${SCALESTUDY_EMBEDDED_MIGRATIONS}
+  COMMAND ${CMAKE_COMMAND} -DMIGRATIONS_DIR=${PROJECT_SOURCE_DIR}/migrations
+          -DOUTPUT=${SCALESTUDY_EMBEDDED_MIGRATIONS} -P ${CMAKE_CURRENT_SOURCE_DIR}/store/embed_migrations.cmake
+  DEPENDS ${SCALESTUDY_MIGRATIONS} ${CMAKE_CURRENT_SOURCE_DIR}/store/embed_migrations.cmake
+  COMMENT "Embedding migrations/*.sql")
+add_library(scalestudy_store store/database.cc store/migrations.cc ${SCALESTUDY_EMBEDDED_MIGRATIONS})
+target_include_directories(scalestudy_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(scalestudy_store PUBLIC learner SQLite::SQLite3)
+
+# Command-line application: subcommands wiring the learner, environments and the store.
 add_library(scalestudy_cli
   cli/envs_command.cc
+  cli/migrate_command.cc
   cli/render_command.cc
   cli/simulate_command.cc
   cli/simulation_experiment.cc
 )
 target_include_directories(scalestudy_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(scalestudy_cli PUBLIC learner environments Boost::program_options nlohmann_json::nlohmann_json
+target_link_libraries(scalestudy_cli PUBLIC learner environments scalestudy_store Boost::program_options nlohmann_json::nlohmann_json
   Threads::Threads)
 
 add_executable(scalestudy cli/main.cc)

@@ -40,3 +40,11 @@ gtest_discover_tests(environments_tests DISCOVERY_TIMEOUT 60)
 add_test(NAME cli.envs_generate_and_render
   COMMAND ${CMAKE_COMMAND} -DSCALESTUDY=$<TARGET_FILE:scalestudy> -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}/envs_out
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/envs_cli_test.cmake)
+
+add_executable(store_tests server/store_test.cc)
+target_link_libraries(store_tests PRIVATE scalestudy_store GTest::gtest_main)
+gtest_discover_tests(store_tests DISCOVERY_TIMEOUT 60)
+
+add_test(NAME cli.migrate
+  COMMAND ${CMAKE_COMMAND} -DSCALESTUDY=$<TARGET_FILE:scalestudy> -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}/migrate_out
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/migrate_cli_test.cmake)

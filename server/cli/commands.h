@@ -16,6 +16,9 @@ int EnvsCommand(const std::vector<std::string>& args);
 // `scalestudy render --set DIR`: the videos and posters of a generated set.
 int RenderCommand(const std::vector<std::string>& args);
 
+// `scalestudy migrate --db FILE`: applies the schema migrations.
+int MigrateCommand(const std::vector<std::string>& args);
+
 }  // namespace scalestudy
 
 #endif  // SERVER_CLI_COMMANDS_H_

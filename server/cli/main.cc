@@ -13,6 +13,7 @@ constexpr char kUsage[] =
     "  simulate   run the paper's simulation protocol with simulated users\n"
     "  envs       generate the driver or Fetch trajectory set (envs generate --help)\n"
     "  render     render a generated set's videos with ffmpeg\n"
+    "  migrate    create or upgrade a study database (SQLite)\n"
     "\n"
     "Run 'scalestudy <command> --help' for a command's options.\n";
 
@@ -28,6 +29,7 @@ int main(int argc, char** argv) {
   if (command == "simulate") return scalestudy::SimulateCommand(args);
   if (command == "envs") return scalestudy::EnvsCommand(args);
   if (command == "render") return scalestudy::RenderCommand(args);
+  if (command == "migrate") return scalestudy::MigrateCommand(args);
   if (command == "--help" || command == "-h" || command == "help") {
     std::cout << kUsage;
     return 0;

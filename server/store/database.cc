@@ -1,0 +1,155 @@
+#include "store/database.h"
+
+#include <sqlite3.h>
+
+namespace scalestudy::store {
+namespace {
+
+Status Error(sqlite3* db, int code, std::string_view what) {
+  std::string message = std::string(what) + ": " + sqlite3_errstr(code);
+  if (db != nullptr && sqlite3_errcode(db) == code)
+    message += " (" + std::string(sqlite3_errmsg(db)) + ")";
+  return Status::Error(message);
+}
+
+}  // namespace
+
+Statement::Statement(Statement&& other) noexcept : db_(other.db_), statement_(other.statement_) {
+  other.statement_ = nullptr;
+}
+
+Statement& Statement::operator=(Statement&& other) noexcept {
+  if (this != &other) {
+    sqlite3_finalize(statement_);
+    db_ = other.db_;
+    statement_ = other.statement_;
+    other.statement_ = nullptr;
+  }
+  return *this;
+}
+
+Statement::~Statement() { sqlite3_finalize(statement_); }
+
+Status Statement::Check(int code, const char* what) const {
+  if (code == SQLITE_OK) return Status::Ok();
+  return Error(db_, code, std::string(what) + " in '" + sqlite3_sql(statement_) + "'");
+}
+
+Status Statement::Bind(int index, std::int64_t value) {
+  return Check(sqlite3_bind_int64(statement_, index, value), "bind");
+}
+Status Statement::Bind(int index, double value) {
+  return Check(sqlite3_bind_double(statement_, index, value), "bind");
+}
+Status Statement::Bind(int index, std::string_view text) {
+  return Check(sqlite3_bind_text(statement_, index, text.data(), static_cast<int>(text.size()),
+                                 SQLITE_TRANSIENT),
+               "bind");
+}
+Status Statement::BindNull(int index) {
+  return Check(sqlite3_bind_null(statement_, index), "bind");
+}
+
+StatusOr<bool> Statement::Step() {
+  const int code = sqlite3_step(statement_);
+  if (code == SQLITE_ROW) return true;
+  if (code == SQLITE_DONE) return false;
+  return Check(code, "step");
+}
+
+Status Statement::Run() {
+  auto row = Step();
+  if (!row.ok()) return row.status();
+  if (*row)
+    return Status::Error(std::string("statement returned a row: '") + sqlite3_sql(statement_) +
+                         "'");
+  return Status::Ok();
+}
+
+Status Statement::Reset() { return Check(sqlite3_reset(statement_), "reset"); }
+
+std::int64_t Statement::ColumnInt(int column) const {
+  return sqlite3_column_int64(statement_, column);
+}
+double Statement::ColumnDouble(int column) const {
+  return sqlite3_column_double(statement_, column);
+}
+std::string Statement::ColumnText(int column) const {
+  const auto* text = sqlite3_column_text(statement_, column);
+  return text == nullptr ? std::string()
+                         : std::string(reinterpret_cast<const char*>(text),
+                                       sqlite3_column_bytes(statement_, column));
+}
+bool Statement::ColumnIsNull(int column) const {
+  return sqlite3_column_type(statement_, column) == SQLITE_NULL;
+}
+
+StatusOr<std::unique_ptr<Database>> Database::Open(const std::string& path, Options options) {
+  sqlite3* db = nullptr;
+  const int flags =
+      SQLITE_OPEN_READWRITE | (options.create ? SQLITE_OPEN_CREATE : 0) | SQLITE_OPEN_NOMUTEX;
+  const int code = sqlite3_open_v2(path.c_str(), &db, flags, nullptr);
+  if (code != SQLITE_OK) {
+    Status error = Error(db, code, "open " + path);
+    sqlite3_close(db);
+    return error;
+  }
+  std::unique_ptr<Database> database(new Database(db, path));
+  if (int c = sqlite3_busy_timeout(db, options.busy_timeout_ms); c != SQLITE_OK) {
+    return Error(db, c, "busy timeout on " + path);
+  }
+  // WAL: readers do not block the writer; NORMAL sync is durable across application crashes in
+  // WAL mode (a power loss can lose the last transactions, never corrupt the file).
+  if (auto s = database->Exec("PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL; "
+                              "PRAGMA foreign_keys = ON;");
+      !s.ok()) {
+    return Status::Error(path + ": " + s.message());
+  }
+  return database;
+}
+
+Database::~Database() { sqlite3_close_v2(db_); }
+
+Status Database::Exec(std::string_view sql) {
+  char* message = nullptr;
+  const std::string text(sql);
+  const int code = sqlite3_exec(db_, text.c_str(), nullptr, nullptr, &message);
+  if (code == SQLITE_OK) return Status::Ok();
+  std::string error =
+      std::string(sqlite3_errstr(code)) + (message ? std::string(": ") + message : "");
+  sqlite3_free(message);
+  return Status::Error("exec: " + error);
+}
+
+StatusOr<Statement> Database::Prepare(std::string_view sql) {
+  sqlite3_stmt* statement = nullptr;
+  const int code =
+      sqlite3_prepare_v2(db_, sql.data(), static_cast<int>(sql.size()), &statement, nullptr);
+  if (code != SQLITE_OK) {
+    sqlite3_finalize(statement);
+    return Error(db_, code, "prepare '" + std::string(sql) + "'");
+  }
+  return Statement(db_, statement);
+}
+
+std::int64_t Database::LastInsertRowId() const { return sqlite3_last_insert_rowid(db_); }
+
+StatusOr<std::unique_ptr<Transaction>> Transaction::Begin(Database& db) {
+  if (auto s = db.Exec("BEGIN IMMEDIATE"); !s.ok()) return s;
+  return std::unique_ptr<Transaction>(new Transaction(db));
+}
+
+Transaction::~Transaction() {
+  if (!done_) db_.Exec("ROLLBACK");
+}
+
+Status Transaction::Commit() {
+  done_ = true;
+  if (auto s = db_.Exec("COMMIT"); !s.ok()) {
+    db_.Exec("ROLLBACK");
+    return s;
+  }
+  return Status::Ok();
+}
+
+}  // namespace scalestudy::store

@@ -1,0 +1,97 @@
+// A thin RAII layer over SQLite: every sqlite3 return code is checked and becomes a Status whose
+// message names the operation and SQLite's own message. The only code that speaks SQL is in
+// server/store.
+#ifndef SERVER_STORE_DATABASE_H_
+#define SERVER_STORE_DATABASE_H_
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include "learner/status.h"
+
+struct sqlite3;
+struct sqlite3_stmt;
+
+namespace scalestudy::store {
+
+using learner::Status;
+using learner::StatusOr;
+
+// A prepared statement; move-only. Parameters are 1-based, columns 0-based.
+class Statement {
+ public:
+  Statement(Statement&& other) noexcept;
+  Statement& operator=(Statement&& other) noexcept;
+  Statement(const Statement&) = delete;
+  Statement& operator=(const Statement&) = delete;
+  ~Statement();
+
+  Status Bind(int index, std::int64_t value);
+  Status Bind(int index, double value);
+  Status Bind(int index, std::string_view text);
+  Status BindNull(int index);
+  // true when a row is available, false when the statement is done.
+  StatusOr<bool> Step();
+  // Step() that must finish without a row (INSERT, UPDATE, DELETE, DDL).
+  Status Run();
+  // Back to before the first Step(), bindings kept.
+  Status Reset();
+
+  std::int64_t ColumnInt(int column) const;
+  double ColumnDouble(int column) const;
+  std::string ColumnText(int column) const;
+  bool ColumnIsNull(int column) const;
+
+ private:
+  friend class Database;
+  Statement(sqlite3* db, sqlite3_stmt* statement) : db_(db), statement_(statement) {}
+  Status Check(int code, const char* what) const;
+  sqlite3* db_;
+  sqlite3_stmt* statement_;
+};
+
+// One connection. Opened with WAL journaling, foreign keys on and a busy timeout. Not
+// thread-safe: use one connection per thread.
+class Database {
+ public:
+  struct Options {
+    int busy_timeout_ms = 5000;  // how long a writer waits for the lock before SQLITE_BUSY
+    bool create = true;          // create the file if it does not exist
+  };
+
+  static StatusOr<std::unique_ptr<Database>> Open(const std::string& path, Options options);
+  static StatusOr<std::unique_ptr<Database>> Open(const std::string& path) {
+    return Open(path, Options{});
+  }
+  ~Database();
+
+  // Runs one or more statements that return no rows.
+  Status Exec(std::string_view sql);
+  StatusOr<Statement> Prepare(std::string_view sql);
+  std::int64_t LastInsertRowId() const;
+  const std::string& path() const { return path_; }
+
+ private:
+  Database(sqlite3* db, std::string path) : db_(db), path_(std::move(path)) {}
+  sqlite3* db_;
+  std::string path_;
+};
+
+// BEGIN IMMEDIATE ... COMMIT; rolls back when destroyed uncommitted.
+class Transaction {
+ public:
+  static StatusOr<std::unique_ptr<Transaction>> Begin(Database& db);
+  ~Transaction();
+  Status Commit();
+
+ private:
+  explicit Transaction(Database& db) : db_(db) {}
+  Database& db_;
+  bool done_ = false;
+};
+
+}  // namespace scalestudy::store
+
+#endif  // SERVER_STORE_DATABASE_H_

@@ -1,0 +1,38 @@
+// Forward-only schema migrations: numbered SQL files in migrations/ (NNNN_name.sql), compiled into
+// the binary, applied in one transaction, each recorded in schema_migrations.
+#ifndef SERVER_STORE_MIGRATIONS_H_
+#define SERVER_STORE_MIGRATIONS_H_
+
+#include <string>
+#include <vector>
+
+#include "store/database.h"
+
+namespace scalestudy::store {
+
+struct Migration {
+  int version;       // 1, 2, ... from the file name's number
+  std::string name;  // the rest of the file name
+  std::string sql;
+};
+
+// The files of migrations/ at build time, in version order.
+const std::vector<Migration>& BuiltInMigrations();
+
+struct MigrationReport {
+  int from_version = 0;
+  int to_version = 0;
+};
+
+// The highest applied version (0 for a new database).
+StatusOr<int> SchemaVersion(Database& db);
+
+// Applies every migration above the database's version in one transaction: all or nothing.
+// Migrations must be numbered 1..n without gaps; a database newer than the newest migration is
+// an error (an older scalestudy must not write to it).
+StatusOr<MigrationReport> Migrate(Database& db,
+                                  const std::vector<Migration>& migrations = BuiltInMigrations());
+
+}  // namespace scalestudy::store
+
+#endif  // SERVER_STORE_MIGRATIONS_H_

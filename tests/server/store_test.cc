@@ -1,0 +1,172 @@
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "store/database.h"
+#include "store/migrations.h"
+
+namespace scalestudy::store {
+namespace {
+
+class StoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    path_ = (std::filesystem::temp_directory_path() /
+             ("scalestudy_store_test_" + std::to_string(::getpid()) + "_" +
+              ::testing::UnitTest::GetInstance()->current_test_info()->name() + ".db"))
+                .string();
+    std::filesystem::remove(path_);
+  }
+  void TearDown() override {
+    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path_ + suffix);
+  }
+  std::unique_ptr<Database> Open() { return std::move(Database::Open(path_).value()); }
+
+  std::int64_t Count(Database& db, const std::string& sql) {
+    auto s = db.Prepare(sql).value();
+    EXPECT_TRUE(s.Step().value());
+    return s.ColumnInt(0);
+  }
+
+  std::string path_;
+};
+
+TEST_F(StoreTest, OpensWithWalForeignKeysAndBusyTimeout) {
+  auto db = Open();
+  auto mode = db->Prepare("PRAGMA journal_mode").value();
+  ASSERT_TRUE(mode.Step().value());
+  EXPECT_EQ(mode.ColumnText(0), "wal");
+  EXPECT_EQ(Count(*db, "PRAGMA foreign_keys"), 1);
+  EXPECT_EQ(Count(*db, "PRAGMA busy_timeout"), 5000);
+}
+
+TEST_F(StoreTest, MigratesAFreshDatabaseOnceAndRecordsTheVersion) {
+  auto db = Open();
+  EXPECT_EQ(SchemaVersion(*db).value(), 0);
+  const MigrationReport first = Migrate(*db).value();
+  EXPECT_EQ(first.from_version, 0);
+  EXPECT_EQ(first.to_version, static_cast<int>(BuiltInMigrations().size()));
+  EXPECT_GE(first.to_version, 1);
+  for (const char* table :
+       {"studies", "participants", "block_assignments", "steps", "queries", "answers", "ratings",
+        "surveys", "quiz_attempts", "client_events", "posterior_snapshots", "deletions"}) {
+    EXPECT_EQ(
+        Count(*db, std::string("SELECT count(*) FROM sqlite_master WHERE name = '") + table + "'"),
+        1)
+        << table;
+  }
+  const MigrationReport second = Migrate(*db).value();
+  EXPECT_EQ(second.from_version, second.to_version);
+  EXPECT_EQ(Count(*db, "SELECT count(*) FROM schema_migrations"), first.to_version);
+  // And again after reopening.
+  db.reset();
+  auto reopened = Open();
+  EXPECT_EQ(SchemaVersion(*reopened).value(), first.to_version);
+}
+
+TEST_F(StoreTest, AFailingMigrationChangesNothing) {
+  auto db = Open();
+  std::vector<Migration> migrations = {
+      {1, "one", "CREATE TABLE a (x INTEGER);"},
+      {2, "two", "CREATE TABLE b (x INTEGER); CREATE TABLE oops ("}};
+  auto report = Migrate(*db, migrations);
+  ASSERT_FALSE(report.ok());
+  EXPECT_NE(report.status().message().find("migration 2 (two) failed"), std::string::npos)
+      << report.status().message();
+  EXPECT_EQ(SchemaVersion(*db).value(), 0);
+  EXPECT_EQ(Count(*db, "SELECT count(*) FROM sqlite_master WHERE name IN ('a', 'b')"), 0);
+  // With the bad one fixed, both apply.
+  migrations[1].sql = "CREATE TABLE b (x INTEGER);";
+  EXPECT_EQ(Migrate(*db, migrations)->to_version, 2);
+}
+
+TEST_F(StoreTest, RefusesGapsAndNewerDatabases) {
+  auto db = Open();
+  EXPECT_FALSE(Migrate(*db, {{2, "two", "SELECT 1;"}}).ok());
+  ASSERT_TRUE(Migrate(*db, {{1, "one", "SELECT 1;"}, {2, "two", "SELECT 1;"}}).ok());
+  auto older = Migrate(*db, {{1, "one", "SELECT 1;"}});
+  ASSERT_FALSE(older.ok());
+  EXPECT_NE(older.status().message().find("newer than this scalestudy knows"), std::string::npos);
+}
+
+TEST_F(StoreTest, StatementsBindStepAndReportErrors) {
+  auto db = Open();
+  ASSERT_TRUE(Migrate(*db).ok());
+  auto insert =
+      db->Prepare(
+            "INSERT INTO studies (id, title, protocol_json, protocol_sha256) VALUES (?, ?, ?, ?)")
+          .value();
+  ASSERT_TRUE(insert.Bind(1, std::string_view("demo")).ok());
+  ASSERT_TRUE(insert.Bind(2, std::string_view("Demo, with \"quotes\"")).ok());
+  ASSERT_TRUE(insert.Bind(3, std::string_view("{}")).ok());
+  ASSERT_TRUE(insert.Bind(4, std::string_view("abc")).ok());
+  ASSERT_TRUE(insert.Run().ok());
+  // The same primary key again: a constraint error naming the statement, not a crash.
+  ASSERT_TRUE(insert.Reset().ok());
+  const Status duplicate = insert.Run();
+  ASSERT_FALSE(duplicate.ok());
+  EXPECT_NE(duplicate.message().find("constraint"), std::string::npos) << duplicate.message();
+  // Foreign keys are enforced.
+  EXPECT_FALSE(
+      db->Exec("INSERT INTO participants (study_id, token_sha256, seed, counterbalance_slot) "
+               "VALUES ('nope', 'x', 1, 0)")
+          .ok());
+  auto select = db->Prepare("SELECT title, is_open FROM studies WHERE id = ?").value();
+  ASSERT_TRUE(select.Bind(1, std::string_view("demo")).ok());
+  ASSERT_TRUE(select.Step().value());
+  EXPECT_EQ(select.ColumnText(0), "Demo, with \"quotes\"");
+  EXPECT_EQ(select.ColumnInt(1), 1);
+  EXPECT_FALSE(select.Step().value());
+  auto bad = db->Prepare("SELEC nothing");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("SELEC nothing"), std::string::npos);
+}
+
+TEST_F(StoreTest, TransactionsCommitOrRollBack) {
+  auto db = Open();
+  ASSERT_TRUE(db->Exec("CREATE TABLE t (x INTEGER)").ok());
+  {
+    auto tx = Transaction::Begin(*db).value();
+    ASSERT_TRUE(db->Exec("INSERT INTO t VALUES (1)").ok());
+  }  // destroyed uncommitted: rolled back
+  EXPECT_EQ(Count(*db, "SELECT count(*) FROM t"), 0);
+  {
+    auto tx = Transaction::Begin(*db).value();
+    ASSERT_TRUE(db->Exec("INSERT INTO t VALUES (2)").ok());
+    ASSERT_TRUE(tx->Commit().ok());
+  }
+  EXPECT_EQ(Count(*db, "SELECT count(*) FROM t"), 1);
+  // A second connection sees the committed row (WAL readers).
+  auto other = Open();
+  EXPECT_EQ(Count(*other, "SELECT count(*) FROM t"), 1);
+}
+
+TEST_F(StoreTest, DeletingAParticipantCascadesToTheirRowsOnly) {
+  auto db = Open();
+  ASSERT_TRUE(Migrate(*db).ok());
+  ASSERT_TRUE(db->Exec(R"(
+    INSERT INTO studies (id, title, protocol_json, protocol_sha256) VALUES ('s', 't', '{}', 'h');
+    INSERT INTO participants (id, study_id, token_sha256, seed, counterbalance_slot) VALUES (1, 's', 'a', 1, 0), (2, 's', 'b', 2, 1);
+    INSERT INTO steps (id, participant_id, step_index, public_id, kind, payload_json) VALUES
+      (10, 1, 0, 'p10', 'query', '{}'), (20, 2, 0, 'p20', 'query', '{}');
+    INSERT INTO queries (step_id, block_position, query_index, role, feedback, epsilon, algorithm, trajectory_a, trajectory_b)
+      VALUES (10, 0, 0, 'learning', 'scale', 0.1, 'information', 'd000', 'd001'),
+             (20, 0, 0, 'learning', 'scale', 0.1, 'information', 'd000', 'd001');
+    INSERT INTO answers (step_id, level, value) VALUES (10, 15, 0.5), (20, 3, -0.7);
+    INSERT INTO client_events (participant_id, step_id, kind) VALUES (1, 10, 'play'), (2, 20, 'play');
+  )")
+                  .ok());
+  ASSERT_TRUE(db->Exec("DELETE FROM participants WHERE id = 1").ok());
+  EXPECT_EQ(Count(*db, "SELECT count(*) FROM steps"), 1);
+  EXPECT_EQ(Count(*db, "SELECT count(*) FROM answers"), 1);
+  EXPECT_EQ(Count(*db, "SELECT count(*) FROM answers WHERE step_id = 20"), 1);
+  EXPECT_EQ(Count(*db, "SELECT count(*) FROM client_events"), 1);
+  // CHECK constraints reject impossible values.
+  EXPECT_FALSE(db->Exec("INSERT INTO ratings (step_id, block_position, trajectory, rating) VALUES "
+                        "(20, 0, 'd000', 6)")
+                   .ok());
+}
+
+}  // namespace
+}  // namespace scalestudy::store
