@@ -12,8 +12,14 @@ add_library(scalestudy_store store/database.cc store/migrations.cc ${SCALESTUDY_
 target_include_directories(scalestudy_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(scalestudy_store PUBLIC learner SQLite::SQLite3)
 
+# The study: protocols (and, to come, the engine). No HTTP.
+add_library(scalestudy_study study/protocol.cc)
+target_include_directories(scalestudy_study PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(scalestudy_study PUBLIC learner nlohmann_json::nlohmann_json)
+
 # Command-line application: subcommands wiring the learner, environments and the store.
 add_library(scalestudy_cli
+  cli/check_protocol_command.cc
   cli/envs_command.cc
   cli/migrate_command.cc
   cli/render_command.cc
@@ -21,7 +27,7 @@ add_library(scalestudy_cli
   cli/simulation_experiment.cc
 )
 target_include_directories(scalestudy_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(scalestudy_cli PUBLIC learner environments scalestudy_store Boost::program_options nlohmann_json::nlohmann_json
+target_link_libraries(scalestudy_cli PUBLIC learner environments scalestudy_store scalestudy_study Boost::program_options nlohmann_json::nlohmann_json
   Threads::Threads)
 
 add_executable(scalestudy cli/main.cc)

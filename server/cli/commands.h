@@ -19,6 +19,9 @@ int RenderCommand(const std::vector<std::string>& args);
 // `scalestudy migrate --db FILE`: applies the schema migrations.
 int MigrateCommand(const std::vector<std::string>& args);
 
+// `scalestudy check-protocol FILE...`: validates protocol files.
+int CheckProtocolCommand(const std::vector<std::string>& args);
+
 }  // namespace scalestudy
 
 #endif  // SERVER_CLI_COMMANDS_H_

@@ -14,6 +14,7 @@ constexpr char kUsage[] =
     "  envs       generate the driver or Fetch trajectory set (envs generate --help)\n"
     "  render     render a generated set's videos with ffmpeg\n"
     "  migrate    create or upgrade a study database (SQLite)\n"
+    "  check-protocol  validate study protocol files\n"
     "\n"
     "Run 'scalestudy <command> --help' for a command's options.\n";
 
@@ -30,6 +31,7 @@ int main(int argc, char** argv) {
   if (command == "envs") return scalestudy::EnvsCommand(args);
   if (command == "render") return scalestudy::RenderCommand(args);
   if (command == "migrate") return scalestudy::MigrateCommand(args);
+  if (command == "check-protocol") return scalestudy::CheckProtocolCommand(args);
   if (command == "--help" || command == "-h" || command == "help") {
     std::cout << kUsage;
     return 0;

@@ -1,0 +1,32 @@
+#include <iostream>
+
+#include "cli/commands.h"
+#include "study/protocol.h"
+
+namespace scalestudy {
+
+int CheckProtocolCommand(const std::vector<std::string>& args) {
+  if (args.empty() || args[0] == "--help" || args[0] == "-h") {
+    std::cout << "usage: scalestudy check-protocol FILE...\n"
+                 "Validates study protocol files; an error names the file, the JSON path and what "
+                 "to do.\n";
+    return args.empty() ? 2 : 0;
+  }
+  int failures = 0;
+  for (const auto& path : args) {
+    auto protocol = study::LoadProtocol(path);
+    if (!protocol.ok()) {
+      std::cerr << protocol.status().message() << "\n";
+      ++failures;
+      continue;
+    }
+    int queries = 0;
+    for (const auto& block : protocol->blocks) queries += block.queries;
+    std::cout << path << ": ok: study '" << protocol->study_id << "', " << protocol->blocks.size()
+              << " blocks, " << queries << " queries, " << protocol->quiz.size()
+              << " quiz questions\n";
+  }
+  return failures == 0 ? 0 : 1;
+}
+
+}  // namespace scalestudy

@@ -1,0 +1,388 @@
+#include "study/protocol.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "learner/slider_scale.h"
+
+namespace scalestudy::study {
+namespace {
+
+using learner::Status;
+using nlohmann::json;
+
+// A JSON value with its path, for reading with errors that say where and what.
+class Node {
+ public:
+  Node(const json& value, std::string path) : value_(value), path_(std::move(path)) {}
+
+  const std::string& path() const { return path_; }
+  const json& value() const { return value_; }
+  bool Has(const std::string& key) const { return value_.is_object() && value_.contains(key); }
+  Node operator[](const std::string& key) const { return Node(value_.at(key), path_ + "." + key); }
+  Node At(size_t i) const { return Node(value_.at(i), path_ + "[" + std::to_string(i) + "]"); }
+
+  Status Error(const std::string& what) const { return Status::Error(path_ + ": " + what); }
+
+  Status ExpectObject() const {
+    return value_.is_object() ? Status::Ok() : Error("expected an object {...}");
+  }
+  Status ExpectArray() const {
+    return value_.is_array() ? Status::Ok() : Error("expected an array [...]");
+  }
+
+  // Rejects keys that are not in `known` (a typo must not be silently ignored).
+  Status OnlyKeys(std::initializer_list<const char*> known) const {
+    for (const auto& [key, _] : value_.items()) {
+      bool found = false;
+      for (const char* k : known) found |= key == k;
+      if (!found) {
+        std::string list;
+        for (const char* k : known) list += std::string(list.empty() ? "" : ", ") + k;
+        return Error("unknown field '" + key + "' (known: " + list + ")");
+      }
+    }
+    return Status::Ok();
+  }
+
+  Status Read(std::string& out, const std::string& key, bool required) const {
+    if (!Has(key))
+      return required ? Error("missing required field '" + key + "' (a string)") : Status::Ok();
+    const Node n = (*this)[key];
+    if (!n.value_.is_string()) return n.Error("expected a string");
+    out = n.value_.get<std::string>();
+    if (required && out.empty()) return n.Error("must not be empty");
+    return Status::Ok();
+  }
+  Status Read(double& out, const std::string& key, bool required) const {
+    if (!Has(key))
+      return required ? Error("missing required field '" + key + "' (a number)") : Status::Ok();
+    const Node n = (*this)[key];
+    if (!n.value_.is_number()) return n.Error("expected a number");
+    out = n.value_.get<double>();
+    return Status::Ok();
+  }
+  Status Read(int& out, const std::string& key, bool required) const {
+    if (!Has(key))
+      return required ? Error("missing required field '" + key + "' (an integer)") : Status::Ok();
+    const Node n = (*this)[key];
+    if (!n.value_.is_number_integer()) return n.Error("expected an integer");
+    out = n.value_.get<int>();
+    return Status::Ok();
+  }
+  Status Read(bool& out, const std::string& key) const {
+    if (!Has(key)) return Status::Ok();
+    const Node n = (*this)[key];
+    if (!n.value_.is_boolean()) return n.Error("expected true or false");
+    out = n.value_.get<bool>();
+    return Status::Ok();
+  }
+  Status ReadStrings(std::vector<std::string>& out, const std::string& key, bool required) const {
+    if (!Has(key))
+      return required ? Error("missing required field '" + key + "' (an array of strings)")
+                      : Status::Ok();
+    const Node n = (*this)[key];
+    if (auto s = n.ExpectArray(); !s.ok()) return s;
+    out.clear();
+    for (size_t i = 0; i < n.value_.size(); ++i) {
+      if (!n.value_[i].is_string()) return n.At(i).Error("expected a string");
+      out.push_back(n.value_[i].get<std::string>());
+    }
+    return Status::Ok();
+  }
+
+ private:
+  const json& value_;
+  std::string path_;
+};
+
+#define SCALESTUDY_RETURN_IF_ERROR(expr)         \
+  do {                                           \
+    if (Status _s = (expr); !_s.ok()) return _s; \
+  } while (false)
+
+std::string Resolve(const std::string& base_dir, const std::string& path) {
+  if (path.empty() || std::filesystem::path(path).is_absolute()) return path;
+  return (std::filesystem::path(base_dir) / path).lexically_normal().string();
+}
+
+Status ParseFields(const Node& list, std::vector<FormField>& out) {
+  SCALESTUDY_RETURN_IF_ERROR(list.ExpectArray());
+  std::set<std::string> ids;
+  for (size_t i = 0; i < list.value().size(); ++i) {
+    const Node f = list.At(i);
+    SCALESTUDY_RETURN_IF_ERROR(f.ExpectObject());
+    SCALESTUDY_RETURN_IF_ERROR(
+        f.OnlyKeys({"id", "label", "type", "required", "options", "max_length", "min", "max"}));
+    FormField field;
+    std::string type;
+    SCALESTUDY_RETURN_IF_ERROR(f.Read(field.id, "id", true));
+    SCALESTUDY_RETURN_IF_ERROR(f.Read(field.label, "label", true));
+    SCALESTUDY_RETURN_IF_ERROR(f.Read(type, "type", true));
+    SCALESTUDY_RETURN_IF_ERROR(f.Read(field.required, "required"));
+    if (!ids.insert(field.id).second) return f["id"].Error("duplicate field id '" + field.id + "'");
+    if (type == "choice" || type == "likert") {
+      field.type = type == "choice" ? FormField::Type::kChoice : FormField::Type::kLikert;
+      SCALESTUDY_RETURN_IF_ERROR(f.ReadStrings(field.options, "options", true));
+      if (field.options.size() < 2) return f["options"].Error("needs at least 2 options");
+    } else if (type == "text") {
+      field.type = FormField::Type::kText;
+      SCALESTUDY_RETURN_IF_ERROR(f.Read(field.max_length, "max_length", false));
+      if (field.max_length < 1 || field.max_length > 10000)
+        return f.Error("max_length must be in [1, 10000]");
+    } else if (type == "number") {
+      field.type = FormField::Type::kNumber;
+      SCALESTUDY_RETURN_IF_ERROR(f.Read(field.min, "min", true));
+      SCALESTUDY_RETURN_IF_ERROR(f.Read(field.max, "max", true));
+      if (!(field.min < field.max)) return f.Error("min must be less than max");
+    } else {
+      return f["type"].Error("unknown field type '" + type +
+                             "' (expected choice, likert, text or number)");
+    }
+    out.push_back(std::move(field));
+  }
+  return Status::Ok();
+}
+
+Status ParseFeedback(const Node& f, FeedbackType& out) {
+  SCALESTUDY_RETURN_IF_ERROR(f.ExpectObject());
+  SCALESTUDY_RETURN_IF_ERROR(
+      f.OnlyKeys({"type", "epsilon", "label_a", "label_neutral", "label_b", "slider_start"}));
+  std::string type;
+  SCALESTUDY_RETURN_IF_ERROR(f.Read(type, "type", true));
+  if (type == "scale") {
+    out.kind = FeedbackType::Kind::kScale;
+    out.epsilon = 0.1;
+    SCALESTUDY_RETURN_IF_ERROR(f.Read(out.epsilon, "epsilon", false));
+    if (auto scale = learner::SliderScale::Create(out.epsilon); !scale.ok()) {
+      return f["epsilon"].Error(scale.status().message() + "; use a step that divides 2, e.g. 0.1");
+    }
+  } else if (type == "soft_choice") {
+    out.kind = FeedbackType::Kind::kSoftChoice;
+    out.epsilon = 1.0;
+    out.label_a = "A";
+    out.label_neutral = "About Equal";
+    out.label_b = "B";
+    if (f.Has("epsilon")) return f["epsilon"].Error("soft choice has no epsilon (it is 1)");
+  } else {
+    return f["type"].Error("unknown feedback type '" + type + "' (expected scale or soft_choice)");
+  }
+  SCALESTUDY_RETURN_IF_ERROR(f.Read(out.label_a, "label_a", false));
+  SCALESTUDY_RETURN_IF_ERROR(f.Read(out.label_neutral, "label_neutral", false));
+  SCALESTUDY_RETURN_IF_ERROR(f.Read(out.label_b, "label_b", false));
+  SCALESTUDY_RETURN_IF_ERROR(f.Read(out.slider_start, "slider_start", false));
+  if (learner::SliderScale::Scale(out.epsilon).LevelIndexOf(out.slider_start) < 0) {
+    return f.Error("slider_start must be a level of the slider (-1 .. 1 in steps of epsilon)");
+  }
+  return Status::Ok();
+}
+
+Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
+  SCALESTUDY_RETURN_IF_ERROR(root.ExpectObject());
+  SCALESTUDY_RETURN_IF_ERROR(
+      root.OnlyKeys({"study", "trajectories", "model", "consent", "instructions", "quiz",
+                     "preference_form", "blocks", "block_order", "require_videos_watched", "rating",
+                     "post_survey", "completion", "participants"}));
+  // study
+  if (!root.Has("study")) return root.Error("missing required field 'study' ({\"id\", \"title\"})");
+  const Node study = root["study"];
+  SCALESTUDY_RETURN_IF_ERROR(study.ExpectObject());
+  SCALESTUDY_RETURN_IF_ERROR(study.OnlyKeys({"id", "title"}));
+  SCALESTUDY_RETURN_IF_ERROR(study.Read(p.study_id, "id", true));
+  SCALESTUDY_RETURN_IF_ERROR(study.Read(p.title, "title", true));
+  for (char c : p.study_id) {
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '-') {
+      return study["id"].Error("use only letters, digits, '_' and '-' (it appears in URLs)");
+    }
+  }
+  // trajectories
+  if (!root.Has("trajectories")) return root.Error("missing required field 'trajectories'");
+  const Node t = root["trajectories"];
+  SCALESTUDY_RETURN_IF_ERROR(t.ExpectObject());
+  SCALESTUDY_RETURN_IF_ERROR(t.OnlyKeys({"features", "videos", "generate"}));
+  SCALESTUDY_RETURN_IF_ERROR(t.Read(p.trajectories.features, "features", true));
+  SCALESTUDY_RETURN_IF_ERROR(t.Read(p.trajectories.videos, "videos", true));
+  p.trajectories.features = Resolve(base_dir, p.trajectories.features);
+  p.trajectories.videos = Resolve(base_dir, p.trajectories.videos);
+  if (t.Has("generate")) {
+    const Node g = t["generate"];
+    SCALESTUDY_RETURN_IF_ERROR(g.ExpectObject());
+    SCALESTUDY_RETURN_IF_ERROR(g.OnlyKeys({"environment", "n", "seed"}));
+    SCALESTUDY_RETURN_IF_ERROR(g.Read(p.trajectories.generate_environment, "environment", true));
+    if (p.trajectories.generate_environment != "driver" &&
+        p.trajectories.generate_environment != "fetch") {
+      return g["environment"].Error("expected driver or fetch");
+    }
+    int seed = 1;
+    SCALESTUDY_RETURN_IF_ERROR(g.Read(p.trajectories.generate_size, "n", true));
+    SCALESTUDY_RETURN_IF_ERROR(g.Read(seed, "seed", false));
+    p.trajectories.generate_seed = static_cast<std::uint64_t>(seed);
+    if (p.trajectories.generate_size < 2) return g["n"].Error("needs at least 2 trajectories");
+  }
+  // model
+  if (root.Has("model")) {
+    const Node m = root["model"];
+    SCALESTUDY_RETURN_IF_ERROR(m.ExpectObject());
+    SCALESTUDY_RETURN_IF_ERROR(m.OnlyKeys(
+        {"sigma", "samples", "burn_in", "thinning", "step_size", "adapt_step", "alpha_prior"}));
+    SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sigma, "sigma", false));
+    SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sampler.num_samples, "samples", false));
+    SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sampler.burn_in, "burn_in", false));
+    SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sampler.thinning, "thinning", false));
+    SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sampler.step_size, "step_size", false));
+    SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sampler.adapt_step, "adapt_step"));
+    SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.alpha_prior, "alpha_prior", false));
+    if (!(p.model.sigma >= 1e-3 && p.model.sigma <= 100))
+      return m.Error("sigma must be in [0.001, 100]");
+    if (p.model.alpha_prior != "uniform")
+      return m["alpha_prior"].Error("only 'uniform' is available");
+    if (auto s = p.model.sampler.Validate(); !s.ok()) return m.Error(s.message());
+  }
+  // consent, instructions, quiz
+  if (!root.Has("consent"))
+    return root.Error("missing required field 'consent' ({\"version\", \"text\"})");
+  const Node consent = root["consent"];
+  SCALESTUDY_RETURN_IF_ERROR(consent.ExpectObject());
+  SCALESTUDY_RETURN_IF_ERROR(consent.OnlyKeys({"version", "text"}));
+  SCALESTUDY_RETURN_IF_ERROR(consent.Read(p.consent.version, "version", true));
+  SCALESTUDY_RETURN_IF_ERROR(consent.Read(p.consent.text, "text", true));
+  SCALESTUDY_RETURN_IF_ERROR(root.Read(p.instructions, "instructions", true));
+  if (root.Has("quiz")) {
+    const Node quiz = root["quiz"];
+    SCALESTUDY_RETURN_IF_ERROR(quiz.ExpectArray());
+    std::set<std::string> ids;
+    for (size_t i = 0; i < quiz.value().size(); ++i) {
+      const Node q = quiz.At(i);
+      SCALESTUDY_RETURN_IF_ERROR(q.ExpectObject());
+      SCALESTUDY_RETURN_IF_ERROR(q.OnlyKeys({"id", "question", "options", "correct"}));
+      QuizQuestion question;
+      SCALESTUDY_RETURN_IF_ERROR(q.Read(question.id, "id", true));
+      SCALESTUDY_RETURN_IF_ERROR(q.Read(question.question, "question", true));
+      SCALESTUDY_RETURN_IF_ERROR(q.ReadStrings(question.options, "options", true));
+      SCALESTUDY_RETURN_IF_ERROR(q.Read(question.correct, "correct", true));
+      if (question.options.size() < 2) return q["options"].Error("needs at least 2 options");
+      if (question.correct < 0 || question.correct >= static_cast<int>(question.options.size())) {
+        return q["correct"].Error("must be the index (from 0) of one of the options");
+      }
+      if (!ids.insert(question.id).second) return q["id"].Error("duplicate question id");
+      p.quiz.push_back(std::move(question));
+    }
+  }
+  if (root.Has("preference_form"))
+    SCALESTUDY_RETURN_IF_ERROR(ParseFields(root["preference_form"], p.preference_form));
+  if (root.Has("post_survey"))
+    SCALESTUDY_RETURN_IF_ERROR(ParseFields(root["post_survey"], p.post_survey));
+  // blocks
+  if (!root.Has("blocks")) return root.Error("missing required field 'blocks' (the query blocks)");
+  const Node blocks = root["blocks"];
+  SCALESTUDY_RETURN_IF_ERROR(blocks.ExpectArray());
+  if (blocks.value().empty()) return blocks.Error("needs at least one block");
+  std::set<std::string> block_ids;
+  for (size_t i = 0; i < blocks.value().size(); ++i) {
+    const Node b = blocks.At(i);
+    SCALESTUDY_RETURN_IF_ERROR(b.ExpectObject());
+    SCALESTUDY_RETURN_IF_ERROR(b.OnlyKeys({"id", "role", "feedback", "algorithm", "queries"}));
+    Block block;
+    std::string role = "learning";
+    SCALESTUDY_RETURN_IF_ERROR(b.Read(block.id, "id", true));
+    SCALESTUDY_RETURN_IF_ERROR(b.Read(role, "role", false));
+    SCALESTUDY_RETURN_IF_ERROR(b.Read(block.queries, "queries", true));
+    if (!block_ids.insert(block.id).second)
+      return b["id"].Error("duplicate block id '" + block.id + "'");
+    if (block.queries < 1 || block.queries > 200) return b["queries"].Error("must be in [1, 200]");
+    if (!b.Has("feedback"))
+      return b.Error("missing required field 'feedback' ({\"type\": \"scale\" | \"soft_choice\"})");
+    SCALESTUDY_RETURN_IF_ERROR(ParseFeedback(b["feedback"], block.feedback));
+    if (role == "learning") {
+      block.role = Block::Role::kLearning;
+      std::string algorithm;
+      SCALESTUDY_RETURN_IF_ERROR(b.Read(algorithm, "algorithm", true));
+      auto strategy = learner::ParseQueryStrategy(algorithm);
+      if (!strategy.ok()) return b["algorithm"].Error(strategy.status().message());
+      block.algorithm = *strategy;
+    } else if (role == "validation") {
+      block.role = Block::Role::kValidation;
+      block.algorithm = learner::QueryStrategy::kRandom;
+      if (b.Has("algorithm"))
+        return b["algorithm"].Error("validation blocks are random pairs; remove 'algorithm'");
+    } else {
+      return b["role"].Error("expected learning or validation");
+    }
+    p.blocks.push_back(std::move(block));
+  }
+  if (root.Has("block_order")) {
+    std::string order;
+    SCALESTUDY_RETURN_IF_ERROR(root.Read(order, "block_order", false));
+    if (order != "balanced" && order != "fixed")
+      return root["block_order"].Error("expected balanced or fixed");
+    p.randomize_block_order = order == "balanced";
+  }
+  SCALESTUDY_RETURN_IF_ERROR(root.Read(p.require_videos_watched, "require_videos_watched"));
+  if (root.Has("rating")) {
+    const Node r = root["rating"];
+    SCALESTUDY_RETURN_IF_ERROR(r.ExpectObject());
+    SCALESTUDY_RETURN_IF_ERROR(r.OnlyKeys({"statement", "labels"}));
+    SCALESTUDY_RETURN_IF_ERROR(r.Read(p.rating.statement, "statement", false));
+    SCALESTUDY_RETURN_IF_ERROR(r.ReadStrings(p.rating.labels, "labels", false));
+    if (p.rating.labels.size() != 5)
+      return r.Error("labels: a 5-point Likert scale needs 5 labels");
+  }
+  if (!root.Has("completion"))
+    return root.Error("missing required field 'completion' ({\"code\"})");
+  const Node c = root["completion"];
+  SCALESTUDY_RETURN_IF_ERROR(c.ExpectObject());
+  SCALESTUDY_RETURN_IF_ERROR(c.OnlyKeys({"code", "redirect_url"}));
+  SCALESTUDY_RETURN_IF_ERROR(c.Read(p.completion.code, "code", true));
+  SCALESTUDY_RETURN_IF_ERROR(c.Read(p.completion.redirect_url_template, "redirect_url", false));
+  if (!p.completion.redirect_url_template.empty() &&
+      p.completion.redirect_url_template.rfind("https://", 0) != 0) {
+    return c["redirect_url"].Error("must start with https://");
+  }
+  if (root.Has("participants")) {
+    const Node pp = root["participants"];
+    SCALESTUDY_RETURN_IF_ERROR(pp.ExpectObject());
+    SCALESTUDY_RETURN_IF_ERROR(
+        pp.OnlyKeys({"cap", "open", "store_recruitment_ids", "store_user_agent"}));
+    if (pp.Has("cap")) {
+      int cap = 0;
+      SCALESTUDY_RETURN_IF_ERROR(pp.Read(cap, "cap", true));
+      if (cap < 1) return pp["cap"].Error("must be at least 1 (or leave it out for no cap)");
+      p.participant_cap = cap;
+    }
+    SCALESTUDY_RETURN_IF_ERROR(pp.Read(p.open, "open"));
+    SCALESTUDY_RETURN_IF_ERROR(pp.Read(p.store_recruitment_ids, "store_recruitment_ids"));
+    SCALESTUDY_RETURN_IF_ERROR(pp.Read(p.store_user_agent, "store_user_agent"));
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+learner::StatusOr<Protocol> ParseProtocol(std::string_view json_text, std::string_view source,
+                                          const std::string& base_dir) {
+  json root;
+  try {
+    root = json::parse(json_text);
+  } catch (const json::parse_error& e) {
+    return Status::Error(std::string(source) + ": not valid JSON: " + e.what());
+  }
+  Protocol protocol;
+  if (Status s = ParseRoot(Node(root, "$"), protocol, base_dir); !s.ok()) {
+    return Status::Error(std::string(source) + ": " + s.message());
+  }
+  return protocol;
+}
+
+learner::StatusOr<Protocol> LoadProtocol(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return Status::Error(path + ": cannot open the protocol file");
+  std::stringstream text;
+  text << in.rdbuf();
+  return ParseProtocol(text.str(), path, std::filesystem::path(path).parent_path().string());
+}
+
+}  // namespace scalestudy::study

@@ -1,0 +1,122 @@
+// A study protocol: the study as data (oTree-style), loaded from study_protocols/*.json and
+// validated at load. Errors name the JSON path ("$.blocks[1].feedback.epsilon: ...") and say what
+// to do.
+#ifndef SERVER_STUDY_PROTOCOL_H_
+#define SERVER_STUDY_PROTOCOL_H_
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "learner/posterior.h"
+#include "learner/query_selection.h"
+#include "learner/status.h"
+
+namespace scalestudy::study {
+
+// Where the trajectories come from: a features CSV and a folder of <id>.mp4 / <id>.jpg, made by
+// the project (`generate`: the environment is generated and rendered there when missing) or given.
+// Relative paths in a protocol file are resolved against the file's own folder.
+struct TrajectorySource {
+  std::string features;  // CSV path
+  std::string videos;    // folder with <id>.mp4 and <id>.jpg
+  // Generation, when the files are to be made: "driver" or "fetch" ("" = use the files as they
+  // are).
+  std::string generate_environment;
+  int generate_size = 0;
+  std::uint64_t generate_seed = 1;
+};
+
+struct ModelOptions {
+  double sigma = 0.1;
+  learner::SamplerOptions sampler;
+  std::string alpha_prior = "uniform";
+};
+
+struct Consent {
+  std::string version;
+  std::string text;
+};
+
+struct QuizQuestion {
+  std::string id;
+  std::string question;
+  std::vector<std::string> options;
+  int correct = 0;  // index into options
+};
+
+// A field of the preference form or the post-survey.
+struct FormField {
+  enum class Type { kChoice, kText, kNumber, kLikert };
+  std::string id;
+  std::string label;
+  Type type = Type::kText;
+  bool required = true;
+  std::vector<std::string> options;  // kChoice: the choices; kLikert: the point labels
+  int max_length = 1000;             // kText
+  double min = 0, max = 0;           // kNumber
+};
+
+struct FeedbackType {
+  enum class Kind { kScale, kSoftChoice };
+  Kind kind = Kind::kScale;
+  double epsilon = 0.1;  // 1 for soft choice
+  // Slider end and centre labels (scale) or button labels (soft choice: A, equal, B).
+  std::string label_a = "Strongly prefer A";
+  std::string label_neutral = "No preference";
+  std::string label_b = "Strongly prefer B";
+  double slider_start = 0.0;  // on the epsilon grid
+};
+
+struct Block {
+  enum class Role { kLearning, kValidation };
+  std::string id;
+  Role role = Role::kLearning;
+  FeedbackType feedback;
+  learner::QueryStrategy algorithm = learner::QueryStrategy::kInformationGain;  // learning only
+  int queries = 10;
+};
+
+struct Rating {
+  std::string statement = "The displayed trajectory fits my preferences on the task.";
+  std::vector<std::string> labels = {"Strongly disagree", "Disagree", "Neutral", "Agree",
+                                     "Strongly agree"};
+};
+
+struct Completion {
+  std::string code;
+  // Optional; may use {code}, {prolific_pid}, {study_id}, {session_id}.
+  std::string redirect_url_template;
+};
+
+struct Protocol {
+  std::string study_id;
+  std::string title;
+  TrajectorySource trajectories;
+  ModelOptions model;
+  Consent consent;
+  std::string instructions;
+  std::vector<QuizQuestion> quiz;
+  std::vector<FormField> preference_form;
+  std::vector<Block> blocks;
+  bool randomize_block_order = true;  // balanced across participants
+  bool require_videos_watched = false;
+  Rating rating;
+  std::vector<FormField> post_survey;
+  Completion completion;
+  std::optional<int> participant_cap;
+  bool open = true;
+  bool store_recruitment_ids = true;
+  bool store_user_agent = false;
+};
+
+// Parses and validates `json_text`; `source` names the file in error messages; relative paths
+// are resolved against `base_dir`.
+learner::StatusOr<Protocol> ParseProtocol(std::string_view json_text, std::string_view source,
+                                          const std::string& base_dir = ".");
+learner::StatusOr<Protocol> LoadProtocol(const std::string& path);
+
+}  // namespace scalestudy::study
+
+#endif  // SERVER_STUDY_PROTOCOL_H_

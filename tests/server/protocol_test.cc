@@ -1,0 +1,146 @@
+#include "study/protocol.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace scalestudy::study {
+namespace {
+
+const std::string kProtocols = std::string(SCALESTUDY_SOURCE_DIR) + "/study_protocols/";
+
+TEST(ProtocolTest, DemoLoadsAsTheIssueDescribes) {
+  const Protocol p = LoadProtocol(kProtocols + "demo_driver.json").value();
+  EXPECT_EQ(p.study_id, "demo_driver");
+  EXPECT_EQ(p.quiz.size(), 1u);
+  ASSERT_EQ(p.blocks.size(), 3u);
+  EXPECT_EQ(p.blocks[0].feedback.kind, FeedbackType::Kind::kScale);
+  EXPECT_DOUBLE_EQ(p.blocks[0].feedback.epsilon, 0.1);
+  EXPECT_EQ(p.blocks[0].algorithm, learner::QueryStrategy::kInformationGain);
+  EXPECT_EQ(p.blocks[1].feedback.kind, FeedbackType::Kind::kSoftChoice);
+  EXPECT_EQ(p.blocks[1].feedback.label_neutral, "About Equal");
+  EXPECT_EQ(p.blocks[2].role, Block::Role::kValidation);
+  for (const auto& b : p.blocks) EXPECT_EQ(b.queries, 5);
+  // Relative paths resolve against the protocol's folder.
+  EXPECT_NE(p.trajectories.features.find("data/demo_driver/features.csv"), std::string::npos);
+  EXPECT_EQ(p.trajectories.features.find("study_protocols/../"), std::string::npos);
+  EXPECT_EQ(p.trajectories.generate_environment, "driver");
+}
+
+TEST(ProtocolTest, FetchExperimentsMatchThePaper) {
+  for (const auto& [file, learning] :
+       {std::pair{"fetch_experiment1.json", 3}, std::pair{"fetch_experiment2.json", 2}}) {
+    const Protocol p = LoadProtocol(kProtocols + file).value();
+    EXPECT_DOUBLE_EQ(p.model.sigma, 0.35) << file;
+    EXPECT_EQ(p.quiz.size(), 2u);
+    EXPECT_EQ(p.preference_form.size(), 5u);
+    EXPECT_TRUE(p.randomize_block_order);
+    int learning_blocks = 0, validation = 0;
+    for (const auto& b : p.blocks) {
+      EXPECT_EQ(b.queries, 10);
+      if (b.feedback.kind == FeedbackType::Kind::kScale) {
+        EXPECT_DOUBLE_EQ(b.feedback.epsilon, 0.1);
+      }
+      learning_blocks += b.role == Block::Role::kLearning;
+      if (b.role == Block::Role::kValidation) {
+        ++validation;
+        EXPECT_EQ(b.feedback.kind, FeedbackType::Kind::kScale);
+      }
+    }
+    EXPECT_EQ(learning_blocks, learning) << file;
+    EXPECT_EQ(validation, 1);
+    EXPECT_EQ(p.post_survey.size(), 5u);  // easiness and expressiveness of both, and comments
+    EXPECT_EQ(p.trajectories.generate_size, 120);
+  }
+}
+
+nlohmann::json Demo() {
+  std::ifstream in(kProtocols + "demo_driver.json");
+  return nlohmann::json::parse(in);
+}
+
+struct BadProtocol {
+  const char* name;
+  std::function<void(nlohmann::json&)> mutate;
+  const char* expected;  // substring of the error: the JSON path and what is wrong
+};
+
+void PrintTo(const BadProtocol& b, std::ostream* out) { *out << b.name; }
+
+class BadProtocolTest : public ::testing::TestWithParam<BadProtocol> {};
+
+TEST_P(BadProtocolTest, ErrorNamesThePath) {
+  nlohmann::json j = Demo();
+  GetParam().mutate(j);
+  auto p = ParseProtocol(j.dump(), "bad.json");
+  ASSERT_FALSE(p.ok()) << GetParam().name;
+  EXPECT_NE(p.status().message().find(GetParam().expected), std::string::npos)
+      << p.status().message();
+  EXPECT_EQ(p.status().message().rfind("bad.json: ", 0), 0u) << p.status().message();
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Mistakes, BadProtocolTest,
+    ::testing::Values(
+        BadProtocol{"MissingStudyId", [](auto& j) { j["study"].erase("id"); },
+                    "$.study: missing required field 'id'"},
+        BadProtocol{"StudyIdWithSpaces", [](auto& j) { j["study"]["id"] = "my study"; },
+                    "$.study.id: use only letters"},
+        BadProtocol{"TypoInField", [](auto& j) { j["blokcs"] = j["blocks"]; },
+                    "$: unknown field 'blokcs'"},
+        BadProtocol{"EpsilonNotDividingTwo",
+                    [](auto& j) { j["blocks"][0]["feedback"]["epsilon"] = 0.3; },
+                    "$.blocks[0].feedback.epsilon: epsilon must divide 2"},
+        BadProtocol{"UnknownAlgorithm", [](auto& j) { j["blocks"][0]["algorithm"] = "entropy"; },
+                    "$.blocks[0].algorithm: unknown query strategy 'entropy'"},
+        BadProtocol{"MissingAlgorithm", [](auto& j) { j["blocks"][1].erase("algorithm"); },
+                    "$.blocks[1]: missing required field 'algorithm'"},
+        BadProtocol{"ValidationWithAlgorithm",
+                    [](auto& j) { j["blocks"][2]["algorithm"] = "information"; },
+                    "$.blocks[2].algorithm: validation blocks are random pairs"},
+        BadProtocol{"UnknownFeedback",
+                    [](auto& j) { j["blocks"][0]["feedback"]["type"] = "likert"; },
+                    "$.blocks[0].feedback.type: unknown feedback type 'likert'"},
+        BadProtocol{"SliderStartOffGrid",
+                    [](auto& j) { j["blocks"][0]["feedback"]["slider_start"] = 0.05; },
+                    "$.blocks[0].feedback: slider_start must be a level"},
+        BadProtocol{"QueriesNotInteger", [](auto& j) { j["blocks"][0]["queries"] = "five"; },
+                    "$.blocks[0].queries: expected an integer"},
+        BadProtocol{"DuplicateBlock", [](auto& j) { j["blocks"][1]["id"] = "scale_information"; },
+                    "$.blocks[1].id: duplicate block id"},
+        BadProtocol{"NoBlocks", [](auto& j) { j["blocks"] = nlohmann::json::array(); },
+                    "$.blocks: needs at least one block"},
+        BadProtocol{"QuizAnswerOutOfRange", [](auto& j) { j["quiz"][0]["correct"] = 3; },
+                    "$.quiz[0].correct: must be the index"},
+        BadProtocol{"MissingConsent", [](auto& j) { j.erase("consent"); },
+                    "$: missing required field 'consent'"},
+        BadProtocol{"BadSigma", [](auto& j) { j["model"]["sigma"] = 0; },
+                    "$.model: sigma must be in"},
+        BadProtocol{"BadThinning", [](auto& j) { j["model"]["thinning"] = 0; },
+                    "$.model: thinning must be at least 1"},
+        BadProtocol{"RedirectNotHttps",
+                    [](auto& j) { j["completion"]["redirect_url"] = "http://x"; },
+                    "$.completion.redirect_url: must start with https://"},
+        BadProtocol{"BadFormFieldType", [](auto& j) { j["post_survey"][0]["type"] = "slider"; },
+                    "$.post_survey[0].type: unknown field type 'slider'"},
+        BadProtocol{"CapZero", [](auto& j) { j["participants"]["cap"] = 0; },
+                    "$.participants.cap: must be at least 1"},
+        BadProtocol{"GenerateUnknown",
+                    [](auto& j) { j["trajectories"]["generate"]["environment"] = "kitchen"; },
+                    "$.trajectories.generate.environment: expected driver or fetch"}),
+    [](const auto& info) { return std::string(info.param.name); });
+
+TEST(ProtocolTest, NotJsonAndMissingFile) {
+  auto p = ParseProtocol("{\"study\": ", "broken.json");
+  ASSERT_FALSE(p.ok());
+  EXPECT_NE(p.status().message().find("broken.json: not valid JSON"), std::string::npos);
+  auto missing = LoadProtocol("/nonexistent/protocol.json");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.status().message().find("/nonexistent/protocol.json"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace scalestudy::study
