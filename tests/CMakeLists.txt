@@ -49,7 +49,7 @@ add_test(NAME cli.migrate
   COMMAND ${CMAKE_COMMAND} -DSCALESTUDY=$<TARGET_FILE:scalestudy> -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}/migrate_out
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/migrate_cli_test.cmake)
 
-add_executable(study_tests server/protocol_test.cc)
+add_executable(study_tests server/protocol_test.cc server/token_test.cc)
 target_link_libraries(study_tests PRIVATE scalestudy_study GTest::gtest_main)
 target_compile_definitions(study_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(study_tests DISCOVERY_TIMEOUT 60)
