@@ -21,10 +21,15 @@ add_executable(cli_tests cli/simulation_experiment_test.cc)
 target_link_libraries(cli_tests PRIVATE scalestudy_cli GTest::gtest_main)
 gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60)
 
-# The executable's own argument handling and output files.
-add_test(NAME cli.simulate_writes_json_and_csv
-  COMMAND ${CMAKE_COMMAND} -DSCALESTUDY=$<TARGET_FILE:scalestudy> -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}/cli_out
-          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/simulate_cli_test.cmake)
+# Tests of the executable as a user runs it: a CMake script per test, given the binary and a
+# fresh output folder.
+function(scalestudy_cli_test name script)
+  add_test(NAME cli.${name}
+    COMMAND ${CMAKE_COMMAND} -DSCALESTUDY=$<TARGET_FILE:scalestudy>
+            -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}/${name}_out -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/${script})
+endfunction()
+
+scalestudy_cli_test(simulate_writes_json_and_csv simulate_cli_test.cmake)
 
 # The benchmarks still run (tiny sizes; timings are reported in issue notes, not asserted).
 if(SCALESTUDY_BUILD_BENCHMARKS)
@@ -37,17 +42,13 @@ add_executable(environments_tests environments/driver_test.cc environments/fetch
 target_link_libraries(environments_tests PRIVATE environments GTest::gtest_main)
 gtest_discover_tests(environments_tests DISCOVERY_TIMEOUT 60)
 
-add_test(NAME cli.envs_generate_and_render
-  COMMAND ${CMAKE_COMMAND} -DSCALESTUDY=$<TARGET_FILE:scalestudy> -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}/envs_out
-          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/envs_cli_test.cmake)
+scalestudy_cli_test(envs_generate_and_render envs_cli_test.cmake)
 
 add_executable(store_tests server/store_test.cc)
 target_link_libraries(store_tests PRIVATE scalestudy_store GTest::gtest_main)
 gtest_discover_tests(store_tests DISCOVERY_TIMEOUT 60)
 
-add_test(NAME cli.migrate
-  COMMAND ${CMAKE_COMMAND} -DSCALESTUDY=$<TARGET_FILE:scalestudy> -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}/migrate_out
-          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/migrate_cli_test.cmake)
+scalestudy_cli_test(migrate migrate_cli_test.cmake)
 
 add_executable(study_tests server/protocol_test.cc server/token_test.cc)
 target_link_libraries(study_tests PRIVATE scalestudy_study GTest::gtest_main)
