@@ -13,7 +13,7 @@ target_include_directories(scalestudy_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(scalestudy_store PUBLIC learner SQLite::SQLite3)
 
 # The study: protocols (and, to come, the engine). No HTTP.
-add_library(scalestudy_study study/protocol.cc study/token.cc)
+add_library(scalestudy_study study/protocol.cc study/step_plan.cc study/token.cc)
 target_include_directories(scalestudy_study PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(scalestudy_study PUBLIC learner nlohmann_json::nlohmann_json)
 

@@ -1,0 +1,43 @@
+// The sequence of steps a protocol defines for one participant, and the balanced block orders.
+#ifndef SERVER_STUDY_STEP_PLAN_H_
+#define SERVER_STUDY_STEP_PLAN_H_
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "learner/status.h"
+#include "study/protocol.h"
+
+namespace scalestudy::study {
+
+// The kinds of page a participant is shown (also the values of steps.kind in the database).
+enum class StepKind { kConsent, kInstructions, kQuiz, kForm, kQuery, kRating, kSurvey, kComplete };
+std::string ToString(StepKind kind);
+learner::StatusOr<StepKind> ParseStepKind(std::string_view name);
+
+struct PlannedStep {
+  StepKind kind;
+  int block_position = -1;  // query and rating steps: position in the participant's block order
+  int block_index = -1;     // ... and the protocol's index of that block
+  int query_index = -1;     // query steps: 0 .. queries - 1 within the block
+};
+
+// How many block orders the study counterbalances over: blocks! when the order is balanced
+// (every permutation), 1 when it is fixed.
+long long NumBlockOrders(const Protocol& protocol);
+
+// The block order of counterbalancing slot `slot` (>= 0): the permutations of the block indices
+// in lexicographic order, slot mod NumBlockOrders. Assigning slots 0, 1, 2, ... to successive
+// participants gives every order equally often (complete counterbalancing); a fixed order is the
+// protocol's.
+std::vector<int> BlockOrder(const Protocol& protocol, long long slot);
+
+// consent, instructions, quiz (if the protocol has one), preference form (if any), then per
+// block in `block_order`: its queries and, after a learning block, the rating of the learned
+// optimum; the post-survey (if any); complete.
+std::vector<PlannedStep> PlanSteps(const Protocol& protocol, const std::vector<int>& block_order);
+
+}  // namespace scalestudy::study
+
+#endif  // SERVER_STUDY_STEP_PLAN_H_

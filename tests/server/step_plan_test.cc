@@ -1,0 +1,83 @@
+#include "study/step_plan.h"
+
+#include <gtest/gtest.h>
+
+#include <map>
+#include <set>
+
+namespace scalestudy::study {
+namespace {
+
+const std::string kProtocols = std::string(SCALESTUDY_SOURCE_DIR) + "/study_protocols/";
+
+TEST(StepPlanTest, DemoSequenceIsWhatTheProtocolDefines) {
+  const Protocol p = LoadProtocol(kProtocols + "demo_driver.json").value();
+  const auto steps = PlanSteps(p, {0, 1, 2});
+  // consent, instructions, quiz, 5 queries + rating, 5 queries + rating, 5 validation queries,
+  // post-survey, complete (no preference form in the demo).
+  ASSERT_EQ(steps.size(), 2u + 1 + 6 + 6 + 5 + 1 + 1);
+  EXPECT_EQ(steps[0].kind, StepKind::kConsent);
+  EXPECT_EQ(steps[1].kind, StepKind::kInstructions);
+  EXPECT_EQ(steps[2].kind, StepKind::kQuiz);
+  for (int q = 0; q < 5; ++q) {
+    EXPECT_EQ(steps[3 + q].kind, StepKind::kQuery);
+    EXPECT_EQ(steps[3 + q].block_position, 0);
+    EXPECT_EQ(steps[3 + q].query_index, q);
+  }
+  EXPECT_EQ(steps[8].kind, StepKind::kRating);
+  EXPECT_EQ(steps[14].kind, StepKind::kRating);
+  EXPECT_EQ(steps[15].block_index, 2);  // validation: no rating after it
+  EXPECT_EQ(steps[20].kind, StepKind::kSurvey);
+  EXPECT_EQ(steps.back().kind, StepKind::kComplete);
+  // Reordered blocks move their queries and ratings with them.
+  const auto reordered = PlanSteps(p, {2, 0, 1});
+  EXPECT_EQ(reordered[3].block_index, 2);
+  EXPECT_EQ(reordered[8].block_index, 0);
+  EXPECT_EQ(reordered[8].kind, StepKind::kQuery);
+}
+
+TEST(StepPlanTest, FetchExperimentOneHasFortyQueriesThreeRatingsAndAForm) {
+  const Protocol p = LoadProtocol(kProtocols + "fetch_experiment1.json").value();
+  const auto steps = PlanSteps(p, BlockOrder(p, 5));
+  std::map<StepKind, int> counts;
+  for (const auto& s : steps) ++counts[s.kind];
+  EXPECT_EQ(counts[StepKind::kQuery], 40);
+  EXPECT_EQ(counts[StepKind::kRating], 3);
+  EXPECT_EQ(counts[StepKind::kForm], 1);
+  EXPECT_EQ(counts[StepKind::kSurvey], 1);
+}
+
+TEST(StepPlanTest, BlockOrdersAreCompletelyCounterbalanced) {
+  Protocol p = LoadProtocol(kProtocols + "fetch_experiment1.json").value();  // 4 blocks
+  ASSERT_EQ(NumBlockOrders(p), 24);
+  std::set<std::vector<int>> orders;
+  std::map<std::pair<int, int>, int> block_at_position;
+  for (long long slot = 0; slot < 48; ++slot) {
+    const auto order = BlockOrder(p, slot);
+    std::vector<int> sorted = order;
+    std::sort(sorted.begin(), sorted.end());
+    ASSERT_EQ(sorted, (std::vector<int>{0, 1, 2, 3}));  // a permutation
+    orders.insert(order);
+    for (int position = 0; position < 4; ++position)
+      ++block_at_position[{position, order[position]}];
+    EXPECT_EQ(order, BlockOrder(p, slot + 24));  // periodic
+  }
+  EXPECT_EQ(orders.size(), 24u);  // every order appears
+  for (const auto& [key, n] : block_at_position) EXPECT_EQ(n, 12) << key.first << "," << key.second;
+  EXPECT_EQ(BlockOrder(p, 0), (std::vector<int>{0, 1, 2, 3}));
+  EXPECT_EQ(BlockOrder(p, 23), (std::vector<int>{3, 2, 1, 0}));
+  p.randomize_block_order = false;
+  EXPECT_EQ(NumBlockOrders(p), 1);
+  EXPECT_EQ(BlockOrder(p, 7), (std::vector<int>{0, 1, 2, 3}));
+}
+
+TEST(StepKindTest, NamesRoundTripAndMatchTheSchema) {
+  for (const char* name :
+       {"consent", "instructions", "quiz", "form", "query", "rating", "survey", "complete"}) {
+    EXPECT_EQ(ToString(ParseStepKind(name).value()), name);
+  }
+  EXPECT_FALSE(ParseStepKind("video").ok());
+}
+
+}  // namespace
+}  // namespace scalestudy::study
