@@ -18,7 +18,7 @@ namespace learner {
 struct PosteriorSample {
   Vector w;                    // on the unit sphere (psi is invariant to the scale of w)
   double alpha = 1.0;          // in (0, 1]
-  double delta = 0.0;          // delta(w) over the trajectory set
+  double delta = 0.0;          // delta(w) over the trajectory set (single precision, ~1e-7)
   double log_posterior = 0.0;  // log-likelihood of the answers + log prior, up to a constant
 };
 
