@@ -2,7 +2,9 @@
 #include <boost/program_options.hpp>
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <iostream>
+#include <memory>
 #include <mutex>
 #include <thread>
 
@@ -25,6 +27,33 @@ bool UpToDate(const fs::path& mp4, const fs::path& poster, const fs::path& input
   const auto input_time = fs::last_write_time(input, e3);
   return !e1 && !e2 && !e3 && video_time >= input_time && poster_time >= input_time &&
          fs::file_size(mp4, e1) > 0;
+}
+
+// One render job per trajectory of a set, and the file whose age decides what is up to date.
+struct RenderJobs {
+  std::vector<std::string> ids;
+  fs::path input;
+  std::function<learner::Status(size_t, const std::string&, const std::string&)> render;
+};
+
+learner::StatusOr<RenderJobs> LoadRenderJobs(const std::string& dir,
+                                             const std::string& environment) {
+  if (environment == "driver") {
+    auto read = environments::ReadDriverRollouts(dir);
+    if (!read.ok()) return read.status();
+    auto set = std::make_shared<environments::DriverRollouts>(std::move(read).value());
+    return RenderJobs{set->ids, fs::path(dir) / "states.csv",
+                      [set](size_t i, const std::string& mp4, const std::string& poster) {
+                        return environments::RenderDriverVideo(set->rollouts[i], mp4, poster);
+                      }};
+  }
+  auto read = environments::ReadFetchTrajectories(dir);
+  if (!read.ok()) return read.status();
+  auto set = std::make_shared<environments::FetchTrajectories>(std::move(read).value());
+  return RenderJobs{set->ids, fs::path(dir) / "factors.csv",
+                    [set](size_t i, const std::string& mp4, const std::string& poster) {
+                      return environments::RenderFetchVideo(set->trajectories[i], mp4, poster);
+                    }};
 }
 
 }  // namespace
@@ -54,37 +83,14 @@ int RenderCommand(const std::vector<std::string>& args) {
     std::cerr << "scalestudy render: " << environment.status().message() << "\n";
     return 1;
   }
-  // One render job per trajectory.
-  std::vector<std::string> ids;
-  std::function<learner::Status(size_t, const std::string&, const std::string&)> render;
-  fs::path input;
-  environments::DriverRollouts driver;
-  environments::FetchTrajectories fetch;
-  if (*environment == "driver") {
-    auto read = environments::ReadDriverRollouts(dir);
-    if (!read.ok()) {
-      std::cerr << "scalestudy render: " << read.status().message() << "\n";
-      return 1;
-    }
-    driver = std::move(read).value();
-    ids = driver.ids;
-    input = fs::path(dir) / "states.csv";
-    render = [&](size_t i, const std::string& mp4, const std::string& poster) {
-      return environments::RenderDriverVideo(driver.rollouts[i], mp4, poster);
-    };
-  } else {
-    auto read = environments::ReadFetchTrajectories(dir);
-    if (!read.ok()) {
-      std::cerr << "scalestudy render: " << read.status().message() << "\n";
-      return 1;
-    }
-    fetch = std::move(read).value();
-    ids = fetch.ids;
-    input = fs::path(dir) / "factors.csv";
-    render = [&](size_t i, const std::string& mp4, const std::string& poster) {
-      return environments::RenderFetchVideo(fetch.trajectories[i], mp4, poster);
-    };
+  auto jobs = LoadRenderJobs(dir, *environment);
+  if (!jobs.ok()) {
+    std::cerr << "scalestudy render: " << jobs.status().message() << "\n";
+    return 1;
   }
+  const std::vector<std::string>& ids = jobs->ids;
+  const fs::path& input = jobs->input;
+  const auto& render = jobs->render;
   const fs::path videos = fs::path(dir) / "videos";
   std::error_code error;
   fs::create_directories(videos, error);

@@ -59,20 +59,10 @@ class Node {
     return Status::Ok();
   }
   Status Read(double& out, const std::string& key, bool required) const {
-    if (!Has(key))
-      return required ? Error("missing required field '" + key + "' (a number)") : Status::Ok();
-    const Node n = (*this)[key];
-    if (!n.value_.is_number()) return n.Error("expected a number");
-    out = n.value_.get<double>();
-    return Status::Ok();
+    return ReadScalar(out, key, required, "a number", &json::is_number);
   }
   Status Read(int& out, const std::string& key, bool required) const {
-    if (!Has(key))
-      return required ? Error("missing required field '" + key + "' (an integer)") : Status::Ok();
-    const Node n = (*this)[key];
-    if (!n.value_.is_number_integer()) return n.Error("expected an integer");
-    out = n.value_.get<int>();
-    return Status::Ok();
+    return ReadScalar(out, key, required, "an integer", &json::is_number_integer);
   }
   Status Read(bool& out, const std::string& key) const {
     if (!Has(key)) return Status::Ok();
@@ -96,6 +86,18 @@ class Node {
   }
 
  private:
+  template <typename T>
+  Status ReadScalar(T& out, const std::string& key, bool required, const std::string& what,
+                    bool (json::*is_type)() const noexcept) const {
+    if (!Has(key)) {
+      return required ? Error("missing required field '" + key + "' (" + what + ")") : Status::Ok();
+    }
+    const Node n = (*this)[key];
+    if (!(n.value_.*is_type)()) return n.Error("expected " + what);
+    out = n.value_.get<T>();
+    return Status::Ok();
+  }
+
   const json& value_;
   std::string path_;
 };
