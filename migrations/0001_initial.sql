@@ -16,6 +16,7 @@ CREATE TABLE participants (
   id INTEGER PRIMARY KEY,
   study_id TEXT NOT NULL REFERENCES studies (id),
   token_sha256 TEXT NOT NULL UNIQUE,        -- the token itself is never stored
+  token_nonce TEXT NOT NULL,                -- token = HMAC(server secret, nonce) (token.h)
   label TEXT,
   prolific_pid TEXT,                        -- recruitment ids: only if the protocol says so
   prolific_study_id TEXT,
@@ -90,6 +91,7 @@ CREATE TABLE answers (
   posterior_mean_w_json TEXT,               -- after this answer (learning blocks)
   posterior_mean_alpha REAL,
   acceptance_rate REAL,
+  query_score REAL,                         -- the query's score when it was chosen
   received_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))
 );
 
@@ -115,6 +117,7 @@ CREATE TABLE quiz_attempts (
   attempt INTEGER NOT NULL,
   response_json TEXT NOT NULL,
   correct INTEGER NOT NULL CHECK (correct IN (0, 1)),
+  request_sha256 TEXT NOT NULL,             -- a retried identical attempt is not stored twice
   received_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now')),
   UNIQUE (step_id, attempt)
 );

@@ -8,14 +8,25 @@ add_custom_command(
           -DOUTPUT=${SCALESTUDY_EMBEDDED_MIGRATIONS} -P ${CMAKE_CURRENT_SOURCE_DIR}/store/embed_migrations.cmake
   DEPENDS ${SCALESTUDY_MIGRATIONS} ${CMAKE_CURRENT_SOURCE_DIR}/store/embed_migrations.cmake
   COMMENT "Embedding migrations/*.sql")
-add_library(scalestudy_store store/database.cc store/migrations.cc ${SCALESTUDY_EMBEDDED_MIGRATIONS})
+add_library(scalestudy_store store/database.cc store/migrations.cc store/study_store.cc
+  store/connection_pool.cc ${SCALESTUDY_EMBEDDED_MIGRATIONS})
 target_include_directories(scalestudy_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(scalestudy_store PUBLIC learner SQLite::SQLite3)
 
-# The study: protocols (and, to come, the engine). No HTTP.
-add_library(scalestudy_study study/protocol.cc study/step_plan.cc study/token.cc)
+# The study: protocols, step plans, tokens and the engine. No HTTP.
+add_library(scalestudy_study study/protocol.cc study/step_plan.cc study/token.cc
+  study/server_secret.cc study/study_learner.cc study/responses.cc study/engine.cc)
 target_include_directories(scalestudy_study PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(scalestudy_study PUBLIC learner nlohmann_json::nlohmann_json)
+target_link_libraries(scalestudy_study PUBLIC learner scalestudy_store nlohmann_json::nlohmann_json
+  Threads::Threads)
+
+# HTTP (cpp-httplib from Debian, a compiled library: its pkg-config flags must be used) and the
+# bots that speak it.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+add_library(scalestudy_http http/byte_range.cc http/study_server.cc bot/study_bot.cc)
+target_include_directories(scalestudy_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(scalestudy_http PUBLIC scalestudy_study PkgConfig::HTTPLIB)
 
 # Command-line application: subcommands wiring the learner, environments and the store.
 add_library(scalestudy_cli
@@ -25,9 +36,12 @@ add_library(scalestudy_cli
   cli/render_command.cc
   cli/simulate_command.cc
   cli/simulation_experiment.cc
+  cli/serve_command.cc
+  cli/bot_command.cc
 )
+target_compile_definitions(scalestudy_cli PRIVATE SCALESTUDY_WEB_DIR="${PROJECT_SOURCE_DIR}/web")
 target_include_directories(scalestudy_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(scalestudy_cli PUBLIC learner environments scalestudy_store scalestudy_study Boost::program_options nlohmann_json::nlohmann_json
+target_link_libraries(scalestudy_cli PUBLIC learner environments scalestudy_store scalestudy_study scalestudy_http Boost::program_options nlohmann_json::nlohmann_json
   Threads::Threads)
 
 add_executable(scalestudy cli/main.cc)

@@ -22,6 +22,12 @@ int MigrateCommand(const std::vector<std::string>& args);
 // `scalestudy check-protocol FILE...`: validates protocol files.
 int CheckProtocolCommand(const std::vector<std::string>& args);
 
+// `scalestudy serve --protocol FILE ...`: runs a study.
+int ServeCommand(const std::vector<std::string>& args);
+
+// `scalestudy bot --url URL ...`: simulated participants over HTTP.
+int BotCommand(const std::vector<std::string>& args);
+
 }  // namespace scalestudy
 
 #endif  // SERVER_CLI_COMMANDS_H_

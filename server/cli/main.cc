@@ -15,6 +15,8 @@ constexpr char kUsage[] =
     "  render     render a generated set's videos with ffmpeg\n"
     "  migrate    create or upgrade a study database (SQLite)\n"
     "  check-protocol  validate study protocol files\n"
+    "  serve      run a study: participant pages, JSON API and videos\n"
+    "  bot        simulated participants playing a running study over HTTP\n"
     "\n"
     "Run 'scalestudy <command> --help' for a command's options.\n";
 
@@ -32,6 +34,8 @@ int main(int argc, char** argv) {
   if (command == "render") return scalestudy::RenderCommand(args);
   if (command == "migrate") return scalestudy::MigrateCommand(args);
   if (command == "check-protocol") return scalestudy::CheckProtocolCommand(args);
+  if (command == "serve") return scalestudy::ServeCommand(args);
+  if (command == "bot") return scalestudy::BotCommand(args);
   if (command == "--help" || command == "-h" || command == "help") {
     std::cout << kUsage;
     return 0;

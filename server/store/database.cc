@@ -132,6 +132,8 @@ StatusOr<Statement> Database::Prepare(std::string_view sql) {
   return Statement(db_, statement);
 }
 
+int Database::Changes() const { return sqlite3_changes(db_); }
+
 std::int64_t Database::LastInsertRowId() const { return sqlite3_last_insert_rowid(db_); }
 
 StatusOr<std::unique_ptr<Transaction>> Transaction::Begin(Database& db) {

@@ -6,8 +6,10 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
+#include <type_traits>
 
 #include "learner/status.h"
 
@@ -32,6 +34,23 @@ class Statement {
   Status Bind(int index, double value);
   Status Bind(int index, std::string_view text);
   Status BindNull(int index);
+  Status Bind(int index, int value) { return Bind(index, static_cast<std::int64_t>(value)); }
+  Status Bind(int index, bool value) { return Bind(index, std::int64_t{value ? 1 : 0}); }
+  Status Bind(int index, const std::string& text) { return Bind(index, std::string_view(text)); }
+  Status Bind(int index, const char* text) { return Bind(index, std::string_view(text)); }
+  Status Bind(int index, std::nullopt_t) { return BindNull(index); }
+  template <typename T>
+  Status Bind(int index, const std::optional<T>& value) {
+    return value ? Bind(index, *value) : BindNull(index);
+  }
+  // Binds the arguments to parameters 1, 2, ... in order; stops at the first error.
+  template <typename... Args>
+  Status BindAll(const Args&... args) {
+    Status status;
+    int index = 0;
+    ((status.ok() ? (status = Bind(++index, args), 0) : 0), ...);
+    return status;
+  }
   // true when a row is available, false when the statement is done.
   StatusOr<bool> Step();
   // Step() that must finish without a row (INSERT, UPDATE, DELETE, DDL).
@@ -70,6 +89,24 @@ class Database {
   // Runs one or more statements that return no rows.
   Status Exec(std::string_view sql);
   StatusOr<Statement> Prepare(std::string_view sql);
+  // Prepares `sql`, binds `args` and runs it to completion (no rows expected).
+  template <typename... Args>
+  Status Run(std::string_view sql, const Args&... args) {
+    auto statement = Prepare(sql);
+    if (!statement.ok()) return statement.status();
+    if (Status s = statement->BindAll(args...); !s.ok()) return s;
+    return statement->Run();
+  }
+  // Prepares `sql` and binds `args`, ready to Step().
+  template <typename... Args>
+  StatusOr<Statement> Query(std::string_view sql, const Args&... args) {
+    auto statement = Prepare(sql);
+    if (!statement.ok()) return statement.status();
+    if (Status s = statement->BindAll(args...); !s.ok()) return s;
+    return statement;
+  }
+  // Rows changed by the last INSERT, UPDATE or DELETE.
+  int Changes() const;
   std::int64_t LastInsertRowId() const;
   const std::string& path() const { return path_; }
 

@@ -376,6 +376,7 @@ learner::StatusOr<Protocol> ParseProtocol(std::string_view json_text, std::strin
   if (Status s = ParseRoot(Node(root, "$"), protocol, base_dir); !s.ok()) {
     return Status::Error(std::string(source) + ": " + s.message());
   }
+  protocol.source_text = std::string(json_text);
   return protocol;
 }
 

@@ -109,6 +109,8 @@ struct Protocol {
   bool open = true;
   bool store_recruitment_ids = true;
   bool store_user_agent = false;
+
+  std::string source_text;  // the protocol file as read (stored with the study)
 };
 
 // Parses and validates `json_text`; `source` names the file in error messages; relative paths

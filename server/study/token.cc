@@ -54,26 +54,41 @@ void Compress(std::uint32_t state[8], const std::uint8_t block[64]) {
   state[4] += e, state[5] += f, state[6] += g, state[7] += h;
 }
 
+std::string Base64Url(const std::uint8_t* bytes, int n) {  // n a multiple of 3: no padding
+  std::string out;
+  for (int i = 0; i < n; i += 3) {  // 3 bytes -> 4 characters
+    const std::uint32_t v =
+        (std::uint32_t{bytes[i]} << 16) | (std::uint32_t{bytes[i + 1]} << 8) | bytes[i + 2];
+    for (int shift = 18; shift >= 0; shift -= 6) out += kBase64Url[(v >> shift) & 63];
+  }
+  return out;
+}
+
 }  // namespace
 
-learner::StatusOr<std::string> GenerateToken() {
-  std::uint8_t bytes[kTokenBytes];
+learner::Status RandomBytes(std::uint8_t* out, size_t n) {
   size_t filled = 0;
-  while (filled < sizeof(bytes)) {
-    const ssize_t n = getrandom(bytes + filled, sizeof(bytes) - filled, 0);
-    if (n < 0) {
+  while (filled < n) {
+    const ssize_t got = getrandom(out + filled, n - filled, 0);
+    if (got < 0) {
       if (errno == EINTR) continue;
       return learner::Status::Error(std::string("getrandom failed: ") + std::strerror(errno));
     }
-    filled += static_cast<size_t>(n);
+    filled += static_cast<size_t>(got);
   }
-  std::string token;
-  for (int i = 0; i < kTokenBytes; i += 3) {  // 3 bytes -> 4 characters
-    const std::uint32_t v =
-        (std::uint32_t{bytes[i]} << 16) | (std::uint32_t{bytes[i + 1]} << 8) | bytes[i + 2];
-    for (int shift = 18; shift >= 0; shift -= 6) token += kBase64Url[(v >> shift) & 63];
-  }
-  return token;
+  return learner::Status::Ok();
+}
+
+learner::StatusOr<std::string> GenerateToken() {
+  std::uint8_t bytes[kTokenBytes];
+  if (auto s = RandomBytes(bytes, sizeof(bytes)); !s.ok()) return s;
+  return Base64Url(bytes, kTokenBytes);
+}
+
+std::string DeriveToken(std::string_view key, std::string_view nonce) {
+  const Digest mac =
+      HmacSha256(key, std::string("scalestudy participant token v1") + '\0' + std::string(nonce));
+  return Base64Url(mac.data(), kTokenBytes);
 }
 
 bool LooksLikeToken(std::string_view token) {
@@ -84,7 +99,7 @@ bool LooksLikeToken(std::string_view token) {
   return true;
 }
 
-std::string Sha256Hex(std::string_view data) {
+Digest Sha256(std::string_view data) {
   std::uint32_t state[8] = {0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a,
                             0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19};
   const std::uint64_t bit_length = static_cast<std::uint64_t>(data.size()) * 8;
@@ -100,12 +115,41 @@ std::string Sha256Hex(std::string_view data) {
     tail[tail_size - 1 - b] = static_cast<std::uint8_t>(bit_length >> (8 * b));
   Compress(state, tail);
   if (tail_size == 128) Compress(state, tail + 64);
+  Digest digest;
+  for (int w = 0; w < 8; ++w) {
+    for (int b = 0; b < 4; ++b)
+      digest[4 * w + b] = static_cast<std::uint8_t>(state[w] >> (24 - 8 * b));
+  }
+  return digest;
+}
+
+std::string ToHex(std::span<const std::uint8_t> bytes) {
   static constexpr char kHex[] = "0123456789abcdef";
   std::string hex;
-  for (std::uint32_t word : state) {
-    for (int shift = 28; shift >= 0; shift -= 4) hex += kHex[(word >> shift) & 15];
+  for (std::uint8_t byte : bytes) {
+    hex += kHex[byte >> 4];
+    hex += kHex[byte & 15];
   }
   return hex;
+}
+
+std::string Sha256Hex(std::string_view data) { return ToHex(Sha256(data)); }
+
+Digest HmacSha256(std::string_view key, std::string_view message) {
+  constexpr size_t kBlock = 64;
+  std::string block_key(key);
+  if (block_key.size() > kBlock) {
+    const Digest hashed = Sha256(block_key);
+    block_key.assign(reinterpret_cast<const char*>(hashed.data()), hashed.size());
+  }
+  block_key.resize(kBlock, '\0');
+  std::string inner(kBlock, '\0'), outer(kBlock, '\0');
+  for (size_t i = 0; i < kBlock; ++i) {
+    inner[i] = static_cast<char>(block_key[i] ^ 0x36);
+    outer[i] = static_cast<char>(block_key[i] ^ 0x5c);
+  }
+  const Digest inner_hash = Sha256(inner.append(message));
+  return Sha256(outer.append(reinterpret_cast<const char*>(inner_hash.data()), inner_hash.size()));
 }
 
 }  // namespace scalestudy::study

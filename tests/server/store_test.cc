@@ -108,10 +108,9 @@ TEST_F(StoreTest, StatementsBindStepAndReportErrors) {
   ASSERT_FALSE(duplicate.ok());
   EXPECT_NE(duplicate.message().find("constraint"), std::string::npos) << duplicate.message();
   // Foreign keys are enforced.
-  EXPECT_FALSE(
-      db->Exec("INSERT INTO participants (study_id, token_sha256, seed, counterbalance_slot) "
-               "VALUES ('nope', 'x', 1, 0)")
-          .ok());
+  EXPECT_FALSE(db->Exec("INSERT INTO participants (study_id, token_sha256, token_nonce, seed, "
+                        "counterbalance_slot) VALUES ('nope', 'x', 'n', 1, 0)")
+                   .ok());
   auto select = db->Prepare("SELECT title, is_open FROM studies WHERE id = ?").value();
   ASSERT_TRUE(select.Bind(1, std::string_view("demo")).ok());
   ASSERT_TRUE(select.Step().value());
@@ -147,7 +146,8 @@ TEST_F(StoreTest, DeletingAParticipantCascadesToTheirRowsOnly) {
   ASSERT_TRUE(Migrate(*db).ok());
   ASSERT_TRUE(db->Exec(R"(
     INSERT INTO studies (id, title, protocol_json, protocol_sha256) VALUES ('s', 't', '{}', 'h');
-    INSERT INTO participants (id, study_id, token_sha256, seed, counterbalance_slot) VALUES (1, 's', 'a', 1, 0), (2, 's', 'b', 2, 1);
+    INSERT INTO participants (id, study_id, token_sha256, token_nonce, seed, counterbalance_slot)
+      VALUES (1, 's', 'a', 'n1', 1, 0), (2, 's', 'b', 'n2', 2, 1);
     INSERT INTO steps (id, participant_id, step_index, public_id, kind, payload_json) VALUES
       (10, 1, 0, 'p10', 'query', '{}'), (20, 2, 0, 'p20', 'query', '{}');
     INSERT INTO queries (step_id, block_position, query_index, role, feedback, epsilon, algorithm, trajectory_a, trajectory_b)

@@ -24,6 +24,30 @@ TEST(Sha256Test, KnownVectors) {
             "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
 }
 
+// RFC 4231 test cases 1, 2, 6 (key longer than the block) and 7.
+TEST(HmacSha256Test, Rfc4231Vectors) {
+  EXPECT_EQ(ToHex(HmacSha256(std::string(20, '\x0b'), "Hi There")),
+            "b0344c61d8db38535ca8afceaf0bf12b881dc200c9833da726e9376c2e32cff7");
+  EXPECT_EQ(ToHex(HmacSha256("Jefe", "what do ya want for nothing?")),
+            "5bdcc146bf60754e6a042426089575c75a003f089d2739839dec58b964ec3843");
+  EXPECT_EQ(ToHex(HmacSha256(std::string(131, '\xaa'),
+                             "Test Using Larger Than Block-Size Key - Hash Key First")),
+            "60e431591ee0b67f0d8a26aacbf5b77f8e0bc6213728c5140546040f0ee37f54");
+  EXPECT_EQ(ToHex(HmacSha256(std::string(131, '\xaa'),
+                             "This is a test using a larger than block-size key and a larger "
+                             "than block-size data. The key needs to be hashed before being "
+                             "used by the HMAC algorithm.")),
+            "9b09ffa71b942fcb27635fbcd5b0e944bfdc63644f0713938a7f51535c3a35e2");
+}
+
+TEST(TokenTest, DerivedTokensAreStableKeyedAndTokenShaped) {
+  const std::string a = DeriveToken("key one", "nonce");
+  EXPECT_TRUE(LooksLikeToken(a));
+  EXPECT_EQ(a, DeriveToken("key one", "nonce"));
+  EXPECT_NE(a, DeriveToken("key two", "nonce"));
+  EXPECT_NE(a, DeriveToken("key one", "nonce2"));
+}
+
 TEST(TokenTest, UrlSafeUniqueAndRecognised) {
   std::set<std::string> seen;
   for (int i = 0; i < 2000; ++i) {

@@ -1,0 +1,67 @@
+// Simulated participants playing a study over HTTP through the same JSON API as the pages
+// (docs/api.md): each is a learner::SimulatedUser with a hidden w*, alpha* and sigma who answers
+// every query by the paper's user model, and fills in the other steps validly. Used by
+// `scalestudy bot`, the end-to-end tests and the load runs.
+#ifndef SERVER_BOT_STUDY_BOT_H_
+#define SERVER_BOT_STUDY_BOT_H_
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "learner/status.h"
+#include "learner/trajectory_set.h"
+#include "learner/types.h"
+
+namespace scalestudy::bot {
+
+struct BotOptions {
+  std::string url;    // http://host:port
+  std::string study;  // study id
+  int participants = 1;
+  int concurrency = 1;
+  std::uint64_t seed = 1;
+  double sigma = 0.1;  // the simulated users' noise
+  // alpha* of each user, drawn uniformly from [alpha_min, 1].
+  double alpha_min = 0.25;
+  int think_ms = 0;  // pause before each answer (0: answer without pause)
+  // Stop each participant after this many answered steps (-1: play to completion).
+  int max_steps = -1;
+};
+
+// One simulated participant's run.
+struct BotRun {
+  int index = 0;
+  std::string token;
+  learner::Vector w_true;
+  double alpha = 1.0;
+  bool completed = false;
+  int steps = 0;                   // steps answered
+  std::vector<std::string> kinds;  // kind of every step seen, in order (repeats: quiz retries)
+  std::string error;               // the first failure, if any
+};
+
+struct RouteLatencies {
+  std::vector<double> ms;             // one per request
+  double Percentile(double p) const;  // p in [0, 100]; 0 when empty
+};
+
+struct BotReport {
+  std::vector<BotRun> runs;
+  int completed = 0;
+  std::map<std::string, int> errors;                // "status 409", "connection", ...
+  std::map<std::string, RouteLatencies> latencies;  // by route: create, step, answer
+  double wall_seconds = 0.0;
+};
+
+// Plays `options.participants` participants, `options.concurrency` at a time. `set` is the
+// study's trajectory set (the users need the features to answer).
+BotReport RunBots(const BotOptions& options, const learner::TrajectorySet& set);
+
+// The summary `scalestudy bot` prints.
+std::string FormatReport(const BotReport& report);
+
+}  // namespace scalestudy::bot
+
+#endif  // SERVER_BOT_STUDY_BOT_H_

@@ -1,0 +1,163 @@
+#include <pthread.h>
+#include <signal.h>
+
+#include <chrono>
+#include <ctime>
+#include <filesystem>
+#include <iostream>
+#include <mutex>
+#include <thread>
+
+#include "cli/commands.h"
+#include "cli/options.h"
+#include "http/study_server.h"
+#include "learner/trajectory_set.h"
+#include "study/engine.h"
+#include "study/protocol.h"
+#include "study/server_secret.h"
+
+#ifndef SCALESTUDY_WEB_DIR
+#define SCALESTUDY_WEB_DIR "web"
+#endif
+
+namespace scalestudy {
+namespace {
+
+// The first few trajectories whose video or poster is missing.
+std::vector<std::string> MissingMedia(const learner::TrajectorySet& set, const std::string& dir) {
+  std::vector<std::string> missing;
+  for (const std::string& id : set.ids()) {
+    for (const char* extension : {".mp4", ".jpg"}) {
+      if (!std::filesystem::is_regular_file(dir + "/" + id + extension))
+        missing.push_back(dir + "/" + id + extension);
+    }
+  }
+  return missing;
+}
+
+std::string UtcNow() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buffer[32];
+  std::strftime(buffer, sizeof(buffer), "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buffer;
+}
+
+}  // namespace
+
+int ServeCommand(const std::vector<std::string>& args) {
+  namespace po = boost::program_options;
+  std::string protocol_path, db_path, host = "127.0.0.1", web_dir = SCALESTUDY_WEB_DIR, secret_path,
+                                      public_url;
+  int port = 8080, threads = 64;
+  po::options_description options("scalestudy serve: run a study (pages, JSON API, videos)");
+  options.add_options()("help,h", "show this help")("protocol", po::value(&protocol_path),
+                                                    "the study protocol (study_protocols/*.json)")(
+      "db", po::value(&db_path), "SQLite database (default: data/<study id>.sqlite3)")(
+      "host", po::value(&host)->default_value(host), "address to listen on")(
+      "port", po::value(&port)->default_value(port), "port (0: any free port, printed)")(
+      "web", po::value(&web_dir)->default_value(web_dir), "folder of the participant pages")(
+      "secret-file", po::value(&secret_path),
+      "the server secret for participant links (default: <db>.secret; created if missing)")(
+      "public-url", po::value(&public_url),
+      "the address participants use, for the printed links (default: http://host:port)")(
+      "threads", po::value(&threads)->default_value(threads), "HTTP worker threads")(
+      "allow-missing-videos", "start even if videos or posters are missing (bot dry runs)")(
+      "quiet", "no request log");
+  po::variables_map vm;
+  if (auto exit_code = ParseOptions(args, options, vm, "scalestudy serve")) return *exit_code;
+  auto fail = [](const std::string& message) {
+    std::cerr << "scalestudy serve: " << message << "\n";
+    return 1;
+  };
+  if (protocol_path.empty()) {
+    std::cerr << "scalestudy serve: --protocol FILE is required\n";
+    return 2;
+  }
+  auto protocol = study::LoadProtocol(protocol_path);
+  if (!protocol.ok()) return fail(protocol.status().message());
+  const std::string features = protocol->trajectories.features;
+  if (!std::filesystem::exists(features)) {
+    std::string hint = "make the trajectory set first";
+    if (!protocol->trajectories.generate_environment.empty()) {
+      hint =
+          "make it with: scalestudy envs generate " + protocol->trajectories.generate_environment +
+          " --n " + std::to_string(protocol->trajectories.generate_size) + " --seed " +
+          std::to_string(protocol->trajectories.generate_seed) + " --out " +
+          std::filesystem::path(features).parent_path().string() + " && scalestudy render --set " +
+          std::filesystem::path(features).parent_path().string();
+    }
+    return fail(protocol_path + ": trajectories.features '" + features + "' does not exist; " +
+                hint);
+  }
+  auto set = learner::LoadTrajectorySetCsv(features);
+  if (!set.ok()) return fail(set.status().message());
+  const std::string videos = protocol->trajectories.videos;
+  const auto missing = MissingMedia(*set, videos);
+  if (!missing.empty() && !vm.count("allow-missing-videos")) {
+    return fail(std::to_string(missing.size()) + " videos or posters are missing, e.g. " +
+                missing.front() + "; render them (scalestudy render --set DIR) or pass " +
+                "--allow-missing-videos for a dry run with bots");
+  }
+  if (db_path.empty()) {
+    std::filesystem::create_directories("data");
+    db_path = "data/" + protocol->study_id + ".sqlite3";
+  }
+  if (secret_path.empty()) secret_path = db_path + ".secret";
+  auto secret = study::LoadOrCreateSecret(secret_path);
+  if (!secret.ok()) return fail(secret.status().message());
+  if (!std::filesystem::is_regular_file(web_dir + "/participant.html"))
+    return fail("--web " + web_dir + ": participant.html not found there");
+
+  const std::string study_id = protocol->study_id;
+  auto engine = study::StudyEngine::Create(std::move(protocol).value(), std::move(set).value(),
+                                           {db_path, *secret, 8});
+  if (!engine.ok()) return fail(db_path + ": " + engine.status().message());
+
+  std::mutex log_mutex;
+  http::ServerOptions server_options{web_dir, videos, threads, 64 * 1024, nullptr};
+  if (!vm.count("quiet")) {
+    server_options.log = [&log_mutex](const std::string& line) {
+      std::lock_guard lock(log_mutex);
+      std::cerr << UtcNow() << " " << line << "\n";
+    };
+  }
+  http::StudyServer server(**engine, server_options);
+
+  // SIGINT / SIGTERM: blocked in every thread, taken by one waiting thread that stops the
+  // server; Run() returns once in-flight requests are done, and the database closes cleanly.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+
+  auto bound = server.Bind(host, port);
+  if (!bound.ok()) return fail(bound.status().message());
+  if (public_url.empty()) public_url = "http://" + host + ":" + std::to_string(*bound);
+  std::cout << "scalestudy: serving study '" << study_id << "' on " << host << ":" << *bound
+            << " (database " << db_path << ", " << missing.size() << " media files missing)\n"
+            << "  participant link:  " << public_url << "/s/" << study_id
+            << "   (Prolific: append ?PROLIFIC_PID={{%PROLIFIC_PID%}}&STUDY_ID={{%STUDY_ID%}}"
+               "&SESSION_ID={{%SESSION_ID%}})\n"
+            << "  experimenter link: " << public_url << "/api/studies/" << study_id
+            << "   (study status; the dashboard is not built yet)\n"
+            << "Stop with Ctrl-C.\n"
+            << std::flush;
+
+  std::thread stopper([&] {
+    int signal = 0;
+    sigwait(&stop_signals, &signal);
+    std::cerr << "scalestudy: " << (signal == SIGINT ? "SIGINT" : "SIGTERM") << ", stopping\n";
+    server.Stop();
+  });
+  server.Run();
+  // Run() also returns if the listening socket fails: wake the stopper so it can be joined.
+  pthread_kill(stopper.native_handle(), SIGTERM);
+  stopper.join();
+  std::cerr << "scalestudy: stopped\n";
+  return 0;
+}
+
+}  // namespace scalestudy

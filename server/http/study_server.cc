@@ -1,0 +1,269 @@
+#include "http/study_server.h"
+
+#include <httplib.h>
+#include <sys/stat.h>
+
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <fstream>
+#include <regex>
+
+#include "http/byte_range.h"
+
+namespace scalestudy::http {
+namespace {
+
+using nlohmann::json;
+
+constexpr size_t kChunkBytes = 64 * 1024;
+constexpr char kToken[] = "[A-Za-z0-9_-]{32}";
+
+// When the current request started; the worker thread that handles it logs it.
+thread_local std::chrono::steady_clock::time_point request_start;
+
+void SendJson(httplib::Response& res, const study::ApiResponse& api) {
+  res.status = api.status;
+  res.set_header("Cache-Control", "no-store");
+  res.set_content(api.body.dump(), "application/json");
+}
+
+void SendError(httplib::Response& res, int status, const std::string& field,
+               const std::string& message) {
+  SendJson(res, {status, {{"error", {{"field", field}, {"message", message}}}}});
+}
+
+std::string HttpDate(std::time_t t) {
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buffer[64];
+  std::strftime(buffer, sizeof(buffer), "%a, %d %b %Y %H:%M:%S GMT", &tm);
+  return buffer;
+}
+
+std::string ContentType(const std::string& path) {
+  static const std::pair<const char*, const char*> kTypes[] = {
+      {".mp4", "video/mp4"},
+      {".jpg", "image/jpeg"},
+      {".png", "image/png"},
+      {".svg", "image/svg+xml"},
+      {".html", "text/html; charset=utf-8"},
+      {".css", "text/css; charset=utf-8"},
+      {".js", "text/javascript; charset=utf-8"},
+      {".json", "application/json"},
+      {".ico", "image/x-icon"}};
+  for (const auto& [extension, type] : kTypes) {
+    const std::string e = extension;
+    if (path.size() >= e.size() && path.compare(path.size() - e.size(), e.size(), e) == 0)
+      return type;
+  }
+  return "application/octet-stream";
+}
+
+// Serves a regular file with ETag / Last-Modified / If-None-Match, Range (206 / 416) and
+// Cache-Control, streamed from disk in chunks. `path` must already be known to be allowed.
+void ServeFile(const httplib::Request& req, httplib::Response& res, const std::string& path,
+               const std::string& cache_control) {
+  struct stat info {};
+  if (::stat(path.c_str(), &info) != 0 || !S_ISREG(info.st_mode)) {
+    res.status = 404;
+    res.set_content("not found\n", "text/plain");
+    return;
+  }
+  const std::uint64_t size = static_cast<std::uint64_t>(info.st_size);
+  char etag[64];
+  std::snprintf(
+      etag, sizeof(etag), "\"%llx-%llx\"", static_cast<unsigned long long>(size),
+      static_cast<unsigned long long>(info.st_mtim.tv_sec * 1000000000LL + info.st_mtim.tv_nsec));
+  res.set_header("ETag", etag);
+  res.set_header("Last-Modified", HttpDate(info.st_mtim.tv_sec));
+  res.set_header("Cache-Control", cache_control);
+  res.set_header("Accept-Ranges", "bytes");
+  if (req.has_header("If-None-Match")) {
+    const std::string tags = req.get_header_value("If-None-Match");
+    if (tags == "*" || tags.find(etag) != std::string::npos) {
+      res.status = 304;
+      return;
+    }
+  }
+  // We answer ranges ourselves (cpp-httplib 0.11 would slice again): the library must not see
+  // them. The Request object is not const where the library made it.
+  const std::string range_header = req.get_header_value("Range");
+  const_cast<httplib::Request&>(req).ranges.clear();
+  ByteRange range;
+  if (!range_header.empty()) {
+    // If-Range with another validator: the file changed, send all of it.
+    const std::string if_range = req.get_header_value("If-Range");
+    if (if_range.empty() || if_range == etag) range = ParseByteRange(range_header, size);
+  }
+  if (range.kind == ByteRange::Kind::kUnsatisfiable) {
+    res.status = 416;
+    res.set_header("Content-Range", "bytes */" + std::to_string(size));
+    return;
+  }
+  std::uint64_t first = 0, length = size;
+  if (range.kind == ByteRange::Kind::kPartial) {
+    first = range.first;
+    length = range.last - range.first + 1;
+    res.status = 206;
+    res.set_header("Content-Range", "bytes " + std::to_string(range.first) + "-" +
+                                        std::to_string(range.last) + "/" + std::to_string(size));
+  } else {
+    res.status = 200;
+  }
+  if (length == 0) {
+    res.set_content("", ContentType(path));
+    return;
+  }
+  auto file = std::make_shared<std::ifstream>(path, std::ios::binary);
+  if (!*file) {
+    res.status = 500;
+    res.set_content("cannot read file\n", "text/plain");
+    return;
+  }
+  res.set_content_provider(static_cast<size_t>(length), ContentType(path),
+                           [file, first](size_t offset, size_t n, httplib::DataSink& sink) {
+                             std::vector<char> buffer(std::min(n, kChunkBytes));
+                             file->seekg(static_cast<std::streamoff>(first + offset));
+                             file->read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+                             const std::streamsize got = file->gcount();
+                             if (got <= 0) return false;
+                             return sink.write(buffer.data(), static_cast<size_t>(got));
+                           });
+}
+
+// A file name of web/ that may be served: letters, digits, '-', '_', '.', no leading dot.
+bool IsPlainFileName(const std::string& name) {
+  if (name.empty() || name[0] == '.') return false;
+  for (char c : name)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.')
+      return false;
+  return true;
+}
+
+}  // namespace
+
+std::string MaskTokens(const std::string& path) {
+  static const std::regex kTokenInPath(std::string("/(p|participants)/") + kToken);
+  return std::regex_replace(path, kTokenInPath, "/$1/{token}");
+}
+
+StudyServer::StudyServer(study::StudyEngine& engine, ServerOptions options)
+    : engine_(engine), options_(std::move(options)), server_(std::make_unique<httplib::Server>()) {
+  const int threads = std::max(1, options_.threads);
+  server_->new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+  server_->set_payload_max_length(options_.max_body_bytes);
+  server_->set_keep_alive_max_count(1000);
+  server_->set_keep_alive_timeout(5);
+  server_->set_read_timeout(10);
+  server_->set_write_timeout(30);
+  Routes();
+}
+
+StudyServer::~StudyServer() = default;
+
+learner::StatusOr<int> StudyServer::Bind(const std::string& host, int port) {
+  const int bound =
+      port == 0 ? server_->bind_to_any_port(host) : (server_->bind_to_port(host, port) ? port : -1);
+  if (bound <= 0)
+    return learner::Status::Error("cannot listen on " + host + ":" + std::to_string(port) +
+                                  " (in use, or not an address of this machine)");
+  return bound;
+}
+
+void StudyServer::Run() { server_->listen_after_bind(); }
+
+void StudyServer::Stop() { server_->stop(); }
+
+void StudyServer::Routes() {
+  httplib::Server& s = *server_;
+  const std::string study = engine_.protocol().study_id;
+
+  s.set_pre_routing_handler([](const httplib::Request&, httplib::Response&) {
+    request_start = std::chrono::steady_clock::now();
+    return httplib::Server::HandlerResponse::Unhandled;
+  });
+  if (options_.log) {
+    s.set_logger([log = options_.log](const httplib::Request& req, const httplib::Response& res) {
+      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() -
+                                                                  request_start)
+                            .count();
+      char line[64];
+      std::snprintf(line, sizeof(line), " %d %.1f ms", res.status, ms);
+      log(req.method + " " + MaskTokens(req.path) + line);
+    });
+  }
+  s.set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr) {
+    SendError(res, 500, "", "internal error");
+  });
+  s.set_error_handler([](const httplib::Request& req, httplib::Response& res) {
+    if (!res.body.empty()) return;
+    if (req.path.rfind("/api/", 0) == 0) {
+      const std::string message = res.status == 413   ? "the request body is too large"
+                                  : res.status == 404 ? "no such route"
+                                                      : "request rejected";
+      res.set_content(json{{"error", {{"field", ""}, {"message", message}}}}.dump(),
+                      "application/json");
+    } else {
+      res.set_content(std::to_string(res.status) + "\n", "text/plain");
+    }
+  });
+
+  s.Get("/healthz", [](const httplib::Request&, httplib::Response& res) {
+    res.set_header("Cache-Control", "no-store");
+    res.set_content(R"({"status":"ok"})", "application/json");
+  });
+
+  // The JSON API.
+  s.Get(R"(/api/studies/([^/]+))", [this](const httplib::Request& req, httplib::Response& res) {
+    SendJson(res, engine_.StudyInfo(req.matches[1].str()));
+  });
+  s.Post(R"(/api/studies/([^/]+)/participants)",
+         [this](const httplib::Request& req, httplib::Response& res) {
+           SendJson(res, engine_.CreateParticipant(req.matches[1].str(), req.body,
+                                                   req.get_header_value("User-Agent")));
+         });
+  s.Get(R"(/api/participants/([^/]+)/step)",
+        [this](const httplib::Request& req, httplib::Response& res) {
+          SendJson(res, engine_.GetStep(req.matches[1].str()));
+        });
+  s.Post(R"(/api/participants/([^/]+)/steps/([^/]+))",
+         [this](const httplib::Request& req, httplib::Response& res) {
+           SendJson(res, engine_.SubmitStep(req.matches[1].str(), req.matches[2].str(), req.body));
+         });
+
+  // Media: only <id>.mp4 and <id>.jpg of the study's trajectory set.
+  s.Get(R"(/media/([^/]+)/([^/]+)\.(mp4|jpg))", [this, study](const httplib::Request& req,
+                                                              httplib::Response& res) {
+    const std::string id = req.matches[2].str();
+    if (req.matches[1].str() != study || engine_.set().IndexOf(id) < 0 || !IsPlainFileName(id)) {
+      res.status = 404;
+      res.set_content("not found\n", "text/plain");
+      return;
+    }
+    ServeFile(req, res, options_.videos_dir + "/" + id + "." + req.matches[3].str(),
+              "public, max-age=86400");
+  });
+
+  // Pages: the participant entry link, the participant page, and web/assets.
+  auto page = [this](const std::string& file) {
+    return [this, file](const httplib::Request& req, httplib::Response& res) {
+      ServeFile(req, res, options_.web_dir + "/" + file, "no-cache");
+    };
+  };
+  s.Get("/", [study](const httplib::Request&, httplib::Response& res) {
+    res.set_redirect("/s/" + study);
+  });
+  s.Get(R"(/s/([^/]+))", page("start.html"));
+  s.Get(R"(/p/([^/]+))", page("participant.html"));
+  s.Get(R"(/assets/([^/]+))", [this](const httplib::Request& req, httplib::Response& res) {
+    const std::string name = req.matches[1].str();
+    if (!IsPlainFileName(name)) {
+      res.status = 404;
+      return;
+    }
+    ServeFile(req, res, options_.web_dir + "/assets/" + name, "no-cache");
+  });
+}
+
+}  // namespace scalestudy::http

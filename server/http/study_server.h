@@ -1,0 +1,53 @@
+// The HTTP face of one study: the JSON API (docs/api.md), the participant pages from web/, and
+// the study's videos and posters, on cpp-httplib. Routing and HTTP details only; every decision
+// about participants is the engine's.
+#ifndef SERVER_HTTP_STUDY_SERVER_H_
+#define SERVER_HTTP_STUDY_SERVER_H_
+
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "learner/status.h"
+#include "study/engine.h"
+
+namespace httplib {
+class Server;
+}
+
+namespace scalestudy::http {
+
+struct ServerOptions {
+  std::string web_dir;     // the pages and assets (web/)
+  std::string videos_dir;  // the trajectory set's <id>.mp4 and <id>.jpg
+  int threads = 64;        // HTTP workers; a keep-alive connection holds one while open
+  size_t max_body_bytes = 64 * 1024;
+  // One line per request: method, path with tokens masked, status, duration. Null: no log.
+  std::function<void(const std::string&)> log;
+};
+
+class StudyServer {
+ public:
+  StudyServer(study::StudyEngine& engine, ServerOptions options);
+  ~StudyServer();
+
+  // Binds to host:port (port 0: an ephemeral port) and returns the port, or an error.
+  learner::StatusOr<int> Bind(const std::string& host, int port);
+  // Serves until Stop() (from any thread). Returns when every worker has finished.
+  void Run();
+  void Stop();
+
+ private:
+  void Routes();
+
+  study::StudyEngine& engine_;
+  ServerOptions options_;
+  std::unique_ptr<httplib::Server> server_;
+};
+
+// The request path as logged: participant tokens replaced by "{token}".
+std::string MaskTokens(const std::string& path);
+
+}  // namespace scalestudy::http
+
+#endif  // SERVER_HTTP_STUDY_SERVER_H_

@@ -1,0 +1,31 @@
+#include "store/connection_pool.h"
+
+namespace scalestudy::store {
+
+StatusOr<std::unique_ptr<ConnectionPool>> ConnectionPool::Open(const std::string& path, int size) {
+  std::unique_ptr<ConnectionPool> pool(new ConnectionPool());
+  for (int i = 0; i < std::max(1, size); ++i) {
+    auto db = Database::Open(path, Database::Options{.create = false});
+    if (!db.ok()) return db.status();
+    pool->idle_.push_back(std::move(db).value());
+  }
+  return pool;
+}
+
+ConnectionPool::Lease ConnectionPool::Acquire() {
+  std::unique_lock lock(mutex_);
+  available_.wait(lock, [&] { return !idle_.empty(); });
+  std::unique_ptr<Database> db = std::move(idle_.back());
+  idle_.pop_back();
+  return Lease(*this, std::move(db));
+}
+
+void ConnectionPool::Return(std::unique_ptr<Database> db) {
+  {
+    std::lock_guard lock(mutex_);
+    idle_.push_back(std::move(db));
+  }
+  available_.notify_one();
+}
+
+}  // namespace scalestudy::store

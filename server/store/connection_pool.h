@@ -1,0 +1,48 @@
+// A fixed set of SQLite connections to one database file, lent out one per request (a
+// connection is not thread-safe). Acquire blocks while all are lent.
+#ifndef SERVER_STORE_CONNECTION_POOL_H_
+#define SERVER_STORE_CONNECTION_POOL_H_
+
+#include <condition_variable>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "store/database.h"
+
+namespace scalestudy::store {
+
+class ConnectionPool {
+ public:
+  // A lent connection; returned to the pool when destroyed.
+  class Lease {
+   public:
+    Lease(ConnectionPool& pool, std::unique_ptr<Database> db) : pool_(pool), db_(std::move(db)) {}
+    Lease(const Lease&) = delete;
+    Lease& operator=(const Lease&) = delete;
+    ~Lease() { pool_.Return(std::move(db_)); }
+    Database& operator*() { return *db_; }
+    Database* operator->() { return db_.get(); }
+
+   private:
+    ConnectionPool& pool_;
+    std::unique_ptr<Database> db_;
+  };
+
+  // Opens `size` connections (>= 1) to an existing, migrated database.
+  static StatusOr<std::unique_ptr<ConnectionPool>> Open(const std::string& path, int size);
+  Lease Acquire();
+
+ private:
+  ConnectionPool() = default;
+  void Return(std::unique_ptr<Database> db);
+
+  std::mutex mutex_;
+  std::condition_variable available_;
+  std::vector<std::unique_ptr<Database>> idle_;
+};
+
+}  // namespace scalestudy::store
+
+#endif  // SERVER_STORE_CONNECTION_POOL_H_

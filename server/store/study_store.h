@@ -1,0 +1,151 @@
+// The study's rows in SQLite: every SQL statement the study engine needs, on one connection. The
+// engine wraps each request's calls in one Transaction; nothing here commits on its own.
+#ifndef SERVER_STORE_STUDY_STORE_H_
+#define SERVER_STORE_STUDY_STORE_H_
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "store/database.h"
+
+namespace scalestudy::store {
+
+struct ParticipantRow {
+  std::int64_t id = 0;
+  std::string study_id;
+  std::string token_nonce;
+  std::uint64_t seed = 0;
+  std::int64_t counterbalance_slot = 0;
+  std::string status;  // started, in_progress, completed, withdrawn, returned
+  int current_step = 0;
+  std::optional<std::string> prolific_pid, prolific_study_id, prolific_session_id, label;
+};
+
+struct NewParticipant {
+  std::string study_id;
+  std::string token_sha256;
+  std::string token_nonce;
+  std::uint64_t seed = 0;
+  std::int64_t counterbalance_slot = 0;
+  std::optional<std::string> label, prolific_pid, prolific_study_id, prolific_session_id,
+      user_agent;
+};
+
+struct StepRow {
+  std::int64_t id = 0;
+  int index = 0;
+  std::string public_id;
+  std::string kind;
+  std::optional<int> block_position;
+  std::string payload_json;
+  std::optional<std::string> request_sha256;  // set once answered
+  std::optional<std::string> response_json;
+};
+
+struct QueryRow {
+  int block_position = 0;
+  int query_index = 0;
+  std::string role;      // learning, validation
+  std::string feedback;  // scale, soft
+  double epsilon = 0.1;
+  std::string algorithm;  // information, regret, random
+  std::string trajectory_a, trajectory_b;
+  double score = 0.0;
+};
+
+struct AnswerRow {
+  int level = 0;
+  double value = 0.0;
+  std::optional<std::int64_t> rt_ms;
+  std::optional<double> slider_start;
+  std::optional<bool> moved;
+  std::optional<std::int64_t> replays;
+  std::string meta_json;
+  std::optional<std::string> posterior_mean_w_json;
+  std::optional<double> posterior_mean_alpha, acceptance_rate;
+  double query_score = 0.0;
+};
+
+// A learning block's answered query, for replaying its posterior.
+struct AnsweredQuery {
+  int block_position = 0;
+  int query_index = 0;
+  std::string trajectory_a, trajectory_b;
+  int level = 0;
+};
+
+struct QuizAttemptRow {
+  int attempt = 0;
+  std::string request_sha256;
+  std::string response_json;
+  bool correct = false;
+};
+
+struct StudyCounts {
+  std::int64_t participants = 0, completed = 0, answers = 0;
+};
+
+class StudyStore {
+ public:
+  explicit StudyStore(Database& db) : db_(db) {}
+  Database& db() { return db_; }
+
+  // Inserts the study, or checks that the stored protocol is the same. A changed protocol is
+  // accepted only while the study has no participants (their step plans depend on it).
+  Status EnsureStudy(const std::string& id, const std::string& title,
+                     const std::string& protocol_json, const std::string& protocol_sha256,
+                     bool open);
+  StatusOr<bool> IsOpen(const std::string& study_id);
+  Status SetOpen(const std::string& study_id, bool open);
+  StatusOr<StudyCounts> Counts(const std::string& study_id);
+  // Participants who count against the cap (everyone not withdrawn).
+  StatusOr<std::int64_t> ActiveParticipants(const std::string& study_id);
+  // The slot for the next participant: one more than the highest given so far (atomic inside
+  // the caller's BEGIN IMMEDIATE transaction).
+  StatusOr<std::int64_t> NextCounterbalanceSlot(const std::string& study_id);
+
+  // (token nonce, token hash) of some participant of the study, to check the server secret.
+  StatusOr<std::optional<std::pair<std::string, std::string>>> AnyParticipantToken(
+      const std::string& study_id);
+  StatusOr<std::int64_t> InsertParticipant(const NewParticipant& participant);
+  StatusOr<std::optional<ParticipantRow>> FindParticipantByTokenHash(const std::string& sha256);
+  StatusOr<std::optional<ParticipantRow>> FindParticipantByProlificId(const std::string& study_id,
+                                                                      const std::string& pid);
+  // Progress: current step index, status, last seen now.
+  Status UpdateProgress(std::int64_t participant_id, int current_step, const std::string& status);
+  Status RecordConsent(std::int64_t participant_id, const std::string& version, bool given);
+
+  Status InsertBlockOrder(std::int64_t participant_id, const std::vector<int>& order);
+  StatusOr<std::vector<int>> LoadBlockOrder(std::int64_t participant_id);
+
+  // Inserts the step (its id field is ignored) and returns its row id.
+  StatusOr<std::int64_t> InsertStep(std::int64_t participant_id, const StepRow& step);
+  StatusOr<std::vector<StepRow>> LoadSteps(std::int64_t participant_id);
+  Status MarkStepAnswered(std::int64_t step_id, const std::string& request_sha256,
+                          const std::string& response_json);
+
+  Status InsertQuery(std::int64_t step_id, const QueryRow& query);
+  StatusOr<QueryRow> LoadQuery(std::int64_t step_id);
+  Status InsertAnswer(std::int64_t step_id, const AnswerRow& answer);
+  // The answered learning queries of a participant, by block position then query index.
+  StatusOr<std::vector<AnsweredQuery>> LoadLearningAnswers(std::int64_t participant_id);
+
+  Status InsertRating(std::int64_t step_id, int block_position, const std::string& trajectory,
+                      int rating);
+  Status InsertSurvey(std::int64_t step_id, const std::string& kind,
+                      const std::string& response_json);
+  Status InsertQuizAttempt(std::int64_t step_id, const QuizAttemptRow& attempt);
+  StatusOr<std::vector<QuizAttemptRow>> LoadQuizAttempts(std::int64_t step_id);
+  Status InsertPosteriorSnapshot(std::int64_t participant_id, int block_position, int answer_count,
+                                 const std::string& mean_w_json, double mean_alpha,
+                                 double step_size);
+
+ private:
+  Database& db_;
+};
+
+}  // namespace scalestudy::store
+
+#endif  // SERVER_STORE_STUDY_STORE_H_

@@ -1,0 +1,89 @@
+// The study engine: participants, their step plans and their learning, behind the JSON API's
+// operations (docs/api.md). HTTP-independent: each operation takes the request's parts and
+// returns a status code and a JSON body, so the HTTP layer is a thin router.
+//
+// Concurrency: work for one participant is serialised by that participant's lock; different
+// participants run in parallel. Learning (posterior update, query selection) happens under the
+// participant's lock only, outside any database transaction; each request then writes its rows
+// in one transaction, committed before the response exists.
+#ifndef SERVER_STUDY_ENGINE_H_
+#define SERVER_STUDY_ENGINE_H_
+
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
+#include <unordered_map>
+
+#include "learner/trajectory_set.h"
+#include "store/connection_pool.h"
+#include "study/protocol.h"
+#include "study/study_learner.h"
+
+namespace scalestudy::study {
+
+struct ApiResponse {
+  int status = 200;
+  nlohmann::json body;
+};
+
+struct EngineOptions {
+  std::string database_path;  // migrated before use
+  std::string secret_key;     // participant tokens are HMAC(key, nonce); see token.h
+  int database_connections = 4;
+};
+
+class StudyEngine {
+ public:
+  // Loads the study into the database (migrating it), checks the protocol against what is
+  // stored, and prepares the learner.
+  static learner::StatusOr<std::unique_ptr<StudyEngine>> Create(Protocol protocol,
+                                                                learner::TrajectorySet set,
+                                                                EngineOptions options);
+  ~StudyEngine();
+
+  const Protocol& protocol() const { return protocol_; }
+  const learner::TrajectorySet& set() const { return set_; }
+
+  // POST /api/studies/{study}/participants
+  ApiResponse CreateParticipant(std::string_view study_id, std::string_view body,
+                                std::string_view user_agent);
+  // GET /api/studies/{study}
+  ApiResponse StudyInfo(std::string_view study_id);
+  // GET /api/participants/{token}/step
+  ApiResponse GetStep(std::string_view token);
+  // POST /api/participants/{token}/steps/{step_id}
+  ApiResponse SubmitStep(std::string_view token, std::string_view step_id, std::string_view body);
+
+  // The media URL of a trajectory's video (".mp4") or poster (".jpg").
+  std::string MediaUrl(int trajectory, std::string_view extension) const;
+
+ private:
+  struct Session;
+  StudyEngine(Protocol protocol, learner::TrajectorySet set, EngineOptions options);
+
+  // The participant's session, loaded from the database on first use; null for an unknown token.
+  learner::StatusOr<std::shared_ptr<Session>> FindSession(std::string_view token);
+  void ForgetSession(const std::string& token_sha256);
+
+  ApiResponse Submit(Session& session, std::string_view step_id, const nlohmann::json& body);
+  nlohmann::json StepJson(const Session& session, int index) const;
+  struct NewStep;
+  learner::StatusOr<NewStep> MakeStep(Session& session, int index, bool declined);
+  learner::Status EnsureBlockPosterior(Session& session, int block_position);
+  nlohmann::json TrajectoryJson(int index) const;
+
+  Protocol protocol_;
+  learner::TrajectorySet set_;
+  EngineOptions options_;
+  std::unique_ptr<StudyLearner> learner_;
+  std::unique_ptr<store::ConnectionPool> pool_;
+
+  std::mutex sessions_mutex_;  // guards the map only; never held during work
+  std::unordered_map<std::string, std::shared_ptr<Session>> sessions_;  // by token hash
+};
+
+}  // namespace scalestudy::study
+
+#endif  // SERVER_STUDY_ENGINE_H_

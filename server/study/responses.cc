@@ -1,0 +1,205 @@
+#include "study/responses.h"
+
+#include <cmath>
+
+#include "learner/slider_scale.h"
+
+namespace scalestudy::study {
+namespace {
+
+using nlohmann::json;
+
+// The body's top level: an object with "response" (and for queries "meta"), nothing else.
+std::optional<FieldError> CheckEnvelope(const json& body, bool allow_meta) {
+  if (!body.is_object()) return FieldError{"", "the body must be a JSON object"};
+  for (const auto& [key, _] : body.items()) {
+    if (key != "response" && !(allow_meta && key == "meta"))
+      return FieldError{key, std::string("unknown field (expected \"response\"") +
+                                 (allow_meta ? " and \"meta\")" : ")")};
+  }
+  if (!body.contains("response")) return FieldError{"response", "missing"};
+  return std::nullopt;
+}
+
+bool IsInteger(const json& v) {
+  return v.is_number_integer() ||
+         (v.is_number_float() && std::isfinite(v.get<double>()) &&
+          v.get<double>() == std::floor(v.get<double>()) && std::abs(v.get<double>()) < 1e15);
+}
+
+std::optional<FieldError> CheckObject(const json& v, const std::string& field) {
+  if (!v.is_object()) return FieldError{field, "expected an object {...}"};
+  return std::nullopt;
+}
+
+}  // namespace
+
+std::variant<QueryResponse, FieldError> ParseQueryResponse(const json& body,
+                                                           const FeedbackType& feedback) {
+  if (auto e = CheckEnvelope(body, true)) return *e;
+  const json& response = body["response"];
+  if (auto e = CheckObject(response, "response")) return *e;
+  for (const auto& [key, _] : response.items())
+    if (key != "value") return FieldError{"response." + key, "unknown field (expected \"value\")"};
+  if (!response.contains("value")) return FieldError{"response.value", "missing"};
+  const json& value = response["value"];
+  if (!value.is_number() || !std::isfinite(value.get<double>()))
+    return FieldError{"response.value", "expected a number"};
+  QueryResponse out;
+  out.value = value.get<double>();
+  const auto scale = learner::SliderScale::Scale(feedback.epsilon);
+  if (feedback.kind == FeedbackType::Kind::kSoftChoice) {
+    if (out.value != -1.0 && out.value != 0.0 && out.value != 1.0)
+      return FieldError{"response.value", "a soft choice is -1 (B), 0 (about equal) or 1 (A)"};
+  } else if (out.value < -1.0 || out.value > 1.0) {
+    return FieldError{"response.value", "must be within [-1, 1]"};
+  }
+  out.level = scale.LevelIndexOf(out.value);
+  if (out.level < 0) {
+    return FieldError{"response.value", "must be on the slider's grid: -1 + k * " +
+                                            json(feedback.epsilon).dump() + " for an integer k"};
+  }
+  out.value = scale.Level(out.level);
+  if (body.contains("meta")) {
+    const json& meta = body["meta"];
+    if (auto e = CheckObject(meta, "meta")) return *e;
+    out.meta = meta;
+    if (meta.contains("rt_ms")) {
+      const json& v = meta["rt_ms"];
+      if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0)
+        return FieldError{"meta.rt_ms", "expected a number of milliseconds >= 0"};
+      out.rt_ms = std::llround(v.get<double>());
+    }
+    if (meta.contains("slider_start") && !meta["slider_start"].is_null()) {
+      const json& v = meta["slider_start"];
+      if (!v.is_number() || v.get<double>() < -1 || v.get<double>() > 1)
+        return FieldError{"meta.slider_start", "expected a number in [-1, 1] (or null)"};
+      out.slider_start = v.get<double>();
+    }
+    if (meta.contains("moved") && !meta["moved"].is_null()) {
+      if (!meta["moved"].is_boolean()) return FieldError{"meta.moved", "expected true or false"};
+      out.moved = meta["moved"].get<bool>();
+    }
+    if (meta.contains("replays")) {
+      const json& v = meta["replays"];
+      if (!IsInteger(v) || v.get<double>() < 0)
+        return FieldError{"meta.replays", "expected an integer >= 0"};
+      out.replays = static_cast<std::int64_t>(v.get<double>());
+    }
+  }
+  return out;
+}
+
+std::variant<bool, FieldError> ParseConsentResponse(const json& body) {
+  if (auto e = CheckEnvelope(body, false)) return *e;
+  const json& response = body["response"];
+  if (auto e = CheckObject(response, "response")) return *e;
+  for (const auto& [key, _] : response.items())
+    if (key != "consent")
+      return FieldError{"response." + key, "unknown field (expected \"consent\")"};
+  if (!response.contains("consent") || !response["consent"].is_boolean())
+    return FieldError{"response.consent", "expected true (I agree) or false (I do not agree)"};
+  return response["consent"].get<bool>();
+}
+
+std::variant<QuizResponse, FieldError> ParseQuizResponse(const json& body,
+                                                         const std::vector<QuizQuestion>& quiz) {
+  if (auto e = CheckEnvelope(body, false)) return *e;
+  const json& response = body["response"];
+  if (auto e = CheckObject(response, "response")) return *e;
+  for (const auto& [key, _] : response.items())
+    if (key != "attempt" && key != "answers")
+      return FieldError{"response." + key, "unknown field (expected \"attempt\" and \"answers\")"};
+  QuizResponse out;
+  if (!response.contains("attempt") || !IsInteger(response["attempt"]) ||
+      response["attempt"].get<double>() < 1)
+    return FieldError{"response.attempt", "expected the attempt number, an integer >= 1"};
+  out.attempt = static_cast<int>(response["attempt"].get<double>());
+  if (!response.contains("answers")) return FieldError{"response.answers", "missing"};
+  const json& answers = response["answers"];
+  if (auto e = CheckObject(answers, "response.answers")) return *e;
+  for (const auto& [key, value] : answers.items()) {
+    const QuizQuestion* question = nullptr;
+    for (const auto& q : quiz)
+      if (q.id == key) question = &q;
+    const std::string field = "response.answers." + key;
+    if (question == nullptr) return FieldError{field, "not a question of this quiz"};
+    if (!IsInteger(value) || value.get<double>() < 0 ||
+        value.get<double>() >= static_cast<double>(question->options.size()))
+      return FieldError{field, "expected the index of the chosen option, 0 .. " +
+                                   std::to_string(question->options.size() - 1)};
+    out.answers[key] = static_cast<int>(value.get<double>());
+  }
+  for (const auto& q : quiz)
+    if (!out.answers.count(q.id)) return FieldError{"response.answers." + q.id, "not answered"};
+  return out;
+}
+
+std::variant<json, FieldError> ParseFormResponse(const json& body,
+                                                 const std::vector<FormField>& fields) {
+  if (auto e = CheckEnvelope(body, false)) return *e;
+  const json& response = body["response"];
+  if (auto e = CheckObject(response, "response")) return *e;
+  for (const auto& [key, _] : response.items()) {
+    bool known = false;
+    for (const auto& f : fields) known |= f.id == key;
+    if (!known) return FieldError{"response." + key, "not a field of this form"};
+  }
+  json out = json::object();
+  for (const auto& f : fields) {
+    const std::string field = "response." + f.id;
+    if (!response.contains(f.id) || response[f.id].is_null() ||
+        (response[f.id].is_string() && response[f.id].get<std::string>().empty())) {
+      if (f.required) return FieldError{field, "required"};
+      continue;
+    }
+    const json& v = response[f.id];
+    switch (f.type) {
+      case FormField::Type::kChoice: {
+        bool ok = false;
+        if (v.is_string())
+          for (const auto& option : f.options) ok |= option == v.get<std::string>();
+        if (!ok) return FieldError{field, "expected one of the options (as a string)"};
+        break;
+      }
+      case FormField::Type::kText:
+        if (!v.is_string()) return FieldError{field, "expected a string"};
+        if (static_cast<int>(v.get<std::string>().size()) > f.max_length)
+          return FieldError{field, "longer than " + std::to_string(f.max_length) + " bytes"};
+        break;
+      case FormField::Type::kNumber:
+        if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < f.min ||
+            v.get<double>() > f.max)
+          return FieldError{field, "expected a number in [" + json(f.min).dump() + ", " +
+                                       json(f.max).dump() + "]"};
+        break;
+      case FormField::Type::kLikert:
+        if (!IsInteger(v) || v.get<double>() < 1 ||
+            v.get<double>() > static_cast<double>(f.options.size()))
+          return FieldError{field, "expected an integer 1 .. " + std::to_string(f.options.size())};
+        break;
+    }
+    out[f.id] = v;
+  }
+  return out;
+}
+
+std::variant<int, FieldError> ParseRatingResponse(const json& body, int points) {
+  if (auto e = CheckEnvelope(body, false)) return *e;
+  const json& response = body["response"];
+  if (auto e = CheckObject(response, "response")) return *e;
+  for (const auto& [key, _] : response.items())
+    if (key != "rating")
+      return FieldError{"response." + key, "unknown field (expected \"rating\")"};
+  if (!response.contains("rating") || !IsInteger(response["rating"]) ||
+      response["rating"].get<double>() < 1 || response["rating"].get<double>() > points)
+    return FieldError{"response.rating", "expected an integer 1 .. " + std::to_string(points)};
+  return static_cast<int>(response["rating"].get<double>());
+}
+
+std::optional<FieldError> CheckAcknowledgement(const json& body) {
+  if (auto e = CheckEnvelope(body, false)) return e;
+  return CheckObject(body["response"], "response");
+}
+
+}  // namespace scalestudy::study

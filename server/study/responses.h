@@ -1,0 +1,65 @@
+// Checking what a participant sends for a step: the JSON shape of each step kind's response and
+// the client measurements. An error names the field as a JSON path ("response.value") and says
+// what was expected; nothing is stored for a rejected request.
+#ifndef SERVER_STUDY_RESPONSES_H_
+#define SERVER_STUDY_RESPONSES_H_
+
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <variant>
+
+#include "study/protocol.h"
+
+namespace scalestudy::study {
+
+struct FieldError {
+  std::string field;
+  std::string message;
+};
+
+// A query answer: the slider or soft-choice value as the learner's level index (SIGN CONVENTION
+// of learner/feedback_model.h: positive prefers A, the left video), and the measurements.
+struct QueryResponse {
+  int level = 0;
+  double value = 0.0;
+  std::optional<std::int64_t> rt_ms;
+  std::optional<double> slider_start;
+  std::optional<bool> moved;
+  std::optional<std::int64_t> replays;
+  nlohmann::json meta = nlohmann::json::object();  // everything the client measured, as sent
+};
+
+// {"response": {"value": v}, "meta": {...}}: v on the block's epsilon grid in [-1, 1] (scale) or
+// in {-1, 0, 1} (soft choice).
+std::variant<QueryResponse, FieldError> ParseQueryResponse(const nlohmann::json& body,
+                                                           const FeedbackType& feedback);
+
+// {"response": {"consent": true | false}}.
+std::variant<bool, FieldError> ParseConsentResponse(const nlohmann::json& body);
+
+struct QuizResponse {
+  int attempt = 0;                     // 1, 2, ...: which attempt the client is sending
+  std::map<std::string, int> answers;  // question id -> chosen option index
+};
+// {"response": {"attempt": n, "answers": {"<question id>": option index, ...}}}, every question
+// answered.
+std::variant<QuizResponse, FieldError> ParseQuizResponse(const nlohmann::json& body,
+                                                         const std::vector<QuizQuestion>& quiz);
+
+// {"response": {"<field id>": value, ...}} for a preference form or post-survey: choice = one of
+// the options (string), text = string up to max_length, number in [min, max], likert = integer
+// 1 .. number of labels; required fields present, no unknown fields.
+std::variant<nlohmann::json, FieldError> ParseFormResponse(const nlohmann::json& body,
+                                                           const std::vector<FormField>& fields);
+
+// {"response": {"rating": 1 .. labels}}.
+std::variant<int, FieldError> ParseRatingResponse(const nlohmann::json& body, int points);
+
+// {"response": {...}} for the instructions (an acknowledgement; its content is not used).
+std::optional<FieldError> CheckAcknowledgement(const nlohmann::json& body);
+
+}  // namespace scalestudy::study
+
+#endif  // SERVER_STUDY_RESPONSES_H_

@@ -1,0 +1,92 @@
+#include "study/study_learner.h"
+
+#include <set>
+
+#include "learner/rng.h"
+#include "learner/slider_scale.h"
+
+namespace scalestudy::study {
+namespace {
+
+// Independent random streams of one participant.
+enum Stream : std::uint64_t { kPosteriorStream = 1, kQueryStream = 2, kValidationStream = 3 };
+
+}  // namespace
+
+learner::StatusOr<std::unique_ptr<StudyLearner>> StudyLearner::Create(
+    const Protocol& protocol, const learner::TrajectorySet& set) {
+  if (learner::Status s = protocol.model.sampler.Validate(); !s.ok()) return s;
+  std::unique_ptr<StudyLearner> learner(new StudyLearner(protocol, set));
+  for (const Block& block : protocol.blocks) {
+    auto scale = learner::SliderScale::Create(block.feedback.epsilon);
+    if (!scale.ok()) return scale.status();
+    auto model = learner::FeedbackModel::Create(*scale, protocol.model.sigma);
+    if (!model.ok()) return model.status();
+    learner->models_.push_back(*model);
+  }
+  for (size_t b = 0; b < protocol.blocks.size(); ++b) {
+    const learner::QueryStrategy strategy = protocol.blocks[b].role == Block::Role::kLearning
+                                                ? protocol.blocks[b].algorithm
+                                                : learner::QueryStrategy::kRandom;
+    learner->selectors_.push_back(learner::CreateQuerySelector(strategy, set, learner->models_[b]));
+  }
+  const long long pairs = static_cast<long long>(set.size()) * (set.size() - 1) / 2;
+  for (const Block& block : protocol.blocks) {
+    if (block.role == Block::Role::kValidation && block.queries > pairs)
+      return learner::Status::Error("block '" + block.id + "' asks for more validation queries (" +
+                                    std::to_string(block.queries) + ") than there are pairs");
+  }
+  return learner;
+}
+
+learner::StatusOr<learner::Posterior> StudyLearner::Update(
+    int block_index, std::uint64_t seed, int block_position,
+    std::span<const learner::Answer> answers, const learner::Posterior* previous) const {
+  const learner::PosteriorSampler sampler(set_, models_[block_index], alpha_prior_,
+                                          protocol_.model.sampler);
+  learner::Rng rng(learner::DeriveSeed(
+      seed, {kPosteriorStream, static_cast<std::uint64_t>(block_position), answers.size()}));
+  return sampler.Sample(answers, rng, previous);
+}
+
+learner::StatusOr<learner::Posterior> StudyLearner::Replay(
+    int block_index, std::uint64_t seed, int block_position,
+    std::span<const learner::Answer> answers) const {
+  auto posterior = Update(block_index, seed, block_position, answers.first(0), nullptr);
+  for (size_t k = 1; posterior.ok() && k <= answers.size(); ++k) {
+    const learner::Posterior previous = std::move(posterior).value();
+    posterior = Update(block_index, seed, block_position, answers.first(k), &previous);
+  }
+  return posterior;
+}
+
+learner::StatusOr<learner::Query> StudyLearner::SelectQuery(
+    int block_index, std::uint64_t seed, int block_position, int query_index,
+    const learner::Posterior& posterior) const {
+  learner::Rng rng(
+      learner::DeriveSeed(seed, {kQueryStream, static_cast<std::uint64_t>(block_position),
+                                 static_cast<std::uint64_t>(query_index)}));
+  return selectors_[block_index]->Select(posterior, rng);
+}
+
+std::vector<std::pair<int, int>> StudyLearner::ValidationQueries(std::uint64_t seed,
+                                                                 int block_position,
+                                                                 int count) const {
+  learner::Rng rng(
+      learner::DeriveSeed(seed, {kValidationStream, static_cast<std::uint64_t>(block_position)}));
+  std::set<std::pair<int, int>> seen;  // unordered pairs, so no query is asked twice
+  std::vector<std::pair<int, int>> queries;
+  while (static_cast<int>(queries.size()) < count) {
+    const int p = rng.UniformInt(set_.size());
+    const int q = rng.UniformInt(set_.size());
+    if (p == q || !seen.insert(std::minmax(p, q)).second) continue;
+    queries.emplace_back(p, q);
+  }
+  return queries;
+}
+
+int StudyLearner::LearnedOptimum(const learner::Posterior& posterior) const {
+  return set_.Optimal(posterior.MeanW());
+}
+
+}  // namespace scalestudy::study

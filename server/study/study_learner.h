@@ -1,0 +1,75 @@
+// The learner as a study uses it: one feedback model per block, the posterior sampler and the
+// query selectors, with every random draw seeded from (participant seed, block position, count),
+// so replaying a participant's stored answers after a restart gives the same posterior and the
+// same queries, bit for bit.
+#ifndef SERVER_STUDY_STUDY_LEARNER_H_
+#define SERVER_STUDY_STUDY_LEARNER_H_
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <utility>
+#include <vector>
+
+#include "learner/alpha_prior.h"
+#include "learner/answer.h"
+#include "learner/feedback_model.h"
+#include "learner/posterior.h"
+#include "learner/query_selection.h"
+#include "learner/trajectory_set.h"
+#include "study/protocol.h"
+
+namespace scalestudy::study {
+
+class StudyLearner {
+ public:
+  // Holds references to `protocol` and `set`, which must outlive it. Thread-safe.
+  static learner::StatusOr<std::unique_ptr<StudyLearner>> Create(const Protocol& protocol,
+                                                                 const learner::TrajectorySet& set);
+
+  const learner::TrajectorySet& set() const { return set_; }
+  // The model of block `block_index` (its slider scale and the protocol's sigma).
+  const learner::FeedbackModel& model(int block_index) const { return models_[block_index]; }
+
+  // The posterior after `answers` (eq. 19), the block's answers in order. `previous` is the
+  // posterior after all but the last answer (the paper's warm start); null only when `answers`
+  // is empty. Seeded by (seed, block_position, answers.size()).
+  learner::StatusOr<learner::Posterior> Update(int block_index, std::uint64_t seed,
+                                               int block_position,
+                                               std::span<const learner::Answer> answers,
+                                               const learner::Posterior* previous) const;
+
+  // The posterior after `answers` from the prior, by the same steps as the original run.
+  learner::StatusOr<learner::Posterior> Replay(int block_index, std::uint64_t seed,
+                                               int block_position,
+                                               std::span<const learner::Answer> answers) const;
+
+  // Query `query_index` of a learning block by the block's algorithm (eq. 13, eq. 14 or random),
+  // seeded by (seed, block_position, query_index).
+  learner::StatusOr<learner::Query> SelectQuery(int block_index, std::uint64_t seed,
+                                                int block_position, int query_index,
+                                                const learner::Posterior& posterior) const;
+
+  // The `count` queries of a validation block: distinct random pairs, fixed by (seed,
+  // block_position). `count` must be at most N (N - 1) / 2.
+  std::vector<std::pair<int, int>> ValidationQueries(std::uint64_t seed, int block_position,
+                                                     int count) const;
+
+  // The trajectory optimal under the posterior: argmax_i E[w | D] . phi_i, the maximiser of the
+  // expected reward (rewards are linear in w).
+  int LearnedOptimum(const learner::Posterior& posterior) const;
+
+ private:
+  StudyLearner(const Protocol& protocol, const learner::TrajectorySet& set)
+      : protocol_(protocol), set_(set) {}
+
+  const Protocol& protocol_;
+  const learner::TrajectorySet& set_;
+  learner::UniformAlphaPrior alpha_prior_;
+  std::vector<learner::FeedbackModel> models_;                      // per block index
+  std::vector<std::unique_ptr<learner::QuerySelector>> selectors_;  // per block index
+};
+
+}  // namespace scalestudy::study
+
+#endif  // SERVER_STUDY_STUDY_LEARNER_H_

@@ -1,0 +1,563 @@
+// The study server end to end: the real HTTP server on a loopback port, a temporary database, and
+// clients speaking the JSON API (bots and hand-written requests).
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "bot/study_bot.h"
+#include "learner/metrics.h"
+#include "store/study_store.h"
+#include "study/step_plan.h"
+#include "study/study_learner.h"
+#include "study/token.h"
+#include "test_server.h"
+
+namespace scalestudy::testing {
+namespace {
+
+using nlohmann::json;
+
+struct Reply {
+  int status = 0;
+  json body;
+  httplib::Headers headers;
+};
+
+class Api {
+ public:
+  explicit Api(const std::string& url) : client_(url) {}
+  Reply Get(const std::string& path, const httplib::Headers& headers = {}) {
+    return Wrap(client_.Get(path, headers));
+  }
+  Reply Post(const std::string& path, const std::string& body) {
+    return Wrap(client_.Post(path, body, "application/json"));
+  }
+  Reply Post(const std::string& path, const json& body) { return Post(path, body.dump()); }
+  httplib::Result Raw(const std::string& path, const httplib::Headers& headers = {}) {
+    return client_.Get(path, headers);
+  }
+
+ private:
+  Reply Wrap(httplib::Result result) {
+    if (!result) return {-1, nullptr, {}};
+    return {result->status, json::parse(result->body, nullptr, false), result->headers};
+  }
+  httplib::Client client_;
+};
+
+// A valid answer to `step` of `protocol` (quiz answered correctly, queries at the slider start).
+json ValidAnswer(const study::Protocol& protocol, const json& step, double value = 0.0) {
+  const std::string kind = step["kind"];
+  if (kind == "consent") return {{"response", {{"consent", true}}}};
+  if (kind == "instructions") return {{"response", json::object()}};
+  if (kind == "quiz") {
+    json answers;
+    for (const auto& q : protocol.quiz) answers[q.id] = q.correct;
+    return {
+        {"response", {{"attempt", step["quiz"]["attempts"].get<int>() + 1}, {"answers", answers}}}};
+  }
+  if (kind == "form" || kind == "survey") {
+    json response = json::object();
+    for (const auto& f : step[kind]["fields"]) {
+      if (f["type"] == "choice") response[f["id"]] = f["options"][0];
+      if (f["type"] == "likert") response[f["id"]] = 3;
+      if (f["type"] == "number") response[f["id"]] = f["min"];
+      if (f["type"] == "text") response[f["id"]] = "fine";
+    }
+    return {{"response", response}};
+  }
+  if (kind == "rating") return {{"response", {{"rating", 4}}}};
+  return {{"response", {{"value", value}}}, {"meta", {{"rt_ms", 1234}, {"moved", true}}}};
+}
+
+class StudyApiTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = TempDir(::testing::UnitTest::GetInstance()->current_test_info()->name());
+    db_ = dir_ + "/study.sqlite3";
+    protocol_ = ShippedProtocol("demo_driver");
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  void Start() { server_ = std::make_unique<TestServer>(protocol_, db_, dir_); }
+
+  std::string NewParticipant(Api& api, const json& body = json::object()) {
+    Reply r = api.Post("/api/studies/" + protocol_.study_id + "/participants", body);
+    EXPECT_EQ(r.status, 201) << r.body;
+    return r.body["token"];
+  }
+  json Step(Api& api, const std::string& token) {
+    Reply r = api.Get("/api/participants/" + token + "/step");
+    EXPECT_EQ(r.status, 200) << r.body;
+    return r.body;
+  }
+  Reply Answer(Api& api, const std::string& token, const json& step, const json& body) {
+    return api.Post("/api/participants/" + token + "/steps/" + step["id"].get<std::string>(), body);
+  }
+  // Answers validly until `stop(step)`; returns that step.
+  json AdvanceUntil(Api& api, const std::string& token,
+                    const std::function<bool(const json&)>& stop) {
+    json step = Step(api, token);
+    while (!stop(step) && step["kind"] != "complete") {
+      Reply r = Answer(api, token, step, ValidAnswer(protocol_, step));
+      EXPECT_EQ(r.status, 200) << r.body;
+      step = r.body["next"];
+    }
+    return step;
+  }
+  static bool IsQuery(const json& step, const std::string& feedback, int index = 0,
+                      const std::string& role = "learning") {
+    return step["kind"] == "query" && step["query"]["feedback"]["type"] == feedback &&
+           step["query"]["index"] == index && step["query"]["block"]["role"] == role;
+  }
+  // Every table's row count, to check that a rejected request stored nothing.
+  std::map<std::string, std::int64_t> AllCounts() {
+    std::map<std::string, std::int64_t> counts;
+    for (const char* table : {"participants", "steps", "queries", "answers", "ratings", "surveys",
+                              "quiz_attempts", "posterior_snapshots", "block_assignments"})
+      counts[table] = CountRows(db_, table);
+    return counts;
+  }
+
+  std::string dir_, db_;
+  study::Protocol protocol_;
+  std::unique_ptr<TestServer> server_;
+};
+
+// Plays every shipped protocol with bots from start to completion and checks the step sequence
+// against the protocol's plan and the stored rows against it.
+class ShippedProtocolTest : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(ShippedProtocolTest, BotsCompleteTheStudyAsTheProtocolDefines) {
+  const study::Protocol protocol = ShippedProtocol(GetParam());
+  const std::string dir = TempDir(std::string("shipped_") + GetParam());
+  const std::string db = dir + "/study.sqlite3";
+  const int bots = 4;
+  {
+    TestServer server(protocol, db, dir);
+    bot::BotOptions options{server.url(), protocol.study_id, bots, 2, 7};
+    const bot::BotReport report = bot::RunBots(options, SetFor(protocol));
+    EXPECT_EQ(report.completed, bots) << bot::FormatReport(report);
+    EXPECT_TRUE(report.errors.empty()) << bot::FormatReport(report);
+
+    auto connection = store::Database::Open(db).value();
+    store::StudyStore store(*connection);
+    for (const auto& run : report.runs) {
+      auto participant = store.FindParticipantByTokenHash(study::Sha256Hex(run.token)).value();
+      ASSERT_TRUE(participant.has_value());
+      EXPECT_EQ(participant->status, "completed");
+      const auto order = store.LoadBlockOrder(participant->id).value();
+      EXPECT_EQ(order, study::BlockOrder(protocol, participant->counterbalance_slot));
+      std::vector<std::string> expected, seen;
+      for (const auto& s : study::PlanSteps(protocol, order))
+        expected.push_back(study::ToString(s.kind));
+      for (const auto& kind : run.kinds)  // quiz retries repeat the quiz step
+        if (seen.empty() || !(kind == "quiz" && seen.back() == "quiz")) seen.push_back(kind);
+      EXPECT_EQ(seen, expected);
+    }
+  }
+  int queries = 0, learning_blocks = 0;
+  for (const auto& b : protocol.blocks) {
+    queries += b.queries;
+    learning_blocks += b.role == study::Block::Role::kLearning;
+  }
+  EXPECT_EQ(CountRows(db, "participants"), bots);
+  EXPECT_EQ(CountRows(db, "answers"), bots * queries);
+  EXPECT_EQ(CountRows(db, "ratings"), bots * learning_blocks);
+  EXPECT_EQ(CountRows(db, "surveys"), bots * ((protocol.preference_form.empty() ? 0 : 1) +
+                                              (protocol.post_survey.empty() ? 0 : 1)));
+  EXPECT_GE(CountRows(db, "quiz_attempts"), bots);
+  // Balanced block orders: consecutive counterbalancing slots.
+  auto connection = store::Database::Open(db).value();
+  auto slots =
+      connection->Prepare("SELECT COUNT(DISTINCT counterbalance_slot) FROM participants").value();
+  slots.Step().value();
+  EXPECT_EQ(slots.ColumnInt(0), bots);
+  std::filesystem::remove_all(dir);
+}
+
+INSTANTIATE_TEST_SUITE_P(Shipped, ShippedProtocolTest,
+                         ::testing::Values("demo_driver", "fetch_experiment1",
+                                           "fetch_experiment2"));
+
+TEST_F(StudyApiTest, LearningMovesThePosteriorTowardsTheBotsPreferences) {
+  Start();
+  const int bots = 6;
+  bot::BotOptions options{server_->url(), protocol_.study_id, bots, 2, 11};
+  options.sigma = 0.05;
+  const bot::BotReport report = bot::RunBots(options, SetFor(protocol_));
+  ASSERT_EQ(report.completed, bots) << bot::FormatReport(report);
+  auto db = store::Database::Open(db_).value();
+  store::StudyStore store(*db);
+  auto learner = study::StudyLearner::Create(protocol_, SetFor(protocol_)).value();
+  double prior = 0, learned = 0;
+  int n = 0;
+  for (const auto& run : report.runs) {
+    const auto participant = *store.FindParticipantByTokenHash(study::Sha256Hex(run.token)).value();
+    const auto order = store.LoadBlockOrder(participant.id).value();
+    for (int position = 0; position < static_cast<int>(order.size()); ++position) {
+      if (protocol_.blocks[order[position]].role != study::Block::Role::kLearning) continue;
+      // The prior the block started from, and the posterior mean stored after its last answer.
+      const auto start = learner->Replay(order[position], participant.seed, position, {}).value();
+      auto last = db->Query(
+                        "SELECT posterior_mean_w_json FROM answers a JOIN queries q ON "
+                        "q.step_id = a.step_id JOIN steps s ON s.id = a.step_id WHERE "
+                        "s.participant_id = ? AND q.block_position = ? ORDER BY q.query_index "
+                        "DESC LIMIT 1",
+                        participant.id, position)
+                      .value();
+      ASSERT_TRUE(last.Step().value());
+      const auto mean = json::parse(last.ColumnText(0)).get<std::vector<double>>();
+      prior += learner::Alignment(start.MeanW(), run.w_true);
+      learned += learner::Alignment(Eigen::Map<const learner::Vector>(mean.data(), mean.size()),
+                                    run.w_true);
+      ++n;
+    }
+  }
+  prior /= n, learned /= n;
+  EXPECT_GT(learned, prior + 0.3) << "prior " << prior << ", learned " << learned;
+  EXPECT_GT(learned, 0.4);  // 5 queries in d = 10: the paper's simulations reach about 0.6
+}
+
+TEST_F(StudyApiTest, InvalidSubmissionsAreRejectedAndStoreNothing) {
+  Start();
+  Api api(server_->url());
+  const std::string token = NewParticipant(api);
+  // At the quiz: a wrong shape.
+  json quiz = AdvanceUntil(api, token, [](const json& s) { return s["kind"] == "quiz"; });
+  ASSERT_EQ(quiz["kind"], "quiz");
+  auto before = AllCounts();
+  for (const json& bad :
+       {json{{"response", {{"answers", {{"slider_direction", 2}}}}}},
+        json{{"response", {{"attempt", 1}, {"answers", {{"nope", 0}}}}}},
+        json{{"response", {{"attempt", 1}, {"answers", {{"slider_direction", 7}}}}}},
+        json{{"response", {{"attempt", 1}, {"answers", json::array()}}}}}) {
+    Reply r = Answer(api, token, quiz, bad);
+    EXPECT_EQ(r.status, 422) << bad;
+    EXPECT_TRUE(r.body["error"].contains("field")) << r.body;
+  }
+  EXPECT_EQ(AllCounts(), before);
+
+  // At the first scale query.
+  json scale = AdvanceUntil(api, token, [](const json& s) { return IsQuery(s, "scale"); });
+  ASSERT_TRUE(IsQuery(scale, "scale")) << scale;
+  before = AllCounts();
+  const std::vector<std::pair<json, std::string>> must_fail = {
+      {{{"response", {{"value", 0.05}}}}, "response.value"},   // off the 0.1 grid
+      {{{"response", {{"value", 1.1}}}}, "response.value"},    // outside [-1, 1]
+      {{{"response", {{"value", "0.5"}}}}, "response.value"},  // mistyped
+      {{{"response", json::object()}}, "response.value"},      // missing
+      {{{"meta", {{"rt_ms", 5}}}}, "response"},                // no response
+      {{{"response", {{"value", 0.5}}}, {"meta", {{"rt_ms", "fast"}}}}, "meta.rt_ms"},
+      {{{"response", {{"value", 0.5}}}, {"meta", {{"moved", 1}}}}, "meta.moved"},
+      {{{"response", {{"value", 0.5}}}, {"extra", 1}}, "extra"},
+  };
+  for (const auto& [body, field] : must_fail) {
+    Reply r = Answer(api, token, scale, body);
+    EXPECT_EQ(r.status, 422) << body;
+    EXPECT_EQ(r.body["error"]["field"], field) << r.body;
+    EXPECT_FALSE(r.body["error"]["message"].get<std::string>().empty());
+  }
+  httplib::Client raw(server_->url());
+  const std::string path =
+      "/api/participants/" + token + "/steps/" + scale["id"].get<std::string>();
+  auto not_json = raw.Post(path, "{\"response\": ", "application/json");
+  EXPECT_EQ(not_json->status, 400);
+  EXPECT_TRUE(json::parse(not_json->body).contains("error"));
+  auto too_large = raw.Post(path, std::string(200 * 1024, ' '), "application/json");
+  EXPECT_EQ(too_large->status, 413);
+  EXPECT_EQ(Step(api, token)["id"], scale["id"]);  // still at the same query
+  EXPECT_EQ(AllCounts(), before);
+
+  // At the first soft-choice query: only -1, 0, 1.
+  json soft = AdvanceUntil(api, token, [](const json& s) { return IsQuery(s, "soft_choice"); });
+  ASSERT_TRUE(IsQuery(soft, "soft_choice")) << soft;
+  before = AllCounts();
+  for (double v : {0.5, -0.1, 2.0}) {
+    Reply r = Answer(api, token, soft, {{"response", {{"value", v}}}});
+    EXPECT_EQ(r.status, 422) << v;
+    EXPECT_EQ(r.body["error"]["field"], "response.value");
+  }
+  EXPECT_EQ(AllCounts(), before);
+  EXPECT_EQ(Answer(api, token, soft, {{"response", {{"value", -1}}}}).status, 200);
+}
+
+TEST_F(StudyApiTest, ResubmissionIsIdempotentAndStaleStepsConflict) {
+  Start();
+  Api api(server_->url());
+  const std::string token = NewParticipant(api);
+  json query = AdvanceUntil(api, token, [](const json& s) { return IsQuery(s, "scale", 1); });
+  const json body = ValidAnswer(protocol_, query, 0.3);
+  Reply first = Answer(api, token, query, body);
+  ASSERT_EQ(first.status, 200) << first.body;
+  const auto after_first = AllCounts();
+  Reply again = Answer(api, token, query, body);
+  EXPECT_EQ(again.status, 200);
+  EXPECT_EQ(again.body["next"], first.body["next"]);
+  EXPECT_EQ(AllCounts(), after_first);
+  // The same step with another answer: 409 with the current step.
+  Reply changed = Answer(api, token, query, ValidAnswer(protocol_, query, -0.3));
+  EXPECT_EQ(changed.status, 409);
+  EXPECT_EQ(changed.body["current"]["id"], first.body["next"]["id"]);
+  EXPECT_EQ(AllCounts(), after_first);
+  // A step id that is not this participant's: 404.
+  EXPECT_EQ(api.Post("/api/participants/" + token + "/steps/nosuchstep", body).status, 404);
+  // A stored posterior summary and score with the answer.
+  auto db = store::Database::Open(db_).value();
+  auto row = db->Prepare(
+                   "SELECT posterior_mean_w_json, posterior_mean_alpha, query_score, rt_ms, "
+                   "moved FROM answers ORDER BY step_id DESC LIMIT 1")
+                 .value();
+  ASSERT_TRUE(row.Step().value());
+  EXPECT_EQ(json::parse(row.ColumnText(0)).size(),
+            static_cast<size_t>(SetFor(protocol_).dimension()));
+  EXPECT_GT(row.ColumnDouble(1), 0.0);
+  EXPECT_GT(row.ColumnDouble(2), 0.0);  // information gain in bits
+  EXPECT_EQ(row.ColumnInt(3), 1234);
+  EXPECT_EQ(row.ColumnInt(4), 1);
+}
+
+TEST_F(StudyApiTest, QuizRepeatsUntilCorrectAndStoresEveryAttempt) {
+  Start();
+  Api api(server_->url());
+  const std::string token = NewParticipant(api);
+  json quiz = AdvanceUntil(api, token, [](const json& s) { return s["kind"] == "quiz"; });
+  const json wrong = {{"response", {{"attempt", 1}, {"answers", {{"slider_direction", 0}}}}}};
+  Reply r = Answer(api, token, quiz, wrong);
+  ASSERT_EQ(r.status, 200);
+  EXPECT_FALSE(r.body["correct"].get<bool>());
+  EXPECT_EQ(r.body["next"]["id"], quiz["id"]);
+  EXPECT_EQ(r.body["next"]["quiz"]["attempts"], 1);
+  EXPECT_EQ(r.body["next"]["quiz"]["incorrect"], json::array({"slider_direction"}));
+  EXPECT_FALSE(r.body["next"]["quiz"]["questions"][0].contains("correct"));
+  EXPECT_EQ(Answer(api, token, quiz, wrong).status, 200);  // a retry of the same attempt
+  EXPECT_EQ(CountRows(db_, "quiz_attempts"), 1);
+  EXPECT_EQ(Answer(api, token, quiz, wrong).body["next"]["quiz"]["attempts"], 1);
+  // Skipping an attempt number is a conflict.
+  EXPECT_EQ(Answer(api, token, quiz,
+                   {{"response", {{"attempt", 3}, {"answers", {{"slider_direction", 2}}}}}})
+                .status,
+            409);
+  Reply right = Answer(api, token, quiz,
+                       {{"response", {{"attempt", 2}, {"answers", {{"slider_direction", 2}}}}}});
+  EXPECT_EQ(right.status, 200);
+  EXPECT_TRUE(right.body["correct"].get<bool>());
+  EXPECT_NE(right.body["next"]["kind"], "quiz");
+  EXPECT_EQ(CountRows(db_, "quiz_attempts"), 2);
+}
+
+TEST_F(StudyApiTest, RestartMidBlockResumesWithTheSamePosterior) {
+  std::string token;
+  json at_query;
+  {
+    Start();
+    Api api(server_->url());
+    token = NewParticipant(api);
+    at_query = AdvanceUntil(api, token, [](const json& s) { return IsQuery(s, "scale", 2); });
+    ASSERT_TRUE(IsQuery(at_query, "scale", 2));
+    server_.reset();
+  }
+  // A copy of the database as it was, to replay the same answer on a second server.
+  const std::string copy = dir_ + "/copy.sqlite3";
+  std::filesystem::copy_file(db_, copy);
+  if (std::filesystem::exists(db_ + "-wal"))
+    std::filesystem::copy_file(db_ + "-wal", copy + "-wal");
+
+  json next_original, next_replayed;
+  {
+    Start();  // the same database after a restart
+    Api api(server_->url());
+    EXPECT_EQ(Step(api, token), at_query);  // exactly where the participant was
+    Reply r = Answer(api, token, at_query, ValidAnswer(protocol_, at_query, 0.7));
+    ASSERT_EQ(r.status, 200);
+    next_original = r.body["next"];
+    server_.reset();
+  }
+  {
+    TestServer other(protocol_, copy, dir_);
+    Api api(other.url());
+    Reply r = Answer(api, token, at_query, ValidAnswer(protocol_, at_query, 0.7));
+    ASSERT_EQ(r.status, 200);
+    next_replayed = r.body["next"];
+  }
+  // The posterior was rebuilt from the stored answers: the same next query.
+  ASSERT_EQ(next_original["kind"], "query");
+  EXPECT_EQ(next_original["query"]["a"], next_replayed["query"]["a"]);
+  EXPECT_EQ(next_original["query"]["b"], next_replayed["query"]["b"]);
+  auto a = store::Database::Open(db_).value(), b = store::Database::Open(copy).value();
+  const std::string sql =
+      "SELECT posterior_mean_w_json, posterior_mean_alpha FROM answers "
+      "ORDER BY step_id DESC LIMIT 1";
+  auto ra = a->Prepare(sql).value(), rb = b->Prepare(sql).value();
+  ASSERT_TRUE(ra.Step().value() && rb.Step().value());
+  EXPECT_EQ(ra.ColumnText(0), rb.ColumnText(0));
+  EXPECT_EQ(ra.ColumnDouble(1), rb.ColumnDouble(1));
+}
+
+TEST_F(StudyApiTest, TokensReachOnlyTheirOwnParticipant) {
+  Start();
+  Api api(server_->url());
+  const std::string alice = NewParticipant(api), bob = NewParticipant(api);
+  EXPECT_NE(alice, bob);
+  EXPECT_TRUE(study::LooksLikeToken(alice));
+  const json alice_step = Step(api, alice), bob_step = Step(api, bob);
+  EXPECT_NE(alice_step["id"], bob_step["id"]);
+  // Alice's token with Bob's step: not found, and Bob's step is unanswered afterwards.
+  EXPECT_EQ(Answer(api, alice, bob_step, ValidAnswer(protocol_, bob_step)).status, 404);
+  EXPECT_EQ(Step(api, bob)["id"], bob_step["id"]);
+  EXPECT_EQ(CountRows(db_, "steps"), 2);
+  // Unknown, malformed and foreign-looking tokens.
+  EXPECT_EQ(api.Get("/api/participants/" + std::string(32, 'A') + "/step").status, 404);
+  EXPECT_EQ(api.Get("/api/participants/short/step").status, 404);
+  EXPECT_EQ(api.Get("/api/participants/" + alice.substr(0, 31) + "B/step").status, 404);
+}
+
+TEST_F(StudyApiTest, ParticipantCreationResumesByProlificIdAndHonoursCapAndClosing) {
+  protocol_.store_recruitment_ids = true;
+  protocol_.participant_cap = 2;
+  Start();
+  Api api(server_->url());
+  const std::string path = "/api/studies/" + protocol_.study_id + "/participants";
+  Reply first =
+      api.Post(path, json{{"prolific_pid", "5f1a"}, {"study_id", "S"}, {"session_id", "X"}});
+  ASSERT_EQ(first.status, 201);
+  EXPECT_EQ(first.body["url"], "/p/" + first.body["token"].get<std::string>());
+  Reply again = api.Post(path, json{{"prolific_pid", "5f1a"}});
+  EXPECT_EQ(again.status, 200);
+  EXPECT_EQ(again.body["token"], first.body["token"]);
+  EXPECT_EQ(CountRows(db_, "participants"), 1);
+  EXPECT_EQ(api.Post(path, json{{"prolific_pid", "other"}}).status, 201);
+  Reply full = api.Post(path, json::object());
+  EXPECT_EQ(full.status, 409);
+  EXPECT_FALSE(full.body["error"]["message"].get<std::string>().empty());
+  EXPECT_EQ(api.Post(path, json{{"prolific_pid", "5f1a"}}).status, 200);  // resuming still works
+  EXPECT_EQ(api.Post(path, json{{"label", 5}}).status, 422);
+  EXPECT_EQ(api.Post(path, json{{"unknown", "x"}}).body["error"]["field"], "unknown");
+  EXPECT_EQ(api.Post("/api/studies/nosuchstudy/participants", json::object()).status, 404);
+  {
+    auto db = store::Database::Open(db_).value();
+    ASSERT_TRUE(store::StudyStore(*db).SetOpen(protocol_.study_id, false).ok());
+  }
+  EXPECT_EQ(api.Post(path, json::object()).status, 403);
+  EXPECT_EQ(api.Get("/api/studies/" + protocol_.study_id).body["open"], false);
+}
+
+TEST_F(StudyApiTest, ChangedSecretOrProtocolIsRefusedAtStart) {
+  Start();
+  Api api(server_->url());
+  NewParticipant(api);
+  server_.reset();
+  auto wrong_secret = study::StudyEngine::Create(protocol_, SetFor(protocol_),
+                                                 {db_, "another secret of 32 bytes!!!!!", 1});
+  ASSERT_FALSE(wrong_secret.ok());
+  EXPECT_NE(wrong_secret.status().message().find("secret"), std::string::npos);
+  study::Protocol changed = protocol_;
+  changed.source_text += " ";
+  auto changed_protocol = study::StudyEngine::Create(changed, SetFor(protocol_),
+                                                     {db_, "0123456789abcdef0123456789abcdef", 1});
+  ASSERT_FALSE(changed_protocol.ok());
+  EXPECT_NE(changed_protocol.status().message().find("new study id"), std::string::npos);
+}
+
+TEST_F(StudyApiTest, DecliningConsentEndsTheStudyWithoutACode) {
+  Start();
+  Api api(server_->url());
+  const std::string token = NewParticipant(api);
+  json consent = Step(api, token);
+  ASSERT_EQ(consent["kind"], "consent");
+  EXPECT_EQ(consent["consent"]["version"], protocol_.consent.version);
+  Reply r = Answer(api, token, consent, {{"response", {{"consent", false}}}});
+  ASSERT_EQ(r.status, 200);
+  EXPECT_EQ(r.body["next"]["kind"], "complete");
+  EXPECT_TRUE(r.body["next"]["complete"]["declined"].get<bool>());
+  EXPECT_FALSE(r.body["next"]["complete"].contains("code"));
+  auto db = store::Database::Open(db_).value();
+  auto row = db->Prepare("SELECT status, consent_given, consent_version FROM participants").value();
+  ASSERT_TRUE(row.Step().value());
+  EXPECT_EQ(row.ColumnText(0), "returned");
+  EXPECT_EQ(row.ColumnInt(1), 0);
+  EXPECT_EQ(row.ColumnText(2), protocol_.consent.version);
+}
+
+TEST_F(StudyApiTest, MediaSupportsRangesValidatorsAndNothingElse) {
+  const auto& set = SetFor(protocol_);
+  const std::string id = set.ids()[3];
+  std::string video(5000, '\0');
+  for (size_t i = 0; i < video.size(); ++i) video[i] = static_cast<char>(i * 7 % 251);
+  std::ofstream(dir_ + "/" + id + ".mp4", std::ios::binary) << video;
+  std::ofstream(dir_ + "/secret.txt") << "not for participants";
+  Start();
+  Api api(server_->url());
+  const std::string path = "/media/" + protocol_.study_id + "/" + id + ".mp4";
+
+  auto whole = api.Raw(path);
+  ASSERT_EQ(whole->status, 200);
+  EXPECT_EQ(whole->body, video);
+  EXPECT_EQ(whole->get_header_value("Accept-Ranges"), "bytes");
+  EXPECT_EQ(whole->get_header_value("Content-Type"), "video/mp4");
+  EXPECT_FALSE(whole->get_header_value("Cache-Control").empty());
+  EXPECT_FALSE(whole->get_header_value("Last-Modified").empty());
+  const std::string etag = whole->get_header_value("ETag");
+  ASSERT_FALSE(etag.empty());
+
+  auto two = api.Raw(path, {{"Range", "bytes=0-1"}});
+  EXPECT_EQ(two->status, 206);
+  EXPECT_EQ(two->body, video.substr(0, 2));
+  EXPECT_EQ(two->get_header_value("Content-Range"), "bytes 0-1/5000");
+  auto suffix = api.Raw(path, {{"Range", "bytes=-100"}});
+  EXPECT_EQ(suffix->status, 206);
+  EXPECT_EQ(suffix->body, video.substr(4900));
+  EXPECT_EQ(suffix->get_header_value("Content-Range"), "bytes 4900-4999/5000");
+  auto open_end = api.Raw(path, {{"Range", "bytes=4990-"}});
+  EXPECT_EQ(open_end->status, 206);
+  EXPECT_EQ(open_end->body, video.substr(4990));
+  auto past_end = api.Raw(path, {{"Range", "bytes=5000-"}});
+  EXPECT_EQ(past_end->status, 416);
+  EXPECT_EQ(past_end->get_header_value("Content-Range"), "bytes */5000");
+  auto cached = api.Raw(path, {{"If-None-Match", etag}});
+  EXPECT_EQ(cached->status, 304);
+  EXPECT_TRUE(cached->body.empty());
+
+  // Only the set's <id>.mp4 / <id>.jpg: no other file, no traversal, no other study.
+  for (const std::string& bad :
+       {"/media/" + protocol_.study_id + "/secret.txt",
+        "/media/" + protocol_.study_id + "/secret.mp4",
+        "/media/" + protocol_.study_id + "/..%2Fstudy.sqlite3.mp4",
+        "/media/" + protocol_.study_id + "/%2E%2E/" + id + ".mp4", "/media/other/" + id + ".mp4",
+        "/media/" + protocol_.study_id + "/" + set.ids()[4] + ".mp4"}) {
+    auto r = api.Raw(bad);
+    ASSERT_TRUE(r) << bad;
+    EXPECT_EQ(r->status, 404) << bad;
+  }
+  EXPECT_EQ(api.Get("/healthz").body["status"], "ok");
+  EXPECT_EQ(api.Get("/api/nothing").status, 404);
+}
+
+TEST_F(StudyApiTest, StepsCarryWhatThePageNeeds) {
+  Start();
+  Api api(server_->url());
+  const std::string token = NewParticipant(api);
+  json step = AdvanceUntil(api, token, [](const json& s) { return IsQuery(s, "scale"); });
+  EXPECT_GE(step["index"].get<int>(), 3);  // after consent, instructions and the quiz
+  EXPECT_EQ(step["total"], static_cast<int>(study::PlanSteps(protocol_, {0, 1, 2}).size()));
+  const json& q = step["query"];
+  EXPECT_EQ(q["feedback"]["epsilon"], 0.1);
+  EXPECT_EQ(q["feedback"]["labels"]["a"], "Strongly prefer A");
+  EXPECT_EQ(q["count"], 5);
+  for (const char* side : {"a", "b"}) {
+    EXPECT_EQ(q[side]["video"], "/media/demo_driver/" + q[side]["id"].get<std::string>() + ".mp4");
+    EXPECT_EQ(q[side]["poster"], "/media/demo_driver/" + q[side]["id"].get<std::string>() + ".jpg");
+  }
+  EXPECT_NE(q["a"]["id"], q["b"]["id"]);
+  json rating = AdvanceUntil(api, token, [](const json& s) { return s["kind"] == "rating"; });
+  ASSERT_EQ(rating["kind"], "rating");
+  EXPECT_EQ(rating["rating"]["statement"], protocol_.rating.statement);
+  EXPECT_EQ(rating["rating"]["labels"].size(), 5u);
+  EXPECT_TRUE(rating["rating"]["trajectory"]["video"].is_string());
+  json done = AdvanceUntil(api, token, [](const json&) { return false; });
+  EXPECT_EQ(done["complete"]["code"], protocol_.completion.code);
+  EXPECT_EQ(Answer(api, token, done, {{"response", json::object()}}).status, 409);
+}
+
+}  // namespace
+}  // namespace scalestudy::testing

@@ -1,0 +1,38 @@
+#include "http/byte_range.h"
+
+#include <gtest/gtest.h>
+
+namespace scalestudy::http {
+namespace {
+
+using Kind = ByteRange::Kind;
+
+void ExpectPartial(std::string_view header, std::uint64_t size, std::uint64_t first,
+                   std::uint64_t last) {
+  const ByteRange r = ParseByteRange(header, size);
+  EXPECT_EQ(r.kind, Kind::kPartial) << header;
+  EXPECT_EQ(r.first, first) << header;
+  EXPECT_EQ(r.last, last) << header;
+}
+
+TEST(ByteRangeTest, TheFormsOfRfc9110) {
+  ExpectPartial("bytes=0-1", 100, 0, 1);
+  ExpectPartial("bytes=10-", 100, 10, 99);
+  ExpectPartial("bytes=-30", 100, 70, 99);
+  ExpectPartial("bytes=-500", 100, 0, 99);     // a suffix longer than the file: all of it
+  ExpectPartial("bytes=90-500", 100, 90, 99);  // the end is clipped
+  ExpectPartial(" bytes=5-5 ", 100, 5, 5);
+}
+
+TEST(ByteRangeTest, UnsatisfiableAndIgnored) {
+  EXPECT_EQ(ParseByteRange("bytes=100-", 100).kind, Kind::kUnsatisfiable);
+  EXPECT_EQ(ParseByteRange("bytes=100-200", 100).kind, Kind::kUnsatisfiable);
+  EXPECT_EQ(ParseByteRange("bytes=-0", 100).kind, Kind::kUnsatisfiable);
+  EXPECT_EQ(ParseByteRange("bytes=0-", 0).kind, Kind::kUnsatisfiable);
+  for (const char* ignored :
+       {"", "items=0-1", "bytes=5-1", "bytes=a-b", "bytes=0-1,5-6", "bytes=-", "bytes=1"})
+    EXPECT_EQ(ParseByteRange(ignored, 100).kind, Kind::kWhole) << ignored;
+}
+
+}  // namespace
+}  // namespace scalestudy::http

@@ -1,0 +1,106 @@
+// A real study server for tests: a shipped protocol, its trajectory set generated in-process, a
+// temporary database and secret, and the HTTP server on an ephemeral loopback port.
+#ifndef TESTS_SERVER_TEST_SERVER_H_
+#define TESTS_SERVER_TEST_SERVER_H_
+
+#include <httplib.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "environments/driver_set.h"
+#include "environments/fetch.h"
+#include "http/study_server.h"
+#include "store/database.h"
+#include "study/engine.h"
+#include "study/protocol.h"
+
+namespace scalestudy::testing {
+
+// The shipped protocol `name` (study_protocols/<name>.json).
+inline study::Protocol ShippedProtocol(const std::string& name) {
+  return study::LoadProtocol(std::string(SCALESTUDY_SOURCE_DIR) + "/study_protocols/" + name +
+                             ".json")
+      .value();
+}
+
+// The protocol's trajectory set, generated as its "generate" section says (once per process).
+inline const learner::TrajectorySet& SetFor(const study::Protocol& protocol) {
+  static std::map<std::string, learner::TrajectorySet> cache;
+  static std::mutex mutex;
+  std::lock_guard lock(mutex);
+  const auto& source = protocol.trajectories;
+  const std::string key = source.generate_environment + "/" + std::to_string(source.generate_size) +
+                          "/" + std::to_string(source.generate_seed);
+  if (auto it = cache.find(key); it != cache.end()) return it->second;
+  if (source.generate_environment == "driver") {
+    environments::DriverSetOptions options;
+    options.size = source.generate_size;
+    options.seed = source.generate_seed;
+    return cache.emplace(key, environments::GenerateDriverSet(options).value().features)
+        .first->second;
+  }
+  return cache
+      .emplace(key, environments::GenerateFetchSet(source.generate_size, source.generate_seed)
+                        .value()
+                        .features)
+      .first->second;
+}
+
+inline std::string TempDir(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("scalestudy_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir.string();
+}
+
+class TestServer {
+ public:
+  // Serves `protocol` on the database `db_path` (created if missing) with the given secret.
+  TestServer(study::Protocol protocol, const std::string& db_path, const std::string& videos_dir,
+             const std::string& secret = "0123456789abcdef0123456789abcdef")
+      : engine_(
+            study::StudyEngine::Create(protocol, SetFor(protocol), {db_path, secret, 4}).value()) {
+    http::ServerOptions options;
+    options.web_dir = std::string(SCALESTUDY_SOURCE_DIR) + "/web";
+    options.videos_dir = videos_dir;
+    options.threads = 16;
+    server_ = std::make_unique<http::StudyServer>(*engine_, options);
+    port_ = server_->Bind("127.0.0.1", 0).value();
+    thread_ = std::thread([this] { server_->Run(); });
+    // Ready when /healthz answers.
+    httplib::Client client(url());
+    for (int i = 0; i < 200 && !client.Get("/healthz"); ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ~TestServer() {
+    server_->Stop();
+    thread_.join();
+  }
+
+  std::string url() const { return "http://127.0.0.1:" + std::to_string(port_); }
+  study::StudyEngine& engine() { return *engine_; }
+
+ private:
+  std::unique_ptr<study::StudyEngine> engine_;
+  std::unique_ptr<http::StudyServer> server_;
+  int port_ = 0;
+  std::thread thread_;
+};
+
+// The number of rows of `table`.
+inline std::int64_t CountRows(const std::string& db_path, const std::string& table) {
+  auto db = store::Database::Open(db_path).value();
+  auto s = db->Prepare("SELECT COUNT(*) FROM " + table).value();
+  s.Step().value();
+  return s.ColumnInt(0);
+}
+
+}  // namespace scalestudy::testing
+
+#endif  // TESTS_SERVER_TEST_SERVER_H_
