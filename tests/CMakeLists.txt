@@ -64,3 +64,7 @@ add_executable(api_tests server/api_test.cc server/byte_range_test.cc)
 target_link_libraries(api_tests PRIVATE scalestudy_http environments GTest::gtest_main)
 target_compile_definitions(api_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(api_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+add_test(NAME cli.serve_bot_and_shutdown
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/serve_cli_test.sh $<TARGET_FILE:scalestudy>
+          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/serve_cli_out)

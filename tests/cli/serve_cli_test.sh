@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# `scalestudy serve` as an experimenter runs it: refuses a study whose videos are missing, serves
+# the demo protocol, plays bots against it with `scalestudy bot`, logs one line per request with
+# tokens masked, and stops cleanly on SIGTERM. Usage: serve_cli_test.sh SCALESTUDY SOURCE_DIR OUT_DIR
+set -euo pipefail
+scalestudy=$1 source_dir=$2 out=$3
+rm -rf "$out" && mkdir -p "$out/study_protocols"
+cp "$source_dir/study_protocols/demo_driver.json" "$out/study_protocols/"
+protocol="$out/study_protocols/demo_driver.json"
+fail() { echo "FAIL: $*" >&2; [ -f "$out/serve.err" ] && tail -20 "$out/serve.err" >&2; exit 1; }
+
+# No trajectory set yet: the error says how to make it.
+if "$scalestudy" serve --protocol "$protocol" --db "$out/s.db" --port 0 2>"$out/err1"; then fail "served without a set"; fi
+grep -q "envs generate driver --n 200 --seed 2021" "$out/err1" || fail "no hint: $(cat "$out/err1")"
+
+"$scalestudy" envs generate driver --n 200 --seed 2021 --out "$out/data/demo_driver" >/dev/null
+# Videos missing: refused unless asked for a dry run.
+if "$scalestudy" serve --protocol "$protocol" --db "$out/s.db" --port 0 2>"$out/err2"; then fail "served without videos"; fi
+grep -q "400 videos or posters are missing" "$out/err2" || fail "no missing-video message: $(cat "$out/err2")"
+
+"$scalestudy" serve --protocol "$protocol" --db "$out/s.db" --port 0 --allow-missing-videos \
+  >"$out/serve.out" 2>"$out/serve.err" &
+server=$!
+trap 'kill $server 2>/dev/null || true' EXIT
+for _ in $(seq 100); do grep -q "participant link" "$out/serve.out" 2>/dev/null && break; sleep 0.1; done
+port=$(sed -n 's/.* on 127\.0\.0\.1:\([0-9]*\) .*/\1/p' "$out/serve.out")
+[ -n "$port" ] || fail "no port printed: $(cat "$out/serve.out")"
+grep -q "participant link:  http://127.0.0.1:$port/s/demo_driver" "$out/serve.out" || fail "no participant link"
+[ -f "$out/s.db.secret" ] || fail "no secret file"
+[ "$(stat -c %a "$out/s.db.secret")" = 600 ] || fail "secret file readable by others"
+
+"$scalestudy" bot --url "http://127.0.0.1:$port" --protocol "$protocol" --participants 3 \
+  --concurrency 3 --seed 5 >"$out/bot.out" || fail "bot run: $(cat "$out/bot.out")"
+grep -q "completed 3 of 3 participants" "$out/bot.out" || fail "bot summary: $(cat "$out/bot.out")"
+grep -q "errors: none" "$out/bot.out" || fail "bot errors: $(cat "$out/bot.out")"
+grep -Eq "^answer +[0-9]+ " "$out/bot.out" || fail "no latency line: $(cat "$out/bot.out")"
+
+kill -TERM $server
+rc=0; wait $server || rc=$?
+trap - EXIT
+[ $rc -eq 0 ] || fail "exit code $rc after SIGTERM"
+grep -q "SIGTERM, stopping" "$out/serve.err" || fail "no shutdown message"
+grep -q "stopped" "$out/serve.err" || fail "did not finish shutting down"
+# One log line per request: method, masked path, status, duration; never a token.
+grep -Eq 'POST /api/participants/\{token\}/steps/[0-9a-f]+ 200 [0-9.]+ ms$' "$out/serve.err" || fail "no answer log line"
+grep -Eq 'GET /api/participants/\{token\}/step 200' "$out/serve.err" || fail "no step log line"
+if grep -Eq '/participants/[A-Za-z0-9_-]{32}' "$out/serve.err"; then fail "a token in the log"; fi
+# The study kept its data: 3 participants completed.
+completed=$(sqlite3 "$out/s.db" "SELECT COUNT(*) FROM participants WHERE status = 'completed'" 2>/dev/null || echo skip)
+[ "$completed" = skip ] || [ "$completed" = 3 ] || fail "completed participants: $completed"
+echo "serve CLI test passed (port $port)"

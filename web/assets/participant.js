@@ -1,0 +1,250 @@
+// The participant page /p/{token}: shows the current step from the API and sends its answer.
+// The server decides what comes next; a reload always returns to the current step.
+'use strict';
+
+// SIGN CONVENTION (learner/include/learner/feedback_model.h): a positive value prefers A, the
+// video on the LEFT. The slider runs from A on the left to B on the right, so the value sent is
+// the negated slider position. This is the only place the page maps positions to values.
+const sliderToValue = (position) => -position;
+const valueToSlider = (value) => -value;
+const SOFT_CHOICES = [
+  { label: 'a', value: 1 },        // "A": prefers the left video
+  { label: 'neutral', value: 0 },  // "About Equal"
+  { label: 'b', value: -1 },       // "B": prefers the right video
+];
+
+const token = location.pathname.split('/')[2] || '';
+const app = document.getElementById('app');
+
+function el(tag, attributes = {}, ...children) {
+  const node = document.createElement(tag);
+  for (const [key, value] of Object.entries(attributes)) {
+    if (key === 'text') node.textContent = value;
+    else if (key.startsWith('on')) node.addEventListener(key.slice(2), value);
+    else if (value !== false && value !== undefined) node.setAttribute(key, value === true ? '' : value);
+  }
+  node.append(...children.filter((c) => c !== null && c !== undefined));
+  return node;
+}
+
+function progress(step) {
+  let text = 'Step ' + (step.index + 1) + ' of ' + step.total;
+  if (step.kind === 'query') {
+    text += ' · question ' + (step.query.index + 1) + ' of ' + step.query.count;
+  }
+  return el('p', { class: 'progress', text });
+}
+
+async function load() {
+  const reply = await Api.request('GET', '/api/participants/' + encodeURIComponent(token) + '/step');
+  if (reply.status !== 200) return showError(reply);
+  show(reply.body);
+}
+
+function showError(reply) {
+  const message = reply.status === 404
+    ? 'This study link is not valid. Please use the link you were given.'
+    : (reply.body && reply.body.error ? reply.body.error.message : 'Something went wrong.');
+  app.replaceChildren(el('h1', { text: 'Sorry' }), el('p', { class: 'error', text: message }));
+}
+
+async function submit(step, response, meta, button) {
+  if (button) button.disabled = true;
+  const body = { response };
+  if (meta) body.meta = meta;
+  const reply = await Api.request(
+    'POST', '/api/participants/' + encodeURIComponent(token) + '/steps/' + encodeURIComponent(step.id), body);
+  if (reply.status === 200) return show(reply.body.next, reply.body);
+  if (reply.status === 409 && reply.body.current) return show(reply.body.current);
+  if (button) button.disabled = false;
+  const error = reply.body && reply.body.error ? reply.body.error.message : 'Please check your answer.';
+  const note = app.querySelector('.form-error');
+  if (note) note.textContent = error;
+  else showError(reply);
+}
+
+function show(step, reply) {
+  window.scrollTo(0, 0);
+  const render = {
+    consent: showConsent, instructions: showInstructions, quiz: showQuiz, form: showForm,
+    survey: showForm, query: showQuery, rating: showRating, complete: showComplete,
+  }[step.kind];
+  app.replaceChildren(progress(step));
+  render(step, reply);
+  const focus = app.querySelector('h1');
+  if (focus) { focus.tabIndex = -1; focus.focus(); }
+}
+
+function showConsent(step) {
+  const agree = el('button', { class: 'primary', text: 'I agree',
+    onclick: () => submit(step, { consent: true }, null, agree) });
+  const decline = el('button', { text: 'I do not agree',
+    onclick: () => submit(step, { consent: false }, null, decline) });
+  app.append(el('h1', { text: 'Consent' }), el('p', { class: 'text', text: step.consent.text }),
+    el('div', { class: 'actions' }, decline, agree), el('p', { class: 'form-error', role: 'alert' }));
+}
+
+function showInstructions(step) {
+  const next = el('button', { class: 'primary', text: 'Continue',
+    onclick: () => submit(step, {}, null, next) });
+  app.append(el('h1', { text: 'Instructions' }), el('p', { class: 'text', text: step.instructions.text }),
+    el('div', { class: 'actions' }, next));
+}
+
+function showQuiz(step, reply) {
+  const form = el('form', { class: 'fields' });
+  const incorrect = new Set(step.quiz.incorrect || []);
+  for (const q of step.quiz.questions) {
+    const set = el('fieldset', { class: incorrect.has(q.id) ? 'wrong' : '' }, el('legend', { text: q.question }));
+    q.options.forEach((option, i) => {
+      set.append(el('label', { class: 'option' },
+        el('input', { type: 'radio', name: q.id, value: String(i), required: true }), ' ' + option));
+    });
+    form.append(set);
+  }
+  const note = el('p', { class: 'form-error', role: 'alert',
+    text: reply && reply.correct === false ? 'Not quite: please look at the marked questions again.' : '' });
+  const send = el('button', { class: 'primary', type: 'submit', text: 'Check answers' });
+  form.append(note, el('div', { class: 'actions' }, send));
+  form.addEventListener('submit', (event) => {
+    event.preventDefault();
+    const answers = {};
+    for (const q of step.quiz.questions) answers[q.id] = Number(new FormData(form).get(q.id));
+    submit(step, { attempt: step.quiz.attempts + 1, answers }, null, send);
+  });
+  app.append(el('h1', { text: 'A few questions about the instructions' }), form);
+}
+
+function showForm(step) {
+  const fields = step[step.kind].fields;
+  const form = el('form', { class: 'fields' });
+  for (const f of fields) {
+    const id = 'field-' + f.id;
+    let input;
+    if (f.type === 'choice' || f.type === 'likert') {
+      input = el('fieldset', {}, el('legend', { text: f.label }));
+      const options = f.type === 'choice' ? f.options : f.labels;
+      options.forEach((option, i) => input.append(el('label', { class: 'option' },
+        el('input', { type: 'radio', name: f.id, value: f.type === 'choice' ? option : String(i + 1),
+          required: f.required }), ' ' + option)));
+      form.append(input);
+      continue;
+    }
+    if (f.type === 'number') {
+      input = el('input', { id, name: f.id, type: 'number', min: f.min, max: f.max, step: 'any', required: f.required });
+    } else {
+      input = el('textarea', { id, name: f.id, maxlength: f.max_length, rows: 3, required: f.required });
+    }
+    form.append(el('label', { for: id, class: 'field-label', text: f.label }), input);
+  }
+  const send = el('button', { class: 'primary', type: 'submit', text: 'Continue' });
+  form.append(el('p', { class: 'form-error', role: 'alert' }), el('div', { class: 'actions' }, send));
+  form.addEventListener('submit', (event) => {
+    event.preventDefault();
+    const data = new FormData(form);
+    const response = {};
+    for (const f of fields) {
+      const value = data.get(f.id);
+      if (value === null || value === '') continue;
+      response[f.id] = f.type === 'likert' || f.type === 'number' ? Number(value) : value;
+    }
+    submit(step, response, null, send);
+  });
+  app.append(el('h1', { text: step.kind === 'form' ? 'Your preferences' : 'About the questions' }), form);
+}
+
+// Two videos side by side, started together; Sync restarts both in the same user gesture.
+function videoPair(a, b, counters) {
+  const make = (side, trajectory) => {
+    const video = el('video', { src: trajectory.video, poster: trajectory.poster, muted: true,
+      playsinline: true, preload: 'auto', 'aria-label': 'Video ' + side });
+    video.muted = true;
+    video.addEventListener('ended', () => { counters.ended[side] = true; });
+    return el('figure', { class: 'video' }, video, el('figcaption', { text: side }));
+  };
+  const left = make('A', a), right = make('B', b);
+  const videos = [left.querySelector('video'), right.querySelector('video')];
+  const playBoth = () => {
+    for (const v of videos) {
+      v.currentTime = 0;
+      v.play().catch(() => { tap.hidden = false; });
+    }
+  };
+  const tap = el('button', { class: 'tap', hidden: true, text: 'Tap to play',
+    onclick: () => { tap.hidden = true; playBoth(); } });
+  const sync = el('button', { text: 'Sync Videos', onclick: () => { counters.syncs += 1; counters.replays += 1; playBoth(); } });
+  playBoth();
+  return el('div', {}, el('div', { class: 'videos' }, left, right), el('div', { class: 'actions' }, tap, sync));
+}
+
+function showQuery(step) {
+  const q = step.query;
+  const onset = performance.now();
+  const counters = { replays: 0, syncs: 0, ended: { A: false, B: false } };
+  const measurements = (extra) => Object.assign({
+    rt_ms: Math.round(performance.now() - onset), replays: counters.replays, syncs: counters.syncs,
+    ended_a: counters.ended.A, ended_b: counters.ended.B,
+  }, extra);
+  app.append(el('h1', { text: q.feedback.type === 'scale' ? 'Which video do you prefer, and how much?' : 'Which video do you prefer?' }),
+    videoPair(q.a, q.b, counters));
+  if (q.feedback.type === 'scale') {
+    const start = valueToSlider(q.feedback.start);
+    let moved = false;
+    const slider = el('input', { type: 'range', id: 'slider', min: -1, max: 1, step: q.feedback.epsilon,
+      value: start, 'aria-label': 'Preference between A and B' });
+    const send = el('button', { class: 'primary', text: 'Submit', disabled: true });
+    const touched = () => { moved = true; send.disabled = false; };
+    for (const event of ['mousedown', 'touchstart', 'keydown', 'input']) slider.addEventListener(event, touched);
+    send.addEventListener('click', () => {
+      const value = Math.round(sliderToValue(Number(slider.value)) / q.feedback.epsilon) * q.feedback.epsilon;
+      submit(step, { value: Number(value.toFixed(6)) }, measurements({ slider_start: q.feedback.start, moved }), send);
+    });
+    app.append(el('div', { class: 'slider' }, slider,
+      el('div', { class: 'slider-labels' }, el('span', { text: q.feedback.labels.a }),
+        el('span', { text: q.feedback.labels.neutral }), el('span', { text: q.feedback.labels.b }))),
+    el('p', { class: 'form-error', role: 'alert' }), el('div', { class: 'actions' }, send));
+  } else {
+    const buttons = SOFT_CHOICES.map(({ label, value }) => {
+      const button = el('button', { class: 'choice', text: q.feedback.labels[label] });
+      button.addEventListener('click', () => {
+        for (const b of buttons) b.disabled = true;
+        submit(step, { value }, measurements({}));
+      });
+      return button;
+    });
+    app.append(el('div', { class: 'actions choices' }, ...buttons), el('p', { class: 'form-error', role: 'alert' }));
+  }
+}
+
+function showRating(step) {
+  const r = step.rating;
+  const video = el('video', { src: r.trajectory.video, poster: r.trajectory.poster, muted: true,
+    playsinline: true, preload: 'auto', controls: true, autoplay: true });
+  video.muted = true;
+  const set = el('fieldset', { class: 'likert' }, el('legend', { text: r.statement }));
+  r.labels.forEach((label, i) => set.append(el('label', { class: 'option' },
+    el('input', { type: 'radio', name: 'rating', value: String(i + 1), required: true }), ' ' + label)));
+  const send = el('button', { class: 'primary', type: 'submit', text: 'Continue' });
+  const form = el('form', {}, set, el('div', { class: 'actions' }, send));
+  form.addEventListener('submit', (event) => {
+    event.preventDefault();
+    submit(step, { rating: Number(new FormData(form).get('rating')) }, null, send);
+  });
+  app.append(el('h1', { text: 'What the robot learned' }), el('figure', { class: 'video single' }, video), form);
+}
+
+function showComplete(step) {
+  const c = step.complete;
+  if (c.declined) {
+    app.append(el('h1', { text: 'Thank you' }), el('p', { text: 'You did not agree to take part. You can close this page.' }));
+    return;
+  }
+  app.append(el('h1', { text: 'Thank you!' }), el('p', { text: 'Your answers are saved. Your completion code is:' }),
+    el('p', { class: 'code', text: c.code }));
+  if (c.redirect_url) {
+    app.append(el('p', {}, el('a', { href: c.redirect_url, text: 'Return to the recruitment site' })));
+    setTimeout(() => location.assign(c.redirect_url), 3000);
+  }
+}
+
+load();
