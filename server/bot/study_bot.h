@@ -50,8 +50,9 @@ struct RouteLatencies {
 struct BotReport {
   std::vector<BotRun> runs;
   int completed = 0;
-  std::map<std::string, int> errors;                // "status 409", "connection", ...
-  std::map<std::string, RouteLatencies> latencies;  // by route: create, step, answer
+  std::map<std::string, int> errors;  // "status 409", "connection", ...
+  // By route: create, step, and answer/<step kind> (answer/query is the learning path).
+  std::map<std::string, RouteLatencies> latencies;
   double wall_seconds = 0.0;
 };
 

@@ -50,7 +50,7 @@ int ServeCommand(const std::vector<std::string>& args) {
   namespace po = boost::program_options;
   std::string protocol_path, db_path, host = "127.0.0.1", web_dir = SCALESTUDY_WEB_DIR, secret_path,
                                       public_url;
-  int port = 8080, threads = 64;
+  int port = 8080, threads = 256;
   po::options_description options("scalestudy serve: run a study (pages, JSON API, videos)");
   options.add_options()("help,h", "show this help")("protocol", po::value(&protocol_path),
                                                     "the study protocol (study_protocols/*.json)")(
@@ -62,7 +62,8 @@ int ServeCommand(const std::vector<std::string>& args) {
       "the server secret for participant links (default: <db>.secret; created if missing)")(
       "public-url", po::value(&public_url),
       "the address participants use, for the printed links (default: http://host:port)")(
-      "threads", po::value(&threads)->default_value(threads), "HTTP worker threads")(
+      "threads", po::value(&threads)->default_value(threads),
+      "HTTP worker threads (one per open connection: keep-alive holds it up to 5 s)")(
       "allow-missing-videos", "start even if videos or posters are missing (bot dry runs)")(
       "quiet", "no request log");
   po::variables_map vm;

@@ -1,6 +1,7 @@
 #include "http/study_server.h"
 
 #include <httplib.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
 
 #include <chrono>
@@ -141,6 +142,14 @@ bool IsPlainFileName(const std::string& name) {
   return true;
 }
 
+// cpp-httplib 0.11 listens with a backlog of 5: a burst of new connections overflows it and the
+// kernel drops SYNs, which clients retry only after 1 s. Listening again on the bound socket
+// raises the backlog (Linux updates it in place).
+class BacklogServer : public httplib::Server {
+ public:
+  bool RaiseBacklog() { return ::listen(svr_sock_, SOMAXCONN) == 0; }
+};
+
 }  // namespace
 
 std::string MaskTokens(const std::string& path) {
@@ -149,10 +158,13 @@ std::string MaskTokens(const std::string& path) {
 }
 
 StudyServer::StudyServer(study::StudyEngine& engine, ServerOptions options)
-    : engine_(engine), options_(std::move(options)), server_(std::make_unique<httplib::Server>()) {
+    : engine_(engine), options_(std::move(options)), server_(std::make_unique<BacklogServer>()) {
   const int threads = std::max(1, options_.threads);
   server_->new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
   server_->set_payload_max_length(options_.max_body_bytes);
+  // A response is written as headers then body: without TCP_NODELAY, Nagle's algorithm holds the
+  // body until the client's delayed ACK (40 ms on Linux).
+  server_->set_tcp_nodelay(true);
   server_->set_keep_alive_max_count(1000);
   server_->set_keep_alive_timeout(5);
   server_->set_read_timeout(10);
@@ -168,6 +180,8 @@ learner::StatusOr<int> StudyServer::Bind(const std::string& host, int port) {
   if (bound <= 0)
     return learner::Status::Error("cannot listen on " + host + ":" + std::to_string(port) +
                                   " (in use, or not an address of this machine)");
+  if (!static_cast<BacklogServer&>(*server_).RaiseBacklog())
+    return learner::Status::Error("cannot raise the listen backlog");
   return bound;
 }
 

@@ -20,7 +20,7 @@ namespace scalestudy::http {
 struct ServerOptions {
   std::string web_dir;     // the pages and assets (web/)
   std::string videos_dir;  // the trajectory set's <id>.mp4 and <id>.jpg
-  int threads = 64;        // HTTP workers; a keep-alive connection holds one while open
+  int threads = 256;       // HTTP workers; a keep-alive connection holds one while open
   size_t max_body_bytes = 64 * 1024;
   // One line per request: method, path with tokens masked, status, duration. Null: no log.
   std::function<void(const std::string&)> log;
