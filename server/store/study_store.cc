@@ -134,11 +134,11 @@ StatusOr<std::optional<std::pair<std::string, std::string>>> StudyStore::AnyPart
 StatusOr<std::int64_t> StudyStore::InsertParticipant(const NewParticipant& p) {
   Status s = db_.Run(
       "INSERT INTO participants (study_id, token_sha256, token_nonce, seed, counterbalance_slot, "
-      "label, prolific_pid, prolific_study_id, prolific_session_id, user_agent) "
-      "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+      "label, prolific_pid, prolific_study_id, prolific_session_id, mturk_worker_id, "
+      "mturk_assignment_id, user_agent) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
       p.study_id, p.token_sha256, p.token_nonce, static_cast<std::int64_t>(p.seed),
       p.counterbalance_slot, p.label, p.prolific_pid, p.prolific_study_id, p.prolific_session_id,
-      p.user_agent);
+      p.mturk_worker_id, p.mturk_assignment_id, p.user_agent);
   if (!s.ok()) return s;
   return db_.LastInsertRowId();
 }

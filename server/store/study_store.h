@@ -30,7 +30,7 @@ struct NewParticipant {
   std::uint64_t seed = 0;
   std::int64_t counterbalance_slot = 0;
   std::optional<std::string> label, prolific_pid, prolific_study_id, prolific_session_id,
-      user_agent;
+      mturk_worker_id, mturk_assignment_id, user_agent;
 };
 
 struct StepRow {

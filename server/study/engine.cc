@@ -191,10 +191,13 @@ ApiResponse StudyEngine::CreateParticipant(std::string_view study_id, std::strin
     if (!request.is_object()) return Error(422, "", "the body must be a JSON object");
   }
   std::map<std::string, std::optional<std::string>> fields = {
-      {"prolific_pid", {}}, {"study_id", {}}, {"session_id", {}}, {"label", {}}};
+      {"prolific_pid", {}},        {"study_id", {}}, {"session_id", {}}, {"mturk_worker_id", {}},
+      {"mturk_assignment_id", {}}, {"label", {}}};
   for (const auto& [key, value] : request.items()) {
     if (!fields.count(key))
-      return Error(422, key, "unknown field (known: label, prolific_pid, session_id, study_id)");
+      return Error(422, key,
+                   "unknown field (known: label, prolific_pid, study_id, session_id, "
+                   "mturk_worker_id, mturk_assignment_id)");
     if (value.is_null()) continue;
     if (!value.is_string() || value.get<std::string>().empty() ||
         value.get<std::string>().size() > 200)
@@ -239,6 +242,8 @@ ApiResponse StudyEngine::CreateParticipant(std::string_view study_id, std::strin
     participant.prolific_pid = fields["prolific_pid"];
     participant.prolific_study_id = fields["study_id"];
     participant.prolific_session_id = fields["session_id"];
+    participant.mturk_worker_id = fields["mturk_worker_id"];
+    participant.mturk_assignment_id = fields["mturk_assignment_id"];
   }
   if (protocol_.store_user_agent && !user_agent.empty())
     participant.user_agent = std::string(user_agent.substr(0, 500));
@@ -662,6 +667,7 @@ ApiResponse StudyEngine::Submit(Session& session, std::string_view step_id, cons
     session.steps.push_back(next->row);
     session.quiz_attempts.clear();
   }
+  if (status == "completed" || status == "returned") session.blocks.clear();  // no more learning
   ApiResponse response{200, {{"next", StepJson(session, new_current)}}};
   if (kind == "quiz") response.body["correct"] = advance;
   return response;

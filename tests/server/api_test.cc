@@ -442,6 +442,21 @@ TEST_F(StudyApiTest, ParticipantCreationResumesByProlificIdAndHonoursCapAndClosi
   EXPECT_EQ(api.Get("/api/studies/" + protocol_.study_id).body["open"], false);
 }
 
+TEST_F(StudyApiTest, RecruitmentIdsAreStoredOnlyIfTheProtocolSaysSo) {
+  ASSERT_FALSE(protocol_.store_recruitment_ids);  // the demo does not
+  Start();
+  Api api(server_->url());
+  NewParticipant(api, json{{"prolific_pid", "5f1a"}, {"mturk_worker_id", "W"}});
+  NewParticipant(api, json{{"prolific_pid", "5f1a"}});  // no resume without stored ids
+  auto db = store::Database::Open(db_).value();
+  auto row = db->Prepare(
+                   "SELECT COUNT(*) FROM participants WHERE prolific_pid IS NULL AND "
+                   "mturk_worker_id IS NULL AND user_agent IS NULL")
+                 .value();
+  ASSERT_TRUE(row.Step().value());
+  EXPECT_EQ(row.ColumnInt(0), 2);
+}
+
 TEST_F(StudyApiTest, ChangedSecretOrProtocolIsRefusedAtStart) {
   Start();
   Api api(server_->url());

@@ -6,7 +6,10 @@
   const study = decodeURIComponent(location.pathname.split('/')[2] || '');
   const query = new URLSearchParams(location.search);
   const body = {};
-  const ids = { PROLIFIC_PID: 'prolific_pid', STUDY_ID: 'study_id', SESSION_ID: 'session_id' };
+  const ids = {
+    PROLIFIC_PID: 'prolific_pid', STUDY_ID: 'study_id', SESSION_ID: 'session_id',
+    workerId: 'mturk_worker_id', assignmentId: 'mturk_assignment_id',
+  };
   for (const [param, field] of Object.entries(ids)) {
     if (query.get(param)) body[field] = query.get(param);
   }
