@@ -50,7 +50,8 @@ gtest_discover_tests(store_tests DISCOVERY_TIMEOUT 60)
 
 scalestudy_cli_test(migrate migrate_cli_test.cmake)
 
-add_executable(study_tests server/protocol_test.cc server/step_plan_test.cc server/token_test.cc)
+add_executable(study_tests server/protocol_test.cc server/step_plan_test.cc server/token_test.cc
+  server/responses_test.cc)
 target_link_libraries(study_tests PRIVATE scalestudy_study GTest::gtest_main)
 target_compile_definitions(study_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(study_tests DISCOVERY_TIMEOUT 60)

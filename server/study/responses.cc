@@ -9,8 +9,10 @@ namespace {
 
 using nlohmann::json;
 
-// The body's top level: an object with "response" (and for queries "meta"), nothing else.
-std::optional<FieldError> CheckEnvelope(const json& body, bool allow_meta) {
+// The body's top level: an object with "response" (and for queries "meta"), nothing else, whose
+// "response" is an object with only the `keys` given (any keys when empty).
+std::optional<FieldError> CheckResponse(const json& body, bool allow_meta,
+                                        std::initializer_list<const char*> keys) {
   if (!body.is_object()) return FieldError{"", "the body must be a JSON object"};
   for (const auto& [key, _] : body.items()) {
     if (key != "response" && !(allow_meta && key == "meta"))
@@ -18,6 +20,18 @@ std::optional<FieldError> CheckEnvelope(const json& body, bool allow_meta) {
                                  (allow_meta ? " and \"meta\")" : ")")};
   }
   if (!body.contains("response")) return FieldError{"response", "missing"};
+  const json& response = body["response"];
+  if (!response.is_object()) return FieldError{"response", "expected an object {...}"};
+  if (keys.size() == 0) return std::nullopt;
+  for (const auto& [key, _] : response.items()) {
+    bool known = false;
+    std::string list;
+    for (const char* k : keys) {
+      known |= key == k;
+      list += std::string(list.empty() ? "\"" : ", \"") + k + "\"";
+    }
+    if (!known) return FieldError{"response." + key, "unknown field (expected " + list + ")"};
+  }
   return std::nullopt;
 }
 
@@ -36,11 +50,8 @@ std::optional<FieldError> CheckObject(const json& v, const std::string& field) {
 
 std::variant<QueryResponse, FieldError> ParseQueryResponse(const json& body,
                                                            const FeedbackType& feedback) {
-  if (auto e = CheckEnvelope(body, true)) return *e;
+  if (auto e = CheckResponse(body, true, {"value"})) return *e;
   const json& response = body["response"];
-  if (auto e = CheckObject(response, "response")) return *e;
-  for (const auto& [key, _] : response.items())
-    if (key != "value") return FieldError{"response." + key, "unknown field (expected \"value\")"};
   if (!response.contains("value")) return FieldError{"response.value", "missing"};
   const json& value = response["value"];
   if (!value.is_number() || !std::isfinite(value.get<double>()))
@@ -91,12 +102,8 @@ std::variant<QueryResponse, FieldError> ParseQueryResponse(const json& body,
 }
 
 std::variant<bool, FieldError> ParseConsentResponse(const json& body) {
-  if (auto e = CheckEnvelope(body, false)) return *e;
+  if (auto e = CheckResponse(body, false, {"consent"})) return *e;
   const json& response = body["response"];
-  if (auto e = CheckObject(response, "response")) return *e;
-  for (const auto& [key, _] : response.items())
-    if (key != "consent")
-      return FieldError{"response." + key, "unknown field (expected \"consent\")"};
   if (!response.contains("consent") || !response["consent"].is_boolean())
     return FieldError{"response.consent", "expected true (I agree) or false (I do not agree)"};
   return response["consent"].get<bool>();
@@ -104,12 +111,8 @@ std::variant<bool, FieldError> ParseConsentResponse(const json& body) {
 
 std::variant<QuizResponse, FieldError> ParseQuizResponse(const json& body,
                                                          const std::vector<QuizQuestion>& quiz) {
-  if (auto e = CheckEnvelope(body, false)) return *e;
+  if (auto e = CheckResponse(body, false, {"attempt", "answers"})) return *e;
   const json& response = body["response"];
-  if (auto e = CheckObject(response, "response")) return *e;
-  for (const auto& [key, _] : response.items())
-    if (key != "attempt" && key != "answers")
-      return FieldError{"response." + key, "unknown field (expected \"attempt\" and \"answers\")"};
   QuizResponse out;
   if (!response.contains("attempt") || !IsInteger(response["attempt"]) ||
       response["attempt"].get<double>() < 1)
@@ -137,9 +140,8 @@ std::variant<QuizResponse, FieldError> ParseQuizResponse(const json& body,
 
 std::variant<json, FieldError> ParseFormResponse(const json& body,
                                                  const std::vector<FormField>& fields) {
-  if (auto e = CheckEnvelope(body, false)) return *e;
+  if (auto e = CheckResponse(body, false, {})) return *e;
   const json& response = body["response"];
-  if (auto e = CheckObject(response, "response")) return *e;
   for (const auto& [key, _] : response.items()) {
     bool known = false;
     for (const auto& f : fields) known |= f.id == key;
@@ -185,12 +187,8 @@ std::variant<json, FieldError> ParseFormResponse(const json& body,
 }
 
 std::variant<int, FieldError> ParseRatingResponse(const json& body, int points) {
-  if (auto e = CheckEnvelope(body, false)) return *e;
+  if (auto e = CheckResponse(body, false, {"rating"})) return *e;
   const json& response = body["response"];
-  if (auto e = CheckObject(response, "response")) return *e;
-  for (const auto& [key, _] : response.items())
-    if (key != "rating")
-      return FieldError{"response." + key, "unknown field (expected \"rating\")"};
   if (!response.contains("rating") || !IsInteger(response["rating"]) ||
       response["rating"].get<double>() < 1 || response["rating"].get<double>() > points)
     return FieldError{"response.rating", "expected an integer 1 .. " + std::to_string(points)};
@@ -198,8 +196,7 @@ std::variant<int, FieldError> ParseRatingResponse(const json& body, int points) 
 }
 
 std::optional<FieldError> CheckAcknowledgement(const json& body) {
-  if (auto e = CheckEnvelope(body, false)) return e;
-  return CheckObject(body["response"], "response");
+  return CheckResponse(body, false, {});
 }
 
 }  // namespace scalestudy::study
