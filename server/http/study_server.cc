@@ -8,9 +8,9 @@
 #include <cstdio>
 #include <ctime>
 #include <fstream>
-#include <regex>
 
 #include "http/byte_range.h"
+#include "study/token.h"
 
 namespace scalestudy::http {
 namespace {
@@ -18,7 +18,6 @@ namespace {
 using nlohmann::json;
 
 constexpr size_t kChunkBytes = 64 * 1024;
-constexpr char kToken[] = "[A-Za-z0-9_-]{32}";
 
 // When the current request started; the worker thread that handles it logs it.
 thread_local std::chrono::steady_clock::time_point request_start;
@@ -153,8 +152,17 @@ class BacklogServer : public httplib::Server {
 }  // namespace
 
 std::string MaskTokens(const std::string& path) {
-  static const std::regex kTokenInPath(std::string("/(p|participants)/") + kToken);
-  return std::regex_replace(path, kTokenInPath, "/$1/{token}");
+  std::string out = path;
+  for (const std::string prefix : {"/p/", "/participants/"}) {
+    for (size_t at = out.find(prefix); at != std::string::npos; at = out.find(prefix, at + 1)) {
+      const size_t start = at + prefix.size();
+      size_t end = start;
+      while (end < out.size() && out[end] != '/') ++end;
+      if (study::LooksLikeToken(std::string_view(out).substr(start, end - start)))
+        out.replace(start, end - start, "{token}");
+    }
+  }
+  return out;
 }
 
 StudyServer::StudyServer(study::StudyEngine& engine, ServerOptions options)

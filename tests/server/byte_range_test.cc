@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "http/study_server.h"
+
 namespace scalestudy::http {
 namespace {
 
@@ -32,6 +34,15 @@ TEST(ByteRangeTest, UnsatisfiableAndIgnored) {
   for (const char* ignored :
        {"", "items=0-1", "bytes=5-1", "bytes=a-b", "bytes=0-1,5-6", "bytes=-", "bytes=1"})
     EXPECT_EQ(ParseByteRange(ignored, 100).kind, Kind::kWhole) << ignored;
+}
+
+TEST(RequestLogTest, TokensAreMasked) {
+  const std::string token = "VdUXLxii9dWR-vE7_IlsxBjz-pQGOK8K";
+  EXPECT_EQ(MaskTokens("/api/participants/" + token + "/steps/abc"),
+            "/api/participants/{token}/steps/abc");
+  EXPECT_EQ(MaskTokens("/p/" + token), "/p/{token}");
+  EXPECT_EQ(MaskTokens("/api/studies/demo/participants"), "/api/studies/demo/participants");
+  EXPECT_EQ(MaskTokens("/media/demo/d001.mp4"), "/media/demo/d001.mp4");
 }
 
 }  // namespace
