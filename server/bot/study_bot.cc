@@ -76,7 +76,9 @@ class Player {
         std::this_thread::sleep_for(std::chrono::milliseconds(options_.think_ms));
       const json answer = Answer(step, user);
       json reply;
-      if (!Request("answer/" + step["kind"].get<std::string>(), "POST",
+      std::string route = "answer/" + step["kind"].get<std::string>();
+      if (step["kind"] == "query") route += "/" + step["query"]["block"]["role"].get<std::string>();
+      if (!Request(route, "POST",
                    "/api/participants/" + run_.token + "/steps/" + step["id"].get<std::string>(),
                    answer.dump(), reply, {200}))
         return run_;
@@ -237,10 +239,10 @@ std::string FormatReport(const BotReport& report) {
       << report.wall_seconds << " s\n";
   if (report.errors.empty()) out << "errors: none\n";
   for (const auto& [what, count] : report.errors) out << "error " << what << ": " << count << "\n";
-  out << "route                requests     p50 ms     p95 ms     p99 ms\n";
+  out << "route                    requests     p50 ms     p95 ms     p99 ms\n";
   for (const auto& [route, latencies] : report.latencies) {
     char line[128];
-    std::snprintf(line, sizeof(line), "%-20s %8zu %10.1f %10.1f %10.1f\n", route.c_str(),
+    std::snprintf(line, sizeof(line), "%-24s %8zu %10.1f %10.1f %10.1f\n", route.c_str(),
                   latencies.ms.size(), latencies.Percentile(50), latencies.Percentile(95),
                   latencies.Percentile(99));
     out << line;

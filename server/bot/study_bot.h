@@ -51,7 +51,8 @@ struct BotReport {
   std::vector<BotRun> runs;
   int completed = 0;
   std::map<std::string, int> errors;  // "status 409", "connection", ...
-  // By route: create, step, and answer/<step kind> (answer/query is the learning path).
+  // By route: create, step, answer/<step kind>, and answer/query/learning (the path that updates
+  // the posterior and selects the next query) or answer/query/validation.
   std::map<std::string, RouteLatencies> latencies;
   double wall_seconds = 0.0;
 };

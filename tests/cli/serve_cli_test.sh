@@ -33,7 +33,7 @@ grep -q "participant link:  http://127.0.0.1:$port/s/demo_driver" "$out/serve.ou
   --concurrency 3 --seed 5 >"$out/bot.out" || fail "bot run: $(cat "$out/bot.out")"
 grep -q "completed 3 of 3 participants" "$out/bot.out" || fail "bot summary: $(cat "$out/bot.out")"
 grep -q "errors: none" "$out/bot.out" || fail "bot errors: $(cat "$out/bot.out")"
-grep -Eq "^answer/query +[0-9]+ " "$out/bot.out" || fail "no latency line: $(cat "$out/bot.out")"
+grep -Eq "^answer/query/learning +[0-9]+ " "$out/bot.out" || fail "no latency line: $(cat "$out/bot.out")"
 
 kill -TERM $server
 rc=0; wait $server || rc=$?
