@@ -2,6 +2,7 @@
 
 #include <map>
 #include <optional>
+#include <thread>
 #include <variant>
 
 #include "learner/rng.h"
@@ -159,6 +160,10 @@ learner::StatusOr<std::unique_ptr<StudyEngine>> StudyEngine::Create(Protocol pro
                                           engine->options_.database_connections);
   if (!pool.ok()) return pool.status();
   engine->pool_ = std::move(pool).value();
+  const int slots = engine->options_.learning_slots > 0
+                        ? engine->options_.learning_slots
+                        : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  engine->learning_gate_ = std::make_unique<FifoGate>(slots);
   return engine;
 }
 
@@ -524,6 +529,17 @@ ApiResponse StudyEngine::Submit(Session& session, std::string_view step_id, cons
   std::optional<store::QuizAttemptRow> quiz_attempt;
 
   auto reject = [](const FieldError& e) { return Error(422, e.field, e.message); };
+  // Learning below (this answer's posterior update, the next step's query selection or the
+  // rating's optimum, replays after a restart) waits for a slot of the learning gate, once.
+  auto is_learning_query = [&](const PlannedStep& s) {
+    return s.kind == StepKind::kQuery &&
+           protocol_.blocks[s.block_index].role == Block::Role::kLearning;
+  };
+  const bool learns =
+      is_learning_query(planned) || (index + 1 < static_cast<int>(session.plan.size()) &&
+                                     (is_learning_query(session.plan[index + 1]) ||
+                                      session.plan[index + 1].kind == StepKind::kRating));
+  std::optional<FifoGate::Pass> learning_pass;
   if (step.kind == "consent") {
     auto parsed = ParseConsentResponse(body);
     if (auto* e = std::get_if<FieldError>(&parsed)) return reject(*e);
@@ -575,6 +591,7 @@ ApiResponse StudyEngine::Submit(Session& session, std::string_view step_id, cons
     const Block& block = protocol_.blocks[planned.block_index];
     auto parsed = ParseQueryResponse(body, block.feedback);
     if (auto* e = std::get_if<FieldError>(&parsed)) return reject(*e);
+    if (learns) learning_pass.emplace(*learning_gate_);
     const QueryResponse& answer = std::get<QueryResponse>(parsed);
     store::QueryRow query;
     {
@@ -618,6 +635,7 @@ ApiResponse StudyEngine::Submit(Session& session, std::string_view step_id, cons
   // The next step (its query selected from the updated posterior) before the transaction.
   std::optional<NewStep> next;
   if (advance) {
+    if (learns && !learning_pass) learning_pass.emplace(*learning_gate_);
     std::optional<BlockPosterior> previous;
     if (updated_block) {  // MakeStep reads the block's posterior from the session
       if (session.blocks.count(updated_block->first))
@@ -633,6 +651,7 @@ ApiResponse StudyEngine::Submit(Session& session, std::string_view step_id, cons
     }
     if (!made.ok()) return Error(500, "", made.status().message());
     next = std::move(made).value();
+    learning_pass.reset();  // the transaction below needs no slot
     if (next->row.kind == "complete" && !declined) status = "completed";
   }
 

@@ -18,6 +18,7 @@
 
 #include "learner/trajectory_set.h"
 #include "store/connection_pool.h"
+#include "study/fifo_gate.h"
 #include "study/protocol.h"
 #include "study/study_learner.h"
 
@@ -32,6 +33,9 @@ struct EngineOptions {
   std::string database_path;  // migrated before use
   std::string secret_key;     // participant tokens are HMAC(key, nonce); see token.h
   int database_connections = 4;
+  // How many learning computations run at once (0: one per core); the rest queue in arrival
+  // order (fifo_gate.h).
+  int learning_slots = 0;
 };
 
 class StudyEngine {
@@ -79,6 +83,7 @@ class StudyEngine {
   EngineOptions options_;
   std::unique_ptr<StudyLearner> learner_;
   std::unique_ptr<store::ConnectionPool> pool_;
+  std::unique_ptr<FifoGate> learning_gate_;
 
   std::mutex sessions_mutex_;  // guards the map only; never held during work
   std::unordered_map<std::string, std::shared_ptr<Session>> sessions_;  // by token hash
