@@ -13,6 +13,7 @@ add_executable(learner_tests
   learner/trajectory_set_test.cc
 )
 target_link_libraries(learner_tests PRIVATE learner GTest::gtest_main)
+target_include_directories(learner_tests PRIVATE ${PROJECT_SOURCE_DIR}/learner/src)  # internal kernels
 target_compile_definitions(learner_tests PRIVATE
   SCALESTUDY_REFERENCE_DIR="${PROJECT_SOURCE_DIR}/../shared/reference/original_code_data")
 gtest_discover_tests(learner_tests DISCOVERY_TIMEOUT 60)

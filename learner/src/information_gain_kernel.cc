@@ -89,6 +89,18 @@ double InformationGainKernel::Score(int p, int q) {
   return std::max(0.0, static_cast<double>(marginal_entropy - entropy_sum * inverse_m));
 }
 
+float InformationGainKernel::PsiVariance(int p, int q) const {
+  using Array = Eigen::Array<float, Eigen::Dynamic, 1>;
+  const Eigen::Map<const Array> rp(rewards_.data() + static_cast<size_t>(p) * num_samples_,
+                                   num_samples_);
+  const Eigen::Map<const Array> rq(rewards_.data() + static_cast<size_t>(q) * num_samples_,
+                                   num_samples_);
+  const Eigen::Map<const Array> inverse_scale(inverse_scale_.data(), num_samples_);
+  const Array psi = ((rp - rq) * inverse_scale).max(-1.0f).min(1.0f);
+  const float mean = psi.mean();
+  return std::max(0.0f, psi.square().mean() - mean * mean);
+}
+
 void InformationGainKernel::Locate(const float* reward_p, const float* reward_q) {
   using Array = Eigen::Array<float, Eigen::Dynamic, 1>;
   const Eigen::Map<const Array> rp(reward_p, num_samples_);

@@ -22,6 +22,10 @@ class InformationGainKernel {
   // I(mu; (w, alpha)) for the query (p, q) in bits, >= 0.
   double Score(int p, int q);
 
+  // Var_m(psi_m) of the query (p, q) over the samples: cheap (no table), for the upper bound
+  // I <= 1/2 log2(1 + Var(psi) / sigma^2) (see query_selection.cc).
+  float PsiVariance(int p, int q) const;
+
  private:
   // Fills cell_ and t_ for every sample of the pair (vectorised, branch-free).
   void Locate(const float* reward_p, const float* reward_q);

@@ -1,7 +1,9 @@
 #include "learner/query_selection.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 
 #include "information_gain_kernel.h"
 
@@ -39,10 +41,57 @@ class InformationGainSelector final : public QuerySelector {
       }
       return best;
     }
-    for (int p = 0; p < set_.size(); ++p) {
-      for (int q = p + 1; q < set_.size(); ++q) {
+    // Branch and bound over all pairs, with the same result as scoring every pair. mu is a
+    // function of y = psi + nu, nu ~ N(0, sigma^2), so by data processing and the Gaussian
+    // channel's maximum entropy, I(mu; m) <= I(y; m) <= 1/2 log2(1 + Var_m(psi_m) / sigma^2).
+    // The pairs with the largest bounds are scored first; then every pair whose bound is not
+    // below the best score (minus a margin for the table's and single precision's error, far
+    // above both) is scored in lexicographic order, so ties still go to the smallest pair.
+    constexpr double kMargin = 1e-3;  // bits
+    constexpr size_t kFirst = 32;     // pairs scored first, to find a good best quickly
+    const int n = set_.size();
+    const double sigma2 = model_.sigma() * model_.sigma();
+    // bound + margin < best  <=>  Var(psi) < sigma^2 (2^(2 (best - margin)) - 1): compared on
+    // variances, so no logarithm per pair.
+    auto variance_needed = [&](double best_score) {
+      return best_score - kMargin <= 0.0
+                 ? -1.0
+                 : sigma2 * std::expm1(2.0 * (best_score - kMargin) * std::log(2.0));
+    };
+    std::vector<float> variances;  // lexicographic order of (p, q), p < q
+    variances.reserve(static_cast<size_t>(n) * (n - 1) / 2);
+    for (int p = 0; p < n; ++p) {
+      for (int q = p + 1; q < n; ++q) variances.push_back(kernel.PsiVariance(p, q));
+    }
+    std::vector<int> first(variances.size());
+    std::iota(first.begin(), first.end(), 0);
+    const size_t count = std::min(kFirst, first.size());
+    std::partial_sort(first.begin(), first.begin() + static_cast<std::ptrdiff_t>(count),
+                      first.end(), [&](int a, int b) {
+                        return variances[a] != variances[b] ? variances[a] > variances[b] : a < b;
+                      });
+    std::vector<char> scored(variances.size(), 0);
+    auto pair_of = [n](int index) {  // inverse of the lexicographic index
+      int p = 0;
+      for (int row = n - 1; index >= row; --row) index -= row, ++p;
+      return std::pair{p, p + 1 + index};
+    };
+    for (size_t k = 0; k < count; ++k) {
+      const auto [p, q] = pair_of(first[k]);
+      const double score = kernel.Score(p, q);
+      scored[first[k]] = 1;
+      if (Better(score, p, q, best)) best = {p, q, score};
+    }
+    double threshold = variance_needed(best.score);
+    size_t index = 0;
+    for (int p = 0; p < n; ++p) {
+      for (int q = p + 1; q < n; ++q, ++index) {
+        if (scored[index] || variances[index] < threshold) continue;
         const double score = kernel.Score(p, q);
-        if (score > best.score) best = {p, q, score};  // scan order is lexicographic
+        if (Better(score, p, q, best)) {
+          best = {p, q, score};
+          threshold = variance_needed(best.score);
+        }
       }
     }
     return best;

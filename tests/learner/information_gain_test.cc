@@ -2,7 +2,10 @@
 
 #include <cmath>
 
+#include "information_gain_kernel.h"
+#include "learner/alpha_prior.h"
 #include "learner/query_selection.h"
+#include "learner/simulated_user.h"
 #include "test_util.h"
 
 namespace learner {
@@ -117,6 +120,73 @@ TEST(InformationGainSelectorTest, CandidateSubsetAndErrors) {
   EXPECT_FALSE(CreateQuerySelector(QueryStrategy::kInformationGain, set, model)
                    ->Select(Posterior{}, rng)
                    .ok());
+}
+
+// The bound the all-pairs selector prunes with: I(mu; m) <= 1/2 log2(1 + Var(psi) / sigma^2), for
+// the brute-force mutual information (exact model) and the kernel's tabulated score.
+TEST(InformationGainBoundTest, GaussianChannelBoundHolds) {
+  const TrajectorySet set = testing::MakeSet(testing::RandomFeatures(12, 3, 41));
+  int tight = 0;
+  for (double epsilon : {0.1, 0.5, 1.0, 2.0}) {
+    for (double sigma : {0.02, 0.1, 0.35, 1.0}) {
+      const FeedbackModel model = FeedbackModel::Create(SliderScale::Scale(epsilon), sigma).value();
+      const Posterior posterior = RandomPosterior(set, 50, 3);
+      internal::InformationGainKernel kernel(set, model, posterior);
+      for (int p = 0; p < set.size(); ++p) {
+        for (int q = p + 1; q < set.size(); ++q) {
+          const double bound = 0.5 * std::log2(1.0 + kernel.PsiVariance(p, q) / (sigma * sigma));
+          const double exact = BruteForceMutualInformation(set, model, posterior, p, q);
+          EXPECT_LE(exact, bound + 1e-9) << epsilon << " " << sigma << " " << p << "," << q;
+          EXPECT_LE(kernel.Score(p, q), bound + 1e-4) << epsilon << " " << sigma;
+          tight += bound - exact < 0.05;
+        }
+      }
+    }
+  }
+  EXPECT_GT(tight, 0);  // the bound is close for some pairs (it is what makes pruning pay)
+}
+
+// The all-pairs selector prunes pairs by the Gaussian-channel bound; scoring every pair through
+// the candidate list (no pruning) must give the same query and score, for wide posteriors (the
+// prior) and narrow ones (after many answers), fine and coarse scales, low and high noise.
+TEST(InformationGainSelectorTest, PruningGivesTheExhaustiveResult) {
+  const TrajectorySet set = testing::MakeSet(testing::RandomFeatures(40, 4, 31));
+  std::vector<std::pair<int, int>> all;
+  for (int p = 0; p < set.size(); ++p)
+    for (int q = p + 1; q < set.size(); ++q) all.emplace_back(p, q);
+  const UniformAlphaPrior prior;
+  int cases = 0;
+  for (double epsilon : {0.1, 1.0}) {
+    for (double sigma : {0.05, 0.35}) {
+      const FeedbackModel model = FeedbackModel::Create(SliderScale::Scale(epsilon), sigma).value();
+      const auto pruned = CreateQuerySelector(QueryStrategy::kInformationGain, set, model);
+      const auto exhaustive = CreateQuerySelector(QueryStrategy::kInformationGain, set, model, all);
+      SamplerOptions options;
+      options.num_samples = 100;
+      options.burn_in = 200;
+      options.thinning = 5;
+      const PosteriorSampler sampler(set, model, prior, options);
+      const SimulatedUser user(set, Vector::Unit(4, 0) + 0.5 * Vector::Unit(4, 2), 0.6, sigma);
+      Rng rng(7);
+      std::vector<Answer> answers;
+      for (int k = 0; k <= 24; ++k) {
+        if (k % 8 == 0) {
+          const Posterior posterior = sampler.Sample(answers, rng).value();
+          Rng a(1), b(1);
+          const Query fast = pruned->Select(posterior, a).value();
+          const Query full = exhaustive->Select(posterior, b).value();
+          EXPECT_EQ(std::minmax(fast.p, fast.q), std::minmax(full.p, full.q))
+              << "epsilon " << epsilon << " sigma " << sigma << " after " << k << " answers";
+          EXPECT_EQ(fast.score, full.score);
+          ++cases;
+        }
+        const int p = rng.UniformInt(set.size()),
+                  q = (p + 1 + rng.UniformInt(set.size() - 1)) % set.size();
+        answers.push_back({p, q, user.AnswerLevel(p, q, model.scale(), rng)});
+      }
+    }
+  }
+  EXPECT_EQ(cases, 16);
 }
 
 TEST(InformationGainSelectorTest, TiesGoToTheSmallestPair) {
