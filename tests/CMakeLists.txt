@@ -70,3 +70,10 @@ gtest_discover_tests(api_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 add_test(NAME cli.serve_bot_and_shutdown
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/serve_cli_test.sh $<TARGET_FILE:scalestudy>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/serve_cli_out)
+
+# The participant pages in headless Chromium through chromedriver (Debian packages).
+add_executable(browser_tests web/browser_test.cc)
+target_link_libraries(browser_tests PRIVATE scalestudy_http environments GTest::gtest_main)
+target_compile_definitions(browser_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SCALESTUDY_SCREENSHOT_DIR="${CMAKE_BINARY_DIR}/screenshots")
+gtest_discover_tests(browser_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)

@@ -376,6 +376,12 @@ learner::StatusOr<StudyEngine::NewStep> StudyEngine::MakeStep(Session& session, 
         const auto pairs =
             learner_->ValidationQueries(session.row.seed, planned.block_position, block.queries);
         std::tie(p, q) = pairs[static_cast<size_t>(planned.query_index)];
+        // The next validation query is already known: the page can warm its videos (learning
+        // queries depend on the answer and cannot be known ahead).
+        if (planned.query_index + 1 < block.queries) {
+          const auto [next_p, next_q] = pairs[static_cast<size_t>(planned.query_index) + 1];
+          payload["prefetch"] = {MediaUrl(next_p, ".mp4"), MediaUrl(next_q, ".mp4")};
+        }
       }
       const bool scale = block.feedback.kind == FeedbackType::Kind::kScale;
       payload["query"] = {{"block",

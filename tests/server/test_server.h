@@ -3,7 +3,6 @@
 #ifndef TESTS_SERVER_TEST_SERVER_H_
 #define TESTS_SERVER_TEST_SERVER_H_
 
-#include <httplib.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -18,6 +17,12 @@
 #include "store/database.h"
 #include "study/engine.h"
 #include "study/protocol.h"
+
+// clang-format off
+// After the project's headers (and so Eigen): the <resolv.h> that httplib.h includes defines
+// _res, a parameter name inside Eigen.
+#include <httplib.h>
+// clang-format on
 
 namespace scalestudy::testing {
 
@@ -63,7 +68,7 @@ class TestServer {
  public:
   // Serves `protocol` on the database `db_path` (created if missing) with the given secret.
   TestServer(study::Protocol protocol, const std::string& db_path, const std::string& videos_dir,
-             const std::string& secret = "0123456789abcdef0123456789abcdef")
+             const std::string& secret = "0123456789abcdef0123456789abcdef", int port = 0)
       : engine_(
             study::StudyEngine::Create(protocol, SetFor(protocol), {db_path, secret, 4}).value()) {
     http::ServerOptions options;
@@ -71,7 +76,7 @@ class TestServer {
     options.videos_dir = videos_dir;
     options.threads = 16;
     server_ = std::make_unique<http::StudyServer>(*engine_, options);
-    port_ = server_->Bind("127.0.0.1", 0).value();
+    port_ = server_->Bind("127.0.0.1", port).value();
     thread_ = std::thread([this] { server_->Run(); });
     // Ready when /healthz answers.
     httplib::Client client(url());
@@ -84,6 +89,7 @@ class TestServer {
   }
 
   std::string url() const { return "http://127.0.0.1:" + std::to_string(port_); }
+  int port() const { return port_; }
   study::StudyEngine& engine() { return *engine_; }
 
  private:

@@ -57,6 +57,7 @@ async function submit(step, response, meta, button) {
   if (reply.status === 200) return show(reply.body.next, reply.body);
   if (reply.status === 409 && reply.body.current) return show(reply.body.current);
   if (button) button.disabled = false;
+  for (const choice of app.querySelectorAll('button.choice')) choice.disabled = false;
   const error = reply.body && reply.body.error ? reply.body.error.message : 'Please check your answer.';
   const note = app.querySelector('.form-error');
   if (note) note.textContent = error;
@@ -70,6 +71,8 @@ function show(step, reply) {
     survey: showForm, query: showQuery, rating: showRating, complete: showComplete,
   }[step.kind];
   app.replaceChildren(progress(step));
+  app.dataset.kind = step.kind;  // what is shown, for tests and styling
+  app.dataset.step = step.id;
   render(step, reply);
   const focus = app.querySelector('h1');
   if (focus) { focus.tabIndex = -1; focus.focus(); }
@@ -153,13 +156,20 @@ function showForm(step) {
   app.append(el('h1', { text: step.kind === 'form' ? 'Your preferences' : 'About the questions' }), form);
 }
 
-// Two videos side by side, started together; Sync restarts both in the same user gesture.
-function videoPair(a, b, counters) {
+// Two videos side by side, started together; Sync restarts both from 0 in the same user gesture;
+// a click on one video replays that one. `counters` collects what the answer reports.
+function videoPair(a, b, counters, onWatched) {
   const make = (side, trajectory) => {
     const video = el('video', { src: trajectory.video, poster: trajectory.poster, muted: true,
-      playsinline: true, preload: 'auto', 'aria-label': 'Video ' + side });
+      playsinline: true, preload: 'auto', 'aria-label': 'Video ' + side + ' (click to replay)' });
     video.muted = true;
-    video.addEventListener('ended', () => { counters.ended[side] = true; });
+    video.addEventListener('play', () => { counters.plays[side] += 1; });
+    video.addEventListener('ended', () => { counters.ended[side] = true; onWatched(); });
+    video.addEventListener('click', () => {
+      counters.replays += 1;
+      video.currentTime = 0;
+      video.play().catch(() => { tap.hidden = false; });
+    });
     return el('figure', { class: 'video' }, video, el('figcaption', { text: side }));
   };
   const left = make('A', a), right = make('B', b);
@@ -167,53 +177,97 @@ function videoPair(a, b, counters) {
   const playBoth = () => {
     for (const v of videos) {
       v.currentTime = 0;
-      v.play().catch(() => { tap.hidden = false; });
+      v.play().catch(() => { tap.hidden = false; counters.tap_to_play = true; });
     }
   };
   const tap = el('button', { class: 'tap', hidden: true, text: 'Tap to play',
     onclick: () => { tap.hidden = true; playBoth(); } });
-  const sync = el('button', { text: 'Sync Videos', onclick: () => { counters.syncs += 1; counters.replays += 1; playBoth(); } });
+  const sync = el('button', { id: 'sync', text: 'Sync Videos',
+    onclick: () => { counters.syncs += 1; playBoth(); } });
   playBoth();
   return el('div', {}, el('div', { class: 'videos' }, left, right), el('div', { class: 'actions' }, tap, sync));
+}
+
+// Warms the browser's cache with videos the server says come next (validation queries are fixed).
+function prefetch(urls) {
+  for (const url of urls || []) {
+    const video = document.createElement('video');
+    video.preload = 'auto';
+    video.muted = true;
+    video.src = url;
+  }
+}
+
+// Window blur/focus counts while a query is shown.
+const attention = { blurs: 0, focuses: 0 };
+window.addEventListener('blur', () => { attention.blurs += 1; });
+window.addEventListener('focus', () => { attention.focuses += 1; });
+
+function sliderText(value, labels) {
+  if (Math.abs(value) < 1e-9) return labels.neutral;
+  return (value > 0 ? 'Prefer A' : 'Prefer B') + ' (' + Math.abs(value).toFixed(2).replace(/0$/, '') + ')';
 }
 
 function showQuery(step) {
   const q = step.query;
   const onset = performance.now();
-  const counters = { replays: 0, syncs: 0, ended: { A: false, B: false } };
+  const counters = { replays: 0, syncs: 0, tap_to_play: false, plays: { A: 0, B: 0 }, ended: { A: false, B: false } };
+  attention.blurs = 0;
+  attention.focuses = 0;
+  const watched = () => !q.require_watched || (counters.ended.A && counters.ended.B);
+  let update = () => {};
   const measurements = (extra) => Object.assign({
     rt_ms: Math.round(performance.now() - onset), replays: counters.replays, syncs: counters.syncs,
-    ended_a: counters.ended.A, ended_b: counters.ended.B,
+    plays_a: counters.plays.A, plays_b: counters.plays.B, ended_a: counters.ended.A,
+    ended_b: counters.ended.B, tap_to_play: counters.tap_to_play, blurs: attention.blurs,
+    focuses: attention.focuses,
   }, extra);
   app.append(el('h1', { text: q.feedback.type === 'scale' ? 'Which video do you prefer, and how much?' : 'Which video do you prefer?' }),
-    videoPair(q.a, q.b, counters));
+    videoPair(q.a, q.b, counters, () => update()));
+  const gate = el('p', { class: 'hint', text: q.require_watched ? 'Please watch both videos to the end first.' : '' });
   if (q.feedback.type === 'scale') {
     const start = valueToSlider(q.feedback.start);
     let moved = false;
     const slider = el('input', { type: 'range', id: 'slider', min: -1, max: 1, step: q.feedback.epsilon,
-      value: start, 'aria-label': 'Preference between A and B' });
-    const send = el('button', { class: 'primary', text: 'Submit', disabled: true });
-    const touched = () => { moved = true; send.disabled = false; };
-    for (const event of ['mousedown', 'touchstart', 'keydown', 'input']) slider.addEventListener(event, touched);
+      value: start, 'aria-label': 'Preference between A (left) and B (right)' });
+    const shown = el('output', { id: 'slider-value', for: 'slider', text: 'Move the slider' });
+    const send = el('button', { id: 'submit', class: 'primary', text: 'Submit', disabled: true });
+    update = () => {
+      send.disabled = !(moved && watched());
+      gate.hidden = watched();
+    };
+    const touched = () => { moved = true; update(); };
+    for (const event of ['mousedown', 'touchstart', 'keydown']) slider.addEventListener(event, touched);
+    slider.addEventListener('input', () => {
+      touched();
+      shown.textContent = sliderText(sliderToValue(Number(slider.value)), q.feedback.labels);
+    });
     send.addEventListener('click', () => {
       const value = Math.round(sliderToValue(Number(slider.value)) / q.feedback.epsilon) * q.feedback.epsilon;
       submit(step, { value: Number(value.toFixed(6)) }, measurements({ slider_start: q.feedback.start, moved }), send);
     });
     app.append(el('div', { class: 'slider' }, slider,
       el('div', { class: 'slider-labels' }, el('span', { text: q.feedback.labels.a }),
-        el('span', { text: q.feedback.labels.neutral }), el('span', { text: q.feedback.labels.b }))),
-    el('p', { class: 'form-error', role: 'alert' }), el('div', { class: 'actions' }, send));
+        el('span', { text: q.feedback.labels.neutral }), el('span', { text: q.feedback.labels.b })),
+      el('p', { class: 'slider-value' }, shown)),
+    gate, el('p', { class: 'form-error', role: 'alert' }), el('div', { class: 'actions' }, send));
   } else {
     const buttons = SOFT_CHOICES.map(({ label, value }) => {
-      const button = el('button', { class: 'choice', text: q.feedback.labels[label] });
+      const button = el('button', { class: 'choice', 'data-value': String(value), text: q.feedback.labels[label] });
       button.addEventListener('click', () => {
         for (const b of buttons) b.disabled = true;
         submit(step, { value }, measurements({}));
       });
       return button;
     });
-    app.append(el('div', { class: 'actions choices' }, ...buttons), el('p', { class: 'form-error', role: 'alert' }));
+    update = () => {
+      for (const b of buttons) b.disabled = !watched();
+      gate.hidden = watched();
+    };
+    app.append(el('div', { class: 'actions choices' }, ...buttons), gate, el('p', { class: 'form-error', role: 'alert' }));
   }
+  update();
+  prefetch(step.prefetch);
 }
 
 function showRating(step) {

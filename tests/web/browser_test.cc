@@ -1,0 +1,221 @@
+// The participant pages in real headless Chromium (Debian's chromium and chromedriver), against
+// the real server: the demo study played end to end through the pages, the slider's submit gate,
+// synced videos, a reload mid-block, and the server going away during a submission. A screenshot
+// of every page kind is saved under the build folder (SCALESTUDY_SCREENSHOT_DIR).
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <set>
+
+#include "../server/test_server.h"
+#include "store/database.h"
+#include "webdriver.h"
+
+namespace scalestudy::testing {
+namespace {
+
+using nlohmann::json;
+
+class BrowserTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_TRUE(WebDriver::Available())
+        << "browser tests need Debian's chromium and chromium-driver: run scripts/setup";
+    dir_ = TempDir("browser");
+    db_ = dir_ + "/study.sqlite3";
+    protocol_ = ShippedProtocol("demo_driver");
+    // One short H.264 video and poster, linked as every trajectory's.
+    const std::string video = dir_ + "/clip.mp4", poster = dir_ + "/clip.jpg";
+    const std::string make =
+        "ffmpeg -loglevel error -y -f lavfi -i testsrc=size=320x180:rate=10 -t 2 -c:v libx264 "
+        "-pix_fmt yuv420p -movflags +faststart " +
+        video + " && ffmpeg -loglevel error -y -i " + video + " -frames:v 1 " + poster;
+    ASSERT_EQ(std::system(make.c_str()), 0);
+    for (const auto& id : SetFor(protocol_).ids()) {
+      std::filesystem::create_symlink(video, dir_ + "/" + id + ".mp4");
+      std::filesystem::create_symlink(poster, dir_ + "/" + id + ".jpg");
+    }
+    std::filesystem::create_directories(SCALESTUDY_SCREENSHOT_DIR);
+    StartServer(0);
+    browser_ = std::make_unique<WebDriver>();
+  }
+  void TearDown() override {
+    browser_.reset();
+    server_.reset();
+    std::filesystem::remove_all(dir_);
+  }
+
+  void StartServer(int port) {
+    server_ = std::make_unique<TestServer>(protocol_, db_, dir_, "0123456789abcdef0123456789abcdef",
+                                           port);
+  }
+  std::string AppData(const std::string& key) {
+    return browser_->Execute("const a = document.getElementById('app'); return a.dataset." + key +
+                             " || '';");
+  }
+  // Waits until the page shows a step other than `previous`; returns its kind.
+  std::string WaitForStepAfter(const std::string& previous, double seconds = 30) {
+    EXPECT_TRUE(browser_->WaitFor(
+        "const s = document.getElementById('app').dataset.step; return !!s && s !== '" + previous +
+            "';",
+        seconds))
+        << "still at step " << previous;
+    return AppData("kind");
+  }
+  void Shot(const std::string& name) {
+    browser_->Screenshot(std::string(SCALESTUDY_SCREENSHOT_DIR) + "/" + name + ".png");
+  }
+
+  std::string dir_, db_;
+  study::Protocol protocol_;
+  std::unique_ptr<TestServer> server_;
+  std::unique_ptr<WebDriver> browser_;
+};
+
+TEST_F(BrowserTest, PlaysTheDemoThroughThePages) {
+  browser_->Navigate(server_->url() + "/s/demo_driver");
+  std::string kind = WaitForStepAfter("");
+  std::set<std::string> shot;
+  bool reloaded = false, outage = false, narrow = false, quiz_failed = false;
+  int scale_queries = 0;
+  for (int guard = 0; guard < 60 && kind != "complete"; ++guard) {
+    const std::string step = AppData("step");
+    if (!shot.count(kind)) {
+      if (kind == "query") {  // the first query: let the videos load for the screenshot
+        browser_->WaitFor(
+            "return [...document.querySelectorAll('.videos video')].every(v => v.readyState >= "
+            "2);");
+      }
+      Shot(kind);
+      shot.insert(kind);
+    }
+    if (kind == "consent" || kind == "instructions") {
+      browser_->Click("button.primary");
+    } else if (kind == "quiz") {
+      // A wrong answer first: the page says so and marks the question.
+      const int answer = quiz_failed ? protocol_.quiz[0].correct : 0;
+      browser_->Click("input[name=slider_direction][value='" + std::to_string(answer) + "']");
+      browser_->Click("button[type=submit]");
+      if (!quiz_failed) {
+        ASSERT_TRUE(browser_->WaitFor("return !!document.querySelector('fieldset.wrong');"));
+        EXPECT_NE(browser_->Execute("return document.querySelector('.form-error').textContent;")
+                      .get<std::string>()
+                      .find("Not quite"),
+                  std::string::npos);
+        Shot("quiz_retry");
+        quiz_failed = true;
+        continue;  // the same step again
+      }
+    } else if (kind == "query" &&
+               browser_->Execute("return !!document.getElementById('slider');") == true) {
+      // Both videos load and play; Sync restarts both from 0 and they play on.
+      ASSERT_TRUE(browser_->WaitFor(
+          "return [...document.querySelectorAll('.videos video')].every(v => v.readyState >= 2);"));
+      browser_->Click("#sync");
+      std::this_thread::sleep_for(std::chrono::milliseconds(300));
+      const json state = browser_->Execute(
+          "return [...document.querySelectorAll('.videos video')].map(v => [v.currentTime, "
+          "v.paused]);");
+      ASSERT_EQ(state.size(), 2u);
+      for (const auto& v : state) {
+        EXPECT_LT(v[0].get<double>(), 1.0) << state;
+        EXPECT_FALSE(v[1].get<bool>()) << state;
+      }
+      // Submit stays disabled until the participant moves the slider (here with the keyboard).
+      EXPECT_EQ(browser_->Execute("return document.getElementById('submit').disabled;"), true);
+      if (!narrow) {  // a phone-sized window: the videos stack
+        browser_->SetWindowSize(390, 844);
+        const json tops = browser_->Execute(
+            "return [...document.querySelectorAll('.videos figure')].map(f => "
+            "f.getBoundingClientRect().top);");
+        EXPECT_GT(tops[1].get<double>(), tops[0].get<double>()) << tops;
+        Shot("query_phone");
+        browser_->SetWindowSize(1280, 900);
+        narrow = true;
+      }
+      browser_->Type("#slider", "\ue012\ue012\ue012");  // ArrowLeft x3: towards A
+      EXPECT_EQ(browser_->Execute("return document.getElementById('submit').disabled;"), false);
+      EXPECT_EQ(browser_->Execute("return document.getElementById('slider-value').textContent;"),
+                "Prefer A (0.3)");
+      ++scale_queries;
+      if (scale_queries == 3 && !reloaded) {  // a reload mid-block returns to the same query
+        browser_->Refresh();
+        ASSERT_TRUE(browser_->WaitFor("return document.getElementById('app').dataset.step === '" +
+                                      step + "';"));
+        reloaded = true;
+        continue;
+      }
+      browser_->Click("#submit");
+    } else if (kind == "query") {  // soft choice
+      if (!outage && AppData("step") == step && !shot.count("query_soft")) Shot("query_soft");
+      if (!outage) {
+        // The server goes away while the participant answers: the page retries the identical
+        // request, shows that it is offline, and gets through once the server is back.
+        const int port = server_->port();
+        server_.reset();
+        browser_->Click("button.choice[data-value='1']");
+        EXPECT_TRUE(browser_->WaitFor("return !document.getElementById('offline').hidden;", 10));
+        Shot("offline");
+        std::this_thread::sleep_for(std::chrono::seconds(2));
+        StartServer(port);
+        outage = true;
+      } else {
+        browser_->Click("button.choice[data-value='0']");
+      }
+    } else if (kind == "rating") {
+      browser_->Click("input[name=rating][value='4']");
+      browser_->Click("button[type=submit]");
+    } else if (kind == "survey") {
+      browser_->Type("textarea", "Fine, thanks.");
+      browser_->Click("button[type=submit]");
+    }
+    kind = WaitForStepAfter(step);
+  }
+  ASSERT_EQ(kind, "complete");
+  Shot("complete");
+  EXPECT_NE(browser_->Execute("return document.querySelector('.code').textContent;"), nullptr);
+  EXPECT_EQ(browser_->Execute("return document.querySelector('.code').textContent;"),
+            protocol_.completion.code);
+  EXPECT_TRUE(reloaded && outage && narrow && quiz_failed);
+  EXPECT_TRUE(browser_->Execute("return document.getElementById('offline').hidden;") == true);
+  for (const char* k : {"consent", "instructions", "quiz", "query", "rating", "survey"})
+    EXPECT_TRUE(shot.count(k)) << k;
+
+  // Nothing lost, nothing twice: one row per planned step, 15 answers, two quiz attempts.
+  auto db = store::Database::Open(db_).value();
+  auto count = [&](const std::string& sql) {
+    auto s = db->Prepare(sql).value();
+    s.Step().value();
+    return s.ColumnInt(0);
+  };
+  EXPECT_EQ(count("SELECT COUNT(*) FROM participants"), 1);
+  EXPECT_EQ(count("SELECT COUNT(*) FROM steps"), 22);
+  EXPECT_EQ(count("SELECT COUNT(*) FROM answers"), 15);
+  EXPECT_EQ(count("SELECT COUNT(*) FROM ratings"), 2);
+  EXPECT_EQ(count("SELECT COUNT(*) FROM quiz_attempts"), 2);
+  EXPECT_EQ(count("SELECT COUNT(*) FROM surveys"), 1);
+  // What the page measured: the slider answers are +0.3 (level 13 of 21: towards A), moved, from
+  // the start 0,
+  // with a response time and the Sync count.
+  EXPECT_EQ(count("SELECT COUNT(*) FROM answers a JOIN queries q ON q.step_id = a.step_id WHERE "
+                  "q.feedback = 'scale' AND q.role = 'learning' AND a.level = 13 AND a.moved = 1 "
+                  "AND a.slider_start = 0 AND a.rt_ms > 0 AND "
+                  "json_extract(a.meta_json, '$.syncs') >= 1"),
+            5);
+  EXPECT_EQ(count("SELECT COUNT(*) FROM answers a JOIN queries q ON q.step_id = a.step_id WHERE "
+                  "q.feedback = 'soft' AND a.value = 1"),
+            1);
+}
+
+TEST_F(BrowserTest, UnknownLinksGetAClearPage) {
+  browser_->Navigate(server_->url() + "/p/" + std::string(32, 'A'));
+  ASSERT_TRUE(browser_->WaitFor("return !!document.querySelector('.error');"));
+  EXPECT_NE(browser_->Execute("return document.querySelector('.error').textContent;")
+                .get<std::string>()
+                .find("not valid"),
+            std::string::npos);
+  Shot("unknown_link");
+}
+
+}  // namespace
+}  // namespace scalestudy::testing

@@ -1,0 +1,158 @@
+// A small W3C WebDriver client for browser tests: starts Debian's chromedriver on a free loopback
+// port with headless Chromium and speaks the protocol's JSON over cpp-httplib.
+#ifndef TESTS_WEB_WEBDRIVER_H_
+#define TESTS_WEB_WEBDRIVER_H_
+
+#include <httplib.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+extern char** environ;
+
+namespace scalestudy::testing {
+
+class WebDriver {
+ public:
+  static constexpr char kChromium[] = "/usr/bin/chromium";
+  static constexpr char kChromedriver[] = "/usr/bin/chromedriver";
+
+  static bool Available() {
+    return ::access(kChromium, X_OK) == 0 && ::access(kChromedriver, X_OK) == 0;
+  }
+
+  WebDriver() : port_(FreePort()) {
+    const std::string port_arg = "--port=" + std::to_string(port_);
+    char* argv[] = {const_cast<char*>(kChromedriver), const_cast<char*>(port_arg.c_str()),
+                    const_cast<char*>("--log-level=SEVERE"), nullptr};
+    if (posix_spawn(&pid_, kChromedriver, nullptr, nullptr, argv, environ) != 0)
+      throw std::runtime_error("cannot start chromedriver");
+    client_ = std::make_unique<httplib::Client>("127.0.0.1", port_);
+    client_->set_read_timeout(60);
+    for (int i = 0; i < 200; ++i) {
+      if (auto r = client_->Get("/status"); r && r->status == 200) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(25));
+    }
+    const nlohmann::json capabilities = {
+        {"capabilities",
+         {{"alwaysMatch",
+           {{"browserName", "chrome"},
+            {"goog:chromeOptions",
+             {{"binary", kChromium},
+              {"args",
+               {"--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
+                "--window-size=1280,900", "--autoplay-policy=no-user-gesture-required",
+                "--mute-audio"}}}}}}}}};
+    const nlohmann::json session = Send("POST", "/session", capabilities);
+    session_ = "/session/" + session["sessionId"].get<std::string>();
+  }
+
+  ~WebDriver() {
+    if (!session_.empty()) client_->Delete(session_);
+    ::kill(pid_, SIGTERM);
+    ::waitpid(pid_, nullptr, 0);
+  }
+
+  void Navigate(const std::string& url) { Send("POST", session_ + "/url", {{"url", url}}); }
+  void Refresh() { Send("POST", session_ + "/refresh", nlohmann::json::object()); }
+  void SetWindowSize(int width, int height) {
+    Send("POST", session_ + "/window/rect", {{"width", width}, {"height", height}});
+  }
+
+  // Runs `script` (a function body; arguments in `arguments`) in the page and returns its value.
+  nlohmann::json Execute(const std::string& script, nlohmann::json args = nlohmann::json::array()) {
+    return Send("POST", session_ + "/execute/sync", {{"script", script}, {"args", args}});
+  }
+  // The first element matching `css` (throws if none).
+  std::string Find(const std::string& css) {
+    const nlohmann::json found =
+        Send("POST", session_ + "/element", {{"using", "css selector"}, {"value", css}});
+    return found.begin().value().get<std::string>();
+  }
+  void Click(const std::string& css) {
+    Send("POST", session_ + "/element/" + Find(css) + "/click", nlohmann::json::object());
+  }
+  void Type(const std::string& css, const std::string& keys) {
+    Send("POST", session_ + "/element/" + Find(css) + "/value", {{"text", keys}});
+  }
+  // A PNG of the viewport, written to `path`.
+  void Screenshot(const std::string& path) {
+    const std::string png = Base64Decode(Send("GET", session_ + "/screenshot").get<std::string>());
+    std::ofstream(path, std::ios::binary) << png;
+  }
+
+  // Polls `condition` (a script returning a boolean) until it is true or `seconds` pass.
+  bool WaitFor(const std::string& condition, double seconds = 20) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    while (std::chrono::steady_clock::now() < deadline) {
+      if (Execute(condition) == true) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return false;
+  }
+
+ private:
+  nlohmann::json Send(const std::string& method, const std::string& path,
+                      const nlohmann::json& body = nullptr) {
+    httplib::Result r = method == "GET"    ? client_->Get(path)
+                        : method == "POST" ? client_->Post(path, body.dump(), "application/json")
+                                           : client_->Delete(path);
+    if (!r) throw std::runtime_error("webdriver " + path + ": no response");
+    const nlohmann::json reply = nlohmann::json::parse(r->body, nullptr, false);
+    if (r->status != 200 || reply.is_discarded())
+      throw std::runtime_error("webdriver " + path + ": " + std::to_string(r->status) + " " +
+                               r->body);
+    return reply["value"];
+  }
+
+  static int FreePort() {
+    const int s = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ::bind(s, reinterpret_cast<sockaddr*>(&address), sizeof(address));
+    socklen_t length = sizeof(address);
+    ::getsockname(s, reinterpret_cast<sockaddr*>(&address), &length);
+    ::close(s);
+    return ntohs(address.sin_port);
+  }
+
+  static std::string Base64Decode(const std::string& text) {
+    static const std::string kAlphabet =
+        "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    std::string out;
+    std::uint32_t buffer = 0;
+    int bits = 0;
+    for (char c : text) {
+      const size_t v = kAlphabet.find(c);
+      if (v == std::string::npos) continue;  // padding, new lines
+      buffer = (buffer << 6) | static_cast<std::uint32_t>(v);
+      bits += 6;
+      if (bits >= 8) {
+        bits -= 8;
+        out += static_cast<char>((buffer >> bits) & 0xff);
+      }
+    }
+    return out;
+  }
+
+  int port_;
+  pid_t pid_ = 0;
+  std::unique_ptr<httplib::Client> client_;
+  std::string session_;
+};
+
+}  // namespace scalestudy::testing
+
+#endif  // TESTS_WEB_WEBDRIVER_H_
