@@ -24,31 +24,58 @@ class BrowserTest : public ::testing::Test {
     dir_ = TempDir("browser");
     db_ = dir_ + "/study.sqlite3";
     protocol_ = ShippedProtocol("demo_driver");
-    // One short H.264 video and poster, linked as every trajectory's.
-    const std::string video = dir_ + "/clip.mp4", poster = dir_ + "/clip.jpg";
-    const std::string make =
-        "ffmpeg -loglevel error -y -f lavfi -i testsrc=size=320x180:rate=10 -t 2 -c:v libx264 "
-        "-pix_fmt yuv420p -movflags +faststart " +
-        video + " && ffmpeg -loglevel error -y -i " + video + " -frames:v 1 " + poster;
-    ASSERT_EQ(std::system(make.c_str()), 0);
-    for (const auto& id : SetFor(protocol_).ids()) {
-      std::filesystem::create_symlink(video, dir_ + "/" + id + ".mp4");
-      std::filesystem::create_symlink(poster, dir_ + "/" + id + ".jpg");
-    }
     std::filesystem::create_directories(SCALESTUDY_SCREENSHOT_DIR);
-    StartServer(0);
     browser_ = std::make_unique<WebDriver>();
   }
+
+  // Serves `protocol_` with one 4-second H.264 video and poster linked as every trajectory's.
+  void StartServer(int port = 0) {
+    const std::string video = dir_ + "/clip.mp4", poster = dir_ + "/clip.jpg";
+    if (!std::filesystem::exists(video)) {
+      const std::string make =
+          "ffmpeg -loglevel error -y -f lavfi -i testsrc=size=320x180:rate=10 -t 4 -c:v libx264 "
+          "-pix_fmt yuv420p -movflags +faststart " +
+          video + " && ffmpeg -loglevel error -y -i " + video + " -frames:v 1 " + poster;
+      ASSERT_EQ(std::system(make.c_str()), 0);
+      for (const auto& id : SetFor(protocol_).ids()) {
+        std::filesystem::create_symlink(video, dir_ + "/" + id + ".mp4");
+        std::filesystem::create_symlink(poster, dir_ + "/" + id + ".jpg");
+      }
+    }
+    server_ = std::make_unique<TestServer>(protocol_, db_, dir_, "0123456789abcdef0123456789abcdef",
+                                           port);
+  }
+  // A participant registered and moved through the API up to the first step of `kind`.
+  std::string ParticipantAt(const std::string& kind) {
+    httplib::Client api(server_->url());
+    const json created = json::parse(
+        api.Post("/api/studies/" + protocol_.study_id + "/participants", "{}", "application/json")
+            ->body);
+    const std::string token = created["token"];
+    json step = json::parse(api.Get("/api/participants/" + token + "/step")->body);
+    while (step["kind"] != kind) {
+      json response = json::object();
+      if (step["kind"] == "consent") response = {{"consent", true}};
+      if (step["kind"] == "quiz") {
+        json answers;
+        for (const auto& q : protocol_.quiz) answers[q.id] = q.correct;
+        response = {{"attempt", 1}, {"answers", answers}};
+      }
+      const auto r =
+          api.Post("/api/participants/" + token + "/steps/" + step["id"].get<std::string>(),
+                   json{{"response", response}}.dump(), "application/json");
+      EXPECT_EQ(r->status, 200) << r->body;
+      step = json::parse(r->body)["next"];
+    }
+    return token;
+  }
+
   void TearDown() override {
     browser_.reset();
     server_.reset();
     std::filesystem::remove_all(dir_);
   }
 
-  void StartServer(int port) {
-    server_ = std::make_unique<TestServer>(protocol_, db_, dir_, "0123456789abcdef0123456789abcdef",
-                                           port);
-  }
   std::string AppData(const std::string& key) {
     return browser_->Execute("const a = document.getElementById('app'); return a.dataset." + key +
                              " || '';");
@@ -73,10 +100,11 @@ class BrowserTest : public ::testing::Test {
 };
 
 TEST_F(BrowserTest, PlaysTheDemoThroughThePages) {
+  StartServer();
   browser_->Navigate(server_->url() + "/s/demo_driver");
   std::string kind = WaitForStepAfter("");
   std::set<std::string> shot;
-  bool reloaded = false, outage = false, narrow = false, quiz_failed = false;
+  bool reloaded = false, outage = false, narrow = false, quiz_failed = false, went_back = false;
   int scale_queries = 0;
   for (int guard = 0; guard < 60 && kind != "complete"; ++guard) {
     const std::string step = AppData("step");
@@ -160,6 +188,13 @@ TEST_F(BrowserTest, PlaysTheDemoThroughThePages) {
         StartServer(port);
         outage = true;
       } else {
+        if (!went_back) {  // Back leaves the page; Forward returns to the same step, not another
+          browser_->Back();
+          browser_->Forward();
+          ASSERT_TRUE(browser_->WaitFor("return document.getElementById('app').dataset.step === '" +
+                                        step + "';"));
+          went_back = true;
+        }
         browser_->Click("button.choice[data-value='0']");
       }
     } else if (kind == "rating") {
@@ -176,7 +211,7 @@ TEST_F(BrowserTest, PlaysTheDemoThroughThePages) {
   EXPECT_NE(browser_->Execute("return document.querySelector('.code').textContent;"), nullptr);
   EXPECT_EQ(browser_->Execute("return document.querySelector('.code').textContent;"),
             protocol_.completion.code);
-  EXPECT_TRUE(reloaded && outage && narrow && quiz_failed);
+  EXPECT_TRUE(reloaded && outage && narrow && quiz_failed && went_back);
   EXPECT_TRUE(browser_->Execute("return document.getElementById('offline').hidden;") == true);
   for (const char* k : {"consent", "instructions", "quiz", "query", "rating", "survey"})
     EXPECT_TRUE(shot.count(k)) << k;
@@ -208,6 +243,7 @@ TEST_F(BrowserTest, PlaysTheDemoThroughThePages) {
 }
 
 TEST_F(BrowserTest, UnknownLinksGetAClearPage) {
+  StartServer();
   browser_->Navigate(server_->url() + "/p/" + std::string(32, 'A'));
   ASSERT_TRUE(browser_->WaitFor("return !!document.querySelector('.error');"));
   EXPECT_NE(browser_->Execute("return document.querySelector('.error').textContent;")
@@ -215,6 +251,55 @@ TEST_F(BrowserTest, UnknownLinksGetAClearPage) {
                 .find("not valid"),
             std::string::npos);
   Shot("unknown_link");
+}
+
+TEST_F(BrowserTest, WatchGateHoldsTheAnswerUntilBothVideosEnded) {
+  protocol_.require_videos_watched = true;
+  StartServer();
+  browser_->Navigate(server_->url() + "/p/" + ParticipantAt("query"));
+  ASSERT_TRUE(browser_->WaitFor("return !!document.getElementById('slider');"));
+  browser_->Type("#slider", "\ue014");  // ArrowRight: towards B
+  const json early = browser_->Execute(
+      "return [document.getElementById('submit').disabled, "
+      "[...document.querySelectorAll('.videos video')].every(v => v.ended)];");
+  ASSERT_EQ(early[1], false) << "the 4-second clips ended before the check";
+  EXPECT_EQ(early[0], true) << "submit enabled before the videos ended";
+  EXPECT_EQ(browser_->Execute("return document.querySelector('.hint').hidden;"), false);
+  // The clips end; then the answer can be sent.
+  EXPECT_TRUE(browser_->WaitFor("return !document.getElementById('submit').disabled;", 15));
+  EXPECT_EQ(browser_->Execute("return [...document.querySelectorAll('.videos video')].every(v => "
+                              "v.ended || v.currentTime > 0);"),
+            true);
+  EXPECT_EQ(browser_->Execute("return document.getElementById('slider-value').textContent;"),
+            "Prefer B (0.1)");
+  Shot("query_watched");
+  const std::string step = AppData("step");
+  browser_->Click("#submit");
+  EXPECT_EQ(WaitForStepAfter(step), "query");
+}
+
+TEST_F(BrowserTest, PreferenceFormOfTheFetchStudy) {
+  protocol_ = ShippedProtocol("fetch_experiment1");
+  StartServer();
+  browser_->Navigate(server_->url() + "/p/" + ParticipantAt("form"));
+  ASSERT_TRUE(browser_->WaitFor("return document.getElementById('app').dataset.kind === 'form';"));
+  Shot("form");
+  // Submitting with nothing chosen is stopped by the page (required fields).
+  const std::string step = AppData("step");
+  browser_->Click("button[type=submit]");
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_EQ(AppData("step"), step);
+  for (const auto& field : protocol_.preference_form) {
+    if (field.type == study::FormField::Type::kChoice ||
+        field.type == study::FormField::Type::kLikert)
+      browser_->Click("input[name='" + field.id + "']");
+  }
+  browser_->Click("button[type=submit]");
+  EXPECT_EQ(WaitForStepAfter(step), "query");
+  auto db = store::Database::Open(db_).value();
+  auto row = db->Prepare("SELECT response_json FROM surveys WHERE kind = 'form'").value();
+  ASSERT_TRUE(row.Step().value());
+  EXPECT_EQ(json::parse(row.ColumnText(0)).size(), protocol_.preference_form.size());
 }
 
 }  // namespace

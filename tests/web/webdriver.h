@@ -66,6 +66,8 @@ class WebDriver {
 
   void Navigate(const std::string& url) { Send("POST", session_ + "/url", {{"url", url}}); }
   void Refresh() { Send("POST", session_ + "/refresh", nlohmann::json::object()); }
+  void Back() { Send("POST", session_ + "/back", nlohmann::json::object()); }
+  void Forward() { Send("POST", session_ + "/forward", nlohmann::json::object()); }
   void SetWindowSize(int width, int height) {
     Send("POST", session_ + "/window/rect", {{"width", width}, {"height", height}});
   }
