@@ -9,7 +9,7 @@ add_custom_command(
   DEPENDS ${SCALESTUDY_MIGRATIONS} ${CMAKE_CURRENT_SOURCE_DIR}/store/embed_migrations.cmake
   COMMENT "Embedding migrations/*.sql")
 add_library(scalestudy_store store/database.cc store/migrations.cc store/study_store.cc
-  store/connection_pool.cc ${SCALESTUDY_EMBEDDED_MIGRATIONS})
+  store/connection_pool.cc store/study_export.cc ${SCALESTUDY_EMBEDDED_MIGRATIONS})
 target_include_directories(scalestudy_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(scalestudy_store PUBLIC learner SQLite::SQLite3)
 
@@ -28,6 +28,11 @@ add_library(scalestudy_http http/byte_range.cc http/study_server.cc bot/study_bo
 target_include_directories(scalestudy_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(scalestudy_http PUBLIC scalestudy_study PkgConfig::HTTPLIB)
 
+# Export formats (CSV, wide table, JSON) for experimenters.
+add_library(scalestudy_export export/table_formats.cc)
+target_include_directories(scalestudy_export PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(scalestudy_export PUBLIC scalestudy_store nlohmann_json::nlohmann_json)
+
 # Command-line application: subcommands wiring the learner, environments and the store.
 add_library(scalestudy_cli
   cli/check_protocol_command.cc
@@ -38,10 +43,11 @@ add_library(scalestudy_cli
   cli/simulation_experiment.cc
   cli/serve_command.cc
   cli/bot_command.cc
+  cli/export_command.cc
 )
 target_compile_definitions(scalestudy_cli PRIVATE SCALESTUDY_WEB_DIR="${PROJECT_SOURCE_DIR}/web")
 target_include_directories(scalestudy_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(scalestudy_cli PUBLIC learner environments scalestudy_store scalestudy_study scalestudy_http Boost::program_options nlohmann_json::nlohmann_json
+target_link_libraries(scalestudy_cli PUBLIC learner environments scalestudy_store scalestudy_study scalestudy_http scalestudy_export Boost::program_options nlohmann_json::nlohmann_json
   Threads::Threads)
 
 add_executable(scalestudy cli/main.cc)

@@ -28,6 +28,9 @@ int ServeCommand(const std::vector<std::string>& args);
 // `scalestudy bot --url URL ...`: simulated participants over HTTP.
 int BotCommand(const std::vector<std::string>& args);
 
+// `scalestudy export --db FILE --format csv|json --out DIR`: the data for analysis.
+int ExportCommand(const std::vector<std::string>& args);
+
 }  // namespace scalestudy
 
 #endif  // SERVER_CLI_COMMANDS_H_

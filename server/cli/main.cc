@@ -17,6 +17,7 @@ constexpr char kUsage[] =
     "  check-protocol  validate study protocol files\n"
     "  serve      run a study: participant pages, JSON API and videos\n"
     "  bot        simulated participants playing a running study over HTTP\n"
+    "  export     a study database's data as CSV or JSON files\n"
     "\n"
     "Run 'scalestudy <command> --help' for a command's options.\n";
 
@@ -36,6 +37,7 @@ int main(int argc, char** argv) {
   if (command == "check-protocol") return scalestudy::CheckProtocolCommand(args);
   if (command == "serve") return scalestudy::ServeCommand(args);
   if (command == "bot") return scalestudy::BotCommand(args);
+  if (command == "export") return scalestudy::ExportCommand(args);
   if (command == "--help" || command == "-h" || command == "help") {
     std::cout << kUsage;
     return 0;

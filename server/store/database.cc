@@ -68,6 +68,21 @@ Status Statement::Run() {
 
 Status Statement::Reset() { return Check(sqlite3_reset(statement_), "reset"); }
 
+Statement::ColumnType Statement::Type(int column) const {
+  switch (sqlite3_column_type(statement_, column)) {
+    case SQLITE_INTEGER:
+      return ColumnType::kInteger;
+    case SQLITE_FLOAT:
+      return ColumnType::kReal;
+    case SQLITE_TEXT:
+      return ColumnType::kText;
+    case SQLITE_BLOB:
+      return ColumnType::kBlob;
+    default:
+      return ColumnType::kNull;
+  }
+}
+
 std::int64_t Statement::ColumnInt(int column) const {
   return sqlite3_column_int64(statement_, column);
 }

@@ -58,6 +58,8 @@ class Statement {
   // Back to before the first Step(), bindings kept.
   Status Reset();
 
+  enum class ColumnType { kNull, kInteger, kReal, kText, kBlob };
+  ColumnType Type(int column) const;
   std::int64_t ColumnInt(int column) const;
   double ColumnDouble(int column) const;
   std::string ColumnText(int column) const;

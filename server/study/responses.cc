@@ -70,7 +70,7 @@ std::variant<QueryResponse, FieldError> ParseQueryResponse(const json& body,
     return FieldError{"response.value", "must be on the slider's grid: -1 + k * " +
                                             json(feedback.epsilon).dump() + " for an integer k"};
   }
-  out.value = scale.Level(out.level);
+  out.value = std::round(scale.Level(out.level) * 1e9) / 1e9;  // 0.3, not 0.30000000000000004
   if (body.contains("meta")) {
     const json& meta = body["meta"];
     if (auto e = CheckObject(meta, "meta")) return *e;

@@ -1,0 +1,75 @@
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "cli/commands.h"
+#include "cli/options.h"
+#include "export/table_formats.h"
+#include "store/database.h"
+#include "store/study_export.h"
+
+namespace scalestudy {
+
+int ExportCommand(const std::vector<std::string>& args) {
+  namespace po = boost::program_options;
+  std::string db_path, format = "csv", out_dir;
+  po::options_description options(
+      "scalestudy export: a study database's data as CSV or JSON files (safe while serving)");
+  options.add_options()("help,h", "show this help")("db", po::value(&db_path), "SQLite database")(
+      "format", po::value(&format)->default_value(format), "csv or json")(
+      "out", po::value(&out_dir), "folder for the files (created if missing)")(
+      "bom", "start CSV files with a UTF-8 byte-order mark (for Excel)");
+  po::variables_map vm;
+  if (auto exit_code = ParseOptions(args, options, vm, "scalestudy export")) return *exit_code;
+  auto fail = [](const std::string& message, int code = 1) {
+    std::cerr << "scalestudy export: " << message << "\n";
+    return code;
+  };
+  if (db_path.empty() || out_dir.empty()) return fail("--db FILE and --out DIR are required", 2);
+  if (format != "csv" && format != "json") return fail("--format must be csv or json", 2);
+  if (!std::filesystem::is_regular_file(db_path)) return fail(db_path + ": no such database");
+  auto db = store::Database::Open(db_path, store::Database::Options{.create = false});
+  if (!db.ok()) return fail(db.status().message());
+  auto tables = store::ExportAll(**db);
+  if (!tables.ok()) return fail(db_path + ": " + tables.status().message());
+  // participants_wide after participants: answers, participants, ratings are tables 0, 1, 2.
+  tables->insert(tables->begin() + 2,
+                 exporting::WideTable((*tables)[1], (*tables)[0], (*tables)[2]));
+
+  std::error_code error;
+  std::filesystem::create_directories(out_dir, error);
+  if (error) return fail(out_dir + ": " + error.message());
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char date[16];
+  std::strftime(date, sizeof(date), "%Y-%m-%d", &tm);
+  const std::string prefix = out_dir + "/scalestudy_" + date + "_";
+  auto write = [&](const std::string& path, auto&& body) {
+    std::ofstream out(path, std::ios::binary);
+    body(out);
+    out.close();
+    if (!out) {
+      std::cerr << "scalestudy export: cannot write " << path << "\n";
+      return false;
+    }
+    std::cout << path << "\n";
+    return true;
+  };
+  if (format == "json") {
+    const bool ok = write(prefix + "all.json", [&](std::ostream& out) {
+      out << exporting::TablesJson(*tables).dump(2) << "\n";
+    });
+    return ok ? 0 : 1;
+  }
+  for (const auto& table : *tables) {
+    const bool ok = write(prefix + table.name + ".csv", [&](std::ostream& out) {
+      exporting::WriteCsv(table, out, vm.count("bom") > 0);
+    });
+    if (!ok) return 1;
+  }
+  return 0;
+}
+
+}  // namespace scalestudy

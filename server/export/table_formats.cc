@@ -1,0 +1,133 @@
+#include "export/table_formats.h"
+
+#include <algorithm>
+#include <charconv>
+#include <map>
+#include <set>
+
+namespace scalestudy::exporting {
+namespace {
+
+using nlohmann::json;
+
+int ColumnIndex(const store::Table& table, const std::string& name) {
+  const auto it = std::find(table.columns.begin(), table.columns.end(), name);
+  return it == table.columns.end() ? -1 : static_cast<int>(it - table.columns.begin());
+}
+
+bool IsJsonColumn(const std::string& name) {
+  return name == "meta" || name == "response" || name == "payload" || name == "posterior_mean_w";
+}
+
+}  // namespace
+
+std::string CellText(const store::Cell& cell) {
+  if (std::holds_alternative<std::int64_t>(cell))
+    return std::to_string(std::get<std::int64_t>(cell));
+  if (std::holds_alternative<double>(cell)) {
+    char buffer[64];
+    const auto result = std::to_chars(buffer, buffer + sizeof(buffer), std::get<double>(cell));
+    return std::string(buffer, result.ptr);
+  }
+  if (std::holds_alternative<std::string>(cell)) return std::get<std::string>(cell);
+  return "";
+}
+
+void WriteCsv(const store::Table& table, std::ostream& out, bool byte_order_mark) {
+  if (byte_order_mark) out << "\xEF\xBB\xBF";
+  auto field = [&out](const std::string& text) {
+    if (text.find_first_of(",\"\r\n") == std::string::npos) {
+      out << text;
+      return;
+    }
+    out << '"';
+    for (char c : text) {
+      if (c == '"') out << '"';
+      out << c;
+    }
+    out << '"';
+  };
+  for (size_t c = 0; c < table.columns.size(); ++c) {
+    if (c) out << ',';
+    field(table.columns[c]);
+  }
+  out << "\r\n";
+  for (const auto& row : table.rows) {
+    for (size_t c = 0; c < row.size(); ++c) {
+      if (c) out << ',';
+      field(CellText(row[c]));
+    }
+    out << "\r\n";
+  }
+}
+
+store::Table WideTable(const store::Table& participants, const store::Table& answers,
+                       const store::Table& ratings) {
+  store::Table wide{"participants_wide", participants.columns, {}};
+  const int a_participant = ColumnIndex(answers, "participant"),
+            a_block = ColumnIndex(answers, "block"), a_index = ColumnIndex(answers, "query_index"),
+            a_response = ColumnIndex(answers, "response");
+  const int r_participant = ColumnIndex(ratings, "participant"),
+            r_block = ColumnIndex(ratings, "block"), r_rating = ColumnIndex(ratings, "rating");
+  // Columns in a stable order: by block id, then query index, then the rating.
+  std::set<std::pair<std::string, std::int64_t>> query_columns;
+  std::set<std::string> rating_columns;
+  std::map<std::pair<std::int64_t, std::string>, store::Cell> values;  // (participant, column)
+  for (const auto& row : answers.rows) {
+    const std::string column = CellText(row[a_block]) + "_q" + CellText(row[a_index]);
+    query_columns.insert({CellText(row[a_block]), std::get<std::int64_t>(row[a_index])});
+    values[{std::get<std::int64_t>(row[a_participant]), column}] = row[a_response];
+  }
+  for (const auto& row : ratings.rows) {
+    const std::string column = CellText(row[r_block]) + "_rating";
+    rating_columns.insert(column);
+    values[{std::get<std::int64_t>(row[r_participant]), column}] = row[r_rating];
+  }
+  std::vector<std::string> extra;
+  for (const auto& [block, index] : query_columns) {
+    extra.push_back(block + "_q" + std::to_string(index));
+  }
+  for (const auto& column : rating_columns) extra.push_back(column);
+  wide.columns.insert(wide.columns.end(), extra.begin(), extra.end());
+  const int p_participant = ColumnIndex(participants, "participant");
+  for (const auto& row : participants.rows) {
+    std::vector<store::Cell> out = row;
+    const std::int64_t id = std::get<std::int64_t>(row[p_participant]);
+    for (const auto& column : extra) {
+      const auto it = values.find({id, column});
+      out.push_back(it == values.end() ? store::Cell{} : it->second);
+    }
+    wide.rows.push_back(std::move(out));
+  }
+  return wide;
+}
+
+json TablesJson(const std::vector<store::Table>& tables) {
+  json out = json::object();
+  for (const auto& table : tables) {
+    json rows = json::array();
+    for (const auto& row : table.rows) {
+      json object = json::object();
+      for (size_t c = 0; c < table.columns.size(); ++c) {
+        const store::Cell& cell = row[c];
+        if (std::holds_alternative<std::int64_t>(cell)) {
+          object[table.columns[c]] = std::get<std::int64_t>(cell);
+        } else if (std::holds_alternative<double>(cell)) {
+          object[table.columns[c]] = std::get<double>(cell);
+        } else if (std::holds_alternative<std::string>(cell)) {
+          const std::string& text = std::get<std::string>(cell);
+          json parsed = IsJsonColumn(table.columns[c]) ? json::parse(text, nullptr, false)
+                                                       : json(json::value_t::discarded);
+          object[table.columns[c]] = parsed.is_discarded() ? json(text) : parsed;
+        } else {
+          object[table.columns[c]] = nullptr;
+        }
+      }
+      rows.push_back(std::move(object));
+    }
+    out[table.name] = std::move(rows);
+  }
+  return out;
+}
+
+}  // namespace scalestudy::exporting

@@ -1,0 +1,33 @@
+// Export tables as files: RFC 4180 CSV (optionally with a UTF-8 byte-order mark for Excel), the
+// wide one-row-per-participant table, and JSON.
+#ifndef SERVER_EXPORT_TABLE_FORMATS_H_
+#define SERVER_EXPORT_TABLE_FORMATS_H_
+
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <string>
+
+#include "store/study_export.h"
+
+namespace scalestudy::exporting {
+
+// A cell as CSV text: NULL is empty, numbers in shortest round-trip form, text as is.
+std::string CellText(const store::Cell& cell);
+
+// RFC 4180: a header row, CRLF line ends, fields with a comma, quote, CR or LF quoted and their
+// quotes doubled.
+void WriteCsv(const store::Table& table, std::ostream& out, bool byte_order_mark);
+
+// One row per participant: the participants table's columns, then per block id and query index
+// "<block>_q<k>" (the response) and per learning block "<block>_rating". Keyed by block id, so
+// the columns mean the same whatever order a participant saw the blocks in.
+store::Table WideTable(const store::Table& participants, const store::Table& answers,
+                       const store::Table& ratings);
+
+// {"<table>": [{"<column>": value, ...}, ...], ...}; JSON text columns (meta, response, payload,
+// posterior_mean_w) are embedded as JSON.
+nlohmann::json TablesJson(const std::vector<store::Table>& tables);
+
+}  // namespace scalestudy::exporting
+
+#endif  // SERVER_EXPORT_TABLE_FORMATS_H_

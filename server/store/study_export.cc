@@ -1,0 +1,172 @@
+#include "store/study_export.h"
+
+namespace scalestudy::store {
+namespace {
+
+// Runs `sql`; `columns` name its result columns in order.
+StatusOr<Table> Run(Database& db, const std::string& name, const std::string& sql,
+                    const std::vector<std::string>& columns) {
+  auto statement = db.Prepare(sql);
+  if (!statement.ok()) return statement.status();
+  Table table{name, columns, {}};
+  while (true) {
+    auto row = statement->Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return table;
+    std::vector<Cell> values;
+    for (int c = 0; c < static_cast<int>(columns.size()); ++c) {
+      switch (statement->Type(c)) {
+        case Statement::ColumnType::kNull:
+          values.emplace_back(std::monostate{});
+          break;
+        case Statement::ColumnType::kInteger:
+          values.emplace_back(statement->ColumnInt(c));
+          break;
+        case Statement::ColumnType::kReal:
+          values.emplace_back(statement->ColumnDouble(c));
+          break;
+        default:
+          values.emplace_back(statement->ColumnText(c));
+          break;
+      }
+    }
+    table.rows.push_back(std::move(values));
+  }
+}
+
+constexpr char kCompleted[] = "(p.status = 'completed')";
+
+}  // namespace
+
+StatusOr<Table> ExportAnswers(Database& db) {
+  return Run(db, "answers",
+             std::string("SELECT p.id, p.study_id, p.label, p.prolific_pid, p.prolific_study_id, "
+                         "p.prolific_session_id, p.mturk_worker_id, p.mturk_assignment_id, ") +
+                 kCompleted +
+                 ", q.block_position, json_extract(s.payload_json, '$.query.block.id'), q.role, "
+                 "q.feedback, q.epsilon, q.algorithm, q.query_index, q.trajectory_a, "
+                 "q.trajectory_b, a.value, a.level, a.rt_ms, a.slider_start, a.moved, a.replays, "
+                 "a.meta_json, s.shown_at, a.received_at, a.posterior_mean_w_json, "
+                 "a.posterior_mean_alpha, a.acceptance_rate, a.query_score "
+                 "FROM answers a JOIN queries q ON q.step_id = a.step_id "
+                 "JOIN steps s ON s.id = a.step_id JOIN participants p ON p.id = s.participant_id "
+                 "ORDER BY p.id, s.step_index",
+             {"participant",
+              "study",
+              "label",
+              "prolific_pid",
+              "prolific_study_id",
+              "prolific_session_id",
+              "mturk_worker_id",
+              "mturk_assignment_id",
+              "completed",
+              "block_position",
+              "block",
+              "role",
+              "feedback",
+              "epsilon",
+              "algorithm",
+              "query_index",
+              "trajectory_a",
+              "trajectory_b",
+              "response",
+              "level",
+              "rt_ms",
+              "slider_start",
+              "moved",
+              "replays",
+              "meta",
+              "shown_at",
+              "answered_at",
+              "posterior_mean_w",
+              "posterior_mean_alpha",
+              "acceptance_rate",
+              "query_score"});
+}
+
+StatusOr<Table> ExportParticipants(Database& db) {
+  return Run(db, "participants",
+             std::string("SELECT p.id, p.study_id, p.label, p.prolific_pid, p.prolific_study_id, "
+                         "p.prolific_session_id, p.mturk_worker_id, p.mturk_assignment_id, "
+                         "p.status, ") +
+                 kCompleted +
+                 ", p.counterbalance_slot, (SELECT group_concat(block_index, ' ') FROM (SELECT "
+                 "block_index FROM block_assignments b WHERE b.participant_id = p.id ORDER BY "
+                 "position)), p.current_step, p.consent_version, p.consent_given, p.consent_at, "
+                 "p.created_at, p.last_seen_at, p.completed_at, (SELECT COUNT(*) FROM answers a "
+                 "JOIN steps s ON s.id = a.step_id WHERE s.participant_id = p.id), p.user_agent "
+                 "FROM participants p ORDER BY p.id",
+             {"participant",
+              "study",
+              "label",
+              "prolific_pid",
+              "prolific_study_id",
+              "prolific_session_id",
+              "mturk_worker_id",
+              "mturk_assignment_id",
+              "status",
+              "completed",
+              "counterbalance_slot",
+              "block_order",
+              "current_step",
+              "consent_version",
+              "consent_given",
+              "consent_at",
+              "created_at",
+              "last_seen_at",
+              "completed_at",
+              "answers",
+              "user_agent"});
+}
+
+StatusOr<Table> ExportRatings(Database& db) {
+  return Run(db, "ratings",
+             std::string("SELECT p.id, p.prolific_pid, ") + kCompleted +
+                 ", r.block_position, json_extract(s.payload_json, '$.rating.block.id'), "
+                 "r.trajectory, r.rating, s.shown_at, r.received_at FROM ratings r JOIN steps s ON "
+                 "s.id = r.step_id JOIN participants p ON p.id = s.participant_id "
+                 "ORDER BY p.id, s.step_index",
+             {"participant", "prolific_pid", "completed", "block_position", "block", "trajectory",
+              "rating", "shown_at", "answered_at"});
+}
+
+StatusOr<Table> ExportSurveys(Database& db) {
+  return Run(db, "surveys",
+             std::string("SELECT p.id, p.prolific_pid, ") + kCompleted +
+                 ", v.kind, v.response_json, v.received_at FROM surveys v JOIN steps s ON s.id = "
+                 "v.step_id JOIN participants p ON p.id = s.participant_id "
+                 "ORDER BY p.id, s.step_index",
+             {"participant", "prolific_pid", "completed", "kind", "response", "answered_at"});
+}
+
+StatusOr<Table> ExportQuizAttempts(Database& db) {
+  return Run(db, "quiz_attempts",
+             std::string("SELECT p.id, p.prolific_pid, ") + kCompleted +
+                 ", a.attempt, a.correct, a.response_json, a.received_at FROM quiz_attempts a "
+                 "JOIN steps s ON s.id = a.step_id JOIN participants p ON p.id = s.participant_id "
+                 "ORDER BY p.id, a.attempt",
+             {"participant", "prolific_pid", "completed", "attempt", "correct", "response",
+              "answered_at"});
+}
+
+StatusOr<Table> ExportClientEvents(Database& db) {
+  return Run(db, "client_events",
+             std::string("SELECT p.id, p.prolific_pid, ") + kCompleted +
+                 ", e.kind, e.payload_json, e.client_time_ms, e.received_at FROM client_events e "
+                 "JOIN participants p ON p.id = e.participant_id ORDER BY p.id, e.id",
+             {"participant", "prolific_pid", "completed", "kind", "payload", "client_time_ms",
+              "received_at"});
+}
+
+StatusOr<std::vector<Table>> ExportAll(Database& db) {
+  std::vector<Table> tables;
+  for (auto export_table : {ExportAnswers, ExportParticipants, ExportRatings, ExportSurveys,
+                            ExportQuizAttempts, ExportClientEvents}) {
+    auto table = export_table(db);
+    if (!table.ok()) return table.status();
+    tables.push_back(std::move(table).value());
+  }
+  return tables;
+}
+
+}  // namespace scalestudy::store

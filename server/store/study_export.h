@@ -1,0 +1,46 @@
+// The study's data as tables for experimenters (`scalestudy export`): one query per table, cells
+// typed as SQLite stored them (NULL stays distinct from empty text). Reads only; safe while the
+// server runs (WAL readers).
+#ifndef SERVER_STORE_STUDY_EXPORT_H_
+#define SERVER_STORE_STUDY_EXPORT_H_
+
+#include <cstdint>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "store/database.h"
+
+namespace scalestudy::store {
+
+using Cell = std::variant<std::monostate, std::int64_t, double, std::string>;  // monostate: NULL
+
+struct Table {
+  std::string name;  // answers, participants, ratings, surveys, quiz_attempts, client_events
+  std::vector<std::string> columns;
+  std::vector<std::vector<Cell>> rows;
+};
+
+// The long table, one row per answered query: participant and recruitment ids, whether the
+// participant completed, block position / id / role, feedback, algorithm, query index, trajectory
+// ids A and B, response (value and level), rt_ms, slider_start, moved, replays, every client
+// measurement (meta JSON), server times (shown, answered), the posterior mean w (JSON) and alpha
+// after the answer, the acceptance rate and the query's score (information gain in bits for
+// information blocks).
+StatusOr<Table> ExportAnswers(Database& db);
+
+// One row per participant: ids, status, completed flag, consent, times, block order, counts.
+StatusOr<Table> ExportParticipants(Database& db);
+
+StatusOr<Table> ExportRatings(Database& db);
+// Preference forms and post-surveys (kind form or survey, the response as JSON).
+StatusOr<Table> ExportSurveys(Database& db);
+StatusOr<Table> ExportQuizAttempts(Database& db);
+StatusOr<Table> ExportClientEvents(Database& db);
+
+// All of the above, in that order.
+StatusOr<std::vector<Table>> ExportAll(Database& db);
+
+}  // namespace scalestudy::store
+
+#endif  // SERVER_STORE_STUDY_EXPORT_H_

@@ -1,0 +1,176 @@
+// Export round trips: the CSV files parse back (RFC 4180, by an independent reader here) to the
+// database's rows and values, free text with commas, quotes and new lines included; partial
+// participants are included and flagged; the wide table and JSON agree with the long table.
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+#include "bot/study_bot.h"
+#include "cli/commands.h"
+#include "export/table_formats.h"
+#include "store/study_export.h"
+#include "test_server.h"
+
+namespace scalestudy::testing {
+namespace {
+
+using nlohmann::json;
+
+// RFC 4180 reader: quoted fields may hold commas, CR, LF and doubled quotes; records end in CRLF.
+std::vector<std::vector<std::string>> ParseCsv(const std::string& text) {
+  std::vector<std::vector<std::string>> records(1);
+  std::string field;
+  bool quoted = false, in_quotes = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_quotes) {
+      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') {
+        field += '"';
+        ++i;
+      } else if (c == '"') {
+        in_quotes = false;
+      } else {
+        field += c;
+      }
+    } else if (c == '"' && field.empty() && !quoted) {
+      in_quotes = quoted = true;
+    } else if (c == ',') {
+      records.back().push_back(field);
+      field.clear();
+      quoted = false;
+    } else if (c == '\r' && i + 1 < text.size() && text[i + 1] == '\n') {
+      records.back().push_back(field);
+      field.clear();
+      quoted = false;
+      records.emplace_back();
+      ++i;
+    } else {
+      field += c;
+    }
+  }
+  if (records.back().empty()) records.pop_back();
+  return records;
+}
+
+std::string Csv(const store::Table& table, bool bom = false) {
+  std::ostringstream out;
+  exporting::WriteCsv(table, out, bom);
+  return out.str();
+}
+
+class ExportTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = TempDir("export");
+    db_ = dir_ + "/study.sqlite3";
+    const study::Protocol protocol = ShippedProtocol("demo_driver");
+    TestServer server(protocol, db_, dir_);
+    bot::BotOptions options{server.url(), protocol.study_id, 3, 2, 3};
+    ASSERT_EQ(bot::RunBots(options, SetFor(protocol)).completed, 3);
+    // A partial participant whose label has a comma, quotes and a new line.
+    httplib::Client api(server.url());
+    const json created = json::parse(api.Post("/api/studies/demo_driver/participants",
+                                              json{{"label", kLabel}}.dump(), "application/json")
+                                         ->body);
+    const std::string token = created["token"];
+    const json step = json::parse(api.Get("/api/participants/" + token + "/step")->body);
+    ASSERT_EQ(api.Post("/api/participants/" + token + "/steps/" + step["id"].get<std::string>(),
+                       R"({"response": {"consent": true}})", "application/json")
+                  ->status,
+              200);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  static constexpr char kLabel[] = "pilot, \"second\"\nline";
+  std::string dir_, db_;
+};
+
+TEST_F(ExportTest, CsvRoundTripsTheDatabase) {
+  auto db = store::Database::Open(db_).value();
+  const auto tables = store::ExportAll(*db).value();
+  const store::Table& answers = tables[0];
+  const store::Table& participants = tables[1];
+
+  const auto rows = ParseCsv(Csv(answers));
+  ASSERT_EQ(rows.size(), 1 + static_cast<size_t>(CountRows(db_, "answers")));
+  EXPECT_EQ(rows[0], answers.columns);
+  EXPECT_EQ(rows.size(), 1u + 3 * 15);
+  // Every answer's value and level as stored, row by row.
+  auto stored = db->Prepare(
+                      "SELECT a.value, a.level, q.trajectory_a FROM answers a JOIN queries q "
+                      "ON q.step_id = a.step_id JOIN steps s ON s.id = a.step_id ORDER BY "
+                      "s.participant_id, s.step_index")
+                    .value();
+  const auto column = [&](const std::string& name) {
+    return std::find(answers.columns.begin(), answers.columns.end(), name) -
+           answers.columns.begin();
+  };
+  for (size_t r = 1; r < rows.size(); ++r) {
+    ASSERT_TRUE(stored.Step().value());
+    EXPECT_EQ(std::stod(rows[r][column("response")]), stored.ColumnDouble(0));
+    EXPECT_EQ(rows[r][column("level")], std::to_string(stored.ColumnInt(1)));
+    EXPECT_EQ(rows[r][column("trajectory_a")], stored.ColumnText(2));
+    EXPECT_EQ(rows[r].size(), answers.columns.size());
+    EXPECT_EQ(json::parse(rows[r][column("meta")])["client"], "scalestudy-bot");
+  }
+  // Participants: the partial one is there, flagged, with its label intact.
+  const auto people = ParseCsv(Csv(participants));
+  ASSERT_EQ(people.size(), 1u + 4);
+  const auto label = std::find(people[0].begin(), people[0].end(), "label") - people[0].begin();
+  const auto completed =
+      std::find(people[0].begin(), people[0].end(), "completed") - people[0].begin();
+  EXPECT_EQ(people[4][label], kLabel);
+  EXPECT_EQ(people[4][completed], "0");
+  EXPECT_EQ(people[1][completed], "1");
+  // The post-survey's free text survives inside its JSON.
+  const auto surveys = ParseCsv(Csv(tables[3]));
+  ASSERT_EQ(surveys.size(), 1u + 3);
+  EXPECT_EQ(json::parse(surveys[1][4])["comments"],
+            "bot answer, with a comma, a \"quote\"\nand a new line");
+  EXPECT_EQ(ParseCsv(Csv(tables[4])).size(),
+            1u + static_cast<size_t>(CountRows(db_, "quiz_attempts")));
+  EXPECT_EQ(ParseCsv(Csv(tables[2])).size(), 1u + 3 * 2);  // two ratings each
+  // Excel's byte-order mark on request only.
+  EXPECT_EQ(Csv(tables[2], true).substr(0, 3), "\xEF\xBB\xBF");
+  EXPECT_NE(Csv(tables[2]).substr(0, 3), "\xEF\xBB\xBF");
+}
+
+TEST_F(ExportTest, WideTableAndJsonAgreeWithTheLongTable) {
+  auto db = store::Database::Open(db_).value();
+  const auto tables = store::ExportAll(*db).value();
+  const store::Table wide = exporting::WideTable(tables[1], tables[0], tables[2]);
+  ASSERT_EQ(wide.rows.size(), 4u);
+  // 15 query columns and 2 rating columns, named by block id.
+  for (const char* c : {"scale_information_q0", "soft_information_q4", "validation_q2",
+                        "scale_information_rating", "soft_information_rating"})
+    EXPECT_NE(std::find(wide.columns.begin(), wide.columns.end(), c), wide.columns.end()) << c;
+  EXPECT_EQ(wide.columns.size(), tables[1].columns.size() + 17);
+  const json all = exporting::TablesJson(tables);
+  ASSERT_EQ(all["answers"].size(), 45u);
+  const json& first = all["answers"][0];
+  EXPECT_TRUE(first["meta"].is_object());
+  EXPECT_TRUE(first["posterior_mean_w"].is_array() || first["posterior_mean_w"].is_null());
+  // The wide cell of the first answer is its long-table response.
+  const auto column = std::find(wide.columns.begin(), wide.columns.end(),
+                                first["block"].get<std::string>() + "_q" +
+                                    std::to_string(first["query_index"].get<int>())) -
+                      wide.columns.begin();
+  EXPECT_EQ(exporting::CellText(wide.rows[0][column]), exporting::CellText(tables[0].rows[0][18]));
+}
+
+TEST_F(ExportTest, CommandWritesDatedFiles) {
+  const std::string out = dir_ + "/out";
+  ASSERT_EQ(ExportCommand({"--db", db_, "--out", out, "--bom"}), 0);
+  ASSERT_EQ(ExportCommand({"--db", db_, "--out", out, "--format", "json"}), 0);
+  std::set<std::string> names;
+  for (const auto& entry : std::filesystem::directory_iterator(out))
+    names.insert(entry.path().filename().string().substr(22));  // after scalestudy_YYYY-MM-DD_
+  EXPECT_EQ(names, (std::set<std::string>{"all.json", "answers.csv", "client_events.csv",
+                                          "participants.csv", "participants_wide.csv",
+                                          "quiz_attempts.csv", "ratings.csv", "surveys.csv"}));
+  EXPECT_EQ(ExportCommand({"--db", dir_ + "/missing.sqlite3", "--out", out}), 1);
+  EXPECT_EQ(ExportCommand({"--db", db_, "--out", out, "--format", "xml"}), 2);
+}
+
+}  // namespace
+}  // namespace scalestudy::testing
