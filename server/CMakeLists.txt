@@ -15,10 +15,16 @@ target_link_libraries(scalestudy_store PUBLIC learner SQLite::SQLite3)
 
 # The study: protocols, step plans, tokens and the engine. No HTTP.
 add_library(scalestudy_study study/protocol.cc study/step_plan.cc study/token.cc
-  study/server_secret.cc study/study_learner.cc study/responses.cc study/engine.cc)
+  study/server_secret.cc study/study_learner.cc study/responses.cc study/engine.cc
+  study/admin_auth.cc)
 target_include_directories(scalestudy_study PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(scalestudy_study PUBLIC learner scalestudy_store nlohmann_json::nlohmann_json
   Threads::Threads)
+
+# Export formats (CSV, wide table, JSON) for experimenters.
+add_library(scalestudy_export export/table_formats.cc)
+target_include_directories(scalestudy_export PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(scalestudy_export PUBLIC scalestudy_store nlohmann_json::nlohmann_json)
 
 # HTTP (cpp-httplib from Debian, a compiled library: its pkg-config flags must be used) and the
 # bots that speak it.
@@ -26,12 +32,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 add_library(scalestudy_http http/byte_range.cc http/study_server.cc bot/study_bot.cc)
 target_include_directories(scalestudy_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(scalestudy_http PUBLIC scalestudy_study PkgConfig::HTTPLIB)
-
-# Export formats (CSV, wide table, JSON) for experimenters.
-add_library(scalestudy_export export/table_formats.cc)
-target_include_directories(scalestudy_export PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(scalestudy_export PUBLIC scalestudy_store nlohmann_json::nlohmann_json)
+target_link_libraries(scalestudy_http PUBLIC scalestudy_study scalestudy_export PkgConfig::HTTPLIB)
 
 # Command-line application: subcommands wiring the learner, environments and the store.
 add_library(scalestudy_cli

@@ -62,7 +62,8 @@ file(GLOB SCALESTUDY_SHIPPED_PROTOCOLS ${PROJECT_SOURCE_DIR}/study_protocols/*.j
 add_test(NAME cli.check_shipped_protocols COMMAND scalestudy check-protocol ${SCALESTUDY_SHIPPED_PROTOCOLS})
 
 # The server end to end: real HTTP on loopback, temporary databases, bots.
-add_executable(api_tests server/api_test.cc server/byte_range_test.cc server/export_test.cc)
+add_executable(api_tests server/api_test.cc server/byte_range_test.cc server/export_test.cc
+  server/admin_test.cc)
 target_link_libraries(api_tests PRIVATE scalestudy_http scalestudy_cli environments GTest::gtest_main)
 target_compile_definitions(api_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(api_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -2,16 +2,20 @@
 #include <signal.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <iostream>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "cli/commands.h"
 #include "cli/options.h"
 #include "http/study_server.h"
 #include "learner/trajectory_set.h"
+#include "store/database.h"
+#include "study/admin_auth.h"
 #include "study/engine.h"
 #include "study/protocol.h"
 #include "study/server_secret.h"
@@ -116,8 +120,18 @@ int ServeCommand(const std::vector<std::string>& args) {
                                            {db_path, *secret, 8});
   if (!engine.ok()) return fail(db_path + ": " + engine.status().message());
 
+  // The experimenters' token: SCALESTUDY_ADMIN_TOKEN, or generated now (printed below, once).
+  std::string generated_admin_token;
+  std::optional<std::string> environment_token;
+  if (const char* value = std::getenv("SCALESTUDY_ADMIN_TOKEN"); value != nullptr && *value)
+    environment_token = value;
+  auto admin_db = store::Database::Open(db_path);
+  if (!admin_db.ok()) return fail(admin_db.status().message());
+  auto admin = study::AdminAuth::Initialize(**admin_db, environment_token, &generated_admin_token);
+  if (!admin.ok()) return fail(admin.status().message());
+
   std::mutex log_mutex;
-  http::ServerOptions server_options{web_dir, videos, threads, 64 * 1024, nullptr};
+  http::ServerOptions server_options{web_dir, videos, threads, 64 * 1024, nullptr, &*admin};
   if (!vm.count("quiet")) {
     server_options.log = [&log_mutex](const std::string& line) {
       std::lock_guard lock(log_mutex);
@@ -137,15 +151,20 @@ int ServeCommand(const std::vector<std::string>& args) {
   auto bound = server.Bind(host, port);
   if (!bound.ok()) return fail(bound.status().message());
   if (public_url.empty()) public_url = "http://" + host + ":" + std::to_string(*bound);
-  std::cout << "scalestudy: serving study '" << study_id << "' on " << host << ":" << *bound
-            << " (database " << db_path << ", " << missing.size() << " media files missing)\n"
-            << "  participant link:  " << public_url << "/s/" << study_id
-            << "   (Prolific: append ?PROLIFIC_PID={{%PROLIFIC_PID%}}&STUDY_ID={{%STUDY_ID%}}"
-               "&SESSION_ID={{%SESSION_ID%}})\n"
-            << "  experimenter link: " << public_url << "/api/studies/" << study_id
-            << "   (study status; the dashboard is not built yet)\n"
-            << "Stop with Ctrl-C.\n"
-            << std::flush;
+  std::cout
+      << "scalestudy: serving study '" << study_id << "' on " << host << ":" << *bound
+      << " (database " << db_path << ", " << missing.size() << " media files missing)\n"
+      << "  participant link:  " << public_url << "/s/" << study_id
+      << "   (Prolific: append ?PROLIFIC_PID={{%PROLIFIC_PID%}}&STUDY_ID={{%STUDY_ID%}}"
+         "&SESSION_ID={{%SESSION_ID%}})\n"
+      << "  experimenter link: " << public_url << "/admin"
+      << (environment_token ? "   (admin token: SCALESTUDY_ADMIN_TOKEN)\n"
+          : generated_admin_token.empty()
+              ? "   (admin token: the one printed at the first start; only its hash is kept)\n"
+              : "\n  admin token (shown this once, only its hash is kept): " +
+                    generated_admin_token + "\n")
+      << "Stop with Ctrl-C.\n"
+      << std::flush;
 
   std::thread stopper([&] {
     int signal = 0;

@@ -8,7 +8,9 @@
 #include <cstdio>
 #include <ctime>
 #include <fstream>
+#include <sstream>
 
+#include "export/table_formats.h"
 #include "http/byte_range.h"
 #include "study/token.h"
 
@@ -151,6 +153,21 @@ class BacklogServer : public httplib::Server {
 
 }  // namespace
 
+static constexpr char kAdminCookie[] = "scalestudy_admin";
+
+// The value of cookie `name` in a Cookie header ("a=1; b=2"), or "".
+static std::string CookieValue(const std::string& header, const std::string& name) {
+  size_t at = 0;
+  while (at < header.size()) {
+    while (at < header.size() && (header[at] == ' ' || header[at] == ';')) ++at;
+    const size_t end = std::min(header.find(';', at), header.size());
+    const std::string pair = header.substr(at, end - at);
+    if (pair.rfind(name + "=", 0) == 0) return pair.substr(name.size() + 1);
+    at = end;
+  }
+  return "";
+}
+
 std::string MaskTokens(const std::string& path) {
   std::string out = path;
   for (const std::string prefix : {"/p/", "/participants/"}) {
@@ -178,6 +195,7 @@ StudyServer::StudyServer(study::StudyEngine& engine, ServerOptions options)
   server_->set_read_timeout(10);
   server_->set_write_timeout(30);
   Routes();
+  AdminRoutes();
 }
 
 StudyServer::~StudyServer() = default;
@@ -285,6 +303,97 @@ void StudyServer::Routes() {
       return;
     }
     ServeFile(req, res, options_.web_dir + "/assets/" + name, "no-cache");
+  });
+}
+
+bool StudyServer::IsAdmin(const httplib::Request& req) const {
+  if (options_.admin == nullptr) return false;
+  const std::string authorization = req.get_header_value("Authorization");
+  constexpr std::string_view kBearer = "Bearer ";
+  if (authorization.rfind(kBearer, 0) == 0 &&
+      options_.admin->Check(std::string_view(authorization).substr(kBearer.size())))
+    return true;
+  const std::string cookie = CookieValue(req.get_header_value("Cookie"), kAdminCookie);
+  return !cookie.empty() && options_.admin->Check(cookie);
+}
+
+// Experimenters: every route checks the admin token (Bearer header or the login cookie).
+void StudyServer::AdminRoutes() {
+  httplib::Server& s = *server_;
+  auto guarded = [this](auto handler) {
+    return [this, handler](const httplib::Request& req, httplib::Response& res) {
+      if (!IsAdmin(req)) {
+        SendError(res, 401, "Authorization",
+                  "admin token required: Authorization: Bearer <token>, or log in at /admin");
+        return;
+      }
+      handler(req, res);
+    };
+  };
+  s.Get("/api/admin/studies", guarded([this](const httplib::Request&, httplib::Response& res) {
+          study::ApiResponse study = engine_.AdminStudy(engine_.protocol().study_id);
+          SendJson(res, {study.status, nlohmann::json::array({study.body})});
+        }));
+  s.Get(R"(/api/admin/studies/([^/]+))",
+        guarded([this](const httplib::Request& req, httplib::Response& res) {
+          SendJson(res, engine_.AdminStudy(req.matches[1].str()));
+        }));
+  s.Post(R"(/api/admin/studies/([^/]+)/(open|close))",
+         guarded([this](const httplib::Request& req, httplib::Response& res) {
+           SendJson(res,
+                    engine_.SetStudyOpen(req.matches[1].str(), req.matches[2].str() == "open"));
+         }));
+  // Downloads: export.json, or export/<table>.csv (?bom=1 for Excel).
+  s.Get(R"(/api/admin/studies/([^/]+)/export(\.json|/([a-z_]+)\.csv))",
+        guarded([this](const httplib::Request& req, httplib::Response& res) {
+          if (req.matches[1].str() != engine_.protocol().study_id) {
+            SendError(res, 404, "study", "no such study");
+            return;
+          }
+          auto tables = engine_.ExportTables();
+          if (!tables.ok()) {
+            SendError(res, 503, "", tables.status().message());
+            return;
+          }
+          tables->insert(tables->begin() + 2,
+                         exporting::WideTable((*tables)[1], (*tables)[0], (*tables)[2]));
+          const std::string study = engine_.protocol().study_id;
+          res.set_header("Cache-Control", "no-store");
+          if (req.matches[2].str() == ".json") {
+            res.set_header("Content-Disposition", "attachment; filename=\"" + study + ".json\"");
+            res.set_content(exporting::TablesJson(*tables).dump(2), "application/json");
+            return;
+          }
+          for (const auto& table : *tables) {
+            if (table.name != req.matches[3].str()) continue;
+            std::ostringstream csv;
+            exporting::WriteCsv(table, csv, req.get_param_value("bom") == "1");
+            res.set_header("Content-Disposition",
+                           "attachment; filename=\"" + study + "_" + table.name + ".csv\"");
+            res.set_content(csv.str(), "text/csv; charset=utf-8");
+            return;
+          }
+          SendError(res, 404, "table", "no such table");
+        }));
+  // The page: the login form until the cookie is set, then the study's page.
+  s.Get("/admin", [this](const httplib::Request& req, httplib::Response& res) {
+    ServeFile(req, res, options_.web_dir + (IsAdmin(req) ? "/admin.html" : "/admin_login.html"),
+              "no-store");
+  });
+  s.Post("/admin/login", [this](const httplib::Request& req, httplib::Response& res) {
+    const std::string token = req.get_param_value("token");
+    if (options_.admin == nullptr || !options_.admin->Check(token)) {
+      res.set_redirect("/admin?login=failed", 303);
+      return;
+    }
+    res.set_header("Set-Cookie", std::string(kAdminCookie) + "=" + token +
+                                     "; Path=/; HttpOnly; SameSite=Strict; Max-Age=43200");
+    res.set_redirect("/admin", 303);
+  });
+  s.Post("/admin/logout", [](const httplib::Request&, httplib::Response& res) {
+    res.set_header("Set-Cookie",
+                   std::string(kAdminCookie) + "=; Path=/; HttpOnly; SameSite=Strict; Max-Age=0");
+    res.set_redirect("/admin", 303);
   });
 }
 

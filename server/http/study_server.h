@@ -9,11 +9,13 @@
 #include <string>
 
 #include "learner/status.h"
+#include "study/admin_auth.h"
 #include "study/engine.h"
 
 namespace httplib {
 class Server;
-}
+struct Request;
+}  // namespace httplib
 
 namespace scalestudy::http {
 
@@ -24,6 +26,8 @@ struct ServerOptions {
   size_t max_body_bytes = 64 * 1024;
   // One line per request: method, path with tokens masked, status, duration. Null: no log.
   std::function<void(const std::string&)> log;
+  // Checks the experimenters' token for /admin and /api/admin/*; null: those routes answer 401.
+  const study::AdminAuth* admin = nullptr;
 };
 
 class StudyServer {
@@ -39,6 +43,8 @@ class StudyServer {
 
  private:
   void Routes();
+  void AdminRoutes();
+  bool IsAdmin(const httplib::Request& req) const;
 
   study::StudyEngine& engine_;
   ServerOptions options_;

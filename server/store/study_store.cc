@@ -320,6 +320,16 @@ StatusOr<std::vector<QuizAttemptRow>> StudyStore::LoadQuizAttempts(std::int64_t 
       });
 }
 
+StatusOr<std::optional<std::string>> StudyStore::AdminTokenHash() {
+  return QueryOne<std::string>(
+      db_.Query("SELECT token_sha256 FROM admin_tokens ORDER BY id DESC LIMIT 1"),
+      [](const Statement& s) { return s.ColumnText(0); });
+}
+
+Status StudyStore::InsertAdminToken(const std::string& sha256) {
+  return db_.Run("INSERT INTO admin_tokens (token_sha256) VALUES (?)", sha256);
+}
+
 Status StudyStore::InsertPosteriorSnapshot(std::int64_t participant_id, int block_position,
                                            int answer_count, const std::string& mean_w_json,
                                            double mean_alpha, double step_size) {

@@ -138,6 +138,10 @@ class StudyStore {
                       const std::string& response_json);
   Status InsertQuizAttempt(std::int64_t step_id, const QuizAttemptRow& attempt);
   StatusOr<std::vector<QuizAttemptRow>> LoadQuizAttempts(std::int64_t step_id);
+  // The stored admin token's SHA-256 (hex), if one was generated.
+  StatusOr<std::optional<std::string>> AdminTokenHash();
+  Status InsertAdminToken(const std::string& sha256);
+
   Status InsertPosteriorSnapshot(std::int64_t participant_id, int block_position, int answer_count,
                                  const std::string& mean_w_json, double mean_alpha,
                                  double step_size);

@@ -186,6 +186,36 @@ ApiResponse StudyEngine::StudyInfo(std::string_view study_id) {
   return {200, {{"id", protocol_.study_id}, {"title", protocol_.title}, {"open", *open}}};
 }
 
+ApiResponse StudyEngine::AdminStudy(std::string_view study_id) {
+  if (study_id != protocol_.study_id) return Error(404, "study", "no such study");
+  auto db = pool_->Acquire();
+  store::StudyStore store(*db);
+  auto open = store.IsOpen(protocol_.study_id);
+  if (!open.ok()) return StorageError(open.status());
+  auto counts = store.Counts(protocol_.study_id);
+  if (!counts.ok()) return StorageError(counts.status());
+  return {200,
+          {{"id", protocol_.study_id},
+           {"title", protocol_.title},
+           {"open", *open},
+           {"participants", counts->participants},
+           {"completed", counts->completed},
+           {"answers", counts->answers}}};
+}
+
+ApiResponse StudyEngine::SetStudyOpen(std::string_view study_id, bool open) {
+  if (study_id != protocol_.study_id) return Error(404, "study", "no such study");
+  auto db = pool_->Acquire();
+  if (Status s = store::StudyStore(*db).SetOpen(protocol_.study_id, open); !s.ok())
+    return StorageError(s);
+  return AdminStudy(study_id);
+}
+
+learner::StatusOr<std::vector<store::Table>> StudyEngine::ExportTables() {
+  auto db = pool_->Acquire();
+  return store::ExportAll(*db);
+}
+
 ApiResponse StudyEngine::CreateParticipant(std::string_view study_id, std::string_view body,
                                            std::string_view user_agent) {
   if (study_id != protocol_.study_id) return Error(404, "study", "no such study");

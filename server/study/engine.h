@@ -18,6 +18,7 @@
 
 #include "learner/trajectory_set.h"
 #include "store/connection_pool.h"
+#include "store/study_export.h"
 #include "study/fifo_gate.h"
 #include "study/protocol.h"
 #include "study/study_learner.h"
@@ -59,6 +60,14 @@ class StudyEngine {
   ApiResponse GetStep(std::string_view token);
   // POST /api/participants/{token}/steps/{step_id}
   ApiResponse SubmitStep(std::string_view token, std::string_view step_id, std::string_view body);
+
+  // Experimenters (the HTTP layer checks the admin token first):
+  // GET /api/admin/studies/{study}: title, open, participant / completed / answer counts.
+  ApiResponse AdminStudy(std::string_view study_id);
+  // POST /api/admin/studies/{study}/open and /close.
+  ApiResponse SetStudyOpen(std::string_view study_id, bool open);
+  // Every export table (store/study_export.h), read on one connection.
+  learner::StatusOr<std::vector<store::Table>> ExportTables();
 
   // The media URL of a trajectory's video (".mp4") or poster (".jpg").
   std::string MediaUrl(int trajectory, std::string_view extension) const;

@@ -27,6 +27,9 @@ port=$(sed -n 's/.* on 127\.0\.0\.1:\([0-9]*\) .*/\1/p' "$out/serve.out")
 [ -n "$port" ] || fail "no port printed: $(cat "$out/serve.out")"
 grep -q "participant link:  http://127.0.0.1:$port/s/demo_driver" "$out/serve.out" || fail "no participant link"
 [ -f "$out/s.db.secret" ] || fail "no secret file"
+grep -q "experimenter link: http://127.0.0.1:$port/admin" "$out/serve.out" || fail "no experimenter link"
+admin_token=$(sed -n 's/.*admin token (shown this once, only its hash is kept): \([A-Za-z0-9_-]*\)$/\1/p' "$out/serve.out")
+[ ${#admin_token} -eq 32 ] || fail "no admin token printed: $(cat "$out/serve.out")"
 [ "$(stat -c %a "$out/s.db.secret")" = 600 ] || fail "secret file readable by others"
 
 "$scalestudy" bot --url "http://127.0.0.1:$port" --protocol "$protocol" --participants 3 \
@@ -35,6 +38,11 @@ grep -q "completed 3 of 3 participants" "$out/bot.out" || fail "bot summary: $(c
 grep -q "errors: none" "$out/bot.out" || fail "bot errors: $(cat "$out/bot.out")"
 grep -Eq "^answer/query/learning +[0-9]+ " "$out/bot.out" || fail "no latency line: $(cat "$out/bot.out")"
 
+# The printed admin token opens the admin API (and only it).
+code=$(curl -s -o /dev/null -w '%{http_code}' -H "Authorization: Bearer $admin_token" "http://127.0.0.1:$port/api/admin/studies/demo_driver" 2>/dev/null || echo skip)
+[ "$code" = skip ] || [ "$code" = 200 ] || fail "admin API with the printed token: $code"
+code=$(curl -s -o /dev/null -w '%{http_code}' "http://127.0.0.1:$port/api/admin/studies/demo_driver" 2>/dev/null || echo skip)
+[ "$code" = skip ] || [ "$code" = 401 ] || fail "admin API without a token: $code"
 kill -TERM $server
 rc=0; wait $server || rc=$?
 trap - EXIT
@@ -45,6 +53,7 @@ grep -q "stopped" "$out/serve.err" || fail "did not finish shutting down"
 grep -Eq 'POST /api/participants/\{token\}/steps/[0-9a-f]+ 200 [0-9.]+ ms$' "$out/serve.err" || fail "no answer log line"
 grep -Eq 'GET /api/participants/\{token\}/step 200' "$out/serve.err" || fail "no step log line"
 if grep -Eq '/participants/[A-Za-z0-9_-]{32}' "$out/serve.err"; then fail "a token in the log"; fi
+if grep -qF -- "$admin_token" "$out/serve.err"; then fail "the admin token in the log"; fi
 # The study kept its data: 3 participants completed.
 completed=$(sqlite3 "$out/s.db" "SELECT COUNT(*) FROM participants WHERE status = 'completed'" 2>/dev/null || echo skip)
 [ "$completed" = skip ] || [ "$completed" = 3 ] || fail "completed participants: $completed"

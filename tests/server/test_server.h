@@ -68,13 +68,17 @@ class TestServer {
  public:
   // Serves `protocol` on the database `db_path` (created if missing) with the given secret.
   TestServer(study::Protocol protocol, const std::string& db_path, const std::string& videos_dir,
-             const std::string& secret = "0123456789abcdef0123456789abcdef", int port = 0)
+             const std::string& secret = "0123456789abcdef0123456789abcdef", int port = 0,
+             const study::AdminAuth* admin = nullptr,
+             std::function<void(const std::string&)> log = nullptr)
       : engine_(
             study::StudyEngine::Create(protocol, SetFor(protocol), {db_path, secret, 4}).value()) {
     http::ServerOptions options;
     options.web_dir = std::string(SCALESTUDY_SOURCE_DIR) + "/web";
     options.videos_dir = videos_dir;
     options.threads = 16;
+    options.admin = admin;
+    options.log = std::move(log);
     server_ = std::make_unique<http::StudyServer>(*engine_, options);
     port_ = server_->Bind("127.0.0.1", port).value();
     thread_ = std::thread([this] { server_->Run(); });

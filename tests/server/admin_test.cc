@@ -1,0 +1,165 @@
+// The experimenters' routes: every one refuses a missing or wrong admin token and serves the
+// right one (Bearer or the login cookie); a generated token is kept only as a hash; the token
+// never reaches the request log.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "export/table_formats.h"
+#include "store/migrations.h"
+#include "study/admin_auth.h"
+#include "test_server.h"
+
+namespace scalestudy::testing {
+namespace {
+
+using nlohmann::json;
+
+constexpr char kToken[] = "admin-token-for-the-tests-0123456789";
+
+class AdminTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = TempDir("admin");
+    db_ = dir_ + "/study.sqlite3";
+    protocol_ = ShippedProtocol("demo_driver");
+    auth_ = std::make_unique<study::AdminAuth>(
+        study::AdminAuth::Initialize(*store::Database::Open(db_).value(), kToken, nullptr).value());
+    server_ = std::make_unique<TestServer>(protocol_, db_, dir_, "0123456789abcdef0123456789abcdef",
+                                           0, auth_.get(), [this](const std::string& line) {
+                                             std::lock_guard lock(log_mutex_);
+                                             log_ += line + "\n";
+                                           });
+  }
+  void TearDown() override {
+    server_.reset();
+    std::filesystem::remove_all(dir_);
+  }
+
+  std::string dir_, db_;
+  study::Protocol protocol_;
+  std::unique_ptr<study::AdminAuth> auth_;
+  std::unique_ptr<TestServer> server_;
+  std::mutex log_mutex_;
+  std::string log_;
+};
+
+TEST_F(AdminTest, EveryAdminRouteNeedsTheToken) {
+  httplib::Client client(server_->url());
+  const std::string base = "/api/admin/studies/demo_driver";
+  const std::vector<std::pair<std::string, std::string>> routes = {
+      {"GET", "/api/admin/studies"},
+      {"GET", base},
+      {"POST", base + "/close"},
+      {"POST", base + "/open"},
+      {"GET", base + "/export.json"},
+      {"GET", base + "/export/answers.csv"},
+      {"GET", base + "/export/participants_wide.csv"}};
+  const std::vector<httplib::Headers> refused = {
+      {},
+      {{"Authorization", "Bearer wrong-token-0123456789"}},
+      {{"Authorization", std::string("Bearer ") + kToken + "x"}},
+      {{"Authorization", std::string("Basic ") + kToken}},
+      {{"Cookie", "scalestudy_admin=wrong"}},
+      {{"Cookie", std::string("other=") + kToken}}};
+  for (const auto& [method, path] : routes) {
+    for (const auto& headers : refused) {
+      auto r = method == "GET" ? client.Get(path, headers)
+                               : client.Post(path, headers, "", "application/json");
+      ASSERT_TRUE(r);
+      EXPECT_EQ(r->status, 401) << method << " " << path;
+      EXPECT_EQ(json::parse(r->body)["error"]["field"], "Authorization");
+    }
+    for (const httplib::Headers& ok :
+         {httplib::Headers{{"Authorization", std::string("Bearer ") + kToken}},
+          httplib::Headers{{"Cookie", std::string("a=1; scalestudy_admin=") + kToken}}}) {
+      auto r =
+          method == "GET" ? client.Get(path, ok) : client.Post(path, ok, "", "application/json");
+      ASSERT_TRUE(r);
+      EXPECT_EQ(r->status, 200) << method << " " << path << " " << r->body;
+    }
+  }
+  // The token is in no log line.
+  std::lock_guard lock(log_mutex_);
+  EXPECT_FALSE(log_.empty());
+  EXPECT_EQ(log_.find(kToken), std::string::npos) << log_;
+}
+
+TEST_F(AdminTest, LoginSetsAnHttpOnlyCookieAndThePageFollowsIt) {
+  httplib::Client client(server_->url());
+  auto login_page = client.Get("/admin");
+  ASSERT_EQ(login_page->status, 200);
+  EXPECT_NE(login_page->body.find("action=\"/admin/login\""), std::string::npos);
+  auto wrong = client.Post("/admin/login", "token=nope", "application/x-www-form-urlencoded");
+  EXPECT_EQ(wrong->status, 303);
+  EXPECT_EQ(wrong->get_header_value("Location"), "/admin?login=failed");
+  EXPECT_FALSE(wrong->has_header("Set-Cookie"));
+  auto right = client.Post("/admin/login", std::string("token=") + kToken,
+                           "application/x-www-form-urlencoded");
+  ASSERT_EQ(right->status, 303);
+  const std::string cookie = right->get_header_value("Set-Cookie");
+  EXPECT_NE(cookie.find("HttpOnly"), std::string::npos);
+  EXPECT_NE(cookie.find("SameSite=Strict"), std::string::npos);
+  const std::string value = cookie.substr(0, cookie.find(';'));
+  auto page = client.Get("/admin", {{"Cookie", value}});
+  EXPECT_NE(page->body.find("/assets/admin.js"), std::string::npos);
+  // Open and close through the API; the participants' view follows.
+  const httplib::Headers auth = {{"Cookie", value}};
+  EXPECT_EQ(json::parse(client.Post("/api/admin/studies/demo_driver/close", auth, "", "text/plain")
+                            ->body)["open"],
+            false);
+  EXPECT_EQ(json::parse(client.Get("/api/studies/demo_driver")->body)["open"], false);
+  EXPECT_EQ(client.Post("/api/studies/demo_driver/participants", "{}", "application/json")->status,
+            403);
+  EXPECT_EQ(
+      json::parse(
+          client.Post("/api/admin/studies/demo_driver/open", auth, "", "text/plain")->body)["open"],
+      true);
+  EXPECT_EQ(client.Post("/api/studies/demo_driver/participants", "{}", "application/json")->status,
+            201);
+  auto status = json::parse(client.Get("/api/admin/studies/demo_driver", auth)->body);
+  EXPECT_EQ(status["participants"], 1);
+  // The downloads are the export's tables.
+  auto csv = client.Get("/api/admin/studies/demo_driver/export/participants.csv?bom=1", auth);
+  ASSERT_EQ(csv->status, 200);
+  EXPECT_EQ(csv->body.substr(0, 3), "\xEF\xBB\xBF");
+  EXPECT_NE(csv->get_header_value("Content-Disposition").find("attachment"), std::string::npos);
+  auto all = json::parse(client.Get("/api/admin/studies/demo_driver/export.json", auth)->body);
+  EXPECT_EQ(all["participants"].size(), 1u);
+  EXPECT_EQ(client.Get("/api/admin/studies/demo_driver/export/nothing.csv", auth)->status, 404);
+}
+
+TEST(AdminAuthTest, AGeneratedTokenIsKeptOnlyAsAHash) {
+  const std::string dir = TempDir("admin_auth"), path = dir + "/a.sqlite3";
+  std::string generated;
+  {
+    auto db = store::Database::Open(path).value();
+    ASSERT_TRUE(store::Migrate(*db).ok());
+    const auto auth = study::AdminAuth::Initialize(*db, std::nullopt, &generated).value();
+    ASSERT_TRUE(study::LooksLikeToken(generated));
+    EXPECT_TRUE(auth.Check(generated));
+    EXPECT_FALSE(auth.Check(generated.substr(1)));
+    EXPECT_FALSE(auth.Check(""));
+    // A second start: no new token, the first still works.
+    std::string again;
+    const auto second = study::AdminAuth::Initialize(*db, std::nullopt, &again).value();
+    EXPECT_TRUE(again.empty());
+    EXPECT_TRUE(second.Check(generated));
+    auto row = db->Prepare("SELECT token_sha256 FROM admin_tokens").value();
+    ASSERT_TRUE(row.Step().value());
+    EXPECT_EQ(row.ColumnText(0), study::Sha256Hex(generated));
+    EXPECT_FALSE(row.Step().value());
+    EXPECT_FALSE(study::AdminAuth::Initialize(*db, std::string("short"), nullptr).ok());
+  }
+  for (const char* suffix : {"", "-wal"}) {  // the token itself is nowhere in the files
+    std::ifstream in(path + suffix, std::ios::binary);
+    std::stringstream bytes;
+    bytes << in.rdbuf();
+    EXPECT_EQ(bytes.str().find(generated), std::string::npos) << suffix;
+  }
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace scalestudy::testing
