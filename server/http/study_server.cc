@@ -272,6 +272,11 @@ void StudyServer::Routes() {
            SendJson(res, engine_.SubmitStep(req.matches[1].str(), req.matches[2].str(), req.body));
          });
 
+  s.Post(R"(/api/participants/([^/]+)/withdraw)",
+         [this](const httplib::Request& req, httplib::Response& res) {
+           SendJson(res, engine_.Withdraw(req.matches[1].str(), req.body));
+         });
+
   // Media: only <id>.mp4 and <id>.jpg of the study's trajectory set.
   s.Get(R"(/media/([^/]+)/([^/]+)\.(mp4|jpg))", [this, study](const httplib::Request& req,
                                                               httplib::Response& res) {
@@ -343,6 +348,11 @@ void StudyServer::AdminRoutes() {
            SendJson(res,
                     engine_.SetStudyOpen(req.matches[1].str(), req.matches[2].str() == "open"));
          }));
+  s.Delete(R"(/api/admin/studies/([^/]+)/participants/([0-9]{1,18}))",
+           guarded([this](const httplib::Request& req, httplib::Response& res) {
+             SendJson(res, engine_.DeleteParticipant(req.matches[1].str(),
+                                                     std::stoll(req.matches[2].str())));
+           }));
   // Downloads: export.json, or export/<table>.csv (?bom=1 for Excel).
   s.Get(R"(/api/admin/studies/([^/]+)/export(\.json|/([a-z_]+)\.csv))",
         guarded([this](const httplib::Request& req, httplib::Response& res) {

@@ -320,6 +320,21 @@ StatusOr<std::vector<QuizAttemptRow>> StudyStore::LoadQuizAttempts(std::int64_t 
       });
 }
 
+StatusOr<bool> StudyStore::DeleteParticipant(const std::string& study_id,
+                                             std::int64_t participant_id,
+                                             const std::string& reason) {
+  if (Status s = db_.Run("DELETE FROM participants WHERE id = ? AND study_id = ?", participant_id,
+                         study_id);
+      !s.ok())
+    return s;
+  if (db_.Changes() == 0) return false;
+  if (Status s =
+          db_.Run("INSERT INTO deletions (study_id, reason) VALUES (?, ?)", study_id, reason);
+      !s.ok())
+    return s;
+  return true;
+}
+
 StatusOr<std::optional<std::string>> StudyStore::AdminTokenHash() {
   return QueryOne<std::string>(
       db_.Query("SELECT token_sha256 FROM admin_tokens ORDER BY id DESC LIMIT 1"),

@@ -138,6 +138,11 @@ class StudyStore {
                       const std::string& response_json);
   Status InsertQuizAttempt(std::int64_t step_id, const QuizAttemptRow& attempt);
   StatusOr<std::vector<QuizAttemptRow>> LoadQuizAttempts(std::int64_t step_id);
+  // Deletes the participant and, by the schema's cascades, every row of theirs; records that a
+  // deletion happened (study and reason only). False when there was no such participant.
+  StatusOr<bool> DeleteParticipant(const std::string& study_id, std::int64_t participant_id,
+                                   const std::string& reason);
+
   // The stored admin token's SHA-256 (hex), if one was generated.
   StatusOr<std::optional<std::string>> AdminTokenHash();
   Status InsertAdminToken(const std::string& sha256);

@@ -211,6 +211,49 @@ ApiResponse StudyEngine::SetStudyOpen(std::string_view study_id, bool open) {
   return AdminStudy(study_id);
 }
 
+ApiResponse StudyEngine::Withdraw(std::string_view token, std::string_view body) {
+  const json request = json::parse(body, nullptr, false);
+  if (request.is_discarded()) return Error(400, "", "the body is not valid JSON");
+  if (!request.is_object() || request.value("confirm", false) != true)
+    return Error(422, "confirm", "send {\"confirm\": true} to withdraw and delete your data");
+  auto session = FindSession(token);
+  if (!session.ok()) return StorageError(session.status());
+  if (!*session) return Error(404, "token", "unknown participant link");
+  if (!protocol_.allow_withdrawal)
+    return Error(403, "", "this study does not offer withdrawal here; contact the researchers");
+  std::lock_guard lock((*session)->mutex);  // no request of theirs runs meanwhile
+  auto db = pool_->Acquire();
+  auto deleted =
+      store::StudyStore(*db).DeleteParticipant(protocol_.study_id, (*session)->row.id, "withdrawn");
+  if (!deleted.ok()) return StorageError(deleted.status());
+  (*session)->stale = true;
+  ForgetSession((*session)->token_sha256);
+  return {200, {{"deleted", *deleted}}};
+}
+
+ApiResponse StudyEngine::DeleteParticipant(std::string_view study_id, std::int64_t participant_id) {
+  if (study_id != protocol_.study_id) return Error(404, "study", "no such study");
+  // The participant's session, if loaded, must not write after the deletion.
+  std::shared_ptr<Session> session;
+  {
+    std::lock_guard lock(sessions_mutex_);
+    for (const auto& [sha, s] : sessions_)
+      if (s->row.id == participant_id) session = s;
+  }
+  std::unique_lock<std::mutex> session_lock;
+  if (session) session_lock = std::unique_lock(session->mutex);
+  auto db = pool_->Acquire();
+  auto deleted =
+      store::StudyStore(*db).DeleteParticipant(protocol_.study_id, participant_id, "admin");
+  if (!deleted.ok()) return StorageError(deleted.status());
+  if (!*deleted) return Error(404, "participant", "no such participant");
+  if (session) {
+    session->stale = true;
+    ForgetSession(session->token_sha256);
+  }
+  return {200, {{"deleted", true}}};
+}
+
 learner::StatusOr<std::vector<store::Table>> StudyEngine::ExportTables() {
   auto db = pool_->Acquire();
   return store::ExportAll(*db);
@@ -484,6 +527,7 @@ json StudyEngine::StepJson(const Session& session, int index) const {
   j["kind"] = step.kind;
   j["index"] = step.index;
   j["total"] = static_cast<int>(session.plan.size());
+  j["withdrawal"] = protocol_.allow_withdrawal;  // the page offers "withdraw and delete my data"
   if (step.kind == "quiz") {
     const bool current = index + 1 == static_cast<int>(session.steps.size());
     const int attempts = current ? static_cast<int>(session.quiz_attempts.size()) : 0;

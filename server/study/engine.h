@@ -61,7 +61,13 @@ class StudyEngine {
   // POST /api/participants/{token}/steps/{step_id}
   ApiResponse SubmitStep(std::string_view token, std::string_view step_id, std::string_view body);
 
+  // POST /api/participants/{token}/withdraw with {"confirm": true}: deletes every row of the
+  // participant when the protocol allows withdrawal (else 403).
+  ApiResponse Withdraw(std::string_view token, std::string_view body);
+
   // Experimenters (the HTTP layer checks the admin token first):
+  // DELETE /api/admin/studies/{study}/participants/{id}: every row of that participant.
+  ApiResponse DeleteParticipant(std::string_view study_id, std::int64_t participant_id);
   // GET /api/admin/studies/{study}: title, open, participant / completed / answer counts.
   ApiResponse AdminStudy(std::string_view study_id);
   // POST /api/admin/studies/{study}/open and /close.

@@ -347,8 +347,8 @@ Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
   if (root.Has("participants")) {
     const Node pp = root["participants"];
     SCALESTUDY_RETURN_IF_ERROR(pp.ExpectObject());
-    SCALESTUDY_RETURN_IF_ERROR(
-        pp.OnlyKeys({"cap", "open", "store_recruitment_ids", "store_user_agent"}));
+    SCALESTUDY_RETURN_IF_ERROR(pp.OnlyKeys(
+        {"cap", "open", "store_recruitment_ids", "store_user_agent", "allow_withdrawal"}));
     if (pp.Has("cap")) {
       int cap = 0;
       SCALESTUDY_RETURN_IF_ERROR(pp.Read(cap, "cap", true));
@@ -358,6 +358,7 @@ Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
     SCALESTUDY_RETURN_IF_ERROR(pp.Read(p.open, "open"));
     SCALESTUDY_RETURN_IF_ERROR(pp.Read(p.store_recruitment_ids, "store_recruitment_ids"));
     SCALESTUDY_RETURN_IF_ERROR(pp.Read(p.store_user_agent, "store_user_agent"));
+    SCALESTUDY_RETURN_IF_ERROR(pp.Read(p.allow_withdrawal, "allow_withdrawal"));
   }
   return Status::Ok();
 }

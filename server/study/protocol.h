@@ -109,6 +109,8 @@ struct Protocol {
   bool open = true;
   bool store_recruitment_ids = true;
   bool store_user_agent = false;
+  // Participants may withdraw and have every row of theirs deleted (a button on every page).
+  bool allow_withdrawal = false;
 
   std::string source_text;  // the protocol file as read (stored with the study)
 };

@@ -130,6 +130,24 @@ TEST_F(AdminTest, LoginSetsAnHttpOnlyCookieAndThePageFollowsIt) {
   EXPECT_EQ(client.Get("/api/admin/studies/demo_driver/export/nothing.csv", auth)->status, 404);
 }
 
+TEST_F(AdminTest, DeletingAParticipantNeedsTheTokenAndRemovesOnlyThem) {
+  httplib::Client client(server_->url());
+  for (int i = 0; i < 2; ++i)
+    ASSERT_EQ(
+        client.Post("/api/studies/demo_driver/participants", "{}", "application/json")->status,
+        201);
+  const std::string path = "/api/admin/studies/demo_driver/participants/1";
+  EXPECT_EQ(client.Delete(path)->status, 401);
+  EXPECT_EQ(client.Delete(path, {{"Authorization", "Bearer wrong-token-0123456789"}})->status, 401);
+  EXPECT_EQ(CountRows(db_, "participants"), 2);
+  const httplib::Headers auth = {{"Authorization", std::string("Bearer ") + kToken}};
+  EXPECT_EQ(client.Delete(path, auth)->status, 200);
+  EXPECT_EQ(client.Delete(path, auth)->status, 404);  // already gone
+  EXPECT_EQ(CountRows(db_, "participants"), 1);
+  EXPECT_EQ(CountRows(db_, "steps"), 1);  // the other participant's consent step
+  EXPECT_EQ(CountRows(db_, "deletions"), 1);
+}
+
 TEST(AdminAuthTest, AGeneratedTokenIsKeptOnlyAsAHash) {
   const std::string dir = TempDir("admin_auth"), path = dir + "/a.sqlite3";
   std::string generated;

@@ -409,7 +409,9 @@ TEST_F(StudyApiTest, TokensReachOnlyTheirOwnParticipant) {
   // Unknown, malformed and foreign-looking tokens.
   EXPECT_EQ(api.Get("/api/participants/" + std::string(32, 'A') + "/step").status, 404);
   EXPECT_EQ(api.Get("/api/participants/short/step").status, 404);
-  EXPECT_EQ(api.Get("/api/participants/" + alice.substr(0, 31) + "B/step").status, 404);
+  // Alice's token with its last character changed (to one it is not).
+  const std::string altered = alice.substr(0, 31) + (alice.back() == 'B' ? "C" : "B");
+  EXPECT_EQ(api.Get("/api/participants/" + altered + "/step").status, 404);
 }
 
 TEST_F(StudyApiTest, ParticipantCreationResumesByProlificIdAndHonoursCapAndClosing) {
@@ -455,6 +457,72 @@ TEST_F(StudyApiTest, RecruitmentIdsAreStoredOnlyIfTheProtocolSaysSo) {
                  .value();
   ASSERT_TRUE(row.Step().value());
   EXPECT_EQ(row.ColumnInt(0), 2);
+}
+
+// Every row of a participant, table by table (by their steps or their id).
+std::map<std::string, std::int64_t> RowsOf(const std::string& db_path, std::int64_t participant) {
+  auto db = store::Database::Open(db_path).value();
+  std::map<std::string, std::int64_t> rows;
+  const std::string by_step = " WHERE step_id IN (SELECT id FROM steps WHERE participant_id = ?)";
+  for (const auto& [table, where] : std::vector<std::pair<std::string, std::string>>{
+           {"participants", " WHERE id = ?"},
+           {"block_assignments", " WHERE participant_id = ?"},
+           {"steps", " WHERE participant_id = ?"},
+           {"queries", by_step},
+           {"answers", by_step},
+           {"ratings", by_step},
+           {"surveys", by_step},
+           {"quiz_attempts", by_step},
+           {"client_events", " WHERE participant_id = ?"},
+           {"posterior_snapshots", " WHERE participant_id = ?"}}) {
+    auto s = db->Query("SELECT COUNT(*) FROM " + table + where, participant).value();
+    s.Step().value();
+    rows[table] = s.ColumnInt(0);
+  }
+  return rows;
+}
+
+TEST_F(StudyApiTest, WithdrawalDeletesEverythingOfThatParticipantAndNothingElse) {
+  protocol_.allow_withdrawal = true;
+  Start();
+  const int bots = 2;
+  bot::BotOptions options{server_->url(), protocol_.study_id, bots, 2, 5};
+  options.max_steps = 12;  // both stop mid-study, with answers, a rating and snapshots stored
+  const bot::BotReport report = bot::RunBots(options, SetFor(protocol_));
+  Api api(server_->url());
+  const std::string leaving = report.runs[0].token, staying = report.runs[1].token;
+  EXPECT_TRUE(Step(api, leaving)["withdrawal"].get<bool>());
+  const auto before_other = RowsOf(db_, 2);
+  EXPECT_GT(RowsOf(db_, 1)["answers"], 0);
+  EXPECT_GT(before_other.at("posterior_snapshots"), 0);
+  EXPECT_EQ(api.Post("/api/participants/" + leaving + "/withdraw", json::object()).status, 422);
+  Reply gone = api.Post("/api/participants/" + leaving + "/withdraw", json{{"confirm", true}});
+  ASSERT_EQ(gone.status, 200) << gone.body;
+  for (const auto& [table, count] : RowsOf(db_, 1)) EXPECT_EQ(count, 0) << table;
+  EXPECT_EQ(RowsOf(db_, 2), before_other);  // the other participant is untouched
+  EXPECT_EQ(api.Get("/api/participants/" + leaving + "/step").status, 404);
+  EXPECT_EQ(Step(api, staying)["kind"].is_string(), true);
+  // The deletion is recorded, with nothing about the person.
+  auto db = store::Database::Open(db_).value();
+  auto row = db->Prepare("SELECT study_id, reason FROM deletions").value();
+  ASSERT_TRUE(row.Step().value());
+  EXPECT_EQ(row.ColumnText(0), protocol_.study_id);
+  EXPECT_EQ(row.ColumnText(1), "withdrawn");
+  EXPECT_FALSE(row.Step().value());
+}
+
+TEST_F(StudyApiTest, WithdrawalIsRefusedWhenTheProtocolDoesNotOfferIt) {
+  Start();
+  Api api(server_->url());
+  const std::string token = NewParticipant(api);
+  EXPECT_FALSE(Step(api, token)["withdrawal"].get<bool>());
+  EXPECT_EQ(api.Post("/api/participants/" + token + "/withdraw", json{{"confirm", true}}).status,
+            403);
+  EXPECT_EQ(CountRows(db_, "participants"), 1);
+  EXPECT_EQ(
+      api.Post("/api/participants/" + std::string(32, 'A') + "/withdraw", json{{"confirm", true}})
+          .status,
+      404);
 }
 
 TEST_F(StudyApiTest, ChangedSecretOrProtocolIsRefusedAtStart) {

@@ -278,6 +278,24 @@ TEST_F(BrowserTest, WatchGateHoldsTheAnswerUntilBothVideosEnded) {
   EXPECT_EQ(WaitForStepAfter(step), "query");
 }
 
+TEST_F(BrowserTest, WithdrawingDeletesTheParticipant) {
+  protocol_.allow_withdrawal = true;
+  StartServer();
+  browser_->Navigate(server_->url() + "/p/" + ParticipantAt("query"));
+  ASSERT_TRUE(browser_->WaitFor("return !!document.querySelector('button.withdraw');"));
+  EXPECT_EQ(CountRows(db_, "participants"), 1);
+  browser_->Click("button.withdraw");
+  browser_->AcceptAlert();  // "Withdraw from the study and delete all your answers?"
+  ASSERT_TRUE(
+      browser_->WaitFor("return document.getElementById('app').dataset.kind === 'withdrawn';"));
+  Shot("withdrawn");
+  EXPECT_EQ(CountRows(db_, "participants"), 0);
+  EXPECT_EQ(CountRows(db_, "steps"), 0);
+  EXPECT_EQ(CountRows(db_, "deletions"), 1);
+  browser_->Refresh();  // the link no longer works
+  ASSERT_TRUE(browser_->WaitFor("return !!document.querySelector('.error');"));
+}
+
 TEST_F(BrowserTest, PreferenceFormOfTheFetchStudy) {
   protocol_ = ShippedProtocol("fetch_experiment1");
   StartServer();

@@ -74,8 +74,29 @@ function show(step, reply) {
   app.dataset.kind = step.kind;  // what is shown, for tests and styling
   app.dataset.step = step.id;
   render(step, reply);
+  if (step.withdrawal && step.kind !== 'complete') app.append(withdrawControl());
   const focus = app.querySelector('h1');
   if (focus) { focus.tabIndex = -1; focus.focus(); }
+}
+
+// "Withdraw and delete my data", when the protocol allows it: after a confirmation every row of
+// this participant is deleted on the server.
+function withdrawControl() {
+  const button = el('button', { class: 'withdraw', text: 'Withdraw and delete my data' });
+  button.addEventListener('click', async () => {
+    if (!window.confirm('Withdraw from the study and delete all your answers? This cannot be undone.')) return;
+    button.disabled = true;
+    const reply = await Api.request('POST', '/api/participants/' + encodeURIComponent(token) + '/withdraw', { confirm: true });
+    if (reply.status === 200) {
+      app.dataset.kind = 'withdrawn';
+      app.replaceChildren(el('h1', { text: 'Your data has been deleted' }),
+        el('p', { text: 'You have withdrawn from the study. You can close this page.' }));
+    } else {
+      button.disabled = false;
+      showError(reply);
+    }
+  });
+  return el('p', { class: 'withdraw-row' }, button);
 }
 
 function showConsent(step) {
