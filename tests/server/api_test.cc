@@ -492,14 +492,20 @@ TEST_F(StudyApiTest, WithdrawalDeletesEverythingOfThatParticipantAndNothingElse)
   Api api(server_->url());
   const std::string leaving = report.runs[0].token, staying = report.runs[1].token;
   EXPECT_TRUE(Step(api, leaving)["withdrawal"].get<bool>());
-  const auto before_other = RowsOf(db_, 2);
-  EXPECT_GT(RowsOf(db_, 1)["answers"], 0);
+  // The bots ran concurrently: which participant id each got is not known in advance.
+  auto id_of = [&](const std::string& token) {
+    auto db = store::Database::Open(db_).value();
+    return store::StudyStore(*db).FindParticipantByTokenHash(study::Sha256Hex(token)).value()->id;
+  };
+  const std::int64_t leaving_id = id_of(leaving), staying_id = id_of(staying);
+  const auto before_other = RowsOf(db_, staying_id);
+  EXPECT_GT(RowsOf(db_, leaving_id)["answers"], 0);
   EXPECT_GT(before_other.at("posterior_snapshots"), 0);
   EXPECT_EQ(api.Post("/api/participants/" + leaving + "/withdraw", json::object()).status, 422);
   Reply gone = api.Post("/api/participants/" + leaving + "/withdraw", json{{"confirm", true}});
   ASSERT_EQ(gone.status, 200) << gone.body;
-  for (const auto& [table, count] : RowsOf(db_, 1)) EXPECT_EQ(count, 0) << table;
-  EXPECT_EQ(RowsOf(db_, 2), before_other);  // the other participant is untouched
+  for (const auto& [table, count] : RowsOf(db_, leaving_id)) EXPECT_EQ(count, 0) << table;
+  EXPECT_EQ(RowsOf(db_, staying_id), before_other);  // the other participant is untouched
   EXPECT_EQ(api.Get("/api/participants/" + leaving + "/step").status, 404);
   EXPECT_EQ(Step(api, staying)["kind"].is_string(), true);
   // The deletion is recorded, with nothing about the person.
