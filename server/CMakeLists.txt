@@ -9,7 +9,7 @@ add_custom_command(
   DEPENDS ${SCALESTUDY_MIGRATIONS} ${CMAKE_CURRENT_SOURCE_DIR}/store/embed_migrations.cmake
   COMMENT "Embedding migrations/*.sql")
 add_library(scalestudy_store store/database.cc store/migrations.cc store/study_store.cc
-  store/connection_pool.cc store/study_export.cc ${SCALESTUDY_EMBEDDED_MIGRATIONS})
+  store/connection_pool.cc store/study_export.cc store/study_results.cc ${SCALESTUDY_EMBEDDED_MIGRATIONS})
 target_include_directories(scalestudy_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(scalestudy_store PUBLIC learner SQLite::SQLite3)
 
@@ -25,6 +25,13 @@ target_link_libraries(scalestudy_study PUBLIC learner scalestudy_store nlohmann_
 add_library(scalestudy_export export/table_formats.cc)
 target_include_directories(scalestudy_export PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(scalestudy_export PUBLIC scalestudy_store nlohmann_json::nlohmann_json)
+
+# The paper's analysis (section 6): measures, statistics (Boost.Math), figures and report.
+add_library(scalestudy_analysis analysis/statistics.cc analysis/study_measures.cc
+  analysis/study_analysis.cc analysis/bar_chart_svg.cc analysis/analysis_report.cc)
+target_include_directories(scalestudy_analysis PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(scalestudy_analysis PUBLIC scalestudy_study scalestudy_store Boost::headers
+  nlohmann_json::nlohmann_json)
 
 # HTTP (cpp-httplib from Debian, a compiled library: its pkg-config flags must be used) and the
 # bots that speak it.
@@ -45,10 +52,11 @@ add_library(scalestudy_cli
   cli/serve_command.cc
   cli/bot_command.cc
   cli/export_command.cc
+  cli/analyze_command.cc
 )
 target_compile_definitions(scalestudy_cli PRIVATE SCALESTUDY_WEB_DIR="${PROJECT_SOURCE_DIR}/web")
 target_include_directories(scalestudy_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(scalestudy_cli PUBLIC learner environments scalestudy_store scalestudy_study scalestudy_http scalestudy_export Boost::program_options nlohmann_json::nlohmann_json
+target_link_libraries(scalestudy_cli PUBLIC learner environments scalestudy_store scalestudy_study scalestudy_http scalestudy_export scalestudy_analysis Boost::program_options nlohmann_json::nlohmann_json
   Threads::Threads)
 
 add_executable(scalestudy cli/main.cc)

@@ -21,16 +21,18 @@ double RelativeReward(const TrajectorySet& set, const Vector& w_hat, const Vecto
   return std::min(1.0, (achieved - worst) / (best - worst));
 }
 
-double ValidationLogLikelihood(const TrajectorySet& set, const FeedbackModel& model,
-                               const Posterior& posterior, std::span<const Answer> validation) {
+double ValidationLogLikelihood(const TrajectorySet& set, const Posterior& posterior,
+                               std::span<const ValidationAnswers> validation) {
   if (posterior.samples.empty()) return -std::numeric_limits<double>::infinity();
   std::vector<double> log_likelihoods;
   log_likelihoods.reserve(posterior.samples.size());
   for (const PosteriorSample& s : posterior.samples) {
     double sum = 0.0;
-    for (const Answer& a : validation) {
-      const double gap = (set.feature(a.p) - set.feature(a.q)).dot(s.w);
-      sum += model.LogProbability(a.level, Psi(gap, s.alpha, s.delta));
+    for (const ValidationAnswers& part : validation) {
+      for (const Answer& a : part.answers) {
+        const double gap = (set.feature(a.p) - set.feature(a.q)).dot(s.w);
+        sum += part.model->LogProbability(a.level, Psi(gap, s.alpha, s.delta));
+      }
     }
     log_likelihoods.push_back(sum);
   }
@@ -39,6 +41,12 @@ double ValidationLogLikelihood(const TrajectorySet& set, const FeedbackModel& mo
   double total = 0.0;
   for (double l : log_likelihoods) total += std::exp(l - max_l);
   return max_l + std::log(total / static_cast<double>(log_likelihoods.size()));
+}
+
+double ValidationLogLikelihood(const TrajectorySet& set, const FeedbackModel& model,
+                               const Posterior& posterior, std::span<const Answer> validation) {
+  const ValidationAnswers part{&model, validation};
+  return ValidationLogLikelihood(set, posterior, std::span(&part, 1));
 }
 
 }  // namespace learner

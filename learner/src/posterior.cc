@@ -88,6 +88,22 @@ double Posterior::MeanAlpha() const {
   return samples.empty() ? 0.0 : sum / static_cast<double>(samples.size());
 }
 
+Vector Posterior::StdDevW() const {
+  const Vector mean = MeanW();
+  Vector sum_squares = Vector::Zero(mean.size());
+  for (const auto& s : samples) sum_squares += (s.w - mean).cwiseAbs2();
+  if (samples.size() < 2) return Vector::Zero(mean.size());
+  return (sum_squares / static_cast<double>(samples.size() - 1)).cwiseSqrt();
+}
+
+double Posterior::StdDevAlpha() const {
+  if (samples.size() < 2) return 0.0;
+  const double mean = MeanAlpha();
+  double sum_squares = 0.0;
+  for (const auto& s : samples) sum_squares += (s.alpha - mean) * (s.alpha - mean);
+  return std::sqrt(sum_squares / static_cast<double>(samples.size() - 1));
+}
+
 Status SamplerOptions::Validate() const {
   if (num_samples < 1) return Status::Error("num_samples must be at least 1");
   if (burn_in < 0) return Status::Error("burn_in must be non-negative");

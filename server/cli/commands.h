@@ -31,6 +31,9 @@ int BotCommand(const std::vector<std::string>& args);
 // `scalestudy export --db FILE --format csv|json --out DIR`: the data for analysis.
 int ExportCommand(const std::vector<std::string>& args);
 
+// `scalestudy analyze --db FILE --protocol FILE --out DIR`: the paper's measures and report.
+int AnalyzeCommand(const std::vector<std::string>& args);
+
 }  // namespace scalestudy
 
 #endif  // SERVER_CLI_COMMANDS_H_

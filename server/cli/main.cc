@@ -18,6 +18,7 @@ constexpr char kUsage[] =
     "  serve      run a study: participant pages, JSON API and videos\n"
     "  bot        simulated participants playing a running study over HTTP\n"
     "  export     a study database's data as CSV or JSON files\n"
+    "  analyze    the paper's measures, t-tests, figures and an HTML report\n"
     "\n"
     "Run 'scalestudy <command> --help' for a command's options.\n";
 
@@ -38,6 +39,7 @@ int main(int argc, char** argv) {
   if (command == "serve") return scalestudy::ServeCommand(args);
   if (command == "bot") return scalestudy::BotCommand(args);
   if (command == "export") return scalestudy::ExportCommand(args);
+  if (command == "analyze") return scalestudy::AnalyzeCommand(args);
   if (command == "--help" || command == "-h" || command == "help") {
     std::cout << kUsage;
     return 0;

@@ -1,34 +1,9 @@
 #include "store/study_store.h"
 
+#include "store/query_rows.h"
+
 namespace scalestudy::store {
 namespace {
-
-std::optional<std::string> OptionalText(const Statement& s, int column) {
-  if (s.ColumnIsNull(column)) return std::nullopt;
-  return s.ColumnText(column);
-}
-
-// Runs a query expected to return at most one row; `read` turns the row into T.
-template <typename T, typename Read>
-StatusOr<std::optional<T>> QueryOne(StatusOr<Statement> statement, Read read) {
-  if (!statement.ok()) return statement.status();
-  auto row = statement->Step();
-  if (!row.ok()) return row.status();
-  if (!*row) return std::optional<T>();
-  return std::optional<T>(read(*statement));
-}
-
-template <typename T, typename Read>
-StatusOr<std::vector<T>> QueryAll(StatusOr<Statement> statement, Read read) {
-  if (!statement.ok()) return statement.status();
-  std::vector<T> rows;
-  while (true) {
-    auto row = statement->Step();
-    if (!row.ok()) return row.status();
-    if (!*row) return rows;
-    rows.push_back(read(*statement));
-  }
-}
 
 StatusOr<std::int64_t> QueryInt(StatusOr<Statement> statement) {
   auto value = QueryOne<std::int64_t>(std::move(statement),
@@ -85,6 +60,13 @@ Status StudyStore::EnsureStudy(const std::string& id, const std::string& title,
       "UPDATE studies SET title = ?, protocol_json = ?, protocol_sha256 = ?, is_open = ? "
       "WHERE id = ?",
       title, protocol_json, protocol_sha256, open, id);
+}
+
+StatusOr<std::optional<std::string>> StudyStore::StoredProtocolSha256(
+    const std::string& study_id) {
+  return QueryOne<std::string>(
+      db_.Query("SELECT protocol_sha256 FROM studies WHERE id = ?", study_id),
+      [](const Statement& s) { return s.ColumnText(0); });
 }
 
 StatusOr<bool> StudyStore::IsOpen(const std::string& study_id) {
@@ -345,13 +327,36 @@ Status StudyStore::InsertAdminToken(const std::string& sha256) {
   return db_.Run("INSERT INTO admin_tokens (token_sha256) VALUES (?)", sha256);
 }
 
-Status StudyStore::InsertPosteriorSnapshot(std::int64_t participant_id, int block_position,
-                                           int answer_count, const std::string& mean_w_json,
-                                           double mean_alpha, double step_size) {
+Status StudyStore::InsertPosteriorSnapshot(std::int64_t participant_id,
+                                           const PosteriorSnapshotRow& row) {
   return db_.Run(
       "INSERT INTO posterior_snapshots (participant_id, block_position, answer_count, "
-      "mean_w_json, mean_alpha, step_size) VALUES (?, ?, ?, ?, ?, ?)",
-      participant_id, block_position, answer_count, mean_w_json, mean_alpha, step_size);
+      "mean_w_json, mean_alpha, step_size, samples_json, sd_w_json, sd_alpha) "
+      "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+      participant_id, row.block_position, row.answer_count, row.mean_w_json, row.mean_alpha,
+      row.step_size, row.samples_json, row.sd_w_json, row.sd_alpha);
+}
+
+StatusOr<std::vector<PosteriorSnapshotRow>> StudyStore::LoadPosteriorSnapshots(
+    std::int64_t participant_id) {
+  return QueryAll<PosteriorSnapshotRow>(
+      db_.Query("SELECT block_position, answer_count, mean_w_json, COALESCE(sd_w_json, '[]'), "
+                "mean_alpha, COALESCE(sd_alpha, 0), step_size, samples_json "
+                "FROM posterior_snapshots WHERE participant_id = ? "
+                "ORDER BY block_position, answer_count",
+                participant_id),
+      [](const Statement& s) {
+        PosteriorSnapshotRow row{static_cast<int>(s.ColumnInt(0)),
+                                 static_cast<int>(s.ColumnInt(1)),
+                                 s.ColumnText(2),
+                                 s.ColumnText(3),
+                                 s.ColumnDouble(4),
+                                 s.ColumnDouble(5),
+                                 s.ColumnDouble(6),
+                                 std::nullopt};
+        if (!s.ColumnIsNull(7)) row.samples_json = s.ColumnText(7);
+        return row;
+      });
 }
 
 }  // namespace scalestudy::store

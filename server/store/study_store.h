@@ -68,6 +68,16 @@ struct AnswerRow {
   double query_score = 0.0;
 };
 
+// The posterior of a learning block after `answer_count` answers (posterior_snapshots).
+struct PosteriorSnapshotRow {
+  int block_position = 0;
+  int answer_count = 0;
+  std::string mean_w_json, sd_w_json;  // JSON arrays of d numbers
+  double mean_alpha = 0.0, sd_alpha = 0.0;
+  double step_size = 0.0;
+  std::optional<std::string> samples_json;  // the block's last answer only (migration 0003)
+};
+
 // A learning block's answered query, for replaying its posterior.
 struct AnsweredQuery {
   int block_position = 0;
@@ -97,6 +107,8 @@ class StudyStore {
   Status EnsureStudy(const std::string& id, const std::string& title,
                      const std::string& protocol_json, const std::string& protocol_sha256,
                      bool open);
+  // The SHA-256 of the protocol the study was served with; nullopt for an unknown study.
+  StatusOr<std::optional<std::string>> StoredProtocolSha256(const std::string& study_id);
   StatusOr<bool> IsOpen(const std::string& study_id);
   Status SetOpen(const std::string& study_id, bool open);
   StatusOr<StudyCounts> Counts(const std::string& study_id);
@@ -147,9 +159,9 @@ class StudyStore {
   StatusOr<std::optional<std::string>> AdminTokenHash();
   Status InsertAdminToken(const std::string& sha256);
 
-  Status InsertPosteriorSnapshot(std::int64_t participant_id, int block_position, int answer_count,
-                                 const std::string& mean_w_json, double mean_alpha,
-                                 double step_size);
+  Status InsertPosteriorSnapshot(std::int64_t participant_id, const PosteriorSnapshotRow& row);
+  // A participant's snapshots, by block position and answer count.
+  StatusOr<std::vector<PosteriorSnapshotRow>> LoadPosteriorSnapshots(std::int64_t participant_id);
 
  private:
   Database& db_;

@@ -57,6 +57,32 @@ std::uint64_t RandomSeed() {
   return seed >> 1;  // fits SQLite's signed 64-bit integers
 }
 
+json VectorJson(const learner::Vector& v) { return json(std::vector<double>(v.begin(), v.end())); }
+
+// The stored summary of a learning block's posterior; with `with_samples` also every sample
+// (migration 0003 gives the format).
+store::PosteriorSnapshotRow SnapshotOf(const learner::Posterior& posterior, int block_position,
+                                       int answer_count, bool with_samples) {
+  store::PosteriorSnapshotRow row{block_position,
+                                  answer_count,
+                                  VectorJson(posterior.MeanW()).dump(),
+                                  VectorJson(posterior.StdDevW()).dump(),
+                                  posterior.MeanAlpha(),
+                                  posterior.StdDevAlpha(),
+                                  posterior.step_size,
+                                  std::nullopt};
+  if (with_samples) {
+    json alpha = json::array(), delta = json::array(), w = json::array();
+    for (const auto& sample : posterior.samples) {
+      alpha.push_back(sample.alpha);
+      delta.push_back(sample.delta);
+      w.push_back(VectorJson(sample.w));
+    }
+    row.samples_json = json{{"alpha", alpha}, {"delta", delta}, {"w", w}}.dump();
+  }
+  return row;
+}
+
 json FieldsJson(const std::vector<FormField>& fields) {
   json out = json::array();
   for (const auto& f : fields) {
@@ -606,6 +632,7 @@ ApiResponse StudyEngine::Submit(Session& session, std::string_view step_id, cons
   std::string status = session.row.status == "started" ? "in_progress" : session.row.status;
   bool advance = true, declined = false;
   std::optional<std::pair<int, BlockPosterior>> updated_block;
+  std::optional<store::PosteriorSnapshotRow> snapshot;
   std::optional<store::QuizAttemptRow> quiz_attempt;
 
   auto reject = [](const FieldError& e) { return Error(422, e.field, e.message); };
@@ -695,20 +722,17 @@ ApiResponse StudyEngine::Submit(Session& session, std::string_view step_id, cons
                                         planned.block_position, next.answers, &next.posterior);
       if (!posterior.ok()) return Error(500, "", posterior.status().message());
       next.posterior = std::move(posterior).value();
-      const learner::Vector mean_w = next.posterior.MeanW();
-      row.posterior_mean_w_json = json(std::vector<double>(mean_w.begin(), mean_w.end())).dump();
-      row.posterior_mean_alpha = next.posterior.MeanAlpha();
+      snapshot =
+          SnapshotOf(next.posterior, planned.block_position, static_cast<int>(next.answers.size()),
+                     static_cast<int>(next.answers.size()) == block.queries);
+      row.posterior_mean_w_json = snapshot->mean_w_json;
+      row.posterior_mean_alpha = snapshot->mean_alpha;
       row.acceptance_rate = next.posterior.acceptance_rate;
       updated_block.emplace(planned.block_position, std::move(next));
     }
     write = [&, row](store::StudyStore& s) {
       if (Status st = s.InsertAnswer(step.id, row); !st.ok()) return st;
-      if (!updated_block) return Status::Ok();
-      const auto& [position, block_posterior] = *updated_block;
-      return s.InsertPosteriorSnapshot(session.row.id, position,
-                                       static_cast<int>(block_posterior.answers.size()),
-                                       *row.posterior_mean_w_json, *row.posterior_mean_alpha,
-                                       block_posterior.posterior.step_size);
+      return snapshot ? s.InsertPosteriorSnapshot(session.row.id, *snapshot) : Status::Ok();
     };
   }
 

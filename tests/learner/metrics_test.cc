@@ -56,6 +56,31 @@ TEST(ValidationLogLikelihoodTest, EqualsLogOfTheMeanLikelihood) {
   EXPECT_NEAR(ValidationLogLikelihood(set, model, posterior, validation), std::log(mean), 1e-10);
 }
 
+TEST(ValidationLogLikelihoodTest, MixedScalesMultiplyInsideTheExpectation) {
+  const TrajectorySet set = testing::MakeSet(testing::RandomFeatures(6, 3, 53));
+  const FeedbackModel scale = FeedbackModel::Create(SliderScale::Scale(0.1), 0.3).value();
+  const FeedbackModel soft = FeedbackModel::Create(SliderScale::Scale(1.0), 0.3).value();
+  const Posterior posterior = testing::RandomPosterior(set, 20, 4);
+  const std::vector<Answer> scale_answers = {{0, 1, 14}, {2, 3, 3}};
+  const std::vector<Answer> soft_answers = {{4, 5, 0}, {1, 4, 2}};
+  double mean = 0.0;
+  for (const auto& s : posterior.samples) {
+    auto p = [&](const FeedbackModel& model, const Answer& a) {
+      const double gap = (set.feature(a.p) - set.feature(a.q)).dot(s.w);
+      return model.Probability(a.level, Psi(gap, s.alpha, s.delta));
+    };
+    mean += p(scale, scale_answers[0]) * p(scale, scale_answers[1]) * p(soft, soft_answers[0]) *
+            p(soft, soft_answers[1]) / posterior.samples.size();
+  }
+  const ValidationAnswers parts[] = {{&scale, scale_answers}, {&soft, soft_answers}};
+  EXPECT_NEAR(ValidationLogLikelihood(set, posterior, parts), std::log(mean), 1e-10);
+  // Not the sum of the parts' log-likelihoods: the expectation is over the joint product.
+  EXPECT_GT(std::abs(ValidationLogLikelihood(set, posterior, parts) -
+                     ValidationLogLikelihood(set, scale, posterior, scale_answers) -
+                     ValidationLogLikelihood(set, soft, posterior, soft_answers)),
+            1e-6);
+}
+
 TEST(ValidationLogLikelihoodTest, StableWhenEveryLikelihoodUnderflows) {
   const TrajectorySet set = testing::MakeSet(testing::RandomFeatures(6, 3, 52));
   const FeedbackModel model = FeedbackModel::Create(SliderScale::Scale(0.1), 0.01).value();

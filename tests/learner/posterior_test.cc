@@ -217,5 +217,26 @@ TEST_F(PosteriorSamplerTest, LogPosteriorIsScaleInvariantInW) {
   EXPECT_EQ(sampler_.LogPosterior(answers, w, 1.5), -INFINITY);
 }
 
+TEST(PosteriorSummaryTest, StandardDeviationsAreTheSampleOnesComputedByHand) {
+  Posterior posterior;
+  const double ws[3][2] = {{1, 0}, {0, 1}, {-1, 0}};
+  const double alphas[3] = {0.2, 0.4, 0.9};
+  for (int m = 0; m < 3; ++m) {
+    PosteriorSample s;
+    s.w = Vector(2);
+    s.w << ws[m][0], ws[m][1];
+    s.alpha = alphas[m];
+    posterior.samples.push_back(s);
+  }
+  // w_0: 1, 0, -1 (mean 0, squares 2, / (M - 1) = 1); w_1: 0, 1, 0 (mean 1/3, squares 6/9);
+  // alpha: mean 0.5, squares 0.09 + 0.01 + 0.16.
+  EXPECT_NEAR(posterior.StdDevW()[0], 1.0, 1e-12);
+  EXPECT_NEAR(posterior.StdDevW()[1], std::sqrt(1.0 / 3.0), 1e-12);
+  EXPECT_NEAR(posterior.StdDevAlpha(), std::sqrt(0.13), 1e-12);
+  posterior.samples.resize(1);
+  EXPECT_EQ(posterior.StdDevW(), Vector::Zero(2));
+  EXPECT_EQ(posterior.StdDevAlpha(), 0.0);
+}
+
 }  // namespace
 }  // namespace learner

@@ -22,9 +22,21 @@ double Alignment(const Vector& w_hat, const Vector& w_true);
 // 1 means the trajectory optimal for w_hat is optimal for the user; ~0.5 is a random pick.
 double RelativeReward(const TrajectorySet& set, const Vector& w_hat, const Vector& w_true);
 
+// Validation answers on one scale: the answers and the model of their slider (e.g. epsilon = 0.1
+// for scale queries, epsilon = 1 for soft choice). `model` must outlive the object.
+struct ValidationAnswers {
+  const FeedbackModel* model = nullptr;
+  std::span<const Answer> answers;
+};
+
 // Validation log-likelihood (section 6): log P(D_val | D) = log E_{(w, alpha) | D}[P(D_val | w,
 // alpha)], the expectation over the posterior samples, computed with log-sum-exp and the exact
-// P(mu | psi) of `model` (the validation answers' own scale, e.g. epsilon = 0.1).
+// P(mu | psi) of each part's model. Several parts make a mixed validation set (appendix,
+// "Validation Set with Mixture Data"): their likelihoods multiply inside the expectation.
+// -infinity for a posterior without samples.
+double ValidationLogLikelihood(const TrajectorySet& set, const Posterior& posterior,
+                               std::span<const ValidationAnswers> validation);
+// One scale only.
 double ValidationLogLikelihood(const TrajectorySet& set, const FeedbackModel& model,
                                const Posterior& posterior, std::span<const Answer> validation);
 

@@ -30,6 +30,9 @@ struct Posterior {
 
   Vector MeanW() const;      // E[w | D] (not normalised)
   double MeanAlpha() const;  // E[alpha | D]
+  // The sample standard deviations (divisor M - 1; 0 for M < 2) of each w_j and of alpha.
+  Vector StdDevW() const;
+  double StdDevAlpha() const;
 };
 
 struct SamplerOptions {

@@ -1,0 +1,108 @@
+#include "analysis/analysis_report.h"
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "analysis/bar_chart_svg.h"
+
+namespace scalestudy::analysis {
+namespace {
+
+std::string Fixed(double v, int digits) {
+  if (!std::isfinite(v)) return "&#8211;";
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.*f", digits, v);
+  return text;
+}
+
+std::string PValue(double p) {
+  if (!std::isfinite(p)) return "&#8211;";
+  if (p < 0.001) return "&lt; .001";
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.3f", p);
+  return text;
+}
+
+std::string MeasureName(const std::string& measure) {
+  if (measure == "log_likelihood") return "Validation log-likelihood";
+  if (measure == "rating") return "Rating of the learned optimum";
+  return "Post-survey";
+}
+
+}  // namespace
+
+std::vector<Figure> AnalysisFigures(const StudyAnalysis& analysis) {
+  std::vector<Figure> figures;
+  BarChart ll{
+      "(a) Validation log-likelihood", "log P(D_validation | D)", {}, std::nullopt, std::nullopt};
+  BarChart rating{
+      "(b) The learned optimum fits my preferences", "Likert rating (1-5)", {}, 0.0, 5.0};
+  for (const auto& c : analysis.conditions) {
+    ll.bars.push_back({c.condition.label, c.log_likelihood.mean, c.log_likelihood.standard_error});
+    rating.bars.push_back({c.condition.label, c.rating.mean, c.rating.standard_error});
+  }
+  figures.push_back({"figure_a_log_likelihood.svg", BarChartSvg(ll)});
+  figures.push_back({"figure_b_rating.svg", BarChartSvg(rating)});
+  if (!analysis.survey.empty()) {
+    BarChart survey{"(c) Post-survey", "rating (1-5)", {}, 0.0, 5.0};
+    int group = 0;
+    for (size_t i = 0; i < analysis.survey.size(); ++i) {
+      const SurveySummary& s = analysis.survey[i];
+      if (i > 0 && s.group != analysis.survey[i - 1].group) ++group;
+      survey.bars.push_back({s.field, s.value.mean, s.value.standard_error, group});
+    }
+    figures.push_back({"figure_c_survey.svg", BarChartSvg(survey)});
+  }
+  return figures;
+}
+
+std::string ReportHtml(const StudyAnalysis& analysis, const std::vector<Figure>& figures) {
+  std::ostringstream html;
+  html << "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>"
+       << XmlEscape(analysis.title) << " - analysis</title>\n<style>"
+       << "body{font-family:sans-serif;margin:2em;max-width:75em;color:#222}"
+       << "table{border-collapse:collapse;margin:1em 0}"
+       << "th,td{border:1px solid #ccc;padding:.3em .6em;text-align:right}"
+       << "th:first-child,td:first-child{text-align:left}"
+       << ".figures{display:flex;flex-wrap:wrap;gap:1em}figure{margin:0}</style></head><body>\n"
+       << "<h1>" << XmlEscape(analysis.title) << "</h1>\n<p>Study <code>"
+       << XmlEscape(analysis.study_id) << "</code>: " << analysis.participants.size()
+       << " participants analysed. Values are mean &#177; standard error over participants; "
+       << "the validation log-likelihood is log P(D<sub>validation</sub> | D) under the "
+       << "posterior learned from each block's answers (Wilde et al. 2021, section 6).</p>\n"
+       << "<div class=\"figures\">\n";
+  for (const auto& f : figures) html << "<figure>" << f.svg << "</figure>\n";
+  html << "</div>\n<h2>Conditions</h2>\n<table><tr><th>Condition</th><th>Block</th>"
+       << "<th>n</th><th>Log-likelihood</th><th>s.e.</th><th>n</th><th>Rating</th>"
+       << "<th>s.e.</th></tr>\n";
+  for (const auto& c : analysis.conditions)
+    html << "<tr><td>" << XmlEscape(c.condition.label) << "</td><td>"
+         << XmlEscape(c.condition.block_id) << "</td><td>" << c.log_likelihood.n << "</td><td>"
+         << Fixed(c.log_likelihood.mean, 3) << "</td><td>"
+         << Fixed(c.log_likelihood.standard_error, 3) << "</td><td>" << c.rating.n << "</td><td>"
+         << Fixed(c.rating.mean, 2) << "</td><td>" << Fixed(c.rating.standard_error, 2)
+         << "</td></tr>\n";
+  html << "</table>\n";
+  if (!analysis.survey.empty()) {
+    html << "<h2>Post-survey</h2>\n<table><tr><th>Question</th><th>Field</th><th>n</th>"
+         << "<th>Mean</th><th>s.e.</th></tr>\n";
+    for (const auto& s : analysis.survey)
+      html << "<tr><td>" << XmlEscape(s.label) << "</td><td>" << XmlEscape(s.field) << "</td><td>"
+           << s.value.n << "</td><td>" << Fixed(s.value.mean, 2) << "</td><td>"
+           << Fixed(s.value.standard_error, 2) << "</td></tr>\n";
+    html << "</table>\n";
+  }
+  html << "<h2>Paired-sample t-tests</h2>\n<table><tr><th>Measure</th><th>A</th><th>B</th>"
+       << "<th>n</th><th>mean(A - B)</th><th>t</th><th>df</th><th>p (two-sided)</th></tr>\n";
+  for (const auto& c : analysis.comparisons)
+    html << "<tr><td>" << MeasureName(c.measure) << "</td><td>" << XmlEscape(c.a) << "</td><td>"
+         << XmlEscape(c.b) << "</td><td>" << c.test.n << "</td><td>"
+         << Fixed(c.test.mean_difference, 3) << "</td><td>" << Fixed(c.test.t, 3) << "</td><td>"
+         << c.test.degrees_of_freedom << "</td><td>" << PValue(c.test.p_value) << "</td></tr>\n";
+  html << "</table>\n<p>Files: measures.csv (one row per participant and condition), "
+       << "survey.csv, analysis.json and the figures as SVG.</p>\n</body></html>\n";
+  return html.str();
+}
+
+}  // namespace scalestudy::analysis

@@ -1,0 +1,138 @@
+#include "analysis/bar_chart_svg.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace scalestudy::analysis {
+namespace {
+
+// Condition colours (colour-blind-safe palette), one per bar within its group.
+constexpr const char* kColours[] = {"#0072B2", "#E69F00", "#009E73", "#CC79A7",
+                                    "#56B4E9", "#D55E00", "#F0E442", "#999999"};
+
+std::string Number(double v) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.4g", v);
+  return text;
+}
+
+// A tick step of 1, 2 or 5 times a power of ten giving about five ticks over `span`.
+double TickStep(double span) {
+  const double raw = span / 5.0;
+  const double power = std::pow(10.0, std::floor(std::log10(raw)));
+  for (double m : {1.0, 2.0, 5.0})
+    if (m * power >= raw) return m * power;
+  return 10.0 * power;
+}
+
+}  // namespace
+
+std::string XmlEscape(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    switch (c) {
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&#39;";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+std::string BarChartSvg(const BarChart& chart) {
+  constexpr double kWidth = 520, kHeight = 340, kLeft = 70, kRight = 20, kTop = 40, kBottom = 90,
+                   kBar = 46, kGap = 14, kGroupGap = 34;
+  double low = 0.0, high = 0.0;
+  for (const Bar& b : chart.bars) {
+    if (!std::isfinite(b.value)) continue;
+    const double e = std::isfinite(b.error) ? b.error : 0.0;
+    low = std::min(low, b.value - e);
+    high = std::max(high, b.value + e);
+  }
+  if (high == low) high = low + 1.0;
+  const double step = TickStep(high - low);
+  low = chart.min.value_or(std::floor(low / step) * step);
+  high = chart.max.value_or(std::ceil(high / step) * step);
+  const double tick = TickStep(high - low);
+  const double plot_h = kHeight - kTop - kBottom;
+  auto y = [&](double v) { return kTop + (high - v) / (high - low) * plot_h; };
+
+  // Bar positions: groups separated by a wider gap, the whole row centred in the plot.
+  std::vector<double> xs;
+  double x = 0.0;
+  for (size_t i = 0; i < chart.bars.size(); ++i) {
+    if (i > 0) x += chart.bars[i].group != chart.bars[i - 1].group ? kGroupGap : kGap;
+    xs.push_back(x);
+    x += kBar;
+  }
+  const double offset = kLeft + std::max(0.0, (kWidth - kLeft - kRight - x) / 2.0);
+
+  std::ostringstream svg;
+  svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << kWidth << "\" height=\"" << kHeight
+      << "\" viewBox=\"0 0 " << kWidth << " " << kHeight
+      << "\" font-family=\"sans-serif\" font-size=\"12\" role=\"img\">\n"
+      << "<title>" << XmlEscape(chart.title) << "</title>\n"
+      << "<text x=\"" << kWidth / 2 << "\" y=\"22\" text-anchor=\"middle\" font-size=\"15\">"
+      << XmlEscape(chart.title) << "</text>\n";
+  // Value axis, ticks and grid lines.
+  for (double v = std::ceil(low / tick - 1e-9) * tick; v <= high + 1e-9 * tick; v += tick) {
+    const double ty = y(v);
+    svg << "<line x1=\"" << kLeft << "\" y1=\"" << ty << "\" x2=\"" << kWidth - kRight << "\" y2=\""
+        << ty << "\" stroke=\"#e4e4e4\"/>"
+        << "<text x=\"" << kLeft - 6 << "\" y=\"" << ty + 4 << "\" text-anchor=\"end\">"
+        << Number(std::fabs(v) < 1e-12 * tick ? 0.0 : v) << "</text>\n";
+  }
+  svg << "<line x1=\"" << kLeft << "\" y1=\"" << kTop << "\" x2=\"" << kLeft << "\" y2=\""
+      << kTop + plot_h << "\" stroke=\"#333\"/>\n"
+      << "<text transform=\"translate(16," << kTop + plot_h / 2
+      << ") rotate(-90)\" text-anchor=\"middle\">" << XmlEscape(chart.value_label) << "</text>\n";
+  const double zero = y(std::clamp(0.0, low, high));
+  int colour = 0;
+  for (size_t i = 0; i < chart.bars.size(); ++i) {
+    const Bar& b = chart.bars[i];
+    if (i > 0 && b.group != chart.bars[i - 1].group) colour = 0;
+    const double bx = offset + xs[i], cx = bx + kBar / 2;
+    if (std::isfinite(b.value)) {
+      const double top = std::min(zero, y(b.value)), bottom = std::max(zero, y(b.value));
+      svg << "<rect class=\"bar\" x=\"" << bx << "\" y=\"" << top << "\" width=\"" << kBar
+          << "\" height=\"" << std::max(bottom - top, 0.5) << "\" fill=\"" << kColours[colour % 8]
+          << "\"><title>" << XmlEscape(b.label) << ": " << Number(b.value);
+      if (std::isfinite(b.error) && b.error > 0) svg << " &#177; " << Number(b.error);
+      svg << "</title></rect>\n";
+      if (std::isfinite(b.error) && b.error > 0) {
+        const double e1 = y(b.value + b.error), e2 = y(b.value - b.error);
+        svg << "<path class=\"error-bar\" d=\"M" << cx << " " << e1 << "V" << e2 << "M" << cx - 8
+            << " " << e1 << "H" << cx + 8 << "M" << cx - 8 << " " << e2 << "H" << cx + 8
+            << "\" stroke=\"#222\" stroke-width=\"1.5\" fill=\"none\"/>\n";
+      }
+    } else {
+      svg << "<text x=\"" << cx << "\" y=\"" << zero - 4 << "\" text-anchor=\"middle\" "
+          << "fill=\"#777\">n/a</text>\n";
+    }
+    // The label under the bar, turned so long labels fit.
+    svg << "<text transform=\"translate(" << cx + 4 << "," << kTop + plot_h + 12
+        << ") rotate(-30)\" text-anchor=\"end\">" << XmlEscape(b.label) << "</text>\n";
+    ++colour;
+  }
+  svg << "<line x1=\"" << kLeft << "\" y1=\"" << zero << "\" x2=\"" << kWidth - kRight << "\" y2=\""
+      << zero << "\" stroke=\"#333\"/>\n</svg>\n";
+  return svg.str();
+}
+
+}  // namespace scalestudy::analysis

@@ -1,0 +1,176 @@
+#include "analysis/study_measures.h"
+
+#include <nlohmann/json.hpp>
+
+#include "learner/metrics.h"
+
+namespace scalestudy::analysis {
+namespace {
+
+using learner::Status;
+using nlohmann::json;
+using study::Block;
+
+std::string AlgorithmLabel(learner::QueryStrategy strategy) {
+  switch (strategy) {
+    case learner::QueryStrategy::kInformationGain:
+      return "Information Gain";
+    case learner::QueryStrategy::kMaxRegret:
+      return "Max Regret";
+    case learner::QueryStrategy::kRandom:
+      return "Random";
+  }
+  return "";
+}
+
+}  // namespace
+
+std::vector<Condition> LearningConditions(const study::Protocol& protocol) {
+  std::vector<Condition> conditions;
+  for (int i = 0; i < static_cast<int>(protocol.blocks.size()); ++i) {
+    const Block& block = protocol.blocks[i];
+    if (block.role != Block::Role::kLearning) continue;
+    const bool scale = block.feedback.kind == study::FeedbackType::Kind::kScale;
+    conditions.push_back(
+        {i, block.id, scale ? "scale" : "soft", learner::ToString(block.algorithm),
+         std::string(scale ? "Scale" : "Soft Choice") + " - " + AlgorithmLabel(block.algorithm)});
+  }
+  return conditions;
+}
+
+std::vector<std::string> SurveyLikertFields(const study::Protocol& protocol) {
+  std::vector<std::string> fields;
+  for (const auto& field : protocol.post_survey)
+    if (field.type == study::FormField::Type::kLikert) fields.push_back(field.id);
+  return fields;
+}
+
+learner::StatusOr<learner::Posterior> ParseStoredSamples(const std::string& samples_json,
+                                                         int dimension) {
+  const json parsed = json::parse(samples_json, nullptr, /*allow_exceptions=*/false);
+  if (!parsed.is_object() || !parsed.contains("alpha") || !parsed.contains("delta") ||
+      !parsed.contains("w") || !parsed["alpha"].is_array() ||
+      parsed["alpha"].size() != parsed["w"].size() || parsed["delta"].size() != parsed["w"].size())
+    return Status::Error("stored posterior samples: expected {alpha, delta, w} of equal length");
+  learner::Posterior posterior;
+  for (size_t m = 0; m < parsed["w"].size(); ++m) {
+    const json& w = parsed["w"][m];
+    if (!w.is_array() || static_cast<int>(w.size()) != dimension ||
+        !parsed["alpha"][m].is_number() || !parsed["delta"][m].is_number())
+      return Status::Error("stored posterior sample " + std::to_string(m) + ": expected " +
+                           std::to_string(dimension) + " weights and numbers alpha, delta");
+    learner::PosteriorSample sample;
+    sample.w = learner::Vector(dimension);
+    for (int j = 0; j < dimension; ++j) {
+      if (!w[j].is_number()) return Status::Error("stored posterior sample: weight not a number");
+      sample.w[j] = w[j].get<double>();
+    }
+    sample.alpha = parsed["alpha"][m].get<double>();
+    sample.delta = parsed["delta"][m].get<double>();
+    posterior.samples.push_back(std::move(sample));
+  }
+  return posterior;
+}
+
+learner::StatusOr<ParticipantMeasures> MeasureParticipant(
+    const study::Protocol& protocol, const study::StudyLearner& learner,
+    const store::ParticipantResults& participant,
+    const std::vector<store::PosteriorSnapshotRow>& snapshots, PosteriorSource source) {
+  const learner::TrajectorySet& set = learner.set();
+  ParticipantMeasures out{participant.id, participant.label, participant.status, {}, {}, {}};
+  const int positions = static_cast<int>(participant.block_order.size());
+  auto block_at = [&](int position) -> const Block* {
+    if (position < 0 || position >= positions) return nullptr;
+    const int index = participant.block_order[position];
+    if (index < 0 || index >= static_cast<int>(protocol.blocks.size())) return nullptr;
+    return &protocol.blocks[index];
+  };
+
+  // The answers of each block position, as the learner's (p, q, level).
+  std::vector<std::vector<learner::Answer>> answers(positions);
+  for (const auto& a : participant.answers) {
+    if (!block_at(a.block_position))
+      return Status::Error("participant " + std::to_string(participant.id) +
+                           ": an answer of unknown block position " +
+                           std::to_string(a.block_position));
+    const int p = set.IndexOf(a.trajectory_a), q = set.IndexOf(a.trajectory_b);
+    if (p < 0 || q < 0)
+      return Status::Error("participant " + std::to_string(participant.id) + ": trajectory '" +
+                           (p < 0 ? a.trajectory_a : a.trajectory_b) +
+                           "' is not in the trajectory set (is it the study's features file?)");
+    answers[a.block_position].push_back({p, q, a.level});
+  }
+  auto complete = [&](int position) {
+    return static_cast<int>(answers[position].size()) == block_at(position)->queries;
+  };
+
+  // The validation set: every validation block's answers on that block's scale.
+  std::vector<learner::ValidationAnswers> validation;
+  bool validation_complete = true;
+  for (int position = 0; position < positions; ++position) {
+    if (block_at(position)->role != Block::Role::kValidation) continue;
+    validation_complete &= complete(position);
+    validation.push_back({&learner.model(participant.block_order[position]), answers[position]});
+  }
+
+  for (int position = 0; position < positions; ++position) {
+    const Block& block = *block_at(position);
+    const int block_index = participant.block_order[position];
+    if (block.role != Block::Role::kLearning) continue;
+    if (!validation_complete || validation.empty() || !complete(position)) continue;
+    std::optional<learner::Posterior> posterior;
+    if (source == PosteriorSource::kStoredOrReplay) {
+      for (const auto& snapshot : snapshots) {
+        if (snapshot.block_position != position || snapshot.answer_count != block.queries ||
+            !snapshot.samples_json)
+          continue;
+        auto parsed = ParseStoredSamples(*snapshot.samples_json, set.dimension());
+        if (!parsed.ok())
+          return Status::Error("participant " + std::to_string(participant.id) + ", block '" +
+                               block.id + "': " + parsed.status().message());
+        posterior = std::move(parsed).value();
+      }
+    }
+    if (!posterior) {
+      auto replayed = learner.Replay(block_index, participant.seed, position, answers[position]);
+      if (!replayed.ok()) return replayed.status();
+      posterior = std::move(replayed).value();
+    }
+    out.validation_log_likelihood[block_index] =
+        learner::ValidationLogLikelihood(set, *posterior, validation);
+  }
+
+  for (const auto& [position, rating] : participant.ratings)
+    if (block_at(position)) out.rating[participant.block_order[position]] = rating;
+
+  const std::vector<std::string> likert = SurveyLikertFields(protocol);
+  for (const auto& response_json : participant.post_surveys_json) {
+    const json response = json::parse(response_json, nullptr, false);
+    if (!response.is_object()) continue;
+    for (const auto& field : likert)
+      if (response.contains(field) && response[field].is_number())
+        out.survey[field] = response[field].get<double>();
+  }
+  return out;
+}
+
+learner::StatusOr<std::vector<ParticipantMeasures>> MeasureStudy(store::Database& db,
+                                                                 const study::Protocol& protocol,
+                                                                 const study::StudyLearner& learner,
+                                                                 PosteriorSource source,
+                                                                 bool include_incomplete) {
+  auto participants = store::LoadParticipantResults(db, protocol.study_id);
+  if (!participants.ok()) return participants.status();
+  std::vector<ParticipantMeasures> measures;
+  for (const auto& p : *participants) {
+    if (!include_incomplete && p.status != "completed") continue;
+    auto snapshots = store::StudyStore(db).LoadPosteriorSnapshots(p.id);
+    if (!snapshots.ok()) return snapshots.status();
+    auto measured = MeasureParticipant(protocol, learner, p, *snapshots, source);
+    if (!measured.ok()) return measured.status();
+    measures.push_back(std::move(measured).value());
+  }
+  return measures;
+}
+
+}  // namespace scalestudy::analysis

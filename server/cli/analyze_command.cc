@@ -1,0 +1,105 @@
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "analysis/analysis_report.h"
+#include "analysis/study_analysis.h"
+#include "analysis/study_measures.h"
+#include "cli/commands.h"
+#include "cli/options.h"
+#include "export/table_formats.h"
+#include "learner/trajectory_set.h"
+#include "store/database.h"
+#include "store/study_store.h"
+#include "study/protocol.h"
+#include "study/study_learner.h"
+#include "study/token.h"
+
+namespace scalestudy {
+
+int AnalyzeCommand(const std::vector<std::string>& args) {
+  namespace po = boost::program_options;
+  std::string db_path, protocol_path, out_dir;
+  po::options_description options(
+      "scalestudy analyze: the paper's dependent measures (section 6) of a study database - the "
+      "validation log-likelihood per learning block, Likert ratings, the post-survey - with mean "
+      "and standard error per condition, paired t-tests, SVG figures and an HTML report (safe "
+      "while serving)");
+  options.add_options()("help,h", "show this help")("db", po::value(&db_path), "SQLite database")(
+      "protocol", po::value(&protocol_path),
+      "the protocol file the study was served with (for its blocks and trajectory set)")(
+      "out", po::value(&out_dir), "folder for the files (created if missing)")(
+      "include-incomplete",
+      "also analyse participants who have not completed (their finished "
+      "blocks)")("replay",
+                 "recompute every posterior from the stored answers instead of reading the "
+                 "stored samples (a check: the results are the same)");
+  po::variables_map vm;
+  if (auto exit_code = ParseOptions(args, options, vm, "scalestudy analyze")) return *exit_code;
+  auto fail = [](const std::string& message, int code = 1) {
+    std::cerr << "scalestudy analyze: " << message << "\n";
+    return code;
+  };
+  if (db_path.empty() || protocol_path.empty() || out_dir.empty())
+    return fail("--db FILE, --protocol FILE and --out DIR are required", 2);
+  if (!std::filesystem::is_regular_file(db_path)) return fail(db_path + ": no such database");
+  auto protocol = study::LoadProtocol(protocol_path);
+  if (!protocol.ok()) return fail(protocol.status().message());
+  auto db = store::Database::Open(db_path, store::Database::Options{.create = false});
+  if (!db.ok()) return fail(db.status().message());
+  auto stored = store::StudyStore(**db).StoredProtocolSha256(protocol->study_id);
+  if (!stored.ok()) return fail(db_path + ": " + stored.status().message());
+  if (!stored->has_value())
+    return fail(db_path + " has no study '" + protocol->study_id + "' (the id in " + protocol_path +
+                ")");
+  if (**stored != study::Sha256Hex(protocol->source_text))
+    return fail(protocol_path + " is not the protocol study '" + protocol->study_id +
+                "' was served with (it has changed since); use that file");
+  auto set = learner::LoadTrajectorySetCsv(protocol->trajectories.features);
+  if (!set.ok()) return fail(set.status().message());
+  auto learner = study::StudyLearner::Create(*protocol, *set);
+  if (!learner.ok()) return fail(learner.status().message());
+  auto measures =
+      analysis::MeasureStudy(**db, *protocol, **learner,
+                             vm.count("replay") ? analysis::PosteriorSource::kReplay
+                                                : analysis::PosteriorSource::kStoredOrReplay,
+                             vm.count("include-incomplete") > 0);
+  if (!measures.ok()) return fail(db_path + ": " + measures.status().message());
+  const analysis::StudyAnalysis result = analysis::Analyze(*protocol, std::move(measures).value());
+
+  std::error_code error;
+  std::filesystem::create_directories(out_dir, error);
+  if (error) return fail(out_dir + ": " + error.message());
+  auto write = [&](const std::string& name, auto&& body) {
+    const std::string path = out_dir + "/" + name;
+    std::ofstream out(path, std::ios::binary);
+    body(out);
+    out.close();
+    if (!out) {
+      std::cerr << "scalestudy analyze: cannot write " << path << "\n";
+      return false;
+    }
+    std::cout << path << "\n";
+    return true;
+  };
+  const auto figures = analysis::AnalysisFigures(result);
+  bool ok = write("analysis.json", [&](std::ostream& out) {
+    out << analysis::AnalysisJson(result).dump(2) << "\n";
+  });
+  ok = ok && write("measures.csv", [&](std::ostream& out) {
+         exporting::WriteCsv(analysis::MeasuresTable(result), out, false);
+       });
+  ok = ok && write("survey.csv", [&](std::ostream& out) {
+         exporting::WriteCsv(analysis::SurveyTable(result, *protocol), out, false);
+       });
+  for (const auto& f : figures)
+    ok = ok && write(f.file_name, [&](std::ostream& out) { out << f.svg; });
+  ok = ok && write("report.html",
+                   [&](std::ostream& out) { out << analysis::ReportHtml(result, figures); });
+  if (!ok) return 1;
+  std::cerr << "analysed " << result.participants.size() << " participants of study '"
+            << result.study_id << "'\n";
+  return 0;
+}
+
+}  // namespace scalestudy

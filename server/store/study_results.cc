@@ -1,0 +1,121 @@
+#include "store/study_results.h"
+
+#include <unordered_map>
+
+#include "store/query_rows.h"
+
+namespace scalestudy::store {
+namespace {
+
+std::optional<std::int64_t> OptionalInt(const Statement& s, int column) {
+  if (s.ColumnIsNull(column)) return std::nullopt;
+  return s.ColumnInt(column);
+}
+
+std::optional<double> OptionalDouble(const Statement& s, int column) {
+  if (s.ColumnIsNull(column)) return std::nullopt;
+  return s.ColumnDouble(column);
+}
+
+// Every query selects the participant id first and filters by ?1 = study and ?2 = participant
+// (NULL: all).
+constexpr char kOfParticipants[] =
+    " JOIN participants p ON p.id = st.participant_id WHERE p.study_id = ?1 "
+    "AND (?2 IS NULL OR p.id = ?2) ";
+
+}  // namespace
+
+StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
+    Database& db, const std::string& study_id, std::optional<std::int64_t> participant_id) {
+  auto participants = QueryAll<ParticipantResults>(
+      db.Query("SELECT p.id, p.label, p.prolific_pid, p.status, p.current_step, "
+               "COALESCE((SELECT kind FROM steps s WHERE s.participant_id = p.id "
+               "AND s.step_index = p.current_step), ''), p.seed, p.counterbalance_slot, "
+               "p.created_at, p.last_seen_at, p.completed_at FROM participants p "
+               "WHERE p.study_id = ?1 AND (?2 IS NULL OR p.id = ?2) ORDER BY p.id",
+               study_id, participant_id),
+      [](const Statement& s) {
+        ParticipantResults p;
+        p.id = s.ColumnInt(0);
+        p.label = OptionalText(s, 1);
+        p.prolific_pid = OptionalText(s, 2);
+        p.status = s.ColumnText(3);
+        p.current_step = static_cast<int>(s.ColumnInt(4));
+        p.current_kind = s.ColumnText(5);
+        p.seed = static_cast<std::uint64_t>(s.ColumnInt(6));
+        p.counterbalance_slot = s.ColumnInt(7);
+        p.created_at = s.ColumnText(8);
+        p.last_seen_at = s.ColumnText(9);
+        p.completed_at = OptionalText(s, 10);
+        return p;
+      });
+  if (!participants.ok()) return participants.status();
+  std::unordered_map<std::int64_t, ParticipantResults*> by_id;
+  for (auto& p : *participants) by_id[p.id] = &p;
+  // Each statement below reads (participant id, ...) rows; `read` files them.
+  auto read_rows = [&](const std::string& sql, auto read) -> Status {
+    auto statement = db.Query(sql, study_id, participant_id);
+    if (!statement.ok()) return statement.status();
+    while (true) {
+      auto row = statement->Step();
+      if (!row.ok()) return row.status();
+      if (!*row) return Status::Ok();
+      if (auto it = by_id.find(statement->ColumnInt(0)); it != by_id.end())
+        read(*it->second, *statement);
+    }
+  };
+  Status status =
+      read_rows(std::string("SELECT st.participant_id, st.block_index FROM block_assignments st") +
+                    kOfParticipants + "ORDER BY st.participant_id, st.position",
+                [](ParticipantResults& p, const Statement& s) {
+                  p.block_order.push_back(static_cast<int>(s.ColumnInt(1)));
+                });
+  if (!status.ok()) return status;
+  status = read_rows(
+      std::string("SELECT st.participant_id, q.block_position, q.query_index, q.role, "
+                  "q.feedback, q.algorithm, q.trajectory_a, q.trajectory_b, a.level, a.value, "
+                  "a.rt_ms, a.replays, a.slider_start, a.query_score, a.moved, st.shown_at, "
+                  "a.received_at FROM answers a JOIN queries q ON q.step_id = a.step_id "
+                  "JOIN steps st ON st.id = a.step_id") +
+          kOfParticipants + "ORDER BY st.participant_id, st.step_index",
+      [](ParticipantResults& p, const Statement& s) {
+        AnsweredQueryResult a;
+        a.block_position = static_cast<int>(s.ColumnInt(1));
+        a.query_index = static_cast<int>(s.ColumnInt(2));
+        a.role = s.ColumnText(3);
+        a.feedback = s.ColumnText(4);
+        a.algorithm = s.ColumnText(5);
+        a.trajectory_a = s.ColumnText(6);
+        a.trajectory_b = s.ColumnText(7);
+        a.level = static_cast<int>(s.ColumnInt(8));
+        a.value = s.ColumnDouble(9);
+        a.rt_ms = OptionalInt(s, 10);
+        a.replays = OptionalInt(s, 11);
+        a.slider_start = OptionalDouble(s, 12);
+        a.score = OptionalDouble(s, 13);
+        if (auto moved = OptionalInt(s, 14)) a.moved = *moved != 0;
+        a.shown_at = s.ColumnText(15);
+        a.received_at = s.ColumnText(16);
+        p.answers.push_back(std::move(a));
+      });
+  if (!status.ok()) return status;
+  status = read_rows(
+      std::string("SELECT st.participant_id, r.block_position, r.rating FROM ratings r "
+                  "JOIN steps st ON st.id = r.step_id") +
+          kOfParticipants + "ORDER BY st.participant_id, r.block_position",
+      [](ParticipantResults& p, const Statement& s) {
+        p.ratings.emplace_back(static_cast<int>(s.ColumnInt(1)), static_cast<int>(s.ColumnInt(2)));
+      });
+  if (!status.ok()) return status;
+  status = read_rows(std::string("SELECT st.participant_id, v.response_json FROM surveys v "
+                                 "JOIN steps st ON st.id = v.step_id") +
+                         kOfParticipants +
+                         "AND v.kind = 'survey' ORDER BY st.participant_id, st.step_index",
+                     [](ParticipantResults& p, const Statement& s) {
+                       p.post_surveys_json.push_back(s.ColumnText(1));
+                     });
+  if (!status.ok()) return status;
+  return participants;
+}
+
+}  // namespace scalestudy::store

@@ -1,0 +1,55 @@
+// What the analysis (`scalestudy analyze`) and the experimenters' dashboard read about a study's
+// participants: progress, block order, answered queries with their timings, ratings and
+// post-survey responses, in one query per table. Reads only; safe while the server runs.
+#ifndef SERVER_STORE_STUDY_RESULTS_H_
+#define SERVER_STORE_STUDY_RESULTS_H_
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "store/database.h"
+
+namespace scalestudy::store {
+
+struct AnsweredQueryResult {
+  int block_position = 0;
+  int query_index = 0;
+  std::string role;       // learning or validation
+  std::string feedback;   // scale or soft
+  std::string algorithm;  // information, regret or random
+  std::string trajectory_a, trajectory_b;
+  int level = 0;
+  double value = 0.0;  // -1 + level * epsilon; > 0 prefers A
+  std::optional<std::int64_t> rt_ms, replays;
+  std::optional<double> slider_start, score;
+  std::optional<bool> moved;
+  std::string shown_at, received_at;
+};
+
+struct ParticipantResults {
+  std::int64_t id = 0;
+  std::optional<std::string> label, prolific_pid;
+  std::string status;  // started, in_progress, completed, withdrawn, returned
+  int current_step = 0;
+  std::string current_kind;  // the kind of the step shown now ("" before the first)
+  std::uint64_t seed = 0;
+  std::int64_t counterbalance_slot = 0;
+  std::string created_at, last_seen_at;
+  std::optional<std::string> completed_at;
+  std::vector<int> block_order;                // position -> the protocol's block index
+  std::vector<AnsweredQueryResult> answers;    // in the order answered
+  std::vector<std::pair<int, int>> ratings;    // (block position, rating 1..5)
+  std::vector<std::string> post_surveys_json;  // post-survey responses (JSON objects)
+};
+
+// The study's participants by id, or only `participant_id` when given (empty if not found).
+StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
+    Database& db, const std::string& study_id,
+    std::optional<std::int64_t> participant_id = std::nullopt);
+
+}  // namespace scalestudy::store
+
+#endif  // SERVER_STORE_STUDY_RESULTS_H_
