@@ -33,13 +33,19 @@ target_include_directories(scalestudy_analysis PUBLIC ${CMAKE_CURRENT_SOURCE_DIR
 target_link_libraries(scalestudy_analysis PUBLIC scalestudy_study scalestudy_store Boost::headers
   nlohmann_json::nlohmann_json)
 
+# The experimenters' dashboard data (HTTP-independent, like the engine).
+add_library(scalestudy_admin admin/dashboard.cc)
+target_include_directories(scalestudy_admin PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(scalestudy_admin PUBLIC scalestudy_study scalestudy_analysis)
+
 # HTTP (cpp-httplib from Debian, a compiled library: its pkg-config flags must be used) and the
 # bots that speak it.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 add_library(scalestudy_http http/byte_range.cc http/study_server.cc bot/study_bot.cc)
 target_include_directories(scalestudy_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(scalestudy_http PUBLIC scalestudy_study scalestudy_export PkgConfig::HTTPLIB)
+target_link_libraries(scalestudy_http PUBLIC scalestudy_study scalestudy_export scalestudy_admin
+  PkgConfig::HTTPLIB)
 
 # Command-line application: subcommands wiring the learner, environments and the store.
 add_library(scalestudy_cli

@@ -33,9 +33,7 @@ int ExportCommand(const std::vector<std::string>& args) {
   if (!db.ok()) return fail(db.status().message());
   auto tables = store::ExportAll(**db);
   if (!tables.ok()) return fail(db_path + ": " + tables.status().message());
-  // participants_wide after participants: answers, participants, ratings are tables 0, 1, 2.
-  tables->insert(tables->begin() + 2,
-                 exporting::WideTable((*tables)[1], (*tables)[0], (*tables)[2]));
+  exporting::InsertWideTable(*tables);
 
   std::error_code error;
   std::filesystem::create_directories(out_dir, error);

@@ -130,4 +130,16 @@ json TablesJson(const std::vector<store::Table>& tables) {
   return out;
 }
 
+void InsertWideTable(std::vector<store::Table>& tables) {
+  auto find = [&](const std::string& name) {
+    return std::find_if(tables.begin(), tables.end(),
+                        [&](const store::Table& t) { return t.name == name; });
+  };
+  const auto participants = find("participants"), answers = find("answers"),
+             ratings = find("ratings");
+  if (participants == tables.end() || answers == tables.end() || ratings == tables.end()) return;
+  store::Table wide = WideTable(*participants, *answers, *ratings);
+  tables.insert(participants + 1, std::move(wide));
+}
+
 }  // namespace scalestudy::exporting

@@ -24,6 +24,10 @@ void WriteCsv(const store::Table& table, std::ostream& out, bool byte_order_mark
 store::Table WideTable(const store::Table& participants, const store::Table& answers,
                        const store::Table& ratings);
 
+// Inserts WideTable after the "participants" table of `tables` (store::ExportAll's list); does
+// nothing if the participants, answers or ratings table is missing.
+void InsertWideTable(std::vector<store::Table>& tables);
+
 // {"<table>": [{"<column>": value, ...}, ...], ...}; JSON text columns (meta, response, payload,
 // posterior_mean_w) are embedded as JSON.
 nlohmann::json TablesJson(const std::vector<store::Table>& tables);

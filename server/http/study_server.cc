@@ -353,6 +353,20 @@ void StudyServer::AdminRoutes() {
              SendJson(res, engine_.DeleteParticipant(req.matches[1].str(),
                                                      std::stoll(req.matches[2].str())));
            }));
+  // The dashboard's data (admin/dashboard.h).
+  s.Get(R"(/api/admin/studies/([^/]+)/participants)",
+        guarded([this](const httplib::Request& req, httplib::Response& res) {
+          SendJson(res, dashboard_.Participants(req.matches[1].str()));
+        }));
+  s.Get(R"(/api/admin/studies/([^/]+)/participants/([0-9]{1,18}))",
+        guarded([this](const httplib::Request& req, httplib::Response& res) {
+          SendJson(res,
+                   dashboard_.Participant(req.matches[1].str(), std::stoll(req.matches[2].str())));
+        }));
+  s.Get(R"(/api/admin/studies/([^/]+)/summary)",
+        guarded([this](const httplib::Request& req, httplib::Response& res) {
+          SendJson(res, dashboard_.Summary(req.matches[1].str()));
+        }));
   // Downloads: export.json, or export/<table>.csv (?bom=1 for Excel).
   s.Get(R"(/api/admin/studies/([^/]+)/export(\.json|/([a-z_]+)\.csv))",
         guarded([this](const httplib::Request& req, httplib::Response& res) {
@@ -365,8 +379,7 @@ void StudyServer::AdminRoutes() {
             SendError(res, 503, "", tables.status().message());
             return;
           }
-          tables->insert(tables->begin() + 2,
-                         exporting::WideTable((*tables)[1], (*tables)[0], (*tables)[2]));
+          exporting::InsertWideTable(*tables);
           const std::string study = engine_.protocol().study_id;
           res.set_header("Cache-Control", "no-store");
           if (req.matches[2].str() == ".json") {

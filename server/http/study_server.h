@@ -8,6 +8,7 @@
 #include <memory>
 #include <string>
 
+#include "admin/dashboard.h"
 #include "learner/status.h"
 #include "study/admin_auth.h"
 #include "study/engine.h"
@@ -47,6 +48,7 @@ class StudyServer {
   bool IsAdmin(const httplib::Request& req) const;
 
   study::StudyEngine& engine_;
+  admin::Dashboard dashboard_{engine_};
   ServerOptions options_;
   std::unique_ptr<httplib::Server> server_;
 };

@@ -31,7 +31,9 @@ StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
       db.Query("SELECT p.id, p.label, p.prolific_pid, p.status, p.current_step, "
                "COALESCE((SELECT kind FROM steps s WHERE s.participant_id = p.id "
                "AND s.step_index = p.current_step), ''), p.seed, p.counterbalance_slot, "
-               "p.created_at, p.last_seen_at, p.completed_at FROM participants p "
+               "p.created_at, p.last_seen_at, p.completed_at, "
+               "CAST((julianday('now') - julianday(p.last_seen_at)) * 86400 AS INTEGER) "
+               "FROM participants p "
                "WHERE p.study_id = ?1 AND (?2 IS NULL OR p.id = ?2) ORDER BY p.id",
                study_id, participant_id),
       [](const Statement& s) {
@@ -47,6 +49,7 @@ StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
         p.created_at = s.ColumnText(8);
         p.last_seen_at = s.ColumnText(9);
         p.completed_at = OptionalText(s, 10);
+        p.idle_seconds = s.ColumnInt(11);
         return p;
       });
   if (!participants.ok()) return participants.status();
@@ -116,6 +119,15 @@ StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
                      });
   if (!status.ok()) return status;
   return participants;
+}
+
+StatusOr<std::vector<std::pair<std::string, std::int64_t>>> DeletionCounts(
+    Database& db, const std::string& study_id) {
+  return QueryAll<std::pair<std::string, std::int64_t>>(
+      db.Query("SELECT reason, COUNT(*) FROM deletions WHERE study_id = ? GROUP BY reason "
+               "ORDER BY reason",
+               study_id),
+      [](const Statement& s) { return std::make_pair(s.ColumnText(0), s.ColumnInt(1)); });
 }
 
 }  // namespace scalestudy::store

@@ -39,6 +39,7 @@ struct ParticipantResults {
   std::int64_t counterbalance_slot = 0;
   std::string created_at, last_seen_at;
   std::optional<std::string> completed_at;
+  std::int64_t idle_seconds = 0;               // since last seen, by the database's clock
   std::vector<int> block_order;                // position -> the protocol's block index
   std::vector<AnsweredQueryResult> answers;    // in the order answered
   std::vector<std::pair<int, int>> ratings;    // (block position, rating 1..5)
@@ -49,6 +50,10 @@ struct ParticipantResults {
 StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
     Database& db, const std::string& study_id,
     std::optional<std::int64_t> participant_id = std::nullopt);
+
+// How many participants of the study were deleted, by reason ("withdrawn", "admin").
+StatusOr<std::vector<std::pair<std::string, std::int64_t>>> DeletionCounts(
+    Database& db, const std::string& study_id);
 
 }  // namespace scalestudy::store
 

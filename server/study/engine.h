@@ -50,6 +50,8 @@ class StudyEngine {
 
   const Protocol& protocol() const { return protocol_; }
   const learner::TrajectorySet& set() const { return set_; }
+  const StudyLearner& learner() const { return *learner_; }
+  const std::string& database_path() const { return options_.database_path; }
 
   // POST /api/studies/{study}/participants
   ApiResponse CreateParticipant(std::string_view study_id, std::string_view body,

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "bot/study_bot.h"
 #include "export/table_formats.h"
 #include "store/migrations.h"
 #include "study/admin_auth.h"
@@ -47,6 +48,8 @@ class AdminTest : public ::testing::Test {
 
 TEST_F(AdminTest, EveryAdminRouteNeedsTheToken) {
   httplib::Client client(server_->url());
+  ASSERT_EQ(client.Post("/api/studies/demo_driver/participants", "{}", "application/json")->status,
+            201);
   const std::string base = "/api/admin/studies/demo_driver";
   const std::vector<std::pair<std::string, std::string>> routes = {
       {"GET", "/api/admin/studies"},
@@ -55,7 +58,10 @@ TEST_F(AdminTest, EveryAdminRouteNeedsTheToken) {
       {"POST", base + "/open"},
       {"GET", base + "/export.json"},
       {"GET", base + "/export/answers.csv"},
-      {"GET", base + "/export/participants_wide.csv"}};
+      {"GET", base + "/export/participants_wide.csv"},
+      {"GET", base + "/participants"},
+      {"GET", base + "/participants/1"},
+      {"GET", base + "/summary"}};
   const std::vector<httplib::Headers> refused = {
       {},
       {{"Authorization", "Bearer wrong-token-0123456789"}},
@@ -146,6 +152,82 @@ TEST_F(AdminTest, DeletingAParticipantNeedsTheTokenAndRemovesOnlyThem) {
   EXPECT_EQ(CountRows(db_, "participants"), 1);
   EXPECT_EQ(CountRows(db_, "steps"), 1);  // the other participant's consent step
   EXPECT_EQ(CountRows(db_, "deletions"), 1);
+}
+
+TEST_F(AdminTest, DashboardDataFollowsTheStudy) {
+  httplib::Client client(server_->url());
+  const httplib::Headers auth = {{"Authorization", std::string("Bearer ") + kToken}};
+  bot::BotOptions bots{server_->url(), "demo_driver", 2, 2, 3};
+  ASSERT_EQ(bot::RunBots(bots, SetFor(protocol_)).completed, 2);
+  bots.participants = 1;
+  bots.max_steps = 6;
+  bots.seed = 9;
+  bot::RunBots(bots, SetFor(protocol_));
+  auto get = [&](const std::string& path) {
+    auto r = client.Get("/api/admin/studies/demo_driver" + path, auth);
+    EXPECT_EQ(r->status, 200) << path << " " << r->body;
+    return json::parse(r->body);
+  };
+  json list = get("/participants");
+  ASSERT_EQ(list["participants"].size(), 3u);
+  EXPECT_EQ(list["counts"]["completed"], 2);
+  EXPECT_EQ(list["counts"]["in_progress"], 1);
+  const json& partial = list["participants"][2];
+  EXPECT_EQ(partial["status"], "in_progress");
+  EXPECT_EQ(partial["current_kind"], "query");
+  EXPECT_LT(partial["current_step"].get<int>(), partial["steps_total"].get<int>() - 1);
+  {
+    auto db = store::Database::Open(db_).value();
+    auto s = db->Query(
+                   "SELECT COUNT(*) FROM answers a JOIN steps s ON s.id = a.step_id "
+                   "WHERE s.participant_id = ?",
+                   partial["id"].get<std::int64_t>())
+                 .value();
+    ASSERT_TRUE(s.Step().value());
+    EXPECT_EQ(partial["answers"], s.ColumnInt(0));
+  }
+  EXPECT_EQ(partial["steps_total"], list["participants"][0]["steps_total"]);
+  EXPECT_EQ(partial["block_order"].size(), 3u);
+
+  // A completed participant: every answer, and a posterior history per learning block whose
+  // last entry is the stored summary after the block's last answer.
+  const json detail = get("/participants/1");
+  EXPECT_EQ(detail["answers"].size(), 15u);
+  EXPECT_EQ(detail["ratings"].size(), 2u);
+  ASSERT_EQ(detail["learning_blocks"].size(), 2u);
+  EXPECT_EQ(detail["features"].size(), static_cast<size_t>(SetFor(protocol_).dimension()));
+  for (const json& block : detail["learning_blocks"]) {
+    ASSERT_EQ(block["history"].size(), 5u);
+    const json& last = block["history"][4];
+    EXPECT_EQ(last["answers"], 5);
+    EXPECT_EQ(last["mean_w"].size(), detail["features"].size());
+    for (const json& sd : last["sd_w"]) {
+      EXPECT_GT(sd.get<double>(), 0.0);
+      EXPECT_LT(sd.get<double>(), 1.0);
+    }
+    bool found = false;
+    for (const json& a : detail["answers"])
+      found |= a["block_id"] == block["block_id"] && a["query_index"] == 4;
+    EXPECT_TRUE(found);
+  }
+  EXPECT_EQ(client.Get("/api/admin/studies/demo_driver/participants/99", auth)->status, 404);
+  EXPECT_EQ(client.Get("/api/admin/studies/other/participants", auth)->status, 404);
+
+  // The summary: the completed participants' measures per condition.
+  const json summary = get("/summary");
+  EXPECT_EQ(summary["participants"], 2);
+  ASSERT_EQ(summary["conditions"].size(), 2u);
+  for (const json& c : summary["conditions"]) {
+    EXPECT_EQ(c["validation_log_likelihood"]["n"], 2);
+    EXPECT_LT(c["validation_log_likelihood"]["mean"].get<double>(), 0.0);
+    EXPECT_EQ(c["rating"]["n"], 2);
+  }
+  // Deleting one: gone from the list, counted as deleted, out of the summary.
+  ASSERT_EQ(client.Delete("/api/admin/studies/demo_driver/participants/1", auth)->status, 200);
+  list = get("/participants");
+  EXPECT_EQ(list["participants"].size(), 2u);
+  EXPECT_EQ(list["counts"]["deleted_by_admin"], 1);
+  EXPECT_EQ(get("/summary")["participants"], 1);
 }
 
 TEST(AdminAuthTest, AGeneratedTokenIsKeptOnlyAsAHash) {

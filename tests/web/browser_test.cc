@@ -1,14 +1,17 @@
 // The participant pages in real headless Chromium (Debian's chromium and chromedriver), against
 // the real server: the demo study played end to end through the pages, the slider's submit gate,
 // synced videos, a reload mid-block, and the server going away during a submission. A screenshot
-// of every page kind is saved under the build folder (SCALESTUDY_SCREENSHOT_DIR).
+// of every page kind, and of the experimenters' dashboard, is saved under the build folder
+// (SCALESTUDY_SCREENSHOT_DIR).
 #include <gtest/gtest.h>
 
 #include <cstdlib>
 #include <set>
 
 #include "../server/test_server.h"
+#include "bot/study_bot.h"
 #include "store/database.h"
+#include "study/admin_auth.h"
 #include "webdriver.h"
 
 namespace scalestudy::testing {
@@ -29,7 +32,7 @@ class BrowserTest : public ::testing::Test {
   }
 
   // Serves `protocol_` with one 4-second H.264 video and poster linked as every trajectory's.
-  void StartServer(int port = 0) {
+  void StartServer(int port = 0, const study::AdminAuth* admin = nullptr) {
     const std::string video = dir_ + "/clip.mp4", poster = dir_ + "/clip.jpg";
     if (!std::filesystem::exists(video)) {
       const std::string make =
@@ -43,7 +46,7 @@ class BrowserTest : public ::testing::Test {
       }
     }
     server_ = std::make_unique<TestServer>(protocol_, db_, dir_, "0123456789abcdef0123456789abcdef",
-                                           port);
+                                           port, admin);
   }
   // A participant registered and moved through the API up to the first step of `kind`.
   std::string ParticipantAt(const std::string& kind) {
@@ -318,6 +321,55 @@ TEST_F(BrowserTest, PreferenceFormOfTheFetchStudy) {
   auto row = db->Prepare("SELECT response_json FROM surveys WHERE kind = 'form'").value();
   ASSERT_TRUE(row.Step().value());
   EXPECT_EQ(json::parse(row.ColumnText(0)).size(), protocol_.preference_form.size());
+}
+
+TEST_F(BrowserTest, DashboardShowsParticipantsPlotsAndUpdatesLive) {
+  const std::string token = "dashboard-test-token-0123456789";
+  const study::AdminAuth auth =
+      study::AdminAuth::Initialize(*store::Database::Open(db_).value(), token, nullptr).value();
+  StartServer(0, &auth);
+  bot::BotOptions bots{server_->url(), protocol_.study_id, 3, 2, 5};
+  ASSERT_EQ(bot::RunBots(bots, SetFor(protocol_)).completed, 3);
+  bots.participants = 1;
+  bots.max_steps = 8;  // one still in the first learning block
+  bots.seed = 6;
+  bot::RunBots(bots, SetFor(protocol_));
+
+  browser_->SetWindowSize(1400, 2600);
+  browser_->Navigate(server_->url() + "/admin");
+  ASSERT_TRUE(browser_->WaitFor("return !!document.getElementById('token');"));
+  browser_->Type("#token", token);
+  browser_->Click("button[type=submit]");
+  auto count = [&](const std::string& css) {
+    return browser_->Execute("return document.querySelectorAll(\"" + css + "\").length;")
+        .get<int>();
+  };
+  // Study-wide: a bar with its error bar per learning condition (two in the demo).
+  ASSERT_TRUE(browser_->WaitFor(
+      "return document.querySelectorAll('[data-chart=log-likelihood] rect.bar').length === 2;"));
+  EXPECT_EQ(count("[data-chart=log-likelihood] path.error-bar"), 2);
+  EXPECT_EQ(count("[data-chart=rating] rect.bar"), 2);
+  EXPECT_EQ(count("#participant-table [data-participant]"), 4);
+  EXPECT_EQ(
+      browser_->Execute("return document.querySelector('[data-status=completed]').textContent;")
+          .get<std::string>(),
+      "completed: 3");
+  // One participant's posterior: a bar per feature with its spread, and its history.
+  browser_->Click("[data-participant='1']");
+  const int features = SetFor(protocol_).dimension();
+  ASSERT_TRUE(browser_->WaitFor(
+      "return document.querySelectorAll('[data-chart=posterior]').length === 2;"));
+  EXPECT_EQ(count("[data-chart=posterior] rect.bar"), 2 * features);
+  EXPECT_EQ(count("[data-chart=posterior] path.error-bar"), 2 * features);
+  EXPECT_EQ(count("[data-chart=posterior-history] polyline.series"), 2 * features);
+  Shot("dashboard");
+  // Live: a new participant appears without reloading the page.
+  httplib::Client api(server_->url());
+  ASSERT_EQ(api.Post("/api/studies/demo_driver/participants", "{}", "application/json")->status,
+            201);
+  EXPECT_TRUE(browser_->WaitFor(
+      "return document.querySelectorAll('#participant-table [data-participant]').length === 5;",
+      15));
 }
 
 }  // namespace

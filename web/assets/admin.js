@@ -1,10 +1,19 @@
-// The experimenters' page (/admin, behind the admin cookie): the study's counts, open/close, and
-// the data downloads. The dashboard with participants and plots is still to come.
+// The experimenters' dashboard (/admin, behind the admin cookie): counts by status, open/close,
+// the study-wide measures per condition (validation log-likelihood and ratings, like the paper's
+// figure 5), every participant's progress, one participant's answers and posterior, and the data
+// downloads. Polls the admin API every few seconds.
 'use strict';
 
-const app = document.getElementById('app');
+const POLL_MS = 5000;
 const TABLES = ['answers', 'participants', 'participants_wide', 'ratings', 'surveys',
   'quiz_attempts', 'client_events'];
+const STATUS_NAMES = { started: 'started', in_progress: 'in progress', completed: 'completed',
+  returned: 'returned (no consent)', timed_out: 'timed out', withdrawn: 'withdrawn',
+  deleted_by_admin: 'deleted by you' };
+
+const app = document.getElementById('app');
+let base = '';
+let selected = null;  // the participant whose details are shown
 
 function el(tag, attributes = {}, ...children) {
   const node = document.createElement(tag);
@@ -17,31 +26,168 @@ function el(tag, attributes = {}, ...children) {
   return node;
 }
 
-async function load() {
-  const response = await fetch('/api/admin/studies', { cache: 'no-store' });
-  if (response.status === 401) { location.assign('/admin'); return; }
-  const [study] = await response.json();
-  show(study);
+async function getJson(path) {
+  const response = await fetch(path, { cache: 'no-store' });
+  if (response.status === 401) { location.assign('/admin'); throw new Error('logged out'); }
+  if (!response.ok) throw new Error(path + ': HTTP ' + response.status);
+  return response.json();
 }
 
-function show(study) {
-  const base = '/api/admin/studies/' + encodeURIComponent(study.id);
-  const toggle = el('button', { class: 'primary', text: study.open ? 'Close the study' : 'Open the study',
-    onclick: async () => {
-      toggle.disabled = true;
-      const r = await fetch(base + (study.open ? '/close' : '/open'), { method: 'POST' });
-      show(await r.json());
-    } });
+function ago(seconds) {
+  if (seconds < 60) return seconds + ' s ago';
+  if (seconds < 3600) return Math.floor(seconds / 60) + ' min ago';
+  if (seconds < 86400) return Math.floor(seconds / 3600) + ' h ago';
+  return Math.floor(seconds / 86400) + ' d ago';
+}
+
+function section(id, title) {
+  return el('section', { id, class: 'admin-section' }, el('h2', { text: title }));
+}
+
+function layout(study) {
+  base = '/api/admin/studies/' + encodeURIComponent(study.id);
+  const logout = el('form', { method: 'post', action: '/admin/logout', class: 'inline' },
+    el('button', { type: 'submit', text: 'Log out' }));
   const downloads = el('ul', {}, el('li', {}, el('a', { href: base + '/export.json', text: 'Everything (JSON)' })),
     ...TABLES.map((t) => el('li', {}, el('a', { href: base + '/export/' + t + '.csv', text: t + '.csv' }),
       ' (', el('a', { href: base + '/export/' + t + '.csv?bom=1', text: 'for Excel' }), ')')));
-  const logout = el('form', { method: 'post', action: '/admin/logout' },
-    el('button', { type: 'submit', text: 'Log out' }));
-  app.replaceChildren(el('h1', { text: study.title }),
-    el('p', { id: 'counts', text: study.participants + ' participants, ' + study.completed + ' completed, ' +
-      study.answers + ' answers. The study is ' + (study.open ? 'open' : 'closed') + '.' }),
-    el('div', { class: 'actions' }, toggle), el('h2', { text: 'Data' }), downloads, logout);
+  const data = section('data', 'Data');
+  data.append(downloads, el('p', { class: 'hint-left', text: 'For the paper\'s analysis with ' +
+    't-tests and an HTML report, run scalestudy analyze on the database.' }));
+  app.replaceChildren(
+    el('header', { class: 'admin-header' }, el('h1', { text: study.title }),
+      el('span', { id: 'updated', class: 'progress' }), logout),
+    el('div', { id: 'study-state' }),
+    section('overview', 'Study-wide (completed participants, mean ± s.e.)'),
+    section('participants', 'Participants'),
+    el('section', { id: 'participant-detail', class: 'admin-section' }),
+    data);
+  app.setAttribute('data-dashboard', 'ready');
 }
 
-load();
-setInterval(load, 10000);
+function showState(study, counts) {
+  const toggle = el('button', { class: 'primary', id: 'open-close',
+    text: study.open ? 'Close the study' : 'Open the study',
+    onclick: async () => {
+      toggle.disabled = true;
+      await fetch(base + (study.open ? '/close' : '/open'), { method: 'POST' });
+      refresh();
+    } });
+  const chips = Object.keys(STATUS_NAMES).map((s) =>
+    el('span', { class: 'chip status-' + s, 'data-status': s, text: STATUS_NAMES[s] + ': ' + (counts[s] || 0) }));
+  document.getElementById('study-state').replaceChildren(
+    el('p', { id: 'counts' }, el('strong', { text: counts.total + ' participants' }), ' · ' +
+      study.answers + ' answers · the study is ' + (study.open ? 'open' : 'closed') + ' ', toggle),
+    el('p', { class: 'chips' }, ...chips));
+}
+
+function showOverview(summary) {
+  const charts = el('div', { class: 'charts' });
+  const conditions = summary.conditions;
+  const bar = (c, m) => ({ label: c.label, value: m.mean, error: m.se, n: m.n });
+  charts.append(
+    el('figure', { 'data-chart': 'log-likelihood' }, barChart(conditions.map((c) => bar(c, c.validation_log_likelihood)),
+      { title: 'Validation log-likelihood', yLabel: 'log P(D_val | D)' })),
+    el('figure', { 'data-chart': 'rating' }, barChart(conditions.map((c) => bar(c, c.rating)),
+      { title: 'Rating of the learned optimum', yLabel: 'Likert (1-5)', min: 0, max: 5 })));
+  if (summary.survey.length > 0) {
+    charts.append(el('figure', { 'data-chart': 'survey' }, barChart(summary.survey.map((s) =>
+      ({ label: s.field, value: s.value.mean, error: s.value.se, n: s.value.n })),
+    { title: 'Post-survey', yLabel: 'rating', min: 0, max: 5 })));
+  }
+  const tests = el('table', { class: 'data' }, el('tr', {}, ...['Measure', 'A', 'B', 'n', 'mean(A - B)', 't', 'p']
+    .map((h) => el('th', { text: h }))),
+  ...summary.comparisons.map((c) => el('tr', {}, ...[c.measure, c.a, c.b, c.n, formatNumber(c.mean_difference),
+    c.t === null ? '∞' : formatNumber(c.t), c.p < 0.001 ? '< .001' : formatNumber(c.p)]
+    .map((v) => el('td', { text: String(v) })))));
+  const node = document.getElementById('overview');
+  node.replaceChildren(node.firstChild, el('p', { class: 'hint-left', text: summary.participants +
+    ' completed participants. Paired t-tests between conditions (two-sided).' }), charts,
+  summary.comparisons.length ? tests : el('p', { text: 'Tests need two completed participants.' }));
+}
+
+function showParticipants(list) {
+  const header = ['#', 'Label / Prolific id', 'Status', 'Step', 'Last seen', 'Block order', 'Answers'];
+  const rows = list.participants.map((p) => el('tr', {
+    class: 'clickable' + (p.id === selected ? ' selected' : ''), 'data-participant': p.id, tabindex: 0,
+    onclick: () => select(p.id), onkeydown: (e) => { if (e.key === 'Enter') select(p.id); } },
+  ...[p.id, p.prolific_pid || p.label || '', STATUS_NAMES[p.status] || p.status,
+    `${Math.min(p.current_step + 1, p.steps_total)} / ${p.steps_total} (${p.current_kind})`,
+    ago(p.idle_seconds), p.block_order.join(' → '), p.answers].map((v) => el('td', { text: String(v) }))));
+  const node = document.getElementById('participants');
+  node.replaceChildren(node.firstChild, list.participants.length === 0
+    ? el('p', { text: 'Nobody yet. The participant link is /s/' + list.study + '.' })
+    : el('table', { class: 'data', id: 'participant-table' },
+      el('tr', {}, ...header.map((h) => el('th', { text: h }))), ...rows),
+  el('p', { class: 'hint-left', text: 'Timed out: not completed and not seen for ' +
+    list.timed_out_after_seconds / 60 + ' minutes. Click a participant for the details.' }));
+}
+
+function posteriorCharts(block, features) {
+  const box = el('div', { class: 'charts', 'data-block': block.block_id });
+  if (block.history.length === 0) return el('p', { text: block.block_id + ': no answers yet.' });
+  const last = block.history[block.history.length - 1];
+  box.append(el('figure', { 'data-chart': 'posterior' }, barChart(features.map((f, j) =>
+    ({ label: f, value: last.mean_w[j], error: last.sd_w[j] })),
+  { title: `${block.block_id}: E[w | D] ± s.d. after ${last.answers} answers`, min: -1, max: 1 })));
+  const xs = block.history.map((h) => h.answers);
+  box.append(el('figure', { 'data-chart': 'posterior-history' }, lineChart(features.map((f, j) =>
+    ({ name: f, values: block.history.map((h) => h.mean_w[j]) })), xs,
+  { title: `${block.block_id}: E[w | D] over the queries`, xLabel: 'answers', min: -1, max: 1, width: 520 })));
+  return box;
+}
+
+function showDetail(p) {
+  const node = document.getElementById('participant-detail');
+  if (!p) { node.replaceChildren(); return; }
+  const remove = el('button', { class: 'danger', text: 'Delete this participant\'s data',
+    onclick: async () => {
+      if (!confirm('Delete every row of participant ' + p.id + '? This cannot be undone.')) return;
+      await fetch(base + '/participants/' + p.id, { method: 'DELETE' });
+      selected = null;
+      refresh();
+    } });
+  const answers = el('table', { class: 'data' },
+    el('tr', {}, ...['Block', 'Role', 'Query', 'A', 'B', 'Response', 'rt (ms)', 'moved', 'replays', 'score',
+      'answered (UTC)'].map((h) => el('th', { text: h }))),
+    ...p.answers.map((a) => el('tr', {}, ...[a.block_id, a.role, a.query_index + 1, a.trajectory_a, a.trajectory_b, a.value, a.rt_ms ?? '', a.moved ?? '', a.replays ?? '',
+      a.score === null ? '' : formatNumber(a.score), a.received_at.slice(11, 19)]
+      .map((v) => el('td', { text: String(v) })))));
+  node.replaceChildren(el('h2', { text: 'Participant ' + p.id + (p.prolific_pid ? ' (' + p.prolific_pid + ')' : '') }),
+    el('p', { text: `${STATUS_NAMES[p.status] || p.status} · step ${Math.min(p.current_step + 1, p.steps_total)} of ` +
+      `${p.steps_total} · started ${p.created_at.replace('T', ' ').slice(0, 19)} UTC · blocks ${p.block_order.join(' → ')}` +
+      (p.ratings.length ? ' · ratings ' + p.ratings.map((r) => r.block_id + ' ' + r.rating).join(', ') : '') }),
+    ...p.learning_blocks.map((b) => posteriorCharts(b, p.features)),
+    el('h3', { text: 'Answers' }), p.answers.length ? answers : el('p', { text: 'No answers yet.' }),
+    el('div', { class: 'actions' }, remove));
+}
+
+async function select(id) {
+  selected = id;
+  for (const row of document.querySelectorAll('[data-participant]')) {
+    row.classList.toggle('selected', Number(row.dataset.participant) === id);
+  }
+  showDetail(await getJson(base + '/participants/' + id).catch(() => null));
+}
+
+async function refresh() {
+  try {
+    const [study] = await getJson('/api/admin/studies');
+    if (!base) layout(study);
+    const [list, summary] = await Promise.all([getJson(base + '/participants'), getJson(base + '/summary')]);
+    showState(study, list.counts);
+    showOverview(summary);
+    showParticipants(list);
+    if (selected !== null) {
+      if (list.participants.some((p) => p.id === selected)) showDetail(await getJson(base + '/participants/' + selected));
+      else { selected = null; showDetail(null); }
+    }
+    document.getElementById('updated').textContent = 'updated ' + new Date().toLocaleTimeString();
+  } catch (error) {
+    const updated = document.getElementById('updated');
+    if (updated) updated.textContent = 'could not update (' + error.message + '), retrying';
+  }
+}
+
+refresh();
+setInterval(refresh, POLL_MS);
