@@ -10,6 +10,7 @@
 #include "export/table_formats.h"
 #include "learner/trajectory_set.h"
 #include "store/database.h"
+#include "store/migrations.h"
 #include "store/study_store.h"
 #include "study/protocol.h"
 #include "study/study_learner.h"
@@ -47,6 +48,13 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
   if (!protocol.ok()) return fail(protocol.status().message());
   auto db = store::Database::Open(db_path, store::Database::Options{.create = false});
   if (!db.ok()) return fail(db.status().message());
+  auto version = store::SchemaVersion(**db);
+  if (!version.ok()) return fail(db_path + ": " + version.status().message());
+  const int latest = static_cast<int>(store::BuiltInMigrations().size());
+  if (*version != latest)
+    return fail(db_path + " has schema version " + std::to_string(*version) + ", this scalestudy " +
+                std::to_string(latest) + ": run scalestudy migrate --db " + db_path +
+                " (or serve it once) first");
   auto stored = store::StudyStore(**db).StoredProtocolSha256(protocol->study_id);
   if (!stored.ok()) return fail(db_path + ": " + stored.status().message());
   if (!stored->has_value())
