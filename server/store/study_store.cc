@@ -62,8 +62,7 @@ Status StudyStore::EnsureStudy(const std::string& id, const std::string& title,
       title, protocol_json, protocol_sha256, open, id);
 }
 
-StatusOr<std::optional<std::string>> StudyStore::StoredProtocolSha256(
-    const std::string& study_id) {
+StatusOr<std::optional<std::string>> StudyStore::StoredProtocolSha256(const std::string& study_id) {
   return QueryOne<std::string>(
       db_.Query("SELECT protocol_sha256 FROM studies WHERE id = ?", study_id),
       [](const Statement& s) { return s.ColumnText(0); });
