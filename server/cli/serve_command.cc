@@ -69,6 +69,8 @@ int ServeCommand(const std::vector<std::string>& args) {
       "threads", po::value(&threads)->default_value(threads),
       "HTTP worker threads (one per open connection: keep-alive holds it up to 5 s)")(
       "allow-missing-videos", "start even if videos or posters are missing (bot dry runs)")(
+      "behind-proxy",
+      "a reverse proxy forwards the requests: take the client's address from X-Forwarded-For")(
       "quiet", "no request log");
   po::variables_map vm;
   if (auto exit_code = ParseOptions(args, options, vm, "scalestudy serve")) return *exit_code;
@@ -132,6 +134,7 @@ int ServeCommand(const std::vector<std::string>& args) {
 
   std::mutex log_mutex;
   http::ServerOptions server_options{web_dir, videos, threads, 64 * 1024, nullptr, &*admin};
+  server_options.behind_proxy = vm.count("behind-proxy") > 0;
   if (!vm.count("quiet")) {
     server_options.log = [&log_mutex](const std::string& line) {
       std::lock_guard lock(log_mutex);

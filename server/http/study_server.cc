@@ -154,6 +154,12 @@ class BacklogServer : public httplib::Server {
 }  // namespace
 
 static constexpr char kAdminCookie[] = "scalestudy_admin";
+static constexpr const char* kAdminCookiePaths[] = {"/admin", "/api/admin"};
+// Only the server's own files: no inline script or style, no framing (web/ is written for it).
+static constexpr char kContentSecurityPolicy[] =
+    "default-src 'self'; script-src 'self'; style-src 'self'; img-src 'self' data:; "
+    "media-src 'self'; connect-src 'self'; object-src 'none'; base-uri 'none'; "
+    "form-action 'self'; frame-ancestors 'none'";
 
 // The value of cookie `name` in a Cookie header ("a=1; b=2"), or "".
 static std::string CookieValue(const std::string& header, const std::string& name) {
@@ -194,6 +200,12 @@ StudyServer::StudyServer(study::StudyEngine& engine, ServerOptions options)
   server_->set_keep_alive_timeout(5);
   server_->set_read_timeout(10);
   server_->set_write_timeout(30);
+  // On every response. Participant tokens are in page URLs: no Referer may carry them away.
+  server_->set_default_headers({{"Content-Security-Policy", kContentSecurityPolicy},
+                                {"X-Content-Type-Options", "nosniff"},
+                                {"Referrer-Policy", "no-referrer"},
+                                {"X-Frame-Options", "DENY"},
+                                {"Cross-Origin-Opener-Policy", "same-origin"}});
   Routes();
   AdminRoutes();
 }
@@ -219,9 +231,28 @@ void StudyServer::Routes() {
   httplib::Server& s = *server_;
   const std::string study = engine_.protocol().study_id;
 
-  s.set_pre_routing_handler([](const httplib::Request&, httplib::Response&) {
+  s.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
     request_start = std::chrono::steady_clock::now();
-    return httplib::Server::HandlerResponse::Unhandled;
+    using Handled = httplib::Server::HandlerResponse;
+    size_t header_bytes = 0;
+    for (const auto& [name, value] : req.headers) header_bytes += name.size() + value.size() + 4;
+    if (req.headers.size() > kMaxHeaderCount || header_bytes > kMaxHeaderBytes) {
+      SendError(res, 431, "headers",
+                "at most " + std::to_string(kMaxHeaderCount) + " headers of " +
+                    std::to_string(kMaxHeaderBytes) + " bytes in all");
+      return Handled::Handled;
+    }
+    if (req.path.rfind("/api/participants/", 0) == 0) {
+      if (const long wait = unknown_tokens_.RetryAfterSeconds(ClientAddress(req)); wait > 0) {
+        res.set_header("Retry-After", std::to_string(wait));
+        SendError(res, 429, "token",
+                  "too many unknown participant links from this address; "
+                  "try again in " +
+                      std::to_string(wait) + " s");
+        return Handled::Handled;
+      }
+    }
+    return Handled::Unhandled;
   });
   if (options_.log) {
     s.set_logger([log = options_.log](const httplib::Request& req, const httplib::Response& res) {
@@ -254,28 +285,40 @@ void StudyServer::Routes() {
     res.set_content(R"({"status":"ok"})", "application/json");
   });
 
-  // The JSON API.
+  // The JSON API. POST bodies nested too deep are refused before the engine parses them (the
+  // body is read after pre-routing, so here).
+  auto json_body = [](auto handler) {
+    return [handler](const httplib::Request& req, httplib::Response& res) {
+      if (!JsonNestingWithin(req.body, kMaxJsonDepth)) {
+        SendError(res, 400, "",
+                  "JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+        return;
+      }
+      handler(req, res);
+    };
+  };
   s.Get(R"(/api/studies/([^/]+))", [this](const httplib::Request& req, httplib::Response& res) {
     SendJson(res, engine_.StudyInfo(req.matches[1].str()));
   });
   s.Post(R"(/api/studies/([^/]+)/participants)",
-         [this](const httplib::Request& req, httplib::Response& res) {
+         json_body([this](const httplib::Request& req, httplib::Response& res) {
            SendJson(res, engine_.CreateParticipant(req.matches[1].str(), req.body,
                                                    req.get_header_value("User-Agent")));
-         });
+         }));
   s.Get(R"(/api/participants/([^/]+)/step)",
         [this](const httplib::Request& req, httplib::Response& res) {
-          SendJson(res, engine_.GetStep(req.matches[1].str()));
+          SendParticipantJson(req, res, engine_.GetStep(req.matches[1].str()));
         });
   s.Post(R"(/api/participants/([^/]+)/steps/([^/]+))",
-         [this](const httplib::Request& req, httplib::Response& res) {
-           SendJson(res, engine_.SubmitStep(req.matches[1].str(), req.matches[2].str(), req.body));
-         });
+         json_body([this](const httplib::Request& req, httplib::Response& res) {
+           SendParticipantJson(
+               req, res, engine_.SubmitStep(req.matches[1].str(), req.matches[2].str(), req.body));
+         }));
 
   s.Post(R"(/api/participants/([^/]+)/withdraw)",
-         [this](const httplib::Request& req, httplib::Response& res) {
-           SendJson(res, engine_.Withdraw(req.matches[1].str(), req.body));
-         });
+         json_body([this](const httplib::Request& req, httplib::Response& res) {
+           SendParticipantJson(req, res, engine_.Withdraw(req.matches[1].str(), req.body));
+         }));
 
   // Media: only <id>.mp4 and <id>.jpg of the study's trajectory set.
   s.Get(R"(/media/([^/]+)/([^/]+)\.(mp4|jpg))", [this, study](const httplib::Request& req,
@@ -309,6 +352,24 @@ void StudyServer::Routes() {
     }
     ServeFile(req, res, options_.web_dir + "/assets/" + name, "no-cache");
   });
+}
+
+std::string StudyServer::ClientAddress(const httplib::Request& req) const {
+  if (options_.behind_proxy && req.has_header("X-Forwarded-For")) {
+    const std::string forwarded = req.get_header_value("X-Forwarded-For");
+    const size_t comma = forwarded.rfind(',');
+    std::string last = comma == std::string::npos ? forwarded : forwarded.substr(comma + 1);
+    while (!last.empty() && last.front() == ' ') last.erase(0, 1);
+    return last;
+  }
+  return req.remote_addr;
+}
+
+void StudyServer::SendParticipantJson(const httplib::Request& req, httplib::Response& res,
+                                      const study::ApiResponse& api) {
+  if (api.status == 404 && api.body.contains("error") && api.body["error"]["field"] == "token")
+    unknown_tokens_.RecordUnknownToken(ClientAddress(req));
+  SendJson(res, api);
 }
 
 bool StudyServer::IsAdmin(const httplib::Request& req) const {
@@ -409,13 +470,16 @@ void StudyServer::AdminRoutes() {
       res.set_redirect("/admin?login=failed", 303);
       return;
     }
-    res.set_header("Set-Cookie", std::string(kAdminCookie) + "=" + token +
-                                     "; Path=/; HttpOnly; SameSite=Strict; Max-Age=43200");
+    // Only for the experimenters' paths: the browser never sends it with a participant page.
+    for (const char* path : kAdminCookiePaths)
+      res.headers.emplace("Set-Cookie", std::string(kAdminCookie) + "=" + token + "; Path=" + path +
+                                            "; HttpOnly; SameSite=Strict; Max-Age=43200");
     res.set_redirect("/admin", 303);
   });
   s.Post("/admin/logout", [](const httplib::Request&, httplib::Response& res) {
-    res.set_header("Set-Cookie",
-                   std::string(kAdminCookie) + "=; Path=/; HttpOnly; SameSite=Strict; Max-Age=0");
+    for (const char* path : kAdminCookiePaths)
+      res.headers.emplace("Set-Cookie", std::string(kAdminCookie) + "=; Path=" + path +
+                                            "; HttpOnly; SameSite=Strict; Max-Age=0");
     res.set_redirect("/admin", 303);
   });
 }

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "admin/dashboard.h"
+#include "http/request_limits.h"
 #include "learner/status.h"
 #include "study/admin_auth.h"
 #include "study/engine.h"
@@ -16,6 +17,7 @@
 namespace httplib {
 class Server;
 struct Request;
+struct Response;
 }  // namespace httplib
 
 namespace scalestudy::http {
@@ -29,6 +31,9 @@ struct ServerOptions {
   std::function<void(const std::string&)> log;
   // Checks the experimenters' token for /admin and /api/admin/*; null: those routes answer 401.
   const study::AdminAuth* admin = nullptr;
+  // Behind a reverse proxy: take the client's address from the last X-Forwarded-For entry (for
+  // slowing down link guessing), not the connection's.
+  bool behind_proxy = false;
 };
 
 class StudyServer {
@@ -46,9 +51,14 @@ class StudyServer {
   void Routes();
   void AdminRoutes();
   bool IsAdmin(const httplib::Request& req) const;
+  std::string ClientAddress(const httplib::Request& req) const;
+  // Sends a participant route's answer, counting unknown-token answers against the address.
+  void SendParticipantJson(const httplib::Request& req, httplib::Response& res,
+                           const study::ApiResponse& api);
 
   study::StudyEngine& engine_;
   admin::Dashboard dashboard_{engine_};
+  UnknownTokenLimiter unknown_tokens_;
   ServerOptions options_;
   std::unique_ptr<httplib::Server> server_;
 };

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "bot/study_bot.h"
@@ -104,9 +105,17 @@ TEST_F(AdminTest, LoginSetsAnHttpOnlyCookieAndThePageFollowsIt) {
   auto right = client.Post("/admin/login", std::string("token=") + kToken,
                            "application/x-www-form-urlencoded");
   ASSERT_EQ(right->status, 303);
+  // One cookie per experimenters' path, none for "/": participant pages never receive it.
+  ASSERT_EQ(right->get_header_value_count("Set-Cookie"), 2u);
+  std::set<std::string> paths;
+  for (size_t i = 0; i < 2; ++i) {
+    const std::string c = right->get_header_value("Set-Cookie", i);
+    EXPECT_NE(c.find("HttpOnly"), std::string::npos);
+    EXPECT_NE(c.find("SameSite=Strict"), std::string::npos);
+    paths.insert(c.substr(c.find("Path=") + 5, c.find(';', c.find("Path=")) - c.find("Path=") - 5));
+  }
+  EXPECT_EQ(paths, (std::set<std::string>{"/admin", "/api/admin"}));
   const std::string cookie = right->get_header_value("Set-Cookie");
-  EXPECT_NE(cookie.find("HttpOnly"), std::string::npos);
-  EXPECT_NE(cookie.find("SameSite=Strict"), std::string::npos);
   const std::string value = cookie.substr(0, cookie.find(';'));
   auto page = client.Get("/admin", {{"Cookie", value}});
   EXPECT_NE(page->body.find("/assets/admin.js"), std::string::npos);

@@ -1,0 +1,212 @@
+// What a stranger on the internet can and cannot do: every response carries the security headers
+// (a script-only-from-here CSP, no referrer, no framing, no sniffing), the pages have no inline
+// script or style for the CSP to block, deep JSON, too many headers and invalid UTF-8 are refused
+// before anything is stored, guessing participant links from one address is slowed down, and no
+// token or Prolific id reaches the log.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "http/request_limits.h"
+#include "test_server.h"
+
+namespace scalestudy::testing {
+namespace {
+
+using nlohmann::json;
+
+TEST(RequestLimitsTest, JsonNestingCountsBracketsOutsideStrings) {
+  EXPECT_TRUE(http::JsonNestingWithin(R"({"a": [1, {"b": [2]}]})", 4));
+  EXPECT_FALSE(http::JsonNestingWithin(R"({"a": [1, {"b": [2]}]})", 3));
+  EXPECT_TRUE(http::JsonNestingWithin(R"({"a": "[[[[[[{{{{"})", 1));
+  EXPECT_TRUE(http::JsonNestingWithin(R"({"a": "\"[[[[", "b": 1})", 1));  // escaped quote
+  EXPECT_FALSE(http::JsonNestingWithin(std::string(33, '[') + std::string(33, ']'), 32));
+  EXPECT_TRUE(http::JsonNestingWithin(std::string(32, '[') + std::string(32, ']'), 32));
+  EXPECT_TRUE(http::JsonNestingWithin("", 0));
+}
+
+TEST(RequestLimitsTest, UnknownTokensFromOneAddressAreLimitedForTheirWindow) {
+  http::UnknownTokenLimiter limiter(3, std::chrono::seconds(60));
+  const auto t0 = http::UnknownTokenLimiter::Clock::now();
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(limiter.RetryAfterSeconds("10.0.0.1", t0), 0);
+    limiter.RecordUnknownToken("10.0.0.1", t0);
+  }
+  EXPECT_EQ(limiter.RetryAfterSeconds("10.0.0.1", t0), 61);
+  EXPECT_EQ(limiter.RetryAfterSeconds("10.0.0.1", t0 + std::chrono::seconds(30)), 31);
+  EXPECT_EQ(limiter.RetryAfterSeconds("10.0.0.2", t0), 0);  // another address
+  EXPECT_EQ(limiter.RetryAfterSeconds("10.0.0.1", t0 + std::chrono::seconds(60)), 0);
+  limiter.RecordUnknownToken("10.0.0.1", t0 + std::chrono::seconds(61));  // a new window
+  EXPECT_EQ(limiter.RetryAfterSeconds("10.0.0.1", t0 + std::chrono::seconds(61)), 0);
+}
+
+TEST(WebPagesTest, NoInlineScriptStyleOrHandlers) {
+  const std::string web = std::string(SCALESTUDY_SOURCE_DIR) + "/web";
+  int pages = 0;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(web)) {
+    const std::string ext = entry.path().extension().string();
+    if (ext != ".html" && ext != ".js") continue;
+    std::stringstream text;
+    text << std::ifstream(entry.path()).rdbuf();
+    const std::string s = text.str();
+    if (ext == ".html") {
+      ++pages;
+      EXPECT_FALSE(std::regex_search(s, std::regex(R"(<script(?![^>]*\bsrc=))")))
+          << entry.path() << ": inline script";
+      EXPECT_EQ(s.find("<style"), std::string::npos) << entry.path() << ": inline style";
+      EXPECT_FALSE(std::regex_search(s, std::regex(R"(\s(on[a-z]+|style)\s*=)")))
+          << entry.path() << ": inline handler or style attribute";
+    } else {
+      EXPECT_EQ(s.find("innerHTML"), std::string::npos) << entry.path();
+      EXPECT_EQ(s.find("eval("), std::string::npos) << entry.path();
+    }
+  }
+  EXPECT_GE(pages, 4);  // start, participant, admin login, admin
+}
+
+class SecurityTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = TempDir("security");
+    db_ = dir_ + "/study.sqlite3";
+    protocol_ = ShippedProtocol("demo_driver");
+    std::ofstream(dir_ + "/" + SetFor(protocol_).ids()[0] + ".jpg") << "poster";
+    server_ = std::make_unique<TestServer>(protocol_, db_, dir_, "0123456789abcdef0123456789abcdef",
+                                           0, nullptr, [this](const std::string& line) {
+                                             std::lock_guard lock(log_mutex_);
+                                             log_ += line + "\n";
+                                           });
+  }
+  void TearDown() override {
+    server_.reset();
+    std::filesystem::remove_all(dir_);
+  }
+  // A registered participant's token, through the start link's query string as Prolific sends it.
+  std::string Register(const std::string& pid) {
+    httplib::Client api(server_->url());
+    EXPECT_EQ(api.Get("/s/demo_driver?PROLIFIC_PID=" + pid + "&STUDY_ID=s1&SESSION_ID=x1")->status,
+              200);
+    auto r = api.Post("/api/studies/demo_driver/participants",
+                      json{{"prolific_pid", pid}, {"study_id", "s1"}, {"session_id", "x1"}}.dump(),
+                      "application/json");
+    EXPECT_EQ(r->status, 201) << r->body;
+    return json::parse(r->body)["token"];
+  }
+  std::int64_t TotalRows() {
+    std::int64_t n = 0;
+    for (const char* t : {"participants", "steps", "answers", "surveys", "quiz_attempts"})
+      n += CountRows(db_, t);
+    return n;
+  }
+
+  std::string dir_, db_;
+  study::Protocol protocol_;
+  std::unique_ptr<TestServer> server_;
+  std::mutex log_mutex_;
+  std::string log_;
+};
+
+TEST_F(SecurityTest, EveryResponseCarriesTheSecurityHeaders) {
+  httplib::Client client(server_->url());
+  const std::string token = Register("PID5555");
+  const std::string poster = "/media/demo_driver/" + SetFor(protocol_).ids()[0] + ".jpg";
+  for (const std::string& path :
+       {std::string("/healthz"), std::string("/s/demo_driver"), "/p/" + token,
+        std::string("/assets/participant.js"), "/api/participants/" + token + "/step",
+        std::string("/api/studies/demo_driver"), std::string("/admin"), poster,
+        std::string("/nothing"), std::string("/api/nothing")}) {
+    auto r = client.Get(path);
+    ASSERT_TRUE(r) << path;
+    const std::string csp = r->get_header_value("Content-Security-Policy");
+    EXPECT_NE(csp.find("script-src 'self'"), std::string::npos) << path;
+    EXPECT_NE(csp.find("frame-ancestors 'none'"), std::string::npos) << path;
+    EXPECT_EQ(csp.find("unsafe"), std::string::npos) << path;
+    EXPECT_EQ(r->get_header_value("X-Content-Type-Options"), "nosniff") << path;
+    EXPECT_EQ(r->get_header_value("Referrer-Policy"), "no-referrer") << path;
+    EXPECT_EQ(r->get_header_value("X-Frame-Options"), "DENY") << path;
+  }
+}
+
+TEST_F(SecurityTest, DeepJsonManyHeadersAndInvalidUtf8AreRefusedBeforeAnythingIsStored) {
+  httplib::Client client(server_->url());
+  const std::string token = Register("PID1");
+  const json step = json::parse(client.Get("/api/participants/" + token + "/step")->body);
+  const std::string submit =
+      "/api/participants/" + token + "/steps/" + step["id"].get<std::string>();
+  const std::int64_t rows = TotalRows();
+
+  auto deep = client.Post(submit, std::string(40, '[') + std::string(40, ']'), "application/json");
+  EXPECT_EQ(deep->status, 400);
+  EXPECT_NE(json::parse(deep->body)["error"]["message"].get<std::string>().find("nested"),
+            std::string::npos);
+  auto deep_create = client.Post(
+      "/api/studies/demo_driver/participants",
+      R"({"label": )" + std::string(40, '[') + std::string(40, ']') + "}", "application/json");
+  EXPECT_EQ(deep_create->status, 400);
+
+  httplib::Headers many;
+  for (int i = 0; i < 100; ++i) many.emplace("X-Filler-" + std::to_string(i), "x");
+  auto crowded = client.Get("/api/participants/" + token + "/step", many);
+  EXPECT_EQ(crowded->status, 431);
+  EXPECT_EQ(json::parse(crowded->body)["error"]["field"], "headers");
+
+  for (const std::string& bad : {std::string("\xff\xfe"), std::string("\xc3\x28"),
+                                 std::string("\xed\xa0\x80")}) {  // lone surrogate
+    auto r =
+        client.Post(submit, R"({"response": {"consent": true}, "meta": {"x": ")" + bad + "\"}}",
+                    "application/json");
+    EXPECT_EQ(r->status, 400) << r->body;
+    auto created = client.Post("/api/studies/demo_driver/participants",
+                               R"({"label": ")" + bad + "\"}", "application/json");
+    EXPECT_EQ(created->status, 400) << created->body;
+  }
+  EXPECT_EQ(TotalRows(), rows);
+  // The step is still there to answer.
+  EXPECT_EQ(client.Post(submit, R"({"response": {"consent": true}})", "application/json")->status,
+            200);
+}
+
+TEST_F(SecurityTest, GuessingLinksFromOneAddressIsSlowedDown) {
+  httplib::Client client(server_->url());
+  const std::string token = Register("PID2");
+  // Known tokens do not count.
+  for (int i = 0; i < 40; ++i)
+    ASSERT_EQ(client.Get("/api/participants/" + token + "/step")->status, 200);
+  int not_found = 0;
+  std::shared_ptr<httplib::Response> limited;
+  for (int i = 0; i < 40 && !limited; ++i) {
+    std::string guess = token;
+    guess[5] = guess[5] == 'A' ? 'B' : 'A';
+    guess[10] = static_cast<char>('a' + i % 26);
+    auto r = client.Get("/api/participants/" + guess + "/step");
+    if (r->status == 404)
+      ++not_found;
+    else if (r->status == 429)
+      limited = std::make_shared<httplib::Response>(*r);
+  }
+  EXPECT_EQ(not_found, 30);
+  ASSERT_TRUE(limited);
+  EXPECT_GT(std::stol(limited->get_header_value("Retry-After")), 0);
+  EXPECT_EQ(json::parse(limited->body)["error"]["field"], "token");
+  // While limited, this address gets 429 even for a real link; the participant pages and the
+  // rest of the API are not affected.
+  EXPECT_EQ(client.Get("/api/participants/" + token + "/step")->status, 429);
+  EXPECT_EQ(client.Get("/api/studies/demo_driver")->status, 200);
+}
+
+TEST_F(SecurityTest, NoTokenOrProlificIdInTheLog) {
+  httplib::Client client(server_->url());
+  const std::string token = Register("PIDSECRET42");
+  client.Get("/p/" + token);
+  client.Get("/api/participants/" + token + "/step");
+  std::lock_guard lock(log_mutex_);
+  EXPECT_NE(log_.find("/s/demo_driver"), std::string::npos);
+  EXPECT_EQ(log_.find(token), std::string::npos) << log_;
+  EXPECT_EQ(log_.find("PIDSECRET42"), std::string::npos) << log_;
+  EXPECT_NE(log_.find("/p/{token}"), std::string::npos) << log_;
+}
+
+}  // namespace
+}  // namespace scalestudy::testing
