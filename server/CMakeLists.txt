@@ -60,6 +60,7 @@ add_library(scalestudy_cli
   cli/bot_command.cc
   cli/export_command.cc
   cli/analyze_command.cc
+  cli/backup_command.cc
 )
 target_compile_definitions(scalestudy_cli PRIVATE SCALESTUDY_WEB_DIR="${PROJECT_SOURCE_DIR}/web")
 target_include_directories(scalestudy_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

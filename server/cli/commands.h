@@ -34,6 +34,9 @@ int ExportCommand(const std::vector<std::string>& args);
 // `scalestudy analyze --db FILE --protocol FILE --out DIR`: the paper's measures and report.
 int AnalyzeCommand(const std::vector<std::string>& args);
 
+// `scalestudy backup --db FILE --out FILE`: an online copy of the database and its secret.
+int BackupCommand(const std::vector<std::string>& args);
+
 }  // namespace scalestudy
 
 #endif  // SERVER_CLI_COMMANDS_H_

@@ -19,6 +19,7 @@ constexpr char kUsage[] =
     "  bot        simulated participants playing a running study over HTTP\n"
     "  export     a study database's data as CSV or JSON files\n"
     "  analyze    the paper's measures, t-tests, figures and an HTML report\n"
+    "  backup     a consistent copy of a study database while it is served\n"
     "\n"
     "Run 'scalestudy <command> --help' for a command's options.\n";
 
@@ -40,6 +41,7 @@ int main(int argc, char** argv) {
   if (command == "bot") return scalestudy::BotCommand(args);
   if (command == "export") return scalestudy::ExportCommand(args);
   if (command == "analyze") return scalestudy::AnalyzeCommand(args);
+  if (command == "backup") return scalestudy::BackupCommand(args);
   if (command == "--help" || command == "-h" || command == "help") {
     std::cout << kUsage;
     return 0;

@@ -2,6 +2,10 @@
 
 #include <sqlite3.h>
 
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+
 namespace scalestudy::store {
 namespace {
 
@@ -148,6 +152,40 @@ StatusOr<Statement> Database::Prepare(std::string_view sql) {
 }
 
 int Database::Changes() const { return sqlite3_changes(db_); }
+
+Status Database::BackupTo(const std::string& destination) const {
+  const std::string partial = destination + ".partial";
+  std::remove(partial.c_str());
+  sqlite3* copy = nullptr;
+  int code = sqlite3_open_v2(partial.c_str(), &copy, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE,
+                             nullptr);
+  if (code != SQLITE_OK) {
+    Status error = Error(copy, code, "open " + partial);
+    sqlite3_close_v2(copy);
+    return error;
+  }
+  sqlite3_backup* backup = sqlite3_backup_init(copy, "main", db_, "main");
+  if (backup == nullptr) {
+    Status error = Error(copy, sqlite3_errcode(copy), "backup of " + path_);
+    sqlite3_close_v2(copy);
+    std::remove(partial.c_str());
+    return error;
+  }
+  code = sqlite3_backup_step(backup, -1);  // every page in one read snapshot
+  sqlite3_backup_finish(backup);
+  if (code != SQLITE_DONE) {
+    Status error = Error(copy, code, "backup of " + path_);
+    sqlite3_close_v2(copy);
+    std::remove(partial.c_str());
+    return error;
+  }
+  code = sqlite3_close(copy);
+  if (code != SQLITE_OK) return Error(nullptr, code, "close " + partial);
+  if (std::rename(partial.c_str(), destination.c_str()) != 0)
+    return Status::Error("rename " + partial + " to " + destination + ": " +
+                         std::strerror(errno));
+  return Status::Ok();
+}
 
 std::int64_t Database::LastInsertRowId() const { return sqlite3_last_insert_rowid(db_); }
 

@@ -107,6 +107,12 @@ class Database {
     if (Status s = statement->BindAll(args...); !s.ok()) return s;
     return statement;
   }
+  // A consistent copy of the whole database at `destination` by SQLite's online backup API, safe
+  // while other connections write (WAL: one read snapshot, writers are not blocked). Written to
+  // `destination`.partial first and renamed, so `destination` is never a half copy; an existing
+  // file there is replaced.
+  Status BackupTo(const std::string& destination) const;
+
   // Rows changed by the last INSERT, UPDATE or DELETE.
   int Changes() const;
   std::int64_t LastInsertRowId() const;
