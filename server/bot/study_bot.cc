@@ -83,6 +83,7 @@ class Player {
                    answer.dump(), reply, {200}))
         return run_;
       ++run_.steps;
+      run_.acknowledged.emplace_back(step["id"], step["kind"]);
       if (step["kind"] == "quiz" && !reply.value("correct", false)) last_quiz_ = answer;
       step = reply["next"];
     }
@@ -160,13 +161,15 @@ class Player {
   // (the API is idempotent). True on one of the `ok` statuses.
   bool Request(const std::string& route, const std::string& method, const std::string& path,
                const std::string& body, json& reply, std::initializer_list<int> ok) {
+    std::string last = "no answer";
     for (int attempt = 0; attempt < 5; ++attempt) {
       const auto start = Clock::now();
       auto result =
           method == "GET" ? client_.Get(path) : client_.Post(path, body, "application/json");
       const double ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
       if (!result) {
-        recorder_.Error("connection (" + httplib::to_string(result.error()) + ")");
+        last = "connection (" + httplib::to_string(result.error()) + ")";
+        recorder_.Error(last);
         std::this_thread::sleep_for(std::chrono::milliseconds(100 << attempt));
         continue;
       }
@@ -180,6 +183,7 @@ class Player {
       }
       recorder_.Error(route + ": status " + std::to_string(result->status));
       if (result->status == 503) {
+        last = "status 503 " + result->body;
         std::this_thread::sleep_for(std::chrono::milliseconds(100 << attempt));
         continue;
       }
@@ -187,7 +191,7 @@ class Player {
           route + " " + path + ": status " + std::to_string(result->status) + " " + result->body;
       return false;
     }
-    run_.error = route + " " + path + ": gave up after 5 attempts";
+    run_.error = route + " " + path + ": gave up after 5 attempts (last: " + last + ")";
     return false;
   }
 
