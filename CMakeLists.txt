@@ -13,6 +13,8 @@ option(SCALESTUDY_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(SCALESTUDY_BUILD_BENCHMARKS "Build the Google Benchmark programs in bench/" ON)
 option(SCALESTUDY_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(SCALESTUDY_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SCALESTUDY_TSAN "Build with ThreadSanitizer" OFF)
+option(SCALESTUDY_FUZZ "Build the libFuzzer targets (clang; ASan + UBSan on everything)" OFF)
 
 # The learner's kernels are SIMD-bound: target x86-64-v3 (AVX2, FMA) when the build machine runs
 # it, since the binary is built where it runs (README, docker/). -DSCALESTUDY_PORTABLE=ON builds
@@ -47,6 +49,19 @@ if(SCALESTUDY_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+if(SCALESTUDY_TSAN)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+endif()
+if(SCALESTUDY_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SCALESTUDY_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(nlohmann_json 3.10 REQUIRED)
@@ -60,6 +75,8 @@ if(SCALESTUDY_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+elseif(SCALESTUDY_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 if(SCALESTUDY_BUILD_BENCHMARKS)

@@ -87,3 +87,6 @@ target_compile_definitions(reliability_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PR
   SCALESTUDY_BINARY="$<TARGET_FILE:scalestudy>")
 add_dependencies(reliability_tests scalestudy)
 gtest_discover_tests(reliability_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+
+# Fuzz targets: the seed corpus and regressions replayed in every build (fuzz/CMakeLists.txt).
+add_subdirectory(fuzz)

@@ -370,7 +370,7 @@ learner::StatusOr<Protocol> ParseProtocol(std::string_view json_text, std::strin
   json root;
   try {
     root = json::parse(json_text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse errors, and numbers out of range (found by fuzzing)
     return Status::Error(std::string(source) + ": not valid JSON: " + e.what());
   }
   Protocol protocol;

@@ -137,6 +137,11 @@ TEST(ProtocolTest, NotJsonAndMissingFile) {
   auto p = ParseProtocol("{\"study\": ", "broken.json");
   ASSERT_FALSE(p.ok());
   EXPECT_NE(p.status().message().find("broken.json: not valid JSON"), std::string::npos);
+  // Found by fuzzing (tests/fuzz/regressions/protocol): a number too large for a double made the
+  // JSON library throw an exception other than a parse error.
+  auto huge = ParseProtocol("  55E455E4 ", "huge.json");
+  ASSERT_FALSE(huge.ok());
+  EXPECT_NE(huge.status().message().find("huge.json: not valid JSON"), std::string::npos);
   auto missing = LoadProtocol("/nonexistent/protocol.json");
   ASSERT_FALSE(missing.ok());
   EXPECT_NE(missing.status().message().find("/nonexistent/protocol.json"), std::string::npos);
