@@ -69,3 +69,11 @@ target_link_libraries(scalestudy_cli PUBLIC learner environments scalestudy_stor
 
 add_executable(scalestudy cli/main.cc)
 target_link_libraries(scalestudy PRIVATE scalestudy_cli)
+
+# `cmake --install`: the executable, the pages (serve --web PREFIX/share/scalestudy/web) and the
+# shipped protocols (docker/).
+include(GNUInstallDirs)
+install(TARGETS scalestudy RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/web/ DESTINATION ${CMAKE_INSTALL_DATADIR}/scalestudy/web)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/study_protocols/
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/scalestudy/study_protocols)

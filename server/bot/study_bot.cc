@@ -241,6 +241,18 @@ std::string FormatReport(const BotReport& report) {
   std::ostringstream out;
   out << "completed " << report.completed << " of " << report.runs.size() << " participants in "
       << report.wall_seconds << " s\n";
+  size_t requests = 0, answers = 0;
+  for (const auto& [route, latencies] : report.latencies) {
+    requests += latencies.ms.size();
+    if (route.rfind("answer/", 0) == 0) answers += latencies.ms.size();
+  }
+  if (report.wall_seconds > 0) {
+    char line[128];
+    std::snprintf(line, sizeof(line), "throughput: %.1f requests/s, %.1f answers/s\n",
+                  static_cast<double>(requests) / report.wall_seconds,
+                  static_cast<double>(answers) / report.wall_seconds);
+    out << line;
+  }
   if (report.errors.empty()) out << "errors: none\n";
   for (const auto& [what, count] : report.errors) out << "error " << what << ": " << count << "\n";
   out << "route                    requests     p50 ms     p95 ms     p99 ms\n";

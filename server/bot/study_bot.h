@@ -41,7 +41,7 @@ struct BotRun {
   std::vector<std::string> kinds;  // kind of every step seen, in order (repeats: quiz retries)
   // The id and kind of every step whose answer the server acknowledged (200), in order.
   std::vector<std::pair<std::string, std::string>> acknowledged;
-  std::string error;               // the first failure, if any
+  std::string error;  // the first failure, if any
 };
 
 struct RouteLatencies {

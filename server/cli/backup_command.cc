@@ -48,9 +48,9 @@ int BackupCommand(const std::vector<std::string>& args) {
     std::filesystem::copy_file(secret_path, out_secret,
                                std::filesystem::copy_options::overwrite_existing, error);
     if (!error)
-      std::filesystem::permissions(out_secret, std::filesystem::perms::owner_read |
-                                                   std::filesystem::perms::owner_write,
-                                   std::filesystem::perm_options::replace, error);
+      std::filesystem::permissions(
+          out_secret, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write,
+          std::filesystem::perm_options::replace, error);
     if (error) return fail(out_secret + ": " + error.message());
     std::cout << out_path << " (integrity ok) and " << out_secret << "\n";
   } else {

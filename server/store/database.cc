@@ -157,8 +157,8 @@ Status Database::BackupTo(const std::string& destination) const {
   const std::string partial = destination + ".partial";
   std::remove(partial.c_str());
   sqlite3* copy = nullptr;
-  int code = sqlite3_open_v2(partial.c_str(), &copy, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE,
-                             nullptr);
+  int code =
+      sqlite3_open_v2(partial.c_str(), &copy, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr);
   if (code != SQLITE_OK) {
     Status error = Error(copy, code, "open " + partial);
     sqlite3_close_v2(copy);
@@ -182,8 +182,7 @@ Status Database::BackupTo(const std::string& destination) const {
   code = sqlite3_close(copy);
   if (code != SQLITE_OK) return Error(nullptr, code, "close " + partial);
   if (std::rename(partial.c_str(), destination.c_str()) != 0)
-    return Status::Error("rename " + partial + " to " + destination + ": " +
-                         std::strerror(errno));
+    return Status::Error("rename " + partial + " to " + destination + ": " + std::strerror(errno));
   return Status::Ok();
 }
 

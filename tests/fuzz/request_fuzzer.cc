@@ -3,13 +3,14 @@
 // consent and instructions; the step parsers with the Fetch protocol's quiz, preference form,
 // post-survey, rating and both feedback types), or withdrawing; the rest is the body. A body must
 // be answered with a status, never a crash, and a 2xx only when the parser accepted it.
+#include <unistd.h>
+
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
-#include <unistd.h>
 
 #include "http/request_limits.h"
 #include "study/engine.h"
@@ -24,7 +25,7 @@ using namespace scalestudy;
 struct Fixture {
   study::Protocol protocol;
   std::unique_ptr<study::StudyEngine> engine;
-  std::string token;   // a participant at the consent step, re-made when it moves on
+  std::string token;  // a participant at the consent step, re-made when it moves on
   std::string step_id;
 
   Fixture() {
@@ -36,8 +37,8 @@ struct Fixture {
     std::vector<std::string> ids;
     for (int i = 0; i < 12; ++i) ids.push_back("t" + std::to_string(i));
     auto set = learner::TrajectorySet::Create(features, {"a", "b", "c"}, ids).value();
-    const std::string dir = std::filesystem::temp_directory_path() /
-                            ("scalestudy_fuzz_" + std::to_string(::getpid()));
+    const std::string dir =
+        std::filesystem::temp_directory_path() / ("scalestudy_fuzz_" + std::to_string(::getpid()));
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
     engine = study::StudyEngine::Create(protocol, std::move(set),
