@@ -1,6 +1,7 @@
 #include "admin/dashboard.h"
 
 #include <nlohmann/json.hpp>
+#include <variant>
 
 #include "analysis/study_analysis.h"
 #include "store/database.h"
@@ -52,6 +53,27 @@ json Counts(const std::vector<store::ParticipantResults>& participants,
   return counts;
 }
 
+// What the participant list and the summary both read: the study's participants and their counts
+// by status, on a connection of their own.
+struct StudyState {
+  std::unique_ptr<store::Database> db;
+  std::vector<store::ParticipantResults> participants;
+  json counts;
+};
+
+std::variant<StudyState, ApiResponse> LoadStudyState(const study::StudyEngine& engine,
+                                                     std::string_view study_id) {
+  if (study_id != engine.protocol().study_id) return Error(404, "study", "no such study");
+  auto db = store::Database::Open(engine.database_path(), {.create = false});
+  if (!db.ok()) return StorageError(db.status());
+  auto participants = store::LoadParticipantResults(**db, engine.protocol().study_id);
+  if (!participants.ok()) return StorageError(participants.status());
+  auto deletions = store::DeletionCounts(**db, engine.protocol().study_id);
+  if (!deletions.ok()) return StorageError(deletions.status());
+  json counts = Counts(*participants, *deletions);
+  return StudyState{std::move(db).value(), std::move(participants).value(), std::move(counts)};
+}
+
 json JsonArray(const std::string& text) {
   json parsed = json::parse(text, nullptr, false);
   return parsed.is_array() ? parsed : json::array();
@@ -60,16 +82,12 @@ json JsonArray(const std::string& text) {
 }  // namespace
 
 ApiResponse Dashboard::Participants(std::string_view study_id) {
+  auto loaded = LoadStudyState(engine_, study_id);
+  if (auto* error = std::get_if<ApiResponse>(&loaded)) return *error;
+  StudyState& state = std::get<StudyState>(loaded);
   const study::Protocol& protocol = engine_.protocol();
-  if (study_id != protocol.study_id) return Error(404, "study", "no such study");
-  auto db = store::Database::Open(engine_.database_path(), {.create = false});
-  if (!db.ok()) return StorageError(db.status());
-  auto participants = store::LoadParticipantResults(**db, protocol.study_id);
-  if (!participants.ok()) return StorageError(participants.status());
-  auto deletions = store::DeletionCounts(**db, protocol.study_id);
-  if (!deletions.ok()) return StorageError(deletions.status());
   json rows = json::array();
-  for (const auto& p : *participants) {
+  for (const auto& p : state.participants) {
     json order = json::array();
     for (int index : p.block_order) order.push_back(protocol.blocks.at(index).id);
     rows.push_back({{"id", p.id},
@@ -89,7 +107,7 @@ ApiResponse Dashboard::Participants(std::string_view study_id) {
   }
   return {200,
           {{"study", protocol.study_id},
-           {"counts", Counts(*participants, *deletions)},
+           {"counts", state.counts},
            {"timed_out_after_seconds", kTimedOutAfterSeconds},
            {"participants", rows}}};
 }
@@ -175,16 +193,12 @@ ApiResponse Dashboard::Participant(std::string_view study_id, std::int64_t parti
 }
 
 ApiResponse Dashboard::Summary(std::string_view study_id) {
+  auto loaded = LoadStudyState(engine_, study_id);
+  if (auto* error = std::get_if<ApiResponse>(&loaded)) return *error;
+  StudyState& state = std::get<StudyState>(loaded);
   const study::Protocol& protocol = engine_.protocol();
-  if (study_id != protocol.study_id) return Error(404, "study", "no such study");
-  auto db = store::Database::Open(engine_.database_path(), {.create = false});
-  if (!db.ok()) return StorageError(db.status());
-  auto participants = store::LoadParticipantResults(**db, protocol.study_id);
-  if (!participants.ok()) return StorageError(participants.status());
-  auto deletions = store::DeletionCounts(**db, protocol.study_id);
-  if (!deletions.ok()) return StorageError(deletions.status());
   std::vector<analysis::ParticipantMeasures> measures;
-  for (const auto& p : *participants) {
+  for (const auto& p : state.participants) {
     if (p.status != "completed") continue;
     {
       std::lock_guard lock(cache_mutex_);
@@ -193,7 +207,7 @@ ApiResponse Dashboard::Summary(std::string_view study_id) {
         continue;
       }
     }
-    auto snapshots = store::StudyStore(**db).LoadPosteriorSnapshots(p.id);
+    auto snapshots = store::StudyStore(*state.db).LoadPosteriorSnapshots(p.id);
     if (!snapshots.ok()) return StorageError(snapshots.status());
     auto measured = analysis::MeasureParticipant(protocol, engine_.learner(), p, *snapshots,
                                                  analysis::PosteriorSource::kStoredOrReplay);
@@ -203,7 +217,7 @@ ApiResponse Dashboard::Summary(std::string_view study_id) {
     measures.push_back(std::move(measured).value());
   }
   json body = analysis::AnalysisJson(analysis::Analyze(protocol, std::move(measures)));
-  body["counts"] = Counts(*participants, *deletions);
+  body["counts"] = state.counts;
   return {200, body};
 }
 

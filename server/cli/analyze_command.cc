@@ -7,6 +7,7 @@
 #include "analysis/study_measures.h"
 #include "cli/commands.h"
 #include "cli/options.h"
+#include "cli/output_file.h"
 #include "export/table_formats.h"
 #include "learner/trajectory_set.h"
 #include "store/database.h"
@@ -79,16 +80,7 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
   std::filesystem::create_directories(out_dir, error);
   if (error) return fail(out_dir + ": " + error.message());
   auto write = [&](const std::string& name, auto&& body) {
-    const std::string path = out_dir + "/" + name;
-    std::ofstream out(path, std::ios::binary);
-    body(out);
-    out.close();
-    if (!out) {
-      std::cerr << "scalestudy analyze: cannot write " << path << "\n";
-      return false;
-    }
-    std::cout << path << "\n";
-    return true;
+    return WriteOutputFile("scalestudy analyze", out_dir + "/" + name, body);
   };
   const auto figures = analysis::AnalysisFigures(result);
   bool ok = write("analysis.json", [&](std::ostream& out) {

@@ -5,6 +5,7 @@
 
 #include "cli/commands.h"
 #include "cli/options.h"
+#include "cli/output_file.h"
 #include "export/table_formats.h"
 #include "store/database.h"
 #include "store/study_export.h"
@@ -44,16 +45,8 @@ int ExportCommand(const std::vector<std::string>& args) {
   char date[16];
   std::strftime(date, sizeof(date), "%Y-%m-%d", &tm);
   const std::string prefix = out_dir + "/scalestudy_" + date + "_";
-  auto write = [&](const std::string& path, auto&& body) {
-    std::ofstream out(path, std::ios::binary);
-    body(out);
-    out.close();
-    if (!out) {
-      std::cerr << "scalestudy export: cannot write " << path << "\n";
-      return false;
-    }
-    std::cout << path << "\n";
-    return true;
+  auto write = [](const std::string& path, auto&& body) {
+    return WriteOutputFile("scalestudy export", path, body);
   };
   if (format == "json") {
     const bool ok = write(prefix + "all.json", [&](std::ostream& out) {

@@ -5,8 +5,8 @@
 // token or Prolific id reaches the log.
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <fstream>
-#include <regex>
 #include <sstream>
 
 #include "http/request_limits.h"
@@ -42,6 +42,18 @@ TEST(RequestLimitsTest, UnknownTokensFromOneAddressAreLimitedForTheirWindow) {
   EXPECT_EQ(limiter.RetryAfterSeconds("10.0.0.1", t0 + std::chrono::seconds(61)), 0);
 }
 
+// The start tags of an HTML text ("<name attr=...>"), without the angle brackets.
+std::vector<std::string> StartTags(const std::string& html) {
+  std::vector<std::string> tags;
+  for (size_t at = html.find('<'); at != std::string::npos; at = html.find('<', at + 1)) {
+    const size_t end = html.find('>', at);
+    if (end == std::string::npos) break;
+    if (at + 1 < html.size() && std::isalpha(static_cast<unsigned char>(html[at + 1])))
+      tags.push_back(html.substr(at + 1, end - at - 1));
+  }
+  return tags;
+}
+
 TEST(WebPagesTest, NoInlineScriptStyleOrHandlers) {
   const std::string web = std::string(SCALESTUDY_SOURCE_DIR) + "/web";
   int pages = 0;
@@ -51,16 +63,28 @@ TEST(WebPagesTest, NoInlineScriptStyleOrHandlers) {
     std::stringstream text;
     text << std::ifstream(entry.path()).rdbuf();
     const std::string s = text.str();
-    if (ext == ".html") {
-      ++pages;
-      EXPECT_FALSE(std::regex_search(s, std::regex(R"(<script(?![^>]*\bsrc=))")))
-          << entry.path() << ": inline script";
-      EXPECT_EQ(s.find("<style"), std::string::npos) << entry.path() << ": inline style";
-      EXPECT_FALSE(std::regex_search(s, std::regex(R"(\s(on[a-z]+|style)\s*=)")))
-          << entry.path() << ": inline handler or style attribute";
-    } else {
+    if (ext == ".js") {
       EXPECT_EQ(s.find("innerHTML"), std::string::npos) << entry.path();
       EXPECT_EQ(s.find("eval("), std::string::npos) << entry.path();
+      continue;
+    }
+    ++pages;
+    for (const std::string& tag : StartTags(s)) {
+      std::istringstream words(tag);
+      std::string name, attribute;
+      words >> name;
+      EXPECT_NE(name, "style") << entry.path() << ": inline style";
+      bool has_src = false;
+      while (words >> attribute) {
+        has_src |= attribute.rfind("src=", 0) == 0;
+        EXPECT_NE(attribute.rfind("style=", 0), 0u) << entry.path() << ": <" << tag << ">";
+        const bool handler = attribute.size() > 2 && attribute.rfind("on", 0) == 0 &&
+                             attribute.find('=') != std::string::npos;
+        EXPECT_FALSE(handler) << entry.path() << ": <" << tag << ">";
+      }
+      if (name == "script") {
+        EXPECT_TRUE(has_src) << entry.path() << ": inline script";
+      }
     }
   }
   EXPECT_GE(pages, 4);  // start, participant, admin login, admin
