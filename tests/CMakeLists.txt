@@ -66,6 +66,10 @@ add_executable(api_tests server/api_test.cc server/byte_range_test.cc server/exp
   server/analysis_test.cc server/security_test.cc server/backup_test.cc
   server/admin_test.cc)
 target_link_libraries(api_tests PRIVATE scalestudy_http scalestudy_cli environments GTest::gtest_main)
+# The heavy headers every server test includes, parsed once (Eigen before httplib.h: the latter's
+# <resolv.h> defines _res, a name inside Eigen).
+target_precompile_headers(api_tests PRIVATE <Eigen/Dense> <nlohmann/json.hpp> <gtest/gtest.h>
+  <httplib.h>)
 target_compile_definitions(api_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(api_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
