@@ -90,7 +90,7 @@ target_link_libraries(reliability_tests PRIVATE scalestudy_http environments GTe
 target_compile_definitions(reliability_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SCALESTUDY_BINARY="$<TARGET_FILE:scalestudy>")
 add_dependencies(reliability_tests scalestudy)
-gtest_discover_tests(reliability_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+gtest_discover_tests(reliability_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
 
 # Fuzz targets: the seed corpus and regressions replayed in every build (fuzz/CMakeLists.txt).
 add_subdirectory(fuzz)

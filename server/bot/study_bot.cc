@@ -162,7 +162,8 @@ class Player {
   bool Request(const std::string& route, const std::string& method, const std::string& path,
                const std::string& body, json& reply, std::initializer_list<int> ok) {
     std::string last = "no answer";
-    for (int attempt = 0; attempt < 5; ++attempt) {
+    for (int attempt = 0; attempt < options_.max_attempts; ++attempt) {
+      const auto backoff = std::chrono::milliseconds(100 << std::min(attempt, 4));
       const auto start = Clock::now();
       auto result =
           method == "GET" ? client_.Get(path) : client_.Post(path, body, "application/json");
@@ -170,7 +171,7 @@ class Player {
       if (!result) {
         last = "connection (" + httplib::to_string(result.error()) + ")";
         recorder_.Error(last);
-        std::this_thread::sleep_for(std::chrono::milliseconds(100 << attempt));
+        std::this_thread::sleep_for(backoff);
         continue;
       }
       recorder_.Latency(route, ms);
@@ -184,14 +185,15 @@ class Player {
       recorder_.Error(route + ": status " + std::to_string(result->status));
       if (result->status == 503) {
         last = "status 503 " + result->body;
-        std::this_thread::sleep_for(std::chrono::milliseconds(100 << attempt));
+        std::this_thread::sleep_for(backoff);
         continue;
       }
       run_.error =
           route + " " + path + ": status " + std::to_string(result->status) + " " + result->body;
       return false;
     }
-    run_.error = route + " " + path + ": gave up after 5 attempts (last: " + last + ")";
+    run_.error = route + " " + path + ": gave up after " + std::to_string(options_.max_attempts) +
+                 " attempts (last: " + last + ")";
     return false;
   }
 

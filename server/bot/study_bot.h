@@ -28,6 +28,9 @@ struct BotOptions {
   int think_ms = 0;  // pause before each answer (0: answer without pause)
   // Stop each participant after this many answered steps (-1: play to completion).
   int max_steps = -1;
+  // Tries per request on connection failures and 503 (the identical body each time), waiting
+  // 0.1, 0.2, 0.4, 0.8, then 1.6 s between tries.
+  int max_attempts = 5;
 };
 
 // One simulated participant's run.

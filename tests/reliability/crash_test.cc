@@ -83,6 +83,8 @@ TEST_F(CrashTest, SigkillAtRandomMomentsLosesNothingAcknowledged) {
     for (std::uint64_t batch = 0; answering; ++batch) {
       bot::BotOptions options{server->url(), protocol_.study_id, 6, 3, 100 + batch};
       options.think_ms = 15;
+      // Patient enough for several kills in a row while the machine is busy (ctest -j, ASan).
+      options.max_attempts = 20;
       const auto report = bot::RunBots(options, SetFor(protocol_));
       runs.insert(runs.end(), report.runs.begin(), report.runs.end());
     }
