@@ -83,8 +83,13 @@ class Player {
                    answer.dump(), reply, {200}))
         return run_;
       ++run_.steps;
-      run_.acknowledged.emplace_back(step["id"], step["kind"]);
-      if (step["kind"] == "quiz" && !reply.value("correct", false)) last_quiz_ = answer;
+      Acknowledgement acknowledged{step["id"], step["kind"]};
+      if (step["kind"] == "quiz") {
+        acknowledged.quiz_attempt = answer["response"]["attempt"];
+        acknowledged.completed_step = reply.value("correct", false);
+        if (!acknowledged.completed_step) last_quiz_ = answer;
+      }
+      run_.acknowledged.push_back(std::move(acknowledged));
       step = reply["next"];
     }
   }
@@ -157,12 +162,18 @@ class Player {
     return out;
   }
 
-  // Sends a request, retrying connection failures and 503 a few times with the identical body
-  // (the API is idempotent). True on one of the `ok` statuses.
+  // Whether to try a request again after `failed` failed tries.
+  bool KeepTrying(int failed) const {
+    return options_.keep_trying ? options_.keep_trying(failed) : failed < options_.max_attempts;
+  }
+
+  // Sends a request, retrying connection failures and 503 with the identical body (the API is
+  // idempotent) as long as KeepTrying says. True on one of the `ok` statuses.
   bool Request(const std::string& route, const std::string& method, const std::string& path,
                const std::string& body, json& reply, std::initializer_list<int> ok) {
     std::string last = "no answer";
-    for (int attempt = 0; attempt < options_.max_attempts; ++attempt) {
+    int attempt = 0;
+    for (; attempt == 0 || KeepTrying(attempt); ++attempt) {
       const auto backoff = std::chrono::milliseconds(100 << std::min(attempt, 4));
       const auto start = Clock::now();
       auto result =
@@ -192,7 +203,7 @@ class Player {
           route + " " + path + ": status " + std::to_string(result->status) + " " + result->body;
       return false;
     }
-    run_.error = route + " " + path + ": gave up after " + std::to_string(options_.max_attempts) +
+    run_.error = route + " " + path + ": gave up after " + std::to_string(attempt) +
                  " attempts (last: " + last + ")";
     return false;
   }

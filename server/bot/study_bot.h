@@ -6,6 +6,7 @@
 #define SERVER_BOT_STUDY_BOT_H_
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -31,6 +32,20 @@ struct BotOptions {
   // Tries per request on connection failures and 503 (the identical body each time), waiting
   // 0.1, 0.2, 0.4, 0.8, then 1.6 s between tries.
   int max_attempts = 5;
+  // When set, replaces max_attempts: after `failed_tries` failed tries of one request, try again
+  // while this returns true. Lets a caller tie the bots' patience to its own clock (e.g. "until
+  // the server has been up again for a minute") instead of a count. Called from the bot threads.
+  std::function<bool(int failed_tries)> keep_trying = nullptr;
+};
+
+// An answer the server acknowledged with 200, and where the server stores it.
+struct Acknowledgement {
+  std::string step;      // the step's id
+  std::string kind;      // the step's kind
+  int quiz_attempt = 0;  // for a quiz step: the attempt number sent (1, 2, ...)
+  // True when the answer completed the step (a row of `steps` now answered); false for a wrong
+  // quiz attempt, which is stored only in `quiz_attempts` while the step stays current.
+  bool completed_step = true;
 };
 
 // One simulated participant's run.
@@ -42,8 +57,8 @@ struct BotRun {
   bool completed = false;
   int steps = 0;                   // steps answered
   std::vector<std::string> kinds;  // kind of every step seen, in order (repeats: quiz retries)
-  // The id and kind of every step whose answer the server acknowledged (200), in order.
-  std::vector<std::pair<std::string, std::string>> acknowledged;
+  // Every answer the server acknowledged (200), in order.
+  std::vector<Acknowledgement> acknowledged;
   std::string error;  // the first failure, if any
 };
 

@@ -60,6 +60,17 @@ class CrashTest : public ::testing::Test {
     while (s.Step().value()) out[s.ColumnText(0)] = {s.ColumnInt(1), s.ColumnText(2)};
     return out;
   }
+  // (step public id, attempt) of every stored quiz attempt.
+  std::set<std::pair<std::string, std::int64_t>> StoredQuizAttempts() {
+    std::set<std::pair<std::string, std::int64_t>> out;
+    auto db = store::Database::Open(db_).value();
+    auto s = db->Prepare(
+                   "SELECT s.public_id, a.attempt FROM quiz_attempts a "
+                   "JOIN steps s ON s.id = a.step_id")
+                 .value();
+    while (s.Step().value()) out.emplace(s.ColumnText(0), s.ColumnInt(1));
+    return out;
+  }
   std::string Log() {
     std::stringstream text;
     text << std::ifstream(dir_ + "/serve.log").rdbuf();
@@ -73,6 +84,10 @@ class CrashTest : public ::testing::Test {
 
 TEST_F(CrashTest, SigkillAtRandomMomentsLosesNothingAcknowledged) {
   constexpr int kKills = 24;
+  using Clock = std::chrono::steady_clock;
+  // The bots' patience follows this test's clock, not a guess of the machine's speed: they retry
+  // for as long as the kill loop runs, then for a minute more with the server up.
+  std::atomic<Clock::rep> give_up_at{Clock::time_point::max().time_since_epoch().count()};
   auto server = Server();
   ASSERT_TRUE(server->Start()) << Log();
   std::atomic<bool> answering{true};
@@ -83,43 +98,59 @@ TEST_F(CrashTest, SigkillAtRandomMomentsLosesNothingAcknowledged) {
     for (std::uint64_t batch = 0; answering; ++batch) {
       bot::BotOptions options{server->url(), protocol_.study_id, 6, 3, 100 + batch};
       options.think_ms = 15;
-      // Patient enough for several kills in a row while the machine is busy (ctest -j, ASan).
-      options.max_attempts = 20;
+      options.keep_trying = [&](int) {
+        return Clock::now().time_since_epoch().count() < give_up_at;
+      };
       const auto report = bot::RunBots(options, SetFor(protocol_));
       runs.insert(runs.end(), report.runs.begin(), report.runs.end());
     }
   });
   std::mt19937 random(7);
   int kills = 0;
-  for (; kills < kKills; ++kills) {
+  std::string failure;
+  for (; kills < kKills && failure.empty(); ++kills) {
     std::this_thread::sleep_for(
         std::chrono::milliseconds(std::uniform_int_distribution<int>(80, 500)(random)));
     const int status = server->Kill(SIGKILL);
-    ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
-    ASSERT_TRUE(server->Start()) << "restart " << kills << "\n" << Log();
+    if (!WIFSIGNALED(status) || WTERMSIG(status) != SIGKILL)
+      failure = "kill " + std::to_string(kills) + ": the server had exited by itself";
+    else if (!server->Start())
+      failure = "restart " + std::to_string(kills) + " failed";
   }
+  give_up_at =
+      (Clock::now() + (failure.empty() ? std::chrono::minutes(1) : std::chrono::minutes(0)))
+          .time_since_epoch()
+          .count();
   answering = false;
   bots.join();
   server->Kill(SIGTERM);
+  ASSERT_EQ(failure, "") << Log();
 
-  // Every participant completed, through every restart.
+  // Every participant completed, through every restart. Each acknowledged answer is compared with
+  // where the server stores it: an answer that completed its step with `steps`, a quiz attempt
+  // (wrong or right) with `quiz_attempts`, a query's answer with `answers`.
   ASSERT_GE(runs.size(), 6u);
   int answers_seen = 0;
-  std::set<std::string> acknowledged;
+  std::set<std::string> completed_steps;
+  std::set<std::pair<std::string, std::int64_t>> quiz_attempts;
   for (const auto& run : runs) {
     EXPECT_TRUE(run.completed) << run.index << ": " << run.error;
-    for (const auto& [step, kind] : run.acknowledged) {
-      // Only a quiz step is answered more than once (a wrong attempt, then the right one).
-      EXPECT_TRUE(acknowledged.insert(step).second || kind == "quiz")
-          << "acknowledged twice: " << step;
-      answers_seen += kind == "query";
+    for (const auto& ack : run.acknowledged) {
+      if (ack.completed_step) {
+        EXPECT_TRUE(completed_steps.insert(ack.step).second) << "completed twice: " << ack.step;
+      }
+      if (ack.kind == "quiz") {
+        EXPECT_TRUE(quiz_attempts.emplace(ack.step, ack.quiz_attempt).second)
+            << "attempt acknowledged twice: " << ack.step << " " << ack.quiz_attempt;
+      }
+      answers_seen += ack.kind == "query";
     }
   }
   // Stored exactly what was acknowledged: no acknowledged answer missing, none extra.
-  const auto answered = AnsweredSteps();
-  std::set<std::string> stored;
-  for (const auto& [step, owner] : answered) stored.insert(step);
-  EXPECT_EQ(stored, acknowledged);
+  std::set<std::string> stored_steps;
+  for (const auto& [step, owner] : AnsweredSteps()) stored_steps.insert(step);
+  EXPECT_EQ(stored_steps, completed_steps);
+  EXPECT_EQ(StoredQuizAttempts(), quiz_attempts);
   auto db = store::Database::Open(db_).value();
   auto count = [&](const std::string& sql) {
     auto s = db->Prepare(sql).value();
@@ -134,7 +165,8 @@ TEST_F(CrashTest, SigkillAtRandomMomentsLosesNothingAcknowledged) {
   ASSERT_TRUE(integrity.Step().value());
   EXPECT_EQ(integrity.ColumnText(0), "ok");
   std::cout << "[ crash ] " << kills << " SIGKILLs, " << runs.size() << " participants, "
-            << answers_seen << " acknowledged answers checked\n";
+            << answers_seen << " acknowledged answers and " << quiz_attempts.size()
+            << " quiz attempts checked\n";
 }
 
 TEST_F(CrashTest, AFullDiskGives503AndNoFalseAcknowledgement) {
@@ -158,10 +190,15 @@ TEST_F(CrashTest, AFullDiskGives503AndNoFalseAcknowledgement) {
 
   // What was acknowledged is stored, and nothing more.
   std::set<std::string> acknowledged, stored;
-  for (const auto& [step, kind] : run.acknowledged) acknowledged.insert(step);
+  for (const auto& ack : run.acknowledged)
+    if (ack.completed_step) acknowledged.insert(ack.step);
   for (const auto& [step, owner] : AnsweredSteps()) stored.insert(step);
   EXPECT_EQ(stored, acknowledged);
   EXPECT_FALSE(acknowledged.empty());
+  std::set<std::pair<std::string, std::int64_t>> attempts;
+  for (const auto& ack : run.acknowledged)
+    if (ack.kind == "quiz") attempts.emplace(ack.step, ack.quiz_attempt);
+  EXPECT_EQ(StoredQuizAttempts(), attempts);
   // With space again, the same participant (the same Prolific id) resumes and completes.
   ASSERT_TRUE(server->Start()) << Log();
   report = bot::RunBots(options, SetFor(protocol_));
