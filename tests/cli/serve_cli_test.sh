@@ -22,7 +22,11 @@ grep -q "400 videos or posters are missing" "$out/err2" || fail "no missing-vide
   >"$out/serve.out" 2>"$out/serve.err" &
 server=$!
 trap 'kill $server 2>/dev/null || true' EXIT
-for _ in $(seq 100); do grep -q "participant link" "$out/serve.out" 2>/dev/null && break; sleep 0.1; done
+# Ready when it prints the link (however long a busy machine takes); an exit is a failure.
+until grep -q "participant link" "$out/serve.out" 2>/dev/null; do
+  kill -0 $server 2>/dev/null || fail "serve exited before printing the link: $(cat "$out/serve.out")"
+  sleep 0.1
+done
 port=$(sed -n 's/.* on 127\.0\.0\.1:\([0-9]*\) .*/\1/p' "$out/serve.out")
 [ -n "$port" ] || fail "no port printed: $(cat "$out/serve.out")"
 grep -q "participant link:  http://127.0.0.1:$port/s/demo_driver" "$out/serve.out" || fail "no participant link"

@@ -5,6 +5,8 @@
 
 #include <unistd.h>
 
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -82,10 +84,14 @@ class TestServer {
     server_ = std::make_unique<http::StudyServer>(*engine_, options);
     port_ = server_->Bind("127.0.0.1", port).value();
     thread_ = std::thread([this] { server_->Run(); });
-    // Ready when /healthz answers.
+    // Ready when /healthz answers (the socket listens already, so this waits for Run() and not
+    // for a guess of the machine's speed).
     httplib::Client client(url());
-    for (int i = 0; i < 200 && !client.Get("/healthz"); ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    client.set_read_timeout(120);
+    if (auto r = client.Get("/healthz"); !r || r->status != 200) {
+      std::fprintf(stderr, "TestServer: %s/healthz did not answer\n", url().c_str());
+      std::abort();
+    }
   }
   ~TestServer() {
     server_->Stop();

@@ -142,15 +142,23 @@ TEST_F(BrowserTest, PlaysTheDemoThroughThePages) {
       // Both videos load and play; Sync restarts both from 0 and they play on.
       ASSERT_TRUE(browser_->WaitFor(
           "return [...document.querySelectorAll('.videos video')].every(v => v.readyState >= 2);"));
+      // Events, not a pause: where each video's first seek after the click landed, and whether
+      // it was playing then.
+      browser_->Execute(
+          "window.syncSeen = [...document.querySelectorAll('.videos video')].map(v => {"
+          "  const seen = {};"
+          "  v.addEventListener('seeked', () => {"
+          "    if (!('to' in seen)) Object.assign(seen, {to: v.currentTime, paused: v.paused});"
+          "  });"
+          "  return seen; });");
       browser_->Click("#sync");
-      std::this_thread::sleep_for(std::chrono::milliseconds(300));
-      const json state = browser_->Execute(
-          "return [...document.querySelectorAll('.videos video')].map(v => [v.currentTime, "
-          "v.paused]);");
-      ASSERT_EQ(state.size(), 2u);
-      for (const auto& v : state) {
-        EXPECT_LT(v[0].get<double>(), 1.0) << state;
-        EXPECT_FALSE(v[1].get<bool>()) << state;
+      ASSERT_TRUE(browser_->WaitFor("return window.syncSeen.every(s => 'to' in s);"))
+          << browser_->Execute("return window.syncSeen;");
+      const json seen = browser_->Execute("return window.syncSeen;");
+      ASSERT_EQ(seen.size(), 2u);
+      for (const auto& v : seen) {
+        EXPECT_LT(v["to"].get<double>(), 0.5) << seen;
+        EXPECT_FALSE(v["paused"].get<bool>()) << seen;
       }
       // Submit stays disabled until the participant moves the slider (here with the keyboard).
       EXPECT_EQ(browser_->Execute("return document.getElementById('submit').disabled;"), true);
@@ -256,20 +264,38 @@ TEST_F(BrowserTest, UnknownLinksGetAClearPage) {
   Shot("unknown_link");
 }
 
+// Holds every video's play() until the test calls window.releaseVideos(), so that a check made
+// "before the videos ended" does not depend on how fast the machine is.
+constexpr char kHoldVideos[] = R"js(
+(() => {
+  const play = HTMLMediaElement.prototype.play;
+  const held = new Set();
+  let released = false;
+  HTMLMediaElement.prototype.play = function () {
+    if (released) return play.call(this);
+    held.add(this);
+    return Promise.resolve();
+  };
+  window.releaseVideos = () => { released = true; for (const v of held) play.call(v); };
+})();
+)js";
+
 TEST_F(BrowserTest, WatchGateHoldsTheAnswerUntilBothVideosEnded) {
   protocol_.require_videos_watched = true;
   StartServer();
+  browser_->AddScriptOnNewDocument(kHoldVideos);
   browser_->Navigate(server_->url() + "/p/" + ParticipantAt("query"));
   ASSERT_TRUE(browser_->WaitFor("return !!document.getElementById('slider');"));
   browser_->Type("#slider", "\ue014");  // ArrowRight: towards B
   const json early = browser_->Execute(
       "return [document.getElementById('submit').disabled, "
-      "[...document.querySelectorAll('.videos video')].every(v => v.ended)];");
-  ASSERT_EQ(early[1], false) << "the 4-second clips ended before the check";
+      "[...document.querySelectorAll('.videos video')].some(v => v.ended)];");
+  ASSERT_EQ(early[1], false) << "a held video ended";
   EXPECT_EQ(early[0], true) << "submit enabled before the videos ended";
   EXPECT_EQ(browser_->Execute("return document.querySelector('.hint').hidden;"), false);
-  // The clips end; then the answer can be sent.
-  EXPECT_TRUE(browser_->WaitFor("return !document.getElementById('submit').disabled;", 15));
+  // The clips play to their end; then the answer can be sent.
+  browser_->Execute("window.releaseVideos();");
+  EXPECT_TRUE(browser_->WaitFor("return !document.getElementById('submit').disabled;"));
   EXPECT_EQ(browser_->Execute("return [...document.querySelectorAll('.videos video')].every(v => "
                               "v.ended || v.currentTime > 0);"),
             true);

@@ -28,6 +28,9 @@ class WebDriver {
   static constexpr char kChromium[] = "/usr/bin/chromium";
   static constexpr char kChromedriver[] = "/usr/bin/chromedriver";
 
+  // How long one WebDriver command (including the browser's start) may take.
+  static constexpr int kPatienceSeconds = 120;
+
   static bool Available() {
     return ::access(kChromium, X_OK) == 0 && ::access(kChromedriver, X_OK) == 0;
   }
@@ -39,9 +42,17 @@ class WebDriver {
     if (posix_spawn(&pid_, kChromedriver, nullptr, nullptr, argv, environ) != 0)
       throw std::runtime_error("cannot start chromedriver");
     client_ = std::make_unique<httplib::Client>("127.0.0.1", port_);
-    client_->set_read_timeout(60);
-    for (int i = 0; i < 200; ++i) {
+    client_->set_read_timeout(kPatienceSeconds);
+    // Ready when /status answers, however long a busy machine takes; an exit is a failure.
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(kPatienceSeconds);
+    while (true) {
       if (auto r = client_->Get("/status"); r && r->status == 200) break;
+      if (::waitpid(pid_, nullptr, WNOHANG) == pid_) {
+        pid_ = 0;
+        throw std::runtime_error("chromedriver exited at start");
+      }
+      if (std::chrono::steady_clock::now() > deadline)
+        throw std::runtime_error("chromedriver did not answer /status");
       std::this_thread::sleep_for(std::chrono::milliseconds(25));
     }
     const nlohmann::json capabilities = {
@@ -60,8 +71,17 @@ class WebDriver {
 
   ~WebDriver() {
     if (!session_.empty()) client_->Delete(session_);
-    ::kill(pid_, SIGTERM);
-    ::waitpid(pid_, nullptr, 0);
+    if (pid_ > 0) {
+      ::kill(pid_, SIGTERM);
+      ::waitpid(pid_, nullptr, 0);
+    }
+  }
+
+  // Runs `source` in every document this session opens, before the page's own scripts (the
+  // DevTools command Page.addScriptToEvaluateOnNewDocument, through chromedriver).
+  void AddScriptOnNewDocument(const std::string& source) {
+    Send("POST", session_ + "/goog/cdp/execute",
+         {{"cmd", "Page.addScriptToEvaluateOnNewDocument"}, {"params", {{"source", source}}}});
   }
 
   void Navigate(const std::string& url) { Send("POST", session_ + "/url", {{"url", url}}); }
