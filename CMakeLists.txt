@@ -15,6 +15,15 @@ option(SCALESTUDY_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(SCALESTUDY_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SCALESTUDY_TSAN "Build with ThreadSanitizer" OFF)
 option(SCALESTUDY_FUZZ "Build the libFuzzer targets (clang; ASan + UBSan on everything)" OFF)
+# Unity builds compile each target's sources in batches of 16 files, so the heavy headers
+# (nlohmann/json, httplib, Eigen, GoogleTest) are parsed once per batch instead of once per file: a
+# fresh build takes about half the time (scripts/test makes five builds). For incremental work on
+# a few files, -DSCALESTUDY_UNITY_BUILD=OFF recompiles only what changed.
+option(SCALESTUDY_UNITY_BUILD "Compile sources in batches (faster fresh builds)" ON)
+if(SCALESTUDY_UNITY_BUILD)
+  set(CMAKE_UNITY_BUILD ON)
+  set(CMAKE_UNITY_BUILD_BATCH_SIZE 16)
+endif()
 
 # The learner's kernels are SIMD-bound: target x86-64-v3 (AVX2, FMA) when the build machine runs
 # it, since the binary is built where it runs (README, docker/). -DSCALESTUDY_PORTABLE=ON builds

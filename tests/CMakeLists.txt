@@ -82,7 +82,7 @@ add_executable(browser_tests web/browser_test.cc)
 target_link_libraries(browser_tests PRIVATE scalestudy_http environments GTest::gtest_main)
 target_compile_definitions(browser_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SCALESTUDY_SCREENSHOT_DIR="${CMAKE_BINARY_DIR}/screenshots")
-gtest_discover_tests(browser_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+gtest_discover_tests(browser_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 # Reliability: the real executable killed with SIGKILL under load, and a full disk.
 add_executable(reliability_tests reliability/crash_test.cc)
@@ -90,7 +90,7 @@ target_link_libraries(reliability_tests PRIVATE scalestudy_http environments GTe
 target_compile_definitions(reliability_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SCALESTUDY_BINARY="$<TARGET_FILE:scalestudy>")
 add_dependencies(reliability_tests scalestudy)
-gtest_discover_tests(reliability_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+gtest_discover_tests(reliability_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 
 # Fuzz targets: the seed corpus and regressions replayed in every build (fuzz/CMakeLists.txt).
 add_subdirectory(fuzz)

@@ -121,12 +121,13 @@ std::string Substitute(std::string text, const std::map<std::string, std::string
   return text;
 }
 
-struct BlockPosterior {
+}  // namespace
+
+// A learning block's answers so far and the posterior they give.
+struct StudyEngine::BlockPosterior {
   std::vector<learner::Answer> answers;
   learner::Posterior posterior;
 };
-
-}  // namespace
 
 // A participant as the engine holds it between requests.
 struct StudyEngine::Session {

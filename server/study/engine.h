@@ -81,6 +81,7 @@ class StudyEngine {
   std::string MediaUrl(int trajectory, std::string_view extension) const;
 
  private:
+  struct BlockPosterior;
   struct Session;
   StudyEngine(Protocol protocol, learner::TrajectorySet set, EngineOptions options);
 

@@ -7,13 +7,15 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "shipped_protocol_path.h"
+
 namespace scalestudy::study {
 namespace {
 
-const std::string kProtocols = std::string(SCALESTUDY_SOURCE_DIR) + "/study_protocols/";
+using scalestudy::testing::ShippedProtocolPath;
 
 TEST(ProtocolTest, DemoLoadsAsTheIssueDescribes) {
-  const Protocol p = LoadProtocol(kProtocols + "demo_driver.json").value();
+  const Protocol p = LoadProtocol(ShippedProtocolPath("demo_driver.json")).value();
   EXPECT_EQ(p.study_id, "demo_driver");
   EXPECT_EQ(p.quiz.size(), 1u);
   ASSERT_EQ(p.blocks.size(), 3u);
@@ -33,7 +35,7 @@ TEST(ProtocolTest, DemoLoadsAsTheIssueDescribes) {
 TEST(ProtocolTest, FetchExperimentsMatchThePaper) {
   for (const auto& [file, learning] :
        {std::pair{"fetch_experiment1.json", 3}, std::pair{"fetch_experiment2.json", 2}}) {
-    const Protocol p = LoadProtocol(kProtocols + file).value();
+    const Protocol p = LoadProtocol(ShippedProtocolPath(file)).value();
     EXPECT_DOUBLE_EQ(p.model.sigma, 0.35) << file;
     EXPECT_EQ(p.quiz.size(), 2u);
     EXPECT_EQ(p.preference_form.size(), 5u);
@@ -58,7 +60,7 @@ TEST(ProtocolTest, FetchExperimentsMatchThePaper) {
 }
 
 nlohmann::json Demo() {
-  std::ifstream in(kProtocols + "demo_driver.json");
+  std::ifstream in(ShippedProtocolPath("demo_driver.json"));
   return nlohmann::json::parse(in);
 }
 

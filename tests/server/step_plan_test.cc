@@ -5,13 +5,15 @@
 #include <map>
 #include <set>
 
+#include "shipped_protocol_path.h"
+
 namespace scalestudy::study {
 namespace {
 
-const std::string kProtocols = std::string(SCALESTUDY_SOURCE_DIR) + "/study_protocols/";
+using scalestudy::testing::ShippedProtocolPath;
 
 TEST(StepPlanTest, DemoSequenceIsWhatTheProtocolDefines) {
-  const Protocol p = LoadProtocol(kProtocols + "demo_driver.json").value();
+  const Protocol p = LoadProtocol(ShippedProtocolPath("demo_driver.json")).value();
   const auto steps = PlanSteps(p, {0, 1, 2});
   // consent, instructions, quiz, 5 queries + rating, 5 queries + rating, 5 validation queries,
   // post-survey, complete (no preference form in the demo).
@@ -37,7 +39,7 @@ TEST(StepPlanTest, DemoSequenceIsWhatTheProtocolDefines) {
 }
 
 TEST(StepPlanTest, FetchExperimentOneHasFortyQueriesThreeRatingsAndAForm) {
-  const Protocol p = LoadProtocol(kProtocols + "fetch_experiment1.json").value();
+  const Protocol p = LoadProtocol(ShippedProtocolPath("fetch_experiment1.json")).value();
   const auto steps = PlanSteps(p, BlockOrder(p, 5));
   std::map<StepKind, int> counts;
   for (const auto& s : steps) ++counts[s.kind];
@@ -48,7 +50,7 @@ TEST(StepPlanTest, FetchExperimentOneHasFortyQueriesThreeRatingsAndAForm) {
 }
 
 TEST(StepPlanTest, BlockOrdersAreCompletelyCounterbalanced) {
-  Protocol p = LoadProtocol(kProtocols + "fetch_experiment1.json").value();  // 4 blocks
+  Protocol p = LoadProtocol(ShippedProtocolPath("fetch_experiment1.json")).value();  // 4 blocks
   ASSERT_EQ(NumBlockOrders(p), 24);
   std::set<std::vector<int>> orders;
   std::map<std::pair<int, int>, int> block_at_position;
