@@ -167,7 +167,8 @@ ApiResponse Dashboard::Participant(std::string_view study_id, std::int64_t parti
     blocks.push_back(
         {{"block_id", block.id},
          {"block_position", position},
-         {"feedback", block.feedback.kind == study::FeedbackType::Kind::kScale ? "scale" : "soft"},
+         {"feedback",
+          block.feedback.kind == study::FeedbackType::Kind::kScale ? "scale" : "soft_choice"},
          {"algorithm", learner::ToString(block.algorithm)},
          {"queries", block.queries},
          {"history", history}});

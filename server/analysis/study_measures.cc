@@ -32,7 +32,7 @@ std::vector<Condition> LearningConditions(const study::Protocol& protocol) {
     if (block.role != Block::Role::kLearning) continue;
     const bool scale = block.feedback.kind == study::FeedbackType::Kind::kScale;
     conditions.push_back(
-        {i, block.id, scale ? "scale" : "soft", learner::ToString(block.algorithm),
+        {i, block.id, scale ? "scale" : "soft_choice", learner::ToString(block.algorithm),
          std::string(scale ? "Scale" : "Soft Choice") + " - " + AlgorithmLabel(block.algorithm)});
   }
   return conditions;

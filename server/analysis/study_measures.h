@@ -24,7 +24,7 @@ namespace scalestudy::analysis {
 struct Condition {
   int block_index = 0;
   std::string block_id;
-  std::string feedback;   // "scale" or "soft"
+  std::string feedback;   // "scale" or "soft_choice"
   std::string algorithm;  // "information", "regret" or "random"
   std::string label;      // e.g. "Scale - Information Gain" (the paper's figure labels)
 };

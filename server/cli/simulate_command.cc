@@ -112,9 +112,10 @@ int SimulateCommand(const std::vector<std::string>& args) {
       "default: a built-in 120 x 4 example set")(
       "max-trajectories", po::value(&max_trajectories)->default_value(0),
       "use only the first N trajectories of the set (0: all)")(
-      "feedback", po::value(&feedback_list)->default_value("scale,soft"),
-      "comma-separated feedback types: scale (step --epsilon), soft (epsilon 1), strict (2)")(
-      "epsilon", po::value(&epsilon)->default_value(0.1, "0.1"), "slider step of 'scale' feedback")(
+      "feedback", po::value(&feedback_list)->default_value("scale,soft_choice"),
+      "comma-separated feedback types: scale (step --epsilon), soft_choice (epsilon 1), strict "
+      "(2)")("epsilon", po::value(&epsilon)->default_value(0.1, "0.1"),
+             "slider step of 'scale' feedback")(
       "algorithm", po::value(&algorithm_list)->default_value("information,regret,random"),
       "comma-separated query strategies: information, regret, random")(
       "users", po::value(&spec.users)->default_value(10), "number of hidden users w*")(
@@ -147,13 +148,13 @@ int SimulateCommand(const std::vector<std::string>& args) {
   for (const auto& name : SplitList(feedback_list)) {
     if (name == "scale") {
       spec.feedback.push_back({name, epsilon});
-    } else if (name == "soft") {
-      spec.feedback.push_back({name, 1.0});
+    } else if (name == "soft_choice" || name == "soft") {  // "soft": the name before 0.2
+      spec.feedback.push_back({"soft_choice", 1.0});
     } else if (name == "strict") {
       spec.feedback.push_back({name, 2.0});
     } else {
       std::cerr << "scalestudy simulate: --feedback: unknown type '" << name
-                << "' (expected scale, soft or strict)\n";
+                << "' (expected scale, soft_choice or strict)\n";
       return 2;
     }
   }

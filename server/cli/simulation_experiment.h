@@ -16,7 +16,7 @@
 namespace scalestudy {
 
 struct FeedbackCondition {
-  std::string name;  // "scale", "soft", "strict"
+  std::string name;  // "scale", "soft_choice", "strict"
   double epsilon;    // 0.1 (or --epsilon), 1, 2
 };
 

@@ -4,6 +4,7 @@
 #include <charconv>
 #include <map>
 #include <set>
+#include <string_view>
 
 namespace scalestudy::exporting {
 namespace {
@@ -33,6 +34,12 @@ std::string CellText(const store::Cell& cell) {
   return "";
 }
 
+std::string NeutralisedText(const std::string& text) {
+  if (!text.empty() && std::string_view("=+-@\t\r").find(text.front()) != std::string::npos)
+    return "'" + text;
+  return text;
+}
+
 void WriteCsv(const store::Table& table, std::ostream& out, bool byte_order_mark) {
   if (byte_order_mark) out << "\xEF\xBB\xBF";
   auto field = [&out](const std::string& text) {
@@ -55,7 +62,8 @@ void WriteCsv(const store::Table& table, std::ostream& out, bool byte_order_mark
   for (const auto& row : table.rows) {
     for (size_t c = 0; c < row.size(); ++c) {
       if (c) out << ',';
-      field(CellText(row[c]));
+      const bool text = std::holds_alternative<std::string>(row[c]);
+      field(text ? NeutralisedText(std::get<std::string>(row[c])) : CellText(row[c]));
     }
     out << "\r\n";
   }

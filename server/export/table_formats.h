@@ -14,8 +14,14 @@ namespace scalestudy::exporting {
 // A cell as CSV text: NULL is empty, numbers in shortest round-trip form, text as is.
 std::string CellText(const store::Cell& cell);
 
+// A text cell as it may go into a CSV file opened by a spreadsheet: text beginning with '=', '+',
+// '-', '@', a tab or a carriage return gets a leading "'" (OWASP's advice against formula
+// injection), so Excel and LibreOffice show it instead of evaluating it. Other text is unchanged.
+std::string NeutralisedText(const std::string& text);
+
 // RFC 4180: a header row, CRLF line ends, fields with a comma, quote, CR or LF quoted and their
-// quotes doubled.
+// quotes doubled. Text cells are neutralised (NeutralisedText); numbers never are (-0.3 stays a
+// number).
 void WriteCsv(const store::Table& table, std::ostream& out, bool byte_order_mark);
 
 // One row per participant: the participants table's columns, then per block id and query index

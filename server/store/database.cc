@@ -117,9 +117,11 @@ StatusOr<std::unique_ptr<Database>> Database::Open(const std::string& path, Opti
   if (int c = sqlite3_busy_timeout(db, options.busy_timeout_ms); c != SQLITE_OK) {
     return Error(db, c, "busy timeout on " + path);
   }
-  // WAL: readers do not block the writer; NORMAL sync is durable across application crashes in
-  // WAL mode (a power loss can lose the last transactions, never corrupt the file).
-  if (auto s = database->Exec("PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL; "
+  // WAL: readers do not block the writer. synchronous = FULL: every commit syncs the WAL to the
+  // disk before COMMIT returns, so a transaction the server acknowledged survives a power cut or
+  // a kernel crash, not only a crash of the process (NORMAL would leave the last commits in the
+  // page cache).
+  if (auto s = database->Exec("PRAGMA journal_mode = WAL; PRAGMA synchronous = FULL; "
                               "PRAGMA foreign_keys = ON;");
       !s.ok()) {
     return Status::Error(path + ": " + s.message());

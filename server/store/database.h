@@ -73,8 +73,9 @@ class Statement {
   sqlite3_stmt* statement_;
 };
 
-// One connection. Opened with WAL journaling, foreign keys on and a busy timeout. Not
-// thread-safe: use one connection per thread.
+// One connection. Opened with WAL journaling, synchronous = FULL (a committed transaction is on
+// the disk when Commit() returns), foreign keys on and a busy timeout. Not thread-safe: use one
+// connection per thread.
 class Database {
  public:
   struct Options {

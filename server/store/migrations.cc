@@ -32,6 +32,14 @@ StatusOr<MigrationReport> Migrate(Database& db, const std::vector<Migration>& mi
                            " (migrations are numbered 0001, 0002, ... without gaps)");
     }
   }
+  // Foreign keys off while migrating (a table rebuilt by a migration must not cascade deletes
+  // into the tables that refer to it; the pragma is a no-op inside a transaction), checked before
+  // the commit, and on again whatever happens.
+  if (auto s = db.Exec("PRAGMA foreign_keys = OFF"); !s.ok()) return s;
+  struct ForeignKeysBackOn {
+    Database& db;
+    ~ForeignKeysBackOn() { db.Exec("PRAGMA foreign_keys = ON"); }
+  } back_on{db};
   auto transaction = Transaction::Begin(db);
   if (!transaction.ok()) return transaction.status();
   if (auto s = db.Exec(kCreateTable); !s.ok()) return s;
@@ -55,6 +63,14 @@ StatusOr<MigrationReport> Migrate(Database& db, const std::vector<Migration>& mi
     if (auto s = record->Bind(2, m.name); !s.ok()) return s;
     if (auto s = record->Run(); !s.ok()) return s;
   }
+  auto violations = db.Prepare("PRAGMA foreign_key_check");
+  if (!violations.ok()) return violations.status();
+  auto violation = violations->Step();
+  if (!violation.ok()) return violation.status();
+  if (*violation)
+    return Status::Error("migrating " + db.path() + " to version " + std::to_string(latest) +
+                         " would break a foreign key (table " + violations->ColumnText(0) +
+                         "); nothing was changed");
   if (auto s = (*transaction)->Commit(); !s.ok()) return s;
   return MigrationReport{*current, latest};
 }

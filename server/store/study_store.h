@@ -48,7 +48,7 @@ struct QueryRow {
   int block_position = 0;
   int query_index = 0;
   std::string role;      // learning, validation
-  std::string feedback;  // scale, soft
+  std::string feedback;  // scale, soft_choice
   double epsilon = 0.1;
   std::string algorithm;  // information, regret, random
   std::string trajectory_a, trajectory_b;

@@ -41,6 +41,20 @@ bool IsInteger(const json& v) {
           v.get<double>() == std::floor(v.get<double>()) && std::abs(v.get<double>()) < 1e15);
 }
 
+// An integer in [lo, hi], whatever JSON number type holds it (hi well inside int64).
+bool IsIntegerIn(const json& v, std::int64_t lo, std::int64_t hi) {
+  if (!IsInteger(v)) return false;
+  const double d = v.get<double>();  // exact for |v| < 2^53, and huge values stay huge
+  return d >= static_cast<double>(lo) && d <= static_cast<double>(hi);
+}
+
+// Unicode code points of valid UTF-8 text (the server refuses invalid UTF-8 before parsing).
+size_t CodePoints(const std::string& text) {
+  size_t n = 0;
+  for (unsigned char c : text) n += (c & 0xC0) != 0x80;
+  return n;
+}
+
 std::optional<FieldError> CheckObject(const json& v, const std::string& field) {
   if (!v.is_object()) return FieldError{field, "expected an object {...}"};
   return std::nullopt;
@@ -77,26 +91,30 @@ std::variant<QueryResponse, FieldError> ParseQueryResponse(const json& body,
     out.meta = meta;
     if (meta.contains("rt_ms")) {
       const json& v = meta["rt_ms"];
-      if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0)
-        return FieldError{"meta.rt_ms", "expected a number of milliseconds >= 0"};
+      if (!v.is_number() || !(v.get<double>() >= 0) ||
+          !(v.get<double>() <= static_cast<double>(kMaxResponseTimeMs)))
+        return FieldError{"meta.rt_ms", "expected a number of milliseconds in [0, " +
+                                            std::to_string(kMaxResponseTimeMs) + "] (one day)"};
       out.rt_ms = std::llround(v.get<double>());
     }
     if (meta.contains("slider_start") && !meta["slider_start"].is_null()) {
       const json& v = meta["slider_start"];
-      if (!v.is_number() || v.get<double>() < -1 || v.get<double>() > 1)
+      if (!v.is_number() || !(v.get<double>() >= -1) || !(v.get<double>() <= 1))
         return FieldError{"meta.slider_start", "expected a number in [-1, 1] (or null)"};
       out.slider_start = v.get<double>();
     }
-    if (meta.contains("moved") && !meta["moved"].is_null()) {
-      if (!meta["moved"].is_boolean()) return FieldError{"meta.moved", "expected true or false"};
-      out.moved = meta["moved"].get<bool>();
+    for (const char* flag : kMetaFlags) {
+      if (meta.contains(flag) && !meta[flag].is_null() && !meta[flag].is_boolean())
+        return FieldError{std::string("meta.") + flag, "expected true, false or null"};
     }
-    if (meta.contains("replays")) {
-      const json& v = meta["replays"];
-      if (!IsInteger(v) || v.get<double>() < 0)
-        return FieldError{"meta.replays", "expected an integer >= 0"};
-      out.replays = static_cast<std::int64_t>(v.get<double>());
+    if (meta.contains("moved") && meta["moved"].is_boolean()) out.moved = meta["moved"].get<bool>();
+    for (const char* counter : kMetaCounters) {
+      if (meta.contains(counter) && !IsIntegerIn(meta[counter], 0, kMaxCounter))
+        return FieldError{std::string("meta.") + counter,
+                          "expected an integer in [0, " + std::to_string(kMaxCounter) + "]"};
     }
+    if (meta.contains("replays"))
+      out.replays = static_cast<std::int64_t>(meta["replays"].get<double>());
   }
   return out;
 }
@@ -114,9 +132,9 @@ std::variant<QuizResponse, FieldError> ParseQuizResponse(const json& body,
   if (auto e = CheckResponse(body, false, {"attempt", "answers"})) return *e;
   const json& response = body["response"];
   QuizResponse out;
-  if (!response.contains("attempt") || !IsInteger(response["attempt"]) ||
-      response["attempt"].get<double>() < 1)
-    return FieldError{"response.attempt", "expected the attempt number, an integer >= 1"};
+  if (!response.contains("attempt") || !IsIntegerIn(response["attempt"], 1, kMaxCounter))
+    return FieldError{"response.attempt", "expected the attempt number, an integer in [1, " +
+                                              std::to_string(kMaxCounter) + "]"};
   out.attempt = static_cast<int>(response["attempt"].get<double>());
   if (!response.contains("answers")) return FieldError{"response.answers", "missing"};
   const json& answers = response["answers"];
@@ -166,8 +184,8 @@ std::variant<json, FieldError> ParseFormResponse(const json& body,
       }
       case FormField::Type::kText:
         if (!v.is_string()) return FieldError{field, "expected a string"};
-        if (static_cast<int>(v.get<std::string>().size()) > f.max_length)
-          return FieldError{field, "longer than " + std::to_string(f.max_length) + " bytes"};
+        if (CodePoints(v.get<std::string>()) > static_cast<size_t>(f.max_length))
+          return FieldError{field, "longer than " + std::to_string(f.max_length) + " characters"};
         break;
       case FormField::Type::kNumber:
         if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < f.min ||
@@ -196,7 +214,10 @@ std::variant<int, FieldError> ParseRatingResponse(const json& body, int points) 
 }
 
 std::optional<FieldError> CheckAcknowledgement(const json& body) {
-  return CheckResponse(body, false, {});
+  if (auto e = CheckResponse(body, false, {})) return e;
+  for (const auto& [key, _] : body["response"].items())
+    return FieldError{"response." + key, "unknown field (the instructions take {})"};
+  return std::nullopt;
 }
 
 }  // namespace scalestudy::study

@@ -4,6 +4,7 @@
 #ifndef SERVER_STUDY_RESPONSES_H_
 #define SERVER_STUDY_RESPONSES_H_
 
+#include <cstdint>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -13,6 +14,16 @@
 #include "study/protocol.h"
 
 namespace scalestudy::study {
+
+// The ranges of the numbers a client sends (docs/api.md). Values outside are refused with the
+// field named, before any conversion, so nothing wraps around when stored.
+inline constexpr std::int64_t kMaxResponseTimeMs = 24LL * 60 * 60 * 1000;  // meta.rt_ms: one day
+inline constexpr std::int64_t kMaxCounter = 1000000;  // meta counters, quiz attempt numbers
+// The client measurements with a known meaning: counted events (integers in [0, kMaxCounter])
+// and flags (booleans or null). Other meta fields are stored as sent.
+inline constexpr const char* kMetaCounters[] = {"replays", "syncs", "plays_a",
+                                                "plays_b", "blurs", "focuses"};
+inline constexpr const char* kMetaFlags[] = {"moved", "ended_a", "ended_b", "tap_to_play"};
 
 struct FieldError {
   std::string field;
@@ -32,7 +43,8 @@ struct QueryResponse {
 };
 
 // {"response": {"value": v}, "meta": {...}}: v on the block's epsilon grid in [-1, 1] (scale) or
-// in {-1, 0, 1} (soft choice).
+// in {-1, 0, 1} (soft choice). meta: rt_ms a number in [0, kMaxResponseTimeMs] (rounded to whole
+// milliseconds), slider_start a number in [-1, 1] or null, the counters and flags above.
 std::variant<QueryResponse, FieldError> ParseQueryResponse(const nlohmann::json& body,
                                                            const FeedbackType& feedback);
 
@@ -44,20 +56,21 @@ struct QuizResponse {
   std::map<std::string, int> answers;  // question id -> chosen option index
 };
 // {"response": {"attempt": n, "answers": {"<question id>": option index, ...}}}, every question
-// answered.
+// answered; n an integer in [1, kMaxCounter].
 std::variant<QuizResponse, FieldError> ParseQuizResponse(const nlohmann::json& body,
                                                          const std::vector<QuizQuestion>& quiz);
 
 // {"response": {"<field id>": value, ...}} for a preference form or post-survey: choice = one of
-// the options (string), text = string up to max_length, number in [min, max], likert = integer
-// 1 .. number of labels; required fields present, no unknown fields.
+// the options (string), text = string of at most max_length characters (code points, as a
+// browser's maxlength counts), number in [min, max], likert = integer 1 .. number of labels;
+// required fields present, no unknown fields. An optional field may be absent, null or "".
 std::variant<nlohmann::json, FieldError> ParseFormResponse(const nlohmann::json& body,
                                                            const std::vector<FormField>& fields);
 
 // {"response": {"rating": 1 .. labels}}.
 std::variant<int, FieldError> ParseRatingResponse(const nlohmann::json& body, int points);
 
-// {"response": {...}} for the instructions (an acknowledgement; its content is not used).
+// {"response": {}} for the instructions (an acknowledgement): an empty object, nothing else.
 std::optional<FieldError> CheckAcknowledgement(const nlohmann::json& body);
 
 }  // namespace scalestudy::study

@@ -4,7 +4,7 @@ file(MAKE_DIRECTORY "${OUT_DIR}")
 
 execute_process(
   COMMAND "${SCALESTUDY}" simulate --users 1 --alphas 0.5 --iterations 2 --samples 20
-          --validation 3 --feedback scale,soft --algorithm information,random --threads 2
+          --validation 3 --feedback scale,soft_choice --algorithm information,random --threads 2
           --quiet --out "${OUT_DIR}/sim.json"
   RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)

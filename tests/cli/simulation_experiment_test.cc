@@ -9,7 +9,7 @@ namespace {
 
 SimulationSpec SmallSpec(int threads) {
   SimulationSpec spec;
-  spec.feedback = {{"scale", 0.1}, {"soft", 1.0}};
+  spec.feedback = {{"scale", 0.1}, {"soft_choice", 1.0}};
   spec.algorithms = {learner::QueryStrategy::kInformationGain, learner::QueryStrategy::kMaxRegret,
                      learner::QueryStrategy::kRandom};
   spec.users = 2;

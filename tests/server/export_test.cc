@@ -3,6 +3,7 @@
 // participants are included and flagged; the wide table and JSON agree with the long table.
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <sstream>
 
 #include "bot/study_bot.h"
@@ -156,6 +157,67 @@ TEST_F(ExportTest, WideTableAndJsonAgreeWithTheLongTable) {
                                     std::to_string(first["query_index"].get<int>())) -
                       wide.columns.begin();
   EXPECT_EQ(exporting::CellText(wide.rows[0][column]), exporting::CellText(tables[0].rows[0][18]));
+}
+
+// Formula injection (OWASP): in every table, a text cell beginning with '=', '+', '-', '@', a tab
+// or a carriage return is written with a leading "'", numbers never are, and the JSON export keeps
+// the text as it is.
+TEST_F(ExportTest, TextThatSpreadsheetsWouldEvaluateIsNeutralisedInCsvOnly) {
+  auto db = store::Database::Open(db_).value();
+  std::vector<store::Table> tables = store::ExportAll(*db).value();
+  exporting::InsertWideTable(tables);
+  int numbers = 0, negative_numbers = 0;
+  for (char first : {'=', '+', '-', '@', '\t', '\r'}) {
+    for (store::Table table : tables) {
+      // A table without rows (client_events here) gets one row of text in every column.
+      if (table.rows.empty())
+        table.rows.push_back(std::vector<store::Cell>(table.columns.size(), ""));
+      const std::string text = std::string(1, first) + "HYPERLINK(\"https://x.test\")";
+      std::vector<std::vector<bool>> is_text;
+      for (auto& row : table.rows) {
+        is_text.emplace_back();
+        for (auto& cell : row) {
+          is_text.back().push_back(std::holds_alternative<std::string>(cell));
+          if (is_text.back().back()) cell = text;
+        }
+      }
+      const auto parsed = ParseCsv(Csv(table));
+      ASSERT_EQ(parsed.size(), table.rows.size() + 1) << table.name;
+      const json as_json = exporting::TablesJson({table})[table.name];
+      for (size_t r = 0; r < table.rows.size(); ++r) {
+        for (size_t c = 0; c < table.columns.size(); ++c) {
+          const store::Cell& cell = table.rows[r][c];
+          if (is_text[r][c]) {
+            EXPECT_EQ(parsed[r + 1][c], "'" + text) << table.name << "." << table.columns[c];
+            EXPECT_EQ(as_json[r][table.columns[c]], text) << table.name << "." << table.columns[c];
+          } else {
+            EXPECT_EQ(parsed[r + 1][c], exporting::CellText(cell))
+                << table.name << "." << table.columns[c];
+            numbers += !std::holds_alternative<std::monostate>(cell);
+            negative_numbers += std::holds_alternative<double>(cell) && std::get<double>(cell) < 0;
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(numbers, 0);
+  EXPECT_GT(negative_numbers, 0) << "no negative number was checked";
+  // Through `scalestudy export`, as an experimenter gets it.
+  ASSERT_TRUE(db->Run("UPDATE participants SET label = '=1+1' WHERE label = ?", kLabel).ok());
+  const std::string out = dir_ + "/neutralised";
+  ASSERT_EQ(ExportCommand({"--db", db_, "--out", out}), 0);
+  ASSERT_EQ(ExportCommand({"--db", db_, "--out", out, "--format", "json"}), 0);
+  std::string csv, all;
+  for (const auto& entry : std::filesystem::directory_iterator(out)) {
+    std::stringstream text;
+    text << std::ifstream(entry.path()).rdbuf();
+    if (entry.path().string().ends_with("_participants.csv")) csv = text.str();
+    if (entry.path().string().ends_with("_all.json")) all = text.str();
+  }
+  const auto people = ParseCsv(csv);
+  const auto label = std::find(people[0].begin(), people[0].end(), "label") - people[0].begin();
+  EXPECT_EQ(people[4][label], "'=1+1");
+  EXPECT_EQ(json::parse(all)["participants"][3]["label"], "=1+1");
 }
 
 TEST_F(ExportTest, CommandWritesDatedFiles) {

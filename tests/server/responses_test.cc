@@ -57,6 +57,31 @@ TEST(FormResponseTest, NamesTheOffendingField) {
   }
 }
 
+// max_length counts characters (Unicode code points), as a browser's maxlength does, not bytes.
+TEST(FormResponseTest, TextLengthCountsCharactersNotBytes) {
+  std::string ten, eleven;
+  for (int i = 0; i < 10; ++i) ten += "\xc3\xa9";  // 10 x U+00E9, 20 bytes
+  eleven = ten + "\xe2\x82\xac";                   // + U+20AC, 3 bytes
+  auto ok = ParseFormResponse({{"response", {{"drink", "Water"}, {"easy", 2}, {"comments", ten}}}},
+                              Fields());
+  EXPECT_TRUE(std::holds_alternative<json>(ok)) << FieldOf(ok);
+  auto long_text = ParseFormResponse(
+      {{"response", {{"drink", "Water"}, {"easy", 2}, {"comments", eleven}}}}, Fields());
+  ASSERT_EQ(FieldOf(long_text), "response.comments");
+  EXPECT_NE(std::get<FieldError>(long_text).message.find("10 characters"), std::string::npos)
+      << std::get<FieldError>(long_text).message;
+}
+
+// The instructions are acknowledged with an empty object; anything inside is refused, as for
+// every other kind.
+TEST(AcknowledgementTest, OnlyAnEmptyResponse) {
+  EXPECT_FALSE(CheckAcknowledgement({{"response", json::object()}}));
+  auto unknown = CheckAcknowledgement({{"response", {{"foo", 1}}}});
+  ASSERT_TRUE(unknown);
+  EXPECT_EQ(unknown->field, "response.foo");
+  EXPECT_EQ(CheckAcknowledgement({{"response", json::object()}, {"meta", {}}})->field, "meta");
+}
+
 TEST(QueryResponseTest, MapsValuesToLevelsWithTheSignConvention) {
   FeedbackType scale;  // epsilon 0.1
   auto a = ParseQueryResponse({{"response", {{"value", 1.0}}}}, scale);
@@ -83,6 +108,50 @@ TEST(QueryResponseTest, MapsValuesToLevelsWithTheSignConvention) {
   auto negative_replays =
       ParseQueryResponse({{"response", {{"value", 0.0}}}, {"meta", {{"replays", -1}}}}, scale);
   EXPECT_EQ(std::get<FieldError>(negative_replays).field, "meta.replays");
+}
+
+// Every number a client sends has a finite range, checked before it is converted: huge values
+// are refused naming the field instead of wrapping around when stored.
+TEST(QueryResponseTest, MeasurementsOutsideTheirRangesAreRefused) {
+  FeedbackType scale;
+  auto field = [&](const json& meta) {
+    auto r = ParseQueryResponse({{"response", {{"value", 0.0}}}, {"meta", meta}}, scale);
+    return std::holds_alternative<FieldError>(r) ? std::get<FieldError>(r).field : "";
+  };
+  const json huge = {1e300, 9223372036854775807LL, 18446744073709551615ULL, -1};
+  for (const auto& v : huge) {
+    EXPECT_EQ(field({{"rt_ms", v}}), "meta.rt_ms") << v;
+    for (const char* counter : {"replays", "syncs", "plays_a", "plays_b", "blurs", "focuses"})
+      EXPECT_EQ(field({{counter, v}}), std::string("meta.") + counter) << v;
+  }
+  EXPECT_EQ(field({{"rt_ms", kMaxResponseTimeMs}}), "");
+  EXPECT_EQ(field({{"rt_ms", kMaxResponseTimeMs + 1}}), "meta.rt_ms");
+  EXPECT_EQ(field({{"replays", kMaxCounter}}), "");
+  EXPECT_EQ(field({{"replays", kMaxCounter + 1}}), "meta.replays");
+  EXPECT_EQ(field({{"replays", 1.5}}), "meta.replays");
+  EXPECT_EQ(field({{"ended_a", 1}}), "meta.ended_a");
+  EXPECT_EQ(field({{"tap_to_play", "yes"}}), "meta.tap_to_play");
+  EXPECT_EQ(field({{"slider_start", 1e300}}), "meta.slider_start");
+  auto stored = ParseQueryResponse(
+      {{"response", {{"value", 0.0}}}, {"meta", {{"rt_ms", 86399999.6}, {"replays", 1000000}}}},
+      scale);
+  ASSERT_TRUE(std::holds_alternative<QueryResponse>(stored));
+  EXPECT_EQ(*std::get<QueryResponse>(stored).rt_ms, 86400000);
+  EXPECT_EQ(*std::get<QueryResponse>(stored).replays, 1000000);
+}
+
+TEST(QuizResponseTest, AttemptNumbersHaveARange) {
+  const std::vector<QuizQuestion> quiz = {{"q", "?", {"a", "b"}, 1}};
+  auto field = [&](const json& attempt) {
+    auto r =
+        ParseQuizResponse({{"response", {{"attempt", attempt}, {"answers", {{"q", 1}}}}}}, quiz);
+    return std::holds_alternative<FieldError>(r) ? std::get<FieldError>(r).field : "";
+  };
+  EXPECT_EQ(field(1), "");
+  EXPECT_EQ(field(kMaxCounter), "");
+  for (const json& v : {json(0), json(kMaxCounter + 1), json(1e14), json(9223372036854775807LL),
+                        json(18446744073709551615ULL)})
+    EXPECT_EQ(field(v), "response.attempt") << v;
 }
 
 }  // namespace

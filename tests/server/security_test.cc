@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cctype>
+#include <condition_variable>
 #include <fstream>
 #include <sstream>
 
@@ -101,6 +102,7 @@ class SecurityTest : public ::testing::Test {
                                            0, nullptr, [this](const std::string& line) {
                                              std::lock_guard lock(log_mutex_);
                                              log_ += line + "\n";
+                                             logged_.notify_all();
                                            });
   }
   void TearDown() override {
@@ -128,7 +130,20 @@ class SecurityTest : public ::testing::Test {
   std::string dir_, db_;
   study::Protocol protocol_;
   std::unique_ptr<TestServer> server_;
+  // The log once it holds every one of `lines` (the server writes a request's line after its
+  // reply, on its own thread), or as it is after a minute.
+  std::string LogWith(std::initializer_list<std::string> lines) {
+    std::unique_lock lock(log_mutex_);
+    logged_.wait_for(lock, std::chrono::minutes(1), [&] {
+      for (const auto& line : lines)
+        if (log_.find(line) == std::string::npos) return false;
+      return true;
+    });
+    return log_;
+  }
+
   std::mutex log_mutex_;
+  std::condition_variable logged_;
   std::string log_;
 };
 
@@ -225,11 +240,14 @@ TEST_F(SecurityTest, NoTokenOrProlificIdInTheLog) {
   const std::string token = Register("PIDSECRET42");
   client.Get("/p/" + token);
   client.Get("/api/participants/" + token + "/step");
-  std::lock_guard lock(log_mutex_);
-  EXPECT_NE(log_.find("/s/demo_driver"), std::string::npos);
-  EXPECT_EQ(log_.find(token), std::string::npos) << log_;
-  EXPECT_EQ(log_.find("PIDSECRET42"), std::string::npos) << log_;
-  EXPECT_NE(log_.find("/p/{token}"), std::string::npos) << log_;
+  const std::string log =
+      LogWith({"GET /s/demo_driver ", "POST /api/studies/demo_driver/participants ",
+               "GET /p/{token} ", "GET /api/participants/{token}/step "});
+  EXPECT_NE(log.find("GET /s/demo_driver "), std::string::npos) << log;
+  EXPECT_NE(log.find("GET /p/{token} "), std::string::npos) << log;
+  EXPECT_NE(log.find("GET /api/participants/{token}/step "), std::string::npos) << log;
+  EXPECT_EQ(log.find(token), std::string::npos) << log;
+  EXPECT_EQ(log.find("PIDSECRET42"), std::string::npos) << log;
 }
 
 }  // namespace

@@ -32,11 +32,12 @@ class StoreTest : public ::testing::Test {
   std::string path_;
 };
 
-TEST_F(StoreTest, OpensWithWalForeignKeysAndBusyTimeout) {
+TEST_F(StoreTest, OpensWithWalFullSyncForeignKeysAndBusyTimeout) {
   auto db = Open();
   auto mode = db->Prepare("PRAGMA journal_mode").value();
   ASSERT_TRUE(mode.Step().value());
   EXPECT_EQ(mode.ColumnText(0), "wal");
+  EXPECT_EQ(Count(*db, "PRAGMA synchronous"), 2);  // FULL
   EXPECT_EQ(Count(*db, "PRAGMA foreign_keys"), 1);
   EXPECT_EQ(Count(*db, "PRAGMA busy_timeout"), 5000);
 }

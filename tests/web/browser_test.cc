@@ -249,7 +249,7 @@ TEST_F(BrowserTest, PlaysTheDemoThroughThePages) {
                   "json_extract(a.meta_json, '$.syncs') >= 1"),
             5);
   EXPECT_EQ(count("SELECT COUNT(*) FROM answers a JOIN queries q ON q.step_id = a.step_id WHERE "
-                  "q.feedback = 'soft' AND a.value = 1"),
+                  "q.feedback = 'soft_choice' AND a.value = 1"),
             1);
 }
 
