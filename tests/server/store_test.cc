@@ -169,5 +169,50 @@ TEST_F(StoreTest, DeletingAParticipantCascadesToTheirRowsOnly) {
                    .ok());
 }
 
+// Migration 4 renames the stored feedback 'soft' to 'soft_choice' by rebuilding the queries table:
+// a database with answers keeps every row, and the foreign keys still cascade afterwards.
+TEST_F(StoreTest, TheSoftChoiceRenameKeepsEveryRowAndTheForeignKeys) {
+  auto db = Open();
+  const std::vector<Migration> first_three(BuiltInMigrations().begin(),
+                                           BuiltInMigrations().begin() + 3);
+  ASSERT_EQ(Migrate(*db, first_three)->to_version, 3);
+  ASSERT_TRUE(db->Exec(R"(
+    INSERT INTO studies (id, title, protocol_json, protocol_sha256) VALUES ('s', 't', '{}', 'h');
+    INSERT INTO participants (id, study_id, token_sha256, token_nonce, seed, counterbalance_slot)
+      VALUES (1, 's', 'a', 'n1', 1, 0), (2, 's', 'b', 'n2', 2, 1);
+    INSERT INTO steps (id, participant_id, step_index, public_id, kind, payload_json) VALUES
+      (10, 1, 0, 'p10', 'query', '{}'), (20, 2, 0, 'p20', 'query', '{}');
+    INSERT INTO queries (step_id, block_position, query_index, role, feedback, epsilon, algorithm, trajectory_a, trajectory_b, score)
+      VALUES (10, 0, 0, 'learning', 'soft', 1, 'information', 'd000', 'd001', 0.25),
+             (20, 0, 0, 'learning', 'scale', 0.1, 'regret', 'd002', 'd003', NULL);
+    INSERT INTO answers (step_id, level, value) VALUES (10, 2, 1), (20, 3, -0.7);
+  )")
+                  .ok());
+  ASSERT_TRUE(Migrate(*db).ok());
+  EXPECT_EQ(Count(*db,
+                  "SELECT count(*) FROM queries WHERE step_id = 10 AND feedback = "
+                  "'soft_choice' AND score = 0.25 AND trajectory_b = 'd001'"),
+            1);
+  EXPECT_EQ(Count(*db,
+                  "SELECT count(*) FROM queries WHERE step_id = 20 AND feedback = 'scale' "
+                  "AND algorithm = 'regret' AND score IS NULL"),
+            1);
+  EXPECT_EQ(Count(*db, "SELECT count(*) FROM answers"), 2);
+  EXPECT_EQ(Count(*db, "PRAGMA foreign_keys"), 1);  // on again after migrating
+  ASSERT_TRUE(db->Exec("INSERT INTO steps (id, participant_id, step_index, public_id, kind, "
+                       "payload_json) VALUES (30, 2, 1, 'p30', 'query', '{}')")
+                  .ok());
+  const std::string insert =
+      "INSERT INTO queries (step_id, block_position, query_index, role, feedback, epsilon, "
+      "algorithm, trajectory_a, trajectory_b) VALUES (30, 0, 1, 'learning', '";
+  EXPECT_FALSE(db->Exec(insert + "soft', 1, 'random', 'x', 'y')").ok());  // the old name
+  EXPECT_TRUE(db->Exec(insert + "soft_choice', 1, 'random', 'x', 'y')").ok());
+  ASSERT_TRUE(db->Exec("DELETE FROM participants WHERE id = 1").ok());
+  EXPECT_EQ(Count(*db, "SELECT count(*) FROM queries"), 2);
+  EXPECT_EQ(Count(*db, "SELECT count(*) FROM answers"), 1);
+  // An answer still needs its query.
+  EXPECT_FALSE(db->Exec("INSERT INTO answers (step_id, level, value) VALUES (99, 1, 0)").ok());
+}
+
 }  // namespace
 }  // namespace scalestudy::store
