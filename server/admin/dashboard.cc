@@ -19,8 +19,12 @@ ApiResponse Error(int status, const std::string& field, const std::string& messa
   return {status, {{"error", {{"field", field}, {"message", message}}}}};
 }
 
-ApiResponse StorageError(const learner::Status& status) {
-  return Error(503, "", "the database could not be read (" + status.message() + ")");
+// The cause goes to the server's log, not into the reply.
+ApiResponse StorageError(const study::StudyEngine& engine, const learner::Status& status) {
+  engine.Log("storage error (dashboard): " + status.message());
+  return Error(503, "",
+               "the study's data could not be read right now; the server's log has the "
+               "details");
 }
 
 template <typename T>
@@ -65,11 +69,11 @@ std::variant<StudyState, ApiResponse> LoadStudyState(const study::StudyEngine& e
                                                      std::string_view study_id) {
   if (study_id != engine.protocol().study_id) return Error(404, "study", "no such study");
   auto db = store::Database::Open(engine.database_path(), {.create = false});
-  if (!db.ok()) return StorageError(db.status());
+  if (!db.ok()) return StorageError(engine, db.status());
   auto participants = store::LoadParticipantResults(**db, engine.protocol().study_id);
-  if (!participants.ok()) return StorageError(participants.status());
+  if (!participants.ok()) return StorageError(engine, participants.status());
   auto deletions = store::DeletionCounts(**db, engine.protocol().study_id);
-  if (!deletions.ok()) return StorageError(deletions.status());
+  if (!deletions.ok()) return StorageError(engine, deletions.status());
   json counts = Counts(*participants, *deletions);
   return StudyState{std::move(db).value(), std::move(participants).value(), std::move(counts)};
 }
@@ -116,13 +120,13 @@ ApiResponse Dashboard::Participant(std::string_view study_id, std::int64_t parti
   const study::Protocol& protocol = engine_.protocol();
   if (study_id != protocol.study_id) return Error(404, "study", "no such study");
   auto db = store::Database::Open(engine_.database_path(), {.create = false});
-  if (!db.ok()) return StorageError(db.status());
+  if (!db.ok()) return StorageError(engine_, db.status());
   auto found = store::LoadParticipantResults(**db, protocol.study_id, participant_id);
-  if (!found.ok()) return StorageError(found.status());
+  if (!found.ok()) return StorageError(engine_, found.status());
   if (found->empty()) return Error(404, "participant", "no such participant");
   const store::ParticipantResults& p = found->front();
   auto snapshots = store::StudyStore(**db).LoadPosteriorSnapshots(p.id);
-  if (!snapshots.ok()) return StorageError(snapshots.status());
+  if (!snapshots.ok()) return StorageError(engine_, snapshots.status());
   auto block_id = [&](int position) {
     return position < static_cast<int>(p.block_order.size())
                ? protocol.blocks.at(p.block_order[position]).id
@@ -209,10 +213,14 @@ ApiResponse Dashboard::Summary(std::string_view study_id) {
       }
     }
     auto snapshots = store::StudyStore(*state.db).LoadPosteriorSnapshots(p.id);
-    if (!snapshots.ok()) return StorageError(snapshots.status());
+    if (!snapshots.ok()) return StorageError(engine_, snapshots.status());
     auto measured = analysis::MeasureParticipant(protocol, engine_.learner(), p, *snapshots,
                                                  analysis::PosteriorSource::kStoredOrReplay);
-    if (!measured.ok()) return Error(500, "", measured.status().message());
+    if (!measured.ok()) {
+      engine_.Log("dashboard summary of participant " + std::to_string(p.id) + ": " +
+                  measured.status().message());
+      return Error(500, "", "the summary could not be computed; the server's log has the details");
+    }
     std::lock_guard lock(cache_mutex_);
     completed_measures_.emplace(p.id, *measured);
     measures.push_back(std::move(measured).value());

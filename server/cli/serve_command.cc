@@ -111,6 +111,9 @@ int ServeCommand(const std::vector<std::string>& args) {
     std::filesystem::create_directories("data");
     db_path = "data/" + protocol->study_id + ".sqlite3";
   }
+  // Refused now rather than answering every write with 503 later.
+  if (auto writable = store::Database::CheckWritable(db_path); !writable.ok())
+    return fail(writable.message());
   if (secret_path.empty()) secret_path = db_path + ".secret";
   auto secret = study::LoadOrCreateSecret(secret_path);
   if (!secret.ok()) return fail(secret.status().message());
@@ -118,8 +121,15 @@ int ServeCommand(const std::vector<std::string>& args) {
     return fail("--web " + web_dir + ": participant.html not found there");
 
   const std::string study_id = protocol->study_id;
+  // Failures (what a 503 or 500 does not tell the client) are logged even with --quiet.
+  std::mutex log_mutex;
+  study::EngineOptions engine_options{db_path, *secret, 8};
+  engine_options.log = [&log_mutex](const std::string& line) {
+    std::lock_guard lock(log_mutex);
+    std::cerr << UtcNow() << " " << line << "\n";
+  };
   auto engine = study::StudyEngine::Create(std::move(protocol).value(), std::move(set).value(),
-                                           {db_path, *secret, 8});
+                                           engine_options);
   if (!engine.ok()) return fail(db_path + ": " + engine.status().message());
 
   // The experimenters' token: SCALESTUDY_ADMIN_TOKEN, or generated now (printed below, once).
@@ -132,7 +142,6 @@ int ServeCommand(const std::vector<std::string>& args) {
   auto admin = study::AdminAuth::Initialize(**admin_db, environment_token, &generated_admin_token);
   if (!admin.ok()) return fail(admin.status().message());
 
-  std::mutex log_mutex;
   http::ServerOptions server_options{web_dir, videos, threads, 64 * 1024, nullptr, &*admin};
   server_options.behind_proxy = vm.count("behind-proxy") > 0;
   if (!vm.count("quiet")) {

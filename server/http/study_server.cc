@@ -437,7 +437,10 @@ void StudyServer::AdminRoutes() {
           }
           auto tables = engine_.ExportTables();
           if (!tables.ok()) {
-            SendError(res, 503, "", tables.status().message());
+            engine_.Log("storage error (export): " + tables.status().message());
+            SendError(res, 503, "",
+                      "the study's data could not be read right now; the server's log has the "
+                      "details");
             return;
           }
           exporting::InsertWideTable(*tables);

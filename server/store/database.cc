@@ -1,10 +1,12 @@
 #include "store/database.h"
 
 #include <sqlite3.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 
 namespace scalestudy::store {
 namespace {
@@ -101,6 +103,26 @@ std::string Statement::ColumnText(int column) const {
 }
 bool Statement::ColumnIsNull(int column) const {
   return sqlite3_column_type(statement_, column) == SQLITE_NULL;
+}
+
+Status Database::CheckWritable(const std::string& path) {
+  std::string folder = std::filesystem::path(path).parent_path().string();
+  if (folder.empty()) folder = ".";
+  const std::string user = "this user (uid " + std::to_string(::geteuid()) + ")";
+  if (::access(folder.c_str(), W_OK | X_OK) != 0) {
+    return Status::Error("the folder " + folder + " is not writable by " + user + " (" +
+                         std::strerror(errno) + "): SQLite creates " + path + "-wal and " + path +
+                         "-shm beside the database; give this user write access to the folder, "
+                         "or choose a --db in a writable folder");
+  }
+  for (const std::string& file : {path, path + "-wal", path + "-shm"}) {
+    if (::access(file.c_str(), F_OK) == 0 && ::access(file.c_str(), W_OK) != 0) {
+      return Status::Error(file + " is not writable by " + user + " (" + std::strerror(errno) +
+                           "): every answer is written there; fix its owner or mode (chown, "
+                           "chmod u+w), or run the server as the user who owns it");
+    }
+  }
+  return Status::Ok();
 }
 
 StatusOr<std::unique_ptr<Database>> Database::Open(const std::string& path, Options options) {

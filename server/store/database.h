@@ -83,6 +83,12 @@ class Database {
     bool create = true;          // create the file if it does not exist
   };
 
+  // Whether this process may write the database at `path`: its folder (SQLite creates
+  // <path>-wal and <path>-shm there) and, where they exist, the file and those two. The error
+  // names the one that is not writable and says what to do. (The superuser may write anything
+  // but a read-only file system.)
+  static Status CheckWritable(const std::string& path);
+
   static StatusOr<std::unique_ptr<Database>> Open(const std::string& path, Options options);
   static StatusOr<std::unique_ptr<Database>> Open(const std::string& path) {
     return Open(path, Options{});

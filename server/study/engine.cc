@@ -13,6 +13,18 @@
 #include "study/token.h"
 
 namespace scalestudy::study {
+
+// What a request was doing when the database failed (for its 503's words and the log).
+enum class StudyEngine::Operation : int {
+  kRegister,
+  kReadStudy,
+  kLoadStep,
+  kSaveAnswer,
+  kWithdraw,
+  kAdminRead,
+  kAdminChange
+};
+
 namespace {
 
 using learner::Status;
@@ -22,10 +34,51 @@ ApiResponse Error(int status, const std::string& field, const std::string& messa
   return {status, {{"error", {{"field", field}, {"message", message}}}}};
 }
 
-// A failure of the database (full or read-only disk, I/O error): never acknowledged as saved.
-ApiResponse StorageError(const Status& status) {
-  return Error(503, "",
-               "the answer could not be saved, please retry shortly (" + status.message() + ")");
+// What a client is told when the database fails (full or read-only disk, I/O error), in the
+// route's own words; the details (SQL, SQLite's message) go only to the server's log.
+using Operation = StudyEngine::Operation;
+
+std::string Unavailable(Operation operation) {
+  switch (operation) {
+    case Operation::kRegister:
+      return "registration is not possible right now; please try again in a minute";
+    case Operation::kReadStudy:
+      return "the study could not be looked up right now; please try again in a minute";
+    case Operation::kLoadStep:
+      return "your current step could not be loaded right now; please reload the page in a "
+             "moment";
+    case Operation::kSaveAnswer:
+      return "the answer could not be saved; please send it again in a moment (nothing was "
+             "recorded)";
+    case Operation::kWithdraw:
+      return "your withdrawal could not be completed right now; please try again in a moment "
+             "(nothing was deleted)";
+    case Operation::kAdminRead:
+      return "the study's data could not be read right now; the server's log has the details";
+    case Operation::kAdminChange:
+      return "the change could not be saved; the server's log has the details";
+  }
+  return "the server's storage failed";
+}
+
+const char* OperationName(Operation operation) {
+  switch (operation) {
+    case Operation::kRegister:
+      return "registration";
+    case Operation::kReadStudy:
+      return "study info";
+    case Operation::kLoadStep:
+      return "loading a step";
+    case Operation::kSaveAnswer:
+      return "saving an answer";
+    case Operation::kWithdraw:
+      return "withdrawal";
+    case Operation::kAdminRead:
+      return "admin read";
+    case Operation::kAdminChange:
+      return "admin change";
+  }
+  return "?";
 }
 
 std::string UrlEncode(std::string_view text) {
@@ -194,6 +247,22 @@ learner::StatusOr<std::unique_ptr<StudyEngine>> StudyEngine::Create(Protocol pro
   return engine;
 }
 
+ApiResponse StudyEngine::StorageFailure(Operation operation, const Status& cause) const {
+  Log(std::string("storage error (") + OperationName(operation) + "): " + cause.message());
+  return Error(503, "", Unavailable(operation));
+}
+
+ApiResponse StudyEngine::InternalError(const Status& cause) const {
+  Log("internal error: " + cause.message());
+  return Error(500, "",
+               "something went wrong on the server; please try again, and tell the "
+               "researchers if it happens again");
+}
+
+void StudyEngine::Log(const std::string& line) const {
+  if (options_.log) options_.log(line);
+}
+
 std::string StudyEngine::MediaUrl(int trajectory, std::string_view extension) const {
   return "/media/" + UrlEncode(protocol_.study_id) + "/" + UrlEncode(set_.ids()[trajectory]) +
          std::string(extension);
@@ -209,7 +278,7 @@ ApiResponse StudyEngine::StudyInfo(std::string_view study_id) {
   if (study_id != protocol_.study_id) return Error(404, "study", "no such study");
   auto db = pool_->Acquire();
   auto open = store::StudyStore(*db).IsOpen(protocol_.study_id);
-  if (!open.ok()) return StorageError(open.status());
+  if (!open.ok()) return StorageFailure(Operation::kReadStudy, open.status());
   return {200, {{"id", protocol_.study_id}, {"title", protocol_.title}, {"open", *open}}};
 }
 
@@ -218,9 +287,9 @@ ApiResponse StudyEngine::AdminStudy(std::string_view study_id) {
   auto db = pool_->Acquire();
   store::StudyStore store(*db);
   auto open = store.IsOpen(protocol_.study_id);
-  if (!open.ok()) return StorageError(open.status());
+  if (!open.ok()) return StorageFailure(Operation::kAdminRead, open.status());
   auto counts = store.Counts(protocol_.study_id);
-  if (!counts.ok()) return StorageError(counts.status());
+  if (!counts.ok()) return StorageFailure(Operation::kAdminRead, counts.status());
   return {200,
           {{"id", protocol_.study_id},
            {"title", protocol_.title},
@@ -234,7 +303,7 @@ ApiResponse StudyEngine::SetStudyOpen(std::string_view study_id, bool open) {
   if (study_id != protocol_.study_id) return Error(404, "study", "no such study");
   auto db = pool_->Acquire();
   if (Status s = store::StudyStore(*db).SetOpen(protocol_.study_id, open); !s.ok())
-    return StorageError(s);
+    return StorageFailure(Operation::kAdminChange, s);
   return AdminStudy(study_id);
 }
 
@@ -244,7 +313,7 @@ ApiResponse StudyEngine::Withdraw(std::string_view token, std::string_view body)
   if (!request.is_object() || request.value("confirm", false) != true)
     return Error(422, "confirm", "send {\"confirm\": true} to withdraw and delete your data");
   auto session = FindSession(token);
-  if (!session.ok()) return StorageError(session.status());
+  if (!session.ok()) return StorageFailure(Operation::kWithdraw, session.status());
   if (!*session) return Error(404, "token", "unknown participant link");
   if (!protocol_.allow_withdrawal)
     return Error(403, "", "this study does not offer withdrawal here; contact the researchers");
@@ -252,7 +321,7 @@ ApiResponse StudyEngine::Withdraw(std::string_view token, std::string_view body)
   auto db = pool_->Acquire();
   auto deleted =
       store::StudyStore(*db).DeleteParticipant(protocol_.study_id, (*session)->row.id, "withdrawn");
-  if (!deleted.ok()) return StorageError(deleted.status());
+  if (!deleted.ok()) return StorageFailure(Operation::kWithdraw, deleted.status());
   (*session)->stale = true;
   ForgetSession((*session)->token_sha256);
   return {200, {{"deleted", *deleted}}};
@@ -272,7 +341,7 @@ ApiResponse StudyEngine::DeleteParticipant(std::string_view study_id, std::int64
   auto db = pool_->Acquire();
   auto deleted =
       store::StudyStore(*db).DeleteParticipant(protocol_.study_id, participant_id, "admin");
-  if (!deleted.ok()) return StorageError(deleted.status());
+  if (!deleted.ok()) return StorageFailure(Operation::kAdminChange, deleted.status());
   if (!*deleted) return Error(404, "participant", "no such participant");
   if (session) {
     session->stale = true;
@@ -313,12 +382,12 @@ ApiResponse StudyEngine::CreateParticipant(std::string_view study_id, std::strin
   auto db = pool_->Acquire();
   store::StudyStore store(*db);
   auto transaction = store::Transaction::Begin(*db);
-  if (!transaction.ok()) return StorageError(transaction.status());
+  if (!transaction.ok()) return StorageFailure(Operation::kRegister, transaction.status());
   auto open = store.IsOpen(protocol_.study_id);
-  if (!open.ok()) return StorageError(open.status());
+  if (!open.ok()) return StorageFailure(Operation::kRegister, open.status());
   if (keep_ids && fields["prolific_pid"]) {
     auto existing = store.FindParticipantByProlificId(protocol_.study_id, *fields["prolific_pid"]);
-    if (!existing.ok()) return StorageError(existing.status());
+    if (!existing.ok()) return StorageFailure(Operation::kRegister, existing.status());
     if (existing->has_value()) {  // resume: the same participant, the same token
       const std::string token = DeriveToken(options_.secret_key, (*existing)->token_nonce);
       return {200, {{"token", token}, {"url", "/p/" + token}, {"resumed", true}}};
@@ -327,14 +396,14 @@ ApiResponse StudyEngine::CreateParticipant(std::string_view study_id, std::strin
   if (!*open) return Error(403, "study", "this study is closed and does not take new participants");
   if (protocol_.participant_cap) {
     auto active = store.ActiveParticipants(protocol_.study_id);
-    if (!active.ok()) return StorageError(active.status());
+    if (!active.ok()) return StorageFailure(Operation::kRegister, active.status());
     if (*active >= *protocol_.participant_cap)
       return Error(409, "study",
                    "this study is full (" + std::to_string(*protocol_.participant_cap) +
                        " participants); thank you for your interest");
   }
   auto slot = store.NextCounterbalanceSlot(protocol_.study_id);
-  if (!slot.ok()) return StorageError(slot.status());
+  if (!slot.ok()) return StorageFailure(Operation::kRegister, slot.status());
   store::NewParticipant participant;
   participant.study_id = protocol_.study_id;
   participant.token_nonce = RandomHex(16);
@@ -353,17 +422,19 @@ ApiResponse StudyEngine::CreateParticipant(std::string_view study_id, std::strin
   if (protocol_.store_user_agent && !user_agent.empty())
     participant.user_agent = std::string(user_agent.substr(0, 500));
   auto id = store.InsertParticipant(participant);
-  if (!id.ok()) return StorageError(id.status());
+  if (!id.ok()) return StorageFailure(Operation::kRegister, id.status());
   const std::vector<int> order = BlockOrder(protocol_, *slot);
-  if (Status s = store.InsertBlockOrder(*id, order); !s.ok()) return StorageError(s);
+  if (Status s = store.InsertBlockOrder(*id, order); !s.ok())
+    return StorageFailure(Operation::kRegister, s);
   // The first step (consent) needs no learning, so it is made here, in the same transaction.
   Session fresh;
   fresh.row.id = *id;
   fresh.plan = PlanSteps(protocol_, order);
   auto first = MakeStep(fresh, 0, false);
-  if (!first.ok()) return Error(500, "", first.status().message());
-  if (auto step = store.InsertStep(*id, first->row); !step.ok()) return StorageError(step.status());
-  if (Status s = (*transaction)->Commit(); !s.ok()) return StorageError(s);
+  if (!first.ok()) return InternalError(first.status());
+  if (auto step = store.InsertStep(*id, first->row); !step.ok())
+    return StorageFailure(Operation::kRegister, step.status());
+  if (Status s = (*transaction)->Commit(); !s.ok()) return StorageFailure(Operation::kRegister, s);
   return {201, {{"token", token}, {"url", "/p/" + token}, {"resumed", false}}};
 }
 
@@ -573,7 +644,7 @@ json StudyEngine::StepJson(const Session& session, int index) const {
 ApiResponse StudyEngine::GetStep(std::string_view token) {
   for (int attempt = 0; attempt < 2; ++attempt) {
     auto session = FindSession(token);
-    if (!session.ok()) return StorageError(session.status());
+    if (!session.ok()) return StorageFailure(Operation::kLoadStep, session.status());
     if (!*session) return Error(404, "token", "unknown participant link");
     std::lock_guard lock((*session)->mutex);
     if ((*session)->stale) continue;
@@ -588,7 +659,7 @@ ApiResponse StudyEngine::SubmitStep(std::string_view token, std::string_view ste
   if (request.is_discarded()) return Error(400, "", "the body is not valid JSON");
   for (int attempt = 0; attempt < 2; ++attempt) {
     auto session = FindSession(token);
-    if (!session.ok()) return StorageError(session.status());
+    if (!session.ok()) return StorageFailure(Operation::kSaveAnswer, session.status());
     if (!*session) return Error(404, "token", "unknown participant link");
     std::lock_guard lock((*session)->mutex);
     if ((*session)->stale) continue;
@@ -705,7 +776,7 @@ ApiResponse StudyEngine::Submit(Session& session, std::string_view step_id, cons
     {
       auto db = pool_->Acquire();
       auto loaded = store::StudyStore(*db).LoadQuery(step.id);
-      if (!loaded.ok()) return StorageError(loaded.status());
+      if (!loaded.ok()) return StorageFailure(Operation::kSaveAnswer, loaded.status());
       query = *loaded;
     }
     store::AnswerRow row{answer.level, answer.value,   answer.rt_ms,       answer.slider_start,
@@ -715,13 +786,13 @@ ApiResponse StudyEngine::Submit(Session& session, std::string_view step_id, cons
       // The paper's "between requests": update this block's posterior with the answer (eq. 19)
       // now; the next query is selected from it below, before the response is sent.
       if (Status s = EnsureBlockPosterior(session, planned.block_position); !s.ok())
-        return StorageError(s);
+        return StorageFailure(Operation::kSaveAnswer, s);
       BlockPosterior next = session.blocks[planned.block_position];
       next.answers.push_back(
           {set_.IndexOf(query.trajectory_a), set_.IndexOf(query.trajectory_b), answer.level});
       auto posterior = learner_->Update(planned.block_index, session.row.seed,
                                         planned.block_position, next.answers, &next.posterior);
-      if (!posterior.ok()) return Error(500, "", posterior.status().message());
+      if (!posterior.ok()) return InternalError(posterior.status());
       next.posterior = std::move(posterior).value();
       snapshot =
           SnapshotOf(next.posterior, planned.block_position, static_cast<int>(next.answers.size()),
@@ -754,7 +825,7 @@ ApiResponse StudyEngine::Submit(Session& session, std::string_view step_id, cons
       else
         session.blocks.erase(updated_block->first);
     }
-    if (!made.ok()) return Error(500, "", made.status().message());
+    if (!made.ok()) return InternalError(made.status());
     next = std::move(made).value();
     learning_pass.reset();  // the transaction below needs no slot
     if (next->row.kind == "complete" && !declined) status = "completed";
@@ -763,22 +834,24 @@ ApiResponse StudyEngine::Submit(Session& session, std::string_view step_id, cons
   auto db = pool_->Acquire();
   store::StudyStore store(*db);
   auto transaction = store::Transaction::Begin(*db);
-  if (!transaction.ok()) return StorageError(transaction.status());
-  if (Status s = write(store); !s.ok()) return StorageError(s);
+  if (!transaction.ok()) return StorageFailure(Operation::kSaveAnswer, transaction.status());
+  if (Status s = write(store); !s.ok()) return StorageFailure(Operation::kSaveAnswer, s);
   const int new_current = advance ? index + 1 : index;
   if (advance) {
     if (Status s = store.MarkStepAnswered(step.id, request_sha, body.dump()); !s.ok())
-      return StorageError(s);
+      return StorageFailure(Operation::kSaveAnswer, s);
     auto id = store.InsertStep(session.row.id, next->row);
-    if (!id.ok()) return StorageError(id.status());
+    if (!id.ok()) return StorageFailure(Operation::kSaveAnswer, id.status());
     next->row.id = *id;
     if (next->query) {
-      if (Status s = store.InsertQuery(*id, *next->query); !s.ok()) return StorageError(s);
+      if (Status s = store.InsertQuery(*id, *next->query); !s.ok())
+        return StorageFailure(Operation::kSaveAnswer, s);
     }
   }
   if (Status s = store.UpdateProgress(session.row.id, new_current, status); !s.ok())
-    return StorageError(s);
-  if (Status s = (*transaction)->Commit(); !s.ok()) return StorageError(s);
+    return StorageFailure(Operation::kSaveAnswer, s);
+  if (Status s = (*transaction)->Commit(); !s.ok())
+    return StorageFailure(Operation::kSaveAnswer, s);
 
   // Committed: now the session may move on.
   session.row.status = status;

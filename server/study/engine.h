@@ -9,6 +9,7 @@
 #ifndef SERVER_STUDY_ENGINE_H_
 #define SERVER_STUDY_ENGINE_H_
 
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -37,6 +38,9 @@ struct EngineOptions {
   // How many learning computations run at once (0: one per core); the rest queue in arrival
   // order (fifo_gate.h).
   int learning_slots = 0;
+  // The server's log for failures: what a client's 503 or 500 does not say (SQL, SQLite's and
+  // the learner's messages). Called from request threads. Null: not logged.
+  std::function<void(const std::string&)> log = nullptr;
 };
 
 class StudyEngine {
@@ -80,6 +84,11 @@ class StudyEngine {
   // The media URL of a trajectory's video (".mp4") or poster (".jpg").
   std::string MediaUrl(int trajectory, std::string_view extension) const;
 
+  // Writes `line` to the server's log (EngineOptions::log).
+  void Log(const std::string& line) const;
+
+  enum class Operation : int;
+
  private:
   struct BlockPosterior;
   struct Session;
@@ -95,6 +104,10 @@ class StudyEngine {
   learner::StatusOr<NewStep> MakeStep(Session& session, int index, bool declined);
   learner::Status EnsureBlockPosterior(Session& session, int block_position);
   nlohmann::json TrajectoryJson(int index) const;
+  // A 503 in the words of what failed (`operation`); the cause is logged, not sent.
+  ApiResponse StorageFailure(Operation operation, const learner::Status& cause) const;
+  // A 500 that says nothing of the cause, which is logged.
+  ApiResponse InternalError(const learner::Status& cause) const;
 
   Protocol protocol_;
   learner::TrajectorySet set_;

@@ -18,6 +18,26 @@ grep -q "envs generate driver --n 200 --seed 2021" "$out/err1" || fail "no hint:
 if "$scalestudy" serve --protocol "$protocol" --db "$out/s.db" --port 0 2>"$out/err2"; then fail "served without videos"; fi
 grep -q "400 videos or posters are missing" "$out/err2" || fail "no missing-video message: $(cat "$out/err2")"
 
+# A database this user cannot write is refused at start, saying what to do (today's alternative
+# would be a server whose every write gets 503). The superuser may write anything, so as root
+# the server runs as nobody.
+as_other=()
+[ "$(id -u)" -eq 0 ] && as_other=(runuser -u nobody --)
+mkdir -p "$out/locked" "$out/shared"
+chmod 755 "$out" "$out/locked"
+[ ${#as_other[@]} -eq 0 ] && chmod 555 "$out/locked"
+if "${as_other[@]}" "$scalestudy" serve --protocol "$protocol" --db "$out/locked/s.db" --port 0 \
+    --allow-missing-videos 2>"$out/err3"; then fail "served on an unwritable folder"; fi
+grep -q "the folder $out/locked is not writable by this user" "$out/err3" || fail "no folder message: $(cat "$out/err3")"
+grep -q "give this user write access to the folder" "$out/err3" || fail "no advice: $(cat "$out/err3")"
+touch "$out/shared/s.db"
+chmod 777 "$out/shared"
+if [ ${#as_other[@]} -eq 0 ]; then chmod 444 "$out/shared/s.db"; else chmod 644 "$out/shared/s.db"; fi
+if "${as_other[@]}" "$scalestudy" serve --protocol "$protocol" --db "$out/shared/s.db" --port 0 \
+    --allow-missing-videos 2>"$out/err4"; then fail "served on an unwritable database file"; fi
+grep -q "$out/shared/s.db is not writable by this user" "$out/err4" || fail "no file message: $(cat "$out/err4")"
+chmod 755 "$out/locked"
+
 "$scalestudy" serve --protocol "$protocol" --db "$out/s.db" --port 0 --allow-missing-videos \
   >"$out/serve.out" 2>"$out/serve.err" &
 server=$!

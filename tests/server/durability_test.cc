@@ -5,7 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "test_server.h"
-#include "wal_sync_counter.h"
+#include "test_vfs.h"
 
 namespace scalestudy::testing {
 namespace {
@@ -14,7 +14,7 @@ using nlohmann::json;
 
 TEST(DurabilityTest, EveryAcknowledgedAnswerWasSyncedBeforeTheReply) {
   const std::string dir = TempDir("durability");
-  const WalSyncCounter counter;  // before any connection opens
+  const TestVfs counter;  // before any connection opens
   const study::Protocol protocol = ShippedProtocol("demo_driver");
   TestServer server(protocol, dir + "/study.sqlite3", dir);
   httplib::Client client(server.url());

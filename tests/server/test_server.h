@@ -66,33 +66,30 @@ inline std::string TempDir(const std::string& name) {
   return dir.string();
 }
 
+struct TestServerOptions {
+  std::string secret = "0123456789abcdef0123456789abcdef";
+  int port = 0;                             // 0: an ephemeral port
+  const study::AdminAuth* admin = nullptr;  // null: the admin routes answer 401
+  std::function<void(const std::string&)> request_log = nullptr;  // one line per request
+  std::function<void(const std::string&)> error_log = nullptr;    // the engine's failures
+};
+
 class TestServer {
  public:
-  // Serves `protocol` on the database `db_path` (created if missing) with the given secret.
-  TestServer(study::Protocol protocol, const std::string& db_path, const std::string& videos_dir,
+  // Serves `protocol` on the database `db_path` (created if missing).
+  TestServer(const study::Protocol& protocol, const std::string& db_path,
+             const std::string& videos_dir, TestServerOptions options)
+      : engine_(study::StudyEngine::Create(protocol, SetFor(protocol),
+                                           {db_path, options.secret, 4, 0, options.error_log})
+                    .value()) {
+    Serve(videos_dir, options);
+  }
+  TestServer(const study::Protocol& protocol, const std::string& db_path,
+             const std::string& videos_dir,
              const std::string& secret = "0123456789abcdef0123456789abcdef", int port = 0,
              const study::AdminAuth* admin = nullptr,
              std::function<void(const std::string&)> log = nullptr)
-      : engine_(
-            study::StudyEngine::Create(protocol, SetFor(protocol), {db_path, secret, 4}).value()) {
-    http::ServerOptions options;
-    options.web_dir = std::string(SCALESTUDY_SOURCE_DIR) + "/web";
-    options.videos_dir = videos_dir;
-    options.threads = 16;
-    options.admin = admin;
-    options.log = std::move(log);
-    server_ = std::make_unique<http::StudyServer>(*engine_, options);
-    port_ = server_->Bind("127.0.0.1", port).value();
-    thread_ = std::thread([this] { server_->Run(); });
-    // Ready when /healthz answers (the socket listens already, so this waits for Run() and not
-    // for a guess of the machine's speed).
-    httplib::Client client(url());
-    client.set_read_timeout(120);
-    if (auto r = client.Get("/healthz"); !r || r->status != 200) {
-      std::fprintf(stderr, "TestServer: %s/healthz did not answer\n", url().c_str());
-      std::abort();
-    }
-  }
+      : TestServer(protocol, db_path, videos_dir, {secret, port, admin, std::move(log)}) {}
   ~TestServer() {
     server_->Stop();
     thread_.join();
@@ -103,6 +100,26 @@ class TestServer {
   study::StudyEngine& engine() { return *engine_; }
 
  private:
+  void Serve(const std::string& videos_dir, const TestServerOptions& test_options) {
+    http::ServerOptions options;
+    options.web_dir = std::string(SCALESTUDY_SOURCE_DIR) + "/web";
+    options.videos_dir = videos_dir;
+    options.threads = 16;
+    options.admin = test_options.admin;
+    options.log = test_options.request_log;
+    server_ = std::make_unique<http::StudyServer>(*engine_, options);
+    port_ = server_->Bind("127.0.0.1", test_options.port).value();
+    thread_ = std::thread([this] { server_->Run(); });
+    // Ready when /healthz answers (the socket listens already, so this waits for Run() and not
+    // for a guess of the machine's speed).
+    httplib::Client client(url());
+    client.set_read_timeout(120);
+    if (auto r = client.Get("/healthz"); !r || r->status != 200) {
+      std::fprintf(stderr, "TestServer: %s/healthz did not answer\n", url().c_str());
+      std::abort();
+    }
+  }
+
   std::unique_ptr<study::StudyEngine> engine_;
   std::unique_ptr<http::StudyServer> server_;
   int port_ = 0;

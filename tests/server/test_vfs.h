@@ -1,9 +1,10 @@
-// A SQLite VFS for tests that wraps the default one and counts xSync calls on write-ahead logs
-// ("-wal" files), to prove that a commit reached the disk before the server acknowledged it.
-// Install() makes it the default VFS for connections opened afterwards; the destructor restores
-// the previous default. One at a time per process.
-#ifndef TESTS_SERVER_WAL_SYNC_COUNTER_H_
-#define TESTS_SERVER_WAL_SYNC_COUNTER_H_
+// A SQLite VFS for tests that wraps the default one: it counts xSync calls on write-ahead logs
+// ("-wal" files), to prove that a commit reached the disk before the server acknowledged it, and
+// can make every write fail as on a full disk. Constructing it makes it the default VFS for
+// connections opened afterwards; the destructor restores the previous default. One at a time
+// per process.
+#ifndef TESTS_SERVER_TEST_VFS_H_
+#define TESTS_SERVER_TEST_VFS_H_
 
 #include <sqlite3.h>
 
@@ -12,12 +13,12 @@
 
 namespace scalestudy::testing {
 
-class WalSyncCounter {
+class TestVfs {
  public:
-  WalSyncCounter() {
+  TestVfs() {
     base_ = sqlite3_vfs_find(nullptr);
     vfs_ = *base_;
-    vfs_.zName = "wal_sync_counter";
+    vfs_.zName = "scalestudy_test_vfs";
     vfs_.szOsFile = static_cast<int>(sizeof(File)) + base_->szOsFile;
     vfs_.pAppData = nullptr;
     vfs_.pNext = nullptr;
@@ -25,16 +26,18 @@ class WalSyncCounter {
     instance_ = this;
     if (sqlite3_vfs_register(&vfs_, /*makeDflt=*/1) != SQLITE_OK) std::abort();
   }
-  ~WalSyncCounter() {
+  ~TestVfs() {
     sqlite3_vfs_unregister(&vfs_);
     sqlite3_vfs_register(base_, /*makeDflt=*/1);
     instance_ = nullptr;
   }
-  WalSyncCounter(const WalSyncCounter&) = delete;
-  WalSyncCounter& operator=(const WalSyncCounter&) = delete;
+  TestVfs(const TestVfs&) = delete;
+  TestVfs& operator=(const TestVfs&) = delete;
 
   // xSync calls on "-wal" files so far.
   int wal_syncs() const { return wal_syncs_.load(); }
+  // While true, every write fails with SQLITE_FULL ("database or disk is full").
+  void FailWrites(bool fail) { fail_writes_ = fail; }
 
  private:
   // Our file object: the methods table, whether it is a WAL, and the real file right after it.
@@ -58,6 +61,7 @@ class WalSyncCounter {
     return M(f)->xRead(Real(f), p, n, at);
   }
   static int Write(sqlite3_file* f, const void* p, int n, sqlite3_int64 at) {
+    if (instance_->fail_writes_) return SQLITE_FULL;
     return M(f)->xWrite(Real(f), p, n, at);
   }
   static int Truncate(sqlite3_file* f, sqlite3_int64 size) {
@@ -118,12 +122,13 @@ class WalSyncCounter {
                                                   &Fetch,
                                                   &Unfetch};
 
-  static inline WalSyncCounter* instance_ = nullptr;
+  static inline TestVfs* instance_ = nullptr;
   sqlite3_vfs* base_ = nullptr;
   sqlite3_vfs vfs_{};
   std::atomic<int> wal_syncs_{0};
+  std::atomic<bool> fail_writes_{false};
 };
 
 }  // namespace scalestudy::testing
 
-#endif  // TESTS_SERVER_WAL_SYNC_COUNTER_H_
+#endif  // TESTS_SERVER_TEST_VFS_H_
