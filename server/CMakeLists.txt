@@ -15,7 +15,7 @@ target_link_libraries(scalestudy_store PUBLIC learner SQLite::SQLite3)
 
 # The study: protocols, step plans, tokens and the engine. No HTTP.
 add_library(scalestudy_study study/protocol.cc study/step_plan.cc study/token.cc
-  study/server_secret.cc study/study_learner.cc study/responses.cc study/engine.cc
+  study/server_secret.cc study/study_learner.cc study/responses.cc study/engine.cc study/utc_time.cc
   study/admin_auth.cc)
 target_include_directories(scalestudy_study PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(scalestudy_study PUBLIC learner scalestudy_store nlohmann_json::nlohmann_json

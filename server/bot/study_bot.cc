@@ -66,14 +66,21 @@ class Player {
       return run_;
     const learner::SimulatedUser user(set_, run_.w_true, run_.alpha, options_.sigma);
     while (true) {
+      const auto received = Clock::now();
       run_.kinds.push_back(step["kind"]);
       if (step["kind"] == "complete") {
         run_.completed = true;
         return run_;
       }
       if (options_.max_steps >= 0 && run_.steps >= options_.max_steps) return run_;
-      if (options_.think_ms > 0)
-        std::this_thread::sleep_for(std::chrono::milliseconds(options_.think_ms));
+      // Like a participant: think, and never answer a query sooner than the server takes answers
+      // (its min_answer_ms after serving the query, which was before we received it).
+      auto answer_at = received + std::chrono::milliseconds(options_.think_ms);
+      if (step["kind"] == "query")
+        answer_at =
+            std::max(answer_at,
+                     received + std::chrono::milliseconds(step["query"].value("min_answer_ms", 0)));
+      std::this_thread::sleep_until(answer_at);
       const json answer = Answer(step, user);
       json reply;
       std::string route = "answer/" + step["kind"].get<std::string>();

@@ -26,7 +26,9 @@ struct BotOptions {
   double sigma = 0.1;  // the simulated users' noise
   // alpha* of each user, drawn uniformly from [alpha_min, 1].
   double alpha_min = 0.25;
-  int think_ms = 0;  // pause before each answer (0: answer without pause)
+  // Pause before each answer (0: answer without pause); a query is never answered sooner than
+  // its min_answer_ms after it was received.
+  int think_ms = 0;
   // Stop each participant after this many answered steps (-1: play to completion).
   int max_steps = -1;
   // Tries per request on connection failures and 503 (the identical body each time), waiting

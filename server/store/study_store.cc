@@ -176,11 +176,14 @@ StatusOr<std::vector<int>> StudyStore::LoadBlockOrder(std::int64_t participant_i
 }
 
 StatusOr<std::int64_t> StudyStore::InsertStep(std::int64_t participant_id, const StepRow& step) {
+  const std::optional<std::string> shown_at =
+      step.shown_at.empty() ? std::nullopt : std::optional(step.shown_at);
   Status s = db_.Run(
       "INSERT INTO steps (participant_id, step_index, public_id, kind, block_position, "
-      "payload_json) VALUES (?, ?, ?, ?, ?, ?)",
-      participant_id, step.index, step.public_id, step.kind, step.block_position,
-      step.payload_json);
+      "payload_json, shown_at) VALUES (?, ?, ?, ?, ?, ?, "
+      "coalesce(?, strftime('%Y-%m-%dT%H:%M:%fZ', 'now')))",
+      participant_id, step.index, step.public_id, step.kind, step.block_position, step.payload_json,
+      shown_at);
   if (!s.ok()) return s;
   return db_.LastInsertRowId();
 }
@@ -188,7 +191,7 @@ StatusOr<std::int64_t> StudyStore::InsertStep(std::int64_t participant_id, const
 StatusOr<std::vector<StepRow>> StudyStore::LoadSteps(std::int64_t participant_id) {
   return QueryAll<StepRow>(
       db_.Query("SELECT id, step_index, public_id, kind, block_position, payload_json, "
-                "request_sha256, response_json FROM steps WHERE participant_id = ? "
+                "request_sha256, response_json, shown_at FROM steps WHERE participant_id = ? "
                 "ORDER BY step_index",
                 participant_id),
       [](const Statement& s) {
@@ -201,6 +204,7 @@ StatusOr<std::vector<StepRow>> StudyStore::LoadSteps(std::int64_t participant_id
         row.payload_json = s.ColumnText(5);
         row.request_sha256 = OptionalText(s, 6);
         row.response_json = OptionalText(s, 7);
+        row.shown_at = s.ColumnText(8);
         return row;
       });
 }

@@ -40,6 +40,8 @@ struct StepRow {
   std::string kind;
   std::optional<int> block_position;
   std::string payload_json;
+  // When the step was first served, UTC ISO 8601 with milliseconds; empty at insert: now.
+  std::string shown_at;
   std::optional<std::string> request_sha256;  // set once answered
   std::optional<std::string> response_json;
 };

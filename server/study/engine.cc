@@ -263,6 +263,10 @@ void StudyEngine::Log(const std::string& line) const {
   if (options_.log) options_.log(line);
 }
 
+WallClock::time_point StudyEngine::Now() const {
+  return options_.clock ? options_.clock() : WallClock::now();
+}
+
 std::string StudyEngine::MediaUrl(int trajectory, std::string_view extension) const {
   return "/media/" + UrlEncode(protocol_.study_id) + "/" + UrlEncode(set_.ids()[trajectory]) +
          std::string(extension);
@@ -432,6 +436,7 @@ ApiResponse StudyEngine::CreateParticipant(std::string_view study_id, std::strin
   fresh.plan = PlanSteps(protocol_, order);
   auto first = MakeStep(fresh, 0, false);
   if (!first.ok()) return InternalError(first.status());
+  first->row.shown_at = UtcTimestamp(Now());
   if (auto step = store.InsertStep(*id, first->row); !step.ok())
     return StorageFailure(Operation::kRegister, step.status());
   if (Status s = (*transaction)->Commit(); !s.ok()) return StorageFailure(Operation::kRegister, s);
@@ -568,8 +573,10 @@ learner::StatusOr<StudyEngine::NewStep> StudyEngine::MakeStep(Session& session, 
                             {"labels",
                              {{"a", block.feedback.label_a},
                               {"neutral", block.feedback.label_neutral},
-                              {"b", block.feedback.label_b}}}}},
+                              {"b", block.feedback.label_b}}},
+                            {"min_exposure_ms", block.feedback.min_exposure_ms}}},
                           {"require_watched", protocol_.require_videos_watched},
+                          {"min_answer_ms", protocol_.min_answer_ms},
                           {"a", TrajectoryJson(p)},
                           {"b", TrajectoryJson(q)}};
       out.row.block_position = planned.block_position;
@@ -698,6 +705,23 @@ ApiResponse StudyEngine::Submit(Session& session, std::string_view step_id, cons
     return conflict;
   }
   const PlannedStep planned = session.plan[static_cast<size_t>(index)];
+  if (step.kind == "query" && protocol_.min_answer_ms > 0) {
+    // Too soon after the query was served (a double click that reached the next question):
+    // refused by the server's clock, nothing stored; the page shows the question again.
+    const auto shown = ParseUtcTimestamp(step.shown_at);
+    const auto elapsed = std::chrono::duration_cast<std::chrono::milliseconds>(
+        shown ? Now() - *shown : std::chrono::milliseconds(protocol_.min_answer_ms));
+    if (elapsed.count() < protocol_.min_answer_ms) {
+      ApiResponse conflict = Error(
+          409, "response",
+          "answered " + std::to_string(std::max<std::int64_t>(0, elapsed.count())) +
+              " ms after the question was shown; answers sooner than " +
+              std::to_string(protocol_.min_answer_ms) +
+              " ms are not taken (a double click?): please look at the question and answer again");
+      conflict.body["current"] = StepJson(session, current);
+      return conflict;
+    }
+  }
 
   // What this answer writes, checked and computed before the transaction.
   std::function<Status(store::StudyStore&)> write = [](store::StudyStore&) { return Status::Ok(); };
@@ -827,7 +851,8 @@ ApiResponse StudyEngine::Submit(Session& session, std::string_view step_id, cons
     }
     if (!made.ok()) return InternalError(made.status());
     next = std::move(made).value();
-    learning_pass.reset();  // the transaction below needs no slot
+    next->row.shown_at = UtcTimestamp(Now());  // served with this reply, once committed
+    learning_pass.reset();                     // the transaction below needs no slot
     if (next->row.kind == "complete" && !declined) status = "completed";
   }
 

@@ -23,6 +23,7 @@
 #include "study/fifo_gate.h"
 #include "study/protocol.h"
 #include "study/study_learner.h"
+#include "study/utc_time.h"
 
 namespace scalestudy::study {
 
@@ -41,6 +42,8 @@ struct EngineOptions {
   // The server's log for failures: what a client's 503 or 500 does not say (SQL, SQLite's and
   // the learner's messages). Called from request threads. Null: not logged.
   std::function<void(const std::string&)> log = nullptr;
+  // The wall clock for the steps' shown times and the min_answer_ms check. Null: the system's.
+  std::function<WallClock::time_point()> clock = nullptr;
 };
 
 class StudyEngine {
@@ -86,6 +89,8 @@ class StudyEngine {
 
   // Writes `line` to the server's log (EngineOptions::log).
   void Log(const std::string& line) const;
+  // EngineOptions::clock's time.
+  WallClock::time_point Now() const;
 
   enum class Operation : int;
 

@@ -152,8 +152,8 @@ Status ParseFields(const Node& list, std::vector<FormField>& out) {
 
 Status ParseFeedback(const Node& f, FeedbackType& out) {
   SCALESTUDY_RETURN_IF_ERROR(f.ExpectObject());
-  SCALESTUDY_RETURN_IF_ERROR(
-      f.OnlyKeys({"type", "epsilon", "label_a", "label_neutral", "label_b", "slider_start"}));
+  SCALESTUDY_RETURN_IF_ERROR(f.OnlyKeys({"type", "epsilon", "label_a", "label_neutral", "label_b",
+                                         "slider_start", "min_exposure_ms"}));
   std::string type;
   SCALESTUDY_RETURN_IF_ERROR(f.Read(type, "type", true));
   if (type == "scale") {
@@ -180,6 +180,9 @@ Status ParseFeedback(const Node& f, FeedbackType& out) {
   if (learner::SliderScale::Scale(out.epsilon).LevelIndexOf(out.slider_start) < 0) {
     return f.Error("slider_start must be a level of the slider (-1 .. 1 in steps of epsilon)");
   }
+  SCALESTUDY_RETURN_IF_ERROR(f.Read(out.min_exposure_ms, "min_exposure_ms", false));
+  if (out.min_exposure_ms < 0 || out.min_exposure_ms > 60000)
+    return f["min_exposure_ms"].Error("must be in [0, 60000] milliseconds");
   return Status::Ok();
 }
 
@@ -187,8 +190,8 @@ Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
   SCALESTUDY_RETURN_IF_ERROR(root.ExpectObject());
   SCALESTUDY_RETURN_IF_ERROR(
       root.OnlyKeys({"study", "trajectories", "model", "consent", "instructions", "quiz",
-                     "preference_form", "blocks", "block_order", "require_videos_watched", "rating",
-                     "post_survey", "completion", "participants"}));
+                     "preference_form", "blocks", "block_order", "require_videos_watched",
+                     "min_answer_ms", "rating", "post_survey", "completion", "participants"}));
   // study
   if (!root.Has("study")) return root.Error("missing required field 'study' ({\"id\", \"title\"})");
   const Node study = root["study"];
@@ -324,6 +327,17 @@ Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
     p.randomize_block_order = order == "balanced";
   }
   SCALESTUDY_RETURN_IF_ERROR(root.Read(p.require_videos_watched, "require_videos_watched"));
+  SCALESTUDY_RETURN_IF_ERROR(root.Read(p.min_answer_ms, "min_answer_ms", false));
+  if (p.min_answer_ms < 0 || p.min_answer_ms > 60000)
+    return root["min_answer_ms"].Error("must be in [0, 60000] milliseconds");
+  for (size_t i = 0; i < p.blocks.size(); ++i) {
+    if (p.blocks[i].feedback.min_exposure_ms < p.min_answer_ms) {
+      return blocks.At(i)["feedback"].Error(
+          "min_exposure_ms (" + std::to_string(p.blocks[i].feedback.min_exposure_ms) +
+          ") is below min_answer_ms (" + std::to_string(p.min_answer_ms) +
+          "): the page would take answers the server refuses; raise min_exposure_ms");
+    }
+  }
   if (root.Has("rating")) {
     const Node r = root["rating"];
     SCALESTUDY_RETURN_IF_ERROR(r.ExpectObject());

@@ -67,6 +67,10 @@ struct FeedbackType {
   std::string label_neutral = "No preference";
   std::string label_b = "Strongly prefer B";
   double slider_start = 0.0;  // on the epsilon grid
+  // The page takes no answer until the query has been on screen this long and both videos have
+  // started (a double click cannot answer the next question unseen). In [0, 60000], and at
+  // least the protocol's min_answer_ms.
+  int min_exposure_ms = 1000;
 };
 
 struct Block {
@@ -102,6 +106,9 @@ struct Protocol {
   std::vector<Block> blocks;
   bool randomize_block_order = true;  // balanced across participants
   bool require_videos_watched = false;
+  // The server refuses (409) an answer to a query that arrives sooner than this after the query
+  // was first served, by its own clock; nothing is stored. In [0, 60000].
+  int min_answer_ms = 300;
   Rating rating;
   std::vector<FormField> post_survey;
   Completion completion;

@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "api_client.h"
 #include "bot/study_bot.h"
 #include "learner/metrics.h"
 #include "store/study_store.h"
@@ -16,59 +17,6 @@ namespace scalestudy::testing {
 namespace {
 
 using nlohmann::json;
-
-struct Reply {
-  int status = 0;
-  json body;
-  httplib::Headers headers;
-};
-
-class Api {
- public:
-  explicit Api(const std::string& url) : client_(url) {}
-  Reply Get(const std::string& path, const httplib::Headers& headers = {}) {
-    return Wrap(client_.Get(path, headers));
-  }
-  Reply Post(const std::string& path, const std::string& body) {
-    return Wrap(client_.Post(path, body, "application/json"));
-  }
-  Reply Post(const std::string& path, const json& body) { return Post(path, body.dump()); }
-  httplib::Result Raw(const std::string& path, const httplib::Headers& headers = {}) {
-    return client_.Get(path, headers);
-  }
-
- private:
-  Reply Wrap(httplib::Result result) {
-    if (!result) return {-1, nullptr, {}};
-    return {result->status, json::parse(result->body, nullptr, false), result->headers};
-  }
-  httplib::Client client_;
-};
-
-// A valid answer to `step` of `protocol` (quiz answered correctly, queries at the slider start).
-json ValidAnswer(const study::Protocol& protocol, const json& step, double value = 0.0) {
-  const std::string kind = step["kind"];
-  if (kind == "consent") return {{"response", {{"consent", true}}}};
-  if (kind == "instructions") return {{"response", json::object()}};
-  if (kind == "quiz") {
-    json answers;
-    for (const auto& q : protocol.quiz) answers[q.id] = q.correct;
-    return {
-        {"response", {{"attempt", step["quiz"]["attempts"].get<int>() + 1}, {"answers", answers}}}};
-  }
-  if (kind == "form" || kind == "survey") {
-    json response = json::object();
-    for (const auto& f : step[kind]["fields"]) {
-      if (f["type"] == "choice") response[f["id"]] = f["options"][0];
-      if (f["type"] == "likert") response[f["id"]] = 3;
-      if (f["type"] == "number") response[f["id"]] = f["min"];
-      if (f["type"] == "text") response[f["id"]] = "fine";
-    }
-    return {{"response", response}};
-  }
-  if (kind == "rating") return {{"response", {{"rating", 4}}}};
-  return {{"response", {{"value", value}}}, {"meta", {{"rt_ms", 1234}, {"moved", true}}}};
-}
 
 class StudyApiTest : public ::testing::Test {
  protected:

@@ -30,6 +30,9 @@ TEST(ProtocolTest, DemoLoadsAsTheIssueDescribes) {
   EXPECT_NE(p.trajectories.features.find("data/demo_driver/features.csv"), std::string::npos);
   EXPECT_EQ(p.trajectories.features.find("study_protocols/../"), std::string::npos);
   EXPECT_EQ(p.trajectories.generate_environment, "driver");
+  // The answer floors' defaults: the page waits a second, the server refuses under 300 ms.
+  EXPECT_EQ(p.min_answer_ms, 300);
+  for (const auto& b : p.blocks) EXPECT_EQ(b.feedback.min_exposure_ms, 1000);
 }
 
 TEST(ProtocolTest, FetchExperimentsMatchThePaper) {
@@ -132,7 +135,20 @@ INSTANTIATE_TEST_SUITE_P(
                     "$.participants.cap: must be at least 1"},
         BadProtocol{"GenerateUnknown",
                     [](auto& j) { j["trajectories"]["generate"]["environment"] = "kitchen"; },
-                    "$.trajectories.generate.environment: expected driver or fetch"}),
+                    "$.trajectories.generate.environment: expected driver or fetch"},
+        BadProtocol{"NegativeExposure",
+                    [](auto& j) { j["blocks"][1]["feedback"]["min_exposure_ms"] = -1; },
+                    "$.blocks[1].feedback.min_exposure_ms: must be in [0, 60000]"},
+        BadProtocol{"AnswerFloorAboveExposure",
+                    [](auto& j) {
+                      j["min_answer_ms"] = 800;
+                      j["blocks"][2]["feedback"]["min_exposure_ms"] = 500;
+                    },
+                    "$.blocks[2].feedback: min_exposure_ms (500) is below min_answer_ms (800)"},
+        BadProtocol{"AnswerFloorNotInteger", [](auto& j) { j["min_answer_ms"] = "300"; },
+                    "$.min_answer_ms: expected an integer"},
+        BadProtocol{"AnswerFloorTooHigh", [](auto& j) { j["min_answer_ms"] = 60001; },
+                    "$.min_answer_ms: must be in [0, 60000]"}),
     [](const auto& info) { return std::string(info.param.name); });
 
 TEST(ProtocolTest, NotJsonAndMissingFile) {

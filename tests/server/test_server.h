@@ -72,15 +72,26 @@ struct TestServerOptions {
   const study::AdminAuth* admin = nullptr;  // null: the admin routes answer 401
   std::function<void(const std::string&)> request_log = nullptr;  // one line per request
   std::function<void(const std::string&)> error_log = nullptr;    // the engine's failures
+  // Replaces the protocol's min_answer_ms: 0 (no floor) lets the tests' hand-written requests
+  // answer a query at once; nullopt keeps the protocol's.
+  std::optional<int> min_answer_ms = 0;
+  std::function<study::WallClock::time_point()> clock = nullptr;  // null: the system's
 };
+
+// The protocol as a TestServer serves it.
+inline study::Protocol ServedProtocol(study::Protocol protocol, const TestServerOptions& options) {
+  if (options.min_answer_ms) protocol.min_answer_ms = *options.min_answer_ms;
+  return protocol;
+}
 
 class TestServer {
  public:
   // Serves `protocol` on the database `db_path` (created if missing).
   TestServer(const study::Protocol& protocol, const std::string& db_path,
              const std::string& videos_dir, TestServerOptions options)
-      : engine_(study::StudyEngine::Create(protocol, SetFor(protocol),
-                                           {db_path, options.secret, 4, 0, options.error_log})
+      : engine_(study::StudyEngine::Create(
+                    ServedProtocol(protocol, options), SetFor(protocol),
+                    {db_path, options.secret, 4, 0, options.error_log, options.clock})
                     .value()) {
     Serve(videos_dir, options);
   }

@@ -32,6 +32,7 @@ class BrowserTest : public ::testing::Test {
   }
 
   // Serves `protocol_` with one 4-second H.264 video and poster linked as every trajectory's.
+  // The server takes answers at once (no min_answer_ms) unless `options_` says otherwise.
   void StartServer(int port = 0, const study::AdminAuth* admin = nullptr) {
     const std::string video = dir_ + "/clip.mp4", poster = dir_ + "/clip.jpg";
     if (!std::filesystem::exists(video)) {
@@ -45,8 +46,15 @@ class BrowserTest : public ::testing::Test {
         std::filesystem::create_symlink(poster, dir_ + "/" + id + ".jpg");
       }
     }
-    server_ = std::make_unique<TestServer>(protocol_, db_, dir_, "0123456789abcdef0123456789abcdef",
-                                           port, admin);
+    options_.port = port;
+    options_.admin = admin;
+    server_ = std::make_unique<TestServer>(protocol_, db_, dir_, options_);
+  }
+  // Waits until the page's answer controls take input (min_exposure_ms passed, videos started).
+  void WaitUntilEnabled(const std::string& css) {
+    ASSERT_TRUE(browser_->WaitFor("const e = document.querySelector(\"" + css +
+                                  "\"); return !!e && !e.disabled;"))
+        << css << " stayed disabled";
   }
   // A participant registered and moved through the API up to the first step of `kind`.
   std::string ParticipantAt(const std::string& kind) {
@@ -98,11 +106,27 @@ class BrowserTest : public ::testing::Test {
 
   std::string dir_, db_;
   study::Protocol protocol_;
+  TestServerOptions options_;
   std::unique_ptr<TestServer> server_;
   std::unique_ptr<WebDriver> browser_;
 };
 
+// Every video pauses as soon as it starts playing (so it has started, for the page, but cannot
+// end) until the test calls window.playVideos(): checks made "before the videos ended" then do
+// not depend on how fast the machine is.
+constexpr char kFreezeVideosAtStart[] = R"js(
+(() => {
+  let frozen = true;
+  document.addEventListener('playing', (e) => { if (frozen) e.target.pause(); }, true);
+  window.playVideos = () => {
+    frozen = false;
+    for (const v of document.querySelectorAll('video')) v.play();
+  };
+})();
+)js";
+
 TEST_F(BrowserTest, PlaysTheDemoThroughThePages) {
+  for (auto& block : protocol_.blocks) block.feedback.min_exposure_ms = 300;  // a faster walk
   StartServer();
   browser_->Navigate(server_->url() + "/s/demo_driver");
   std::string kind = WaitForStepAfter("");
@@ -161,6 +185,7 @@ TEST_F(BrowserTest, PlaysTheDemoThroughThePages) {
         EXPECT_FALSE(v["paused"].get<bool>()) << seen;
       }
       // Submit stays disabled until the participant moves the slider (here with the keyboard).
+      WaitUntilEnabled("#slider");
       EXPECT_EQ(browser_->Execute("return document.getElementById('submit').disabled;"), true);
       if (!narrow) {  // a phone-sized window: the videos stack
         browser_->SetWindowSize(390, 844);
@@ -191,6 +216,7 @@ TEST_F(BrowserTest, PlaysTheDemoThroughThePages) {
         // The server goes away while the participant answers: the page retries the identical
         // request, shows that it is offline, and gets through once the server is back.
         const int port = server_->port();
+        WaitUntilEnabled("button.choice[data-value='1']");
         server_.reset();
         browser_->Click("button.choice[data-value='1']");
         EXPECT_TRUE(browser_->WaitFor("return !document.getElementById('offline').hidden;", 10));
@@ -206,6 +232,7 @@ TEST_F(BrowserTest, PlaysTheDemoThroughThePages) {
                                         step + "';"));
           went_back = true;
         }
+        WaitUntilEnabled("button.choice[data-value='0']");
         browser_->Click("button.choice[data-value='0']");
       }
     } else if (kind == "rating") {
@@ -264,40 +291,25 @@ TEST_F(BrowserTest, UnknownLinksGetAClearPage) {
   Shot("unknown_link");
 }
 
-// Holds every video's play() until the test calls window.releaseVideos(), so that a check made
-// "before the videos ended" does not depend on how fast the machine is.
-constexpr char kHoldVideos[] = R"js(
-(() => {
-  const play = HTMLMediaElement.prototype.play;
-  const held = new Set();
-  let released = false;
-  HTMLMediaElement.prototype.play = function () {
-    if (released) return play.call(this);
-    held.add(this);
-    return Promise.resolve();
-  };
-  window.releaseVideos = () => { released = true; for (const v of held) play.call(v); };
-})();
-)js";
-
 TEST_F(BrowserTest, WatchGateHoldsTheAnswerUntilBothVideosEnded) {
   protocol_.require_videos_watched = true;
   StartServer();
-  browser_->AddScriptOnNewDocument(kHoldVideos);
+  browser_->AddScriptOnNewDocument(kFreezeVideosAtStart);
   browser_->Navigate(server_->url() + "/p/" + ParticipantAt("query"));
   ASSERT_TRUE(browser_->WaitFor("return !!document.getElementById('slider');"));
+  WaitUntilEnabled("#slider");          // on screen long enough, both videos started
   browser_->Type("#slider", "\ue014");  // ArrowRight: towards B
   const json early = browser_->Execute(
       "return [document.getElementById('submit').disabled, "
       "[...document.querySelectorAll('.videos video')].some(v => v.ended)];");
-  ASSERT_EQ(early[1], false) << "a held video ended";
+  ASSERT_EQ(early[1], false) << "a frozen video ended";
   EXPECT_EQ(early[0], true) << "submit enabled before the videos ended";
   EXPECT_EQ(browser_->Execute("return document.querySelector('.hint').hidden;"), false);
   // The clips play to their end; then the answer can be sent.
-  browser_->Execute("window.releaseVideos();");
-  EXPECT_TRUE(browser_->WaitFor("return !document.getElementById('submit').disabled;"));
+  browser_->Execute("window.playVideos();");
+  WaitUntilEnabled("#submit");
   EXPECT_EQ(browser_->Execute("return [...document.querySelectorAll('.videos video')].every(v => "
-                              "v.ended || v.currentTime > 0);"),
+                              "v.ended);"),
             true);
   EXPECT_EQ(browser_->Execute("return document.getElementById('slider-value').textContent;"),
             "Prefer B (0.1)");
@@ -305,6 +317,122 @@ TEST_F(BrowserTest, WatchGateHoldsTheAnswerUntilBothVideosEnded) {
   const std::string step = AppData("step");
   browser_->Click("#submit");
   EXPECT_EQ(WaitForStepAfter(step), "query");
+}
+
+// Focus is not an answer: Tab onto and past the slider leaves Submit disabled; a tap on the
+// handle at the neutral position is an answer ("No preference", moved false); arrow keys change
+// the value (moved true).
+TEST_F(BrowserTest, OnlyADeliberateSliderAnswerEnablesSubmit) {
+  StartServer();
+  browser_->Navigate(server_->url() + "/p/" + ParticipantAt("query"));
+  ASSERT_TRUE(browser_->WaitFor("return document.getElementById('app').dataset.kind === 'query';"));
+  auto slider_query = [&] {
+    return browser_->Execute("return !!document.getElementById('slider');") == true;
+  };
+  auto state = [&] {
+    return browser_->Execute(
+        "return [document.getElementById('submit').disabled, "
+        "document.getElementById('slider-value').textContent, "
+        "document.activeElement === document.getElementById('slider')];");
+  };
+  // To the first slider question (a soft-choice block may come first).
+  for (int guard = 0; guard < 10 && !slider_query(); ++guard) {
+    const std::string step = AppData("step");
+    WaitUntilEnabled("button.choice[data-value='0']");
+    browser_->Click("button.choice[data-value='0']");
+    WaitForStepAfter(step);
+  }
+  ASSERT_TRUE(slider_query());
+  WaitUntilEnabled("#slider");
+  browser_->Type("#slider", "\ue004");  // focuses the slider, then Tab moves on
+  json now = state();
+  EXPECT_EQ(now[0], true) << "Tab past the slider enabled Submit: " << now;
+  EXPECT_EQ(now[1], "Move the slider") << now;
+  EXPECT_EQ(now[2], false) << "Tab did not move past the slider";
+  browser_->Click("#slider");  // the centre of the track: the handle at 0
+  now = state();
+  EXPECT_EQ(now[0], false) << "a tap on the handle did not count: " << now;
+  EXPECT_EQ(now[1], "No preference") << now;
+  std::string step = AppData("step");
+  browser_->Click("#submit");
+  WaitForStepAfter(step);
+  ASSERT_TRUE(slider_query());
+  WaitUntilEnabled("#slider");
+  browser_->Type("#slider", "\ue012");  // ArrowLeft: towards A
+  now = state();
+  EXPECT_EQ(now[0], false) << now;
+  EXPECT_EQ(now[1], "Prefer A (0.1)") << now;
+  step = AppData("step");
+  browser_->Click("#submit");
+  WaitForStepAfter(step);
+  // As stored: the tap at 0 with moved false, the arrow key's 0.1 with moved true.
+  auto db = store::Database::Open(db_).value();
+  auto rows = db->Prepare(
+                    "SELECT a.value, a.moved FROM answers a JOIN steps s ON s.id = a.step_id "
+                    "JOIN queries q ON q.step_id = a.step_id WHERE q.feedback = 'scale' "
+                    "ORDER BY s.step_index")
+                  .value();
+  ASSERT_TRUE(rows.Step().value());
+  EXPECT_EQ(rows.ColumnDouble(0), 0.0);
+  EXPECT_EQ(rows.ColumnInt(1), 0);
+  ASSERT_TRUE(rows.Step().value());
+  EXPECT_DOUBLE_EQ(rows.ColumnDouble(0), 0.1);
+  EXPECT_EQ(rows.ColumnInt(1), 1);
+  EXPECT_FALSE(rows.Step().value());
+}
+
+// A double click (180 ms between the clicks) on a soft-choice button or on Submit answers one
+// question: the next question's controls take no input until it has been on screen for
+// min_exposure_ms (1 s) and the server refuses answers sooner than min_answer_ms (300 ms).
+TEST_F(BrowserTest, ADoubleClickAnswersOneQuestion) {
+  options_.min_answer_ms = std::nullopt;  // the protocol's floors, as served
+  StartServer();
+  browser_->Navigate(server_->url() + "/p/" + ParticipantAt("query"));
+  ASSERT_TRUE(browser_->WaitFor("return document.getElementById('app').dataset.kind === 'query';"));
+  std::set<std::string> soft_values;
+  int sliders = 0, questions = 0;
+  for (int guard = 0; guard < 20 && (soft_values.size() < 3 || sliders < 2); ++guard) {
+    const std::string step = AppData("step");
+    if (AppData("kind") == "rating") {  // between the blocks
+      browser_->Click("input[name=rating][value='4']");
+      browser_->Click("button[type=submit]");
+      WaitForStepAfter(step);
+      continue;
+    }
+    ASSERT_EQ(AppData("kind"), "query");
+    if (browser_->Execute("return !!document.getElementById('slider');") == true) {
+      WaitUntilEnabled("#slider");
+      browser_->Type("#slider", "\ue014");
+      WaitUntilEnabled("#submit");
+      browser_->DoubleClick("#submit", 180);
+      ++sliders;
+    } else {
+      const std::string value = std::vector<std::string>{"1", "0", "-1"}[questions % 3];
+      const std::string button = "button.choice[data-value='" + value + "']";
+      WaitUntilEnabled(button);
+      browser_->DoubleClick(button, 180);
+      soft_values.insert(value);
+    }
+    ++questions;
+    WaitForStepAfter(step);
+    // The second click did not answer the question now shown.
+    EXPECT_EQ(CountRows(db_, "answers"), questions) << "after question " << questions;
+  }
+  EXPECT_EQ(soft_values.size(), 3u);
+  EXPECT_GE(sliders, 2);
+  // Exactly one answer per question, none faster than the floors.
+  auto db = store::Database::Open(db_).value();
+  auto rows = db->Prepare(
+                    "SELECT a.rt_ms, (julianday(a.received_at) - julianday(s.shown_at)) * 86400000 "
+                    "FROM answers a JOIN steps s ON s.id = a.step_id")
+                  .value();
+  int answers = 0;
+  while (rows.Step().value()) {
+    ++answers;
+    EXPECT_GE(rows.ColumnInt(0), 1000) << "rt_ms below min_exposure_ms";
+    EXPECT_GE(rows.ColumnDouble(1), 300 - 1) << "answered sooner than min_answer_ms";
+  }
+  EXPECT_EQ(answers, questions);
 }
 
 TEST_F(BrowserTest, WithdrawingDeletesTheParticipant) {

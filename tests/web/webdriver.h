@@ -106,6 +106,25 @@ class WebDriver {
   void Click(const std::string& css) {
     Send("POST", session_ + "/element/" + Find(css) + "/click", nlohmann::json::object());
   }
+  // Two clicks on the first element matching `css`, `gap_ms` apart, with the pointer as a user's
+  // (W3C actions: press, release, pause, press, release).
+  void DoubleClick(const std::string& css, int gap_ms) {
+    const nlohmann::json origin = {{"element-6066-11e4-a52e-4f735466cecf", Find(css)}};
+    const nlohmann::json actions = {
+        {"actions",
+         {{{"type", "pointer"},
+           {"id", "mouse"},
+           {"parameters", {{"pointerType", "mouse"}}},
+           {"actions",
+            {{{"type", "pointerMove"}, {"duration", 0}, {"origin", origin}, {"x", 0}, {"y", 0}},
+             {{"type", "pointerDown"}, {"button", 0}},
+             {{"type", "pointerUp"}, {"button", 0}},
+             {{"type", "pause"}, {"duration", gap_ms}},
+             {{"type", "pointerDown"}, {"button", 0}},
+             {{"type", "pointerUp"}, {"button", 0}}}}}}}};
+    Send("POST", session_ + "/actions", actions);
+    Send("DELETE", session_ + "/actions");
+  }
   void Type(const std::string& css, const std::string& keys) {
     Send("POST", session_ + "/element/" + Find(css) + "/value", {{"text", keys}});
   }

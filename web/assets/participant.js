@@ -178,14 +178,19 @@ function showForm(step) {
 }
 
 // Two videos side by side, started together; Sync restarts both from 0 in the same user gesture;
-// a click on one video replays that one. `counters` collects what the answer reports.
-function videoPair(a, b, counters, onWatched) {
+// a click on one video replays that one. `counters` collects what the answer reports;
+// `onChange` runs when a video starts playing, fails to load, or ends.
+function videoPair(a, b, counters, onChange) {
   const make = (side, trajectory) => {
     const video = el('video', { src: trajectory.video, poster: trajectory.poster, muted: true,
       playsinline: true, preload: 'auto', 'aria-label': 'Video ' + side + ' (click to replay)' });
     video.muted = true;
     video.addEventListener('play', () => { counters.plays[side] += 1; });
-    video.addEventListener('ended', () => { counters.ended[side] = true; onWatched(); });
+    // Started: playing, or unable to play at all (then waiting for it would lock the page).
+    for (const event of ['playing', 'error']) {
+      video.addEventListener(event, () => { counters.started[side] = true; onChange(); });
+    }
+    video.addEventListener('ended', () => { counters.ended[side] = true; onChange(); });
     video.addEventListener('click', () => {
       counters.replays += 1;
       video.currentTime = 0;
@@ -232,10 +237,16 @@ function sliderText(value, labels) {
 function showQuery(step) {
   const q = step.query;
   const onset = performance.now();
-  const counters = { replays: 0, syncs: 0, tap_to_play: false, plays: { A: 0, B: 0 }, ended: { A: false, B: false } };
+  const counters = { replays: 0, syncs: 0, tap_to_play: false, plays: { A: 0, B: 0 },
+    started: { A: false, B: false }, ended: { A: false, B: false } };
   attention.blurs = 0;
   attention.focuses = 0;
   const watched = () => !q.require_watched || (counters.ended.A && counters.ended.B);
+  // The answer controls take no input until the question has been on screen for min_exposure_ms
+  // and both videos have started: a double click on an answer cannot answer the next question.
+  const exposureMs = q.feedback.min_exposure_ms ?? 1000;
+  let exposed = exposureMs <= 0;
+  const open = () => exposed && counters.started.A && counters.started.B;
   let update = () => {};
   const measurements = (extra) => Object.assign({
     rt_ms: Math.round(performance.now() - onset), replays: counters.replays, syncs: counters.syncs,
@@ -248,21 +259,25 @@ function showQuery(step) {
   const gate = el('p', { class: 'hint', text: q.require_watched ? 'Please watch both videos to the end first.' : '' });
   if (q.feedback.type === 'scale') {
     const start = valueToSlider(q.feedback.start);
-    let moved = false;
+    // chosen: the participant answered with the slider (a pointer down on it, or a change of its
+    // value; focus alone, e.g. Tab, is not an answer). moved: the value changed at least once.
+    let chosen = false, moved = false;
     const slider = el('input', { type: 'range', id: 'slider', min: -1, max: 1, step: q.feedback.epsilon,
-      value: start, 'aria-label': 'Preference between A (left) and B (right)' });
+      value: start, disabled: true, 'aria-label': 'Preference between A (left) and B (right)' });
     const shown = el('output', { id: 'slider-value', for: 'slider', text: 'Move the slider' });
     const send = el('button', { id: 'submit', class: 'primary', text: 'Submit', disabled: true });
     update = () => {
-      send.disabled = !(moved && watched());
+      slider.disabled = !open();
+      send.disabled = !(open() && chosen && watched());
       gate.hidden = watched();
     };
-    const touched = () => { moved = true; update(); };
-    for (const event of ['mousedown', 'touchstart', 'keydown']) slider.addEventListener(event, touched);
-    slider.addEventListener('input', () => {
-      touched();
+    const choose = () => {
+      chosen = true;
       shown.textContent = sliderText(sliderToValue(Number(slider.value)), q.feedback.labels);
-    });
+      update();
+    };
+    slider.addEventListener('pointerdown', choose);  // a deliberate tap, also on the handle at 0
+    slider.addEventListener('input', () => { moved = true; choose(); });
     send.addEventListener('click', () => {
       const value = Math.round(sliderToValue(Number(slider.value)) / q.feedback.epsilon) * q.feedback.epsilon;
       submit(step, { value: Number(value.toFixed(6)) }, measurements({ slider_start: q.feedback.start, moved }), send);
@@ -274,7 +289,8 @@ function showQuery(step) {
     gate, el('p', { class: 'form-error', role: 'alert' }), el('div', { class: 'actions' }, send));
   } else {
     const buttons = SOFT_CHOICES.map(({ label, value }) => {
-      const button = el('button', { class: 'choice', 'data-value': String(value), text: q.feedback.labels[label] });
+      const button = el('button', { class: 'choice', 'data-value': String(value), disabled: true,
+        text: q.feedback.labels[label] });
       button.addEventListener('click', () => {
         for (const b of buttons) b.disabled = true;
         submit(step, { value }, measurements({}));
@@ -282,12 +298,13 @@ function showQuery(step) {
       return button;
     });
     update = () => {
-      for (const b of buttons) b.disabled = !watched();
+      for (const b of buttons) b.disabled = !(open() && watched());
       gate.hidden = watched();
     };
     app.append(el('div', { class: 'actions choices' }, ...buttons), gate, el('p', { class: 'form-error', role: 'alert' }));
   }
   update();
+  if (!exposed) setTimeout(() => { exposed = true; update(); }, exposureMs);
   prefetch(step.prefetch);
 }
 
