@@ -46,9 +46,10 @@ endif()
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  # GCC 12 reports false -Wrestrict/-Wstringop-overflow in libstdc++'s std::string at -O3
-  # (GCC bug 105329); they are not about our code.
-  add_compile_options(-Wno-restrict -Wno-stringop-overflow)
+  # GCC 12 reports false -Wrestrict/-Wstringop-overflow/-Warray-bounds in libstdc++'s
+  # std::string at -O3 (GCC bugs 105329, 105651), depending on what a unity build inlines
+  # together; they are not about our code.
+  add_compile_options(-Wno-restrict -Wno-stringop-overflow -Wno-array-bounds)
 endif()
 if(SCALESTUDY_WERROR)
   add_compile_options(-Werror)
