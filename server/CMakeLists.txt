@@ -42,7 +42,7 @@ target_link_libraries(scalestudy_admin PUBLIC scalestudy_study scalestudy_analys
 # bots that speak it.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-add_library(scalestudy_http http/byte_range.cc http/request_limits.cc http/study_server.cc
+add_library(scalestudy_http http/byte_range.cc http/form_body.cc http/request_limits.cc http/study_server.cc
   bot/study_bot.cc)
 target_include_directories(scalestudy_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(scalestudy_http PUBLIC scalestudy_study scalestudy_export scalestudy_admin

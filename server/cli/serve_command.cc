@@ -54,7 +54,7 @@ int ServeCommand(const std::vector<std::string>& args) {
   namespace po = boost::program_options;
   std::string protocol_path, db_path, host = "127.0.0.1", web_dir = SCALESTUDY_WEB_DIR, secret_path,
                                       public_url;
-  int port = 8080, threads = 256;
+  int port = 8080, threads = 256, registrations_per_minute = 20;
   po::options_description options("scalestudy serve: run a study (pages, JSON API, videos)");
   options.add_options()("help,h", "show this help")("protocol", po::value(&protocol_path),
                                                     "the study protocol (study_protocols/*.json)")(
@@ -70,8 +70,11 @@ int ServeCommand(const std::vector<std::string>& args) {
       "HTTP worker threads (one per open connection: keep-alive holds it up to 5 s)")(
       "allow-missing-videos", "start even if videos or posters are missing (bot dry runs)")(
       "behind-proxy",
-      "a reverse proxy forwards the requests: take the client's address from X-Forwarded-For")(
-      "quiet", "no request log");
+      "a reverse proxy forwards the requests: take the client's address from X-Forwarded-For "
+      "and the scheme from X-Forwarded-Proto")(
+      "registrations-per-minute", po::value(&registrations_per_minute)->default_value(20),
+      "new participants one address may register per minute, then 429 (0: no limit; raise it "
+      "for a lab where many participants share one address)")("quiet", "no request log");
   po::variables_map vm;
   if (auto exit_code = ParseOptions(args, options, vm, "scalestudy serve")) return *exit_code;
   auto fail = [](const std::string& message) {
@@ -80,6 +83,10 @@ int ServeCommand(const std::vector<std::string>& args) {
   };
   if (protocol_path.empty()) {
     std::cerr << "scalestudy serve: --protocol FILE is required\n";
+    return 2;
+  }
+  if (registrations_per_minute < 0) {
+    std::cerr << "scalestudy serve: --registrations-per-minute must be >= 0 (0: no limit)\n";
     return 2;
   }
   auto protocol = study::LoadProtocol(protocol_path);
@@ -137,13 +144,16 @@ int ServeCommand(const std::vector<std::string>& args) {
   std::optional<std::string> environment_token;
   if (const char* value = std::getenv("SCALESTUDY_ADMIN_TOKEN"); value != nullptr && *value)
     environment_token = value;
-  auto admin_db = store::Database::Open(db_path);
-  if (!admin_db.ok()) return fail(admin_db.status().message());
-  auto admin = study::AdminAuth::Initialize(**admin_db, environment_token, &generated_admin_token);
+  auto admin = study::AdminAuth::Open(db_path, environment_token, &generated_admin_token);
   if (!admin.ok()) return fail(admin.status().message());
 
-  http::ServerOptions server_options{web_dir, videos, threads, 64 * 1024, nullptr, &*admin};
+  http::ServerOptions server_options;
+  server_options.web_dir = web_dir;
+  server_options.videos_dir = videos;
+  server_options.threads = threads;
+  server_options.admin = admin->get();
   server_options.behind_proxy = vm.count("behind-proxy") > 0;
+  server_options.registrations_per_minute = registrations_per_minute;
   if (!vm.count("quiet")) {
     server_options.log = [&log_mutex](const std::string& line) {
       std::lock_guard lock(log_mutex);

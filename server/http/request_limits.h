@@ -22,27 +22,35 @@ inline constexpr size_t kMaxHeaderCount = 64;
 // counted. Does not validate the JSON (the parser does); linear, no recursion.
 bool JsonNestingWithin(std::string_view text, int max_depth);
 
-// Slows down guessing of participant links: an address that has had `max_failures` unknown-token
-// answers within `window` gets 429 for the rest of that window. Thread-safe; memory is bounded by
-// forgetting addresses whose window has passed.
-class UnknownTokenLimiter {
+// At most `limit` events of one kind per client address within `window`: an address that has
+// had `limit` events in its current window is refused (429) for the rest of that window. Used
+// against guessing participant links (unknown-token answers), mass registration and admin
+// password guessing. Thread-safe; memory is bounded by forgetting addresses whose window has
+// passed. A limit of 0 never refuses.
+class AddressRateLimiter {
  public:
   using Clock = std::chrono::steady_clock;
-  UnknownTokenLimiter(int max_failures = 30, std::chrono::seconds window = std::chrono::seconds(60))
-      : max_failures_(max_failures), window_(window) {}
+  AddressRateLimiter(int limit, std::chrono::seconds window = std::chrono::seconds(60))
+      : limit_(limit), window_(window) {}
 
   // Seconds until `address` may try again; 0 when it may now.
   long RetryAfterSeconds(const std::string& address, Clock::time_point now = Clock::now());
-  void RecordUnknownToken(const std::string& address, Clock::time_point now = Clock::now());
+  // Counts one event of `address`.
+  void Record(const std::string& address, Clock::time_point now = Clock::now());
+  // RetryAfterSeconds and, when it is 0, Record, in one step (no two threads both get the last
+  // event of a window).
+  long Acquire(const std::string& address, Clock::time_point now = Clock::now());
 
  private:
   struct Window {
     Clock::time_point start;
-    int failures = 0;
+    int events = 0;
   };
   void ForgetOld(Clock::time_point now);
+  long RetryAfterLocked(const std::string& address, Clock::time_point now);
+  void RecordLocked(const std::string& address, Clock::time_point now);
 
-  const int max_failures_;
+  const int limit_;
   const std::chrono::seconds window_;
   std::mutex mutex_;
   std::unordered_map<std::string, Window> windows_;

@@ -12,6 +12,7 @@
 
 #include "export/table_formats.h"
 #include "http/byte_range.h"
+#include "http/form_body.h"
 #include "study/token.h"
 
 namespace scalestudy::http {
@@ -302,6 +303,15 @@ void StudyServer::Routes() {
   });
   s.Post(R"(/api/studies/([^/]+)/participants)",
          json_body([this](const httplib::Request& req, httplib::Response& res) {
+           // Each address may register so many per minute: a script cannot fill the cap or the
+           // counterbalancing slots.
+           if (const long wait = registrations_.Acquire(ClientAddress(req)); wait > 0) {
+             res.set_header("Retry-After", std::to_string(wait));
+             SendError(res, 429, "",
+                       "too many registrations from this address; try again in " +
+                           std::to_string(wait) + " s");
+             return;
+           }
            SendJson(res, engine_.CreateParticipant(req.matches[1].str(), req.body,
                                                    req.get_header_value("User-Agent")));
          }));
@@ -368,29 +378,55 @@ std::string StudyServer::ClientAddress(const httplib::Request& req) const {
 void StudyServer::SendParticipantJson(const httplib::Request& req, httplib::Response& res,
                                       const study::ApiResponse& api) {
   if (api.status == 404 && api.body.contains("error") && api.body["error"]["field"] == "token")
-    unknown_tokens_.RecordUnknownToken(ClientAddress(req));
+    unknown_tokens_.Record(ClientAddress(req));
   SendJson(res, api);
 }
 
-bool StudyServer::IsAdmin(const httplib::Request& req) const {
-  if (options_.admin == nullptr) return false;
+StudyServer::AdminCredential StudyServer::Admin(const httplib::Request& req) const {
+  if (options_.admin == nullptr) return AdminCredential::kNone;
   const std::string authorization = req.get_header_value("Authorization");
   constexpr std::string_view kBearer = "Bearer ";
   if (authorization.rfind(kBearer, 0) == 0 &&
-      options_.admin->Check(std::string_view(authorization).substr(kBearer.size())))
-    return true;
+      options_.admin->CheckToken(std::string_view(authorization).substr(kBearer.size())))
+    return AdminCredential::kBearerToken;
   const std::string cookie = CookieValue(req.get_header_value("Cookie"), kAdminCookie);
-  return !cookie.empty() && options_.admin->Check(cookie);
+  if (!cookie.empty() && options_.admin->CheckSession(cookie))
+    return AdminCredential::kSessionCookie;
+  return AdminCredential::kNone;
 }
 
-// Experimenters: every route checks the admin token (Bearer header or the login cookie).
+bool StudyServer::OverTls(const httplib::Request& req) const {
+  return options_.behind_proxy && req.get_header_value("X-Forwarded-Proto") == "https";
+}
+
+bool StudyServer::FromOwnOrigin(const httplib::Request& req) const {
+  const std::string host = req.get_header_value("Host");
+  if (host.empty()) return false;
+  const std::string own = (OverTls(req) ? "https://" : "http://") + host;
+  if (req.has_header("Origin")) return req.get_header_value("Origin") == own;
+  // Without Origin, the Referer's scheme://host[:port] part.
+  const std::string referer = req.get_header_value("Referer");
+  return referer.size() >= own.size() && referer.compare(0, own.size(), own) == 0 &&
+         (referer.size() == own.size() || referer[own.size()] == '/');
+}
+
+// Experimenters: every route checks the admin token (Bearer header) or a login session (cookie);
+// with the cookie, routes that change something also check that the request comes from this
+// server's own pages (Origin or Referer), so another site cannot make the browser change them.
 void StudyServer::AdminRoutes() {
   httplib::Server& s = *server_;
-  auto guarded = [this](auto handler) {
-    return [this, handler](const httplib::Request& req, httplib::Response& res) {
-      if (!IsAdmin(req)) {
+  auto guarded = [this](auto handler, bool changes = false) {
+    return [this, handler, changes](const httplib::Request& req, httplib::Response& res) {
+      const AdminCredential credential = Admin(req);
+      if (credential == AdminCredential::kNone) {
         SendError(res, 401, "Authorization",
                   "admin token required: Authorization: Bearer <token>, or log in at /admin");
+        return;
+      }
+      if (changes && credential == AdminCredential::kSessionCookie && !FromOwnOrigin(req)) {
+        SendError(res, 403, "Origin",
+                  "this change must come from the dashboard's own page (the request's Origin "
+                  "is not this server's); open /admin here, or use Authorization: Bearer");
         return;
       }
       handler(req, res);
@@ -405,15 +441,19 @@ void StudyServer::AdminRoutes() {
           SendJson(res, engine_.AdminStudy(req.matches[1].str()));
         }));
   s.Post(R"(/api/admin/studies/([^/]+)/(open|close))",
-         guarded([this](const httplib::Request& req, httplib::Response& res) {
-           SendJson(res,
-                    engine_.SetStudyOpen(req.matches[1].str(), req.matches[2].str() == "open"));
-         }));
+         guarded(
+             [this](const httplib::Request& req, httplib::Response& res) {
+               SendJson(res,
+                        engine_.SetStudyOpen(req.matches[1].str(), req.matches[2].str() == "open"));
+             },
+             true));
   s.Delete(R"(/api/admin/studies/([^/]+)/participants/([0-9]{1,18}))",
-           guarded([this](const httplib::Request& req, httplib::Response& res) {
-             SendJson(res, engine_.DeleteParticipant(req.matches[1].str(),
-                                                     std::stoll(req.matches[2].str())));
-           }));
+           guarded(
+               [this](const httplib::Request& req, httplib::Response& res) {
+                 SendJson(res, engine_.DeleteParticipant(req.matches[1].str(),
+                                                         std::stoll(req.matches[2].str())));
+               },
+               true));
   // The dashboard's data (admin/dashboard.h).
   s.Get(R"(/api/admin/studies/([^/]+)/participants)",
         guarded([this](const httplib::Request& req, httplib::Response& res) {
@@ -462,27 +502,69 @@ void StudyServer::AdminRoutes() {
           }
           SendError(res, 404, "table", "no such table");
         }));
-  // The page: the login form until the cookie is set, then the study's page.
+  // The page: the login form until a session's cookie is set, then the study's page. Its
+  // requests must carry the page's origin (checked above), so it sends it: same-origin referrer
+  // policy instead of no-referrer (its address holds no secret).
   s.Get("/admin", [this](const httplib::Request& req, httplib::Response& res) {
-    ServeFile(req, res, options_.web_dir + (IsAdmin(req) ? "/admin.html" : "/admin_login.html"),
+    ServeFile(req, res,
+              options_.web_dir +
+                  (Admin(req) != AdminCredential::kNone ? "/admin.html" : "/admin_login.html"),
               "no-store");
+    res.headers.erase("Referrer-Policy");
+    res.set_header("Referrer-Policy", "same-origin");
   });
+  // Login: the token only in the form body (a URL's query string lands in proxy logs), at most
+  // admin_login_failures_per_minute wrong ones per address, then a new session in the cookie.
   s.Post("/admin/login", [this](const httplib::Request& req, httplib::Response& res) {
-    const std::string token = req.get_param_value("token");
-    if (options_.admin == nullptr || !options_.admin->Check(token)) {
+    if (req.target.find('?') != std::string::npos &&
+        FormField(req.target.substr(req.target.find('?') + 1), "token")) {
+      SendError(res, 400, "token",
+                "send the admin token in the form body (POST, "
+                "application/x-www-form-urlencoded), never in the URL");
+      return;
+    }
+    const std::string address = ClientAddress(req);
+    if (const long wait = admin_logins_.RetryAfterSeconds(address); wait > 0) {
+      res.set_header("Retry-After", std::to_string(wait));
+      SendError(res, 429, "token",
+                "too many wrong admin tokens from this address; try again in " +
+                    std::to_string(wait) + " s");
+      return;
+    }
+    const std::optional<std::string> token = FormField(req.body, "token");
+    if (options_.admin == nullptr || !token || !options_.admin->CheckToken(*token)) {
+      admin_logins_.Record(address);
       res.set_redirect("/admin?login=failed", 303);
+      return;
+    }
+    auto session = options_.admin->StartSession();
+    if (!session.ok()) {
+      engine_.Log("storage error (admin login): " + session.status().message());
+      SendError(res, 503, "", "the login could not be saved right now; try again in a moment");
       return;
     }
     // Only for the experimenters' paths: the browser never sends it with a participant page.
     for (const char* path : kAdminCookiePaths)
-      res.headers.emplace("Set-Cookie", std::string(kAdminCookie) + "=" + token + "; Path=" + path +
-                                            "; HttpOnly; SameSite=Strict; Max-Age=43200");
+      res.headers.emplace("Set-Cookie", std::string(kAdminCookie) + "=" + *session + "; Path=" +
+                                            path + "; HttpOnly; SameSite=Strict; Max-Age=43200" +
+                                            (OverTls(req) ? "; Secure" : ""));
     res.set_redirect("/admin", 303);
   });
-  s.Post("/admin/logout", [](const httplib::Request&, httplib::Response& res) {
+  // Logout revokes the session on the server, not only in this browser.
+  s.Post("/admin/logout", [this](const httplib::Request& req, httplib::Response& res) {
+    const std::string cookie = CookieValue(req.get_header_value("Cookie"), kAdminCookie);
+    if (!cookie.empty() && options_.admin != nullptr) {
+      if (!FromOwnOrigin(req)) {
+        SendError(res, 403, "Origin", "log out from the dashboard's own page");
+        return;
+      }
+      if (auto ended = options_.admin->EndSession(cookie); !ended.ok())
+        engine_.Log("storage error (admin logout): " + ended.message());
+    }
     for (const char* path : kAdminCookiePaths)
       res.headers.emplace("Set-Cookie", std::string(kAdminCookie) + "=; Path=" + path +
-                                            "; HttpOnly; SameSite=Strict; Max-Age=0");
+                                            "; HttpOnly; SameSite=Strict; Max-Age=0" +
+                                            (OverTls(req) ? "; Secure" : ""));
     res.set_redirect("/admin", 303);
   });
 }

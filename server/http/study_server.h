@@ -29,11 +29,17 @@ struct ServerOptions {
   size_t max_body_bytes = 64 * 1024;
   // One line per request: method, path with tokens masked, status, duration. Null: no log.
   std::function<void(const std::string&)> log;
-  // Checks the experimenters' token for /admin and /api/admin/*; null: those routes answer 401.
-  const study::AdminAuth* admin = nullptr;
+  // Checks the experimenters' token and login sessions for /admin and /api/admin/*; null: those
+  // routes answer 401.
+  study::AdminAuth* admin = nullptr;
   // Behind a reverse proxy: take the client's address from the last X-Forwarded-For entry (for
-  // slowing down link guessing), not the connection's.
+  // the per-address limits), and the scheme from X-Forwarded-Proto (https: the admin cookie is
+  // Secure, and the origin checked against Origin is https://<Host>).
   bool behind_proxy = false;
+  // New participants one address may register per minute (0: no limit), then 429.
+  int registrations_per_minute = 20;
+  // Failed admin logins one address may make per minute, then 429 until the minute is over.
+  int admin_login_failures_per_minute = 10;
 };
 
 class StudyServer {
@@ -48,18 +54,28 @@ class StudyServer {
   void Stop();
 
  private:
+  // How a request proves it comes from an experimenter.
+  enum class AdminCredential { kNone, kBearerToken, kSessionCookie };
+
   void Routes();
   void AdminRoutes();
-  bool IsAdmin(const httplib::Request& req) const;
+  AdminCredential Admin(const httplib::Request& req) const;
   std::string ClientAddress(const httplib::Request& req) const;
+  // https when a proxy (behind_proxy) says the client used TLS, else http.
+  bool OverTls(const httplib::Request& req) const;
+  // Whether the request's Origin (or, without one, its Referer) is this server's own origin:
+  // the check against cross-site requests made with the admin cookie.
+  bool FromOwnOrigin(const httplib::Request& req) const;
   // Sends a participant route's answer, counting unknown-token answers against the address.
   void SendParticipantJson(const httplib::Request& req, httplib::Response& res,
                            const study::ApiResponse& api);
 
   study::StudyEngine& engine_;
-  admin::Dashboard dashboard_{engine_};
-  UnknownTokenLimiter unknown_tokens_;
   ServerOptions options_;
+  admin::Dashboard dashboard_{engine_};
+  AddressRateLimiter unknown_tokens_{30};
+  AddressRateLimiter registrations_{options_.registrations_per_minute};
+  AddressRateLimiter admin_logins_{options_.admin_login_failures_per_minute};
   std::unique_ptr<httplib::Server> server_;
 };
 

@@ -116,10 +116,11 @@ StatusOr<std::int64_t> StudyStore::InsertParticipant(const NewParticipant& p) {
   Status s = db_.Run(
       "INSERT INTO participants (study_id, token_sha256, token_nonce, seed, counterbalance_slot, "
       "label, prolific_pid, prolific_study_id, prolific_session_id, mturk_worker_id, "
-      "mturk_assignment_id, user_agent) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+      "mturk_assignment_id, user_agent, client_request_sha256) "
+      "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
       p.study_id, p.token_sha256, p.token_nonce, static_cast<std::int64_t>(p.seed),
       p.counterbalance_slot, p.label, p.prolific_pid, p.prolific_study_id, p.prolific_session_id,
-      p.mturk_worker_id, p.mturk_assignment_id, p.user_agent);
+      p.mturk_worker_id, p.mturk_assignment_id, p.user_agent, p.client_request_sha256);
   if (!s.ok()) return s;
   return db_.LastInsertRowId();
 }
@@ -137,6 +138,14 @@ StatusOr<std::optional<ParticipantRow>> StudyStore::FindParticipantByProlificId(
       db_.Query(std::string(kParticipantColumns) + "WHERE study_id = ? AND prolific_pid = ?",
                 study_id, pid),
       ReadParticipant);
+}
+
+StatusOr<std::optional<ParticipantRow>> StudyStore::FindParticipantByClientRequest(
+    const std::string& study_id, const std::string& sha256) {
+  return QueryOne<ParticipantRow>(db_.Query(std::string(kParticipantColumns) +
+                                                "WHERE study_id = ? AND client_request_sha256 = ?",
+                                            study_id, sha256),
+                                  ReadParticipant);
 }
 
 Status StudyStore::UpdateProgress(std::int64_t participant_id, int current_step,
@@ -328,6 +337,32 @@ StatusOr<std::optional<std::string>> StudyStore::AdminTokenHash() {
 
 Status StudyStore::InsertAdminToken(const std::string& sha256) {
   return db_.Run("INSERT INTO admin_tokens (token_sha256) VALUES (?)", sha256);
+}
+
+Status StudyStore::InsertAdminSession(const std::string& sha256, const std::string& created_at,
+                                      const std::string& expires_at) {
+  return db_.Run("INSERT INTO admin_sessions (id_sha256, created_at, expires_at) VALUES (?, ?, ?)",
+                 sha256, created_at, expires_at);
+}
+
+StatusOr<bool> StudyStore::AdminSessionValid(const std::string& sha256, const std::string& now) {
+  auto found = QueryOne<std::int64_t>(
+      db_.Query("SELECT 1 FROM admin_sessions WHERE id_sha256 = ? AND revoked_at IS NULL AND "
+                "expires_at > ?",
+                sha256, now),
+      [](const Statement& s) { return s.ColumnInt(0); });
+  if (!found.ok()) return found.status();
+  return found->has_value();
+}
+
+Status StudyStore::RevokeAdminSession(const std::string& sha256, const std::string& now) {
+  return db_.Run(
+      "UPDATE admin_sessions SET revoked_at = ? WHERE id_sha256 = ? AND revoked_at IS NULL", now,
+      sha256);
+}
+
+Status StudyStore::DeleteExpiredAdminSessions(const std::string& now) {
+  return db_.Run("DELETE FROM admin_sessions WHERE expires_at <= ?", now);
 }
 
 Status StudyStore::InsertPosteriorSnapshot(std::int64_t participant_id,

@@ -31,6 +31,7 @@ struct NewParticipant {
   std::int64_t counterbalance_slot = 0;
   std::optional<std::string> label, prolific_pid, prolific_study_id, prolific_session_id,
       mturk_worker_id, mturk_assignment_id, user_agent;
+  std::optional<std::string> client_request_sha256;  // of the registration's client_request_id
 };
 
 struct StepRow {
@@ -127,6 +128,9 @@ class StudyStore {
   StatusOr<std::optional<ParticipantRow>> FindParticipantByTokenHash(const std::string& sha256);
   StatusOr<std::optional<ParticipantRow>> FindParticipantByProlificId(const std::string& study_id,
                                                                       const std::string& pid);
+  // The participant registered with the client_request_id whose SHA-256 is `sha256`.
+  StatusOr<std::optional<ParticipantRow>> FindParticipantByClientRequest(
+      const std::string& study_id, const std::string& sha256);
   // Progress: current step index, status, last seen now.
   Status UpdateProgress(std::int64_t participant_id, int current_step, const std::string& status);
   Status RecordConsent(std::int64_t participant_id, const std::string& version, bool given);
@@ -160,6 +164,13 @@ class StudyStore {
   // The stored admin token's SHA-256 (hex), if one was generated.
   StatusOr<std::optional<std::string>> AdminTokenHash();
   Status InsertAdminToken(const std::string& sha256);
+  // Admin login sessions by the SHA-256 of their id; times as UTC ISO 8601 text (utc_time.h).
+  Status InsertAdminSession(const std::string& sha256, const std::string& created_at,
+                            const std::string& expires_at);
+  // Whether the session exists, is not revoked and expires after `now`.
+  StatusOr<bool> AdminSessionValid(const std::string& sha256, const std::string& now);
+  Status RevokeAdminSession(const std::string& sha256, const std::string& now);
+  Status DeleteExpiredAdminSessions(const std::string& now);
 
   Status InsertPosteriorSnapshot(std::int64_t participant_id, const PosteriorSnapshotRow& row);
   // A participant's snapshots, by block position and answer count.

@@ -4,15 +4,24 @@
 
 namespace scalestudy::study {
 
-learner::StatusOr<AdminAuth> AdminAuth::Initialize(
-    store::Database& db, const std::optional<std::string>& environment_token,
-    std::string* generated) {
+AdminAuth::AdminAuth(Digest expected, std::unique_ptr<store::Database> db,
+                     std::function<WallClock::time_point()> clock)
+    : expected_(expected), clock_(std::move(clock)), db_(std::move(db)) {}
+
+learner::StatusOr<std::unique_ptr<AdminAuth>> AdminAuth::Open(
+    const std::string& database_path, const std::optional<std::string>& environment_token,
+    std::string* generated, std::function<WallClock::time_point()> clock) {
+  auto db = store::Database::Open(database_path);
+  if (!db.ok()) return db.status();
+  auto make = [&](const Digest& expected) {
+    return std::unique_ptr<AdminAuth>(new AdminAuth(expected, std::move(db).value(), clock));
+  };
   if (environment_token) {
     if (environment_token->size() < 16)
       return learner::Status::Error("SCALESTUDY_ADMIN_TOKEN must be at least 16 characters");
-    return AdminAuth(Sha256(*environment_token));
+    return make(Sha256(*environment_token));
   }
-  store::StudyStore store(db);
+  store::StudyStore store(**db);
   auto stored = store.AdminTokenHash();
   if (!stored.ok()) return stored.status();
   if (*stored) {
@@ -20,20 +29,50 @@ learner::StatusOr<AdminAuth> AdminAuth::Initialize(
     const std::string& hex = **stored;
     for (size_t i = 0; i < expected.size(); ++i)
       expected[i] = static_cast<std::uint8_t>(std::stoi(hex.substr(2 * i, 2), nullptr, 16));
-    return AdminAuth(expected);
+    return make(expected);
   }
   auto token = GenerateToken();
   if (!token.ok()) return token.status();
   if (auto s = store.InsertAdminToken(Sha256Hex(*token)); !s.ok()) return s;
   if (generated != nullptr) *generated = *token;
-  return AdminAuth(Sha256(*token));
+  return make(Sha256(*token));
 }
 
-bool AdminAuth::Check(std::string_view presented) const {
+bool AdminAuth::CheckToken(std::string_view presented) const {
   const Digest digest = Sha256(presented);
   std::uint8_t difference = 0;
   for (size_t i = 0; i < digest.size(); ++i) difference |= digest[i] ^ expected_[i];
   return difference == 0 && !presented.empty();
+}
+
+std::string AdminAuth::Now() const { return UtcTimestamp(clock_ ? clock_() : WallClock::now()); }
+
+learner::StatusOr<std::string> AdminAuth::StartSession() {
+  auto id = GenerateToken();
+  if (!id.ok()) return id.status();
+  const WallClock::time_point now = clock_ ? clock_() : WallClock::now();
+  std::lock_guard lock(mutex_);
+  store::StudyStore store(*db_);
+  if (auto s = store.DeleteExpiredAdminSessions(UtcTimestamp(now)); !s.ok()) return s;
+  if (auto s = store.InsertAdminSession(Sha256Hex(*id), UtcTimestamp(now),
+                                        UtcTimestamp(now + kSessionLifetime));
+      !s.ok())
+    return s;
+  return id;
+}
+
+bool AdminAuth::CheckSession(std::string_view id) {
+  if (id.empty()) return false;
+  const std::string sha = Sha256Hex(id);  // hashed first: the lookup does not compare the id
+  std::lock_guard lock(mutex_);
+  auto valid = store::StudyStore(*db_).AdminSessionValid(sha, Now());
+  return valid.ok() && *valid;
+}
+
+learner::Status AdminAuth::EndSession(std::string_view id) {
+  const std::string sha = Sha256Hex(id);
+  std::lock_guard lock(mutex_);
+  return store::StudyStore(*db_).RevokeAdminSession(sha, Now());
 }
 
 }  // namespace scalestudy::study

@@ -96,6 +96,16 @@ std::string UrlEncode(std::string_view text) {
   return out;
 }
 
+// 16 to 64 characters of the base64url alphabet.
+bool IsClientRequestId(const json& value) {
+  if (!value.is_string()) return false;
+  const std::string& text = value.get_ref<const std::string&>();
+  if (text.size() < 16 || text.size() > 64) return false;
+  for (unsigned char c : text)
+    if (!std::isalnum(c) && c != '-' && c != '_') return false;
+  return true;
+}
+
 std::string RandomHex(int bytes) {
   std::vector<std::uint8_t> buffer(static_cast<size_t>(bytes));
   if (!RandomBytes(buffer.data(), buffer.size()).ok()) std::abort();  // no kernel randomness
@@ -369,14 +379,24 @@ ApiResponse StudyEngine::CreateParticipant(std::string_view study_id, std::strin
     if (!request.is_object()) return Error(422, "", "the body must be a JSON object");
   }
   std::map<std::string, std::optional<std::string>> fields = {
-      {"prolific_pid", {}},        {"study_id", {}}, {"session_id", {}}, {"mturk_worker_id", {}},
-      {"mturk_assignment_id", {}}, {"label", {}}};
+      {"prolific_pid", {}},        {"study_id", {}},
+      {"session_id", {}},          {"mturk_worker_id", {}},
+      {"mturk_assignment_id", {}}, {"label", {}},
+      {"client_request_id", {}}};
   for (const auto& [key, value] : request.items()) {
     if (!fields.count(key))
       return Error(422, key,
                    "unknown field (known: label, prolific_pid, study_id, session_id, "
-                   "mturk_worker_id, mturk_assignment_id)");
+                   "mturk_worker_id, mturk_assignment_id, client_request_id)");
     if (value.is_null()) continue;
+    if (key == "client_request_id") {
+      if (!IsClientRequestId(value))
+        return Error(422, key,
+                     "expected 16 to 64 characters of A-Z, a-z, 0-9, '-' and '_' (a random id "
+                     "the client keeps for this registration, e.g. 22 base64url characters)");
+      fields[key] = value.get<std::string>();
+      continue;
+    }
     if (!value.is_string() || value.get<std::string>().empty() ||
         value.get<std::string>().size() > 200)
       return Error(422, key, "expected a non-empty string of at most 200 characters");
@@ -389,13 +409,26 @@ ApiResponse StudyEngine::CreateParticipant(std::string_view study_id, std::strin
   if (!transaction.ok()) return StorageFailure(Operation::kRegister, transaction.status());
   auto open = store.IsOpen(protocol_.study_id);
   if (!open.ok()) return StorageFailure(Operation::kRegister, open.status());
+  auto resume = [&](const store::ParticipantRow& existing) -> ApiResponse {
+    const std::string token = DeriveToken(options_.secret_key, existing.token_nonce);
+    return {200,
+            {{"token", token},
+             {"url", "/p/" + token},
+             {"resumed", true},
+             {"participant", existing.id}}};
+  };
   if (keep_ids && fields["prolific_pid"]) {
     auto existing = store.FindParticipantByProlificId(protocol_.study_id, *fields["prolific_pid"]);
     if (!existing.ok()) return StorageFailure(Operation::kRegister, existing.status());
-    if (existing->has_value()) {  // resume: the same participant, the same token
-      const std::string token = DeriveToken(options_.secret_key, (*existing)->token_nonce);
-      return {200, {{"token", token}, {"url", "/p/" + token}, {"resumed", true}}};
-    }
+    if (existing->has_value()) return resume(**existing);  // the same participant and token
+  }
+  std::optional<std::string> client_request_sha;
+  if (fields["client_request_id"]) {
+    // A retried registration (its reply was lost): the participant it made, not a second one.
+    client_request_sha = Sha256Hex(*fields["client_request_id"]);
+    auto existing = store.FindParticipantByClientRequest(protocol_.study_id, *client_request_sha);
+    if (!existing.ok()) return StorageFailure(Operation::kRegister, existing.status());
+    if (existing->has_value()) return resume(**existing);
   }
   if (!*open) return Error(403, "study", "this study is closed and does not take new participants");
   if (protocol_.participant_cap) {
@@ -416,6 +449,7 @@ ApiResponse StudyEngine::CreateParticipant(std::string_view study_id, std::strin
   participant.seed = RandomSeed();
   participant.counterbalance_slot = *slot;
   participant.label = fields["label"];
+  participant.client_request_sha256 = client_request_sha;
   if (keep_ids) {
     participant.prolific_pid = fields["prolific_pid"];
     participant.prolific_study_id = fields["study_id"];
@@ -440,7 +474,8 @@ ApiResponse StudyEngine::CreateParticipant(std::string_view study_id, std::strin
   if (auto step = store.InsertStep(*id, first->row); !step.ok())
     return StorageFailure(Operation::kRegister, step.status());
   if (Status s = (*transaction)->Commit(); !s.ok()) return StorageFailure(Operation::kRegister, s);
-  return {201, {{"token", token}, {"url", "/p/" + token}, {"resumed", false}}};
+  return {201,
+          {{"token", token}, {"url", "/p/" + token}, {"resumed", false}, {"participant", *id}}};
 }
 
 learner::StatusOr<std::shared_ptr<StudyEngine::Session>> StudyEngine::FindSession(

@@ -45,7 +45,8 @@ class CrashTest : public ::testing::Test {
     return std::make_unique<ServerProcess>(
         SCALESTUDY_BINARY,
         std::vector<std::string>{"--protocol", dir_ + "/protocol.json", "--db", db_, "--port",
-                                 std::to_string(port_), "--allow-missing-videos", "--quiet"},
+                                 std::to_string(port_), "--allow-missing-videos", "--quiet",
+                                 "--registrations-per-minute", "0"},  // dozens of bots, one address
         dir_ + "/serve.log", port_);
   }
 

@@ -3,6 +3,7 @@
 // never reaches the request log.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -26,8 +27,9 @@ class AdminTest : public ::testing::Test {
     dir_ = TempDir("admin");
     db_ = dir_ + "/study.sqlite3";
     protocol_ = ShippedProtocol("demo_driver");
-    auth_ = std::make_unique<study::AdminAuth>(
-        study::AdminAuth::Initialize(*store::Database::Open(db_).value(), kToken, nullptr).value());
+    auth_ = study::AdminAuth::Open(db_, kToken, nullptr, [this] {
+              return study::WallClock::time_point(std::chrono::milliseconds(now_ms_.load()));
+            }).value();
     server_ = std::make_unique<TestServer>(protocol_, db_, dir_, "0123456789abcdef0123456789abcdef",
                                            0, auth_.get(), [this](const std::string& line) {
                                              std::lock_guard lock(log_mutex_);
@@ -41,10 +43,24 @@ class AdminTest : public ::testing::Test {
 
   std::string dir_, db_;
   study::Protocol protocol_;
+  // The sessions' clock (the server's own, for the request log, is the system's).
+  std::atomic<std::int64_t> now_ms_{study::WallClock::now().time_since_epoch() /
+                                    std::chrono::milliseconds(1)};
   std::unique_ptr<study::AdminAuth> auth_;
   std::unique_ptr<TestServer> server_;
   std::mutex log_mutex_;
   std::string log_;
+
+  // A login session's cookie ("scalestudy_admin=<id>"), as the login form gets it.
+  std::string LogIn(httplib::Client& client, const httplib::Headers& headers = {}) {
+    auto r = client.Post("/admin/login", headers, std::string("token=") + kToken,
+                         "application/x-www-form-urlencoded");
+    EXPECT_EQ(r->status, 303);
+    const std::string cookie = r->get_header_value("Set-Cookie");
+    return cookie.substr(0, cookie.find(';'));
+  }
+  // The Origin a browser sends from this server's pages.
+  std::string Origin() const { return server_->url(); }
 };
 
 TEST_F(AdminTest, EveryAdminRouteNeedsTheToken) {
@@ -69,7 +85,9 @@ TEST_F(AdminTest, EveryAdminRouteNeedsTheToken) {
       {{"Authorization", std::string("Bearer ") + kToken + "x"}},
       {{"Authorization", std::string("Basic ") + kToken}},
       {{"Cookie", "scalestudy_admin=wrong"}},
+      {{"Cookie", std::string("scalestudy_admin=") + kToken}},  // the token is not a session
       {{"Cookie", std::string("other=") + kToken}}};
+  const std::string session = LogIn(client);
   for (const auto& [method, path] : routes) {
     for (const auto& headers : refused) {
       auto r = method == "GET" ? client.Get(path, headers)
@@ -80,7 +98,7 @@ TEST_F(AdminTest, EveryAdminRouteNeedsTheToken) {
     }
     for (const httplib::Headers& ok :
          {httplib::Headers{{"Authorization", std::string("Bearer ") + kToken}},
-          httplib::Headers{{"Cookie", std::string("a=1; scalestudy_admin=") + kToken}}}) {
+          httplib::Headers{{"Cookie", "a=1; " + session}, {"Origin", Origin()}}}) {
       auto r =
           method == "GET" ? client.Get(path, ok) : client.Post(path, ok, "", "application/json");
       ASSERT_TRUE(r);
@@ -119,8 +137,8 @@ TEST_F(AdminTest, LoginSetsAnHttpOnlyCookieAndThePageFollowsIt) {
   const std::string value = cookie.substr(0, cookie.find(';'));
   auto page = client.Get("/admin", {{"Cookie", value}});
   EXPECT_NE(page->body.find("/assets/admin.js"), std::string::npos);
-  // Open and close through the API; the participants' view follows.
-  const httplib::Headers auth = {{"Cookie", value}};
+  // Open and close through the API from the dashboard's origin; the participants' view follows.
+  const httplib::Headers auth = {{"Cookie", value}, {"Origin", Origin()}};
   EXPECT_EQ(json::parse(client.Post("/api/admin/studies/demo_driver/close", auth, "", "text/plain")
                             ->body)["open"],
             false);
@@ -239,27 +257,125 @@ TEST_F(AdminTest, DashboardDataFollowsTheStudy) {
   EXPECT_EQ(get("/summary")["participants"], 1);
 }
 
+// The admin token is taken only from the login form's body; wrong ones from one address are
+// limited; the cookie is a random session id (not the token), stored hashed, revoked by logout
+// and expired after 12 hours.
+TEST_F(AdminTest, LoginGivesARevocableExpiringSessionNotTheToken) {
+  httplib::Client client(server_->url());
+  auto in_url = client.Post(std::string("/admin/login?token=") + kToken, "",
+                            "application/x-www-form-urlencoded");
+  EXPECT_EQ(in_url->status, 400);
+  EXPECT_EQ(json::parse(in_url->body)["error"]["field"], "token");
+  EXPECT_FALSE(in_url->has_header("Set-Cookie"));
+  const std::string session = LogIn(client);
+  const std::string id = session.substr(session.find('=') + 1);
+  EXPECT_TRUE(study::LooksLikeToken(id)) << id;
+  EXPECT_EQ(session.find(kToken), std::string::npos);
+  auto db = store::Database::Open(db_).value();
+  auto row = db->Prepare("SELECT id_sha256 FROM admin_sessions").value();
+  ASSERT_TRUE(row.Step().value());
+  EXPECT_EQ(row.ColumnText(0), study::Sha256Hex(id));  // only the hash is kept
+  const std::string state = "/api/admin/studies/demo_driver";
+  EXPECT_EQ(client.Get(state, {{"Cookie", session}})->status, 200);
+  // Another login is another session; logging out ends this one on the server.
+  const std::string other = LogIn(client);
+  EXPECT_NE(other, session);
+  auto logout = client.Post("/admin/logout", {{"Cookie", session}, {"Origin", Origin()}}, "",
+                            "application/x-www-form-urlencoded");
+  EXPECT_EQ(logout->status, 303);
+  EXPECT_NE(logout->get_header_value("Set-Cookie").find("Max-Age=0"), std::string::npos);
+  EXPECT_EQ(client.Get(state, {{"Cookie", session}})->status, 401);  // even if sent again
+  EXPECT_EQ(client.Get(state, {{"Cookie", other}})->status, 200);
+  // Twelve hours later the other one has expired.
+  now_ms_ += 12LL * 3600 * 1000 - 1000;
+  EXPECT_EQ(client.Get(state, {{"Cookie", other}})->status, 200);
+  now_ms_ += 1000;
+  EXPECT_EQ(client.Get(state, {{"Cookie", other}})->status, 401);
+}
+
+TEST_F(AdminTest, WrongAdminTokensFromOneAddressAreLimited) {
+  httplib::Client client(server_->url());
+  for (int i = 0; i < 10; ++i) {
+    auto wrong = client.Post("/admin/login", "token=wrong-" + std::to_string(i),
+                             "application/x-www-form-urlencoded");
+    ASSERT_EQ(wrong->status, 303) << i;
+    EXPECT_EQ(wrong->get_header_value("Location"), "/admin?login=failed");
+  }
+  // Now even the right token waits for the rest of the minute.
+  auto limited = client.Post("/admin/login", std::string("token=") + kToken,
+                             "application/x-www-form-urlencoded");
+  EXPECT_EQ(limited->status, 429);
+  EXPECT_GT(std::stol(limited->get_header_value("Retry-After")), 0);
+  EXPECT_FALSE(limited->has_header("Set-Cookie"));
+  // The API with the token itself is not affected.
+  EXPECT_EQ(client
+                .Get("/api/admin/studies/demo_driver",
+                     {{"Authorization", std::string("Bearer ") + kToken}})
+                ->status,
+            200);
+}
+
+// With the cookie, a change must come from this server's own pages (Origin, else Referer), so
+// another site cannot make an experimenter's browser close the study or delete data. Reads and
+// the Bearer token are not affected.
+TEST_F(AdminTest, CookieChangesMustComeFromTheServersOwnOrigin) {
+  httplib::Client client(server_->url());
+  ASSERT_EQ(client.Post("/api/studies/demo_driver/participants", "{}", "application/json")->status,
+            201);
+  const std::string session = LogIn(client);
+  const std::string close = "/api/admin/studies/demo_driver/close";
+  const std::string remove = "/api/admin/studies/demo_driver/participants/1";
+  for (const httplib::Headers& refused :
+       {httplib::Headers{{"Cookie", session}},
+        httplib::Headers{{"Cookie", session}, {"Origin", "http://evil.test"}},
+        httplib::Headers{{"Cookie", session}, {"Origin", "null"}},
+        httplib::Headers{{"Cookie", session}, {"Referer", "http://evil.test/admin"}},
+        httplib::Headers{{"Cookie", session}, {"Origin", Origin() + ".evil.test"}}}) {
+    auto r = client.Post(close, refused, "", "text/plain");
+    EXPECT_EQ(r->status, 403) << r->body;
+    EXPECT_EQ(json::parse(r->body)["error"]["field"], "Origin");
+    EXPECT_EQ(client.Delete(remove, refused)->status, 403);
+    EXPECT_EQ(client.Post("/admin/logout", refused, "", "text/plain")->status, 403);
+  }
+  EXPECT_EQ(json::parse(client.Get("/api/studies/demo_driver")->body)["open"], true);
+  EXPECT_EQ(CountRows(db_, "participants"), 1);
+  EXPECT_EQ(client.Get("/api/admin/studies/demo_driver", {{"Cookie", session}})->status, 200);
+  EXPECT_EQ(
+      client.Post(close, {{"Cookie", session}, {"Referer", Origin() + "/admin"}}, "", "text/plain")
+          ->status,
+      200);
+  EXPECT_EQ(client
+                .Post("/api/admin/studies/demo_driver/open",
+                      {{"Authorization", std::string("Bearer ") + kToken}}, "", "text/plain")
+                ->status,
+            200);
+  // The dashboard page sends its origin with its requests (it has no secret in its address).
+  auto page = client.Get("/admin", {{"Cookie", session}});
+  EXPECT_EQ(page->get_header_value_count("Referrer-Policy"), 1u);
+  EXPECT_EQ(page->get_header_value("Referrer-Policy"), "same-origin");
+}
+
 TEST(AdminAuthTest, AGeneratedTokenIsKeptOnlyAsAHash) {
   const std::string dir = TempDir("admin_auth"), path = dir + "/a.sqlite3";
   std::string generated;
   {
     auto db = store::Database::Open(path).value();
     ASSERT_TRUE(store::Migrate(*db).ok());
-    const auto auth = study::AdminAuth::Initialize(*db, std::nullopt, &generated).value();
+    const auto auth = study::AdminAuth::Open(path, std::nullopt, &generated).value();
     ASSERT_TRUE(study::LooksLikeToken(generated));
-    EXPECT_TRUE(auth.Check(generated));
-    EXPECT_FALSE(auth.Check(generated.substr(1)));
-    EXPECT_FALSE(auth.Check(""));
+    EXPECT_TRUE(auth->CheckToken(generated));
+    EXPECT_FALSE(auth->CheckToken(generated.substr(1)));
+    EXPECT_FALSE(auth->CheckToken(""));
     // A second start: no new token, the first still works.
     std::string again;
-    const auto second = study::AdminAuth::Initialize(*db, std::nullopt, &again).value();
+    const auto second = study::AdminAuth::Open(path, std::nullopt, &again).value();
     EXPECT_TRUE(again.empty());
-    EXPECT_TRUE(second.Check(generated));
+    EXPECT_TRUE(second->CheckToken(generated));
     auto row = db->Prepare("SELECT token_sha256 FROM admin_tokens").value();
     ASSERT_TRUE(row.Step().value());
     EXPECT_EQ(row.ColumnText(0), study::Sha256Hex(generated));
     EXPECT_FALSE(row.Step().value());
-    EXPECT_FALSE(study::AdminAuth::Initialize(*db, std::string("short"), nullptr).ok());
+    EXPECT_FALSE(study::AdminAuth::Open(path, std::string("short"), nullptr).ok());
   }
   for (const char* suffix : {"", "-wal"}) {  // the token itself is nowhere in the files
     std::ifstream in(path + suffix, std::ios::binary);

@@ -29,17 +29,17 @@ TEST(RequestLimitsTest, JsonNestingCountsBracketsOutsideStrings) {
 }
 
 TEST(RequestLimitsTest, UnknownTokensFromOneAddressAreLimitedForTheirWindow) {
-  http::UnknownTokenLimiter limiter(3, std::chrono::seconds(60));
-  const auto t0 = http::UnknownTokenLimiter::Clock::now();
+  http::AddressRateLimiter limiter(3, std::chrono::seconds(60));
+  const auto t0 = http::AddressRateLimiter::Clock::now();
   for (int i = 0; i < 3; ++i) {
     EXPECT_EQ(limiter.RetryAfterSeconds("10.0.0.1", t0), 0);
-    limiter.RecordUnknownToken("10.0.0.1", t0);
+    limiter.Record("10.0.0.1", t0);
   }
   EXPECT_EQ(limiter.RetryAfterSeconds("10.0.0.1", t0), 61);
   EXPECT_EQ(limiter.RetryAfterSeconds("10.0.0.1", t0 + std::chrono::seconds(30)), 31);
   EXPECT_EQ(limiter.RetryAfterSeconds("10.0.0.2", t0), 0);  // another address
   EXPECT_EQ(limiter.RetryAfterSeconds("10.0.0.1", t0 + std::chrono::seconds(60)), 0);
-  limiter.RecordUnknownToken("10.0.0.1", t0 + std::chrono::seconds(61));  // a new window
+  limiter.Record("10.0.0.1", t0 + std::chrono::seconds(61));  // a new window
   EXPECT_EQ(limiter.RetryAfterSeconds("10.0.0.1", t0 + std::chrono::seconds(61)), 0);
 }
 
@@ -163,7 +163,12 @@ TEST_F(SecurityTest, EveryResponseCarriesTheSecurityHeaders) {
     EXPECT_NE(csp.find("frame-ancestors 'none'"), std::string::npos) << path;
     EXPECT_EQ(csp.find("unsafe"), std::string::npos) << path;
     EXPECT_EQ(r->get_header_value("X-Content-Type-Options"), "nosniff") << path;
-    EXPECT_EQ(r->get_header_value("Referrer-Policy"), "no-referrer") << path;
+    // The dashboard's page sends its own origin with its requests (their Origin is checked); its
+    // address holds no secret. Every other response: no referrer, as participant links do.
+    EXPECT_EQ(r->get_header_value_count("Referrer-Policy"), 1u) << path;
+    EXPECT_EQ(r->get_header_value("Referrer-Policy"),
+              path == "/admin" ? "same-origin" : "no-referrer")
+        << path;
     EXPECT_EQ(r->get_header_value("X-Frame-Options"), "DENY") << path;
   }
 }

@@ -68,14 +68,16 @@ inline std::string TempDir(const std::string& name) {
 
 struct TestServerOptions {
   std::string secret = "0123456789abcdef0123456789abcdef";
-  int port = 0;                             // 0: an ephemeral port
-  const study::AdminAuth* admin = nullptr;  // null: the admin routes answer 401
+  int port = 0;                       // 0: an ephemeral port
+  study::AdminAuth* admin = nullptr;  // null: the admin routes answer 401
   std::function<void(const std::string&)> request_log = nullptr;  // one line per request
   std::function<void(const std::string&)> error_log = nullptr;    // the engine's failures
   // Replaces the protocol's min_answer_ms: 0 (no floor) lets the tests' hand-written requests
   // answer a query at once; nullopt keeps the protocol's.
   std::optional<int> min_answer_ms = 0;
   std::function<study::WallClock::time_point()> clock = nullptr;  // null: the system's
+  int registrations_per_minute = 0;  // per address; 0: no limit (tests register many)
+  bool behind_proxy = false;         // trust X-Forwarded-For and X-Forwarded-Proto
 };
 
 // The protocol as a TestServer serves it.
@@ -98,7 +100,7 @@ class TestServer {
   TestServer(const study::Protocol& protocol, const std::string& db_path,
              const std::string& videos_dir,
              const std::string& secret = "0123456789abcdef0123456789abcdef", int port = 0,
-             const study::AdminAuth* admin = nullptr,
+             study::AdminAuth* admin = nullptr,
              std::function<void(const std::string&)> log = nullptr)
       : TestServer(protocol, db_path, videos_dir, {secret, port, admin, std::move(log)}) {}
   ~TestServer() {
@@ -118,6 +120,8 @@ class TestServer {
     options.threads = 16;
     options.admin = test_options.admin;
     options.log = test_options.request_log;
+    options.registrations_per_minute = test_options.registrations_per_minute;
+    options.behind_proxy = test_options.behind_proxy;
     server_ = std::make_unique<http::StudyServer>(*engine_, options);
     port_ = server_->Bind("127.0.0.1", test_options.port).value();
     thread_ = std::thread([this] { server_->Run(); });

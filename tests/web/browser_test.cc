@@ -33,7 +33,7 @@ class BrowserTest : public ::testing::Test {
 
   // Serves `protocol_` with one 4-second H.264 video and poster linked as every trajectory's.
   // The server takes answers at once (no min_answer_ms) unless `options_` says otherwise.
-  void StartServer(int port = 0, const study::AdminAuth* admin = nullptr) {
+  void StartServer(int port = 0, study::AdminAuth* admin = nullptr) {
     const std::string video = dir_ + "/clip.mp4", poster = dir_ + "/clip.jpg";
     if (!std::filesystem::exists(video)) {
       const std::string make =
@@ -280,6 +280,26 @@ TEST_F(BrowserTest, PlaysTheDemoThroughThePages) {
             1);
 }
 
+// The entry link registers once per browser tab: coming back to it (Back, a reload, a retry
+// after a lost reply) returns the same participant; another tab is another participant.
+TEST_F(BrowserTest, TheEntryLinkRegistersOncePerTab) {
+  StartServer();
+  browser_->Navigate(server_->url() + "/s/demo_driver");
+  ASSERT_TRUE(browser_->WaitFor("return location.pathname.startsWith('/p/');"));
+  const std::string first = browser_->Execute("return location.pathname;");
+  browser_->Navigate(server_->url() + "/s/demo_driver");
+  ASSERT_TRUE(browser_->WaitFor("return location.pathname.startsWith('/p/');"));
+  EXPECT_EQ(browser_->Execute("return location.pathname;"), first);
+  EXPECT_EQ(CountRows(db_, "participants"), 1);
+  browser_->Execute("sessionStorage.clear();");  // as a new tab starts
+  browser_->Navigate(server_->url() + "/s/demo_driver");
+  ASSERT_TRUE(
+      browser_->WaitFor("return location.pathname.startsWith('/p/') && location.pathname "
+                        "!== '" +
+                        first + "';"));
+  EXPECT_EQ(CountRows(db_, "participants"), 2);
+}
+
 TEST_F(BrowserTest, UnknownLinksGetAClearPage) {
   StartServer();
   browser_->Navigate(server_->url() + "/p/" + std::string(32, 'A'));
@@ -479,9 +499,8 @@ TEST_F(BrowserTest, PreferenceFormOfTheFetchStudy) {
 
 TEST_F(BrowserTest, DashboardShowsParticipantsPlotsAndUpdatesLive) {
   const std::string token = "dashboard-test-token-0123456789";
-  const study::AdminAuth auth =
-      study::AdminAuth::Initialize(*store::Database::Open(db_).value(), token, nullptr).value();
-  StartServer(0, &auth);
+  const auto auth = study::AdminAuth::Open(db_, token, nullptr).value();
+  StartServer(0, auth.get());
   bot::BotOptions bots{server_->url(), protocol_.study_id, 3, 2, 5};
   ASSERT_EQ(bot::RunBots(bots, SetFor(protocol_)).completed, 3);
   bots.participants = 1;
@@ -524,6 +543,22 @@ TEST_F(BrowserTest, DashboardShowsParticipantsPlotsAndUpdatesLive) {
   EXPECT_TRUE(browser_->WaitFor(
       "return document.querySelectorAll('#participant-table [data-participant]').length === 5;",
       15));
+  // Closing asks first; dismissed, nothing changes; confirmed, the page's request (with the
+  // session cookie and the page's own Origin) closes the study.
+  browser_->Click("#open-close");
+  browser_->DismissAlert();
+  EXPECT_EQ(json::parse(api.Get("/api/studies/demo_driver")->body)["open"], true);
+  browser_->Click("#open-close");
+  browser_->AcceptAlert();
+  ASSERT_TRUE(browser_->WaitFor(
+      "return document.getElementById('open-close').textContent === 'Open the study';"));
+  EXPECT_EQ(json::parse(api.Get("/api/studies/demo_driver")->body)["open"], false);
+  // Logging out ends the session: the dashboard's data needs a new login.
+  browser_->Click("header form button[type=submit]");
+  ASSERT_TRUE(browser_->WaitFor("return !!document.getElementById('token');"));
+  EXPECT_EQ(
+      browser_->Execute("return fetch('/api/admin/studies/demo_driver').then(r => r.status);"),
+      401);
 }
 
 }  // namespace

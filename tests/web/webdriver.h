@@ -89,6 +89,7 @@ class WebDriver {
   void Back() { Send("POST", session_ + "/back", nlohmann::json::object()); }
   void Forward() { Send("POST", session_ + "/forward", nlohmann::json::object()); }
   void AcceptAlert() { Send("POST", session_ + "/alert/accept", nlohmann::json::object()); }
+  void DismissAlert() { Send("POST", session_ + "/alert/dismiss", nlohmann::json::object()); }
   void SetWindowSize(int width, int height) {
     Send("POST", session_ + "/window/rect", {{"width", width}, {"height", height}});
   }

@@ -40,6 +40,12 @@ function ago(seconds) {
   return Math.floor(seconds / 86400) + ' d ago';
 }
 
+// The message of an error reply of the API ({"error": {"message"}}), or its status.
+async function errorOf(reply) {
+  const body = await reply.json().catch(() => null);
+  return body && body.error ? body.error.message : 'status ' + reply.status;
+}
+
 function section(id, title) {
   return el('section', { id, class: 'admin-section' }, el('h2', { text: title }));
 }
@@ -69,8 +75,11 @@ function showState(study, counts) {
   const toggle = el('button', { class: 'primary', id: 'open-close',
     text: study.open ? 'Close the study' : 'Open the study',
     onclick: async () => {
+      if (study.open && !confirm('Close the study? New participants will be turned away; ' +
+        'those already taking part can finish. You can open it again.')) return;
       toggle.disabled = true;
-      await fetch(base + (study.open ? '/close' : '/open'), { method: 'POST' });
+      const reply = await fetch(base + (study.open ? '/close' : '/open'), { method: 'POST' });
+      if (!reply.ok) alert('The study could not be ' + (study.open ? 'closed' : 'opened') + ': ' + await errorOf(reply));
       refresh();
     } });
   const chips = Object.keys(STATUS_NAMES).map((s) =>
@@ -143,7 +152,8 @@ function showDetail(p) {
   const remove = el('button', { class: 'danger', text: 'Delete this participant\'s data',
     onclick: async () => {
       if (!confirm('Delete every row of participant ' + p.id + '? This cannot be undone.')) return;
-      await fetch(base + '/participants/' + p.id, { method: 'DELETE' });
+      const reply = await fetch(base + '/participants/' + p.id, { method: 'DELETE' });
+      if (!reply.ok) alert('Participant ' + p.id + ' could not be deleted: ' + await errorOf(reply));
       selected = null;
       refresh();
     } });
