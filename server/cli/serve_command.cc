@@ -1,6 +1,7 @@
 #include <pthread.h>
 #include <signal.h>
 
+#include <charconv>
 #include <chrono>
 #include <cstdlib>
 #include <ctime>
@@ -48,12 +49,22 @@ std::string UtcNow() {
   return buffer;
 }
 
+// A seed as the protocol's "seed" takes it: a decimal integer in [0, 2^53 - 1].
+std::optional<std::uint64_t> ParseSeed(const std::string& text) {
+  std::uint64_t value = 0;
+  const char* end = text.data() + text.size();
+  const auto [stop, error] = std::from_chars(text.data(), end, value);
+  if (text.empty() || error != std::errc() || stop != end || value > (std::uint64_t{1} << 53) - 1)
+    return std::nullopt;
+  return value;
+}
+
 }  // namespace
 
 int ServeCommand(const std::vector<std::string>& args) {
   namespace po = boost::program_options;
   std::string protocol_path, db_path, host = "127.0.0.1", web_dir = SCALESTUDY_WEB_DIR, secret_path,
-                                      public_url;
+                                      public_url, seed_text;
   int port = 8080, threads = 256, registrations_per_minute = 20;
   po::options_description options("scalestudy serve: run a study (pages, JSON API, videos)");
   options.add_options()("help,h", "show this help")("protocol", po::value(&protocol_path),
@@ -74,7 +85,11 @@ int ServeCommand(const std::vector<std::string>& args) {
       "and the scheme from X-Forwarded-Proto")(
       "registrations-per-minute", po::value(&registrations_per_minute)->default_value(20),
       "new participants one address may register per minute, then 429 (0: no limit; raise it "
-      "for a lab where many participants share one address)")("quiet", "no request log");
+      "for a lab where many participants share one address)")(
+      "seed", po::value(&seed_text),
+      "the study's seed, replacing the protocol's: each participant's queries follow from it and "
+      "their position in registration order, so the same answers give the same queries again "
+      "(default: the protocol's seed, else random)")("quiet", "no request log");
   po::variables_map vm;
   if (auto exit_code = ParseOptions(args, options, vm, "scalestudy serve")) return *exit_code;
   auto fail = [](const std::string& message) {
@@ -88,6 +103,15 @@ int ServeCommand(const std::vector<std::string>& args) {
   if (registrations_per_minute < 0) {
     std::cerr << "scalestudy serve: --registrations-per-minute must be >= 0 (0: no limit)\n";
     return 2;
+  }
+  std::optional<std::uint64_t> seed;
+  if (vm.count("seed")) {
+    seed = ParseSeed(seed_text);
+    if (!seed) {
+      std::cerr << "scalestudy serve: --seed '" << seed_text
+                << "': expected an integer in [0, 9007199254740991]\n";
+      return 2;
+    }
   }
   auto protocol = study::LoadProtocol(protocol_path);
   if (!protocol.ok()) return fail(protocol.status().message());
@@ -131,6 +155,7 @@ int ServeCommand(const std::vector<std::string>& args) {
   // Failures (what a 503 or 500 does not tell the client) are logged even with --quiet.
   std::mutex log_mutex;
   study::EngineOptions engine_options{db_path, *secret, 8};
+  engine_options.seed = seed;
   engine_options.log = [&log_mutex](const std::string& line) {
     std::lock_guard lock(log_mutex);
     std::cerr << UtcNow() << " " << line << "\n";

@@ -354,6 +354,10 @@ void StudyServer::Routes() {
   });
   s.Get(R"(/s/([^/]+))", page("start.html"));
   s.Get(R"(/p/([^/]+))", page("participant.html"));
+  // Browsers ask for /favicon.ico whatever the pages link; the pages link the same file.
+  s.Get("/favicon.ico", [this](const httplib::Request& req, httplib::Response& res) {
+    ServeFile(req, res, options_.web_dir + "/assets/favicon.svg", "no-cache");
+  });
   s.Get(R"(/assets/([^/]+))", [this](const httplib::Request& req, httplib::Response& res) {
     const std::string name = req.matches[1].str();
     if (!IsPlainFileName(name)) {

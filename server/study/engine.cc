@@ -120,6 +120,13 @@ std::uint64_t RandomSeed() {
   return seed >> 1;  // fits SQLite's signed 64-bit integers
 }
 
+// A participant's learning and validation seed: derived from the study's seed and the
+// participant's position in registration order when the study has one, else random.
+std::uint64_t ParticipantSeed(std::optional<std::uint64_t> study_seed, std::int64_t slot) {
+  if (!study_seed) return RandomSeed();
+  return learner::DeriveSeed(*study_seed, {static_cast<std::uint64_t>(slot)}) >> 1;
+}
+
 json VectorJson(const learner::Vector& v) { return json(std::vector<double>(v.begin(), v.end())); }
 
 // The stored summary of a learning block's posterior; with `with_samples` also every sample
@@ -446,7 +453,7 @@ ApiResponse StudyEngine::CreateParticipant(std::string_view study_id, std::strin
   participant.token_nonce = RandomHex(16);
   const std::string token = DeriveToken(options_.secret_key, participant.token_nonce);
   participant.token_sha256 = Sha256Hex(token);
-  participant.seed = RandomSeed();
+  participant.seed = ParticipantSeed(options_.seed ? options_.seed : protocol_.seed, *slot);
   participant.counterbalance_slot = *slot;
   participant.label = fields["label"];
   participant.client_request_sha256 = client_request_sha;

@@ -9,10 +9,12 @@
 #ifndef SERVER_STUDY_ENGINE_H_
 #define SERVER_STUDY_ENGINE_H_
 
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <unordered_map>
@@ -44,6 +46,8 @@ struct EngineOptions {
   std::function<void(const std::string&)> log = nullptr;
   // The wall clock for the steps' shown times and the min_answer_ms check. Null: the system's.
   std::function<WallClock::time_point()> clock = nullptr;
+  // Replaces the protocol's seed (`serve --seed`); see Protocol::seed.
+  std::optional<std::uint64_t> seed = std::nullopt;
 };
 
 class StudyEngine {

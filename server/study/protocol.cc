@@ -188,10 +188,10 @@ Status ParseFeedback(const Node& f, FeedbackType& out) {
 
 Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
   SCALESTUDY_RETURN_IF_ERROR(root.ExpectObject());
-  SCALESTUDY_RETURN_IF_ERROR(
-      root.OnlyKeys({"study", "trajectories", "model", "consent", "instructions", "quiz",
-                     "preference_form", "blocks", "block_order", "require_videos_watched",
-                     "min_answer_ms", "rating", "post_survey", "completion", "participants"}));
+  SCALESTUDY_RETURN_IF_ERROR(root.OnlyKeys(
+      {"study", "trajectories", "model", "consent", "instructions", "quiz", "preference_form",
+       "blocks", "block_order", "require_videos_watched", "min_answer_ms", "seed", "rating",
+       "post_survey", "completion", "participants"}));
   // study
   if (!root.Has("study")) return root.Error("missing required field 'study' ({\"id\", \"title\"})");
   const Node study = root["study"];
@@ -330,6 +330,13 @@ Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
   SCALESTUDY_RETURN_IF_ERROR(root.Read(p.min_answer_ms, "min_answer_ms", false));
   if (p.min_answer_ms < 0 || p.min_answer_ms > 60000)
     return root["min_answer_ms"].Error("must be in [0, 60000] milliseconds");
+  if (root.Has("seed")) {
+    const json& seed = root["seed"].value();
+    constexpr std::uint64_t kMaxExactInteger = (std::uint64_t{1} << 53) - 1;
+    if (!seed.is_number_unsigned() || seed.get<std::uint64_t>() > kMaxExactInteger)
+      return root["seed"].Error("expected an integer in [0, 9007199254740991]");
+    p.seed = seed.get<std::uint64_t>();
+  }
   for (size_t i = 0; i < p.blocks.size(); ++i) {
     if (p.blocks[i].feedback.min_exposure_ms < p.min_answer_ms) {
       return blocks.At(i)["feedback"].Error(

@@ -4,6 +4,7 @@
 #ifndef SERVER_STUDY_PROTOCOL_H_
 #define SERVER_STUDY_PROTOCOL_H_
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -109,6 +110,11 @@ struct Protocol {
   // The server refuses (409) an answer to a query that arrives sooner than this after the query
   // was first served, by its own clock; nothing is stored. In [0, 60000].
   int min_answer_ms = 300;
+  // The study's seed: when set, each participant's learning and validation seed is derived from
+  // it and the participant's position in registration order (its counterbalance slot), so the
+  // same answers give the same queries in another run; `serve --seed` replaces it. Unset: every
+  // participant's seed is random. In [0, 2^53 - 1] (exact in every JSON reader).
+  std::optional<std::uint64_t> seed;
   Rating rating;
   std::vector<FormField> post_survey;
   Completion completion;

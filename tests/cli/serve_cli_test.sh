@@ -18,6 +18,15 @@ grep -q "envs generate driver --n 200 --seed 2021" "$out/err1" || fail "no hint:
 if "$scalestudy" serve --protocol "$protocol" --db "$out/s.db" --port 0 2>"$out/err2"; then fail "served without videos"; fi
 grep -q "400 videos or posters are missing" "$out/err2" || fail "no missing-video message: $(cat "$out/err2")"
 
+# A bad --seed or --registrations-per-minute is a usage error that names the option.
+for bad in "--seed -1" "--seed 9007199254740992" "--seed 12x" "--registrations-per-minute -1"; do
+  rc=0
+  # shellcheck disable=SC2086  # the option and its value are two words
+  "$scalestudy" serve --protocol "$protocol" --db "$out/s.db" --port 0 $bad 2>"$out/err_usage" || rc=$?
+  [ $rc -eq 2 ] || fail "serve $bad: exit $rc, expected 2"
+  grep -q -- "${bad%% *}" "$out/err_usage" || fail "serve $bad: message does not name the option: $(cat "$out/err_usage")"
+done
+
 # A database this user cannot write is refused at start, saying what to do (today's alternative
 # would be a server whose every write gets 503). The superuser may write anything, so as root
 # the server runs as nobody.

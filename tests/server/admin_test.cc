@@ -293,6 +293,47 @@ TEST_F(AdminTest, LoginGivesARevocableExpiringSessionNotTheToken) {
   EXPECT_EQ(client.Get(state, {{"Cookie", other}})->status, 401);
 }
 
+TEST_F(AdminTest, BehindAnHttpsProxyTheCookieIsSecureAndTheOriginHttps) {
+  server_.reset();
+  TestServerOptions options;
+  options.admin = auth_.get();
+  options.behind_proxy = true;
+  server_ = std::make_unique<TestServer>(protocol_, db_, dir_, options);
+  httplib::Client client(server_->url());
+  const httplib::Headers https = {{"X-Forwarded-Proto", "https"}};
+  auto login = client.Post("/admin/login", https, std::string("token=") + kToken,
+                           "application/x-www-form-urlencoded");
+  ASSERT_EQ(login->status, 303);
+  ASSERT_EQ(login->get_header_value_count("Set-Cookie"), 2u);
+  for (size_t i = 0; i < 2; ++i)
+    EXPECT_NE(login->get_header_value("Set-Cookie", i).find("; Secure"), std::string::npos);
+  const std::string cookie = login->get_header_value("Set-Cookie");
+  const std::string session = cookie.substr(0, cookie.find(';'));
+  // The participants reach it as https://host: that is the origin a change must come from.
+  const std::string host = "127.0.0.1:" + std::to_string(server_->port());
+  const std::string close = "/api/admin/studies/demo_driver/close";
+  auto from_http = client.Post(
+      close, {{"Cookie", session}, {"X-Forwarded-Proto", "https"}, {"Origin", "http://" + host}},
+      "", "application/json");
+  EXPECT_EQ(from_http->status, 403);
+  auto from_https = client.Post(
+      close, {{"Cookie", session}, {"X-Forwarded-Proto", "https"}, {"Origin", "https://" + host}},
+      "", "application/json");
+  EXPECT_EQ(from_https->status, 200);
+  // Plain http through the proxy (or no proxy header): no Secure, which the browser would drop.
+  auto plain = client.Post("/admin/login", std::string("token=") + kToken,
+                           "application/x-www-form-urlencoded");
+  EXPECT_EQ(plain->get_header_value("Set-Cookie").find("Secure"), std::string::npos);
+}
+
+TEST_F(AdminTest, WithoutAProxyAForwardedProtoIsIgnored) {
+  httplib::Client client(server_->url());
+  auto login = client.Post("/admin/login", {{"X-Forwarded-Proto", "https"}},
+                           std::string("token=") + kToken, "application/x-www-form-urlencoded");
+  ASSERT_EQ(login->status, 303);
+  EXPECT_EQ(login->get_header_value("Set-Cookie").find("Secure"), std::string::npos);
+}
+
 TEST_F(AdminTest, WrongAdminTokensFromOneAddressAreLimited) {
   httplib::Client client(server_->url());
   for (int i = 0; i < 10; ++i) {

@@ -198,6 +198,15 @@ TEST_F(StudyApiTest, InvalidSubmissionsAreRejectedAndStoreNothing) {
       {{{"meta", {{"rt_ms", 5}}}}, "response"},                // no response
       {{{"response", {{"value", 0.5}}}, {"meta", {{"rt_ms", "fast"}}}}, "meta.rt_ms"},
       {{{"response", {{"value", 0.5}}}, {"meta", {{"moved", 1}}}}, "meta.moved"},
+      // Numbers outside their documented ranges (docs/api.md), before any conversion.
+      {{{"response", {{"value", 0.5}}}, {"meta", {{"rt_ms", 1e300}}}}, "meta.rt_ms"},
+      {{{"response", {{"value", 0.5}}}, {"meta", {{"rt_ms", -1}}}}, "meta.rt_ms"},
+      {{{"response", {{"value", 0.5}}}, {"meta", {{"replays", 1e300}}}}, "meta.replays"},
+      {{{"response", {{"value", 0.5}}}, {"meta", {{"syncs", 1000001}}}}, "meta.syncs"},
+      {{{"response", {{"value", 0.5}}}, {"meta", {{"blurs", 2.5}}}}, "meta.blurs"},
+      {{{"response", {{"value", 0.5}}}, {"meta", {{"slider_start", 1e300}}}}, "meta.slider_start"},
+      {{{"response", {{"value", 0.5}}}, {"meta", {{"ended_a", "yes"}}}}, "meta.ended_a"},
+      {{{"response", {{"value", 1e300}}}}, "response.value"},
       {{{"response", {{"value", 0.5}}}, {"extra", 1}}, "extra"},
   };
   for (const auto& [body, field] : must_fail) {

@@ -33,6 +33,7 @@ TEST(ProtocolTest, DemoLoadsAsTheIssueDescribes) {
   // The answer floors' defaults: the page waits a second, the server refuses under 300 ms.
   EXPECT_EQ(p.min_answer_ms, 300);
   for (const auto& b : p.blocks) EXPECT_EQ(b.feedback.min_exposure_ms, 1000);
+  EXPECT_FALSE(p.seed.has_value());  // random participant seeds unless asked
 }
 
 TEST(ProtocolTest, FetchExperimentsMatchThePaper) {
@@ -148,8 +149,27 @@ INSTANTIATE_TEST_SUITE_P(
         BadProtocol{"AnswerFloorNotInteger", [](auto& j) { j["min_answer_ms"] = "300"; },
                     "$.min_answer_ms: expected an integer"},
         BadProtocol{"AnswerFloorTooHigh", [](auto& j) { j["min_answer_ms"] = 60001; },
-                    "$.min_answer_ms: must be in [0, 60000]"}),
+                    "$.min_answer_ms: must be in [0, 60000]"},
+        BadProtocol{"SeedNegative", [](auto& j) { j["seed"] = -1; },
+                    "$.seed: expected an integer in [0, 9007199254740991]"},
+        BadProtocol{"SeedNotExactInJson", [](auto& j) { j["seed"] = 9007199254740992ULL; },
+                    "$.seed: expected an integer in [0, 9007199254740991]"},
+        BadProtocol{"SeedFraction", [](auto& j) { j["seed"] = 1.5; },
+                    "$.seed: expected an integer in [0, 9007199254740991]"},
+        BadProtocol{"SeedString", [](auto& j) { j["seed"] = "7"; },
+                    "$.seed: expected an integer in [0, 9007199254740991]"}),
     [](const auto& info) { return std::string(info.param.name); });
+
+TEST(ProtocolTest, ASeedIsReadExactly) {
+  nlohmann::json j = Demo();
+  for (const std::uint64_t seed :
+       {std::uint64_t{0}, std::uint64_t{2021}, (std::uint64_t{1} << 53) - 1}) {
+    j["seed"] = seed;
+    auto p = ParseProtocol(j.dump(), "seeded.json");
+    ASSERT_TRUE(p.ok()) << p.status().message();
+    EXPECT_EQ(p->seed, seed);
+  }
+}
 
 TEST(ProtocolTest, NotJsonAndMissingFile) {
   auto p = ParseProtocol("{\"study\": ", "broken.json");

@@ -155,7 +155,7 @@ TEST_F(SecurityTest, EveryResponseCarriesTheSecurityHeaders) {
        {std::string("/healthz"), std::string("/s/demo_driver"), "/p/" + token,
         std::string("/assets/participant.js"), "/api/participants/" + token + "/step",
         std::string("/api/studies/demo_driver"), std::string("/admin"), poster,
-        std::string("/nothing"), std::string("/api/nothing")}) {
+        std::string("/favicon.ico"), std::string("/nothing"), std::string("/api/nothing")}) {
     auto r = client.Get(path);
     ASSERT_TRUE(r) << path;
     const std::string csp = r->get_header_value("Content-Security-Policy");
@@ -171,6 +171,31 @@ TEST_F(SecurityTest, EveryResponseCarriesTheSecurityHeaders) {
         << path;
     EXPECT_EQ(r->get_header_value("X-Frame-Options"), "DENY") << path;
   }
+}
+
+TEST_F(SecurityTest, EveryPageLinksAnIconThatIsServedAndSoIsFaviconIco) {
+  httplib::Client client(server_->url());
+  const std::string token = Register("PID6666");
+  for (const std::string& path :
+       {std::string("/s/demo_driver"), "/p/" + token, std::string("/admin")}) {
+    auto page = client.Get(path);
+    ASSERT_TRUE(page && page->status == 200) << path;
+    const std::string link = R"(<link rel="icon" href=")";
+    const size_t at = page->body.find(link);
+    ASSERT_NE(at, std::string::npos) << path;
+    const size_t start = at + link.size();
+    const std::string icon = page->body.substr(start, page->body.find('"', start) - start);
+    auto r = client.Get(icon);
+    ASSERT_TRUE(r) << icon;
+    EXPECT_EQ(r->status, 200) << path << " links " << icon;
+    EXPECT_EQ(r->get_header_value("Content-Type"), "image/svg+xml") << icon;
+  }
+  // What a browser asks for on its own, whatever the page links.
+  auto ico = client.Get("/favicon.ico");
+  ASSERT_TRUE(ico);
+  EXPECT_EQ(ico->status, 200);
+  EXPECT_EQ(ico->get_header_value("Content-Type"), "image/svg+xml");
+  EXPECT_NE(ico->body.find("<svg"), std::string::npos);
 }
 
 TEST_F(SecurityTest, DeepJsonManyHeadersAndInvalidUtf8AreRefusedBeforeAnythingIsStored) {

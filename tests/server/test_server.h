@@ -78,6 +78,7 @@ struct TestServerOptions {
   std::function<study::WallClock::time_point()> clock = nullptr;  // null: the system's
   int registrations_per_minute = 0;  // per address; 0: no limit (tests register many)
   bool behind_proxy = false;         // trust X-Forwarded-For and X-Forwarded-Proto
+  std::optional<std::uint64_t> seed = std::nullopt;  // serve --seed: replaces the protocol's
 };
 
 // The protocol as a TestServer serves it.
@@ -93,7 +94,7 @@ class TestServer {
              const std::string& videos_dir, TestServerOptions options)
       : engine_(study::StudyEngine::Create(
                     ServedProtocol(protocol, options), SetFor(protocol),
-                    {db_path, options.secret, 4, 0, options.error_log, options.clock})
+                    {db_path, options.secret, 4, 0, options.error_log, options.clock, options.seed})
                     .value()) {
     Serve(videos_dir, options);
   }
