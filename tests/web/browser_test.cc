@@ -536,12 +536,22 @@ TEST_F(BrowserTest, DashboardShowsParticipantsPlotsAndUpdatesLive) {
   EXPECT_EQ(count("[data-chart=posterior] path.error-bar"), 2 * features);
   EXPECT_EQ(count("[data-chart=posterior-history] polyline.series"), 2 * features);
   Shot("dashboard");
+  // Deleting asks first; dismissed, nothing is deleted; confirmed, the participant is gone.
+  browser_->Click("#participant-detail button.danger");
+  browser_->DismissAlert();
+  EXPECT_EQ(CountRows(db_, "deletions"), 0);
+  browser_->Click("#participant-detail button.danger");
+  browser_->AcceptAlert();
+  ASSERT_TRUE(browser_->WaitFor(
+      "return document.querySelectorAll('#participant-table [data-participant]').length === 3;"));
+  EXPECT_EQ(CountRows(db_, "deletions"), 1);
+  EXPECT_EQ(count("[data-participant='1']"), 0);
   // Live: a new participant appears without reloading the page.
   httplib::Client api(server_->url());
   ASSERT_EQ(api.Post("/api/studies/demo_driver/participants", "{}", "application/json")->status,
             201);
   EXPECT_TRUE(browser_->WaitFor(
-      "return document.querySelectorAll('#participant-table [data-participant]').length === 5;",
+      "return document.querySelectorAll('#participant-table [data-participant]').length === 4;",
       15));
   // Closing asks first; dismissed, nothing changes; confirmed, the page's request (with the
   // session cookie and the page's own Origin) closes the study.
