@@ -142,15 +142,19 @@ TEST_F(StoreTest, TransactionsCommitOrRollBack) {
   EXPECT_EQ(Count(*other, "SELECT count(*) FROM t"), 1);
 }
 
-TEST_F(StoreTest, DeletingAParticipantCascadesToTheirRowsOnly) {
-  auto db = Open();
-  ASSERT_TRUE(Migrate(*db).ok());
-  ASSERT_TRUE(db->Exec(R"(
+// Study 's' with participants 1 and 2, each at a query step (10 and 20), in every schema version.
+constexpr char kTwoParticipantsWithAQueryStepEach[] = R"(
     INSERT INTO studies (id, title, protocol_json, protocol_sha256) VALUES ('s', 't', '{}', 'h');
     INSERT INTO participants (id, study_id, token_sha256, token_nonce, seed, counterbalance_slot)
       VALUES (1, 's', 'a', 'n1', 1, 0), (2, 's', 'b', 'n2', 2, 1);
     INSERT INTO steps (id, participant_id, step_index, public_id, kind, payload_json) VALUES
       (10, 1, 0, 'p10', 'query', '{}'), (20, 2, 0, 'p20', 'query', '{}');
+)";
+
+TEST_F(StoreTest, DeletingAParticipantCascadesToTheirRowsOnly) {
+  auto db = Open();
+  ASSERT_TRUE(Migrate(*db).ok());
+  ASSERT_TRUE(db->Exec(std::string(kTwoParticipantsWithAQueryStepEach) + R"(
     INSERT INTO queries (step_id, block_position, query_index, role, feedback, epsilon, algorithm, trajectory_a, trajectory_b)
       VALUES (10, 0, 0, 'learning', 'scale', 0.1, 'information', 'd000', 'd001'),
              (20, 0, 0, 'learning', 'scale', 0.1, 'information', 'd000', 'd001');
@@ -176,12 +180,7 @@ TEST_F(StoreTest, TheSoftChoiceRenameKeepsEveryRowAndTheForeignKeys) {
   const std::vector<Migration> first_three(BuiltInMigrations().begin(),
                                            BuiltInMigrations().begin() + 3);
   ASSERT_EQ(Migrate(*db, first_three)->to_version, 3);
-  ASSERT_TRUE(db->Exec(R"(
-    INSERT INTO studies (id, title, protocol_json, protocol_sha256) VALUES ('s', 't', '{}', 'h');
-    INSERT INTO participants (id, study_id, token_sha256, token_nonce, seed, counterbalance_slot)
-      VALUES (1, 's', 'a', 'n1', 1, 0), (2, 's', 'b', 'n2', 2, 1);
-    INSERT INTO steps (id, participant_id, step_index, public_id, kind, payload_json) VALUES
-      (10, 1, 0, 'p10', 'query', '{}'), (20, 2, 0, 'p20', 'query', '{}');
+  ASSERT_TRUE(db->Exec(std::string(kTwoParticipantsWithAQueryStepEach) + R"(
     INSERT INTO queries (step_id, block_position, query_index, role, feedback, epsilon, algorithm, trajectory_a, trajectory_b, score)
       VALUES (10, 0, 0, 'learning', 'soft', 1, 'information', 'd000', 'd001', 0.25),
              (20, 0, 0, 'learning', 'scale', 0.1, 'regret', 'd002', 'd003', NULL);
