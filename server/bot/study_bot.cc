@@ -4,10 +4,12 @@
 
 #include <algorithm>
 #include <atomic>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -169,6 +171,18 @@ class Player {
     return out;
   }
 
+  // For a 429 with Retry-After seconds (at most a minute, as the server's limits are per
+  // minute): how long to wait.
+  static std::optional<std::chrono::seconds> RetryAfter(const httplib::Response& response) {
+    if (response.status != 429 || !response.has_header("Retry-After")) return std::nullopt;
+    const std::string text = response.get_header_value("Retry-After");
+    int seconds = -1;
+    const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), seconds);
+    if (error != std::errc() || end != text.data() + text.size() || seconds < 0 || seconds > 60)
+      return std::nullopt;
+    return std::chrono::seconds(seconds);
+  }
+
   // Whether to try a request again after `failed` failed tries.
   bool KeepTrying(int failed) const {
     return options_.keep_trying ? options_.keep_trying(failed) : failed < options_.max_attempts;
@@ -204,6 +218,12 @@ class Player {
       if (result->status == 503) {
         last = "status 503 " + result->body;
         std::this_thread::sleep_for(backoff);
+        continue;
+      }
+      if (const auto wait = RetryAfter(*result)) {
+        // Too many requests from this address (e.g. registrations per minute): wait as asked.
+        last = "status 429 " + result->body;
+        std::this_thread::sleep_for(*wait);
         continue;
       }
       run_.error =

@@ -32,7 +32,8 @@ struct BotOptions {
   // Stop each participant after this many answered steps (-1: play to completion).
   int max_steps = -1;
   // Tries per request on connection failures and 503 (the identical body each time), waiting
-  // 0.1, 0.2, 0.4, 0.8, then 1.6 s between tries.
+  // 0.1, 0.2, 0.4, 0.8, then 1.6 s between tries; after a 429 the try waits the reply's
+  // Retry-After (at most 60 s).
   int max_attempts = 5;
   // When set, replaces max_attempts: after `failed_tries` failed tries of one request, try again
   // while this returns true. Lets a caller tie the bots' patience to its own clock (e.g. "until

@@ -4,10 +4,15 @@
 // register only so many participants per minute (429 with Retry-After).
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <fstream>
+#include <mutex>
 #include <sstream>
+#include <thread>
+#include <vector>
 
 #include "api_client.h"
+#include "bot/study_bot.h"
 #include "store/study_export.h"
 #include "test_server.h"
 
@@ -99,6 +104,40 @@ TEST_F(RegistrationTest, OneAddressRegistersOnlySoManyPerMinute) {
       201);
   // The participants already in are not affected.
   EXPECT_EQ(client.Get("/api/studies/demo_driver", from_a)->status, 200);
+}
+
+// A scripted client (the bots of the README) waits as a 429's Retry-After says instead of giving
+// up: a stub registration route answers 429 "wait 1 s" once, then 403 (closed), which ends the
+// bot's run.
+TEST(BotRegistrationTest, ABotWaitsAsA429SaysAndTriesAgain) {
+  httplib::Server stub;
+  std::mutex mutex;
+  std::vector<std::chrono::steady_clock::time_point> arrivals;
+  stub.Post("/api/studies/demo_driver/participants",
+            [&](const httplib::Request&, httplib::Response& res) {
+              std::lock_guard lock(mutex);
+              arrivals.push_back(std::chrono::steady_clock::now());
+              if (arrivals.size() == 1) {
+                res.status = 429;
+                res.set_header("Retry-After", "1");
+              } else {
+                res.status = 403;
+              }
+              res.set_content(R"({"error": {"field": "", "message": "stub"}})", "application/json");
+            });
+  const int port = stub.bind_to_any_port("127.0.0.1");
+  std::thread serving([&] { stub.listen_after_bind(); });
+  // The socket listens from bind on: a connection waits in its backlog until the loop accepts it.
+  bot::BotOptions options;
+  options.url = "http://127.0.0.1:" + std::to_string(port);
+  options.study = "demo_driver";
+  const bot::BotReport report = bot::RunBots(options, SetFor(ShippedProtocol("demo_driver")));
+  stub.stop();
+  serving.join();
+  ASSERT_EQ(arrivals.size(), 2u);
+  EXPECT_GE(arrivals[1] - arrivals[0], std::chrono::seconds(1));
+  ASSERT_EQ(report.runs.size(), 1u);
+  EXPECT_NE(report.runs[0].error.find("status 403"), std::string::npos) << report.runs[0].error;
 }
 
 }  // namespace
