@@ -11,7 +11,8 @@ const Api = (() => {
     if (banner) banner.hidden = !offline;
   }
 
-  // Resolves to {status, body}; retries until the server answers with a status below 500.
+  // Resolves to {status, body, retryAfter} (retryAfter: the Retry-After header in seconds, or
+  // null); retries until the server answers with a status below 500.
   async function request(method, path, body) {
     const init = { method, headers: {}, cache: 'no-store' };
     if (body !== undefined) {
@@ -24,7 +25,9 @@ const Api = (() => {
         if (response.status < 500) {
           setOffline(false);
           const text = await response.text();
-          return { status: response.status, body: text ? JSON.parse(text) : null };
+          const retryAfter = Number.parseInt(response.headers.get('Retry-After') || '', 10);
+          return { status: response.status, body: text ? JSON.parse(text) : null,
+            retryAfter: Number.isFinite(retryAfter) ? retryAfter : null };
         }
       } catch (error) {
         // network failure: retry below

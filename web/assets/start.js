@@ -34,17 +34,27 @@ function randomId() {
   }
   body.client_request_id = requestId;
   const app = document.getElementById('app');
-  // Retried with the same body while the server is unreachable (api.js).
-  const reply = await Api.request('POST', '/api/studies/' + encodeURIComponent(study) + '/participants', body);
+  const show = (text, className) => {
+    const p = document.createElement('p');
+    if (className) p.className = className;
+    p.textContent = text;
+    app.replaceChildren(p);
+  };
+  // Retried with the same body while the server is unreachable (api.js), and after the wait a
+  // 429 asks for (many participants starting from one network, e.g. a lab).
+  let reply;
+  for (;;) {
+    reply = await Api.request('POST', '/api/studies/' + encodeURIComponent(study) + '/participants', body);
+    if (reply.status !== 429) break;
+    const wait = Math.min(60, Math.max(1, reply.retryAfter || 5));
+    show('Many participants are starting from your network right now. Please keep this page ' +
+      'open: the study starts by itself in about ' + wait + ' s.');
+    await new Promise((resolve) => setTimeout(resolve, wait * 1000));
+  }
   if (reply.status === 200 || reply.status === 201) {
     location.replace(reply.body.url);
     return;
   }
-  const message = reply.body && reply.body.error ? reply.body.error.message
-    : 'The study could not be started. Please try again later.';
-  app.replaceChildren();
-  const p = document.createElement('p');
-  p.className = 'error';
-  p.textContent = message;
-  app.append(p);
+  show(reply.body && reply.body.error ? reply.body.error.message
+    : 'The study could not be started. Please try again later.', 'error');
 })();
