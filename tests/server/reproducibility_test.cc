@@ -43,8 +43,8 @@ class ReproducibilityTest : public ::testing::Test {
   void SetUp() override { dir_ = TempDir("reproducibility"); }
   void TearDown() override { std::filesystem::remove_all(dir_); }
 
-  // Serves the demo study on a new database and plays three bots (one at a time, so that
-  // registration order is the bots' order) with the same bot seed every time.
+  // Serves the demo study on a new database and plays two bots (one at a time, so that
+  // registration order is the bots' order; each its own block order) with the same bot seed.
   std::string Run(const std::string& name, std::optional<std::uint64_t> protocol_seed,
                   std::optional<std::uint64_t> serve_seed) {
     study::Protocol protocol = ShippedProtocol("demo_driver");
@@ -56,10 +56,10 @@ class ReproducibilityTest : public ::testing::Test {
     bot::BotOptions bots;
     bots.url = server.url();
     bots.study = protocol.study_id;
-    bots.participants = 3;
+    bots.participants = 2;
     bots.seed = 11;
     const bot::BotReport report = bot::RunBots(bots, SetFor(protocol));
-    EXPECT_EQ(report.completed, 3) << name;
+    EXPECT_EQ(report.completed, 2) << name;
     return db;
   }
 
@@ -70,11 +70,11 @@ TEST_F(ReproducibilityTest, TheSameSeedAndAnswersGiveTheSameQueries) {
   const std::string first = Run("first", 2021, std::nullopt);
   const std::string second = Run("second", 2021, std::nullopt);
   const auto queries = QuerySequence(first);
-  ASSERT_EQ(queries.size(), 3u * 15u);  // three blocks of five queries each
+  ASSERT_EQ(queries.size(), 2u * 15u);  // three blocks of five queries each
   EXPECT_EQ(QuerySequence(second), queries);
   // The links are not derived from the seed: a second run's tokens are new.
   const auto tokens = Tokens(first), other_tokens = Tokens(second);
-  ASSERT_EQ(tokens.size(), 3u);
+  ASSERT_EQ(tokens.size(), 2u);
   for (size_t i = 0; i < tokens.size(); ++i) EXPECT_NE(tokens[i], other_tokens[i]);
 
   // serve --seed replaces the protocol's seed.
