@@ -38,17 +38,21 @@ std::vector<std::string> Tokens(const std::string& db_path) {
   return tokens;
 }
 
+constexpr int kQueriesPerBlock = 3;
+
 class ReproducibilityTest : public ::testing::Test {
  protected:
   void SetUp() override { dir_ = TempDir("reproducibility"); }
   void TearDown() override { std::filesystem::remove_all(dir_); }
 
-  // Serves the demo study on a new database and plays two bots (one at a time, so that
-  // registration order is the bots' order; each its own block order) with the same bot seed.
+  // Serves the demo study (three queries per block, for speed) on a new database and plays
+  // `participants` bots (one at a time, so that registration order is the bots' order; each has
+  // its own block order) with the same bot seed.
   std::string Run(const std::string& name, std::optional<std::uint64_t> protocol_seed,
-                  std::optional<std::uint64_t> serve_seed) {
+                  std::optional<std::uint64_t> serve_seed, int participants = 1) {
     study::Protocol protocol = ShippedProtocol("demo_driver");
     protocol.seed = protocol_seed;
+    for (auto& block : protocol.blocks) block.queries = kQueriesPerBlock;
     const std::string db = dir_ + "/" + name + ".sqlite3";
     TestServerOptions options;
     options.seed = serve_seed;
@@ -56,10 +60,10 @@ class ReproducibilityTest : public ::testing::Test {
     bot::BotOptions bots;
     bots.url = server.url();
     bots.study = protocol.study_id;
-    bots.participants = 2;
+    bots.participants = participants;
     bots.seed = 11;
     const bot::BotReport report = bot::RunBots(bots, SetFor(protocol));
-    EXPECT_EQ(report.completed, 2) << name;
+    EXPECT_EQ(report.completed, participants) << name;
     return db;
   }
 
@@ -67,19 +71,21 @@ class ReproducibilityTest : public ::testing::Test {
 };
 
 TEST_F(ReproducibilityTest, TheSameSeedAndAnswersGiveTheSameQueries) {
-  const std::string first = Run("first", 2021, std::nullopt);
-  const std::string second = Run("second", 2021, std::nullopt);
+  const std::string first = Run("first", 2021, std::nullopt, 2);
+  const std::string second = Run("second", 2021, std::nullopt, 2);
   const auto queries = QuerySequence(first);
-  ASSERT_EQ(queries.size(), 2u * 15u);  // three blocks of five queries each
+  ASSERT_EQ(queries.size(), 2u * 3u * kQueriesPerBlock);  // two participants, three blocks
   EXPECT_EQ(QuerySequence(second), queries);
   // The links are not derived from the seed: a second run's tokens are new.
   const auto tokens = Tokens(first), other_tokens = Tokens(second);
   ASSERT_EQ(tokens.size(), 2u);
   for (size_t i = 0; i < tokens.size(); ++i) EXPECT_NE(tokens[i], other_tokens[i]);
 
-  // serve --seed replaces the protocol's seed.
-  EXPECT_EQ(QuerySequence(Run("serve_seed", 7, 2021)), queries);
-  EXPECT_NE(QuerySequence(Run("other_seed", 2022, std::nullopt)), queries);
+  // serve --seed replaces the protocol's seed (the first participant's queries come first).
+  const std::vector<std::string> first_participant(queries.begin(),
+                                                   queries.begin() + 3 * kQueriesPerBlock);
+  EXPECT_EQ(QuerySequence(Run("serve_seed", 7, 2021)), first_participant);
+  EXPECT_NE(QuerySequence(Run("other_seed", 2022, std::nullopt)), first_participant);
 }
 
 TEST_F(ReproducibilityTest, WithoutASeedEveryRunDrawsItsOwn) {
