@@ -49,12 +49,12 @@ std::string UtcNow() {
   return buffer;
 }
 
-// A seed as the protocol's "seed" takes it: a decimal integer in [0, 2^53 - 1].
+// A seed as the protocol's "seed" takes it: a decimal integer in [0, study::kMaxStudySeed].
 std::optional<std::uint64_t> ParseSeed(const std::string& text) {
   std::uint64_t value = 0;
   const char* end = text.data() + text.size();
   const auto [stop, error] = std::from_chars(text.data(), end, value);
-  if (text.empty() || error != std::errc() || stop != end || value > (std::uint64_t{1} << 53) - 1)
+  if (text.empty() || error != std::errc() || stop != end || value > study::kMaxStudySeed)
     return std::nullopt;
   return value;
 }
@@ -108,8 +108,8 @@ int ServeCommand(const std::vector<std::string>& args) {
   if (vm.count("seed")) {
     seed = ParseSeed(seed_text);
     if (!seed) {
-      std::cerr << "scalestudy serve: --seed '" << seed_text
-                << "': expected an integer in [0, 9007199254740991]\n";
+      std::cerr << "scalestudy serve: --seed '" << seed_text << "': expected an integer in [0, "
+                << study::kMaxStudySeed << "]\n";
       return 2;
     }
   }

@@ -38,47 +38,39 @@ ApiResponse Error(int status, const std::string& field, const std::string& messa
 // route's own words; the details (SQL, SQLite's message) go only to the server's log.
 using Operation = StudyEngine::Operation;
 
-std::string Unavailable(Operation operation) {
-  switch (operation) {
-    case Operation::kRegister:
-      return "registration is not possible right now; please try again in a minute";
-    case Operation::kReadStudy:
-      return "the study could not be looked up right now; please try again in a minute";
-    case Operation::kLoadStep:
-      return "your current step could not be loaded right now; please reload the page in a "
-             "moment";
-    case Operation::kSaveAnswer:
-      return "the answer could not be saved; please send it again in a moment (nothing was "
-             "recorded)";
-    case Operation::kWithdraw:
-      return "your withdrawal could not be completed right now; please try again in a moment "
-             "(nothing was deleted)";
-    case Operation::kAdminRead:
-      return "the study's data could not be read right now; the server's log has the details";
-    case Operation::kAdminChange:
-      return "the change could not be saved; the server's log has the details";
-  }
-  return "the server's storage failed";
-}
+// What the log calls the operation, and the client's words for its failure.
+struct FailureWords {
+  const char* name;
+  const char* reply;
+};
 
-const char* OperationName(Operation operation) {
+FailureWords WordsFor(Operation operation) {
   switch (operation) {
     case Operation::kRegister:
-      return "registration";
+      return {"registration",
+              "registration is not possible right now; please try again in a minute"};
     case Operation::kReadStudy:
-      return "study info";
+      return {"study info",
+              "the study could not be looked up right now; please try again in a minute"};
     case Operation::kLoadStep:
-      return "loading a step";
+      return {"loading a step",
+              "your current step could not be loaded right now; please reload the page in a "
+              "moment"};
     case Operation::kSaveAnswer:
-      return "saving an answer";
+      return {"saving an answer",
+              "the answer could not be saved; please send it again in a moment (nothing was "
+              "recorded)"};
     case Operation::kWithdraw:
-      return "withdrawal";
+      return {"withdrawal",
+              "your withdrawal could not be completed right now; please try again in a moment "
+              "(nothing was deleted)"};
     case Operation::kAdminRead:
-      return "admin read";
+      return {"admin read",
+              "the study's data could not be read right now; the server's log has the details"};
     case Operation::kAdminChange:
-      return "admin change";
+      return {"admin change", "the change could not be saved; the server's log has the details"};
   }
-  return "?";
+  return {"?", "the server's storage failed"};
 }
 
 std::string UrlEncode(std::string_view text) {
@@ -265,8 +257,9 @@ learner::StatusOr<std::unique_ptr<StudyEngine>> StudyEngine::Create(Protocol pro
 }
 
 ApiResponse StudyEngine::StorageFailure(Operation operation, const Status& cause) const {
-  Log(std::string("storage error (") + OperationName(operation) + "): " + cause.message());
-  return Error(503, "", Unavailable(operation));
+  const FailureWords words = WordsFor(operation);
+  Log(std::string("storage error (") + words.name + "): " + cause.message());
+  return Error(503, "", words.reply);
 }
 
 ApiResponse StudyEngine::InternalError(const Status& cause) const {

@@ -332,9 +332,9 @@ Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
     return root["min_answer_ms"].Error("must be in [0, 60000] milliseconds");
   if (root.Has("seed")) {
     const json& seed = root["seed"].value();
-    constexpr std::uint64_t kMaxExactInteger = (std::uint64_t{1} << 53) - 1;
-    if (!seed.is_number_unsigned() || seed.get<std::uint64_t>() > kMaxExactInteger)
-      return root["seed"].Error("expected an integer in [0, 9007199254740991]");
+    if (!seed.is_number_unsigned() || seed.get<std::uint64_t>() > kMaxStudySeed)
+      return root["seed"].Error("expected an integer in [0, " + std::to_string(kMaxStudySeed) +
+                                "]");
     p.seed = seed.get<std::uint64_t>();
   }
   for (size_t i = 0; i < p.blocks.size(); ++i) {

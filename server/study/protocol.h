@@ -95,6 +95,9 @@ struct Completion {
   std::string redirect_url_template;
 };
 
+// The largest study seed: 2^53 - 1, exact in every JSON reader.
+inline constexpr std::uint64_t kMaxStudySeed = (std::uint64_t{1} << 53) - 1;
+
 struct Protocol {
   std::string study_id;
   std::string title;
@@ -114,7 +117,7 @@ struct Protocol {
   // it and the participant's position in registration order (its counterbalance slot), so the
   // same answers give the same queries in another run; `serve --seed` replaces it. Unset: every
   // participant's seed is random. In [0, 2^53 - 1] (exact in every JSON reader).
-  std::optional<std::uint64_t> seed;
+  std::optional<std::uint64_t> seed;  // in [0, kMaxStudySeed]
   Rating rating;
   std::vector<FormField> post_survey;
   Completion completion;
