@@ -38,15 +38,16 @@ add_library(scalestudy_admin admin/dashboard.cc)
 target_include_directories(scalestudy_admin PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(scalestudy_admin PUBLIC scalestudy_study scalestudy_analysis)
 
-# HTTP (cpp-httplib from Debian, a compiled library: its pkg-config flags must be used) and the
-# bots that speak it.
+# HTTP: the server on Boost.Beast / Boost.Asio (header-only), the bots on cpp-httplib's client
+# (from Debian, a compiled library: its pkg-config flags must be used).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-add_library(scalestudy_http http/byte_range.cc http/form_body.cc http/request_limits.cc http/study_server.cc
+add_library(scalestudy_http http/byte_range.cc http/form_body.cc http/request_limits.cc
+  http/message.cc http/router.cc http/body_budget.cc http/http_server.cc http/study_server.cc
   bot/study_bot.cc)
 target_include_directories(scalestudy_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(scalestudy_http PUBLIC scalestudy_study scalestudy_export scalestudy_admin
-  PkgConfig::HTTPLIB)
+  Boost::headers Threads::Threads PkgConfig::HTTPLIB)
 
 # Command-line application: subcommands wiring the learner, environments and the store.
 add_library(scalestudy_cli

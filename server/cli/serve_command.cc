@@ -1,7 +1,10 @@
 #include <pthread.h>
 #include <signal.h>
+#include <sys/resource.h>
 
+#include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <chrono>
 #include <cstdlib>
 #include <ctime>
@@ -59,13 +62,32 @@ std::optional<std::uint64_t> ParseSeed(const std::string& text) {
   return value;
 }
 
+// Every connection is a file descriptor: the soft limit (often 1024) is raised towards the hard
+// one, enough for `connections` plus the database and files when the hard limit allows.
+void RaiseOpenFileLimit(int connections) {
+  rlimit limit{};
+  if (::getrlimit(RLIMIT_NOFILE, &limit) != 0) return;
+  const rlim_t wanted = static_cast<rlim_t>(connections) + 256;
+  const rlim_t target = limit.rlim_max == RLIM_INFINITY ? wanted : std::min(wanted, limit.rlim_max);
+  if (limit.rlim_cur != RLIM_INFINITY && limit.rlim_cur < target) {
+    limit.rlim_cur = target;
+    ::setrlimit(RLIMIT_NOFILE, &limit);
+  }
+  if (limit.rlim_cur != RLIM_INFINITY && limit.rlim_cur < wanted)
+    std::cerr << "scalestudy serve: at most " << limit.rlim_cur
+              << " open files (ulimit -n): fewer connections than --max-connections "
+              << connections << " can be open\n";
+}
+
 }  // namespace
 
 int ServeCommand(const std::vector<std::string>& args) {
   namespace po = boost::program_options;
   std::string protocol_path, db_path, host = "127.0.0.1", web_dir = SCALESTUDY_WEB_DIR, secret_path,
                                       public_url, seed_text;
-  int port = 8080, threads = 256, registrations_per_minute = 20;
+  int port = 8080, threads = 16, io_threads = 0, registrations_per_minute = 20,
+      max_connections = 20'000;
+  double request_deadline_s = 10, keep_alive_s = 5;
   po::options_description options("scalestudy serve: run a study (pages, JSON API, videos)");
   options.add_options()("help,h", "show this help")("protocol", po::value(&protocol_path),
                                                     "the study protocol (study_protocols/*.json)")(
@@ -78,7 +100,15 @@ int ServeCommand(const std::vector<std::string>& args) {
       "public-url", po::value(&public_url),
       "the address participants use, for the printed links (default: http://host:port)")(
       "threads", po::value(&threads)->default_value(threads),
-      "HTTP worker threads (one per open connection: keep-alive holds it up to 5 s)")(
+      "worker threads for the requests that use the database or the learner")(
+      "io-threads", po::value(&io_threads)->default_value(io_threads),
+      "threads of the event loop that holds every connection (0: one per core)")(
+      "request-deadline", po::value(&request_deadline_s)->default_value(request_deadline_s),
+      "seconds within which a request's headers and body must arrive, from its first byte")(
+      "keep-alive-timeout", po::value(&keep_alive_s)->default_value(keep_alive_s),
+      "seconds a connection may wait idle for its next request")(
+      "max-connections", po::value(&max_connections)->default_value(max_connections),
+      "open connections at most; beyond them a new one gets 503 (logged once a minute)")(
       "allow-missing-videos", "start even if videos or posters are missing (bot dry runs)")(
       "behind-proxy",
       "a reverse proxy forwards the requests: take the client's address from X-Forwarded-For "
@@ -98,6 +128,12 @@ int ServeCommand(const std::vector<std::string>& args) {
   };
   if (protocol_path.empty()) {
     std::cerr << "scalestudy serve: --protocol FILE is required\n";
+    return 2;
+  }
+  if (threads < 1 || io_threads < 0 || max_connections < 1 || !(request_deadline_s > 0) ||
+      !(keep_alive_s > 0) || request_deadline_s > 3600 || keep_alive_s > 3600) {
+    std::cerr << "scalestudy serve: --threads and --max-connections must be >= 1, --io-threads "
+                 ">= 0, --request-deadline and --keep-alive-timeout in (0, 3600] seconds\n";
     return 2;
   }
   if (registrations_per_minute < 0) {
@@ -176,6 +212,11 @@ int ServeCommand(const std::vector<std::string>& args) {
   server_options.web_dir = web_dir;
   server_options.videos_dir = videos;
   server_options.threads = threads;
+  server_options.io_threads = io_threads;
+  server_options.request_deadline = std::chrono::milliseconds(std::lround(request_deadline_s * 1000));
+  server_options.keep_alive_timeout = std::chrono::milliseconds(std::lround(keep_alive_s * 1000));
+  server_options.max_connections = max_connections;
+  RaiseOpenFileLimit(max_connections);
   server_options.admin = admin->get();
   server_options.behind_proxy = vm.count("behind-proxy") > 0;
   server_options.registrations_per_minute = registrations_per_minute;

@@ -1,13 +1,11 @@
 #include "http/study_server.h"
 
-#include <httplib.h>
-#include <sys/socket.h>
+#include <fcntl.h>
 #include <sys/stat.h>
 
 #include <chrono>
 #include <cstdio>
 #include <ctime>
-#include <fstream>
 #include <sstream>
 
 #include "export/table_formats.h"
@@ -20,18 +18,13 @@ namespace {
 
 using nlohmann::json;
 
-constexpr size_t kChunkBytes = 64 * 1024;
-
-// When the current request started; the worker thread that handles it logs it.
-thread_local std::chrono::steady_clock::time_point request_start;
-
-void SendJson(httplib::Response& res, const study::ApiResponse& api) {
+void SendJson(Response& res, const study::ApiResponse& api) {
   res.status = api.status;
-  res.set_header("Cache-Control", "no-store");
-  res.set_content(api.body.dump(), "application/json");
+  res.SetHeader("Cache-Control", "no-store");
+  res.SetContent(api.body.dump(), "application/json");
 }
 
-void SendError(httplib::Response& res, int status, const std::string& field,
+void SendError(Response& res, int status, const std::string& field,
                const std::string& message) {
   SendJson(res, {status, {{"error", {{"field", field}, {"message", message}}}}});
 }
@@ -64,13 +57,15 @@ std::string ContentType(const std::string& path) {
 }
 
 // Serves a regular file with ETag / Last-Modified / If-None-Match, Range (206 / 416) and
-// Cache-Control, streamed from disk in chunks. `path` must already be known to be allowed.
-void ServeFile(const httplib::Request& req, httplib::Response& res, const std::string& path,
+// Cache-Control; the HTTP layer streams it from disk in chunks. `path` must already be known to be
+// allowed.
+void ServeFile(const Request& req, Response& res, const std::string& path,
                const std::string& cache_control) {
+  UniqueFd file(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
   struct stat info {};
-  if (::stat(path.c_str(), &info) != 0 || !S_ISREG(info.st_mode)) {
+  if (file.get() < 0 || ::fstat(file.get(), &info) != 0 || !S_ISREG(info.st_mode)) {
     res.status = 404;
-    res.set_content("not found\n", "text/plain");
+    res.SetContent("not found\n", "text/plain");
     return;
   }
   const std::uint64_t size = static_cast<std::uint64_t>(info.st_size);
@@ -78,30 +73,27 @@ void ServeFile(const httplib::Request& req, httplib::Response& res, const std::s
   std::snprintf(
       etag, sizeof(etag), "\"%llx-%llx\"", static_cast<unsigned long long>(size),
       static_cast<unsigned long long>(info.st_mtim.tv_sec * 1000000000LL + info.st_mtim.tv_nsec));
-  res.set_header("ETag", etag);
-  res.set_header("Last-Modified", HttpDate(info.st_mtim.tv_sec));
-  res.set_header("Cache-Control", cache_control);
-  res.set_header("Accept-Ranges", "bytes");
-  if (req.has_header("If-None-Match")) {
-    const std::string tags = req.get_header_value("If-None-Match");
+  res.SetHeader("ETag", etag);
+  res.SetHeader("Last-Modified", HttpDate(info.st_mtim.tv_sec));
+  res.SetHeader("Cache-Control", cache_control);
+  res.SetHeader("Accept-Ranges", "bytes");
+  if (req.HasHeader("If-None-Match")) {
+    const std::string tags = req.Header("If-None-Match");
     if (tags == "*" || tags.find(etag) != std::string::npos) {
       res.status = 304;
       return;
     }
   }
-  // We answer ranges ourselves (cpp-httplib 0.11 would slice again): the library must not see
-  // them. The Request object is not const where the library made it.
-  const std::string range_header = req.get_header_value("Range");
-  const_cast<httplib::Request&>(req).ranges.clear();
+  const std::string range_header = req.Header("Range");
   ByteRange range;
   if (!range_header.empty()) {
     // If-Range with another validator: the file changed, send all of it.
-    const std::string if_range = req.get_header_value("If-Range");
+    const std::string if_range = req.Header("If-Range");
     if (if_range.empty() || if_range == etag) range = ParseByteRange(range_header, size);
   }
   if (range.kind == ByteRange::Kind::kUnsatisfiable) {
     res.status = 416;
-    res.set_header("Content-Range", "bytes */" + std::to_string(size));
+    res.SetHeader("Content-Range", "bytes */" + std::to_string(size));
     return;
   }
   std::uint64_t first = 0, length = size;
@@ -109,30 +101,13 @@ void ServeFile(const httplib::Request& req, httplib::Response& res, const std::s
     first = range.first;
     length = range.last - range.first + 1;
     res.status = 206;
-    res.set_header("Content-Range", "bytes " + std::to_string(range.first) + "-" +
-                                        std::to_string(range.last) + "/" + std::to_string(size));
+    res.SetHeader("Content-Range", "bytes " + std::to_string(range.first) + "-" +
+                                       std::to_string(range.last) + "/" + std::to_string(size));
   } else {
     res.status = 200;
   }
-  if (length == 0) {
-    res.set_content("", ContentType(path));
-    return;
-  }
-  auto file = std::make_shared<std::ifstream>(path, std::ios::binary);
-  if (!*file) {
-    res.status = 500;
-    res.set_content("cannot read file\n", "text/plain");
-    return;
-  }
-  res.set_content_provider(static_cast<size_t>(length), ContentType(path),
-                           [file, first](size_t offset, size_t n, httplib::DataSink& sink) {
-                             std::vector<char> buffer(std::min(n, kChunkBytes));
-                             file->seekg(static_cast<std::streamoff>(first + offset));
-                             file->read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
-                             const std::streamsize got = file->gcount();
-                             if (got <= 0) return false;
-                             return sink.write(buffer.data(), static_cast<size_t>(got));
-                           });
+  res.SetHeader("Content-Type", ContentType(path));
+  res.file = FileSlice{std::move(file), first, length};
 }
 
 // A file name of web/ that may be served: letters, digits, '-', '_', '.', no leading dot.
@@ -143,14 +118,6 @@ bool IsPlainFileName(const std::string& name) {
       return false;
   return true;
 }
-
-// cpp-httplib 0.11 listens with a backlog of 5: a burst of new connections overflows it and the
-// kernel drops SYNs, which clients retry only after 1 s. Listening again on the bound socket
-// raises the backlog (Linux updates it in place).
-class BacklogServer : public httplib::Server {
- public:
-  bool RaiseBacklog() { return ::listen(svr_sock_, SOMAXCONN) == 0; }
-};
 
 }  // namespace
 
@@ -190,106 +157,85 @@ std::string MaskTokens(const std::string& path) {
 }
 
 StudyServer::StudyServer(study::StudyEngine& engine, ServerOptions options)
-    : engine_(engine), options_(std::move(options)), server_(std::make_unique<BacklogServer>()) {
-  const int threads = std::max(1, options_.threads);
-  server_->new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
-  server_->set_payload_max_length(options_.max_body_bytes);
-  // A response is written as headers then body: without TCP_NODELAY, Nagle's algorithm holds the
-  // body until the client's delayed ACK (40 ms on Linux).
-  server_->set_tcp_nodelay(true);
-  server_->set_keep_alive_max_count(1000);
-  server_->set_keep_alive_timeout(5);
-  server_->set_read_timeout(10);
-  server_->set_write_timeout(30);
-  // On every response. Participant tokens are in page URLs: no Referer may carry them away.
-  server_->set_default_headers({{"Content-Security-Policy", kContentSecurityPolicy},
-                                {"X-Content-Type-Options", "nosniff"},
-                                {"Referrer-Policy", "no-referrer"},
-                                {"X-Frame-Options", "DENY"},
-                                {"Cross-Origin-Opener-Policy", "same-origin"}});
+    : engine_(engine), options_(std::move(options)) {
   Routes();
   AdminRoutes();
+  HttpServerOptions http;
+  http.io_threads = options_.io_threads;
+  http.worker_threads = options_.threads;
+  http.max_body_bytes = options_.max_body_bytes;
+  http.max_header_bytes = kMaxHeaderBytes;
+  http.max_header_count = kMaxHeaderCount;
+  http.request_deadline = options_.request_deadline;
+  http.keep_alive_timeout = options_.keep_alive_timeout;
+  http.max_connections = options_.max_connections;
+  // On every response. Participant tokens are in page URLs: no Referer may carry them away.
+  http.default_headers = {{"Content-Security-Policy", kContentSecurityPolicy},
+                          {"X-Content-Type-Options", "nosniff"},
+                          {"Referrer-Policy", "no-referrer"},
+                          {"X-Frame-Options", "DENY"},
+                          {"Cross-Origin-Opener-Policy", "same-origin"}};
+  if (options_.log) {
+    http.request_log = [log = options_.log](const Request& req, int status, double ms) {
+      char line[64];
+      std::snprintf(line, sizeof(line), " %d %.1f ms", status, ms);
+      log((req.method.empty() ? std::string("-") : req.method) + " " +
+          (req.path.empty() ? std::string("-") : MaskTokens(req.path)) + line);
+    };
+  }
+  http.notice = [this](const std::string& line) { engine_.Log(line); };
+  server_ = std::make_unique<HttpServer>(router_, std::move(http));
 }
 
 StudyServer::~StudyServer() = default;
 
 learner::StatusOr<int> StudyServer::Bind(const std::string& host, int port) {
-  const int bound =
-      port == 0 ? server_->bind_to_any_port(host) : (server_->bind_to_port(host, port) ? port : -1);
-  if (bound <= 0)
-    return learner::Status::Error("cannot listen on " + host + ":" + std::to_string(port) +
-                                  " (in use, or not an address of this machine)");
-  if (!static_cast<BacklogServer&>(*server_).RaiseBacklog())
-    return learner::Status::Error("cannot raise the listen backlog");
-  return bound;
+  return server_->Bind(host, port);
 }
 
-void StudyServer::Run() { server_->listen_after_bind(); }
+void StudyServer::Run() { server_->Run(); }
 
-void StudyServer::Stop() { server_->stop(); }
+void StudyServer::Stop() { server_->Stop(); }
 
 void StudyServer::Routes() {
-  httplib::Server& s = *server_;
+  Router& s = router_;
   const std::string study = engine_.protocol().study_id;
 
-  s.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
-    request_start = std::chrono::steady_clock::now();
-    using Handled = httplib::Server::HandlerResponse;
-    size_t header_bytes = 0;
-    for (const auto& [name, value] : req.headers) header_bytes += name.size() + value.size() + 4;
-    if (req.headers.size() > kMaxHeaderCount || header_bytes > kMaxHeaderBytes) {
-      SendError(res, 431, "headers",
-                "at most " + std::to_string(kMaxHeaderCount) + " headers of " +
-                    std::to_string(kMaxHeaderBytes) + " bytes in all");
-      return Handled::Handled;
-    }
-    if (req.path.rfind("/api/participants/", 0) == 0) {
-      if (const long wait = unknown_tokens_.RetryAfterSeconds(ClientAddress(req)); wait > 0) {
-        res.set_header("Retry-After", std::to_string(wait));
-        SendError(res, 429, "token",
-                  "too many unknown participant links from this address; "
-                  "try again in " +
-                      std::to_string(wait) + " s");
-        return Handled::Handled;
-      }
-    }
-    return Handled::Unhandled;
+  // Links are guessed slowly: an address with many unknown-token answers waits.
+  s.SetPreRouting([this](const Request& req, Response& res) {
+    if (req.path.rfind("/api/participants/", 0) != 0) return false;
+    const long wait = unknown_tokens_.RetryAfterSeconds(ClientAddress(req));
+    if (wait <= 0) return false;
+    res.SetHeader("Retry-After", std::to_string(wait));
+    SendError(res, 429, "token",
+              "too many unknown participant links from this address; try again in " +
+                  std::to_string(wait) + " s");
+    return true;
   });
-  if (options_.log) {
-    s.set_logger([log = options_.log](const httplib::Request& req, const httplib::Response& res) {
-      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() -
-                                                                  request_start)
-                            .count();
-      char line[64];
-      std::snprintf(line, sizeof(line), " %d %.1f ms", res.status, ms);
-      log(req.method + " " + MaskTokens(req.path) + line);
-    });
-  }
-  s.set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr) {
-    SendError(res, 500, "", "internal error");
-  });
-  s.set_error_handler([](const httplib::Request& req, httplib::Response& res) {
-    if (!res.body.empty()) return;
+  s.SetErrorBody([](const Request& req, Response& res) {
     if (req.path.rfind("/api/", 0) == 0) {
       const std::string message = res.status == 413   ? "the request body is too large"
                                   : res.status == 404 ? "no such route"
                                                       : "request rejected";
-      res.set_content(json{{"error", {{"field", ""}, {"message", message}}}}.dump(),
-                      "application/json");
+      res.SetContent(json{{"error", {{"field", ""}, {"message", message}}}}.dump(),
+                     "application/json");
     } else {
-      res.set_content(std::to_string(res.status) + "\n", "text/plain");
+      res.SetContent(std::to_string(res.status) + "\n", "text/plain");
     }
   });
 
-  s.Get("/healthz", [](const httplib::Request&, httplib::Response& res) {
-    res.set_header("Cache-Control", "no-store");
-    res.set_content(R"({"status":"ok"})", "application/json");
-  });
+  s.Get(
+      "/healthz",
+      [](const Request&, Response& res) {
+        res.SetHeader("Cache-Control", "no-store");
+        res.SetContent(R"({"status":"ok"})", "application/json");
+      },
+      RunOn::kIoThread);
 
-  // The JSON API. POST bodies nested too deep are refused before the engine parses them (the
-  // body is read after pre-routing, so here).
+  // The JSON API, on the worker pool (the engine waits for the database, the learning gate and
+  // participants' locks). POST bodies nested too deep are refused before the engine parses them.
   auto json_body = [](auto handler) {
-    return [handler](const httplib::Request& req, httplib::Response& res) {
+    return [handler](const Request& req, Response& res) {
       if (!JsonNestingWithin(req.body, kMaxJsonDepth)) {
         SendError(res, 400, "",
                   "JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
@@ -298,118 +244,119 @@ void StudyServer::Routes() {
       handler(req, res);
     };
   };
-  s.Get(R"(/api/studies/([^/]+))", [this](const httplib::Request& req, httplib::Response& res) {
-    SendJson(res, engine_.StudyInfo(req.matches[1].str()));
+  s.Get(R"(/api/studies/([^/]+))", [this](const Request& req, Response& res) {
+    SendJson(res, engine_.StudyInfo(req.captures[1]));
   });
   s.Post(R"(/api/studies/([^/]+)/participants)",
-         json_body([this](const httplib::Request& req, httplib::Response& res) {
+         json_body([this](const Request& req, Response& res) {
            // Each address may register so many per minute: a script cannot fill the cap or the
            // counterbalancing slots.
            if (const long wait = registrations_.Acquire(ClientAddress(req)); wait > 0) {
-             res.set_header("Retry-After", std::to_string(wait));
+             res.SetHeader("Retry-After", std::to_string(wait));
              SendError(res, 429, "",
                        "too many registrations from this address; try again in " +
                            std::to_string(wait) + " s");
              return;
            }
-           SendJson(res, engine_.CreateParticipant(req.matches[1].str(), req.body,
-                                                   req.get_header_value("User-Agent")));
+           SendJson(res, engine_.CreateParticipant(req.captures[1], req.body,
+                                                   req.Header("User-Agent")));
          }));
   s.Get(R"(/api/participants/([^/]+)/step)",
-        [this](const httplib::Request& req, httplib::Response& res) {
-          SendParticipantJson(req, res, engine_.GetStep(req.matches[1].str()));
+        [this](const Request& req, Response& res) {
+          SendParticipantJson(req, res, engine_.GetStep(req.captures[1]));
         });
   s.Post(R"(/api/participants/([^/]+)/steps/([^/]+))",
-         json_body([this](const httplib::Request& req, httplib::Response& res) {
+         json_body([this](const Request& req, Response& res) {
            SendParticipantJson(
-               req, res, engine_.SubmitStep(req.matches[1].str(), req.matches[2].str(), req.body));
+               req, res, engine_.SubmitStep(req.captures[1], req.captures[2], req.body));
          }));
 
   s.Post(R"(/api/participants/([^/]+)/withdraw)",
-         json_body([this](const httplib::Request& req, httplib::Response& res) {
-           SendParticipantJson(req, res, engine_.Withdraw(req.matches[1].str(), req.body));
+         json_body([this](const Request& req, Response& res) {
+           SendParticipantJson(req, res, engine_.Withdraw(req.captures[1], req.body));
          }));
 
+  // Files (media, pages, assets) are answered on the I/O thread: they only open a file, which the
+  // HTTP layer streams.
+  constexpr RunOn kFiles = RunOn::kIoThread;
   // Media: only <id>.mp4 and <id>.jpg of the study's trajectory set.
-  s.Get(R"(/media/([^/]+)/([^/]+)\.(mp4|jpg))", [this, study](const httplib::Request& req,
-                                                              httplib::Response& res) {
-    const std::string id = req.matches[2].str();
-    if (req.matches[1].str() != study || engine_.set().IndexOf(id) < 0 || !IsPlainFileName(id)) {
+  s.Get(R"(/media/([^/]+)/([^/]+)\.(mp4|jpg))", [this, study](const Request& req,
+                                                              Response& res) {
+    const std::string id = req.captures[2];
+    if (req.captures[1] != study || engine_.set().IndexOf(id) < 0 || !IsPlainFileName(id)) {
       res.status = 404;
-      res.set_content("not found\n", "text/plain");
+      res.SetContent("not found\n", "text/plain");
       return;
     }
-    ServeFile(req, res, options_.videos_dir + "/" + id + "." + req.matches[3].str(),
+    ServeFile(req, res, options_.videos_dir + "/" + id + "." + req.captures[3],
               "public, max-age=86400");
-  });
+  }, kFiles);
 
   // Pages: the participant entry link, the participant page, and web/assets.
   auto page = [this](const std::string& file) {
-    return [this, file](const httplib::Request& req, httplib::Response& res) {
+    return [this, file](const Request& req, Response& res) {
       ServeFile(req, res, options_.web_dir + "/" + file, "no-cache");
     };
   };
-  s.Get("/", [study](const httplib::Request&, httplib::Response& res) {
-    res.set_redirect("/s/" + study);
-  });
-  s.Get(R"(/s/([^/]+))", page("start.html"));
-  s.Get(R"(/p/([^/]+))", page("participant.html"));
+  s.Get("/", [study](const Request&, Response& res) { res.SetRedirect("/s/" + study); }, kFiles);
+  s.Get(R"(/s/([^/]+))", page("start.html"), kFiles);
+  s.Get(R"(/p/([^/]+))", page("participant.html"), kFiles);
   // Browsers ask for /favicon.ico whatever the pages link; the pages link the same file.
-  s.Get("/favicon.ico", [this](const httplib::Request& req, httplib::Response& res) {
+  s.Get("/favicon.ico", [this](const Request& req, Response& res) {
     ServeFile(req, res, options_.web_dir + "/assets/favicon.svg", "no-cache");
-  });
-  s.Get(R"(/assets/([^/]+))", [this](const httplib::Request& req, httplib::Response& res) {
-    const std::string name = req.matches[1].str();
+  }, kFiles);
+  s.Get(R"(/assets/([^/]+))", [this](const Request& req, Response& res) {
+    const std::string name = req.captures[1];
     if (!IsPlainFileName(name)) {
       res.status = 404;
       return;
     }
     ServeFile(req, res, options_.web_dir + "/assets/" + name, "no-cache");
-  });
+  }, kFiles);
 }
 
-std::string StudyServer::ClientAddress(const httplib::Request& req) const {
-  if (options_.behind_proxy && req.has_header("X-Forwarded-For")) {
-    const std::string forwarded = req.get_header_value("X-Forwarded-For");
+std::string StudyServer::ClientAddress(const Request& req) const {
+  if (options_.behind_proxy && req.HasHeader("X-Forwarded-For")) {
+    const std::string forwarded = req.Header("X-Forwarded-For");
     const size_t comma = forwarded.rfind(',');
     std::string last = comma == std::string::npos ? forwarded : forwarded.substr(comma + 1);
     while (!last.empty() && last.front() == ' ') last.erase(0, 1);
     return last;
   }
-  return req.remote_addr;
+  return req.remote_address;
 }
 
-void StudyServer::SendParticipantJson(const httplib::Request& req, httplib::Response& res,
+void StudyServer::SendParticipantJson(const Request& req, Response& res,
                                       const study::ApiResponse& api) {
   if (api.status == 404 && api.body.contains("error") && api.body["error"]["field"] == "token")
     unknown_tokens_.Record(ClientAddress(req));
   SendJson(res, api);
 }
 
-StudyServer::AdminCredential StudyServer::Admin(const httplib::Request& req) const {
+StudyServer::AdminCredential StudyServer::Admin(const Request& req) const {
   if (options_.admin == nullptr) return AdminCredential::kNone;
-  const std::string authorization = req.get_header_value("Authorization");
+  const std::string authorization = req.Header("Authorization");
   constexpr std::string_view kBearer = "Bearer ";
   if (authorization.rfind(kBearer, 0) == 0 &&
       options_.admin->CheckToken(std::string_view(authorization).substr(kBearer.size())))
     return AdminCredential::kBearerToken;
-  const std::string cookie = CookieValue(req.get_header_value("Cookie"), kAdminCookie);
+  const std::string cookie = CookieValue(req.Header("Cookie"), kAdminCookie);
   if (!cookie.empty() && options_.admin->CheckSession(cookie))
     return AdminCredential::kSessionCookie;
   return AdminCredential::kNone;
 }
 
-bool StudyServer::OverTls(const httplib::Request& req) const {
-  return options_.behind_proxy && req.get_header_value("X-Forwarded-Proto") == "https";
+bool StudyServer::OverTls(const Request& req) const {
+  return options_.behind_proxy && req.Header("X-Forwarded-Proto") == "https";
 }
 
-bool StudyServer::FromOwnOrigin(const httplib::Request& req) const {
-  const std::string host = req.get_header_value("Host");
+bool StudyServer::FromOwnOrigin(const Request& req) const {
+  const std::string host = req.Header("Host");
   if (host.empty()) return false;
   const std::string own = (OverTls(req) ? "https://" : "http://") + host;
-  if (req.has_header("Origin")) return req.get_header_value("Origin") == own;
+  if (req.HasHeader("Origin")) return req.Header("Origin") == own;
   // Without Origin, the Referer's scheme://host[:port] part.
-  const std::string referer = req.get_header_value("Referer");
+  const std::string referer = req.Header("Referer");
   return referer.size() >= own.size() && referer.compare(0, own.size(), own) == 0 &&
          (referer.size() == own.size() || referer[own.size()] == '/');
 }
@@ -418,9 +365,9 @@ bool StudyServer::FromOwnOrigin(const httplib::Request& req) const {
 // with the cookie, routes that change something also check that the request comes from this
 // server's own pages (Origin or Referer), so another site cannot make the browser change them.
 void StudyServer::AdminRoutes() {
-  httplib::Server& s = *server_;
+  Router& s = router_;
   auto guarded = [this](auto handler, bool changes = false) {
-    return [this, handler, changes](const httplib::Request& req, httplib::Response& res) {
+    return [this, handler, changes](const Request& req, Response& res) {
       const AdminCredential credential = Admin(req);
       if (credential == AdminCredential::kNone) {
         SendError(res, 401, "Authorization",
@@ -436,46 +383,46 @@ void StudyServer::AdminRoutes() {
       handler(req, res);
     };
   };
-  s.Get("/api/admin/studies", guarded([this](const httplib::Request&, httplib::Response& res) {
+  s.Get("/api/admin/studies", guarded([this](const Request&, Response& res) {
           study::ApiResponse study = engine_.AdminStudy(engine_.protocol().study_id);
           SendJson(res, {study.status, nlohmann::json::array({study.body})});
         }));
   s.Get(R"(/api/admin/studies/([^/]+))",
-        guarded([this](const httplib::Request& req, httplib::Response& res) {
-          SendJson(res, engine_.AdminStudy(req.matches[1].str()));
+        guarded([this](const Request& req, Response& res) {
+          SendJson(res, engine_.AdminStudy(req.captures[1]));
         }));
   s.Post(R"(/api/admin/studies/([^/]+)/(open|close))",
          guarded(
-             [this](const httplib::Request& req, httplib::Response& res) {
+             [this](const Request& req, Response& res) {
                SendJson(res,
-                        engine_.SetStudyOpen(req.matches[1].str(), req.matches[2].str() == "open"));
+                        engine_.SetStudyOpen(req.captures[1], req.captures[2] == "open"));
              },
              true));
   s.Delete(R"(/api/admin/studies/([^/]+)/participants/([0-9]{1,18}))",
            guarded(
-               [this](const httplib::Request& req, httplib::Response& res) {
-                 SendJson(res, engine_.DeleteParticipant(req.matches[1].str(),
-                                                         std::stoll(req.matches[2].str())));
+               [this](const Request& req, Response& res) {
+                 SendJson(res, engine_.DeleteParticipant(req.captures[1],
+                                                         std::stoll(req.captures[2])));
                },
                true));
   // The dashboard's data (admin/dashboard.h).
   s.Get(R"(/api/admin/studies/([^/]+)/participants)",
-        guarded([this](const httplib::Request& req, httplib::Response& res) {
-          SendJson(res, dashboard_.Participants(req.matches[1].str()));
+        guarded([this](const Request& req, Response& res) {
+          SendJson(res, dashboard_.Participants(req.captures[1]));
         }));
   s.Get(R"(/api/admin/studies/([^/]+)/participants/([0-9]{1,18}))",
-        guarded([this](const httplib::Request& req, httplib::Response& res) {
+        guarded([this](const Request& req, Response& res) {
           SendJson(res,
-                   dashboard_.Participant(req.matches[1].str(), std::stoll(req.matches[2].str())));
+                   dashboard_.Participant(req.captures[1], std::stoll(req.captures[2])));
         }));
   s.Get(R"(/api/admin/studies/([^/]+)/summary)",
-        guarded([this](const httplib::Request& req, httplib::Response& res) {
-          SendJson(res, dashboard_.Summary(req.matches[1].str()));
+        guarded([this](const Request& req, Response& res) {
+          SendJson(res, dashboard_.Summary(req.captures[1]));
         }));
   // Downloads: export.json, or export/<table>.csv (?bom=1 for Excel).
   s.Get(R"(/api/admin/studies/([^/]+)/export(\.json|/([a-z_]+)\.csv))",
-        guarded([this](const httplib::Request& req, httplib::Response& res) {
-          if (req.matches[1].str() != engine_.protocol().study_id) {
+        guarded([this](const Request& req, Response& res) {
+          if (req.captures[1] != engine_.protocol().study_id) {
             SendError(res, 404, "study", "no such study");
             return;
           }
@@ -489,19 +436,19 @@ void StudyServer::AdminRoutes() {
           }
           exporting::InsertWideTable(*tables);
           const std::string study = engine_.protocol().study_id;
-          res.set_header("Cache-Control", "no-store");
-          if (req.matches[2].str() == ".json") {
-            res.set_header("Content-Disposition", "attachment; filename=\"" + study + ".json\"");
-            res.set_content(exporting::TablesJson(*tables).dump(2), "application/json");
+          res.SetHeader("Cache-Control", "no-store");
+          if (req.captures[2] == ".json") {
+            res.SetHeader("Content-Disposition", "attachment; filename=\"" + study + ".json\"");
+            res.SetContent(exporting::TablesJson(*tables).dump(2), "application/json");
             return;
           }
           for (const auto& table : *tables) {
-            if (table.name != req.matches[3].str()) continue;
+            if (table.name != req.captures[3]) continue;
             std::ostringstream csv;
-            exporting::WriteCsv(table, csv, req.get_param_value("bom") == "1");
-            res.set_header("Content-Disposition",
+            exporting::WriteCsv(table, csv, req.QueryParam("bom") == "1");
+            res.SetHeader("Content-Disposition",
                            "attachment; filename=\"" + study + "_" + table.name + ".csv\"");
-            res.set_content(csv.str(), "text/csv; charset=utf-8");
+            res.SetContent(csv.str(), "text/csv; charset=utf-8");
             return;
           }
           SendError(res, 404, "table", "no such table");
@@ -509,17 +456,16 @@ void StudyServer::AdminRoutes() {
   // The page: the login form until a session's cookie is set, then the study's page. Its
   // requests must carry the page's origin (checked above), so it sends it: same-origin referrer
   // policy instead of no-referrer (its address holds no secret).
-  s.Get("/admin", [this](const httplib::Request& req, httplib::Response& res) {
+  s.Get("/admin", [this](const Request& req, Response& res) {
     ServeFile(req, res,
               options_.web_dir +
                   (Admin(req) != AdminCredential::kNone ? "/admin.html" : "/admin_login.html"),
               "no-store");
-    res.headers.erase("Referrer-Policy");
-    res.set_header("Referrer-Policy", "same-origin");
+    res.SetHeader("Referrer-Policy", "same-origin");
   });
   // Login: the token only in the form body (a URL's query string lands in proxy logs), at most
   // admin_login_failures_per_minute wrong ones per address, then a new session in the cookie.
-  s.Post("/admin/login", [this](const httplib::Request& req, httplib::Response& res) {
+  s.Post("/admin/login", [this](const Request& req, Response& res) {
     if (req.target.find('?') != std::string::npos &&
         FormField(req.target.substr(req.target.find('?') + 1), "token")) {
       SendError(res, 400, "token",
@@ -529,7 +475,7 @@ void StudyServer::AdminRoutes() {
     }
     const std::string address = ClientAddress(req);
     if (const long wait = admin_logins_.RetryAfterSeconds(address); wait > 0) {
-      res.set_header("Retry-After", std::to_string(wait));
+      res.SetHeader("Retry-After", std::to_string(wait));
       SendError(res, 429, "token",
                 "too many wrong admin tokens from this address; try again in " +
                     std::to_string(wait) + " s");
@@ -538,7 +484,7 @@ void StudyServer::AdminRoutes() {
     const std::optional<std::string> token = FormField(req.body, "token");
     if (options_.admin == nullptr || !token || !options_.admin->CheckToken(*token)) {
       admin_logins_.Record(address);
-      res.set_redirect("/admin?login=failed", 303);
+      res.SetRedirect("/admin?login=failed", 303);
       return;
     }
     auto session = options_.admin->StartSession();
@@ -549,14 +495,14 @@ void StudyServer::AdminRoutes() {
     }
     // Only for the experimenters' paths: the browser never sends it with a participant page.
     for (const char* path : kAdminCookiePaths)
-      res.headers.emplace("Set-Cookie", std::string(kAdminCookie) + "=" + *session + "; Path=" +
+      res.AddHeader("Set-Cookie", std::string(kAdminCookie) + "=" + *session + "; Path=" +
                                             path + "; HttpOnly; SameSite=Strict; Max-Age=43200" +
                                             (OverTls(req) ? "; Secure" : ""));
-    res.set_redirect("/admin", 303);
+    res.SetRedirect("/admin", 303);
   });
   // Logout revokes the session on the server, not only in this browser.
-  s.Post("/admin/logout", [this](const httplib::Request& req, httplib::Response& res) {
-    const std::string cookie = CookieValue(req.get_header_value("Cookie"), kAdminCookie);
+  s.Post("/admin/logout", [this](const Request& req, Response& res) {
+    const std::string cookie = CookieValue(req.Header("Cookie"), kAdminCookie);
     if (!cookie.empty() && options_.admin != nullptr) {
       if (!FromOwnOrigin(req)) {
         SendError(res, 403, "Origin", "log out from the dashboard's own page");
@@ -566,10 +512,10 @@ void StudyServer::AdminRoutes() {
         engine_.Log("storage error (admin logout): " + ended.message());
     }
     for (const char* path : kAdminCookiePaths)
-      res.headers.emplace("Set-Cookie", std::string(kAdminCookie) + "=; Path=" + path +
+      res.AddHeader("Set-Cookie", std::string(kAdminCookie) + "=; Path=" + path +
                                             "; HttpOnly; SameSite=Strict; Max-Age=0" +
                                             (OverTls(req) ? "; Secure" : ""));
-    res.set_redirect("/admin", 303);
+    res.SetRedirect("/admin", 303);
   });
 }
 

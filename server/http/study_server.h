@@ -1,32 +1,38 @@
 // The HTTP face of one study: the JSON API (docs/api.md), the participant pages from web/, and
-// the study's videos and posters, on cpp-httplib. Routing and HTTP details only; every decision
-// about participants is the engine's.
+// the study's videos and posters, as routes (router.h) on the event-driven server
+// (http_server.h). Routing and HTTP details only; every decision about participants is the
+// engine's.
 #ifndef SERVER_HTTP_STUDY_SERVER_H_
 #define SERVER_HTTP_STUDY_SERVER_H_
 
+#include <chrono>
 #include <functional>
 #include <memory>
 #include <string>
 
 #include "admin/dashboard.h"
+#include "http/http_server.h"
+#include "http/message.h"
 #include "http/request_limits.h"
+#include "http/router.h"
 #include "learner/status.h"
 #include "study/admin_auth.h"
 #include "study/engine.h"
-
-namespace httplib {
-class Server;
-struct Request;
-struct Response;
-}  // namespace httplib
 
 namespace scalestudy::http {
 
 struct ServerOptions {
   std::string web_dir;     // the pages and assets (web/)
   std::string videos_dir;  // the trajectory set's <id>.mp4 and <id>.jpg
-  int threads = 256;       // HTTP workers; a keep-alive connection holds one while open
+  int io_threads = 0;      // threads of the event loop (0: one per core)
+  int threads = 16;        // workers for the routes that use the engine (database, learning)
   size_t max_body_bytes = 64 * 1024;
+  // A request's headers and body must arrive within this time of its first byte.
+  std::chrono::milliseconds request_deadline{10'000};
+  // How long a connection may wait for its next request.
+  std::chrono::milliseconds keep_alive_timeout{5'000};
+  // Open connections at most; beyond them a new one gets 503.
+  int max_connections = 20'000;
   // One line per request: method, path with tokens masked, status, duration. Null: no log.
   std::function<void(const std::string&)> log;
   // Checks the experimenters' token and login sessions for /admin and /api/admin/*; null: those
@@ -49,7 +55,8 @@ class StudyServer {
 
   // Binds to host:port (port 0: an ephemeral port) and returns the port, or an error.
   learner::StatusOr<int> Bind(const std::string& host, int port);
-  // Serves until Stop() (from any thread). Returns when every worker has finished.
+  // Serves until Stop() (from any thread). Returns when requests in flight are answered (at most
+  // 10 s) and every thread has finished.
   void Run();
   void Stop();
 
@@ -59,16 +66,15 @@ class StudyServer {
 
   void Routes();
   void AdminRoutes();
-  AdminCredential Admin(const httplib::Request& req) const;
-  std::string ClientAddress(const httplib::Request& req) const;
+  AdminCredential Admin(const Request& req) const;
+  std::string ClientAddress(const Request& req) const;
   // https when a proxy (behind_proxy) says the client used TLS, else http.
-  bool OverTls(const httplib::Request& req) const;
+  bool OverTls(const Request& req) const;
   // Whether the request's Origin (or, without one, its Referer) is this server's own origin:
   // the check against cross-site requests made with the admin cookie.
-  bool FromOwnOrigin(const httplib::Request& req) const;
+  bool FromOwnOrigin(const Request& req) const;
   // Sends a participant route's answer, counting unknown-token answers against the address.
-  void SendParticipantJson(const httplib::Request& req, httplib::Response& res,
-                           const study::ApiResponse& api);
+  void SendParticipantJson(const Request& req, Response& res, const study::ApiResponse& api);
 
   study::StudyEngine& engine_;
   ServerOptions options_;
@@ -76,7 +82,8 @@ class StudyServer {
   AddressRateLimiter unknown_tokens_{30};
   AddressRateLimiter registrations_{options_.registrations_per_minute};
   AddressRateLimiter admin_logins_{options_.admin_login_failures_per_minute};
-  std::unique_ptr<httplib::Server> server_;
+  Router router_;
+  std::unique_ptr<HttpServer> server_;
 };
 
 // The request path as logged: participant tokens replaced by "{token}".
