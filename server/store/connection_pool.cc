@@ -5,7 +5,7 @@ namespace scalestudy::store {
 StatusOr<std::unique_ptr<ConnectionPool>> ConnectionPool::Open(const std::string& path, int size) {
   std::unique_ptr<ConnectionPool> pool(new ConnectionPool());
   for (int i = 0; i < std::max(1, size); ++i) {
-    auto db = Database::Open(path, Database::Options{.create = false});
+    auto db = Database::Open(path, Database::Options{.create = false, .writers = &pool->writers_});
     if (!db.ok()) return db.status();
     pool->idle_.push_back(std::move(db).value());
   }

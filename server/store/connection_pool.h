@@ -1,5 +1,6 @@
 // A fixed set of SQLite connections to one database file, lent out one per request (a
-// connection is not thread-safe). Acquire blocks while all are lent.
+// connection is not thread-safe). Acquire blocks while all are lent. The connections' write
+// transactions queue on one mutex (Database::Options::writers), not on SQLite's busy handler.
 #ifndef SERVER_STORE_CONNECTION_POOL_H_
 #define SERVER_STORE_CONNECTION_POOL_H_
 
@@ -38,6 +39,7 @@ class ConnectionPool {
   ConnectionPool() = default;
   void Return(std::unique_ptr<Database> db);
 
+  std::mutex writers_;
   std::mutex mutex_;
   std::condition_variable available_;
   std::vector<std::unique_ptr<Database>> idle_;

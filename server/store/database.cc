@@ -135,7 +135,7 @@ StatusOr<std::unique_ptr<Database>> Database::Open(const std::string& path, Opti
     sqlite3_close(db);
     return error;
   }
-  std::unique_ptr<Database> database(new Database(db, path));
+  std::unique_ptr<Database> database(new Database(db, path, options.writers));
   if (int c = sqlite3_busy_timeout(db, options.busy_timeout_ms); c != SQLITE_OK) {
     return Error(db, c, "busy timeout on " + path);
   }
@@ -213,8 +213,10 @@ Status Database::BackupTo(const std::string& destination) const {
 std::int64_t Database::LastInsertRowId() const { return sqlite3_last_insert_rowid(db_); }
 
 StatusOr<std::unique_ptr<Transaction>> Transaction::Begin(Database& db) {
+  std::unique_lock<std::mutex> writer;
+  if (db.writers() != nullptr) writer = std::unique_lock(*db.writers());
   if (auto s = db.Exec("BEGIN IMMEDIATE"); !s.ok()) return s;
-  return std::unique_ptr<Transaction>(new Transaction(db));
+  return std::unique_ptr<Transaction>(new Transaction(db, std::move(writer)));
 }
 
 Transaction::~Transaction() {
@@ -223,11 +225,10 @@ Transaction::~Transaction() {
 
 Status Transaction::Commit() {
   done_ = true;
-  if (auto s = db_.Exec("COMMIT"); !s.ok()) {
-    db_.Exec("ROLLBACK");
-    return s;
-  }
-  return Status::Ok();
+  Status status = db_.Exec("COMMIT");
+  if (!status.ok()) db_.Exec("ROLLBACK");
+  if (writer_.owns_lock()) writer_.unlock();
+  return status;
 }
 
 }  // namespace scalestudy::store

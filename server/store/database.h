@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -81,6 +82,10 @@ class Database {
   struct Options {
     int busy_timeout_ms = 5000;  // how long a writer waits for the lock before SQLITE_BUSY
     bool create = true;          // create the file if it does not exist
+    // Transactions of the connections that share this mutex run one at a time: they queue on it
+    // instead of polling SQLite's write lock (whose busy handler sleeps up to 100 ms between
+    // tries, so contended writers lose most of their time asleep). Null: SQLite's lock only.
+    std::mutex* writers = nullptr;
   };
 
   // Whether this process may write the database at `path`: its folder (SQLite creates
@@ -124,14 +129,18 @@ class Database {
   int Changes() const;
   std::int64_t LastInsertRowId() const;
   const std::string& path() const { return path_; }
+  std::mutex* writers() const { return writers_; }
 
  private:
-  Database(sqlite3* db, std::string path) : db_(db), path_(std::move(path)) {}
+  Database(sqlite3* db, std::string path, std::mutex* writers)
+      : db_(db), path_(std::move(path)), writers_(writers) {}
   sqlite3* db_;
   std::string path_;
+  std::mutex* writers_;
 };
 
-// BEGIN IMMEDIATE ... COMMIT; rolls back when destroyed uncommitted.
+// BEGIN IMMEDIATE ... COMMIT; rolls back when destroyed uncommitted. Holds the connection's
+// `writers` mutex (Database::Options), if any, from before BEGIN until COMMIT or ROLLBACK.
 class Transaction {
  public:
   static StatusOr<std::unique_ptr<Transaction>> Begin(Database& db);
@@ -139,9 +148,11 @@ class Transaction {
   Status Commit();
 
  private:
-  explicit Transaction(Database& db) : db_(db) {}
+  Transaction(Database& db, std::unique_lock<std::mutex> writer)
+      : db_(db), writer_(std::move(writer)) {}
   Database& db_;
   bool done_ = false;
+  std::unique_lock<std::mutex> writer_;
 };
 
 }  // namespace scalestudy::store

@@ -1,7 +1,11 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <filesystem>
+#include <mutex>
+#include <thread>
+#include <vector>
 
 #include "store/database.h"
 #include "store/migrations.h"
@@ -140,6 +144,41 @@ TEST_F(StoreTest, TransactionsCommitOrRollBack) {
   // A second connection sees the committed row (WAL readers).
   auto other = Open();
   EXPECT_EQ(Count(*other, "SELECT count(*) FROM t"), 1);
+}
+
+// Writers that share a `writers` mutex queue on it: with SQLite's busy timeout at 0, concurrent
+// BEGIN IMMEDIATE on separate connections fails at once (SQLITE_BUSY) unless they do.
+TEST_F(StoreTest, TransactionsSharingAWritersMutexNeverMeetSqlitesLock) {
+  ASSERT_TRUE(Open()->Exec("CREATE TABLE t (x INTEGER)").ok());
+  auto run = [&](std::mutex* writers) {
+    std::atomic<int> committed{0}, busy{0};
+    std::vector<std::thread> threads;
+    for (int t = 0; t < 4; ++t)
+      threads.emplace_back([&, t] {
+        auto db = Database::Open(path_, {.busy_timeout_ms = 0, .writers = writers}).value();
+        for (int i = 0; i < 100; ++i) {
+          auto tx = Transaction::Begin(*db);
+          if (!tx.ok()) {
+            ++busy;
+            continue;
+          }
+          if (db->Run("INSERT INTO t VALUES (?)", t * 1000 + i).ok() && (*tx)->Commit().ok())
+            ++committed;
+          else
+            ++busy;
+        }
+      });
+    for (auto& thread : threads) thread.join();
+    return std::make_pair(committed.load(), busy.load());
+  };
+  std::mutex writers;
+  EXPECT_EQ(run(&writers), std::make_pair(400, 0));
+  // Without it the same writers collide (this shows the test can fail).
+  int collisions = 0;
+  for (int attempt = 0; attempt < 5 && collisions == 0; ++attempt) collisions = run(nullptr).second;
+  EXPECT_GT(collisions, 0);
+  auto db = Open();
+  EXPECT_GE(Count(*db, "SELECT count(*) FROM t"), 400);
 }
 
 // Study 's' with participants 1 and 2, each at a query step (10 and 20), in every schema version.
