@@ -63,6 +63,7 @@ add_test(NAME cli.check_shipped_protocols COMMAND scalestudy check-protocol ${SC
 
 # The server end to end: real HTTP on loopback, temporary databases, bots.
 add_executable(api_tests server/api_test.cc server/byte_range_test.cc server/export_test.cc
+  server/http_layer_test.cc
   server/analysis_test.cc server/security_test.cc server/backup_test.cc
   server/admin_test.cc server/durability_test.cc server/storage_error_test.cc
   server/answer_floor_test.cc server/registration_test.cc server/reproducibility_test.cc)
@@ -71,7 +72,8 @@ target_link_libraries(api_tests PRIVATE scalestudy_http scalestudy_cli environme
 # <resolv.h> defines _res, a name inside Eigen).
 target_precompile_headers(api_tests PRIVATE <Eigen/Dense> <nlohmann/json.hpp> <gtest/gtest.h>
   <httplib.h>)
-target_compile_definitions(api_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(api_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SCALESTUDY_TEST_SET_CACHE="${SCALESTUDY_TEST_SET_CACHE}")
 gtest_discover_tests(api_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 add_test(NAME cli.serve_bot_and_shutdown
@@ -82,6 +84,7 @@ add_test(NAME cli.serve_bot_and_shutdown
 add_executable(browser_tests web/browser_test.cc)
 target_link_libraries(browser_tests PRIVATE scalestudy_http environments GTest::gtest_main)
 target_compile_definitions(browser_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SCALESTUDY_TEST_SET_CACHE="${SCALESTUDY_TEST_SET_CACHE}"
   SCALESTUDY_SCREENSHOT_DIR="${CMAKE_BINARY_DIR}/screenshots")
 gtest_discover_tests(browser_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
@@ -90,6 +93,7 @@ gtest_discover_tests(browser_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 add_executable(reliability_tests reliability/crash_test.cc reliability/hostile_clients_test.cc)
 target_link_libraries(reliability_tests PRIVATE scalestudy_http environments GTest::gtest_main)
 target_compile_definitions(reliability_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SCALESTUDY_TEST_SET_CACHE="${SCALESTUDY_TEST_SET_CACHE}"
   SCALESTUDY_BINARY="$<TARGET_FILE:scalestudy>")
 add_dependencies(reliability_tests scalestudy)
 gtest_discover_tests(reliability_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)

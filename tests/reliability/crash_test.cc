@@ -25,13 +25,7 @@ class CrashTest : public ::testing::Test {
   void SetUp() override {
     dir_ = TempDir("crash");
     db_ = dir_ + "/study.sqlite3";
-    // The demo protocol with its features file here (the videos are not needed by bots).
-    const study::Protocol shipped = ShippedProtocol("demo_driver");
-    ASSERT_TRUE(environments::WriteFeaturesCsv(SetFor(shipped), dir_ + "/features.csv").ok());
-    json text = json::parse(
-        std::ifstream(std::string(SCALESTUDY_SOURCE_DIR) + "/study_protocols/demo_driver.json"));
-    text["trajectories"]["features"] = dir_ + "/features.csv";
-    text["trajectories"]["videos"] = dir_;
+    json text = ProtocolServedFrom("demo_driver", dir_);
     // As with Prolific: a repeated registration (its reply lost to a kill) resumes the participant.
     text["participants"]["store_recruitment_ids"] = true;
     std::ofstream(dir_ + "/protocol.json") << text.dump(2);

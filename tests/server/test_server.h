@@ -9,13 +9,19 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
 #include <string>
 #include <thread>
 
 #include "environments/driver_set.h"
 #include "environments/fetch.h"
+#include "environments/set_files.h"
 #include "http/study_server.h"
+#include "learner/trajectory_set.h"
 #include "store/database.h"
 #include "study/engine.h"
 #include "study/protocol.h"
@@ -35,27 +41,48 @@ inline study::Protocol ShippedProtocol(const std::string& name) {
       .value();
 }
 
-// The protocol's trajectory set, generated as its "generate" section says (once per process).
+// The protocol's trajectory set as its "generate" section says, generated once per build: ctest
+// runs every test in a process of its own, and generating the driver set takes a second (several
+// under the sanitizers), so the first process writes it to SCALESTUDY_TEST_SET_CACHE (full
+// precision, read back bit for bit) and the others read it. Rebuilding the environments library
+// empties that folder (tests/CMakeLists.txt), so a changed generator is never read stale.
+inline learner::TrajectorySet GenerateSetFor(const study::Protocol& protocol) {
+  const auto& source = protocol.trajectories;
+  if (source.generate_environment == "driver") {
+    environments::DriverSetOptions options;
+    options.size = source.generate_size;
+    options.seed = source.generate_seed;
+    return environments::GenerateDriverSet(options).value().features;
+  }
+  return environments::GenerateFetchSet(source.generate_size, source.generate_seed)
+      .value()
+      .features;
+}
+
 inline const learner::TrajectorySet& SetFor(const study::Protocol& protocol) {
   static std::map<std::string, learner::TrajectorySet> cache;
   static std::mutex mutex;
   std::lock_guard lock(mutex);
   const auto& source = protocol.trajectories;
-  const std::string key = source.generate_environment + "/" + std::to_string(source.generate_size) +
-                          "/" + std::to_string(source.generate_seed);
+  const std::string key = source.generate_environment + "_" + std::to_string(source.generate_size) +
+                          "_" + std::to_string(source.generate_seed);
   if (auto it = cache.find(key); it != cache.end()) return it->second;
-  if (source.generate_environment == "driver") {
-    environments::DriverSetOptions options;
-    options.size = source.generate_size;
-    options.seed = source.generate_seed;
-    return cache.emplace(key, environments::GenerateDriverSet(options).value().features)
-        .first->second;
-  }
-  return cache
-      .emplace(key, environments::GenerateFetchSet(source.generate_size, source.generate_seed)
-                        .value()
-                        .features)
-      .first->second;
+#ifdef SCALESTUDY_TEST_SET_CACHE
+  const std::filesystem::path folder = SCALESTUDY_TEST_SET_CACHE;
+  const std::string file = (folder / (key + ".csv")).string();
+  if (auto stored = learner::LoadTrajectorySetCsv(file); stored.ok())
+    return cache.emplace(key, std::move(stored).value()).first->second;
+  learner::TrajectorySet set = GenerateSetFor(protocol);
+  std::error_code ignored;
+  std::filesystem::create_directories(folder, ignored);
+  // Written aside and renamed: a process reading it concurrently sees all of it or none.
+  const std::string partial = file + "." + std::to_string(::getpid());
+  if (environments::WriteFeaturesCsv(set, partial).ok())
+    std::filesystem::rename(partial, file, ignored);
+  return cache.emplace(key, std::move(set)).first->second;
+#else
+  return cache.emplace(key, GenerateSetFor(protocol)).first->second;
+#endif
 }
 
 inline std::string TempDir(const std::string& name) {
@@ -80,6 +107,21 @@ struct TestServerOptions {
   bool behind_proxy = false;         // trust X-Forwarded-For and X-Forwarded-Proto
   std::optional<std::uint64_t> seed = std::nullopt;  // serve --seed: replaces the protocol's
 };
+
+// The shipped protocol `name` as JSON for a `scalestudy serve` process: its features written to
+// `dir`/features.csv and its videos looked for in `dir` (bots need no videos).
+inline nlohmann::json ProtocolServedFrom(const std::string& name, const std::string& dir) {
+  const std::string source =
+      std::string(SCALESTUDY_SOURCE_DIR) + "/study_protocols/" + name + ".json";
+  if (!environments::WriteFeaturesCsv(SetFor(study::LoadProtocol(source).value()),
+                                      dir + "/features.csv")
+           .ok())
+    throw std::runtime_error("cannot write " + dir + "/features.csv");
+  nlohmann::json text = nlohmann::json::parse(std::ifstream(source));
+  text["trajectories"]["features"] = dir + "/features.csv";
+  text["trajectories"]["videos"] = dir;
+  return text;
+}
 
 // The protocol as a TestServer serves it.
 inline study::Protocol ServedProtocol(study::Protocol protocol, const TestServerOptions& options) {
