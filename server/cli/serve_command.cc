@@ -4,8 +4,8 @@
 
 #include <algorithm>
 #include <charconv>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
@@ -75,8 +75,8 @@ void RaiseOpenFileLimit(int connections) {
   }
   if (limit.rlim_cur != RLIM_INFINITY && limit.rlim_cur < wanted)
     std::cerr << "scalestudy serve: at most " << limit.rlim_cur
-              << " open files (ulimit -n): fewer connections than --max-connections "
-              << connections << " can be open\n";
+              << " open files (ulimit -n): fewer connections than --max-connections " << connections
+              << " can be open\n";
 }
 
 }  // namespace
@@ -213,7 +213,8 @@ int ServeCommand(const std::vector<std::string>& args) {
   server_options.videos_dir = videos;
   server_options.threads = threads;
   server_options.io_threads = io_threads;
-  server_options.request_deadline = std::chrono::milliseconds(std::lround(request_deadline_s * 1000));
+  server_options.request_deadline =
+      std::chrono::milliseconds(std::lround(request_deadline_s * 1000));
   server_options.keep_alive_timeout = std::chrono::milliseconds(std::lround(keep_alive_s * 1000));
   server_options.max_connections = max_connections;
   RaiseOpenFileLimit(max_connections);

@@ -42,8 +42,8 @@ struct FileSliceBody {
       if (!chunk_) chunk_ = std::make_unique<char[]>(kChunkBytes);
       const std::size_t want =
           static_cast<std::size_t>(std::min<std::uint64_t>(kChunkBytes, body_.length - sent_));
-      const ssize_t got = ::pread(body_.file.get(), chunk_.get(), want,
-                                  static_cast<off_t>(body_.first + sent_));
+      const ssize_t got =
+          ::pread(body_.file.get(), chunk_.get(), want, static_cast<off_t>(body_.first + sent_));
       if (got <= 0) {  // the file shrank or cannot be read: the response cannot be completed
         ec = boost::system::errc::make_error_code(boost::system::errc::io_error);
         return boost::none;

@@ -112,9 +112,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
     server_.Unregister(this);
     if (server_.open.fetch_sub(1) == 1 && server_.stopping && !server_.destroying) {
       // The last connection is gone while stopping: Run() need not wait for the grace period.
-      net::post(server_.grace_timer.get_executor(), [&server = server_] {
-        server.grace_timer.cancel();
-      });
+      net::post(server_.grace_timer.get_executor(),
+                [&server = server_] { server.grace_timer.cancel(); });
     }
   }
 
@@ -164,10 +163,9 @@ class Connection : public std::enable_shared_from_this<Connection> {
     parser_->header_limit(static_cast<std::uint32_t>(server_.options.max_header_bytes));
     parser_->body_limit(server_.options.max_body_bytes);
     stream_.expires_at(deadline_);
-    bhttp::async_read_header(stream_, buffer_, *parser_,
-                             [self = shared_from_this()](beast::error_code ec, std::size_t) {
-                               self->OnHeader(ec);
-                             });
+    bhttp::async_read_header(
+        stream_, buffer_, *parser_,
+        [self = shared_from_this()](beast::error_code ec, std::size_t) { self->OnHeader(ec); });
   }
 
   void OnHeader(beast::error_code ec) {
@@ -249,8 +247,9 @@ class Connection : public std::enable_shared_from_this<Connection> {
                " bytes in all, the request line included");
   }
   void RefuseBody() {
-    Refuse(413, "", "the request body is too large (at most " +
-                        std::to_string(server_.options.max_body_bytes) + " bytes)");
+    Refuse(413, "",
+           "the request body is too large (at most " +
+               std::to_string(server_.options.max_body_bytes) + " bytes)");
   }
 
   // Answers a request that cannot be read on, then closes (after lingering).
@@ -273,7 +272,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
       return;
     }
     net::post(*server_.workers, [self = shared_from_this(), route,
-                                work = net::make_work_guard(server_.ioc)]() mutable {
+                                 work = net::make_work_guard(server_.ioc)]() mutable {
       auto response = std::make_shared<Response>();
       self->server_.router.Handle(route, self->request_, *response);
       net::post(self->stream_.get_executor(),
@@ -332,19 +331,17 @@ class Connection : public std::enable_shared_from_this<Connection> {
   void Write(std::shared_ptr<Outgoing<Body>> out) {
     if (!out->serializer) out->serializer.emplace(out->message);
     stream_.expires_after(server_.options.write_timeout);
-    bhttp::async_write_some(
-        stream_, *out->serializer,
-        [self = shared_from_this(), out](beast::error_code ec, std::size_t) {
-          if (ec) return self->Close();
-          if (!out->serializer->is_done()) return self->Write(out);
-          self->OnSent();
-        });
+    bhttp::async_write_some(stream_, *out->serializer,
+                            [self = shared_from_this(), out](beast::error_code ec, std::size_t) {
+                              if (ec) return self->Close();
+                              if (!out->serializer->is_done()) return self->Write(out);
+                              self->OnSent();
+                            });
   }
 
   void OnSent() {
     if (server_.options.request_log) {
-      const double ms =
-          std::chrono::duration<double, std::milli>(Clock::now() - started_).count();
+      const double ms = std::chrono::duration<double, std::milli>(Clock::now() - started_).count();
       server_.options.request_log(request_, status_, ms);
     }
     if (keep_alive_) return WaitForRequest();
@@ -411,9 +408,8 @@ learner::StatusOr<int> HttpServer::Impl::Bind(const std::string& host, int port)
   };
   beast::error_code ec;
   tcp::resolver resolver(ioc);
-  const auto endpoints = resolver.resolve(host, std::to_string(port),
-                                          tcp::resolver::passive | tcp::resolver::numeric_service,
-                                          ec);
+  const auto endpoints = resolver.resolve(
+      host, std::to_string(port), tcp::resolver::passive | tcp::resolver::numeric_service, ec);
   if (ec || endpoints.empty()) return fail("not an address of this machine: " + ec.message());
   const tcp::endpoint endpoint = endpoints.begin()->endpoint();
   acceptor.open(endpoint.protocol(), ec);
@@ -464,11 +460,12 @@ void HttpServer::Impl::RefuseConnection(tcp::socket socket) {
   std::string response =
       "HTTP/1.1 503 Service Unavailable\r\nContent-Type: application/json\r\n"
       "Cache-Control: no-store\r\nRetry-After: 5\r\nConnection: close\r\n";
-  for (const auto& [name, value] : options.default_headers) response += name + ": " + value + "\r\n";
+  for (const auto& [name, value] : options.default_headers)
+    response += name + ": " + value + "\r\n";
   const std::string body = ErrorJson("", "the server has too many open connections; try again");
   response += "Content-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body;
-  auto state = std::make_shared<std::pair<tcp::socket, std::string>>(std::move(socket),
-                                                                     std::move(response));
+  auto state =
+      std::make_shared<std::pair<tcp::socket, std::string>>(std::move(socket), std::move(response));
   net::async_write(state->first, net::buffer(state->second),
                    [state](beast::error_code, std::size_t) {
                      beast::error_code ec;

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 
+#include "http/form_body.h"
+
 namespace scalestudy::http {
 namespace {
 
@@ -60,16 +62,7 @@ bool Request::HasHeader(std::string_view name) const {
 }
 
 std::string Request::QueryParam(std::string_view name) const {
-  std::string_view rest = query;
-  while (!rest.empty()) {
-    const size_t amp = rest.find('&');
-    const std::string_view pair = rest.substr(0, amp);
-    rest = amp == std::string_view::npos ? std::string_view() : rest.substr(amp + 1);
-    const size_t eq = pair.find('=');
-    if (PercentDecode(pair.substr(0, eq), true) != name) continue;
-    return eq == std::string_view::npos ? std::string() : PercentDecode(pair.substr(eq + 1), true);
-  }
-  return "";
+  return FormField(query, name).value_or("");
 }
 
 UniqueFd& UniqueFd::operator=(UniqueFd&& other) noexcept {

@@ -58,8 +58,8 @@ struct FileSlice {
 struct Response {
   int status = 200;
   HeaderList headers;
-  std::string body;                // unless `file` is set
-  std::optional<FileSlice> file;   // the body, streamed from disk
+  std::string body;               // unless `file` is set
+  std::optional<FileSlice> file;  // the body, streamed from disk
 
   // Replaces every value of header `name` with `value`.
   void SetHeader(std::string_view name, std::string value);

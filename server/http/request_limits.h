@@ -1,5 +1,5 @@
-// Limits on what one request, or one address, may ask of the server, beyond the library's own
-// (body size, request line and header line lengths, read and write timeouts).
+// Limits on what one request, or one address, may ask of the server. The framing limits are
+// enforced by the HTTP layer while it reads (http_server.h); the rest by the routes.
 #ifndef SERVER_HTTP_REQUEST_LIMITS_H_
 #define SERVER_HTTP_REQUEST_LIMITS_H_
 
@@ -14,7 +14,7 @@ namespace scalestudy::http {
 
 // Request bodies may nest JSON arrays and objects this deep at most (the API's deepest is 4).
 inline constexpr int kMaxJsonDepth = 32;
-// All header lines of a request together, in bytes, and their number.
+// The request line and all header lines together, in bytes, and the number of headers.
 inline constexpr size_t kMaxHeaderBytes = 16 * 1024;
 inline constexpr size_t kMaxHeaderCount = 64;
 

@@ -54,8 +54,7 @@ void Router::Handle(const Route* route, const Request& request, Response& respon
   } catch (const std::exception&) {
     response = Response();
     response.status = 500;
-    response.SetContent(R"({"error":{"field":"","message":"internal error"}})",
-                        "application/json");
+    response.SetContent(R"({"error":{"field":"","message":"internal error"}})", "application/json");
   }
   if (response.status >= 400 && !response.HasBody() && error_body_) error_body_(request, response);
 }

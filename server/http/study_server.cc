@@ -24,8 +24,7 @@ void SendJson(Response& res, const study::ApiResponse& api) {
   res.SetContent(api.body.dump(), "application/json");
 }
 
-void SendError(Response& res, int status, const std::string& field,
-               const std::string& message) {
+void SendError(Response& res, int status, const std::string& field, const std::string& message) {
   SendJson(res, {status, {{"error", {{"field", field}, {"message", message}}}}});
 }
 
@@ -258,17 +257,16 @@ void StudyServer::Routes() {
                            std::to_string(wait) + " s");
              return;
            }
-           SendJson(res, engine_.CreateParticipant(req.captures[1], req.body,
-                                                   req.Header("User-Agent")));
+           SendJson(res,
+                    engine_.CreateParticipant(req.captures[1], req.body, req.Header("User-Agent")));
          }));
-  s.Get(R"(/api/participants/([^/]+)/step)",
-        [this](const Request& req, Response& res) {
-          SendParticipantJson(req, res, engine_.GetStep(req.captures[1]));
-        });
+  s.Get(R"(/api/participants/([^/]+)/step)", [this](const Request& req, Response& res) {
+    SendParticipantJson(req, res, engine_.GetStep(req.captures[1]));
+  });
   s.Post(R"(/api/participants/([^/]+)/steps/([^/]+))",
          json_body([this](const Request& req, Response& res) {
-           SendParticipantJson(
-               req, res, engine_.SubmitStep(req.captures[1], req.captures[2], req.body));
+           SendParticipantJson(req, res,
+                               engine_.SubmitStep(req.captures[1], req.captures[2], req.body));
          }));
 
   s.Post(R"(/api/participants/([^/]+)/withdraw)",
@@ -280,17 +278,18 @@ void StudyServer::Routes() {
   // HTTP layer streams.
   constexpr RunOn kFiles = RunOn::kIoThread;
   // Media: only <id>.mp4 and <id>.jpg of the study's trajectory set.
-  s.Get(R"(/media/([^/]+)/([^/]+)\.(mp4|jpg))", [this, study](const Request& req,
-                                                              Response& res) {
-    const std::string id = req.captures[2];
-    if (req.captures[1] != study || engine_.set().IndexOf(id) < 0 || !IsPlainFileName(id)) {
-      res.status = 404;
-      res.SetContent("not found\n", "text/plain");
-      return;
-    }
-    ServeFile(req, res, options_.videos_dir + "/" + id + "." + req.captures[3],
-              "public, max-age=86400");
-  }, kFiles);
+  s.Get(R"(/media/([^/]+)/([^/]+)\.(mp4|jpg))",
+        [this, study](const Request& req, Response& res) {
+          const std::string id = req.captures[2];
+          if (req.captures[1] != study || engine_.set().IndexOf(id) < 0 || !IsPlainFileName(id)) {
+            res.status = 404;
+            res.SetContent("not found\n", "text/plain");
+            return;
+          }
+          ServeFile(req, res, options_.videos_dir + "/" + id + "." + req.captures[3],
+                    "public, max-age=86400");
+        },
+        kFiles);
 
   // Pages: the participant entry link, the participant page, and web/assets.
   auto page = [this](const std::string& file) {
@@ -298,21 +297,27 @@ void StudyServer::Routes() {
       ServeFile(req, res, options_.web_dir + "/" + file, "no-cache");
     };
   };
-  s.Get("/", [study](const Request&, Response& res) { res.SetRedirect("/s/" + study); }, kFiles);
+  s.Get(
+      "/", [study](const Request&, Response& res) { res.SetRedirect("/s/" + study); }, kFiles);
   s.Get(R"(/s/([^/]+))", page("start.html"), kFiles);
   s.Get(R"(/p/([^/]+))", page("participant.html"), kFiles);
   // Browsers ask for /favicon.ico whatever the pages link; the pages link the same file.
-  s.Get("/favicon.ico", [this](const Request& req, Response& res) {
-    ServeFile(req, res, options_.web_dir + "/assets/favicon.svg", "no-cache");
-  }, kFiles);
-  s.Get(R"(/assets/([^/]+))", [this](const Request& req, Response& res) {
-    const std::string name = req.captures[1];
-    if (!IsPlainFileName(name)) {
-      res.status = 404;
-      return;
-    }
-    ServeFile(req, res, options_.web_dir + "/assets/" + name, "no-cache");
-  }, kFiles);
+  s.Get(
+      "/favicon.ico",
+      [this](const Request& req, Response& res) {
+        ServeFile(req, res, options_.web_dir + "/assets/favicon.svg", "no-cache");
+      },
+      kFiles);
+  s.Get(R"(/assets/([^/]+))",
+        [this](const Request& req, Response& res) {
+          const std::string name = req.captures[1];
+          if (!IsPlainFileName(name)) {
+            res.status = 404;
+            return;
+          }
+          ServeFile(req, res, options_.web_dir + "/assets/" + name, "no-cache");
+        },
+        kFiles);
 }
 
 std::string StudyServer::ClientAddress(const Request& req) const {
@@ -387,22 +392,20 @@ void StudyServer::AdminRoutes() {
           study::ApiResponse study = engine_.AdminStudy(engine_.protocol().study_id);
           SendJson(res, {study.status, nlohmann::json::array({study.body})});
         }));
-  s.Get(R"(/api/admin/studies/([^/]+))",
-        guarded([this](const Request& req, Response& res) {
+  s.Get(R"(/api/admin/studies/([^/]+))", guarded([this](const Request& req, Response& res) {
           SendJson(res, engine_.AdminStudy(req.captures[1]));
         }));
   s.Post(R"(/api/admin/studies/([^/]+)/(open|close))",
          guarded(
              [this](const Request& req, Response& res) {
-               SendJson(res,
-                        engine_.SetStudyOpen(req.captures[1], req.captures[2] == "open"));
+               SendJson(res, engine_.SetStudyOpen(req.captures[1], req.captures[2] == "open"));
              },
              true));
   s.Delete(R"(/api/admin/studies/([^/]+)/participants/([0-9]{1,18}))",
            guarded(
                [this](const Request& req, Response& res) {
-                 SendJson(res, engine_.DeleteParticipant(req.captures[1],
-                                                         std::stoll(req.captures[2])));
+                 SendJson(res,
+                          engine_.DeleteParticipant(req.captures[1], std::stoll(req.captures[2])));
                },
                true));
   // The dashboard's data (admin/dashboard.h).
@@ -412,11 +415,9 @@ void StudyServer::AdminRoutes() {
         }));
   s.Get(R"(/api/admin/studies/([^/]+)/participants/([0-9]{1,18}))",
         guarded([this](const Request& req, Response& res) {
-          SendJson(res,
-                   dashboard_.Participant(req.captures[1], std::stoll(req.captures[2])));
+          SendJson(res, dashboard_.Participant(req.captures[1], std::stoll(req.captures[2])));
         }));
-  s.Get(R"(/api/admin/studies/([^/]+)/summary)",
-        guarded([this](const Request& req, Response& res) {
+  s.Get(R"(/api/admin/studies/([^/]+)/summary)", guarded([this](const Request& req, Response& res) {
           SendJson(res, dashboard_.Summary(req.captures[1]));
         }));
   // Downloads: export.json, or export/<table>.csv (?bom=1 for Excel).
@@ -447,7 +448,7 @@ void StudyServer::AdminRoutes() {
             std::ostringstream csv;
             exporting::WriteCsv(table, csv, req.QueryParam("bom") == "1");
             res.SetHeader("Content-Disposition",
-                           "attachment; filename=\"" + study + "_" + table.name + ".csv\"");
+                          "attachment; filename=\"" + study + "_" + table.name + ".csv\"");
             res.SetContent(csv.str(), "text/csv; charset=utf-8");
             return;
           }
@@ -495,9 +496,9 @@ void StudyServer::AdminRoutes() {
     }
     // Only for the experimenters' paths: the browser never sends it with a participant page.
     for (const char* path : kAdminCookiePaths)
-      res.AddHeader("Set-Cookie", std::string(kAdminCookie) + "=" + *session + "; Path=" +
-                                            path + "; HttpOnly; SameSite=Strict; Max-Age=43200" +
-                                            (OverTls(req) ? "; Secure" : ""));
+      res.AddHeader("Set-Cookie", std::string(kAdminCookie) + "=" + *session + "; Path=" + path +
+                                      "; HttpOnly; SameSite=Strict; Max-Age=43200" +
+                                      (OverTls(req) ? "; Secure" : ""));
     res.SetRedirect("/admin", 303);
   });
   // Logout revokes the session on the server, not only in this browser.
@@ -513,8 +514,8 @@ void StudyServer::AdminRoutes() {
     }
     for (const char* path : kAdminCookiePaths)
       res.AddHeader("Set-Cookie", std::string(kAdminCookie) + "=; Path=" + path +
-                                            "; HttpOnly; SameSite=Strict; Max-Age=0" +
-                                            (OverTls(req) ? "; Secure" : ""));
+                                      "; HttpOnly; SameSite=Strict; Max-Age=0" +
+                                      (OverTls(req) ? "; Secure" : ""));
     res.SetRedirect("/admin", 303);
   });
 }

@@ -26,16 +26,27 @@ using std::chrono::seconds;
 
 constexpr std::int64_t kMiB = 1024 * 1024;
 
+// Under AddressSanitizer freed memory stays in quarantine (up to 256 MiB) and every allocation
+// has shadow, so the server's RSS says nothing about its buffers; sanitized code is also several
+// times slower.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define SCALESTUDY_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define SCALESTUDY_SANITIZED 1
+#endif
+#endif
+#ifdef SCALESTUDY_SANITIZED
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+
 class HostileClientsTest : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = TempDir("hostile");
-    const study::Protocol shipped = ShippedProtocol("demo_driver");
-    ASSERT_TRUE(environments::WriteFeaturesCsv(SetFor(shipped), dir_ + "/features.csv").ok());
-    json text = json::parse(
-        std::ifstream(std::string(SCALESTUDY_SOURCE_DIR) + "/study_protocols/demo_driver.json"));
-    text["trajectories"]["features"] = dir_ + "/features.csv";
-    text["trajectories"]["videos"] = dir_;
+    json text = ProtocolServedFrom("demo_driver", dir_);
     text["min_answer_ms"] = 0;  // the bot answers at once
     std::ofstream(dir_ + "/protocol.json") << text.dump(2);
     protocol_ = study::LoadProtocol(dir_ + "/protocol.json").value();
@@ -48,10 +59,16 @@ class HostileClientsTest : public ::testing::Test {
   }
 
   void StartServer(std::vector<std::string> extra = {}) {
-    std::vector<std::string> args = {"--protocol", dir_ + "/protocol.json", "--db",
-                                     dir_ + "/study.sqlite3", "--port", std::to_string(port_),
-                                     "--allow-missing-videos", "--quiet",
-                                     "--registrations-per-minute", "0"};
+    std::vector<std::string> args = {"--protocol",
+                                     dir_ + "/protocol.json",
+                                     "--db",
+                                     dir_ + "/study.sqlite3",
+                                     "--port",
+                                     std::to_string(port_),
+                                     "--allow-missing-videos",
+                                     "--quiet",
+                                     "--registrations-per-minute",
+                                     "0"};
     args.insert(args.end(), extra.begin(), extra.end());
     server_ = std::make_unique<ServerProcess>(SCALESTUDY_BINARY, args, dir_ + "/serve.log", port_);
     ASSERT_TRUE(server_->Start()) << "the server did not start; see " << dir_ << "/serve.log";
@@ -161,7 +178,9 @@ TEST_F(HostileClientsTest, EveryFramingIsLimitedBeforeBufferingAndMemoryStaysBou
       << "first status: " << uploads.front();
   std::printf("resident memory: %.1f MiB before, %.1f MiB at the peak (%zu uploads at once)\n",
               before / double(kMiB), peak / double(kMiB), uploads.size());
-  EXPECT_LT(peak - before, 64 * kMiB);
+  if (!kSanitized) {
+    EXPECT_LT(peak - before, 64 * kMiB);
+  }
 
   // The server still serves, and the consent step is still unanswered.
   httplib::Client api(server_->url());
@@ -240,9 +259,9 @@ TEST_F(HostileClientsTest, IdleSlowAndBusyConnectionsDoNotStopAParticipant) {
       if (!r || r->status != 200)
         ++probe_failures;
       else
-        probe_ms.push_back(std::chrono::duration<double, std::milli>(
-                               std::chrono::steady_clock::now() - start)
-                               .count());
+        probe_ms.push_back(
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+                .count());
 
       std::this_thread::sleep_for(milliseconds(100));
     }
@@ -269,12 +288,13 @@ TEST_F(HostileClientsTest, IdleSlowAndBusyConnectionsDoNotStopAParticipant) {
   EXPECT_EQ(probe_failures, 0);
   std::sort(probe_ms.begin(), probe_ms.end());
   const double p99 = probe_ms[static_cast<size_t>(0.99 * (probe_ms.size() - 1))];
-  std::printf("/healthz probes: %zu, p50 %.1f ms, p99 %.1f ms, max %.1f ms; keep-alive answers %d\n",
-              probe_ms.size(), probe_ms[probe_ms.size() / 2], p99, probe_ms.back(),
-              busy_answers.load());
-  // The target is 50 ms on a quiet machine (see the note); here only what a loaded or
-  // sanitizer build cannot miss: the old server took seconds or never answered.
-  EXPECT_LT(probe_ms.back(), 1000.0);
+  std::printf(
+      "/healthz probes: %zu, p50 %.1f ms, p99 %.1f ms, max %.1f ms; keep-alive answers %d\n",
+      probe_ms.size(), probe_ms[probe_ms.size() / 2], p99, probe_ms.back(), busy_answers.load());
+  // The target is 50 ms on a quiet machine (bench/browser_load); here only what a loaded machine
+  // or a sanitizer build cannot miss: the thread-per-connection server took seconds or never
+  // answered.
+  EXPECT_LT(probe_ms.back(), kSanitized ? 5000.0 : 1000.0);
 
   // Only the idle connections are left: they cost no CPU (no thread, no polling).
   for (int fd : busy) ::close(fd);
