@@ -136,6 +136,11 @@ class Connection : public std::enable_shared_from_this<Connection> {
   void WaitForRequest() {
     state_ = State::kIdle;
     parser_.reset();
+    if (server_.stopping) {  // Stop() came while this connection was answering
+      beast::error_code ec;
+      stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
+      return Close();
+    }
     if (buffer_.size() > 0) {  // the next request arrived with the last (pipelining)
       BeginRequest();
       return;
