@@ -22,9 +22,14 @@ namespace bhttp = boost::beast::http;
 using tcp = net::ip::tcp;
 using Clock = std::chrono::steady_clock;
 
-namespace {
-
+// Not in an anonymous namespace: HttpServer::Impl holds Connections, and a unity build includes
+// this file in another (GCC's -Wsubobject-linkage).
+namespace connection_detail {
 class Connection;
+}  // namespace connection_detail
+using connection_detail::Connection;
+
+namespace {
 
 // A closed connection may still receive a 413/431 client's bytes: we read and drop them for a
 // moment (at most this long and this much) so the client sees our answer instead of a reset.
@@ -89,7 +94,7 @@ class HttpServer::Impl {
   std::optional<net::thread_pool> workers;
 };
 
-namespace {
+namespace connection_detail {
 
 // One client connection: wait (idle) for a request's first byte, read its headers and body
 // within the request deadline, answer it (on a worker when the route may block), repeat while
@@ -404,7 +409,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   std::size_t discarded_ = 0;
 };
 
-}  // namespace
+}  // namespace connection_detail
 
 learner::StatusOr<int> HttpServer::Impl::Bind(const std::string& host, int port) {
   const auto fail = [&](const std::string& why) {
