@@ -46,6 +46,12 @@ add_library(scalestudy_http http/byte_range.cc http/form_body.cc http/request_li
   http/message.cc http/router.cc http/body_budget.cc http/http_server.cc http/study_server.cc
   bot/study_bot.cc)
 target_include_directories(scalestudy_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC 12 reports a false -Wmaybe-uninitialized inside libstdc++'s <regex> (GCC bug 105562),
+  # depending on what is inlined with it; the router is the only file that builds regexes.
+  set_source_files_properties(http/router.cc PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized
+                              SKIP_UNITY_BUILD_INCLUSION ON)
+endif()
 target_link_libraries(scalestudy_http PUBLIC scalestudy_study scalestudy_export scalestudy_admin
   Boost::headers Threads::Threads PkgConfig::HTTPLIB)
 

@@ -1,11 +1,21 @@
 #include "http/router.h"
 
 #include <exception>
+#include <memory>
+#include <regex>
 
 namespace scalestudy::http {
 
 void Router::Add(std::string method, const std::string& pattern, Handler handler, RunOn run_on) {
-  routes_.push_back({std::move(method), std::regex(pattern), std::move(handler), run_on});
+  auto expression = std::make_shared<const std::regex>(pattern);
+  auto match = [expression](const std::string& path, std::vector<std::string>& captures) {
+    std::smatch groups;
+    if (!std::regex_match(path, groups, *expression)) return false;
+    captures.clear();
+    for (const auto& group : groups) captures.push_back(group.str());
+    return true;
+  };
+  routes_.push_back({std::move(method), std::move(match), std::move(handler), run_on});
 }
 
 void Router::Get(const std::string& pattern, Handler handler, RunOn run_on) {
@@ -29,12 +39,7 @@ void Router::SetErrorBody(std::function<void(const Request&, Response&)> fill) {
 const Router::Route* Router::Find(Request& request) const {
   const std::string& method = request.method == "HEAD" ? std::string("GET") : request.method;
   for (const Route& route : routes_) {
-    if (route.method != method) continue;
-    std::smatch match;
-    if (!std::regex_match(request.path, match, route.pattern)) continue;
-    request.captures.clear();
-    for (const auto& group : match) request.captures.push_back(group.str());
-    return &route;
+    if (route.method == method && route.match(request.path, request.captures)) return &route;
   }
   return nullptr;
 }

@@ -6,7 +6,6 @@
 #define SERVER_HTTP_ROUTER_H_
 
 #include <functional>
-#include <regex>
 #include <string>
 #include <vector>
 
@@ -41,7 +40,8 @@ class Router {
 
   struct Route {
     std::string method;
-    std::regex pattern;
+    // Whether the pattern matches the whole path; if so, fills the captures (router.cc).
+    std::function<bool(const std::string& path, std::vector<std::string>& captures)> match;
     Handler handler;
     RunOn run_on;
   };
