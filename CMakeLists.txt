@@ -68,6 +68,9 @@ endif()
 if(SCALESTUDY_TSAN)
   add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
   add_link_options(-fsanitize=thread)
+  # ThreadSanitizer does not model atomic_thread_fence (GCC: -Wtsan), which Asio's handler
+  # invocation uses; its queues also lock mutexes, which TSan does model, so the fences go.
+  add_compile_definitions(BOOST_ASIO_DISABLE_FENCED_BLOCK)
 endif()
 if(SCALESTUDY_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
