@@ -73,7 +73,7 @@ void RaiseOpenFileLimit(int connections) {
     limit.rlim_cur = target;
     ::setrlimit(RLIMIT_NOFILE, &limit);
   }
-  if (limit.rlim_cur != RLIM_INFINITY && limit.rlim_cur < wanted)
+  if (limit.rlim_cur != RLIM_INFINITY && limit.rlim_cur < static_cast<rlim_t>(connections))
     std::cerr << "scalestudy serve: at most " << limit.rlim_cur
               << " open files (ulimit -n): fewer connections than --max-connections " << connections
               << " can be open\n";

@@ -6,7 +6,6 @@
 #include <boost/beast/http.hpp>
 #include <cstring>
 #include <mutex>
-#include <nlohmann/json.hpp>
 #include <optional>
 #include <thread>
 #include <unordered_map>
@@ -36,10 +35,6 @@ namespace {
 constexpr auto kLingerTime = std::chrono::seconds(2);
 constexpr std::size_t kLingerBytes = 8 * 1024 * 1024;
 constexpr std::size_t kDiscardChunk = 16 * 1024;
-
-std::string ErrorJson(const std::string& field, const std::string& message) {
-  return nlohmann::json{{"error", {{"field", field}, {"message", message}}}}.dump();
-}
 
 bool MethodMayHaveBody(std::string_view method) {
   return method == "POST" || method == "PUT" || method == "PATCH";
@@ -268,7 +263,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
     Response response;
     response.status = status;
     response.SetHeader("Cache-Control", "no-store");
-    response.SetContent(ErrorJson(field, message), "application/json");
+    response.SetContent(ErrorBody(field, message), "application/json");
     Reply(std::move(response));
   }
 
@@ -472,7 +467,7 @@ void HttpServer::Impl::RefuseConnection(tcp::socket socket) {
       "Cache-Control: no-store\r\nRetry-After: 5\r\nConnection: close\r\n";
   for (const auto& [name, value] : options.default_headers)
     response += name + ": " + value + "\r\n";
-  const std::string body = ErrorJson("", "the server has too many open connections; try again");
+  const std::string body = ErrorBody("", "the server has too many open connections; try again");
   response += "Content-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body;
   auto state =
       std::make_shared<std::pair<tcp::socket, std::string>>(std::move(socket), std::move(response));

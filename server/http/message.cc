@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <nlohmann/json.hpp>
 
 #include "http/form_body.h"
 
@@ -23,6 +24,10 @@ const std::string* FindHeader(const HeaderList& headers, std::string_view name) 
 }
 
 }  // namespace
+
+std::string ErrorBody(const std::string& field, const std::string& message) {
+  return nlohmann::json{{"error", {{"field", field}, {"message", message}}}}.dump();
+}
 
 bool EqualsIgnoringCase(std::string_view a, std::string_view b) {
   if (a.size() != b.size()) return false;

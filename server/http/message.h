@@ -73,6 +73,9 @@ struct Response {
   bool HasBody() const { return !body.empty() || file.has_value(); }
 };
 
+// The API's error body: {"error": {"field": <field>, "message": <message>}} (docs/api.md).
+std::string ErrorBody(const std::string& field, const std::string& message);
+
 // ASCII case-insensitive equality, as header names compare.
 bool EqualsIgnoringCase(std::string_view a, std::string_view b);
 // %XX escapes decoded (invalid ones kept as sent); with `plus_is_space`, '+' becomes ' '.

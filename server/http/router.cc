@@ -37,7 +37,8 @@ void Router::SetErrorBody(std::function<void(const Request&, Response&)> fill) {
 }
 
 const Router::Route* Router::Find(Request& request) const {
-  const std::string& method = request.method == "HEAD" ? std::string("GET") : request.method;
+  const std::string_view method =
+      request.method == "HEAD" ? std::string_view("GET") : std::string_view(request.method);
   for (const Route& route : routes_) {
     if (route.method == method && route.match(request.path, request.captures)) return &route;
   }
@@ -59,7 +60,7 @@ void Router::Handle(const Route* route, const Request& request, Response& respon
   } catch (const std::exception&) {
     response = Response();
     response.status = 500;
-    response.SetContent(R"({"error":{"field":"","message":"internal error"}})", "application/json");
+    response.SetContent(ErrorBody("", "internal error"), "application/json");
   }
   if (response.status >= 400 && !response.HasBody() && error_body_) error_body_(request, response);
 }

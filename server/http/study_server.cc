@@ -216,8 +216,7 @@ void StudyServer::Routes() {
       const std::string message = res.status == 413   ? "the request body is too large"
                                   : res.status == 404 ? "no such route"
                                                       : "request rejected";
-      res.SetContent(json{{"error", {{"field", ""}, {"message", message}}}}.dump(),
-                     "application/json");
+      res.SetContent(ErrorBody("", message), "application/json");
     } else {
       res.SetContent(std::to_string(res.status) + "\n", "text/plain");
     }
