@@ -86,6 +86,7 @@ find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(Threads REQUIRED)
 
+add_subdirectory(base)
 add_subdirectory(learner)
 add_subdirectory(environments)
 add_subdirectory(server)

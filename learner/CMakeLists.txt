@@ -14,4 +14,4 @@ add_library(learner
   src/trajectory_set.cc
 )
 target_include_directories(learner PUBLIC include PRIVATE src)
-target_link_libraries(learner PUBLIC Eigen3::Eigen)
+target_link_libraries(learner PUBLIC base Eigen3::Eigen)

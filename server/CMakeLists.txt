@@ -11,15 +11,16 @@ add_custom_command(
 add_library(scalestudy_store store/database.cc store/migrations.cc store/study_store.cc
   store/connection_pool.cc store/study_export.cc store/study_results.cc ${SCALESTUDY_EMBEDDED_MIGRATIONS})
 target_include_directories(scalestudy_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(scalestudy_store PUBLIC learner SQLite::SQLite3)
+target_link_libraries(scalestudy_store PUBLIC base SQLite::SQLite3)
 
 # The study: protocols, step plans, tokens and the engine. No HTTP.
 add_library(scalestudy_study study/protocol.cc study/step_plan.cc study/token.cc
   study/server_secret.cc study/study_learner.cc study/responses.cc study/engine.cc study/utc_time.cc
   study/admin_auth.cc)
 target_include_directories(scalestudy_study PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 target_link_libraries(scalestudy_study PUBLIC learner scalestudy_store nlohmann_json::nlohmann_json
-  Threads::Threads)
+  Threads::Threads PRIVATE OpenSSL::Crypto)
 
 # Export formats (CSV, wide table, JSON) for experimenters.
 add_library(scalestudy_export export/table_formats.cc)

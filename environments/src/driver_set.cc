@@ -4,8 +4,8 @@
 
 namespace environments {
 
-learner::StatusOr<DriverSet> GenerateDriverSet(const DriverSetOptions& options) {
-  if (options.size < 2) return learner::Status::Error("size must be at least 2");
+base::StatusOr<DriverSet> GenerateDriverSet(const DriverSetOptions& options) {
+  if (options.size < 2) return base::Status::Error("size must be at least 2");
   const int d = static_cast<int>(DriverFeatureNames(options.variant).size());
   learner::Rng rng(options.seed);
   std::vector<learner::Vector> features, controls, weights;
@@ -37,8 +37,8 @@ learner::StatusOr<DriverSet> GenerateDriverSet(const DriverSetOptions& options) 
   }
   const int n = static_cast<int>(features.size());
   if (n < options.size) {
-    return learner::Status::Error("found only " + std::to_string(n) + " distinct trajectories of " +
-                                  std::to_string(options.size) + " requested");
+    return base::Status::Error("found only " + std::to_string(n) + " distinct trajectories of " +
+                               std::to_string(options.size) + " requested");
   }
   learner::Matrix feature_matrix(n, d), control_matrix(n, DriverScenario::kControlCount),
       weight_matrix(n, d);

@@ -96,10 +96,10 @@ std::array<double, 8> FetchFeatures(const FetchTrajectory& t) {
           HitsPan(t) ? 1.0 : 0.0};
 }
 
-learner::StatusOr<FetchSet> GenerateFetchSet(int size, std::uint64_t seed) {
+base::StatusOr<FetchSet> GenerateFetchSet(int size, std::uint64_t seed) {
   if (size < 12 || size > 192 || size % 12 != 0) {
-    return learner::Status::Error("size must be a multiple of 12 in [12, 192], got " +
-                                  std::to_string(size));
+    return base::Status::Error("size must be a multiple of 12 in [12, 192], got " +
+                               std::to_string(size));
   }
   const int per_cell = size / 12;
   learner::Rng rng(seed);

@@ -139,8 +139,8 @@ void DrawDriverFrame(const std::vector<DriverStep>& rollout, int frame, Canvas& 
   canvas.Text(canvas.width() - Canvas::TextWidth(status, 2) - 10, 6, status, 2, kText);
 }
 
-learner::Status RenderDriverVideo(const std::vector<DriverStep>& rollout,
-                                  const std::string& mp4_path, const std::string& poster_path) {
+base::Status RenderDriverVideo(const std::vector<DriverStep>& rollout, const std::string& mp4_path,
+                               const std::string& poster_path) {
   auto writer = VideoWriter::Open(mp4_path, poster_path, kVideoWidth, kVideoHeight);
   if (!writer.ok()) return writer.status();
   Canvas canvas(kVideoWidth, kVideoHeight);
@@ -256,8 +256,8 @@ void DrawFetchFrame(const FetchTrajectory& t, int frame, Canvas& canvas) {
                 kHit);
 }
 
-learner::Status RenderFetchVideo(const FetchTrajectory& t, const std::string& mp4_path,
-                                 const std::string& poster_path) {
+base::Status RenderFetchVideo(const FetchTrajectory& t, const std::string& mp4_path,
+                              const std::string& poster_path) {
   auto writer = VideoWriter::Open(mp4_path, poster_path, kVideoWidth, kVideoHeight);
   if (!writer.ok()) return writer.status();
   Canvas canvas(kVideoWidth, kVideoHeight);

@@ -8,23 +8,22 @@
 namespace environments {
 namespace {
 
-learner::Status Prepare(const std::string& dir) {
+base::Status Prepare(const std::string& dir) {
   std::error_code error;
   std::filesystem::create_directories(dir, error);
-  if (error) return learner::Status::Error(dir + ": cannot create the folder: " + error.message());
-  return learner::Status::Ok();
+  if (error) return base::Status::Error(dir + ": cannot create the folder: " + error.message());
+  return base::Status::Ok();
 }
 
-learner::Status Check(const std::ofstream& out, const std::string& path) {
-  return out ? learner::Status::Ok() : learner::Status::Error(path + ": cannot write the file");
+base::Status Check(const std::ofstream& out, const std::string& path) {
+  return out ? base::Status::Ok() : base::Status::Error(path + ": cannot write the file");
 }
 
 // Reads a CSV with a header into rows of fields; calls row(fields, line) for each data row.
-learner::Status ReadCsv(
-    const std::string& path, size_t columns,
-    const std::function<learner::Status(const std::vector<std::string>&, int)>& row) {
+base::Status ReadCsv(const std::string& path, size_t columns,
+                     const std::function<base::Status(const std::vector<std::string>&, int)>& row) {
   std::ifstream in(path);
-  if (!in) return learner::Status::Error(path + ": cannot open the file");
+  if (!in) return base::Status::Error(path + ": cannot open the file");
   std::string line;
   int number = 0;
   while (std::getline(in, line)) {
@@ -35,19 +34,19 @@ learner::Status ReadCsv(
     std::string field;
     while (std::getline(fields_in, field, ',')) fields.push_back(field);
     if (fields.size() != columns) {
-      return learner::Status::Error(path + ":" + std::to_string(number) + ": expected " +
-                                    std::to_string(columns) + " columns, found " +
-                                    std::to_string(fields.size()));
+      return base::Status::Error(path + ":" + std::to_string(number) + ": expected " +
+                                 std::to_string(columns) + " columns, found " +
+                                 std::to_string(fields.size()));
     }
     if (auto s = row(fields, number); !s.ok())
-      return learner::Status::Error(path + ":" + std::to_string(number) + ": " + s.message());
+      return base::Status::Error(path + ":" + std::to_string(number) + ": " + s.message());
   }
-  return learner::Status::Ok();
+  return base::Status::Ok();
 }
 
 // id + one column per name; row i is ids[i] followed by values.row(i).
-learner::Status WriteMatrixCsv(const std::string& path, const std::vector<std::string>& names,
-                               const std::vector<std::string>& ids, const learner::Matrix& values) {
+base::Status WriteMatrixCsv(const std::string& path, const std::vector<std::string>& names,
+                            const std::vector<std::string>& ids, const learner::Matrix& values) {
   std::ofstream out(path);
   out.precision(17);
   out << "id";
@@ -61,30 +60,30 @@ learner::Status WriteMatrixCsv(const std::string& path, const std::vector<std::s
   return Check(out, path);
 }
 
-learner::StatusOr<double> Number(const std::string& text) {
+base::StatusOr<double> Number(const std::string& text) {
   try {
     size_t used = 0;
     const double value = std::stod(text, &used);
     if (used == text.size()) return value;
   } catch (const std::exception&) {
   }
-  return learner::Status::Error("'" + text + "' is not a number");
+  return base::Status::Error("'" + text + "' is not a number");
 }
 
 }  // namespace
 
-learner::StatusOr<std::string> ReadEnvironmentName(const std::string& dir) {
+base::StatusOr<std::string> ReadEnvironmentName(const std::string& dir) {
   std::ifstream in(dir + "/environment.txt");
   std::string name;
   if (!(in >> name) || (name != "driver" && name != "fetch")) {
-    return learner::Status::Error(dir +
-                                  "/environment.txt: missing or not 'driver' or 'fetch'; "
-                                  "make the set with 'scalestudy envs generate'");
+    return base::Status::Error(dir +
+                               "/environment.txt: missing or not 'driver' or 'fetch'; "
+                               "make the set with 'scalestudy envs generate'");
   }
   return name;
 }
 
-learner::StatusOr<DriverRollouts> ReadDriverRollouts(const std::string& dir) {
+base::StatusOr<DriverRollouts> ReadDriverRollouts(const std::string& dir) {
   DriverRollouts result;
   auto status = ReadCsv(dir + "/states.csv", 10, [&](const std::vector<std::string>& f, int) {
     double v[8];
@@ -98,20 +97,20 @@ learner::StatusOr<DriverRollouts> ReadDriverRollouts(const std::string& dir) {
       result.rollouts.emplace_back();
     }
     result.rollouts.back().push_back({{v[0], v[1], v[2], v[3]}, {v[4], v[5], v[6], v[7]}});
-    return learner::Status::Ok();
+    return base::Status::Ok();
   });
   if (!status.ok()) return status;
   for (size_t i = 0; i < result.rollouts.size(); ++i) {
     if (result.rollouts[i].size() != static_cast<size_t>(DriverScenario::kSteps)) {
-      return learner::Status::Error(dir + "/states.csv: trajectory '" + result.ids[i] + "' has " +
-                                    std::to_string(result.rollouts[i].size()) +
-                                    " steps, expected " + std::to_string(DriverScenario::kSteps));
+      return base::Status::Error(dir + "/states.csv: trajectory '" + result.ids[i] + "' has " +
+                                 std::to_string(result.rollouts[i].size()) + " steps, expected " +
+                                 std::to_string(DriverScenario::kSteps));
     }
   }
   return result;
 }
 
-learner::StatusOr<FetchTrajectories> ReadFetchTrajectories(const std::string& dir) {
+base::StatusOr<FetchTrajectories> ReadFetchTrajectories(const std::string& dir) {
   FetchTrajectories result;
   auto status = ReadCsv(dir + "/factors.csv", 6, [&](const std::vector<std::string>& f, int) {
     FetchTrajectory t;
@@ -122,12 +121,12 @@ learner::StatusOr<FetchTrajectories> ReadFetchTrajectories(const std::string& di
     } else if (f[1] == "milk") {
       t.drink = Drink::kMilk;
     } else {
-      return learner::Status::Error("unknown drink '" + f[1] + "'");
+      return base::Status::Error("unknown drink '" + f[1] + "'");
     }
-    if (f[2] != "0" && f[2] != "1") return learner::Status::Error("pan_orientation must be 0 or 1");
+    if (f[2] != "0" && f[2] != "1") return base::Status::Error("pan_orientation must be 0 or 1");
     t.pan_orientation = f[2] == "1";
     if (f[3] != "over" && f[3] != "behind")
-      return learner::Status::Error("route must be over or behind");
+      return base::Status::Error("route must be over or behind");
     t.route = f[3] == "over" ? FetchRoute::kOver : FetchRoute::kBehind;
     auto height = Number(f[4]);
     auto speed = Number(f[5]);
@@ -137,17 +136,17 @@ learner::StatusOr<FetchTrajectories> ReadFetchTrajectories(const std::string& di
     t.speed = *speed;
     result.ids.push_back(f[0]);
     result.trajectories.push_back(t);
-    return learner::Status::Ok();
+    return base::Status::Ok();
   });
   if (!status.ok()) return status;
   return result;
 }
 
-learner::Status WriteFeaturesCsv(const learner::TrajectorySet& set, const std::string& path) {
+base::Status WriteFeaturesCsv(const learner::TrajectorySet& set, const std::string& path) {
   return WriteMatrixCsv(path, set.feature_names(), set.ids(), set.features());
 }
 
-learner::Status WriteDriverSet(const DriverSet& set, const std::string& dir) {
+base::Status WriteDriverSet(const DriverSet& set, const std::string& dir) {
   if (auto s = Prepare(dir); !s.ok()) return s;
   if (auto s = WriteFeaturesCsv(set.features, dir + "/features.csv"); !s.ok()) return s;
   const auto& ids = set.features.ids();
@@ -181,7 +180,7 @@ learner::Status WriteDriverSet(const DriverSet& set, const std::string& dir) {
   return Check(info, dir + "/environment.txt");
 }
 
-learner::Status WriteFetchSet(const FetchSet& set, const std::string& dir) {
+base::Status WriteFetchSet(const FetchSet& set, const std::string& dir) {
   if (auto s = Prepare(dir); !s.ok()) return s;
   if (auto s = WriteFeaturesCsv(set.features, dir + "/features.csv"); !s.ok()) return s;
   const std::string path = dir + "/factors.csv";

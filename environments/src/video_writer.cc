@@ -15,16 +15,16 @@ std::string Quote(const std::string& s) {
 
 }  // namespace
 
-learner::Status CheckFfmpeg() {
-  if (std::system("ffmpeg -version >/dev/null 2>&1") == 0) return learner::Status::Ok();
-  return learner::Status::Error(
+base::Status CheckFfmpeg() {
+  if (std::system("ffmpeg -version >/dev/null 2>&1") == 0) return base::Status::Ok();
+  return base::Status::Error(
       "ffmpeg is not installed; install it with 'apt-get install ffmpeg' (or run scripts/setup)");
 }
 
-learner::StatusOr<std::unique_ptr<VideoWriter>> VideoWriter::Open(const std::string& mp4_path,
-                                                                  const std::string& poster_path,
-                                                                  int width, int height) {
-  if (width % 2 != 0 || height % 2 != 0) return learner::Status::Error("frame size must be even");
+base::StatusOr<std::unique_ptr<VideoWriter>> VideoWriter::Open(const std::string& mp4_path,
+                                                               const std::string& poster_path,
+                                                               int width, int height) {
+  if (width % 2 != 0 || height % 2 != 0) return base::Status::Error("frame size must be even");
   const std::string command =
       "ffmpeg -hide_banner -loglevel error -y -f rawvideo -pix_fmt rgb24 -s " +
       std::to_string(width) + "x" + std::to_string(height) + " -r " + std::to_string(kFps) +
@@ -32,7 +32,7 @@ learner::StatusOr<std::unique_ptr<VideoWriter>> VideoWriter::Open(const std::str
       " -movflags +faststart " +
       Quote(mp4_path) + " -frames:v 1 -q:v 4 " + Quote(poster_path);
   std::FILE* pipe = popen(command.c_str(), "w");
-  if (pipe == nullptr) return learner::Status::Error("cannot start ffmpeg for " + mp4_path);
+  if (pipe == nullptr) return base::Status::Error("cannot start ffmpeg for " + mp4_path);
   return std::unique_ptr<VideoWriter>(new VideoWriter(pipe, mp4_path));
 }
 
@@ -40,22 +40,22 @@ VideoWriter::~VideoWriter() {
   if (pipe_ != nullptr) pclose(pipe_);
 }
 
-learner::Status VideoWriter::AddFrame(const Canvas& frame) {
+base::Status VideoWriter::AddFrame(const Canvas& frame) {
   const auto& pixels = frame.pixels();
   if (std::fwrite(pixels.data(), 1, pixels.size(), pipe_) != pixels.size()) {
-    return learner::Status::Error(path_ + ": ffmpeg stopped accepting frames");
+    return base::Status::Error(path_ + ": ffmpeg stopped accepting frames");
   }
-  return learner::Status::Ok();
+  return base::Status::Ok();
 }
 
-learner::Status VideoWriter::Close() {
+base::Status VideoWriter::Close() {
   const int status = pclose(pipe_);
   pipe_ = nullptr;
   if (status == -1 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    return learner::Status::Error(path_ + ": ffmpeg failed (exit status " + std::to_string(status) +
-                                  ")");
+    return base::Status::Error(path_ + ": ffmpeg failed (exit status " + std::to_string(status) +
+                               ")");
   }
-  return learner::Status::Ok();
+  return base::Status::Ok();
 }
 
 }  // namespace environments

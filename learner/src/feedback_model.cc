@@ -60,9 +60,9 @@ double Psi(double reward_gap, double alpha, double max_reward_gap) {
   return std::clamp(psi, -1.0, 1.0);  // +-inf (alpha * delta underflow) clamps to sign(gap)
 }
 
-StatusOr<FeedbackModel> FeedbackModel::Create(const SliderScale& scale, double sigma) {
+base::StatusOr<FeedbackModel> FeedbackModel::Create(const SliderScale& scale, double sigma) {
   if (!(sigma >= 1e-3 && sigma <= 100.0)) {
-    return Status::Error("sigma must be in [0.001, 100], got " + std::to_string(sigma));
+    return base::Status::Error("sigma must be in [0.001, 100], got " + std::to_string(sigma));
   }
   auto tables = std::make_shared<Tables>();
   const int levels = scale.num_levels();

@@ -4,7 +4,7 @@
 
 namespace learner {
 
-StatusOr<std::vector<IterationMetrics>> RunLearning(
+base::StatusOr<std::vector<IterationMetrics>> RunLearning(
     const TrajectorySet& set, const FeedbackModel& model, const QuerySelector& selector,
     const SimulatedUser& user, const FeedbackModel& validation_model,
     std::span<const Answer> validation, const LearningRunConfig& config, Rng& rng) {

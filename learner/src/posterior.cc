@@ -104,20 +104,20 @@ double Posterior::StdDevAlpha() const {
   return std::sqrt(sum_squares / static_cast<double>(samples.size() - 1));
 }
 
-Status SamplerOptions::Validate() const {
-  if (num_samples < 1) return Status::Error("num_samples must be at least 1");
-  if (burn_in < 0) return Status::Error("burn_in must be non-negative");
-  if (thinning < 1) return Status::Error("thinning must be at least 1");
+base::Status SamplerOptions::Validate() const {
+  if (num_samples < 1) return base::Status::Error("num_samples must be at least 1");
+  if (burn_in < 0) return base::Status::Error("burn_in must be non-negative");
+  if (thinning < 1) return base::Status::Error("thinning must be at least 1");
   if (!(step_size > 0.0 && step_size <= kMaxStep)) {
-    return Status::Error("step_size must be in (0, 1]");
+    return base::Status::Error("step_size must be in (0, 1]");
   }
   if (!(target_acceptance > 0.0 && target_acceptance < 1.0)) {
-    return Status::Error("target_acceptance must be in (0, 1)");
+    return base::Status::Error("target_acceptance must be in (0, 1)");
   }
   if (!(antipodal_probability >= 0.0 && antipodal_probability < 1.0)) {
-    return Status::Error("antipodal_probability must be in [0, 1)");
+    return base::Status::Error("antipodal_probability must be in [0, 1)");
   }
-  return Status::Ok();
+  return base::Status::Ok();
 }
 
 PosteriorSampler::PosteriorSampler(const TrajectorySet& set, const FeedbackModel& model,
@@ -132,20 +132,20 @@ double PosteriorSampler::LogPosterior(std::span<const Answer> answers, const Vec
   return state.Evaluate(w.normalized(), alpha, &delta);
 }
 
-StatusOr<Posterior> PosteriorSampler::Sample(std::span<const Answer> answers, Rng& rng,
-                                             const Posterior* warm_start) const {
-  if (Status status = options_.Validate(); !status.ok()) return status;
+base::StatusOr<Posterior> PosteriorSampler::Sample(std::span<const Answer> answers, Rng& rng,
+                                                   const Posterior* warm_start) const {
+  if (base::Status status = options_.Validate(); !status.ok()) return status;
   for (size_t k = 0; k < answers.size(); ++k) {
     const Answer& a = answers[k];
     const std::string where = "answers[" + std::to_string(k) + "]";
     if (a.p < 0 || a.p >= set_.size() || a.q < 0 || a.q >= set_.size()) {
-      return Status::Error(where + ": trajectory index out of range [0, " +
-                           std::to_string(set_.size()) + ")");
+      return base::Status::Error(where + ": trajectory index out of range [0, " +
+                                 std::to_string(set_.size()) + ")");
     }
-    if (a.p == a.q) return Status::Error(where + ": p and q must be distinct trajectories");
+    if (a.p == a.q) return base::Status::Error(where + ": p and q must be distinct trajectories");
     if (a.level < 0 || a.level >= model_.num_levels()) {
-      return Status::Error(where + ": level out of range [0, " +
-                           std::to_string(model_.num_levels()) + ")");
+      return base::Status::Error(where + ": level out of range [0, " +
+                                 std::to_string(model_.num_levels()) + ")");
     }
   }
   const int d = set_.dimension();

@@ -23,18 +23,19 @@ class InformationGainSelector final : public QuerySelector {
                           std::optional<std::vector<std::pair<int, int>>> candidates)
       : set_(set), model_(model), candidates_(std::move(candidates)) {}
 
-  StatusOr<Query> Select(const Posterior& posterior, Rng& /*rng*/) const override {
-    if (posterior.samples.empty()) return Status::Error("the posterior has no samples");
+  base::StatusOr<Query> Select(const Posterior& posterior, Rng& /*rng*/) const override {
+    if (posterior.samples.empty()) return base::Status::Error("the posterior has no samples");
     internal::InformationGainKernel kernel(set_, model_, posterior);
     Query best{0, 1, kNegInf};
     if (candidates_) {
-      if (candidates_->empty()) return Status::Error("candidates: the list of pairs is empty");
+      if (candidates_->empty())
+        return base::Status::Error("candidates: the list of pairs is empty");
       for (size_t c = 0; c < candidates_->size(); ++c) {
         const auto [p, q] = (*candidates_)[c];
         if (p < 0 || q < 0 || p >= set_.size() || q >= set_.size() || p == q) {
-          return Status::Error("candidates[" + std::to_string(c) +
-                               "]: needs two distinct trajectory indices in [0, " +
-                               std::to_string(set_.size()) + ")");
+          return base::Status::Error("candidates[" + std::to_string(c) +
+                                     "]: needs two distinct trajectory indices in [0, " +
+                                     std::to_string(set_.size()) + ")");
         }
         const double score = kernel.Score(p, q);
         if (Better(score, p, q, best)) best = {p, q, score};
@@ -113,9 +114,9 @@ class MaxRegretSelector final : public QuerySelector {
  public:
   explicit MaxRegretSelector(const TrajectorySet& set) : set_(set) {}
 
-  StatusOr<Query> Select(const Posterior& posterior, Rng& /*rng*/) const override {
+  base::StatusOr<Query> Select(const Posterior& posterior, Rng& /*rng*/) const override {
     const int m_count = static_cast<int>(posterior.samples.size());
-    if (m_count == 0) return Status::Error("the posterior has no samples");
+    if (m_count == 0) return base::Status::Error("the posterior has no samples");
     Eigen::MatrixXd weights(set_.dimension(), m_count);
     double max_log_density = kNegInf;
     for (int m = 0; m < m_count; ++m) {
@@ -169,7 +170,7 @@ class RandomSelector final : public QuerySelector {
  public:
   explicit RandomSelector(const TrajectorySet& set) : set_(set) {}
 
-  StatusOr<Query> Select(const Posterior& /*posterior*/, Rng& rng) const override {
+  base::StatusOr<Query> Select(const Posterior& /*posterior*/, Rng& rng) const override {
     const int p = rng.UniformInt(set_.size());
     int q = rng.UniformInt(set_.size() - 1);
     if (q >= p) ++q;
@@ -194,12 +195,12 @@ std::string ToString(QueryStrategy strategy) {
   return "unknown";
 }
 
-StatusOr<QueryStrategy> ParseQueryStrategy(std::string_view name) {
+base::StatusOr<QueryStrategy> ParseQueryStrategy(std::string_view name) {
   if (name == "information") return QueryStrategy::kInformationGain;
   if (name == "regret") return QueryStrategy::kMaxRegret;
   if (name == "random") return QueryStrategy::kRandom;
-  return Status::Error("unknown query strategy '" + std::string(name) +
-                       "' (expected information, regret or random)");
+  return base::Status::Error("unknown query strategy '" + std::string(name) +
+                             "' (expected information, regret or random)");
 }
 
 std::unique_ptr<QuerySelector> CreateQuerySelector(

@@ -5,18 +5,18 @@
 
 namespace learner {
 
-StatusOr<SliderScale> SliderScale::Create(double epsilon) {
+base::StatusOr<SliderScale> SliderScale::Create(double epsilon) {
   if (!(epsilon > 0.0 && epsilon <= 2.0)) {
-    return Status::Error("epsilon must be in (0, 2], got " + std::to_string(epsilon));
+    return base::Status::Error("epsilon must be in (0, 2], got " + std::to_string(epsilon));
   }
   const double intervals = 2.0 / epsilon;
   const double rounded = std::round(intervals);
   if (std::abs(intervals - rounded) > 1e-9 * rounded) {
-    return Status::Error(
+    return base::Status::Error(
         "epsilon must divide 2 (2 / epsilon an integer, e.g. 0.1, 0.25, 1, 2), got " +
         std::to_string(epsilon));
   }
-  if (rounded > 2000) return Status::Error("epsilon must be at least 0.001");
+  if (rounded > 2000) return base::Status::Error("epsilon must be at least 0.001");
   return SliderScale(epsilon, static_cast<int>(rounded) + 1);
 }
 

@@ -18,8 +18,8 @@ std::string Location(std::string_view source, int line, int column) {
 }
 
 // Splits one CSV record (RFC 4180 quoting, no embedded newlines) into trimmed fields.
-StatusOr<std::vector<std::string>> SplitRecord(std::string_view line, std::string_view source,
-                                               int line_number) {
+base::StatusOr<std::vector<std::string>> SplitRecord(std::string_view line, std::string_view source,
+                                                     int line_number) {
   std::vector<std::string> fields;
   std::string field;
   bool in_quotes = false;
@@ -44,7 +44,7 @@ StatusOr<std::vector<std::string>> SplitRecord(std::string_view line, std::strin
     }
   }
   if (in_quotes) {
-    return Status::Error(Location(source, line_number, 0) + "unterminated quoted field");
+    return base::Status::Error(Location(source, line_number, 0) + "unterminated quoted field");
   }
   fields.push_back(field);
   for (auto& f : fields) {
@@ -57,23 +57,24 @@ StatusOr<std::vector<std::string>> SplitRecord(std::string_view line, std::strin
 
 }  // namespace
 
-StatusOr<TrajectorySet> TrajectorySet::Create(Matrix features,
-                                              std::vector<std::string> feature_names,
-                                              std::vector<std::string> ids) {
-  if (features.rows() < 2) return Status::Error("a trajectory set needs at least 2 trajectories");
-  if (features.cols() < 1) return Status::Error("a trajectory set needs at least 1 feature");
+base::StatusOr<TrajectorySet> TrajectorySet::Create(Matrix features,
+                                                    std::vector<std::string> feature_names,
+                                                    std::vector<std::string> ids) {
+  if (features.rows() < 2)
+    return base::Status::Error("a trajectory set needs at least 2 trajectories");
+  if (features.cols() < 1) return base::Status::Error("a trajectory set needs at least 1 feature");
   if (static_cast<size_t>(features.cols()) != feature_names.size()) {
-    return Status::Error("feature_names has " + std::to_string(feature_names.size()) +
-                         " names for " + std::to_string(features.cols()) + " features");
+    return base::Status::Error("feature_names has " + std::to_string(feature_names.size()) +
+                               " names for " + std::to_string(features.cols()) + " features");
   }
   if (static_cast<size_t>(features.rows()) != ids.size()) {
-    return Status::Error("ids has " + std::to_string(ids.size()) + " entries for " +
-                         std::to_string(features.rows()) + " trajectories");
+    return base::Status::Error("ids has " + std::to_string(ids.size()) + " entries for " +
+                               std::to_string(features.rows()) + " trajectories");
   }
-  if (!features.allFinite()) return Status::Error("features must be finite");
+  if (!features.allFinite()) return base::Status::Error("features must be finite");
   std::unordered_set<std::string> seen;
   for (const auto& id : ids) {
-    if (!seen.insert(id).second) return Status::Error("duplicate trajectory id '" + id + "'");
+    if (!seen.insert(id).second) return base::Status::Error("duplicate trajectory id '" + id + "'");
   }
   return TrajectorySet(std::move(features), std::move(feature_names), std::move(ids));
 }
@@ -96,7 +97,8 @@ int TrajectorySet::Optimal(const Vector& w) const {
   return static_cast<int>(best);
 }
 
-StatusOr<TrajectorySet> ParseTrajectorySetCsv(std::string_view text, std::string_view source) {
+base::StatusOr<TrajectorySet> ParseTrajectorySetCsv(std::string_view text,
+                                                    std::string_view source) {
   std::vector<std::string> feature_names;
   std::vector<std::string> ids;
   std::vector<double> values;
@@ -126,31 +128,31 @@ StatusOr<TrajectorySet> ParseTrajectorySetCsv(std::string_view text, std::string
       has_id_column = !fields->empty() && (*fields)[0] == "id";
       for (size_t c = has_id_column ? 1 : 0; c < fields->size(); ++c) {
         if ((*fields)[c].empty()) {
-          return Status::Error(Location(source, line_number, static_cast<int>(c) + 1) +
-                               "empty feature name in the header");
+          return base::Status::Error(Location(source, line_number, static_cast<int>(c) + 1) +
+                                     "empty feature name in the header");
         }
         feature_names.push_back((*fields)[c]);
       }
       if (feature_names.empty()) {
-        return Status::Error(Location(source, line_number, 0) +
-                             "the header names no feature columns");
+        return base::Status::Error(Location(source, line_number, 0) +
+                                   "the header names no feature columns");
       }
       continue;
     }
     const size_t expected = feature_names.size() + (has_id_column ? 1 : 0);
     if (fields->size() != expected) {
-      return Status::Error(Location(source, line_number, 0) + "expected " +
-                           std::to_string(expected) + " columns as in the header (line " +
-                           std::to_string(header_line) + "), found " +
-                           std::to_string(fields->size()));
+      return base::Status::Error(Location(source, line_number, 0) + "expected " +
+                                 std::to_string(expected) + " columns as in the header (line " +
+                                 std::to_string(header_line) + "), found " +
+                                 std::to_string(fields->size()));
     }
     std::string id = has_id_column ? (*fields)[0] : std::to_string(ids.size());
     if (has_id_column && id.empty()) {
-      return Status::Error(Location(source, line_number, 1) + "empty trajectory id");
+      return base::Status::Error(Location(source, line_number, 1) + "empty trajectory id");
     }
     if (!seen_ids.insert(id).second) {
-      return Status::Error(Location(source, line_number, 1) + "duplicate trajectory id '" + id +
-                           "'");
+      return base::Status::Error(Location(source, line_number, 1) + "duplicate trajectory id '" +
+                                 id + "'");
     }
     ids.push_back(std::move(id));
     for (size_t c = has_id_column ? 1 : 0; c < fields->size(); ++c) {
@@ -159,22 +161,22 @@ StatusOr<TrajectorySet> ParseTrajectorySetCsv(std::string_view text, std::string
       double value = 0.0;
       const auto [ptr, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), value);
       if (cell.empty() || ec != std::errc() || ptr != cell.data() + cell.size()) {
-        return Status::Error(Location(source, line_number, column) + "'" + cell +
-                             "' is not a number (feature '" +
-                             feature_names[c - (has_id_column ? 1 : 0)] + "')");
+        return base::Status::Error(Location(source, line_number, column) + "'" + cell +
+                                   "' is not a number (feature '" +
+                                   feature_names[c - (has_id_column ? 1 : 0)] + "')");
       }
       if (!std::isfinite(value)) {
-        return Status::Error(Location(source, line_number, column) + "'" + cell +
-                             "' is not a finite number");
+        return base::Status::Error(Location(source, line_number, column) + "'" + cell +
+                                   "' is not a finite number");
       }
       values.push_back(value);
     }
   }
-  if (!has_header) return Status::Error(Location(source, 1, 0) + "empty file: no header row");
+  if (!has_header) return base::Status::Error(Location(source, 1, 0) + "empty file: no header row");
   if (ids.size() < 2) {
-    return Status::Error(Location(source, last_data_line, 0) + "found " +
-                         std::to_string(ids.size()) +
-                         " trajectories; a trajectory set needs at least 2");
+    return base::Status::Error(Location(source, last_data_line, 0) + "found " +
+                               std::to_string(ids.size()) +
+                               " trajectories; a trajectory set needs at least 2");
   }
   const int n = static_cast<int>(ids.size());
   const int d = static_cast<int>(feature_names.size());
@@ -182,9 +184,9 @@ StatusOr<TrajectorySet> ParseTrajectorySetCsv(std::string_view text, std::string
   return TrajectorySet::Create(std::move(features), std::move(feature_names), std::move(ids));
 }
 
-StatusOr<TrajectorySet> LoadTrajectorySetCsv(const std::string& path) {
+base::StatusOr<TrajectorySet> LoadTrajectorySetCsv(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::Error(path + ": cannot open the file");
+  if (!in) return base::Status::Error(path + ": cannot open the file");
   std::ostringstream buffer;
   buffer << in.rdbuf();
   return ParseTrajectorySetCsv(buffer.str(), path);

@@ -20,7 +20,7 @@ ApiResponse Error(int status, const std::string& field, const std::string& messa
 }
 
 // The cause goes to the server's log, not into the reply.
-ApiResponse StorageError(const study::StudyEngine& engine, const learner::Status& status) {
+ApiResponse StorageError(const study::StudyEngine& engine, const base::Status& status) {
   engine.Log("storage error (dashboard): " + status.message());
   return Error(503, "",
                "the study's data could not be read right now; the server's log has the "

@@ -7,7 +7,7 @@
 namespace scalestudy::analysis {
 namespace {
 
-using learner::Status;
+using base::Status;
 using nlohmann::json;
 using study::Block;
 
@@ -45,8 +45,8 @@ std::vector<std::string> SurveyLikertFields(const study::Protocol& protocol) {
   return fields;
 }
 
-learner::StatusOr<learner::Posterior> ParseStoredSamples(const std::string& samples_json,
-                                                         int dimension) {
+base::StatusOr<learner::Posterior> ParseStoredSamples(const std::string& samples_json,
+                                                      int dimension) {
   const json parsed = json::parse(samples_json, nullptr, /*allow_exceptions=*/false);
   if (!parsed.is_object() || !parsed.contains("alpha") || !parsed.contains("delta") ||
       !parsed.contains("w") || !parsed["alpha"].is_array() ||
@@ -72,7 +72,7 @@ learner::StatusOr<learner::Posterior> ParseStoredSamples(const std::string& samp
   return posterior;
 }
 
-learner::StatusOr<ParticipantMeasures> MeasureParticipant(
+base::StatusOr<ParticipantMeasures> MeasureParticipant(
     const study::Protocol& protocol, const study::StudyLearner& learner,
     const store::ParticipantResults& participant,
     const std::vector<store::PosteriorSnapshotRow>& snapshots, PosteriorSource source) {
@@ -154,11 +154,11 @@ learner::StatusOr<ParticipantMeasures> MeasureParticipant(
   return out;
 }
 
-learner::StatusOr<std::vector<ParticipantMeasures>> MeasureStudy(store::Database& db,
-                                                                 const study::Protocol& protocol,
-                                                                 const study::StudyLearner& learner,
-                                                                 PosteriorSource source,
-                                                                 bool include_incomplete) {
+base::StatusOr<std::vector<ParticipantMeasures>> MeasureStudy(store::Database& db,
+                                                              const study::Protocol& protocol,
+                                                              const study::StudyLearner& learner,
+                                                              PosteriorSource source,
+                                                              bool include_incomplete) {
   auto participants = store::LoadParticipantResults(db, protocol.study_id);
   if (!participants.ok()) return participants.status();
   std::vector<ParticipantMeasures> measures;

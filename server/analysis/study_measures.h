@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "base/status.h"
 #include "learner/posterior.h"
-#include "learner/status.h"
 #include "store/study_results.h"
 #include "store/study_store.h"
 #include "study/protocol.h"
@@ -54,22 +54,22 @@ enum class PosteriorSource {
 };
 
 // `snapshots` are the participant's posterior snapshots (StudyStore::LoadPosteriorSnapshots).
-learner::StatusOr<ParticipantMeasures> MeasureParticipant(
+base::StatusOr<ParticipantMeasures> MeasureParticipant(
     const study::Protocol& protocol, const study::StudyLearner& learner,
     const store::ParticipantResults& participant,
     const std::vector<store::PosteriorSnapshotRow>& snapshots, PosteriorSource source);
 
 // Every participant of the study (completed ones only unless `include_incomplete`) measured, read
 // on `db` (safe while the server runs).
-learner::StatusOr<std::vector<ParticipantMeasures>> MeasureStudy(store::Database& db,
-                                                                 const study::Protocol& protocol,
-                                                                 const study::StudyLearner& learner,
-                                                                 PosteriorSource source,
-                                                                 bool include_incomplete);
+base::StatusOr<std::vector<ParticipantMeasures>> MeasureStudy(store::Database& db,
+                                                              const study::Protocol& protocol,
+                                                              const study::StudyLearner& learner,
+                                                              PosteriorSource source,
+                                                              bool include_incomplete);
 
 // The samples of a stored snapshot (migration 0003's samples_json format).
-learner::StatusOr<learner::Posterior> ParseStoredSamples(const std::string& samples_json,
-                                                         int dimension);
+base::StatusOr<learner::Posterior> ParseStoredSamples(const std::string& samples_json,
+                                                      int dimension);
 
 }  // namespace scalestudy::analysis
 

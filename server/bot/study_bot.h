@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "learner/status.h"
+#include "base/status.h"
 #include "learner/trajectory_set.h"
 #include "learner/types.h"
 

@@ -39,7 +39,7 @@ int EnvsCommand(const std::vector<std::string>& args) {
     return 2;
   }
   const auto start = std::chrono::steady_clock::now();
-  learner::Status status;
+  base::Status status;
   if (environment == "driver") {
     environments::DriverSetOptions o;
     o.size = n;

@@ -33,11 +33,10 @@ bool UpToDate(const fs::path& mp4, const fs::path& poster, const fs::path& input
 struct RenderJobs {
   std::vector<std::string> ids;
   fs::path input;
-  std::function<learner::Status(size_t, const std::string&, const std::string&)> render;
+  std::function<base::Status(size_t, const std::string&, const std::string&)> render;
 };
 
-learner::StatusOr<RenderJobs> LoadRenderJobs(const std::string& dir,
-                                             const std::string& environment) {
+base::StatusOr<RenderJobs> LoadRenderJobs(const std::string& dir, const std::string& environment) {
   if (environment == "driver") {
     auto read = environments::ReadDriverRollouts(dir);
     if (!read.ok()) return read.status();
@@ -114,12 +113,12 @@ int RenderCommand(const std::vector<std::string>& args) {
       // Write under temporary names and rename, so an interrupted run leaves no half video.
       const fs::path tmp_mp4 = videos / (ids[i] + ".tmp.mp4");
       const fs::path tmp_poster = videos / (ids[i] + ".tmp.jpg");
-      learner::Status s = render(i, tmp_mp4.string(), tmp_poster.string());
+      base::Status s = render(i, tmp_mp4.string(), tmp_poster.string());
       if (s.ok()) {
         std::error_code e;
         fs::rename(tmp_poster, poster, e);
         if (!e) fs::rename(tmp_mp4, mp4, e);
-        if (e) s = learner::Status::Error(mp4.string() + ": " + e.message());
+        if (e) s = base::Status::Error(mp4.string() + ": " + e.message());
       }
       if (!s.ok()) {
         std::lock_guard lock(error_mutex);

@@ -179,7 +179,7 @@ int SimulateCommand(const std::vector<std::string>& args) {
   }
 
   auto loaded = features.empty()
-                    ? learner::StatusOr<learner::TrajectorySet>(learner::MakeExampleTrajectorySet())
+                    ? base::StatusOr<learner::TrajectorySet>(learner::MakeExampleTrajectorySet())
                     : learner::LoadTrajectorySetCsv(features);
   if (!loaded.ok()) {
     std::cerr << "scalestudy simulate: " << loaded.status().message() << "\n";

@@ -39,26 +39,26 @@ struct Task {
 
 }  // namespace
 
-learner::StatusOr<SimulationResult> RunSimulation(const learner::TrajectorySet& set,
-                                                  const SimulationSpec& spec,
-                                                  const std::function<void(int, int)>& progress) {
-  if (spec.feedback.empty()) return learner::Status::Error("feedback: no feedback type given");
-  if (spec.algorithms.empty()) return learner::Status::Error("algorithm: no algorithm given");
-  if (spec.users < 1) return learner::Status::Error("users must be at least 1");
-  if (spec.alphas.empty()) return learner::Status::Error("alphas: no alpha given");
+base::StatusOr<SimulationResult> RunSimulation(const learner::TrajectorySet& set,
+                                               const SimulationSpec& spec,
+                                               const std::function<void(int, int)>& progress) {
+  if (spec.feedback.empty()) return base::Status::Error("feedback: no feedback type given");
+  if (spec.algorithms.empty()) return base::Status::Error("algorithm: no algorithm given");
+  if (spec.users < 1) return base::Status::Error("users must be at least 1");
+  if (spec.alphas.empty()) return base::Status::Error("alphas: no alpha given");
   for (double a : spec.alphas) {
-    if (!(a > 0.0 && a <= 1.0)) return learner::Status::Error("alphas must be in (0, 1]");
+    if (!(a > 0.0 && a <= 1.0)) return base::Status::Error("alphas must be in (0, 1]");
   }
-  if (spec.iterations < 0) return learner::Status::Error("iterations must be non-negative");
-  if (spec.validation_queries < 0) return learner::Status::Error("validation must be >= 0");
-  if (spec.threads < 1) return learner::Status::Error("threads must be at least 1");
+  if (spec.iterations < 0) return base::Status::Error("iterations must be non-negative");
+  if (spec.validation_queries < 0) return base::Status::Error("validation must be >= 0");
+  if (spec.threads < 1) return base::Status::Error("threads must be at least 1");
   if (auto s = spec.sampler.Validate(); !s.ok()) return s;
 
   std::vector<learner::FeedbackModel> models;
   for (const auto& f : spec.feedback) {
     auto scale = learner::SliderScale::Create(f.epsilon);
     if (!scale.ok())
-      return learner::Status::Error("feedback " + f.name + ": " + scale.status().message());
+      return base::Status::Error("feedback " + f.name + ": " + scale.status().message());
     auto model = learner::FeedbackModel::Create(*scale, spec.sigma);
     if (!model.ok()) return model.status();
     models.push_back(*model);
@@ -105,7 +105,7 @@ learner::StatusOr<SimulationResult> RunSimulation(const learner::TrajectorySet& 
   std::atomic<size_t> next{0};
   std::atomic<int> done{0};
   std::mutex error_mutex;
-  learner::Status first_error;
+  base::Status first_error;
   const auto start = std::chrono::steady_clock::now();
 
   auto worker = [&] {

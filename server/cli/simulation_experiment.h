@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
+#include "base/status.h"
 #include "learner/learning_run.h"
 #include "learner/query_selection.h"
-#include "learner/status.h"
 #include "learner/trajectory_set.h"
 
 namespace scalestudy {
@@ -60,9 +60,9 @@ struct SimulationResult {
 // seeded from (seed, user, alpha) only, so conditions are paired (same w*, validation set and
 // user noise stream) and the result does not depend on `threads`. `progress(done, total)` is
 // called from worker threads after each run (may be empty).
-learner::StatusOr<SimulationResult> RunSimulation(
-    const learner::TrajectorySet& set, const SimulationSpec& spec,
-    const std::function<void(int, int)>& progress = {});
+base::StatusOr<SimulationResult> RunSimulation(const learner::TrajectorySet& set,
+                                               const SimulationSpec& spec,
+                                               const std::function<void(int, int)>& progress = {});
 
 }  // namespace scalestudy
 

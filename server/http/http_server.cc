@@ -60,7 +60,7 @@ class HttpServer::Impl {
     return std::max(1u, std::thread::hardware_concurrency());
   }
 
-  learner::StatusOr<int> Bind(const std::string& host, int port);
+  base::StatusOr<int> Bind(const std::string& host, int port);
   void Run();
   void Stop(std::chrono::milliseconds grace);
   void Accept();
@@ -406,10 +406,10 @@ class Connection : public std::enable_shared_from_this<Connection> {
 
 }  // namespace connection_detail
 
-learner::StatusOr<int> HttpServer::Impl::Bind(const std::string& host, int port) {
+base::StatusOr<int> HttpServer::Impl::Bind(const std::string& host, int port) {
   const auto fail = [&](const std::string& why) {
-    return learner::Status::Error("cannot listen on " + host + ":" + std::to_string(port) + " (" +
-                                  why + ")");
+    return base::Status::Error("cannot listen on " + host + ":" + std::to_string(port) + " (" +
+                               why + ")");
   };
   beast::error_code ec;
   tcp::resolver resolver(ioc);
@@ -528,7 +528,7 @@ HttpServer::HttpServer(const Router& router, HttpServerOptions options)
 
 HttpServer::~HttpServer() = default;
 
-learner::StatusOr<int> HttpServer::Bind(const std::string& host, int port) {
+base::StatusOr<int> HttpServer::Bind(const std::string& host, int port) {
   return impl_->Bind(host, port);
 }
 

@@ -22,9 +22,9 @@
 #include <memory>
 #include <string>
 
+#include "base/status.h"
 #include "http/message.h"
 #include "http/router.h"
-#include "learner/status.h"
 
 namespace scalestudy::http {
 
@@ -58,7 +58,7 @@ class HttpServer {
   HttpServer& operator=(const HttpServer&) = delete;
 
   // Listens on host:port (port 0: an ephemeral port); returns the port.
-  learner::StatusOr<int> Bind(const std::string& host, int port);
+  base::StatusOr<int> Bind(const std::string& host, int port);
   // Serves on the I/O threads (this one among them) until Stop(); returns once they and the
   // workers are done.
   void Run();

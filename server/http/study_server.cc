@@ -188,7 +188,7 @@ StudyServer::StudyServer(study::StudyEngine& engine, ServerOptions options)
 
 StudyServer::~StudyServer() = default;
 
-learner::StatusOr<int> StudyServer::Bind(const std::string& host, int port) {
+base::StatusOr<int> StudyServer::Bind(const std::string& host, int port) {
   return server_->Bind(host, port);
 }
 

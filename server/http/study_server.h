@@ -11,11 +11,11 @@
 #include <string>
 
 #include "admin/dashboard.h"
+#include "base/status.h"
 #include "http/http_server.h"
 #include "http/message.h"
 #include "http/request_limits.h"
 #include "http/router.h"
-#include "learner/status.h"
 #include "study/admin_auth.h"
 #include "study/engine.h"
 
@@ -54,7 +54,7 @@ class StudyServer {
   ~StudyServer();
 
   // Binds to host:port (port 0: an ephemeral port) and returns the port, or an error.
-  learner::StatusOr<int> Bind(const std::string& host, int port);
+  base::StatusOr<int> Bind(const std::string& host, int port);
   // Serves until Stop() (from any thread). Returns when requests in flight are answered (at most
   // 10 s) and every thread has finished.
   void Run();

@@ -12,15 +12,15 @@
 #include <string_view>
 #include <type_traits>
 
-#include "learner/status.h"
+#include "base/status.h"
 
 struct sqlite3;
 struct sqlite3_stmt;
 
 namespace scalestudy::store {
 
-using learner::Status;
-using learner::StatusOr;
+using base::Status;
+using base::StatusOr;
 
 // A prepared statement; move-only. Parameters are 1-based, columns 0-based.
 class Statement {

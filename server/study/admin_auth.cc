@@ -8,7 +8,7 @@ AdminAuth::AdminAuth(Digest expected, std::unique_ptr<store::Database> db,
                      std::function<WallClock::time_point()> clock)
     : expected_(expected), clock_(std::move(clock)), db_(std::move(db)) {}
 
-learner::StatusOr<std::unique_ptr<AdminAuth>> AdminAuth::Open(
+base::StatusOr<std::unique_ptr<AdminAuth>> AdminAuth::Open(
     const std::string& database_path, const std::optional<std::string>& environment_token,
     std::string* generated, std::function<WallClock::time_point()> clock) {
   auto db = store::Database::Open(database_path);
@@ -18,7 +18,7 @@ learner::StatusOr<std::unique_ptr<AdminAuth>> AdminAuth::Open(
   };
   if (environment_token) {
     if (environment_token->size() < 16)
-      return learner::Status::Error("SCALESTUDY_ADMIN_TOKEN must be at least 16 characters");
+      return base::Status::Error("SCALESTUDY_ADMIN_TOKEN must be at least 16 characters");
     return make(Sha256(*environment_token));
   }
   store::StudyStore store(**db);
@@ -47,7 +47,7 @@ bool AdminAuth::CheckToken(std::string_view presented) const {
 
 std::string AdminAuth::Now() const { return UtcTimestamp(clock_ ? clock_() : WallClock::now()); }
 
-learner::StatusOr<std::string> AdminAuth::StartSession() {
+base::StatusOr<std::string> AdminAuth::StartSession() {
   auto id = GenerateToken();
   if (!id.ok()) return id.status();
   const WallClock::time_point now = clock_ ? clock_() : WallClock::now();
@@ -69,7 +69,7 @@ bool AdminAuth::CheckSession(std::string_view id) {
   return valid.ok() && *valid;
 }
 
-learner::Status AdminAuth::EndSession(std::string_view id) {
+base::Status AdminAuth::EndSession(std::string_view id) {
   const std::string sha = Sha256Hex(id);
   std::lock_guard lock(mutex_);
   return store::StudyStore(*db_).RevokeAdminSession(sha, Now());

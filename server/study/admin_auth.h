@@ -14,7 +14,7 @@
 #include <string>
 #include <string_view>
 
-#include "learner/status.h"
+#include "base/status.h"
 #include "store/database.h"
 #include "study/token.h"
 #include "study/utc_time.h"
@@ -29,7 +29,7 @@ class AdminAuth {
   // `environment_token` (at least 16 characters), that token; otherwise the one stored there,
   // generating and storing one when there is none: then `*generated` is set to it, for the
   // caller to print once. `clock` (null: the system's) dates the sessions.
-  static learner::StatusOr<std::unique_ptr<AdminAuth>> Open(
+  static base::StatusOr<std::unique_ptr<AdminAuth>> Open(
       const std::string& database_path, const std::optional<std::string>& environment_token,
       std::string* generated, std::function<WallClock::time_point()> clock = nullptr);
 
@@ -37,12 +37,12 @@ class AdminAuth {
   bool CheckToken(std::string_view presented) const;
 
   // A new session's id (32 base64url characters), for the login cookie; only its hash is stored.
-  learner::StatusOr<std::string> StartSession();
+  base::StatusOr<std::string> StartSession();
   // Whether `id` is a session that was started, is not revoked and has not expired. A storage
   // failure counts as no.
   bool CheckSession(std::string_view id);
   // Revokes the session `id` (logout); unknown ids are ignored.
-  learner::Status EndSession(std::string_view id);
+  base::Status EndSession(std::string_view id);
 
  private:
   AdminAuth(Digest expected, std::unique_ptr<store::Database> db,

@@ -27,7 +27,7 @@ enum class StudyEngine::Operation : int {
 
 namespace {
 
-using learner::Status;
+using base::Status;
 using nlohmann::json;
 
 ApiResponse Error(int status, const std::string& field, const std::string& message) {
@@ -217,9 +217,9 @@ StudyEngine::StudyEngine(Protocol protocol, learner::TrajectorySet set, EngineOp
 
 StudyEngine::~StudyEngine() = default;
 
-learner::StatusOr<std::unique_ptr<StudyEngine>> StudyEngine::Create(Protocol protocol,
-                                                                    learner::TrajectorySet set,
-                                                                    EngineOptions options) {
+base::StatusOr<std::unique_ptr<StudyEngine>> StudyEngine::Create(Protocol protocol,
+                                                                 learner::TrajectorySet set,
+                                                                 EngineOptions options) {
   if (options.secret_key.size() < 16)
     return Status::Error("the server secret must be at least 16 bytes");
   {
@@ -364,7 +364,7 @@ ApiResponse StudyEngine::DeleteParticipant(std::string_view study_id, std::int64
   return {200, {{"deleted", true}}};
 }
 
-learner::StatusOr<std::vector<store::Table>> StudyEngine::ExportTables() {
+base::StatusOr<std::vector<store::Table>> StudyEngine::ExportTables() {
   auto db = pool_->Acquire();
   return store::ExportAll(*db);
 }
@@ -478,7 +478,7 @@ ApiResponse StudyEngine::CreateParticipant(std::string_view study_id, std::strin
           {{"token", token}, {"url", "/p/" + token}, {"resumed", false}, {"participant", *id}}};
 }
 
-learner::StatusOr<std::shared_ptr<StudyEngine::Session>> StudyEngine::FindSession(
+base::StatusOr<std::shared_ptr<StudyEngine::Session>> StudyEngine::FindSession(
     std::string_view token) {
   if (!LooksLikeToken(token)) return std::shared_ptr<Session>();
   const std::string sha = Sha256Hex(token);
@@ -542,8 +542,8 @@ Status StudyEngine::EnsureBlockPosterior(Session& session, int block_position) {
   return Status::Ok();
 }
 
-learner::StatusOr<StudyEngine::NewStep> StudyEngine::MakeStep(Session& session, int index,
-                                                              bool declined) {
+base::StatusOr<StudyEngine::NewStep> StudyEngine::MakeStep(Session& session, int index,
+                                                           bool declined) {
   NewStep out;
   out.row.index = index;
   out.row.public_id = RandomHex(12);

@@ -54,9 +54,9 @@ class StudyEngine {
  public:
   // Loads the study into the database (migrating it), checks the protocol against what is
   // stored, and prepares the learner.
-  static learner::StatusOr<std::unique_ptr<StudyEngine>> Create(Protocol protocol,
-                                                                learner::TrajectorySet set,
-                                                                EngineOptions options);
+  static base::StatusOr<std::unique_ptr<StudyEngine>> Create(Protocol protocol,
+                                                             learner::TrajectorySet set,
+                                                             EngineOptions options);
   ~StudyEngine();
 
   const Protocol& protocol() const { return protocol_; }
@@ -86,7 +86,7 @@ class StudyEngine {
   // POST /api/admin/studies/{study}/open and /close.
   ApiResponse SetStudyOpen(std::string_view study_id, bool open);
   // Every export table (store/study_export.h), read on one connection.
-  learner::StatusOr<std::vector<store::Table>> ExportTables();
+  base::StatusOr<std::vector<store::Table>> ExportTables();
 
   // The media URL of a trajectory's video (".mp4") or poster (".jpg").
   std::string MediaUrl(int trajectory, std::string_view extension) const;
@@ -104,19 +104,19 @@ class StudyEngine {
   StudyEngine(Protocol protocol, learner::TrajectorySet set, EngineOptions options);
 
   // The participant's session, loaded from the database on first use; null for an unknown token.
-  learner::StatusOr<std::shared_ptr<Session>> FindSession(std::string_view token);
+  base::StatusOr<std::shared_ptr<Session>> FindSession(std::string_view token);
   void ForgetSession(const std::string& token_sha256);
 
   ApiResponse Submit(Session& session, std::string_view step_id, const nlohmann::json& body);
   nlohmann::json StepJson(const Session& session, int index) const;
   struct NewStep;
-  learner::StatusOr<NewStep> MakeStep(Session& session, int index, bool declined);
-  learner::Status EnsureBlockPosterior(Session& session, int block_position);
+  base::StatusOr<NewStep> MakeStep(Session& session, int index, bool declined);
+  base::Status EnsureBlockPosterior(Session& session, int block_position);
   nlohmann::json TrajectoryJson(int index) const;
   // A 503 in the words of what failed (`operation`); the cause is logged, not sent.
-  ApiResponse StorageFailure(Operation operation, const learner::Status& cause) const;
+  ApiResponse StorageFailure(Operation operation, const base::Status& cause) const;
   // A 500 that says nothing of the cause, which is logged.
-  ApiResponse InternalError(const learner::Status& cause) const;
+  ApiResponse InternalError(const base::Status& cause) const;
 
   Protocol protocol_;
   learner::TrajectorySet set_;

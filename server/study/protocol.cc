@@ -12,7 +12,7 @@
 namespace scalestudy::study {
 namespace {
 
-using learner::Status;
+using base::Status;
 using nlohmann::json;
 
 // A JSON value with its path, for reading with errors that say where and what.
@@ -386,8 +386,8 @@ Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
 
 }  // namespace
 
-learner::StatusOr<Protocol> ParseProtocol(std::string_view json_text, std::string_view source,
-                                          const std::string& base_dir) {
+base::StatusOr<Protocol> ParseProtocol(std::string_view json_text, std::string_view source,
+                                       const std::string& base_dir) {
   json root;
   try {
     root = json::parse(json_text);
@@ -402,7 +402,7 @@ learner::StatusOr<Protocol> ParseProtocol(std::string_view json_text, std::strin
   return protocol;
 }
 
-learner::StatusOr<Protocol> LoadProtocol(const std::string& path) {
+base::StatusOr<Protocol> LoadProtocol(const std::string& path) {
   std::ifstream in(path);
   if (!in) return Status::Error(path + ": cannot open the protocol file");
   std::stringstream text;

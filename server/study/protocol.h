@@ -10,9 +10,9 @@
 #include <string_view>
 #include <vector>
 
+#include "base/status.h"
 #include "learner/posterior.h"
 #include "learner/query_selection.h"
-#include "learner/status.h"
 
 namespace scalestudy::study {
 
@@ -133,9 +133,9 @@ struct Protocol {
 
 // Parses and validates `json_text`; `source` names the file in error messages; relative paths
 // are resolved against `base_dir`.
-learner::StatusOr<Protocol> ParseProtocol(std::string_view json_text, std::string_view source,
-                                          const std::string& base_dir = ".");
-learner::StatusOr<Protocol> LoadProtocol(const std::string& path);
+base::StatusOr<Protocol> ParseProtocol(std::string_view json_text, std::string_view source,
+                                       const std::string& base_dir = ".");
+base::StatusOr<Protocol> LoadProtocol(const std::string& path);
 
 }  // namespace scalestudy::study
 

@@ -12,7 +12,7 @@
 
 namespace scalestudy::study {
 
-learner::StatusOr<std::string> LoadOrCreateSecret(const std::string& path) {
+base::StatusOr<std::string> LoadOrCreateSecret(const std::string& path) {
   std::ifstream in(path);
   if (in) {
     std::stringstream text;
@@ -20,9 +20,9 @@ learner::StatusOr<std::string> LoadOrCreateSecret(const std::string& path) {
     std::string hex = text.str();
     while (!hex.empty() && std::isspace(static_cast<unsigned char>(hex.back()))) hex.pop_back();
     if (hex.size() != 64 || hex.find_first_not_of("0123456789abcdef") != std::string::npos)
-      return learner::Status::Error(path +
-                                    ":1: expected 64 lower-case hex digits (the server "
-                                    "secret); restore it from the backup");
+      return base::Status::Error(path +
+                                 ":1: expected 64 lower-case hex digits (the server "
+                                 "secret); restore it from the backup");
     std::string key;
     for (size_t i = 0; i < hex.size(); i += 2)
       key += static_cast<char>(std::stoi(hex.substr(i, 2), nullptr, 16));
@@ -32,12 +32,11 @@ learner::StatusOr<std::string> LoadOrCreateSecret(const std::string& path) {
   if (auto s = RandomBytes(bytes, sizeof(bytes)); !s.ok()) return s;
   const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
   if (fd < 0)
-    return learner::Status::Error(path +
-                                  ": cannot create the server secret: " + std::strerror(errno));
+    return base::Status::Error(path + ": cannot create the server secret: " + std::strerror(errno));
   const std::string hex = ToHex(bytes) + "\n";
   const bool written = ::write(fd, hex.data(), hex.size()) == static_cast<ssize_t>(hex.size());
   const bool closed = ::fsync(fd) == 0 && ::close(fd) == 0;
-  if (!written || !closed) return learner::Status::Error(path + ": cannot write the server secret");
+  if (!written || !closed) return base::Status::Error(path + ": cannot write the server secret");
   return std::string(reinterpret_cast<const char*>(bytes), sizeof(bytes));
 }
 

@@ -7,13 +7,13 @@
 
 #include <string>
 
-#include "learner/status.h"
+#include "base/status.h"
 
 namespace scalestudy::study {
 
 // Reads the key from `path` (64 hex digits), or creates the file (mode 0600) with 32 random bytes
 // when it does not exist. Returns the key's bytes.
-learner::StatusOr<std::string> LoadOrCreateSecret(const std::string& path);
+base::StatusOr<std::string> LoadOrCreateSecret(const std::string& path);
 
 }  // namespace scalestudy::study
 

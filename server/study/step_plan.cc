@@ -21,11 +21,11 @@ std::string ToString(StepKind kind) {
   return "unknown";
 }
 
-learner::StatusOr<StepKind> ParseStepKind(std::string_view name) {
+base::StatusOr<StepKind> ParseStepKind(std::string_view name) {
   for (const auto& [k, n] : kNames) {
     if (name == n) return k;
   }
-  return learner::Status::Error("unknown step kind '" + std::string(name) + "'");
+  return base::Status::Error("unknown step kind '" + std::string(name) + "'");
 }
 
 long long NumBlockOrders(const Protocol& protocol) {

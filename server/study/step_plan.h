@@ -6,7 +6,7 @@
 #include <string_view>
 #include <vector>
 
-#include "learner/status.h"
+#include "base/status.h"
 #include "study/protocol.h"
 
 namespace scalestudy::study {
@@ -14,7 +14,7 @@ namespace scalestudy::study {
 // The kinds of page a participant is shown (also the values of steps.kind in the database).
 enum class StepKind { kConsent, kInstructions, kQuiz, kForm, kQuery, kRating, kSurvey, kComplete };
 std::string ToString(StepKind kind);
-learner::StatusOr<StepKind> ParseStepKind(std::string_view name);
+base::StatusOr<StepKind> ParseStepKind(std::string_view name);
 
 struct PlannedStep {
   StepKind kind;

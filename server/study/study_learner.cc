@@ -13,9 +13,9 @@ enum Stream : std::uint64_t { kPosteriorStream = 1, kQueryStream = 2, kValidatio
 
 }  // namespace
 
-learner::StatusOr<std::unique_ptr<StudyLearner>> StudyLearner::Create(
+base::StatusOr<std::unique_ptr<StudyLearner>> StudyLearner::Create(
     const Protocol& protocol, const learner::TrajectorySet& set) {
-  if (learner::Status s = protocol.model.sampler.Validate(); !s.ok()) return s;
+  if (base::Status s = protocol.model.sampler.Validate(); !s.ok()) return s;
   std::unique_ptr<StudyLearner> learner(new StudyLearner(protocol, set));
   for (const Block& block : protocol.blocks) {
     auto scale = learner::SliderScale::Create(block.feedback.epsilon);
@@ -33,15 +33,16 @@ learner::StatusOr<std::unique_ptr<StudyLearner>> StudyLearner::Create(
   const long long pairs = static_cast<long long>(set.size()) * (set.size() - 1) / 2;
   for (const Block& block : protocol.blocks) {
     if (block.role == Block::Role::kValidation && block.queries > pairs)
-      return learner::Status::Error("block '" + block.id + "' asks for more validation queries (" +
-                                    std::to_string(block.queries) + ") than there are pairs");
+      return base::Status::Error("block '" + block.id + "' asks for more validation queries (" +
+                                 std::to_string(block.queries) + ") than there are pairs");
   }
   return learner;
 }
 
-learner::StatusOr<learner::Posterior> StudyLearner::Update(
-    int block_index, std::uint64_t seed, int block_position,
-    std::span<const learner::Answer> answers, const learner::Posterior* previous) const {
+base::StatusOr<learner::Posterior> StudyLearner::Update(int block_index, std::uint64_t seed,
+                                                        int block_position,
+                                                        std::span<const learner::Answer> answers,
+                                                        const learner::Posterior* previous) const {
   const learner::PosteriorSampler sampler(set_, models_[block_index], alpha_prior_,
                                           protocol_.model.sampler);
   learner::Rng rng(learner::DeriveSeed(
@@ -49,7 +50,7 @@ learner::StatusOr<learner::Posterior> StudyLearner::Update(
   return sampler.Sample(answers, rng, previous);
 }
 
-learner::StatusOr<learner::Posterior> StudyLearner::Replay(
+base::StatusOr<learner::Posterior> StudyLearner::Replay(
     int block_index, std::uint64_t seed, int block_position,
     std::span<const learner::Answer> answers) const {
   auto posterior = Update(block_index, seed, block_position, answers.first(0), nullptr);
@@ -60,7 +61,7 @@ learner::StatusOr<learner::Posterior> StudyLearner::Replay(
   return posterior;
 }
 
-learner::StatusOr<learner::Query> StudyLearner::SelectQuery(
+base::StatusOr<learner::Query> StudyLearner::SelectQuery(
     int block_index, std::uint64_t seed, int block_position, int query_index,
     const learner::Posterior& posterior) const {
   learner::Rng rng(

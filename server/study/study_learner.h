@@ -24,8 +24,8 @@ namespace scalestudy::study {
 class StudyLearner {
  public:
   // Holds references to `protocol` and `set`, which must outlive it. Thread-safe.
-  static learner::StatusOr<std::unique_ptr<StudyLearner>> Create(const Protocol& protocol,
-                                                                 const learner::TrajectorySet& set);
+  static base::StatusOr<std::unique_ptr<StudyLearner>> Create(const Protocol& protocol,
+                                                              const learner::TrajectorySet& set);
 
   const learner::TrajectorySet& set() const { return set_; }
   // The model of block `block_index` (its slider scale and the protocol's sigma).
@@ -34,21 +34,19 @@ class StudyLearner {
   // The posterior after `answers` (eq. 19), the block's answers in order. `previous` is the
   // posterior after all but the last answer (the paper's warm start); null only when `answers`
   // is empty. Seeded by (seed, block_position, answers.size()).
-  learner::StatusOr<learner::Posterior> Update(int block_index, std::uint64_t seed,
-                                               int block_position,
-                                               std::span<const learner::Answer> answers,
-                                               const learner::Posterior* previous) const;
+  base::StatusOr<learner::Posterior> Update(int block_index, std::uint64_t seed, int block_position,
+                                            std::span<const learner::Answer> answers,
+                                            const learner::Posterior* previous) const;
 
   // The posterior after `answers` from the prior, by the same steps as the original run.
-  learner::StatusOr<learner::Posterior> Replay(int block_index, std::uint64_t seed,
-                                               int block_position,
-                                               std::span<const learner::Answer> answers) const;
+  base::StatusOr<learner::Posterior> Replay(int block_index, std::uint64_t seed, int block_position,
+                                            std::span<const learner::Answer> answers) const;
 
   // Query `query_index` of a learning block by the block's algorithm (eq. 13, eq. 14 or random),
   // seeded by (seed, block_position, query_index).
-  learner::StatusOr<learner::Query> SelectQuery(int block_index, std::uint64_t seed,
-                                                int block_position, int query_index,
-                                                const learner::Posterior& posterior) const;
+  base::StatusOr<learner::Query> SelectQuery(int block_index, std::uint64_t seed,
+                                             int block_position, int query_index,
+                                             const learner::Posterior& posterior) const;
 
   // The `count` queries of a validation block: distinct random pairs, fixed by (seed,
   // block_position). `count` must be at most N (N - 1) / 2.

@@ -8,18 +8,18 @@
 #include <string>
 #include <string_view>
 
-#include "learner/status.h"
+#include "base/status.h"
 
 namespace scalestudy::study {
 
 using Digest = std::array<std::uint8_t, 32>;
 
 // Fills out[0..n) from the kernel's CSPRNG (getrandom).
-learner::Status RandomBytes(std::uint8_t* out, size_t n);
+base::Status RandomBytes(std::uint8_t* out, size_t n);
 
 // 192 random bits from the kernel's CSPRNG (getrandom), as 32 base64url characters
 // (A-Z a-z 0-9 - _), no padding. An error only if the kernel refuses randomness.
-learner::StatusOr<std::string> GenerateToken();
+base::StatusOr<std::string> GenerateToken();
 
 // Whether `token` has the shape GenerateToken makes (cheap check before any lookup).
 bool LooksLikeToken(std::string_view token);
@@ -30,12 +30,13 @@ bool LooksLikeToken(std::string_view token);
 // participant who resumes (same Prolific id) but not recomputed from a copy of the database.
 std::string DeriveToken(std::string_view key, std::string_view nonce);
 
-// SHA-256 (FIPS 180-4) of `data`, and as 64 lower-case hex digits (what the database stores).
+// SHA-256 (FIPS 180-4, OpenSSL libcrypto) of `data`, and as 64 lower-case hex digits (what the
+// database stores).
 Digest Sha256(std::string_view data);
 std::string Sha256Hex(std::string_view data);
 std::string ToHex(std::span<const std::uint8_t> bytes);
 
-// HMAC-SHA256 (RFC 2104) of `message` under `key`.
+// HMAC-SHA256 (RFC 2104, OpenSSL libcrypto) of `message` under `key`.
 Digest HmacSha256(std::string_view key, std::string_view message);
 
 }  // namespace scalestudy::study

@@ -6,9 +6,9 @@
 #include <cstdint>
 #include <vector>
 
+#include "base/status.h"
 #include "environments/cross_entropy_optimizer.h"
 #include "environments/driver.h"
-#include "learner/status.h"
 #include "learner/trajectory_set.h"
 
 namespace environments {
@@ -31,7 +31,7 @@ struct DriverSet {
 };
 
 // Deterministic for the options. An error if N distinct trajectories cannot be found.
-learner::StatusOr<DriverSet> GenerateDriverSet(const DriverSetOptions& options);
+base::StatusOr<DriverSet> GenerateDriverSet(const DriverSetOptions& options);
 
 }  // namespace environments
 

@@ -23,7 +23,7 @@
 #include <string>
 #include <vector>
 
-#include "learner/status.h"
+#include "base/status.h"
 #include "learner/trajectory_set.h"
 
 namespace environments {
@@ -67,7 +67,7 @@ struct FetchSet {
 // `size` of them (default 120, as in the paper), balanced over drink x route x orientation
 // (size / 12 of the 16 height x speed combinations in each of those 12 cells, chosen by the
 // seed). size must be a multiple of 12 in [12, 192].
-learner::StatusOr<FetchSet> GenerateFetchSet(int size = 120, std::uint64_t seed = 1);
+base::StatusOr<FetchSet> GenerateFetchSet(int size = 120, std::uint64_t seed = 1);
 
 }  // namespace environments
 

@@ -5,10 +5,10 @@
 #include <string>
 #include <vector>
 
+#include "base/status.h"
 #include "environments/canvas.h"
 #include "environments/driver.h"
 #include "environments/fetch.h"
-#include "learner/status.h"
 
 namespace environments {
 
@@ -28,10 +28,10 @@ int FetchFrameCount(const FetchTrajectory& t);
 void DrawFetchFrame(const FetchTrajectory& t, int frame, Canvas& canvas);
 
 // Renders every frame to mp4_path and the first frame to poster_path.
-learner::Status RenderDriverVideo(const std::vector<DriverStep>& rollout,
-                                  const std::string& mp4_path, const std::string& poster_path);
-learner::Status RenderFetchVideo(const FetchTrajectory& t, const std::string& mp4_path,
-                                 const std::string& poster_path);
+base::Status RenderDriverVideo(const std::vector<DriverStep>& rollout, const std::string& mp4_path,
+                               const std::string& poster_path);
+base::Status RenderFetchVideo(const FetchTrajectory& t, const std::string& mp4_path,
+                              const std::string& poster_path);
 
 }  // namespace environments
 

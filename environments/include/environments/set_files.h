@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
+#include "base/status.h"
 #include "environments/driver_set.h"
 #include "environments/fetch.h"
-#include "learner/status.h"
 
 namespace environments {
 
@@ -16,30 +16,30 @@ namespace environments {
 // dir/weights.csv (the weights each trajectory was optimised for), dir/states.csv (id, step,
 // robot x y theta v, other x y theta v: the rollout, for rendering), dir/environment.txt.
 // Creates dir if needed.
-learner::Status WriteDriverSet(const DriverSet& set, const std::string& dir);
+base::Status WriteDriverSet(const DriverSet& set, const std::string& dir);
 
 // dir/features.csv and dir/factors.csv (id, drink, pan_orientation, route, max_height, speed),
 // dir/environment.txt.
-learner::Status WriteFetchSet(const FetchSet& set, const std::string& dir);
+base::Status WriteFetchSet(const FetchSet& set, const std::string& dir);
 
 // What a set folder holds, read back for rendering. Errors name the file and line.
 struct DriverRollouts {
   std::vector<std::string> ids;
   std::vector<std::vector<DriverStep>> rollouts;
 };
-learner::StatusOr<DriverRollouts> ReadDriverRollouts(const std::string& dir);
+base::StatusOr<DriverRollouts> ReadDriverRollouts(const std::string& dir);
 
 struct FetchTrajectories {
   std::vector<std::string> ids;
   std::vector<FetchTrajectory> trajectories;
 };
-learner::StatusOr<FetchTrajectories> ReadFetchTrajectories(const std::string& dir);
+base::StatusOr<FetchTrajectories> ReadFetchTrajectories(const std::string& dir);
 
 // "driver" or "fetch", from dir/environment.txt.
-learner::StatusOr<std::string> ReadEnvironmentName(const std::string& dir);
+base::StatusOr<std::string> ReadEnvironmentName(const std::string& dir);
 
 // The features CSV alone, as the learner's loader reads it.
-learner::Status WriteFeaturesCsv(const learner::TrajectorySet& set, const std::string& path);
+base::Status WriteFeaturesCsv(const learner::TrajectorySet& set, const std::string& path);
 
 }  // namespace environments
 

@@ -7,27 +7,27 @@
 #include <memory>
 #include <string>
 
+#include "base/status.h"
 #include "environments/canvas.h"
-#include "learner/status.h"
 
 namespace environments {
 
 // OK if an ffmpeg executable answers; otherwise an error that says how to install it.
-learner::Status CheckFfmpeg();
+base::Status CheckFfmpeg();
 
 class VideoWriter {
  public:
   static constexpr int kFps = 30;
 
   // Starts ffmpeg writing `mp4_path` and `poster_path` for frames of width x height (even).
-  static learner::StatusOr<std::unique_ptr<VideoWriter>> Open(const std::string& mp4_path,
-                                                              const std::string& poster_path,
-                                                              int width, int height);
+  static base::StatusOr<std::unique_ptr<VideoWriter>> Open(const std::string& mp4_path,
+                                                           const std::string& poster_path,
+                                                           int width, int height);
   ~VideoWriter();
 
-  learner::Status AddFrame(const Canvas& frame);
+  base::Status AddFrame(const Canvas& frame);
   // Flushes and waits for ffmpeg; an error if it failed.
-  learner::Status Close();
+  base::Status Close();
 
  private:
   explicit VideoWriter(std::FILE* pipe, std::string path) : pipe_(pipe), path_(std::move(path)) {}

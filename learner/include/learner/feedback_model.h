@@ -11,9 +11,9 @@
 #include <span>
 #include <vector>
 
+#include "base/status.h"
 #include "learner/probability_table.h"
 #include "learner/slider_scale.h"
-#include "learner/status.h"
 
 namespace learner {
 
@@ -30,7 +30,7 @@ double Psi(double reward_gap, double alpha, double max_reward_gap);
 class FeedbackModel {
  public:
   // sigma in [0.001, 100] (the noise standard deviation in psi units); errors name the field.
-  static StatusOr<FeedbackModel> Create(const SliderScale& scale, double sigma);
+  static base::StatusOr<FeedbackModel> Create(const SliderScale& scale, double sigma);
 
   const SliderScale& scale() const { return scale_; }
   double sigma() const { return sigma_; }

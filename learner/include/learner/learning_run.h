@@ -6,6 +6,7 @@
 #include <span>
 #include <vector>
 
+#include "base/status.h"
 #include "learner/alpha_prior.h"
 #include "learner/answer.h"
 #include "learner/feedback_model.h"
@@ -13,7 +14,6 @@
 #include "learner/query_selection.h"
 #include "learner/rng.h"
 #include "learner/simulated_user.h"
-#include "learner/status.h"
 #include "learner/trajectory_set.h"
 
 namespace learner {
@@ -36,7 +36,7 @@ struct IterationMetrics {
 // Runs K iterations of: select a query with `selector`, let `user` answer it on `model`'s scale,
 // update the posterior (warm-started). `validation` (answered on `validation_model`'s scale) is
 // scored after each step. Deterministic for a given Rng state. Returns K + 1 entries.
-StatusOr<std::vector<IterationMetrics>> RunLearning(
+base::StatusOr<std::vector<IterationMetrics>> RunLearning(
     const TrajectorySet& set, const FeedbackModel& model, const QuerySelector& selector,
     const SimulatedUser& user, const FeedbackModel& validation_model,
     std::span<const Answer> validation, const LearningRunConfig& config, Rng& rng);

@@ -5,11 +5,11 @@
 #include <span>
 #include <vector>
 
+#include "base/status.h"
 #include "learner/alpha_prior.h"
 #include "learner/answer.h"
 #include "learner/feedback_model.h"
 #include "learner/rng.h"
-#include "learner/status.h"
 #include "learner/trajectory_set.h"
 #include "learner/types.h"
 
@@ -53,7 +53,7 @@ struct SamplerOptions {
   double antipodal_probability = 0.1;
 
   // An error naming the first invalid field, or OK.
-  Status Validate() const;
+  base::Status Validate() const;
 };
 
 // Samples the posterior over (w, alpha) given answers D (eq. 19) with prior w uniform on the
@@ -73,8 +73,8 @@ class PosteriorSampler {
   // the first out-of-range answer or an invalid option. `warm_start`, when given and not empty,
   // starts the chain at its last sample with its tuned step (the paper's reuse of the previous
   // chain).
-  StatusOr<Posterior> Sample(std::span<const Answer> answers, Rng& rng,
-                             const Posterior* warm_start = nullptr) const;
+  base::StatusOr<Posterior> Sample(std::span<const Answer> answers, Rng& rng,
+                                   const Posterior* warm_start = nullptr) const;
 
   // log f(w, alpha | D) up to a constant, with the tabulated likelihood used by the sampler;
   // w need not be normalised. -infinity outside the prior's support.

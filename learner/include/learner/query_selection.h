@@ -10,10 +10,10 @@
 #include <utility>
 #include <vector>
 
+#include "base/status.h"
 #include "learner/feedback_model.h"
 #include "learner/posterior.h"
 #include "learner/rng.h"
-#include "learner/status.h"
 #include "learner/trajectory_set.h"
 
 namespace learner {
@@ -26,7 +26,7 @@ enum class QueryStrategy {
 
 // "information", "regret", "random".
 std::string ToString(QueryStrategy strategy);
-StatusOr<QueryStrategy> ParseQueryStrategy(std::string_view name);
+base::StatusOr<QueryStrategy> ParseQueryStrategy(std::string_view name);
 
 // A query: trajectories p != q (indices into the set; p is shown first, as "A") and the score
 // the strategy gave it (information gain in bits; max-regret objective; 0 for random).
@@ -43,7 +43,7 @@ class QuerySelector {
   virtual ~QuerySelector() = default;
   // The best query under `posterior` (which must have at least one sample). Deterministic for
   // a given posterior and Rng state; ties go to the lexicographically smallest (p, q).
-  virtual StatusOr<Query> Select(const Posterior& posterior, Rng& rng) const = 0;
+  virtual base::StatusOr<Query> Select(const Posterior& posterior, Rng& rng) const = 0;
 };
 
 // `candidates`, for information gain only: the pairs to score (each p != q); by default all

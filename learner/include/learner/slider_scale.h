@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "learner/status.h"
+#include "base/status.h"
 
 namespace learner {
 
@@ -15,7 +15,7 @@ namespace learner {
 class SliderScale {
  public:
   // epsilon in (0, 2] with 2 / epsilon an integer (to 1e-9); otherwise an error naming epsilon.
-  static StatusOr<SliderScale> Create(double epsilon);
+  static base::StatusOr<SliderScale> Create(double epsilon);
   static SliderScale Scale(double epsilon) { return Create(epsilon).value(); }  // aborts if invalid
 
   double epsilon() const { return epsilon_; }

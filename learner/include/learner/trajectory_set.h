@@ -6,7 +6,7 @@
 #include <string_view>
 #include <vector>
 
-#include "learner/status.h"
+#include "base/status.h"
 #include "learner/types.h"
 
 namespace learner {
@@ -17,8 +17,9 @@ class TrajectorySet {
  public:
   // Requires features.rows() == ids.size() >= 2, features.cols() == feature_names.size() >= 1,
   // all entries finite and ids distinct; otherwise returns an error naming the problem.
-  static StatusOr<TrajectorySet> Create(Matrix features, std::vector<std::string> feature_names,
-                                        std::vector<std::string> ids);
+  static base::StatusOr<TrajectorySet> Create(Matrix features,
+                                              std::vector<std::string> feature_names,
+                                              std::vector<std::string> ids);
 
   int size() const { return static_cast<int>(features_.rows()); }       // N
   int dimension() const { return static_cast<int>(features_.cols()); }  // d
@@ -53,10 +54,11 @@ class TrajectorySet {
 // (without it, ids are the row numbers 0, 1, ...), then one row of numbers per trajectory.
 // `source_name` is used in error messages, which name the line and column ("f.csv:3:2: ...").
 // Blank lines are skipped; fields may be double-quoted.
-StatusOr<TrajectorySet> ParseTrajectorySetCsv(std::string_view text, std::string_view source_name);
+base::StatusOr<TrajectorySet> ParseTrajectorySetCsv(std::string_view text,
+                                                    std::string_view source_name);
 
 // Reads and parses the file at `path` (the learner's only file I/O).
-StatusOr<TrajectorySet> LoadTrajectorySetCsv(const std::string& path);
+base::StatusOr<TrajectorySet> LoadTrajectorySetCsv(const std::string& path);
 
 }  // namespace learner
 
