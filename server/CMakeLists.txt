@@ -8,18 +8,28 @@ add_custom_command(
           -DOUTPUT=${SCALESTUDY_EMBEDDED_MIGRATIONS} -P ${CMAKE_CURRENT_SOURCE_DIR}/store/embed_migrations.cmake
   DEPENDS ${SCALESTUDY_MIGRATIONS} ${CMAKE_CURRENT_SOURCE_DIR}/store/embed_migrations.cmake
   COMMENT "Embedding migrations/*.sql")
+# The study's vocabulary (study/vocabulary.h): the one part of study/ that the store sees.
+add_library(scalestudy_vocabulary study/vocabulary.cc)
+target_include_directories(scalestudy_vocabulary PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(scalestudy_vocabulary PUBLIC base)
+
 add_library(scalestudy_store store/database.cc store/migrations.cc store/study_store.cc
   store/connection_pool.cc store/study_export.cc store/study_results.cc ${SCALESTUDY_EMBEDDED_MIGRATIONS})
 target_include_directories(scalestudy_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(scalestudy_store PUBLIC base SQLite::SQLite3)
+target_link_libraries(scalestudy_store PUBLIC base scalestudy_vocabulary SQLite::SQLite3)
 
 # The study: protocols, step plans, tokens and the engine. No HTTP.
 add_library(scalestudy_study study/protocol.cc study/step_plan.cc study/token.cc
-  study/server_secret.cc study/study_learner.cc study/responses.cc study/engine.cc study/utc_time.cc
-  study/admin_auth.cc)
+  study/server_secret.cc study/study_learner.cc study/responses.cc study/utc_time.cc
+  study/admin_auth.cc study/study_context.cc study/session.cc study/registration.cc
+  study/step_views.cc study/engine.cc
+  # One step type per kind (steps/step_type.h), picked by kind in steps/step_types.cc.
+  study/steps/step_types.cc study/steps/consent_step.cc study/steps/instructions_step.cc
+  study/steps/quiz_step.cc study/steps/form_step.cc study/steps/query_step.cc
+  study/steps/rating_step.cc study/steps/complete_step.cc)
 target_include_directories(scalestudy_study PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
-target_link_libraries(scalestudy_study PUBLIC learner scalestudy_store nlohmann_json::nlohmann_json
+target_link_libraries(scalestudy_study PUBLIC learner scalestudy_vocabulary scalestudy_store nlohmann_json::nlohmann_json
   Threads::Threads PRIVATE OpenSSL::Crypto)
 
 # Export formats (CSV, wide table, JSON) for experimenters.
@@ -44,7 +54,8 @@ target_link_libraries(scalestudy_admin PUBLIC scalestudy_study scalestudy_analys
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 add_library(scalestudy_http http/byte_range.cc http/form_body.cc http/request_limits.cc
-  http/message.cc http/router.cc http/body_budget.cc http/http_server.cc http/study_server.cc
+  http/message.cc http/router.cc http/body_budget.cc http/http_server.cc http/api_error.cc
+  http/static_files.cc http/study_server.cc
   bot/study_bot.cc)
 target_include_directories(scalestudy_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")

@@ -1,7 +1,6 @@
 #include "admin/dashboard.h"
 
 #include <nlohmann/json.hpp>
-#include <variant>
 
 #include "analysis/study_analysis.h"
 #include "store/database.h"
@@ -13,18 +12,13 @@ namespace scalestudy::admin {
 namespace {
 
 using nlohmann::json;
-using study::ApiResponse;
-
-ApiResponse Error(int status, const std::string& field, const std::string& message) {
-  return {status, {{"error", {{"field", field}, {"message", message}}}}};
-}
+using study::ParticipantStatus;
 
 // The cause goes to the server's log, not into the reply.
-ApiResponse StorageError(const study::StudyEngine& engine, const base::Status& status) {
-  engine.Log("storage error (dashboard): " + status.message());
-  return Error(503, "",
-               "the study's data could not be read right now; the server's log has the "
-               "details");
+base::Status StorageError(const study::StudyContext& study, const base::Status& status) {
+  study.Log("storage error (dashboard): " + status.message());
+  return base::Status::Unavailable(
+      "the study's data could not be read right now; the server's log has the details");
 }
 
 template <typename T>
@@ -35,22 +29,21 @@ json OrNull(const std::optional<T>& value) {
 // started / in_progress / completed / returned as stored; timed_out for a participant neither
 // completed nor returned and not seen for kTimedOutAfterSeconds.
 std::string ShownStatus(const store::ParticipantResults& p) {
-  if ((p.status == "started" || p.status == "in_progress") &&
-      p.idle_seconds >= kTimedOutAfterSeconds)
-    return "timed_out";
-  return p.status;
+  if (study::IsActive(p.status) && p.idle_seconds >= kTimedOutAfterSeconds) return "timed_out";
+  return std::string(study::ToString(p.status));
+}
+
+json KindJson(const std::optional<study::StepKind>& kind) {
+  return kind ? json(std::string(study::ToString(*kind))) : json("");
 }
 
 json Counts(const std::vector<store::ParticipantResults>& participants,
             const std::vector<std::pair<std::string, std::int64_t>>& deletions) {
-  json counts = {{"total", participants.size()},
-                 {"started", 0},
-                 {"in_progress", 0},
-                 {"completed", 0},
-                 {"returned", 0},
-                 {"timed_out", 0},
-                 {"withdrawn", 0},
-                 {"deleted_by_admin", 0}};
+  json counts = {{"total", participants.size()}, {"timed_out", 0}, {"deleted_by_admin", 0}};
+  for (auto status :
+       {ParticipantStatus::kStarted, ParticipantStatus::kInProgress, ParticipantStatus::kCompleted,
+        ParticipantStatus::kReturned, ParticipantStatus::kWithdrawn})
+    counts[std::string(study::ToString(status))] = 0;
   for (const auto& p : participants) counts[ShownStatus(p)] = counts[ShownStatus(p)].get<int>() + 1;
   for (const auto& [reason, count] : deletions)
     counts[reason == "withdrawn" ? "withdrawn" : "deleted_by_admin"] = count;
@@ -58,24 +51,19 @@ json Counts(const std::vector<store::ParticipantResults>& participants,
 }
 
 // What the participant list and the summary both read: the study's participants and their counts
-// by status, on a connection of their own.
+// by status.
 struct StudyState {
-  std::unique_ptr<store::Database> db;
   std::vector<store::ParticipantResults> participants;
   json counts;
 };
 
-std::variant<StudyState, ApiResponse> LoadStudyState(const study::StudyEngine& engine,
-                                                     std::string_view study_id) {
-  if (study_id != engine.protocol().study_id) return Error(404, "study", "no such study");
-  auto db = store::Database::Open(engine.database_path(), {.create = false});
-  if (!db.ok()) return StorageError(engine, db.status());
-  auto participants = store::LoadParticipantResults(**db, engine.protocol().study_id);
-  if (!participants.ok()) return StorageError(engine, participants.status());
-  auto deletions = store::DeletionCounts(**db, engine.protocol().study_id);
-  if (!deletions.ok()) return StorageError(engine, deletions.status());
+base::StatusOr<StudyState> LoadStudyState(const study::StudyContext& study, store::Database& db) {
+  auto participants = store::LoadParticipantResults(db, study.study_id());
+  if (!participants.ok()) return StorageError(study, participants.status());
+  auto deletions = store::DeletionCounts(db, study.study_id());
+  if (!deletions.ok()) return StorageError(study, deletions.status());
   json counts = Counts(*participants, *deletions);
-  return StudyState{std::move(db).value(), std::move(participants).value(), std::move(counts)};
+  return StudyState{std::move(participants).value(), std::move(counts)};
 }
 
 json JsonArray(const std::string& text) {
@@ -85,11 +73,11 @@ json JsonArray(const std::string& text) {
 
 }  // namespace
 
-ApiResponse Dashboard::Participants(std::string_view study_id) {
-  auto loaded = LoadStudyState(engine_, study_id);
-  if (auto* error = std::get_if<ApiResponse>(&loaded)) return *error;
-  StudyState& state = std::get<StudyState>(loaded);
-  const study::Protocol& protocol = engine_.protocol();
+base::StatusOr<json> Dashboard::Participants() {
+  auto loaded = LoadStudyState(study_, *study_.pool().Acquire());
+  if (!loaded.ok()) return loaded.status();
+  const StudyState& state = *loaded;
+  const study::Protocol& protocol = study_.protocol();
   json rows = json::array();
   for (const auto& p : state.participants) {
     json order = json::array();
@@ -98,9 +86,9 @@ ApiResponse Dashboard::Participants(std::string_view study_id) {
                     {"label", OrNull(p.label)},
                     {"prolific_pid", OrNull(p.prolific_pid)},
                     {"status", ShownStatus(p)},
-                    {"stored_status", p.status},
+                    {"stored_status", std::string(study::ToString(p.status))},
                     {"current_step", p.current_step},
-                    {"current_kind", p.current_kind},
+                    {"current_kind", KindJson(p.current_kind)},
                     {"steps_total", study::PlanSteps(protocol, p.block_order).size()},
                     {"created_at", p.created_at},
                     {"last_seen_at", p.last_seen_at},
@@ -109,24 +97,27 @@ ApiResponse Dashboard::Participants(std::string_view study_id) {
                     {"block_order", order},
                     {"answers", p.answers.size()}});
   }
-  return {200,
-          {{"study", protocol.study_id},
-           {"counts", state.counts},
-           {"timed_out_after_seconds", kTimedOutAfterSeconds},
-           {"participants", rows}}};
+  return json{{"study", protocol.study_id},
+              {"counts", state.counts},
+              {"timed_out_after_seconds", kTimedOutAfterSeconds},
+              {"participants", rows}};
 }
 
-ApiResponse Dashboard::Participant(std::string_view study_id, std::int64_t participant_id) {
-  const study::Protocol& protocol = engine_.protocol();
-  if (study_id != protocol.study_id) return Error(404, "study", "no such study");
-  auto db = store::Database::Open(engine_.database_path(), {.create = false});
-  if (!db.ok()) return StorageError(engine_, db.status());
-  auto found = store::LoadParticipantResults(**db, protocol.study_id, participant_id);
-  if (!found.ok()) return StorageError(engine_, found.status());
-  if (found->empty()) return Error(404, "participant", "no such participant");
-  const store::ParticipantResults& p = found->front();
-  auto snapshots = store::StudyStore(**db).LoadPosteriorSnapshots(p.id);
-  if (!snapshots.ok()) return StorageError(engine_, snapshots.status());
+base::StatusOr<json> Dashboard::Participant(std::int64_t participant_id) {
+  const study::Protocol& protocol = study_.protocol();
+  std::vector<store::ParticipantResults> found;
+  std::vector<store::PosteriorSnapshotRow> snapshots;
+  {
+    auto db = study_.pool().Acquire();
+    auto results = store::LoadParticipantResults(*db, protocol.study_id, participant_id);
+    if (!results.ok()) return StorageError(study_, results.status());
+    if (results->empty()) return base::Status::NotFound("participant", "no such participant");
+    auto stored = store::StudyStore(*db).LoadPosteriorSnapshots(results->front().id);
+    if (!stored.ok()) return StorageError(study_, stored.status());
+    found = std::move(results).value();
+    snapshots = std::move(stored).value();
+  }
+  const store::ParticipantResults& p = found.front();
   auto block_id = [&](int position) {
     return position < static_cast<int>(p.block_order.size())
                ? protocol.blocks.at(p.block_order[position]).id
@@ -138,9 +129,9 @@ ApiResponse Dashboard::Participant(std::string_view study_id, std::int64_t parti
     answers.push_back({{"block_id", block_id(a.block_position)},
                        {"block_position", a.block_position},
                        {"query_index", a.query_index},
-                       {"role", a.role},
-                       {"feedback", a.feedback},
-                       {"algorithm", a.algorithm},
+                       {"role", std::string(study::ToString(a.role))},
+                       {"feedback", std::string(study::ToString(a.feedback))},
+                       {"algorithm", std::string(study::ToString(a.algorithm))},
                        {"trajectory_a", a.trajectory_a},
                        {"trajectory_b", a.trajectory_b},
                        {"value", a.value},
@@ -158,9 +149,9 @@ ApiResponse Dashboard::Participant(std::string_view study_id, std::int64_t parti
   json blocks = json::array();
   for (int position = 0; position < static_cast<int>(p.block_order.size()); ++position) {
     const study::Block& block = protocol.blocks.at(p.block_order[position]);
-    if (block.role != study::Block::Role::kLearning) continue;
+    if (block.role != study::BlockRole::kLearning) continue;
     json history = json::array();
-    for (const auto& s : *snapshots) {
+    for (const auto& s : snapshots) {
       if (s.block_position != position) continue;
       history.push_back({{"answers", s.answer_count},
                          {"mean_w", JsonArray(s.mean_w_json)},
@@ -168,66 +159,74 @@ ApiResponse Dashboard::Participant(std::string_view study_id, std::int64_t parti
                          {"mean_alpha", s.mean_alpha},
                          {"sd_alpha", s.sd_alpha}});
     }
-    blocks.push_back(
-        {{"block_id", block.id},
-         {"block_position", position},
-         {"feedback",
-          block.feedback.kind == study::FeedbackType::Kind::kScale ? "scale" : "soft_choice"},
-         {"algorithm", learner::ToString(block.algorithm)},
-         {"queries", block.queries},
-         {"history", history}});
+    blocks.push_back({{"block_id", block.id},
+                      {"block_position", position},
+                      {"feedback", std::string(study::ToString(block.feedback.kind))},
+                      {"algorithm", std::string(study::ToString(block.algorithm))},
+                      {"queries", block.queries},
+                      {"history", history}});
   }
   json order = json::array();
   for (int index : p.block_order) order.push_back(protocol.blocks.at(index).id);
-  return {200,
-          {{"id", p.id},
-           {"label", OrNull(p.label)},
-           {"prolific_pid", OrNull(p.prolific_pid)},
-           {"status", ShownStatus(p)},
-           {"current_step", p.current_step},
-           {"current_kind", p.current_kind},
-           {"steps_total", study::PlanSteps(protocol, p.block_order).size()},
-           {"created_at", p.created_at},
-           {"last_seen_at", p.last_seen_at},
-           {"completed_at", OrNull(p.completed_at)},
-           {"block_order", order},
-           {"features", engine_.set().feature_names()},
-           {"answers", answers},
-           {"ratings", ratings},
-           {"learning_blocks", blocks}}};
+  return json{{"id", p.id},
+              {"label", OrNull(p.label)},
+              {"prolific_pid", OrNull(p.prolific_pid)},
+              {"status", ShownStatus(p)},
+              {"current_step", p.current_step},
+              {"current_kind", KindJson(p.current_kind)},
+              {"steps_total", study::PlanSteps(protocol, p.block_order).size()},
+              {"created_at", p.created_at},
+              {"last_seen_at", p.last_seen_at},
+              {"completed_at", OrNull(p.completed_at)},
+              {"block_order", order},
+              {"features", study_.set().feature_names()},
+              {"answers", answers},
+              {"ratings", ratings},
+              {"learning_blocks", blocks}};
 }
 
-ApiResponse Dashboard::Summary(std::string_view study_id) {
-  auto loaded = LoadStudyState(engine_, study_id);
-  if (auto* error = std::get_if<ApiResponse>(&loaded)) return *error;
-  StudyState& state = std::get<StudyState>(loaded);
-  const study::Protocol& protocol = engine_.protocol();
+base::StatusOr<json> Dashboard::Summary() {
+  const study::Protocol& protocol = study_.protocol();
+  // Read everything first; the measures are computed after the connection is back in the pool.
   std::vector<analysis::ParticipantMeasures> measures;
-  for (const auto& p : state.participants) {
-    if (p.status != "completed") continue;
-    {
-      std::lock_guard lock(cache_mutex_);
-      if (auto it = completed_measures_.find(p.id); it != completed_measures_.end()) {
-        measures.push_back(it->second);
-        continue;
+  std::vector<std::pair<const store::ParticipantResults*, std::vector<store::PosteriorSnapshotRow>>>
+      to_measure;
+  StudyState state;
+  {
+    auto db = study_.pool().Acquire();
+    auto loaded = LoadStudyState(study_, *db);
+    if (!loaded.ok()) return loaded.status();
+    state = std::move(loaded).value();
+    for (const auto& p : state.participants) {
+      if (p.status != ParticipantStatus::kCompleted) continue;
+      {
+        std::lock_guard lock(cache_mutex_);
+        if (auto it = completed_measures_.find(p.id); it != completed_measures_.end()) {
+          measures.push_back(it->second);
+          continue;
+        }
       }
+      auto snapshots = store::StudyStore(*db).LoadPosteriorSnapshots(p.id);
+      if (!snapshots.ok()) return StorageError(study_, snapshots.status());
+      to_measure.emplace_back(&p, std::move(snapshots).value());
     }
-    auto snapshots = store::StudyStore(*state.db).LoadPosteriorSnapshots(p.id);
-    if (!snapshots.ok()) return StorageError(engine_, snapshots.status());
-    auto measured = analysis::MeasureParticipant(protocol, engine_.learner(), p, *snapshots,
+  }
+  for (const auto& [p, snapshots] : to_measure) {
+    auto measured = analysis::MeasureParticipant(protocol, study_.learner(), *p, snapshots,
                                                  analysis::PosteriorSource::kStoredOrReplay);
     if (!measured.ok()) {
-      engine_.Log("dashboard summary of participant " + std::to_string(p.id) + ": " +
-                  measured.status().message());
-      return Error(500, "", "the summary could not be computed; the server's log has the details");
+      study_.Log("dashboard summary of participant " + std::to_string(p->id) + ": " +
+                 measured.status().message());
+      return base::Status::Internal(
+          "the summary could not be computed; the server's log has the details");
     }
     std::lock_guard lock(cache_mutex_);
-    completed_measures_.emplace(p.id, *measured);
+    completed_measures_.emplace(p->id, *measured);
     measures.push_back(std::move(measured).value());
   }
   json body = analysis::AnalysisJson(analysis::Analyze(protocol, std::move(measures)));
   body["counts"] = state.counts;
-  return {200, body};
+  return body;
 }
 
 }  // namespace scalestudy::admin

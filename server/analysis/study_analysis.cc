@@ -89,7 +89,7 @@ StudyAnalysis Analyze(const study::Protocol& protocol,
     }
   }
   for (const auto& field : protocol.post_survey) {
-    if (field.type != study::FormField::Type::kLikert) continue;
+    if (field.type != study::FormFieldType::kLikert) continue;
     out.survey.push_back(
         {field.id, field.label, GroupOf(field.id), Summarize(Values(ps, survey_of(field.id)))});
   }

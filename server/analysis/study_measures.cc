@@ -11,13 +11,13 @@ using base::Status;
 using nlohmann::json;
 using study::Block;
 
-std::string AlgorithmLabel(learner::QueryStrategy strategy) {
-  switch (strategy) {
-    case learner::QueryStrategy::kInformationGain:
+std::string AlgorithmLabel(study::Algorithm algorithm) {
+  switch (algorithm) {
+    case study::Algorithm::kInformationGain:
       return "Information Gain";
-    case learner::QueryStrategy::kMaxRegret:
+    case study::Algorithm::kMaxRegret:
       return "Max Regret";
-    case learner::QueryStrategy::kRandom:
+    case study::Algorithm::kRandom:
       return "Random";
   }
   return "";
@@ -29,10 +29,11 @@ std::vector<Condition> LearningConditions(const study::Protocol& protocol) {
   std::vector<Condition> conditions;
   for (int i = 0; i < static_cast<int>(protocol.blocks.size()); ++i) {
     const Block& block = protocol.blocks[i];
-    if (block.role != Block::Role::kLearning) continue;
-    const bool scale = block.feedback.kind == study::FeedbackType::Kind::kScale;
+    if (block.role != study::BlockRole::kLearning) continue;
+    const bool scale = block.feedback.kind == study::FeedbackKind::kScale;
     conditions.push_back(
-        {i, block.id, scale ? "scale" : "soft_choice", learner::ToString(block.algorithm),
+        {i, block.id, std::string(study::ToString(block.feedback.kind)),
+         std::string(study::ToString(block.algorithm)),
          std::string(scale ? "Scale" : "Soft Choice") + " - " + AlgorithmLabel(block.algorithm)});
   }
   return conditions;
@@ -41,7 +42,7 @@ std::vector<Condition> LearningConditions(const study::Protocol& protocol) {
 std::vector<std::string> SurveyLikertFields(const study::Protocol& protocol) {
   std::vector<std::string> fields;
   for (const auto& field : protocol.post_survey)
-    if (field.type == study::FormField::Type::kLikert) fields.push_back(field.id);
+    if (field.type == study::FormFieldType::kLikert) fields.push_back(field.id);
   return fields;
 }
 
@@ -77,7 +78,12 @@ base::StatusOr<ParticipantMeasures> MeasureParticipant(
     const store::ParticipantResults& participant,
     const std::vector<store::PosteriorSnapshotRow>& snapshots, PosteriorSource source) {
   const learner::TrajectorySet& set = learner.set();
-  ParticipantMeasures out{participant.id, participant.label, participant.status, {}, {}, {}};
+  ParticipantMeasures out{participant.id,
+                          participant.label,
+                          std::string(study::ToString(participant.status)),
+                          {},
+                          {},
+                          {}};
   const int positions = static_cast<int>(participant.block_order.size());
   auto block_at = [&](int position) -> const Block* {
     if (position < 0 || position >= positions) return nullptr;
@@ -108,7 +114,7 @@ base::StatusOr<ParticipantMeasures> MeasureParticipant(
   std::vector<learner::ValidationAnswers> validation;
   bool validation_complete = true;
   for (int position = 0; position < positions; ++position) {
-    if (block_at(position)->role != Block::Role::kValidation) continue;
+    if (block_at(position)->role != study::BlockRole::kValidation) continue;
     validation_complete &= complete(position);
     validation.push_back({&learner.model(participant.block_order[position]), answers[position]});
   }
@@ -116,7 +122,7 @@ base::StatusOr<ParticipantMeasures> MeasureParticipant(
   for (int position = 0; position < positions; ++position) {
     const Block& block = *block_at(position);
     const int block_index = participant.block_order[position];
-    if (block.role != Block::Role::kLearning) continue;
+    if (block.role != study::BlockRole::kLearning) continue;
     if (!validation_complete || validation.empty() || !complete(position)) continue;
     std::optional<learner::Posterior> posterior;
     if (source == PosteriorSource::kStoredOrReplay) {
@@ -163,7 +169,7 @@ base::StatusOr<std::vector<ParticipantMeasures>> MeasureStudy(store::Database& d
   if (!participants.ok()) return participants.status();
   std::vector<ParticipantMeasures> measures;
   for (const auto& p : *participants) {
-    if (!include_incomplete && p.status != "completed") continue;
+    if (!include_incomplete && p.status != study::ParticipantStatus::kCompleted) continue;
     auto snapshots = store::StudyStore(db).LoadPosteriorSnapshots(p.id);
     if (!snapshots.ok()) return snapshots.status();
     auto measured = MeasureParticipant(protocol, learner, p, *snapshots, source);

@@ -1,16 +1,13 @@
 #include "http/study_server.h"
 
-#include <fcntl.h>
-#include <sys/stat.h>
-
 #include <chrono>
 #include <cstdio>
-#include <ctime>
 #include <sstream>
 
 #include "export/table_formats.h"
-#include "http/byte_range.h"
+#include "http/api_error.h"
 #include "http/form_body.h"
+#include "http/static_files.h"
 #include "study/token.h"
 
 namespace scalestudy::http {
@@ -18,104 +15,30 @@ namespace {
 
 using nlohmann::json;
 
-void SendJson(Response& res, const study::ApiResponse& api) {
-  res.status = api.status;
-  res.SetHeader("Cache-Control", "no-store");
-  res.SetContent(api.body.dump(), "application/json");
+json RegistrationJson(const study::Registration& r) {
+  return {{"token", r.token},
+          {"url", "/p/" + r.token},
+          {"resumed", r.resumed},
+          {"participant", r.participant}};
 }
 
-void SendError(Response& res, int status, const std::string& field, const std::string& message) {
-  SendJson(res, {status, {{"error", {{"field", field}, {"message", message}}}}});
+json StudyInfoJson(const study::StudyInfo& info) {
+  return {{"id", info.id}, {"title", info.title}, {"open", info.open}};
 }
 
-std::string HttpDate(std::time_t t) {
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buffer[64];
-  std::strftime(buffer, sizeof(buffer), "%a, %d %b %Y %H:%M:%S GMT", &tm);
-  return buffer;
+json ProgressJson(const study::StudyProgress& progress) {
+  json out = StudyInfoJson(progress.info);
+  out["participants"] = progress.participants;
+  out["completed"] = progress.completed;
+  out["answers"] = progress.answers;
+  return out;
 }
 
-std::string ContentType(const std::string& path) {
-  static const std::pair<const char*, const char*> kTypes[] = {
-      {".mp4", "video/mp4"},
-      {".jpg", "image/jpeg"},
-      {".png", "image/png"},
-      {".svg", "image/svg+xml"},
-      {".html", "text/html; charset=utf-8"},
-      {".css", "text/css; charset=utf-8"},
-      {".js", "text/javascript; charset=utf-8"},
-      {".json", "application/json"},
-      {".ico", "image/x-icon"}};
-  for (const auto& [extension, type] : kTypes) {
-    const std::string e = extension;
-    if (path.size() >= e.size() && path.compare(path.size() - e.size(), e.size(), e) == 0)
-      return type;
-  }
-  return "application/octet-stream";
-}
-
-// Serves a regular file with ETag / Last-Modified / If-None-Match, Range (206 / 416) and
-// Cache-Control; the HTTP layer streams it from disk in chunks. `path` must already be known to be
-// allowed.
-void ServeFile(const Request& req, Response& res, const std::string& path,
-               const std::string& cache_control) {
-  UniqueFd file(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
-  struct stat info {};
-  if (file.get() < 0 || ::fstat(file.get(), &info) != 0 || !S_ISREG(info.st_mode)) {
-    res.status = 404;
-    res.SetContent("not found\n", "text/plain");
-    return;
-  }
-  const std::uint64_t size = static_cast<std::uint64_t>(info.st_size);
-  char etag[64];
-  std::snprintf(
-      etag, sizeof(etag), "\"%llx-%llx\"", static_cast<unsigned long long>(size),
-      static_cast<unsigned long long>(info.st_mtim.tv_sec * 1000000000LL + info.st_mtim.tv_nsec));
-  res.SetHeader("ETag", etag);
-  res.SetHeader("Last-Modified", HttpDate(info.st_mtim.tv_sec));
-  res.SetHeader("Cache-Control", cache_control);
-  res.SetHeader("Accept-Ranges", "bytes");
-  if (req.HasHeader("If-None-Match")) {
-    const std::string tags = req.Header("If-None-Match");
-    if (tags == "*" || tags.find(etag) != std::string::npos) {
-      res.status = 304;
-      return;
-    }
-  }
-  const std::string range_header = req.Header("Range");
-  ByteRange range;
-  if (!range_header.empty()) {
-    // If-Range with another validator: the file changed, send all of it.
-    const std::string if_range = req.Header("If-Range");
-    if (if_range.empty() || if_range == etag) range = ParseByteRange(range_header, size);
-  }
-  if (range.kind == ByteRange::Kind::kUnsatisfiable) {
-    res.status = 416;
-    res.SetHeader("Content-Range", "bytes */" + std::to_string(size));
-    return;
-  }
-  std::uint64_t first = 0, length = size;
-  if (range.kind == ByteRange::Kind::kPartial) {
-    first = range.first;
-    length = range.last - range.first + 1;
-    res.status = 206;
-    res.SetHeader("Content-Range", "bytes " + std::to_string(range.first) + "-" +
-                                       std::to_string(range.last) + "/" + std::to_string(size));
-  } else {
-    res.status = 200;
-  }
-  res.SetHeader("Content-Type", ContentType(path));
-  res.file = FileSlice{std::move(file), first, length};
-}
-
-// A file name of web/ that may be served: letters, digits, '-', '_', '.', no leading dot.
-bool IsPlainFileName(const std::string& name) {
-  if (name.empty() || name[0] == '.') return false;
-  for (char c : name)
-    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.')
-      return false;
-  return true;
+// Sends `result`'s value as JSON (`to_json` converts it) with `status`, or its error.
+template <typename T, typename ToJson>
+void Send(Response& res, const base::StatusOr<T>& result, ToJson to_json, int status = 200) {
+  if (!result.ok()) return SendStatus(res, result.status());
+  SendJson(res, status, to_json(*result));
 }
 
 }  // namespace
@@ -206,9 +129,11 @@ void StudyServer::Routes() {
     const long wait = unknown_tokens_.RetryAfterSeconds(ClientAddress(req));
     if (wait <= 0) return false;
     res.SetHeader("Retry-After", std::to_string(wait));
-    SendError(res, 429, "token",
-              "too many unknown participant links from this address; try again in " +
-                  std::to_string(wait) + " s");
+    SendStatus(res, base::Status::TooManyRequests(
+                        "token",
+                        "too many unknown participant links from this address; try "
+                        "again in " +
+                            std::to_string(wait) + " s"));
     return true;
   });
   s.SetErrorBody([](const Request& req, Response& res) {
@@ -231,46 +156,65 @@ void StudyServer::Routes() {
       RunOn::kIoThread);
 
   // The JSON API, on the worker pool (the engine waits for the database, the learning gate and
-  // participants' locks). POST bodies nested too deep are refused before the engine parses them.
-  auto json_body = [](auto handler) {
-    return [handler](const Request& req, Response& res) {
+  // participants' locks). POST bodies are parsed here: nested too deep or not JSON is a 400
+  // before the engine sees them; an empty registration body is {}.
+  auto json_body = [](auto handler, bool empty_is_object = false) {
+    return [handler, empty_is_object](const Request& req, Response& res) {
       if (!JsonNestingWithin(req.body, kMaxJsonDepth)) {
         SendError(res, 400, "",
                   "JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
         return;
       }
-      handler(req, res);
+      const json body = req.body.empty() && empty_is_object ? json::object()
+                                                            : json::parse(req.body, nullptr, false);
+      if (body.is_discarded()) {
+        SendError(res, 400, "", "the body is not valid JSON");
+        return;
+      }
+      handler(req, res, body);
     };
   };
-  s.Get(R"(/api/studies/([^/]+))", [this](const Request& req, Response& res) {
-    SendJson(res, engine_.StudyInfo(req.captures[1]));
-  });
+  s.Get(R"(/api/studies/([^/]+))", OfStudy([this](const Request&, Response& res) {
+          Send(res, engine_.Info(), StudyInfoJson);
+        }));
   s.Post(R"(/api/studies/([^/]+)/participants)",
-         json_body([this](const Request& req, Response& res) {
-           // Each address may register so many per minute: a script cannot fill the cap or the
-           // counterbalancing slots.
-           if (const long wait = registrations_.Acquire(ClientAddress(req)); wait > 0) {
-             res.SetHeader("Retry-After", std::to_string(wait));
-             SendError(res, 429, "",
-                       "too many registrations from this address; try again in " +
-                           std::to_string(wait) + " s");
-             return;
-           }
-           SendJson(res,
-                    engine_.CreateParticipant(req.captures[1], req.body, req.Header("User-Agent")));
-         }));
+         OfStudy(json_body(
+             [this](const Request& req, Response& res, const json& body) {
+               // Each address may register so many per minute: a script cannot fill the cap or
+               // the counterbalancing slots.
+               if (const long wait = registrations_.Acquire(ClientAddress(req)); wait > 0) {
+                 res.SetHeader("Retry-After", std::to_string(wait));
+                 SendStatus(res, base::Status::TooManyRequests(
+                                     "",
+                                     "too many registrations from this address; try again "
+                                     "in " +
+                                         std::to_string(wait) + " s"));
+                 return;
+               }
+               auto registration = engine_.CreateParticipant(body, req.Header("User-Agent"));
+               Send(res, registration, RegistrationJson,
+                    registration.ok() && !registration->resumed ? 201 : 200);
+             },
+             true)));
   s.Get(R"(/api/participants/([^/]+)/step)", [this](const Request& req, Response& res) {
-    SendParticipantJson(req, res, engine_.GetStep(req.captures[1]));
+    auto step = engine_.CurrentStep(req.captures[1]);
+    if (!step.ok()) return SendParticipantError(req, res, step.status());
+    SendJson(res, 200, *step);
   });
   s.Post(R"(/api/participants/([^/]+)/steps/([^/]+))",
-         json_body([this](const Request& req, Response& res) {
-           SendParticipantJson(req, res,
-                               engine_.SubmitStep(req.captures[1], req.captures[2], req.body));
+         json_body([this](const Request& req, Response& res, const json& body) {
+           auto reply = engine_.SubmitStep(req.captures[1], req.captures[2], body);
+           if (!reply.ok()) return SendParticipantError(req, res, reply.status());
+           json out = reply->fields;
+           out["next"] = reply->next;
+           SendJson(res, 200, out);
          }));
 
   s.Post(R"(/api/participants/([^/]+)/withdraw)",
-         json_body([this](const Request& req, Response& res) {
-           SendParticipantJson(req, res, engine_.Withdraw(req.captures[1], req.body));
+         json_body([this](const Request& req, Response& res, const json& body) {
+           auto deleted = engine_.Withdraw(req.captures[1], body);
+           if (!deleted.ok()) return SendParticipantError(req, res, deleted.status());
+           SendJson(res, 200, {{"deleted", *deleted}});
          }));
 
   // Files (media, pages, assets) are answered on the I/O thread: they only open a file, which the
@@ -330,11 +274,19 @@ std::string StudyServer::ClientAddress(const Request& req) const {
   return req.remote_address;
 }
 
-void StudyServer::SendParticipantJson(const Request& req, Response& res,
-                                      const study::ApiResponse& api) {
-  if (api.status == 404 && api.body.contains("error") && api.body["error"]["field"] == "token")
+void StudyServer::SendParticipantError(const Request& req, Response& res,
+                                       const base::Status& error) {
+  if (error.code() == base::StatusCode::kNotFound && error.field() == "token")
     unknown_tokens_.Record(ClientAddress(req));
-  SendJson(res, api);
+  SendStatus(res, error);
+}
+
+Handler StudyServer::OfStudy(Handler handler) const {
+  return [this, handler = std::move(handler)](const Request& req, Response& res) {
+    if (req.captures.size() < 2 || req.captures[1] != engine_.protocol().study_id)
+      return SendStatus(res, base::Status::NotFound("study", "no such study"));
+    handler(req, res);
+  };
 }
 
 StudyServer::AdminCredential StudyServer::Admin(const Request& req) const {
@@ -387,53 +339,47 @@ void StudyServer::AdminRoutes() {
       handler(req, res);
     };
   };
+  const auto as_json = [](const json& j) { return j; };
   s.Get("/api/admin/studies", guarded([this](const Request&, Response& res) {
-          study::ApiResponse study = engine_.AdminStudy(engine_.protocol().study_id);
-          SendJson(res, {study.status, nlohmann::json::array({study.body})});
+          Send(res, engine_.Progress(),
+               [](const study::StudyProgress& p) { return json::array({ProgressJson(p)}); });
         }));
-  s.Get(R"(/api/admin/studies/([^/]+))", guarded([this](const Request& req, Response& res) {
-          SendJson(res, engine_.AdminStudy(req.captures[1]));
-        }));
+  s.Get(R"(/api/admin/studies/([^/]+))", guarded(OfStudy([this](const Request&, Response& res) {
+          Send(res, engine_.Progress(), ProgressJson);
+        })));
   s.Post(R"(/api/admin/studies/([^/]+)/(open|close))",
-         guarded(
-             [this](const Request& req, Response& res) {
-               SendJson(res, engine_.SetStudyOpen(req.captures[1], req.captures[2] == "open"));
-             },
-             true));
+         guarded(OfStudy([this](const Request& req, Response& res) {
+                   if (base::Status s = engine_.SetStudyOpen(req.captures[2] == "open"); !s.ok())
+                     return SendStatus(res, s);
+                   Send(res, engine_.Progress(), ProgressJson);
+                 }),
+                 true));
   s.Delete(R"(/api/admin/studies/([^/]+)/participants/([0-9]{1,18}))",
-           guarded(
-               [this](const Request& req, Response& res) {
-                 SendJson(res,
-                          engine_.DeleteParticipant(req.captures[1], std::stoll(req.captures[2])));
-               },
-               true));
+           guarded(OfStudy([this](const Request& req, Response& res) {
+                     if (base::Status s = engine_.DeleteParticipant(std::stoll(req.captures[2]));
+                         !s.ok())
+                       return SendStatus(res, s);
+                     SendJson(res, 200, {{"deleted", true}});
+                   }),
+                   true));
   // The dashboard's data (admin/dashboard.h).
   s.Get(R"(/api/admin/studies/([^/]+)/participants)",
-        guarded([this](const Request& req, Response& res) {
-          SendJson(res, dashboard_.Participants(req.captures[1]));
-        }));
+        guarded(OfStudy([this, as_json](const Request&, Response& res) {
+          Send(res, dashboard_.Participants(), as_json);
+        })));
   s.Get(R"(/api/admin/studies/([^/]+)/participants/([0-9]{1,18}))",
-        guarded([this](const Request& req, Response& res) {
-          SendJson(res, dashboard_.Participant(req.captures[1], std::stoll(req.captures[2])));
-        }));
-  s.Get(R"(/api/admin/studies/([^/]+)/summary)", guarded([this](const Request& req, Response& res) {
-          SendJson(res, dashboard_.Summary(req.captures[1]));
-        }));
+        guarded(OfStudy([this, as_json](const Request& req, Response& res) {
+          Send(res, dashboard_.Participant(std::stoll(req.captures[2])), as_json);
+        })));
+  s.Get(R"(/api/admin/studies/([^/]+)/summary)",
+        guarded(OfStudy([this, as_json](const Request&, Response& res) {
+          Send(res, dashboard_.Summary(), as_json);
+        })));
   // Downloads: export.json, or export/<table>.csv (?bom=1 for Excel).
   s.Get(R"(/api/admin/studies/([^/]+)/export(\.json|/([a-z_]+)\.csv))",
-        guarded([this](const Request& req, Response& res) {
-          if (req.captures[1] != engine_.protocol().study_id) {
-            SendError(res, 404, "study", "no such study");
-            return;
-          }
+        guarded(OfStudy([this](const Request& req, Response& res) {
           auto tables = engine_.ExportTables();
-          if (!tables.ok()) {
-            engine_.Log("storage error (export): " + tables.status().message());
-            SendError(res, 503, "",
-                      "the study's data could not be read right now; the server's log has the "
-                      "details");
-            return;
-          }
+          if (!tables.ok()) return SendStatus(res, tables.status());
           exporting::InsertWideTable(*tables);
           const std::string study = engine_.protocol().study_id;
           res.SetHeader("Cache-Control", "no-store");
@@ -452,7 +398,7 @@ void StudyServer::AdminRoutes() {
             return;
           }
           SendError(res, 404, "table", "no such table");
-        }));
+        })));
   // The page: the login form until a session's cookie is set, then the study's page. Its
   // requests must carry the page's origin (checked above), so it sends it: same-origin referrer
   // policy instead of no-referrer (its address holds no secret).

@@ -73,12 +73,14 @@ class StudyServer {
   // Whether the request's Origin (or, without one, its Referer) is this server's own origin:
   // the check against cross-site requests made with the admin cookie.
   bool FromOwnOrigin(const Request& req) const;
-  // Sends a participant route's answer, counting unknown-token answers against the address.
-  void SendParticipantJson(const Request& req, Response& res, const study::ApiResponse& api);
+  // Sends a participant route's error, counting unknown-token answers against the address.
+  void SendParticipantError(const Request& req, Response& res, const base::Status& error);
+  // `handler` for routes whose first capture is the study's id: another id is a 404 ("study").
+  Handler OfStudy(Handler handler) const;
 
   study::StudyEngine& engine_;
   ServerOptions options_;
-  admin::Dashboard dashboard_{engine_};
+  admin::Dashboard dashboard_{engine_.context()};
   AddressRateLimiter unknown_tokens_{30};
   AddressRateLimiter registrations_{options_.registrations_per_minute};
   AddressRateLimiter admin_logins_{options_.admin_login_failures_per_minute};

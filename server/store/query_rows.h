@@ -4,6 +4,7 @@
 
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "store/database.h"
@@ -15,14 +16,35 @@ inline std::optional<std::string> OptionalText(const Statement& s, int column) {
   return s.ColumnText(column);
 }
 
-// Runs a query expected to return at most one row; `read` turns the row into T.
+// A stored word read back into its enum (study/vocabulary.h); a word the vocabulary does not
+// know means the database was changed outside the server (the schema's CHECKs allow only known
+// words).
+template <typename Parse>
+auto ColumnWord(const Statement& s, int column, Parse parse) -> decltype(parse("")) {
+  auto value = parse(s.ColumnText(column));
+  if (!value.ok()) return Status::Error("the database holds an " + value.status().message());
+  return value;
+}
+
+namespace internal {
+// `read`'s result as a StatusOr<T>: reads that cannot fail return T, others StatusOr<T>.
+template <typename T, typename Result>
+StatusOr<T> AsStatusOr(Result&& result) {
+  return StatusOr<T>(std::forward<Result>(result));
+}
+}  // namespace internal
+
+// Runs a query expected to return at most one row; `read` turns the row into T (or into
+// StatusOr<T> when a column may not convert).
 template <typename T, typename Read>
 StatusOr<std::optional<T>> QueryOne(StatusOr<Statement> statement, Read read) {
   if (!statement.ok()) return statement.status();
   auto row = statement->Step();
   if (!row.ok()) return row.status();
   if (!*row) return std::optional<T>();
-  return std::optional<T>(read(*statement));
+  StatusOr<T> value = internal::AsStatusOr<T>(read(*statement));
+  if (!value.ok()) return value.status();
+  return std::optional<T>(std::move(value).value());
 }
 
 template <typename T, typename Read>
@@ -33,7 +55,9 @@ StatusOr<std::vector<T>> QueryAll(StatusOr<Statement> statement, Read read) {
     auto row = statement->Step();
     if (!row.ok()) return row.status();
     if (!*row) return rows;
-    rows.push_back(read(*statement));
+    StatusOr<T> value = internal::AsStatusOr<T>(read(*statement));
+    if (!value.ok()) return value.status();
+    rows.push_back(std::move(value).value());
   }
 }
 

@@ -36,14 +36,20 @@ StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
                "FROM participants p "
                "WHERE p.study_id = ?1 AND (?2 IS NULL OR p.id = ?2) ORDER BY p.id",
                study_id, participant_id),
-      [](const Statement& s) {
+      [](const Statement& s) -> StatusOr<ParticipantResults> {
+        auto status = ColumnWord(s, 3, study::ParseParticipantStatus);
+        if (!status.ok()) return status.status();
         ParticipantResults p;
         p.id = s.ColumnInt(0);
         p.label = OptionalText(s, 1);
         p.prolific_pid = OptionalText(s, 2);
-        p.status = s.ColumnText(3);
+        p.status = *status;
         p.current_step = static_cast<int>(s.ColumnInt(4));
-        p.current_kind = s.ColumnText(5);
+        if (!s.ColumnText(5).empty()) {
+          auto kind = ColumnWord(s, 5, study::ParseStepKind);
+          if (!kind.ok()) return kind.status();
+          p.current_kind = *kind;
+        }
         p.seed = static_cast<std::uint64_t>(s.ColumnInt(6));
         p.counterbalance_slot = s.ColumnInt(7);
         p.created_at = s.ColumnText(8);
@@ -63,8 +69,9 @@ StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
       auto row = statement->Step();
       if (!row.ok()) return row.status();
       if (!*row) return Status::Ok();
-      if (auto it = by_id.find(statement->ColumnInt(0)); it != by_id.end())
-        read(*it->second, *statement);
+      if (auto it = by_id.find(statement->ColumnInt(0)); it != by_id.end()) {
+        if (Status s = read(*it->second, *statement); !s.ok()) return s;
+      }
     }
   };
   Status status =
@@ -72,6 +79,7 @@ StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
                     kOfParticipants + "ORDER BY st.participant_id, st.position",
                 [](ParticipantResults& p, const Statement& s) {
                   p.block_order.push_back(static_cast<int>(s.ColumnInt(1)));
+                  return Status::Ok();
                 });
   if (!status.ok()) return status;
   status = read_rows(
@@ -82,12 +90,18 @@ StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
                   "JOIN steps st ON st.id = a.step_id") +
           kOfParticipants + "ORDER BY st.participant_id, st.step_index",
       [](ParticipantResults& p, const Statement& s) {
+        auto role = ColumnWord(s, 3, study::ParseBlockRole);
+        if (!role.ok()) return role.status();
+        auto feedback = ColumnWord(s, 4, study::ParseFeedbackKind);
+        if (!feedback.ok()) return feedback.status();
+        auto algorithm = ColumnWord(s, 5, study::ParseAlgorithm);
+        if (!algorithm.ok()) return algorithm.status();
         AnsweredQueryResult a;
         a.block_position = static_cast<int>(s.ColumnInt(1));
         a.query_index = static_cast<int>(s.ColumnInt(2));
-        a.role = s.ColumnText(3);
-        a.feedback = s.ColumnText(4);
-        a.algorithm = s.ColumnText(5);
+        a.role = *role;
+        a.feedback = *feedback;
+        a.algorithm = *algorithm;
         a.trajectory_a = s.ColumnText(6);
         a.trajectory_b = s.ColumnText(7);
         a.level = static_cast<int>(s.ColumnInt(8));
@@ -100,6 +114,7 @@ StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
         a.shown_at = s.ColumnText(15);
         a.received_at = s.ColumnText(16);
         p.answers.push_back(std::move(a));
+        return Status::Ok();
       });
   if (!status.ok()) return status;
   status = read_rows(
@@ -108,6 +123,7 @@ StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
           kOfParticipants + "ORDER BY st.participant_id, r.block_position",
       [](ParticipantResults& p, const Statement& s) {
         p.ratings.emplace_back(static_cast<int>(s.ColumnInt(1)), static_cast<int>(s.ColumnInt(2)));
+        return Status::Ok();
       });
   if (!status.ok()) return status;
   status = read_rows(std::string("SELECT st.participant_id, v.response_json FROM surveys v "
@@ -116,6 +132,7 @@ StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
                          "AND v.kind = 'survey' ORDER BY st.participant_id, st.step_index",
                      [](ParticipantResults& p, const Statement& s) {
                        p.post_surveys_json.push_back(s.ColumnText(1));
+                       return Status::Ok();
                      });
   if (!status.ok()) return status;
   return participants;

@@ -11,15 +11,16 @@
 #include <vector>
 
 #include "store/database.h"
+#include "study/vocabulary.h"
 
 namespace scalestudy::store {
 
 struct AnsweredQueryResult {
   int block_position = 0;
   int query_index = 0;
-  std::string role;       // learning or validation
-  std::string feedback;   // scale or soft
-  std::string algorithm;  // information, regret or random
+  study::BlockRole role = study::BlockRole::kLearning;
+  study::FeedbackKind feedback = study::FeedbackKind::kScale;
+  study::Algorithm algorithm = study::Algorithm::kRandom;
   std::string trajectory_a, trajectory_b;
   int level = 0;
   double value = 0.0;  // -1 + level * epsilon; > 0 prefers A
@@ -32,9 +33,9 @@ struct AnsweredQueryResult {
 struct ParticipantResults {
   std::int64_t id = 0;
   std::optional<std::string> label, prolific_pid;
-  std::string status;  // started, in_progress, completed, withdrawn, returned
+  study::ParticipantStatus status = study::ParticipantStatus::kStarted;
   int current_step = 0;
-  std::string current_kind;  // the kind of the step shown now ("" before the first)
+  std::optional<study::StepKind> current_kind;  // of the step shown now (none before the first)
   std::uint64_t seed = 0;
   std::int64_t counterbalance_slot = 0;
   std::string created_at, last_seen_at;

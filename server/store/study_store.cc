@@ -16,14 +16,16 @@ constexpr char kParticipantColumns[] =
     "SELECT id, study_id, token_nonce, seed, counterbalance_slot, status, current_step, "
     "prolific_pid, prolific_study_id, prolific_session_id, label FROM participants ";
 
-ParticipantRow ReadParticipant(const Statement& s) {
+StatusOr<ParticipantRow> ReadParticipant(const Statement& s) {
+  auto status = ColumnWord(s, 5, study::ParseParticipantStatus);
+  if (!status.ok()) return status.status();
   ParticipantRow p;
   p.id = s.ColumnInt(0);
   p.study_id = s.ColumnText(1);
   p.token_nonce = s.ColumnText(2);
   p.seed = static_cast<std::uint64_t>(s.ColumnInt(3));
   p.counterbalance_slot = s.ColumnInt(4);
-  p.status = s.ColumnText(5);
+  p.status = *status;
   p.current_step = static_cast<int>(s.ColumnInt(6));
   p.prolific_pid = OptionalText(s, 7);
   p.prolific_study_id = OptionalText(s, 8);
@@ -149,13 +151,13 @@ StatusOr<std::optional<ParticipantRow>> StudyStore::FindParticipantByClientReque
 }
 
 Status StudyStore::UpdateProgress(std::int64_t participant_id, int current_step,
-                                  const std::string& status) {
+                                  study::ParticipantStatus status) {
   return db_.Run(
       "UPDATE participants SET current_step = ?1, status = ?2, "
       "last_seen_at = strftime('%Y-%m-%dT%H:%M:%fZ', 'now'), "
       "completed_at = CASE WHEN ?2 = 'completed' THEN strftime('%Y-%m-%dT%H:%M:%fZ', 'now') "
       "ELSE completed_at END WHERE id = ?3",
-      current_step, status, participant_id);
+      current_step, study::ToString(status), participant_id);
 }
 
 Status StudyStore::RecordConsent(std::int64_t participant_id, const std::string& version,
@@ -191,8 +193,8 @@ StatusOr<std::int64_t> StudyStore::InsertStep(std::int64_t participant_id, const
       "INSERT INTO steps (participant_id, step_index, public_id, kind, block_position, "
       "payload_json, shown_at) VALUES (?, ?, ?, ?, ?, ?, "
       "coalesce(?, strftime('%Y-%m-%dT%H:%M:%fZ', 'now')))",
-      participant_id, step.index, step.public_id, step.kind, step.block_position, step.payload_json,
-      shown_at);
+      participant_id, step.index, step.public_id, study::ToString(step.kind), step.block_position,
+      step.payload_json, shown_at);
   if (!s.ok()) return s;
   return db_.LastInsertRowId();
 }
@@ -203,12 +205,14 @@ StatusOr<std::vector<StepRow>> StudyStore::LoadSteps(std::int64_t participant_id
                 "request_sha256, response_json, shown_at FROM steps WHERE participant_id = ? "
                 "ORDER BY step_index",
                 participant_id),
-      [](const Statement& s) {
+      [](const Statement& s) -> StatusOr<StepRow> {
+        auto kind = ColumnWord(s, 3, study::ParseStepKind);
+        if (!kind.ok()) return kind.status();
         StepRow row;
         row.id = s.ColumnInt(0);
         row.index = static_cast<int>(s.ColumnInt(1));
         row.public_id = s.ColumnText(2);
-        row.kind = s.ColumnText(3);
+        row.kind = *kind;
         if (!s.ColumnIsNull(4)) row.block_position = static_cast<int>(s.ColumnInt(4));
         row.payload_json = s.ColumnText(5);
         row.request_sha256 = OptionalText(s, 6);
@@ -235,8 +239,9 @@ Status StudyStore::InsertQuery(std::int64_t step_id, const QueryRow& q) {
   return db_.Run(
       "INSERT INTO queries (step_id, block_position, query_index, role, feedback, epsilon, "
       "algorithm, trajectory_a, trajectory_b, score) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-      step_id, q.block_position, q.query_index, q.role, q.feedback, q.epsilon, q.algorithm,
-      q.trajectory_a, q.trajectory_b, q.score);
+      step_id, q.block_position, q.query_index, study::ToString(q.role),
+      study::ToString(q.feedback), q.epsilon, study::ToString(q.algorithm), q.trajectory_a,
+      q.trajectory_b, q.score);
 }
 
 StatusOr<QueryRow> StudyStore::LoadQuery(std::int64_t step_id) {
@@ -244,13 +249,19 @@ StatusOr<QueryRow> StudyStore::LoadQuery(std::int64_t step_id) {
       db_.Query("SELECT block_position, query_index, role, feedback, epsilon, algorithm, "
                 "trajectory_a, trajectory_b, score FROM queries WHERE step_id = ?",
                 step_id),
-      [](const Statement& s) {
+      [](const Statement& s) -> StatusOr<QueryRow> {
+        auto role = ColumnWord(s, 2, study::ParseBlockRole);
+        if (!role.ok()) return role.status();
+        auto feedback = ColumnWord(s, 3, study::ParseFeedbackKind);
+        if (!feedback.ok()) return feedback.status();
+        auto algorithm = ColumnWord(s, 5, study::ParseAlgorithm);
+        if (!algorithm.ok()) return algorithm.status();
         return QueryRow{static_cast<int>(s.ColumnInt(0)),
                         static_cast<int>(s.ColumnInt(1)),
-                        s.ColumnText(2),
-                        s.ColumnText(3),
+                        *role,
+                        *feedback,
                         s.ColumnDouble(4),
-                        s.ColumnText(5),
+                        *algorithm,
                         s.ColumnText(6),
                         s.ColumnText(7),
                         s.ColumnDouble(8)};
@@ -290,10 +301,10 @@ Status StudyStore::InsertRating(std::int64_t step_id, int block_position,
       step_id, block_position, trajectory, rating);
 }
 
-Status StudyStore::InsertSurvey(std::int64_t step_id, const std::string& kind,
+Status StudyStore::InsertSurvey(std::int64_t step_id, study::StepKind kind,
                                 const std::string& response_json) {
   return db_.Run("INSERT INTO surveys (step_id, kind, response_json) VALUES (?, ?, ?)", step_id,
-                 kind, response_json);
+                 study::ToString(kind), response_json);
 }
 
 Status StudyStore::InsertQuizAttempt(std::int64_t step_id, const QuizAttemptRow& a) {

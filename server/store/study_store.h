@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "store/database.h"
+#include "study/vocabulary.h"
 
 namespace scalestudy::store {
 
@@ -18,7 +19,7 @@ struct ParticipantRow {
   std::string token_nonce;
   std::uint64_t seed = 0;
   std::int64_t counterbalance_slot = 0;
-  std::string status;  // started, in_progress, completed, withdrawn, returned
+  study::ParticipantStatus status = study::ParticipantStatus::kStarted;
   int current_step = 0;
   std::optional<std::string> prolific_pid, prolific_study_id, prolific_session_id, label;
 };
@@ -38,7 +39,7 @@ struct StepRow {
   std::int64_t id = 0;
   int index = 0;
   std::string public_id;
-  std::string kind;
+  study::StepKind kind = study::StepKind::kConsent;
   std::optional<int> block_position;
   std::string payload_json;
   // When the step was first served, UTC ISO 8601 with milliseconds; empty at insert: now.
@@ -50,10 +51,10 @@ struct StepRow {
 struct QueryRow {
   int block_position = 0;
   int query_index = 0;
-  std::string role;      // learning, validation
-  std::string feedback;  // scale, soft_choice
+  study::BlockRole role = study::BlockRole::kLearning;
+  study::FeedbackKind feedback = study::FeedbackKind::kScale;
   double epsilon = 0.1;
-  std::string algorithm;  // information, regret, random
+  study::Algorithm algorithm = study::Algorithm::kInformationGain;
   std::string trajectory_a, trajectory_b;
   double score = 0.0;
 };
@@ -132,7 +133,8 @@ class StudyStore {
   StatusOr<std::optional<ParticipantRow>> FindParticipantByClientRequest(
       const std::string& study_id, const std::string& sha256);
   // Progress: current step index, status, last seen now.
-  Status UpdateProgress(std::int64_t participant_id, int current_step, const std::string& status);
+  Status UpdateProgress(std::int64_t participant_id, int current_step,
+                        study::ParticipantStatus status);
   Status RecordConsent(std::int64_t participant_id, const std::string& version, bool given);
 
   Status InsertBlockOrder(std::int64_t participant_id, const std::vector<int>& order);
@@ -152,8 +154,7 @@ class StudyStore {
 
   Status InsertRating(std::int64_t step_id, int block_position, const std::string& trajectory,
                       int rating);
-  Status InsertSurvey(std::int64_t step_id, const std::string& kind,
-                      const std::string& response_json);
+  Status InsertSurvey(std::int64_t step_id, study::StepKind kind, const std::string& response_json);
   Status InsertQuizAttempt(std::int64_t step_id, const QuizAttemptRow& attempt);
   StatusOr<std::vector<QuizAttemptRow>> LoadQuizAttempts(std::int64_t step_id);
   // Deletes the participant and, by the schema's cascades, every row of theirs; records that a

@@ -1,38 +1,35 @@
 // The study engine: participants, their step plans and their learning, behind the JSON API's
-// operations (docs/api.md). HTTP-independent: each operation takes the request's parts and
-// returns a status code and a JSON body, so the HTTP layer is a thin router.
+// operations (docs/api.md). HTTP-independent: each operation takes the request's parsed parts
+// and returns a typed result or a base::Status whose code says what went wrong (invalid
+// argument with the field, not found, permission denied, conflict, unavailable, internal);
+// server/http/api_error.h maps codes to HTTP. No exception leaves these methods.
 //
 // Concurrency: work for one participant is serialised by that participant's lock; different
 // participants run in parallel. Learning (posterior update, query selection) happens under the
-// participant's lock only, outside any database transaction; each request then writes its rows
-// in one transaction, committed before the response exists.
+// participant's lock only, outside any database transaction, after waiting for a slot of the
+// learning gate; each request then writes its rows in one transaction, committed before the
+// result exists.
 #ifndef SERVER_STUDY_ENGINE_H_
 #define SERVER_STUDY_ENGINE_H_
 
 #include <cstdint>
 #include <functional>
 #include <memory>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
-#include <unordered_map>
 
+#include "base/status.h"
 #include "learner/trajectory_set.h"
-#include "store/connection_pool.h"
 #include "store/study_export.h"
 #include "study/fifo_gate.h"
 #include "study/protocol.h"
-#include "study/study_learner.h"
-#include "study/utc_time.h"
+#include "study/registration.h"
+#include "study/session.h"
+#include "study/study_context.h"
 
 namespace scalestudy::study {
-
-struct ApiResponse {
-  int status = 200;
-  nlohmann::json body;
-};
 
 struct EngineOptions {
   std::string database_path;  // migrated before use
@@ -50,83 +47,83 @@ struct EngineOptions {
   std::optional<std::uint64_t> seed = std::nullopt;
 };
 
+// The study's state for its participants' page and the experimenters.
+struct StudyInfo {
+  std::string id, title;
+  bool open = true;
+};
+struct StudyProgress {
+  StudyInfo info;
+  std::int64_t participants = 0, completed = 0, answers = 0;
+};
+
+// The reply to an accepted answer: the step now shown (JSON, docs/api.md) and the step type's
+// extra fields (quiz: "correct").
+struct SubmitReply {
+  nlohmann::json next;
+  nlohmann::json fields = nlohmann::json::object();
+};
+
 class StudyEngine {
  public:
-  // Loads the study into the database (migrating it), checks the protocol against what is
-  // stored, and prepares the learner.
+  // Loads the study into the database (migrating it), checks the protocol and the secret
+  // against what is stored, and prepares the learner.
   static base::StatusOr<std::unique_ptr<StudyEngine>> Create(Protocol protocol,
                                                              learner::TrajectorySet set,
                                                              EngineOptions options);
   ~StudyEngine();
 
-  const Protocol& protocol() const { return protocol_; }
-  const learner::TrajectorySet& set() const { return set_; }
-  const StudyLearner& learner() const { return *learner_; }
-  const std::string& database_path() const { return options_.database_path; }
+  const StudyContext& context() const { return *study_; }
+  const Protocol& protocol() const { return study_->protocol(); }
+  const learner::TrajectorySet& set() const { return study_->set(); }
+  // Writes `line` to the server's log (EngineOptions::log).
+  void Log(const std::string& line) const { study_->Log(line); }
 
-  // POST /api/studies/{study}/participants
-  ApiResponse CreateParticipant(std::string_view study_id, std::string_view body,
-                                std::string_view user_agent);
+  // POST /api/studies/{study}/participants; `request` as registration.h describes.
+  base::StatusOr<Registration> CreateParticipant(const nlohmann::json& request,
+                                                 std::string_view user_agent);
   // GET /api/studies/{study}
-  ApiResponse StudyInfo(std::string_view study_id);
-  // GET /api/participants/{token}/step
-  ApiResponse GetStep(std::string_view token);
-  // POST /api/participants/{token}/steps/{step_id}
-  ApiResponse SubmitStep(std::string_view token, std::string_view step_id, std::string_view body);
-
+  base::StatusOr<StudyInfo> Info();
+  // GET /api/participants/{token}/step: the current step's JSON. kNotFound (field "token") for
+  // an unknown link.
+  base::StatusOr<nlohmann::json> CurrentStep(std::string_view token);
+  // POST /api/participants/{token}/steps/{step_id}. kConflict errors carry the current step as
+  // their detail ({"current": ...}).
+  base::StatusOr<SubmitReply> SubmitStep(std::string_view token, std::string_view step_id,
+                                         const nlohmann::json& body);
   // POST /api/participants/{token}/withdraw with {"confirm": true}: deletes every row of the
-  // participant when the protocol allows withdrawal (else 403).
-  ApiResponse Withdraw(std::string_view token, std::string_view body);
+  // participant when the protocol allows withdrawal (else kPermissionDenied). Whether a row was
+  // deleted.
+  base::StatusOr<bool> Withdraw(std::string_view token, const nlohmann::json& body);
 
-  // Experimenters (the HTTP layer checks the admin token first):
+  // Experimenters (the HTTP layer checks the admin credential first):
   // DELETE /api/admin/studies/{study}/participants/{id}: every row of that participant.
-  ApiResponse DeleteParticipant(std::string_view study_id, std::int64_t participant_id);
+  base::Status DeleteParticipant(std::int64_t participant_id);
   // GET /api/admin/studies/{study}: title, open, participant / completed / answer counts.
-  ApiResponse AdminStudy(std::string_view study_id);
+  base::StatusOr<StudyProgress> Progress();
   // POST /api/admin/studies/{study}/open and /close.
-  ApiResponse SetStudyOpen(std::string_view study_id, bool open);
+  base::Status SetStudyOpen(bool open);
   // Every export table (store/study_export.h), read on one connection.
   base::StatusOr<std::vector<store::Table>> ExportTables();
 
-  // The media URL of a trajectory's video (".mp4") or poster (".jpg").
-  std::string MediaUrl(int trajectory, std::string_view extension) const;
-
-  // Writes `line` to the server's log (EngineOptions::log).
-  void Log(const std::string& line) const;
-  // EngineOptions::clock's time.
-  WallClock::time_point Now() const;
-
+  // What a request was doing when the database failed (its kUnavailable message says so).
   enum class Operation : int;
 
  private:
-  struct BlockPosterior;
-  struct Session;
-  StudyEngine(Protocol protocol, learner::TrajectorySet set, EngineOptions options);
+  StudyEngine(std::unique_ptr<StudyContext> study, EngineOptions options);
 
-  // The participant's session, loaded from the database on first use; null for an unknown token.
-  base::StatusOr<std::shared_ptr<Session>> FindSession(std::string_view token);
-  void ForgetSession(const std::string& token_sha256);
+  base::StatusOr<SubmitReply> Submit(Session& session, std::string_view step_id,
+                                     const nlohmann::json& body);
+  // A kUnavailable in the words of what failed; the cause is logged, not sent.
+  base::Status StorageFailure(Operation operation, const base::Status& cause) const;
+  // A failure of `operation`: kUnavailable for the storage's, kInternal (logged, not sent) for
+  // the server's, else as it is (the participant's).
+  base::Status Failure(Operation operation, const base::Status& cause) const;
 
-  ApiResponse Submit(Session& session, std::string_view step_id, const nlohmann::json& body);
-  nlohmann::json StepJson(const Session& session, int index) const;
-  struct NewStep;
-  base::StatusOr<NewStep> MakeStep(Session& session, int index, bool declined);
-  base::Status EnsureBlockPosterior(Session& session, int block_position);
-  nlohmann::json TrajectoryJson(int index) const;
-  // A 503 in the words of what failed (`operation`); the cause is logged, not sent.
-  ApiResponse StorageFailure(Operation operation, const base::Status& cause) const;
-  // A 500 that says nothing of the cause, which is logged.
-  ApiResponse InternalError(const base::Status& cause) const;
-
-  Protocol protocol_;
-  learner::TrajectorySet set_;
+  std::unique_ptr<StudyContext> study_;
   EngineOptions options_;
-  std::unique_ptr<StudyLearner> learner_;
-  std::unique_ptr<store::ConnectionPool> pool_;
   std::unique_ptr<FifoGate> learning_gate_;
-
-  std::mutex sessions_mutex_;  // guards the map only; never held during work
-  std::unordered_map<std::string, std::shared_ptr<Session>> sessions_;  // by token hash
+  SessionCache sessions_;
 };
 
 }  // namespace scalestudy::study

@@ -71,6 +71,16 @@ class Node {
     out = n.value_.get<bool>();
     return Status::Ok();
   }
+  // A word of the vocabulary (study/vocabulary.h), read with its Parse function.
+  template <typename Enum, typename Parse>
+  Status ReadWord(Enum& out, const std::string& key, bool required, Parse parse) const {
+    std::string word;
+    if (Status s = Read(word, key, required); !s.ok() || !Has(key)) return s;
+    auto value = parse(word);
+    if (!value.ok()) return (*this)[key].Error(value.status().message());
+    out = *value;
+    return Status::Ok();
+  }
   Status ReadStrings(std::vector<std::string>& out, const std::string& key, bool required) const {
     if (!Has(key))
       return required ? Error("missing required field '" + key + "' (an array of strings)")
@@ -121,29 +131,27 @@ Status ParseFields(const Node& list, std::vector<FormField>& out) {
     SCALESTUDY_RETURN_IF_ERROR(
         f.OnlyKeys({"id", "label", "type", "required", "options", "max_length", "min", "max"}));
     FormField field;
-    std::string type;
     SCALESTUDY_RETURN_IF_ERROR(f.Read(field.id, "id", true));
     SCALESTUDY_RETURN_IF_ERROR(f.Read(field.label, "label", true));
-    SCALESTUDY_RETURN_IF_ERROR(f.Read(type, "type", true));
+    SCALESTUDY_RETURN_IF_ERROR(f.ReadWord(field.type, "type", true, ParseFormFieldType));
     SCALESTUDY_RETURN_IF_ERROR(f.Read(field.required, "required"));
     if (!ids.insert(field.id).second) return f["id"].Error("duplicate field id '" + field.id + "'");
-    if (type == "choice" || type == "likert") {
-      field.type = type == "choice" ? FormField::Type::kChoice : FormField::Type::kLikert;
-      SCALESTUDY_RETURN_IF_ERROR(f.ReadStrings(field.options, "options", true));
-      if (field.options.size() < 2) return f["options"].Error("needs at least 2 options");
-    } else if (type == "text") {
-      field.type = FormField::Type::kText;
-      SCALESTUDY_RETURN_IF_ERROR(f.Read(field.max_length, "max_length", false));
-      if (field.max_length < 1 || field.max_length > 10000)
-        return f.Error("max_length must be in [1, 10000]");
-    } else if (type == "number") {
-      field.type = FormField::Type::kNumber;
-      SCALESTUDY_RETURN_IF_ERROR(f.Read(field.min, "min", true));
-      SCALESTUDY_RETURN_IF_ERROR(f.Read(field.max, "max", true));
-      if (!(field.min < field.max)) return f.Error("min must be less than max");
-    } else {
-      return f["type"].Error("unknown field type '" + type +
-                             "' (expected choice, likert, text or number)");
+    switch (field.type) {
+      case FormFieldType::kChoice:
+      case FormFieldType::kLikert:
+        SCALESTUDY_RETURN_IF_ERROR(f.ReadStrings(field.options, "options", true));
+        if (field.options.size() < 2) return f["options"].Error("needs at least 2 options");
+        break;
+      case FormFieldType::kText:
+        SCALESTUDY_RETURN_IF_ERROR(f.Read(field.max_length, "max_length", false));
+        if (field.max_length < 1 || field.max_length > 10000)
+          return f.Error("max_length must be in [1, 10000]");
+        break;
+      case FormFieldType::kNumber:
+        SCALESTUDY_RETURN_IF_ERROR(f.Read(field.min, "min", true));
+        SCALESTUDY_RETURN_IF_ERROR(f.Read(field.max, "max", true));
+        if (!(field.min < field.max)) return f.Error("min must be less than max");
+        break;
     }
     out.push_back(std::move(field));
   }
@@ -154,24 +162,19 @@ Status ParseFeedback(const Node& f, FeedbackType& out) {
   SCALESTUDY_RETURN_IF_ERROR(f.ExpectObject());
   SCALESTUDY_RETURN_IF_ERROR(f.OnlyKeys({"type", "epsilon", "label_a", "label_neutral", "label_b",
                                          "slider_start", "min_exposure_ms"}));
-  std::string type;
-  SCALESTUDY_RETURN_IF_ERROR(f.Read(type, "type", true));
-  if (type == "scale") {
-    out.kind = FeedbackType::Kind::kScale;
+  SCALESTUDY_RETURN_IF_ERROR(f.ReadWord(out.kind, "type", true, ParseFeedbackKind));
+  if (out.kind == FeedbackKind::kScale) {
     out.epsilon = 0.1;
     SCALESTUDY_RETURN_IF_ERROR(f.Read(out.epsilon, "epsilon", false));
     if (auto scale = learner::SliderScale::Create(out.epsilon); !scale.ok()) {
       return f["epsilon"].Error(scale.status().message() + "; use a step that divides 2, e.g. 0.1");
     }
-  } else if (type == "soft_choice") {
-    out.kind = FeedbackType::Kind::kSoftChoice;
+  } else {
     out.epsilon = 1.0;
     out.label_a = "A";
     out.label_neutral = "About Equal";
     out.label_b = "B";
     if (f.Has("epsilon")) return f["epsilon"].Error("soft choice has no epsilon (it is 1)");
-  } else {
-    return f["type"].Error("unknown feedback type '" + type + "' (expected scale or soft_choice)");
   }
   SCALESTUDY_RETURN_IF_ERROR(f.Read(out.label_a, "label_a", false));
   SCALESTUDY_RETURN_IF_ERROR(f.Read(out.label_neutral, "label_neutral", false));
@@ -292,9 +295,8 @@ Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
     SCALESTUDY_RETURN_IF_ERROR(b.ExpectObject());
     SCALESTUDY_RETURN_IF_ERROR(b.OnlyKeys({"id", "role", "feedback", "algorithm", "queries"}));
     Block block;
-    std::string role = "learning";
     SCALESTUDY_RETURN_IF_ERROR(b.Read(block.id, "id", true));
-    SCALESTUDY_RETURN_IF_ERROR(b.Read(role, "role", false));
+    SCALESTUDY_RETURN_IF_ERROR(b.ReadWord(block.role, "role", false, ParseBlockRole));
     SCALESTUDY_RETURN_IF_ERROR(b.Read(block.queries, "queries", true));
     if (!block_ids.insert(block.id).second)
       return b["id"].Error("duplicate block id '" + block.id + "'");
@@ -302,20 +304,12 @@ Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
     if (!b.Has("feedback"))
       return b.Error("missing required field 'feedback' ({\"type\": \"scale\" | \"soft_choice\"})");
     SCALESTUDY_RETURN_IF_ERROR(ParseFeedback(b["feedback"], block.feedback));
-    if (role == "learning") {
-      block.role = Block::Role::kLearning;
-      std::string algorithm;
-      SCALESTUDY_RETURN_IF_ERROR(b.Read(algorithm, "algorithm", true));
-      auto strategy = learner::ParseQueryStrategy(algorithm);
-      if (!strategy.ok()) return b["algorithm"].Error(strategy.status().message());
-      block.algorithm = *strategy;
-    } else if (role == "validation") {
-      block.role = Block::Role::kValidation;
-      block.algorithm = learner::QueryStrategy::kRandom;
+    if (block.role == BlockRole::kLearning) {
+      SCALESTUDY_RETURN_IF_ERROR(b.ReadWord(block.algorithm, "algorithm", true, ParseAlgorithm));
+    } else {
+      block.algorithm = Algorithm::kRandom;
       if (b.Has("algorithm"))
         return b["algorithm"].Error("validation blocks are random pairs; remove 'algorithm'");
-    } else {
-      return b["role"].Error("expected learning or validation");
     }
     p.blocks.push_back(std::move(block));
   }

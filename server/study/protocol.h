@@ -12,7 +12,7 @@
 
 #include "base/status.h"
 #include "learner/posterior.h"
-#include "learner/query_selection.h"
+#include "study/vocabulary.h"
 
 namespace scalestudy::study {
 
@@ -49,10 +49,9 @@ struct QuizQuestion {
 
 // A field of the preference form or the post-survey.
 struct FormField {
-  enum class Type { kChoice, kText, kNumber, kLikert };
   std::string id;
   std::string label;
-  Type type = Type::kText;
+  FormFieldType type = FormFieldType::kText;
   bool required = true;
   std::vector<std::string> options;  // kChoice: the choices; kLikert: the point labels
   int max_length = 1000;             // kText
@@ -60,8 +59,7 @@ struct FormField {
 };
 
 struct FeedbackType {
-  enum class Kind { kScale, kSoftChoice };
-  Kind kind = Kind::kScale;
+  FeedbackKind kind = FeedbackKind::kScale;
   double epsilon = 0.1;  // 1 for soft choice
   // Slider end and centre labels (scale) or button labels (soft choice: A, equal, B).
   std::string label_a = "Strongly prefer A";
@@ -75,11 +73,10 @@ struct FeedbackType {
 };
 
 struct Block {
-  enum class Role { kLearning, kValidation };
   std::string id;
-  Role role = Role::kLearning;
+  BlockRole role = BlockRole::kLearning;
   FeedbackType feedback;
-  learner::QueryStrategy algorithm = learner::QueryStrategy::kInformationGain;  // learning only
+  Algorithm algorithm = Algorithm::kInformationGain;  // learning blocks; validation: kRandom
   int queries = 10;
 };
 

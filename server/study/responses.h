@@ -1,6 +1,6 @@
 // Checking what a participant sends for a step: the JSON shape of each step kind's response and
-// the client measurements. An error names the field as a JSON path ("response.value") and says
-// what was expected; nothing is stored for a rejected request.
+// the client measurements. An error is kInvalidArgument, names the field as a JSON path
+// ("response.value") and says what was expected; nothing is stored for a rejected request.
 #ifndef SERVER_STUDY_RESPONSES_H_
 #define SERVER_STUDY_RESPONSES_H_
 
@@ -9,8 +9,8 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
-#include <variant>
 
+#include "base/status.h"
 #include "study/protocol.h"
 
 namespace scalestudy::study {
@@ -24,11 +24,6 @@ inline constexpr std::int64_t kMaxCounter = 1000000;  // meta counters, quiz att
 inline constexpr const char* kMetaCounters[] = {"replays", "syncs", "plays_a",
                                                 "plays_b", "blurs", "focuses"};
 inline constexpr const char* kMetaFlags[] = {"moved", "ended_a", "ended_b", "tap_to_play"};
-
-struct FieldError {
-  std::string field;
-  std::string message;
-};
 
 // A query answer: the slider or soft-choice value as the learner's level index (SIGN CONVENTION
 // of learner/feedback_model.h: positive prefers A, the left video), and the measurements.
@@ -45,11 +40,11 @@ struct QueryResponse {
 // {"response": {"value": v}, "meta": {...}}: v on the block's epsilon grid in [-1, 1] (scale) or
 // in {-1, 0, 1} (soft choice). meta: rt_ms a number in [0, kMaxResponseTimeMs] (rounded to whole
 // milliseconds), slider_start a number in [-1, 1] or null, the counters and flags above.
-std::variant<QueryResponse, FieldError> ParseQueryResponse(const nlohmann::json& body,
-                                                           const FeedbackType& feedback);
+base::StatusOr<QueryResponse> ParseQueryResponse(const nlohmann::json& body,
+                                                 const FeedbackType& feedback);
 
 // {"response": {"consent": true | false}}.
-std::variant<bool, FieldError> ParseConsentResponse(const nlohmann::json& body);
+base::StatusOr<bool> ParseConsentResponse(const nlohmann::json& body);
 
 struct QuizResponse {
   int attempt = 0;                     // 1, 2, ...: which attempt the client is sending
@@ -57,21 +52,21 @@ struct QuizResponse {
 };
 // {"response": {"attempt": n, "answers": {"<question id>": option index, ...}}}, every question
 // answered; n an integer in [1, kMaxCounter].
-std::variant<QuizResponse, FieldError> ParseQuizResponse(const nlohmann::json& body,
-                                                         const std::vector<QuizQuestion>& quiz);
+base::StatusOr<QuizResponse> ParseQuizResponse(const nlohmann::json& body,
+                                               const std::vector<QuizQuestion>& quiz);
 
 // {"response": {"<field id>": value, ...}} for a preference form or post-survey: choice = one of
 // the options (string), text = string of at most max_length characters (code points, as a
 // browser's maxlength counts), number in [min, max], likert = integer 1 .. number of labels;
 // required fields present, no unknown fields. An optional field may be absent, null or "".
-std::variant<nlohmann::json, FieldError> ParseFormResponse(const nlohmann::json& body,
-                                                           const std::vector<FormField>& fields);
+base::StatusOr<nlohmann::json> ParseFormResponse(const nlohmann::json& body,
+                                                 const std::vector<FormField>& fields);
 
 // {"response": {"rating": 1 .. labels}}.
-std::variant<int, FieldError> ParseRatingResponse(const nlohmann::json& body, int points);
+base::StatusOr<int> ParseRatingResponse(const nlohmann::json& body, int points);
 
 // {"response": {}} for the instructions (an acknowledgement): an empty object, nothing else.
-std::optional<FieldError> CheckAcknowledgement(const nlohmann::json& body);
+base::Status CheckAcknowledgement(const nlohmann::json& body);
 
 }  // namespace scalestudy::study
 

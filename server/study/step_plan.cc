@@ -4,30 +4,6 @@
 #include <numeric>
 
 namespace scalestudy::study {
-namespace {
-
-constexpr std::pair<StepKind, const char*> kNames[] = {
-    {StepKind::kConsent, "consent"}, {StepKind::kInstructions, "instructions"},
-    {StepKind::kQuiz, "quiz"},       {StepKind::kForm, "form"},
-    {StepKind::kQuery, "query"},     {StepKind::kRating, "rating"},
-    {StepKind::kSurvey, "survey"},   {StepKind::kComplete, "complete"}};
-
-}  // namespace
-
-std::string ToString(StepKind kind) {
-  for (const auto& [k, name] : kNames) {
-    if (k == kind) return name;
-  }
-  return "unknown";
-}
-
-base::StatusOr<StepKind> ParseStepKind(std::string_view name) {
-  for (const auto& [k, n] : kNames) {
-    if (name == n) return k;
-  }
-  return base::Status::Error("unknown step kind '" + std::string(name) + "'");
-}
-
 long long NumBlockOrders(const Protocol& protocol) {
   if (!protocol.randomize_block_order) return 1;
   long long orders = 1;
@@ -62,7 +38,7 @@ std::vector<PlannedStep> PlanSteps(const Protocol& protocol, const std::vector<i
     const int index = block_order[position];
     const Block& block = protocol.blocks[index];
     for (int q = 0; q < block.queries; ++q) steps.push_back({StepKind::kQuery, position, index, q});
-    if (block.role == Block::Role::kLearning) steps.push_back({StepKind::kRating, position, index});
+    if (block.role == BlockRole::kLearning) steps.push_back({StepKind::kRating, position, index});
   }
   if (!protocol.post_survey.empty()) steps.push_back({StepKind::kSurvey});
   steps.push_back({StepKind::kComplete});

@@ -8,13 +8,9 @@
 
 #include "base/status.h"
 #include "study/protocol.h"
+#include "study/vocabulary.h"
 
 namespace scalestudy::study {
-
-// The kinds of page a participant is shown (also the values of steps.kind in the database).
-enum class StepKind { kConsent, kInstructions, kQuiz, kForm, kQuery, kRating, kSurvey, kComplete };
-std::string ToString(StepKind kind);
-base::StatusOr<StepKind> ParseStepKind(std::string_view name);
 
 struct PlannedStep {
   StepKind kind;

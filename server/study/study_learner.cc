@@ -13,6 +13,18 @@ enum Stream : std::uint64_t { kPosteriorStream = 1, kQueryStream = 2, kValidatio
 
 }  // namespace
 
+learner::QueryStrategy ToQueryStrategy(Algorithm algorithm) {
+  switch (algorithm) {
+    case Algorithm::kInformationGain:
+      return learner::QueryStrategy::kInformationGain;
+    case Algorithm::kMaxRegret:
+      return learner::QueryStrategy::kMaxRegret;
+    case Algorithm::kRandom:
+      return learner::QueryStrategy::kRandom;
+  }
+  std::abort();
+}
+
 base::StatusOr<std::unique_ptr<StudyLearner>> StudyLearner::Create(
     const Protocol& protocol, const learner::TrajectorySet& set) {
   if (base::Status s = protocol.model.sampler.Validate(); !s.ok()) return s;
@@ -25,14 +37,14 @@ base::StatusOr<std::unique_ptr<StudyLearner>> StudyLearner::Create(
     learner->models_.push_back(*model);
   }
   for (size_t b = 0; b < protocol.blocks.size(); ++b) {
-    const learner::QueryStrategy strategy = protocol.blocks[b].role == Block::Role::kLearning
-                                                ? protocol.blocks[b].algorithm
+    const learner::QueryStrategy strategy = protocol.blocks[b].role == BlockRole::kLearning
+                                                ? ToQueryStrategy(protocol.blocks[b].algorithm)
                                                 : learner::QueryStrategy::kRandom;
     learner->selectors_.push_back(learner::CreateQuerySelector(strategy, set, learner->models_[b]));
   }
   const long long pairs = static_cast<long long>(set.size()) * (set.size() - 1) / 2;
   for (const Block& block : protocol.blocks) {
-    if (block.role == Block::Role::kValidation && block.queries > pairs)
+    if (block.role == BlockRole::kValidation && block.queries > pairs)
       return base::Status::Error("block '" + block.id + "' asks for more validation queries (" +
                                  std::to_string(block.queries) + ") than there are pairs");
   }

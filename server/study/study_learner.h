@@ -21,6 +21,9 @@
 
 namespace scalestudy::study {
 
+// The learner's strategy for a protocol's algorithm (the same words: vocabulary.h).
+learner::QueryStrategy ToQueryStrategy(Algorithm algorithm);
+
 class StudyLearner {
  public:
   // Holds references to `protocol` and `set`, which must outlive it. Thread-safe.

@@ -47,12 +47,11 @@ struct Fixture {
   }
   void EnsureParticipantAtConsent() {
     if (!token.empty()) {
-      const auto step = engine->GetStep(token);
-      if (step.status == 200 && step.body["kind"] == "consent") return;
+      const auto step = engine->CurrentStep(token);
+      if (step.ok() && (*step)["kind"] == "consent") return;
     }
-    const auto created = engine->CreateParticipant(protocol.study_id, "{}", "fuzz");
-    token = created.body["token"];
-    step_id = engine->GetStep(token).body["id"];
+    token = engine->CreateParticipant(json::object(), "fuzz").value().token;
+    step_id = engine->CurrentStep(token).value()["id"];
   }
 };
 
@@ -61,10 +60,15 @@ Fixture& TheFixture() {
   return *fixture;
 }
 
-template <typename Parsed>
-void ExpectParsedOrField(const Parsed& parsed) {
-  if (const auto* e = std::get_if<study::FieldError>(&parsed); e && e->message.empty())
-    __builtin_trap();  // every refusal says why
+// Every refusal has a code and says why.
+void ExpectExplained(const base::Status& status) {
+  if (!status.ok() && status.message().empty()) __builtin_trap();
+}
+template <typename T>
+void ExpectParsedOrField(const base::StatusOr<T>& parsed) {
+  ExpectExplained(parsed.status());
+  if (!parsed.ok() && parsed.status().code() != base::StatusCode::kInvalidArgument)
+    __builtin_trap();  // a participant's response is refused as an invalid argument
 }
 
 }  // namespace
@@ -75,21 +79,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string body(reinterpret_cast<const char*>(data) + 1, size - 1);
   if (!http::JsonNestingWithin(body, http::kMaxJsonDepth)) return 0;  // the server's 400
   const int route = data[0] % 9;
+  const json parsed = json::parse(body, nullptr, /*allow_exceptions=*/false);
+  if (parsed.is_discarded()) return 0;  // the server's 400
   if (route == 0) {
-    const auto r = f.engine->CreateParticipant(f.protocol.study_id, body, "fuzz");
-    if (r.status < 200 || r.status >= 600) __builtin_trap();
+    ExpectExplained(f.engine->CreateParticipant(parsed, "fuzz").status());
     return 0;
   }
   if (route == 1 || route == 2) {  // consent step answers, or a withdrawal, through the engine
     f.EnsureParticipantAtConsent();
-    const auto r = route == 1 ? f.engine->SubmitStep(f.token, f.step_id, body)
-                              : f.engine->Withdraw(f.token, body);
-    if (r.status < 200 || r.status >= 600) __builtin_trap();
-    if (r.status >= 400 && !r.body.contains("error")) __builtin_trap();
+    ExpectExplained(route == 1 ? f.engine->SubmitStep(f.token, f.step_id, parsed).status()
+                               : f.engine->Withdraw(f.token, parsed).status());
     return 0;
   }
-  const json parsed = json::parse(body, nullptr, /*allow_exceptions=*/false);
-  if (parsed.is_discarded()) return 0;  // the server's 400
   switch (route) {
     case 3:
       ExpectParsedOrField(study::ParseQuizResponse(parsed, f.protocol.quiz));
@@ -108,7 +109,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       ExpectParsedOrField(study::ParseQueryResponse(parsed, f.protocol.blocks[1].feedback));
       break;
     default:
-      if (auto e = study::CheckAcknowledgement(parsed); e && e->message.empty()) __builtin_trap();
+      ExpectExplained(study::CheckAcknowledgement(parsed));
       ExpectParsedOrField(study::ParseConsentResponse(parsed));
   }
   return 0;

@@ -93,12 +93,12 @@ TEST_P(ShippedProtocolTest, BotsCompleteTheStudyAsTheProtocolDefines) {
     for (const auto& run : report.runs) {
       auto participant = store.FindParticipantByTokenHash(study::Sha256Hex(run.token)).value();
       ASSERT_TRUE(participant.has_value());
-      EXPECT_EQ(participant->status, "completed");
+      EXPECT_EQ(participant->status, study::ParticipantStatus::kCompleted);
       const auto order = store.LoadBlockOrder(participant->id).value();
       EXPECT_EQ(order, study::BlockOrder(protocol, participant->counterbalance_slot));
       std::vector<std::string> expected, seen;
       for (const auto& s : study::PlanSteps(protocol, order))
-        expected.push_back(study::ToString(s.kind));
+        expected.push_back(std::string(study::ToString(s.kind)));
       for (const auto& kind : run.kinds)  // quiz retries repeat the quiz step
         if (seen.empty() || !(kind == "quiz" && seen.back() == "quiz")) seen.push_back(kind);
       EXPECT_EQ(seen, expected);
@@ -107,7 +107,7 @@ TEST_P(ShippedProtocolTest, BotsCompleteTheStudyAsTheProtocolDefines) {
   int queries = 0, learning_blocks = 0;
   for (const auto& b : protocol.blocks) {
     queries += b.queries;
-    learning_blocks += b.role == study::Block::Role::kLearning;
+    learning_blocks += b.role == study::BlockRole::kLearning;
   }
   EXPECT_EQ(CountRows(db, "participants"), bots);
   EXPECT_EQ(CountRows(db, "answers"), bots * queries);
@@ -144,7 +144,7 @@ TEST_F(StudyApiTest, LearningMovesThePosteriorTowardsTheBotsPreferences) {
     const auto participant = *store.FindParticipantByTokenHash(study::Sha256Hex(run.token)).value();
     const auto order = store.LoadBlockOrder(participant.id).value();
     for (int position = 0; position < static_cast<int>(order.size()); ++position) {
-      if (protocol_.blocks[order[position]].role != study::Block::Role::kLearning) continue;
+      if (protocol_.blocks[order[position]].role != study::BlockRole::kLearning) continue;
       // The prior the block started from, and the posterior mean stored after its last answer.
       const auto start = learner->Replay(order[position], participant.seed, position, {}).value();
       auto last = db->Query(

@@ -19,12 +19,12 @@ TEST(ProtocolTest, DemoLoadsAsTheIssueDescribes) {
   EXPECT_EQ(p.study_id, "demo_driver");
   EXPECT_EQ(p.quiz.size(), 1u);
   ASSERT_EQ(p.blocks.size(), 3u);
-  EXPECT_EQ(p.blocks[0].feedback.kind, FeedbackType::Kind::kScale);
+  EXPECT_EQ(p.blocks[0].feedback.kind, FeedbackKind::kScale);
   EXPECT_DOUBLE_EQ(p.blocks[0].feedback.epsilon, 0.1);
-  EXPECT_EQ(p.blocks[0].algorithm, learner::QueryStrategy::kInformationGain);
-  EXPECT_EQ(p.blocks[1].feedback.kind, FeedbackType::Kind::kSoftChoice);
+  EXPECT_EQ(p.blocks[0].algorithm, study::Algorithm::kInformationGain);
+  EXPECT_EQ(p.blocks[1].feedback.kind, FeedbackKind::kSoftChoice);
   EXPECT_EQ(p.blocks[1].feedback.label_neutral, "About Equal");
-  EXPECT_EQ(p.blocks[2].role, Block::Role::kValidation);
+  EXPECT_EQ(p.blocks[2].role, BlockRole::kValidation);
   for (const auto& b : p.blocks) EXPECT_EQ(b.queries, 5);
   // Relative paths resolve against the protocol's folder.
   EXPECT_NE(p.trajectories.features.find("data/demo_driver/features.csv"), std::string::npos);
@@ -47,13 +47,13 @@ TEST(ProtocolTest, FetchExperimentsMatchThePaper) {
     int learning_blocks = 0, validation = 0;
     for (const auto& b : p.blocks) {
       EXPECT_EQ(b.queries, 10);
-      if (b.feedback.kind == FeedbackType::Kind::kScale) {
+      if (b.feedback.kind == FeedbackKind::kScale) {
         EXPECT_DOUBLE_EQ(b.feedback.epsilon, 0.1);
       }
-      learning_blocks += b.role == Block::Role::kLearning;
-      if (b.role == Block::Role::kValidation) {
+      learning_blocks += b.role == BlockRole::kLearning;
+      if (b.role == BlockRole::kValidation) {
         ++validation;
-        EXPECT_EQ(b.feedback.kind, FeedbackType::Kind::kScale);
+        EXPECT_EQ(b.feedback.kind, FeedbackKind::kScale);
       }
     }
     EXPECT_EQ(learning_blocks, learning) << file;

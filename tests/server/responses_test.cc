@@ -8,29 +8,29 @@ namespace {
 using nlohmann::json;
 
 std::vector<FormField> Fields() {
-  FormField choice{"drink", "Which drink?", FormField::Type::kChoice, true, {"Juice", "Water"}};
-  FormField likert{"easy", "Easy?", FormField::Type::kLikert, true, {"1", "2", "3", "4", "5"}};
-  FormField text{"comments", "Comments", FormField::Type::kText, false, {}, 10};
-  FormField number{"age", "Age", FormField::Type::kNumber, false, {}, 1000, 18, 99};
+  FormField choice{"drink", "Which drink?", FormFieldType::kChoice, true, {"Juice", "Water"}};
+  FormField likert{"easy", "Easy?", FormFieldType::kLikert, true, {"1", "2", "3", "4", "5"}};
+  FormField text{"comments", "Comments", FormFieldType::kText, false, {}, 10};
+  FormField number{"age", "Age", FormFieldType::kNumber, false, {}, 1000, 18, 99};
   return {choice, likert, text, number};
 }
 
-std::string FieldOf(const std::variant<json, FieldError>& result) {
-  return std::holds_alternative<FieldError>(result) ? std::get<FieldError>(result).field : "";
+std::string FieldOf(const base::StatusOr<json>& result) {
+  return result.ok() ? "" : result.status().field();
 }
 
 TEST(FormResponseTest, AcceptsValidAnswersAndKeepsOnlyTheFields) {
   auto ok = ParseFormResponse(
       {{"response", {{"drink", "Water"}, {"easy", 5}, {"comments", "a, \"b\"\nc"}, {"age", 30}}}},
       Fields());
-  ASSERT_TRUE(std::holds_alternative<json>(ok));
-  EXPECT_EQ(std::get<json>(ok)["comments"], "a, \"b\"\nc");
+  ASSERT_TRUE(ok.ok());
+  EXPECT_EQ((*ok)["comments"], "a, \"b\"\nc");
   // Optional fields may be missing, null or empty.
   auto minimal = ParseFormResponse(
       {{"response", {{"drink", "Juice"}, {"easy", 1}, {"comments", ""}, {"age", nullptr}}}},
       Fields());
-  ASSERT_TRUE(std::holds_alternative<json>(minimal));
-  EXPECT_FALSE(std::get<json>(minimal).contains("comments"));
+  ASSERT_TRUE(minimal.ok());
+  EXPECT_FALSE((*minimal).contains("comments"));
 }
 
 TEST(FormResponseTest, NamesTheOffendingField) {
@@ -51,9 +51,9 @@ TEST(FormResponseTest, NamesTheOffendingField) {
   };
   for (const auto& [body, field] : cases) {
     auto result = ParseFormResponse(body, Fields());
-    ASSERT_TRUE(std::holds_alternative<FieldError>(result)) << body;
+    ASSERT_TRUE(!result.ok()) << body;
     EXPECT_EQ(FieldOf(result), field) << body;
-    EXPECT_FALSE(std::get<FieldError>(result).message.empty());
+    EXPECT_FALSE(result.status().message().empty());
   }
 }
 
@@ -64,50 +64,51 @@ TEST(FormResponseTest, TextLengthCountsCharactersNotBytes) {
   eleven = ten + "\xe2\x82\xac";                   // + U+20AC, 3 bytes
   auto ok = ParseFormResponse({{"response", {{"drink", "Water"}, {"easy", 2}, {"comments", ten}}}},
                               Fields());
-  EXPECT_TRUE(std::holds_alternative<json>(ok)) << FieldOf(ok);
+  EXPECT_TRUE(ok.ok()) << FieldOf(ok);
   auto long_text = ParseFormResponse(
       {{"response", {{"drink", "Water"}, {"easy", 2}, {"comments", eleven}}}}, Fields());
   ASSERT_EQ(FieldOf(long_text), "response.comments");
-  EXPECT_NE(std::get<FieldError>(long_text).message.find("10 characters"), std::string::npos)
-      << std::get<FieldError>(long_text).message;
+  EXPECT_NE(long_text.status().message().find("10 characters"), std::string::npos)
+      << long_text.status().message();
 }
 
 // The instructions are acknowledged with an empty object; anything inside is refused, as for
 // every other kind.
 TEST(AcknowledgementTest, OnlyAnEmptyResponse) {
-  EXPECT_FALSE(CheckAcknowledgement({{"response", json::object()}}));
-  auto unknown = CheckAcknowledgement({{"response", {{"foo", 1}}}});
-  ASSERT_TRUE(unknown);
-  EXPECT_EQ(unknown->field, "response.foo");
-  EXPECT_EQ(CheckAcknowledgement({{"response", json::object()}, {"meta", {}}})->field, "meta");
+  EXPECT_TRUE(CheckAcknowledgement({{"response", json::object()}}).ok());
+  const base::Status unknown = CheckAcknowledgement({{"response", {{"foo", 1}}}});
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_EQ(unknown.code(), base::StatusCode::kInvalidArgument);
+  EXPECT_EQ(unknown.field(), "response.foo");
+  EXPECT_EQ(CheckAcknowledgement({{"response", json::object()}, {"meta", {}}}).field(), "meta");
 }
 
 TEST(QueryResponseTest, MapsValuesToLevelsWithTheSignConvention) {
   FeedbackType scale;  // epsilon 0.1
   auto a = ParseQueryResponse({{"response", {{"value", 1.0}}}}, scale);
-  ASSERT_TRUE(std::holds_alternative<QueryResponse>(a));
-  EXPECT_EQ(std::get<QueryResponse>(a).level, 20);  // +1 = strongly prefer A = the top level
+  ASSERT_TRUE(a.ok());
+  EXPECT_EQ((*a).level, 20);  // +1 = strongly prefer A = the top level
   auto b = ParseQueryResponse({{"response", {{"value", -0.3}}}}, scale);
-  EXPECT_EQ(std::get<QueryResponse>(b).level, 7);
-  EXPECT_DOUBLE_EQ(std::get<QueryResponse>(b).value, -0.3);
-  FeedbackType soft{FeedbackType::Kind::kSoftChoice, 1.0};
+  EXPECT_EQ((*b).level, 7);
+  EXPECT_DOUBLE_EQ((*b).value, -0.3);
+  FeedbackType soft{FeedbackKind::kSoftChoice, 1.0};
   for (auto [value, level] : {std::pair{-1, 0}, {0, 1}, {1, 2}}) {
     auto r = ParseQueryResponse({{"response", {{"value", value}}}}, soft);
-    ASSERT_TRUE(std::holds_alternative<QueryResponse>(r));
-    EXPECT_EQ(std::get<QueryResponse>(r).level, level);
+    ASSERT_TRUE(r.ok());
+    EXPECT_EQ((*r).level, level);
   }
   auto meta = ParseQueryResponse(
       {{"response", {{"value", 0.0}}},
        {"meta", {{"rt_ms", 812.6}, {"replays", 2}, {"moved", false}, {"blur", 1}}}},
       scale);
-  ASSERT_TRUE(std::holds_alternative<QueryResponse>(meta));
-  EXPECT_EQ(*std::get<QueryResponse>(meta).rt_ms, 813);
-  EXPECT_EQ(*std::get<QueryResponse>(meta).replays, 2);
-  EXPECT_FALSE(*std::get<QueryResponse>(meta).moved);
-  EXPECT_EQ(std::get<QueryResponse>(meta).meta["blur"], 1);  // kept as sent
+  ASSERT_TRUE(meta.ok());
+  EXPECT_EQ(*(*meta).rt_ms, 813);
+  EXPECT_EQ(*(*meta).replays, 2);
+  EXPECT_FALSE(*(*meta).moved);
+  EXPECT_EQ((*meta).meta["blur"], 1);  // kept as sent
   auto negative_replays =
       ParseQueryResponse({{"response", {{"value", 0.0}}}, {"meta", {{"replays", -1}}}}, scale);
-  EXPECT_EQ(std::get<FieldError>(negative_replays).field, "meta.replays");
+  EXPECT_EQ(negative_replays.status().field(), "meta.replays");
 }
 
 // Every number a client sends has a finite range, checked before it is converted: huge values
@@ -116,7 +117,7 @@ TEST(QueryResponseTest, MeasurementsOutsideTheirRangesAreRefused) {
   FeedbackType scale;
   auto field = [&](const json& meta) {
     auto r = ParseQueryResponse({{"response", {{"value", 0.0}}}, {"meta", meta}}, scale);
-    return std::holds_alternative<FieldError>(r) ? std::get<FieldError>(r).field : "";
+    return r.ok() ? "" : r.status().field();
   };
   const json huge = {1e300, 9223372036854775807LL, 18446744073709551615ULL, -1};
   for (const auto& v : huge) {
@@ -135,9 +136,9 @@ TEST(QueryResponseTest, MeasurementsOutsideTheirRangesAreRefused) {
   auto stored = ParseQueryResponse(
       {{"response", {{"value", 0.0}}}, {"meta", {{"rt_ms", 86399999.6}, {"replays", 1000000}}}},
       scale);
-  ASSERT_TRUE(std::holds_alternative<QueryResponse>(stored));
-  EXPECT_EQ(*std::get<QueryResponse>(stored).rt_ms, 86400000);
-  EXPECT_EQ(*std::get<QueryResponse>(stored).replays, 1000000);
+  ASSERT_TRUE(stored.ok());
+  EXPECT_EQ(*(*stored).rt_ms, 86400000);
+  EXPECT_EQ(*(*stored).replays, 1000000);
 }
 
 TEST(QuizResponseTest, AttemptNumbersHaveARange) {
@@ -145,7 +146,7 @@ TEST(QuizResponseTest, AttemptNumbersHaveARange) {
   auto field = [&](const json& attempt) {
     auto r =
         ParseQuizResponse({{"response", {{"attempt", attempt}, {"answers", {{"q", 1}}}}}}, quiz);
-    return std::holds_alternative<FieldError>(r) ? std::get<FieldError>(r).field : "";
+    return r.ok() ? "" : r.status().field();
   };
   EXPECT_EQ(field(1), "");
   EXPECT_EQ(field(kMaxCounter), "");

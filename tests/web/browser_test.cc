@@ -485,8 +485,7 @@ TEST_F(BrowserTest, PreferenceFormOfTheFetchStudy) {
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   EXPECT_EQ(AppData("step"), step);
   for (const auto& field : protocol_.preference_form) {
-    if (field.type == study::FormField::Type::kChoice ||
-        field.type == study::FormField::Type::kLikert)
+    if (field.type == study::FormFieldType::kChoice || field.type == study::FormFieldType::kLikert)
       browser_->Click("input[name='" + field.id + "']");
   }
   browser_->Click("button[type=submit]");

@@ -1,0 +1,48 @@
+#include "http/api_error.h"
+
+namespace scalestudy::http {
+
+int HttpStatusOf(base::StatusCode code) {
+  switch (code) {
+    case base::StatusCode::kOk:
+      return 200;
+    case base::StatusCode::kInvalidArgument:
+      return 422;
+    case base::StatusCode::kNotFound:
+      return 404;
+    case base::StatusCode::kPermissionDenied:
+      return 403;
+    case base::StatusCode::kConflict:
+      return 409;
+    case base::StatusCode::kTooManyRequests:
+      return 429;
+    case base::StatusCode::kUnavailable:
+      return 503;
+    case base::StatusCode::kInternal:
+      return 500;
+  }
+  return 500;
+}
+
+void SendJson(Response& res, int status, const nlohmann::json& body) {
+  res.status = status;
+  res.SetHeader("Cache-Control", "no-store");
+  res.SetContent(body.dump(), "application/json");
+}
+
+void SendStatus(Response& res, const base::Status& error) {
+  nlohmann::json body = nlohmann::json::parse(ErrorBody(error.field(), error.message()));
+  if (!error.detail().empty()) {
+    const nlohmann::json detail = nlohmann::json::parse(error.detail(), nullptr, false);
+    if (detail.is_object()) body.update(detail);
+  }
+  SendJson(res, HttpStatusOf(error.code()), body);
+}
+
+void SendError(Response& res, int status, const std::string& field, const std::string& message) {
+  res.status = status;
+  res.SetHeader("Cache-Control", "no-store");
+  res.SetContent(ErrorBody(field, message), "application/json");
+}
+
+}  // namespace scalestudy::http

@@ -1,0 +1,161 @@
+#include "study/registration.h"
+
+#include <map>
+
+#include "learner/rng.h"
+#include "store/study_store.h"
+#include "study/session.h"
+#include "study/step_views.h"
+#include "study/token.h"
+
+namespace scalestudy::study {
+namespace {
+
+using nlohmann::json;
+
+// 16 to 64 characters of the base64url alphabet.
+bool IsClientRequestId(const json& value) {
+  if (!value.is_string()) return false;
+  const std::string& text = value.get_ref<const std::string&>();
+  if (text.size() < 16 || text.size() > 64) return false;
+  for (unsigned char c : text)
+    if (!std::isalnum(c) && c != '-' && c != '_') return false;
+  return true;
+}
+
+// A participant's learning and validation seed: derived from the study's seed and the
+// participant's position in registration order when the study has one, else random.
+base::StatusOr<std::uint64_t> ParticipantSeed(std::optional<std::uint64_t> study_seed,
+                                              std::int64_t slot) {
+  if (study_seed) return learner::DeriveSeed(*study_seed, {static_cast<std::uint64_t>(slot)}) >> 1;
+  std::uint8_t bytes[8];
+  if (base::Status s = RandomBytes(bytes, sizeof(bytes)); !s.ok()) return s;
+  std::uint64_t seed = 0;
+  for (std::uint8_t b : bytes) seed = (seed << 8) | b;
+  return seed >> 1;  // fits SQLite's signed 64-bit integers
+}
+
+// A failure of the store: kUnavailable (the engine answers 503 in the operation's words).
+base::Status Stored(const base::Status& failure) {
+  return base::Status::Unavailable(failure.message());
+}
+
+using Fields = std::map<std::string, std::optional<std::string>>;
+
+base::StatusOr<Fields> ParseFields(const json& request) {
+  Fields fields = {{"prolific_pid", {}},        {"study_id", {}},
+                   {"session_id", {}},          {"mturk_worker_id", {}},
+                   {"mturk_assignment_id", {}}, {"label", {}},
+                   {"client_request_id", {}}};
+  if (!request.is_object())
+    return base::Status::InvalidArgument("", "the body must be a JSON object");
+  for (const auto& [key, value] : request.items()) {
+    if (!fields.count(key))
+      return base::Status::InvalidArgument(
+          key,
+          "unknown field (known: label, prolific_pid, study_id, session_id, mturk_worker_id, "
+          "mturk_assignment_id, client_request_id)");
+    if (value.is_null()) continue;
+    if (key == "client_request_id") {
+      if (!IsClientRequestId(value))
+        return base::Status::InvalidArgument(
+            key,
+            "expected 16 to 64 characters of A-Z, a-z, 0-9, '-' and '_' (a random id the client "
+            "keeps for this registration, e.g. 22 base64url characters)");
+    } else if (!value.is_string() || value.get<std::string>().empty() ||
+               value.get<std::string>().size() > 200) {
+      return base::Status::InvalidArgument(key,
+                                           "expected a non-empty string of at most 200 characters");
+    }
+    fields[key] = value.get<std::string>();
+  }
+  return fields;
+}
+
+}  // namespace
+
+base::StatusOr<Registration> Register(const StudyContext& study, const RegistrationOptions& options,
+                                      const json& request, std::string_view user_agent) {
+  auto parsed = ParseFields(request);
+  if (!parsed.ok()) return parsed.status();
+  Fields& fields = *parsed;
+  const Protocol& protocol = study.protocol();
+  const bool keep_ids = protocol.store_recruitment_ids;
+  auto db = study.pool().Acquire();
+  store::StudyStore store(*db);
+  auto transaction = store::Transaction::Begin(*db);
+  if (!transaction.ok()) return Stored(transaction.status());
+  auto open = store.IsOpen(protocol.study_id);
+  if (!open.ok()) return Stored(open.status());
+  auto resume = [&](const store::ParticipantRow& existing) {
+    return Registration{DeriveToken(options.secret_key, existing.token_nonce), true, existing.id};
+  };
+  if (keep_ids && fields["prolific_pid"]) {
+    auto existing = store.FindParticipantByProlificId(protocol.study_id, *fields["prolific_pid"]);
+    if (!existing.ok()) return Stored(existing.status());
+    if (existing->has_value()) return resume(**existing);  // the same participant and token
+  }
+  std::optional<std::string> client_request_sha;
+  if (fields["client_request_id"]) {
+    // A retried registration (its reply was lost): the participant it made, not a second one.
+    client_request_sha = Sha256Hex(*fields["client_request_id"]);
+    auto existing = store.FindParticipantByClientRequest(protocol.study_id, *client_request_sha);
+    if (!existing.ok()) return Stored(existing.status());
+    if (existing->has_value()) return resume(**existing);
+  }
+  if (!*open)
+    return base::Status::PermissionDenied(
+        "study", "this study is closed and does not take new participants");
+  if (protocol.participant_cap) {
+    auto active = store.ActiveParticipants(protocol.study_id);
+    if (!active.ok()) return Stored(active.status());
+    if (*active >= *protocol.participant_cap)
+      return base::Status::Conflict("study", "this study is full (" +
+                                                 std::to_string(*protocol.participant_cap) +
+                                                 " participants); thank you for your interest");
+  }
+  auto slot = store.NextCounterbalanceSlot(protocol.study_id);
+  if (!slot.ok()) return Stored(slot.status());
+  std::uint8_t nonce[16];
+  if (base::Status s = RandomBytes(nonce, sizeof(nonce)); !s.ok()) return s;
+  auto seed = ParticipantSeed(options.seed ? options.seed : protocol.seed, *slot);
+  if (!seed.ok()) return seed.status();
+  store::NewParticipant participant;
+  participant.study_id = protocol.study_id;
+  participant.token_nonce = ToHex(nonce);
+  const std::string token = DeriveToken(options.secret_key, participant.token_nonce);
+  participant.token_sha256 = Sha256Hex(token);
+  participant.seed = *seed;
+  participant.counterbalance_slot = *slot;
+  participant.label = fields["label"];
+  participant.client_request_sha256 = client_request_sha;
+  if (keep_ids) {
+    participant.prolific_pid = fields["prolific_pid"];
+    participant.prolific_study_id = fields["study_id"];
+    participant.prolific_session_id = fields["session_id"];
+    participant.mturk_worker_id = fields["mturk_worker_id"];
+    participant.mturk_assignment_id = fields["mturk_assignment_id"];
+  }
+  if (protocol.store_user_agent && !user_agent.empty())
+    participant.user_agent = std::string(user_agent.substr(0, 500));
+  auto id = store.InsertParticipant(participant);
+  if (!id.ok()) return Stored(id.status());
+  const std::vector<int> order = BlockOrder(protocol, *slot);
+  if (base::Status s = store.InsertBlockOrder(*id, order); !s.ok()) return Stored(s);
+  // The first step (consent) needs no learning, so it is made here, in the same transaction.
+  Session fresh;
+  fresh.row.id = *id;
+  fresh.plan = PlanSteps(protocol, order);
+  const PosteriorSource no_posterior = [] {
+    return base::StatusOr<const BlockPosterior*>(
+        base::Status::Internal("the first step has no posterior"));
+  };
+  auto first = MakeStep(study, fresh, 0, false, no_posterior);
+  if (!first.ok()) return first.status();
+  first->row.shown_at = UtcTimestamp(study.Now());
+  if (auto step = store.InsertStep(*id, first->row); !step.ok()) return Stored(step.status());
+  if (base::Status s = (*transaction)->Commit(); !s.ok()) return Stored(s);
+  return Registration{token, false, *id};
+}
+
+}  // namespace scalestudy::study

@@ -1,0 +1,79 @@
+#include "study/session.h"
+
+#include "study/token.h"
+
+namespace scalestudy::study {
+
+base::StatusOr<BlockPosterior> ReplayBlockPosterior(const StudyContext& study,
+                                                    const Session& session, int block_position) {
+  BlockPosterior block;
+  {
+    auto db = study.pool().Acquire();
+    auto stored = store::StudyStore(*db).LoadLearningAnswers(session.row.id);
+    if (!stored.ok()) return base::Status::Unavailable(stored.status().message());
+    for (const auto& a : *stored) {
+      if (a.block_position != block_position) continue;
+      const int p = study.set().IndexOf(a.trajectory_a), q = study.set().IndexOf(a.trajectory_b);
+      if (p < 0 || q < 0)
+        return base::Status::Error("a stored query names a trajectory not in the set");
+      block.answers.push_back({p, q, a.level});
+    }
+  }
+  const int block_index = session.block_order[static_cast<size_t>(block_position)];
+  auto posterior =
+      study.learner().Replay(block_index, session.row.seed, block_position, block.answers);
+  if (!posterior.ok()) return posterior.status();
+  block.posterior = std::move(posterior).value();
+  return block;
+}
+
+base::StatusOr<std::shared_ptr<Session>> SessionCache::Find(std::string_view token) {
+  if (!LooksLikeToken(token)) return std::shared_ptr<Session>();
+  const std::string sha = Sha256Hex(token);
+  {
+    std::lock_guard lock(mutex_);
+    if (auto it = sessions_.find(sha); it != sessions_.end()) return it->second;
+  }
+  auto loaded = Load(sha);
+  if (!loaded.ok() || !*loaded) return loaded;
+  std::lock_guard lock(mutex_);
+  return sessions_.emplace(sha, *loaded).first->second;  // a concurrent load may have won
+}
+
+std::shared_ptr<Session> SessionCache::FindLoaded(std::int64_t participant_id) {
+  std::lock_guard lock(mutex_);
+  for (const auto& [sha, session] : sessions_)
+    if (session->row.id == participant_id) return session;
+  return nullptr;
+}
+
+void SessionCache::Forget(const std::string& token_sha256) {
+  std::lock_guard lock(mutex_);
+  sessions_.erase(token_sha256);
+}
+
+base::StatusOr<std::shared_ptr<Session>> SessionCache::Load(const std::string& token_sha256) {
+  auto session = std::make_shared<Session>();
+  session->token_sha256 = token_sha256;
+  auto db = study_.pool().Acquire();
+  store::StudyStore store(*db);
+  auto row = store.FindParticipantByTokenHash(token_sha256);
+  if (!row.ok()) return base::Status::Unavailable(row.status().message());
+  if (!row->has_value() || (*row)->study_id != study_.study_id()) return std::shared_ptr<Session>();
+  session->row = **row;
+  auto order = store.LoadBlockOrder(session->row.id);
+  if (!order.ok()) return base::Status::Unavailable(order.status().message());
+  session->block_order = *order;
+  session->plan = PlanSteps(study_.protocol(), session->block_order);
+  auto steps = store.LoadSteps(session->row.id);
+  if (!steps.ok()) return base::Status::Unavailable(steps.status().message());
+  session->steps = *steps;
+  if (session->steps.empty())
+    return base::Status::Error("participant " + std::to_string(session->row.id) + " has no steps");
+  auto attempts = store.LoadQuizAttempts(session->current().id);
+  if (!attempts.ok()) return base::Status::Unavailable(attempts.status().message());
+  session->attempts = *attempts;
+  return session;
+}
+
+}  // namespace scalestudy::study

@@ -1,0 +1,76 @@
+// A participant as the engine holds it between requests, and the cache of loaded participants.
+//
+// Concurrency: a Session's fields are read and written only under its `mutex`, which serialises
+// the participant's requests; the cache's own lock guards the map only and is never held while
+// loading or working.
+#ifndef SERVER_STUDY_SESSION_H_
+#define SERVER_STUDY_SESSION_H_
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <string_view>
+#include <unordered_map>
+#include <vector>
+
+#include "base/status.h"
+#include "learner/answer.h"
+#include "learner/posterior.h"
+#include "store/study_store.h"
+#include "study/step_plan.h"
+#include "study/study_context.h"
+
+namespace scalestudy::study {
+
+// A learning block's answers so far and the posterior they give (eq. 19).
+struct BlockPosterior {
+  std::vector<learner::Answer> answers;
+  learner::Posterior posterior;
+};
+
+struct Session {
+  std::mutex mutex;    // serialises this participant's requests
+  bool stale = false;  // set when a write failed: the next request reloads from the database
+  std::string token_sha256;
+  store::ParticipantRow row;
+  std::vector<int> block_order;
+  std::vector<PlannedStep> plan;
+  std::vector<store::StepRow> steps;  // shown so far; the last is current
+  // The current step's stored attempts that did not complete it (a quiz's wrong answers).
+  std::vector<store::QuizAttemptRow> attempts;
+  std::map<int, BlockPosterior> blocks;  // learning blocks' posteriors by position, lazily
+
+  const store::StepRow& current() const { return steps.back(); }
+  int current_index() const { return static_cast<int>(steps.size()) - 1; }
+};
+
+// The posterior of the participant's block at `block_position` from its stored answers, replayed
+// with the participant's seed (StudyLearner: bit-identical to the one computed live).
+base::StatusOr<BlockPosterior> ReplayBlockPosterior(const StudyContext& study,
+                                                    const Session& session, int block_position);
+
+class SessionCache {
+ public:
+  explicit SessionCache(const StudyContext& study) : study_(study) {}
+
+  // The participant of `token`, loaded from the database on first use; null for an unknown token
+  // (or one of another study). An error only when the database fails.
+  base::StatusOr<std::shared_ptr<Session>> Find(std::string_view token);
+  // The loaded session of participant `id`, or null when it is not in memory.
+  std::shared_ptr<Session> FindLoaded(std::int64_t participant_id);
+  // Drops a session: its next request reloads it (or finds no participant).
+  void Forget(const std::string& token_sha256);
+
+ private:
+  base::StatusOr<std::shared_ptr<Session>> Load(const std::string& token_sha256);
+
+  const StudyContext& study_;
+  std::mutex mutex_;                                                    // guards the map only
+  std::unordered_map<std::string, std::shared_ptr<Session>> sessions_;  // by token hash
+};
+
+}  // namespace scalestudy::study
+
+#endif  // SERVER_STUDY_SESSION_H_

@@ -1,0 +1,44 @@
+#include "study/step_views.h"
+
+#include "study/token.h"
+
+namespace scalestudy::study {
+
+base::StatusOr<NewStep> MakeStep(const StudyContext& study, const Session& session, int index,
+                                 bool declined, const PosteriorSource& posterior) {
+  const PlannedStep planned =
+      declined ? PlannedStep{StepKind::kComplete} : session.plan[static_cast<size_t>(index)];
+  const StepContext context{study, session.row, planned, posterior, declined};
+  auto payload = StepTypeFor(planned.kind).Payload(context);
+  if (!payload.ok()) return payload.status();
+  std::uint8_t id[12];
+  if (base::Status s = RandomBytes(id, sizeof(id)); !s.ok()) return s;
+  NewStep out;
+  out.row.index = index;
+  out.row.public_id = ToHex(id);
+  out.row.kind = planned.kind;
+  if (planned.block_position >= 0) out.row.block_position = planned.block_position;
+  out.row.payload_json = payload->payload.dump();
+  out.query = std::move(payload->query);
+  return out;
+}
+
+nlohmann::json StepJson(const StudyContext& study, const Session& session, int index) {
+  const store::StepRow& step = session.steps[static_cast<size_t>(index)];
+  const StepType& type = StepTypeFor(step.kind);
+  nlohmann::json j = nlohmann::json::parse(step.payload_json, nullptr, false);
+  if (!j.is_object()) j = nlohmann::json::object();  // written by MakeStep: always an object
+  j["id"] = step.public_id;
+  j["kind"] = std::string(ToString(type.shown_as()));
+  j["index"] = step.index;
+  j["total"] = static_cast<int>(session.plan.size());
+  j["withdrawal"] = study.protocol().allow_withdrawal;  // the page offers "withdraw my data"
+  const bool current = index == session.current_index();
+  type.Present(study.protocol(),
+               current ? std::span<const store::QuizAttemptRow>(session.attempts)
+                       : std::span<const store::QuizAttemptRow>(),
+               j);
+  return j;
+}
+
+}  // namespace scalestudy::study

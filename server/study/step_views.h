@@ -1,0 +1,36 @@
+// A participant's steps as rows and as the JSON the pages are given: making the next step (its
+// payload from its step type) and presenting a shown one (docs/api.md, "Steps").
+#ifndef SERVER_STUDY_STEP_VIEWS_H_
+#define SERVER_STUDY_STEP_VIEWS_H_
+
+#include <nlohmann/json.hpp>
+#include <optional>
+
+#include "base/status.h"
+#include "store/study_store.h"
+#include "study/session.h"
+#include "study/steps/step_type.h"
+#include "study/study_context.h"
+
+namespace scalestudy::study {
+
+// A step made before its transaction: the row (shown_at still empty) and, for a query, its
+// query row.
+struct NewStep {
+  store::StepRow row;
+  std::optional<store::QueryRow> query;
+};
+
+// The step at plan position `index` of `session` (the end instead, when `declined`), with a new
+// random public id. `posterior` is the step's block posterior, asked for only by step types that
+// learn.
+base::StatusOr<NewStep> MakeStep(const StudyContext& study, const Session& session, int index,
+                                 bool declined, const PosteriorSource& posterior);
+
+// The JSON of the shown step `index` of `session`: its payload with id, kind (as shown), index,
+// total and withdrawal, and its step type's live state when it is the current step.
+nlohmann::json StepJson(const StudyContext& study, const Session& session, int index);
+
+}  // namespace scalestudy::study
+
+#endif  // SERVER_STUDY_STEP_VIEWS_H_

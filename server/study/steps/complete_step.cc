@@ -1,0 +1,58 @@
+// The end: the completion code and the recruiter's redirect (or, after declined consent, only
+// a thank-you). Nothing can be submitted to it.
+#include <map>
+
+#include "study/steps/step_types.h"
+
+namespace scalestudy::study {
+namespace {
+
+using nlohmann::json;
+
+std::string Substitute(std::string text, const std::map<std::string, std::string>& values) {
+  for (const auto& [key, value] : values) {
+    const std::string pattern = "{" + key + "}";
+    for (size_t at = text.find(pattern); at != std::string::npos;
+         at = text.find(pattern, at + value.size()))
+      text.replace(at, pattern.size(), value);
+  }
+  return text;
+}
+
+class CompleteStep final : public StepType {
+ public:
+  StepKind kind() const override { return StepKind::kComplete; }
+
+  base::StatusOr<StepPayload> Payload(const StepContext& context) const override {
+    const Completion& completion = context.study.protocol().completion;
+    const store::ParticipantRow& p = context.participant;
+    json complete = {{"declined", context.declined}};
+    if (!context.declined) {
+      complete["code"] = completion.code;
+      if (!completion.redirect_url_template.empty()) {
+        complete["redirect_url"] =
+            Substitute(completion.redirect_url_template,
+                       {{"code", UrlEncode(completion.code)},
+                        {"prolific_pid", UrlEncode(p.prolific_pid.value_or(""))},
+                        {"study_id", UrlEncode(p.prolific_study_id.value_or(""))},
+                        {"session_id", UrlEncode(p.prolific_session_id.value_or(""))}});
+      }
+    }
+    StepPayload out;
+    out.payload["complete"] = complete;
+    return out;
+  }
+
+  base::StatusOr<StepWrite> Accept(const AnswerContext&, const json&) const override {
+    return base::Status::Conflict("step_id", "the study is complete; nothing more to submit");
+  }
+};
+
+}  // namespace
+
+const StepType& CompleteStepType() {
+  static const CompleteStep type;
+  return type;
+}
+
+}  // namespace scalestudy::study

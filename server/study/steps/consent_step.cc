@@ -1,0 +1,42 @@
+// Consent: the protocol's text and version; "I agree" continues, "I do not agree" ends the
+// study (the participant's status becomes "returned").
+#include "study/responses.h"
+#include "study/steps/step_types.h"
+
+namespace scalestudy::study {
+namespace {
+
+class ConsentStep final : public StepType {
+ public:
+  StepKind kind() const override { return StepKind::kConsent; }
+
+  base::StatusOr<StepPayload> Payload(const StepContext& context) const override {
+    const Consent& consent = context.study.protocol().consent;
+    StepPayload out;
+    out.payload["consent"] = {{"version", consent.version}, {"text", consent.text}};
+    return out;
+  }
+
+  base::StatusOr<StepWrite> Accept(const AnswerContext& context,
+                                   const nlohmann::json& body) const override {
+    auto given = ParseConsentResponse(body);
+    if (!given.ok()) return given.status();
+    StepWrite out;
+    out.declined = !*given;
+    out.write = [participant = context.participant.id,
+                 version = context.study.protocol().consent.version,
+                 given = *given](store::StudyStore& store, std::int64_t) {
+      return store.RecordConsent(participant, version, given);
+    };
+    return out;
+  }
+};
+
+}  // namespace
+
+const StepType& ConsentStepType() {
+  static const ConsentStep type;
+  return type;
+}
+
+}  // namespace scalestudy::study

@@ -1,0 +1,81 @@
+// The preference form (before the queries) and the post-survey (after them): the protocol's
+// fields; a response is checked field by field and stored as sent (surveys).
+#include "study/responses.h"
+#include "study/steps/step_types.h"
+
+namespace scalestudy::study {
+namespace {
+
+using nlohmann::json;
+
+class FormStep final : public StepType {
+ public:
+  // `fields` of the protocol, shown under `kind`'s name.
+  FormStep(StepKind kind, std::vector<FormField> Protocol::*fields)
+      : kind_(kind), fields_(fields) {}
+
+  StepKind kind() const override { return kind_; }
+
+  base::StatusOr<StepPayload> Payload(const StepContext& context) const override {
+    StepPayload out;
+    out.payload[std::string(ToString(kind_))] = {
+        {"fields", FieldsJson(context.study.protocol().*fields_)}};
+    return out;
+  }
+
+  base::StatusOr<StepWrite> Accept(const AnswerContext& context, const json& body) const override {
+    auto response = ParseFormResponse(body, context.study.protocol().*fields_);
+    if (!response.ok()) return response.status();
+    StepWrite out;
+    out.write = [kind = kind_, text = response->dump()](store::StudyStore& store,
+                                                        std::int64_t step_id) {
+      return store.InsertSurvey(step_id, kind, text);
+    };
+    return out;
+  }
+
+ private:
+  StepKind kind_;
+  std::vector<FormField> Protocol::*fields_;
+};
+
+}  // namespace
+
+json FieldsJson(const std::vector<FormField>& fields) {
+  json out = json::array();
+  for (const auto& f : fields) {
+    json field = {{"id", f.id},
+                  {"label", f.label},
+                  {"required", f.required},
+                  {"type", std::string(ToString(f.type))}};
+    switch (f.type) {
+      case FormFieldType::kChoice:
+        field["options"] = f.options;
+        break;
+      case FormFieldType::kLikert:
+        field["labels"] = f.options;
+        break;
+      case FormFieldType::kText:
+        field["max_length"] = f.max_length;
+        break;
+      case FormFieldType::kNumber:
+        field["min"] = f.min;
+        field["max"] = f.max;
+        break;
+    }
+    out.push_back(field);
+  }
+  return out;
+}
+
+const StepType& FormStepType() {
+  static const FormStep type(StepKind::kForm, &Protocol::preference_form);
+  return type;
+}
+
+const StepType& SurveyStepType() {
+  static const FormStep type(StepKind::kSurvey, &Protocol::post_survey);
+  return type;
+}
+
+}  // namespace scalestudy::study

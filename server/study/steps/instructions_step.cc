@@ -1,0 +1,33 @@
+// Instructions: the protocol's text, acknowledged with {"response": {}}; nothing stored beside
+// the step's answer.
+#include "study/responses.h"
+#include "study/steps/step_types.h"
+
+namespace scalestudy::study {
+namespace {
+
+class InstructionsStep final : public StepType {
+ public:
+  StepKind kind() const override { return StepKind::kInstructions; }
+
+  base::StatusOr<StepPayload> Payload(const StepContext& context) const override {
+    StepPayload out;
+    out.payload["instructions"] = {{"text", context.study.protocol().instructions}};
+    return out;
+  }
+
+  base::StatusOr<StepWrite> Accept(const AnswerContext&,
+                                   const nlohmann::json& body) const override {
+    if (base::Status s = CheckAcknowledgement(body); !s.ok()) return s;
+    return StepWrite{};
+  }
+};
+
+}  // namespace
+
+const StepType& InstructionsStepType() {
+  static const InstructionsStep type;
+  return type;
+}
+
+}  // namespace scalestudy::study

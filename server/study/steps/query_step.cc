@@ -1,0 +1,189 @@
+// A query: two trajectories side by side, answered with the block's feedback (scale or soft
+// choice). In a learning block the pair is chosen from the block's posterior by the block's
+// algorithm (eq. 13 / eq. 14) and the answer updates it (eq. 19) before the next query is
+// chosen; in a validation block the pairs are random and fixed per participant.
+#include <chrono>
+
+#include "study/responses.h"
+#include "study/steps/step_types.h"
+
+namespace scalestudy::study {
+namespace {
+
+using nlohmann::json;
+
+// The stored summary of a learning block's posterior; with `with_samples` also every sample
+// (migration 0003 gives the format).
+store::PosteriorSnapshotRow SnapshotOf(const learner::Posterior& posterior, int block_position,
+                                       int answer_count, bool with_samples) {
+  auto vector_json = [](const learner::Vector& v) {
+    return json(std::vector<double>(v.begin(), v.end()));
+  };
+  store::PosteriorSnapshotRow row{block_position,
+                                  answer_count,
+                                  vector_json(posterior.MeanW()).dump(),
+                                  vector_json(posterior.StdDevW()).dump(),
+                                  posterior.MeanAlpha(),
+                                  posterior.StdDevAlpha(),
+                                  posterior.step_size,
+                                  std::nullopt};
+  if (with_samples) {
+    json alpha = json::array(), delta = json::array(), w = json::array();
+    for (const auto& sample : posterior.samples) {
+      alpha.push_back(sample.alpha);
+      delta.push_back(sample.delta);
+      w.push_back(vector_json(sample.w));
+    }
+    row.samples_json = json{{"alpha", alpha}, {"delta", delta}, {"w", w}}.dump();
+  }
+  return row;
+}
+
+}  // namespace
+
+base::Status CheckAnswerNotTooSoon(const AnswerContext& context) {
+  const int min_ms = context.study.protocol().min_answer_ms;
+  if (min_ms <= 0) return base::Status::Ok();
+  const auto shown = ParseUtcTimestamp(context.step.shown_at);
+  const auto elapsed = std::chrono::duration_cast<std::chrono::milliseconds>(
+      shown ? context.study.Now() - *shown : std::chrono::milliseconds(min_ms));
+  if (elapsed.count() >= min_ms) return base::Status::Ok();
+  return base::Status::Conflict(
+      "response", "answered " + std::to_string(std::max<std::int64_t>(0, elapsed.count())) +
+                      " ms after the question was shown; answers sooner than " +
+                      std::to_string(min_ms) +
+                      " ms are not taken (a double click?): please look at the question and "
+                      "answer again");
+}
+
+namespace {
+
+class QueryStep final : public StepType {
+ public:
+  StepKind kind() const override { return StepKind::kQuery; }
+
+  bool Learns(const Protocol& protocol, const PlannedStep& planned) const override {
+    return protocol.blocks[planned.block_index].role == BlockRole::kLearning;
+  }
+
+  base::StatusOr<StepPayload> Payload(const StepContext& context) const override {
+    const StudyContext& study = context.study;
+    const PlannedStep& planned = context.planned;
+    const Block& block = study.protocol().blocks[planned.block_index];
+    const bool learning = block.role == BlockRole::kLearning;
+    StepPayload out;
+    int p = 0, q = 1;
+    double score = 0.0;
+    if (learning) {
+      auto posterior = context.posterior();
+      if (!posterior.ok()) return posterior.status();
+      auto query = study.learner().SelectQuery(planned.block_index, context.participant.seed,
+                                               planned.block_position, planned.query_index,
+                                               (*posterior)->posterior);
+      if (!query.ok()) return query.status();
+      p = query->p, q = query->q, score = query->score;
+    } else {
+      const auto pairs = study.learner().ValidationQueries(context.participant.seed,
+                                                           planned.block_position, block.queries);
+      std::tie(p, q) = pairs[static_cast<size_t>(planned.query_index)];
+      // The next validation query is already known: the page can warm its videos (learning
+      // queries depend on the answer and cannot be known ahead).
+      if (planned.query_index + 1 < block.queries) {
+        const auto [next_p, next_q] = pairs[static_cast<size_t>(planned.query_index) + 1];
+        out.payload["prefetch"] = {study.MediaUrl(next_p, ".mp4"), study.MediaUrl(next_q, ".mp4")};
+      }
+    }
+    out.payload["query"] = QueryPayload(study, block, planned, planned.query_index, p, q);
+    out.query = store::QueryRow{planned.block_position,
+                                planned.query_index,
+                                block.role,
+                                block.feedback.kind,
+                                block.feedback.epsilon,
+                                learning ? block.algorithm : Algorithm::kRandom,
+                                study.set().ids()[p],
+                                study.set().ids()[q],
+                                score};
+    return out;
+  }
+
+  base::StatusOr<StepWrite> Accept(const AnswerContext& context, const json& body) const override {
+    if (base::Status s = CheckAnswerNotTooSoon(context); !s.ok()) return s;
+    const StudyContext& study = context.study;
+    const PlannedStep& planned = context.planned;
+    const Block& block = study.protocol().blocks[planned.block_index];
+    auto answer = ParseQueryResponse(body, block.feedback);
+    if (!answer.ok()) return answer.status();
+    StepWrite out;
+    std::optional<store::PosteriorSnapshotRow> snapshot;
+    store::QueryRow query;
+    {
+      auto db = study.pool().Acquire();
+      auto loaded = store::StudyStore(*db).LoadQuery(context.step.id);
+      if (!loaded.ok()) return base::Status::Unavailable(loaded.status().message());
+      query = *loaded;
+    }
+    store::AnswerRow row{answer->level, answer->value,   answer->rt_ms,       answer->slider_start,
+                         answer->moved, answer->replays, answer->meta.dump(), std::nullopt,
+                         std::nullopt,  std::nullopt,    query.score};
+    if (block.role == BlockRole::kLearning) {
+      // The paper's "between requests": update this block's posterior with the answer (eq. 19)
+      // now; the next query is selected from it before the response is sent.
+      auto previous = context.posterior();
+      if (!previous.ok()) return previous.status();
+      BlockPosterior next = **previous;
+      next.answers.push_back({study.set().IndexOf(query.trajectory_a),
+                              study.set().IndexOf(query.trajectory_b), answer->level});
+      auto posterior =
+          study.learner().Update(planned.block_index, context.participant.seed,
+                                 planned.block_position, next.answers, &next.posterior);
+      if (!posterior.ok()) return base::Status::Internal(posterior.status().message());
+      next.posterior = std::move(posterior).value();
+      const int answered = static_cast<int>(next.answers.size());
+      snapshot =
+          SnapshotOf(next.posterior, planned.block_position, answered, answered == block.queries);
+      row.posterior_mean_w_json = snapshot->mean_w_json;
+      row.posterior_mean_alpha = snapshot->mean_alpha;
+      row.acceptance_rate = next.posterior.acceptance_rate;
+      out.posterior = std::move(next);
+    }
+    out.write = [row, snapshot, participant = context.participant.id](store::StudyStore& store,
+                                                                      std::int64_t step_id) {
+      if (base::Status s = store.InsertAnswer(step_id, row); !s.ok()) return s;
+      return snapshot ? store.InsertPosteriorSnapshot(participant, *snapshot) : base::Status::Ok();
+    };
+    return out;
+  }
+};
+
+}  // namespace
+
+json QueryPayload(const StudyContext& study, const Block& block, const PlannedStep& planned,
+                  int shown_index, int a, int b) {
+  const Protocol& protocol = study.protocol();
+  return {{"block",
+           {{"id", block.id},
+            {"position", planned.block_position},
+            {"role", std::string(ToString(block.role))}}},
+          {"index", shown_index},
+          {"count", block.queries},
+          {"feedback",
+           {{"type", std::string(ToString(block.feedback.kind))},
+            {"epsilon", block.feedback.epsilon},
+            {"start", block.feedback.slider_start},
+            {"labels",
+             {{"a", block.feedback.label_a},
+              {"neutral", block.feedback.label_neutral},
+              {"b", block.feedback.label_b}}},
+            {"min_exposure_ms", block.feedback.min_exposure_ms}}},
+          {"require_watched", protocol.require_videos_watched},
+          {"min_answer_ms", protocol.min_answer_ms},
+          {"a", study.TrajectoryJson(a)},
+          {"b", study.TrajectoryJson(b)}};
+}
+
+const StepType& QueryStepType() {
+  static const QueryStep type;
+  return type;
+}
+
+}  // namespace scalestudy::study

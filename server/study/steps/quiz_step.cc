@@ -1,0 +1,81 @@
+// The comprehension quiz: every attempt is stored (quiz_attempts); a wrong one keeps the
+// participant on the step and the page asks the wrong questions again; the right one continues.
+// Attempts are numbered by the client, so a retried request is recognised.
+#include "study/responses.h"
+#include "study/steps/step_types.h"
+
+namespace scalestudy::study {
+namespace {
+
+using nlohmann::json;
+
+class QuizStep final : public StepType {
+ public:
+  StepKind kind() const override { return StepKind::kQuiz; }
+
+  base::StatusOr<StepPayload> Payload(const StepContext& context) const override {
+    json questions = json::array();
+    for (const auto& q : context.study.protocol().quiz)  // the correct answers stay here
+      questions.push_back({{"id", q.id}, {"question", q.question}, {"options", q.options}});
+    StepPayload out;
+    out.payload["quiz"] = {{"questions", questions}};
+    return out;
+  }
+
+  void Present(const Protocol& protocol, std::span<const store::QuizAttemptRow> attempts,
+               json& step) const override {
+    step["quiz"]["attempts"] = attempts.size();
+    json incorrect = json::array();  // of the last attempt: ask these again
+    if (!attempts.empty()) {
+      const json last = json::parse(attempts.back().response_json, nullptr, false);
+      const json* answers =
+          last.is_object() && last.contains("answers") ? &last["answers"] : nullptr;
+      for (const auto& q : protocol.quiz)
+        if (answers == nullptr || !answers->is_object() || answers->value(q.id, -1) != q.correct)
+          incorrect.push_back(q.id);
+    }
+    step["quiz"]["incorrect"] = incorrect;
+  }
+
+  base::StatusOr<StepWrite> Accept(const AnswerContext& context, const json& body) const override {
+    const Protocol& protocol = context.study.protocol();
+    auto quiz = ParseQuizResponse(body, protocol.quiz);
+    if (!quiz.ok()) return quiz.status();
+    const int sent = static_cast<int>(context.attempts.size());
+    StepWrite out;
+    if (quiz->attempt == sent && sent > 0 &&
+        context.attempts.back().request_sha256 == context.request_sha256) {
+      out.already_stored = true;  // a retried wrong attempt
+      out.advance = false;
+      out.reply["correct"] = false;
+      return out;
+    }
+    if (quiz->attempt != sent + 1)
+      return base::Status::Conflict("response.attempt",
+                                    "expected attempt " + std::to_string(sent + 1));
+    bool correct = true;
+    for (const auto& q : protocol.quiz) {
+      const auto answer = quiz->answers.find(q.id);
+      correct &= answer != quiz->answers.end() && answer->second == q.correct;
+    }
+    out.attempt = store::QuizAttemptRow{quiz->attempt, context.request_sha256,
+                                        body["response"].dump(), correct};
+    out.advance = correct;
+    out.reply["correct"] = correct;
+    out.write = [row = *out.attempt](store::StudyStore& store, std::int64_t step_id) {
+      return store.InsertQuizAttempt(step_id, row);
+    };
+    return out;
+  }
+
+  json ReplayReply() const override { return {{"correct", true}}; }
+};
+
+}  // namespace
+
+const StepType& QuizStepType() {
+  static const QuizStep type;
+  return type;
+}
+
+}  // namespace scalestudy::study

@@ -1,0 +1,58 @@
+// After a learning block: the trajectory the block's posterior rates best (the learned optimum)
+// is shown for a rating on the protocol's labels (ratings).
+#include "study/responses.h"
+#include "study/steps/step_types.h"
+
+namespace scalestudy::study {
+namespace {
+
+using nlohmann::json;
+
+class RatingStep final : public StepType {
+ public:
+  StepKind kind() const override { return StepKind::kRating; }
+  bool Learns(const Protocol&, const PlannedStep&) const override { return true; }
+
+  base::StatusOr<StepPayload> Payload(const StepContext& context) const override {
+    auto block = context.posterior();
+    if (!block.ok()) return block.status();
+    const int optimum = context.study.learner().LearnedOptimum((*block)->posterior);
+    const Protocol& protocol = context.study.protocol();
+    StepPayload out;
+    out.payload["rating"] = {{"block",
+                              {{"id", protocol.blocks[context.planned.block_index].id},
+                               {"position", context.planned.block_position}}},
+                             {"statement", protocol.rating.statement},
+                             {"labels", protocol.rating.labels},
+                             {"trajectory", context.study.TrajectoryJson(optimum)}};
+    return out;
+  }
+
+  base::StatusOr<StepWrite> Accept(const AnswerContext& context, const json& body) const override {
+    auto rating =
+        ParseRatingResponse(body, static_cast<int>(context.study.protocol().rating.labels.size()));
+    if (!rating.ok()) return rating.status();
+    // The rated trajectory is the one the step showed.
+    const json payload = json::parse(context.step.payload_json, nullptr, false);
+    const json::json_pointer kTrajectory("/rating/trajectory/id");
+    if (!payload.is_object() || !payload.contains(kTrajectory) || !payload[kTrajectory].is_string())
+      return base::Status::Internal("rating step " + std::to_string(context.step.id) +
+                                    " has no trajectory in its payload");
+    StepWrite out;
+    out.write = [position = context.planned.block_position,
+                 trajectory = payload[kTrajectory].get<std::string>(),
+                 rating = *rating](store::StudyStore& store, std::int64_t step_id) {
+      return store.InsertRating(step_id, position, trajectory, rating);
+    };
+    return out;
+  }
+};
+
+}  // namespace
+
+const StepType& RatingStepType() {
+  static const RatingStep type;
+  return type;
+}
+
+}  // namespace scalestudy::study

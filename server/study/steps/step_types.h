@@ -1,0 +1,34 @@
+// The step types, one per file in this folder; StepTypeFor (step_type.h) picks them by kind.
+// Internal to the engine: code outside study/ uses step_type.h.
+#ifndef SERVER_STUDY_STEPS_STEP_TYPES_H_
+#define SERVER_STUDY_STEPS_STEP_TYPES_H_
+
+#include "study/steps/step_type.h"
+
+namespace scalestudy::study {
+
+const StepType& ConsentStepType();
+const StepType& InstructionsStepType();
+const StepType& QuizStepType();
+const StepType& FormStepType();    // the preference form
+const StepType& SurveyStepType();  // the post-survey
+const StepType& QueryStepType();
+const StepType& RatingStepType();
+const StepType& CompleteStepType();
+
+// A query's "query" payload (docs/api.md): the block, the feedback, the pair `a`, `b` (set
+// indices); `shown_index` is the question's number within the block, from 0.
+nlohmann::json QueryPayload(const StudyContext& study, const Block& block,
+                            const PlannedStep& planned, int shown_index, int a, int b);
+
+// Refuses (kConflict, field "response") an answer that arrives sooner than the protocol's
+// min_answer_ms after the step was served, by the server's clock: a double click that reached
+// the next question. Nothing is stored; the page shows the question again.
+base::Status CheckAnswerNotTooSoon(const AnswerContext& context);
+
+// The form fields as the pages are given them (form and survey steps).
+nlohmann::json FieldsJson(const std::vector<FormField>& fields);
+
+}  // namespace scalestudy::study
+
+#endif  // SERVER_STUDY_STEPS_STEP_TYPES_H_

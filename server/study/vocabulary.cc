@@ -1,0 +1,98 @@
+#include "study/vocabulary.h"
+
+#include <span>
+#include <string>
+#include <utility>
+
+namespace scalestudy::study {
+namespace {
+
+template <typename Enum>
+using Words = std::span<const std::pair<Enum, std::string_view>>;
+
+template <typename Enum>
+std::string_view WordOf(Enum value, Words<Enum> words) {
+  for (const auto& [v, word] : words)
+    if (v == value) return word;
+  std::abort();  // every enumerator has a word: a missing one is a bug
+}
+
+template <typename Enum>
+base::StatusOr<Enum> ParseWord(std::string_view word, Words<Enum> words, std::string_view what) {
+  std::string known;
+  for (const auto& [v, w] : words) {
+    if (w == word) return v;
+    known += (known.empty() ? "" : ", ") + std::string(w);
+  }
+  return base::Status::InvalidArgument(
+      "", "unknown " + std::string(what) + " '" + std::string(word) + "' (known: " + known + ")");
+}
+
+constexpr std::pair<StepKind, std::string_view> kStepKinds[] = {
+    {StepKind::kConsent, "consent"}, {StepKind::kInstructions, "instructions"},
+    {StepKind::kQuiz, "quiz"},       {StepKind::kForm, "form"},
+    {StepKind::kQuery, "query"},     {StepKind::kRating, "rating"},
+    {StepKind::kSurvey, "survey"},   {StepKind::kComplete, "complete"}};
+
+constexpr std::pair<ParticipantStatus, std::string_view> kStatuses[] = {
+    {ParticipantStatus::kStarted, "started"},
+    {ParticipantStatus::kInProgress, "in_progress"},
+    {ParticipantStatus::kCompleted, "completed"},
+    {ParticipantStatus::kWithdrawn, "withdrawn"},
+    {ParticipantStatus::kReturned, "returned"}};
+
+constexpr std::pair<BlockRole, std::string_view> kRoles[] = {
+    {BlockRole::kLearning, "learning"}, {BlockRole::kValidation, "validation"}};
+
+constexpr std::pair<FeedbackKind, std::string_view> kFeedbackKinds[] = {
+    {FeedbackKind::kScale, "scale"}, {FeedbackKind::kSoftChoice, "soft_choice"}};
+
+constexpr std::pair<Algorithm, std::string_view> kAlgorithms[] = {
+    {Algorithm::kInformationGain, "information"},
+    {Algorithm::kMaxRegret, "regret"},
+    {Algorithm::kRandom, "random"}};
+
+constexpr std::pair<FormFieldType, std::string_view> kFieldTypes[] = {
+    {FormFieldType::kChoice, "choice"},
+    {FormFieldType::kText, "text"},
+    {FormFieldType::kNumber, "number"},
+    {FormFieldType::kLikert, "likert"}};
+
+}  // namespace
+
+std::string_view ToString(StepKind kind) { return WordOf<StepKind>(kind, kStepKinds); }
+base::StatusOr<StepKind> ParseStepKind(std::string_view word) {
+  return ParseWord<StepKind>(word, kStepKinds, "step kind");
+}
+
+std::string_view ToString(ParticipantStatus status) {
+  return WordOf<ParticipantStatus>(status, kStatuses);
+}
+base::StatusOr<ParticipantStatus> ParseParticipantStatus(std::string_view word) {
+  return ParseWord<ParticipantStatus>(word, kStatuses, "participant status");
+}
+bool IsActive(ParticipantStatus status) {
+  return status == ParticipantStatus::kStarted || status == ParticipantStatus::kInProgress;
+}
+
+std::string_view ToString(BlockRole role) { return WordOf<BlockRole>(role, kRoles); }
+base::StatusOr<BlockRole> ParseBlockRole(std::string_view word) {
+  return ParseWord<BlockRole>(word, kRoles, "block role");
+}
+
+std::string_view ToString(FeedbackKind kind) { return WordOf<FeedbackKind>(kind, kFeedbackKinds); }
+base::StatusOr<FeedbackKind> ParseFeedbackKind(std::string_view word) {
+  return ParseWord<FeedbackKind>(word, kFeedbackKinds, "feedback type");
+}
+
+std::string_view ToString(Algorithm algorithm) { return WordOf<Algorithm>(algorithm, kAlgorithms); }
+base::StatusOr<Algorithm> ParseAlgorithm(std::string_view word) {
+  return ParseWord<Algorithm>(word, kAlgorithms, "query strategy");
+}
+
+std::string_view ToString(FormFieldType type) { return WordOf<FormFieldType>(type, kFieldTypes); }
+base::StatusOr<FormFieldType> ParseFormFieldType(std::string_view word) {
+  return ParseWord<FormFieldType>(word, kFieldTypes, "field type");
+}
+
+}  // namespace scalestudy::study

@@ -1,0 +1,54 @@
+// The study's vocabulary: every word that names a kind of thing and is stored, sent or exported
+// has one enum here and one spelling, the same in the protocol files, on the wire (docs/api.md),
+// in the database (the CHECK constraints in migrations/) and in the exports. Each enum has one
+// ToString / Parse pair; Parse names the known words when it fails (kInvalidArgument, no field:
+// the caller knows which field it read).
+//
+// The store sees this header (its rows carry these enums and convert at the SQL boundary); it
+// depends on base/ only.
+#ifndef SERVER_STUDY_VOCABULARY_H_
+#define SERVER_STUDY_VOCABULARY_H_
+
+#include <string_view>
+
+#include "base/status.h"
+
+namespace scalestudy::study {
+
+// The kinds of page a participant is shown (steps.kind).
+enum class StepKind { kConsent, kInstructions, kQuiz, kForm, kQuery, kRating, kSurvey, kComplete };
+std::string_view ToString(StepKind kind);
+base::StatusOr<StepKind> ParseStepKind(std::string_view word);
+
+// Where a participant is (participants.status): registered, answering, done, deleted on their
+// request (the row survives only in deletion counts), or declined consent.
+enum class ParticipantStatus { kStarted, kInProgress, kCompleted, kWithdrawn, kReturned };
+std::string_view ToString(ParticipantStatus status);
+base::StatusOr<ParticipantStatus> ParseParticipantStatus(std::string_view word);
+// Whether the participant may still answer (started or in progress).
+bool IsActive(ParticipantStatus status);
+
+// What a block's answers are for (queries.role): learning a posterior, or scoring it.
+enum class BlockRole { kLearning, kValidation };
+std::string_view ToString(BlockRole role);
+base::StatusOr<BlockRole> ParseBlockRole(std::string_view word);
+
+// How a query is answered (queries.feedback): a slider on an epsilon grid, or A / equal / B.
+enum class FeedbackKind { kScale, kSoftChoice };
+std::string_view ToString(FeedbackKind kind);
+base::StatusOr<FeedbackKind> ParseFeedbackKind(std::string_view word);
+
+// How a query was chosen (queries.algorithm): information gain (eq. 13), max regret (eq. 14),
+// or a random pair (validation blocks). The words are learner::ToString(QueryStrategy)'s.
+enum class Algorithm { kInformationGain, kMaxRegret, kRandom };
+std::string_view ToString(Algorithm algorithm);
+base::StatusOr<Algorithm> ParseAlgorithm(std::string_view word);
+
+// A field of the preference form or the post-survey.
+enum class FormFieldType { kChoice, kText, kNumber, kLikert };
+std::string_view ToString(FormFieldType type);
+base::StatusOr<FormFieldType> ParseFormFieldType(std::string_view word);
+
+}  // namespace scalestudy::study
+
+#endif  // SERVER_STUDY_VOCABULARY_H_
