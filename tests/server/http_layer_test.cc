@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "../reliability/raw_connection.h"
+#include "http/api_error.h"
 #include "http/body_budget.h"
 #include "http/http_server.h"
 #include "http/message.h"
@@ -49,6 +50,26 @@ TEST(MessageTest, HeadersCompareCaseInsensitivelyAndQueryParamsAreDecoded) {
   EXPECT_EQ(policies, 1);
   EXPECT_EQ(response.Header("Referrer-Policy"), "same-origin");
   EXPECT_EQ(cookies, 2);
+}
+
+// The one mapping of the services' status codes to HTTP, and the error body's shape.
+TEST(ApiErrorTest, EachCodeHasItsStatusAndTheDetailJoinsTheBody) {
+  EXPECT_EQ(HttpStatusOf(base::StatusCode::kInvalidArgument), 422);
+  EXPECT_EQ(HttpStatusOf(base::StatusCode::kNotFound), 404);
+  EXPECT_EQ(HttpStatusOf(base::StatusCode::kPermissionDenied), 403);
+  EXPECT_EQ(HttpStatusOf(base::StatusCode::kConflict), 409);
+  EXPECT_EQ(HttpStatusOf(base::StatusCode::kTooManyRequests), 429);
+  EXPECT_EQ(HttpStatusOf(base::StatusCode::kUnavailable), 503);
+  EXPECT_EQ(HttpStatusOf(base::StatusCode::kInternal), 500);
+  Response res;
+  SendStatus(res, base::Status::Conflict("step_id", "already answered")
+                      .WithDetail(R"({"current": {"id": "abc"}})"));
+  EXPECT_EQ(res.status, 409);
+  const auto body = nlohmann::json::parse(res.body);
+  EXPECT_EQ(body["error"]["field"], "step_id");
+  EXPECT_EQ(body["error"]["message"], "already answered");
+  EXPECT_EQ(body["current"]["id"], "abc");
+  EXPECT_EQ(res.Header("Cache-Control"), "no-store");
 }
 
 TEST(RouterTest, RoutesByMethodAndWholePathWithCapturesErrorsAndPreRouting) {

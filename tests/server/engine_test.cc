@@ -1,0 +1,170 @@
+// The study engine called directly (no HTTP): the generic flow of every step kind, and the codes
+// of its errors. The HTTP tests (api_test.cc) check the same behaviour on the wire.
+#include <gtest/gtest.h>
+
+#include "engine_harness.h"
+#include "store/study_store.h"
+#include "study/step_plan.h"
+#include "study/token.h"
+
+namespace scalestudy::testing {
+namespace {
+
+using nlohmann::json;
+using study::ParticipantStatus;
+
+class EngineTest : public ::testing::Test {
+ protected:
+  EngineHarness harness_{WithoutAnswerFloor(ShippedProtocol("demo_driver"))};
+  study::StudyEngine& engine() { return harness_.engine(); }
+
+  json Current(const std::string& token) { return engine().CurrentStep(token).value(); }
+  base::StatusOr<study::SubmitReply> Answer(const std::string& token, const json& step,
+                                            const json& body) {
+    return engine().SubmitStep(token, step["id"].get<std::string>(), body);
+  }
+};
+
+TEST_F(EngineTest, PlaysEveryStepOfThePlanAndCompletes) {
+  const std::string token = harness_.Register();
+  std::vector<std::string> kinds;
+  json step = Current(token);
+  for (int guard = 0; step["kind"] != "complete" && guard < 100; ++guard) {
+    kinds.push_back(step["kind"]);
+    auto reply = Answer(token, step, harness_.AnswerFor(step, 0.5));
+    ASSERT_TRUE(reply.ok()) << step["kind"] << ": " << reply.status().message();
+    if (step["kind"] == "quiz") EXPECT_EQ(reply->fields["correct"], true);
+    step = reply->next;
+  }
+  EXPECT_EQ(step["kind"], "complete");
+  EXPECT_EQ(step["complete"]["declined"], false);
+
+  auto db = store::Database::Open(harness_.database_path()).value();
+  store::StudyStore store(*db);
+  const auto participant = store.FindParticipantByTokenHash(study::Sha256Hex(token)).value();
+  ASSERT_TRUE(participant.has_value());
+  EXPECT_EQ(participant->status, ParticipantStatus::kCompleted);
+  std::vector<std::string> planned;
+  for (const auto& s :
+       study::PlanSteps(harness_.protocol(), store.LoadBlockOrder(participant->id).value()))
+    if (s.kind != study::StepKind::kComplete) planned.emplace_back(study::ToString(s.kind));
+  EXPECT_EQ(kinds, planned);
+  EXPECT_EQ(engine().Progress().value().completed, 1);
+}
+
+TEST_F(EngineTest, UnknownLinksAndStepsAreNotFoundWithTheirField) {
+  const auto unknown = engine().CurrentStep("AAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAA");
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_EQ(unknown.status().code(), base::StatusCode::kNotFound);
+  EXPECT_EQ(unknown.status().field(), "token");
+  EXPECT_EQ(engine().CurrentStep("not a token").status().field(), "token");
+
+  const std::string token = harness_.Register();
+  const auto step = engine().SubmitStep(token, "nosuchstep", json::object());
+  EXPECT_EQ(step.status().code(), base::StatusCode::kNotFound);
+  EXPECT_EQ(step.status().field(), "step_id");
+}
+
+TEST_F(EngineTest, ABadResponseIsAnInvalidArgumentNamingTheField) {
+  const std::string token = harness_.Register();
+  const json consent = Current(token);
+  for (const json& body : {json::array(), json("text"), json{{"response", {{"consent", 1}}}},
+                           json{{"response", {{"consent", true}}}, {"extra", 1}}}) {
+    const auto reply = Answer(token, consent, body);
+    ASSERT_FALSE(reply.ok()) << body;
+    EXPECT_EQ(reply.status().code(), base::StatusCode::kInvalidArgument) << body;
+    EXPECT_FALSE(reply.status().message().empty());
+  }
+  EXPECT_EQ(Answer(token, consent, {{"response", {{"consent", 1}}}}).status().field(),
+            "response.consent");
+  EXPECT_EQ(Current(token)["id"], consent["id"]);  // nothing was stored
+}
+
+TEST_F(EngineTest, ARetryGetsTheSameReplyAndAnotherAnswerAConflictWithTheCurrentStep) {
+  const std::string token = harness_.Register();
+  const json consent = Current(token);
+  const json body = harness_.AnswerFor(consent);
+  const auto first = Answer(token, consent, body);
+  ASSERT_TRUE(first.ok());
+  const auto again = Answer(token, consent, body);
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(again->next["id"], first->next["id"]);
+
+  const auto changed = Answer(token, consent, {{"response", {{"consent", false}}}});
+  ASSERT_FALSE(changed.ok());
+  EXPECT_EQ(changed.status().code(), base::StatusCode::kConflict);
+  const json detail = json::parse(changed.status().detail());
+  EXPECT_EQ(detail["current"]["id"], first->next["id"]);
+}
+
+TEST_F(EngineTest, AWrongQuizAttemptStaysAndTheWrongQuestionsAreNamed) {
+  const std::string token = harness_.Register();
+  json step = Current(token);
+  while (step["kind"] != "quiz") step = Answer(token, step, harness_.AnswerFor(step))->next;
+  json wrong = harness_.AnswerFor(step);
+  const std::string first_question = harness_.protocol().quiz.front().id;
+  wrong["response"]["answers"][first_question] = (harness_.protocol().quiz.front().correct + 1) % 2;
+  const auto reply = Answer(token, step, wrong);
+  ASSERT_TRUE(reply.ok());
+  EXPECT_EQ(reply->fields["correct"], false);
+  EXPECT_EQ(reply->next["id"], step["id"]);
+  EXPECT_EQ(reply->next["quiz"]["attempts"], 1);
+  EXPECT_EQ(reply->next["quiz"]["incorrect"], json::array({first_question}));
+  const auto skipped = Answer(token, step, [&] {
+    json b = harness_.AnswerFor(reply->next);
+    b["response"]["attempt"] = 5;
+    return b;
+  }());
+  EXPECT_EQ(skipped.status().code(), base::StatusCode::kConflict);
+  EXPECT_EQ(skipped.status().field(), "response.attempt");
+}
+
+TEST_F(EngineTest, DeclinedConsentEndsTheStudyAsReturned) {
+  const std::string token = harness_.Register();
+  const auto reply = Answer(token, Current(token), {{"response", {{"consent", false}}}});
+  ASSERT_TRUE(reply.ok());
+  EXPECT_EQ(reply->next["kind"], "complete");
+  EXPECT_EQ(reply->next["complete"]["declined"], true);
+  EXPECT_FALSE(reply->next["complete"].contains("code"));
+  const auto done = Answer(token, reply->next, json::object());
+  EXPECT_EQ(done.status().code(), base::StatusCode::kConflict);
+}
+
+TEST_F(EngineTest, AClosedStudyRefusesNewParticipantsButResumesKnownOnes) {
+  const json retry_key = {{"client_request_id", "registration-0000001"}};
+  const auto first = engine().CreateParticipant(retry_key, "");
+  ASSERT_TRUE(first.ok());
+  EXPECT_FALSE(first->resumed);
+  ASSERT_TRUE(engine().SetStudyOpen(false).ok());
+  const auto refused = engine().CreateParticipant(json::object(), "");
+  EXPECT_EQ(refused.status().code(), base::StatusCode::kPermissionDenied);
+  EXPECT_EQ(refused.status().field(), "study");
+  const auto resumed = engine().CreateParticipant(retry_key, "");  // its reply was lost
+  ASSERT_TRUE(resumed.ok());
+  EXPECT_TRUE(resumed->resumed);
+  EXPECT_EQ(resumed->token, first->token);
+  EXPECT_EQ(engine().CreateParticipant({{"label", 3}}, "").status().field(), "label");
+  EXPECT_FALSE(engine().Info().value().open);
+}
+
+TEST_F(EngineTest, WithdrawalNeedsConfirmationAndTheProtocolsPermission) {
+  const std::string token = harness_.Register();
+  EXPECT_EQ(engine().Withdraw(token, json::object()).status().field(), "confirm");
+  EXPECT_EQ(engine().Withdraw(token, {{"confirm", 1}}).status().code(),
+            base::StatusCode::kInvalidArgument);
+  EXPECT_EQ(engine().Withdraw(token, {{"confirm", true}}).status().code(),
+            base::StatusCode::kPermissionDenied);  // demo_driver does not offer it
+}
+
+TEST_F(EngineTest, AdminDeletionOfAnUnknownParticipantIsNotFound) {
+  const base::Status missing = engine().DeleteParticipant(12345);
+  EXPECT_EQ(missing.code(), base::StatusCode::kNotFound);
+  EXPECT_EQ(missing.field(), "participant");
+  const std::string token = harness_.Register();
+  const auto id = engine().CreateParticipant(json::object(), "").value().participant;
+  EXPECT_TRUE(engine().DeleteParticipant(id).ok());
+  EXPECT_TRUE(engine().CurrentStep(token).ok());  // only that participant
+}
+
+}  // namespace
+}  // namespace scalestudy::testing

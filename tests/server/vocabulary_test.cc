@@ -1,0 +1,66 @@
+// The vocabulary: every word parses back to its enum, unknown words name the known ones, and the
+// algorithms' words are the learner's.
+#include "study/vocabulary.h"
+
+#include <gtest/gtest.h>
+
+#include "learner/query_selection.h"
+#include "study/study_learner.h"
+
+namespace scalestudy::study {
+namespace {
+
+template <typename Enum, typename Parse>
+void ExpectRoundTrip(std::initializer_list<Enum> values, Parse parse) {
+  for (Enum value : values) {
+    auto parsed = parse(ToString(value));
+    ASSERT_TRUE(parsed.ok()) << ToString(value);
+    EXPECT_EQ(*parsed, value);
+  }
+  const auto unknown = parse("no such word");
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_EQ(unknown.status().code(), base::StatusCode::kInvalidArgument);
+  EXPECT_NE(unknown.status().message().find(ToString(*values.begin())), std::string::npos)
+      << unknown.status().message();  // names the known words
+}
+
+TEST(VocabularyTest, EveryWordParsesBackToItsValue) {
+  ExpectRoundTrip({StepKind::kConsent, StepKind::kInstructions, StepKind::kQuiz, StepKind::kForm,
+                   StepKind::kQuery, StepKind::kRating, StepKind::kSurvey, StepKind::kComplete},
+                  ParseStepKind);
+  ExpectRoundTrip(
+      {ParticipantStatus::kStarted, ParticipantStatus::kInProgress, ParticipantStatus::kCompleted,
+       ParticipantStatus::kWithdrawn, ParticipantStatus::kReturned},
+      ParseParticipantStatus);
+  ExpectRoundTrip({BlockRole::kLearning, BlockRole::kValidation}, ParseBlockRole);
+  ExpectRoundTrip({FeedbackKind::kScale, FeedbackKind::kSoftChoice}, ParseFeedbackKind);
+  ExpectRoundTrip({Algorithm::kInformationGain, Algorithm::kMaxRegret, Algorithm::kRandom},
+                  ParseAlgorithm);
+  ExpectRoundTrip({FormFieldType::kChoice, FormFieldType::kText, FormFieldType::kNumber,
+                   FormFieldType::kLikert},
+                  ParseFormFieldType);
+}
+
+// The spellings the database's CHECK constraints and the API use (migrations/, docs/api.md).
+TEST(VocabularyTest, WordsAreTheStoredOnes) {
+  EXPECT_EQ(ToString(FeedbackKind::kSoftChoice), "soft_choice");
+  EXPECT_EQ(ToString(ParticipantStatus::kInProgress), "in_progress");
+  EXPECT_EQ(ToString(StepKind::kInstructions), "instructions");
+  EXPECT_EQ(ToString(Algorithm::kInformationGain), "information");
+}
+
+TEST(VocabularyTest, AlgorithmsAreTheLearnersStrategiesByTheSameWord) {
+  for (Algorithm a : {Algorithm::kInformationGain, Algorithm::kMaxRegret, Algorithm::kRandom})
+    EXPECT_EQ(learner::ToString(ToQueryStrategy(a)), ToString(a));
+}
+
+TEST(VocabularyTest, OnlyStartedAndInProgressAreActive) {
+  EXPECT_TRUE(IsActive(ParticipantStatus::kStarted));
+  EXPECT_TRUE(IsActive(ParticipantStatus::kInProgress));
+  EXPECT_FALSE(IsActive(ParticipantStatus::kCompleted));
+  EXPECT_FALSE(IsActive(ParticipantStatus::kReturned));
+  EXPECT_FALSE(IsActive(ParticipantStatus::kWithdrawn));
+}
+
+}  // namespace
+}  // namespace scalestudy::study
