@@ -25,7 +25,7 @@ add_library(scalestudy_study study/protocol.cc study/step_plan.cc study/token.cc
   study/step_views.cc study/engine.cc
   # One step type per kind (steps/step_type.h), picked by kind in steps/step_types.cc.
   study/steps/step_types.cc study/steps/consent_step.cc study/steps/instructions_step.cc
-  study/steps/quiz_step.cc study/steps/form_step.cc study/steps/query_step.cc
+  study/steps/quiz_step.cc study/steps/form_step.cc study/steps/query_step.cc study/steps/attention_check_step.cc
   study/steps/rating_step.cc study/steps/complete_step.cc)
 target_include_directories(scalestudy_study PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)

@@ -82,20 +82,23 @@ base::StatusOr<json> Dashboard::Participants() {
   for (const auto& p : state.participants) {
     json order = json::array();
     for (int index : p.block_order) order.push_back(protocol.blocks.at(index).id);
-    rows.push_back({{"id", p.id},
-                    {"label", OrNull(p.label)},
-                    {"prolific_pid", OrNull(p.prolific_pid)},
-                    {"status", ShownStatus(p)},
-                    {"stored_status", std::string(study::ToString(p.status))},
-                    {"current_step", p.current_step},
-                    {"current_kind", KindJson(p.current_kind)},
-                    {"steps_total", study::PlanSteps(protocol, p.block_order).size()},
-                    {"created_at", p.created_at},
-                    {"last_seen_at", p.last_seen_at},
-                    {"idle_seconds", p.idle_seconds},
-                    {"completed_at", OrNull(p.completed_at)},
-                    {"block_order", order},
-                    {"answers", p.answers.size()}});
+    rows.push_back(
+        {{"id", p.id},
+         {"label", OrNull(p.label)},
+         {"prolific_pid", OrNull(p.prolific_pid)},
+         {"status", ShownStatus(p)},
+         {"stored_status", std::string(study::ToString(p.status))},
+         {"current_step", p.current_step},
+         {"current_kind", KindJson(p.current_kind)},
+         {"steps_total", study::PlanSteps(protocol, p.block_order).size()},
+         {"created_at", p.created_at},
+         {"last_seen_at", p.last_seen_at},
+         {"idle_seconds", p.idle_seconds},
+         {"completed_at", OrNull(p.completed_at)},
+         {"block_order", order},
+         {"answers", p.answers.size()},
+         {"attention_checks",
+          {{"passed", p.attention_checks_passed}, {"failed", p.attention_checks_failed}}}});
   }
   return json{{"study", protocol.study_id},
               {"counts", state.counts},
@@ -182,6 +185,8 @@ base::StatusOr<json> Dashboard::Participant(std::int64_t participant_id) {
               {"features", study_.set().feature_names()},
               {"answers", answers},
               {"ratings", ratings},
+              {"attention_checks",
+               {{"passed", p.attention_checks_passed}, {"failed", p.attention_checks_failed}}},
               {"learning_blocks", blocks}};
 }
 

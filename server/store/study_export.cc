@@ -94,8 +94,11 @@ StatusOr<Table> ExportParticipants(Database& db) {
                  "block_index FROM block_assignments b WHERE b.participant_id = p.id ORDER BY "
                  "position)), p.current_step, p.consent_version, p.consent_given, p.consent_at, "
                  "p.created_at, p.last_seen_at, p.completed_at, (SELECT COUNT(*) FROM answers a "
-                 "JOIN steps s ON s.id = a.step_id WHERE s.participant_id = p.id), p.user_agent "
-                 "FROM participants p ORDER BY p.id",
+                 "JOIN steps s ON s.id = a.step_id WHERE s.participant_id = p.id), p.user_agent, "
+                 "(SELECT COUNT(*) FROM attention_checks c JOIN steps s ON s.id = c.step_id "
+                 "WHERE s.participant_id = p.id AND c.passed), (SELECT COUNT(*) FROM "
+                 "attention_checks c JOIN steps s ON s.id = c.step_id WHERE s.participant_id = "
+                 "p.id AND NOT c.passed) FROM participants p ORDER BY p.id",
              {"participant",
               "study",
               "label",
@@ -116,7 +119,9 @@ StatusOr<Table> ExportParticipants(Database& db) {
               "last_seen_at",
               "completed_at",
               "answers",
-              "user_agent"});
+              "user_agent",
+              "attention_checks_passed",
+              "attention_checks_failed"});
 }
 
 StatusOr<Table> ExportRatings(Database& db) {
@@ -149,6 +154,19 @@ StatusOr<Table> ExportQuizAttempts(Database& db) {
               "answered_at"});
 }
 
+StatusOr<Table> ExportAttentionChecks(Database& db) {
+  return Run(db, "attention_checks",
+             std::string("SELECT p.id, p.prolific_pid, ") + kCompleted +
+                 ", c.block_position, json_extract(s.payload_json, '$.query.block.id'), "
+                 "c.check_index, c.trajectory_a, c.trajectory_b, c.expect, c.value, c.level, "
+                 "c.passed, c.rt_ms, c.meta_json, s.shown_at, c.received_at "
+                 "FROM attention_checks c JOIN steps s ON s.id = c.step_id "
+                 "JOIN participants p ON p.id = s.participant_id ORDER BY p.id, s.step_index",
+             {"participant", "prolific_pid", "completed", "block_position", "block", "check_index",
+              "trajectory_a", "trajectory_b", "expect", "response", "level", "passed", "rt_ms",
+              "meta", "shown_at", "answered_at"});
+}
+
 StatusOr<Table> ExportClientEvents(Database& db) {
   return Run(db, "client_events",
              std::string("SELECT p.id, p.prolific_pid, ") + kCompleted +
@@ -161,7 +179,7 @@ StatusOr<Table> ExportClientEvents(Database& db) {
 StatusOr<std::vector<Table>> ExportAll(Database& db) {
   std::vector<Table> tables;
   for (auto export_table : {ExportAnswers, ExportParticipants, ExportRatings, ExportSurveys,
-                            ExportQuizAttempts, ExportClientEvents}) {
+                            ExportQuizAttempts, ExportAttentionChecks, ExportClientEvents}) {
     auto table = export_table(db);
     if (!table.ok()) return table.status();
     tables.push_back(std::move(table).value());

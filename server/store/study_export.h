@@ -36,6 +36,8 @@ StatusOr<Table> ExportRatings(Database& db);
 // Preference forms and post-surveys (kind form or survey, the response as JSON).
 StatusOr<Table> ExportSurveys(Database& db);
 StatusOr<Table> ExportQuizAttempts(Database& db);
+// Every answered attention check with the expected answer and whether it passed.
+StatusOr<Table> ExportAttentionChecks(Database& db);
 StatusOr<Table> ExportClientEvents(Database& db);
 
 // All of the above, in that order.

@@ -135,6 +135,15 @@ StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
                        return Status::Ok();
                      });
   if (!status.ok()) return status;
+  status = read_rows(
+      std::string("SELECT st.participant_id, c.passed FROM attention_checks c "
+                  "JOIN steps st ON st.id = c.step_id") +
+          kOfParticipants + "ORDER BY st.participant_id",
+      [](ParticipantResults& p, const Statement& s) {
+        (s.ColumnInt(1) != 0 ? p.attention_checks_passed : p.attention_checks_failed) += 1;
+        return Status::Ok();
+      });
+  if (!status.ok()) return status;
   return participants;
 }
 

@@ -45,6 +45,7 @@ struct ParticipantResults {
   std::vector<AnsweredQueryResult> answers;    // in the order answered
   std::vector<std::pair<int, int>> ratings;    // (block position, rating 1..5)
   std::vector<std::string> post_surveys_json;  // post-survey responses (JSON objects)
+  int attention_checks_passed = 0, attention_checks_failed = 0;
 };
 
 // The study's participants by id, or only `participant_id` when given (empty if not found).

@@ -307,6 +307,15 @@ Status StudyStore::InsertSurvey(std::int64_t step_id, study::StepKind kind,
                  study::ToString(kind), response_json);
 }
 
+Status StudyStore::InsertAttentionCheck(std::int64_t step_id, const AttentionCheckRow& c) {
+  return db_.Run(
+      "INSERT INTO attention_checks (step_id, block_position, check_index, trajectory_a, "
+      "trajectory_b, expect, level, value, passed, rt_ms, meta_json) "
+      "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+      step_id, c.block_position, c.check_index, c.trajectory_a, c.trajectory_b,
+      study::ToString(c.expect), c.level, c.value, c.passed, c.rt_ms, c.meta_json);
+}
+
 Status StudyStore::InsertQuizAttempt(std::int64_t step_id, const QuizAttemptRow& a) {
   return db_.Run(
       "INSERT INTO quiz_attempts (step_id, attempt, response_json, correct, request_sha256) "

@@ -97,6 +97,19 @@ struct QuizAttemptRow {
   bool correct = false;
 };
 
+// An answered attention check (attention_checks).
+struct AttentionCheckRow {
+  int block_position = 0;
+  int check_index = 0;
+  std::string trajectory_a, trajectory_b;
+  study::AttentionExpectation expect = study::AttentionExpectation::kEqual;
+  int level = 0;
+  double value = 0.0;
+  bool passed = false;
+  std::optional<std::int64_t> rt_ms;
+  std::string meta_json = "{}";
+};
+
 struct StudyCounts {
   std::int64_t participants = 0, completed = 0, answers = 0;
 };
@@ -155,6 +168,7 @@ class StudyStore {
   Status InsertRating(std::int64_t step_id, int block_position, const std::string& trajectory,
                       int rating);
   Status InsertSurvey(std::int64_t step_id, study::StepKind kind, const std::string& response_json);
+  Status InsertAttentionCheck(std::int64_t step_id, const AttentionCheckRow& check);
   Status InsertQuizAttempt(std::int64_t step_id, const QuizAttemptRow& attempt);
   StatusOr<std::vector<QuizAttemptRow>> LoadQuizAttempts(std::int64_t step_id);
   // Deletes the participant and, by the schema's cascades, every row of theirs; records that a

@@ -158,6 +158,28 @@ Status ParseFields(const Node& list, std::vector<FormField>& out) {
   return Status::Ok();
 }
 
+Status ParseAttentionChecks(const Node& list, Block& block) {
+  SCALESTUDY_RETURN_IF_ERROR(list.ExpectArray());
+  for (size_t i = 0; i < list.value().size(); ++i) {
+    const Node c = list.At(i);
+    SCALESTUDY_RETURN_IF_ERROR(c.ExpectObject());
+    SCALESTUDY_RETURN_IF_ERROR(c.OnlyKeys({"after_query", "a", "b", "expect"}));
+    AttentionCheck check;
+    SCALESTUDY_RETURN_IF_ERROR(c.Read(check.after_query, "after_query", true));
+    SCALESTUDY_RETURN_IF_ERROR(c.Read(check.a, "a", true));
+    SCALESTUDY_RETURN_IF_ERROR(c.Read(check.b, "b", true));
+    SCALESTUDY_RETURN_IF_ERROR(c.ReadWord(check.expect, "expect", true, ParseAttentionExpectation));
+    if (check.after_query < 1 || check.after_query > block.queries)
+      return c["after_query"].Error("must be in [1, " + std::to_string(block.queries) +
+                                    "] (the check follows that many of the block's queries)");
+    if (check.expect != AttentionExpectation::kEqual && check.a == check.b)
+      return c["expect"].Error("a check expecting \"" + std::string(ToString(check.expect)) +
+                               "\" needs two different trajectories (a clearly dominated pair)");
+    block.attention_checks.push_back(std::move(check));
+  }
+  return Status::Ok();
+}
+
 Status ParseFeedback(const Node& f, FeedbackType& out) {
   SCALESTUDY_RETURN_IF_ERROR(f.ExpectObject());
   SCALESTUDY_RETURN_IF_ERROR(f.OnlyKeys({"type", "epsilon", "label_a", "label_neutral", "label_b",
@@ -293,7 +315,8 @@ Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
   for (size_t i = 0; i < blocks.value().size(); ++i) {
     const Node b = blocks.At(i);
     SCALESTUDY_RETURN_IF_ERROR(b.ExpectObject());
-    SCALESTUDY_RETURN_IF_ERROR(b.OnlyKeys({"id", "role", "feedback", "algorithm", "queries"}));
+    SCALESTUDY_RETURN_IF_ERROR(
+        b.OnlyKeys({"id", "role", "feedback", "algorithm", "queries", "attention_checks"}));
     Block block;
     SCALESTUDY_RETURN_IF_ERROR(b.Read(block.id, "id", true));
     SCALESTUDY_RETURN_IF_ERROR(b.ReadWord(block.role, "role", false, ParseBlockRole));
@@ -311,6 +334,8 @@ Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
       if (b.Has("algorithm"))
         return b["algorithm"].Error("validation blocks are random pairs; remove 'algorithm'");
     }
+    if (b.Has("attention_checks"))
+      SCALESTUDY_RETURN_IF_ERROR(ParseAttentionChecks(b["attention_checks"], block));
     p.blocks.push_back(std::move(block));
   }
   if (root.Has("block_order")) {

@@ -72,12 +72,24 @@ struct FeedbackType {
   int min_exposure_ms = 1000;
 };
 
+// An attention check in a block (Prolific's "fair" checks): a pair shown exactly like the block's
+// queries, after `after_query` of them, whose right answer is known: two identical trajectories
+// ("equal") or a clearly dominated pair ("a" or "b"). Never used for learning; stored with
+// whether it was passed (the answer prefers the expected side; "equal": |value| <= 0.2, or the
+// About-equal button).
+struct AttentionCheck {
+  int after_query = 1;  // in [1, the block's queries]
+  std::string a, b;     // trajectory ids of the set (checked when the study starts)
+  AttentionExpectation expect = AttentionExpectation::kEqual;
+};
+
 struct Block {
   std::string id;
   BlockRole role = BlockRole::kLearning;
   FeedbackType feedback;
   Algorithm algorithm = Algorithm::kInformationGain;  // learning blocks; validation: kRandom
   int queries = 10;
+  std::vector<AttentionCheck> attention_checks;  // in the order shown
 };
 
 struct Rating {

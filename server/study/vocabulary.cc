@@ -29,10 +29,11 @@ base::StatusOr<Enum> ParseWord(std::string_view word, Words<Enum> words, std::st
 }
 
 constexpr std::pair<StepKind, std::string_view> kStepKinds[] = {
-    {StepKind::kConsent, "consent"}, {StepKind::kInstructions, "instructions"},
-    {StepKind::kQuiz, "quiz"},       {StepKind::kForm, "form"},
-    {StepKind::kQuery, "query"},     {StepKind::kRating, "rating"},
-    {StepKind::kSurvey, "survey"},   {StepKind::kComplete, "complete"}};
+    {StepKind::kConsent, "consent"},  {StepKind::kInstructions, "instructions"},
+    {StepKind::kQuiz, "quiz"},        {StepKind::kForm, "form"},
+    {StepKind::kQuery, "query"},      {StepKind::kAttentionCheck, "attention_check"},
+    {StepKind::kRating, "rating"},    {StepKind::kSurvey, "survey"},
+    {StepKind::kComplete, "complete"}};
 
 constexpr std::pair<ParticipantStatus, std::string_view> kStatuses[] = {
     {ParticipantStatus::kStarted, "started"},
@@ -51,6 +52,11 @@ constexpr std::pair<Algorithm, std::string_view> kAlgorithms[] = {
     {Algorithm::kInformationGain, "information"},
     {Algorithm::kMaxRegret, "regret"},
     {Algorithm::kRandom, "random"}};
+
+constexpr std::pair<AttentionExpectation, std::string_view> kExpectations[] = {
+    {AttentionExpectation::kA, "a"},
+    {AttentionExpectation::kEqual, "equal"},
+    {AttentionExpectation::kB, "b"}};
 
 constexpr std::pair<FormFieldType, std::string_view> kFieldTypes[] = {
     {FormFieldType::kChoice, "choice"},
@@ -88,6 +94,13 @@ base::StatusOr<FeedbackKind> ParseFeedbackKind(std::string_view word) {
 std::string_view ToString(Algorithm algorithm) { return WordOf<Algorithm>(algorithm, kAlgorithms); }
 base::StatusOr<Algorithm> ParseAlgorithm(std::string_view word) {
   return ParseWord<Algorithm>(word, kAlgorithms, "query strategy");
+}
+
+std::string_view ToString(AttentionExpectation expectation) {
+  return WordOf<AttentionExpectation>(expectation, kExpectations);
+}
+base::StatusOr<AttentionExpectation> ParseAttentionExpectation(std::string_view word) {
+  return ParseWord<AttentionExpectation>(word, kExpectations, "expectation");
 }
 
 std::string_view ToString(FormFieldType type) { return WordOf<FormFieldType>(type, kFieldTypes); }

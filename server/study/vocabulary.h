@@ -16,7 +16,17 @@
 namespace scalestudy::study {
 
 // The kinds of page a participant is shown (steps.kind).
-enum class StepKind { kConsent, kInstructions, kQuiz, kForm, kQuery, kRating, kSurvey, kComplete };
+enum class StepKind {
+  kConsent,
+  kInstructions,
+  kQuiz,
+  kForm,
+  kQuery,
+  kAttentionCheck,  // shown as a query; never learned from
+  kRating,
+  kSurvey,
+  kComplete
+};
 std::string_view ToString(StepKind kind);
 base::StatusOr<StepKind> ParseStepKind(std::string_view word);
 
@@ -43,6 +53,12 @@ base::StatusOr<FeedbackKind> ParseFeedbackKind(std::string_view word);
 enum class Algorithm { kInformationGain, kMaxRegret, kRandom };
 std::string_view ToString(Algorithm algorithm);
 base::StatusOr<Algorithm> ParseAlgorithm(std::string_view word);
+
+// The answer an attention check expects (attention_checks.expect): A preferred, about equal, or
+// B preferred.
+enum class AttentionExpectation { kA, kEqual, kB };
+std::string_view ToString(AttentionExpectation expectation);
+base::StatusOr<AttentionExpectation> ParseAttentionExpectation(std::string_view word);
 
 // A field of the preference form or the post-survey.
 enum class FormFieldType { kChoice, kText, kNumber, kLikert };

@@ -123,7 +123,8 @@ TEST_F(CrashTest, SigkillAtRandomMomentsLosesNothingAcknowledged) {
 
   // Every participant completed, through every restart. Each acknowledged answer is compared with
   // where the server stores it: an answer that completed its step with `steps`, a quiz attempt
-  // (wrong or right) with `quiz_attempts`, a query's answer with `answers`.
+  // (wrong or right) with `quiz_attempts`, a query's answer with `answers` (or, for an attention
+  // check, with `attention_checks`).
   ASSERT_GE(runs.size(), 6u);
   int answers_seen = 0;
   std::set<std::string> completed_steps;
@@ -152,7 +153,10 @@ TEST_F(CrashTest, SigkillAtRandomMomentsLosesNothingAcknowledged) {
     s.Step().value();
     return s.ColumnInt(0);
   };
-  EXPECT_EQ(count("SELECT COUNT(*) FROM answers"), answers_seen);
+  // (The demo's attention check is shown as a query and stored in attention_checks.)
+  EXPECT_EQ(count("SELECT (SELECT COUNT(*) FROM answers) + (SELECT COUNT(*) FROM "
+                  "attention_checks)"),
+            answers_seen);
   EXPECT_EQ(count("SELECT COUNT(*) FROM participants"), static_cast<std::int64_t>(runs.size()));
   EXPECT_EQ(count("SELECT COUNT(*) FROM participants WHERE status = 'completed'"),
             static_cast<std::int64_t>(runs.size()));

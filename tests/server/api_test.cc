@@ -9,6 +9,7 @@
 #include "learner/metrics.h"
 #include "store/study_store.h"
 #include "study/step_plan.h"
+#include "study/steps/step_type.h"
 #include "study/study_learner.h"
 #include "study/token.h"
 #include "test_server.h"
@@ -61,8 +62,9 @@ class StudyApiTest : public ::testing::Test {
   // Every table's row count, to check that a rejected request stored nothing.
   std::map<std::string, std::int64_t> AllCounts() {
     std::map<std::string, std::int64_t> counts;
-    for (const char* table : {"participants", "steps", "queries", "answers", "ratings", "surveys",
-                              "quiz_attempts", "posterior_snapshots", "block_assignments"})
+    for (const char* table :
+         {"participants", "steps", "queries", "answers", "ratings", "surveys", "quiz_attempts",
+          "posterior_snapshots", "block_assignments", "attention_checks"})
       counts[table] = CountRows(db_, table);
     return counts;
   }
@@ -97,18 +99,21 @@ TEST_P(ShippedProtocolTest, BotsCompleteTheStudyAsTheProtocolDefines) {
       const auto order = store.LoadBlockOrder(participant->id).value();
       EXPECT_EQ(order, study::BlockOrder(protocol, participant->counterbalance_slot));
       std::vector<std::string> expected, seen;
-      for (const auto& s : study::PlanSteps(protocol, order))
-        expected.push_back(std::string(study::ToString(s.kind)));
+      for (const auto& s : study::PlanSteps(protocol, order))  // as the pages are told
+        expected.push_back(std::string(study::ToString(study::StepTypeFor(s.kind).shown_as())));
       for (const auto& kind : run.kinds)  // quiz retries repeat the quiz step
         if (seen.empty() || !(kind == "quiz" && seen.back() == "quiz")) seen.push_back(kind);
       EXPECT_EQ(seen, expected);
     }
   }
-  int queries = 0, learning_blocks = 0;
+  int queries = 0, learning_blocks = 0, attention_checks = 0;
   for (const auto& b : protocol.blocks) {
     queries += b.queries;
     learning_blocks += b.role == study::BlockRole::kLearning;
+    attention_checks += static_cast<int>(b.attention_checks.size());
   }
+  // Attention checks are stored on their own, never as answers (which are learned from).
+  EXPECT_EQ(CountRows(db, "attention_checks"), bots * attention_checks);
   EXPECT_EQ(CountRows(db, "participants"), bots);
   EXPECT_EQ(CountRows(db, "answers"), bots * queries);
   EXPECT_EQ(CountRows(db, "ratings"), bots * learning_blocks);

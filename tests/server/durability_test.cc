@@ -47,7 +47,7 @@ TEST(DurabilityTest, EveryAcknowledgedAnswerWasSyncedBeforeTheReply) {
     step = reply["next"];
     ++answers;
   }
-  EXPECT_EQ(answers, 21);
+  EXPECT_EQ(answers, 22);  // the demo's steps but the last, its attention check included
   std::filesystem::remove_all(dir);
 }
 

@@ -5,6 +5,7 @@
 #include "engine_harness.h"
 #include "store/study_store.h"
 #include "study/step_plan.h"
+#include "study/steps/step_type.h"
 #include "study/token.h"
 
 namespace scalestudy::testing {
@@ -47,7 +48,8 @@ TEST_F(EngineTest, PlaysEveryStepOfThePlanAndCompletes) {
   std::vector<std::string> planned;
   for (const auto& s :
        study::PlanSteps(harness_.protocol(), store.LoadBlockOrder(participant->id).value()))
-    if (s.kind != study::StepKind::kComplete) planned.emplace_back(study::ToString(s.kind));
+    if (s.kind != study::StepKind::kComplete)  // as shown: attention checks are queries
+      planned.emplace_back(study::ToString(study::StepTypeFor(s.kind).shown_as()));
   EXPECT_EQ(kinds, planned);
   EXPECT_EQ(engine().Progress().value().completed, 1);
 }
@@ -164,6 +166,57 @@ TEST_F(EngineTest, AdminDeletionOfAnUnknownParticipantIsNotFound) {
   const auto id = engine().CreateParticipant(json::object(), "").value().participant;
   EXPECT_TRUE(engine().DeleteParticipant(id).ok());
   EXPECT_TRUE(engine().CurrentStep(token).ok());  // only that participant
+}
+
+// The demo's validation block has an attention check (identical trajectories, "equal") after
+// its third query: shown as a query, stored with pass or fail, never an answer.
+TEST_F(EngineTest, AnAttentionCheckLooksLikeAQueryAndIsStoredWithItsOutcome) {
+  const study::AttentionCheck& check = harness_.protocol().blocks[2].attention_checks.at(0);
+  for (const double value : {0.1, 0.6}) {  // within the tolerance of "equal", then not
+    const std::string token = harness_.Register();
+    json step = Current(token);
+    std::vector<json> validation;  // the validation block's questions as shown
+    while (step["kind"] != "complete") {
+      if (step["kind"] == "query" && step["query"]["block"]["id"] == "validation")
+        validation.push_back(step);
+      auto reply = Answer(token, step, harness_.AnswerFor(step, value));
+      ASSERT_TRUE(reply.ok()) << step["kind"] << ": " << reply.status().message();
+      step = reply->next;
+    }
+    ASSERT_EQ(validation.size(), 6u);
+    const json& shown = validation[3];
+    EXPECT_EQ(shown["query"]["a"]["id"], check.a);
+    EXPECT_EQ(shown["query"]["b"]["id"], check.b);
+    for (int i = 0; i < 6; ++i) {  // numbered among the block's questions like the queries
+      EXPECT_EQ(validation[i]["query"]["index"], i);
+      EXPECT_EQ(validation[i]["query"]["count"], 6);
+      // No tell-tale field: each but the last prefetches the next question's videos.
+      EXPECT_EQ(validation[i].contains("prefetch"), i < 5) << i;
+      if (i < 5)
+        EXPECT_EQ(validation[i]["prefetch"][0], validation[i + 1]["query"]["a"]["video"]) << i;
+    }
+  }
+  auto db = store::Database::Open(harness_.database_path()).value();
+  auto column = [&](const std::string& sql) {
+    std::vector<std::string> out;
+    auto s = db->Prepare(sql).value();
+    while (s.Step().value()) out.push_back(s.ColumnText(0));
+    return out;
+  };
+  EXPECT_EQ(column("SELECT passed || ' ' || expect || ' ' || value FROM attention_checks "
+                   "ORDER BY step_id"),
+            (std::vector<std::string>{"1 equal 0.1", "0 equal 0.6"}));
+  EXPECT_EQ(column("SELECT kind FROM steps WHERE id IN (SELECT step_id FROM "
+                   "attention_checks)"),
+            (std::vector<std::string>{"attention_check", "attention_check"}));
+  EXPECT_EQ(column("SELECT COUNT(*) FROM answers"), std::vector<std::string>{"30"});  // 2 x 15
+  const auto tables = engine().ExportTables().value();
+  for (const auto& table : tables) {
+    if (table.name == "attention_checks") EXPECT_EQ(table.rows.size(), 2u);
+    if (table.name == "participants")
+      EXPECT_NE(std::find(table.columns.begin(), table.columns.end(), "attention_checks_failed"),
+                table.columns.end());
+  }
 }
 
 }  // namespace

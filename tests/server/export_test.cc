@@ -227,9 +227,10 @@ TEST_F(ExportTest, CommandWritesDatedFiles) {
   std::set<std::string> names;
   for (const auto& entry : std::filesystem::directory_iterator(out))
     names.insert(entry.path().filename().string().substr(22));  // after scalestudy_YYYY-MM-DD_
-  EXPECT_EQ(names, (std::set<std::string>{"all.json", "answers.csv", "client_events.csv",
-                                          "participants.csv", "participants_wide.csv",
-                                          "quiz_attempts.csv", "ratings.csv", "surveys.csv"}));
+  EXPECT_EQ(names,
+            (std::set<std::string>{"all.json", "answers.csv", "attention_checks.csv",
+                                   "client_events.csv", "participants.csv", "participants_wide.csv",
+                                   "quiz_attempts.csv", "ratings.csv", "surveys.csv"}));
   EXPECT_EQ(ExportCommand({"--db", dir_ + "/missing.sqlite3", "--out", out}), 1);
   EXPECT_EQ(ExportCommand({"--db", db_, "--out", out, "--format", "xml"}), 2);
 }

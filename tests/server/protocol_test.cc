@@ -157,7 +157,24 @@ INSTANTIATE_TEST_SUITE_P(
         BadProtocol{"SeedFraction", [](auto& j) { j["seed"] = 1.5; },
                     "$.seed: expected an integer in [0, 9007199254740991]"},
         BadProtocol{"SeedString", [](auto& j) { j["seed"] = "7"; },
-                    "$.seed: expected an integer in [0, 9007199254740991]"}),
+                    "$.seed: expected an integer in [0, 9007199254740991]"},
+        BadProtocol{"AttentionCheckAfterTheBlock",
+                    [](auto& j) { j["blocks"][2]["attention_checks"][0]["after_query"] = 6; },
+                    "$.blocks[2].attention_checks[0].after_query: must be in [1, 5]"},
+        BadProtocol{"AttentionCheckUnknownExpectation",
+                    [](auto& j) { j["blocks"][2]["attention_checks"][0]["expect"] = "left"; },
+                    "$.blocks[2].attention_checks[0].expect: unknown expectation 'left' (known: "
+                    "a, equal, b)"},
+        BadProtocol{"AttentionCheckDominatedPairOfOne",
+                    [](auto& j) { j["blocks"][2]["attention_checks"][0]["expect"] = "a"; },
+                    "$.blocks[2].attention_checks[0].expect: a check expecting \"a\" needs two "
+                    "different trajectories"},
+        BadProtocol{"AttentionCheckUnknownKey",
+                    [](auto& j) { j["blocks"][2]["attention_checks"][0]["after"] = 2; },
+                    "$.blocks[2].attention_checks[0]: unknown field 'after'"},
+        BadProtocol{"AttentionCheckWithoutPair",
+                    [](auto& j) { j["blocks"][2]["attention_checks"][0].erase("b"); },
+                    "$.blocks[2].attention_checks[0]: missing required field 'b'"}),
     [](const auto& info) { return std::string(info.param.name); });
 
 TEST(ProtocolTest, ASeedIsReadExactly) {

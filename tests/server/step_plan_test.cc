@@ -15,9 +15,10 @@ using scalestudy::testing::ShippedProtocolPath;
 TEST(StepPlanTest, DemoSequenceIsWhatTheProtocolDefines) {
   const Protocol p = LoadProtocol(ShippedProtocolPath("demo_driver.json")).value();
   const auto steps = PlanSteps(p, {0, 1, 2});
-  // consent, instructions, quiz, 5 queries + rating, 5 queries + rating, 5 validation queries,
-  // post-survey, complete (no preference form in the demo).
-  ASSERT_EQ(steps.size(), 2u + 1 + 6 + 6 + 5 + 1 + 1);
+  // consent, instructions, quiz, 5 queries + rating, 5 queries + rating, 5 validation queries
+  // with an attention check after the third, post-survey, complete (no preference form in the
+  // demo).
+  ASSERT_EQ(steps.size(), 2u + 1 + 6 + 6 + 6 + 1 + 1);
   EXPECT_EQ(steps[0].kind, StepKind::kConsent);
   EXPECT_EQ(steps[1].kind, StepKind::kInstructions);
   EXPECT_EQ(steps[2].kind, StepKind::kQuiz);
@@ -29,13 +30,19 @@ TEST(StepPlanTest, DemoSequenceIsWhatTheProtocolDefines) {
   EXPECT_EQ(steps[8].kind, StepKind::kRating);
   EXPECT_EQ(steps[14].kind, StepKind::kRating);
   EXPECT_EQ(steps[15].block_index, 2);  // validation: no rating after it
-  EXPECT_EQ(steps[20].kind, StepKind::kSurvey);
+  EXPECT_EQ(steps[18].kind, StepKind::kAttentionCheck);
+  EXPECT_EQ(steps[18].block_position, 2);
+  EXPECT_EQ(steps[18].check_index, 0);
+  EXPECT_EQ(steps[18].query_index, 3);  // after 3 queries
+  EXPECT_EQ(steps[19].kind, StepKind::kQuery);
+  EXPECT_EQ(steps[19].query_index, 3);
+  EXPECT_EQ(steps[21].kind, StepKind::kSurvey);
   EXPECT_EQ(steps.back().kind, StepKind::kComplete);
   // Reordered blocks move their queries and ratings with them.
   const auto reordered = PlanSteps(p, {2, 0, 1});
   EXPECT_EQ(reordered[3].block_index, 2);
-  EXPECT_EQ(reordered[8].block_index, 0);
-  EXPECT_EQ(reordered[8].kind, StepKind::kQuery);
+  EXPECT_EQ(reordered[9].block_index, 0);  // after the 5 validation queries and the check
+  EXPECT_EQ(reordered[9].kind, StepKind::kQuery);
 }
 
 TEST(StepPlanTest, FetchExperimentOneHasFortyQueriesThreeRatingsAndAForm) {
@@ -73,9 +80,31 @@ TEST(StepPlanTest, BlockOrdersAreCompletelyCounterbalanced) {
   EXPECT_EQ(BlockOrder(p, 7), (std::vector<int>{0, 1, 2, 3}));
 }
 
+// Attention checks count among the block's questions as the participant sees them: query k is
+// shown after the checks placed before it, a check after its queries and the earlier checks.
+TEST(StepPlanTest, AttentionChecksTakeTheirPlaceAmongTheBlocksQuestions) {
+  Protocol p = LoadProtocol(ShippedProtocolPath("demo_driver.json")).value();
+  Block& block = p.blocks[0];
+  block.attention_checks = {{1, "d001", "d001", AttentionExpectation::kEqual},
+                            {5, "d002", "d003", AttentionExpectation::kA},
+                            {1, "d004", "d004", AttentionExpectation::kEqual}};
+  const auto steps = PlanSteps(p, {0, 1, 2});
+  std::vector<std::pair<StepKind, int>> block0;  // kind, shown position
+  for (const auto& s : steps)
+    if (s.block_position == 0 && s.kind != StepKind::kRating)
+      block0.emplace_back(s.kind, ShownPosition(p, s));
+  const auto q = StepKind::kQuery, c = StepKind::kAttentionCheck;
+  EXPECT_EQ(block0, (std::vector<std::pair<StepKind, int>>{
+                        {q, 0}, {c, 1}, {c, 2}, {q, 3}, {q, 4}, {q, 5}, {q, 6}, {c, 7}}));
+  EXPECT_EQ(ShownQuestions(block), 8);
+  // The checks' order within one place is the protocol's.
+  EXPECT_EQ(steps[4].check_index, 0);
+  EXPECT_EQ(steps[5].check_index, 2);
+}
+
 TEST(StepKindTest, NamesRoundTripAndMatchTheSchema) {
-  for (const char* name :
-       {"consent", "instructions", "quiz", "form", "query", "rating", "survey", "complete"}) {
+  for (const char* name : {"consent", "instructions", "quiz", "form", "query", "attention_check",
+                           "rating", "survey", "complete"}) {
     EXPECT_EQ(ToString(ParseStepKind(name).value()), name);
   }
   EXPECT_FALSE(ParseStepKind("video").ok());

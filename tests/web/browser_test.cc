@@ -254,7 +254,8 @@ TEST_F(BrowserTest, PlaysTheDemoThroughThePages) {
   for (const char* k : {"consent", "instructions", "quiz", "query", "rating", "survey"})
     EXPECT_TRUE(shot.count(k)) << k;
 
-  // Nothing lost, nothing twice: one row per planned step, 15 answers, two quiz attempts.
+  // Nothing lost, nothing twice: one row per planned step, 15 answers and the validation block's
+  // attention check (shown as a query, stored on its own), two quiz attempts.
   auto db = store::Database::Open(db_).value();
   auto count = [&](const std::string& sql) {
     auto s = db->Prepare(sql).value();
@@ -262,8 +263,9 @@ TEST_F(BrowserTest, PlaysTheDemoThroughThePages) {
     return s.ColumnInt(0);
   };
   EXPECT_EQ(count("SELECT COUNT(*) FROM participants"), 1);
-  EXPECT_EQ(count("SELECT COUNT(*) FROM steps"), 22);
+  EXPECT_EQ(count("SELECT COUNT(*) FROM steps"), 23);
   EXPECT_EQ(count("SELECT COUNT(*) FROM answers"), 15);
+  EXPECT_EQ(count("SELECT COUNT(*) FROM attention_checks"), 1);
   EXPECT_EQ(count("SELECT COUNT(*) FROM ratings"), 2);
   EXPECT_EQ(count("SELECT COUNT(*) FROM quiz_attempts"), 2);
   EXPECT_EQ(count("SELECT COUNT(*) FROM surveys"), 1);

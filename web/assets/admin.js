@@ -6,7 +6,7 @@
 
 const POLL_MS = 5000;
 const TABLES = ['answers', 'participants', 'participants_wide', 'ratings', 'surveys',
-  'quiz_attempts', 'client_events'];
+  'quiz_attempts', 'attention_checks', 'client_events'];
 const STATUS_NAMES = { started: 'started', in_progress: 'in progress', completed: 'completed',
   returned: 'returned (no consent)', timed_out: 'timed out', withdrawn: 'withdrawn',
   deleted_by_admin: 'deleted by you' };
@@ -115,14 +115,22 @@ function showOverview(summary) {
   summary.comparisons.length ? tests : el('p', { text: 'Tests need two completed participants.' }));
 }
 
+// "2 of 3 passed" (the failed ones are how a study spots bots and inattentive participants).
+function attentionText(checks) {
+  const shown = checks.passed + checks.failed;
+  return shown === 0 ? '—' : `${checks.passed} of ${shown} passed`;
+}
+
 function showParticipants(list) {
-  const header = ['#', 'Label / Prolific id', 'Status', 'Step', 'Last seen', 'Block order', 'Answers'];
+  const header = ['#', 'Label / Prolific id', 'Status', 'Step', 'Last seen', 'Block order', 'Answers',
+    'Attention checks'];
   const rows = list.participants.map((p) => el('tr', {
     class: 'clickable' + (p.id === selected ? ' selected' : ''), 'data-participant': p.id, tabindex: 0,
     onclick: () => select(p.id), onkeydown: (e) => { if (e.key === 'Enter') select(p.id); } },
   ...[p.id, p.prolific_pid || p.label || '', STATUS_NAMES[p.status] || p.status,
     `${Math.min(p.current_step + 1, p.steps_total)} / ${p.steps_total} (${p.current_kind})`,
-    ago(p.idle_seconds), p.block_order.join(' → '), p.answers].map((v) => el('td', { text: String(v) }))));
+    ago(p.idle_seconds), p.block_order.join(' → '), p.answers, attentionText(p.attention_checks)]
+    .map((v) => el('td', { text: String(v) }))));
   const node = document.getElementById('participants');
   node.replaceChildren(node.firstChild, list.participants.length === 0
     ? el('p', { text: 'Nobody yet. The participant link is /s/' + list.study + '.' })
@@ -166,7 +174,9 @@ function showDetail(p) {
   node.replaceChildren(el('h2', { text: 'Participant ' + p.id + (p.prolific_pid ? ' (' + p.prolific_pid + ')' : '') }),
     el('p', { text: `${STATUS_NAMES[p.status] || p.status} · step ${Math.min(p.current_step + 1, p.steps_total)} of ` +
       `${p.steps_total} · started ${p.created_at.replace('T', ' ').slice(0, 19)} UTC · blocks ${p.block_order.join(' → ')}` +
-      (p.ratings.length ? ' · ratings ' + p.ratings.map((r) => r.block_id + ' ' + r.rating).join(', ') : '') }),
+      (p.ratings.length ? ' · ratings ' + p.ratings.map((r) => r.block_id + ' ' + r.rating).join(', ') : '') +
+      (p.attention_checks.passed + p.attention_checks.failed
+        ? ' · attention checks ' + attentionText(p.attention_checks) : '') }),
     ...p.learning_blocks.map((b) => posteriorCharts(b, p.features)),
     el('h3', { text: 'Answers' }), p.answers.length ? answers : el('p', { text: 'No answers yet.' }),
     el('div', { class: 'actions' }, remove));

@@ -86,14 +86,9 @@ class QueryStep final : public StepType {
       const auto pairs = study.learner().ValidationQueries(context.participant.seed,
                                                            planned.block_position, block.queries);
       std::tie(p, q) = pairs[static_cast<size_t>(planned.query_index)];
-      // The next validation query is already known: the page can warm its videos (learning
-      // queries depend on the answer and cannot be known ahead).
-      if (planned.query_index + 1 < block.queries) {
-        const auto [next_p, next_q] = pairs[static_cast<size_t>(planned.query_index) + 1];
-        out.payload["prefetch"] = {study.MediaUrl(next_p, ".mp4"), study.MediaUrl(next_q, ".mp4")};
-      }
+      if (auto prefetch = ValidationPrefetch(context)) out.payload["prefetch"] = *prefetch;
     }
-    out.payload["query"] = QueryPayload(study, block, planned, planned.query_index, p, q);
+    out.payload["query"] = QueryPayload(study, planned, p, q);
     out.query = store::QueryRow{planned.block_position,
                                 planned.query_index,
                                 block.role,
@@ -157,15 +152,34 @@ class QueryStep final : public StepType {
 
 }  // namespace
 
-json QueryPayload(const StudyContext& study, const Block& block, const PlannedStep& planned,
-                  int shown_index, int a, int b) {
+std::optional<json> ValidationPrefetch(const StepContext& context) {
+  const StudyContext& study = context.study;
+  const Block& block = study.protocol().blocks[context.planned.block_index];
+  if (block.role != BlockRole::kValidation) return std::nullopt;
+  const auto next = NextQuestion(study.protocol(), context.planned);
+  if (!next) return std::nullopt;
+  int p = 0, q = 0;
+  if (next->kind == StepKind::kAttentionCheck) {
+    const AttentionCheck& check = block.attention_checks[static_cast<size_t>(next->check_index)];
+    p = study.set().IndexOf(check.a), q = study.set().IndexOf(check.b);
+  } else {
+    const auto pairs = study.learner().ValidationQueries(
+        context.participant.seed, context.planned.block_position, block.queries);
+    std::tie(p, q) = pairs[static_cast<size_t>(next->query_index)];
+  }
+  if (p < 0 || q < 0) return std::nullopt;
+  return json{study.MediaUrl(p, ".mp4"), study.MediaUrl(q, ".mp4")};
+}
+
+json QueryPayload(const StudyContext& study, const PlannedStep& planned, int a, int b) {
   const Protocol& protocol = study.protocol();
+  const Block& block = protocol.blocks[planned.block_index];
   return {{"block",
            {{"id", block.id},
             {"position", planned.block_position},
             {"role", std::string(ToString(block.role))}}},
-          {"index", shown_index},
-          {"count", block.queries},
+          {"index", ShownPosition(protocol, planned)},
+          {"count", ShownQuestions(block)},
           {"feedback",
            {{"type", std::string(ToString(block.feedback.kind))},
             {"epsilon", block.feedback.epsilon},

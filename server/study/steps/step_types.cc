@@ -16,6 +16,8 @@ const StepType& StepTypeFor(StepKind kind) {
       return FormStepType();
     case StepKind::kQuery:
       return QueryStepType();
+    case StepKind::kAttentionCheck:
+      return AttentionCheckStepType();
     case StepKind::kRating:
       return RatingStepType();
     case StepKind::kSurvey:

@@ -13,13 +13,18 @@ const StepType& QuizStepType();
 const StepType& FormStepType();    // the preference form
 const StepType& SurveyStepType();  // the post-survey
 const StepType& QueryStepType();
+const StepType& AttentionCheckStepType();
 const StepType& RatingStepType();
 const StepType& CompleteStepType();
 
-// A query's "query" payload (docs/api.md): the block, the feedback, the pair `a`, `b` (set
-// indices); `shown_index` is the question's number within the block, from 0.
-nlohmann::json QueryPayload(const StudyContext& study, const Block& block,
-                            const PlannedStep& planned, int shown_index, int a, int b);
+// A query's "query" payload (docs/api.md) for the query or attention check `planned`: the block,
+// the question's position among the block's shown questions, the feedback, the pair `a`, `b`
+// (set indices).
+nlohmann::json QueryPayload(const StudyContext& study, const PlannedStep& planned, int a, int b);
+
+// The videos of the question shown after this one, in a validation block (its pairs are known
+// ahead, so the page can warm them; learning queries depend on the answer): [a.mp4, b.mp4].
+std::optional<nlohmann::json> ValidationPrefetch(const StepContext& context);
 
 // Refuses (kConflict, field "response") an answer that arrives sooner than the protocol's
 // min_answer_ms after the step was served, by the server's clock: a double click that reached
