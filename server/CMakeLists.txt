@@ -76,6 +76,7 @@ add_library(scalestudy_cli
   cli/simulate_command.cc
   cli/simulation_experiment.cc
   cli/serve_command.cc
+  cli/serve_options.cc
   cli/bot_command.cc
   cli/export_command.cc
   cli/analyze_command.cc

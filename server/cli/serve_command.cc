@@ -15,7 +15,7 @@
 #include <thread>
 
 #include "cli/commands.h"
-#include "cli/options.h"
+#include "cli/serve_options.h"
 #include "http/study_server.h"
 #include "learner/trajectory_set.h"
 #include "store/database.h"
@@ -23,10 +23,6 @@
 #include "study/engine.h"
 #include "study/protocol.h"
 #include "study/server_secret.h"
-
-#ifndef SCALESTUDY_WEB_DIR
-#define SCALESTUDY_WEB_DIR "web"
-#endif
 
 namespace scalestudy {
 namespace {
@@ -52,16 +48,6 @@ std::string UtcNow() {
   return buffer;
 }
 
-// A seed as the protocol's "seed" takes it: a decimal integer in [0, study::kMaxStudySeed].
-std::optional<std::uint64_t> ParseSeed(const std::string& text) {
-  std::uint64_t value = 0;
-  const char* end = text.data() + text.size();
-  const auto [stop, error] = std::from_chars(text.data(), end, value);
-  if (text.empty() || error != std::errc() || stop != end || value > study::kMaxStudySeed)
-    return std::nullopt;
-  return value;
-}
-
 // Every connection is a file descriptor: the soft limit (often 1024) is raised towards the hard
 // one, enough for `connections` plus the database and files when the hard limit allows.
 void RaiseOpenFileLimit(int connections) {
@@ -79,182 +65,104 @@ void RaiseOpenFileLimit(int connections) {
               << " can be open\n";
 }
 
-}  // namespace
+// The study as `serve` loads it: the protocol, its trajectory set, and the media files missing.
+struct LoadedStudy {
+  study::Protocol protocol;
+  learner::TrajectorySet set;
+  std::vector<std::string> missing_media;
+};
 
-int ServeCommand(const std::vector<std::string>& args) {
-  namespace po = boost::program_options;
-  std::string protocol_path, db_path, host = "127.0.0.1", web_dir = SCALESTUDY_WEB_DIR, secret_path,
-                                      public_url, seed_text;
-  int port = 8080, threads = 16, io_threads = 0, registrations_per_minute = 20,
-      max_connections = 20'000;
-  double request_deadline_s = 10, keep_alive_s = 5;
-  po::options_description options("scalestudy serve: run a study (pages, JSON API, videos)");
-  options.add_options()("help,h", "show this help")("protocol", po::value(&protocol_path),
-                                                    "the study protocol (study_protocols/*.json)")(
-      "db", po::value(&db_path), "SQLite database (default: data/<study id>.sqlite3)")(
-      "host", po::value(&host)->default_value(host), "address to listen on")(
-      "port", po::value(&port)->default_value(port), "port (0: any free port, printed)")(
-      "web", po::value(&web_dir)->default_value(web_dir), "folder of the participant pages")(
-      "secret-file", po::value(&secret_path),
-      "the server secret for participant links (default: <db>.secret; created if missing)")(
-      "public-url", po::value(&public_url),
-      "the address participants use, for the printed links (default: http://host:port)")(
-      "threads", po::value(&threads)->default_value(threads),
-      "worker threads for the requests that use the database or the learner")(
-      "io-threads", po::value(&io_threads)->default_value(io_threads),
-      "threads of the event loop that holds every connection (0: one per core)")(
-      "request-deadline", po::value(&request_deadline_s)->default_value(request_deadline_s),
-      "seconds within which a request's headers and body must arrive, from its first byte")(
-      "keep-alive-timeout", po::value(&keep_alive_s)->default_value(keep_alive_s),
-      "seconds a connection may wait idle for its next request")(
-      "max-connections", po::value(&max_connections)->default_value(max_connections),
-      "open connections at most; beyond them a new one gets 503 (logged once a minute)")(
-      "allow-missing-videos", "start even if videos or posters are missing (bot dry runs)")(
-      "behind-proxy",
-      "a reverse proxy forwards the requests: take the client's address from X-Forwarded-For "
-      "and the scheme from X-Forwarded-Proto")(
-      "registrations-per-minute", po::value(&registrations_per_minute)->default_value(20),
-      "new participants one address may register per minute, then 429 (0: no limit; raise it "
-      "for a lab where many participants share one address)")(
-      "seed", po::value(&seed_text),
-      "the study's seed, replacing the protocol's: each participant's queries follow from it and "
-      "their position in registration order, so the same answers give the same queries again "
-      "(default: the protocol's seed, else random)")("quiet", "no request log");
-  po::variables_map vm;
-  if (auto exit_code = ParseOptions(args, options, vm, "scalestudy serve")) return *exit_code;
-  auto fail = [](const std::string& message) {
-    std::cerr << "scalestudy serve: " << message << "\n";
-    return 1;
-  };
-  if (protocol_path.empty()) {
-    std::cerr << "scalestudy serve: --protocol FILE is required\n";
-    return 2;
-  }
-  if (threads < 1 || io_threads < 0 || max_connections < 1 || !(request_deadline_s > 0) ||
-      !(keep_alive_s > 0) || request_deadline_s > 3600 || keep_alive_s > 3600) {
-    std::cerr << "scalestudy serve: --threads and --max-connections must be >= 1, --io-threads "
-                 ">= 0, --request-deadline and --keep-alive-timeout in (0, 3600] seconds\n";
-    return 2;
-  }
-  if (registrations_per_minute < 0) {
-    std::cerr << "scalestudy serve: --registrations-per-minute must be >= 0 (0: no limit)\n";
-    return 2;
-  }
-  std::optional<std::uint64_t> seed;
-  if (vm.count("seed")) {
-    seed = ParseSeed(seed_text);
-    if (!seed) {
-      std::cerr << "scalestudy serve: --seed '" << seed_text << "': expected an integer in [0, "
-                << study::kMaxStudySeed << "]\n";
-      return 2;
-    }
-  }
-  auto protocol = study::LoadProtocol(protocol_path);
-  if (!protocol.ok()) return fail(protocol.status().message());
-  const std::string features = protocol->trajectories.features;
-  if (!std::filesystem::exists(features)) {
+base::StatusOr<LoadedStudy> LoadStudy(const ServeOptions& options) {
+  auto protocol = study::LoadProtocol(options.protocol_path);
+  if (!protocol.ok()) return protocol.status();
+  const study::TrajectorySource& source = protocol->trajectories;
+  if (!std::filesystem::exists(source.features)) {
     std::string hint = "make the trajectory set first";
-    if (!protocol->trajectories.generate_environment.empty()) {
-      hint =
-          "make it with: scalestudy envs generate " + protocol->trajectories.generate_environment +
-          " --n " + std::to_string(protocol->trajectories.generate_size) + " --seed " +
-          std::to_string(protocol->trajectories.generate_seed) + " --out " +
-          std::filesystem::path(features).parent_path().string() + " && scalestudy render --set " +
-          std::filesystem::path(features).parent_path().string();
+    if (!source.generate_environment.empty()) {
+      const std::string folder = std::filesystem::path(source.features).parent_path().string();
+      hint = "make it with: scalestudy envs generate " + source.generate_environment + " --n " +
+             std::to_string(source.generate_size) + " --seed " +
+             std::to_string(source.generate_seed) + " --out " + folder +
+             " && scalestudy render --set " + folder;
     }
-    return fail(protocol_path + ": trajectories.features '" + features + "' does not exist; " +
-                hint);
+    return base::Status::Error(options.protocol_path + ": trajectories.features '" +
+                               source.features + "' does not exist; " + hint);
   }
-  auto set = learner::LoadTrajectorySetCsv(features);
-  if (!set.ok()) return fail(set.status().message());
-  const std::string videos = protocol->trajectories.videos;
-  const auto missing = MissingMedia(*set, videos);
-  if (!missing.empty() && !vm.count("allow-missing-videos")) {
-    return fail(std::to_string(missing.size()) + " videos or posters are missing, e.g. " +
-                missing.front() + "; render them (scalestudy render --set DIR) or pass " +
-                "--allow-missing-videos for a dry run with bots");
-  }
-  if (db_path.empty()) {
+  auto set = learner::LoadTrajectorySetCsv(source.features);
+  if (!set.ok()) return set.status();
+  auto missing = MissingMedia(*set, source.videos);
+  if (!missing.empty() && !options.allow_missing_videos)
+    return base::Status::Error(std::to_string(missing.size()) +
+                               " videos or posters are missing, e.g. " + missing.front() +
+                               "; render them (scalestudy render --set DIR) or pass "
+                               "--allow-missing-videos for a dry run with bots");
+  return LoadedStudy{std::move(protocol).value(), std::move(set).value(), std::move(missing)};
+}
+
+// The database (checked writable now rather than answering every write with 503 later) and
+// the server secret of its participants' links.
+struct Storage {
+  std::string db_path;
+  std::string secret;
+};
+
+base::StatusOr<Storage> OpenStorage(const ServeOptions& options, const std::string& study_id) {
+  Storage storage{options.db_path, ""};
+  if (storage.db_path.empty()) {
     std::filesystem::create_directories("data");
-    db_path = "data/" + protocol->study_id + ".sqlite3";
+    storage.db_path = "data/" + study_id + ".sqlite3";
   }
-  // Refused now rather than answering every write with 503 later.
-  if (auto writable = store::Database::CheckWritable(db_path); !writable.ok())
-    return fail(writable.message());
-  if (secret_path.empty()) secret_path = db_path + ".secret";
-  auto secret = study::LoadOrCreateSecret(secret_path);
-  if (!secret.ok()) return fail(secret.status().message());
-  if (!std::filesystem::is_regular_file(web_dir + "/participant.html"))
-    return fail("--web " + web_dir + ": participant.html not found there");
+  if (auto writable = store::Database::CheckWritable(storage.db_path); !writable.ok())
+    return writable;
+  auto secret = study::LoadOrCreateSecret(options.secret_path.empty() ? storage.db_path + ".secret"
+                                                                      : options.secret_path);
+  if (!secret.ok()) return secret.status();
+  storage.secret = *secret;
+  return storage;
+}
 
-  const std::string study_id = protocol->study_id;
-  // Failures (what a 503 or 500 does not tell the client) are logged even with --quiet.
-  std::mutex log_mutex;
-  study::EngineOptions engine_options{db_path, *secret, 8};
-  engine_options.seed = seed;
-  engine_options.log = [&log_mutex](const std::string& line) {
-    std::lock_guard lock(log_mutex);
-    std::cerr << UtcNow() << " " << line << "\n";
-  };
-  auto engine = study::StudyEngine::Create(std::move(protocol).value(), std::move(set).value(),
-                                           engine_options);
-  if (!engine.ok()) return fail(db_path + ": " + engine.status().message());
+http::ServerOptions HttpOptions(const ServeOptions& options, const std::string& videos,
+                                study::AdminAuth* admin,
+                                std::function<void(const std::string&)> log) {
+  http::ServerOptions out;
+  out.web_dir = options.web_dir;
+  out.videos_dir = videos;
+  out.threads = options.threads;
+  out.io_threads = options.io_threads;
+  out.request_deadline = std::chrono::milliseconds(std::lround(options.request_deadline_s * 1000));
+  out.keep_alive_timeout = std::chrono::milliseconds(std::lround(options.keep_alive_s * 1000));
+  out.max_connections = options.max_connections;
+  out.admin = admin;
+  out.behind_proxy = options.behind_proxy;
+  out.registrations_per_minute = options.registrations_per_minute;
+  if (!options.quiet) out.log = std::move(log);
+  return out;
+}
 
-  // The experimenters' token: SCALESTUDY_ADMIN_TOKEN, or generated now (printed below, once).
-  std::string generated_admin_token;
-  std::optional<std::string> environment_token;
-  if (const char* value = std::getenv("SCALESTUDY_ADMIN_TOKEN"); value != nullptr && *value)
-    environment_token = value;
-  auto admin = study::AdminAuth::Open(db_path, environment_token, &generated_admin_token);
-  if (!admin.ok()) return fail(admin.status().message());
+void PrintLinks(const std::string& study_id, const std::string& host, int port,
+                const std::string& public_url, const std::string& db_path, size_t missing,
+                bool token_from_environment, const std::string& generated_admin_token) {
+  const std::string url =
+      public_url.empty() ? "http://" + host + ":" + std::to_string(port) : public_url;
+  std::cout << "scalestudy: serving study '" << study_id << "' on " << host << ":" << port
+            << " (database " << db_path << ", " << missing << " media files missing)\n"
+            << "  participant link:  " << url << "/s/" << study_id
+            << "   (Prolific: append ?PROLIFIC_PID={{%PROLIFIC_PID%}}&STUDY_ID={{%STUDY_ID%}}"
+               "&SESSION_ID={{%SESSION_ID%}})\n"
+            << "  experimenter link: " << url << "/admin"
+            << (token_from_environment ? "   (admin token: SCALESTUDY_ADMIN_TOKEN)\n"
+                : generated_admin_token.empty()
+                    ? "   (admin token: the one printed at the first start; only its hash is "
+                      "kept)\n"
+                    : "\n  admin token (shown this once, only its hash is kept): " +
+                          generated_admin_token + "\n")
+            << "Stop with Ctrl-C.\n"
+            << std::flush;
+}
 
-  http::ServerOptions server_options;
-  server_options.web_dir = web_dir;
-  server_options.videos_dir = videos;
-  server_options.threads = threads;
-  server_options.io_threads = io_threads;
-  server_options.request_deadline =
-      std::chrono::milliseconds(std::lround(request_deadline_s * 1000));
-  server_options.keep_alive_timeout = std::chrono::milliseconds(std::lround(keep_alive_s * 1000));
-  server_options.max_connections = max_connections;
-  RaiseOpenFileLimit(max_connections);
-  server_options.admin = admin->get();
-  server_options.behind_proxy = vm.count("behind-proxy") > 0;
-  server_options.registrations_per_minute = registrations_per_minute;
-  if (!vm.count("quiet")) {
-    server_options.log = [&log_mutex](const std::string& line) {
-      std::lock_guard lock(log_mutex);
-      std::cerr << UtcNow() << " " << line << "\n";
-    };
-  }
-  http::StudyServer server(**engine, server_options);
-
-  // SIGINT / SIGTERM: blocked in every thread, taken by one waiting thread that stops the
-  // server; Run() returns once in-flight requests are done, and the database closes cleanly.
-  sigset_t stop_signals;
-  sigemptyset(&stop_signals);
-  sigaddset(&stop_signals, SIGINT);
-  sigaddset(&stop_signals, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
-
-  auto bound = server.Bind(host, port);
-  if (!bound.ok()) return fail(bound.status().message());
-  if (public_url.empty()) public_url = "http://" + host + ":" + std::to_string(*bound);
-  std::cout
-      << "scalestudy: serving study '" << study_id << "' on " << host << ":" << *bound
-      << " (database " << db_path << ", " << missing.size() << " media files missing)\n"
-      << "  participant link:  " << public_url << "/s/" << study_id
-      << "   (Prolific: append ?PROLIFIC_PID={{%PROLIFIC_PID%}}&STUDY_ID={{%STUDY_ID%}}"
-         "&SESSION_ID={{%SESSION_ID%}})\n"
-      << "  experimenter link: " << public_url << "/admin"
-      << (environment_token ? "   (admin token: SCALESTUDY_ADMIN_TOKEN)\n"
-          : generated_admin_token.empty()
-              ? "   (admin token: the one printed at the first start; only its hash is kept)\n"
-              : "\n  admin token (shown this once, only its hash is kept): " +
-                    generated_admin_token + "\n")
-      << "Stop with Ctrl-C.\n"
-      << std::flush;
-
+// Serves until SIGINT or SIGTERM, which the caller has blocked in every thread: one waiting
+// thread takes it and stops the server; Run() returns once in-flight requests are done.
+void ServeUntilStopped(http::StudyServer& server, const sigset_t& stop_signals) {
   std::thread stopper([&] {
     int signal = 0;
     sigwait(&stop_signals, &signal);
@@ -265,8 +173,68 @@ int ServeCommand(const std::vector<std::string>& args) {
   // Run() also returns if the listening socket fails: wake the stopper so it can be joined.
   pthread_kill(stopper.native_handle(), SIGTERM);
   stopper.join();
+}
+
+int RunServe(const ServeOptions& options) {
+  auto fail = [](const std::string& message) {
+    std::cerr << "scalestudy serve: " << message << "\n";
+    return 1;
+  };
+  auto loaded = LoadStudy(options);
+  if (!loaded.ok()) return fail(loaded.status().message());
+  const std::string study_id = loaded->protocol.study_id;
+  const std::string videos = loaded->protocol.trajectories.videos;
+  const size_t missing = loaded->missing_media.size();
+  auto storage = OpenStorage(options, study_id);
+  if (!storage.ok()) return fail(storage.status().message());
+  if (!std::filesystem::is_regular_file(options.web_dir + "/participant.html"))
+    return fail("--web " + options.web_dir + ": participant.html not found there");
+
+  // Failures (what a 503 or 500 does not tell the client) are logged even with --quiet.
+  std::mutex log_mutex;
+  auto log = [&log_mutex](const std::string& line) {
+    std::lock_guard lock(log_mutex);
+    std::cerr << UtcNow() << " " << line << "\n";
+  };
+  auto engine = study::StudyEngine::Create(std::move(loaded->protocol), std::move(loaded->set),
+                                           {.database_path = storage->db_path,
+                                            .secret_key = storage->secret,
+                                            .database_connections = 8,
+                                            .log = log,
+                                            .seed = options.seed});
+  if (!engine.ok()) return fail(storage->db_path + ": " + engine.status().message());
+
+  // The experimenters' token: SCALESTUDY_ADMIN_TOKEN, or generated now (printed below, once).
+  std::string generated_admin_token;
+  std::optional<std::string> environment_token;
+  if (const char* value = std::getenv("SCALESTUDY_ADMIN_TOKEN"); value != nullptr && *value)
+    environment_token = value;
+  auto admin = study::AdminAuth::Open(storage->db_path, environment_token, &generated_admin_token);
+  if (!admin.ok()) return fail(admin.status().message());
+
+  RaiseOpenFileLimit(options.max_connections);
+  http::StudyServer server(**engine, HttpOptions(options, videos, admin->get(), log));
+  // Blocked before the server's threads exist, so that only the stopper takes them.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  auto bound = server.Bind(options.host, options.port);
+  if (!bound.ok()) return fail(bound.status().message());
+  PrintLinks(study_id, options.host, *bound, options.public_url, storage->db_path, missing,
+             environment_token.has_value(), generated_admin_token);
+  ServeUntilStopped(server, stop_signals);
   std::cerr << "scalestudy: stopped\n";
   return 0;
+}
+
+}  // namespace
+
+int ServeCommand(const std::vector<std::string>& args) {
+  ServeOptions options;
+  if (auto exit_code = ReadServeOptions(args, options)) return *exit_code;
+  return RunServe(options);
 }
 
 }  // namespace scalestudy

@@ -2,12 +2,14 @@
 
 #include <boost/program_options.hpp>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -97,24 +99,33 @@ void PrintTable(const SimulationResult& result, int iterations, std::ostream& ou
   }
 }
 
-}  // namespace
+// What `scalestudy simulate` runs, read from its command line.
+struct SimulateOptions {
+  std::string features;                 // --features: a CSV; "": the built-in example set
+  int max_trajectories = 0;             // --max-trajectories: the set's first N; 0: all
+  std::vector<std::string> feedback;    // --feedback names, as given (for the JSON's config)
+  double epsilon = 0.1;                 // --epsilon: the slider step of "scale"
+  std::vector<std::string> algorithms;  // --algorithm names, as given
+  std::string out_path;                 // --out: JSON here, CSV beside it; "": none
+  bool quiet = false;                   // --quiet: no progress bar
+  SimulationSpec spec;                  // the rest; SimulationSpec::Validate checks it
+};
 
-int SimulateCommand(const std::vector<std::string>& args) {
-  std::string features, feedback_list, algorithm_list, alpha_list, out_path;
-  SimulationSpec spec;
-  int max_trajectories = 0;
-  double epsilon = 0.1;
-  bool quiet = false;
+// Reads `args` into `out`; an exit code when the command should stop now (0 after --help, 2 after
+// a usage error, printed with the option's name).
+std::optional<int> ReadSimulateOptions(const std::vector<std::string>& args, SimulateOptions& out) {
+  std::string feedback_list, algorithm_list, alpha_list;
+  SimulationSpec& spec = out.spec;
   po::options_description options("scalestudy simulate: the paper's simulation protocol");
   options.add_options()("help,h", "show this help")(
-      "features", po::value(&features),
+      "features", po::value(&out.features),
       "features CSV (header of feature names, optional first column 'id'); "
       "default: a built-in 120 x 4 example set")(
-      "max-trajectories", po::value(&max_trajectories)->default_value(0),
+      "max-trajectories", po::value(&out.max_trajectories)->default_value(0),
       "use only the first N trajectories of the set (0: all)")(
       "feedback", po::value(&feedback_list)->default_value("scale,soft_choice"),
       "comma-separated feedback types: scale (step --epsilon), soft_choice (epsilon 1), strict "
-      "(2)")("epsilon", po::value(&epsilon)->default_value(0.1, "0.1"),
+      "(2)")("epsilon", po::value(&out.epsilon)->default_value(0.1, "0.1"),
              "slider step of 'scale' feedback")(
       "algorithm", po::value(&algorithm_list)->default_value("information,regret,random"),
       "comma-separated query strategies: information, regret, random")(
@@ -140,65 +151,109 @@ int SimulateCommand(const std::vector<std::string>& args) {
       "threads",
       po::value(&spec.threads)->default_value(std::max(1u, std::thread::hardware_concurrency())),
       "worker threads (the result does not depend on it)")(
-      "out", po::value(&out_path), "write results as JSON to this file, and a CSV beside it")(
-      "quiet,q", po::bool_switch(&quiet), "no progress bar");
+      "out", po::value(&out.out_path), "write results as JSON to this file, and a CSV beside it")(
+      "quiet,q", po::bool_switch(&out.quiet), "no progress bar");
   po::variables_map vm;
-  if (auto exit_code = ParseOptions(args, options, vm, "scalestudy simulate")) return *exit_code;
-
-  for (const auto& name : SplitList(feedback_list)) {
+  if (auto exit_code = ParseOptions(args, options, vm, "scalestudy simulate")) return exit_code;
+  auto usage_error = [](const std::string& message) {
+    std::cerr << "scalestudy simulate: " << message << "\n";
+    return 2;
+  };
+  out.feedback = SplitList(feedback_list);
+  for (const auto& name : out.feedback) {
     if (name == "scale") {
-      spec.feedback.push_back({name, epsilon});
+      spec.feedback.push_back({name, out.epsilon});
     } else if (name == "soft_choice" || name == "soft") {  // "soft": the name before 0.2
       spec.feedback.push_back({"soft_choice", 1.0});
     } else if (name == "strict") {
       spec.feedback.push_back({name, 2.0});
     } else {
-      std::cerr << "scalestudy simulate: --feedback: unknown type '" << name
-                << "' (expected scale, soft_choice or strict)\n";
-      return 2;
+      return usage_error("--feedback: unknown type '" + name +
+                         "' (expected scale, soft_choice or strict)");
     }
   }
-  for (const auto& name : SplitList(algorithm_list)) {
+  out.algorithms = SplitList(algorithm_list);
+  for (const auto& name : out.algorithms) {
     auto strategy = learner::ParseQueryStrategy(name);
-    if (!strategy.ok()) {
-      std::cerr << "scalestudy simulate: --algorithm: " << strategy.status().message() << "\n";
-      return 2;
-    }
+    if (!strategy.ok()) return usage_error("--algorithm: " + strategy.status().message());
     spec.algorithms.push_back(*strategy);
   }
   spec.alphas.clear();
   for (const auto& item : SplitList(alpha_list)) {
-    try {
-      size_t used = 0;
-      spec.alphas.push_back(std::stod(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      std::cerr << "scalestudy simulate: --alphas: '" << item << "' is not a number\n";
-      return 2;
-    }
+    char* end = nullptr;
+    const double alpha = std::strtod(item.c_str(), &end);
+    if (end != item.c_str() + item.size())
+      return usage_error("--alphas: '" + item + "' is not a number");
+    spec.alphas.push_back(alpha);
   }
+  if (out.max_trajectories < 0) return usage_error("--max-trajectories: must be at least 0");
+  if (base::Status s = spec.Validate(); !s.ok()) return usage_error("--" + s.message());
+  return std::nullopt;
+}
 
-  auto loaded = features.empty()
+// The trajectory set: the CSV or the built-in example, cut to --max-trajectories.
+base::StatusOr<learner::TrajectorySet> LoadSet(const SimulateOptions& options) {
+  auto loaded = options.features.empty()
                     ? base::StatusOr<learner::TrajectorySet>(learner::MakeExampleTrajectorySet())
-                    : learner::LoadTrajectorySetCsv(features);
-  if (!loaded.ok()) {
-    std::cerr << "scalestudy simulate: " << loaded.status().message() << "\n";
-    return 1;
-  }
-  learner::TrajectorySet set = std::move(loaded).value();
-  if (max_trajectories > 0 && max_trajectories < set.size()) {
-    std::vector<std::string> ids(set.ids().begin(), set.ids().begin() + max_trajectories);
-    auto truncated = learner::TrajectorySet::Create(set.features().topRows(max_trajectories),
-                                                    set.feature_names(), std::move(ids));
-    if (!truncated.ok()) {
-      std::cerr << "scalestudy simulate: --max-trajectories: " << truncated.status().message()
-                << "\n";
-      return 2;
-    }
-    set = std::move(truncated).value();
-  }
+                    : learner::LoadTrajectorySetCsv(options.features);
+  if (!loaded.ok()) return loaded.status();
+  const int keep = options.max_trajectories;
+  if (keep <= 0 || keep >= loaded->size()) return loaded;
+  std::vector<std::string> ids(loaded->ids().begin(), loaded->ids().begin() + keep);
+  auto truncated = learner::TrajectorySet::Create(loaded->features().topRows(keep),
+                                                  loaded->feature_names(), std::move(ids));
+  if (!truncated.ok())
+    return base::Status::InvalidArgument("max-trajectories",
+                                         "--max-trajectories: " + truncated.status().message());
+  return truncated;
+}
 
-  const bool show_progress = !quiet && isatty(STDERR_FILENO);
+// --out: the configuration and the results as JSON, and the CSV beside it.
+base::Status WriteOutputs(const SimulateOptions& options, const learner::TrajectorySet& set,
+                          const SimulationResult& result) {
+  const SimulationSpec& spec = options.spec;
+  json config = {{"features", options.features.empty() ? "built-in example" : options.features},
+                 {"trajectories", set.size()},
+                 {"dimension", set.dimension()},
+                 {"feedback", options.feedback},
+                 {"epsilon", options.epsilon},
+                 {"algorithms", options.algorithms},
+                 {"users", spec.users},
+                 {"alphas", spec.alphas},
+                 {"sigma", spec.sigma},
+                 {"iterations", spec.iterations},
+                 {"samples", spec.sampler.num_samples},
+                 {"burn_in", spec.sampler.burn_in},
+                 {"thinning", spec.sampler.thinning},
+                 {"step_size", spec.sampler.step_size},
+                 {"adapt_step", spec.sampler.adapt_step},
+                 {"antipodal_probability", spec.sampler.antipodal_probability},
+                 {"validation", spec.validation_queries},
+                 {"seed", spec.seed}};
+  json doc = {{"config", config},
+              {"run", {{"threads", spec.threads}, {"wall_time_seconds", result.wall_time_seconds}}},
+              {"results", ResultJson(result)}};
+  std::ofstream json_out(options.out_path);
+  json_out << doc.dump(2) << "\n";
+  std::filesystem::path csv_path(options.out_path);
+  csv_path.replace_extension(".csv");
+  std::ofstream csv_out(csv_path);
+  WriteCsv(result, csv_out);
+  if (!json_out || !csv_out)
+    return base::Status::Error("cannot write " + options.out_path + " or " + csv_path.string());
+  std::cerr << "wrote " << options.out_path << " and " << csv_path.string() << "\n";
+  return base::Status::Ok();
+}
+
+int RunSimulate(const SimulateOptions& options) {
+  auto fail = [](const base::Status& status) {
+    std::cerr << "scalestudy simulate: " << status.message() << "\n";
+    return status.code() == base::StatusCode::kInvalidArgument ? 2 : 1;
+  };
+  auto set = LoadSet(options);
+  if (!set.ok()) return fail(set.status());
+  const SimulationSpec& spec = options.spec;
+  const bool show_progress = !options.quiet && isatty(STDERR_FILENO);
   std::mutex progress_mutex;
   auto progress = [&](int done, int total) {
     if (!show_progress) return;
@@ -211,53 +266,25 @@ int SimulateCommand(const std::vector<std::string>& args) {
   };
   std::cerr << "simulating " << spec.users << " users x " << spec.alphas.size() << " alphas x "
             << spec.feedback.size() << " feedback types x " << spec.algorithms.size()
-            << " algorithms on " << set.size() << " trajectories x " << set.dimension()
-            << " features (" << (features.empty() ? "built-in example set" : features) << ")\n";
-  auto result = RunSimulation(set, spec, progress);
-  if (!result.ok()) {
-    std::cerr << "scalestudy simulate: " << result.status().message() << "\n";
-    return 1;
-  }
+            << " algorithms on " << set->size() << " trajectories x " << set->dimension()
+            << " features ("
+            << (options.features.empty() ? "built-in example set" : options.features) << ")\n";
+  auto result = RunSimulation(*set, spec, progress);
+  if (!result.ok()) return fail(result.status());
   PrintTable(*result, spec.iterations, std::cout);
   std::cout << "wall time: " << std::fixed << std::setprecision(1) << result->wall_time_seconds
             << " s on " << spec.threads << " threads\n";
-
-  if (!out_path.empty()) {
-    json config = {{"features", features.empty() ? "built-in example" : features},
-                   {"trajectories", set.size()},
-                   {"dimension", set.dimension()},
-                   {"feedback", SplitList(feedback_list)},
-                   {"epsilon", epsilon},
-                   {"algorithms", SplitList(algorithm_list)},
-                   {"users", spec.users},
-                   {"alphas", spec.alphas},
-                   {"sigma", spec.sigma},
-                   {"iterations", spec.iterations},
-                   {"samples", spec.sampler.num_samples},
-                   {"burn_in", spec.sampler.burn_in},
-                   {"thinning", spec.sampler.thinning},
-                   {"step_size", spec.sampler.step_size},
-                   {"adapt_step", spec.sampler.adapt_step},
-                   {"antipodal_probability", spec.sampler.antipodal_probability},
-                   {"validation", spec.validation_queries},
-                   {"seed", spec.seed}};
-    json doc = {
-        {"config", config},
-        {"run", {{"threads", spec.threads}, {"wall_time_seconds", result->wall_time_seconds}}},
-        {"results", ResultJson(*result)}};
-    std::ofstream json_out(out_path);
-    json_out << doc.dump(2) << "\n";
-    std::filesystem::path csv_path(out_path);
-    csv_path.replace_extension(".csv");
-    std::ofstream csv_out(csv_path);
-    WriteCsv(*result, csv_out);
-    if (!json_out || !csv_out) {
-      std::cerr << "scalestudy simulate: cannot write " << out_path << " or " << csv_path << "\n";
-      return 1;
-    }
-    std::cerr << "wrote " << out_path << " and " << csv_path.string() << "\n";
-  }
+  if (options.out_path.empty()) return 0;
+  if (base::Status s = WriteOutputs(options, *set, *result); !s.ok()) return fail(s);
   return 0;
+}
+
+}  // namespace
+
+int SimulateCommand(const std::vector<std::string>& args) {
+  SimulateOptions options;
+  if (auto exit_code = ReadSimulateOptions(args, options)) return *exit_code;
+  return RunSimulate(options);
 }
 
 }  // namespace scalestudy

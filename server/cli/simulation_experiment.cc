@@ -39,20 +39,28 @@ struct Task {
 
 }  // namespace
 
+base::Status SimulationSpec::Validate() const {
+  auto invalid = [](const char* field, const std::string& what) {
+    return base::Status::InvalidArgument(field, std::string(field) + ": " + what);
+  };
+  if (feedback.empty()) return invalid("feedback", "no feedback type given");
+  if (algorithms.empty()) return invalid("algorithm", "no algorithm given");
+  if (users < 1) return invalid("users", "must be at least 1");
+  if (alphas.empty()) return invalid("alphas", "no alpha given");
+  for (double a : alphas)
+    if (!(a > 0.0 && a <= 1.0)) return invalid("alphas", "must be in (0, 1]");
+  if (!(sigma > 0.0)) return invalid("sigma", "must be positive");
+  if (iterations < 0) return invalid("iterations", "must be non-negative");
+  if (validation_queries < 0) return invalid("validation", "must be >= 0");
+  if (threads < 1) return invalid("threads", "must be at least 1");
+  if (auto s = sampler.Validate(); !s.ok()) return invalid("sampler", s.message());
+  return base::Status::Ok();
+}
+
 base::StatusOr<SimulationResult> RunSimulation(const learner::TrajectorySet& set,
                                                const SimulationSpec& spec,
                                                const std::function<void(int, int)>& progress) {
-  if (spec.feedback.empty()) return base::Status::Error("feedback: no feedback type given");
-  if (spec.algorithms.empty()) return base::Status::Error("algorithm: no algorithm given");
-  if (spec.users < 1) return base::Status::Error("users must be at least 1");
-  if (spec.alphas.empty()) return base::Status::Error("alphas: no alpha given");
-  for (double a : spec.alphas) {
-    if (!(a > 0.0 && a <= 1.0)) return base::Status::Error("alphas must be in (0, 1]");
-  }
-  if (spec.iterations < 0) return base::Status::Error("iterations must be non-negative");
-  if (spec.validation_queries < 0) return base::Status::Error("validation must be >= 0");
-  if (spec.threads < 1) return base::Status::Error("threads must be at least 1");
-  if (auto s = spec.sampler.Validate(); !s.ok()) return s;
+  if (base::Status s = spec.Validate(); !s.ok()) return s;
 
   std::vector<learner::FeedbackModel> models;
   for (const auto& f : spec.feedback) {

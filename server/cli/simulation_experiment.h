@@ -32,6 +32,9 @@ struct SimulationSpec {
   double validation_epsilon = 0.1;
   std::uint64_t seed = 1;
   int threads = 1;
+
+  // kInvalidArgument naming the field (as `simulate`'s option: "users", "alphas", ...), or OK.
+  base::Status Validate() const;
 };
 
 struct Summary {

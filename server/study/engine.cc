@@ -291,7 +291,6 @@ base::StatusOr<SubmitReply> StudyEngine::Submit(Session& session, std::string_vi
     return conflict(base::Status::Conflict("step_id", "this step was already answered"));
   }
   const PlannedStep& planned = session.plan[static_cast<size_t>(index)];
-  const Protocol& protocol = study_->protocol();
 
   // Learning (this answer's posterior update, the next step's query selection or the rating's
   // optimum, replays after a restart) waits for a slot of the learning gate, once, when a step

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -36,7 +37,8 @@ class Node {
   }
 
   // Rejects keys that are not in `known` (a typo must not be silently ignored).
-  Status OnlyKeys(std::initializer_list<const char*> known) const {
+  template <typename Names = std::initializer_list<const char*>>
+  Status OnlyKeys(const Names& known) const {
     for (const auto& [key, _] : value_.items()) {
       bool found = false;
       for (const char* k : known) found |= key == k;
@@ -211,194 +213,236 @@ Status ParseFeedback(const Node& f, FeedbackType& out) {
   return Status::Ok();
 }
 
-Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
-  SCALESTUDY_RETURN_IF_ERROR(root.ExpectObject());
-  SCALESTUDY_RETURN_IF_ERROR(root.OnlyKeys(
-      {"study", "trajectories", "model", "consent", "instructions", "quiz", "preference_form",
-       "blocks", "block_order", "require_videos_watched", "min_answer_ms", "seed", "rating",
-       "post_survey", "completion", "participants"}));
-  // study
-  if (!root.Has("study")) return root.Error("missing required field 'study' ({\"id\", \"title\"})");
-  const Node study = root["study"];
+// One parser per top-level key; each reads root[key] (present unless the key is optional and
+// absent) into the protocol.
+Status ParseStudy(const Node& study, Protocol& p) {
   SCALESTUDY_RETURN_IF_ERROR(study.ExpectObject());
   SCALESTUDY_RETURN_IF_ERROR(study.OnlyKeys({"id", "title"}));
   SCALESTUDY_RETURN_IF_ERROR(study.Read(p.study_id, "id", true));
   SCALESTUDY_RETURN_IF_ERROR(study.Read(p.title, "title", true));
   for (char c : p.study_id) {
-    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '-') {
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '-')
       return study["id"].Error("use only letters, digits, '_' and '-' (it appears in URLs)");
-    }
   }
-  // trajectories
-  if (!root.Has("trajectories")) return root.Error("missing required field 'trajectories'");
-  const Node t = root["trajectories"];
+  return Status::Ok();
+}
+
+Status ParseTrajectories(const Node& t, Protocol& p, const std::string& base_dir) {
   SCALESTUDY_RETURN_IF_ERROR(t.ExpectObject());
   SCALESTUDY_RETURN_IF_ERROR(t.OnlyKeys({"features", "videos", "generate"}));
   SCALESTUDY_RETURN_IF_ERROR(t.Read(p.trajectories.features, "features", true));
   SCALESTUDY_RETURN_IF_ERROR(t.Read(p.trajectories.videos, "videos", true));
   p.trajectories.features = Resolve(base_dir, p.trajectories.features);
   p.trajectories.videos = Resolve(base_dir, p.trajectories.videos);
-  if (t.Has("generate")) {
-    const Node g = t["generate"];
-    SCALESTUDY_RETURN_IF_ERROR(g.ExpectObject());
-    SCALESTUDY_RETURN_IF_ERROR(g.OnlyKeys({"environment", "n", "seed"}));
-    SCALESTUDY_RETURN_IF_ERROR(g.Read(p.trajectories.generate_environment, "environment", true));
-    if (p.trajectories.generate_environment != "driver" &&
-        p.trajectories.generate_environment != "fetch") {
-      return g["environment"].Error("expected driver or fetch");
-    }
-    int seed = 1;
-    SCALESTUDY_RETURN_IF_ERROR(g.Read(p.trajectories.generate_size, "n", true));
-    SCALESTUDY_RETURN_IF_ERROR(g.Read(seed, "seed", false));
-    p.trajectories.generate_seed = static_cast<std::uint64_t>(seed);
-    if (p.trajectories.generate_size < 2) return g["n"].Error("needs at least 2 trajectories");
-  }
-  // model
-  if (root.Has("model")) {
-    const Node m = root["model"];
-    SCALESTUDY_RETURN_IF_ERROR(m.ExpectObject());
-    SCALESTUDY_RETURN_IF_ERROR(m.OnlyKeys(
-        {"sigma", "samples", "burn_in", "thinning", "step_size", "adapt_step", "alpha_prior"}));
-    SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sigma, "sigma", false));
-    SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sampler.num_samples, "samples", false));
-    SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sampler.burn_in, "burn_in", false));
-    SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sampler.thinning, "thinning", false));
-    SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sampler.step_size, "step_size", false));
-    SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sampler.adapt_step, "adapt_step"));
-    SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.alpha_prior, "alpha_prior", false));
-    if (!(p.model.sigma >= 1e-3 && p.model.sigma <= 100))
-      return m.Error("sigma must be in [0.001, 100]");
-    if (p.model.alpha_prior != "uniform")
-      return m["alpha_prior"].Error("only 'uniform' is available");
-    if (auto s = p.model.sampler.Validate(); !s.ok()) return m.Error(s.message());
-  }
-  // consent, instructions, quiz
-  if (!root.Has("consent"))
-    return root.Error("missing required field 'consent' ({\"version\", \"text\"})");
-  const Node consent = root["consent"];
+  if (!t.Has("generate")) return Status::Ok();
+  const Node g = t["generate"];
+  SCALESTUDY_RETURN_IF_ERROR(g.ExpectObject());
+  SCALESTUDY_RETURN_IF_ERROR(g.OnlyKeys({"environment", "n", "seed"}));
+  SCALESTUDY_RETURN_IF_ERROR(g.Read(p.trajectories.generate_environment, "environment", true));
+  if (p.trajectories.generate_environment != "driver" &&
+      p.trajectories.generate_environment != "fetch")
+    return g["environment"].Error("expected driver or fetch");
+  int seed = 1;
+  SCALESTUDY_RETURN_IF_ERROR(g.Read(p.trajectories.generate_size, "n", true));
+  SCALESTUDY_RETURN_IF_ERROR(g.Read(seed, "seed", false));
+  p.trajectories.generate_seed = static_cast<std::uint64_t>(seed);
+  if (p.trajectories.generate_size < 2) return g["n"].Error("needs at least 2 trajectories");
+  return Status::Ok();
+}
+
+Status ParseModel(const Node& m, Protocol& p) {
+  SCALESTUDY_RETURN_IF_ERROR(m.ExpectObject());
+  SCALESTUDY_RETURN_IF_ERROR(m.OnlyKeys(
+      {"sigma", "samples", "burn_in", "thinning", "step_size", "adapt_step", "alpha_prior"}));
+  SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sigma, "sigma", false));
+  SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sampler.num_samples, "samples", false));
+  SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sampler.burn_in, "burn_in", false));
+  SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sampler.thinning, "thinning", false));
+  SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sampler.step_size, "step_size", false));
+  SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sampler.adapt_step, "adapt_step"));
+  SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.alpha_prior, "alpha_prior", false));
+  if (!(p.model.sigma >= 1e-3 && p.model.sigma <= 100))
+    return m.Error("sigma must be in [0.001, 100]");
+  if (p.model.alpha_prior != "uniform")
+    return m["alpha_prior"].Error("only 'uniform' is available");
+  if (auto s = p.model.sampler.Validate(); !s.ok()) return m.Error(s.message());
+  return Status::Ok();
+}
+
+Status ParseConsent(const Node& consent, Protocol& p) {
   SCALESTUDY_RETURN_IF_ERROR(consent.ExpectObject());
   SCALESTUDY_RETURN_IF_ERROR(consent.OnlyKeys({"version", "text"}));
   SCALESTUDY_RETURN_IF_ERROR(consent.Read(p.consent.version, "version", true));
-  SCALESTUDY_RETURN_IF_ERROR(consent.Read(p.consent.text, "text", true));
-  SCALESTUDY_RETURN_IF_ERROR(root.Read(p.instructions, "instructions", true));
-  if (root.Has("quiz")) {
-    const Node quiz = root["quiz"];
-    SCALESTUDY_RETURN_IF_ERROR(quiz.ExpectArray());
-    std::set<std::string> ids;
-    for (size_t i = 0; i < quiz.value().size(); ++i) {
-      const Node q = quiz.At(i);
-      SCALESTUDY_RETURN_IF_ERROR(q.ExpectObject());
-      SCALESTUDY_RETURN_IF_ERROR(q.OnlyKeys({"id", "question", "options", "correct"}));
-      QuizQuestion question;
-      SCALESTUDY_RETURN_IF_ERROR(q.Read(question.id, "id", true));
-      SCALESTUDY_RETURN_IF_ERROR(q.Read(question.question, "question", true));
-      SCALESTUDY_RETURN_IF_ERROR(q.ReadStrings(question.options, "options", true));
-      SCALESTUDY_RETURN_IF_ERROR(q.Read(question.correct, "correct", true));
-      if (question.options.size() < 2) return q["options"].Error("needs at least 2 options");
-      if (question.correct < 0 || question.correct >= static_cast<int>(question.options.size())) {
-        return q["correct"].Error("must be the index (from 0) of one of the options");
-      }
-      if (!ids.insert(question.id).second) return q["id"].Error("duplicate question id");
-      p.quiz.push_back(std::move(question));
-    }
+  return consent.Read(p.consent.text, "text", true);
+}
+
+Status ParseQuiz(const Node& quiz, Protocol& p) {
+  SCALESTUDY_RETURN_IF_ERROR(quiz.ExpectArray());
+  std::set<std::string> ids;
+  for (size_t i = 0; i < quiz.value().size(); ++i) {
+    const Node q = quiz.At(i);
+    SCALESTUDY_RETURN_IF_ERROR(q.ExpectObject());
+    SCALESTUDY_RETURN_IF_ERROR(q.OnlyKeys({"id", "question", "options", "correct"}));
+    QuizQuestion question;
+    SCALESTUDY_RETURN_IF_ERROR(q.Read(question.id, "id", true));
+    SCALESTUDY_RETURN_IF_ERROR(q.Read(question.question, "question", true));
+    SCALESTUDY_RETURN_IF_ERROR(q.ReadStrings(question.options, "options", true));
+    SCALESTUDY_RETURN_IF_ERROR(q.Read(question.correct, "correct", true));
+    if (question.options.size() < 2) return q["options"].Error("needs at least 2 options");
+    if (question.correct < 0 || question.correct >= static_cast<int>(question.options.size()))
+      return q["correct"].Error("must be the index (from 0) of one of the options");
+    if (!ids.insert(question.id).second) return q["id"].Error("duplicate question id");
+    p.quiz.push_back(std::move(question));
   }
-  if (root.Has("preference_form"))
-    SCALESTUDY_RETURN_IF_ERROR(ParseFields(root["preference_form"], p.preference_form));
-  if (root.Has("post_survey"))
-    SCALESTUDY_RETURN_IF_ERROR(ParseFields(root["post_survey"], p.post_survey));
-  // blocks
-  if (!root.Has("blocks")) return root.Error("missing required field 'blocks' (the query blocks)");
-  const Node blocks = root["blocks"];
+  return Status::Ok();
+}
+
+Status ParseBlock(const Node& b, Block& block) {
+  SCALESTUDY_RETURN_IF_ERROR(b.ExpectObject());
+  SCALESTUDY_RETURN_IF_ERROR(
+      b.OnlyKeys({"id", "role", "feedback", "algorithm", "queries", "attention_checks"}));
+  SCALESTUDY_RETURN_IF_ERROR(b.Read(block.id, "id", true));
+  SCALESTUDY_RETURN_IF_ERROR(b.ReadWord(block.role, "role", false, ParseBlockRole));
+  SCALESTUDY_RETURN_IF_ERROR(b.Read(block.queries, "queries", true));
+  if (block.queries < 1 || block.queries > 200) return b["queries"].Error("must be in [1, 200]");
+  if (!b.Has("feedback"))
+    return b.Error("missing required field 'feedback' ({\"type\": \"scale\" | \"soft_choice\"})");
+  SCALESTUDY_RETURN_IF_ERROR(ParseFeedback(b["feedback"], block.feedback));
+  if (block.role == BlockRole::kLearning) {
+    SCALESTUDY_RETURN_IF_ERROR(b.ReadWord(block.algorithm, "algorithm", true, ParseAlgorithm));
+  } else {
+    block.algorithm = Algorithm::kRandom;
+    if (b.Has("algorithm"))
+      return b["algorithm"].Error("validation blocks are random pairs; remove 'algorithm'");
+  }
+  if (b.Has("attention_checks"))
+    SCALESTUDY_RETURN_IF_ERROR(ParseAttentionChecks(b["attention_checks"], block));
+  return Status::Ok();
+}
+
+Status ParseBlocks(const Node& blocks, Protocol& p) {
   SCALESTUDY_RETURN_IF_ERROR(blocks.ExpectArray());
   if (blocks.value().empty()) return blocks.Error("needs at least one block");
-  std::set<std::string> block_ids;
+  std::set<std::string> ids;
   for (size_t i = 0; i < blocks.value().size(); ++i) {
-    const Node b = blocks.At(i);
-    SCALESTUDY_RETURN_IF_ERROR(b.ExpectObject());
-    SCALESTUDY_RETURN_IF_ERROR(
-        b.OnlyKeys({"id", "role", "feedback", "algorithm", "queries", "attention_checks"}));
     Block block;
-    SCALESTUDY_RETURN_IF_ERROR(b.Read(block.id, "id", true));
-    SCALESTUDY_RETURN_IF_ERROR(b.ReadWord(block.role, "role", false, ParseBlockRole));
-    SCALESTUDY_RETURN_IF_ERROR(b.Read(block.queries, "queries", true));
-    if (!block_ids.insert(block.id).second)
-      return b["id"].Error("duplicate block id '" + block.id + "'");
-    if (block.queries < 1 || block.queries > 200) return b["queries"].Error("must be in [1, 200]");
-    if (!b.Has("feedback"))
-      return b.Error("missing required field 'feedback' ({\"type\": \"scale\" | \"soft_choice\"})");
-    SCALESTUDY_RETURN_IF_ERROR(ParseFeedback(b["feedback"], block.feedback));
-    if (block.role == BlockRole::kLearning) {
-      SCALESTUDY_RETURN_IF_ERROR(b.ReadWord(block.algorithm, "algorithm", true, ParseAlgorithm));
-    } else {
-      block.algorithm = Algorithm::kRandom;
-      if (b.Has("algorithm"))
-        return b["algorithm"].Error("validation blocks are random pairs; remove 'algorithm'");
-    }
-    if (b.Has("attention_checks"))
-      SCALESTUDY_RETURN_IF_ERROR(ParseAttentionChecks(b["attention_checks"], block));
+    SCALESTUDY_RETURN_IF_ERROR(ParseBlock(blocks.At(i), block));
+    if (!ids.insert(block.id).second)
+      return blocks.At(i)["id"].Error("duplicate block id '" + block.id + "'");
     p.blocks.push_back(std::move(block));
   }
-  if (root.Has("block_order")) {
-    std::string order;
-    SCALESTUDY_RETURN_IF_ERROR(root.Read(order, "block_order", false));
-    if (order != "balanced" && order != "fixed")
-      return root["block_order"].Error("expected balanced or fixed");
-    p.randomize_block_order = order == "balanced";
-  }
-  SCALESTUDY_RETURN_IF_ERROR(root.Read(p.require_videos_watched, "require_videos_watched"));
+  return Status::Ok();
+}
+
+Status ParseBlockOrder(const Node& root, Protocol& p) {
+  std::string order;
+  SCALESTUDY_RETURN_IF_ERROR(root.Read(order, "block_order", false));
+  if (order != "balanced" && order != "fixed")
+    return root["block_order"].Error("expected balanced or fixed");
+  p.randomize_block_order = order == "balanced";
+  return Status::Ok();
+}
+
+// min_answer_ms, and each block's min_exposure_ms against it.
+Status ParseMinAnswerMs(const Node& root, Protocol& p) {
   SCALESTUDY_RETURN_IF_ERROR(root.Read(p.min_answer_ms, "min_answer_ms", false));
   if (p.min_answer_ms < 0 || p.min_answer_ms > 60000)
     return root["min_answer_ms"].Error("must be in [0, 60000] milliseconds");
-  if (root.Has("seed")) {
-    const json& seed = root["seed"].value();
-    if (!seed.is_number_unsigned() || seed.get<std::uint64_t>() > kMaxStudySeed)
-      return root["seed"].Error("expected an integer in [0, " + std::to_string(kMaxStudySeed) +
-                                "]");
-    p.seed = seed.get<std::uint64_t>();
-  }
   for (size_t i = 0; i < p.blocks.size(); ++i) {
-    if (p.blocks[i].feedback.min_exposure_ms < p.min_answer_ms) {
-      return blocks.At(i)["feedback"].Error(
+    if (p.blocks[i].feedback.min_exposure_ms < p.min_answer_ms)
+      return root["blocks"].At(i)["feedback"].Error(
           "min_exposure_ms (" + std::to_string(p.blocks[i].feedback.min_exposure_ms) +
           ") is below min_answer_ms (" + std::to_string(p.min_answer_ms) +
           "): the page would take answers the server refuses; raise min_exposure_ms");
-    }
   }
-  if (root.Has("rating")) {
-    const Node r = root["rating"];
-    SCALESTUDY_RETURN_IF_ERROR(r.ExpectObject());
-    SCALESTUDY_RETURN_IF_ERROR(r.OnlyKeys({"statement", "labels"}));
-    SCALESTUDY_RETURN_IF_ERROR(r.Read(p.rating.statement, "statement", false));
-    SCALESTUDY_RETURN_IF_ERROR(r.ReadStrings(p.rating.labels, "labels", false));
-    if (p.rating.labels.size() != 5)
-      return r.Error("labels: a 5-point Likert scale needs 5 labels");
-  }
-  if (!root.Has("completion"))
-    return root.Error("missing required field 'completion' ({\"code\"})");
-  const Node c = root["completion"];
+  return Status::Ok();
+}
+
+Status ParseSeed(const Node& seed, Protocol& p) {
+  if (!seed.value().is_number_unsigned() || seed.value().get<std::uint64_t>() > kMaxStudySeed)
+    return seed.Error("expected an integer in [0, " + std::to_string(kMaxStudySeed) + "]");
+  p.seed = seed.value().get<std::uint64_t>();
+  return Status::Ok();
+}
+
+Status ParseRating(const Node& r, Protocol& p) {
+  SCALESTUDY_RETURN_IF_ERROR(r.ExpectObject());
+  SCALESTUDY_RETURN_IF_ERROR(r.OnlyKeys({"statement", "labels"}));
+  SCALESTUDY_RETURN_IF_ERROR(r.Read(p.rating.statement, "statement", false));
+  SCALESTUDY_RETURN_IF_ERROR(r.ReadStrings(p.rating.labels, "labels", false));
+  if (p.rating.labels.size() != 5) return r.Error("labels: a 5-point Likert scale needs 5 labels");
+  return Status::Ok();
+}
+
+Status ParseCompletion(const Node& c, Protocol& p) {
   SCALESTUDY_RETURN_IF_ERROR(c.ExpectObject());
   SCALESTUDY_RETURN_IF_ERROR(c.OnlyKeys({"code", "redirect_url"}));
   SCALESTUDY_RETURN_IF_ERROR(c.Read(p.completion.code, "code", true));
   SCALESTUDY_RETURN_IF_ERROR(c.Read(p.completion.redirect_url_template, "redirect_url", false));
   if (!p.completion.redirect_url_template.empty() &&
-      p.completion.redirect_url_template.rfind("https://", 0) != 0) {
+      p.completion.redirect_url_template.rfind("https://", 0) != 0)
     return c["redirect_url"].Error("must start with https://");
+  return Status::Ok();
+}
+
+Status ParseParticipants(const Node& pp, Protocol& p) {
+  SCALESTUDY_RETURN_IF_ERROR(pp.ExpectObject());
+  SCALESTUDY_RETURN_IF_ERROR(pp.OnlyKeys(
+      {"cap", "open", "store_recruitment_ids", "store_user_agent", "allow_withdrawal"}));
+  if (pp.Has("cap")) {
+    int cap = 0;
+    SCALESTUDY_RETURN_IF_ERROR(pp.Read(cap, "cap", true));
+    if (cap < 1) return pp["cap"].Error("must be at least 1 (or leave it out for no cap)");
+    p.participant_cap = cap;
   }
-  if (root.Has("participants")) {
-    const Node pp = root["participants"];
-    SCALESTUDY_RETURN_IF_ERROR(pp.ExpectObject());
-    SCALESTUDY_RETURN_IF_ERROR(pp.OnlyKeys(
-        {"cap", "open", "store_recruitment_ids", "store_user_agent", "allow_withdrawal"}));
-    if (pp.Has("cap")) {
-      int cap = 0;
-      SCALESTUDY_RETURN_IF_ERROR(pp.Read(cap, "cap", true));
-      if (cap < 1) return pp["cap"].Error("must be at least 1 (or leave it out for no cap)");
-      p.participant_cap = cap;
+  SCALESTUDY_RETURN_IF_ERROR(pp.Read(p.open, "open"));
+  SCALESTUDY_RETURN_IF_ERROR(pp.Read(p.store_recruitment_ids, "store_recruitment_ids"));
+  SCALESTUDY_RETURN_IF_ERROR(pp.Read(p.store_user_agent, "store_user_agent"));
+  return pp.Read(p.allow_withdrawal, "allow_withdrawal");
+}
+
+Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
+  SCALESTUDY_RETURN_IF_ERROR(root.ExpectObject());
+  // The top-level keys in the order they are read (min_answer_ms after the blocks it checks),
+  // whether each is required (with the hint its error gives), and its parser.
+  struct Key {
+    const char* name;
+    const char* required;  // null: optional; else the hint of the "missing" error
+    std::function<Status(const Node&)> parse;
+    bool even_if_absent = false;  // checks what other keys gave (min_answer_ms's default)
+  };
+  const Key keys[] = {
+      {"study", "{\"id\", \"title\"}", [&](const Node& n) { return ParseStudy(n, p); }},
+      {"trajectories", "", [&](const Node& n) { return ParseTrajectories(n, p, base_dir); }},
+      {"model", nullptr, [&](const Node& n) { return ParseModel(n, p); }},
+      {"consent", "{\"version\", \"text\"}", [&](const Node& n) { return ParseConsent(n, p); }},
+      {"instructions", "a string",
+       [&](const Node&) { return root.Read(p.instructions, "instructions", true); }},
+      {"quiz", nullptr, [&](const Node& n) { return ParseQuiz(n, p); }},
+      {"preference_form", nullptr,
+       [&](const Node& n) { return ParseFields(n, p.preference_form); }},
+      {"post_survey", nullptr, [&](const Node& n) { return ParseFields(n, p.post_survey); }},
+      {"blocks", "the query blocks", [&](const Node& n) { return ParseBlocks(n, p); }},
+      {"block_order", nullptr, [&](const Node&) { return ParseBlockOrder(root, p); }},
+      {"require_videos_watched", nullptr,
+       [&](const Node&) { return root.Read(p.require_videos_watched, "require_videos_watched"); }},
+      {"min_answer_ms", nullptr, [&](const Node&) { return ParseMinAnswerMs(root, p); }, true},
+      {"seed", nullptr, [&](const Node& n) { return ParseSeed(n, p); }},
+      {"rating", nullptr, [&](const Node& n) { return ParseRating(n, p); }},
+      {"completion", "{\"code\"}", [&](const Node& n) { return ParseCompletion(n, p); }},
+      {"participants", nullptr, [&](const Node& n) { return ParseParticipants(n, p); }},
+  };
+  SCALESTUDY_RETURN_IF_ERROR(root.OnlyKeys(
+      {"study", "trajectories", "model", "consent", "instructions", "quiz", "preference_form",
+       "blocks", "block_order", "require_videos_watched", "min_answer_ms", "seed", "rating",
+       "post_survey", "completion", "participants"}));
+  for (const Key& key : keys) {
+    if (!root.Has(key.name) && !key.even_if_absent) {
+      if (key.required == nullptr) continue;
+      return root.Error(std::string("missing required field '") + key.name + "'" +
+                        (*key.required ? std::string(" (") + key.required + ")" : ""));
     }
-    SCALESTUDY_RETURN_IF_ERROR(pp.Read(p.open, "open"));
-    SCALESTUDY_RETURN_IF_ERROR(pp.Read(p.store_recruitment_ids, "store_recruitment_ids"));
-    SCALESTUDY_RETURN_IF_ERROR(pp.Read(p.store_user_agent, "store_user_agent"));
-    SCALESTUDY_RETURN_IF_ERROR(pp.Read(p.allow_withdrawal, "allow_withdrawal"));
+    SCALESTUDY_RETURN_IF_ERROR(key.parse(root.Has(key.name) ? root[key.name] : root));
   }
   return Status::Ok();
 }
