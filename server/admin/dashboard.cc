@@ -38,7 +38,7 @@ json KindJson(const std::optional<study::StepKind>& kind) {
 }
 
 json Counts(const std::vector<store::ParticipantResults>& participants,
-            const std::vector<std::pair<std::string, std::int64_t>>& deletions) {
+            const std::vector<std::pair<study::DeletionReason, std::int64_t>>& deletions) {
   json counts = {{"total", participants.size()}, {"timed_out", 0}, {"deleted_by_admin", 0}};
   for (auto status :
        {ParticipantStatus::kStarted, ParticipantStatus::kInProgress, ParticipantStatus::kCompleted,
@@ -46,7 +46,7 @@ json Counts(const std::vector<store::ParticipantResults>& participants,
     counts[std::string(study::ToString(status))] = 0;
   for (const auto& p : participants) counts[ShownStatus(p)] = counts[ShownStatus(p)].get<int>() + 1;
   for (const auto& [reason, count] : deletions)
-    counts[reason == "withdrawn" ? "withdrawn" : "deleted_by_admin"] = count;
+    counts[reason == study::DeletionReason::kWithdrawn ? "withdrawn" : "deleted_by_admin"] = count;
   return counts;
 }
 

@@ -81,7 +81,9 @@ std::string MaskTokens(const std::string& path) {
 StudyServer::StudyServer(study::StudyEngine& engine, ServerOptions options)
     : engine_(engine), options_(std::move(options)) {
   Routes();
+  FileRoutes();
   AdminRoutes();
+  AdminPageRoutes();
   HttpServerOptions http;
   http.io_threads = options_.io_threads;
   http.worker_threads = options_.threads;
@@ -121,7 +123,6 @@ void StudyServer::Stop() { server_->Stop(); }
 
 void StudyServer::Routes() {
   Router& s = router_;
-  const std::string study = engine_.protocol().study_id;
 
   // Links are guessed slowly: an address with many unknown-token answers waits.
   s.SetPreRouting([this](const Request& req, Response& res) {
@@ -216,9 +217,13 @@ void StudyServer::Routes() {
            if (!deleted.ok()) return SendParticipantError(req, res, deleted.status());
            SendJson(res, 200, {{"deleted", *deleted}});
          }));
+}
 
-  // Files (media, pages, assets) are answered on the I/O thread: they only open a file, which the
-  // HTTP layer streams.
+// Files (media, pages, assets) are answered on the I/O thread: they only open a file, which the
+// HTTP layer streams.
+void StudyServer::FileRoutes() {
+  Router& s = router_;
+  const std::string study = engine_.protocol().study_id;
   constexpr RunOn kFiles = RunOn::kIoThread;
   // Media: only <id>.mp4 and <id>.jpg of the study's trajectory set.
   s.Get(R"(/media/([^/]+)/([^/]+)\.(mp4|jpg))",
@@ -399,9 +404,13 @@ void StudyServer::AdminRoutes() {
           }
           SendError(res, 404, "table", "no such table");
         })));
+}
+
+void StudyServer::AdminPageRoutes() {
+  Router& s = router_;
   // The page: the login form until a session's cookie is set, then the study's page. Its
-  // requests must carry the page's origin (checked above), so it sends it: same-origin referrer
-  // policy instead of no-referrer (its address holds no secret).
+  // requests must carry the page's origin (checked in AdminRoutes), so it sends it: same-origin
+  // referrer policy instead of no-referrer (its address holds no secret).
   s.Get("/admin", [this](const Request& req, Response& res) {
     ServeFile(req, res,
               options_.web_dir +

@@ -64,8 +64,10 @@ class StudyServer {
   // How a request proves it comes from an experimenter.
   enum class AdminCredential { kNone, kBearerToken, kSessionCookie };
 
-  void Routes();
-  void AdminRoutes();
+  void Routes();           // the participants' JSON API and /healthz
+  void FileRoutes();       // media, pages and assets
+  void AdminRoutes();      // the experimenters' JSON API and downloads
+  void AdminPageRoutes();  // the dashboard page, login and logout
   AdminCredential Admin(const Request& req) const;
   std::string ClientAddress(const Request& req) const;
   // https when a proxy (behind_proxy) says the client used TLS, else http.

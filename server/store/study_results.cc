@@ -147,13 +147,18 @@ StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
   return participants;
 }
 
-StatusOr<std::vector<std::pair<std::string, std::int64_t>>> DeletionCounts(
+StatusOr<std::vector<std::pair<study::DeletionReason, std::int64_t>>> DeletionCounts(
     Database& db, const std::string& study_id) {
-  return QueryAll<std::pair<std::string, std::int64_t>>(
+  using Count = std::pair<study::DeletionReason, std::int64_t>;
+  return QueryAll<Count>(
       db.Query("SELECT reason, COUNT(*) FROM deletions WHERE study_id = ? GROUP BY reason "
                "ORDER BY reason",
                study_id),
-      [](const Statement& s) { return std::make_pair(s.ColumnText(0), s.ColumnInt(1)); });
+      [](const Statement& s) -> StatusOr<Count> {
+        auto reason = ColumnWord(s, 0, study::ParseDeletionReason);
+        if (!reason.ok()) return reason.status();
+        return Count{*reason, s.ColumnInt(1)};
+      });
 }
 
 }  // namespace scalestudy::store

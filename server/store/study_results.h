@@ -53,8 +53,8 @@ StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
     Database& db, const std::string& study_id,
     std::optional<std::int64_t> participant_id = std::nullopt);
 
-// How many participants of the study were deleted, by reason ("withdrawn", "admin").
-StatusOr<std::vector<std::pair<std::string, std::int64_t>>> DeletionCounts(
+// How many participants of the study were deleted, by reason.
+StatusOr<std::vector<std::pair<study::DeletionReason, std::int64_t>>> DeletionCounts(
     Database& db, const std::string& study_id);
 
 }  // namespace scalestudy::store

@@ -336,14 +336,14 @@ StatusOr<std::vector<QuizAttemptRow>> StudyStore::LoadQuizAttempts(std::int64_t 
 
 StatusOr<bool> StudyStore::DeleteParticipant(const std::string& study_id,
                                              std::int64_t participant_id,
-                                             const std::string& reason) {
+                                             study::DeletionReason reason) {
   if (Status s = db_.Run("DELETE FROM participants WHERE id = ? AND study_id = ?", participant_id,
                          study_id);
       !s.ok())
     return s;
   if (db_.Changes() == 0) return false;
-  if (Status s =
-          db_.Run("INSERT INTO deletions (study_id, reason) VALUES (?, ?)", study_id, reason);
+  if (Status s = db_.Run("INSERT INTO deletions (study_id, reason) VALUES (?, ?)", study_id,
+                         study::ToString(reason));
       !s.ok())
     return s;
   return true;

@@ -174,7 +174,7 @@ class StudyStore {
   // Deletes the participant and, by the schema's cascades, every row of theirs; records that a
   // deletion happened (study and reason only). False when there was no such participant.
   StatusOr<bool> DeleteParticipant(const std::string& study_id, std::int64_t participant_id,
-                                   const std::string& reason);
+                                   study::DeletionReason reason);
 
   // The stored admin token's SHA-256 (hex), if one was generated.
   StatusOr<std::optional<std::string>> AdminTokenHash();

@@ -185,7 +185,7 @@ base::StatusOr<bool> StudyEngine::Withdraw(std::string_view token, const json& b
     std::lock_guard lock((*session)->mutex);  // no request of theirs runs meanwhile
     auto db = study_->pool().Acquire();
     auto deleted = store::StudyStore(*db).DeleteParticipant(study_->study_id(), (*session)->row.id,
-                                                            "withdrawn");
+                                                            DeletionReason::kWithdrawn);
     if (!deleted.ok()) return StorageFailure(Operation::kWithdraw, deleted.status());
     (*session)->stale = true;
     sessions_.Forget((*session)->token_sha256);
@@ -200,8 +200,8 @@ base::Status StudyEngine::DeleteParticipant(std::int64_t participant_id) {
     std::unique_lock<std::mutex> session_lock;
     if (session) session_lock = std::unique_lock(session->mutex);
     auto db = study_->pool().Acquire();
-    auto deleted =
-        store::StudyStore(*db).DeleteParticipant(study_->study_id(), participant_id, "admin");
+    auto deleted = store::StudyStore(*db).DeleteParticipant(study_->study_id(), participant_id,
+                                                            DeletionReason::kAdmin);
     if (!deleted.ok()) return StorageFailure(Operation::kAdminChange, deleted.status());
     if (!*deleted) return base::Status::NotFound("participant", "no such participant");
     if (session) {
@@ -268,6 +268,34 @@ base::StatusOr<SubmitReply> StudyEngine::SubmitStep(std::string_view token,
     }
     return kBusy;
   });
+}
+
+// One transaction: the step's own rows, the step answered by this request, the next step and its
+// query, the participant's progress.
+base::Status StudyEngine::Commit(const Session& session, const store::StepRow& step,
+                                 const StepWrite& write, const std::string& body,
+                                 const std::string& request_sha, std::optional<NewStep>& next,
+                                 ParticipantStatus status) {
+  auto db = study_->pool().Acquire();
+  store::StudyStore store(*db);
+  auto transaction = store::Transaction::Begin(*db);
+  if (!transaction.ok()) return transaction.status();
+  if (write.write) {
+    if (base::Status s = write.write(store, step.id); !s.ok()) return s;
+  }
+  int current = step.index;
+  if (next) {
+    if (base::Status s = store.MarkStepAnswered(step.id, request_sha, body); !s.ok()) return s;
+    auto id = store.InsertStep(session.row.id, next->row);
+    if (!id.ok()) return id.status();
+    next->row.id = *id;
+    current = next->row.index;
+    if (next->query) {
+      if (base::Status s = store.InsertQuery(*id, *next->query); !s.ok()) return s;
+    }
+  }
+  if (base::Status s = store.UpdateProgress(session.row.id, current, status); !s.ok()) return s;
+  return (*transaction)->Commit();
 }
 
 // The generic flow of an answer; the step's own checks and rows are its step type's.
@@ -341,29 +369,9 @@ base::StatusOr<SubmitReply> StudyEngine::Submit(Session& session, std::string_vi
   }
   learning_pass.reset();  // the transaction needs no slot
 
-  auto db = study_->pool().Acquire();
-  store::StudyStore store(*db);
-  auto transaction = store::Transaction::Begin(*db);
-  if (!transaction.ok()) return StorageFailure(Operation::kSaveAnswer, transaction.status());
-  if (write.write) {
-    if (base::Status s = write.write(store, step.id); !s.ok())
-      return StorageFailure(Operation::kSaveAnswer, s);
-  }
   const int new_current = write.advance ? index + 1 : index;
-  if (write.advance) {
-    if (base::Status s = store.MarkStepAnswered(step.id, request_sha, body.dump()); !s.ok())
-      return StorageFailure(Operation::kSaveAnswer, s);
-    auto id = store.InsertStep(session.row.id, next->row);
-    if (!id.ok()) return StorageFailure(Operation::kSaveAnswer, id.status());
-    next->row.id = *id;
-    if (next->query) {
-      if (base::Status s = store.InsertQuery(*id, *next->query); !s.ok())
-        return StorageFailure(Operation::kSaveAnswer, s);
-    }
-  }
-  if (base::Status s = store.UpdateProgress(session.row.id, new_current, status); !s.ok())
-    return StorageFailure(Operation::kSaveAnswer, s);
-  if (base::Status s = (*transaction)->Commit(); !s.ok())
+  if (base::Status s = Commit(session, step, write, body.dump(), request_sha, next, status);
+      !s.ok())
     return StorageFailure(Operation::kSaveAnswer, s);
 
   // Committed: now the session may move on.

@@ -27,6 +27,7 @@
 #include "study/protocol.h"
 #include "study/registration.h"
 #include "study/session.h"
+#include "study/step_views.h"
 #include "study/study_context.h"
 
 namespace scalestudy::study {
@@ -114,6 +115,10 @@ class StudyEngine {
 
   base::StatusOr<SubmitReply> Submit(Session& session, std::string_view step_id,
                                      const nlohmann::json& body);
+  // Writes an accepted answer (and `next`, given its id) in one transaction.
+  base::Status Commit(const Session& session, const store::StepRow& step, const StepWrite& write,
+                      const std::string& body, const std::string& request_sha,
+                      std::optional<NewStep>& next, ParticipantStatus status);
   // A kUnavailable in the words of what failed; the cause is logged, not sent.
   base::Status StorageFailure(Operation operation, const base::Status& cause) const;
   // A failure of `operation`: kUnavailable for the storage's, kInternal (logged, not sent) for

@@ -58,6 +58,9 @@ constexpr std::pair<AttentionExpectation, std::string_view> kExpectations[] = {
     {AttentionExpectation::kEqual, "equal"},
     {AttentionExpectation::kB, "b"}};
 
+constexpr std::pair<DeletionReason, std::string_view> kDeletionReasons[] = {
+    {DeletionReason::kWithdrawn, "withdrawn"}, {DeletionReason::kAdmin, "admin"}};
+
 constexpr std::pair<FormFieldType, std::string_view> kFieldTypes[] = {
     {FormFieldType::kChoice, "choice"},
     {FormFieldType::kText, "text"},
@@ -101,6 +104,13 @@ std::string_view ToString(AttentionExpectation expectation) {
 }
 base::StatusOr<AttentionExpectation> ParseAttentionExpectation(std::string_view word) {
   return ParseWord<AttentionExpectation>(word, kExpectations, "expectation");
+}
+
+std::string_view ToString(DeletionReason reason) {
+  return WordOf<DeletionReason>(reason, kDeletionReasons);
+}
+base::StatusOr<DeletionReason> ParseDeletionReason(std::string_view word) {
+  return ParseWord<DeletionReason>(word, kDeletionReasons, "deletion reason");
 }
 
 std::string_view ToString(FormFieldType type) { return WordOf<FormFieldType>(type, kFieldTypes); }

@@ -60,6 +60,12 @@ enum class AttentionExpectation { kA, kEqual, kB };
 std::string_view ToString(AttentionExpectation expectation);
 base::StatusOr<AttentionExpectation> ParseAttentionExpectation(std::string_view word);
 
+// Why a participant's rows were deleted (deletions.reason): they withdrew, or an experimenter
+// deleted them.
+enum class DeletionReason { kWithdrawn, kAdmin };
+std::string_view ToString(DeletionReason reason);
+base::StatusOr<DeletionReason> ParseDeletionReason(std::string_view word);
+
 // A field of the preference form or the post-survey.
 enum class FormFieldType { kChoice, kText, kNumber, kLikert };
 std::string_view ToString(FormFieldType type);

@@ -34,7 +34,9 @@ TEST_F(EngineTest, PlaysEveryStepOfThePlanAndCompletes) {
     kinds.push_back(step["kind"]);
     auto reply = Answer(token, step, harness_.AnswerFor(step, 0.5));
     ASSERT_TRUE(reply.ok()) << step["kind"] << ": " << reply.status().message();
-    if (step["kind"] == "quiz") EXPECT_EQ(reply->fields["correct"], true);
+    if (step["kind"] == "quiz") {
+      EXPECT_EQ(reply->fields["correct"], true);
+    }
     step = reply->next;
   }
   EXPECT_EQ(step["kind"], "complete");
@@ -192,8 +194,9 @@ TEST_F(EngineTest, AnAttentionCheckLooksLikeAQueryAndIsStoredWithItsOutcome) {
       EXPECT_EQ(validation[i]["query"]["count"], 6);
       // No tell-tale field: each but the last prefetches the next question's videos.
       EXPECT_EQ(validation[i].contains("prefetch"), i < 5) << i;
-      if (i < 5)
+      if (i < 5) {
         EXPECT_EQ(validation[i]["prefetch"][0], validation[i + 1]["query"]["a"]["video"]) << i;
+      }
     }
   }
   auto db = store::Database::Open(harness_.database_path()).value();
@@ -212,10 +215,13 @@ TEST_F(EngineTest, AnAttentionCheckLooksLikeAQueryAndIsStoredWithItsOutcome) {
   EXPECT_EQ(column("SELECT COUNT(*) FROM answers"), std::vector<std::string>{"30"});  // 2 x 15
   const auto tables = engine().ExportTables().value();
   for (const auto& table : tables) {
-    if (table.name == "attention_checks") EXPECT_EQ(table.rows.size(), 2u);
-    if (table.name == "participants")
+    if (table.name == "attention_checks") {
+      EXPECT_EQ(table.rows.size(), 2u);
+    }
+    if (table.name == "participants") {
       EXPECT_NE(std::find(table.columns.begin(), table.columns.end(), "attention_checks_failed"),
                 table.columns.end());
+    }
   }
 }
 

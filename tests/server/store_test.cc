@@ -152,10 +152,16 @@ TEST_F(StoreTest, TransactionsSharingAWritersMutexNeverMeetSqlitesLock) {
   ASSERT_TRUE(Open()->Exec("CREATE TABLE t (x INTEGER)").ok());
   auto run = [&](std::mutex* writers) {
     std::atomic<int> committed{0}, busy{0};
+    // Opened before any thread writes: opening runs PRAGMAs, which with no busy timeout could
+    // meet another connection's write lock themselves (what is measured is the transactions).
+    std::vector<std::unique_ptr<Database>> connections;
+    for (int t = 0; t < 4; ++t)
+      connections.push_back(
+          Database::Open(path_, {.busy_timeout_ms = 0, .writers = writers}).value());
     std::vector<std::thread> threads;
     for (int t = 0; t < 4; ++t)
       threads.emplace_back([&, t] {
-        auto db = Database::Open(path_, {.busy_timeout_ms = 0, .writers = writers}).value();
+        Database* db = connections[static_cast<size_t>(t)].get();
         for (int i = 0; i < 100; ++i) {
           auto tx = Transaction::Begin(*db);
           if (!tx.ok()) {

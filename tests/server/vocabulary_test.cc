@@ -26,7 +26,8 @@ void ExpectRoundTrip(std::initializer_list<Enum> values, Parse parse) {
 
 TEST(VocabularyTest, EveryWordParsesBackToItsValue) {
   ExpectRoundTrip({StepKind::kConsent, StepKind::kInstructions, StepKind::kQuiz, StepKind::kForm,
-                   StepKind::kQuery, StepKind::kRating, StepKind::kSurvey, StepKind::kComplete},
+                   StepKind::kQuery, StepKind::kAttentionCheck, StepKind::kRating,
+                   StepKind::kSurvey, StepKind::kComplete},
                   ParseStepKind);
   ExpectRoundTrip(
       {ParticipantStatus::kStarted, ParticipantStatus::kInProgress, ParticipantStatus::kCompleted,
@@ -36,6 +37,10 @@ TEST(VocabularyTest, EveryWordParsesBackToItsValue) {
   ExpectRoundTrip({FeedbackKind::kScale, FeedbackKind::kSoftChoice}, ParseFeedbackKind);
   ExpectRoundTrip({Algorithm::kInformationGain, Algorithm::kMaxRegret, Algorithm::kRandom},
                   ParseAlgorithm);
+  ExpectRoundTrip(
+      {AttentionExpectation::kA, AttentionExpectation::kEqual, AttentionExpectation::kB},
+      ParseAttentionExpectation);
+  ExpectRoundTrip({DeletionReason::kWithdrawn, DeletionReason::kAdmin}, ParseDeletionReason);
   ExpectRoundTrip({FormFieldType::kChoice, FormFieldType::kText, FormFieldType::kNumber,
                    FormFieldType::kLikert},
                   ParseFormFieldType);
