@@ -218,6 +218,49 @@ TEST_F(StoreTest, DeletingAParticipantCascadesToTheirRowsOnly) {
                    .ok());
 }
 
+// Migration 7 rebuilds steps so that its kind may be 'attention_check': a database with steps,
+// queries, answers and quiz attempts keeps every row, and the cascades from participants still
+// reach every table that refers to steps.
+TEST_F(StoreTest, TheAttentionCheckMigrationKeepsEveryStepAndTheCascades) {
+  auto db = Open();
+  const std::vector<Migration> first_six(BuiltInMigrations().begin(),
+                                         BuiltInMigrations().begin() + 6);
+  ASSERT_EQ(Migrate(*db, first_six)->to_version, 6);
+  ASSERT_TRUE(db->Exec(std::string(kTwoParticipantsWithAQueryStepEach) + R"(
+    INSERT INTO queries (step_id, block_position, query_index, role, feedback, epsilon, algorithm, trajectory_a, trajectory_b, score)
+      VALUES (10, 0, 0, 'learning', 'scale', 0.1, 'information', 'd000', 'd001', 0.25),
+             (20, 0, 0, 'validation', 'scale', 0.1, 'random', 'd002', 'd003', NULL);
+    INSERT INTO answers (step_id, level, value) VALUES (10, 2, -0.8), (20, 3, -0.7);
+    INSERT INTO quiz_attempts (step_id, attempt, request_sha256, response_json, correct)
+      VALUES (10, 1, 'h', '{}', 0);
+  )")
+                  .ok());
+  ASSERT_TRUE(Migrate(*db).ok());
+  EXPECT_EQ(Count(*db, "SELECT count(*) FROM steps WHERE kind = 'query'"), 2);
+  EXPECT_EQ(Count(*db, "SELECT count(*) FROM answers"), 2);
+  EXPECT_EQ(Count(*db, "SELECT count(*) FROM quiz_attempts"), 1);
+  EXPECT_EQ(Count(*db, "PRAGMA foreign_keys"), 1);
+  const std::string step =
+      "INSERT INTO steps (id, participant_id, step_index, public_id, kind, "
+      "payload_json) VALUES (";
+  EXPECT_TRUE(db->Exec(step + "30, 1, 1, 'p30', 'attention_check', '{}')").ok());
+  EXPECT_FALSE(db->Exec(step + "31, 1, 2, 'p31', 'video', '{}')").ok());
+  EXPECT_FALSE(db->Exec(step + "32, 1, 1, 'p32', 'query', '{}')").ok());  // (participant, index)
+  ASSERT_TRUE(db->Exec("INSERT INTO attention_checks (step_id, block_position, check_index, "
+                       "trajectory_a, trajectory_b, expect, level, value, passed) VALUES "
+                       "(30, 0, 0, 'd1', 'd1', 'equal', 10, 0, 1)")
+                  .ok());
+  EXPECT_FALSE(db->Exec("INSERT INTO attention_checks (step_id, block_position, check_index, "
+                        "trajectory_a, trajectory_b, expect, level, value, passed) VALUES "
+                        "(20, 0, 0, 'd1', 'd1', 'left', 10, 0, 1)")
+                   .ok());
+  ASSERT_TRUE(db->Exec("DELETE FROM participants WHERE id = 1").ok());
+  EXPECT_EQ(Count(*db, "SELECT count(*) FROM steps"), 1);
+  EXPECT_EQ(Count(*db, "SELECT count(*) FROM answers"), 1);
+  EXPECT_EQ(Count(*db, "SELECT count(*) FROM quiz_attempts"), 0);
+  EXPECT_EQ(Count(*db, "SELECT count(*) FROM attention_checks"), 0);
+}
+
 // Migration 4 renames the stored feedback 'soft' to 'soft_choice' by rebuilding the queries table:
 // a database with answers keeps every row, and the foreign keys still cascade afterwards.
 TEST_F(StoreTest, TheSoftChoiceRenameKeepsEveryRowAndTheForeignKeys) {
