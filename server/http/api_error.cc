@@ -39,6 +39,14 @@ void SendStatus(Response& res, const base::Status& error) {
   SendJson(res, HttpStatusOf(error.code()), body);
 }
 
+void SendTooManyRequests(Response& res, const std::string& field, const std::string& what,
+                         long retry_after_seconds) {
+  res.SetHeader("Retry-After", std::to_string(retry_after_seconds));
+  SendStatus(res,
+             base::Status::TooManyRequests(
+                 field, what + "; try again in " + std::to_string(retry_after_seconds) + " s"));
+}
+
 void SendError(Response& res, int status, const std::string& field, const std::string& message) {
   res.status = status;
   res.SetHeader("Cache-Control", "no-store");

@@ -20,6 +20,9 @@ int HttpStatusOf(base::StatusCode code);
 void SendJson(Response& res, int status, const nlohmann::json& body);
 // The error reply of `error` (not OK): its HTTP status, field, message and detail.
 void SendStatus(Response& res, const base::Status& error);
+// A 429 (kTooManyRequests) with Retry-After: "<what>; try again in <seconds> s".
+void SendTooManyRequests(Response& res, const std::string& field, const std::string& what,
+                         long retry_after_seconds);
 // An error of the HTTP layer itself (400 malformed body, 401 no credential, ...), in the same
 // shape.
 void SendError(Response& res, int status, const std::string& field, const std::string& message);

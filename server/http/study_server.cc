@@ -129,12 +129,7 @@ void StudyServer::Routes() {
     if (req.path.rfind("/api/participants/", 0) != 0) return false;
     const long wait = unknown_tokens_.RetryAfterSeconds(ClientAddress(req));
     if (wait <= 0) return false;
-    res.SetHeader("Retry-After", std::to_string(wait));
-    SendStatus(res, base::Status::TooManyRequests(
-                        "token",
-                        "too many unknown participant links from this address; try "
-                        "again in " +
-                            std::to_string(wait) + " s"));
+    SendTooManyRequests(res, "token", "too many unknown participant links from this address", wait);
     return true;
   });
   s.SetErrorBody([](const Request& req, Response& res) {
@@ -184,12 +179,7 @@ void StudyServer::Routes() {
                // Each address may register so many per minute: a script cannot fill the cap or
                // the counterbalancing slots.
                if (const long wait = registrations_.Acquire(ClientAddress(req)); wait > 0) {
-                 res.SetHeader("Retry-After", std::to_string(wait));
-                 SendStatus(res, base::Status::TooManyRequests(
-                                     "",
-                                     "too many registrations from this address; try again "
-                                     "in " +
-                                         std::to_string(wait) + " s"));
+                 SendTooManyRequests(res, "", "too many registrations from this address", wait);
                  return;
                }
                auto registration = engine_.CreateParticipant(body, req.Header("User-Agent"));
@@ -430,10 +420,7 @@ void StudyServer::AdminPageRoutes() {
     }
     const std::string address = ClientAddress(req);
     if (const long wait = admin_logins_.RetryAfterSeconds(address); wait > 0) {
-      res.SetHeader("Retry-After", std::to_string(wait));
-      SendError(res, 429, "token",
-                "too many wrong admin tokens from this address; try again in " +
-                    std::to_string(wait) + " s");
+      SendTooManyRequests(res, "token", "too many wrong admin tokens from this address", wait);
       return;
     }
     const std::optional<std::string> token = FormField(req.body, "token");
