@@ -23,6 +23,59 @@ constexpr char kOfParticipants[] =
     " JOIN participants p ON p.id = st.participant_id WHERE p.study_id = ?1 "
     "AND (?2 IS NULL OR p.id = ?2) ";
 
+// A row of LoadParticipantResults' participant query (the columns in its order).
+StatusOr<ParticipantResults> ReadParticipant(const Statement& s) {
+  auto status = ColumnWord(s, 3, study::ParseParticipantStatus);
+  if (!status.ok()) return status.status();
+  ParticipantResults p;
+  p.id = s.ColumnInt(0);
+  p.label = OptionalText(s, 1);
+  p.prolific_pid = OptionalText(s, 2);
+  p.status = *status;
+  p.current_step = static_cast<int>(s.ColumnInt(4));
+  if (!s.ColumnText(5).empty()) {
+    auto kind = ColumnWord(s, 5, study::ParseStepKind);
+    if (!kind.ok()) return kind.status();
+    p.current_kind = *kind;
+  }
+  p.seed = static_cast<std::uint64_t>(s.ColumnInt(6));
+  p.counterbalance_slot = s.ColumnInt(7);
+  p.created_at = s.ColumnText(8);
+  p.last_seen_at = s.ColumnText(9);
+  p.completed_at = OptionalText(s, 10);
+  p.idle_seconds = s.ColumnInt(11);
+  return p;
+}
+
+// An answered query (answers joined with queries and steps), filed under its participant.
+Status ReadAnsweredQuery(ParticipantResults& p, const Statement& s) {
+  auto role = ColumnWord(s, 3, study::ParseBlockRole);
+  if (!role.ok()) return role.status();
+  auto feedback = ColumnWord(s, 4, study::ParseFeedbackKind);
+  if (!feedback.ok()) return feedback.status();
+  auto algorithm = ColumnWord(s, 5, study::ParseAlgorithm);
+  if (!algorithm.ok()) return algorithm.status();
+  AnsweredQueryResult a;
+  a.block_position = static_cast<int>(s.ColumnInt(1));
+  a.query_index = static_cast<int>(s.ColumnInt(2));
+  a.role = *role;
+  a.feedback = *feedback;
+  a.algorithm = *algorithm;
+  a.trajectory_a = s.ColumnText(6);
+  a.trajectory_b = s.ColumnText(7);
+  a.level = static_cast<int>(s.ColumnInt(8));
+  a.value = s.ColumnDouble(9);
+  a.rt_ms = OptionalInt(s, 10);
+  a.replays = OptionalInt(s, 11);
+  a.slider_start = OptionalDouble(s, 12);
+  a.score = OptionalDouble(s, 13);
+  if (auto moved = OptionalInt(s, 14)) a.moved = *moved != 0;
+  a.shown_at = s.ColumnText(15);
+  a.received_at = s.ColumnText(16);
+  p.answers.push_back(std::move(a));
+  return Status::Ok();
+}
+
 }  // namespace
 
 StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
@@ -36,28 +89,7 @@ StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
                "FROM participants p "
                "WHERE p.study_id = ?1 AND (?2 IS NULL OR p.id = ?2) ORDER BY p.id",
                study_id, participant_id),
-      [](const Statement& s) -> StatusOr<ParticipantResults> {
-        auto status = ColumnWord(s, 3, study::ParseParticipantStatus);
-        if (!status.ok()) return status.status();
-        ParticipantResults p;
-        p.id = s.ColumnInt(0);
-        p.label = OptionalText(s, 1);
-        p.prolific_pid = OptionalText(s, 2);
-        p.status = *status;
-        p.current_step = static_cast<int>(s.ColumnInt(4));
-        if (!s.ColumnText(5).empty()) {
-          auto kind = ColumnWord(s, 5, study::ParseStepKind);
-          if (!kind.ok()) return kind.status();
-          p.current_kind = *kind;
-        }
-        p.seed = static_cast<std::uint64_t>(s.ColumnInt(6));
-        p.counterbalance_slot = s.ColumnInt(7);
-        p.created_at = s.ColumnText(8);
-        p.last_seen_at = s.ColumnText(9);
-        p.completed_at = OptionalText(s, 10);
-        p.idle_seconds = s.ColumnInt(11);
-        return p;
-      });
+      ReadParticipant);
   if (!participants.ok()) return participants.status();
   std::unordered_map<std::int64_t, ParticipantResults*> by_id;
   for (auto& p : *participants) by_id[p.id] = &p;
@@ -89,33 +121,7 @@ StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
                   "a.received_at FROM answers a JOIN queries q ON q.step_id = a.step_id "
                   "JOIN steps st ON st.id = a.step_id") +
           kOfParticipants + "ORDER BY st.participant_id, st.step_index",
-      [](ParticipantResults& p, const Statement& s) {
-        auto role = ColumnWord(s, 3, study::ParseBlockRole);
-        if (!role.ok()) return role.status();
-        auto feedback = ColumnWord(s, 4, study::ParseFeedbackKind);
-        if (!feedback.ok()) return feedback.status();
-        auto algorithm = ColumnWord(s, 5, study::ParseAlgorithm);
-        if (!algorithm.ok()) return algorithm.status();
-        AnsweredQueryResult a;
-        a.block_position = static_cast<int>(s.ColumnInt(1));
-        a.query_index = static_cast<int>(s.ColumnInt(2));
-        a.role = *role;
-        a.feedback = *feedback;
-        a.algorithm = *algorithm;
-        a.trajectory_a = s.ColumnText(6);
-        a.trajectory_b = s.ColumnText(7);
-        a.level = static_cast<int>(s.ColumnInt(8));
-        a.value = s.ColumnDouble(9);
-        a.rt_ms = OptionalInt(s, 10);
-        a.replays = OptionalInt(s, 11);
-        a.slider_start = OptionalDouble(s, 12);
-        a.score = OptionalDouble(s, 13);
-        if (auto moved = OptionalInt(s, 14)) a.moved = *moved != 0;
-        a.shown_at = s.ColumnText(15);
-        a.received_at = s.ColumnText(16);
-        p.answers.push_back(std::move(a));
-        return Status::Ok();
-      });
+      ReadAnsweredQuery);
   if (!status.ok()) return status;
   status = read_rows(
       std::string("SELECT st.participant_id, r.block_position, r.rating FROM ratings r "
