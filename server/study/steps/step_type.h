@@ -1,6 +1,6 @@
 // A kind of step (study/vocabulary.h's StepKind) as one object: what the page is given when the
 // step is shown (Payload) and what an answer to it stores (Accept). The engine keeps only the
-// generic flow (steps/README in docs/architecture.md): it finds the step, handles retries and
+// generic flow (docs/architecture.md, "Step types"): it finds the step, handles retries and
 // conflicts, waits for a learning slot when a step asks for its posterior, and writes the step's
 // rows in one transaction with the next step.
 //
