@@ -24,7 +24,7 @@ constexpr char kOfParticipants[] =
     "AND (?2 IS NULL OR p.id = ?2) ";
 
 // A row of LoadParticipantResults' participant query (the columns in its order).
-StatusOr<ParticipantResults> ReadParticipant(const Statement& s) {
+StatusOr<ParticipantResults> ReadParticipantResults(const Statement& s) {
   auto status = ColumnWord(s, 3, study::ParseParticipantStatus);
   if (!status.ok()) return status.status();
   ParticipantResults p;
@@ -89,7 +89,7 @@ StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
                "FROM participants p "
                "WHERE p.study_id = ?1 AND (?2 IS NULL OR p.id = ?2) ORDER BY p.id",
                study_id, participant_id),
-      ReadParticipant);
+      ReadParticipantResults);
   if (!participants.ok()) return participants.status();
   std::unordered_map<std::int64_t, ParticipantResults*> by_id;
   for (auto& p : *participants) by_id[p.id] = &p;
