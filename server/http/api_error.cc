@@ -31,12 +31,13 @@ void SendJson(Response& res, int status, const nlohmann::json& body) {
 }
 
 void SendStatus(Response& res, const base::Status& error) {
-  nlohmann::json body = nlohmann::json::parse(ErrorBody(error.field(), error.message()));
-  if (!error.detail().empty()) {
-    const nlohmann::json detail = nlohmann::json::parse(error.detail(), nullptr, false);
-    if (detail.is_object()) body.update(detail);
-  }
-  SendJson(res, HttpStatusOf(error.code()), body);
+  const int status = HttpStatusOf(error.code());
+  if (error.detail().empty()) return SendError(res, status, error.field(), error.message());
+  // With detail (a conflict's current step): the detail's members beside "error".
+  nlohmann::json body = nlohmann::json::parse(error.detail(), nullptr, false);
+  if (!body.is_object()) body = nlohmann::json::object();
+  body["error"] = {{"field", error.field()}, {"message", error.message()}};
+  SendJson(res, status, body);
 }
 
 void SendTooManyRequests(Response& res, const std::string& field, const std::string& what,
