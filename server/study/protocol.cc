@@ -1,5 +1,6 @@
 #include "study/protocol.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -83,6 +84,31 @@ class Node {
     out = *value;
     return Status::Ok();
   }
+  // Text the participant reads: as Read, and it names the videos' positions only with the
+  // placeholders {A} and {B}, which the page renders for the layout shown ("A (left)" side by
+  // side, "A (top)" stacked on a phone).
+  Status ReadText(std::string& out, const std::string& key, bool required) const {
+    if (Status s = Read(out, key, required); !s.ok() || !Has(key)) return s;
+    return (*this)[key].CheckPlaceholders(out);
+  }
+  Status ReadTexts(std::vector<std::string>& out, const std::string& key, bool required) const {
+    if (Status s = ReadStrings(out, key, required); !s.ok() || !Has(key)) return s;
+    for (size_t i = 0; i < out.size(); ++i) {
+      if (Status s = (*this)[key].At(i).CheckPlaceholders(out[i]); !s.ok()) return s;
+    }
+    return Status::Ok();
+  }
+  Status CheckPlaceholders(const std::string& text) const {
+    for (size_t at = text.find('{'); at != std::string::npos; at = text.find('{', at + 1)) {
+      const std::string_view rest = std::string_view(text).substr(at);
+      if (rest.substr(0, 3) != "{A}" && rest.substr(0, 3) != "{B}")
+        return Error(
+            "the only placeholders are {A} and {B} (the two videos, named by their "
+            "position on the participant's screen); found '" +
+            std::string(rest.substr(0, std::min<size_t>(rest.size(), 12))) + "'");
+    }
+    return Status::Ok();
+  }
   Status ReadStrings(std::vector<std::string>& out, const std::string& key, bool required) const {
     if (!Has(key))
       return required ? Error("missing required field '" + key + "' (an array of strings)")
@@ -134,14 +160,14 @@ Status ParseFields(const Node& list, std::vector<FormField>& out) {
         f.OnlyKeys({"id", "label", "type", "required", "options", "max_length", "min", "max"}));
     FormField field;
     SCALESTUDY_RETURN_IF_ERROR(f.Read(field.id, "id", true));
-    SCALESTUDY_RETURN_IF_ERROR(f.Read(field.label, "label", true));
+    SCALESTUDY_RETURN_IF_ERROR(f.ReadText(field.label, "label", true));
     SCALESTUDY_RETURN_IF_ERROR(f.ReadWord(field.type, "type", true, ParseFormFieldType));
     SCALESTUDY_RETURN_IF_ERROR(f.Read(field.required, "required"));
     if (!ids.insert(field.id).second) return f["id"].Error("duplicate field id '" + field.id + "'");
     switch (field.type) {
       case FormFieldType::kChoice:
       case FormFieldType::kLikert:
-        SCALESTUDY_RETURN_IF_ERROR(f.ReadStrings(field.options, "options", true));
+        SCALESTUDY_RETURN_IF_ERROR(f.ReadTexts(field.options, "options", true));
         if (field.options.size() < 2) return f["options"].Error("needs at least 2 options");
         break;
       case FormFieldType::kText:
@@ -196,13 +222,13 @@ Status ParseFeedback(const Node& f, FeedbackType& out) {
   } else {
     out.epsilon = 1.0;
     out.label_a = "A";
-    out.label_neutral = "About Equal";
+    out.label_neutral = "About equal";
     out.label_b = "B";
     if (f.Has("epsilon")) return f["epsilon"].Error("soft choice has no epsilon (it is 1)");
   }
-  SCALESTUDY_RETURN_IF_ERROR(f.Read(out.label_a, "label_a", false));
-  SCALESTUDY_RETURN_IF_ERROR(f.Read(out.label_neutral, "label_neutral", false));
-  SCALESTUDY_RETURN_IF_ERROR(f.Read(out.label_b, "label_b", false));
+  SCALESTUDY_RETURN_IF_ERROR(f.ReadText(out.label_a, "label_a", false));
+  SCALESTUDY_RETURN_IF_ERROR(f.ReadText(out.label_neutral, "label_neutral", false));
+  SCALESTUDY_RETURN_IF_ERROR(f.ReadText(out.label_b, "label_b", false));
   SCALESTUDY_RETURN_IF_ERROR(f.Read(out.slider_start, "slider_start", false));
   if (learner::SliderScale::Scale(out.epsilon).LevelIndexOf(out.slider_start) < 0) {
     return f.Error("slider_start must be a level of the slider (-1 .. 1 in steps of epsilon)");
@@ -273,7 +299,7 @@ Status ParseConsent(const Node& consent, Protocol& p) {
   SCALESTUDY_RETURN_IF_ERROR(consent.ExpectObject());
   SCALESTUDY_RETURN_IF_ERROR(consent.OnlyKeys({"version", "text"}));
   SCALESTUDY_RETURN_IF_ERROR(consent.Read(p.consent.version, "version", true));
-  return consent.Read(p.consent.text, "text", true);
+  return consent.ReadText(p.consent.text, "text", true);
 }
 
 Status ParseQuiz(const Node& quiz, Protocol& p) {
@@ -282,11 +308,12 @@ Status ParseQuiz(const Node& quiz, Protocol& p) {
   for (size_t i = 0; i < quiz.value().size(); ++i) {
     const Node q = quiz.At(i);
     SCALESTUDY_RETURN_IF_ERROR(q.ExpectObject());
-    SCALESTUDY_RETURN_IF_ERROR(q.OnlyKeys({"id", "question", "options", "correct"}));
+    SCALESTUDY_RETURN_IF_ERROR(q.OnlyKeys({"id", "question", "options", "correct", "explanation"}));
     QuizQuestion question;
     SCALESTUDY_RETURN_IF_ERROR(q.Read(question.id, "id", true));
-    SCALESTUDY_RETURN_IF_ERROR(q.Read(question.question, "question", true));
-    SCALESTUDY_RETURN_IF_ERROR(q.ReadStrings(question.options, "options", true));
+    SCALESTUDY_RETURN_IF_ERROR(q.ReadText(question.question, "question", true));
+    SCALESTUDY_RETURN_IF_ERROR(q.ReadTexts(question.options, "options", true));
+    SCALESTUDY_RETURN_IF_ERROR(q.ReadText(question.explanation, "explanation", false));
     SCALESTUDY_RETURN_IF_ERROR(q.Read(question.correct, "correct", true));
     if (question.options.size() < 2) return q["options"].Error("needs at least 2 options");
     if (question.correct < 0 || question.correct >= static_cast<int>(question.options.size()))
@@ -299,8 +326,8 @@ Status ParseQuiz(const Node& quiz, Protocol& p) {
 
 Status ParseBlock(const Node& b, Block& block) {
   SCALESTUDY_RETURN_IF_ERROR(b.ExpectObject());
-  SCALESTUDY_RETURN_IF_ERROR(
-      b.OnlyKeys({"id", "role", "feedback", "algorithm", "queries", "attention_checks"}));
+  SCALESTUDY_RETURN_IF_ERROR(b.OnlyKeys(
+      {"id", "role", "feedback", "algorithm", "queries", "attention_checks", "require_watched"}));
   SCALESTUDY_RETURN_IF_ERROR(b.Read(block.id, "id", true));
   SCALESTUDY_RETURN_IF_ERROR(b.ReadWord(block.role, "role", false, ParseBlockRole));
   SCALESTUDY_RETURN_IF_ERROR(b.Read(block.queries, "queries", true));
@@ -317,6 +344,11 @@ Status ParseBlock(const Node& b, Block& block) {
   }
   if (b.Has("attention_checks"))
     SCALESTUDY_RETURN_IF_ERROR(ParseAttentionChecks(b["attention_checks"], block));
+  if (b.Has("require_watched")) {
+    bool required = false;
+    SCALESTUDY_RETURN_IF_ERROR(b.Read(required, "require_watched"));
+    block.require_watched = required;
+  }
   return Status::Ok();
 }
 
@@ -367,9 +399,10 @@ Status ParseSeed(const Node& seed, Protocol& p) {
 
 Status ParseRating(const Node& r, Protocol& p) {
   SCALESTUDY_RETURN_IF_ERROR(r.ExpectObject());
-  SCALESTUDY_RETURN_IF_ERROR(r.OnlyKeys({"statement", "labels"}));
-  SCALESTUDY_RETURN_IF_ERROR(r.Read(p.rating.statement, "statement", false));
-  SCALESTUDY_RETURN_IF_ERROR(r.ReadStrings(p.rating.labels, "labels", false));
+  SCALESTUDY_RETURN_IF_ERROR(r.OnlyKeys({"statement", "explanation", "labels"}));
+  SCALESTUDY_RETURN_IF_ERROR(r.ReadText(p.rating.statement, "statement", false));
+  SCALESTUDY_RETURN_IF_ERROR(r.ReadText(p.rating.explanation, "explanation", false));
+  SCALESTUDY_RETURN_IF_ERROR(r.ReadTexts(p.rating.labels, "labels", false));
   if (p.rating.labels.size() != 5) return r.Error("labels: a 5-point Likert scale needs 5 labels");
   return Status::Ok();
 }
@@ -417,7 +450,7 @@ Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
       {"model", nullptr, [&](const Node& n) { return ParseModel(n, p); }},
       {"consent", "{\"version\", \"text\"}", [&](const Node& n) { return ParseConsent(n, p); }},
       {"instructions", "a string",
-       [&](const Node&) { return root.Read(p.instructions, "instructions", true); }},
+       [&](const Node&) { return root.ReadText(p.instructions, "instructions", true); }},
       {"quiz", nullptr, [&](const Node& n) { return ParseQuiz(n, p); }},
       {"preference_form", nullptr,
        [&](const Node& n) { return ParseFields(n, p.preference_form); }},

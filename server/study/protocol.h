@@ -45,6 +45,8 @@ struct QuizQuestion {
   std::string question;
   std::vector<std::string> options;
   int correct = 0;  // index into options
+  // One line shown when this question was answered wrongly: why the right answer is right.
+  std::string explanation;
 };
 
 // A field of the preference form or the post-survey.
@@ -90,10 +92,17 @@ struct Block {
   Algorithm algorithm = Algorithm::kInformationGain;  // learning blocks; validation: kRandom
   int queries = 10;
   std::vector<AttentionCheck> attention_checks;  // in the order shown
+  // Whether the answer waits until both videos played to their end; unset: the protocol's
+  // require_videos_watched.
+  std::optional<bool> require_watched;
 };
 
 struct Rating {
   std::string statement = "The displayed trajectory fits my preferences on the task.";
+  // One sentence above the video: what the participant is looking at.
+  std::string explanation =
+      "This video shows what the robot learned from your answers in the last part: the "
+      "behaviour it now believes you prefer.";
   std::vector<std::string> labels = {"Strongly disagree", "Disagree", "Neutral", "Agree",
                                      "Strongly agree"};
 };
@@ -117,8 +126,8 @@ struct Protocol {
   std::vector<QuizQuestion> quiz;
   std::vector<FormField> preference_form;
   std::vector<Block> blocks;
-  bool randomize_block_order = true;  // balanced across participants
-  bool require_videos_watched = false;
+  bool randomize_block_order = true;    // balanced across participants
+  bool require_videos_watched = false;  // the default of each block's require_watched
   // The server refuses (409) an answer to a query that arrives sooner than this after the query
   // was first served, by its own clock; nothing is stored. In [0, 60000].
   int min_answer_ms = 300;

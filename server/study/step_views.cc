@@ -33,6 +33,7 @@ nlohmann::json StepJson(const StudyContext& study, const Session& session, int i
   j["index"] = step.index;
   j["total"] = static_cast<int>(session.plan.size());
   j["withdrawal"] = study.protocol().allow_withdrawal;  // the page offers "withdraw my data"
+  j["study"] = {{"title", study.protocol().title}};     // for the page's title
   const bool current = index == session.current_index();
   type.Present(study.protocol(),
                current ? std::span<const store::QuizAttemptRow>(session.attempts)

@@ -610,5 +610,44 @@ TEST_F(StudyApiTest, StepsCarryWhatThePageNeeds) {
   EXPECT_EQ(Answer(api, token, done, {{"response", json::object()}}).status, 409);
 }
 
+// What the page shows beyond the answer controls: the study's title on every step, the
+// explanation of a wrong quiz answer with the instructions to read again, the rating's
+// explanation, and whether each block's videos must be watched to the end.
+TEST_F(StudyApiTest, StepsCarryTheirExplanationsAndTheBlocksWatchRule) {
+  protocol_.require_videos_watched = true;      // the study's default...
+  protocol_.blocks[1].require_watched = false;  // ...which a block may override
+  protocol_.quiz[0].explanation = "Towards the one you prefer.";
+  Start();
+  Api api(server_->url());
+  const std::string token = NewParticipant(api);
+  json step = AdvanceUntil(api, token, [](const json& s) { return s["kind"] == "quiz"; });
+  EXPECT_EQ(step["study"]["title"], protocol_.title);
+  EXPECT_EQ(step["quiz"]["explanations"], json::object()) << "nothing explained before an answer";
+  json wrong = ValidAnswer(protocol_, step);
+  wrong["response"]["answers"][protocol_.quiz[0].id] = (protocol_.quiz[0].correct + 1) % 3;
+  Reply r = Answer(api, token, step, wrong);
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(r.body["correct"], false);
+  EXPECT_EQ(r.body["next"]["quiz"]["explanations"][protocol_.quiz[0].id],
+            "Towards the one you prefer.");
+  EXPECT_EQ(r.body["next"]["quiz"]["instructions"], protocol_.instructions);
+  std::map<std::string, bool> watched;  // block id -> require_watched of its first query
+  step = r.body["next"];
+  while (step["kind"] != "complete") {
+    if (step["kind"] == "query") {
+      watched.emplace(step["query"]["block"]["id"], step["query"]["require_watched"]);
+    }
+    if (step["kind"] == "rating") {
+      EXPECT_EQ(step["rating"]["explanation"], protocol_.rating.explanation);
+    }
+    r = Answer(api, token, step, ValidAnswer(protocol_, step));
+    ASSERT_EQ(r.status, 200) << r.body;
+    step = r.body["next"];
+  }
+  EXPECT_EQ(watched, (std::map<std::string, bool>{{protocol_.blocks[0].id, true},
+                                                  {protocol_.blocks[1].id, false},
+                                                  {protocol_.blocks[2].id, true}}));
+}
+
 }  // namespace
 }  // namespace scalestudy::testing

@@ -23,7 +23,7 @@ TEST(ProtocolTest, DemoLoadsAsTheIssueDescribes) {
   EXPECT_DOUBLE_EQ(p.blocks[0].feedback.epsilon, 0.1);
   EXPECT_EQ(p.blocks[0].algorithm, study::Algorithm::kInformationGain);
   EXPECT_EQ(p.blocks[1].feedback.kind, FeedbackKind::kSoftChoice);
-  EXPECT_EQ(p.blocks[1].feedback.label_neutral, "About Equal");
+  EXPECT_EQ(p.blocks[1].feedback.label_neutral, "About equal");
   EXPECT_EQ(p.blocks[2].role, BlockRole::kValidation);
   for (const auto& b : p.blocks) EXPECT_EQ(b.queries, 5);
   // Relative paths resolve against the protocol's folder.
@@ -174,8 +174,50 @@ INSTANTIATE_TEST_SUITE_P(
                     "$.blocks[2].attention_checks[0]: unknown field 'after'"},
         BadProtocol{"AttentionCheckWithoutPair",
                     [](auto& j) { j["blocks"][2]["attention_checks"][0].erase("b"); },
-                    "$.blocks[2].attention_checks[0]: missing required field 'b'"}),
+                    "$.blocks[2].attention_checks[0]: missing required field 'b'"},
+        BadProtocol{"PlaceholderMisspelt",
+                    [](auto& j) { j["instructions"] = "Video {a} and video {B}."; },
+                    "$.instructions: the only placeholders are {A} and {B}"},
+        BadProtocol{"PlaceholderInAQuizOption",
+                    [](auto& j) { j["quiz"][0]["options"][1] = "{left}"; },
+                    "$.quiz[0].options[1]: the only placeholders are {A} and {B}"},
+        BadProtocol{"PlaceholderInAFieldLabel",
+                    [](auto& j) { j["post_survey"][0]["label"] = "About {video}?"; },
+                    "$.post_survey[0].label: the only placeholders are {A} and {B}"},
+        BadProtocol{"RequireWatchedNotABoolean",
+                    [](auto& j) { j["blocks"][0]["require_watched"] = "yes"; },
+                    "$.blocks[0].require_watched: expected true or false"}),
     [](const auto& info) { return std::string(info.param.name); });
+
+// The shipped protocols name the videos by the layout ({A}, {B}), explain their quiz answers and
+// say what the rating shows; the Fetch studies' learning blocks wait for both videos to end, as
+// the paper's participants watched both.
+TEST(ProtocolTest, ShippedTextsFollowTheLayoutAndFetchLearningWaitsForTheVideos) {
+  for (const char* file :
+       {"demo_driver.json", "fetch_experiment1.json", "fetch_experiment2.json"}) {
+    const Protocol p = LoadProtocol(ShippedProtocolPath(file)).value();
+    EXPECT_NE(p.instructions.find("{A}"), std::string::npos) << file;
+    EXPECT_NE(p.instructions.find("{B}"), std::string::npos) << file;
+    for (const auto& q : p.quiz) EXPECT_FALSE(q.explanation.empty()) << file << " " << q.id;
+    EXPECT_NE(p.rating.explanation.find("your answers"), std::string::npos) << file;
+    const bool fetch = std::string(file).rfind("fetch", 0) == 0;
+    for (const auto& b : p.blocks) {
+      EXPECT_EQ(b.require_watched.value_or(p.require_videos_watched),
+                fetch && b.role == BlockRole::kLearning)
+          << file << " " << b.id;
+    }
+  }
+}
+
+TEST(ProtocolTest, ABlocksRequireWatchedOverridesTheStudysDefault) {
+  nlohmann::json j = Demo();
+  j["require_videos_watched"] = true;
+  j["blocks"][1]["require_watched"] = false;
+  const Protocol p = ParseProtocol(j.dump(), "p.json").value();
+  EXPECT_FALSE(p.blocks[0].require_watched.has_value());
+  EXPECT_EQ(p.blocks[1].require_watched, false);
+  EXPECT_TRUE(p.require_videos_watched);
+}
 
 TEST(ProtocolTest, ASeedIsReadExactly) {
   nlohmann::json j = Demo();

@@ -142,7 +142,7 @@ TEST(QueryResponseTest, MeasurementsOutsideTheirRangesAreRefused) {
 }
 
 TEST(QuizResponseTest, AttemptNumbersHaveARange) {
-  const std::vector<QuizQuestion> quiz = {{"q", "?", {"a", "b"}, 1}};
+  const std::vector<QuizQuestion> quiz = {{"q", "?", {"a", "b"}, 1, ""}};
   auto field = [&](const json& attempt) {
     auto r =
         ParseQuizResponse({{"response", {{"attempt", attempt}, {"answers", {{"q", 1}}}}}}, quiz);

@@ -189,7 +189,7 @@ json QueryPayload(const StudyContext& study, const PlannedStep& planned, int a, 
               {"neutral", block.feedback.label_neutral},
               {"b", block.feedback.label_b}}},
             {"min_exposure_ms", block.feedback.min_exposure_ms}}},
-          {"require_watched", protocol.require_videos_watched},
+          {"require_watched", block.require_watched.value_or(protocol.require_videos_watched)},
           {"min_answer_ms", protocol.min_answer_ms},
           {"a", study.TrajectoryJson(a)},
           {"b", study.TrajectoryJson(b)}};

@@ -25,16 +25,22 @@ class QuizStep final : public StepType {
   void Present(const Protocol& protocol, std::span<const store::QuizAttemptRow> attempts,
                json& step) const override {
     step["quiz"]["attempts"] = attempts.size();
-    json incorrect = json::array();  // of the last attempt: ask these again
+    json incorrect = json::array();      // of the last attempt: ask these again
+    json explanations = json::object();  // why, for each of them that has an explanation
     if (!attempts.empty()) {
       const json last = json::parse(attempts.back().response_json, nullptr, false);
       const json* answers =
           last.is_object() && last.contains("answers") ? &last["answers"] : nullptr;
-      for (const auto& q : protocol.quiz)
-        if (answers == nullptr || !answers->is_object() || answers->value(q.id, -1) != q.correct)
-          incorrect.push_back(q.id);
+      for (const auto& q : protocol.quiz) {
+        if (answers != nullptr && answers->is_object() && answers->value(q.id, -1) == q.correct)
+          continue;
+        incorrect.push_back(q.id);
+        if (!q.explanation.empty()) explanations[q.id] = q.explanation;
+      }
     }
     step["quiz"]["incorrect"] = incorrect;
+    step["quiz"]["explanations"] = explanations;
+    step["quiz"]["instructions"] = protocol.instructions;  // to read again after a wrong answer
   }
 
   base::StatusOr<StepWrite> Accept(const AnswerContext& context, const json& body) const override {

@@ -23,6 +23,7 @@ class RatingStep final : public StepType {
                               {{"id", protocol.blocks[context.planned.block_index].id},
                                {"position", context.planned.block_position}}},
                              {"statement", protocol.rating.statement},
+                             {"explanation", protocol.rating.explanation},
                              {"labels", protocol.rating.labels},
                              {"trajectory", context.study.TrajectoryJson(optimum)}};
     return out;
