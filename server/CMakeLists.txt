@@ -20,7 +20,7 @@ target_link_libraries(scalestudy_store PUBLIC base scalestudy_vocabulary SQLite:
 
 # The study: protocols, step plans, tokens and the engine. No HTTP.
 add_library(scalestudy_study study/protocol.cc study/step_plan.cc study/token.cc
-  study/server_secret.cc study/study_learner.cc study/responses.cc study/utc_time.cc
+  study/server_secret.cc study/study_learner.cc study/responses.cc study/client_events.cc study/utc_time.cc
   study/admin_auth.cc study/study_context.cc study/session.cc study/registration.cc
   study/step_views.cc study/engine.cc
   # One step type per kind (steps/step_type.h), picked by kind in steps/step_types.cc.

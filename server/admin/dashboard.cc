@@ -97,6 +97,8 @@ base::StatusOr<json> Dashboard::Participants() {
          {"completed_at", OrNull(p.completed_at)},
          {"block_order", order},
          {"answers", p.answers.size()},
+         {"seconds_to_complete", OrNull(p.seconds_to_complete)},
+         {"block_seconds", p.block_seconds},
          {"attention_checks",
           {{"passed", p.attention_checks_passed}, {"failed", p.attention_checks_failed}}}});
   }
@@ -171,6 +173,10 @@ base::StatusOr<json> Dashboard::Participant(std::int64_t participant_id) {
   }
   json order = json::array();
   for (int index : p.block_order) order.push_back(protocol.blocks.at(index).id);
+  json block_seconds = json::array();  // blocks are answered in order: a prefix of block_order
+  for (size_t position = 0; position < p.block_seconds.size(); ++position)
+    block_seconds.push_back({{"block_id", block_id(static_cast<int>(position))},
+                             {"seconds", p.block_seconds[position]}});
   return json{{"id", p.id},
               {"label", OrNull(p.label)},
               {"prolific_pid", OrNull(p.prolific_pid)},
@@ -181,6 +187,8 @@ base::StatusOr<json> Dashboard::Participant(std::int64_t participant_id) {
               {"created_at", p.created_at},
               {"last_seen_at", p.last_seen_at},
               {"completed_at", OrNull(p.completed_at)},
+              {"seconds_to_complete", OrNull(p.seconds_to_complete)},
+              {"block_seconds", block_seconds},
               {"block_order", order},
               {"features", study_.set().feature_names()},
               {"answers", answers},

@@ -207,6 +207,14 @@ void StudyServer::Routes() {
            if (!deleted.ok()) return SendParticipantError(req, res, deleted.status());
            SendJson(res, 200, {{"deleted", *deleted}});
          }));
+  // The page's events (visibility, focus, reloads, replays, syncs, video failures), batched;
+  // sent with navigator.sendBeacon when the page is hidden, so its reply is often not read.
+  s.Post(R"(/api/participants/([^/]+)/events)",
+         json_body([this](const Request& req, Response& res, const json& body) {
+           auto stored = engine_.RecordClientEvents(req.captures[1], body);
+           if (!stored.ok()) return SendParticipantError(req, res, stored.status());
+           SendJson(res, 200, {{"stored", *stored}});
+         }));
 }
 
 // Files (media, pages, assets) are answered on the I/O thread: they only open a file, which the

@@ -1,5 +1,7 @@
 #include "store/study_export.h"
 
+#include "store/participant_timing.h"
+
 namespace scalestudy::store {
 namespace {
 
@@ -39,49 +41,53 @@ constexpr char kCompleted[] = "(p.status = 'completed')";
 }  // namespace
 
 StatusOr<Table> ExportAnswers(Database& db) {
-  return Run(db, "answers",
-             std::string("SELECT p.id, p.study_id, p.label, p.prolific_pid, p.prolific_study_id, "
-                         "p.prolific_session_id, p.mturk_worker_id, p.mturk_assignment_id, ") +
-                 kCompleted +
-                 ", q.block_position, json_extract(s.payload_json, '$.query.block.id'), q.role, "
-                 "q.feedback, q.epsilon, q.algorithm, q.query_index, q.trajectory_a, "
-                 "q.trajectory_b, a.value, a.level, a.rt_ms, a.slider_start, a.moved, a.replays, "
-                 "a.meta_json, s.shown_at, a.received_at, a.posterior_mean_w_json, "
-                 "a.posterior_mean_alpha, a.acceptance_rate, a.query_score "
-                 "FROM answers a JOIN queries q ON q.step_id = a.step_id "
-                 "JOIN steps s ON s.id = a.step_id JOIN participants p ON p.id = s.participant_id "
-                 "ORDER BY p.id, s.step_index",
-             {"participant",
-              "study",
-              "label",
-              "prolific_pid",
-              "prolific_study_id",
-              "prolific_session_id",
-              "mturk_worker_id",
-              "mturk_assignment_id",
-              "completed",
-              "block_position",
-              "block",
-              "role",
-              "feedback",
-              "epsilon",
-              "algorithm",
-              "query_index",
-              "trajectory_a",
-              "trajectory_b",
-              "response",
-              "level",
-              "rt_ms",
-              "slider_start",
-              "moved",
-              "replays",
-              "meta",
-              "shown_at",
-              "answered_at",
-              "posterior_mean_w",
-              "posterior_mean_alpha",
-              "acceptance_rate",
-              "query_score"});
+  return Run(
+      db, "answers",
+      std::string("SELECT p.id, p.study_id, p.label, p.prolific_pid, p.prolific_study_id, "
+                  "p.prolific_session_id, p.mturk_worker_id, p.mturk_assignment_id, ") +
+          kCompleted +
+          ", q.block_position, json_extract(s.payload_json, '$.query.block.id'), q.role, "
+          "q.feedback, q.epsilon, q.algorithm, q.query_index, q.trajectory_a, "
+          "q.trajectory_b, a.value, a.level, a.rt_ms, a.slider_start, a.moved, a.replays, "
+          "a.meta_json, json_extract(a.meta_json, '$.reloads'), s.shown_at, a.received_at, " +
+          ServerMsSql("a") +
+          ", a.posterior_mean_w_json, a.posterior_mean_alpha, a.acceptance_rate, "
+          "a.query_score FROM answers a JOIN queries q ON q.step_id = a.step_id "
+          "JOIN steps s ON s.id = a.step_id JOIN participants p ON p.id = s.participant_id "
+          "ORDER BY p.id, s.step_index",
+      {"participant",
+       "study",
+       "label",
+       "prolific_pid",
+       "prolific_study_id",
+       "prolific_session_id",
+       "mturk_worker_id",
+       "mturk_assignment_id",
+       "completed",
+       "block_position",
+       "block",
+       "role",
+       "feedback",
+       "epsilon",
+       "algorithm",
+       "query_index",
+       "trajectory_a",
+       "trajectory_b",
+       "response",
+       "level",
+       "rt_ms",
+       "slider_start",
+       "moved",
+       "replays",
+       "meta",
+       "reloads",
+       "shown_at",
+       "answered_at",
+       "server_ms",
+       "posterior_mean_w",
+       "posterior_mean_alpha",
+       "acceptance_rate",
+       "query_score"});
 }
 
 StatusOr<Table> ExportParticipants(Database& db) {
@@ -98,7 +104,9 @@ StatusOr<Table> ExportParticipants(Database& db) {
                  "(SELECT COUNT(*) FROM attention_checks c JOIN steps s ON s.id = c.step_id "
                  "WHERE s.participant_id = p.id AND c.passed), (SELECT COUNT(*) FROM "
                  "attention_checks c JOIN steps s ON s.id = c.step_id WHERE s.participant_id = "
-                 "p.id AND NOT c.passed) FROM participants p ORDER BY p.id",
+                 "p.id AND NOT c.passed), " +
+                 kSecondsToCompleteSql + ", " + kBlockSecondsSql +
+                 " FROM participants p ORDER BY p.id",
              {"participant",
               "study",
               "label",
@@ -121,7 +129,9 @@ StatusOr<Table> ExportParticipants(Database& db) {
               "answers",
               "user_agent",
               "attention_checks_passed",
-              "attention_checks_failed"});
+              "attention_checks_failed",
+              "seconds_to_complete",
+              "block_seconds"});
 }
 
 StatusOr<Table> ExportRatings(Database& db) {
@@ -159,21 +169,24 @@ StatusOr<Table> ExportAttentionChecks(Database& db) {
              std::string("SELECT p.id, p.prolific_pid, ") + kCompleted +
                  ", c.block_position, json_extract(s.payload_json, '$.query.block.id'), "
                  "c.check_index, c.trajectory_a, c.trajectory_b, c.expect, c.value, c.level, "
-                 "c.passed, c.rt_ms, c.meta_json, s.shown_at, c.received_at "
-                 "FROM attention_checks c JOIN steps s ON s.id = c.step_id "
+                 "c.passed, c.rt_ms, c.meta_json, s.shown_at, c.received_at, " +
+                 ServerMsSql("c") +
+                 " FROM attention_checks c JOIN steps s ON s.id = c.step_id "
                  "JOIN participants p ON p.id = s.participant_id ORDER BY p.id, s.step_index",
              {"participant", "prolific_pid", "completed", "block_position", "block", "check_index",
               "trajectory_a", "trajectory_b", "expect", "response", "level", "passed", "rt_ms",
-              "meta", "shown_at", "answered_at"});
+              "meta", "shown_at", "answered_at", "server_ms"});
 }
 
 StatusOr<Table> ExportClientEvents(Database& db) {
   return Run(db, "client_events",
              std::string("SELECT p.id, p.prolific_pid, ") + kCompleted +
-                 ", e.kind, e.payload_json, e.client_time_ms, e.received_at FROM client_events e "
-                 "JOIN participants p ON p.id = e.participant_id ORDER BY p.id, e.id",
-             {"participant", "prolific_pid", "completed", "kind", "payload", "client_time_ms",
-              "received_at"});
+                 ", s.step_index, s.kind, e.kind, e.payload_json, strftime('%Y-%m-%dT%H:%M:%fZ', "
+                 "e.client_time_ms / 1000.0, 'unixepoch'), e.client_time_ms, e.received_at, "
+                 "e.tab, e.seq FROM client_events e JOIN participants p ON p.id = "
+                 "e.participant_id LEFT JOIN steps s ON s.id = e.step_id ORDER BY p.id, e.id",
+             {"participant", "prolific_pid", "completed", "step_index", "step_kind", "kind",
+              "payload", "client_time", "client_time_ms", "received_at", "tab", "seq"});
 }
 
 StatusOr<std::vector<Table>> ExportAll(Database& db) {

@@ -1,7 +1,9 @@
 #include "store/study_results.h"
 
+#include <sstream>
 #include <unordered_map>
 
+#include "store/participant_timing.h"
 #include "store/query_rows.h"
 
 namespace scalestudy::store {
@@ -44,6 +46,9 @@ StatusOr<ParticipantResults> ReadParticipantResults(const Statement& s) {
   p.last_seen_at = s.ColumnText(9);
   p.completed_at = OptionalText(s, 10);
   p.idle_seconds = s.ColumnInt(11);
+  if (s.Type(12) != Statement::ColumnType::kNull) p.seconds_to_complete = s.ColumnDouble(12);
+  std::istringstream blocks(s.ColumnText(13));
+  for (double seconds; blocks >> seconds;) p.block_seconds.push_back(seconds);
   return p;
 }
 
@@ -85,9 +90,10 @@ StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
                "COALESCE((SELECT kind FROM steps s WHERE s.participant_id = p.id "
                "AND s.step_index = p.current_step), ''), p.seed, p.counterbalance_slot, "
                "p.created_at, p.last_seen_at, p.completed_at, "
-               "CAST((julianday('now') - julianday(p.last_seen_at)) * 86400 AS INTEGER) "
-               "FROM participants p "
-               "WHERE p.study_id = ?1 AND (?2 IS NULL OR p.id = ?2) ORDER BY p.id",
+               "CAST((julianday('now') - julianday(p.last_seen_at)) * 86400 AS INTEGER), " +
+                   std::string(kSecondsToCompleteSql) + ", " + kBlockSecondsSql +
+                   " FROM participants p "
+                   "WHERE p.study_id = ?1 AND (?2 IS NULL OR p.id = ?2) ORDER BY p.id",
                study_id, participant_id),
       ReadParticipantResults);
   if (!participants.ok()) return participants.status();

@@ -41,6 +41,8 @@ struct ParticipantResults {
   std::string created_at, last_seen_at;
   std::optional<std::string> completed_at;
   std::int64_t idle_seconds = 0;               // since last seen, by the database's clock
+  std::optional<double> seconds_to_complete;   // registration to completion (participant_timing.h)
+  std::vector<double> block_seconds;           // per block in the participant's order, answered
   std::vector<int> block_order;                // position -> the protocol's block index
   std::vector<AnsweredQueryResult> answers;    // in the order answered
   std::vector<std::pair<int, int>> ratings;    // (block position, rating 1..5)

@@ -323,6 +323,23 @@ Status StudyStore::InsertQuizAttempt(std::int64_t step_id, const QuizAttemptRow&
       step_id, a.attempt, a.response_json, a.correct, a.request_sha256);
 }
 
+StatusOr<bool> StudyStore::InsertClientEvent(std::int64_t participant_id, const ClientEventRow& e) {
+  if (Status s = db_.Run(
+          "INSERT OR IGNORE INTO client_events (participant_id, step_id, kind, payload_json, "
+          "client_time_ms, tab, seq) VALUES (?1, (SELECT id FROM steps WHERE participant_id = ?1 "
+          "AND public_id = ?2), ?3, ?4, ?5, ?6, ?7)",
+          participant_id, e.step_public_id, study::ToString(e.kind), e.detail_json,
+          e.client_time_ms, e.tab, e.seq);
+      !s.ok())
+    return s;
+  return db_.Changes() == 1;
+}
+
+StatusOr<std::int64_t> StudyStore::CountClientEvents(std::int64_t participant_id) {
+  return QueryInt(
+      db_.Query("SELECT COUNT(*) FROM client_events WHERE participant_id = ?", participant_id));
+}
+
 StatusOr<std::vector<QuizAttemptRow>> StudyStore::LoadQuizAttempts(std::int64_t step_id) {
   return QueryAll<QuizAttemptRow>(
       db_.Query("SELECT attempt, request_sha256, response_json, correct FROM quiz_attempts "

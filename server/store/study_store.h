@@ -110,6 +110,16 @@ struct AttentionCheckRow {
   std::string meta_json = "{}";
 };
 
+// A client event (client_events), as the page sent it (study/client_events.h).
+struct ClientEventRow {
+  std::string step_public_id;  // of the participant's step it happened on; "" or another's: null
+  study::ClientEventKind kind = study::ClientEventKind::kVisibility;
+  std::string detail_json = "{}";
+  double client_time_ms = 0;
+  std::string tab;
+  std::int64_t seq = 0;
+};
+
 struct StudyCounts {
   std::int64_t participants = 0, completed = 0, answers = 0;
 };
@@ -170,6 +180,9 @@ class StudyStore {
   Status InsertSurvey(std::int64_t step_id, study::StepKind kind, const std::string& response_json);
   Status InsertAttentionCheck(std::int64_t step_id, const AttentionCheckRow& check);
   Status InsertQuizAttempt(std::int64_t step_id, const QuizAttemptRow& attempt);
+  // Stores the event unless the participant's (tab, seq) is stored already; whether it was new.
+  StatusOr<bool> InsertClientEvent(std::int64_t participant_id, const ClientEventRow& event);
+  StatusOr<std::int64_t> CountClientEvents(std::int64_t participant_id);
   StatusOr<std::vector<QuizAttemptRow>> LoadQuizAttempts(std::int64_t step_id);
   // Deletes the participant and, by the schema's cascades, every row of theirs; records that a
   // deletion happened (study and reason only). False when there was no such participant.

@@ -4,6 +4,7 @@
 #include <thread>
 
 #include "store/study_store.h"
+#include "study/client_events.h"
 #include "study/step_views.h"
 #include "study/steps/step_type.h"
 #include "study/token.h"
@@ -16,6 +17,7 @@ enum class StudyEngine::Operation : int {
   kLoadStep,
   kSaveAnswer,
   kWithdraw,
+  kSaveEvents,
   kAdminRead,
   kAdminChange
 };
@@ -51,6 +53,8 @@ FailureWords WordsFor(Operation operation) {
       return {"withdrawal",
               "your withdrawal could not be completed right now; please try again in a moment "
               "(nothing was deleted)"};
+    case Operation::kSaveEvents:
+      return {"client events", "the page's events could not be saved right now"};
     case Operation::kAdminRead:
       return {"admin read",
               "the study's data could not be read right now; the server's log has the details"};
@@ -190,6 +194,36 @@ base::StatusOr<bool> StudyEngine::Withdraw(std::string_view token, const json& b
     (*session)->stale = true;
     sessions_.Forget((*session)->token_sha256);
     return *deleted;
+  });
+}
+
+base::StatusOr<int> StudyEngine::RecordClientEvents(std::string_view token, const json& body) {
+  return NoThrow<base::StatusOr<int>>(*this, [&]() -> base::StatusOr<int> {
+    auto batch = ParseClientEvents(body);
+    if (!batch.ok()) return batch.status();
+    auto session = sessions_.Find(token);
+    if (!session.ok()) return StorageFailure(Operation::kSaveEvents, session.status());
+    if (!*session) return UnknownLink();
+    const std::int64_t participant = (*session)->row.id;  // fixed once loaded: no lock needed
+    auto db = study_->pool().Acquire();
+    store::StudyStore store(*db);
+    auto transaction = store::Transaction::Begin(*db);
+    if (!transaction.ok()) return StorageFailure(Operation::kSaveEvents, transaction.status());
+    auto stored = store.CountClientEvents(participant);
+    if (!stored.ok()) return StorageFailure(Operation::kSaveEvents, stored.status());
+    if (*stored + static_cast<std::int64_t>(batch->events.size()) > kMaxClientEventsPerParticipant)
+      return base::Status::TooManyRequests(
+          "events", "this participant has sent the most events a participant may send");
+    int added = 0;
+    for (const ClientEvent& e : batch->events) {
+      auto inserted = store.InsertClientEvent(
+          participant, {e.step.value_or(""), e.kind, e.detail_json, e.at_ms, batch->tab, e.seq});
+      if (!inserted.ok()) return StorageFailure(Operation::kSaveEvents, inserted.status());
+      added += *inserted ? 1 : 0;
+    }
+    if (base::Status s = (*transaction)->Commit(); !s.ok())
+      return StorageFailure(Operation::kSaveEvents, s);
+    return added;
   });
 }
 

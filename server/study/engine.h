@@ -96,6 +96,11 @@ class StudyEngine {
   // participant when the protocol allows withdrawal (else kPermissionDenied). Whether a row was
   // deleted.
   base::StatusOr<bool> Withdraw(std::string_view token, const nlohmann::json& body);
+  // POST /api/participants/{token}/events: stores the page's events (client_events.h) in one
+  // transaction, without waiting for the participant's other requests; how many were new (a
+  // batch sent again stores nothing). kTooManyRequests once the participant has
+  // kMaxClientEventsPerParticipant.
+  base::StatusOr<int> RecordClientEvents(std::string_view token, const nlohmann::json& body);
 
   // Experimenters (the HTTP layer checks the admin credential first):
   // DELETE /api/admin/studies/{study}/participants/{id}: every row of that participant.

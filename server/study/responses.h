@@ -21,7 +21,7 @@ inline constexpr std::int64_t kMaxResponseTimeMs = 24LL * 60 * 60 * 1000;  // me
 inline constexpr std::int64_t kMaxCounter = 1000000;  // meta counters, quiz attempt numbers
 // The client measurements with a known meaning: counted events (integers in [0, kMaxCounter])
 // and flags (booleans or null). Other meta fields are stored as sent.
-inline constexpr const char* kMetaCounters[] = {"replays", "syncs", "plays_a",
+inline constexpr const char* kMetaCounters[] = {"replays", "syncs", "plays_a", "reloads",
                                                 "plays_b", "blurs", "focuses"};
 inline constexpr const char* kMetaFlags[] = {"moved", "ended_a", "ended_b", "tap_to_play"};
 

@@ -67,6 +67,17 @@ constexpr std::pair<FormFieldType, std::string_view> kFieldTypes[] = {
     {FormFieldType::kNumber, "number"},
     {FormFieldType::kLikert, "likert"}};
 
+constexpr std::pair<ClientEventKind, std::string_view> kClientEventKinds[] = {
+    {ClientEventKind::kVisibility, "visibility"},
+    {ClientEventKind::kBlur, "blur"},
+    {ClientEventKind::kFocus, "focus"},
+    {ClientEventKind::kReload, "reload"},
+    {ClientEventKind::kReplay, "replay"},
+    {ClientEventKind::kSync, "sync"},
+    {ClientEventKind::kVideoError, "video_error"},
+    {ClientEventKind::kStall, "stall"},
+    {ClientEventKind::kTapToPlay, "tap_to_play"}};
+
 }  // namespace
 
 std::string_view ToString(StepKind kind) { return WordOf<StepKind>(kind, kStepKinds); }
@@ -116,6 +127,13 @@ base::StatusOr<DeletionReason> ParseDeletionReason(std::string_view word) {
 std::string_view ToString(FormFieldType type) { return WordOf<FormFieldType>(type, kFieldTypes); }
 base::StatusOr<FormFieldType> ParseFormFieldType(std::string_view word) {
   return ParseWord<FormFieldType>(word, kFieldTypes, "field type");
+}
+
+std::string_view ToString(ClientEventKind kind) {
+  return WordOf<ClientEventKind>(kind, kClientEventKinds);
+}
+base::StatusOr<ClientEventKind> ParseClientEventKind(std::string_view word) {
+  return ParseWord<ClientEventKind>(word, kClientEventKinds, "client event kind");
 }
 
 }  // namespace scalestudy::study

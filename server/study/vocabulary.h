@@ -71,6 +71,23 @@ enum class FormFieldType { kChoice, kText, kNumber, kLikert };
 std::string_view ToString(FormFieldType type);
 base::StatusOr<FormFieldType> ParseFormFieldType(std::string_view word);
 
+// What the participant's page reports besides the answers (client_events.kind): the tab hidden or
+// shown, the window losing or regaining focus, a reload, a video replayed, the videos synced, a
+// video that failed to load or stalled, the browser refusing to autoplay.
+enum class ClientEventKind {
+  kVisibility,
+  kBlur,
+  kFocus,
+  kReload,
+  kReplay,
+  kSync,
+  kVideoError,
+  kStall,
+  kTapToPlay
+};
+std::string_view ToString(ClientEventKind kind);
+base::StatusOr<ClientEventKind> ParseClientEventKind(std::string_view word);
+
 }  // namespace scalestudy::study
 
 #endif  // SERVER_STUDY_VOCABULARY_H_

@@ -44,6 +44,11 @@ TEST(VocabularyTest, EveryWordParsesBackToItsValue) {
   ExpectRoundTrip({FormFieldType::kChoice, FormFieldType::kText, FormFieldType::kNumber,
                    FormFieldType::kLikert},
                   ParseFormFieldType);
+  ExpectRoundTrip(
+      {ClientEventKind::kVisibility, ClientEventKind::kBlur, ClientEventKind::kFocus,
+       ClientEventKind::kReload, ClientEventKind::kReplay, ClientEventKind::kSync,
+       ClientEventKind::kVideoError, ClientEventKind::kStall, ClientEventKind::kTapToPlay},
+      ParseClientEventKind);
 }
 
 // The spellings the database's CHECK constraints and the API use (migrations/, docs/api.md).
