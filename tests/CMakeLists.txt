@@ -85,7 +85,7 @@ add_test(NAME cli.serve_bot_and_shutdown
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/serve_cli_out)
 
 # The participant pages in headless Chromium through chromedriver (Debian packages).
-add_executable(browser_tests web/browser_test.cc)
+add_executable(browser_tests web/browser_test.cc web/participant_pages_test.cc)
 target_link_libraries(browser_tests PRIVATE scalestudy_http environments GTest::gtest_main)
 target_compile_definitions(browser_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SCALESTUDY_TEST_SET_CACHE="${SCALESTUDY_TEST_SET_CACHE}"

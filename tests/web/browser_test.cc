@@ -6,124 +6,18 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <regex>
 #include <set>
 
-#include "../server/test_server.h"
 #include "bot/study_bot.h"
+#include "browser_fixture.h"
 #include "store/database.h"
 #include "study/admin_auth.h"
-#include "webdriver.h"
 
 namespace scalestudy::testing {
 namespace {
 
 using nlohmann::json;
-
-class BrowserTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    ASSERT_TRUE(WebDriver::Available())
-        << "browser tests need Debian's chromium and chromium-driver: run scripts/setup";
-    dir_ = TempDir("browser");
-    db_ = dir_ + "/study.sqlite3";
-    protocol_ = ShippedProtocol("demo_driver");
-    std::filesystem::create_directories(SCALESTUDY_SCREENSHOT_DIR);
-    browser_ = std::make_unique<WebDriver>();
-  }
-
-  // Serves `protocol_` with one 4-second H.264 video and poster linked as every trajectory's.
-  // The server takes answers at once (no min_answer_ms) unless `options_` says otherwise.
-  void StartServer(int port = 0, study::AdminAuth* admin = nullptr) {
-    const std::string video = dir_ + "/clip.mp4", poster = dir_ + "/clip.jpg";
-    if (!std::filesystem::exists(video)) {
-      const std::string make =
-          "ffmpeg -loglevel error -y -f lavfi -i testsrc=size=320x180:rate=10 -t 4 -c:v libx264 "
-          "-pix_fmt yuv420p -movflags +faststart " +
-          video + " && ffmpeg -loglevel error -y -i " + video + " -frames:v 1 " + poster;
-      ASSERT_EQ(std::system(make.c_str()), 0);
-      for (const auto& id : SetFor(protocol_).ids()) {
-        std::filesystem::create_symlink(video, dir_ + "/" + id + ".mp4");
-        std::filesystem::create_symlink(poster, dir_ + "/" + id + ".jpg");
-      }
-    }
-    options_.port = port;
-    options_.admin = admin;
-    server_ = std::make_unique<TestServer>(protocol_, db_, dir_, options_);
-  }
-  // Waits until the page's answer controls take input (min_exposure_ms passed, videos started).
-  void WaitUntilEnabled(const std::string& css) {
-    ASSERT_TRUE(browser_->WaitFor("const e = document.querySelector(\"" + css +
-                                  "\"); return !!e && !e.disabled;"))
-        << css << " stayed disabled";
-  }
-  // A participant registered and moved through the API up to the first step of `kind`.
-  std::string ParticipantAt(const std::string& kind) {
-    httplib::Client api(server_->url());
-    const json created = json::parse(
-        api.Post("/api/studies/" + protocol_.study_id + "/participants", "{}", "application/json")
-            ->body);
-    const std::string token = created["token"];
-    json step = json::parse(api.Get("/api/participants/" + token + "/step")->body);
-    while (step["kind"] != kind) {
-      json response = json::object();
-      if (step["kind"] == "consent") response = {{"consent", true}};
-      if (step["kind"] == "quiz") {
-        json answers;
-        for (const auto& q : protocol_.quiz) answers[q.id] = q.correct;
-        response = {{"attempt", 1}, {"answers", answers}};
-      }
-      const auto r =
-          api.Post("/api/participants/" + token + "/steps/" + step["id"].get<std::string>(),
-                   json{{"response", response}}.dump(), "application/json");
-      EXPECT_EQ(r->status, 200) << r->body;
-      step = json::parse(r->body)["next"];
-    }
-    return token;
-  }
-
-  void TearDown() override {
-    browser_.reset();
-    server_.reset();
-    std::filesystem::remove_all(dir_);
-  }
-
-  std::string AppData(const std::string& key) {
-    return browser_->Execute("const a = document.getElementById('app'); return a.dataset." + key +
-                             " || '';");
-  }
-  // Waits until the page shows a step other than `previous`; returns its kind.
-  std::string WaitForStepAfter(const std::string& previous, double seconds = 30) {
-    EXPECT_TRUE(browser_->WaitFor(
-        "const s = document.getElementById('app').dataset.step; return !!s && s !== '" + previous +
-            "';",
-        seconds))
-        << "still at step " << previous;
-    return AppData("kind");
-  }
-  void Shot(const std::string& name) {
-    browser_->Screenshot(std::string(SCALESTUDY_SCREENSHOT_DIR) + "/" + name + ".png");
-  }
-
-  std::string dir_, db_;
-  study::Protocol protocol_;
-  TestServerOptions options_;
-  std::unique_ptr<TestServer> server_;
-  std::unique_ptr<WebDriver> browser_;
-};
-
-// Every video pauses as soon as it starts playing (so it has started, for the page, but cannot
-// end) until the test calls window.playVideos(): checks made "before the videos ended" then do
-// not depend on how fast the machine is.
-constexpr char kFreezeVideosAtStart[] = R"js(
-(() => {
-  let frozen = true;
-  document.addEventListener('playing', (e) => { if (frozen) e.target.pause(); }, true);
-  window.playVideos = () => {
-    frozen = false;
-    for (const v of document.querySelectorAll('video')) v.play();
-  };
-})();
-)js";
 
 TEST_F(BrowserTest, PlaysTheDemoThroughThePages) {
   for (auto& block : protocol_.blocks) block.feedback.min_exposure_ms = 300;  // a faster walk
@@ -528,11 +422,37 @@ TEST_F(BrowserTest, DashboardShowsParticipantsPlotsAndUpdatesLive) {
       browser_->Execute("return document.querySelector('[data-status=completed]').textContent;")
           .get<std::string>(),
       "completed: 3");
+  // No empty section before a participant is chosen; each completed participant's time to
+  // complete and time per block.
+  EXPECT_EQ(browser_->Execute("return document.getElementById('participant-detail').hidden;"),
+            true);
+  const json times = browser_->Execute(
+      "const head = [...document.querySelectorAll('#participant-table th')].map(t => "
+      "t.textContent);"
+      "const at = head.indexOf('Time to complete');"
+      "return [...document.querySelectorAll('#participant-table [data-participant]')].map(r => "
+      "[r.children[at].textContent, r.children[at + 1].textContent]);");
+  ASSERT_EQ(times.size(), 4u) << times;
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_TRUE(
+        std::regex_match(times[i][0].get<std::string>(), std::regex("[0-9]+ (s|min [0-9]+ s)")))
+        << times;
+    const std::string blocks = times[i][1];  // "41 s · 38 s · 40 s": the demo's three blocks
+    EXPECT_TRUE(std::regex_match(blocks, std::regex("([0-9]+ (s|min [0-9]+ s)( · )?){3}")))
+        << blocks;
+  }
+  EXPECT_EQ(times[3][0], "—") << "not completed";
   // One participant's posterior: a bar per feature with its spread, and its history.
   browser_->Click("[data-participant='1']");
   const int features = SetFor(protocol_).dimension();
   ASSERT_TRUE(browser_->WaitFor(
       "return document.querySelectorAll('[data-chart=posterior]').length === 2;"));
+  EXPECT_EQ(browser_->Execute("return document.getElementById('participant-detail').hidden;"),
+            false);
+  EXPECT_NE(browser_->Execute("return document.getElementById('participant-detail').textContent;")
+                .get<std::string>()
+                .find("time to complete"),
+            std::string::npos);
   EXPECT_EQ(count("[data-chart=posterior] rect.bar"), 2 * features);
   EXPECT_EQ(count("[data-chart=posterior] path.error-bar"), 2 * features);
   EXPECT_EQ(count("[data-chart=posterior-history] polyline.series"), 2 * features);

@@ -80,8 +80,18 @@ class WebDriver {
   // Runs `source` in every document this session opens, before the page's own scripts (the
   // DevTools command Page.addScriptToEvaluateOnNewDocument, through chromedriver).
   void AddScriptOnNewDocument(const std::string& source) {
-    Send("POST", session_ + "/goog/cdp/execute",
-         {{"cmd", "Page.addScriptToEvaluateOnNewDocument"}, {"params", {{"source", source}}}});
+    Cdp("Page.addScriptToEvaluateOnNewDocument", {{"source", source}});
+  }
+  // The page's viewport exactly `width` x `height` CSS pixels, as a device would give it (the
+  // window's own size includes the browser's frame); `phone`: a mobile device with touch.
+  void EmulateViewport(int width, int height, bool phone) {
+    Cdp("Emulation.setDeviceMetricsOverride",
+        {{"width", width}, {"height", height}, {"deviceScaleFactor", 1}, {"mobile", phone}});
+    Cdp("Emulation.setTouchEmulationEnabled", {{"enabled", phone}, {"maxTouchPoints", 5}});
+  }
+  // A DevTools command, through chromedriver.
+  nlohmann::json Cdp(const std::string& command, const nlohmann::json& params) {
+    return Send("POST", session_ + "/goog/cdp/execute", {{"cmd", command}, {"params", params}});
   }
 
   void Navigate(const std::string& url) { Send("POST", session_ + "/url", {{"url", url}}); }

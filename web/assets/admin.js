@@ -20,7 +20,8 @@ function el(tag, attributes = {}, ...children) {
   for (const [key, value] of Object.entries(attributes)) {
     if (key === 'text') node.textContent = value;
     else if (key.startsWith('on')) node.addEventListener(key.slice(2), value);
-    else node.setAttribute(key, value);
+    else if (value === true) node.setAttribute(key, '');
+    else if (value !== false) node.setAttribute(key, value);
   }
   node.append(...children);
   return node;
@@ -31,6 +32,15 @@ async function getJson(path) {
   if (response.status === 401) { location.assign('/admin'); throw new Error('logged out'); }
   if (!response.ok) throw new Error(path + ': HTTP ' + response.status);
   return response.json();
+}
+
+// "12 min 5 s", "1 h 3 min"; "—" for none.
+function duration(seconds) {
+  if (seconds === null || seconds === undefined) return '—';
+  const s = Math.round(seconds);
+  if (s < 60) return s + ' s';
+  if (s < 3600) return Math.floor(s / 60) + ' min ' + (s % 60) + ' s';
+  return Math.floor(s / 3600) + ' h ' + Math.floor((s % 3600) / 60) + ' min';
 }
 
 function ago(seconds) {
@@ -66,13 +76,14 @@ function layout(study) {
     el('div', { id: 'study-state' }),
     section('overview', 'Study-wide (completed participants, mean ± s.e.)'),
     section('participants', 'Participants'),
-    el('section', { id: 'participant-detail', class: 'admin-section' }),
+    el('section', { id: 'participant-detail', class: 'admin-section', hidden: true }),
     data);
   app.setAttribute('data-dashboard', 'ready');
 }
 
 function showState(study, counts) {
-  const toggle = el('button', { class: 'primary', id: 'open-close',
+  // Closing turns participants away: an outlined button that asks first, not the page's primary one.
+  const toggle = el('button', { class: study.open ? 'danger' : 'primary', id: 'open-close',
     text: study.open ? 'Close the study' : 'Open the study',
     onclick: async () => {
       if (study.open && !confirm('Close the study? New participants will be turned away; ' +
@@ -123,13 +134,14 @@ function attentionText(checks) {
 
 function showParticipants(list) {
   const header = ['#', 'Label / Prolific id', 'Status', 'Step', 'Last seen', 'Block order', 'Answers',
-    'Attention checks'];
+    'Attention checks', 'Time to complete', 'Time per block'];
   const rows = list.participants.map((p) => el('tr', {
     class: 'clickable' + (p.id === selected ? ' selected' : ''), 'data-participant': p.id, tabindex: 0,
     onclick: () => select(p.id), onkeydown: (e) => { if (e.key === 'Enter') select(p.id); } },
   ...[p.id, p.prolific_pid || p.label || '', STATUS_NAMES[p.status] || p.status,
     `${Math.min(p.current_step + 1, p.steps_total)} / ${p.steps_total} (${p.current_kind})`,
-    ago(p.idle_seconds), p.block_order.join(' → '), p.answers, attentionText(p.attention_checks)]
+    ago(p.idle_seconds), p.block_order.join(' → '), p.answers, attentionText(p.attention_checks),
+    duration(p.seconds_to_complete), p.block_seconds.map(duration).join(' · ')]
     .map((v) => el('td', { text: String(v) }))));
   const node = document.getElementById('participants');
   node.replaceChildren(node.firstChild, list.participants.length === 0
@@ -156,6 +168,7 @@ function posteriorCharts(block, features) {
 
 function showDetail(p) {
   const node = document.getElementById('participant-detail');
+  node.hidden = !p;  // no empty section before a participant is selected
   if (!p) { node.replaceChildren(); return; }
   const remove = el('button', { class: 'danger', text: 'Delete this participant\'s data',
     onclick: async () => {
@@ -176,7 +189,9 @@ function showDetail(p) {
       `${p.steps_total} · started ${p.created_at.replace('T', ' ').slice(0, 19)} UTC · blocks ${p.block_order.join(' → ')}` +
       (p.ratings.length ? ' · ratings ' + p.ratings.map((r) => r.block_id + ' ' + r.rating).join(', ') : '') +
       (p.attention_checks.passed + p.attention_checks.failed
-        ? ' · attention checks ' + attentionText(p.attention_checks) : '') }),
+        ? ' · attention checks ' + attentionText(p.attention_checks) : '') +
+      ' · time to complete ' + duration(p.seconds_to_complete) +
+      (p.block_seconds.length ? ' (' + p.block_seconds.map((b) => b.block_id + ' ' + duration(b.seconds)).join(', ') + ')' : '') }),
     ...p.learning_blocks.map((b) => posteriorCharts(b, p.features)),
     el('h3', { text: 'Answers' }), p.answers.length ? answers : el('p', { text: 'No answers yet.' }),
     el('div', { class: 'actions' }, remove));

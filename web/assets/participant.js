@@ -3,18 +3,36 @@
 'use strict';
 
 // SIGN CONVENTION (learner/include/learner/feedback_model.h): a positive value prefers A, the
-// video on the LEFT. The slider runs from A on the left to B on the right, so the value sent is
-// the negated slider position. This is the only place the page maps positions to values.
+// first video (left, or top on a phone). The slider runs from A on the left to B on the right, so
+// the value sent is the negated slider position. This is the only place the page maps positions
+// to values.
 const sliderToValue = (position) => -position;
 const valueToSlider = (value) => -value;
 const SOFT_CHOICES = [
-  { label: 'a', value: 1 },        // "A": prefers the left video
-  { label: 'neutral', value: 0 },  // "About Equal"
-  { label: 'b', value: -1 },       // "B": prefers the right video
+  { label: 'a', value: 1 },        // "A": prefers video A
+  { label: 'neutral', value: 0 },  // "About equal"
+  { label: 'b', value: -1 },       // "B": prefers video B
 ];
 
 const token = location.pathname.split('/')[2] || '';
 const app = document.getElementById('app');
+
+// Where the videos are: side by side, or A above B on a narrow screen (style.css, same width).
+// Protocol texts name them with {A} and {B}; the page writes the position the participant sees.
+const stacked = window.matchMedia('(max-width: 700px)');
+const placeWords = () => (stacked.matches
+  ? { A: 'A (top)', B: 'B (bottom)' } : { A: 'A (left)', B: 'B (right)' });
+const place = (text) => String(text).replace(/\{([AB])\}/g, (_, side) => placeWords()[side]);
+// An element showing protocol text; it is written again when the layout changes.
+function placed(tag, attributes, template) {
+  const node = el(tag, Object.assign({ 'data-template': template }, attributes));
+  node.textContent = place(template);
+  return node;
+}
+stacked.addEventListener('change', () => {
+  for (const node of app.querySelectorAll('[data-template]')) node.textContent = place(node.dataset.template);
+  fitVideos();
+});
 
 function el(tag, attributes = {}, ...children) {
   const node = document.createElement(tag);
@@ -35,10 +53,21 @@ function progress(step) {
   return el('p', { class: 'progress', text });
 }
 
+const STEP_TITLES = { consent: 'Consent', instructions: 'Instructions', quiz: 'Questions about the instructions',
+  form: 'Your preferences', survey: 'About the questions', rating: 'What the robot learned', complete: 'Thank you' };
+function titleOf(step) {
+  const what = step.kind === 'query' ? `Question ${step.query.index + 1} of ${step.query.count}` : STEP_TITLES[step.kind];
+  return step.study && step.study.title ? what + ' - ' + step.study.title : what;
+}
+
 async function load() {
+  ClientEvents.start(token);
   const reply = await Api.request('GET', '/api/participants/' + encodeURIComponent(token) + '/step');
   if (reply.status !== 200) return showError(reply);
-  show(reply.body);
+  show(reply.body, null, true);
+  // A reload, or Back/Forward to this page: on the step it showed again.
+  const navigation = performance.getEntriesByType('navigation')[0];
+  if (navigation && navigation.type !== 'navigate') ClientEvents.record('reload', { navigation: navigation.type });
 }
 
 function showError(reply) {
@@ -50,6 +79,7 @@ function showError(reply) {
 
 async function submit(step, response, meta, button) {
   if (button) button.disabled = true;
+  ClientEvents.flush();
   const body = { response };
   if (meta) body.meta = meta;
   const reply = await Api.request(
@@ -64,19 +94,25 @@ async function submit(step, response, meta, button) {
   else showError(reply);
 }
 
-function show(step, reply) {
+// Shows `step`; `reply` is the answer's reply that led here (a quiz's "correct"); `loaded`: the
+// page was (re)loaded to show it, not reached by answering.
+function show(step, reply, loaded = false) {
   window.scrollTo(0, 0);
   const render = {
     consent: showConsent, instructions: showInstructions, quiz: showQuiz, form: showForm,
     survey: showForm, query: showQuery, rating: showRating, complete: showComplete,
   }[step.kind];
-  app.replaceChildren(progress(step));
+  ClientEvents.onStep(step.id);
+  document.title = titleOf(step);
+  const top = el('div', { class: 'topline' }, progress(step));
+  if (step.withdrawal && step.kind !== 'complete') top.append(withdrawControl());
+  app.replaceChildren(top);
   app.dataset.kind = step.kind;  // what is shown, for tests and styling
   app.dataset.step = step.id;
-  render(step, reply);
-  if (step.withdrawal && step.kind !== 'complete') app.append(withdrawControl());
+  render(step, reply, loaded);
   const focus = app.querySelector('h1');
   if (focus) { focus.tabIndex = -1; focus.focus(); }
+  fitVideos();
 }
 
 // "Withdraw and delete my data", when the protocol allows it: after a confirmation every row of
@@ -96,7 +132,7 @@ function withdrawControl() {
       showError(reply);
     }
   });
-  return el('p', { class: 'withdraw-row' }, button);
+  return button;
 }
 
 function showConsent(step) {
@@ -104,25 +140,34 @@ function showConsent(step) {
     onclick: () => submit(step, { consent: true }, null, agree) });
   const decline = el('button', { text: 'I do not agree',
     onclick: () => submit(step, { consent: false }, null, decline) });
-  app.append(el('h1', { text: 'Consent' }), el('p', { class: 'text', text: step.consent.text }),
+  app.append(el('h1', { text: 'Consent' }), placed('p', { class: 'text' }, step.consent.text),
     el('div', { class: 'actions' }, decline, agree), el('p', { class: 'form-error', role: 'alert' }));
 }
 
 function showInstructions(step) {
   const next = el('button', { class: 'primary', text: 'Continue',
     onclick: () => submit(step, {}, null, next) });
-  app.append(el('h1', { text: 'Instructions' }), el('p', { class: 'text', text: step.instructions.text }),
+  app.append(el('h1', { text: 'Instructions' }), placed('p', { class: 'text' }, step.instructions.text),
     el('div', { class: 'actions' }, next));
 }
 
+// A wrong answer marks its question, says why in one line (the protocol's explanation) and
+// offers the instructions to read again.
 function showQuiz(step, reply) {
   const form = el('form', { class: 'fields' });
   const incorrect = new Set(step.quiz.incorrect || []);
+  const explanations = step.quiz.explanations || {};
   for (const q of step.quiz.questions) {
-    const set = el('fieldset', { class: incorrect.has(q.id) ? 'wrong' : '' }, el('legend', { text: q.question }));
+    const wrong = incorrect.has(q.id);
+    const set = el('fieldset', { class: wrong ? 'wrong' : '', 'aria-invalid': wrong ? 'true' : false },
+      placed('legend', {}, q.question));
+    if (wrong) {
+      set.append(el('p', { class: 'why' }, el('strong', { text: 'Not correct. ' }),
+        placed('span', {}, explanations[q.id] || 'This answer does not match the instructions.')));
+    }
     q.options.forEach((option, i) => {
       set.append(el('label', { class: 'option' },
-        el('input', { type: 'radio', name: q.id, value: String(i), required: true }), ' ' + option));
+        el('input', { type: 'radio', name: q.id, value: String(i), required: true }), ' ', placed('span', {}, option)));
     });
     form.append(set);
   }
@@ -136,7 +181,12 @@ function showQuiz(step, reply) {
     for (const q of step.quiz.questions) answers[q.id] = Number(new FormData(form).get(q.id));
     submit(step, { attempt: step.quiz.attempts + 1, answers }, null, send);
   });
-  app.append(el('h1', { text: 'A few questions about the instructions' }), form);
+  app.append(el('h1', { text: 'A few questions about the instructions' }));
+  if (incorrect.size > 0 && step.quiz.instructions) {
+    app.append(el('details', { class: 'reread', open: true },
+      el('summary', { text: 'Read the instructions again' }), placed('p', { class: 'text' }, step.quiz.instructions)));
+  }
+  app.append(form);
 }
 
 function showForm(step) {
@@ -146,11 +196,11 @@ function showForm(step) {
     const id = 'field-' + f.id;
     let input;
     if (f.type === 'choice' || f.type === 'likert') {
-      input = el('fieldset', {}, el('legend', { text: f.label }));
+      input = el('fieldset', { class: 'options-row' }, placed('legend', {}, f.label));
       const options = f.type === 'choice' ? f.options : f.labels;
       options.forEach((option, i) => input.append(el('label', { class: 'option' },
         el('input', { type: 'radio', name: f.id, value: f.type === 'choice' ? option : String(i + 1),
-          required: f.required }), ' ' + option)));
+          required: f.required }), ' ', placed('span', {}, option))));
       form.append(input);
       continue;
     }
@@ -159,7 +209,7 @@ function showForm(step) {
     } else {
       input = el('textarea', { id, name: f.id, maxlength: f.max_length, rows: 3, required: f.required });
     }
-    form.append(el('label', { for: id, class: 'field-label', text: f.label }), input);
+    form.append(placed('label', { for: id, class: 'field-label' }, f.label), input);
   }
   const send = el('button', { class: 'primary', type: 'submit', text: 'Continue' });
   form.append(el('p', { class: 'form-error', role: 'alert' }), el('div', { class: 'actions' }, send));
@@ -177,42 +227,83 @@ function showForm(step) {
   app.append(el('h1', { text: step.kind === 'form' ? 'Your preferences' : 'About the questions' }), form);
 }
 
-// Two videos side by side, started together; Sync restarts both from 0 in the same user gesture;
-// a click on one video replays that one. `counters` collects what the answer reports;
-// `onChange` runs when a video starts playing, fails to load, or ends.
+// Two videos, A and B, started together; Sync restarts both from 0 in the same user gesture; a
+// video that ended shows a Replay button (a click on the video replays it too). `counters`
+// collects what the answer reports; `onChange` runs when a video starts playing, fails to load,
+// or ends.
 function videoPair(a, b, counters, onChange) {
   const make = (side, trajectory) => {
     const video = el('video', { src: trajectory.video, poster: trajectory.poster, muted: true,
-      playsinline: true, preload: 'auto', 'aria-label': 'Video ' + side + ' (click to replay)' });
+      playsinline: true, preload: 'auto', 'aria-label': 'Video ' + side });
     video.muted = true;
-    video.addEventListener('play', () => { counters.plays[side] += 1; });
-    // Started: playing, or unable to play at all (then waiting for it would lock the page).
-    for (const event of ['playing', 'error']) {
-      video.addEventListener(event, () => { counters.started[side] = true; onChange(); });
-    }
-    video.addEventListener('ended', () => { counters.ended[side] = true; onChange(); });
-    video.addEventListener('click', () => {
+    const replay = el('button', { class: 'replay', type: 'button', hidden: true, text: '↻ Replay ' + side });
+    const again = () => {
       counters.replays += 1;
+      ClientEvents.record('replay', { video: side });
+      replay.hidden = true;
       video.currentTime = 0;
       video.play().catch(() => { tap.hidden = false; });
+    };
+    replay.addEventListener('click', again);
+    video.addEventListener('click', again);
+    video.addEventListener('play', () => { counters.plays[side] += 1; replay.hidden = true; });
+    // Started: playing, or unable to play at all (then waiting for it would lock the page).
+    video.addEventListener('playing', () => { counters.started[side] = true; onChange(); });
+    video.addEventListener('error', () => {
+      counters.started[side] = true;
+      ClientEvents.record('video_error', { video: side, code: video.error ? video.error.code : null });
+      onChange();
     });
-    return el('figure', { class: 'video' }, video, el('figcaption', { text: side }));
+    let stalls = 0;  // at most a few per video and question: a slow connection is one fact
+    for (const event of ['stalled', 'waiting']) {
+      video.addEventListener(event, () => {
+        if (counters.started[side] && stalls++ < 5) ClientEvents.record('stall', { video: side, event });
+      });
+    }
+    video.addEventListener('ended', () => { counters.ended[side] = true; replay.hidden = false; onChange(); });
+    video.addEventListener('loadedmetadata', fitVideos);
+    return el('figure', { class: 'video', 'data-side': side }, video,
+      el('span', { class: 'video-label', 'aria-hidden': 'true', text: side }), replay);
   };
-  const left = make('A', a), right = make('B', b);
-  const videos = [left.querySelector('video'), right.querySelector('video')];
+  const first = make('A', a), second = make('B', b);
+  const videos = [first.querySelector('video'), second.querySelector('video')];
   const playBoth = () => {
     for (const v of videos) {
       v.currentTime = 0;
-      v.play().catch(() => { tap.hidden = false; counters.tap_to_play = true; });
+      v.play().catch(() => {
+        if (tap.hidden) ClientEvents.record('tap_to_play');
+        tap.hidden = false;
+        counters.tap_to_play = true;
+      });
     }
   };
-  const tap = el('button', { class: 'tap', hidden: true, text: 'Tap to play',
+  const tap = el('button', { class: 'tap primary', type: 'button', hidden: true, text: 'Tap to play the videos',
     onclick: () => { tap.hidden = true; playBoth(); } });
-  const sync = el('button', { id: 'sync', text: 'Sync Videos',
-    onclick: () => { counters.syncs += 1; playBoth(); } });
+  const sync = el('button', { id: 'sync', class: 'secondary', type: 'button', text: '⟲ Sync Videos',
+    title: 'Restart both videos together',
+    onclick: () => { counters.syncs += 1; ClientEvents.record('sync'); playBoth(); } });
   playBoth();
-  return el('div', {}, el('div', { class: 'videos' }, left, right), el('div', { class: 'actions' }, tap, sync));
+  return [el('div', { class: 'videos' }, first, second), el('div', { class: 'video-tools' }, tap, sync)];
 }
+
+// Scales the videos so that the whole question fits the window's height (the answer controls
+// are never below the fold); on a wide screen they are limited by their column's width.
+function fitVideos() {
+  const figures = [...app.querySelectorAll('figure.video')];
+  if (figures.length === 0) return;
+  for (const f of figures) f.style.maxWidth = '';
+  const area = app.querySelector('.videos') || figures[0];  // the pair, or the rating's one video
+  const columns = area === figures[0] ? 1 : getComputedStyle(area).gridTemplateColumns.split(' ').length;
+  const rows = Math.ceil(figures.length / columns);
+  const gap = parseFloat(getComputedStyle(area).rowGap) || 0;
+  const around = app.getBoundingClientRect().height - area.getBoundingClientRect().height;
+  const perVideo = (window.innerHeight - around - gap * (rows - 1)) / rows;
+  const video = figures[0].querySelector('video');
+  const aspect = video.videoWidth > 0 ? video.videoWidth / video.videoHeight : 16 / 9;
+  const width = Math.max(160, Math.floor(perVideo * aspect));
+  for (const f of figures) f.style.maxWidth = width + 'px';
+}
+window.addEventListener('resize', fitVideos);
 
 // Warms the browser's cache with videos the server says come next (validation queries are fixed).
 function prefetch(urls) {
@@ -234,9 +325,27 @@ function sliderText(value, labels) {
   return (value > 0 ? 'Prefer A' : 'Prefer B') + ' (' + Math.abs(value).toFixed(2).replace(/0$/, '') + ')';
 }
 
-function showQuery(step) {
+// When this tab first showed the step, and how many times a page load showed it again (a
+// reload, Back and Forward): the response time runs from the first display and survives reloads.
+function displayRecord(stepId, loaded) {
+  const key = 'scalestudy:shown:' + token + ':' + stepId;
+  const now = Math.round(performance.timeOrigin + performance.now());
+  let record = null;
+  try { record = JSON.parse(sessionStorage.getItem(key) || 'null'); } catch (error) { record = null; }
+  if (!record || typeof record.first !== 'number') record = { first: now, reloads: 0 };
+  else if (loaded) record.reloads += 1;
+  try { sessionStorage.setItem(key, JSON.stringify(record)); } catch (error) { /* this page only */ }
+  return record;
+}
+
+const PART_TEXT = {
+  scale: 'New part: answer with the slider. Move it towards the video you prefer, further the more you prefer it.',
+  soft_choice: 'New part: answer with the three buttons under the videos: A, About equal, or B.',
+};
+
+function showQuery(step, reply, loaded) {
   const q = step.query;
-  const onset = performance.now();
+  const shown = displayRecord(step.id, loaded);
   const counters = { replays: 0, syncs: 0, tap_to_play: false, plays: { A: 0, B: 0 },
     started: { A: false, B: false }, ended: { A: false, B: false } };
   attention.blurs = 0;
@@ -249,22 +358,26 @@ function showQuery(step) {
   const open = () => exposed && counters.started.A && counters.started.B;
   let update = () => {};
   const measurements = (extra) => Object.assign({
-    rt_ms: Math.round(performance.now() - onset), replays: counters.replays, syncs: counters.syncs,
+    rt_ms: Math.max(0, Math.round(performance.timeOrigin + performance.now() - shown.first)),
+    reloads: shown.reloads, replays: counters.replays, syncs: counters.syncs,
     plays_a: counters.plays.A, plays_b: counters.plays.B, ended_a: counters.ended.A,
     ended_b: counters.ended.B, tap_to_play: counters.tap_to_play, blurs: attention.blurs,
     focuses: attention.focuses,
   }, extra);
-  app.append(el('h1', { text: q.feedback.type === 'scale' ? 'Which video do you prefer, and how much?' : 'Which video do you prefer?' }),
-    videoPair(q.a, q.b, counters, () => update()));
+  const scale = q.feedback.type === 'scale';
+  if (q.index === 0) app.append(el('p', { class: 'part-banner', role: 'status', text: PART_TEXT[q.feedback.type] }));
+  app.append(el('h1', { text: scale ? 'Which video do you prefer, and how much?' : 'Which video do you prefer?' }),
+    ...videoPair(q.a, q.b, counters, () => update()));
   const gate = el('p', { class: 'hint', text: q.require_watched ? 'Please watch both videos to the end first.' : '' });
-  if (q.feedback.type === 'scale') {
+  if (scale) {
     const start = valueToSlider(q.feedback.start);
     // chosen: the participant answered with the slider (a pointer down on it, or a change of its
     // value; focus alone, e.g. Tab, is not an answer). moved: the value changed at least once.
     let chosen = false, moved = false;
     const slider = el('input', { type: 'range', id: 'slider', min: -1, max: 1, step: q.feedback.epsilon,
-      value: start, disabled: true, 'aria-label': 'Preference between A (left) and B (right)' });
-    const shown = el('output', { id: 'slider-value', for: 'slider', text: 'Move the slider' });
+      value: start, disabled: true, 'aria-label': 'Preference between video A and video B',
+      'aria-valuetext': sliderText(sliderToValue(start), q.feedback.labels) + ', not answered yet' });
+    const value = el('output', { id: 'slider-value', for: 'slider', text: 'Move the slider' });
     const send = el('button', { id: 'submit', class: 'primary', text: 'Submit', disabled: true });
     update = () => {
       slider.disabled = !open();
@@ -273,24 +386,25 @@ function showQuery(step) {
     };
     const choose = () => {
       chosen = true;
-      shown.textContent = sliderText(sliderToValue(Number(slider.value)), q.feedback.labels);
+      value.textContent = sliderText(sliderToValue(Number(slider.value)), q.feedback.labels);
+      slider.setAttribute('aria-valuetext', value.textContent);  // what a screen reader says
       update();
     };
     slider.addEventListener('pointerdown', choose);  // a deliberate tap, also on the handle at 0
     slider.addEventListener('input', () => { moved = true; choose(); });
     send.addEventListener('click', () => {
-      const value = Math.round(sliderToValue(Number(slider.value)) / q.feedback.epsilon) * q.feedback.epsilon;
-      submit(step, { value: Number(value.toFixed(6)) }, measurements({ slider_start: q.feedback.start, moved }), send);
+      const level = Math.round(sliderToValue(Number(slider.value)) / q.feedback.epsilon) * q.feedback.epsilon;
+      submit(step, { value: Number(level.toFixed(6)) }, measurements({ slider_start: q.feedback.start, moved }), send);
     });
-    app.append(el('div', { class: 'slider' }, slider,
-      el('div', { class: 'slider-labels' }, el('span', { text: q.feedback.labels.a }),
-        el('span', { text: q.feedback.labels.neutral }), el('span', { text: q.feedback.labels.b })),
-      el('p', { class: 'slider-value' }, shown)),
+    app.append(el('div', { class: 'slider' }, el('div', { class: 'slider-track' }, slider),
+      el('div', { class: 'slider-labels' }, placed('span', {}, q.feedback.labels.a),
+        placed('span', {}, q.feedback.labels.neutral), placed('span', {}, q.feedback.labels.b)),
+      el('p', { class: 'slider-value' }, value)),
     gate, el('p', { class: 'form-error', role: 'alert' }), el('div', { class: 'actions' }, send));
   } else {
     const buttons = SOFT_CHOICES.map(({ label, value }) => {
       const button = el('button', { class: 'choice', 'data-value': String(value), disabled: true,
-        text: q.feedback.labels[label] });
+        text: place(q.feedback.labels[label]) });
       button.addEventListener('click', () => {
         for (const b of buttons) b.disabled = true;
         submit(step, { value }, measurements({}));
@@ -301,7 +415,8 @@ function showQuery(step) {
       for (const b of buttons) b.disabled = !(open() && watched());
       gate.hidden = watched();
     };
-    app.append(el('div', { class: 'actions choices' }, ...buttons), gate, el('p', { class: 'form-error', role: 'alert' }));
+    app.append(el('div', { class: 'choices', role: 'group', 'aria-label': 'Your answer' }, ...buttons), gate,
+      el('p', { class: 'form-error', role: 'alert' }));
   }
   update();
   if (!exposed) setTimeout(() => { exposed = true; update(); }, exposureMs);
@@ -313,7 +428,7 @@ function showRating(step) {
   const video = el('video', { src: r.trajectory.video, poster: r.trajectory.poster, muted: true,
     playsinline: true, preload: 'auto', controls: true, autoplay: true });
   video.muted = true;
-  const set = el('fieldset', { class: 'likert' }, el('legend', { text: r.statement }));
+  const set = el('fieldset', { class: 'likert options-row' }, placed('legend', {}, r.statement));
   r.labels.forEach((label, i) => set.append(el('label', { class: 'option' },
     el('input', { type: 'radio', name: 'rating', value: String(i + 1), required: true }), ' ' + label)));
   const send = el('button', { class: 'primary', type: 'submit', text: 'Continue' });
@@ -322,7 +437,10 @@ function showRating(step) {
     event.preventDefault();
     submit(step, { rating: Number(new FormData(form).get('rating')) }, null, send);
   });
-  app.append(el('h1', { text: 'What the robot learned' }), el('figure', { class: 'video single' }, video), form);
+  app.append(el('h1', { text: 'What the robot learned' }),
+    placed('p', { class: 'explanation' }, r.explanation ||
+      'This video shows what the robot learned from your answers in the last part.'),
+    el('figure', { class: 'video single' }, video), form);
 }
 
 function showComplete(step) {

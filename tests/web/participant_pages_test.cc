@@ -1,0 +1,340 @@
+// The participant pages as a participant sees them, at the sizes of real screens (the viewport
+// exactly 1280x720, 1366x768, and a 390x844 phone with touch): every step kind on one screen, the
+// videos named by the layout shown, answer controls that cannot be confused, a replay button
+// reachable with the keyboard, response times that survive a reload, and the page's events
+// stored. Screenshots of every step at every size go to SCALESTUDY_SCREENSHOT_DIR.
+#include <gtest/gtest.h>
+
+#include <regex>
+#include <set>
+
+#include "../server/api_client.h"
+#include "browser_fixture.h"
+#include "store/database.h"
+#include "store/study_export.h"
+
+namespace scalestudy::testing {
+namespace {
+
+using nlohmann::json;
+
+struct Screen {
+  const char* name;
+  int width, height;
+  bool phone;
+};
+constexpr Screen kScreens[] = {
+    {"desktop_1280x720", 1280, 720, false},
+    {"laptop_1366x768", 1366, 768, false},
+    {"phone_390x844", 390, 844, true},
+};
+
+// What must be visible, without scrolling, on the first view of each kind of step: the question
+// and every answer control with its Submit.
+const std::map<std::string, std::vector<std::string>> kControls = {
+    {"consent", {"h1", ".actions button"}},
+    {"instructions", {"h1", "button.primary"}},
+    {"quiz", {"h1", "fieldset input", "button[type=submit]"}},
+    {"form", {"h1", "fieldset input", "button[type=submit]"}},
+    {"query/scale", {"h1", ".videos video", "#sync", "#slider", "#submit"}},
+    {"query/soft_choice", {"h1", ".videos video", "#sync", "button.choice"}},
+    {"rating", {"h1", "figure.video video", "input[name=rating]", "button[type=submit]"}},
+    {"survey", {"h1", "textarea", "button[type=submit]"}},
+    {"complete", {"h1", ".code"}},
+};
+
+std::string Shape(const json& step) {
+  const std::string kind = step["kind"];
+  return kind == "query" ? kind + "/" + step["query"]["feedback"]["type"].get<std::string>() : kind;
+}
+
+class ParticipantPagesTest : public BrowserTest {
+ protected:
+  // Shows the participant's current step in the browser and waits until it is drawn (for a
+  // query: both videos have a frame).
+  void ShowInBrowser(const std::string& token, const std::string& step_id) {
+    browser_->Navigate(server_->url() + "/p/" + token);
+    ASSERT_TRUE(browser_->WaitFor("return document.getElementById('app').dataset.step === '" +
+                                  step_id + "';"));
+    browser_->WaitFor(
+        "return [...document.querySelectorAll('video')].every(v => v.readyState >= 2);");
+  }
+  // The elements of `css` whose box is not wholly inside the viewport (empty: all visible), or
+  // "none" when nothing matches.
+  std::string OutsideViewport(const std::string& css) {
+    return browser_->Execute(
+        "const all = [...document.querySelectorAll(arguments[0])];"
+        "if (all.length === 0) return 'none';"
+        "return all.map(e => { const r = e.getBoundingClientRect();"
+        "  const inside = r.width > 0 && r.height > 0 && r.top >= 0 && r.left >= 0 &&"
+        "    r.bottom <= innerHeight + 0.5 && r.right <= innerWidth + 0.5;"
+        "  return inside ? '' : `${e.tagName}#${e.id}.${e.className} [${Math.round(r.left)}, "
+        "${Math.round(r.top)}, ${Math.round(r.right)}, ${Math.round(r.bottom)}] in ${innerWidth}x"
+        "${innerHeight}`; }).filter(s => s).join('; ');",
+        json::array({css}));
+  }
+  std::string ShownText() { return browser_->Execute("return document.body.innerText;"); }
+};
+
+// Item 1 and 2: at each size every step kind of the demo (and the Fetch study's preference form)
+// shows its question and answer controls inside the viewport, with no sideways scrolling; on the
+// phone no shown text says "left" or "right", and the protocol's {A}/{B} say "top"/"bottom".
+TEST_F(ParticipantPagesTest, EveryStepFitsOneScreenInTheWordsOfItsLayout) {
+  StartServer();
+  for (const Screen& screen : kScreens) {
+    SCOPED_TRACE(screen.name);
+    browser_->EmulateViewport(screen.width, screen.height, screen.phone);
+    Api api(server_->url());
+    const std::string token =
+        api.Post("/api/studies/demo_driver/participants", json::object()).body["token"];
+    json step = api.Get("/api/participants/" + token + "/step").body;
+    std::set<std::string> seen;
+    bool wrong_quiz_shown = false;
+    for (int guard = 0; guard < 40; ++guard) {
+      const std::string shape = Shape(step);
+      if (seen.insert(shape).second) {
+        ShowInBrowser(token, step["id"]);
+        Shot(std::string(screen.name) + "_" + std::regex_replace(shape, std::regex("/"), "_"));
+        for (const std::string& css : kControls.at(shape))
+          EXPECT_EQ(OutsideViewport(css), "") << shape << ": " << css;
+        EXPECT_EQ(browser_->Execute("return document.documentElement.scrollWidth <= innerWidth;"),
+                  true)
+            << shape << " is wider than the screen";
+        EXPECT_EQ(browser_->Execute("return document.activeElement.tagName;"), "H1") << shape;
+        const std::string text = ShownText();
+        if (screen.phone) {
+          EXPECT_FALSE(std::regex_search(text, std::regex("\\b(left|right)\\b", std::regex::icase)))
+              << shape << ": " << text;
+        }
+        if (shape == "instructions") {
+          EXPECT_NE(text.find(screen.phone ? "A (top) and B (bottom)" : "A (left) and B (right)"),
+                    std::string::npos)
+              << text;
+        }
+        if (shape.rfind("query/", 0) == 0) {
+          // The title names the question and the study; the first question of a block says what
+          // kind of answer this part takes.
+          EXPECT_EQ(browser_->Execute("return document.title;"),
+                    "Question " + std::to_string(step["query"]["index"].get<int>() + 1) + " of " +
+                        std::to_string(step["query"]["count"].get<int>()) + " - " +
+                        protocol_.title);
+          EXPECT_EQ(browser_->Execute("return !!document.querySelector('.part-banner');"),
+                    step["query"]["index"] == 0);
+          // The videos are large enough to judge, stacked on the phone.
+          const json boxes = browser_->Execute(
+              "return [...document.querySelectorAll('.videos video')].map(v => {"
+              " const r = v.getBoundingClientRect(); return [r.left, r.top, r.height]; });");
+          EXPECT_GE(boxes[0][2].get<double>(), 150) << boxes;
+          const int axis = screen.phone ? 1 : 0;  // B below A on the phone, else right of it
+          EXPECT_GT(boxes[1][axis].get<double>(), boxes[0][axis].get<double>()) << boxes;
+        }
+        if (shape == "query/soft_choice") {
+          // One row of three equal buttons, A first; Sync is smaller than the answers.
+          const json choices = browser_->Execute(
+              "return [...document.querySelectorAll('button.choice')].map(b => {"
+              " const r = b.getBoundingClientRect();"
+              " return [b.textContent, Math.round(r.top), Math.round(r.width), r.height]; });");
+          ASSERT_EQ(choices.size(), 3u);
+          EXPECT_EQ(choices[0][0], "A");
+          EXPECT_EQ(choices[1][0], "About equal");
+          EXPECT_EQ(choices[2][0], "B");
+          for (int i = 1; i < 3; ++i) {
+            EXPECT_EQ(choices[i][1], choices[0][1]) << choices;
+            EXPECT_NEAR(choices[i][2].get<double>(), choices[0][2].get<double>(), 1) << choices;
+          }
+          EXPECT_LT(browser_
+                        ->Execute("return document.getElementById('sync')"
+                                  ".getBoundingClientRect().height;")
+                        .get<double>(),
+                    choices[0][3].get<double>());
+        }
+      }
+      if (shape == "quiz" && !wrong_quiz_shown) {
+        // A wrong attempt first: the page marks it, says why and offers the instructions.
+        json wrong = ValidAnswer(protocol_, step);
+        for (auto& [id, answer] : wrong["response"]["answers"].items()) answer = 0;
+        ASSERT_EQ(api.Post("/api/participants/" + token + "/steps/" + step["id"].get<std::string>(),
+                           wrong)
+                      .status,
+                  200);
+        step = api.Get("/api/participants/" + token + "/step").body;
+        ShowInBrowser(token, step["id"]);
+        EXPECT_EQ(browser_->Execute("return document.querySelectorAll('fieldset.wrong .why')"
+                                    ".length;"),
+                  1);
+        EXPECT_NE(ShownText().find("towards the video you prefer"), std::string::npos)
+            << "the protocol's explanation is shown";
+        EXPECT_EQ(browser_->Execute("return document.querySelector('details.reread').open && "
+                                    "document.querySelector('details.reread').innerText.includes("
+                                    "'Sync Videos');"),
+                  true)
+            << "the instructions to read again";
+        Shot(std::string(screen.name) + "_quiz_wrong");
+        wrong_quiz_shown = true;
+      }
+      if (step["kind"] == "complete") break;
+      const Reply r =
+          api.Post("/api/participants/" + token + "/steps/" + step["id"].get<std::string>(),
+                   ValidAnswer(protocol_, step));
+      ASSERT_EQ(r.status, 200) << r.body;
+      step = r.body["next"];
+    }
+    EXPECT_EQ(seen.size(), 8u) << "every kind of the demo, both query kinds";
+    EXPECT_TRUE(wrong_quiz_shown);
+  }
+  // A landscape phone keeps the videos side by side.
+  browser_->EmulateViewport(844, 390, true);
+  const std::string token = ParticipantAt("query");
+  Api api(server_->url());
+  ShowInBrowser(token, api.Get("/api/participants/" + token + "/step").body["id"]);
+  EXPECT_EQ(
+      browser_->Execute("const v = [...document.querySelectorAll('.videos video')]"
+                        ".map(e => e.getBoundingClientRect());"
+                        "return Math.abs(v[0].top - v[1].top) < 1 && v[1].left > v[0].right;"),
+      true);
+  Shot("phone_landscape_844x390_query");
+}
+
+TEST_F(ParticipantPagesTest, TheFetchPreferenceFormFitsEachScreen) {
+  protocol_ = ShippedProtocol("fetch_experiment1");
+  StartServer();
+  const std::string token = ParticipantAt("form");
+  Api api(server_->url());
+  const std::string step = api.Get("/api/participants/" + token + "/step").body["id"];
+  for (const Screen& screen : kScreens) {
+    SCOPED_TRACE(screen.name);
+    browser_->EmulateViewport(screen.width, screen.height, screen.phone);
+    ShowInBrowser(token, step);
+    Shot(std::string(screen.name) + "_form");
+    for (const std::string& css : kControls.at("form")) EXPECT_EQ(OutsideViewport(css), "") << css;
+    EXPECT_EQ(browser_->Execute("return [...document.querySelectorAll('legend')].every(l => "
+                                "l.getBoundingClientRect().right <= "
+                                "l.parentElement.getBoundingClientRect().right + 0.5);"),
+              true)
+        << "a legend overflows its fieldset";
+  }
+}
+
+// Item 3: the slider's track is neutral with a tick at its centre, and a screen reader hears what
+// the page shows; a video that ended offers Replay, which the keyboard reaches and starts.
+TEST_F(ParticipantPagesTest, SliderSaysWhatItShowsAndEndedVideosOfferAReplay) {
+  StartServer();
+  browser_->EmulateViewport(1280, 720, false);
+  const std::string token = ParticipantAt("query");
+  Api api(server_->url());
+  json step = api.Get("/api/participants/" + token + "/step").body;
+  while (step["query"]["feedback"]["type"] != "scale") {  // a soft-choice block may come first
+    step = api.Post("/api/participants/" + token + "/steps/" + step["id"].get<std::string>(),
+                    ValidAnswer(protocol_, step))
+               .body["next"];
+  }
+  ShowInBrowser(token, step["id"]);
+  WaitUntilEnabled("#slider");
+  EXPECT_EQ(browser_->Execute("return getComputedStyle(document.getElementById('slider'))"
+                              ".appearance;"),
+            "none")
+      << "the browser's own range, with its one-sided fill";
+  const json tick = browser_->Execute(
+      "const t = document.querySelector('.slider-track'), s = getComputedStyle(t, '::before');"
+      "const r = t.getBoundingClientRect();"
+      "return [s.content, r.left + r.width / 2, r.left + parseFloat(s.left) + "
+      "parseFloat(s.width) / 2];");
+  EXPECT_EQ(tick[0], "\"\"") << tick;
+  EXPECT_NEAR(tick[1].get<double>(), tick[2].get<double>(), 1) << "the tick is not centred";
+  browser_->Type("#slider", "\ue012\ue012\ue012");  // ArrowLeft x3: towards A
+  EXPECT_EQ(browser_->Execute("return [document.getElementById('slider-value').textContent,"
+                              "document.getElementById('slider').getAttribute('aria-valuetext')];"),
+            json::array({"Prefer A (0.3)", "Prefer A (0.3)"}));
+
+  // The 4-second clips end: each shows Replay; Tab from the question's heading reaches it.
+  ASSERT_TRUE(browser_->WaitFor(
+      "return [...document.querySelectorAll('button.replay')].every(b => !b.hidden && "
+      "b.getBoundingClientRect().height > 0);",
+      15));
+  Shot("desktop_1280x720_query_ended");
+  browser_->Execute("document.querySelector('h1').focus();");
+  browser_->Type("h1", "\ue004");  // Tab
+  EXPECT_EQ(browser_->Execute("return document.activeElement.textContent;"), "↻ Replay A");
+  browser_->Type("button.replay", "\ue007");  // Enter
+  ASSERT_TRUE(browser_->WaitFor(
+      "const v = document.querySelector('.videos video'); return !v.paused && !v.ended;"));
+  EXPECT_EQ(browser_->Execute("return document.querySelector('button.replay').hidden;"), true);
+  browser_->Click("#submit");
+  WaitForStepAfter(step["id"]);
+  auto db = store::Database::Open(db_).value();
+  auto row = db->Prepare("SELECT replays FROM answers").value();
+  ASSERT_TRUE(row.Step().value());
+  EXPECT_EQ(row.ColumnInt(0), 1);
+}
+
+// Items 4 and 5: the response time runs from the question's first display in this tab, across a
+// reload, which meta.reloads counts; the page's events (sync, replay, reload) reach
+// client_events, also by sendBeacon when the page is left, and the export has them.
+TEST_F(ParticipantPagesTest, ResponseTimesSurviveAReloadAndEventsAreStored) {
+  StartServer();
+  browser_->EmulateViewport(1366, 768, false);
+  const std::string token = ParticipantAt("query");
+  Api api(server_->url());
+  const json step = api.Get("/api/participants/" + token + "/step").body;
+  const auto first_display = std::chrono::steady_clock::now();  // just before
+  ShowInBrowser(token, step["id"]);
+  browser_->Click("#sync");
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  browser_->Refresh();  // the page hides: its events leave by beacon
+  ASSERT_TRUE(browser_->WaitFor("return document.getElementById('app').dataset.step === '" +
+                                step["id"].get<std::string>() + "';"));
+  const bool scale = step["query"]["feedback"]["type"] == "scale";
+  WaitUntilEnabled(scale ? "#slider" : "button.choice[data-value='1']");
+  if (scale) {
+    browser_->Type("#slider", "\ue012");
+    browser_->Click("#submit");
+  } else {
+    browser_->Click("button.choice[data-value='1']");
+  }
+  WaitForStepAfter(step["id"]);
+  const double since_display =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - first_display)
+          .count();
+  auto db = store::Database::Open(db_).value();
+  auto row = db->Prepare(
+                   "SELECT a.rt_ms, json_extract(a.meta_json, '$.reloads'), "
+                   "(julianday(a.received_at) - julianday(s.shown_at)) * 86400000 "
+                   "FROM answers a JOIN steps s ON s.id = a.step_id")
+                 .value();
+  ASSERT_TRUE(row.Step().value());
+  EXPECT_GE(row.ColumnInt(0), 1500) << "rt_ms restarted at the reload";
+  EXPECT_LE(row.ColumnInt(0), since_display + 100);
+  EXPECT_LE(row.ColumnInt(0), row.ColumnDouble(2) + 50) << "longer than the server's own timing";
+  EXPECT_EQ(row.ColumnInt(1), 1);
+
+  // The events, with the step they happened on.
+  browser_->Navigate("about:blank");  // pagehide: whatever is queued leaves by beacon
+  auto kinds = [&] {
+    std::set<std::string> found;
+    auto q = db->Prepare(
+                   "SELECT e.kind FROM client_events e JOIN steps s ON s.id = e.step_id "
+                   "WHERE s.public_id = ?")
+                 .value();
+    q.Bind(1, step["id"].get<std::string>());
+    while (q.Step().value()) found.insert(q.ColumnText(0));
+    return found;
+  };
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (kinds().size() < 2 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_TRUE(kinds().count("sync")) << "sync";
+  EXPECT_TRUE(kinds().count("reload")) << "reload";
+  const store::Table events = store::ExportClientEvents(*db).value();
+  EXPECT_GE(events.rows.size(), 2u);
+  EXPECT_NE(std::find(events.columns.begin(), events.columns.end(), "client_time"),
+            events.columns.end());
+  const store::Table answers = store::ExportAnswers(*db).value();
+  const auto server_ms = std::find(answers.columns.begin(), answers.columns.end(), "server_ms");
+  ASSERT_NE(server_ms, answers.columns.end());
+  EXPECT_GE(std::get<std::int64_t>(
+                answers.rows[0][static_cast<size_t>(server_ms - answers.columns.begin())]),
+            1500);
+}
+
+}  // namespace
+}  // namespace scalestudy::testing
