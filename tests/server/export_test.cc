@@ -4,12 +4,14 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "bot/study_bot.h"
 #include "cli/commands.h"
 #include "export/table_formats.h"
 #include "store/study_export.h"
+#include "study/utc_time.h"
 #include "test_server.h"
 
 namespace scalestudy::testing {
@@ -134,6 +136,67 @@ TEST_F(ExportTest, CsvRoundTripsTheDatabase) {
   // Excel's byte-order mark on request only.
   EXPECT_EQ(Csv(tables[2], true).substr(0, 3), "\xEF\xBB\xBF");
   EXPECT_NE(Csv(tables[2]).substr(0, 3), "\xEF\xBB\xBF");
+}
+
+// The times in participants.csv and answers.csv, against the stored timestamps read here in C++:
+// registration to completion, each block's first question shown to its last answered, and each
+// answer's arrival after its query was served.
+TEST_F(ExportTest, TimesAreTheServersClock) {
+  auto db = store::Database::Open(db_).value();
+  const auto tables = store::ExportAll(*db).value();
+  auto seconds = [](const std::string& from, const std::string& to) {
+    return std::chrono::duration<double>(study::ParseUtcTimestamp(to).value() -
+                                         study::ParseUtcTimestamp(from).value())
+        .count();
+  };
+  auto cell = [](const store::Table& t, size_t row, const std::string& column) {
+    const auto at = std::find(t.columns.begin(), t.columns.end(), column);
+    EXPECT_NE(at, t.columns.end()) << column;
+    return t.rows[row][static_cast<size_t>(at - t.columns.begin())];
+  };
+  const store::Table& participants = tables[1];
+  ASSERT_EQ(participants.rows.size(), 4u);
+  for (size_t r = 0; r < participants.rows.size(); ++r) {
+    const std::int64_t id = std::get<std::int64_t>(cell(participants, r, "participant"));
+    auto p = db->Prepare("SELECT created_at, completed_at FROM participants WHERE id = ?").value();
+    ASSERT_TRUE(p.Bind(1, id).ok());
+    ASSERT_TRUE(p.Step().value());
+    if (r == 3) {  // the partial participant
+      EXPECT_TRUE(
+          std::holds_alternative<std::monostate>(cell(participants, r, "seconds_to_complete")));
+      EXPECT_TRUE(std::holds_alternative<std::monostate>(cell(participants, r, "block_seconds")));
+      continue;
+    }
+    EXPECT_NEAR(std::get<double>(cell(participants, r, "seconds_to_complete")),
+                seconds(p.ColumnText(0), p.ColumnText(1)), 0.051);
+    // Per block position: its first question shown and its last answered.
+    std::map<std::int64_t, std::pair<std::string, std::string>> spans;
+    auto b =
+        db->Prepare(
+              "SELECT block_position, shown_at, answered_at FROM steps WHERE participant_id = ? "
+              "AND kind IN ('query', 'attention_check') ORDER BY step_index")
+            .value();
+    ASSERT_TRUE(b.Bind(1, id).ok());
+    while (b.Step().value()) {
+      auto [span, fresh] = spans.try_emplace(b.ColumnInt(0), b.ColumnText(1), b.ColumnText(2));
+      if (!fresh) span->second.second = b.ColumnText(2);
+    }
+    ASSERT_EQ(spans.size(), 3u);
+    std::istringstream exported(std::get<std::string>(cell(participants, r, "block_seconds")));
+    for (const auto& [position, span] : spans) {
+      double v = -1;
+      ASSERT_TRUE(exported >> v) << "block " << position;
+      EXPECT_NEAR(v, seconds(span.first, span.second), 0.051) << "block " << position;
+    }
+  }
+  const store::Table& answers = tables[0];
+  for (size_t r = 0; r < answers.rows.size(); ++r) {
+    const double expected = seconds(std::get<std::string>(cell(answers, r, "shown_at")),
+                                    std::get<std::string>(cell(answers, r, "answered_at"))) *
+                            1000;
+    EXPECT_NEAR(static_cast<double>(std::get<std::int64_t>(cell(answers, r, "server_ms"))),
+                expected, 1.0);
+  }
 }
 
 TEST_F(ExportTest, WideTableAndJsonAgreeWithTheLongTable) {
