@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
-#include <regex>
 #include <set>
 
 #include "bot/study_bot.h"
@@ -426,20 +425,21 @@ TEST_F(BrowserTest, DashboardShowsParticipantsPlotsAndUpdatesLive) {
   // complete and time per block.
   EXPECT_EQ(browser_->Execute("return document.getElementById('participant-detail').hidden;"),
             true);
+  // Per row: the texts of both cells and whether they read as durations ("41 s", "2 min 5 s";
+  // per block "41 s · 38 s · 40 s", the demo's three blocks). std::regex is avoided here: GCC 12
+  // warns inside it under the sanitizers' -Werror build.
   const json times = browser_->Execute(
       "const head = [...document.querySelectorAll('#participant-table th')].map(t => "
       "t.textContent);"
-      "const at = head.indexOf('Time to complete');"
-      "return [...document.querySelectorAll('#participant-table [data-participant]')].map(r => "
-      "[r.children[at].textContent, r.children[at + 1].textContent]);");
+      "const at = head.indexOf('Time to complete'), d = '[0-9]+ (s|min [0-9]+ s)';"
+      "return [...document.querySelectorAll('#participant-table [data-participant]')].map(r => {"
+      "  const total = r.children[at].textContent, blocks = r.children[at + 1].textContent;"
+      "  return [total, blocks, new RegExp('^' + d + '$').test(total),"
+      "          new RegExp('^' + d + ' · ' + d + ' · ' + d + '$').test(blocks)]; });");
   ASSERT_EQ(times.size(), 4u) << times;
   for (int i = 0; i < 3; ++i) {
-    EXPECT_TRUE(
-        std::regex_match(times[i][0].get<std::string>(), std::regex("[0-9]+ (s|min [0-9]+ s)")))
-        << times;
-    const std::string blocks = times[i][1];  // "41 s · 38 s · 40 s": the demo's three blocks
-    EXPECT_TRUE(std::regex_match(blocks, std::regex("([0-9]+ (s|min [0-9]+ s)( · )?){3}")))
-        << blocks;
+    EXPECT_EQ(times[i][2], true) << times;
+    EXPECT_EQ(times[i][3], true) << times;
   }
   EXPECT_EQ(times[3][0], "—") << "not completed";
   // One participant's posterior: a bar per feature with its spread, and its history.

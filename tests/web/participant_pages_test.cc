@@ -5,7 +5,7 @@
 // stored. Screenshots of every step at every size go to SCALESTUDY_SCREENSHOT_DIR.
 #include <gtest/gtest.h>
 
-#include <regex>
+#include <algorithm>
 #include <set>
 
 #include "../server/api_client.h"
@@ -94,7 +94,9 @@ TEST_F(ParticipantPagesTest, EveryStepFitsOneScreenInTheWordsOfItsLayout) {
       const std::string shape = Shape(step);
       if (seen.insert(shape).second) {
         ShowInBrowser(token, step["id"]);
-        Shot(std::string(screen.name) + "_" + std::regex_replace(shape, std::regex("/"), "_"));
+        std::string name = shape;
+        std::replace(name.begin(), name.end(), '/', '_');
+        Shot(std::string(screen.name) + "_" + name);
         for (const std::string& css : kControls.at(shape))
           EXPECT_EQ(OutsideViewport(css), "") << shape << ": " << css;
         EXPECT_EQ(browser_->Execute("return document.documentElement.scrollWidth <= innerWidth;"),
@@ -103,7 +105,11 @@ TEST_F(ParticipantPagesTest, EveryStepFitsOneScreenInTheWordsOfItsLayout) {
         EXPECT_EQ(browser_->Execute("return document.activeElement.tagName;"), "H1") << shape;
         const std::string text = ShownText();
         if (screen.phone) {
-          EXPECT_FALSE(std::regex_search(text, std::regex("\\b(left|right)\\b", std::regex::icase)))
+          // In the page's own regular expressions (std::regex trips GCC 12's warnings under the
+          // sanitizers' -Werror build).
+          EXPECT_EQ(
+              browser_->Execute("return /\\b(left|right)\\b/i.test(document.body.innerText);"),
+              false)
               << shape << ": " << text;
         }
         if (shape == "instructions") {

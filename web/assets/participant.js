@@ -61,9 +61,9 @@ function titleOf(step) {
 }
 
 async function load() {
-  ClientEvents.start(token);
   const reply = await Api.request('GET', '/api/participants/' + encodeURIComponent(token) + '/step');
   if (reply.status !== 200) return showError(reply);
+  ClientEvents.start(token);  // a known link only: an unknown one's events would count as guesses
   show(reply.body, null, true);
   // A reload, or Back/Forward to this page: on the step it showed again.
   const navigation = performance.getEntriesByType('navigation')[0];
