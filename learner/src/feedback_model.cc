@@ -103,8 +103,8 @@ double FeedbackModel::TabulatedLogProbability(int level, double psi) const {
                      tables_->log_spacing, num_levels(), psi);
 }
 
-double FeedbackModel::SumTabulatedLogProbability(std::span<const int> levels,
-                                                 const Eigen::ArrayXd& psi) const {
+double FeedbackModel::SumTabulatedLogProbability(
+    std::span<const int> levels, const Eigen::Ref<const Eigen::ArrayXd>& psi) const {
   const Tables& t = *tables_;
   const Eigen::ArrayXd position = (psi + 1.0) * (1.0 / t.log_spacing);
   const int last_cell = t.log_size - 2;

@@ -10,31 +10,52 @@ namespace {
 constexpr double kMinStep = 1e-4;
 constexpr double kMaxStep = 1.0;
 
-// The answers in the form the likelihood needs: feature differences phi_P - phi_Q (K x d).
+// The answers in the form the likelihood needs: feature differences phi_P - phi_Q (K x d), in
+// runs of answers with the same feedback model (in the order each model first appears, the
+// answers' order within a run: with one model, the answers' own order).
 struct AnswerData {
   Matrix differences;
   std::vector<int> levels;
+  struct Run {
+    const FeedbackModel* model;
+    Eigen::Index begin, size;
+  };
+  std::vector<Run> runs;
 };
 
-AnswerData Prepare(const TrajectorySet& set, std::span<const Answer> answers) {
+AnswerData Prepare(const TrajectorySet& set, std::span<const ModelledAnswer> answers) {
+  std::vector<const FeedbackModel*> models;
+  for (const ModelledAnswer& a : answers) {
+    if (std::find(models.begin(), models.end(), a.model) == models.end()) models.push_back(a.model);
+  }
   AnswerData data;
   data.differences.resize(static_cast<Eigen::Index>(answers.size()), set.dimension());
   data.levels.reserve(answers.size());
-  for (size_t k = 0; k < answers.size(); ++k) {
-    data.differences.row(static_cast<Eigen::Index>(k)) =
-        set.feature(answers[k].p) - set.feature(answers[k].q);
-    data.levels.push_back(answers[k].level);
+  Eigen::Index row = 0;
+  for (const FeedbackModel* model : models) {
+    const Eigen::Index begin = row;
+    for (const ModelledAnswer& a : answers) {
+      if (a.model != model) continue;
+      data.differences.row(row++) = set.feature(a.answer.p) - set.feature(a.answer.q);
+      data.levels.push_back(a.answer.level);
+    }
+    data.runs.push_back({model, begin, row - begin});
   }
   return data;
+}
+
+std::vector<ModelledAnswer> WithModel(std::span<const Answer> answers, const FeedbackModel& model) {
+  std::vector<ModelledAnswer> out;
+  out.reserve(answers.size());
+  for (const Answer& a : answers) out.push_back({a, &model});
+  return out;
 }
 
 // Evaluates the unnormalised log posterior at a point of the chain, reusing buffers.
 class ChainState {
  public:
-  ChainState(const TrajectorySet& set, const FeedbackModel& model, const AlphaPrior& prior,
-             const AnswerData& data)
-      : model_(model),
-        prior_(prior),
+  ChainState(const TrajectorySet& set, const AlphaPrior& prior, const AnswerData& data)
+      : prior_(prior),
         data_(data),
         features_((set.features().rowwise() - set.features().colwise().mean()).cast<float>()) {
     rewards_.resize(set.size());
@@ -57,11 +78,18 @@ class ChainState {
     } else {  // the degenerate limits (delta = 0, alpha * delta underflow)
       for (Eigen::Index k = 0; k < gaps_.size(); ++k) psi_[k] = Psi(gaps_[k], alpha, *delta);
     }
-    return model_.SumTabulatedLogProbability(data_.levels, psi_) + log_prior;
+    // Eq. 19: the product over the answers, each run of answers under its own model's bins.
+    double log_likelihood = 0.0;
+    for (const AnswerData::Run& run : data_.runs) {
+      log_likelihood += run.model->SumTabulatedLogProbability(
+          std::span<const int>(data_.levels)
+              .subspan(static_cast<size_t>(run.begin), static_cast<size_t>(run.size)),
+          psi_.segment(run.begin, run.size));
+    }
+    return log_likelihood + log_prior;
   }
 
  private:
-  const FeedbackModel& model_;
   const AlphaPrior& prior_;
   const AnswerData& data_;
   // Column-major single-precision copy of the centred features for delta(w) (which is invariant
@@ -126,31 +154,42 @@ PosteriorSampler::PosteriorSampler(const TrajectorySet& set, const FeedbackModel
 
 double PosteriorSampler::LogPosterior(std::span<const Answer> answers, const Vector& w,
                                       double alpha) const {
+  return LogPosterior(WithModel(answers, model_), w, alpha);
+}
+
+double PosteriorSampler::LogPosterior(std::span<const ModelledAnswer> answers, const Vector& w,
+                                      double alpha) const {
   const AnswerData data = Prepare(set_, answers);
-  ChainState state(set_, model_, alpha_prior_, data);
+  ChainState state(set_, alpha_prior_, data);
   double delta = 0.0;
   return state.Evaluate(w.normalized(), alpha, &delta);
 }
 
 base::StatusOr<Posterior> PosteriorSampler::Sample(std::span<const Answer> answers, Rng& rng,
                                                    const Posterior* warm_start) const {
+  return Sample(WithModel(answers, model_), rng, warm_start);
+}
+
+base::StatusOr<Posterior> PosteriorSampler::Sample(std::span<const ModelledAnswer> answers,
+                                                   Rng& rng, const Posterior* warm_start) const {
   if (base::Status status = options_.Validate(); !status.ok()) return status;
   for (size_t k = 0; k < answers.size(); ++k) {
-    const Answer& a = answers[k];
+    const Answer& a = answers[k].answer;
     const std::string where = "answers[" + std::to_string(k) + "]";
+    if (answers[k].model == nullptr) return base::Status::Error(where + ": no feedback model");
     if (a.p < 0 || a.p >= set_.size() || a.q < 0 || a.q >= set_.size()) {
       return base::Status::Error(where + ": trajectory index out of range [0, " +
                                  std::to_string(set_.size()) + ")");
     }
     if (a.p == a.q) return base::Status::Error(where + ": p and q must be distinct trajectories");
-    if (a.level < 0 || a.level >= model_.num_levels()) {
+    if (a.level < 0 || a.level >= answers[k].model->num_levels()) {
       return base::Status::Error(where + ": level out of range [0, " +
-                                 std::to_string(model_.num_levels()) + ")");
+                                 std::to_string(answers[k].model->num_levels()) + ")");
     }
   }
   const int d = set_.dimension();
   const AnswerData data = Prepare(set_, answers);
-  ChainState state(set_, model_, alpha_prior_, data);
+  ChainState state(set_, alpha_prior_, data);
   Posterior posterior;
   posterior.samples.reserve(options_.num_samples);
 

@@ -16,9 +16,9 @@ struct Moments {
 };
 
 // E[w] and E[alpha] under f(w, alpha | D) by quadrature over the circle (w = (cos t, sin t))
-// and a midpoint grid of alpha in (0, 1], with the exact (untabulated) likelihood.
-Moments QuadratureMoments(const TrajectorySet& set, const FeedbackModel& model,
-                          const std::vector<Answer>& answers) {
+// and a midpoint grid of alpha in (0, 1], with the exact (untabulated) likelihood; each answer
+// under its own model.
+Moments QuadratureMoments(const TrajectorySet& set, const std::vector<ModelledAnswer>& answers) {
   const int angles = 2000, alphas = 400;
   std::vector<double> log_density(static_cast<size_t>(angles) * alphas);
   double max_log = -INFINITY;
@@ -30,9 +30,10 @@ Moments QuadratureMoments(const TrajectorySet& set, const FeedbackModel& model,
     for (int j = 0; j < alphas; ++j) {
       const double alpha = (j + 0.5) / alphas;
       double l = 0.0;
-      for (const Answer& a : answers) {
+      for (const ModelledAnswer& m : answers) {
+        const Answer& a = m.answer;
         const double gap = (set.feature(a.p) - set.feature(a.q)).dot(w);
-        l += model.LogProbability(a.level, Psi(gap, alpha, delta));
+        l += m.model->LogProbability(a.level, Psi(gap, alpha, delta));
       }
       log_density[static_cast<size_t>(i) * alphas + j] = l;
       max_log = std::max(max_log, l);
@@ -62,6 +63,14 @@ class PosteriorQuadratureTest : public ::testing::Test {
 
   void ExpectMatchesQuadrature(double epsilon, const std::vector<Answer>& answers) {
     const FeedbackModel model = FeedbackModel::Create(SliderScale::Scale(epsilon), 0.1).value();
+    std::vector<ModelledAnswer> modelled;
+    for (const Answer& a : answers) modelled.push_back({a, &model});
+    ExpectMatchesQuadrature(model, modelled);
+  }
+  // `sampler_model` is the sampler's own; each answer says its model.
+  void ExpectMatchesQuadrature(const FeedbackModel& sampler_model,
+                               const std::vector<ModelledAnswer>& answers) {
+    const FeedbackModel& model = sampler_model;
     SamplerOptions options;
     options.num_samples = 4000;
     options.thinning = 10;
@@ -70,7 +79,7 @@ class PosteriorQuadratureTest : public ::testing::Test {
     const PosteriorSampler sampler(set_, model, prior, options);
     Rng rng(2024);
     const Posterior posterior = sampler.Sample(answers, rng).value();
-    const Moments expected = QuadratureMoments(set_, model, answers);
+    const Moments expected = QuadratureMoments(set_, answers);
     const Vector mean_w = posterior.MeanW();
     // Tolerance: ~4 Monte Carlo standard errors of a chain with ~10% efficiency.
     constexpr double kTolerance = 0.05;
@@ -117,6 +126,58 @@ TEST_F(PosteriorQuadratureTest, SoftChoiceAnswers) {
   ExpectMatchesQuadrature(1.0, {{0, 1, 2}, {2, 3, 1}, {4, 5, 0}, {6, 7, 2}});
 }
 
+// One posterior from answers of two kinds (the paper's pilot learned sigma from both): the scale
+// answers' factors use the 21 bins of epsilon = 0.1, the soft choices' the 3 bins of epsilon = 1.
+TEST_F(PosteriorQuadratureTest, ScaleAndSoftChoiceAnswersInOnePosterior) {
+  const FeedbackModel scale = FeedbackModel::Create(SliderScale::Scale(0.1), 0.1).value();
+  const FeedbackModel soft = FeedbackModel::Create(SliderScale::Scale(1.0), 0.1).value();
+  Vector w_true(2);
+  w_true << -0.3, 0.95;
+  const SimulatedUser user(set_, w_true.normalized(), 0.6, 0.1);
+  Rng rng(11);
+  std::vector<ModelledAnswer> answers;
+  for (auto [p, q] : {std::pair{0, 1}, {2, 3}, {4, 5}}) {
+    answers.push_back({{p, q, user.AnswerLevel(p, q, scale.scale(), rng)}, &scale});
+  }
+  for (auto [p, q] : {std::pair{6, 7}, {1, 6}, {3, 4}}) {
+    answers.push_back({{p, q, user.AnswerLevel(p, q, soft.scale(), rng)}, &soft});
+  }
+  std::swap(answers[0], answers[4]);  // interleaved kinds
+  ExpectMatchesQuadrature(soft, answers);
+}
+
+// Eq. 19 factorises over the answers: the mixed log posterior is the sum of its parts' (the
+// uniform alpha prior's log density is 0), and a level is checked against its own answer's model.
+TEST_F(PosteriorQuadratureTest, MixedLogPosteriorIsTheSumOfItsKindsAndLevelsAreCheckedPerModel) {
+  const FeedbackModel scale = FeedbackModel::Create(SliderScale::Scale(0.1), 0.2).value();
+  const FeedbackModel soft = FeedbackModel::Create(SliderScale::Scale(1.0), 0.2).value();
+  const UniformAlphaPrior prior;
+  const PosteriorSampler sampler(set_, scale, prior, SamplerOptions{});
+  const std::vector<Answer> slider = {{0, 1, 17}, {2, 3, 4}};
+  const std::vector<Answer> buttons = {{4, 5, 2}, {6, 7, 0}};
+  const std::vector<ModelledAnswer> mixed = {
+      {slider[0], &scale}, {buttons[0], &soft}, {slider[1], &scale}, {buttons[1], &soft}};
+  const PosteriorSampler soft_sampler(set_, soft, prior, SamplerOptions{});
+  Vector w(2);
+  w << 0.8, 0.6;
+  const std::vector<ModelledAnswer> reordered = {mixed[3], mixed[0], mixed[2], mixed[1]};
+  for (double alpha : {0.1, 0.5, 1.0}) {
+    const double parts =
+        sampler.LogPosterior(slider, w, alpha) + soft_sampler.LogPosterior(buttons, w, alpha);
+    EXPECT_NEAR(sampler.LogPosterior(mixed, w, alpha), parts, 1e-9);
+    EXPECT_NEAR(sampler.LogPosterior(reordered, w, alpha), parts, 1e-9);  // any order
+  }
+  Rng rng(1);
+  // A slider level (17) under the soft-choice model, which has 3 levels.
+  auto bad = sampler.Sample(std::vector<ModelledAnswer>{{slider[0], &soft}}, rng);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("answers[0]: level out of range [0, 3)"), std::string::npos)
+      << bad.status().message();
+  auto none = sampler.Sample(std::vector<ModelledAnswer>{{slider[0], nullptr}}, rng);
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.status().message().find("no feedback model"), std::string::npos);
+}
+
 class PosteriorSamplerTest : public ::testing::Test {
  protected:
   PosteriorSamplerTest()
@@ -147,7 +208,7 @@ TEST_F(PosteriorSamplerTest, NoAnswersGivesExactPriorDraws) {
   SamplerOptions options;
   options.num_samples = 5000;
   const PosteriorSampler sampler(set_, model_, prior_, options);
-  const Posterior posterior = sampler.Sample({}, rng).value();
+  const Posterior posterior = sampler.Sample(std::span<const Answer>(), rng).value();
   EXPECT_EQ(posterior.samples.size(), 5000u);
   EXPECT_NEAR(posterior.MeanAlpha(), 0.5, 0.02);
   EXPECT_LT(posterior.MeanW().norm(), 0.05);

@@ -47,7 +47,8 @@ class FeedbackModel {
   double TabulatedLogProbability(int level, double psi) const;
   // sum_k TabulatedLogProbability(levels[k], psi[k]) for psi already in [-1, 1]; the sampler's
   // per-step likelihood. levels.size() == psi.size().
-  double SumTabulatedLogProbability(std::span<const int> levels, const Eigen::ArrayXd& psi) const;
+  double SumTabulatedLogProbability(std::span<const int> levels,
+                                    const Eigen::Ref<const Eigen::ArrayXd>& psi) const;
 
   // The banded table of P(mu | psi) and entropies used by information gain.
   const ProbabilityTable& probability_table() const;

@@ -1,4 +1,5 @@
-// Posterior over (w, alpha) given scale answers (paper eq. 19), sampled by Metropolis-Hastings.
+// Posterior over (w, alpha) given scale answers (paper eq. 19), possibly of several feedback
+// kinds, sampled by Metropolis-Hastings.
 #ifndef LEARNER_POSTERIOR_H_
 #define LEARNER_POSTERIOR_H_
 
@@ -35,6 +36,14 @@ struct Posterior {
   double StdDevAlpha() const;
 };
 
+// An answer with the feedback model it was given under (a slider with its own epsilon, or soft
+// choice): one posterior can hold answers of several kinds, as eq. 19 is a product over the
+// answers and each factor uses its own answer's bins. `model` must outlive the sampling.
+struct ModelledAnswer {
+  Answer answer;
+  const FeedbackModel* model = nullptr;
+};
+
 struct SamplerOptions {
   int num_samples = 200;    // M, samples kept (reference value)
   int burn_in = 1000;       // MH steps discarded first (reference value)
@@ -62,6 +71,7 @@ struct SamplerOptions {
 // Proposals: w' = normalise(w + step * N(0, I)) (symmetric on the sphere), alpha' = alpha +
 // step * U(-1/2, 1/2), rejected outside (0, 1]; and, with antipodal_probability, (-w, alpha).
 // With no answers, returns M exact prior draws.
+// Answers of several kinds (ModelledAnswer) each use their own model's P(mu | psi).
 // Holds references to the set, model and prior: they must outlive the sampler. Thread-safe
 // (Sample is const); use one Rng per thread.
 class PosteriorSampler {
@@ -75,10 +85,16 @@ class PosteriorSampler {
   // chain).
   base::StatusOr<Posterior> Sample(std::span<const Answer> answers, Rng& rng,
                                    const Posterior* warm_start = nullptr) const;
+  // The same for answers of several kinds, each with its own model (the sampler's own model is
+  // then unused). With every answer under the sampler's model, the chain is the one above, bit
+  // for bit.
+  base::StatusOr<Posterior> Sample(std::span<const ModelledAnswer> answers, Rng& rng,
+                                   const Posterior* warm_start = nullptr) const;
 
   // log f(w, alpha | D) up to a constant, with the tabulated likelihood used by the sampler;
   // w need not be normalised. -infinity outside the prior's support.
   double LogPosterior(std::span<const Answer> answers, const Vector& w, double alpha) const;
+  double LogPosterior(std::span<const ModelledAnswer> answers, const Vector& w, double alpha) const;
 
  private:
   const TrajectorySet& set_;
