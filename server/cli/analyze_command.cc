@@ -1,8 +1,10 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 
 #include "analysis/analysis_report.h"
+#include "analysis/sigma_fit.h"
 #include "analysis/study_analysis.h"
 #include "analysis/study_measures.h"
 #include "cli/commands.h"
@@ -21,7 +23,7 @@ namespace scalestudy {
 
 int AnalyzeCommand(const std::vector<std::string>& args) {
   namespace po = boost::program_options;
-  std::string db_path, protocol_path, out_dir;
+  std::string db_path, protocol_path, out_dir, fit_sigma;
   po::options_description options(
       "scalestudy analyze: the paper's dependent measures (section 6) of a study database - the "
       "validation log-likelihood per learning block, Likert ratings, the post-survey - with mean "
@@ -35,7 +37,12 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
       "also analyse participants who have not completed (their finished "
       "blocks)")("replay",
                  "recompute every posterior from the stored answers instead of reading the "
-                 "stored samples (a check: the results are the same)");
+                 "stored samples (a check: the results are the same)")(
+      "fit-sigma", po::value(&fit_sigma),
+      "FROM:TO:STEP, e.g. 0.05:1.00:0.05: the paper's pilot procedure - for each sigma, one "
+      "posterior per participant from all learning answers (of every kind) and the validation "
+      "log-likelihood under the same sigma; prints the curve and its argmax, writes "
+      "sigma_fit.csv and figure_sigma_fit.svg and adds the figure to the report");
   po::variables_map vm;
   if (auto exit_code = ParseOptions(args, options, vm, "scalestudy analyze")) return *exit_code;
   auto fail = [](const std::string& message, int code = 1) {
@@ -45,6 +52,12 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
   if (db_path.empty() || protocol_path.empty() || out_dir.empty())
     return fail("--db FILE, --protocol FILE and --out DIR are required", 2);
   if (!std::filesystem::is_regular_file(db_path)) return fail(db_path + ": no such database");
+  std::vector<double> sigmas;
+  if (!fit_sigma.empty()) {
+    auto grid = analysis::ParseSigmaGrid(fit_sigma);
+    if (!grid.ok()) return fail("--fit-sigma: " + grid.status().message(), 2);
+    sigmas = std::move(grid).value();
+  }
   auto protocol = study::LoadProtocol(protocol_path);
   if (!protocol.ok()) return fail(protocol.status().message());
   auto db = store::Database::Open(db_path, store::Database::Options{.create = false});
@@ -82,7 +95,26 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
   auto write = [&](const std::string& name, auto&& body) {
     return WriteOutputFile("scalestudy analyze", out_dir + "/" + name, body);
   };
-  const auto figures = analysis::AnalysisFigures(result);
+  auto figures = analysis::AnalysisFigures(result);
+  std::optional<analysis::SigmaFit> sigma_fit;
+  if (!sigmas.empty()) {
+    auto participants = store::LoadParticipantResults(**db, protocol->study_id);
+    if (!participants.ok()) return fail(db_path + ": " + participants.status().message());
+    std::vector<store::ParticipantResults> fitted;
+    for (auto& p : *participants) {
+      if (p.status == study::ParticipantStatus::kCompleted || vm.count("include-incomplete"))
+        fitted.push_back(std::move(p));
+    }
+    auto fit = analysis::FitSigma(*protocol, *set, fitted, sigmas, protocol->model.sampler);
+    if (!fit.ok()) return fail(fit.status().message());
+    sigma_fit = std::move(fit).value();
+    std::cout << "sigma\tvalidation_log_likelihood\n";
+    for (const auto& point : sigma_fit->curve)
+      std::cout << point.sigma << "\t" << point.log_likelihood << "\n";
+    std::cout << "best sigma: " << sigma_fit->best_sigma << " (" << sigma_fit->participants
+              << " participants)\n";
+    figures.push_back({"figure_sigma_fit.svg", analysis::SigmaFitSvg(*sigma_fit)});
+  }
   bool ok = write("analysis.json", [&](std::ostream& out) {
     out << analysis::AnalysisJson(result).dump(2) << "\n";
   });
@@ -92,6 +124,14 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
   ok = ok && write("survey.csv", [&](std::ostream& out) {
          exporting::WriteCsv(analysis::SurveyTable(result, *protocol), out, false);
        });
+  if (sigma_fit) {
+    ok = ok && write("sigma_fit.csv", [&](std::ostream& out) {
+           out << "sigma,validation_log_likelihood\n";
+           out.precision(17);
+           for (const auto& point : sigma_fit->curve)
+             out << point.sigma << "," << point.log_likelihood << "\n";
+         });
+  }
   for (const auto& f : figures)
     ok = ok && write(f.file_name, [&](std::ostream& out) { out << f.svg; });
   ok = ok && write("report.html",

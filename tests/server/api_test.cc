@@ -130,8 +130,8 @@ TEST_P(ShippedProtocolTest, BotsCompleteTheStudyAsTheProtocolDefines) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Shipped, ShippedProtocolTest,
-                         ::testing::Values("demo_driver", "fetch_experiment1",
-                                           "fetch_experiment2"));
+                         ::testing::Values("demo_driver", "fetch_experiment1", "fetch_experiment2",
+                                           "fetch_pilot"));
 
 TEST_F(StudyApiTest, LearningMovesThePosteriorTowardsTheBotsPreferences) {
   Start();
