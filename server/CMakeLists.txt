@@ -40,7 +40,7 @@ target_link_libraries(scalestudy_export PUBLIC scalestudy_store nlohmann_json::n
 # The paper's analysis (section 6): measures, statistics (Boost.Math), figures and report.
 add_library(scalestudy_analysis analysis/statistics.cc analysis/study_measures.cc
   analysis/study_analysis.cc analysis/bar_chart_svg.cc analysis/analysis_report.cc
-  analysis/sigma_fit.cc)
+  analysis/sigma_fit.cc analysis/mixed_validation.cc)
 target_include_directories(scalestudy_analysis PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(scalestudy_analysis PUBLIC scalestudy_study scalestudy_store Boost::headers
   nlohmann_json::nlohmann_json)

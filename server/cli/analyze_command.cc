@@ -4,6 +4,8 @@
 #include <optional>
 
 #include "analysis/analysis_report.h"
+#include "analysis/bar_chart_svg.h"
+#include "analysis/mixed_validation.h"
 #include "analysis/sigma_fit.h"
 #include "analysis/study_analysis.h"
 #include "analysis/study_measures.h"
@@ -23,7 +25,8 @@ namespace scalestudy {
 
 int AnalyzeCommand(const std::vector<std::string>& args) {
   namespace po = boost::program_options;
-  std::string db_path, protocol_path, out_dir, fit_sigma;
+  std::string db_path, protocol_path, out_dir, fit_sigma, mixed_validation;
+  int first_answers = 0;
   po::options_description options(
       "scalestudy analyze: the paper's dependent measures (section 6) of a study database - the "
       "validation log-likelihood per learning block, Likert ratings, the post-survey - with mean "
@@ -42,7 +45,13 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
       "FROM:TO:STEP, e.g. 0.05:1.00:0.05: the paper's pilot procedure - for each sigma, one "
       "posterior per participant from all learning answers (of every kind) and the validation "
       "log-likelihood under the same sigma; prints the curve and its argmax, writes "
-      "sigma_fit.csv and figure_sigma_fit.svg and adds the figure to the report");
+      "sigma_fit.csv and figure_sigma_fit.svg and adds the figure to the report")(
+      "mixed-validation", po::value(&mixed_validation),
+      "BLOCK:FIRST-LAST,...: a validation set of named answers from several blocks (the paper's "
+      "appendix: validation:1-3,soft_random:8-10), scored under each learning block's posterior "
+      "from its first --first-answers K answers; writes mixed_validation.json and "
+      "figure_mixed_validation.svg")("first-answers", po::value(&first_answers),
+                                     "K for --mixed-validation (the appendix: 7)");
   po::variables_map vm;
   if (auto exit_code = ParseOptions(args, options, vm, "scalestudy analyze")) return *exit_code;
   auto fail = [](const std::string& message, int code = 1) {
@@ -52,6 +61,9 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
   if (db_path.empty() || protocol_path.empty() || out_dir.empty())
     return fail("--db FILE, --protocol FILE and --out DIR are required", 2);
   if (!std::filesystem::is_regular_file(db_path)) return fail(db_path + ": no such database");
+  if (!mixed_validation.empty() && first_answers == 0)
+    return fail(
+        "--mixed-validation needs --first-answers K (the answers each posterior learns from)", 2);
   std::vector<double> sigmas;
   if (!fit_sigma.empty()) {
     auto grid = analysis::ParseSigmaGrid(fit_sigma);
@@ -96,6 +108,35 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
     return WriteOutputFile("scalestudy analyze", out_dir + "/" + name, body);
   };
   auto figures = analysis::AnalysisFigures(result);
+  std::optional<analysis::StudyAnalysis> mixed;
+  if (!mixed_validation.empty()) {
+    auto spec = analysis::ParseMixedValidation(*protocol, mixed_validation, first_answers);
+    if (!spec.ok()) return fail("--" + spec.status().field() + ": " + spec.status().message(), 2);
+    auto participants = store::LoadParticipantResults(**db, protocol->study_id);
+    if (!participants.ok()) return fail(db_path + ": " + participants.status().message());
+    std::vector<store::ParticipantResults> chosen;
+    for (auto& p : *participants) {
+      if (p.status == study::ParticipantStatus::kCompleted || vm.count("include-incomplete"))
+        chosen.push_back(std::move(p));
+    }
+    auto measured = analysis::MeasureOnMixedValidation(*protocol, **learner, chosen, *spec);
+    if (!measured.ok()) return fail(db_path + ": " + measured.status().message());
+    mixed = analysis::Analyze(*protocol, std::move(measured).value());
+    analysis::BarChart chart{"Mixed validation set (" + mixed_validation + "), first " +
+                                 std::to_string(first_answers) + " answers",
+                             "log P(D_validation | D)",
+                             {},
+                             std::nullopt,
+                             std::nullopt};
+    for (const auto& c : mixed->conditions) {
+      chart.bars.push_back(
+          {c.condition.label, c.log_likelihood.mean, c.log_likelihood.standard_error});
+      std::cout << "mixed validation: " << c.condition.label << " " << c.log_likelihood.mean
+                << " +- " << c.log_likelihood.standard_error << " (n = " << c.log_likelihood.n
+                << ")\n";
+    }
+    figures.push_back({"figure_mixed_validation.svg", analysis::BarChartSvg(chart)});
+  }
   std::optional<analysis::SigmaFit> sigma_fit;
   if (!sigmas.empty()) {
     auto participants = store::LoadParticipantResults(**db, protocol->study_id);
@@ -124,6 +165,11 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
   ok = ok && write("survey.csv", [&](std::ostream& out) {
          exporting::WriteCsv(analysis::SurveyTable(result, *protocol), out, false);
        });
+  if (mixed) {
+    ok = ok && write("mixed_validation.json", [&](std::ostream& out) {
+           out << analysis::AnalysisJson(*mixed).dump(2) << "\n";
+         });
+  }
   if (sigma_fit) {
     ok = ok && write("sigma_fit.csv", [&](std::ostream& out) {
            out << "sigma,validation_log_likelihood\n";

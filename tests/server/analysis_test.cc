@@ -11,6 +11,7 @@
 
 #include "analysis/analysis_report.h"
 #include "analysis/bar_chart_svg.h"
+#include "analysis/mixed_validation.h"
 #include "analysis/statistics.h"
 #include "analysis/study_analysis.h"
 #include "analysis/study_measures.h"
@@ -220,6 +221,130 @@ TEST_F(AnalysisTest, LogLikelihoodMatchesAnIndependentComputationFromTheStoredSa
     EXPECT_EQ(m.validation_log_likelihood.size(), 3u);
   }
   EXPECT_EQ(checked, 15);
+}
+
+// The appendix's "Validation Set with Mixture Data": the first 3 validation answers and the last 3
+// of the soft-choice random block, under each learning block's posterior after its first 7
+// answers (the one the study had then: its stored snapshot's mean), computed here by hand.
+TEST_F(AnalysisTest, MixedValidationSetMatchesAComputationByHand) {
+  const analysis::MixedValidationSpec spec =
+      analysis::ParseMixedValidation(*protocol_, "validation:1-3,soft_random:8-10", 7).value();
+  auto learner = study::StudyLearner::Create(*protocol_, SetFor(*protocol_)).value();
+  auto db = store::Database::Open(*db_).value();
+  std::vector<store::ParticipantResults> completed;
+  std::vector<store::ParticipantResults> all =
+      store::LoadParticipantResults(*db, protocol_->study_id).value();
+  for (auto& p : all)
+    if (p.status == study::ParticipantStatus::kCompleted) completed.push_back(std::move(p));
+  ASSERT_EQ(completed.size(), 5u);
+  const auto measures =
+      analysis::MeasureOnMixedValidation(*protocol_, *learner, completed, spec).value();
+  ASSERT_EQ(measures.size(), 5u);
+  const learner::TrajectorySet& set = SetFor(*protocol_);
+  const double sigma = protocol_->model.sigma;
+  for (size_t i = 0; i < completed.size(); ++i) {
+    const store::ParticipantResults& p = completed[i];
+    ASSERT_EQ(measures[i].participant_id, p.id);
+    // (trajectory a, b, level, epsilon, block id) of every answer, in the order answered.
+    struct Row {
+      int a, b, level;
+      double epsilon;
+      std::string block;
+      int position;
+    };
+    std::vector<Row> rows;
+    auto q = db->Query(
+                   "SELECT q.trajectory_a, q.trajectory_b, a.level, q.epsilon, "
+                   "json_extract(s.payload_json, '$.query.block.id'), q.block_position "
+                   "FROM answers a JOIN queries q ON q.step_id = a.step_id JOIN steps s ON s.id = "
+                   "a.step_id WHERE s.participant_id = ? ORDER BY s.step_index",
+                   p.id)
+                 .value();
+    while (q.Step().value())
+      rows.push_back({set.IndexOf(q.ColumnText(0)), set.IndexOf(q.ColumnText(1)),
+                      static_cast<int>(q.ColumnInt(2)), q.ColumnDouble(3), q.ColumnText(4),
+                      static_cast<int>(q.ColumnInt(5))});
+    auto of_block = [&](const std::string& id) {
+      std::vector<Row> out;
+      for (const Row& r : rows)
+        if (r.block == id) out.push_back(r);
+      return out;
+    };
+    const auto validation_rows = of_block("validation"), soft_rows = of_block("soft_random");
+    ASSERT_EQ(validation_rows.size(), 10u);
+    ASSERT_EQ(soft_rows.size(), 10u);
+    std::vector<Row> mixed(validation_rows.begin(), validation_rows.begin() + 3);
+    mixed.insert(mixed.end(), soft_rows.begin() + 7, soft_rows.end());
+    ASSERT_EQ(mixed.size(), 6u);
+    EXPECT_DOUBLE_EQ(mixed.back().epsilon, 1.0);  // soft choice
+    for (size_t b = 0; b < protocol_->blocks.size(); ++b) {
+      const study::Block& block = protocol_->blocks[b];
+      if (block.role != study::BlockRole::kLearning) continue;
+      const auto learned = of_block(block.id);
+      std::vector<learner::Answer> first;
+      for (int k = 0; k < 7; ++k) first.push_back({learned[k].a, learned[k].b, learned[k].level});
+      const learner::Posterior posterior =
+          learner->Replay(static_cast<int>(b), p.seed, learned[0].position, first).value();
+      // It is the posterior the study had after 7 answers.
+      auto snapshot = db->Query(
+                            "SELECT mean_w_json FROM posterior_snapshots WHERE participant_id = ? "
+                            "AND block_position = ? AND answer_count = 7",
+                            p.id, learned[0].position)
+                          .value();
+      ASSERT_TRUE(snapshot.Step().value());
+      const json stored_mean = json::parse(snapshot.ColumnText(0));
+      for (int j = 0; j < set.dimension(); ++j)
+        EXPECT_NEAR(stored_mean[j].get<double>(), posterior.MeanW()[j], 1e-9);
+      double mean = 0.0;
+      for (const auto& sample : posterior.samples) {
+        double best = -INFINITY, worst = INFINITY;
+        for (int t = 0; t < set.size(); ++t) {
+          best = std::max(best, set.feature(t).dot(sample.w));
+          worst = std::min(worst, set.feature(t).dot(sample.w));
+        }
+        double product = 1.0;
+        for (const Row& r : mixed) {
+          const double gap = (set.feature(r.a) - set.feature(r.b)).dot(sample.w);
+          const double psi = std::clamp(gap / (sample.alpha * (best - worst)), -1.0, 1.0);
+          product *= LevelProbability(r.level, psi, r.epsilon, sigma);
+        }
+        mean += product / static_cast<double>(posterior.samples.size());
+      }
+      ASSERT_TRUE(measures[i].validation_log_likelihood.count(static_cast<int>(b)));
+      EXPECT_NEAR(measures[i].validation_log_likelihood.at(static_cast<int>(b)), std::log(mean),
+                  1e-6)
+          << block.id;
+    }
+  }
+}
+
+TEST_F(AnalysisTest, MixedValidationSpecErrorsNameThePart) {
+  auto field = [&](const std::string& parts, int k) {
+    auto spec = analysis::ParseMixedValidation(*protocol_, parts, k);
+    return spec.ok() ? std::string("ok") : spec.status().field() + ": " + spec.status().message();
+  };
+  EXPECT_EQ(field("validation:1-3,soft_random:8-10", 7), "ok");
+  EXPECT_NE(field("validation:1-3,nope:1-2", 7).find("mixed-validation: 'nope:1-2': no block"),
+            std::string::npos);
+  EXPECT_NE(field("validation:0-3", 7).find("the range must be in [1, 10]"), std::string::npos);
+  EXPECT_NE(field("validation:3-11", 7).find("the range must be in [1, 10]"), std::string::npos);
+  EXPECT_NE(field("validation", 7).find("expected BLOCK:FIRST-LAST"), std::string::npos);
+  EXPECT_NE(field("validation:1-3,", 7).find("expected BLOCK:FIRST-LAST"), std::string::npos);
+  EXPECT_NE(field("soft_random:6-10", 7).find("are validated on and among its first 7"),
+            std::string::npos);
+  EXPECT_NE(field("validation:1-3", 11).find("first-answers: k must be in [1, 10]"),
+            std::string::npos);
+  const std::string out = *dir_ + "/mixed";
+  ASSERT_EQ(AnalyzeCommand({"--db", *db_, "--protocol", *protocol_path_, "--out", out,
+                            "--mixed-validation", "validation:1-3,soft_random:8-10",
+                            "--first-answers", "7"}),
+            0);
+  const json written = json::parse(std::ifstream(out + "/mixed_validation.json"));
+  EXPECT_EQ(written["conditions"].size(), 3u);
+  EXPECT_TRUE(std::filesystem::exists(out + "/figure_mixed_validation.svg"));
+  EXPECT_EQ(AnalyzeCommand({"--db", *db_, "--protocol", *protocol_path_, "--out", out,
+                            "--mixed-validation", "validation:1-3"}),
+            2);
 }
 
 TEST_F(AnalysisTest, ReplayingTheAnswersGivesTheStoredPosteriorsMeasures) {
