@@ -226,7 +226,7 @@ TEST_F(AnalysisTest, LogLikelihoodMatchesAnIndependentComputationFromTheStoredSa
 // The appendix's "Validation Set with Mixture Data": the first 3 validation answers and the last 3
 // of the soft-choice random block, under each learning block's posterior after its first 7
 // answers (the one the study had then: its stored snapshot's mean), computed here by hand.
-TEST_F(AnalysisTest, MixedValidationSetMatchesAComputationByHand) {
+TEST_F(AnalysisTest, MixedValidationSetMatchesAComputationByHandAndTheCommandWritesIt) {
   const analysis::MixedValidationSpec spec =
       analysis::ParseMixedValidation(*protocol_, "validation:1-3,soft_random:8-10", 7).value();
   auto learner = study::StudyLearner::Create(*protocol_, SetFor(*protocol_)).value();
@@ -316,9 +316,9 @@ TEST_F(AnalysisTest, MixedValidationSetMatchesAComputationByHand) {
           << block.id;
     }
   }
-}
 
-TEST_F(AnalysisTest, MixedValidationSpecErrorsNameThePart) {
+  // Mistakes name the part; the command writes the analysis (here, not in a test of its own:
+  // ctest runs each test in its own process, which would play the bots again).
   auto field = [&](const std::string& parts, int k) {
     auto spec = analysis::ParseMixedValidation(*protocol_, parts, k);
     return spec.ok() ? std::string("ok") : spec.status().field() + ": " + spec.status().message();

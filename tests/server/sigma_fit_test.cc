@@ -95,22 +95,21 @@ std::string* SigmaFitTest::db_ = nullptr;
 std::string* SigmaFitTest::protocol_path_ = nullptr;
 study::Protocol* SigmaFitTest::protocol_ = nullptr;
 
-TEST_F(SigmaFitTest, TwentyPilotParticipantsGiveBackTheirSigma) {
+TEST_F(SigmaFitTest, PilotParticipantsGiveBackTheirSigmaThroughTheCommand) {
   const analysis::SigmaFit fit = Fit(20, analysis::ParseSigmaGrid("0.1:0.8:0.05").value());
   EXPECT_EQ(fit.participants, 20);
   ASSERT_EQ(fit.curve.size(), 15u);
   EXPECT_NEAR(fit.best_sigma, kTrueSigma, 0.1);
   // Too little noise is much worse than the truth: answers far from psi are then unlikely.
   EXPECT_LT(fit.curve.front().log_likelihood + 10, fit.curve[5].log_likelihood);
-}
 
-TEST_F(SigmaFitTest, ThreeParticipantsAsInThePaper) {
-  const analysis::SigmaFit fit = Fit(3, analysis::ParseSigmaGrid("0.1:0.8:0.05").value());
-  EXPECT_EQ(fit.participants, 3);
-  for (const auto& point : fit.curve) EXPECT_TRUE(std::isfinite(point.log_likelihood));
-}
+  // Three, as in the paper's pilot: a flatter curve (its points are printed above).
+  const analysis::SigmaFit three = Fit(3, analysis::ParseSigmaGrid("0.1:0.8:0.05").value());
+  EXPECT_EQ(three.participants, 3);
+  for (const auto& point : three.curve) EXPECT_TRUE(std::isfinite(point.log_likelihood));
 
-TEST_F(SigmaFitTest, TheCommandPrintsWritesAndPlotsTheFit) {
+  // The command (one test with the fits above: ctest runs each test in its own process, which
+  // would play the 20 participants again).
   const std::string out = *dir_ + "/analysis";
   ASSERT_EQ(AnalyzeCommand({"--db", *db_, "--protocol", *protocol_path_, "--out", out,
                             "--fit-sigma", "0.2:0.5:0.1"}),
