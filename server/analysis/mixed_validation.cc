@@ -82,19 +82,11 @@ base::StatusOr<std::vector<ParticipantMeasures>> MeasureOnMixedValidation(
     // The answers of each block index, in the order answered, and the block's position.
     std::map<int, std::vector<learner::Answer>> answers;
     std::map<int, int> position_of;
-    for (const store::AnsweredQueryResult& a : participant.answers) {
-      if (a.block_position < 0 ||
-          a.block_position >= static_cast<int>(participant.block_order.size()))
-        return Status::Error("participant " + std::to_string(participant.id) +
-                             ": an answer of unknown block position");
-      const int index = participant.block_order[static_cast<size_t>(a.block_position)];
-      const int p = set.IndexOf(a.trajectory_a), q = set.IndexOf(a.trajectory_b);
-      if (p < 0 || q < 0)
-        return Status::Error("participant " + std::to_string(participant.id) + ": trajectory '" +
-                             (p < 0 ? a.trajectory_a : a.trajectory_b) +
-                             "' is not in the trajectory set");
-      answers[index].push_back({p, q, a.level});
-      position_of[index] = a.block_position;
+    auto listed = LearnerAnswers(protocol, participant, set);
+    if (!listed.ok()) return listed.status();
+    for (const LearnerAnswer& a : *listed) {
+      answers[a.block_index].push_back(a.answer);
+      position_of[a.block_index] = a.block_position;
     }
     std::vector<learner::ValidationAnswers> validation;
     bool complete = true;

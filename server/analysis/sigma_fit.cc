@@ -6,6 +6,7 @@
 #include <map>
 
 #include "analysis/bar_chart_svg.h"
+#include "analysis/study_measures.h"
 #include "learner/alpha_prior.h"
 #include "learner/feedback_model.h"
 #include "learner/metrics.h"
@@ -83,23 +84,15 @@ base::StatusOr<SigmaFit> FitSigma(const study::Protocol& protocol,
     double total = 0.0;
     int counted = 0;
     for (const store::ParticipantResults& p : participants) {
+      auto listed = LearnerAnswers(protocol, p, set);
+      if (!listed.ok()) return listed.status();
       ParticipantAnswers answers;
-      for (const store::AnsweredQueryResult& a : p.answers) {
-        if (a.block_position < 0 || a.block_position >= static_cast<int>(p.block_order.size()))
-          return Status::Error("participant " + std::to_string(p.id) +
-                               ": an answer of unknown block position");
-        const int block_index = p.block_order[static_cast<size_t>(a.block_position)];
-        const int first = set.IndexOf(a.trajectory_a), second = set.IndexOf(a.trajectory_b);
-        if (first < 0 || second < 0)
-          return Status::Error("participant " + std::to_string(p.id) + ": trajectory '" +
-                               (first < 0 ? a.trajectory_a : a.trajectory_b) +
-                               "' is not in the trajectory set");
-        const learner::FeedbackModel* model = &models[static_cast<size_t>(block_index)];
-        const learner::Answer answer{first, second, a.level};
+      for (const LearnerAnswer& a : *listed) {
+        const learner::FeedbackModel* model = &models[static_cast<size_t>(a.block_index)];
         if (a.role == study::BlockRole::kLearning)
-          answers.learning.push_back({answer, model});
+          answers.learning.push_back({a.answer, model});
         else
-          answers.validation[model].push_back(answer);
+          answers.validation[model].push_back(a.answer);
       }
       if (answers.learning.empty() || answers.validation.empty()) continue;
       // The sampler's own model is unused: every answer carries its block's.

@@ -46,6 +46,30 @@ std::vector<std::string> SurveyLikertFields(const study::Protocol& protocol) {
   return fields;
 }
 
+base::StatusOr<std::vector<LearnerAnswer>> LearnerAnswers(
+    const study::Protocol& protocol, const store::ParticipantResults& participant,
+    const learner::TrajectorySet& set) {
+  std::vector<LearnerAnswer> out;
+  out.reserve(participant.answers.size());
+  for (const store::AnsweredQueryResult& a : participant.answers) {
+    const bool known_position = a.block_position >= 0 &&
+                                a.block_position < static_cast<int>(participant.block_order.size());
+    const int index =
+        known_position ? participant.block_order[static_cast<size_t>(a.block_position)] : -1;
+    if (index < 0 || index >= static_cast<int>(protocol.blocks.size()))
+      return Status::Error("participant " + std::to_string(participant.id) +
+                           ": an answer of unknown block position " +
+                           std::to_string(a.block_position));
+    const int p = set.IndexOf(a.trajectory_a), q = set.IndexOf(a.trajectory_b);
+    if (p < 0 || q < 0)
+      return Status::Error("participant " + std::to_string(participant.id) + ": trajectory '" +
+                           (p < 0 ? a.trajectory_a : a.trajectory_b) +
+                           "' is not in the trajectory set (is it the study's features file?)");
+    out.push_back({index, a.block_position, a.role, {p, q, a.level}});
+  }
+  return out;
+}
+
 base::StatusOr<learner::Posterior> ParseStoredSamples(const std::string& samples_json,
                                                       int dimension) {
   const json parsed = json::parse(samples_json, nullptr, /*allow_exceptions=*/false);
@@ -94,18 +118,9 @@ base::StatusOr<ParticipantMeasures> MeasureParticipant(
 
   // The answers of each block position, as the learner's (p, q, level).
   std::vector<std::vector<learner::Answer>> answers(positions);
-  for (const auto& a : participant.answers) {
-    if (!block_at(a.block_position))
-      return Status::Error("participant " + std::to_string(participant.id) +
-                           ": an answer of unknown block position " +
-                           std::to_string(a.block_position));
-    const int p = set.IndexOf(a.trajectory_a), q = set.IndexOf(a.trajectory_b);
-    if (p < 0 || q < 0)
-      return Status::Error("participant " + std::to_string(participant.id) + ": trajectory '" +
-                           (p < 0 ? a.trajectory_a : a.trajectory_b) +
-                           "' is not in the trajectory set (is it the study's features file?)");
-    answers[a.block_position].push_back({p, q, a.level});
-  }
+  auto listed = LearnerAnswers(protocol, participant, set);
+  if (!listed.ok()) return listed.status();
+  for (const LearnerAnswer& a : *listed) answers[a.block_position].push_back(a.answer);
   auto complete = [&](int position) {
     return static_cast<int>(answers[position].size()) == block_at(position)->queries;
   };

@@ -53,6 +53,20 @@ enum class PosteriorSource {
   kReplay,
 };
 
+// A participant's answered query as the learner takes it: the protocol block it belongs to, its
+// position in the participant's order, its role, and (p, q, level) on that block's scale.
+struct LearnerAnswer {
+  int block_index = 0;
+  int block_position = 0;
+  study::BlockRole role = study::BlockRole::kLearning;
+  learner::Answer answer;
+};
+// The participant's answers in the order answered; an error names the participant for an answer
+// of an unknown block position or a trajectory that is not in `set`.
+base::StatusOr<std::vector<LearnerAnswer>> LearnerAnswers(
+    const study::Protocol& protocol, const store::ParticipantResults& participant,
+    const learner::TrajectorySet& set);
+
 // `snapshots` are the participant's posterior snapshots (StudyStore::LoadPosteriorSnapshots).
 base::StatusOr<ParticipantMeasures> MeasureParticipant(
     const study::Protocol& protocol, const study::StudyLearner& learner,

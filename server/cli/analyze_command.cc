@@ -108,18 +108,25 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
     return WriteOutputFile("scalestudy analyze", out_dir + "/" + name, body);
   };
   auto figures = analysis::AnalysisFigures(result);
+  // The participants the extra analyses read: the completed ones, or all with
+  // --include-incomplete.
+  auto chosen_participants = [&]() -> base::StatusOr<std::vector<store::ParticipantResults>> {
+    auto all = store::LoadParticipantResults(**db, protocol->study_id);
+    if (!all.ok()) return all.status();
+    std::vector<store::ParticipantResults> chosen;
+    for (auto& p : *all) {
+      if (p.status == study::ParticipantStatus::kCompleted || vm.count("include-incomplete"))
+        chosen.push_back(std::move(p));
+    }
+    return chosen;
+  };
   std::optional<analysis::StudyAnalysis> mixed;
   if (!mixed_validation.empty()) {
     auto spec = analysis::ParseMixedValidation(*protocol, mixed_validation, first_answers);
     if (!spec.ok()) return fail("--" + spec.status().field() + ": " + spec.status().message(), 2);
-    auto participants = store::LoadParticipantResults(**db, protocol->study_id);
-    if (!participants.ok()) return fail(db_path + ": " + participants.status().message());
-    std::vector<store::ParticipantResults> chosen;
-    for (auto& p : *participants) {
-      if (p.status == study::ParticipantStatus::kCompleted || vm.count("include-incomplete"))
-        chosen.push_back(std::move(p));
-    }
-    auto measured = analysis::MeasureOnMixedValidation(*protocol, **learner, chosen, *spec);
+    auto chosen = chosen_participants();
+    if (!chosen.ok()) return fail(db_path + ": " + chosen.status().message());
+    auto measured = analysis::MeasureOnMixedValidation(*protocol, **learner, *chosen, *spec);
     if (!measured.ok()) return fail(db_path + ": " + measured.status().message());
     mixed = analysis::Analyze(*protocol, std::move(measured).value());
     analysis::BarChart chart{"Mixed validation set (" + mixed_validation + "), first " +
@@ -139,14 +146,9 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
   }
   std::optional<analysis::SigmaFit> sigma_fit;
   if (!sigmas.empty()) {
-    auto participants = store::LoadParticipantResults(**db, protocol->study_id);
-    if (!participants.ok()) return fail(db_path + ": " + participants.status().message());
-    std::vector<store::ParticipantResults> fitted;
-    for (auto& p : *participants) {
-      if (p.status == study::ParticipantStatus::kCompleted || vm.count("include-incomplete"))
-        fitted.push_back(std::move(p));
-    }
-    auto fit = analysis::FitSigma(*protocol, *set, fitted, sigmas, protocol->model.sampler);
+    auto fitted = chosen_participants();
+    if (!fitted.ok()) return fail(db_path + ": " + fitted.status().message());
+    auto fit = analysis::FitSigma(*protocol, *set, *fitted, sigmas, protocol->model.sampler);
     if (!fit.ok()) return fail(fit.status().message());
     sigma_fit = std::move(fit).value();
     std::cout << "sigma\tvalidation_log_likelihood\n";

@@ -114,8 +114,19 @@ class WebDriver {
         Send("POST", session_ + "/element", {{"using", "css selector"}, {"value", css}});
     return found.begin().value().get<std::string>();
   }
+  // Clicks the first element matching `css`. A page that re-renders itself (the dashboard polls)
+  // may replace the element between finding and clicking it: then it is found again.
   void Click(const std::string& css) {
-    Send("POST", session_ + "/element/" + Find(css) + "/click", nlohmann::json::object());
+    for (int attempt = 0;; ++attempt) {
+      try {
+        Send("POST", session_ + "/element/" + Find(css) + "/click", nlohmann::json::object());
+        return;
+      } catch (const std::runtime_error& e) {
+        if (attempt == 4 ||
+            std::string(e.what()).find("stale element reference") == std::string::npos)
+          throw;
+      }
+    }
   }
   // Two clicks on the first element matching `css`, `gap_ms` apart, with the pointer as a user's
   // (W3C actions: press, release, pause, press, release).

@@ -144,12 +144,19 @@ function showParticipants(list) {
     duration(p.seconds_to_complete), p.block_seconds.map(duration).join(' · ')]
     .map((v) => el('td', { text: String(v) }))));
   const node = document.getElementById('participants');
+  // The table is drawn again on every poll: a row that had the keyboard's focus keeps it.
+  const focused = document.activeElement && document.activeElement.dataset
+    ? document.activeElement.dataset.participant : undefined;
   node.replaceChildren(node.firstChild, list.participants.length === 0
     ? el('p', { text: 'Nobody yet. The participant link is /s/' + list.study + '.' })
     : el('table', { class: 'data', id: 'participant-table' },
       el('tr', {}, ...header.map((h) => el('th', { text: h }))), ...rows),
   el('p', { class: 'hint-left', text: 'Timed out: not completed and not seen for ' +
     list.timed_out_after_seconds / 60 + ' minutes. Click a participant for the details.' }));
+  if (focused !== undefined) {
+    const row = node.querySelector(`[data-participant="${focused}"]`);
+    if (row) row.focus();
+  }
 }
 
 function posteriorCharts(block, features) {
