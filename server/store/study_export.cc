@@ -38,14 +38,31 @@ StatusOr<Table> Run(Database& db, const std::string& name, const std::string& sq
 
 constexpr char kCompleted[] = "(p.status = 'completed')";
 
+// Who a row of the answers and participants tables belongs to: the participant's id, study,
+// label and recruitment ids, first in both (SQL over participants aliased p, and the column
+// names).
+constexpr char kParticipantIdsSql[] =
+    "p.id, p.study_id, p.label, p.prolific_pid, p.prolific_study_id, p.prolific_session_id, "
+    "p.mturk_worker_id, p.mturk_assignment_id, ";
+std::vector<std::string> WithParticipantIds(std::initializer_list<std::string> columns) {
+  std::vector<std::string> out = {"participant",
+                                  "study",
+                                  "label",
+                                  "prolific_pid",
+                                  "prolific_study_id",
+                                  "prolific_session_id",
+                                  "mturk_worker_id",
+                                  "mturk_assignment_id"};
+  out.insert(out.end(), columns);
+  return out;
+}
+
 }  // namespace
 
 StatusOr<Table> ExportAnswers(Database& db) {
   return Run(
       db, "answers",
-      std::string("SELECT p.id, p.study_id, p.label, p.prolific_pid, p.prolific_study_id, "
-                  "p.prolific_session_id, p.mturk_worker_id, p.mturk_assignment_id, ") +
-          kCompleted +
+      std::string("SELECT ") + kParticipantIdsSql + kCompleted +
           ", q.block_position, json_extract(s.payload_json, '$.query.block.id'), q.role, "
           "q.feedback, q.epsilon, q.algorithm, q.query_index, q.trajectory_a, "
           "q.trajectory_b, a.value, a.level, a.rt_ms, a.slider_start, a.moved, a.replays, "
@@ -55,47 +72,36 @@ StatusOr<Table> ExportAnswers(Database& db) {
           "a.query_score FROM answers a JOIN queries q ON q.step_id = a.step_id "
           "JOIN steps s ON s.id = a.step_id JOIN participants p ON p.id = s.participant_id "
           "ORDER BY p.id, s.step_index",
-      {"participant",
-       "study",
-       "label",
-       "prolific_pid",
-       "prolific_study_id",
-       "prolific_session_id",
-       "mturk_worker_id",
-       "mturk_assignment_id",
-       "completed",
-       "block_position",
-       "block",
-       "role",
-       "feedback",
-       "epsilon",
-       "algorithm",
-       "query_index",
-       "trajectory_a",
-       "trajectory_b",
-       "response",
-       "level",
-       "rt_ms",
-       "slider_start",
-       "moved",
-       "replays",
-       "meta",
-       "reloads",
-       "shown_at",
-       "answered_at",
-       "server_ms",
-       "posterior_mean_w",
-       "posterior_mean_alpha",
-       "acceptance_rate",
-       "query_score"});
+      WithParticipantIds({"completed",
+                          "block_position",
+                          "block",
+                          "role",
+                          "feedback",
+                          "epsilon",
+                          "algorithm",
+                          "query_index",
+                          "trajectory_a",
+                          "trajectory_b",
+                          "response",
+                          "level",
+                          "rt_ms",
+                          "slider_start",
+                          "moved",
+                          "replays",
+                          "meta",
+                          "reloads",
+                          "shown_at",
+                          "answered_at",
+                          "server_ms",
+                          "posterior_mean_w",
+                          "posterior_mean_alpha",
+                          "acceptance_rate",
+                          "query_score"}));
 }
 
 StatusOr<Table> ExportParticipants(Database& db) {
   return Run(db, "participants",
-             std::string("SELECT p.id, p.study_id, p.label, p.prolific_pid, p.prolific_study_id, "
-                         "p.prolific_session_id, p.mturk_worker_id, p.mturk_assignment_id, "
-                         "p.status, ") +
-                 kCompleted +
+             std::string("SELECT ") + kParticipantIdsSql + "p.status, " + kCompleted +
                  ", p.counterbalance_slot, (SELECT group_concat(block_index, ' ') FROM (SELECT "
                  "block_index FROM block_assignments b WHERE b.participant_id = p.id ORDER BY "
                  "position)), p.current_step, p.consent_version, p.consent_given, p.consent_at, "
@@ -107,31 +113,11 @@ StatusOr<Table> ExportParticipants(Database& db) {
                  "p.id AND NOT c.passed), " +
                  kSecondsToCompleteSql + ", " + kBlockSecondsSql +
                  " FROM participants p ORDER BY p.id",
-             {"participant",
-              "study",
-              "label",
-              "prolific_pid",
-              "prolific_study_id",
-              "prolific_session_id",
-              "mturk_worker_id",
-              "mturk_assignment_id",
-              "status",
-              "completed",
-              "counterbalance_slot",
-              "block_order",
-              "current_step",
-              "consent_version",
-              "consent_given",
-              "consent_at",
-              "created_at",
-              "last_seen_at",
-              "completed_at",
-              "answers",
-              "user_agent",
-              "attention_checks_passed",
-              "attention_checks_failed",
-              "seconds_to_complete",
-              "block_seconds"});
+             WithParticipantIds({"status", "completed", "counterbalance_slot", "block_order",
+                                 "current_step", "consent_version", "consent_given", "consent_at",
+                                 "created_at", "last_seen_at", "completed_at", "answers",
+                                 "user_agent", "attention_checks_passed", "attention_checks_failed",
+                                 "seconds_to_complete", "block_seconds"}));
 }
 
 StatusOr<Table> ExportRatings(Database& db) {

@@ -17,7 +17,6 @@
 #include "analysis/study_measures.h"
 #include "bot/study_bot.h"
 #include "cli/commands.h"
-#include "environments/set_files.h"
 #include "study/study_learner.h"
 #include "test_server.h"
 
@@ -105,13 +104,7 @@ class AnalysisTest : public ::testing::Test {
     db_ = new std::string(*dir_ + "/study.sqlite3");
     // The shipped first Fetch experiment (three learning blocks, a validation block, a Likert
     // post-survey) with its features file in the temporary folder, so the command can read it.
-    const study::Protocol shipped = ShippedProtocol("fetch_experiment1");
-    ASSERT_TRUE(environments::WriteFeaturesCsv(SetFor(shipped), *dir_ + "/features.csv").ok());
-    std::ifstream in(std::string(SCALESTUDY_SOURCE_DIR) +
-                     "/study_protocols/fetch_experiment1.json");
-    json text = json::parse(in);
-    text["trajectories"]["features"] = *dir_ + "/features.csv";
-    text["trajectories"]["videos"] = *dir_;
+    const json text = ProtocolServedFrom("fetch_experiment1", *dir_);
     protocol_path_ = new std::string(*dir_ + "/protocol.json");
     std::ofstream(*protocol_path_) << text.dump(2);
     protocol_ = new study::Protocol(study::LoadProtocol(*protocol_path_).value());

@@ -12,7 +12,6 @@
 
 #include "bot/study_bot.h"
 #include "cli/commands.h"
-#include "environments/set_files.h"
 #include "store/database.h"
 #include "store/study_results.h"
 #include "test_server.h"
@@ -45,12 +44,7 @@ class SigmaFitTest : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new std::string(TempDir("sigma_fit"));
     db_ = new std::string(*dir_ + "/pilot.sqlite3");
-    const study::Protocol shipped = ShippedProtocol("fetch_pilot");
-    ASSERT_TRUE(environments::WriteFeaturesCsv(SetFor(shipped), *dir_ + "/features.csv").ok());
-    json text = json::parse(
-        std::ifstream(std::string(SCALESTUDY_SOURCE_DIR) + "/study_protocols/fetch_pilot.json"));
-    text["trajectories"]["features"] = *dir_ + "/features.csv";
-    text["trajectories"]["videos"] = *dir_;
+    const json text = ProtocolServedFrom("fetch_pilot", *dir_);  // so the command can read it
     protocol_path_ = new std::string(*dir_ + "/fetch_pilot.json");
     std::ofstream(*protocol_path_) << text.dump(2);
     protocol_ = new study::Protocol(study::LoadProtocol(*protocol_path_).value());
