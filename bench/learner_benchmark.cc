@@ -1,5 +1,6 @@
 // Learner hot paths at the paper's sizes. Targets (one core of the 2-core CI machine):
 //   answer -> updated posterior -> next query, N = 200, d = 10, M = 200, epsilon = 0.1: < 20 ms
+//   the same with sigma learned (log-uniform prior on [0.05, 1]): < 10 ms
 //   information gain over all pairs, N = 200, M = 1000: < 50 ms
 // Run: build/bench/learner_benchmark --benchmark_min_time=1
 #include <benchmark/benchmark.h>
@@ -119,6 +120,31 @@ void BM_AnswerToNextQuery(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_AnswerToNextQuery)
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)
+    ->ComputeStatistics("min", Min);
+
+// The same with sigma learned: the chain also moves log sigma, the likelihood and information gain
+// read each sample's sigma from the (psi, log sigma) tables. Arg: the number of answers.
+void BM_AnswerToNextQueryLearnedSigma(benchmark::State& state) {
+  const TrajectorySet set = MakeExampleTrajectorySet(200, kDimension, 1);
+  const FeedbackModel model =
+      FeedbackModel::CreateLearned(SliderScale::Scale(0.1), SigmaPrior{0.05, 1.0}).value();
+  auto answers = SimulatedAnswers(set, model.scale(), static_cast<int>(state.range(0)));
+  const UniformAlphaPrior prior;
+  const PosteriorSampler sampler(set, model, prior, SamplerOptions{});
+  const auto selector = CreateQuerySelector(QueryStrategy::kInformationGain, set, model);
+  Rng rng(3);
+  const Posterior previous = sampler.Sample(answers, rng).value();
+  for (auto _ : state) {
+    auto next = sampler.Sample(answers, rng, &previous);
+    auto query = selector->Select(*next, rng);
+    benchmark::DoNotOptimize(query);
+  }
+}
+BENCHMARK(BM_AnswerToNextQueryLearnedSigma)
+    ->Arg(10)
+    ->Arg(40)
     ->Unit(benchmark::kMillisecond)
     ->Repetitions(5)
     ->ComputeStatistics("min", Min);

@@ -9,6 +9,7 @@ add_library(learner
   src/posterior.cc
   src/query_selection.cc
   src/rng.cc
+  src/sigma_prior.cc
   src/simulated_user.cc
   src/slider_scale.cc
   src/trajectory_set.cc

@@ -3,6 +3,7 @@ include(GoogleTest)
 add_executable(learner_tests
   learner/feedback_model_test.cc
   learner/information_gain_test.cc
+  learner/learned_sigma_test.cc
   learner/learning_test.cc
   learner/max_regret_test.cc
   learner/metrics_test.cc

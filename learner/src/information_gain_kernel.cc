@@ -41,15 +41,34 @@ InformationGainKernel::InformationGainKernel(const TrajectorySet& set, const Fee
   accumulator_.resize(static_cast<size_t>(kLanes) * padded_levels_);
   cell_.resize(num_samples_);
   t_.resize(num_samples_);
+  mean_sigma2_ = geometric_mean_sigma2_ = model.sigma() * model.sigma();
+  if (model.learns_sigma() && num_samples_ > 0) {
+    double sum = 0.0, log_sum = 0.0;
+    for (const PosteriorSample& sample : posterior.samples) {
+      const double sigma = SigmaOf(sample, model);
+      around_.push_back(model.ProbabilityTablesAround(sigma));
+      sum += sigma * sigma;
+      log_sum += 2.0 * std::log(sigma);
+    }
+    mean_sigma2_ = sum / num_samples_;
+    geometric_mean_sigma2_ = std::exp(log_sum / num_samples_);
+  }
 }
 
 // Eq. 16 rearranged: I = H(mean_m P(. | psi_m)) - mean_m H(P(. | psi_m)).
 double InformationGainKernel::Score(int p, int q) {
-  Locate(rewards_.data() + static_cast<size_t>(p) * num_samples_,
-         rewards_.data() + static_cast<size_t>(q) * num_samples_);
+  const float* reward_p = rewards_.data() + static_cast<size_t>(p) * num_samples_;
+  const float* reward_q = rewards_.data() + static_cast<size_t>(q) * num_samples_;
   std::fill(accumulator_.begin(), accumulator_.end(), 0.0f);
-  float entropy_sum;
-  switch (table_.rows ? table_.width : 0) {
+  float entropy_sum = 0.0f;
+  if (!around_.empty()) {
+    entropy_sum = AccumulateLearned(reward_p, reward_q);
+  } else {
+    Locate(reward_p, reward_q);
+  }
+  switch (!around_.empty() ? -1 : table_.rows ? table_.width : 0) {
+    case -1:
+      break;
     case 4:
       entropy_sum = AccumulateRows<4>();
       break;
@@ -148,6 +167,34 @@ float InformationGainKernel::AccumulateBands() {
     const float* slope = table_.slope(c);
     for (int j = 0; j < width; ++j) out[j] += value[j] + t_[m] * slope[j];
     entropy_sum += static_cast<float>(table_.Entropy(c, t_[m]));
+  }
+  return entropy_sum;
+}
+
+// Each sample m reads P(. | psi_m, sigma_m) as (1 - u) lower + u upper from the two sigma-node
+// tables around sigma_m (feedback_model.h), each at its own psi cell.
+float InformationGainKernel::AccumulateLearned(const float* reward_p, const float* reward_q) {
+  const int levels = table_.num_levels;
+  float entropy_sum = 0.0f;
+  for (int m = 0; m < num_samples_; ++m) {
+    const float psi = std::clamp((reward_p[m] - reward_q[m]) * inverse_scale_[m], -1.0f, 1.0f);
+    const FeedbackModel::TablesAround& around = around_[m];
+    float* lane = accumulator_.data() + (m % kLanes) * padded_levels_;
+    for (const auto& [table, weight] :
+         {std::pair{around.lower, 1.0 - around.weight}, std::pair{around.upper, around.weight}}) {
+      if (weight == 0.0) continue;
+      const float x = (psi + 1.0f) * static_cast<float>(1.0 / table->spacing);
+      const int c = std::min(static_cast<int>(x), table->cells - 1);
+      const float t = x - static_cast<float>(c);
+      const int start = table->band_start[c];
+      const int count = table->rows ? levels : std::min(table->width, levels - start);
+      const float* value = table->value(c);
+      const float* slope = table->slope(c);
+      const auto w = static_cast<float>(weight);
+      float* out = lane + start;
+      for (int j = 0; j < count; ++j) out[j] += w * (value[j] + t * slope[j]);
+      entropy_sum += w * static_cast<float>(table->Entropy(c, t));
+    }
   }
   return entropy_sum;
 }

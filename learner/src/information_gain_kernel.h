@@ -12,8 +12,9 @@
 namespace learner::internal {
 
 // Precomputes, for one posterior, the rewards of every trajectory under every sample and the
-// per-sample scale 1 / (alpha delta), then scores pairs with the model's ProbabilityTable.
-// Not thread-safe (owns a scratch buffer); cheap to build per selection.
+// per-sample scale 1 / (alpha delta), then scores pairs with the model's ProbabilityTable; when
+// the model learns sigma, with each sample's own sigma (the two sigma-node tables around it,
+// interpolated). Not thread-safe (owns a scratch buffer); cheap to build per selection.
 class InformationGainKernel {
  public:
   InformationGainKernel(const TrajectorySet& set, const FeedbackModel& model,
@@ -25,6 +26,12 @@ class InformationGainKernel {
   // Var_m(psi_m) of the query (p, q) over the samples: cheap (no table), for the upper bound
   // I <= 1/2 log2(1 + Var(psi) / sigma^2) (see query_selection.cc).
   float PsiVariance(int p, int q) const;
+  // E_m[sigma_m^2] and exp(E_m[log sigma_m^2]) over the samples (both sigma^2 when it is fixed),
+  // for the same bound with per-sample sigma.
+  double mean_sigma2() const { return mean_sigma2_; }
+  double geometric_mean_sigma2() const { return geometric_mean_sigma2_; }
+  // The tables' error bound for the scores, in bits (see feedback_model.h).
+  double score_error() const { return around_.empty() ? 5e-4 : 5e-3; }
 
  private:
   // Fills cell_ and t_ for every sample of the pair (vectorised, branch-free).
@@ -35,16 +42,21 @@ class InformationGainKernel {
   float AccumulateRows();
   // Bands at varying starts, summed in kLanes memory copies:
   float AccumulateBands();
+  // Learned sigma: two weighted tables per sample (rows or bands), in kLanes copies.
+  float AccumulateLearned(const float* reward_p, const float* reward_q);
 
   const ProbabilityTable& table_;
   int num_samples_;
   float inverse_spacing_;
-  std::vector<float> rewards_;        // N x M, row-major
-  std::vector<float> inverse_scale_;  // M
-  int padded_levels_;                 // floats per accumulator lane
-  std::vector<float> accumulator_;    // kLanes x padded_levels_
-  std::vector<int> cell_;             // M, scratch
-  std::vector<float> t_;              // M, scratch
+  std::vector<float> rewards_;                       // N x M, row-major
+  std::vector<float> inverse_scale_;                 // M
+  int padded_levels_;                                // floats per accumulator lane
+  std::vector<float> accumulator_;                   // kLanes x padded_levels_
+  std::vector<int> cell_;                            // M, scratch
+  std::vector<float> t_;                             // M, scratch
+  std::vector<FeedbackModel::TablesAround> around_;  // M when sigma is learned, else empty
+  double mean_sigma2_ = 0.0;
+  double geometric_mean_sigma2_ = 0.0;
 };
 
 }  // namespace learner::internal

@@ -31,7 +31,8 @@ double ValidationLogLikelihood(const TrajectorySet& set, const Posterior& poster
     for (const ValidationAnswers& part : validation) {
       for (const Answer& a : part.answers) {
         const double gap = (set.feature(a.p) - set.feature(a.q)).dot(s.w);
-        sum += part.model->LogProbability(a.level, Psi(gap, s.alpha, s.delta));
+        sum += part.model->LogProbability(a.level, Psi(gap, s.alpha, s.delta),
+                                          SigmaOf(s, *part.model));
       }
     }
     log_likelihoods.push_back(sum);

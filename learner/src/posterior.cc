@@ -52,10 +52,13 @@ std::vector<ModelledAnswer> WithModel(std::span<const Answer> answers, const Fee
 }
 
 // Evaluates the unnormalised log posterior at a point of the chain, reusing buffers.
+// `sigma_prior` is null when sigma is fixed (log_sigma is then ignored).
 class ChainState {
  public:
-  ChainState(const TrajectorySet& set, const AlphaPrior& prior, const AnswerData& data)
+  ChainState(const TrajectorySet& set, const AlphaPrior& prior, const SigmaPrior* sigma_prior,
+             const AnswerData& data)
       : prior_(prior),
+        sigma_prior_(sigma_prior),
         data_(data),
         features_((set.features().rowwise() - set.features().colwise().mean()).cast<float>()) {
     rewards_.resize(set.size());
@@ -64,9 +67,11 @@ class ChainState {
     psi_.resize(data.differences.rows());
   }
 
-  // Returns log f(w, alpha | D) up to a constant and sets *delta; w must be a unit vector.
-  double Evaluate(const Vector& w, double alpha, double* delta) {
-    const double log_prior = prior_.LogDensity(alpha);
+  // Returns log f(w, alpha [, sigma] | D) up to a constant and sets *delta; w must be a unit
+  // vector.
+  double Evaluate(const Vector& w, double alpha, double log_sigma, double* delta) {
+    const double log_prior =
+        prior_.LogDensity(alpha) + (sigma_prior_ ? sigma_prior_->LogDensityOfLog(log_sigma) : 0.0);
     w_float_ = w.cast<float>();
     rewards_.noalias() = features_ * w_float_;
     *delta = static_cast<double>(rewards_.maxCoeff()) - static_cast<double>(rewards_.minCoeff());
@@ -80,17 +85,22 @@ class ChainState {
     }
     // Eq. 19: the product over the answers, each run of answers under its own model's bins.
     double log_likelihood = 0.0;
+    const double sigma = sigma_prior_ ? std::exp(log_sigma) : 0.0;
     for (const AnswerData::Run& run : data_.runs) {
-      log_likelihood += run.model->SumTabulatedLogProbability(
+      const std::span<const int> levels =
           std::span<const int>(data_.levels)
-              .subspan(static_cast<size_t>(run.begin), static_cast<size_t>(run.size)),
-          psi_.segment(run.begin, run.size));
+              .subspan(static_cast<size_t>(run.begin), static_cast<size_t>(run.size));
+      log_likelihood += sigma_prior_ ? run.model->SumTabulatedLogProbability(
+                                           levels, psi_.segment(run.begin, run.size), sigma)
+                                     : run.model->SumTabulatedLogProbability(
+                                           levels, psi_.segment(run.begin, run.size));
     }
     return log_likelihood + log_prior;
   }
 
  private:
   const AlphaPrior& prior_;
+  const SigmaPrior* sigma_prior_;
   const AnswerData& data_;
   // Column-major single-precision copy of the centred features for delta(w) (which is invariant
   // to shifting the features): phi * w is then d vectorised axpys over the N trajectories.
@@ -132,6 +142,20 @@ double Posterior::StdDevAlpha() const {
   return std::sqrt(sum_squares / static_cast<double>(samples.size() - 1));
 }
 
+double Posterior::MeanSigma() const {
+  double sum = 0.0;
+  for (const auto& s : samples) sum += s.sigma;
+  return samples.empty() ? 0.0 : sum / static_cast<double>(samples.size());
+}
+
+double Posterior::StdDevSigma() const {
+  if (samples.size() < 2) return 0.0;
+  const double mean = MeanSigma();
+  double sum_squares = 0.0;
+  for (const auto& s : samples) sum_squares += (s.sigma - mean) * (s.sigma - mean);
+  return std::sqrt(sum_squares / static_cast<double>(samples.size() - 1));
+}
+
 base::Status SamplerOptions::Validate() const {
   if (num_samples < 1) return base::Status::Error("num_samples must be at least 1");
   if (burn_in < 0) return base::Status::Error("burn_in must be non-negative");
@@ -153,16 +177,17 @@ PosteriorSampler::PosteriorSampler(const TrajectorySet& set, const FeedbackModel
     : set_(set), model_(model), alpha_prior_(alpha_prior), options_(options) {}
 
 double PosteriorSampler::LogPosterior(std::span<const Answer> answers, const Vector& w,
-                                      double alpha) const {
-  return LogPosterior(WithModel(answers, model_), w, alpha);
+                                      double alpha, double sigma) const {
+  return LogPosterior(WithModel(answers, model_), w, alpha, sigma);
 }
 
 double PosteriorSampler::LogPosterior(std::span<const ModelledAnswer> answers, const Vector& w,
-                                      double alpha) const {
+                                      double alpha, double sigma) const {
   const AnswerData data = Prepare(set_, answers);
-  ChainState state(set_, alpha_prior_, data);
+  const SigmaPrior* sigma_prior = model_.learns_sigma() ? &model_.sigma_prior() : nullptr;
+  ChainState state(set_, alpha_prior_, sigma_prior, data);
   double delta = 0.0;
-  return state.Evaluate(w.normalized(), alpha, &delta);
+  return state.Evaluate(w.normalized(), alpha, sigma_prior ? std::log(sigma) : 0.0, &delta);
 }
 
 base::StatusOr<Posterior> PosteriorSampler::Sample(std::span<const Answer> answers, Rng& rng,
@@ -186,10 +211,17 @@ base::StatusOr<Posterior> PosteriorSampler::Sample(std::span<const ModelledAnswe
       return base::Status::Error(where + ": level out of range [0, " +
                                  std::to_string(answers[k].model->num_levels()) + ")");
     }
+    if (answers[k].model->learns_sigma() != model_.learns_sigma() ||
+        (model_.learns_sigma() && !(answers[k].model->sigma_prior() == model_.sigma_prior()))) {
+      return base::Status::Error(
+          where + (model_.learns_sigma() ? ": its model must learn sigma with the same prior"
+                                         : ": its model learns sigma, the sampler's does not"));
+    }
   }
+  const SigmaPrior* sigma_prior = model_.learns_sigma() ? &model_.sigma_prior() : nullptr;
   const int d = set_.dimension();
   const AnswerData data = Prepare(set_, answers);
-  ChainState state(set_, alpha_prior_, data);
+  ChainState state(set_, alpha_prior_, sigma_prior, data);
   Posterior posterior;
   posterior.samples.reserve(options_.num_samples);
 
@@ -198,7 +230,9 @@ base::StatusOr<Posterior> PosteriorSampler::Sample(std::span<const ModelledAnswe
       PosteriorSample s;
       s.w = rng.UnitVector(d);
       s.alpha = alpha_prior_.Sample(rng);
-      s.log_posterior = state.Evaluate(s.w, s.alpha, &s.delta);
+      const double log_sigma = sigma_prior ? sigma_prior->SampleLog(rng) : 0.0;
+      if (sigma_prior) s.sigma = std::exp(log_sigma);
+      s.log_posterior = state.Evaluate(s.w, s.alpha, log_sigma, &s.delta);
       posterior.samples.push_back(std::move(s));
     }
     posterior.acceptance_rate = 1.0;
@@ -208,18 +242,26 @@ base::StatusOr<Posterior> PosteriorSampler::Sample(std::span<const ModelledAnswe
 
   Vector w;
   double alpha;
+  double log_sigma = 0.0;
   double step = options_.step_size;
   if (warm_start != nullptr && !warm_start->samples.empty() &&
       warm_start->samples.back().w.size() == d) {
     w = warm_start->samples.back().w.normalized();
     alpha = warm_start->samples.back().alpha;
     step = std::clamp(warm_start->step_size, kMinStep, kMaxStep);
+    if (sigma_prior) {
+      const double last = warm_start->samples.back().sigma;
+      log_sigma = last > 0.0 ? std::clamp(std::log(last), std::log(sigma_prior->min),
+                                          std::log(sigma_prior->max))
+                             : sigma_prior->SampleLog(rng);
+    }
   } else {
     w = rng.UnitVector(d);
     alpha = alpha_prior_.Sample(rng);
+    if (sigma_prior) log_sigma = sigma_prior->SampleLog(rng);
   }
   double delta = 0.0;
-  double log_p = state.Evaluate(w, alpha, &delta);
+  double log_p = state.Evaluate(w, alpha, log_sigma, &delta);
 
   Vector proposal(d);
   const int total_steps = options_.burn_in + options_.num_samples * options_.thinning;
@@ -228,6 +270,7 @@ base::StatusOr<Posterior> PosteriorSampler::Sample(std::span<const ModelledAnswe
   for (int t = 0; t < total_steps; ++t) {
     const bool antipodal = rng.Uniform() < options_.antipodal_probability;
     double proposal_alpha = alpha;
+    double proposal_log_sigma = log_sigma;
     double norm = 1.0;
     if (antipodal) {
       proposal = -w;
@@ -235,17 +278,20 @@ base::StatusOr<Posterior> PosteriorSampler::Sample(std::span<const ModelledAnswe
       for (int i = 0; i < d; ++i) proposal[i] = w[i] + step * rng.Normal();
       norm = proposal.norm();
       proposal_alpha = alpha + step * (rng.Uniform() - 0.5);
+      if (sigma_prior) proposal_log_sigma = log_sigma + step * rng.Normal();
     }
     const double log_u = std::log(1.0 - rng.Uniform());  // log U(0, 1]
     bool accept = false;
     if (norm > 1e-12) {
       proposal /= norm;
       double proposal_delta = 0.0;
-      const double proposal_log_p = state.Evaluate(proposal, proposal_alpha, &proposal_delta);
+      const double proposal_log_p =
+          state.Evaluate(proposal, proposal_alpha, proposal_log_sigma, &proposal_delta);
       if (log_u < proposal_log_p - log_p) {
         accept = true;
         w.swap(proposal);
         alpha = proposal_alpha;
+        log_sigma = proposal_log_sigma;
         delta = proposal_delta;
         log_p = proposal_log_p;
       }
@@ -261,7 +307,8 @@ base::StatusOr<Posterior> PosteriorSampler::Sample(std::span<const ModelledAnswe
     }
     if (accept) ++accepted_after_burn_in;
     if ((t - options_.burn_in + 1) % options_.thinning == 0) {
-      posterior.samples.push_back({w, alpha, delta, log_p});
+      posterior.samples.push_back(
+          {w, alpha, delta, log_p, sigma_prior ? std::exp(log_sigma) : 0.0});
     }
   }
   posterior.acceptance_rate =

@@ -34,11 +34,14 @@ double ProbabilityTable::Entropy(int c, double t) const {
 }
 
 ProbabilityTable ProbabilityTable::Build(const FeedbackModel& model) {
+  return Build(model, model.sigma());
+}
+
+ProbabilityTable ProbabilityTable::Build(const FeedbackModel& model, double sigma) {
   ProbabilityTable table;
   const int levels = model.num_levels();
   table.num_levels = levels;
-  table.cells =
-      std::min(40000, static_cast<int>(std::ceil(2.0 / std::min(2e-3, model.sigma() / 50.0))));
+  table.cells = std::min(40000, static_cast<int>(std::ceil(2.0 / std::min(2e-3, sigma / 50.0))));
   table.spacing = 2.0 / table.cells;
 
   // Exact probabilities and entropies at the cells + 1 grid points; tiny ones are 0.
@@ -48,7 +51,7 @@ ProbabilityTable ProbabilityTable::Build(const FeedbackModel& model) {
   for (int g = 0; g < points; ++g) {
     const double psi = g == table.cells ? 1.0 : -1.0 + g * table.spacing;
     for (int k = 0; k < levels; ++k) {
-      const double log_p = model.LogProbability(k, psi);
+      const double log_p = model.LogProbability(k, psi, sigma);
       const double value = std::exp(log_p);
       p[static_cast<size_t>(g) * levels + k] = value >= kBandCutoff ? value : 0.0;
       if (value > 0.0) h[g] -= value * log_p / std::numbers::ln2;

@@ -43,21 +43,26 @@ class InformationGainSelector final : public QuerySelector {
       return best;
     }
     // Branch and bound over all pairs, with the same result as scoring every pair. mu is a
-    // function of y = psi + nu, nu ~ N(0, sigma^2), so by data processing and the Gaussian
-    // channel's maximum entropy, I(mu; m) <= I(y; m) <= 1/2 log2(1 + Var_m(psi_m) / sigma^2).
+    // function of y = psi + nu, nu ~ N(0, sigma_m^2), so by data processing and the Gaussian
+    // channel's maximum entropy, I(mu; m) <= I(y; m) = h(y) - h(y | m)
+    //   <= 1/2 log2(2 pi e (Var_m(psi_m) + E[sigma_m^2])) - E[1/2 log2(2 pi e sigma_m^2)]
+    //   = 1/2 log2((Var_m(psi_m) + S) / G), S = E[sigma_m^2], G = exp(E[log sigma_m^2])
+    // (with a fixed sigma, S = G = sigma^2: 1/2 log2(1 + Var / sigma^2)).
     // The pairs with the largest bounds are scored first; then every pair whose bound is not
-    // below the best score (minus a margin for the table's and single precision's error, far
-    // above both) is scored in lexicographic order, so ties still go to the smallest pair.
-    constexpr double kMargin = 1e-3;  // bits
-    constexpr size_t kFirst = 32;     // pairs scored first, to find a good best quickly
+    // below the best score (minus a margin for the table's and single precision's error, above
+    // both) is scored in lexicographic order, so ties still go to the smallest pair.
+    const double margin = 2.0 * kernel.score_error();  // bits
+    constexpr size_t kFirst = 32;  // pairs scored first, to find a good best quickly
     const int n = set_.size();
-    const double sigma2 = model_.sigma() * model_.sigma();
-    // bound + margin < best  <=>  Var(psi) < sigma^2 (2^(2 (best - margin)) - 1): compared on
+    const double mean_sigma2 = kernel.mean_sigma2();
+    const double geometric_sigma2 = kernel.geometric_mean_sigma2();
+    // bound + margin < best  <=>  Var(psi) < G 2^(2 (best - margin)) - S: compared on
     // variances, so no logarithm per pair.
     auto variance_needed = [&](double best_score) {
-      return best_score - kMargin <= 0.0
+      return best_score - margin <= 0.0
                  ? -1.0
-                 : sigma2 * std::expm1(2.0 * (best_score - kMargin) * std::log(2.0));
+                 : geometric_sigma2 * std::expm1(2.0 * (best_score - margin) * std::log(2.0)) +
+                       (geometric_sigma2 - mean_sigma2);
     };
     std::vector<float> variances;  // lexicographic order of (p, q), p < q
     variances.reserve(static_cast<size_t>(n) * (n - 1) / 2);

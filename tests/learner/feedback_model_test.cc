@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iostream>
 #include <limits>
+#include <vector>
 
 #include "test_util.h"
 
@@ -75,6 +77,67 @@ TEST_P(FeedbackModelEpsilonTest, TablesAgreeWithTheExactModel) {
     EXPECT_EQ(table.width % 4, 0);
     EXPECT_EQ(table.rows, model.num_levels() < ProbabilityTable::kMaxRowWidth);
   }
+}
+
+// Learned sigma: the tables over (psi, log sigma) against the exact erfc model, at sigmas between
+// the nodes (and beyond the prior, which clamps). The bounds are the ones feedback_model.h states.
+TEST_P(FeedbackModelEpsilonTest, LearnedSigmaTablesAgreeWithTheExactModel) {
+  const double epsilon = GetParam();
+  const FeedbackModel model =
+      FeedbackModel::CreateLearned(SliderScale::Scale(epsilon), SigmaPrior{0.05, 1.0}).value();
+  ASSERT_TRUE(model.learns_sigma());
+  EXPECT_NEAR(model.sigma(), std::sqrt(0.05), 1e-12);
+  double max_log_error = 0.0, max_tail_relative_error = 0.0, max_p_error = 0.0,
+         max_entropy_error = 0.0;
+  for (double sigma = 0.05; sigma <= 1.0; sigma *= 1.0173) {
+    const FeedbackModel::TablesAround around = model.ProbabilityTablesAround(sigma);
+    for (double psi = -1.0; psi <= 1.0; psi += 0.00731) {
+      double entropy = 0.0, tabulated_entropy = 0.0;
+      auto read = [psi](const ProbabilityTable& table, int k, double* h) {
+        const double x = (psi + 1.0) / table.spacing;
+        const int c = std::min(static_cast<int>(x), table.cells - 1);
+        if (h) *h = table.Entropy(c, x - c);
+        return table.Probability(c, x - c, k);
+      };
+      for (int k = 0; k < model.num_levels(); ++k) {
+        const double log_p = model.LogProbability(k, psi, sigma);
+        const double error = std::abs(model.TabulatedLogProbability(k, psi, sigma) - log_p);
+        if (log_p >= -10.0) {
+          max_log_error = std::max(max_log_error, error);
+        } else {
+          max_tail_relative_error = std::max(max_tail_relative_error, error / -log_p);
+        }
+        const double exact = std::exp(log_p);
+        if (exact > 0.0) entropy -= exact * log_p / std::log(2.0);
+        double h_lower = 0.0, h_upper = 0.0;
+        const double p = (1.0 - around.weight) * read(*around.lower, k, &h_lower) +
+                         around.weight * read(*around.upper, k, &h_upper);
+        tabulated_entropy = (1.0 - around.weight) * h_lower + around.weight * h_upper;
+        max_p_error = std::max(max_p_error, std::abs(p - exact));
+      }
+      max_entropy_error = std::max(max_entropy_error, std::abs(tabulated_entropy - entropy));
+    }
+  }
+  std::cout << "epsilon " << epsilon << ": log error " << max_log_error << ", tail relative "
+            << max_tail_relative_error << ", P error " << max_p_error << ", entropy error "
+            << max_entropy_error << "\n";
+  EXPECT_LT(max_log_error, 3e-3);
+  EXPECT_LT(max_tail_relative_error, 5e-4);
+  EXPECT_LT(max_p_error, 1e-3);
+  EXPECT_LT(max_entropy_error, 2e-3);
+  // The sum is the sum of the entries, and a sigma outside the prior reads the nearest end.
+  const std::vector<int> levels = {0, model.num_levels() - 1, model.num_levels() / 2};
+  const Eigen::ArrayXd psi = (Eigen::ArrayXd(3) << -0.4, 0.3, 0.95).finished();
+  double sum = 0.0;
+  for (int k = 0; k < 3; ++k) sum += model.TabulatedLogProbability(levels[k], psi[k], 0.27);
+  EXPECT_NEAR(model.SumTabulatedLogProbability(levels, psi, 0.27), sum, 1e-9);
+  EXPECT_DOUBLE_EQ(model.TabulatedLogProbability(1, 0.2, 5.0),
+                   model.TabulatedLogProbability(1, 0.2, 1.0));
+}
+
+TEST(FeedbackModelTest, RejectsABadSigmaPrior) {
+  for (const SigmaPrior bad : {SigmaPrior{0.0, 1.0}, SigmaPrior{0.5, 0.5}, SigmaPrior{0.2, 101.0}})
+    EXPECT_FALSE(FeedbackModel::CreateLearned(SliderScale::Scale(0.1), bad).ok());
 }
 
 INSTANTIATE_TEST_SUITE_P(PaperSteps, FeedbackModelEpsilonTest,

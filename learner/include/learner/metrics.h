@@ -31,9 +31,9 @@ struct ValidationAnswers {
 
 // Validation log-likelihood (section 6): log P(D_val | D) = log E_{(w, alpha) | D}[P(D_val | w,
 // alpha)], the expectation over the posterior samples, computed with log-sum-exp and the exact
-// P(mu | psi) of each part's model. Several parts make a mixed validation set (appendix,
-// "Validation Set with Mixture Data"): their likelihoods multiply inside the expectation.
-// -infinity for a posterior without samples.
+// P(mu | psi) of each part's model (at each sample's own sigma when it was learned). Several parts
+// make a mixed validation set (appendix, "Validation Set with Mixture Data"): their likelihoods
+// multiply inside the expectation. -infinity for a posterior without samples.
 double ValidationLogLikelihood(const TrajectorySet& set, const Posterior& posterior,
                                std::span<const ValidationAnswers> validation);
 // One scale only.

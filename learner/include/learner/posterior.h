@@ -1,5 +1,5 @@
 // Posterior over (w, alpha) given scale answers (paper eq. 19), possibly of several feedback
-// kinds, sampled by Metropolis-Hastings.
+// kinds, sampled by Metropolis-Hastings; over (w, alpha, sigma) when the model learns sigma.
 #ifndef LEARNER_POSTERIOR_H_
 #define LEARNER_POSTERIOR_H_
 
@@ -21,7 +21,13 @@ struct PosteriorSample {
   double alpha = 1.0;          // in (0, 1]
   double delta = 0.0;          // delta(w) over the trajectory set (single precision, ~1e-7)
   double log_posterior = 0.0;  // log-likelihood of the answers + log prior, up to a constant
+  double sigma = 0.0;          // the learned noise level; 0 when sigma is fixed (the model's)
 };
+
+// The noise level a sample's likelihood uses: its own when learned, else the model's.
+inline double SigmaOf(const PosteriorSample& sample, const FeedbackModel& model) {
+  return sample.sigma > 0.0 ? sample.sigma : model.sigma();
+}
 
 // M samples from f(w, alpha | D). Samples are equally weighted.
 struct Posterior {
@@ -34,6 +40,11 @@ struct Posterior {
   // The sample standard deviations (divisor M - 1; 0 for M < 2) of each w_j and of alpha.
   Vector StdDevW() const;
   double StdDevAlpha() const;
+  // Learned sigma: whether the samples carry it, E[sigma | D] and its standard deviation (0 when
+  // sigma is fixed).
+  bool learns_sigma() const { return !samples.empty() && samples[0].sigma > 0.0; }
+  double MeanSigma() const;
+  double StdDevSigma() const;
 };
 
 // An answer with the feedback model it was given under (a slider with its own epsilon, or soft
@@ -72,6 +83,11 @@ struct SamplerOptions {
 // step * U(-1/2, 1/2), rejected outside (0, 1]; and, with antipodal_probability, (-w, alpha).
 // With no answers, returns M exact prior draws.
 // Answers of several kinds (ModelledAnswer) each use their own model's P(mu | psi).
+// When the model learns sigma (FeedbackModel::CreateLearned), the posterior is over (w, alpha,
+// sigma), f ~ p(w) p(alpha) p(log sigma) prod_k P(mu_k | psi_k, sigma), with the model's sigma
+// prior, and each random-walk step also proposes log sigma' = log sigma + step * N(0, 1)
+// (symmetric; the same adapted step). Every answer's model must then learn sigma with the
+// same prior (one noise level per user, shared by the feedback kinds).
 // Holds references to the set, model and prior: they must outlive the sampler. Thread-safe
 // (Sample is const); use one Rng per thread.
 class PosteriorSampler {
@@ -91,10 +107,13 @@ class PosteriorSampler {
   base::StatusOr<Posterior> Sample(std::span<const ModelledAnswer> answers, Rng& rng,
                                    const Posterior* warm_start = nullptr) const;
 
-  // log f(w, alpha | D) up to a constant, with the tabulated likelihood used by the sampler;
-  // w need not be normalised. -infinity outside the prior's support.
-  double LogPosterior(std::span<const Answer> answers, const Vector& w, double alpha) const;
-  double LogPosterior(std::span<const ModelledAnswer> answers, const Vector& w, double alpha) const;
+  // log f(w, alpha [, sigma] | D) up to a constant, with the tabulated likelihood used by the
+  // sampler; w need not be normalised; sigma is used only when the model learns it. -infinity
+  // outside the prior's support.
+  double LogPosterior(std::span<const Answer> answers, const Vector& w, double alpha,
+                      double sigma = 0.0) const;
+  double LogPosterior(std::span<const ModelledAnswer> answers, const Vector& w, double alpha,
+                      double sigma = 0.0) const;
 
  private:
   const TrajectorySet& set_;

@@ -42,8 +42,10 @@ struct ProbabilityTable {
   double Probability(int c, double t, int level) const;
   double Entropy(int c, double t) const;
 
-  // Builds the table from the exact model on cells of width min(2e-3, sigma / 50).
+  // Builds the table from the exact model on cells of width min(2e-3, sigma / 50), at the
+  // model's sigma or at `sigma` (a learned model's sigma node).
   static ProbabilityTable Build(const FeedbackModel& model);
+  static ProbabilityTable Build(const FeedbackModel& model, double sigma);
 
  private:
   const float* block_data() const;
