@@ -124,6 +124,26 @@ BENCHMARK(BM_AnswerToNextQuery)
     ->Repetitions(5)
     ->ComputeStatistics("min", Min);
 
+// Information gain over all pairs with sigma learned, before any answer: the samples' sigmas
+// spread over the whole prior, where the pruning bound is weakest. Arg: N.
+void BM_InformationGainLearnedSigmaPrior(benchmark::State& state) {
+  const TrajectorySet set =
+      MakeExampleTrajectorySet(static_cast<int>(state.range(0)), kDimension, 1);
+  const FeedbackModel model =
+      FeedbackModel::CreateLearned(SliderScale::Scale(0.1), SigmaPrior{0.05, 1.0}).value();
+  const UniformAlphaPrior prior;
+  const PosteriorSampler sampler(set, model, prior, SamplerOptions{});
+  Rng rng(3);
+  const Posterior posterior = sampler.Sample(std::vector<Answer>{}, rng).value();
+  const auto selector = CreateQuerySelector(QueryStrategy::kInformationGain, set, model);
+  for (auto _ : state) benchmark::DoNotOptimize(selector->Select(posterior, rng));
+}
+BENCHMARK(BM_InformationGainLearnedSigmaPrior)
+    ->Arg(200)
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(3)
+    ->ComputeStatistics("min", Min);
+
 // The same with sigma learned: the chain also moves log sigma, the likelihood and information gain
 // read each sample's sigma from the (psi, log sigma) tables. Arg: the number of answers.
 void BM_AnswerToNextQueryLearnedSigma(benchmark::State& state) {

@@ -52,6 +52,18 @@ InformationGainKernel::InformationGainKernel(const TrajectorySet& set, const Fee
     }
     mean_sigma2_ = sum / num_samples_;
     geometric_mean_sigma2_ = std::exp(log_sum / num_samples_);
+    for (SigmaSide* side : {&lower_, &upper_}) {
+      const bool upper = side == &upper_;
+      for (const FeedbackModel::TablesAround& around : around_) {
+        const ProbabilityTable& table = upper ? *around.upper : *around.lower;
+        side->blocks.push_back(table.value(0));
+        side->inverse_spacing.push_back(static_cast<float>(1.0 / table.spacing));
+        side->last_cell.push_back(table.cells - 1);
+        side->weight.push_back(static_cast<float>(upper ? around.weight : 1.0 - around.weight));
+      }
+      side->cell.resize(num_samples_);
+      side->t.resize(num_samples_);
+    }
   }
 }
 
@@ -61,13 +73,40 @@ double InformationGainKernel::Score(int p, int q) {
   const float* reward_q = rewards_.data() + static_cast<size_t>(q) * num_samples_;
   std::fill(accumulator_.begin(), accumulator_.end(), 0.0f);
   float entropy_sum = 0.0f;
-  if (!around_.empty()) {
+  const bool learned = !around_.empty();
+  if (learned && table_.rows) {
+    LocateLearned(reward_p, reward_q);
+  } else if (learned) {
     entropy_sum = AccumulateLearned(reward_p, reward_q);
   } else {
     Locate(reward_p, reward_q);
   }
-  switch (!around_.empty() ? -1 : table_.rows ? table_.width : 0) {
+  switch (learned ? (table_.rows ? -table_.width : -1) : table_.rows ? table_.width : 0) {
     case -1:
+      break;
+    case -4:
+      entropy_sum = AccumulateLearnedRows<4>();
+      break;
+    case -8:
+      entropy_sum = AccumulateLearnedRows<8>();
+      break;
+    case -12:
+      entropy_sum = AccumulateLearnedRows<12>();
+      break;
+    case -16:
+      entropy_sum = AccumulateLearnedRows<16>();
+      break;
+    case -20:
+      entropy_sum = AccumulateLearnedRows<20>();
+      break;
+    case -24:
+      entropy_sum = AccumulateLearnedRows<24>();
+      break;
+    case -28:
+      entropy_sum = AccumulateLearnedRows<28>();
+      break;
+    case -32:
+      entropy_sum = AccumulateLearnedRows<32>();
       break;
     case 4:
       entropy_sum = AccumulateRows<4>();
@@ -169,6 +208,39 @@ float InformationGainKernel::AccumulateBands() {
     entropy_sum += static_cast<float>(table_.Entropy(c, t_[m]));
   }
   return entropy_sum;
+}
+
+void InformationGainKernel::LocateLearned(const float* reward_p, const float* reward_q) {
+  using Array = Eigen::Array<float, Eigen::Dynamic, 1>;
+  using Map = Eigen::Map<const Array>;
+  const Map rp(reward_p, num_samples_), rq(reward_q, num_samples_);
+  const Map inverse_scale(inverse_scale_.data(), num_samples_);
+  const Array shifted = ((rp - rq) * inverse_scale).max(-1.0f).min(1.0f) + 1.0f;
+  for (SigmaSide* side : {&lower_, &upper_}) {
+    const Array position = shifted * Map(side->inverse_spacing.data(), num_samples_);
+    Eigen::Map<Eigen::ArrayXi> cell(side->cell.data(), num_samples_);
+    cell = position.cast<int>().min(
+        Eigen::Map<const Eigen::ArrayXi>(side->last_cell.data(), num_samples_));
+    Eigen::Map<Array>(side->t.data(), num_samples_) = position - cell.cast<float>();
+  }
+}
+
+// As AccumulateRows, each sample the weighted sum of its two sigma nodes' rows.
+template <int kWidth>
+float InformationGainKernel::AccumulateLearnedRows() {
+  using Row = Eigen::Array<float, kWidth, 1>;
+  const int block_size = table_.block_size;  // the same for every node (rows of the same width)
+  Row sum = Row::Zero();
+  for (int m = 0; m < num_samples_; ++m) {
+    const float* a = lower_.blocks[m] + static_cast<size_t>(lower_.cell[m]) * block_size;
+    const float* b = upper_.blocks[m] + static_cast<size_t>(upper_.cell[m]) * block_size;
+    sum += lower_.weight[m] *
+               (Eigen::Map<const Row>(a) + lower_.t[m] * Eigen::Map<const Row>(a + kWidth)) +
+           upper_.weight[m] *
+               (Eigen::Map<const Row>(b) + upper_.t[m] * Eigen::Map<const Row>(b + kWidth));
+  }
+  Eigen::Map<Row>(accumulator_.data()) = sum;
+  return accumulator_[table_.num_levels];  // the row's entropy slot
 }
 
 // Each sample m reads P(. | psi_m, sigma_m) as (1 - u) lower + u upper from the two sigma-node

@@ -42,7 +42,11 @@ class InformationGainKernel {
   float AccumulateRows();
   // Bands at varying starts, summed in kLanes memory copies:
   float AccumulateBands();
-  // Learned sigma: two weighted tables per sample (rows or bands), in kLanes copies.
+  // Learned sigma: two weighted tables per sample. Rows: summed in registers, as above, after
+  // LocateLearned; bands: in kLanes copies.
+  void LocateLearned(const float* reward_p, const float* reward_q);
+  template <int kWidth>
+  float AccumulateLearnedRows();
   float AccumulateLearned(const float* reward_p, const float* reward_q);
 
   const ProbabilityTable& table_;
@@ -55,6 +59,14 @@ class InformationGainKernel {
   std::vector<int> cell_;                            // M, scratch
   std::vector<float> t_;                             // M, scratch
   std::vector<FeedbackModel::TablesAround> around_;  // M when sigma is learned, else empty
+  // Learned sigma, per sample: each of the two tables' first block, 1 / spacing and last cell,
+  // the weights, and (scratch) the cells and fractions of the pair being scored.
+  struct SigmaSide {
+    std::vector<const float*> blocks;
+    std::vector<float> inverse_spacing, weight, t;
+    std::vector<int> last_cell, cell;
+  };
+  SigmaSide lower_, upper_;
   double mean_sigma2_ = 0.0;
   double geometric_mean_sigma2_ = 0.0;
 };

@@ -17,9 +17,10 @@ base::StatusOr<std::vector<IterationMetrics>> RunLearning(
   if (!posterior.ok()) return posterior.status();
   auto record = [&](int k, const Posterior& p, double score) {
     const Vector mean_w = p.MeanW();
-    history.push_back(
-        {k, Alignment(mean_w, user.w_true()), RelativeReward(set, mean_w, user.w_true()),
-         ValidationLogLikelihood(set, validation_model, p, validation), p.acceptance_rate, score});
+    history.push_back({k, Alignment(mean_w, user.w_true()),
+                       RelativeReward(set, mean_w, user.w_true()),
+                       ValidationLogLikelihood(set, validation_model, p, validation),
+                       p.acceptance_rate, score, p.learns_sigma() ? p.MeanSigma() : model.sigma()});
   };
   record(0, *posterior, 0.0);
   for (int k = 1; k <= config.iterations; ++k) {

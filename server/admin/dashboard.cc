@@ -162,7 +162,9 @@ base::StatusOr<json> Dashboard::Participant(std::int64_t participant_id) {
                          {"mean_w", JsonArray(s.mean_w_json)},
                          {"sd_w", JsonArray(s.sd_w_json)},
                          {"mean_alpha", s.mean_alpha},
-                         {"sd_alpha", s.sd_alpha}});
+                         {"sd_alpha", s.sd_alpha},
+                         {"mean_sigma", s.mean_sigma ? json(*s.mean_sigma) : json(nullptr)},
+                         {"sd_sigma", s.sd_sigma ? json(*s.sd_sigma) : json(nullptr)}});
     }
     blocks.push_back({{"block_id", block.id},
                       {"block_position", position},

@@ -77,6 +77,10 @@ base::StatusOr<learner::Posterior> ParseStoredSamples(const std::string& samples
       !parsed.contains("w") || !parsed["alpha"].is_array() ||
       parsed["alpha"].size() != parsed["w"].size() || parsed["delta"].size() != parsed["w"].size())
     return Status::Error("stored posterior samples: expected {alpha, delta, w} of equal length");
+  const bool learned_sigma = parsed.contains("sigma");
+  if (learned_sigma &&
+      (!parsed["sigma"].is_array() || parsed["sigma"].size() != parsed["w"].size()))
+    return Status::Error("stored posterior samples: sigma must have one entry per sample");
   learner::Posterior posterior;
   for (size_t m = 0; m < parsed["w"].size(); ++m) {
     const json& w = parsed["w"][m];
@@ -92,6 +96,13 @@ base::StatusOr<learner::Posterior> ParseStoredSamples(const std::string& samples
     }
     sample.alpha = parsed["alpha"][m].get<double>();
     sample.delta = parsed["delta"][m].get<double>();
+    if (learned_sigma) {
+      const json& sigma = parsed["sigma"][m];
+      if (!sigma.is_number() || !(sigma.get<double>() > 0.0))
+        return Status::Error("stored posterior sample " + std::to_string(m) +
+                             ": sigma must be a positive number");
+      sample.sigma = sigma.get<double>();
+    }
     posterior.samples.push_back(std::move(sample));
   }
   return posterior;

@@ -46,7 +46,8 @@ json ResultJson(const SimulationResult& result) {
                             {"alignment", ToJson(it.alignment)},
                             {"relative_reward", ToJson(it.relative_reward)},
                             {"log_likelihood", ToJson(it.log_likelihood)},
-                            {"acceptance_rate", ToJson(it.acceptance_rate)}});
+                            {"acceptance_rate", ToJson(it.acceptance_rate)},
+                            {"sigma", ToJson(it.sigma)}});
     }
     conditions.push_back({{"feedback", c.feedback.name},
                           {"epsilon", c.feedback.epsilon},
@@ -59,7 +60,9 @@ json ResultJson(const SimulationResult& result) {
 
 void WriteCsv(const SimulationResult& result, std::ostream& out) {
   out << "feedback,epsilon,algorithm,runs,k,alignment_mean,alignment_std,relative_reward_mean,"
-         "relative_reward_std,log_likelihood_mean,log_likelihood_std,acceptance_rate_mean\n";
+         "relative_reward_std,log_likelihood_mean,log_likelihood_std,acceptance_rate_mean,sigma_"
+         "mean,"
+         "sigma_std\n";
   out << std::setprecision(10);
   for (const auto& c : result.conditions) {
     for (const auto& it : c.iterations) {
@@ -67,7 +70,7 @@ void WriteCsv(const SimulationResult& result, std::ostream& out) {
           << ',' << c.runs << ',' << it.k << ',' << it.alignment.mean << ',' << it.alignment.std
           << ',' << it.relative_reward.mean << ',' << it.relative_reward.std << ','
           << it.log_likelihood.mean << ',' << it.log_likelihood.std << ','
-          << it.acceptance_rate.mean << '\n';
+          << it.acceptance_rate.mean << ',' << it.sigma.mean << ',' << it.sigma.std << '\n';
     }
   }
 }
@@ -78,23 +81,25 @@ void PrintTable(const SimulationResult& result, int iterations, std::ostream& ou
     if (k < iterations) ks.push_back(k);
   }
   if (iterations > 0) ks.push_back(iterations);
-  out << "mean +- std over runs; alignment | relative reward | validation log-likelihood\n";
+  out << "mean +- std over runs; alignment | relative reward | validation log-likelihood | "
+         "sigma (the learner's; learned: the posterior mean)\n";
   out << std::left << std::setw(22) << "condition" << std::setw(6) << "k" << std::setw(16)
-      << "alignment" << std::setw(16) << "rel. reward"
-      << "log-likelihood\n";
+      << "alignment" << std::setw(16) << "rel. reward" << std::setw(18) << "log-likelihood"
+      << "sigma\n";
   out << std::fixed << std::setprecision(2);
   for (const auto& c : result.conditions) {
     const std::string name = c.feedback.name + "-" + learner::ToString(c.algorithm);
     for (int k : ks) {
       const auto& it = c.iterations[k];
-      std::ostringstream a, r, l;
+      std::ostringstream a, r, l, sg;
       a << std::fixed << std::setprecision(2) << it.alignment.mean << " +- " << it.alignment.std;
       r << std::fixed << std::setprecision(2) << it.relative_reward.mean << " +- "
         << it.relative_reward.std;
       l << std::fixed << std::setprecision(2) << it.log_likelihood.mean << " +- "
         << it.log_likelihood.std;
+      sg << std::fixed << std::setprecision(3) << it.sigma.mean << " +- " << it.sigma.std;
       out << std::setw(22) << (k == ks.front() ? name : "") << std::setw(6) << k << std::setw(16)
-          << a.str() << std::setw(16) << r.str() << l.str() << "\n";
+          << a.str() << std::setw(16) << r.str() << std::setw(18) << l.str() << sg.str() << "\n";
     }
   }
 }
@@ -114,7 +119,8 @@ struct SimulateOptions {
 // Reads `args` into `out`; an exit code when the command should stop now (0 after --help, 2 after
 // a usage error, printed with the option's name).
 std::optional<int> ReadSimulateOptions(const std::vector<std::string>& args, SimulateOptions& out) {
-  std::string feedback_list, algorithm_list, alpha_list;
+  std::string feedback_list, algorithm_list, alpha_list, learn_sigma;
+  double learner_sigma = 0.0;
   SimulationSpec& spec = out.spec;
   po::options_description options("scalestudy simulate: the paper's simulation protocol");
   options.add_options()("help,h", "show this help")(
@@ -133,7 +139,11 @@ std::optional<int> ReadSimulateOptions(const std::vector<std::string>& args, Sim
       "alphas", po::value(&alpha_list)->default_value("0.25,0.5,0.75,1"),
       "comma-separated alpha* values; every user is run with each")(
       "sigma", po::value(&spec.sigma)->default_value(0.1, "0.1"),
-      "user noise sigma (also the model's)")(
+      "the users' answer noise sigma (also the learner's, unless --learner-sigma or "
+      "--learn-sigma)")("learner-sigma", po::value(&learner_sigma),
+                        "the learner's fixed sigma, when it differs from the users' noise")(
+      "learn-sigma", po::value(&learn_sigma),
+      "MIN:MAX: learn sigma online, log-uniform prior on [MIN, MAX] (e.g. 0.05:1)")(
       "iterations", po::value(&spec.iterations)->default_value(20), "queries per run (K)")(
       "samples", po::value(&spec.sampler.num_samples)->default_value(200),
       "posterior samples kept (M)")(
@@ -186,6 +196,22 @@ std::optional<int> ReadSimulateOptions(const std::vector<std::string>& args, Sim
       return usage_error("--alphas: '" + item + "' is not a number");
     spec.alphas.push_back(alpha);
   }
+  if (vm.count("learner-sigma")) spec.learner_sigma = learner_sigma;
+  if (vm.count("learn-sigma")) {
+    const size_t colon = learn_sigma.find(':');
+    char* end_min = nullptr;
+    char* end_max = nullptr;
+    learner::SigmaPrior prior;
+    if (colon != std::string::npos) {
+      const std::string lo = learn_sigma.substr(0, colon), hi = learn_sigma.substr(colon + 1);
+      prior.min = std::strtod(lo.c_str(), &end_min);
+      prior.max = std::strtod(hi.c_str(), &end_max);
+      if (lo.empty() || hi.empty() || *end_min != '\0' || *end_max != '\0') end_min = nullptr;
+    }
+    if (colon == std::string::npos || end_min == nullptr)
+      return usage_error("--learn-sigma: expected MIN:MAX, e.g. 0.05:1, got '" + learn_sigma + "'");
+    spec.learned_sigma = prior;
+  }
   if (out.max_trajectories < 0) return usage_error("--max-trajectories: must be at least 0");
   if (base::Status s = spec.Validate(); !s.ok()) return usage_error("--" + s.message());
   return std::nullopt;
@@ -212,24 +238,31 @@ base::StatusOr<learner::TrajectorySet> LoadSet(const SimulateOptions& options) {
 base::Status WriteOutputs(const SimulateOptions& options, const learner::TrajectorySet& set,
                           const SimulationResult& result) {
   const SimulationSpec& spec = options.spec;
-  json config = {{"features", options.features.empty() ? "built-in example" : options.features},
-                 {"trajectories", set.size()},
-                 {"dimension", set.dimension()},
-                 {"feedback", options.feedback},
-                 {"epsilon", options.epsilon},
-                 {"algorithms", options.algorithms},
-                 {"users", spec.users},
-                 {"alphas", spec.alphas},
-                 {"sigma", spec.sigma},
-                 {"iterations", spec.iterations},
-                 {"samples", spec.sampler.num_samples},
-                 {"burn_in", spec.sampler.burn_in},
-                 {"thinning", spec.sampler.thinning},
-                 {"step_size", spec.sampler.step_size},
-                 {"adapt_step", spec.sampler.adapt_step},
-                 {"antipodal_probability", spec.sampler.antipodal_probability},
-                 {"validation", spec.validation_queries},
-                 {"seed", spec.seed}};
+  json config = {
+      {"features", options.features.empty() ? "built-in example" : options.features},
+      {"trajectories", set.size()},
+      {"dimension", set.dimension()},
+      {"feedback", options.feedback},
+      {"epsilon", options.epsilon},
+      {"algorithms", options.algorithms},
+      {"users", spec.users},
+      {"alphas", spec.alphas},
+      {"sigma", spec.sigma},
+      {"learner_sigma",
+       spec.learned_sigma ? json("learned") : json(spec.learner_sigma.value_or(spec.sigma))},
+      {"learn_sigma_prior", spec.learned_sigma ? json{{"kind", "log_uniform"},
+                                                      {"min", spec.learned_sigma->min},
+                                                      {"max", spec.learned_sigma->max}}
+                                               : json(nullptr)},
+      {"iterations", spec.iterations},
+      {"samples", spec.sampler.num_samples},
+      {"burn_in", spec.sampler.burn_in},
+      {"thinning", spec.sampler.thinning},
+      {"step_size", spec.sampler.step_size},
+      {"adapt_step", spec.sampler.adapt_step},
+      {"antipodal_probability", spec.sampler.antipodal_probability},
+      {"validation", spec.validation_queries},
+      {"seed", spec.seed}};
   json doc = {{"config", config},
               {"run", {{"threads", spec.threads}, {"wall_time_seconds", result.wall_time_seconds}}},
               {"results", ResultJson(result)}};

@@ -50,6 +50,12 @@ base::Status SimulationSpec::Validate() const {
   for (double a : alphas)
     if (!(a > 0.0 && a <= 1.0)) return invalid("alphas", "must be in (0, 1]");
   if (!(sigma > 0.0)) return invalid("sigma", "must be positive");
+  if (learner_sigma && !(*learner_sigma >= 1e-3 && *learner_sigma <= 100.0))
+    return invalid("learner-sigma", "must be in [0.001, 100]");
+  if (learned_sigma) {
+    if (learner_sigma) return invalid("learn-sigma", "cannot be given with --learner-sigma");
+    if (auto s = learned_sigma->Validate(); !s.ok()) return invalid("learn-sigma", s.message());
+  }
   if (iterations < 0) return invalid("iterations", "must be non-negative");
   if (validation_queries < 0) return invalid("validation", "must be >= 0");
   if (threads < 1) return invalid("threads", "must be at least 1");
@@ -62,18 +68,25 @@ base::StatusOr<SimulationResult> RunSimulation(const learner::TrajectorySet& set
                                                const std::function<void(int, int)>& progress) {
   if (base::Status s = spec.Validate(); !s.ok()) return s;
 
+  // The learner's models: fixed at the learner's sigma, or learning it. The validation answers
+  // are scored under the learner's sigma (a learned one: each sample's own).
+  auto learner_model = [&](const learner::SliderScale& scale) {
+    return spec.learned_sigma
+               ? learner::FeedbackModel::CreateLearned(scale, *spec.learned_sigma)
+               : learner::FeedbackModel::Create(scale, spec.learner_sigma.value_or(spec.sigma));
+  };
   std::vector<learner::FeedbackModel> models;
   for (const auto& f : spec.feedback) {
     auto scale = learner::SliderScale::Create(f.epsilon);
     if (!scale.ok())
       return base::Status::Error("feedback " + f.name + ": " + scale.status().message());
-    auto model = learner::FeedbackModel::Create(*scale, spec.sigma);
+    auto model = learner_model(*scale);
     if (!model.ok()) return model.status();
     models.push_back(*model);
   }
   auto validation_scale = learner::SliderScale::Create(spec.validation_epsilon);
   if (!validation_scale.ok()) return validation_scale.status();
-  auto validation_model = learner::FeedbackModel::Create(*validation_scale, spec.sigma);
+  auto validation_model = learner_model(*validation_scale);
   if (!validation_model.ok()) return validation_model.status();
 
   std::vector<std::vector<std::unique_ptr<learner::QuerySelector>>> selectors(models.size());
@@ -160,15 +173,17 @@ base::StatusOr<SimulationResult> RunSimulation(const learner::TrajectorySet& set
       }
       condition.runs = static_cast<int>(runs.size());
       for (int k = 0; k <= spec.iterations; ++k) {
-        std::vector<double> alignment, reward, log_likelihood, acceptance;
+        std::vector<double> alignment, reward, log_likelihood, acceptance, sigma;
         for (const auto* run : runs) {
           alignment.push_back((*run)[k].alignment);
           reward.push_back((*run)[k].relative_reward);
           log_likelihood.push_back((*run)[k].log_likelihood);
           acceptance.push_back((*run)[k].acceptance_rate);
+          sigma.push_back((*run)[k].sigma);
         }
         condition.iterations.push_back({k, Summarise(alignment), Summarise(reward),
-                                        Summarise(log_likelihood), Summarise(acceptance)});
+                                        Summarise(log_likelihood), Summarise(acceptance),
+                                        Summarise(sigma)});
       }
       result.conditions.push_back(std::move(condition));
     }

@@ -5,12 +5,14 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "base/status.h"
 #include "learner/learning_run.h"
 #include "learner/query_selection.h"
+#include "learner/sigma_prior.h"
 #include "learner/trajectory_set.h"
 
 namespace scalestudy {
@@ -25,10 +27,14 @@ struct SimulationSpec {
   std::vector<learner::QueryStrategy> algorithms;
   int users = 10;                                       // U hidden w*, uniform on the sphere
   std::vector<double> alphas = {0.25, 0.5, 0.75, 1.0};  // each user is run with every alpha*
-  double sigma = 0.1;                                   // user noise, also the learner's model
-  int iterations = 20;                                  // K
-  learner::SamplerOptions sampler;                      // M = sampler.num_samples
-  int validation_queries = 20;  // V random pairs, answered with epsilon = 0.1
+  double sigma = 0.1;                                   // the users' answer noise
+  // The learner's model: sigma fixed at learner_sigma (default: the users' sigma), or learned
+  // with a log-uniform prior (learned_sigma); at most one of the two.
+  std::optional<double> learner_sigma;
+  std::optional<learner::SigmaPrior> learned_sigma;
+  int iterations = 20;              // K
+  learner::SamplerOptions sampler;  // M = sampler.num_samples
+  int validation_queries = 20;      // V random pairs, answered with epsilon = 0.1
   double validation_epsilon = 0.1;
   std::uint64_t seed = 1;
   int threads = 1;
@@ -45,6 +51,7 @@ struct Summary {
 struct IterationSummary {
   int k = 0;
   Summary alignment, relative_reward, log_likelihood, acceptance_rate;
+  Summary sigma;  // the posterior mean of sigma (learned), or the fixed sigma
 };
 
 struct ConditionResult {

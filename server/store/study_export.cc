@@ -68,8 +68,8 @@ StatusOr<Table> ExportAnswers(Database& db) {
           "q.trajectory_b, a.value, a.level, a.rt_ms, a.slider_start, a.moved, a.replays, "
           "a.meta_json, json_extract(a.meta_json, '$.reloads'), s.shown_at, a.received_at, " +
           ServerMsSql("a") +
-          ", a.posterior_mean_w_json, a.posterior_mean_alpha, a.acceptance_rate, "
-          "a.query_score FROM answers a JOIN queries q ON q.step_id = a.step_id "
+          ", a.posterior_mean_w_json, a.posterior_mean_alpha, a.posterior_mean_sigma, "
+          "a.acceptance_rate, a.query_score FROM answers a JOIN queries q ON q.step_id = a.step_id "
           "JOIN steps s ON s.id = a.step_id JOIN participants p ON p.id = s.participant_id "
           "ORDER BY p.id, s.step_index",
       WithParticipantIds({"completed",
@@ -95,6 +95,7 @@ StatusOr<Table> ExportAnswers(Database& db) {
                           "server_ms",
                           "posterior_mean_w",
                           "posterior_mean_alpha",
+                          "posterior_mean_sigma",
                           "acceptance_rate",
                           "query_score"}));
 }

@@ -274,10 +274,12 @@ StatusOr<QueryRow> StudyStore::LoadQuery(std::int64_t step_id) {
 Status StudyStore::InsertAnswer(std::int64_t step_id, const AnswerRow& a) {
   return db_.Run(
       "INSERT INTO answers (step_id, level, value, rt_ms, slider_start, moved, replays, "
-      "meta_json, posterior_mean_w_json, posterior_mean_alpha, acceptance_rate, query_score) "
-      "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+      "meta_json, posterior_mean_w_json, posterior_mean_alpha, acceptance_rate, query_score, "
+      "posterior_mean_sigma) "
+      "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
       step_id, a.level, a.value, a.rt_ms, a.slider_start, a.moved, a.replays, a.meta_json,
-      a.posterior_mean_w_json, a.posterior_mean_alpha, a.acceptance_rate, a.query_score);
+      a.posterior_mean_w_json, a.posterior_mean_alpha, a.acceptance_rate, a.query_score,
+      a.posterior_mean_sigma);
 }
 
 StatusOr<std::vector<AnsweredQuery>> StudyStore::LoadLearningAnswers(std::int64_t participant_id) {
@@ -406,18 +408,18 @@ Status StudyStore::InsertPosteriorSnapshot(std::int64_t participant_id,
                                            const PosteriorSnapshotRow& row) {
   return db_.Run(
       "INSERT INTO posterior_snapshots (participant_id, block_position, answer_count, "
-      "mean_w_json, mean_alpha, step_size, samples_json, sd_w_json, sd_alpha) "
-      "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+      "mean_w_json, mean_alpha, step_size, samples_json, sd_w_json, sd_alpha, mean_sigma, "
+      "sd_sigma) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
       participant_id, row.block_position, row.answer_count, row.mean_w_json, row.mean_alpha,
-      row.step_size, row.samples_json, row.sd_w_json, row.sd_alpha);
+      row.step_size, row.samples_json, row.sd_w_json, row.sd_alpha, row.mean_sigma, row.sd_sigma);
 }
 
 StatusOr<std::vector<PosteriorSnapshotRow>> StudyStore::LoadPosteriorSnapshots(
     std::int64_t participant_id) {
   return QueryAll<PosteriorSnapshotRow>(
       db_.Query("SELECT block_position, answer_count, mean_w_json, COALESCE(sd_w_json, '[]'), "
-                "mean_alpha, COALESCE(sd_alpha, 0), step_size, samples_json "
-                "FROM posterior_snapshots WHERE participant_id = ? "
+                "mean_alpha, COALESCE(sd_alpha, 0), step_size, samples_json, mean_sigma, "
+                "sd_sigma FROM posterior_snapshots WHERE participant_id = ? "
                 "ORDER BY block_position, answer_count",
                 participant_id),
       [](const Statement& s) {
@@ -428,8 +430,12 @@ StatusOr<std::vector<PosteriorSnapshotRow>> StudyStore::LoadPosteriorSnapshots(
                                  s.ColumnDouble(4),
                                  s.ColumnDouble(5),
                                  s.ColumnDouble(6),
+                                 std::nullopt,
+                                 std::nullopt,
                                  std::nullopt};
         if (!s.ColumnIsNull(7)) row.samples_json = s.ColumnText(7);
+        if (!s.ColumnIsNull(8)) row.mean_sigma = s.ColumnDouble(8);
+        if (!s.ColumnIsNull(9)) row.sd_sigma = s.ColumnDouble(9);
         return row;
       });
 }

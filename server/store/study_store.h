@@ -70,6 +70,7 @@ struct AnswerRow {
   std::optional<std::string> posterior_mean_w_json;
   std::optional<double> posterior_mean_alpha, acceptance_rate;
   double query_score = 0.0;
+  std::optional<double> posterior_mean_sigma;  // learned sigma only (migration 0009)
 };
 
 // The posterior of a learning block after `answer_count` answers (posterior_snapshots).
@@ -79,7 +80,8 @@ struct PosteriorSnapshotRow {
   std::string mean_w_json, sd_w_json;  // JSON arrays of d numbers
   double mean_alpha = 0.0, sd_alpha = 0.0;
   double step_size = 0.0;
-  std::optional<std::string> samples_json;  // the block's last answer only (migration 0003)
+  std::optional<std::string> samples_json;     // the block's last answer only (migration 0003)
+  std::optional<double> mean_sigma, sd_sigma;  // learned sigma only (migration 0009)
 };
 
 // A learning block's answered query, for replaying its posterior.

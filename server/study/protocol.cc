@@ -276,11 +276,41 @@ Status ParseTrajectories(const Node& t, Protocol& p, const std::string& base_dir
   return Status::Ok();
 }
 
+// "sigma": {"learn": true, "prior": {"kind": "log_uniform", "min": 0.05, "max": 1.0}}.
+Status ParseLearnedSigma(const Node& sigma, Protocol& p) {
+  SCALESTUDY_RETURN_IF_ERROR(sigma.OnlyKeys({"learn", "prior"}));
+  bool learn = false;
+  SCALESTUDY_RETURN_IF_ERROR(sigma.Read(learn, "learn"));
+  if (!learn)
+    return sigma.Error(
+        "an object here learns sigma: give \"learn\": true and a prior, or a number for a "
+        "fixed sigma");
+  if (!sigma.Has("prior"))
+    return sigma.Error(
+        "missing required field 'prior' ({\"kind\": \"log_uniform\", \"min\": .., \"max\": ..})");
+  const Node prior = sigma["prior"];
+  SCALESTUDY_RETURN_IF_ERROR(prior.ExpectObject());
+  SCALESTUDY_RETURN_IF_ERROR(prior.OnlyKeys({"kind", "min", "max"}));
+  std::string kind;
+  learner::SigmaPrior range;
+  SCALESTUDY_RETURN_IF_ERROR(prior.Read(kind, "kind", true));
+  if (kind != "log_uniform") return prior["kind"].Error("only 'log_uniform' is available");
+  SCALESTUDY_RETURN_IF_ERROR(prior.Read(range.min, "min", true));
+  SCALESTUDY_RETURN_IF_ERROR(prior.Read(range.max, "max", true));
+  if (Status s = range.Validate(); !s.ok()) return prior.Error(s.message());
+  p.model.learned_sigma = range;
+  return Status::Ok();
+}
+
 Status ParseModel(const Node& m, Protocol& p) {
   SCALESTUDY_RETURN_IF_ERROR(m.ExpectObject());
   SCALESTUDY_RETURN_IF_ERROR(m.OnlyKeys(
       {"sigma", "samples", "burn_in", "thinning", "step_size", "adapt_step", "alpha_prior"}));
-  SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sigma, "sigma", false));
+  if (m.Has("sigma") && m["sigma"].value().is_object()) {
+    SCALESTUDY_RETURN_IF_ERROR(ParseLearnedSigma(m["sigma"], p));
+  } else {
+    SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sigma, "sigma", false));
+  }
   SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sampler.num_samples, "samples", false));
   SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sampler.burn_in, "burn_in", false));
   SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sampler.thinning, "thinning", false));

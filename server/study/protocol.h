@@ -12,6 +12,7 @@
 
 #include "base/status.h"
 #include "learner/posterior.h"
+#include "learner/sigma_prior.h"
 #include "study/vocabulary.h"
 
 namespace scalestudy::study {
@@ -30,7 +31,10 @@ struct TrajectorySource {
 };
 
 struct ModelOptions {
-  double sigma = 0.1;
+  double sigma = 0.1;  // fixed noise level (unused when learned_sigma is set)
+  // "sigma": {"learn": true, "prior": {"kind": "log_uniform", "min": .., "max": ..}}: sigma is
+  // learned online, a parameter of each posterior with this prior.
+  std::optional<learner::SigmaPrior> learned_sigma;
   learner::SamplerOptions sampler;
   std::string alpha_prior = "uniform";
 };

@@ -1,5 +1,6 @@
 #include "study/study_learner.h"
 
+#include <algorithm>
 #include <set>
 
 #include "learner/rng.h"
@@ -30,9 +31,20 @@ base::StatusOr<std::unique_ptr<StudyLearner>> StudyLearner::Create(
   if (base::Status s = protocol.model.sampler.Validate(); !s.ok()) return s;
   std::unique_ptr<StudyLearner> learner(new StudyLearner(protocol, set));
   for (const Block& block : protocol.blocks) {
+    // Blocks with the same slider share one model's tables (a learned sigma's are ~10 MB).
+    const auto same = std::find_if(learner->models_.begin(), learner->models_.end(), [&](auto& m) {
+      return m.scale().epsilon() == block.feedback.epsilon;
+    });
+    if (same != learner->models_.end()) {
+      const learner::FeedbackModel shared = *same;
+      learner->models_.push_back(shared);
+      continue;
+    }
     auto scale = learner::SliderScale::Create(block.feedback.epsilon);
     if (!scale.ok()) return scale.status();
-    auto model = learner::FeedbackModel::Create(*scale, protocol.model.sigma);
+    auto model = protocol.model.learned_sigma
+                     ? learner::FeedbackModel::CreateLearned(*scale, *protocol.model.learned_sigma)
+                     : learner::FeedbackModel::Create(*scale, protocol.model.sigma);
     if (!model.ok()) return model.status();
     learner->models_.push_back(*model);
   }

@@ -31,7 +31,7 @@ class StudyLearner {
                                                               const learner::TrajectorySet& set);
 
   const learner::TrajectorySet& set() const { return set_; }
-  // The model of block `block_index` (its slider scale and the protocol's sigma).
+  // The model of block `block_index`: its slider scale and the protocol's sigma, fixed or learned.
   const learner::FeedbackModel& model(int block_index) const { return models_[block_index]; }
 
   // The posterior after `answers` (eq. 19), the block's answers in order. `previous` is the

@@ -219,6 +219,39 @@ TEST(ProtocolTest, ABlocksRequireWatchedOverridesTheStudysDefault) {
   EXPECT_TRUE(p.require_videos_watched);
 }
 
+// "model": {"sigma": {"learn": true, "prior": {...}}} learns sigma; every mistake names its path.
+TEST(ProtocolTest, ALearnedSigmaIsReadAndItsMistakesAreNamed) {
+  nlohmann::json j = Demo();
+  j["model"]["sigma"] = {{"learn", true},
+                         {"prior", {{"kind", "log_uniform"}, {"min", 0.05}, {"max", 1.0}}}};
+  const Protocol p = ParseProtocol(j.dump(), "p.json").value();
+  ASSERT_TRUE(p.model.learned_sigma.has_value());
+  EXPECT_EQ(*p.model.learned_sigma, (learner::SigmaPrior{0.05, 1.0}));
+  EXPECT_FALSE(ParseProtocol(Demo().dump(), "p.json").value().model.learned_sigma.has_value());
+  const std::vector<std::pair<nlohmann::json, std::string>> bad = {
+      {{{"learn", false}}, "p.json: $.model.sigma: an object here learns sigma"},
+      {{{"learn", true}}, "p.json: $.model.sigma: missing required field 'prior'"},
+      {{{"learn", true}, {"prior", 0.3}}, "model.sigma.prior: expected an object"},
+      {{{"learn", true}, {"prior", {{"kind", "normal"}, {"min", 0.1}, {"max", 1}}}},
+       "model.sigma.prior.kind: only 'log_uniform'"},
+      {{{"learn", true}, {"prior", {{"kind", "log_uniform"}, {"min", 0.5}, {"max", 0.2}}}},
+       "model.sigma.prior: sigma prior max must be above min"},
+      {{{"learn", true}, {"prior", {{"kind", "log_uniform"}, {"min", 0.1}}}},
+       "model.sigma.prior: missing required field 'max'"},
+      {{{"learn", true},
+        {"prior", {{"kind", "log_uniform"}, {"min", 0.1}, {"max", 1}}},
+        {"start", 0.3}},
+       "model.sigma: unknown field 'start'"},
+      {"0.35", "model.sigma: expected a number"}};
+  for (const auto& [sigma, expected] : bad) {
+    j["model"]["sigma"] = sigma;
+    auto parsed = ParseProtocol(j.dump(), "p.json");
+    ASSERT_FALSE(parsed.ok()) << sigma.dump();
+    EXPECT_NE(parsed.status().message().find(expected), std::string::npos)
+        << parsed.status().message();
+  }
+}
+
 TEST(ProtocolTest, ASeedIsReadExactly) {
   nlohmann::json j = Demo();
   for (const std::uint64_t seed :

@@ -170,6 +170,15 @@ function posteriorCharts(block, features) {
   box.append(el('figure', { 'data-chart': 'posterior-history' }, lineChart(features.map((f, j) =>
     ({ name: f, values: block.history.map((h) => h.mean_w[j]) })), xs,
   { title: `${block.block_id}: E[w | D] over the queries`, xLabel: 'answers', min: -1, max: 1, width: 520 })));
+  if (last.mean_sigma !== null && last.mean_sigma !== undefined) {  // the study learns sigma
+    box.append(el('p', { class: 'sigma', 'data-sigma': block.block_id,
+      text: `${block.block_id}: answer noise E[σ | D] = ${last.mean_sigma.toFixed(3)} ± ` +
+        `${last.sd_sigma.toFixed(3)} (s.d.) after ${last.answers} answers` }));
+    box.append(el('figure', { 'data-chart': 'sigma-history' }, lineChart(
+      [{ name: 'E[σ | D]', values: block.history.map((h) => h.mean_sigma) }], xs,
+      { title: `${block.block_id}: E[σ | D] over the queries`, xLabel: 'answers', min: 0,
+        max: Math.max(...block.history.map((h) => h.mean_sigma + h.sd_sigma)), width: 520 })));
+  }
   return box;
 }
 

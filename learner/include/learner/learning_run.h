@@ -31,6 +31,7 @@ struct IterationMetrics {
   double log_likelihood = 0.0;   // of `validation` under the posterior
   double acceptance_rate = 1.0;  // of the sampler that produced the posterior
   double query_score = 0.0;      // score of the query answered at step k (0 for k = 0)
+  double sigma = 0.0;            // E[sigma | D] when the model learns sigma, else its sigma
 };
 
 // Runs K iterations of: select a query with `selector`, let `user` answer it on `model`'s scale,

@@ -26,15 +26,25 @@ store::PosteriorSnapshotRow SnapshotOf(const learner::Posterior& posterior, int 
                                   posterior.MeanAlpha(),
                                   posterior.StdDevAlpha(),
                                   posterior.step_size,
+                                  std::nullopt,
+                                  std::nullopt,
                                   std::nullopt};
+  const bool learned_sigma = posterior.learns_sigma();
+  if (learned_sigma) {
+    row.mean_sigma = posterior.MeanSigma();
+    row.sd_sigma = posterior.StdDevSigma();
+  }
   if (with_samples) {
-    json alpha = json::array(), delta = json::array(), w = json::array();
+    json alpha = json::array(), delta = json::array(), w = json::array(), sigma = json::array();
     for (const auto& sample : posterior.samples) {
       alpha.push_back(sample.alpha);
       delta.push_back(sample.delta);
       w.push_back(vector_json(sample.w));
+      sigma.push_back(sample.sigma);
     }
-    row.samples_json = json{{"alpha", alpha}, {"delta", delta}, {"w", w}}.dump();
+    json samples = {{"alpha", alpha}, {"delta", delta}, {"w", w}};
+    if (learned_sigma) samples["sigma"] = sigma;
+    row.samples_json = samples.dump();
   }
   return row;
 }
@@ -119,7 +129,7 @@ class QueryStep final : public StepType {
     }
     store::AnswerRow row{answer->level, answer->value,   answer->rt_ms,       answer->slider_start,
                          answer->moved, answer->replays, answer->meta.dump(), std::nullopt,
-                         std::nullopt,  std::nullopt,    query.score};
+                         std::nullopt,  std::nullopt,    query.score,         std::nullopt};
     if (block.role == BlockRole::kLearning) {
       // The paper's "between requests": update this block's posterior with the answer (eq. 19)
       // now; the next query is selected from it before the response is sent.
@@ -138,6 +148,7 @@ class QueryStep final : public StepType {
           SnapshotOf(next.posterior, planned.block_position, answered, answered == block.queries);
       row.posterior_mean_w_json = snapshot->mean_w_json;
       row.posterior_mean_alpha = snapshot->mean_alpha;
+      row.posterior_mean_sigma = snapshot->mean_sigma;
       row.acceptance_rate = next.posterior.acceptance_rate;
       out.posterior = std::move(next);
     }
