@@ -171,6 +171,7 @@ base::StatusOr<json> Dashboard::Participant(std::int64_t participant_id) {
                       {"feedback", std::string(study::ToString(block.feedback.kind))},
                       {"algorithm", std::string(study::ToString(block.algorithm))},
                       {"queries", block.queries},
+                      {"prior", block.prior.empty() ? json(nullptr) : json(block.prior)},
                       {"history", history}});
   }
   json order = json::array();

@@ -82,11 +82,13 @@ base::StatusOr<std::vector<ParticipantMeasures>> MeasureOnMixedValidation(
     // The answers of each block index, in the order answered, and the block's position.
     std::map<int, std::vector<learner::Answer>> answers;
     std::map<int, int> position_of;
+    std::vector<std::vector<learner::Answer>> by_position(participant.block_order.size());
     auto listed = LearnerAnswers(protocol, participant, set);
     if (!listed.ok()) return listed.status();
     for (const LearnerAnswer& a : *listed) {
       answers[a.block_index].push_back(a.answer);
       position_of[a.block_index] = a.block_position;
+      by_position[static_cast<size_t>(a.block_position)].push_back(a.answer);
     }
     std::vector<learner::ValidationAnswers> validation;
     bool complete = true;
@@ -113,9 +115,15 @@ base::StatusOr<std::vector<ParticipantMeasures>> MeasureOnMixedValidation(
       if (protocol.blocks[index].role != study::BlockRole::kLearning) continue;
       const auto& list = answers[static_cast<int>(index)];
       if (static_cast<int>(list.size()) < spec.learn_from) continue;
+      // A block with a prior starts from that block's final posterior (all its answers).
+      const int position = position_of[static_cast<int>(index)];
+      auto start =
+          learner.StartOf(participant.block_order, participant.seed, position, by_position);
+      if (!start.ok()) return start.status();
       auto posterior = learner.Replay(
-          static_cast<int>(index), participant.seed, position_of[static_cast<int>(index)],
-          std::span<const learner::Answer>(list).first(static_cast<size_t>(spec.learn_from)));
+          static_cast<int>(index), participant.seed, position,
+          std::span<const learner::Answer>(list).first(static_cast<size_t>(spec.learn_from)),
+          *start);
       if (!posterior.ok()) return posterior.status();
       measures.validation_log_likelihood[static_cast<int>(index)] =
           learner::ValidationLogLikelihood(set, *posterior, validation);

@@ -164,7 +164,10 @@ base::StatusOr<ParticipantMeasures> MeasureParticipant(
       }
     }
     if (!posterior) {
-      auto replayed = learner.Replay(block_index, participant.seed, position, answers[position]);
+      auto start = learner.StartOf(participant.block_order, participant.seed, position, answers);
+      if (!start.ok()) return start.status();
+      auto replayed =
+          learner.Replay(block_index, participant.seed, position, answers[position], *start);
       if (!replayed.ok()) return replayed.status();
       posterior = std::move(replayed).value();
     }

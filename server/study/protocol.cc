@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "learner/slider_scale.h"
+#include "study/step_plan.h"
 
 namespace scalestudy::study {
 namespace {
@@ -356,8 +357,8 @@ Status ParseQuiz(const Node& quiz, Protocol& p) {
 
 Status ParseBlock(const Node& b, Block& block) {
   SCALESTUDY_RETURN_IF_ERROR(b.ExpectObject());
-  SCALESTUDY_RETURN_IF_ERROR(b.OnlyKeys(
-      {"id", "role", "feedback", "algorithm", "queries", "attention_checks", "require_watched"}));
+  SCALESTUDY_RETURN_IF_ERROR(b.OnlyKeys({"id", "role", "feedback", "algorithm", "queries",
+                                         "attention_checks", "require_watched", "prior"}));
   SCALESTUDY_RETURN_IF_ERROR(b.Read(block.id, "id", true));
   SCALESTUDY_RETURN_IF_ERROR(b.ReadWord(block.role, "role", false, ParseBlockRole));
   SCALESTUDY_RETURN_IF_ERROR(b.Read(block.queries, "queries", true));
@@ -379,6 +380,41 @@ Status ParseBlock(const Node& b, Block& block) {
     SCALESTUDY_RETURN_IF_ERROR(b.Read(required, "require_watched"));
     block.require_watched = required;
   }
+  SCALESTUDY_RETURN_IF_ERROR(b.Read(block.prior, "prior", false));
+  if (b.Has("prior") && block.prior.empty()) return b["prior"].Error("must name a block");
+  return Status::Ok();
+}
+
+// Each block's "prior" names another learning block that every block order puts before it.
+Status ResolvePriors(const Node& blocks, Protocol& p) {
+  bool any = false;
+  for (size_t i = 0; i < p.blocks.size(); ++i) {
+    Block& block = p.blocks[i];
+    if (block.prior.empty()) continue;
+    any = true;
+    const Node at = blocks.At(i)["prior"];
+    const auto found = std::find_if(p.blocks.begin(), p.blocks.end(),
+                                    [&](const Block& b) { return b.id == block.prior; });
+    if (found == p.blocks.end()) return at.Error("no block has the id '" + block.prior + "'");
+    const int j = static_cast<int>(found - p.blocks.begin());
+    if (j == static_cast<int>(i)) return at.Error("a block cannot continue from itself");
+    if (block.role != BlockRole::kLearning)
+      return at.Error("only a learning block continues from another block's posterior");
+    if (found->role != BlockRole::kLearning)
+      return at.Error("block '" + block.prior + "' is a validation block: it learns no posterior");
+    if (!p.randomize_block_order && j > static_cast<int>(i))
+      return at.Error("block '" + block.prior +
+                      "' comes after this block in the fixed block order: list it earlier");
+    block.prior_index = j;
+  }
+  if (!any || !p.randomize_block_order) return Status::Ok();
+  if (p.blocks.size() > kMaxBlocksWithPriors)
+    return blocks.Error("a balanced block order with priors is limited to " +
+                        std::to_string(kMaxBlocksWithPriors) +
+                        " blocks (use \"block_order\": \"fixed\")");
+  if (NumBlockOrders(p) == 0)
+    return blocks.Error(
+        "the blocks' priors form a cycle: no block order puts each after its prior");
   return Status::Ok();
 }
 
@@ -487,6 +523,7 @@ Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
       {"post_survey", nullptr, [&](const Node& n) { return ParseFields(n, p.post_survey); }},
       {"blocks", "the query blocks", [&](const Node& n) { return ParseBlocks(n, p); }},
       {"block_order", nullptr, [&](const Node&) { return ParseBlockOrder(root, p); }},
+      {"blocks", nullptr, [&](const Node& n) { return ResolvePriors(n, p); }},
       {"require_videos_watched", nullptr,
        [&](const Node&) { return root.Read(p.require_videos_watched, "require_videos_watched"); }},
       {"min_answer_ms", nullptr, [&](const Node&) { return ParseMinAnswerMs(root, p); }, true},

@@ -99,6 +99,12 @@ struct Block {
   // Whether the answer waits until both videos played to their end; unset: the protocol's
   // require_videos_watched.
   std::optional<bool> require_watched;
+  // "prior": "<block id>": this learning block's posterior continues from that learning block's
+  // final posterior (its answers stay in this block's posterior, each under its own feedback
+  // model), so a study can learn from soft choices and then scale answers in one posterior. The
+  // prior block comes earlier in every participant's block order. -1 / "": from the prior.
+  std::string prior;
+  int prior_index = -1;
 };
 
 struct Rating {

@@ -6,24 +6,32 @@ namespace scalestudy::study {
 
 base::StatusOr<BlockPosterior> ReplayBlockPosterior(const StudyContext& study,
                                                     const Session& session, int block_position) {
-  BlockPosterior block;
+  // Every learning position's stored answers: a block may continue from an earlier one.
+  std::vector<std::vector<learner::Answer>> answers(session.block_order.size());
   {
     auto db = study.pool().Acquire();
     auto stored = store::StudyStore(*db).LoadLearningAnswers(session.row.id);
     if (!stored.ok()) return base::Status::Unavailable(stored.status().message());
     for (const auto& a : *stored) {
-      if (a.block_position != block_position) continue;
+      if (a.block_position < 0 || a.block_position >= static_cast<int>(answers.size()))
+        return base::Status::Error("a stored answer has an unknown block position");
       const int p = study.set().IndexOf(a.trajectory_a), q = study.set().IndexOf(a.trajectory_b);
       if (p < 0 || q < 0)
         return base::Status::Error("a stored query names a trajectory not in the set");
-      block.answers.push_back({p, q, a.level});
+      answers[static_cast<size_t>(a.block_position)].push_back({p, q, a.level});
     }
   }
   const int block_index = session.block_order[static_cast<size_t>(block_position)];
+  auto start =
+      study.learner().StartOf(session.block_order, session.row.seed, block_position, answers);
+  if (!start.ok()) return start.status();
+  BlockPosterior block;
+  block.answers = std::move(answers[static_cast<size_t>(block_position)]);
   auto posterior =
-      study.learner().Replay(block_index, session.row.seed, block_position, block.answers);
+      study.learner().Replay(block_index, session.row.seed, block_position, block.answers, *start);
   if (!posterior.ok()) return posterior.status();
   block.posterior = std::move(posterior).value();
+  block.inherited = std::move(start->inherited);
   return block;
 }
 

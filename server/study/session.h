@@ -24,10 +24,12 @@
 
 namespace scalestudy::study {
 
-// A learning block's answers so far and the posterior they give (eq. 19).
+// A learning block's answers so far and the posterior they give (eq. 19), with the answers it
+// inherited from its prior block (protocol "prior"; StudyLearner::StartOf), if any.
 struct BlockPosterior {
   std::vector<learner::Answer> answers;
   learner::Posterior posterior;
+  std::vector<learner::ModelledAnswer> inherited;
 };
 
 struct Session {
@@ -47,7 +49,8 @@ struct Session {
 };
 
 // The posterior of the participant's block at `block_position` from its stored answers, replayed
-// with the participant's seed (StudyLearner: bit-identical to the one computed live).
+// with the participant's seed (StudyLearner: bit-identical to the one computed live), from its
+// prior block's final posterior when it has one.
 base::StatusOr<BlockPosterior> ReplayBlockPosterior(const StudyContext& study,
                                                     const Session& session, int block_position);
 

@@ -4,8 +4,42 @@
 #include <numeric>
 
 namespace scalestudy::study {
+namespace {
+
+bool HasPriors(const Protocol& protocol) {
+  return std::any_of(protocol.blocks.begin(), protocol.blocks.end(),
+                     [](const Block& b) { return b.prior_index >= 0; });
+}
+
+// Whether `order` puts every block's prior block before it.
+bool RespectsPriors(const Protocol& protocol, const std::vector<int>& order) {
+  std::vector<int> position(order.size());
+  for (size_t k = 0; k < order.size(); ++k)
+    position[static_cast<size_t>(order[k])] = static_cast<int>(k);
+  for (size_t b = 0; b < protocol.blocks.size(); ++b) {
+    const int prior = protocol.blocks[b].prior_index;
+    if (prior >= 0 && position[static_cast<size_t>(prior)] > position[b]) return false;
+  }
+  return true;
+}
+
+// The allowed permutations in lexicographic order (priors; at most kMaxBlocksWithPriors blocks).
+std::vector<std::vector<int>> AllowedOrders(const Protocol& protocol) {
+  std::vector<int> order(protocol.blocks.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::vector<std::vector<int>> allowed;
+  if (protocol.blocks.size() > kMaxBlocksWithPriors) return allowed;
+  do {
+    if (RespectsPriors(protocol, order)) allowed.push_back(order);
+  } while (std::next_permutation(order.begin(), order.end()));
+  return allowed;
+}
+
+}  // namespace
+
 long long NumBlockOrders(const Protocol& protocol) {
   if (!protocol.randomize_block_order) return 1;
+  if (HasPriors(protocol)) return static_cast<long long>(AllowedOrders(protocol).size());
   long long orders = 1;
   for (size_t k = 2; k <= protocol.blocks.size(); ++k) orders *= static_cast<long long>(k);
   return orders;
@@ -16,6 +50,10 @@ std::vector<int> BlockOrder(const Protocol& protocol, long long slot) {
   std::vector<int> order(n);
   std::iota(order.begin(), order.end(), 0);
   if (!protocol.randomize_block_order) return order;
+  if (HasPriors(protocol)) {
+    const std::vector<std::vector<int>> allowed = AllowedOrders(protocol);
+    return allowed[static_cast<size_t>(slot % static_cast<long long>(allowed.size()))];
+  }
   // The (slot mod n!)-th permutation in lexicographic order, by the factorial number system.
   long long index = slot % NumBlockOrders(protocol);
   std::vector<int> remaining = order;

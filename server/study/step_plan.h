@@ -29,13 +29,17 @@ int ShownQuestions(const Block& block);
 std::optional<PlannedStep> NextQuestion(const Protocol& protocol, const PlannedStep& step);
 
 // How many block orders the study counterbalances over: blocks! when the order is balanced
-// (every permutation), 1 when it is fixed.
+// (every permutation), 1 when it is fixed. With blocks that continue from a prior block, only
+// the permutations that put every prior block before its block count (0 for a cycle).
 long long NumBlockOrders(const Protocol& protocol);
 
-// The block order of counterbalancing slot `slot` (>= 0): the permutations of the block indices
-// in lexicographic order, slot mod NumBlockOrders. Assigning slots 0, 1, 2, ... to successive
-// participants gives every order equally often (complete counterbalancing); a fixed order is the
-// protocol's.
+// A balanced order with priors enumerates its permutations: at most this many blocks.
+inline constexpr size_t kMaxBlocksWithPriors = 8;
+
+// The block order of counterbalancing slot `slot` (>= 0): the (allowed) permutations of the block
+// indices in lexicographic order, slot mod NumBlockOrders. Assigning slots 0, 1, 2, ... to
+// successive participants gives every order equally often (complete counterbalancing); a fixed
+// order is the protocol's.
 std::vector<int> BlockOrder(const Protocol& protocol, long long slot);
 
 // consent, instructions, quiz (if the protocol has one), preference form (if any), then per

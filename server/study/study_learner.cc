@@ -73,26 +73,62 @@ base::StatusOr<std::unique_ptr<StudyLearner>> StudyLearner::Create(
   return learner;
 }
 
-base::StatusOr<learner::Posterior> StudyLearner::Update(int block_index, std::uint64_t seed,
-                                                        int block_position,
-                                                        std::span<const learner::Answer> answers,
-                                                        const learner::Posterior* previous) const {
+base::StatusOr<learner::Posterior> StudyLearner::Update(
+    int block_index, std::uint64_t seed, int block_position,
+    std::span<const learner::Answer> answers, const learner::Posterior* previous,
+    std::span<const learner::ModelledAnswer> inherited) const {
   const learner::PosteriorSampler sampler(set_, models_[block_index], alpha_prior_,
                                           protocol_.model.sampler);
   learner::Rng rng(learner::DeriveSeed(
       seed, {kPosteriorStream, static_cast<std::uint64_t>(block_position), answers.size()}));
-  return sampler.Sample(answers, rng, previous);
+  if (inherited.empty()) return sampler.Sample(answers, rng, previous);
+  // Eq. 19 over the inherited answers and this block's, each under its own block's model.
+  std::vector<learner::ModelledAnswer> all(inherited.begin(), inherited.end());
+  for (const learner::Answer& a : answers) all.push_back({a, &models_[block_index]});
+  return sampler.Sample(all, rng, previous);
 }
 
-base::StatusOr<learner::Posterior> StudyLearner::Replay(
-    int block_index, std::uint64_t seed, int block_position,
-    std::span<const learner::Answer> answers) const {
-  auto posterior = Update(block_index, seed, block_position, answers.first(0), nullptr);
+base::StatusOr<learner::Posterior> StudyLearner::Replay(int block_index, std::uint64_t seed,
+                                                        int block_position,
+                                                        std::span<const learner::Answer> answers,
+                                                        const PosteriorStart& start) const {
+  auto posterior = start.posterior ? base::StatusOr<learner::Posterior>(*start.posterior)
+                                   : Update(block_index, seed, block_position, answers.first(0),
+                                            nullptr, start.inherited);
   for (size_t k = 1; posterior.ok() && k <= answers.size(); ++k) {
     const learner::Posterior previous = std::move(posterior).value();
-    posterior = Update(block_index, seed, block_position, answers.first(k), &previous);
+    posterior =
+        Update(block_index, seed, block_position, answers.first(k), &previous, start.inherited);
   }
   return posterior;
+}
+
+base::StatusOr<PosteriorStart> StudyLearner::StartOf(
+    std::span<const int> block_order, std::uint64_t seed, int block_position,
+    const std::vector<std::vector<learner::Answer>>& answers_by_position) const {
+  const int block_index = block_order[static_cast<size_t>(block_position)];
+  const int prior_index = protocol_.blocks[static_cast<size_t>(block_index)].prior_index;
+  if (prior_index < 0) return PosteriorStart{};
+  const auto found = std::find(block_order.begin(), block_order.end(), prior_index);
+  const int prior_position = static_cast<int>(found - block_order.begin());
+  if (found == block_order.end() || prior_position >= block_position)
+    return base::Status::Error("block '" + protocol_.blocks[static_cast<size_t>(block_index)].id +
+                               "' continues from block '" +
+                               protocol_.blocks[static_cast<size_t>(prior_index)].id +
+                               "', which is not earlier in the participant's block order");
+  auto prior_start = StartOf(block_order, seed, prior_position, answers_by_position);
+  if (!prior_start.ok()) return prior_start.status();
+  const std::vector<learner::Answer> none;
+  const std::vector<learner::Answer>& prior_answers =
+      static_cast<size_t>(prior_position) < answers_by_position.size()
+          ? answers_by_position[static_cast<size_t>(prior_position)]
+          : none;
+  auto final_posterior = Replay(prior_index, seed, prior_position, prior_answers, *prior_start);
+  if (!final_posterior.ok()) return final_posterior.status();
+  PosteriorStart start{std::move(prior_start->inherited), std::move(final_posterior).value()};
+  for (const learner::Answer& a : prior_answers)
+    start.inherited.push_back({a, &models_[static_cast<size_t>(prior_index)]});
+  return start;
 }
 
 base::StatusOr<learner::Query> StudyLearner::SelectQuery(

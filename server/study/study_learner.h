@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <utility>
 #include <vector>
@@ -24,6 +25,14 @@ namespace scalestudy::study {
 // The learner's strategy for a protocol's algorithm (the same words: vocabulary.h).
 learner::QueryStrategy ToQueryStrategy(Algorithm algorithm);
 
+// Where a learning block's posterior starts: the prior, or for a block with "prior" (protocol.h)
+// that block's final posterior together with the answers it holds (the prior block's own and
+// those it inherited in turn, each under its block's model).
+struct PosteriorStart {
+  std::vector<learner::ModelledAnswer> inherited;
+  std::optional<learner::Posterior> posterior;  // after `inherited`; unset: the prior
+};
+
 class StudyLearner {
  public:
   // Holds references to `protocol` and `set`, which must outlive it. Thread-safe.
@@ -34,16 +43,28 @@ class StudyLearner {
   // The model of block `block_index`: its slider scale and the protocol's sigma, fixed or learned.
   const learner::FeedbackModel& model(int block_index) const { return models_[block_index]; }
 
-  // The posterior after `answers` (eq. 19), the block's answers in order. `previous` is the
-  // posterior after all but the last answer (the paper's warm start); null only when `answers`
-  // is empty. Seeded by (seed, block_position, answers.size()).
-  base::StatusOr<learner::Posterior> Update(int block_index, std::uint64_t seed, int block_position,
-                                            std::span<const learner::Answer> answers,
-                                            const learner::Posterior* previous) const;
+  // The posterior after `answers` (eq. 19), the block's answers in order, and the `inherited`
+  // ones of its start (each under its own block's model). `previous` is the posterior after all
+  // but the last answer (the paper's warm start); null only when `answers` is empty. Seeded by
+  // (seed, block_position, answers.size()).
+  base::StatusOr<learner::Posterior> Update(
+      int block_index, std::uint64_t seed, int block_position,
+      std::span<const learner::Answer> answers, const learner::Posterior* previous,
+      std::span<const learner::ModelledAnswer> inherited = {}) const;
 
-  // The posterior after `answers` from the prior, by the same steps as the original run.
+  // The posterior after `answers` from `start` (default: the prior), by the same steps as the
+  // original run.
   base::StatusOr<learner::Posterior> Replay(int block_index, std::uint64_t seed, int block_position,
-                                            std::span<const learner::Answer> answers) const;
+                                            std::span<const learner::Answer> answers,
+                                            const PosteriorStart& start = {}) const;
+
+  // The start of the block at `block_position` of `block_order`: its prior block's final
+  // posterior (replayed from `answers_by_position`, the learning answers of every position),
+  // recursively; the prior for a block without "prior". An error when the prior block is not
+  // earlier in the order.
+  base::StatusOr<PosteriorStart> StartOf(
+      std::span<const int> block_order, std::uint64_t seed, int block_position,
+      const std::vector<std::vector<learner::Answer>>& answers_by_position) const;
 
   // Query `query_index` of a learning block by the block's algorithm (eq. 13, eq. 14 or random),
   // seeded by (seed, block_position, query_index).

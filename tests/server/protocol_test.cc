@@ -6,8 +6,10 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <tuple>
 
 #include "shipped_protocol_path.h"
+#include "study/step_plan.h"
 
 namespace scalestudy::study {
 namespace {
@@ -250,6 +252,48 @@ TEST(ProtocolTest, ALearnedSigmaIsReadAndItsMistakesAreNamed) {
     EXPECT_NE(parsed.status().message().find(expected), std::string::npos)
         << parsed.status().message();
   }
+}
+
+// "prior": "<block id>" on a learning block: resolved to the block's index; every mistake named.
+TEST(ProtocolTest, ABlockMayContinueFromAnEarlierLearningBlock) {
+  nlohmann::json j = Demo();  // blocks: scale_information, soft_information, validation
+  j["blocks"][0]["prior"] = "soft_information";
+  const Protocol p = ParseProtocol(j.dump(), "p.json").value();
+  EXPECT_EQ(p.blocks[0].prior_index, 1);
+  EXPECT_EQ(p.blocks[0].prior, "soft_information");
+  EXPECT_EQ(p.blocks[1].prior_index, -1);
+  EXPECT_EQ(NumBlockOrders(p), 3);  // of 3! orders, those with soft_information first
+  const std::vector<std::tuple<int, nlohmann::json, std::string>> bad = {
+      {0, "nothing", "$.blocks[0].prior: no block has the id 'nothing'"},
+      {0, "scale_information", "$.blocks[0].prior: a block cannot continue from itself"},
+      {0, "validation", "block 'validation' is a validation block"},
+      {2, "scale_information", "$.blocks[2].prior: only a learning block continues"},
+      {0, "", "$.blocks[0].prior: must name a block"},
+      {0, 3, "$.blocks[0].prior: expected a string"}};
+  for (const auto& [block, prior, expected] : bad) {
+    nlohmann::json k = Demo();
+    k["blocks"][block]["prior"] = prior;
+    auto parsed = ParseProtocol(k.dump(), "p.json");
+    ASSERT_FALSE(parsed.ok()) << prior.dump();
+    EXPECT_NE(parsed.status().message().find(expected), std::string::npos)
+        << parsed.status().message();
+  }
+  nlohmann::json fixed = Demo();
+  fixed["block_order"] = "fixed";
+  fixed["blocks"][0]["prior"] = "soft_information";
+  auto later = ParseProtocol(fixed.dump(), "p.json");
+  ASSERT_FALSE(later.ok());
+  EXPECT_NE(later.status().message().find("comes after this block in the fixed block order"),
+            std::string::npos);
+  fixed["blocks"][0].erase("prior");
+  fixed["blocks"][1]["prior"] = "scale_information";
+  EXPECT_TRUE(ParseProtocol(fixed.dump(), "p.json").ok());
+  nlohmann::json cycle = Demo();
+  cycle["blocks"][0]["prior"] = "soft_information";
+  cycle["blocks"][1]["prior"] = "scale_information";
+  auto cyclic = ParseProtocol(cycle.dump(), "p.json");
+  ASSERT_FALSE(cyclic.ok());
+  EXPECT_NE(cyclic.status().message().find("form a cycle"), std::string::npos);
 }
 
 TEST(ProtocolTest, ASeedIsReadExactly) {

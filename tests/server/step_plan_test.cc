@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <map>
 #include <set>
 
@@ -78,6 +79,35 @@ TEST(StepPlanTest, BlockOrdersAreCompletelyCounterbalanced) {
   p.randomize_block_order = false;
   EXPECT_EQ(NumBlockOrders(p), 1);
   EXPECT_EQ(BlockOrder(p, 7), (std::vector<int>{0, 1, 2, 3}));
+}
+
+// A block that continues from another's posterior comes after it in every order: the balanced
+// orders are exactly the permutations that keep each prior first (counted by brute force), each
+// equally often.
+TEST(StepPlanTest, BalancedOrdersKeepEveryPriorBlockFirst) {
+  Protocol p = LoadProtocol(ShippedProtocolPath("fetch_experiment1.json")).value();  // 4 blocks
+  p.blocks[2].prior_index = 0;
+  p.blocks[3].prior_index = 2;  // a chain 0 -> 2 -> 3
+  std::vector<int> order = {0, 1, 2, 3};
+  long long expected = 0;
+  do {
+    const auto at = [&](int b) { return std::find(order.begin(), order.end(), b) - order.begin(); };
+    expected += at(0) < at(2) && at(2) < at(3);
+  } while (std::next_permutation(order.begin(), order.end()));
+  ASSERT_EQ(expected, 4);
+  ASSERT_EQ(NumBlockOrders(p), expected);
+  std::map<std::vector<int>, int> seen;
+  for (long long slot = 0; slot < 4 * expected; ++slot) {
+    const std::vector<int> o = BlockOrder(p, slot);
+    const auto at = [&](int b) { return std::find(o.begin(), o.end(), b) - o.begin(); };
+    EXPECT_LT(at(0), at(2));
+    EXPECT_LT(at(2), at(3));
+    ++seen[o];
+  }
+  EXPECT_EQ(seen.size(), 4u);
+  for (const auto& [o, n] : seen) EXPECT_EQ(n, 4);
+  p.blocks[0].prior_index = 3;  // a cycle: no order
+  EXPECT_EQ(NumBlockOrders(p), 0);
 }
 
 // Attention checks count among the block's questions as the participant sees them: query k is

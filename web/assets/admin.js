@@ -162,6 +162,10 @@ function showParticipants(list) {
 function posteriorCharts(block, features) {
   const box = el('div', { class: 'charts', 'data-block': block.block_id });
   if (block.history.length === 0) return el('p', { text: block.block_id + ': no answers yet.' });
+  if (block.prior) {
+    box.append(el('p', { class: 'prior', text: `${block.block_id} continues from the posterior ` +
+      `learned in ${block.prior}: its answers are part of this block's posterior.` }));
+  }
   const last = block.history[block.history.length - 1];
   box.append(el('figure', { 'data-chart': 'posterior' }, barChart(features.map((f, j) =>
     ({ label: f, value: last.mean_w[j], error: last.sd_w[j] })),

@@ -138,9 +138,9 @@ class QueryStep final : public StepType {
       BlockPosterior next = **previous;
       next.answers.push_back({study.set().IndexOf(query.trajectory_a),
                               study.set().IndexOf(query.trajectory_b), answer->level});
-      auto posterior =
-          study.learner().Update(planned.block_index, context.participant.seed,
-                                 planned.block_position, next.answers, &next.posterior);
+      auto posterior = study.learner().Update(planned.block_index, context.participant.seed,
+                                              planned.block_position, next.answers, &next.posterior,
+                                              next.inherited);
       if (!posterior.ok()) return base::Status::Internal(posterior.status().message());
       next.posterior = std::move(posterior).value();
       const int answered = static_cast<int>(next.answers.size());
