@@ -64,5 +64,38 @@ TEST(SimulationExperimentTest, RejectsBadSpecs) {
   EXPECT_FALSE(RunSimulation(set, spec).ok());
 }
 
+// The learner's sigma: the users' by default, a fixed other one (--learner-sigma), or learned
+// (--learn-sigma): reported per iteration, and a wrong fixed sigma scores the validation answers
+// worse than the learned one (users at sigma 0.4, learner fixed at 0.05).
+TEST(SimulationExperimentTest, TheLearnersSigmaIsFixedOrLearned) {
+  const learner::TrajectorySet set = learner::MakeExampleTrajectorySet(30, 3, 3);
+  SimulationSpec spec = SmallSpec(2);
+  spec.feedback = {{"scale", 0.1}};
+  spec.algorithms = {learner::QueryStrategy::kRandom};
+  spec.iterations = 12;
+  spec.validation_queries = 10;
+  spec.sigma = 0.4;
+  const SimulationResult same = RunSimulation(set, spec).value();
+  EXPECT_EQ(same.conditions[0].iterations[12].sigma.mean, 0.4);
+  spec.learner_sigma = 0.05;
+  const SimulationResult wrong = RunSimulation(set, spec).value();
+  EXPECT_EQ(wrong.conditions[0].iterations[12].sigma.mean, 0.05);
+  spec.learner_sigma.reset();
+  spec.learned_sigma = learner::SigmaPrior{0.05, 1.0};
+  const SimulationResult learned = RunSimulation(set, spec).value();
+  const auto& last = learned.conditions[0].iterations[12];
+  EXPECT_GT(last.sigma.mean, 0.1);
+  EXPECT_LT(last.sigma.mean, 1.0);
+  EXPECT_GT(last.sigma.std, 0.0);  // one posterior mean per run
+  EXPECT_GT(last.log_likelihood.mean, wrong.conditions[0].iterations[12].log_likelihood.mean);
+  spec.learner_sigma = 0.3;  // both: refused, naming the option
+  auto both = RunSimulation(set, spec);
+  ASSERT_FALSE(both.ok());
+  EXPECT_EQ(both.status().field(), "learn-sigma");
+  spec.learner_sigma.reset();
+  spec.learned_sigma = learner::SigmaPrior{0.5, 0.1};
+  EXPECT_EQ(RunSimulation(set, spec).status().field(), "learn-sigma");
+}
+
 }  // namespace
 }  // namespace scalestudy
