@@ -103,11 +103,10 @@ BENCHMARK(BM_PosteriorUpdate)
     ->ComputeStatistics("min", Min);
 
 // The server's per-answer work at the paper's settings: append the answer, update the
-// posterior (warm-started), select the next query by information gain.
-void BM_AnswerToNextQuery(benchmark::State& state) {
+// posterior (warm-started), select the next query by information gain; after `k` answers.
+void AnswerToNextQuery(benchmark::State& state, const FeedbackModel& model, int k) {
   const TrajectorySet set = MakeExampleTrajectorySet(200, kDimension, 1);
-  const FeedbackModel model = Model(0.1);
-  auto answers = SimulatedAnswers(set, model.scale(), 10);
+  auto answers = SimulatedAnswers(set, model.scale(), k);
   const UniformAlphaPrior prior;
   const PosteriorSampler sampler(set, model, prior, SamplerOptions{});
   const auto selector = CreateQuerySelector(QueryStrategy::kInformationGain, set, model);
@@ -119,6 +118,12 @@ void BM_AnswerToNextQuery(benchmark::State& state) {
     benchmark::DoNotOptimize(query);
   }
 }
+
+FeedbackModel LearnedSigmaModel() {
+  return FeedbackModel::CreateLearned(SliderScale::Scale(0.1), SigmaPrior{0.05, 1.0}).value();
+}
+
+void BM_AnswerToNextQuery(benchmark::State& state) { AnswerToNextQuery(state, Model(0.1), 10); }
 BENCHMARK(BM_AnswerToNextQuery)
     ->Unit(benchmark::kMillisecond)
     ->Repetitions(5)
@@ -129,8 +134,7 @@ BENCHMARK(BM_AnswerToNextQuery)
 void BM_InformationGainLearnedSigmaPrior(benchmark::State& state) {
   const TrajectorySet set =
       MakeExampleTrajectorySet(static_cast<int>(state.range(0)), kDimension, 1);
-  const FeedbackModel model =
-      FeedbackModel::CreateLearned(SliderScale::Scale(0.1), SigmaPrior{0.05, 1.0}).value();
+  const FeedbackModel model = LearnedSigmaModel();
   const UniformAlphaPrior prior;
   const PosteriorSampler sampler(set, model, prior, SamplerOptions{});
   Rng rng(3);
@@ -147,20 +151,7 @@ BENCHMARK(BM_InformationGainLearnedSigmaPrior)
 // The same with sigma learned: the chain also moves log sigma, the likelihood and information gain
 // read each sample's sigma from the (psi, log sigma) tables. Arg: the number of answers.
 void BM_AnswerToNextQueryLearnedSigma(benchmark::State& state) {
-  const TrajectorySet set = MakeExampleTrajectorySet(200, kDimension, 1);
-  const FeedbackModel model =
-      FeedbackModel::CreateLearned(SliderScale::Scale(0.1), SigmaPrior{0.05, 1.0}).value();
-  auto answers = SimulatedAnswers(set, model.scale(), static_cast<int>(state.range(0)));
-  const UniformAlphaPrior prior;
-  const PosteriorSampler sampler(set, model, prior, SamplerOptions{});
-  const auto selector = CreateQuerySelector(QueryStrategy::kInformationGain, set, model);
-  Rng rng(3);
-  const Posterior previous = sampler.Sample(answers, rng).value();
-  for (auto _ : state) {
-    auto next = sampler.Sample(answers, rng, &previous);
-    auto query = selector->Select(*next, rng);
-    benchmark::DoNotOptimize(query);
-  }
+  AnswerToNextQuery(state, LearnedSigmaModel(), static_cast<int>(state.range(0)));
 }
 BENCHMARK(BM_AnswerToNextQueryLearnedSigma)
     ->Arg(10)

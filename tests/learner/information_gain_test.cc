@@ -149,6 +149,8 @@ TEST(InformationGainBoundTest, GaussianChannelBoundHolds) {
 // The all-pairs selector prunes pairs by the Gaussian-channel bound; scoring every pair through
 // the candidate list (no pruning) must give the same query and score, for wide posteriors (the
 // prior) and narrow ones (after many answers), fine and coarse scales, low and high noise.
+// With a fixed sigma and with sigma learned (per-sample sigma, the weaker bound of
+// query_selection.cc).
 TEST(InformationGainSelectorTest, PruningGivesTheExhaustiveResult) {
   const TrajectorySet set = testing::MakeSet(testing::RandomFeatures(40, 4, 31));
   std::vector<std::pair<int, int>> all;
@@ -157,8 +159,11 @@ TEST(InformationGainSelectorTest, PruningGivesTheExhaustiveResult) {
   const UniformAlphaPrior prior;
   int cases = 0;
   for (double epsilon : {0.1, 1.0}) {
-    for (double sigma : {0.05, 0.35}) {
-      const FeedbackModel model = FeedbackModel::Create(SliderScale::Scale(epsilon), sigma).value();
+    for (double sigma : {0.05, 0.35, 0.0}) {  // 0: learned, the user's noise 0.2
+      const SliderScale scale = SliderScale::Scale(epsilon);
+      const FeedbackModel model = sigma > 0.0
+                                      ? FeedbackModel::Create(scale, sigma).value()
+                                      : FeedbackModel::CreateLearned(scale, {0.05, 1.0}).value();
       const auto pruned = CreateQuerySelector(QueryStrategy::kInformationGain, set, model);
       const auto exhaustive = CreateQuerySelector(QueryStrategy::kInformationGain, set, model, all);
       SamplerOptions options;
@@ -166,12 +171,14 @@ TEST(InformationGainSelectorTest, PruningGivesTheExhaustiveResult) {
       options.burn_in = 200;
       options.thinning = 5;
       const PosteriorSampler sampler(set, model, prior, options);
-      const SimulatedUser user(set, Vector::Unit(4, 0) + 0.5 * Vector::Unit(4, 2), 0.6, sigma);
+      const SimulatedUser user(set, Vector::Unit(4, 0) + 0.5 * Vector::Unit(4, 2), 0.6,
+                               sigma > 0.0 ? sigma : 0.2);
       Rng rng(7);
       std::vector<Answer> answers;
       for (int k = 0; k <= 24; ++k) {
         if (k % 8 == 0) {
           const Posterior posterior = sampler.Sample(answers, rng).value();
+          ASSERT_EQ(posterior.learns_sigma(), sigma == 0.0);
           Rng a(1), b(1);
           const Query fast = pruned->Select(posterior, a).value();
           const Query full = exhaustive->Select(posterior, b).value();
@@ -186,7 +193,7 @@ TEST(InformationGainSelectorTest, PruningGivesTheExhaustiveResult) {
       }
     }
   }
-  EXPECT_EQ(cases, 16);
+  EXPECT_EQ(cases, 24);
 }
 
 TEST(InformationGainSelectorTest, TiesGoToTheSmallestPair) {

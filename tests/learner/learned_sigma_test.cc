@@ -1,6 +1,7 @@
 // sigma learned online (the paper's future work): the posterior over (w, alpha, sigma) against
-// quadrature, information gain with per-sample sigma against its definition, the pruned
-// selector against the exhaustive one, and sigma recovered from a simulated user's answers.
+// quadrature, information gain with per-sample sigma against its definition, and sigma recovered
+// from a simulated user's answers (the pruned selector against the exhaustive one:
+// information_gain_test.cc).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -222,44 +223,6 @@ TEST(LearnedSigmaTest, InformationGainUsesEachSamplesSigma) {
     }
     EXPECT_GT(largest_difference, 0.05) << epsilon;
   }
-}
-
-TEST(LearnedSigmaTest, PruningGivesTheExhaustiveResult) {
-  const TrajectorySet set = testing::MakeSet(testing::RandomFeatures(40, 4, 31));
-  std::vector<std::pair<int, int>> all;
-  for (int p = 0; p < set.size(); ++p)
-    for (int q = p + 1; q < set.size(); ++q) all.emplace_back(p, q);
-  const UniformAlphaPrior prior;
-  int cases = 0;
-  for (double epsilon : {0.1, 1.0}) {
-    const FeedbackModel model = LearnedModel(epsilon);
-    const auto pruned = CreateQuerySelector(QueryStrategy::kInformationGain, set, model);
-    const auto exhaustive = CreateQuerySelector(QueryStrategy::kInformationGain, set, model, all);
-    SamplerOptions options;
-    options.num_samples = 100;
-    options.burn_in = 200;
-    options.thinning = 5;
-    const PosteriorSampler sampler(set, model, prior, options);
-    const SimulatedUser user(set, Vector::Unit(4, 0) + 0.5 * Vector::Unit(4, 2), 0.6, 0.2);
-    Rng rng(7);
-    std::vector<Answer> answers;
-    for (int k = 0; k <= 24; ++k) {
-      if (k % 8 == 0) {
-        const Posterior posterior = sampler.Sample(answers, rng).value();
-        Rng a(1), b(1);
-        const Query fast = pruned->Select(posterior, a).value();
-        const Query full = exhaustive->Select(posterior, b).value();
-        EXPECT_EQ(std::minmax(fast.p, fast.q), std::minmax(full.p, full.q))
-            << "epsilon " << epsilon << " after " << k << " answers";
-        EXPECT_EQ(fast.score, full.score);
-        ++cases;
-      }
-      const int p = rng.UniformInt(set.size()),
-                q = (p + 1 + rng.UniformInt(set.size() - 1)) % set.size();
-      answers.push_back({p, q, user.AnswerLevel(p, q, model.scale(), rng)});
-    }
-  }
-  EXPECT_EQ(cases, 8);
 }
 
 // 60 random scale answers of a user with sigma 0.1 and of one with 0.6 (alpha* = 0.5): the
