@@ -85,6 +85,7 @@ base::StatusOr<json> Dashboard::Participants() {
     rows.push_back(
         {{"id", p.id},
          {"label", OrNull(p.label)},
+         {"condition", OrNull(p.condition)},
          {"prolific_pid", OrNull(p.prolific_pid)},
          {"status", ShownStatus(p)},
          {"stored_status", std::string(study::ToString(p.status))},
@@ -182,6 +183,7 @@ base::StatusOr<json> Dashboard::Participant(std::int64_t participant_id) {
                              {"seconds", p.block_seconds[position]}});
   return json{{"id", p.id},
               {"label", OrNull(p.label)},
+              {"condition", OrNull(p.condition)},
               {"prolific_pid", OrNull(p.prolific_pid)},
               {"status", ShownStatus(p)},
               {"current_step", p.current_step},

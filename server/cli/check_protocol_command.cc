@@ -24,7 +24,21 @@ int CheckProtocolCommand(const std::vector<std::string>& args) {
     for (const auto& block : protocol->blocks) queries += block.queries;
     std::cout << path << ": ok: study '" << protocol->study_id << "', " << protocol->blocks.size()
               << " blocks, " << queries << " queries, " << protocol->quiz.size()
-              << " quiz questions\n";
+              << " quiz questions";
+    if (!protocol->conditions.empty()) {
+      std::cout << ", " << protocol->conditions.size() << " between-subject conditions (";
+      for (size_t c = 0; c < protocol->conditions.size(); ++c) {
+        const study::Condition& condition = protocol->conditions[c];
+        std::cout << (c ? "; " : "") << condition.id << ":";
+        for (int b : condition.blocks)
+          std::cout << " " << protocol->blocks[static_cast<size_t>(b)].id;
+      }
+      std::cout << ")";
+    }
+    if (protocol->model.learned_sigma)
+      std::cout << ", sigma learned in [" << protocol->model.learned_sigma->min << ", "
+                << protocol->model.learned_sigma->max << "]";
+    std::cout << "\n";
   }
   return failures == 0 ? 0 : 1;
 }

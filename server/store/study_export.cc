@@ -39,11 +39,11 @@ StatusOr<Table> Run(Database& db, const std::string& name, const std::string& sq
 constexpr char kCompleted[] = "(p.status = 'completed')";
 
 // Who a row of the answers and participants tables belongs to: the participant's id, study,
-// label and recruitment ids, first in both (SQL over participants aliased p, and the column
-// names).
+// label, recruitment ids and between-subject condition (empty without conditions), first in both
+// (SQL over participants aliased p, and the column names).
 constexpr char kParticipantIdsSql[] =
     "p.id, p.study_id, p.label, p.prolific_pid, p.prolific_study_id, p.prolific_session_id, "
-    "p.mturk_worker_id, p.mturk_assignment_id, ";
+    "p.mturk_worker_id, p.mturk_assignment_id, p.condition_id, ";
 std::vector<std::string> WithParticipantIds(std::initializer_list<std::string> columns) {
   std::vector<std::string> out = {"participant",
                                   "study",
@@ -52,7 +52,8 @@ std::vector<std::string> WithParticipantIds(std::initializer_list<std::string> c
                                   "prolific_study_id",
                                   "prolific_session_id",
                                   "mturk_worker_id",
-                                  "mturk_assignment_id"};
+                                  "mturk_assignment_id",
+                                  "condition"};
   out.insert(out.end(), columns);
   return out;
 }
@@ -123,57 +124,58 @@ StatusOr<Table> ExportParticipants(Database& db) {
 
 StatusOr<Table> ExportRatings(Database& db) {
   return Run(db, "ratings",
-             std::string("SELECT p.id, p.prolific_pid, ") + kCompleted +
+             std::string("SELECT p.id, p.prolific_pid, p.condition_id, ") + kCompleted +
                  ", r.block_position, json_extract(s.payload_json, '$.rating.block.id'), "
                  "r.trajectory, r.rating, s.shown_at, r.received_at FROM ratings r JOIN steps s ON "
                  "s.id = r.step_id JOIN participants p ON p.id = s.participant_id "
                  "ORDER BY p.id, s.step_index",
-             {"participant", "prolific_pid", "completed", "block_position", "block", "trajectory",
-              "rating", "shown_at", "answered_at"});
+             {"participant", "prolific_pid", "condition", "completed", "block_position", "block",
+              "trajectory", "rating", "shown_at", "answered_at"});
 }
 
 StatusOr<Table> ExportSurveys(Database& db) {
-  return Run(db, "surveys",
-             std::string("SELECT p.id, p.prolific_pid, ") + kCompleted +
-                 ", v.kind, v.response_json, v.received_at FROM surveys v JOIN steps s ON s.id = "
-                 "v.step_id JOIN participants p ON p.id = s.participant_id "
-                 "ORDER BY p.id, s.step_index",
-             {"participant", "prolific_pid", "completed", "kind", "response", "answered_at"});
+  return Run(
+      db, "surveys",
+      std::string("SELECT p.id, p.prolific_pid, p.condition_id, ") + kCompleted +
+          ", v.kind, v.response_json, v.received_at FROM surveys v JOIN steps s ON s.id = "
+          "v.step_id JOIN participants p ON p.id = s.participant_id "
+          "ORDER BY p.id, s.step_index",
+      {"participant", "prolific_pid", "condition", "completed", "kind", "response", "answered_at"});
 }
 
 StatusOr<Table> ExportQuizAttempts(Database& db) {
   return Run(db, "quiz_attempts",
-             std::string("SELECT p.id, p.prolific_pid, ") + kCompleted +
+             std::string("SELECT p.id, p.prolific_pid, p.condition_id, ") + kCompleted +
                  ", a.attempt, a.correct, a.response_json, a.received_at FROM quiz_attempts a "
                  "JOIN steps s ON s.id = a.step_id JOIN participants p ON p.id = s.participant_id "
                  "ORDER BY p.id, a.attempt",
-             {"participant", "prolific_pid", "completed", "attempt", "correct", "response",
-              "answered_at"});
+             {"participant", "prolific_pid", "condition", "completed", "attempt", "correct",
+              "response", "answered_at"});
 }
 
 StatusOr<Table> ExportAttentionChecks(Database& db) {
   return Run(db, "attention_checks",
-             std::string("SELECT p.id, p.prolific_pid, ") + kCompleted +
+             std::string("SELECT p.id, p.prolific_pid, p.condition_id, ") + kCompleted +
                  ", c.block_position, json_extract(s.payload_json, '$.query.block.id'), "
                  "c.check_index, c.trajectory_a, c.trajectory_b, c.expect, c.value, c.level, "
                  "c.passed, c.rt_ms, c.meta_json, s.shown_at, c.received_at, " +
                  ServerMsSql("c") +
                  " FROM attention_checks c JOIN steps s ON s.id = c.step_id "
                  "JOIN participants p ON p.id = s.participant_id ORDER BY p.id, s.step_index",
-             {"participant", "prolific_pid", "completed", "block_position", "block", "check_index",
-              "trajectory_a", "trajectory_b", "expect", "response", "level", "passed", "rt_ms",
-              "meta", "shown_at", "answered_at", "server_ms"});
+             {"participant", "prolific_pid", "condition", "completed", "block_position", "block",
+              "check_index", "trajectory_a", "trajectory_b", "expect", "response", "level",
+              "passed", "rt_ms", "meta", "shown_at", "answered_at", "server_ms"});
 }
 
 StatusOr<Table> ExportClientEvents(Database& db) {
   return Run(db, "client_events",
-             std::string("SELECT p.id, p.prolific_pid, ") + kCompleted +
+             std::string("SELECT p.id, p.prolific_pid, p.condition_id, ") + kCompleted +
                  ", s.step_index, s.kind, e.kind, e.payload_json, strftime('%Y-%m-%dT%H:%M:%fZ', "
                  "e.client_time_ms / 1000.0, 'unixepoch'), e.client_time_ms, e.received_at, "
                  "e.tab, e.seq FROM client_events e JOIN participants p ON p.id = "
                  "e.participant_id LEFT JOIN steps s ON s.id = e.step_id ORDER BY p.id, e.id",
-             {"participant", "prolific_pid", "completed", "step_index", "step_kind", "kind",
-              "payload", "client_time", "client_time_ms", "received_at", "tab", "seq"});
+             {"participant", "prolific_pid", "condition", "completed", "step_index", "step_kind",
+              "kind", "payload", "client_time", "client_time_ms", "received_at", "tab", "seq"});
 }
 
 StatusOr<std::vector<Table>> ExportAll(Database& db) {

@@ -47,6 +47,7 @@ StatusOr<ParticipantResults> ReadParticipantResults(const Statement& s) {
   p.completed_at = OptionalText(s, 10);
   p.idle_seconds = s.ColumnInt(11);
   if (s.Type(12) != Statement::ColumnType::kNull) p.seconds_to_complete = s.ColumnDouble(12);
+  p.condition = OptionalText(s, 14);
   std::istringstream blocks(s.ColumnText(13));
   for (double seconds; blocks >> seconds;) p.block_seconds.push_back(seconds);
   return p;
@@ -92,7 +93,7 @@ StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
                "p.created_at, p.last_seen_at, p.completed_at, "
                "CAST((julianday('now') - julianday(p.last_seen_at)) * 86400 AS INTEGER), " +
                    std::string(kSecondsToCompleteSql) + ", " + kBlockSecondsSql +
-                   " FROM participants p "
+                   ", p.condition_id FROM participants p "
                    "WHERE p.study_id = ?1 AND (?2 IS NULL OR p.id = ?2) ORDER BY p.id",
                study_id, participant_id),
       ReadParticipantResults);

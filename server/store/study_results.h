@@ -33,6 +33,7 @@ struct AnsweredQueryResult {
 struct ParticipantResults {
   std::int64_t id = 0;
   std::optional<std::string> label, prolific_pid;
+  std::optional<std::string> condition;  // the between-subject condition's id, if any
   study::ParticipantStatus status = study::ParticipantStatus::kStarted;
   int current_step = 0;
   std::optional<study::StepKind> current_kind;  // of the step shown now (none before the first)

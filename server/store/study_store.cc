@@ -14,7 +14,7 @@ StatusOr<std::int64_t> QueryInt(StatusOr<Statement> statement) {
 
 constexpr char kParticipantColumns[] =
     "SELECT id, study_id, token_nonce, seed, counterbalance_slot, status, current_step, "
-    "prolific_pid, prolific_study_id, prolific_session_id, label FROM participants ";
+    "prolific_pid, prolific_study_id, prolific_session_id, label, condition_id FROM participants ";
 
 StatusOr<ParticipantRow> ReadParticipant(const Statement& s) {
   auto status = ColumnWord(s, 5, study::ParseParticipantStatus);
@@ -31,6 +31,7 @@ StatusOr<ParticipantRow> ReadParticipant(const Statement& s) {
   p.prolific_study_id = OptionalText(s, 8);
   p.prolific_session_id = OptionalText(s, 9);
   p.label = OptionalText(s, 10);
+  p.condition = OptionalText(s, 11);
   return p;
 }
 
@@ -118,11 +119,11 @@ StatusOr<std::int64_t> StudyStore::InsertParticipant(const NewParticipant& p) {
   Status s = db_.Run(
       "INSERT INTO participants (study_id, token_sha256, token_nonce, seed, counterbalance_slot, "
       "label, prolific_pid, prolific_study_id, prolific_session_id, mturk_worker_id, "
-      "mturk_assignment_id, user_agent, client_request_sha256) "
-      "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+      "mturk_assignment_id, user_agent, client_request_sha256, condition_id) "
+      "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
       p.study_id, p.token_sha256, p.token_nonce, static_cast<std::int64_t>(p.seed),
       p.counterbalance_slot, p.label, p.prolific_pid, p.prolific_study_id, p.prolific_session_id,
-      p.mturk_worker_id, p.mturk_assignment_id, p.user_agent, p.client_request_sha256);
+      p.mturk_worker_id, p.mturk_assignment_id, p.user_agent, p.client_request_sha256, p.condition);
   if (!s.ok()) return s;
   return db_.LastInsertRowId();
 }

@@ -22,6 +22,7 @@ struct ParticipantRow {
   study::ParticipantStatus status = study::ParticipantStatus::kStarted;
   int current_step = 0;
   std::optional<std::string> prolific_pid, prolific_study_id, prolific_session_id, label;
+  std::optional<std::string> condition;  // the between-subject condition's id (migration 0010)
 };
 
 struct NewParticipant {
@@ -33,6 +34,7 @@ struct NewParticipant {
   std::optional<std::string> label, prolific_pid, prolific_study_id, prolific_session_id,
       mturk_worker_id, mturk_assignment_id, user_agent;
   std::optional<std::string> client_request_sha256;  // of the registration's client_request_id
+  std::optional<std::string> condition;              // the between-subject condition's id
 };
 
 struct StepRow {

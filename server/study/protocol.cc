@@ -385,6 +385,56 @@ Status ParseBlock(const Node& b, Block& block) {
   return Status::Ok();
 }
 
+// "conditions": [{"id": "scale_info", "blocks": ["scale_information", "validation"]}, ...]:
+// between-subject conditions, each a non-empty set of distinct blocks; every block in one at
+// least, and a block with a prior only where its prior block is too.
+Status ParseConditions(const Node& conditions, Protocol& p) {
+  SCALESTUDY_RETURN_IF_ERROR(conditions.ExpectArray());
+  if (conditions.value().size() < 2)
+    return conditions.Error("needs at least 2 conditions (remove it for a within-subject study)");
+  std::set<std::string> ids;
+  std::vector<bool> used(p.blocks.size(), false);
+  for (size_t c = 0; c < conditions.value().size(); ++c) {
+    const Node n = conditions.At(c);
+    SCALESTUDY_RETURN_IF_ERROR(n.ExpectObject());
+    SCALESTUDY_RETURN_IF_ERROR(n.OnlyKeys({"id", "blocks"}));
+    Condition condition;
+    SCALESTUDY_RETURN_IF_ERROR(n.Read(condition.id, "id", true));
+    if (!ids.insert(condition.id).second)
+      return n["id"].Error("duplicate condition id '" + condition.id + "'");
+    std::vector<std::string> names;
+    SCALESTUDY_RETURN_IF_ERROR(n.ReadStrings(names, "blocks", true));
+    if (names.empty()) return n["blocks"].Error("needs at least one block");
+    for (size_t i = 0; i < names.size(); ++i) {
+      const auto found = std::find_if(p.blocks.begin(), p.blocks.end(),
+                                      [&](const Block& b) { return b.id == names[i]; });
+      if (found == p.blocks.end())
+        return n["blocks"].At(i).Error("no block has the id '" + names[i] + "'");
+      const int index = static_cast<int>(found - p.blocks.begin());
+      if (std::find(condition.blocks.begin(), condition.blocks.end(), index) !=
+          condition.blocks.end())
+        return n["blocks"].At(i).Error("block '" + names[i] + "' is listed twice");
+      condition.blocks.push_back(index);
+      used[static_cast<size_t>(index)] = true;
+    }
+    std::sort(condition.blocks.begin(), condition.blocks.end());  // the protocol's order
+    for (int index : condition.blocks) {
+      const int prior = p.blocks[static_cast<size_t>(index)].prior_index;
+      if (prior >= 0 && std::find(condition.blocks.begin(), condition.blocks.end(), prior) ==
+                            condition.blocks.end())
+        return n["blocks"].Error(
+            "block '" + p.blocks[static_cast<size_t>(index)].id + "' continues from block '" +
+            p.blocks[static_cast<size_t>(prior)].id + "', which this condition does not have");
+    }
+    p.conditions.push_back(std::move(condition));
+  }
+  for (size_t b = 0; b < p.blocks.size(); ++b)
+    if (!used[b])
+      return conditions.Error("block '" + p.blocks[b].id +
+                              "' is in no condition: no participant would answer it");
+  return Status::Ok();
+}
+
 // Each block's "prior" names another learning block that every block order puts before it.
 Status ResolvePriors(const Node& blocks, Protocol& p) {
   bool any = false;
@@ -524,6 +574,7 @@ Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
       {"blocks", "the query blocks", [&](const Node& n) { return ParseBlocks(n, p); }},
       {"block_order", nullptr, [&](const Node&) { return ParseBlockOrder(root, p); }},
       {"blocks", nullptr, [&](const Node& n) { return ResolvePriors(n, p); }},
+      {"conditions", nullptr, [&](const Node& n) { return ParseConditions(n, p); }},
       {"require_videos_watched", nullptr,
        [&](const Node&) { return root.Read(p.require_videos_watched, "require_videos_watched"); }},
       {"min_answer_ms", nullptr, [&](const Node&) { return ParseMinAnswerMs(root, p); }, true},
@@ -534,8 +585,8 @@ Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
   };
   SCALESTUDY_RETURN_IF_ERROR(root.OnlyKeys(
       {"study", "trajectories", "model", "consent", "instructions", "quiz", "preference_form",
-       "blocks", "block_order", "require_videos_watched", "min_answer_ms", "seed", "rating",
-       "post_survey", "completion", "participants"}));
+       "blocks", "conditions", "block_order", "require_videos_watched", "min_answer_ms", "seed",
+       "rating", "post_survey", "completion", "participants"}));
   for (const Key& key : keys) {
     if (!root.Has(key.name) && !key.even_if_absent) {
       if (key.required == nullptr) continue;

@@ -107,6 +107,13 @@ struct Block {
   int prior_index = -1;
 };
 
+// A between-subject condition (protocol "conditions"): the blocks its participants answer, as
+// indices in the protocol's block order; the block order is counterbalanced within it.
+struct Condition {
+  std::string id;
+  std::vector<int> blocks;
+};
+
 struct Rating {
   std::string statement = "The displayed trajectory fits my preferences on the task.";
   // One sentence above the video: what the participant is looking at.
@@ -136,6 +143,8 @@ struct Protocol {
   std::vector<QuizQuestion> quiz;
   std::vector<FormField> preference_form;
   std::vector<Block> blocks;
+  // Empty: one condition with every block (within-subject, today's default).
+  std::vector<Condition> conditions;
   bool randomize_block_order = true;    // balanced across participants
   bool require_videos_watched = false;  // the default of each block's require_watched
   // The server refuses (409) an answer to a query that arrives sooner than this after the query

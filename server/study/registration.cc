@@ -127,6 +127,9 @@ base::StatusOr<Registration> Register(const StudyContext& study, const Registrat
   participant.token_sha256 = Sha256Hex(token);
   participant.seed = *seed;
   participant.counterbalance_slot = *slot;
+  if (!protocol.conditions.empty())  // with the slot, in this transaction: balanced and atomic
+    participant.condition =
+        protocol.conditions[static_cast<size_t>(ConditionOfSlot(protocol, *slot))].id;
   participant.label = fields["label"];
   participant.client_request_sha256 = client_request_sha;
   if (keep_ids) {

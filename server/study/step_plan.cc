@@ -6,66 +6,100 @@
 namespace scalestudy::study {
 namespace {
 
-bool HasPriors(const Protocol& protocol) {
-  return std::any_of(protocol.blocks.begin(), protocol.blocks.end(),
-                     [](const Block& b) { return b.prior_index >= 0; });
+// The blocks (sorted indices) that a condition's participants answer; every block without
+// conditions.
+std::vector<int> BlocksOf(const Protocol& protocol, int condition) {
+  if (!protocol.conditions.empty())
+    return protocol.conditions[static_cast<size_t>(condition)].blocks;
+  std::vector<int> all(protocol.blocks.size());
+  std::iota(all.begin(), all.end(), 0);
+  return all;
 }
 
-// Whether `order` puts every block's prior block before it.
+bool HasPriors(const Protocol& protocol, const std::vector<int>& blocks) {
+  return std::any_of(blocks.begin(), blocks.end(), [&](int b) {
+    return protocol.blocks[static_cast<size_t>(b)].prior_index >= 0;
+  });
+}
+
+// Whether `order` puts every block's prior block before it (a prior outside `order` is not
+// allowed by the protocol parser, and does not count here).
 bool RespectsPriors(const Protocol& protocol, const std::vector<int>& order) {
-  std::vector<int> position(order.size());
-  for (size_t k = 0; k < order.size(); ++k)
-    position[static_cast<size_t>(order[k])] = static_cast<int>(k);
-  for (size_t b = 0; b < protocol.blocks.size(); ++b) {
-    const int prior = protocol.blocks[b].prior_index;
-    if (prior >= 0 && position[static_cast<size_t>(prior)] > position[b]) return false;
+  for (size_t k = 0; k < order.size(); ++k) {
+    const int prior = protocol.blocks[static_cast<size_t>(order[k])].prior_index;
+    if (prior >= 0 && std::find(order.begin() + static_cast<std::ptrdiff_t>(k) + 1, order.end(),
+                                prior) != order.end())
+      return false;
   }
   return true;
 }
 
-// The allowed permutations in lexicographic order (priors; at most kMaxBlocksWithPriors blocks).
-std::vector<std::vector<int>> AllowedOrders(const Protocol& protocol) {
-  std::vector<int> order(protocol.blocks.size());
-  std::iota(order.begin(), order.end(), 0);
+// The allowed permutations of `blocks` in lexicographic order (priors; at most
+// kMaxBlocksWithPriors blocks).
+std::vector<std::vector<int>> AllowedOrders(const Protocol& protocol, std::vector<int> order) {
   std::vector<std::vector<int>> allowed;
-  if (protocol.blocks.size() > kMaxBlocksWithPriors) return allowed;
+  if (order.size() > kMaxBlocksWithPriors) return allowed;
   do {
     if (RespectsPriors(protocol, order)) allowed.push_back(order);
   } while (std::next_permutation(order.begin(), order.end()));
   return allowed;
 }
 
-}  // namespace
-
-long long NumBlockOrders(const Protocol& protocol) {
+long long NumOrdersOf(const Protocol& protocol, const std::vector<int>& blocks) {
   if (!protocol.randomize_block_order) return 1;
-  if (HasPriors(protocol)) return static_cast<long long>(AllowedOrders(protocol).size());
+  if (HasPriors(protocol, blocks))
+    return static_cast<long long>(AllowedOrders(protocol, blocks).size());
   long long orders = 1;
-  for (size_t k = 2; k <= protocol.blocks.size(); ++k) orders *= static_cast<long long>(k);
+  for (size_t k = 2; k <= blocks.size(); ++k) orders *= static_cast<long long>(k);
   return orders;
 }
 
-std::vector<int> BlockOrder(const Protocol& protocol, long long slot) {
-  const int n = static_cast<int>(protocol.blocks.size());
-  std::vector<int> order(n);
-  std::iota(order.begin(), order.end(), 0);
-  if (!protocol.randomize_block_order) return order;
-  if (HasPriors(protocol)) {
-    const std::vector<std::vector<int>> allowed = AllowedOrders(protocol);
+// The (slot mod count)-th order of `blocks` (sorted).
+std::vector<int> OrderOf(const Protocol& protocol, std::vector<int> blocks, long long slot) {
+  if (!protocol.randomize_block_order) return blocks;
+  if (HasPriors(protocol, blocks)) {
+    const std::vector<std::vector<int>> allowed = AllowedOrders(protocol, blocks);
     return allowed[static_cast<size_t>(slot % static_cast<long long>(allowed.size()))];
   }
   // The (slot mod n!)-th permutation in lexicographic order, by the factorial number system.
-  long long index = slot % NumBlockOrders(protocol);
-  std::vector<int> remaining = order;
-  long long block_size = NumBlockOrders(protocol);
+  const long long count = NumOrdersOf(protocol, blocks);
+  const int n = static_cast<int>(blocks.size());
+  long long index = slot % count;
+  std::vector<int> remaining = blocks;
+  long long block_size = count;
   for (int i = 0; i < n; ++i) {
     block_size /= (n - i);
     const long long pick = index / block_size;
     index %= block_size;
-    order[i] = remaining[static_cast<size_t>(pick)];
+    blocks[static_cast<size_t>(i)] = remaining[static_cast<size_t>(pick)];
     remaining.erase(remaining.begin() + pick);
   }
-  return order;
+  return blocks;
+}
+
+}  // namespace
+
+int NumConditions(const Protocol& protocol) {
+  return std::max<int>(1, static_cast<int>(protocol.conditions.size()));
+}
+
+int ConditionOfSlot(const Protocol& protocol, long long slot) {
+  return static_cast<int>(slot % NumConditions(protocol));
+}
+
+long long NumBlockOrders(const Protocol& protocol) {
+  std::vector<int> all(protocol.blocks.size());
+  std::iota(all.begin(), all.end(), 0);
+  return NumOrdersOf(protocol, all);
+}
+
+long long NumBlockOrders(const Protocol& protocol, int condition) {
+  return NumOrdersOf(protocol, BlocksOf(protocol, condition));
+}
+
+std::vector<int> BlockOrder(const Protocol& protocol, long long slot) {
+  const int conditions = NumConditions(protocol);
+  return OrderOf(protocol, BlocksOf(protocol, ConditionOfSlot(protocol, slot)), slot / conditions);
 }
 
 int ShownPosition(const Protocol& protocol, const PlannedStep& step) {

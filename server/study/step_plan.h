@@ -28,18 +28,26 @@ int ShownQuestions(const Block& block);
 // The question (query or attention check) shown after `step` in its block, if any.
 std::optional<PlannedStep> NextQuestion(const Protocol& protocol, const PlannedStep& step);
 
-// How many block orders the study counterbalances over: blocks! when the order is balanced
-// (every permutation), 1 when it is fixed. With blocks that continue from a prior block, only
-// the permutations that put every prior block before its block count (0 for a cycle).
+// Counterbalancing. Participants get successive slots 0, 1, 2, ... at registration. Slot s is in
+// condition s mod C (C = the protocol's conditions, 1 without), and gets the block order number
+// s div C of its condition's blocks: every condition equally often, and within each every order
+// equally often (complete counterbalancing).
+int NumConditions(const Protocol& protocol);                    // >= 1
+int ConditionOfSlot(const Protocol& protocol, long long slot);  // index into protocol.conditions
+
+// How many block orders there are: n! for n blocks when the order is balanced (every
+// permutation), 1 when it is fixed. With blocks that continue from a prior block, only the
+// permutations that put every prior block before its block count (0 for a cycle). Of every block
+// (the cycle check), or of one condition's blocks.
 long long NumBlockOrders(const Protocol& protocol);
+long long NumBlockOrders(const Protocol& protocol, int condition);
 
 // A balanced order with priors enumerates its permutations: at most this many blocks.
 inline constexpr size_t kMaxBlocksWithPriors = 8;
 
-// The block order of counterbalancing slot `slot` (>= 0): the (allowed) permutations of the block
-// indices in lexicographic order, slot mod NumBlockOrders. Assigning slots 0, 1, 2, ... to
-// successive participants gives every order equally often (complete counterbalancing); a fixed
-// order is the protocol's.
+// The block order of counterbalancing slot `slot` (>= 0): the (allowed) permutations of its
+// condition's block indices in lexicographic order, number (slot div C) mod NumBlockOrders; a
+// fixed order is the protocol's (of the condition's blocks).
 std::vector<int> BlockOrder(const Protocol& protocol, long long slot);
 
 // consent, instructions, quiz (if the protocol has one), preference form (if any), then per

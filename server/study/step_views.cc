@@ -34,6 +34,8 @@ nlohmann::json StepJson(const StudyContext& study, const Session& session, int i
   j["total"] = static_cast<int>(session.plan.size());
   j["withdrawal"] = study.protocol().allow_withdrawal;  // the page offers "withdraw my data"
   j["study"] = {{"title", study.protocol().title}};     // for the page's title
+  // Metadata for scripted clients and the export, not shown on the page.
+  if (session.row.condition) j["study"]["condition"] = *session.row.condition;
   const bool current = index == session.current_index();
   type.Present(study.protocol(),
                current ? std::span<const store::QuizAttemptRow>(session.attempts)

@@ -128,7 +128,9 @@ TEST_F(ExportTest, CsvRoundTripsTheDatabase) {
   // The post-survey's free text survives inside its JSON.
   const auto surveys = ParseCsv(Csv(tables[3]));
   ASSERT_EQ(surveys.size(), 1u + 3);
-  EXPECT_EQ(json::parse(surveys[1][4])["comments"],
+  const auto response =
+      std::find(surveys[0].begin(), surveys[0].end(), "response") - surveys[0].begin();
+  EXPECT_EQ(json::parse(surveys[1][static_cast<size_t>(response)])["comments"],
             "bot answer, with a comma, a \"quote\"\nand a new line");
   EXPECT_EQ(ParseCsv(Csv(tables[4])).size(),
             1u + static_cast<size_t>(CountRows(db_, "quiz_attempts")));
@@ -219,7 +221,11 @@ TEST_F(ExportTest, WideTableAndJsonAgreeWithTheLongTable) {
                                 first["block"].get<std::string>() + "_q" +
                                     std::to_string(first["query_index"].get<int>())) -
                       wide.columns.begin();
-  EXPECT_EQ(exporting::CellText(wide.rows[0][column]), exporting::CellText(tables[0].rows[0][18]));
+  const auto answer_response =
+      std::find(tables[0].columns.begin(), tables[0].columns.end(), "response") -
+      tables[0].columns.begin();
+  EXPECT_EQ(exporting::CellText(wide.rows[0][column]),
+            exporting::CellText(tables[0].rows[0][answer_response]));
 }
 
 // Formula injection (OWASP): in every table, a text cell beginning with '=', '+', '-', '@', a tab

@@ -296,6 +296,55 @@ TEST(ProtocolTest, ABlockMayContinueFromAnEarlierLearningBlock) {
   EXPECT_NE(cyclic.status().message().find("form a cycle"), std::string::npos);
 }
 
+// "conditions": between-subject conditions, each a set of blocks; every mistake is named.
+TEST(ProtocolTest, ConditionsAreReadAndTheirMistakesNamed) {
+  nlohmann::json j = Demo();  // blocks: scale_information, soft_information, validation
+  j["conditions"] = {{{"id", "scale"}, {"blocks", {"validation", "scale_information"}}},
+                     {{"id", "soft"}, {"blocks", {"soft_information", "validation"}}}};
+  const Protocol p = ParseProtocol(j.dump(), "p.json").value();
+  ASSERT_EQ(p.conditions.size(), 2u);
+  EXPECT_EQ(p.conditions[0].id, "scale");
+  EXPECT_EQ(p.conditions[0].blocks, (std::vector<int>{0, 2}));  // in the protocol's order
+  EXPECT_EQ(p.conditions[1].blocks, (std::vector<int>{1, 2}));
+  EXPECT_TRUE(ParseProtocol(Demo().dump(), "p.json").value().conditions.empty());
+  using Json = nlohmann::json;
+  const Json scale = {{"id", "scale"}, {"blocks", {"scale_information", "validation"}}};
+  const Json soft = {{"id", "soft"}, {"blocks", {"soft_information", "validation"}}};
+  const std::vector<std::pair<Json, std::string>> bad = {
+      {Json::array({scale}), "$.conditions: needs at least 2 conditions"},
+      {Json::array({scale, scale}), "$.conditions[1].id: duplicate condition id 'scale'"},
+      {Json::array({scale, {{"id", "x"}, {"blocks", {"nothing"}}}}),
+       "$.conditions[1].blocks[0]: no block has the id 'nothing'"},
+      {Json::array({scale, {{"id", "x"}, {"blocks", {"validation", "validation"}}}}),
+       "$.conditions[1].blocks[1]: block 'validation' is listed twice"},
+      {Json::array({scale, {{"id", "x"}, {"blocks", Json::array()}}}),
+       "$.conditions[1].blocks: needs at least one block"},
+      {Json::array({scale, {{"id", "x"}, {"blocks", {"validation"}}}}),
+       "$.conditions: block 'soft_information' is in no condition"},
+      {Json::array({scale, soft, {{"id", "y"}, {"block", {"validation"}}}}),
+       "$.conditions[2]: unknown field 'block'"},
+      {Json::array({scale, {{"blocks", {"soft_information"}}}}),
+       "$.conditions[1]: missing required field 'id'"},
+      {"scale", "$.conditions: expected an array"}};
+  for (const auto& [conditions, expected] : bad) {
+    j["conditions"] = conditions;
+    auto parsed = ParseProtocol(j.dump(), "p.json");
+    ASSERT_FALSE(parsed.ok()) << conditions.dump();
+    EXPECT_NE(parsed.status().message().find(expected), std::string::npos)
+        << parsed.status().message();
+  }
+  // A block with a prior needs its prior block in the same condition.
+  j["blocks"][0]["prior"] = "soft_information";
+  j["conditions"] = Json::array({scale, soft});
+  auto split = ParseProtocol(j.dump(), "p.json");
+  ASSERT_FALSE(split.ok());
+  EXPECT_NE(split.status().message().find(
+                "block 'scale_information' continues from block 'soft_information', which this "
+                "condition does not have"),
+            std::string::npos)
+      << split.status().message();
+}
+
 TEST(ProtocolTest, ASeedIsReadExactly) {
   nlohmann::json j = Demo();
   for (const std::uint64_t seed :

@@ -81,6 +81,34 @@ TEST(StepPlanTest, BlockOrdersAreCompletelyCounterbalanced) {
   EXPECT_EQ(BlockOrder(p, 7), (std::vector<int>{0, 1, 2, 3}));
 }
 
+// Conditions: slot s is in condition s mod 2 and gets order s div 2 of its condition's blocks, so
+// over 8 slots every (condition, order) pair appears twice.
+TEST(StepPlanTest, ConditionsAlternateAndOrdersAreBalancedWithinEach) {
+  Protocol p = LoadProtocol(ShippedProtocolPath("fetch_between_subjects.json")).value();
+  ASSERT_EQ(p.conditions.size(), 2u);
+  EXPECT_EQ(NumConditions(p), 2);
+  EXPECT_EQ(NumBlockOrders(p, 0), 2);
+  EXPECT_EQ(NumBlockOrders(p, 1), 2);
+  std::map<std::pair<int, std::vector<int>>, int> seen;
+  for (long long slot = 0; slot < 8; ++slot) {
+    const int condition = ConditionOfSlot(p, slot);
+    EXPECT_EQ(condition, slot % 2);
+    const std::vector<int> order = BlockOrder(p, slot);
+    std::vector<int> sorted = order;
+    std::sort(sorted.begin(), sorted.end());
+    EXPECT_EQ(sorted, p.conditions[static_cast<size_t>(condition)].blocks);
+    ++seen[{condition, order}];
+  }
+  EXPECT_EQ(seen.size(), 4u);
+  for (const auto& [key, n] : seen) EXPECT_EQ(n, 2);
+  EXPECT_EQ(BlockOrder(p, 0), (std::vector<int>{0, 2}));  // scale_information, validation
+  EXPECT_EQ(BlockOrder(p, 2), (std::vector<int>{2, 0}));
+  EXPECT_EQ(BlockOrder(p, 1), (std::vector<int>{1, 2}));
+  p.randomize_block_order = false;
+  EXPECT_EQ(BlockOrder(p, 3), (std::vector<int>{1, 2}));
+  EXPECT_EQ(NumConditions(LoadProtocol(ShippedProtocolPath("demo_driver.json")).value()), 1);
+}
+
 // A block that continues from another's posterior comes after it in every order: the balanced
 // orders are exactly the permutations that keep each prior first (counted by brute force), each
 // equally often.

@@ -133,12 +133,15 @@ function attentionText(checks) {
 }
 
 function showParticipants(list) {
-  const header = ['#', 'Label / Prolific id', 'Status', 'Step', 'Last seen', 'Block order', 'Answers',
-    'Attention checks', 'Time to complete', 'Time per block'];
+  // The condition column only for a between-subject study.
+  const conditions = list.participants.some((p) => p.condition);
+  const header = ['#', 'Label / Prolific id', ...(conditions ? ['Condition'] : []), 'Status', 'Step',
+    'Last seen', 'Block order', 'Answers', 'Attention checks', 'Time to complete', 'Time per block'];
   const rows = list.participants.map((p) => el('tr', {
     class: 'clickable' + (p.id === selected ? ' selected' : ''), 'data-participant': p.id, tabindex: 0,
     onclick: () => select(p.id), onkeydown: (e) => { if (e.key === 'Enter') select(p.id); } },
-  ...[p.id, p.prolific_pid || p.label || '', STATUS_NAMES[p.status] || p.status,
+  ...[p.id, p.prolific_pid || p.label || '', ...(conditions ? [p.condition || '—'] : []),
+    STATUS_NAMES[p.status] || p.status,
     `${Math.min(p.current_step + 1, p.steps_total)} / ${p.steps_total} (${p.current_kind})`,
     ago(p.idle_seconds), p.block_order.join(' → '), p.answers, attentionText(p.attention_checks),
     duration(p.seconds_to_complete), p.block_seconds.map(duration).join(' · ')]
@@ -206,7 +209,8 @@ function showDetail(p) {
       .map((v) => el('td', { text: String(v) })))));
   node.replaceChildren(el('h2', { text: 'Participant ' + p.id + (p.prolific_pid ? ' (' + p.prolific_pid + ')' : '') }),
     el('p', { text: `${STATUS_NAMES[p.status] || p.status} · step ${Math.min(p.current_step + 1, p.steps_total)} of ` +
-      `${p.steps_total} · started ${p.created_at.replace('T', ' ').slice(0, 19)} UTC · blocks ${p.block_order.join(' → ')}` +
+      `${p.steps_total} · started ${p.created_at.replace('T', ' ').slice(0, 19)} UTC · ` +
+      (p.condition ? `condition ${p.condition} · ` : '') + `blocks ${p.block_order.join(' → ')}` +
       (p.ratings.length ? ' · ratings ' + p.ratings.map((r) => r.block_id + ' ' + r.rating).join(', ') : '') +
       (p.attention_checks.passed + p.attention_checks.failed
         ? ' · attention checks ' + attentionText(p.attention_checks) : '') +
