@@ -93,13 +93,27 @@ std::string ReportHtml(const StudyAnalysis& analysis, const std::vector<Figure>&
            << Fixed(s.value.standard_error, 2) << "</td></tr>\n";
     html << "</table>\n";
   }
-  html << "<h2>Paired-sample t-tests</h2>\n<table><tr><th>Measure</th><th>A</th><th>B</th>"
-       << "<th>n</th><th>mean(A - B)</th><th>t</th><th>df</th><th>p (two-sided)</th></tr>\n";
-  for (const auto& c : analysis.comparisons)
+  html << "<h2>t-tests</h2>\n<p>Blocks that the same participants answered are compared within "
+       << "participants (paired-sample t-test, as the paper); blocks in different between-subject "
+       << "conditions are compared between participants (Welch's t-test, which does not assume "
+       << "equal variances). Hedges' g is the standardised mean difference (paired: of the "
+       << "differences), with an approximate 95 % interval.</p>\n"
+       << "<table><tr><th>Measure</th><th>A</th><th>B</th><th>Test</th><th>n</th>"
+       << "<th>mean(A - B)</th><th>t</th><th>df</th><th>p (two-sided)</th>"
+       << "<th>Hedges' g [95 % CI]</th><th>Why this test</th></tr>\n";
+  for (const auto& c : analysis.comparisons) {
+    const bool within = c.design == "within";
     html << "<tr><td>" << MeasureName(c.measure) << "</td><td>" << XmlEscape(c.a) << "</td><td>"
-         << XmlEscape(c.b) << "</td><td>" << c.test.n << "</td><td>"
-         << Fixed(c.test.mean_difference, 3) << "</td><td>" << Fixed(c.test.t, 3) << "</td><td>"
-         << c.test.degrees_of_freedom << "</td><td>" << PValue(c.test.p_value) << "</td></tr>\n";
+         << XmlEscape(c.b) << "</td><td>" << (within ? "paired t-test" : "Welch's t-test")
+         << "</td><td>"
+         << (within ? std::to_string(c.test.n_a)
+                    : std::to_string(c.test.n_a) + " + " + std::to_string(c.test.n_b))
+         << "</td><td>" << Fixed(c.test.mean_difference, 3) << "</td><td>" << Fixed(c.test.t, 3)
+         << "</td><td>" << Fixed(c.test.degrees_of_freedom, within ? 0 : 1) << "</td><td>"
+         << PValue(c.test.p_value) << "</td><td>" << Fixed(c.effect.g, 2) << " ["
+         << Fixed(c.effect.low, 2) << ", " << Fixed(c.effect.high, 2) << "]</td>"
+         << "<td style=\"text-align: left\">" << XmlEscape(c.reason) << "</td></tr>\n";
+  }
   html << "</table>\n<p>Files: measures.csv (one row per participant and condition), "
        << "survey.csv, analysis.json and the figures as SVG.</p>\n</body></html>\n";
   return html.str();

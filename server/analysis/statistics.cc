@@ -43,4 +43,72 @@ std::optional<PairedTTestResult> PairedTTest(std::span<const double> a, std::spa
   return out;
 }
 
+namespace {
+
+struct Moments {
+  double n = 0.0, mean = 0.0, variance = 0.0;  // sample variance (divisor n - 1)
+};
+Moments MomentsOf(std::span<const double> values) {
+  Moments m;
+  m.n = static_cast<double>(values.size());
+  for (double v : values) m.mean += v;
+  m.mean /= m.n;
+  for (double v : values) m.variance += (v - m.mean) * (v - m.mean);
+  m.variance /= m.n - 1.0;
+  return m;
+}
+
+constexpr double kZ975 = 1.959963984540054;  // the standard normal's 97.5 % quantile
+
+EffectSize WithInterval(double g, double se) { return {g, g - kZ975 * se, g + kZ975 * se}; }
+
+}  // namespace
+
+std::optional<WelchTTestResult> WelchTTest(std::span<const double> a, std::span<const double> b) {
+  if (a.size() < 2 || b.size() < 2) return std::nullopt;
+  const Moments x = MomentsOf(a), y = MomentsOf(b);
+  WelchTTestResult out;
+  out.n_a = static_cast<int>(a.size());
+  out.n_b = static_cast<int>(b.size());
+  out.mean_difference = x.mean - y.mean;
+  const double qa = x.variance / x.n, qb = y.variance / y.n;
+  if (!(qa + qb > 0.0)) {
+    out.degrees_of_freedom = x.n + y.n - 2.0;
+    out.t = out.mean_difference == 0.0
+                ? 0.0
+                : std::copysign(std::numeric_limits<double>::infinity(), out.mean_difference);
+    out.p_value = out.mean_difference == 0.0 ? 1.0 : 0.0;
+    return out;
+  }
+  out.t = out.mean_difference / std::sqrt(qa + qb);
+  out.degrees_of_freedom = (qa + qb) * (qa + qb) / (qa * qa / (x.n - 1.0) + qb * qb / (y.n - 1.0));
+  const boost::math::students_t distribution(out.degrees_of_freedom);
+  out.p_value = 2.0 * boost::math::cdf(boost::math::complement(distribution, std::fabs(out.t)));
+  return out;
+}
+
+EffectSize HedgesGIndependent(std::span<const double> a, std::span<const double> b) {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  if (a.size() < 2 || b.size() < 2) return {kNaN, kNaN, kNaN};
+  const Moments x = MomentsOf(a), y = MomentsOf(b);
+  const double pooled =
+      std::sqrt(((x.n - 1.0) * x.variance + (y.n - 1.0) * y.variance) / (x.n + y.n - 2.0));
+  if (!(pooled > 0.0)) return {kNaN, kNaN, kNaN};
+  const double j = 1.0 - 3.0 / (4.0 * (x.n + y.n) - 9.0);
+  const double g = j * (x.mean - y.mean) / pooled;
+  return WithInterval(g, std::sqrt((x.n + y.n) / (x.n * y.n) + g * g / (2.0 * (x.n + y.n))));
+}
+
+EffectSize HedgesGPaired(std::span<const double> a, std::span<const double> b) {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  if (a.size() != b.size() || a.size() < 2) return {kNaN, kNaN, kNaN};
+  std::vector<double> differences(a.size());
+  for (size_t i = 0; i < a.size(); ++i) differences[i] = a[i] - b[i];
+  const Moments d = MomentsOf(differences);
+  if (!(d.variance > 0.0)) return {kNaN, kNaN, kNaN};
+  const double j = 1.0 - 3.0 / (4.0 * (d.n - 1.0) - 1.0);
+  const double g = j * d.mean / std::sqrt(d.variance);
+  return WithInterval(g, std::sqrt(1.0 / d.n + g * g / (2.0 * d.n)));
+}
+
 }  // namespace scalestudy::analysis

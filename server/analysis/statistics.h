@@ -1,5 +1,6 @@
-// Descriptive statistics and the paired-sample t-test the paper reports (section 6, "paired-sample
-// t-test"), for `scalestudy analyze` and the dashboard.
+// Descriptive statistics, the paired-sample t-test the paper reports (section 6, "paired-sample
+// t-test"), Welch's t-test for between-subject conditions, and Hedges' g, for `scalestudy analyze`
+// and the dashboard.
 #ifndef SERVER_ANALYSIS_STATISTICS_H_
 #define SERVER_ANALYSIS_STATISTICS_H_
 
@@ -30,6 +31,34 @@ struct PairedTTestResult {
 };
 // nullopt when the lengths differ or there are fewer than 2 pairs.
 std::optional<PairedTTestResult> PairedTTest(std::span<const double> a, std::span<const double> b);
+
+// Welch's t-test of two independent samples (unequal variances allowed): t = (mean_a - mean_b) /
+// sqrt(v_a / n_a + v_b / n_b) with the sample variances v, the Welch-Satterthwaite degrees of
+// freedom (v_a / n_a + v_b / n_b)^2 / ((v_a / n_a)^2 / (n_a - 1) + (v_b / n_b)^2 / (n_b - 1)),
+// and the two-sided p from Student's t at that (fractional) df. Both variances 0: t = +-infinity
+// (p = 0), or 0 with p = 1 for equal means (df is then n_a + n_b - 2).
+struct WelchTTestResult {
+  int n_a = 0, n_b = 0;
+  double mean_difference = 0.0;  // mean(a) - mean(b)
+  double t = 0.0;
+  double degrees_of_freedom = 0.0;
+  double p_value = 1.0;
+};
+// nullopt when either sample has fewer than 2 values.
+std::optional<WelchTTestResult> WelchTTest(std::span<const double> a, std::span<const double> b);
+
+// Hedges' g, a standardised mean difference with small-sample correction J, and its approximate
+// 95 % interval g +- 1.96 se (Hedges and Olkin 1985). NaN where a standard deviation is 0.
+struct EffectSize {
+  double g = 0.0;
+  double low = 0.0, high = 0.0;
+};
+// Independent samples: d = (mean_a - mean_b) / s_pooled, J = 1 - 3 / (4 (n_a + n_b) - 9),
+// se = sqrt((n_a + n_b) / (n_a n_b) + g^2 / (2 (n_a + n_b))).
+EffectSize HedgesGIndependent(std::span<const double> a, std::span<const double> b);
+// Paired samples (g_z): d = mean(a - b) / sd(a - b), J = 1 - 3 / (4 (n - 1) - 1),
+// se = sqrt(1 / n + g^2 / (2 n)).
+EffectSize HedgesGPaired(std::span<const double> a, std::span<const double> b);
 
 }  // namespace scalestudy::analysis
 

@@ -1,5 +1,6 @@
 #include "analysis/study_analysis.h"
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 
@@ -23,6 +24,7 @@ std::vector<double> Values(const std::vector<ParticipantMeasures>& participants,
   return values;
 }
 
+// Within participants: a paired t-test over those who have both measures.
 template <typename Get>
 std::optional<Comparison> Compare(const std::vector<ParticipantMeasures>& participants,
                                   const std::string& measure, const std::string& a_name,
@@ -36,7 +38,45 @@ std::optional<Comparison> Compare(const std::vector<ParticipantMeasures>& partic
   }
   auto test = PairedTTest(a, b);
   if (!test) return std::nullopt;
-  return Comparison{measure, a_name, b_name, *test};
+  return Comparison{measure,
+                    a_name,
+                    b_name,
+                    "within",
+                    "the same " + std::to_string(test->n) + " participants answered both: pairs",
+                    {test->n, test->n, test->mean_difference, test->t,
+                     static_cast<double>(test->degrees_of_freedom), test->p_value},
+                    HedgesGPaired(a, b)};
+}
+
+// Between participants: Welch's t-test of the participants who have a against those who have b.
+template <typename Get>
+std::optional<Comparison> CompareBetween(const std::vector<ParticipantMeasures>& participants,
+                                         const std::string& measure, const std::string& a_name,
+                                         const std::string& b_name, Get get_a, Get get_b) {
+  const std::vector<double> a = Values(participants, get_a), b = Values(participants, get_b);
+  auto test = WelchTTest(a, b);
+  if (!test) return std::nullopt;
+  return Comparison{measure,
+                    a_name,
+                    b_name,
+                    "between",
+                    "different between-subject conditions: two independent groups, whose "
+                    "variances may differ (Welch)",
+                    {test->n_a, test->n_b, test->mean_difference, test->t, test->degrees_of_freedom,
+                     test->p_value},
+                    HedgesGIndependent(a, b)};
+}
+
+// Whether some participant may answer both blocks: always without conditions, else when one
+// condition has both.
+bool Within(const study::Protocol& protocol, int a, int b) {
+  if (protocol.conditions.empty()) return true;
+  for (const study::Condition& c : protocol.conditions) {
+    const bool has_a = std::find(c.blocks.begin(), c.blocks.end(), a) != c.blocks.end();
+    const bool has_b = std::find(c.blocks.begin(), c.blocks.end(), b) != c.blocks.end();
+    if (has_a && has_b) return true;
+  }
+  return false;
 }
 
 std::string GroupOf(const std::string& field) { return field.substr(0, field.find('_')); }
@@ -80,11 +120,17 @@ StudyAnalysis Analyze(const study::Protocol& protocol,
   for (size_t i = 0; i < conditions.size(); ++i) {
     for (size_t j = i + 1; j < conditions.size(); ++j) {
       const Condition &a = conditions[i], &b = conditions[j];
-      if (auto c = Compare(ps, "log_likelihood", a.label, b.label, ll_of(a.block_index),
+      const auto compare = Within(protocol, a.block_index, b.block_index)
+                               ? Compare<decltype(ll_of(0))>
+                               : CompareBetween<decltype(ll_of(0))>;
+      if (auto c = compare(ps, "log_likelihood", a.label, b.label, ll_of(a.block_index),
                            ll_of(b.block_index)))
         out.comparisons.push_back(*c);
-      if (auto c = Compare(ps, "rating", a.label, b.label, rating_of(a.block_index),
-                           rating_of(b.block_index)))
+      const auto compare_rating = Within(protocol, a.block_index, b.block_index)
+                                      ? Compare<decltype(rating_of(0))>
+                                      : CompareBetween<decltype(rating_of(0))>;
+      if (auto c = compare_rating(ps, "rating", a.label, b.label, rating_of(a.block_index),
+                                  rating_of(b.block_index)))
         out.comparisons.push_back(*c);
     }
   }
@@ -120,14 +166,23 @@ json AnalysisJson(const StudyAnalysis& analysis) {
                       {"group", s.group},
                       {"value", SummaryJson(s.value)}});
   for (const auto& c : analysis.comparisons)
-    comparisons.push_back({{"measure", c.measure},
-                           {"a", c.a},
-                           {"b", c.b},
-                           {"n", c.test.n},
-                           {"mean_difference", NumberOrNull(c.test.mean_difference)},
-                           {"t", std::isfinite(c.test.t) ? json(c.test.t) : json(nullptr)},
-                           {"df", c.test.degrees_of_freedom},
-                           {"p", NumberOrNull(c.test.p_value)}});
+    comparisons.push_back(
+        {{"measure", c.measure},
+         {"a", c.a},
+         {"b", c.b},
+         {"design", c.design},
+         {"test", c.design == "within" ? "paired t-test" : "Welch's t-test"},
+         {"reason", c.reason},
+         {"n", c.design == "within" ? c.test.n_a : c.test.n_a + c.test.n_b},
+         {"n_a", c.test.n_a},
+         {"n_b", c.test.n_b},
+         {"mean_difference", NumberOrNull(c.test.mean_difference)},
+         {"t", std::isfinite(c.test.t) ? json(c.test.t) : json(nullptr)},
+         {"df", NumberOrNull(c.test.degrees_of_freedom)},
+         {"p", NumberOrNull(c.test.p_value)},
+         {"hedges_g",
+          {{"g", NumberOrNull(c.effect.g)},
+           {"ci95", {NumberOrNull(c.effect.low), NumberOrNull(c.effect.high)}}}}});
   return {{"study", analysis.study_id},
           {"title", analysis.title},
           {"participants", analysis.participants.size()},

@@ -1,6 +1,8 @@
 // The study-level analysis of the paper's section 6: per condition (learning block) the mean and
 // standard error of the validation log-likelihood and of the Likert rating, the post-survey's
-// Likert means, and paired-sample t-tests between conditions, as JSON and CSV tables.
+// Likert means, and t-tests between conditions with Hedges' g, as JSON and CSV tables: paired
+// within participants (blocks every participant answered both of), Welch's between participants
+// (blocks in different between-subject conditions of the protocol).
 #ifndef SERVER_ANALYSIS_STUDY_ANALYSIS_H_
 #define SERVER_ANALYSIS_STUDY_ANALYSIS_H_
 
@@ -28,12 +30,25 @@ struct SurveySummary {
   MeanAndError value;
 };
 
-// A paired t-test of measure `measure` between `a` and `b` (condition labels or survey fields),
-// over the participants who have both.
+// The t-test of one comparison: paired (n_a = n_b = the pairs) or Welch's (the two groups).
+struct TTest {
+  int n_a = 0, n_b = 0;
+  double mean_difference = 0.0;  // mean(A - B) paired, mean(A) - mean(B) between
+  double t = 0.0;
+  double degrees_of_freedom = 0.0;
+  double p_value = 1.0;
+};
+
+// Measure `measure` compared between `a` and `b` (condition labels or survey fields): within
+// participants, a paired t-test over those who have both; between participants (the protocol's
+// between-subject conditions never put both blocks in one), Welch's t-test.
 struct Comparison {
   std::string measure;  // log_likelihood, rating or survey
   std::string a, b;
-  PairedTTestResult test;
+  std::string design;  // "within" (paired t-test) or "between" (Welch's t-test)
+  std::string reason;  // why this test, in words for the report
+  TTest test;
+  EffectSize effect;  // Hedges' g (paired: g_z) with its 95 % interval
 };
 
 struct StudyAnalysis {

@@ -4,9 +4,11 @@
 // database.
 #include <gtest/gtest.h>
 
+#include <boost/math/special_functions/erf.hpp>
 #include <cmath>
 #include <fstream>
 #include <numbers>
+#include <numeric>
 #include <sstream>
 
 #include "analysis/analysis_report.h"
@@ -65,6 +67,87 @@ TEST(StatisticsTest, PairedTTestEdgeCases) {
   EXPECT_TRUE(std::isinf(constant.t));
   EXPECT_EQ(constant.p_value, 0.0);
   EXPECT_EQ(analysis::PairedTTest(three, three).value().p_value, 1.0);
+}
+
+// Welch's t-test against an independent computation: the moments by hand, and p by integrating
+// Student's t density (with lgamma, at the fractional df) numerically, not with Boost.
+TEST(StatisticsTest, WelchTTestMatchesItsDefinitionAndNumericalIntegration) {
+  const std::vector<double> a = {10.1, 12.3, 9.8, 11.5, 13.0}, b = {8.2, 9.1, 7.7, 10.4};
+  auto mean = [](const std::vector<double>& v) {
+    return std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+  };
+  auto variance = [&](const std::vector<double>& v) {
+    double sum = 0.0;
+    for (double x : v) sum += (x - mean(v)) * (x - mean(v));
+    return sum / static_cast<double>(v.size() - 1);
+  };
+  const double qa = variance(a) / 5.0, qb = variance(b) / 4.0;
+  const double t = (mean(a) - mean(b)) / std::sqrt(qa + qb);
+  const double df = std::pow(qa + qb, 2) / (qa * qa / 4.0 + qb * qb / 3.0);
+  // p = 2 * integral_{|t|}^{inf} of the t density, with x = |t| + u / (1 - u), Simpson's rule.
+  auto density = [df](double x) {
+    return std::exp(std::lgamma((df + 1) / 2) - std::lgamma(df / 2) -
+                    0.5 * std::log(df * std::numbers::pi) - (df + 1) / 2 * std::log1p(x * x / df));
+  };
+  const int steps = 20000;
+  double integral = 0.0;
+  for (int i = 0; i <= steps; ++i) {
+    const double u = std::min(static_cast<double>(i) / steps, 1.0 - 1e-12);
+    const double weight = (i == 0 || i == steps) ? 1 : (i % 2 ? 4 : 2);
+    integral += weight * density(std::fabs(t) + u / (1 - u)) / ((1 - u) * (1 - u));
+  }
+  const double p = 2.0 * integral / (3.0 * steps);
+  const auto welch = analysis::WelchTTest(a, b).value();
+  EXPECT_EQ(welch.n_a, 5);
+  EXPECT_EQ(welch.n_b, 4);
+  EXPECT_NEAR(welch.mean_difference, mean(a) - mean(b), 1e-12);
+  EXPECT_NEAR(welch.t, t, 1e-12);
+  EXPECT_NEAR(welch.degrees_of_freedom, df, 1e-12);
+  EXPECT_GT(df, 3.0);  // fractional, between min(n) - 1 and n_a + n_b - 2
+  EXPECT_LT(df, 7.0);
+  EXPECT_NEAR(welch.p_value, p, 1e-6);
+  // Equal sizes and variances: Student's pooled t with 2n - 2 degrees of freedom.
+  const std::vector<double> c = {1, 2, 3, 4}, d = {3, 4, 5, 6};
+  const auto equal = analysis::WelchTTest(c, d).value();
+  EXPECT_NEAR(equal.degrees_of_freedom, 6.0, 1e-12);
+  EXPECT_NEAR(equal.t, -2.0 / std::sqrt(5.0 / 3.0 * 0.5), 1e-12);
+  // Edge cases.
+  EXPECT_FALSE(analysis::WelchTTest(std::vector<double>{1}, c).has_value());
+  const auto same = analysis::WelchTTest(std::vector<double>{2, 2}, std::vector<double>{2, 2, 2});
+  EXPECT_EQ(same->p_value, 1.0);
+  const auto apart = analysis::WelchTTest(std::vector<double>{1, 1}, std::vector<double>{2, 2});
+  EXPECT_TRUE(std::isinf(apart->t));
+  EXPECT_EQ(apart->p_value, 0.0);
+}
+
+// Hedges' g: two small cases by hand, and a large sample drawn with a known effect of 0.5.
+TEST(StatisticsTest, HedgesGByHandAndOnALargeSample) {
+  // a = {1, 2, 3}: mean 2, variance 1; b = {2, 3, 4, 5}: mean 3.5, variance 5/3; pooled s^2 =
+  // (2 * 1 + 3 * 5/3) / 5 = 7/5; J = 1 - 3 / (4 * 7 - 9) = 16/19.
+  const std::vector<double> a = {1, 2, 3}, b = {2, 3, 4, 5};
+  const auto g = analysis::HedgesGIndependent(a, b);
+  const double expected = 16.0 / 19.0 * -1.5 / std::sqrt(7.0 / 5.0);
+  EXPECT_NEAR(g.g, expected, 1e-12);
+  const double se = std::sqrt(7.0 / 12.0 + expected * expected / 14.0);
+  EXPECT_NEAR(g.low, expected - 1.959963984540054 * se, 1e-12);
+  EXPECT_NEAR(g.high, expected + 1.959963984540054 * se, 1e-12);
+  // Paired (g_z): d = {1, 2, 6}, mean 3, s = sqrt(7), J = 1 - 3 / (4 * 2 - 1) = 4/7.
+  const std::vector<double> x = {1, 2, 6}, zero = {0, 0, 0};
+  EXPECT_NEAR(analysis::HedgesGPaired(x, zero).g, 4.0 / 7.0 * 3.0 / std::sqrt(7.0), 1e-12);
+  // 2000 + 2000 values at the normal quantiles of (i + 1/2) / n, the second shifted by -0.5:
+  // g estimates 0.5 and its interval covers it; the interval narrows as 1 / sqrt(n).
+  std::vector<double> p(2000), q(2000);
+  for (int i = 0; i < 2000; ++i) {
+    const double z = std::sqrt(2.0) * boost::math::erf_inv(2.0 * (i + 0.5) / 2000 - 1.0);
+    p[static_cast<size_t>(i)] = z;
+    q[static_cast<size_t>(i)] = z - 0.5;
+  }
+  const auto large = analysis::HedgesGIndependent(p, q);
+  EXPECT_NEAR(large.g, 0.5, 0.01);
+  EXPECT_LT(large.low, 0.5);
+  EXPECT_GT(large.high, 0.5);
+  EXPECT_NEAR(large.high - large.low, 2 * 1.96 * std::sqrt(2.0 / 2000 + 0.25 / 8000), 1e-3);
+  EXPECT_TRUE(std::isnan(analysis::HedgesGIndependent(zero, zero).g));
 }
 
 TEST(BarChartSvgTest, OneBarAndOneWhiskerPerCondition) {
@@ -390,7 +473,7 @@ TEST_F(AnalysisTest, RatingsSurveyAndIncompleteParticipants) {
   // Three pairs of conditions on two measures, and two survey groups of two fields.
   EXPECT_EQ(result.comparisons.size(), 3u * 2u + 2u);
   for (const auto& c : result.comparisons) {
-    EXPECT_EQ(c.test.n, 5);
+    EXPECT_EQ(c.test.n_a, 5);
     EXPECT_GE(c.test.p_value, 0.0);
     EXPECT_LE(c.test.p_value, 1.0);
   }
@@ -410,7 +493,9 @@ TEST_F(AnalysisTest, CommandWritesTheReportFiguresAndTables) {
     ++svgs;
   EXPECT_EQ(svgs, 3u);
   EXPECT_NE(html.str().find("Scale - Information Gain"), std::string::npos);
-  EXPECT_NE(html.str().find("Paired-sample t-tests"), std::string::npos);
+  EXPECT_NE(html.str().find("<h2>t-tests</h2>"), std::string::npos);
+  EXPECT_NE(html.str().find("paired t-test</td>"), std::string::npos);  // within participants
+  EXPECT_EQ(html.str().find("Welch's t-test</td>"), std::string::npos);
   const json summary = json::parse(std::ifstream(out + "/analysis.json"));
   EXPECT_EQ(summary["participants"], 5);
   EXPECT_EQ(summary["conditions"].size(), 3u);

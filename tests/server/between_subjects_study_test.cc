@@ -11,6 +11,8 @@
 #include <nlohmann/json.hpp>
 
 #include "admin/dashboard.h"
+#include "analysis/analysis_report.h"
+#include "analysis/study_analysis.h"
 #include "analysis/study_measures.h"
 #include "bot/study_bot.h"
 #include "export/table_formats.h"
@@ -104,6 +106,24 @@ TEST(BetweenSubjectsStudyTest, EachParticipantAnswersTheirConditionAndEveryTable
               condition_of.at(m.participant_id) == "scale_info" ? "scale_information"
                                                                 : "soft_information");
   }
+  // Between conditions the analysis compares two groups with Welch's t-test, and says so.
+  const analysis::StudyAnalysis result = analysis::Analyze(protocol, measures);
+  int between = 0;
+  for (const analysis::Comparison& c : result.comparisons) {
+    if (c.measure == "survey") {  // post-survey fields: within the participants who answered both
+      EXPECT_EQ(c.design, "within");
+      continue;
+    }
+    ++between;
+    EXPECT_EQ(c.design, "between") << c.measure;
+    EXPECT_EQ(c.test.n_a, 2);
+    EXPECT_EQ(c.test.n_b, 2);
+    EXPECT_NE(c.reason.find("Welch"), std::string::npos);
+    EXPECT_TRUE(std::isfinite(c.effect.g) || c.measure == "rating") << c.measure;
+  }
+  EXPECT_EQ(between, 2);  // log-likelihood and rating
+  const std::string report = analysis::ReportHtml(result, {});
+  EXPECT_NE(report.find("Welch's t-test</td>"), std::string::npos);
   std::filesystem::remove_all(dir);
 }
 

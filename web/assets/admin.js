@@ -115,14 +115,18 @@ function showOverview(summary) {
       ({ label: s.field, value: s.value.mean, error: s.value.se, n: s.value.n })),
     { title: 'Post-survey', yLabel: 'rating', min: 0, max: 5 })));
   }
-  const tests = el('table', { class: 'data' }, el('tr', {}, ...['Measure', 'A', 'B', 'n', 'mean(A - B)', 't', 'p']
-    .map((h) => el('th', { text: h }))),
-  ...summary.comparisons.map((c) => el('tr', {}, ...[c.measure, c.a, c.b, c.n, formatNumber(c.mean_difference),
-    c.t === null ? '∞' : formatNumber(c.t), c.p < 0.001 ? '< .001' : formatNumber(c.p)]
+  const g = (c) => c.hedges_g.g === null ? '—'
+    : `${formatNumber(c.hedges_g.g)} [${formatNumber(c.hedges_g.ci95[0])}, ${formatNumber(c.hedges_g.ci95[1])}]`;
+  const tests = el('table', { class: 'data' }, el('tr', {}, ...['Measure', 'A', 'B', 'Test', 'n',
+    'mean(A - B)', 't', 'p', "Hedges' g [95% CI]"].map((h) => el('th', { text: h }))),
+  ...summary.comparisons.map((c) => el('tr', { title: c.reason }, ...[c.measure, c.a, c.b, c.test,
+    c.design === 'within' ? c.n : `${c.n_a} + ${c.n_b}`, formatNumber(c.mean_difference),
+    c.t === null ? '∞' : formatNumber(c.t), c.p < 0.001 ? '< .001' : formatNumber(c.p), g(c)]
     .map((v) => el('td', { text: String(v) })))));
   const node = document.getElementById('overview');
   node.replaceChildren(node.firstChild, el('p', { class: 'hint-left', text: summary.participants +
-    ' completed participants. Paired t-tests between conditions (two-sided).' }), charts,
+    ' completed participants. Two-sided t-tests between conditions: paired within participants, ' +
+    "Welch's between participants (between-subject conditions)." }), charts,
   summary.comparisons.length ? tests : el('p', { text: 'Tests need two completed participants.' }));
 }
 
