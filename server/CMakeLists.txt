@@ -76,6 +76,8 @@ add_library(scalestudy_cli
   cli/render_command.cc
   cli/simulate_command.cc
   cli/simulation_experiment.cc
+  cli/protocol_simulation.cc
+  cli/simulate_protocol_command.cc
   cli/serve_command.cc
   cli/serve_options.cc
   cli/bot_command.cc

@@ -52,6 +52,8 @@ class Player {
     run_.index = index;
     run_.w_true = rng_.UnitVector(set.dimension());
     run_.alpha = options.alpha_min + (1.0 - options.alpha_min) * rng_.Uniform();
+    if (!options.alphas.empty())
+      run_.alpha = options.alphas[static_cast<size_t>(index) % options.alphas.size()];
   }
 
   BotRun Play() {

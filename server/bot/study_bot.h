@@ -24,8 +24,10 @@ struct BotOptions {
   int concurrency = 1;
   std::uint64_t seed = 1;
   double sigma = 0.1;  // the simulated users' noise
-  // alpha* of each user, drawn uniformly from [alpha_min, 1].
+  // alpha* of each user, drawn uniformly from [alpha_min, 1]; or, when `alphas` is not empty,
+  // alphas[i mod size] for participant i (the paper's grid of alpha*).
   double alpha_min = 0.25;
+  std::vector<double> alphas = {};
   // Pause before each answer (0: answer without pause); a query is never answered sooner than
   // its min_answer_ms after it was received.
   int think_ms = 0;

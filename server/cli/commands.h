@@ -9,6 +9,8 @@ namespace scalestudy {
 
 // `scalestudy simulate ...`: the paper's simulation protocol; see --help.
 int SimulateCommand(const std::vector<std::string>& args);
+// `scalestudy simulate --protocol FILE ...`: a study protocol played by simulated participants.
+int SimulateProtocolCommand(const std::vector<std::string>& args);
 
 // `scalestudy envs generate driver|fetch ...`: trajectory sets of the paper's environments.
 int EnvsCommand(const std::vector<std::string>& args);

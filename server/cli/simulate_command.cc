@@ -315,6 +315,9 @@ int RunSimulate(const SimulateOptions& options) {
 }  // namespace
 
 int SimulateCommand(const std::vector<std::string>& args) {
+  for (const std::string& arg : args)  // a study protocol instead of the paper's grid
+    if (arg == "--protocol" || arg.rfind("--protocol=", 0) == 0)
+      return SimulateProtocolCommand(args);
   SimulateOptions options;
   if (auto exit_code = ReadSimulateOptions(args, options)) return *exit_code;
   return RunSimulate(options);

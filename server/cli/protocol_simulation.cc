@@ -1,0 +1,240 @@
+#include "cli/protocol_simulation.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "analysis/study_analysis.h"
+#include "analysis/study_measures.h"
+#include "bot/study_bot.h"
+#include "http/study_server.h"
+#include "learner/rng.h"
+#include "store/database.h"
+#include "study/engine.h"
+#include "study/study_learner.h"
+
+namespace scalestudy {
+namespace {
+
+AcrossReplications Across(const std::vector<double>& values) {
+  AcrossReplications out;
+  if (values.empty()) return {NAN, NAN};
+  for (double v : values) out.mean += v;
+  out.mean /= static_cast<double>(values.size());
+  if (values.size() < 2) return out;
+  double squares = 0.0;
+  for (double v : values) squares += (v - out.mean) * (v - out.mean);
+  out.sd = std::sqrt(squares / static_cast<double>(values.size() - 1));
+  return out;
+}
+
+// The protocol as the simulation serves it: bots need no minimum answer time (they would wait
+// min_answer_ms at every query), everything else unchanged.
+study::Protocol Simulated(study::Protocol protocol) {
+  protocol.min_answer_ms = 0;
+  for (study::Block& block : protocol.blocks) block.feedback.min_exposure_ms = 0;
+  return protocol;
+}
+
+// One simulated study of `n` participants: served on a temporary database, played by bots,
+// analysed.
+base::StatusOr<analysis::StudyAnalysis> RunOnce(const study::Protocol& protocol,
+                                                const learner::TrajectorySet& set,
+                                                const study::StudyLearner& learner,
+                                                const ProtocolSimulationSpec& spec, int n,
+                                                int replication) {
+  const std::uint64_t seed = learner::DeriveSeed(
+      spec.seed, {static_cast<std::uint64_t>(n), static_cast<std::uint64_t>(replication)});
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                    ("scalestudy_simulate_" + std::to_string(::getpid()) + "_" +
+                                     std::to_string(n) + "_" + std::to_string(replication));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  struct Cleanup {
+    std::filesystem::path dir;
+    ~Cleanup() {
+      std::error_code ignored;
+      std::filesystem::remove_all(dir, ignored);
+    }
+  } cleanup{dir};
+  const std::string db_path = (dir / "study.sqlite3").string();
+  study::EngineOptions engine_options;
+  engine_options.database_path = db_path;
+  engine_options.secret_key = "scalestudy-simulate-" + std::to_string(seed);
+  engine_options.learning_slots = 1;
+  engine_options.seed = seed & study::kMaxStudySeed;
+  auto engine = study::StudyEngine::Create(protocol, set, engine_options);
+  if (!engine.ok()) return engine.status();
+  http::ServerOptions server_options;
+  server_options.web_dir = dir.string();
+  server_options.videos_dir = dir.string();
+  server_options.io_threads = 1;
+  server_options.threads = 2;
+  server_options.registrations_per_minute = 0;
+  http::StudyServer server(**engine, server_options);
+  auto port = server.Bind("127.0.0.1", 0);
+  if (!port.ok()) return port.status();
+  std::thread serving([&server] { server.Run(); });
+  bot::BotOptions bots;
+  bots.url = "http://127.0.0.1:" + std::to_string(*port);
+  bots.study = protocol.study_id;
+  bots.participants = n;
+  // One participant at a time: registration order, hence each simulated user's counterbalancing
+  // slot and seed, is then fixed by the seed (replications run in parallel instead).
+  bots.concurrency = 1;
+  bots.seed = seed;
+  bots.sigma = spec.true_sigma;
+  bots.alphas = spec.alphas;
+  const bot::BotReport report = bot::RunBots(bots, set);
+  server.Stop();
+  serving.join();
+  if (report.completed != n)
+    return base::Status::Error(
+        "simulate --protocol: " + std::to_string(n - report.completed) + " of " +
+        std::to_string(n) + " simulated participants failed" +
+        (report.errors.empty() ? "" : " (" + report.errors.begin()->first + ")"));
+  auto db = store::Database::Open(db_path);
+  if (!db.ok()) return db.status();
+  auto measures = analysis::MeasureStudy(**db, protocol, learner,
+                                         analysis::PosteriorSource::kStoredOrReplay, false);
+  if (!measures.ok()) return measures.status();
+  return analysis::Analyze(protocol, std::move(measures).value());
+}
+
+// R replications at size n, summarised.
+base::StatusOr<PredictionAtSize> RunSize(const study::Protocol& protocol,
+                                         const learner::TrajectorySet& set,
+                                         const study::StudyLearner& learner,
+                                         const ProtocolSimulationSpec& spec, int n,
+                                         const std::function<void()>& one_done) {
+  PredictionAtSize out;
+  out.participants = n;
+  out.replications = spec.replications;
+  std::map<std::string, std::vector<double>> ll_mean, ll_sd, rating;  // by block id
+  std::vector<PredictedTest> tests;
+  std::map<std::string, std::vector<double>> g_values;  // by test key
+  auto key = [](const analysis::Comparison& c) { return c.measure + "|" + c.a + "|" + c.b; };
+  const auto start = std::chrono::steady_clock::now();
+  // The replications on spec.threads workers, each its own server and database; summarised in
+  // replication order, so the result does not depend on the scheduling.
+  std::vector<std::optional<base::StatusOr<analysis::StudyAnalysis>>> runs(
+      static_cast<size_t>(spec.replications));
+  std::atomic<int> next{0};
+  std::mutex progress_mutex;
+  auto worker = [&] {
+    for (int r = next++; r < spec.replications; r = next++) {
+      runs[static_cast<size_t>(r)] = RunOnce(protocol, set, learner, spec, n, r);
+      std::lock_guard lock(progress_mutex);
+      if (one_done) one_done();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < std::min(spec.threads, spec.replications); ++t) pool.emplace_back(worker);
+  worker();
+  for (std::thread& thread : pool) thread.join();
+  for (int r = 0; r < spec.replications; ++r) {
+    const auto& analysed = *runs[static_cast<size_t>(r)];
+    if (!analysed.ok()) return analysed.status();
+    for (const analysis::ConditionSummary& c : analysed->conditions) {
+      if (out.conditions.size() < analysed->conditions.size())
+        out.conditions.push_back({c.condition.block_id, c.condition.label, {}, {}, {}});
+      if (c.log_likelihood.n > 0) ll_mean[c.condition.block_id].push_back(c.log_likelihood.mean);
+      if (c.log_likelihood.n > 1)
+        ll_sd[c.condition.block_id].push_back(c.log_likelihood.standard_error *
+                                              std::sqrt(c.log_likelihood.n));
+      if (c.rating.n > 0) rating[c.condition.block_id].push_back(c.rating.mean);
+    }
+    for (const analysis::Comparison& c : analysed->comparisons) {
+      auto found = std::find_if(tests.begin(), tests.end(), [&](const PredictedTest& t) {
+        return t.measure + "|" + t.a + "|" + t.b == key(c);
+      });
+      if (found == tests.end()) {
+        tests.push_back({c.measure, c.a, c.b, c.design, {}, 0.0, {}});
+        found = tests.end() - 1;
+      }
+      found->p_values.push_back(c.test.p_value);
+      if (std::isfinite(c.effect.g)) g_values[key(c)].push_back(c.effect.g);
+    }
+  }
+  out.seconds_per_replication =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() /
+      spec.replications;
+  for (PredictedCondition& c : out.conditions) {
+    c.log_likelihood_mean = Across(ll_mean[c.block_id]);
+    c.log_likelihood_sd = Across(ll_sd[c.block_id]);
+    c.rating_mean = Across(rating[c.block_id]);
+  }
+  for (PredictedTest& t : tests) {
+    const auto significant =
+        std::count_if(t.p_values.begin(), t.p_values.end(), [](double p) { return p < 0.05; });
+    // A replication that could not run the test counts as not significant.
+    t.power = static_cast<double>(significant) / spec.replications;
+    t.hedges_g = Across(g_values[t.measure + "|" + t.a + "|" + t.b]);
+  }
+  out.tests = std::move(tests);
+  return out;
+}
+
+}  // namespace
+
+base::Status ProtocolSimulationSpec::Validate() const {
+  auto invalid = [](const char* field, const std::string& what) {
+    return base::Status::InvalidArgument(field, std::string("--") + field + ": " + what);
+  };
+  if (participants < 2) return invalid("participants", "must be at least 2 (for a t-test)");
+  if (replications < 1) return invalid("replications", "must be at least 1");
+  if (threads < 1) return invalid("threads", "must be at least 1");
+  if (!(true_sigma > 0.0)) return invalid("true-sigma", "must be positive");
+  if (alphas.empty()) return invalid("alphas", "no alpha given");
+  for (double a : alphas)
+    if (!(a > 0.0 && a <= 1.0)) return invalid("alphas", "must be in (0, 1]");
+  for (int n : search_sizes)
+    if (n < 2) return invalid("search-n", "every size must be at least 2");
+  return base::Status::Ok();
+}
+
+base::StatusOr<ProtocolSimulationResult> SimulateProtocol(
+    const study::Protocol& protocol, const learner::TrajectorySet& set,
+    const ProtocolSimulationSpec& spec, const std::function<void(int, int)>& progress) {
+  if (base::Status s = spec.Validate(); !s.ok()) return s;
+  const study::Protocol served = Simulated(protocol);
+  auto learner = study::StudyLearner::Create(served, set);
+  if (!learner.ok()) return learner.status();
+  std::vector<int> sizes = {spec.participants};
+  std::vector<int> search = spec.search_sizes;
+  std::sort(search.begin(), search.end());
+  for (int n : search)
+    if (n != spec.participants) sizes.push_back(n);
+  const int total = static_cast<int>(sizes.size()) * spec.replications;
+  int done = 0;
+  ProtocolSimulationResult result;
+  for (int n : sizes) {
+    auto at = RunSize(served, set, **learner, spec, n, [&] {
+      if (progress) progress(++done, total);
+    });
+    if (!at.ok()) return at.status();
+    result.sizes.push_back(std::move(at).value());
+  }
+  // The smallest size (of those run) reaching 80 % power, per test of the planned size.
+  for (const PredictedTest& planned : result.sizes.front().tests) {
+    std::optional<int> smallest;
+    for (const PredictionAtSize& at : result.sizes) {
+      for (const PredictedTest& t : at.tests) {
+        if (t.measure == planned.measure && t.a == planned.a && t.b == planned.b &&
+            t.power >= 0.8 && (!smallest || at.participants < *smallest))
+          smallest = at.participants;
+      }
+    }
+    result.smallest_n_for_80_percent_power.push_back(smallest);
+  }
+  return result;
+}
+
+}  // namespace scalestudy

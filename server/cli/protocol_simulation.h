@@ -1,0 +1,79 @@
+// `scalestudy simulate --protocol FILE`: a study protocol predicted before recruiting. Simulated
+// participants (bot::RunBots: the paper's user model with hidden w* uniform on the sphere, alpha*
+// from a grid and answer noise true_sigma, rating the shown trajectory by its true relative
+// reward) play the protocol itself through the server's HTTP API on a temporary database, the
+// engine's code path exactly as the pages use it; the study is then analysed as a real one
+// (analysis::Analyze: paired or Welch t-tests). Repeated over replications: each planned test's
+// p-values and power (the fraction with p < 0.05), at the planned size and at other sizes.
+#ifndef SERVER_CLI_PROTOCOL_SIMULATION_H_
+#define SERVER_CLI_PROTOCOL_SIMULATION_H_
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "base/status.h"
+#include "learner/trajectory_set.h"
+#include "study/protocol.h"
+
+namespace scalestudy {
+
+struct ProtocolSimulationSpec {
+  int participants = 18;     // the planned study size N
+  int replications = 20;     // R simulated studies per size
+  std::uint64_t seed = 1;    // fixes every replication (the participants' seeds and the users)
+  int threads = 2;           // replications run at once (each plays its participants in turn)
+  double true_sigma = 0.35;  // the simulated users' noise (may differ from the protocol's sigma)
+  std::vector<double> alphas = {0.25, 0.5, 0.75, 1.0};  // participant i: alphas[i mod size]
+  std::vector<int> search_sizes;  // other N to find the smallest with 80 % power (may be empty)
+
+  // kInvalidArgument naming the option ("participants", "replications", ...), or OK.
+  base::Status Validate() const;
+};
+
+// Over the replications: the mean (and s.d. over replications) of a per-replication value.
+struct AcrossReplications {
+  double mean = 0.0, sd = 0.0;
+};
+
+struct PredictedCondition {
+  std::string block_id, label;
+  AcrossReplications log_likelihood_mean;  // of the participants' mean in each replication
+  AcrossReplications log_likelihood_sd;    // of the s.d. over participants in each replication
+  AcrossReplications rating_mean;
+};
+
+struct PredictedTest {
+  std::string measure, a, b, design;  // as analysis::Comparison
+  std::vector<double> p_values;       // one per replication that could run the test
+  double power = 0.0;                 // fraction of the replications with p < 0.05
+  AcrossReplications hedges_g;
+};
+
+struct PredictionAtSize {
+  int participants = 0;
+  int replications = 0;
+  std::vector<PredictedCondition> conditions;
+  std::vector<PredictedTest> tests;
+  double seconds_per_replication = 0.0;
+};
+
+struct ProtocolSimulationResult {
+  std::vector<PredictionAtSize> sizes;  // the planned N first, then search_sizes ascending
+  // Per test (in the planned size's order): the smallest N among the sizes run with power
+  // >= 0.8, or none.
+  std::vector<std::optional<int>> smallest_n_for_80_percent_power;
+};
+
+// Runs the replications at the planned size and every search size, one after another, each on
+// its own temporary database and loopback port (the videos are not needed).
+// `progress(done, total)` counts replications (may be empty).
+base::StatusOr<ProtocolSimulationResult> SimulateProtocol(
+    const study::Protocol& protocol, const learner::TrajectorySet& set,
+    const ProtocolSimulationSpec& spec, const std::function<void(int, int)>& progress = {});
+
+}  // namespace scalestudy
+
+#endif  // SERVER_CLI_PROTOCOL_SIMULATION_H_
