@@ -11,33 +11,8 @@
 namespace learner {
 namespace {
 
+using testing::BruteForceMutualInformation;
 using testing::RandomPosterior;
-
-// Mutual information between the answer mu and the sample index, from its definition:
-// I = sum_{m, mu} p(m, mu) log2(p(m, mu) / (p(m) p(mu))), with p(m) = 1/M and the exact model.
-double BruteForceMutualInformation(const TrajectorySet& set, const FeedbackModel& model,
-                                   const Posterior& posterior, int p, int q) {
-  const int m_count = static_cast<int>(posterior.samples.size());
-  std::vector<std::vector<double>> joint(m_count, std::vector<double>(model.num_levels()));
-  std::vector<double> marginal(model.num_levels(), 0.0);
-  for (int m = 0; m < m_count; ++m) {
-    const auto& s = posterior.samples[m];
-    const double psi = Psi((set.feature(p) - set.feature(q)).dot(s.w), s.alpha, s.delta);
-    for (int k = 0; k < model.num_levels(); ++k) {
-      joint[m][k] = model.Probability(k, psi) / m_count;
-      marginal[k] += joint[m][k];
-    }
-  }
-  double information = 0.0;
-  for (int m = 0; m < m_count; ++m) {
-    for (int k = 0; k < model.num_levels(); ++k) {
-      if (joint[m][k] > 0.0) {
-        information += joint[m][k] * std::log2(joint[m][k] / (marginal[k] / m_count));
-      }
-    }
-  }
-  return information;
-}
 
 class InformationGainTest : public ::testing::TestWithParam<double> {
  protected:

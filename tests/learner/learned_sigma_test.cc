@@ -172,28 +172,6 @@ TEST(LearnedSigmaTest, AnswersMustAllLearnSigmaWithTheSamePrior) {
   EXPECT_NE(bad.status().message().find("learns sigma, the sampler's does not"), std::string::npos);
 }
 
-// I(mu; m) from its definition with each sample's own sigma and the exact model.
-double BruteForceInformationWithSigmas(const TrajectorySet& set, const FeedbackModel& model,
-                                       const Posterior& posterior, int p, int q) {
-  const int m_count = static_cast<int>(posterior.samples.size());
-  std::vector<std::vector<double>> joint(m_count, std::vector<double>(model.num_levels()));
-  std::vector<double> marginal(model.num_levels(), 0.0);
-  for (int m = 0; m < m_count; ++m) {
-    const PosteriorSample& s = posterior.samples[m];
-    const double psi = Psi((set.feature(p) - set.feature(q)).dot(s.w), s.alpha, s.delta);
-    for (int k = 0; k < model.num_levels(); ++k) {
-      joint[m][k] = model.Probability(k, psi, s.sigma) / m_count;
-      marginal[k] += joint[m][k];
-    }
-  }
-  double information = 0.0;
-  for (int m = 0; m < m_count; ++m)
-    for (int k = 0; k < model.num_levels(); ++k)
-      if (joint[m][k] > 0.0)
-        information += joint[m][k] * std::log2(joint[m][k] / (marginal[k] / m_count));
-  return information;
-}
-
 // A posterior whose samples carry sigmas spread over the prior.
 Posterior WithSigmas(Posterior posterior, std::uint64_t seed) {
   Rng rng(seed);
@@ -210,15 +188,15 @@ TEST(LearnedSigmaTest, InformationGainUsesEachSamplesSigma) {
     for (int p = 0; p < set.size(); ++p) {
       for (int q = 0; q < set.size(); ++q) {
         if (p == q) continue;
-        const double expected = BruteForceInformationWithSigmas(set, model, posterior, p, q);
+        const double expected = testing::BruteForceMutualInformation(set, model, posterior, p, q);
         EXPECT_NEAR(InformationGain(set, model, posterior, p, q), expected, 3e-3)
             << "epsilon " << epsilon << " pair " << p << "," << q;
         // The same samples at one fixed sigma give another value: sigma is really per sample.
         Posterior fixed = posterior;
         for (PosteriorSample& s : fixed.samples) s.sigma = 0.05;
-        largest_difference =
-            std::max(largest_difference,
-                     std::abs(BruteForceInformationWithSigmas(set, model, fixed, p, q) - expected));
+        largest_difference = std::max(
+            largest_difference,
+            std::abs(testing::BruteForceMutualInformation(set, model, fixed, p, q) - expected));
       }
     }
     EXPECT_GT(largest_difference, 0.05) << epsilon;

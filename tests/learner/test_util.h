@@ -5,7 +5,9 @@
 #include <cmath>
 #include <functional>
 #include <numbers>
+#include <vector>
 
+#include "learner/feedback_model.h"
 #include "learner/posterior.h"
 #include "learner/rng.h"
 #include "learner/trajectory_set.h"
@@ -54,6 +56,30 @@ inline Posterior RandomPosterior(const TrajectorySet& set, int m, std::uint64_t 
     posterior.samples.push_back(s);
   }
   return posterior;
+}
+
+// Mutual information between the answer mu and the sample index, from its definition:
+// I = sum_{m, mu} p(m, mu) log2(p(m, mu) / (p(m) p(mu))), with p(m) = 1/M and the exact model at
+// each sample's sigma (its own when learned, else the model's).
+inline double BruteForceMutualInformation(const TrajectorySet& set, const FeedbackModel& model,
+                                          const Posterior& posterior, int p, int q) {
+  const int m_count = static_cast<int>(posterior.samples.size());
+  std::vector<std::vector<double>> joint(m_count, std::vector<double>(model.num_levels()));
+  std::vector<double> marginal(model.num_levels(), 0.0);
+  for (int m = 0; m < m_count; ++m) {
+    const PosteriorSample& s = posterior.samples[m];
+    const double psi = Psi((set.feature(p) - set.feature(q)).dot(s.w), s.alpha, s.delta);
+    for (int k = 0; k < model.num_levels(); ++k) {
+      joint[m][k] = model.Probability(k, psi, SigmaOf(s, model)) / m_count;
+      marginal[k] += joint[m][k];
+    }
+  }
+  double information = 0.0;
+  for (int m = 0; m < m_count; ++m)
+    for (int k = 0; k < model.num_levels(); ++k)
+      if (joint[m][k] > 0.0)
+        information += joint[m][k] * std::log2(joint[m][k] / (marginal[k] / m_count));
+  return information;
 }
 
 }  // namespace learner::testing
