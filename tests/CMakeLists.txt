@@ -89,7 +89,8 @@ add_test(NAME cli.serve_bot_and_shutdown
 
 # The participant pages in headless Chromium through chromedriver (Debian packages).
 add_executable(browser_tests web/browser_test.cc web/participant_pages_test.cc)
-target_link_libraries(browser_tests PRIVATE scalestudy_http environments GTest::gtest_main)
+target_link_libraries(browser_tests PRIVATE scalestudy_http scalestudy_analysis environments
+  GTest::gtest_main)
 target_compile_definitions(browser_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SCALESTUDY_TEST_SET_CACHE="${SCALESTUDY_TEST_SET_CACHE}"
   SCALESTUDY_SCREENSHOT_DIR="${CMAKE_BINARY_DIR}/screenshots")

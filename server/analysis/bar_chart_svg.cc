@@ -27,6 +27,17 @@ double TickStep(double span) {
   return 10.0 * power;
 }
 
+// A generous estimate of a 12 px sans-serif label's length: 7 px per character (UTF-8 continuation
+// bytes not counted).
+double LabelLength(const std::string& label) {
+  size_t characters = 0;
+  for (unsigned char c : label)
+    if ((c & 0xC0) != 0x80) ++characters;
+  return 7.0 * static_cast<double>(characters);
+}
+
+constexpr double kCos30 = 0.8660254037844386, kSin30 = 0.5;
+
 }  // namespace
 
 std::string XmlEscape(const std::string& text) {
@@ -83,9 +94,19 @@ std::string BarChartSvg(const BarChart& chart) {
   }
   const double offset = kLeft + std::max(0.0, (kWidth - kLeft - kRight - x) / 2.0);
 
+  // The labels under the bars are turned by 30 degrees and end at their bar; the drawing grows to
+  // the left and downwards until the longest reaches no further than its edges.
+  double pad_left = 0.0, bottom = kBottom;
+  for (size_t i = 0; i < chart.bars.size(); ++i) {
+    const double length = LabelLength(chart.bars[i].label);
+    pad_left = std::max(pad_left, length * kCos30 - (offset + xs[i] + kBar / 2 + 4) + 4);
+    bottom = std::max(bottom, 12 + length * kSin30 + 14);
+  }
+  const double width = kWidth + pad_left, height = kTop + plot_h + bottom;
+
   std::ostringstream svg;
-  svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << kWidth << "\" height=\"" << kHeight
-      << "\" viewBox=\"0 0 " << kWidth << " " << kHeight
+  svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
+      << "\" viewBox=\"" << -pad_left << " 0 " << width << " " << height
       << "\" font-family=\"sans-serif\" font-size=\"12\" role=\"img\">\n"
       << "<title>" << XmlEscape(chart.title) << "</title>\n"
       << "<text x=\"" << kWidth / 2 << "\" y=\"22\" text-anchor=\"middle\" font-size=\"15\">"

@@ -6,8 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <fstream>
 #include <set>
 
+#include "analysis/bar_chart_svg.h"
 #include "bot/study_bot.h"
 #include "browser_fixture.h"
 #include "store/database.h"
@@ -490,6 +492,35 @@ TEST_F(BrowserTest, DashboardShowsParticipantsPlotsAndUpdatesLive) {
   EXPECT_EQ(
       browser_->Execute("return fetch('/api/admin/studies/demo_driver').then(r => r.status);"),
       401);
+}
+
+// The analysis and simulation reports' bar charts, drawn by Chromium: every piece of text, the
+// turned labels under the bars included, lies inside the drawing however long the labels are.
+TEST_F(BrowserTest, ReportChartsKeepEveryLabelInside) {
+  analysis::BarChart chart{"Validation log-likelihood", "log-likelihood", {}, {}, {}};
+  for (const char* label : {"Soft Choice - Information Gain", "Scale - Information Gain",
+                            "A condition whose name is much longer than any sensible one",
+                            "Scale - Random", "Soft Choice - Random", "B"})
+    chart.bars.push_back({label, -30.0, 2.0, 0});
+  chart.bars.push_back({"Validation (mixed feedback) - Information Gain", -12.0, 1.0, 1});
+  const std::string page = dir_ + "/chart.html";
+  std::ofstream(page) << "<!doctype html><body style=\"margin:0\">" << analysis::BarChartSvg(chart)
+                      << "</body>";
+  browser_->SetWindowSize(1400, 900);
+  browser_->Navigate("file://" + page);
+  ASSERT_TRUE(browser_->WaitFor("return !!document.querySelector('svg text');"));
+  const json outside = browser_->Execute(R"js(
+    const box = document.querySelector('svg').getBoundingClientRect();
+    return [...document.querySelectorAll('svg text')].filter((t) => {
+      const r = t.getBoundingClientRect();
+      return r.left < box.left || r.right > box.right || r.top < box.top || r.bottom > box.bottom;
+    }).map((t) => t.textContent);
+  )js");
+  EXPECT_TRUE(outside.empty()) << outside.dump();
+  EXPECT_GE(browser_->Execute("return document.querySelectorAll('svg text').length;").get<int>(),
+            1 + 7 + 1 + 3)  // the title, the labels, the value axis' title and its ticks
+      << "the chart lost some of its text";
+  Shot("report_chart");
 }
 
 }  // namespace
