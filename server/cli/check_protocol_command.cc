@@ -20,11 +20,19 @@ int CheckProtocolCommand(const std::vector<std::string>& args) {
       ++failures;
       continue;
     }
-    int queries = 0;
-    for (const auto& block : protocol->blocks) queries += block.queries;
+    // Queries are counted per participant: with conditions, those of the condition's blocks.
+    auto queries_of = [&](const std::vector<int>& blocks) {
+      int queries = 0;
+      for (int b : blocks) queries += protocol->blocks[static_cast<size_t>(b)].queries;
+      return queries;
+    };
+    std::vector<int> every_block(protocol->blocks.size());
+    for (size_t b = 0; b < every_block.size(); ++b) every_block[b] = static_cast<int>(b);
     std::cout << path << ": ok: study '" << protocol->study_id << "', " << protocol->blocks.size()
-              << " blocks, " << queries << " queries, " << protocol->quiz.size()
-              << " quiz questions";
+              << " blocks, ";
+    if (protocol->conditions.empty())
+      std::cout << queries_of(every_block) << " queries per participant, ";
+    std::cout << protocol->quiz.size() << " quiz questions";
     if (!protocol->conditions.empty()) {
       std::cout << ", " << protocol->conditions.size() << " between-subject conditions (";
       for (size_t c = 0; c < protocol->conditions.size(); ++c) {
@@ -32,6 +40,7 @@ int CheckProtocolCommand(const std::vector<std::string>& args) {
         std::cout << (c ? "; " : "") << condition.id << ":";
         for (int b : condition.blocks)
           std::cout << " " << protocol->blocks[static_cast<size_t>(b)].id;
+        std::cout << ", " << queries_of(condition.blocks) << " queries per participant";
       }
       std::cout << ")";
     }
