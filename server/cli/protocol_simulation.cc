@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -35,6 +36,25 @@ AcrossReplications Across(const std::vector<double>& values) {
   return out;
 }
 
+// Where the throwaway databases go: $TMPDIR if set, else memory-backed /dev/shm when it is
+// writable and has `bytes` free, else the system's temporary folder. The engine syncs every
+// commit to the disk (synchronous = FULL); on a disk that took a third of a replication's time
+// (2.0 s vs 1.4 s for fetch_experiment1 with 18 participants), and the simulation needs no
+// durability.
+std::filesystem::path ScratchFolder(std::uintmax_t bytes) {
+  if (const char* tmpdir = std::getenv("TMPDIR"); tmpdir && *tmpdir) return tmpdir;
+  std::error_code error;
+  const std::filesystem::path shm = "/dev/shm";
+  if (std::filesystem::is_directory(shm, error) && ::access(shm.c_str(), W_OK) == 0) {
+    const std::filesystem::space_info space = std::filesystem::space(shm, error);
+    if (!error && space.available >= bytes) return shm;
+  }
+  return std::filesystem::temp_directory_path();
+}
+// A replication's database grows by about 0.3 MB per participant (measured: 10.8 MB for 36 in
+// fetch_experiment1); room for three times that in every database open at once.
+constexpr std::uintmax_t kScratchBytesPerParticipant = 1u << 20;
+
 // The protocol as the simulation serves it: bots need no minimum answer time (they would wait
 // min_answer_ms at every query), everything else unchanged.
 study::Protocol Simulated(study::Protocol protocol) {
@@ -52,9 +72,11 @@ base::StatusOr<analysis::StudyAnalysis> RunOnce(const study::Protocol& protocol,
                                                 int replication) {
   const std::uint64_t seed = learner::DeriveSeed(
       spec.seed, {static_cast<std::uint64_t>(n), static_cast<std::uint64_t>(replication)});
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
-                                    ("scalestudy_simulate_" + std::to_string(::getpid()) + "_" +
-                                     std::to_string(n) + "_" + std::to_string(replication));
+  const std::filesystem::path dir =
+      ScratchFolder(kScratchBytesPerParticipant * static_cast<std::uintmax_t>(n) *
+                    static_cast<std::uintmax_t>(spec.threads)) /
+      ("scalestudy_simulate_" + std::to_string(::getpid()) + "_" + std::to_string(n) + "_" +
+       std::to_string(replication));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   struct Cleanup {
