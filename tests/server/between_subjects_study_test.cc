@@ -14,12 +14,11 @@
 #include "analysis/analysis_report.h"
 #include "analysis/study_analysis.h"
 #include "analysis/study_measures.h"
-#include "bot/study_bot.h"
+#include "bot_played_study.h"
 #include "export/table_formats.h"
 #include "store/database.h"
 #include "store/study_export.h"
 #include "store/study_results.h"
-#include "test_server.h"
 
 namespace scalestudy::testing {
 namespace {
@@ -27,20 +26,14 @@ namespace {
 using nlohmann::json;
 
 TEST(BetweenSubjectsStudyTest, EachParticipantAnswersTheirConditionAndEveryTableSaysWhich) {
-  const std::string dir = TempDir("between_subjects");
-  const std::string db_path = dir + "/study.sqlite3";
-  const json text = ProtocolServedFrom("fetch_between_subjects", dir);
-  const study::Protocol protocol =
-      study::ParseProtocol(text.dump(), "fetch_between_subjects.json").value();
+  const BotPlayedStudy study("fetch_between_subjects", 4, 29);
+  const study::Protocol& protocol = study.protocol;
   ASSERT_EQ(protocol.conditions.size(), 2u);
-  TestServer server(protocol, db_path, dir);
-  bot::BotOptions options{server.url(), protocol.study_id, 4, 2, 29};
-  options.sigma = 0.35;
-  ASSERT_EQ(bot::RunBots(options, SetFor(protocol)).completed, 4);
+  ASSERT_EQ(study.completed, 4);
 
   // A fifth participant, registered by hand: the step JSON says the condition (slot 4: the
   // first condition again).
-  httplib::Client client(server.url());
+  httplib::Client client(study.server->url());
   auto made =
       client.Post("/api/studies/" + protocol.study_id + "/participants", "{}", "application/json");
   ASSERT_TRUE(made);
@@ -50,7 +43,7 @@ TEST(BetweenSubjectsStudyTest, EachParticipantAnswersTheirConditionAndEveryTable
   ASSERT_TRUE(step);
   EXPECT_EQ(json::parse(step->body)["study"]["condition"], "scale_info");
 
-  auto db = store::Database::Open(db_path).value();
+  auto db = store::Database::Open(study.db_path).value();
   const auto participants = store::LoadParticipantResults(*db, protocol.study_id).value();
   ASSERT_EQ(participants.size(), 5u);
   std::map<std::int64_t, std::string> condition_of;
@@ -90,7 +83,7 @@ TEST(BetweenSubjectsStudyTest, EachParticipantAnswersTheirConditionAndEveryTable
   EXPECT_GE(checked_tables, 6);
 
   // The dashboard and the measures.
-  admin::Dashboard dashboard(server.engine().context());
+  admin::Dashboard dashboard(study.server->engine().context());
   const json list = dashboard.Participants().value();
   for (const json& p : list["participants"])
     EXPECT_EQ(p["condition"], condition_of.at(p["id"].get<std::int64_t>()));
@@ -124,7 +117,6 @@ TEST(BetweenSubjectsStudyTest, EachParticipantAnswersTheirConditionAndEveryTable
   EXPECT_EQ(between, 2);  // log-likelihood and rating
   const std::string report = analysis::ReportHtml(result, {});
   EXPECT_NE(report.find("Welch's t-test</td>"), std::string::npos);
-  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -7,11 +7,9 @@
 #include <nlohmann/json.hpp>
 
 #include "admin/dashboard.h"
-#include "analysis/study_measures.h"
-#include "bot/study_bot.h"
+#include "bot_played_study.h"
 #include "store/database.h"
 #include "store/study_export.h"
-#include "test_server.h"
 
 namespace scalestudy::testing {
 namespace {
@@ -19,19 +17,15 @@ namespace {
 using nlohmann::json;
 
 TEST(LearnedSigmaStudyTest, BotsDashboardExportAndAnalysisCarrySigma) {
-  const std::string dir = TempDir("learned_sigma");
-  const std::string db_path = dir + "/study.sqlite3";
-  json text = ProtocolServedFrom("demo_driver", dir);
-  text["model"]["sigma"] = {{"learn", true},
-                            {"prior", {{"kind", "log_uniform"}, {"min", 0.05}, {"max", 1.0}}}};
-  const study::Protocol protocol = study::ParseProtocol(text.dump(), "learned.json").value();
+  const BotPlayedStudy study("demo_driver", 4, 17, [](json& text) {
+    text["model"]["sigma"] = {{"learn", true},
+                              {"prior", {{"kind", "log_uniform"}, {"min", 0.05}, {"max", 1.0}}}};
+  });
+  const study::Protocol& protocol = study.protocol;
   ASSERT_TRUE(protocol.model.learned_sigma.has_value());
-  TestServer server(protocol, db_path, dir);
-  bot::BotOptions options{server.url(), protocol.study_id, 4, 2, 17};
-  options.sigma = 0.35;
-  ASSERT_EQ(bot::RunBots(options, SetFor(protocol)).completed, 4);
+  ASSERT_EQ(study.completed, 4);
 
-  auto db = store::Database::Open(db_path).value();
+  auto db = store::Database::Open(study.db_path).value();
   // Every snapshot has sigma's mean and spread inside the prior; the final samples carry sigma.
   auto snapshots = db->Query(
                          "SELECT mean_sigma, sd_sigma, samples_json, answer_count, "
@@ -74,7 +68,7 @@ TEST(LearnedSigmaStudyTest, BotsDashboardExportAndAnalysisCarrySigma) {
   EXPECT_EQ(learning, 40);
 
   // The dashboard's participant detail: E[sigma] and its s.d. after each answer.
-  admin::Dashboard dashboard(server.engine().context());
+  admin::Dashboard dashboard(study.server->engine().context());
   const json participants = dashboard.Participants().value();
   const std::int64_t first = participants["participants"][0]["id"].get<std::int64_t>();
   const json detail = dashboard.Participant(first).value();
@@ -87,25 +81,9 @@ TEST(LearnedSigmaStudyTest, BotsDashboardExportAndAnalysisCarrySigma) {
     }
   }
 
-  // The analysis: the stored posteriors and replayed ones agree, sigma included, and the
-  // validation log-likelihood is finite.
-  auto learner = study::StudyLearner::Create(protocol, SetFor(protocol)).value();
-  const auto stored = analysis::MeasureStudy(*db, protocol, *learner,
-                                             analysis::PosteriorSource::kStoredOrReplay, false)
-                          .value();
-  const auto replayed =
-      analysis::MeasureStudy(*db, protocol, *learner, analysis::PosteriorSource::kReplay, false)
-          .value();
-  ASSERT_EQ(stored.size(), 4u);
-  ASSERT_EQ(replayed.size(), 4u);
-  for (size_t i = 0; i < stored.size(); ++i) {
-    ASSERT_EQ(stored[i].validation_log_likelihood.size(), 2u);
-    for (const auto& [block, log_likelihood] : stored[i].validation_log_likelihood) {
-      ASSERT_TRUE(std::isfinite(log_likelihood));
-      EXPECT_NEAR(log_likelihood, replayed[i].validation_log_likelihood.at(block), 1e-9);
-    }
-  }
-  std::filesystem::remove_all(dir);
+  // The analysis: the stored posteriors and replayed ones agree, sigma included, for both
+  // learning blocks of the 4 participants.
+  EXPECT_EQ(ExpectStoredPosteriorsReplay(*db, protocol), 4 * 2);
 }
 
 }  // namespace

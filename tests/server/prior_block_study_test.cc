@@ -11,10 +11,9 @@
 
 #include "admin/dashboard.h"
 #include "analysis/study_measures.h"
-#include "bot/study_bot.h"
+#include "bot_played_study.h"
 #include "store/database.h"
 #include "store/study_results.h"
-#include "test_server.h"
 
 namespace scalestudy::testing {
 namespace {
@@ -22,20 +21,15 @@ namespace {
 using nlohmann::json;
 
 TEST(PriorBlockStudyTest, TheScaleBlockContinuesFromTheSoftChoicePosterior) {
-  const std::string dir = TempDir("prior_block");
-  const std::string db_path = dir + "/study.sqlite3";
-  json text = ProtocolServedFrom("demo_driver", dir);
-  ASSERT_EQ(text["blocks"][0]["id"], "scale_information");
-  ASSERT_EQ(text["blocks"][1]["id"], "soft_information");
-  text["blocks"][0]["prior"] = "soft_information";
-  const study::Protocol protocol = study::ParseProtocol(text.dump(), "prior.json").value();
-  TestServer server(protocol, db_path, dir);
-  bot::BotOptions options{server.url(), protocol.study_id, 3, 2, 23};
-  options.sigma = 0.35;
-  ASSERT_EQ(bot::RunBots(options, SetFor(protocol)).completed, 3);
+  const BotPlayedStudy study("demo_driver", 3, 23,
+                             [](json& text) { text["blocks"][0]["prior"] = "soft_information"; });
+  const study::Protocol& protocol = study.protocol;
+  ASSERT_EQ(protocol.blocks[0].id, "scale_information");
+  ASSERT_EQ(protocol.blocks[0].prior_index, 1);  // soft_information
+  ASSERT_EQ(study.completed, 3);
 
   auto learner = study::StudyLearner::Create(protocol, SetFor(protocol)).value();
-  auto db = store::Database::Open(db_path).value();
+  auto db = store::Database::Open(study.db_path).value();
   const auto participants = store::LoadParticipantResults(*db, protocol.study_id).value();
   ASSERT_EQ(participants.size(), 3u);
   std::set<std::vector<int>> orders;
@@ -96,24 +90,15 @@ TEST(PriorBlockStudyTest, TheScaleBlockContinuesFromTheSoftChoicePosterior) {
   }
   EXPECT_EQ(orders.size(), 3u);  // the 3 allowed orders, one per participant
 
-  // The analysis replays (kReplay) agree with the stored samples.
-  const auto stored = analysis::MeasureStudy(*db, protocol, *learner,
-                                             analysis::PosteriorSource::kStoredOrReplay, false)
-                          .value();
-  const auto replayed =
-      analysis::MeasureStudy(*db, protocol, *learner, analysis::PosteriorSource::kReplay, false)
-          .value();
-  for (size_t i = 0; i < stored.size(); ++i)
-    for (const auto& [block, log_likelihood] : stored[i].validation_log_likelihood)
-      EXPECT_NEAR(log_likelihood, replayed[i].validation_log_likelihood.at(block), 1e-9);
+  // The analysis replays (kReplay) agree with the stored samples, both blocks of all 3.
+  EXPECT_EQ(ExpectStoredPosteriorsReplay(*db, protocol), 3 * 2);
 
   // The dashboard says where the scale block's posterior started.
-  admin::Dashboard dashboard(server.engine().context());
+  admin::Dashboard dashboard(study.server->engine().context());
   const json detail = dashboard.Participant(participants[0].id).value();
   for (const json& block : detail["learning_blocks"])
     EXPECT_EQ(block["prior"],
               block["block_id"] == "scale_information" ? json("soft_information") : json(nullptr));
-  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
