@@ -77,6 +77,7 @@ add_library(scalestudy_cli
   cli/simulate_command.cc
   cli/simulation_experiment.cc
   cli/protocol_simulation.cc
+  cli/protocol_simulation_report.cc
   cli/simulate_protocol_command.cc
   cli/serve_command.cc
   cli/serve_options.cc

@@ -222,6 +222,22 @@ base::Status ProtocolSimulationSpec::Validate() const {
   return base::Status::Ok();
 }
 
+std::vector<std::optional<int>> SmallestSizesWithPower(const std::vector<PredictionAtSize>& sizes,
+                                                       double power) {
+  std::vector<std::optional<int>> out;
+  if (sizes.empty()) return out;
+  for (const PredictedTest& planned : sizes.front().tests) {
+    std::optional<int> smallest;
+    for (const PredictionAtSize& at : sizes)
+      for (const PredictedTest& t : at.tests)
+        if (t.measure == planned.measure && t.a == planned.a && t.b == planned.b &&
+            t.power >= power && (!smallest || at.participants < *smallest))
+          smallest = at.participants;
+    out.push_back(smallest);
+  }
+  return out;
+}
+
 base::StatusOr<ProtocolSimulationResult> SimulateProtocol(
     const study::Protocol& protocol, const learner::TrajectorySet& set,
     const ProtocolSimulationSpec& spec, const std::function<void(int, int)>& progress) {
@@ -244,18 +260,7 @@ base::StatusOr<ProtocolSimulationResult> SimulateProtocol(
     if (!at.ok()) return at.status();
     result.sizes.push_back(std::move(at).value());
   }
-  // The smallest size (of those run) reaching 80 % power, per test of the planned size.
-  for (const PredictedTest& planned : result.sizes.front().tests) {
-    std::optional<int> smallest;
-    for (const PredictionAtSize& at : result.sizes) {
-      for (const PredictedTest& t : at.tests) {
-        if (t.measure == planned.measure && t.a == planned.a && t.b == planned.b &&
-            t.power >= 0.8 && (!smallest || at.participants < *smallest))
-          smallest = at.participants;
-      }
-    }
-    result.smallest_n_for_80_percent_power.push_back(smallest);
-  }
+  result.smallest_n_for_80_percent_power = SmallestSizesWithPower(result.sizes, 0.8);
   return result;
 }
 

@@ -67,6 +67,12 @@ struct ProtocolSimulationResult {
   std::vector<std::optional<int>> smallest_n_for_80_percent_power;
 };
 
+// Per test of the first size (the planned one), the smallest size among `sizes` at which the
+// same test (measure and blocks) has at least `power`, or none. Power need not grow with N in a
+// finite simulation; the smallest size that reaches it counts.
+std::vector<std::optional<int>> SmallestSizesWithPower(const std::vector<PredictionAtSize>& sizes,
+                                                       double power);
+
 // Runs the replications at the planned size and every search size, one after another, each on
 // its own temporary database and loopback port (the videos are not needed).
 // `progress(done, total)` counts replications (may be empty).

@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli/protocol_simulation_report.h"
 #include "test_server.h"
 
 namespace scalestudy::testing {
@@ -59,6 +60,23 @@ TEST(ProtocolSimulationTest, TheDemoAndTheBetweenSubjectExamplePredictTheirTests
     EXPECT_TRUE(log_likelihood_test);
   }
   EXPECT_EQ(result.smallest_n_for_80_percent_power.size(), result.sizes[0].tests.size());
+  // The files: the JSON's smallest N per test, the report's chart (a bar per condition) and its
+  // power table with a column per size, ascending.
+  const json doc = ProtocolSimulationJson(result);
+  ASSERT_EQ(doc["smallest_n_for_80_percent_power"].size(), result.sizes[0].tests.size());
+  ASSERT_EQ(doc["sizes"].size(), 2u);
+  const std::string html = ProtocolSimulationReportHtml(demo, spec, result);
+  auto count = [&](const std::string& what) {
+    size_t n = 0;
+    for (size_t at = html.find(what); at != std::string::npos; at = html.find(what, at + 1)) ++n;
+    return n;
+  };
+  EXPECT_EQ(count("class=\"bar\""), 2u);
+  EXPECT_EQ(count("<h2>Power by study size</h2>"), 1u);
+  ASSERT_NE(html.find("<th class=\"size\">N = 4</th>"), std::string::npos);
+  EXPECT_LT(html.find("<th class=\"size\">N = 4</th>"), html.find("<th class=\"size\">N = 6</th>"));
+  EXPECT_EQ(count("<td class=\"text\">log_likelihood</td>"), 3u);  // power table, 2 sizes
+  EXPECT_EQ(count("(the planned size)"), 1u);
   // The same seed gives the same simulated studies, whatever the threads.
   spec.search_sizes.clear();
   spec.threads = 1;
@@ -79,6 +97,35 @@ TEST(ProtocolSimulationTest, TheDemoAndTheBetweenSubjectExamplePredictTheirTests
   spec.participants = 1;
   EXPECT_EQ(SimulateProtocol(demo, SetFor(demo), spec).status().field(), "participants");
   std::filesystem::remove_all(dir);
+}
+
+// The smallest size with the power asked for, per test of the planned (first) size: power that
+// falls again at a larger N does not hide a smaller one that reached it, a test missing at some
+// size is skipped there, and a test that never reaches it has none.
+TEST(ProtocolSimulationTest, TheSmallestSizeWithEnoughPowerIsFoundPerTest) {
+  auto test = [](const std::string& a, double power) {
+    PredictedTest t;
+    t.measure = "log_likelihood";
+    t.a = a;
+    t.b = "B";
+    t.power = power;
+    return t;
+  };
+  std::vector<PredictionAtSize> sizes(4);
+  sizes[0].participants = 18;
+  sizes[0].tests = {test("rises", 0.5), test("falls back", 0.6), test("never", 0.1)};
+  sizes[1].participants = 12;
+  sizes[1].tests = {test("rises", 0.3), test("never", 0.2)};  // "falls back" could not run
+  sizes[2].participants = 24;
+  sizes[2].tests = {test("never", 0.7), test("falls back", 0.85), test("rises", 0.79)};
+  sizes[3].participants = 36;
+  sizes[3].tests = {test("rises", 0.8), test("falls back", 0.78), test("never", 0.79)};
+  const std::vector<std::optional<int>> smallest = SmallestSizesWithPower(sizes, 0.8);
+  ASSERT_EQ(smallest.size(), 3u);
+  EXPECT_EQ(smallest[0], 36);
+  EXPECT_EQ(smallest[1], 24);
+  EXPECT_EQ(smallest[2], std::nullopt);
+  EXPECT_TRUE(SmallestSizesWithPower({}, 0.8).empty());
 }
 
 }  // namespace
