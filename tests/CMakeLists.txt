@@ -83,6 +83,11 @@ target_compile_definitions(api_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_SO
   SCALESTUDY_TEST_SET_CACHE="${SCALESTUDY_TEST_SET_CACHE}")
 gtest_discover_tests(api_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
+add_test(NAME cli.simulate_protocol_files_signals_and_scratch
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/simulate_protocol_cli_test.sh
+          $<TARGET_FILE:scalestudy> ${PROJECT_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/simulate_protocol_cli_out)
+
 add_test(NAME cli.serve_bot_and_shutdown
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/serve_cli_test.sh $<TARGET_FILE:scalestudy>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/serve_cli_out)

@@ -36,20 +36,46 @@ AcrossReplications Across(const std::vector<double>& values) {
   return out;
 }
 
-// Where the throwaway databases go: $TMPDIR if set, else memory-backed /dev/shm when it is
-// writable and has `bytes` free, else the system's temporary folder. The engine syncs every
-// commit to the disk (synchronous = FULL); on a disk that took a third of a replication's time
-// (2.0 s vs 1.4 s for fetch_experiment1 with 18 participants), and the simulation needs no
-// durability.
-std::filesystem::path ScratchFolder(std::uintmax_t bytes) {
-  if (const char* tmpdir = std::getenv("TMPDIR"); tmpdir && *tmpdir) return tmpdir;
+// Guards the making of replication folders against RemoveProtocolSimulationScratch.
+struct Scratch {
+  std::mutex mutex;
+  bool removed = false;  // RemoveProtocolSimulationScratch was called: make no more
+};
+Scratch& TheScratch() {
+  static Scratch scratch;
+  return scratch;
+}
+
+// The folders that may hold the throwaway databases: $TMPDIR if set, else memory-backed
+// /dev/shm, else the system's temporary folder.
+std::vector<std::filesystem::path> ScratchRoots() {
+  if (const char* tmpdir = std::getenv("TMPDIR"); tmpdir && *tmpdir) return {tmpdir};
   std::error_code error;
-  const std::filesystem::path shm = "/dev/shm";
-  if (std::filesystem::is_directory(shm, error) && ::access(shm.c_str(), W_OK) == 0) {
-    const std::filesystem::space_info space = std::filesystem::space(shm, error);
-    if (!error && space.available >= bytes) return shm;
+  std::vector<std::filesystem::path> roots = {"/dev/shm"};
+  if (const auto system = std::filesystem::temp_directory_path(error); !error)
+    roots.push_back(system);
+  return roots;
+}
+
+// This process's folder in `root`; each replication has its own folder inside.
+std::filesystem::path ProcessFolder(const std::filesystem::path& root) {
+  return root / ("scalestudy_simulate_" + std::to_string(::getpid()));
+}
+
+// Where a replication's database goes: /dev/shm when it is writable and has `bytes` free (unless
+// TMPDIR is set), else the system's temporary folder. The engine syncs every commit to the disk
+// (synchronous = FULL); on a disk that took a third of a replication's time (2.0 s vs 1.4 s for
+// fetch_experiment1 with 18 participants), and the simulation needs no durability.
+std::filesystem::path ScratchFolder(std::uintmax_t bytes) {
+  const std::vector<std::filesystem::path> roots = ScratchRoots();
+  std::error_code error;
+  const std::filesystem::path& first = roots.front();
+  if (roots.size() > 1 && std::filesystem::is_directory(first, error) &&
+      ::access(first.c_str(), W_OK) == 0) {
+    const std::filesystem::space_info space = std::filesystem::space(first, error);
+    if (!error && space.available >= bytes) return ProcessFolder(first);
   }
-  return std::filesystem::temp_directory_path();
+  return ProcessFolder(roots.back());
 }
 // A replication's database grows by about 0.3 MB per participant (measured: 10.8 MB for 36 in
 // fetch_experiment1); room for three times that in every database open at once.
@@ -69,16 +95,23 @@ base::StatusOr<analysis::StudyAnalysis> RunOnce(const study::Protocol& protocol,
                                                 const learner::TrajectorySet& set,
                                                 const study::StudyLearner& learner,
                                                 const ProtocolSimulationSpec& spec, int n,
-                                                int replication) {
+                                                int replication, const std::string& call) {
   const std::uint64_t seed = learner::DeriveSeed(
       spec.seed, {static_cast<std::uint64_t>(n), static_cast<std::uint64_t>(replication)});
   const std::filesystem::path dir =
       ScratchFolder(kScratchBytesPerParticipant * static_cast<std::uintmax_t>(n) *
                     static_cast<std::uintmax_t>(spec.threads)) /
-      ("scalestudy_simulate_" + std::to_string(::getpid()) + "_" + std::to_string(n) + "_" +
-       std::to_string(replication));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
+      call / (std::to_string(n) + "_" + std::to_string(replication));
+  {
+    // No folder is made once RemoveProtocolSimulationScratch has begun.
+    std::lock_guard lock(TheScratch().mutex);
+    if (TheScratch().removed) return base::Status::Error("stopped");
+    std::error_code error;
+    std::filesystem::remove_all(dir, error);
+    if (std::filesystem::create_directories(dir, error); error)
+      return base::Status::Error("cannot make a scratch folder " + dir.string() + ": " +
+                                 error.message() + " (set TMPDIR to a writable folder)");
+  }
   struct Cleanup {
     std::filesystem::path dir;
     ~Cleanup() {
@@ -119,8 +152,8 @@ base::StatusOr<analysis::StudyAnalysis> RunOnce(const study::Protocol& protocol,
   serving.join();
   if (report.completed != n)
     return base::Status::Error(
-        "simulate --protocol: " + std::to_string(n - report.completed) + " of " +
-        std::to_string(n) + " simulated participants failed" +
+        std::to_string(n - report.completed) + " of " + std::to_string(n) +
+        " simulated participants failed" +
         (report.errors.empty() ? "" : " (" + report.errors.begin()->first + ")"));
   auto db = store::Database::Open(db_path);
   if (!db.ok()) return db.status();
@@ -135,6 +168,7 @@ base::StatusOr<PredictionAtSize> RunSize(const study::Protocol& protocol,
                                          const learner::TrajectorySet& set,
                                          const study::StudyLearner& learner,
                                          const ProtocolSimulationSpec& spec, int n,
+                                         const std::string& call,
                                          const std::function<void()>& one_done) {
   PredictionAtSize out;
   out.participants = n;
@@ -152,7 +186,7 @@ base::StatusOr<PredictionAtSize> RunSize(const study::Protocol& protocol,
   std::mutex progress_mutex;
   auto worker = [&] {
     for (int r = next++; r < spec.replications; r = next++) {
-      runs[static_cast<size_t>(r)] = RunOnce(protocol, set, learner, spec, n, r);
+      runs[static_cast<size_t>(r)] = RunOnce(protocol, set, learner, spec, n, r, call);
       std::lock_guard lock(progress_mutex);
       if (one_done) one_done();
     }
@@ -222,6 +256,23 @@ base::Status ProtocolSimulationSpec::Validate() const {
   return base::Status::Ok();
 }
 
+void RemoveProtocolSimulationScratch() {
+  std::lock_guard lock(TheScratch().mutex);
+  TheScratch().removed = true;
+  // No new replication folder appears now, but a replication under way may still add a file to
+  // its own (SQLite's -wal or -shm) while it is being removed: try again until all are gone.
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    bool left = false;
+    for (const std::filesystem::path& root : ScratchRoots()) {
+      std::error_code error;
+      std::filesystem::remove_all(ProcessFolder(root), error);
+      left |= std::filesystem::exists(ProcessFolder(root), error);
+    }
+    if (!left) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
 std::vector<std::optional<int>> SmallestSizesWithPower(const std::vector<PredictionAtSize>& sizes,
                                                        double power) {
   std::vector<std::optional<int>> out;
@@ -250,11 +301,25 @@ base::StatusOr<ProtocolSimulationResult> SimulateProtocol(
   std::sort(search.begin(), search.end());
   for (int n : search)
     if (n != spec.participants) sizes.push_back(n);
+  // This call's replications keep their folders in <scratch>/scalestudy_simulate_<pid>/<call>,
+  // removed with it whatever happens (a signal: RemoveProtocolSimulationScratch).
+  static std::atomic<int> calls{0};
+  const std::string call = std::to_string(calls++);
+  struct RemoveCallFolders {
+    const std::string& call;
+    ~RemoveCallFolders() {
+      for (const std::filesystem::path& root : ScratchRoots()) {
+        std::error_code ignored;
+        std::filesystem::remove_all(ProcessFolder(root) / call, ignored);
+        std::filesystem::remove(ProcessFolder(root), ignored);  // once empty
+      }
+    }
+  } remove_call_folders{call};
   const int total = static_cast<int>(sizes.size()) * spec.replications;
   int done = 0;
   ProtocolSimulationResult result;
   for (int n : sizes) {
-    auto at = RunSize(served, set, **learner, spec, n, [&] {
+    auto at = RunSize(served, set, **learner, spec, n, call, [&] {
       if (progress) progress(++done, total);
     });
     if (!at.ok()) return at.status();

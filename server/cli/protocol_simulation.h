@@ -67,6 +67,11 @@ struct ProtocolSimulationResult {
   std::vector<std::optional<int>> smallest_n_for_80_percent_power;
 };
 
+// Removes every scratch database of this process's simulations, running or not: for a command
+// stopped by a signal, whose replications' own clean-up will not run. Every simulation of the
+// process fails ("stopped") from then on. (A finished simulation leaves nothing behind.)
+void RemoveProtocolSimulationScratch();
+
 // Per test of the first size (the planned one), the smallest size among `sizes` at which the
 // same test (measure and blocks) has at least `power`, or none. Power need not grow with N in a
 // finite simulation; the smallest size that reaches it counts.

@@ -1,7 +1,11 @@
 // `scalestudy simulate --protocol FILE`: predicts a study's outcome from its protocol
 // (protocol_simulation.h): JSON and an HTML report in --out, a table on stdout.
+#include <pthread.h>
 #include <unistd.h>
 
+#include <csignal>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -9,6 +13,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <thread>
 
 #include "cli/commands.h"
 #include "cli/options.h"
@@ -91,6 +96,20 @@ int SimulateProtocolCommand(const std::vector<std::string>& args) {
               << done << "/" << total << " simulated studies" << std::flush;
     if (done == total) std::cerr << "\n";
   };
+  // Ctrl-C or a kill: the replications' databases (in /dev/shm, memory, until reboot) are
+  // removed before the process ends. Blocked before any thread exists, so only this one waits.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  for (int signal : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&stop_signals, signal);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  std::thread([stop_signals] {
+    int signal = 0;
+    sigwait(&stop_signals, &signal);
+    RemoveProtocolSimulationScratch();
+    std::cerr << "\nscalestudy simulate: stopped by " << strsignal(signal)
+              << "; its temporary databases are removed\n";
+    std::_Exit(128 + signal);
+  }).detach();
   auto result = SimulateProtocol(*protocol, *set, spec, progress);
   if (!result.ok()) {
     std::cerr << "scalestudy simulate: " << result.status().message() << "\n";
