@@ -3,6 +3,7 @@
 #include <pthread.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <csignal>
 #include <cstdlib>
 #include <cstring>
@@ -10,10 +11,12 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
+#include <type_traits>
 
 #include "cli/commands.h"
 #include "cli/options.h"
@@ -57,19 +60,25 @@ int SimulateProtocolCommand(const std::vector<std::string>& args) {
     std::cerr << "scalestudy simulate: " << message << "\n";
     return 2;
   };
+  // Comma-separated numbers; for whole numbers (ints) a fraction is refused, not cut.
   auto numbers = [](const std::string& text, auto& out) {
+    using Number = typename std::decay_t<decltype(out)>::value_type;
     std::stringstream in(text);
     std::string item;
     while (std::getline(in, item, ',')) {
       if (item.empty()) continue;
       std::size_t used = 0;
+      double value = 0.0;
       try {
-        out.push_back(
-            static_cast<typename std::decay_t<decltype(out)>::value_type>(std::stod(item, &used)));
+        value = std::stod(item, &used);
       } catch (...) {
         return false;
       }
       if (used != item.size()) return false;
+      if (std::is_integral_v<Number> &&
+          (value != std::floor(value) || std::fabs(value) > std::numeric_limits<Number>::max()))
+        return false;
+      out.push_back(static_cast<Number>(value));
     }
     return true;
   };
@@ -86,6 +95,12 @@ int SimulateProtocolCommand(const std::vector<std::string>& args) {
                  "' does not exist; make the trajectory set first (scalestudy envs generate)");
   auto set = learner::LoadTrajectorySetCsv(protocol->trajectories.features);
   if (!set.ok()) return usage(set.status().message());
+  // --out is made before the simulation, so a bad one costs nothing.
+  if (!out_dir.empty()) {
+    std::error_code error;
+    std::filesystem::create_directories(out_dir, error);
+    if (error) return usage("--out " + out_dir + ": " + error.message());
+  }
   const bool show = !quiet && isatty(STDERR_FILENO);
   std::mutex mutex;
   auto progress = [&](int done, int total) {
@@ -117,9 +132,6 @@ int SimulateProtocolCommand(const std::vector<std::string>& args) {
   }
   std::cout << ProtocolSimulationSummary(*result);
   if (out_dir.empty()) return 0;
-  std::error_code error;
-  std::filesystem::create_directories(out_dir, error);
-  if (error) return usage("--out " + out_dir + ": " + error.message());
   json doc = {{"config",
                {{"protocol", protocol_path},
                 {"participants", spec.participants},
