@@ -26,6 +26,7 @@ class CrashTest : public ::testing::Test {
     dir_ = TempDir("crash");
     db_ = dir_ + "/study.sqlite3";
     json text = ProtocolServedFrom("demo_driver", dir_);
+    UseLightSampler(text);
     // As with Prolific: a repeated registration (its reply lost to a kill) resumes the participant.
     text["participants"]["store_recruitment_ids"] = true;
     std::ofstream(dir_ + "/protocol.json") << text.dump(2);

@@ -47,6 +47,7 @@ class HostileClientsTest : public ::testing::Test {
   void SetUp() override {
     dir_ = TempDir("hostile");
     json text = ProtocolServedFrom("demo_driver", dir_);
+    UseLightSampler(text);
     text["min_answer_ms"] = 0;  // the bot answers at once
     std::ofstream(dir_ + "/protocol.json") << text.dump(2);
     protocol_ = study::LoadProtocol(dir_ + "/protocol.json").value();

@@ -187,7 +187,10 @@ class AnalysisTest : public ::testing::Test {
     db_ = new std::string(*dir_ + "/study.sqlite3");
     // The shipped first Fetch experiment (three learning blocks, a validation block, a Likert
     // post-survey) with its features file in the temporary folder, so the command can read it.
-    const json text = ProtocolServedFrom("fetch_experiment1", *dir_);
+    // The light sampler: these tests check the analysis against independent computations from
+    // the same stored data, whatever its posterior's quality.
+    json text = ProtocolServedFrom("fetch_experiment1", *dir_);
+    UseLightSampler(text);
     protocol_path_ = new std::string(*dir_ + "/protocol.json");
     std::ofstream(*protocol_path_) << text.dump(2);
     protocol_ = new study::Protocol(study::LoadProtocol(*protocol_path_).value());
@@ -266,7 +269,7 @@ TEST_F(AnalysisTest, LogLikelihoodMatchesAnIndependentComputationFromTheStoredSa
       ++blocks;
       const int block_index = static_cast<int>(s.ColumnInt(0));
       const json samples = json::parse(s.ColumnText(1));
-      ASSERT_EQ(samples["w"].size(), 200u);
+      ASSERT_EQ(samples["w"].size(), static_cast<size_t>(protocol_->model.sampler.num_samples));
       // log (1/M sum_m prod_v P(level_v | psi_v(w_m, alpha_m))), psi of eq. 7 with delta(w) the
       // largest reward difference over the set, found here by brute force.
       double mean = 0.0;

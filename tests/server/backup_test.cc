@@ -19,7 +19,7 @@ using nlohmann::json;
 
 TEST(BackupTest, AnOnlineCopyRestoresAndServes) {
   const std::string dir = TempDir("backup"), db = dir + "/study.sqlite3";
-  const study::Protocol protocol = ShippedProtocol("demo_driver");
+  const study::Protocol protocol = WithLightSampler(ShippedProtocol("demo_driver"));
   const std::string secret = study::LoadOrCreateSecret(db + ".secret").value();
   std::vector<bot::BotRun> before;
   {

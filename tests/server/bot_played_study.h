@@ -23,11 +23,13 @@ namespace scalestudy::testing {
 
 struct BotPlayedStudy {
   // `participants` bots (answer noise 0.35, `seed`, two at a time) through the shipped protocol
-  // `name`, whose JSON `edit` may change first. `completed` says how many finished.
+  // `name` with the light sampler (UseLightSampler), whose JSON `edit` may change first.
+  // `completed` says how many finished.
   BotPlayedStudy(const std::string& name, int participants, std::uint64_t seed,
                  const std::function<void(nlohmann::json&)>& edit = nullptr)
       : dir(TempDir(name)), db_path(dir + "/study.sqlite3") {
     nlohmann::json text = ProtocolServedFrom(name, dir);
+    UseLightSampler(text);
     if (edit) edit(text);
     protocol = study::ParseProtocol(text.dump(), name + ".json").value();
     server = std::make_unique<TestServer>(protocol, db_path, dir);

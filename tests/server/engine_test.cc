@@ -16,7 +16,7 @@ using study::ParticipantStatus;
 
 class EngineTest : public ::testing::Test {
  protected:
-  EngineHarness harness_{WithoutAnswerFloor(ShippedProtocol("demo_driver"))};
+  EngineHarness harness_{WithoutAnswerFloor(WithLightSampler(ShippedProtocol("demo_driver")))};
   study::StudyEngine& engine() { return harness_.engine(); }
 
   json Current(const std::string& token) { return engine().CurrentStep(token).value(); }

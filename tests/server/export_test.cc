@@ -66,7 +66,7 @@ class ExportTest : public ::testing::Test {
   void SetUp() override {
     dir_ = TempDir("export");
     db_ = dir_ + "/study.sqlite3";
-    const study::Protocol protocol = ShippedProtocol("demo_driver");
+    const study::Protocol protocol = WithLightSampler(ShippedProtocol("demo_driver"));
     TestServer server(protocol, db_, dir_);
     bot::BotOptions options{server.url(), protocol.study_id, 3, 2, 3};
     ASSERT_EQ(bot::RunBots(options, SetFor(protocol)).completed, 3);

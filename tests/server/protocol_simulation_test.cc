@@ -15,8 +15,12 @@ namespace {
 
 using nlohmann::json;
 
+// The shipped protocol `name` with the light sampler: these tests are about the simulation's
+// plumbing and outputs, not how well the learner learns.
 study::Protocol Served(const std::string& name, const std::string& dir) {
-  return study::ParseProtocol(ProtocolServedFrom(name, dir).dump(), name + ".json").value();
+  nlohmann::json text = ProtocolServedFrom(name, dir);
+  UseLightSampler(text);
+  return study::ParseProtocol(text.dump(), name + ".json").value();
 }
 
 TEST(ProtocolSimulationTest, TheDemoAndTheBetweenSubjectExamplePredictTheirTests) {

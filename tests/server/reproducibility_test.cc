@@ -50,7 +50,7 @@ class ReproducibilityTest : public ::testing::Test {
   // its own block order) with the same bot seed.
   std::string Run(const std::string& name, std::optional<std::uint64_t> protocol_seed,
                   std::optional<std::uint64_t> serve_seed, int participants = 1) {
-    study::Protocol protocol = ShippedProtocol("demo_driver");
+    study::Protocol protocol = WithLightSampler(ShippedProtocol("demo_driver"));
     protocol.seed = protocol_seed;
     for (auto& block : protocol.blocks) block.queries = kQueriesPerBlock;
     const std::string db = dir_ + "/" + name + ".sqlite3";

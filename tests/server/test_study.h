@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "environments/driver_set.h"
@@ -23,6 +24,24 @@ inline study::Protocol ShippedProtocol(const std::string& name) {
   return study::LoadProtocol(std::string(SCALESTUDY_SOURCE_DIR) + "/study_protocols/" + name +
                              ".json")
       .value();
+}
+
+// A cheaper posterior sampler, for tests of what the server stores, serves, exports and analyses
+// rather than of how well it learns: 50 samples after 200 burn-in steps, thinned by 5 (the shipped
+// protocols keep 200 after 1000, by 50: 9 times the steps, 4 times the samples). Under the
+// sanitizers the sampler and information gain over its samples are most of such a test's time.
+inline study::Protocol WithLightSampler(study::Protocol protocol) {
+  protocol.model.sampler.num_samples = 50;
+  protocol.model.sampler.burn_in = 200;
+  protocol.model.sampler.thinning = 5;
+  return protocol;
+}
+// The same in a protocol's JSON text, before it is parsed or written for a server process.
+inline void UseLightSampler(nlohmann::json& protocol) {
+  const learner::SamplerOptions light = WithLightSampler(study::Protocol{}).model.sampler;
+  protocol["model"]["samples"] = light.num_samples;
+  protocol["model"]["burn_in"] = light.burn_in;
+  protocol["model"]["thinning"] = light.thinning;
 }
 
 // The protocol's trajectory set as its "generate" section says, generated once per build: ctest
