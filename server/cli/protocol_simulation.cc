@@ -175,8 +175,7 @@ base::StatusOr<PredictionAtSize> RunSize(const study::Protocol& protocol,
   out.replications = spec.replications;
   std::map<std::string, std::vector<double>> ll_mean, ll_sd, rating;  // by block id
   std::vector<PredictedTest> tests;
-  std::map<std::string, std::vector<double>> g_values;  // by test key
-  auto key = [](const analysis::Comparison& c) { return c.measure + "|" + c.a + "|" + c.b; };
+  std::vector<std::vector<double>> g_values;  // tests[t]'s Hedges' g over the replications
   const auto start = std::chrono::steady_clock::now();
   // The replications on spec.threads workers, each its own server and database; summarised in
   // replication order, so the result does not depend on the scheduling.
@@ -208,15 +207,17 @@ base::StatusOr<PredictionAtSize> RunSize(const study::Protocol& protocol,
       if (c.rating.n > 0) rating[c.condition.block_id].push_back(c.rating.mean);
     }
     for (const analysis::Comparison& c : analysed->comparisons) {
-      auto found = std::find_if(tests.begin(), tests.end(), [&](const PredictedTest& t) {
-        return t.measure + "|" + t.a + "|" + t.b == key(c);
-      });
+      const PredictedTest test{c.measure, c.a, c.b, c.design, {}, 0.0, {}};
+      auto found = std::find_if(tests.begin(), tests.end(),
+                                [&](const PredictedTest& t) { return SameTest(t, test); });
       if (found == tests.end()) {
-        tests.push_back({c.measure, c.a, c.b, c.design, {}, 0.0, {}});
+        tests.push_back(test);
+        g_values.emplace_back();
         found = tests.end() - 1;
       }
       found->p_values.push_back(c.test.p_value);
-      if (std::isfinite(c.effect.g)) g_values[key(c)].push_back(c.effect.g);
+      if (std::isfinite(c.effect.g))
+        g_values[static_cast<size_t>(found - tests.begin())].push_back(c.effect.g);
     }
   }
   out.seconds_per_replication =
@@ -227,12 +228,13 @@ base::StatusOr<PredictionAtSize> RunSize(const study::Protocol& protocol,
     c.log_likelihood_sd = Across(ll_sd[c.block_id]);
     c.rating_mean = Across(rating[c.block_id]);
   }
-  for (PredictedTest& t : tests) {
+  for (size_t i = 0; i < tests.size(); ++i) {
+    PredictedTest& t = tests[i];
     const auto significant =
         std::count_if(t.p_values.begin(), t.p_values.end(), [](double p) { return p < 0.05; });
     // A replication that could not run the test counts as not significant.
     t.power = static_cast<double>(significant) / spec.replications;
-    t.hedges_g = Across(g_values[t.measure + "|" + t.a + "|" + t.b]);
+    t.hedges_g = Across(g_values[i]);
   }
   out.tests = std::move(tests);
   return out;
@@ -254,6 +256,16 @@ base::Status ProtocolSimulationSpec::Validate() const {
   for (int n : search_sizes)
     if (n < 2) return invalid("search-n", "every size must be at least 2");
   return base::Status::Ok();
+}
+
+bool SameTest(const PredictedTest& x, const PredictedTest& y) {
+  return x.measure == y.measure && x.a == y.a && x.b == y.b;
+}
+
+const PredictedTest* FindTest(const PredictionAtSize& at, const PredictedTest& test) {
+  for (const PredictedTest& t : at.tests)
+    if (SameTest(t, test)) return &t;
+  return nullptr;
 }
 
 void RemoveProtocolSimulationScratch() {
@@ -280,10 +292,9 @@ std::vector<std::optional<int>> SmallestSizesWithPower(const std::vector<Predict
   for (const PredictedTest& planned : sizes.front().tests) {
     std::optional<int> smallest;
     for (const PredictionAtSize& at : sizes)
-      for (const PredictedTest& t : at.tests)
-        if (t.measure == planned.measure && t.a == planned.a && t.b == planned.b &&
-            t.power >= power && (!smallest || at.participants < *smallest))
-          smallest = at.participants;
+      if (const PredictedTest* t = FindTest(at, planned);
+          t && t->power >= power && (!smallest || at.participants < *smallest))
+        smallest = at.participants;
     out.push_back(smallest);
   }
   return out;

@@ -67,6 +67,11 @@ struct ProtocolSimulationResult {
   std::vector<std::optional<int>> smallest_n_for_80_percent_power;
 };
 
+// Whether two predicted tests are the same test (measure and blocks), at whatever size.
+bool SameTest(const PredictedTest& x, const PredictedTest& y);
+// `test` among those of size `at`, or null (a replication may not have been able to run it).
+const PredictedTest* FindTest(const PredictionAtSize& at, const PredictedTest& test);
+
 // Removes every scratch database of this process's simulations, running or not: for a command
 // stopped by a signal, whose replications' own clean-up will not run. Every simulation of the
 // process fails ("stopped") from then on. (A finished simulation leaves nothing behind.)

@@ -35,13 +35,6 @@ double MedianOf(std::vector<double> values) {
   return values[values.size() / 2];
 }
 
-// The same test (measure and blocks) at another size, or null.
-const PredictedTest* Find(const PredictionAtSize& at, const PredictedTest& planned) {
-  for (const PredictedTest& t : at.tests)
-    if (t.measure == planned.measure && t.a == planned.a && t.b == planned.b) return &t;
-  return nullptr;
-}
-
 }  // namespace
 
 json ProtocolSimulationJson(const ProtocolSimulationResult& result) {
@@ -134,7 +127,7 @@ std::string ProtocolSimulationReportHtml(const study::Protocol& protocol,
          << XmlEscape(test.a) << "</td><td class=\"text\">" << XmlEscape(test.b)
          << "</td><td class=\"text\">" << TestName(test) << "</td>";
     for (const PredictionAtSize* at : ascending) {
-      const PredictedTest* found = Find(*at, test);
+      const PredictedTest* found = FindTest(*at, test);
       html << "<td>" << (found ? Fixed(found->power, 2) : "—") << "</td>";
     }
     const std::optional<int> smallest = result.smallest_n_for_80_percent_power[t];

@@ -157,11 +157,7 @@ TEST(BarChartSvgTest, OneBarAndOneWhiskerPerCondition) {
                            std::nullopt,
                            std::nullopt};
   const std::string svg = analysis::BarChartSvg(chart);
-  auto count = [&](const std::string& what) {
-    size_t n = 0;
-    for (size_t at = svg.find(what); at != std::string::npos; at = svg.find(what, at + 1)) ++n;
-    return n;
-  };
+  auto count = [&](const std::string& what) { return CountOccurrences(svg, what); };
   EXPECT_EQ(count("class=\"bar\""), 2u);
   EXPECT_EQ(count("class=\"error-bar\""), 2u);
   EXPECT_NE(svg.find("A &amp; B"), std::string::npos);

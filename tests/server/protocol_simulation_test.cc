@@ -70,11 +70,7 @@ TEST(ProtocolSimulationTest, TheDemoAndTheBetweenSubjectExamplePredictTheirTests
   ASSERT_EQ(doc["smallest_n_for_80_percent_power"].size(), result.sizes[0].tests.size());
   ASSERT_EQ(doc["sizes"].size(), 2u);
   const std::string html = ProtocolSimulationReportHtml(demo, spec, result);
-  auto count = [&](const std::string& what) {
-    size_t n = 0;
-    for (size_t at = html.find(what); at != std::string::npos; at = html.find(what, at + 1)) ++n;
-    return n;
-  };
+  auto count = [&](const std::string& what) { return CountOccurrences(html, what); };
   EXPECT_EQ(count("class=\"bar\""), 2u);
   EXPECT_EQ(count("<h2>Power by study size</h2>"), 1u);
   ASSERT_NE(html.find("<th class=\"size\">N = 4</th>"), std::string::npos);

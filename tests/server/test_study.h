@@ -26,6 +26,13 @@ inline study::Protocol ShippedProtocol(const std::string& name) {
       .value();
 }
 
+// How many times `what` occurs in `text` (overlaps counted).
+inline size_t CountOccurrences(const std::string& text, const std::string& what) {
+  size_t n = 0;
+  for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
 // A cheaper posterior sampler, for tests of what the server stores, serves, exports and analyses
 // rather than of how well it learns: 50 samples after 200 burn-in steps, thinned by 5 (the shipped
 // protocols keep 200 after 1000, by 50: 9 times the steps, 4 times the samples). Under the
