@@ -1,6 +1,7 @@
 add_library(learner
   src/alpha_prior.cc
   src/example_set.cc
+  src/feature_scaling.cc
   src/feedback_model.cc
   src/information_gain_kernel.cc
   src/learning_run.cc
