@@ -22,7 +22,7 @@ target_link_libraries(scalestudy_store PUBLIC base scalestudy_vocabulary SQLite:
 add_library(scalestudy_study study/protocol.cc study/step_plan.cc study/token.cc
   study/server_secret.cc study/study_learner.cc study/responses.cc study/client_events.cc study/utc_time.cc
   study/admin_auth.cc study/study_context.cc study/session.cc study/registration.cc
-  study/step_views.cc study/engine.cc
+  study/step_views.cc study/engine.cc study/study_files.cc
   # One step type per kind (steps/step_type.h), picked by kind in steps/step_types.cc.
   study/steps/step_types.cc study/steps/consent_step.cc study/steps/instructions_step.cc
   study/steps/quiz_step.cc study/steps/form_step.cc study/steps/query_step.cc study/steps/attention_check_step.cc

@@ -1,6 +1,7 @@
 include(GoogleTest)
 
 add_executable(learner_tests
+  learner/feature_scaling_test.cc
   learner/feedback_model_test.cc
   learner/information_gain_test.cc
   learner/learned_sigma_test.cc
@@ -61,9 +62,15 @@ target_compile_definitions(study_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_
   SCALESTUDY_TEST_SET_CACHE="${SCALESTUDY_TEST_SET_CACHE}")
 gtest_discover_tests(study_tests DISCOVERY_TIMEOUT 60)
 
-# Every shipped protocol passes the command experimenters use.
+# Every shipped protocol passes the command experimenters use (the file itself: their trajectory
+# sets are made by scripts/demo or the operations guide, not in a fresh checkout).
 file(GLOB SCALESTUDY_SHIPPED_PROTOCOLS ${PROJECT_SOURCE_DIR}/study_protocols/*.json)
-add_test(NAME cli.check_shipped_protocols COMMAND scalestudy check-protocol ${SCALESTUDY_SHIPPED_PROTOCOLS})
+add_test(NAME cli.check_shipped_protocols
+  COMMAND scalestudy check-protocol --protocol-only ${SCALESTUDY_SHIPPED_PROTOCOLS})
+# check-protocol with an experimenter's own robot: serve's checks, the warnings.
+add_test(NAME cli.check_protocol_runs_serve_checks
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_protocol_cli_test.sh $<TARGET_FILE:scalestudy>
+          ${CMAKE_CURRENT_BINARY_DIR}/check_protocol_cli_out)
 
 # The server end to end: real HTTP on loopback, temporary databases, bots.
 add_executable(api_tests server/api_test.cc server/byte_range_test.cc server/export_test.cc

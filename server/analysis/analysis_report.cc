@@ -70,7 +70,13 @@ std::string ReportHtml(const StudyAnalysis& analysis, const std::vector<Figure>&
        << XmlEscape(analysis.study_id) << "</code>: " << analysis.participants.size()
        << " participants analysed. Values are mean &#177; standard error over participants; "
        << "the validation log-likelihood is log P(D<sub>validation</sub> | D) under the "
-       << "posterior learned from each block's answers (Wilde et al. 2021, section 6).</p>\n"
+       << "posterior learned from each block's answers (Wilde et al. 2021, section 6). "
+       << "Features: "
+       << (analysis.feature_normalization == learner::FeatureScaling::kNone
+               ? std::string("as given (not normalized)")
+               : "normalized (" + std::string(learner::ToString(analysis.feature_normalization)) +
+                     ") before learning")
+       << ".</p>\n"
        << "<div class=\"figures\">\n";
   for (const auto& f : figures) html << "<figure>" << f.svg << "</figure>\n";
   html << "</div>\n<h2>Conditions</h2>\n<table><tr><th>Condition</th><th>Block</th>"

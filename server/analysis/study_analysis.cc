@@ -100,7 +100,13 @@ std::optional<double> Lookup(const Map& map, const Key& key) {
 
 StudyAnalysis Analyze(const study::Protocol& protocol,
                       std::vector<ParticipantMeasures> participants) {
-  StudyAnalysis out{protocol.study_id, protocol.title, std::move(participants), {}, {}, {}};
+  StudyAnalysis out{protocol.study_id,
+                    protocol.title,
+                    protocol.trajectories.normalize,
+                    std::move(participants),
+                    {},
+                    {},
+                    {}};
   const auto& ps = out.participants;
   const std::vector<Condition> conditions = LearningConditions(protocol);
   auto ll_of = [](int block) {
@@ -185,6 +191,7 @@ json AnalysisJson(const StudyAnalysis& analysis) {
            {"ci95", {NumberOrNull(c.effect.low), NumberOrNull(c.effect.high)}}}}});
   return {{"study", analysis.study_id},
           {"title", analysis.title},
+          {"feature_normalization", learner::ToString(analysis.feature_normalization)},
           {"participants", analysis.participants.size()},
           {"conditions", conditions},
           {"survey", survey},

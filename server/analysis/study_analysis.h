@@ -12,6 +12,7 @@
 
 #include "analysis/statistics.h"
 #include "analysis/study_measures.h"
+#include "learner/feature_scaling.h"
 #include "store/study_export.h"
 #include "study/protocol.h"
 
@@ -53,6 +54,8 @@ struct Comparison {
 
 struct StudyAnalysis {
   std::string study_id, title;
+  // How the features were rescaled before learning (the protocol's trajectories.normalize).
+  learner::FeatureScaling feature_normalization = learner::FeatureScaling::kNone;
   std::vector<ParticipantMeasures> participants;  // those analysed
   std::vector<ConditionSummary> conditions;
   std::vector<SurveySummary> survey;

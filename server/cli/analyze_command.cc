@@ -18,6 +18,7 @@
 #include "store/migrations.h"
 #include "store/study_store.h"
 #include "study/protocol.h"
+#include "study/study_files.h"
 #include "study/study_learner.h"
 #include "study/token.h"
 
@@ -89,8 +90,8 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
   if (**stored != study::Sha256Hex(protocol->source_text))
     return fail(protocol_path + " is not the protocol study '" + protocol->study_id +
                 "' was served with (it has changed since); use that file");
-  auto set = learner::LoadTrajectorySetCsv(protocol->trajectories.features);
-  if (!set.ok()) return fail(set.status().message());
+  auto set = study::LoadTrajectories(*protocol);
+  if (!set.ok()) return fail(protocol_path + ": " + set.status().message());
   auto learner = study::StudyLearner::Create(*protocol, *set);
   if (!learner.ok()) return fail(learner.status().message());
   auto measures =

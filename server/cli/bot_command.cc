@@ -1,10 +1,12 @@
 #include <iostream>
+#include <optional>
 
 #include "bot/study_bot.h"
 #include "cli/commands.h"
 #include "cli/options.h"
 #include "learner/trajectory_set.h"
 #include "study/protocol.h"
+#include "study/study_files.h"
 
 namespace scalestudy {
 
@@ -30,18 +32,28 @@ int BotCommand(const std::vector<std::string>& args) {
     std::cerr << "scalestudy bot: " << message << "\n";
     return 2;
   };
+  // The set as the server's learner sees it (the protocol's normalization applied), so that the
+  // simulated users' w* weighs the same features the learner does.
+  std::optional<learner::TrajectorySet> set;
   if (!protocol_path.empty()) {
     auto protocol = study::LoadProtocol(protocol_path);
     if (!protocol.ok()) return fail(protocol.status().message());
-    if (features.empty()) features = protocol->trajectories.features;
     if (bot_options.study.empty()) bot_options.study = protocol->study_id;
+    if (features.empty()) {
+      auto loaded = study::LoadTrajectories(*protocol);
+      if (!loaded.ok()) return fail(protocol_path + ": " + loaded.status().message());
+      set = std::move(loaded).value();
+    }
   }
-  if (features.empty()) return fail("--protocol FILE or --features FILE is required");
+  if (!set && features.empty()) return fail("--protocol FILE or --features FILE is required");
   if (bot_options.study.empty()) return fail("--study ID is required");
   if (bot_options.participants < 0 || bot_options.concurrency < 1)
     return fail("--participants must be >= 0 and --concurrency >= 1");
-  auto set = learner::LoadTrajectorySetCsv(features);
-  if (!set.ok()) return fail(set.status().message());
+  if (!set) {
+    auto loaded = learner::LoadTrajectorySetCsv(features);
+    if (!loaded.ok()) return fail(loaded.status().message());
+    set = std::move(loaded).value();
+  }
   const bot::BotReport report = bot::RunBots(bot_options, *set);
   std::cout << bot::FormatReport(report);
   return report.completed == bot_options.participants && report.errors.empty() ? 0 : 1;

@@ -2,19 +2,68 @@
 
 #include "cli/commands.h"
 #include "study/protocol.h"
+#include "study/study_files.h"
 
 namespace scalestudy {
 
+namespace {
+
+constexpr char kUsage[] =
+    "usage: scalestudy check-protocol [--allow-missing-videos | --protocol-only] FILE...\n"
+    "Validates study protocol files and the files they name, with every check `serve` makes\n"
+    "before it serves (the trajectory set, the trajectory ids the protocol names, the videos and\n"
+    "posters): \"ok\" means `serve` will start. An error names the file, the JSON path and what\n"
+    "to do; warnings (texts saying left or right, features in very different units) do not fail.\n"
+    "  --allow-missing-videos  missing videos or posters are counted, not an error (as serve's)\n"
+    "  --protocol-only         only the protocol file itself: not the set or media it names\n";
+
+// The protocol at `path`, with its files unless `protocol_only`; warnings printed.
+base::StatusOr<study::Protocol> Check(const std::string& path, bool protocol_only,
+                                      bool allow_missing_media, size_t& missing_media) {
+  missing_media = 0;
+  if (protocol_only) {
+    auto protocol = study::LoadProtocol(path);
+    if (protocol.ok())
+      for (const std::string& warning : protocol->warnings)
+        std::cerr << "warning: " << warning << "\n";
+    return protocol;
+  }
+  auto files = study::LoadStudyFiles(path, {.require_media = !allow_missing_media});
+  if (!files.ok()) return files.status();
+  for (const std::string& warning : files->warnings) std::cerr << "warning: " << warning << "\n";
+  missing_media = files->missing_media.size();
+  return std::move(files->protocol);
+}
+
+}  // namespace
+
 int CheckProtocolCommand(const std::vector<std::string>& args) {
-  if (args.empty() || args[0] == "--help" || args[0] == "-h") {
-    std::cout << "usage: scalestudy check-protocol FILE...\n"
-                 "Validates study protocol files; an error names the file, the JSON path and what "
-                 "to do.\n";
-    return args.empty() ? 2 : 0;
+  bool protocol_only = false, allow_missing_media = false;
+  std::vector<std::string> paths;
+  for (const std::string& arg : args) {
+    if (arg == "--help" || arg == "-h") {
+      std::cout << kUsage;
+      return 0;
+    }
+    if (arg == "--protocol-only") {
+      protocol_only = true;
+    } else if (arg == "--allow-missing-videos") {
+      allow_missing_media = true;
+    } else if (arg.starts_with("--")) {
+      std::cerr << "scalestudy check-protocol: unknown option " << arg << "\n" << kUsage;
+      return 2;
+    } else {
+      paths.push_back(arg);
+    }
+  }
+  if (paths.empty()) {
+    std::cerr << kUsage;
+    return 2;
   }
   int failures = 0;
-  for (const auto& path : args) {
-    auto protocol = study::LoadProtocol(path);
+  for (const auto& path : paths) {
+    size_t missing_media = 0;
+    auto protocol = Check(path, protocol_only, allow_missing_media, missing_media);
     if (!protocol.ok()) {
       std::cerr << protocol.status().message() << "\n";
       ++failures;
@@ -47,6 +96,11 @@ int CheckProtocolCommand(const std::vector<std::string>& args) {
     if (protocol->model.learned_sigma)
       std::cout << ", sigma learned in [" << protocol->model.learned_sigma->min << ", "
                 << protocol->model.learned_sigma->max << "]";
+    if (protocol->trajectories.normalize != learner::FeatureScaling::kNone)
+      std::cout << ", features normalized (" << learner::ToString(protocol->trajectories.normalize)
+                << ")";
+    if (protocol_only) std::cout << " (the protocol only: its set and media were not checked)";
+    if (missing_media > 0) std::cout << ", " << missing_media << " media files missing";
     std::cout << "\n";
   }
   return failures == 0 ? 0 : 1;

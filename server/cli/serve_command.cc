@@ -1,11 +1,13 @@
 #include <pthread.h>
 #include <signal.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
 
 #include <algorithm>
 #include <charconv>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
@@ -23,21 +25,10 @@
 #include "study/engine.h"
 #include "study/protocol.h"
 #include "study/server_secret.h"
+#include "study/study_files.h"
 
 namespace scalestudy {
 namespace {
-
-// The first few trajectories whose video or poster is missing.
-std::vector<std::string> MissingMedia(const learner::TrajectorySet& set, const std::string& dir) {
-  std::vector<std::string> missing;
-  for (const std::string& id : set.ids()) {
-    for (const char* extension : {".mp4", ".jpg"}) {
-      if (!std::filesystem::is_regular_file(dir + "/" + id + extension))
-        missing.push_back(dir + "/" + id + extension);
-    }
-  }
-  return missing;
-}
 
 std::string UtcNow() {
   const std::time_t now = std::time(nullptr);
@@ -65,40 +56,6 @@ void RaiseOpenFileLimit(int connections) {
               << " can be open\n";
 }
 
-// The study as `serve` loads it: the protocol, its trajectory set, and the media files missing.
-struct LoadedStudy {
-  study::Protocol protocol;
-  learner::TrajectorySet set;
-  std::vector<std::string> missing_media;
-};
-
-base::StatusOr<LoadedStudy> LoadStudy(const ServeOptions& options) {
-  auto protocol = study::LoadProtocol(options.protocol_path);
-  if (!protocol.ok()) return protocol.status();
-  const study::TrajectorySource& source = protocol->trajectories;
-  if (!std::filesystem::exists(source.features)) {
-    std::string hint = "make the trajectory set first";
-    if (!source.generate_environment.empty()) {
-      const std::string folder = std::filesystem::path(source.features).parent_path().string();
-      hint = "make it with: scalestudy envs generate " + source.generate_environment + " --n " +
-             std::to_string(source.generate_size) + " --seed " +
-             std::to_string(source.generate_seed) + " --out " + folder +
-             " && scalestudy render --set " + folder;
-    }
-    return base::Status::Error(options.protocol_path + ": trajectories.features '" +
-                               source.features + "' does not exist; " + hint);
-  }
-  auto set = learner::LoadTrajectorySetCsv(source.features);
-  if (!set.ok()) return set.status();
-  auto missing = MissingMedia(*set, source.videos);
-  if (!missing.empty() && !options.allow_missing_videos)
-    return base::Status::Error(std::to_string(missing.size()) +
-                               " videos or posters are missing, e.g. " + missing.front() +
-                               "; render them (scalestudy render --set DIR) or pass "
-                               "--allow-missing-videos for a dry run with bots");
-  return LoadedStudy{std::move(protocol).value(), std::move(set).value(), std::move(missing)};
-}
-
 // The database (checked writable now rather than answering every write with 503 later) and
 // the server secret of its participants' links.
 struct Storage {
@@ -108,12 +65,28 @@ struct Storage {
 
 base::StatusOr<Storage> OpenStorage(const ServeOptions& options, const std::string& study_id) {
   Storage storage{options.db_path, ""};
-  if (storage.db_path.empty()) {
-    std::filesystem::create_directories("data");
-    storage.db_path = "data/" + study_id + ".sqlite3";
+  if (storage.db_path.empty()) storage.db_path = "data/" + study_id + ".sqlite3";
+  // A new database's folder is made, as export and analyze make their output folders.
+  const std::filesystem::path folder = std::filesystem::path(storage.db_path).parent_path();
+  std::error_code error;
+  if (!folder.empty() && !std::filesystem::exists(folder, error)) {
+    std::filesystem::create_directories(folder, error);
+    if (error)
+      return base::Status::Error("cannot create the folder " + folder.string() +
+                                 " for the database " + storage.db_path + ": " + error.message());
+    std::cerr << "scalestudy serve: created the folder " << folder.string() << "\n";
   }
   if (auto writable = store::Database::CheckWritable(storage.db_path); !writable.ok())
     return writable;
+  struct stat file {};
+  if (::stat(storage.db_path.c_str(), &file) == 0 && (file.st_mode & 077) != 0) {
+    char mode[8];
+    std::snprintf(mode, sizeof(mode), "%04o", static_cast<unsigned>(file.st_mode & 0777));
+    std::cerr << "scalestudy serve: warning: " << storage.db_path << " (mode " << mode
+              << ") can be read by other users of this machine, and it holds recruitment ids "
+                 "and free text: chmod 600 "
+              << storage.db_path << "*\n";
+  }
   auto secret = study::LoadOrCreateSecret(options.secret_path.empty() ? storage.db_path + ".secret"
                                                                       : options.secret_path);
   if (!secret.ok()) return secret.status();
@@ -180,8 +153,11 @@ int RunServe(const ServeOptions& options) {
     std::cerr << "scalestudy serve: " << message << "\n";
     return 1;
   };
-  auto loaded = LoadStudy(options);
+  auto loaded = study::LoadStudyFiles(options.protocol_path,
+                                      {.require_media = !options.allow_missing_videos});
   if (!loaded.ok()) return fail(loaded.status().message());
+  for (const std::string& warning : loaded->warnings)
+    std::cerr << "scalestudy serve: warning: " << warning << "\n";
   const std::string study_id = loaded->protocol.study_id;
   const std::string videos = loaded->protocol.trajectories.videos;
   const size_t missing = loaded->missing_media.size();

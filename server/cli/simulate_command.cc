@@ -122,7 +122,13 @@ std::optional<int> ReadSimulateOptions(const std::vector<std::string>& args, Sim
   std::string feedback_list, algorithm_list, alpha_list, learn_sigma;
   double learner_sigma = 0.0;
   SimulationSpec& spec = out.spec;
-  po::options_description options("scalestudy simulate: the paper's simulation protocol");
+  po::options_description options(
+      "scalestudy simulate: the paper's simulation protocol (section 5) over a features CSV.\n"
+      "To predict a study of yours instead (simulated participants playing its protocol through\n"
+      "the server; power and the smallest N per planned test), run\n"
+      "  scalestudy simulate --protocol FILE [options]\n"
+      "whose options `scalestudy simulate --protocol --help` lists.\n\n"
+      "Options of the paper's simulation");
   options.add_options()("help,h", "show this help")(
       "features", po::value(&out.features),
       "features CSV (header of feature names, optional first column 'id'); "

@@ -3,6 +3,7 @@
 #include <pthread.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <csignal>
 #include <cstdlib>
@@ -24,6 +25,7 @@
 #include "cli/protocol_simulation.h"
 #include "cli/protocol_simulation_report.h"
 #include "learner/trajectory_set.h"
+#include "study/study_files.h"
 
 namespace scalestudy {
 namespace {
@@ -54,6 +56,12 @@ int SimulateProtocolCommand(const std::vector<std::string>& args) {
       "other study sizes, comma-separated, to find the smallest N with 80% power")(
       "out", po::value(&out_dir), "write simulation.json and report.html here")(
       "quiet,q", po::bool_switch(&quiet), "no progress bar");
+  // --help wherever it is, even right after --protocol (where it would be taken for the file).
+  if (std::find(args.begin(), args.end(), "--help") != args.end() ||
+      std::find(args.begin(), args.end(), "-h") != args.end()) {
+    std::cout << options << "\n";
+    return 0;
+  }
   po::variables_map vm;
   if (auto exit_code = ParseOptions(args, options, vm, "scalestudy simulate")) return *exit_code;
   auto usage = [](const std::string& message) {
@@ -90,11 +98,8 @@ int SimulateProtocolCommand(const std::vector<std::string>& args) {
   if (base::Status s = spec.Validate(); !s.ok()) return usage(s.message());
   auto protocol = study::LoadProtocol(protocol_path);
   if (!protocol.ok()) return usage(protocol.status().message());
-  if (!std::filesystem::exists(protocol->trajectories.features))
-    return usage(protocol_path + ": trajectories.features '" + protocol->trajectories.features +
-                 "' does not exist; make the trajectory set first (scalestudy envs generate)");
-  auto set = learner::LoadTrajectorySetCsv(protocol->trajectories.features);
-  if (!set.ok()) return usage(set.status().message());
+  auto set = study::LoadTrajectories(*protocol);
+  if (!set.ok()) return usage(protocol_path + ": " + set.status().message());
   // --out is made before the simulation, so a bad one costs nothing.
   if (!out_dir.empty()) {
     std::error_code error;

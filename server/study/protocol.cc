@@ -21,13 +21,20 @@ using nlohmann::json;
 // A JSON value with its path, for reading with errors that say where and what.
 class Node {
  public:
-  Node(const json& value, std::string path) : value_(value), path_(std::move(path)) {}
+  // `warnings` collects what is valid but probably wrong (Protocol::warnings); shared by every
+  // node of the document.
+  Node(const json& value, std::string path, std::vector<std::string>* warnings)
+      : value_(value), path_(std::move(path)), warnings_(warnings) {}
 
   const std::string& path() const { return path_; }
   const json& value() const { return value_; }
   bool Has(const std::string& key) const { return value_.is_object() && value_.contains(key); }
-  Node operator[](const std::string& key) const { return Node(value_.at(key), path_ + "." + key); }
-  Node At(size_t i) const { return Node(value_.at(i), path_ + "[" + std::to_string(i) + "]"); }
+  Node operator[](const std::string& key) const {
+    return Node(value_.at(key), path_ + "." + key, warnings_);
+  }
+  Node At(size_t i) const {
+    return Node(value_.at(i), path_ + "[" + std::to_string(i) + "]", warnings_);
+  }
 
   Status Error(const std::string& what) const { return Status::Error(path_ + ": " + what); }
 
@@ -99,6 +106,8 @@ class Node {
     }
     return Status::Ok();
   }
+  // Also warns when the text names a side itself: "left" and "right" are wrong on a phone, where
+  // the videos are stacked.
   Status CheckPlaceholders(const std::string& text) const {
     for (size_t at = text.find('{'); at != std::string::npos; at = text.find('{', at + 1)) {
       const std::string_view rest = std::string_view(text).substr(at);
@@ -108,6 +117,10 @@ class Node {
             "position on the participant's screen); found '" +
             std::string(rest.substr(0, std::min<size_t>(rest.size(), 12))) + "'");
     }
+    if (const std::string side = SideWord(text); !side.empty() && warnings_ != nullptr)
+      warnings_->push_back(path_ + ": says '" + side +
+                           "'; on a phone the videos are stacked (top and bottom): name them "
+                           "{A} and {B}, which the page writes for the layout shown");
     return Status::Ok();
   }
   Status ReadStrings(std::vector<std::string>& out, const std::string& key, bool required) const {
@@ -137,8 +150,25 @@ class Node {
     return Status::Ok();
   }
 
+  // The first whole word "left" or "right" in `text`, any case, as written; "" if none.
+  static std::string SideWord(const std::string& text) {
+    auto letter = [](char c) { return std::isalpha(static_cast<unsigned char>(c)) != 0; };
+    for (size_t i = 0; i < text.size(); ++i) {
+      if (!letter(text[i]) || (i > 0 && letter(text[i - 1]))) continue;
+      size_t end = i;
+      while (end < text.size() && letter(text[end])) ++end;
+      std::string word = text.substr(i, end - i);
+      std::string lower = word;
+      for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+      if (lower == "left" || lower == "right") return word;
+      i = end;
+    }
+    return "";
+  }
+
   const json& value_;
   std::string path_;
+  std::vector<std::string>* warnings_;
 };
 
 #define SCALESTUDY_RETURN_IF_ERROR(expr)         \
@@ -192,7 +222,7 @@ Status ParseAttentionChecks(const Node& list, Block& block) {
   for (size_t i = 0; i < list.value().size(); ++i) {
     const Node c = list.At(i);
     SCALESTUDY_RETURN_IF_ERROR(c.ExpectObject());
-    SCALESTUDY_RETURN_IF_ERROR(c.OnlyKeys({"after_query", "a", "b", "expect"}));
+    SCALESTUDY_RETURN_IF_ERROR(c.OnlyKeys({"after_query", "a", "b", "expect", "tolerance"}));
     AttentionCheck check;
     SCALESTUDY_RETURN_IF_ERROR(c.Read(check.after_query, "after_query", true));
     SCALESTUDY_RETURN_IF_ERROR(c.Read(check.a, "a", true));
@@ -204,6 +234,17 @@ Status ParseAttentionChecks(const Node& list, Block& block) {
     if (check.expect != AttentionExpectation::kEqual && check.a == check.b)
       return c["expect"].Error("a check expecting \"" + std::string(ToString(check.expect)) +
                                "\" needs two different trajectories (a clearly dominated pair)");
+    if (c.Has("tolerance")) {
+      if (check.expect != AttentionExpectation::kEqual)
+        return c["tolerance"].Error(
+            "only a check expecting \"equal\" has a tolerance (an \"a\" or \"b\" check passes "
+            "when the answer prefers that side)");
+      SCALESTUDY_RETURN_IF_ERROR(c.Read(check.tolerance, "tolerance", true));
+      if (!(check.tolerance >= 0 && check.tolerance <= 1))
+        return c["tolerance"].Error(
+            "must be in [0, 1] (how far from the slider's centre an answer still says "
+            "\"about equal\")");
+    }
     block.attention_checks.push_back(std::move(check));
   }
   return Status::Ok();
@@ -256,9 +297,11 @@ Status ParseStudy(const Node& study, Protocol& p) {
 
 Status ParseTrajectories(const Node& t, Protocol& p, const std::string& base_dir) {
   SCALESTUDY_RETURN_IF_ERROR(t.ExpectObject());
-  SCALESTUDY_RETURN_IF_ERROR(t.OnlyKeys({"features", "videos", "generate"}));
+  SCALESTUDY_RETURN_IF_ERROR(t.OnlyKeys({"features", "videos", "normalize", "generate"}));
   SCALESTUDY_RETURN_IF_ERROR(t.Read(p.trajectories.features, "features", true));
   SCALESTUDY_RETURN_IF_ERROR(t.Read(p.trajectories.videos, "videos", true));
+  SCALESTUDY_RETURN_IF_ERROR(
+      t.ReadWord(p.trajectories.normalize, "normalize", false, learner::ParseFeatureScaling));
   p.trajectories.features = Resolve(base_dir, p.trajectories.features);
   p.trajectories.videos = Resolve(base_dir, p.trajectories.videos);
   if (!t.Has("generate")) return Status::Ok();
@@ -609,10 +652,11 @@ base::StatusOr<Protocol> ParseProtocol(std::string_view json_text, std::string_v
     return Status::Error(std::string(source) + ": not valid JSON: " + e.what());
   }
   Protocol protocol;
-  if (Status s = ParseRoot(Node(root, "$"), protocol, base_dir); !s.ok()) {
+  if (Status s = ParseRoot(Node(root, "$", &protocol.warnings), protocol, base_dir); !s.ok()) {
     return Status::Error(std::string(source) + ": " + s.message());
   }
   protocol.source_text = std::string(json_text);
+  for (std::string& warning : protocol.warnings) warning = std::string(source) + ": " + warning;
   return protocol;
 }
 

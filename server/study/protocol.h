@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "base/status.h"
+#include "learner/feature_scaling.h"
 #include "learner/posterior.h"
 #include "learner/sigma_prior.h"
 #include "study/vocabulary.h"
@@ -28,6 +29,9 @@ struct TrajectorySource {
   std::string generate_environment;
   int generate_size = 0;
   std::uint64_t generate_seed = 1;
+  // "normalize": how each feature is rescaled once, when the set is loaded, before anything
+  // learns from it (learner/feature_scaling.h). The default keeps the features as given.
+  learner::FeatureScaling normalize = learner::FeatureScaling::kNone;
 };
 
 struct ModelOptions {
@@ -81,12 +85,16 @@ struct FeedbackType {
 // An attention check in a block (Prolific's "fair" checks): a pair shown exactly like the block's
 // queries, after `after_query` of them, whose right answer is known: two identical trajectories
 // ("equal") or a clearly dominated pair ("a" or "b"). Never used for learning; stored with
-// whether it was passed (the answer prefers the expected side; "equal": |value| <= 0.2, or the
-// About-equal button).
+// whether it was passed (the answer prefers the expected side; "equal": |value| <= tolerance,
+// or the About-equal button).
 struct AttentionCheck {
   int after_query = 1;  // in [1, the block's queries]
   std::string a, b;     // trajectory ids of the set (checked when the study starts)
   AttentionExpectation expect = AttentionExpectation::kEqual;
+  // "equal" only: how far from the centre an honest slider answer may land. At the paper's
+  // sigma of 0.35 an honest answer to two identical videos is off by more than 0.2 about half of
+  // the time (`simulate --protocol` predicts each check's pass rate). In [0, 1].
+  double tolerance = 0.2;
 };
 
 struct Block {
@@ -166,6 +174,9 @@ struct Protocol {
   bool allow_withdrawal = false;
 
   std::string source_text;  // the protocol file as read (stored with the study)
+  // What is valid but probably a mistake, each naming its JSON path (texts that say "left" or
+  // "right" instead of {A} and {B}). check-protocol and serve print them.
+  std::vector<std::string> warnings;
 };
 
 // Parses and validates `json_text`; `source` names the file in error messages; relative paths

@@ -225,5 +225,26 @@ TEST_F(EngineTest, AnAttentionCheckLooksLikeAQueryAndIsStoredWithItsOutcome) {
   }
 }
 
+// An "equal" check's tolerance is the protocol's: 0.6 fails the default 0.2 (above) and passes
+// 0.7.
+TEST(EngineAttentionCheckTest, TheToleranceIsTheProtocols) {
+  study::Protocol protocol = WithoutAnswerFloor(WithLightSampler(ShippedProtocol("demo_driver")));
+  protocol.blocks[2].attention_checks.at(0).tolerance = 0.7;
+  EngineHarness harness(protocol, "engine_tolerance");
+  const std::string token = harness.Register();
+  json step = harness.engine().CurrentStep(token).value();
+  while (step["kind"] != "complete") {
+    auto reply = harness.engine().SubmitStep(token, step["id"].get<std::string>(),
+                                             harness.AnswerFor(step, 0.6));
+    ASSERT_TRUE(reply.ok()) << reply.status().message();
+    step = reply->next;
+  }
+  auto db = store::Database::Open(harness.database_path()).value();
+  auto row = db->Prepare("SELECT passed, value FROM attention_checks").value();
+  ASSERT_TRUE(row.Step().value());
+  EXPECT_EQ(row.ColumnInt(0), 1);
+  EXPECT_DOUBLE_EQ(row.ColumnDouble(1), 0.6);
+}
+
 }  // namespace
 }  // namespace scalestudy::testing

@@ -186,6 +186,26 @@ INSTANTIATE_TEST_SUITE_P(
         BadProtocol{"PlaceholderInAFieldLabel",
                     [](auto& j) { j["post_survey"][0]["label"] = "About {video}?"; },
                     "$.post_survey[0].label: the only placeholders are {A} and {B}"},
+        BadProtocol{"AttentionCheckToleranceAboveOne",
+                    [](auto& j) { j["blocks"][2]["attention_checks"][0]["tolerance"] = 1.5; },
+                    "$.blocks[2].attention_checks[0].tolerance: must be in [0, 1]"},
+        BadProtocol{"AttentionCheckToleranceNotANumber",
+                    [](auto& j) { j["blocks"][2]["attention_checks"][0]["tolerance"] = "0.3"; },
+                    "$.blocks[2].attention_checks[0].tolerance: expected a number"},
+        BadProtocol{"AttentionCheckToleranceOfADominatedPair",
+                    [](auto& j) {
+                      j["blocks"][2]["attention_checks"][0] = {
+                          {"after_query", 1}, {"a", "d1"}, {"b", "d2"}, {"expect", "a"},
+                          {"tolerance", 0.3}};
+                    },
+                    "$.blocks[2].attention_checks[0].tolerance: only a check expecting \"equal\" "
+                    "has a tolerance"},
+        BadProtocol{"NormalizeUnknown",
+                    [](auto& j) { j["trajectories"]["normalize"] = "minmax"; },
+                    "$.trajectories.normalize: unknown feature normalization 'minmax' (expected "
+                    "zscore, range or none)"},
+        BadProtocol{"NormalizeNotAString", [](auto& j) { j["trajectories"]["normalize"] = true; },
+                    "$.trajectories.normalize: expected a string"},
         BadProtocol{"RequireWatchedNotABoolean",
                     [](auto& j) { j["blocks"][0]["require_watched"] = "yes"; },
                     "$.blocks[0].require_watched: expected true or false"}),
@@ -209,6 +229,40 @@ TEST(ProtocolTest, ShippedTextsFollowTheLayoutAndFetchLearningWaitsForTheVideos)
           << file << " " << b.id;
     }
   }
+}
+
+// An "equal" check's tolerance (default 0.2) and the features' normalization (default none).
+TEST(ProtocolTest, ToleranceAndNormalizationAreReadWithTheirDefaults) {
+  nlohmann::json j = Demo();
+  j["trajectories"].erase("normalize");
+  Protocol p = ParseProtocol(j.dump(), "p.json").value();
+  EXPECT_EQ(p.trajectories.normalize, learner::FeatureScaling::kNone);
+  EXPECT_DOUBLE_EQ(p.blocks[2].attention_checks[0].tolerance, 0.2);
+  j["trajectories"]["normalize"] = "range";
+  j["blocks"][2]["attention_checks"][0]["tolerance"] = 0.5;
+  p = ParseProtocol(j.dump(), "p.json").value();
+  EXPECT_EQ(p.trajectories.normalize, learner::FeatureScaling::kRange);
+  EXPECT_DOUBLE_EQ(p.blocks[2].attention_checks[0].tolerance, 0.5);
+  EXPECT_EQ(LoadProtocol(ShippedProtocolPath("demo_driver.json")).value().trajectories.normalize,
+            learner::FeatureScaling::kZScore);
+}
+
+// A participant text that says "left" or "right" is valid but wrong on a phone: a warning names
+// its path; words that merely contain them ("leftover", "bright") and other fields do not count.
+TEST(ProtocolTest, TextsThatNameASideAreWarnedAbout) {
+  nlohmann::json j = Demo();
+  j["instructions"] = "The video on the Left is {A}.";
+  j["quiz"][0]["options"][1] = "Towards the right";
+  j["post_survey"][0]["label"] = "A bright, leftover, upright question?";
+  j["study"]["title"] = "Left or right";  // the title is not a participant text checked here
+  const Protocol p = ParseProtocol(j.dump(), "p.json").value();
+  ASSERT_EQ(p.warnings.size(), 2u) << ::testing::PrintToString(p.warnings);
+  EXPECT_EQ(p.warnings[0].find("p.json: $.instructions: says 'Left'"), 0u) << p.warnings[0];
+  EXPECT_NE(p.warnings[0].find("{A} and {B}"), std::string::npos);
+  EXPECT_EQ(p.warnings[1].find("p.json: $.quiz[0].options[1]: says 'right'"), 0u) << p.warnings[1];
+  for (const char* file : {"demo_driver.json", "fetch_experiment1.json", "fetch_experiment2.json",
+                           "fetch_pilot.json", "fetch_between_subjects.json"})
+    EXPECT_TRUE(LoadProtocol(ShippedProtocolPath(file)).value().warnings.empty()) << file;
 }
 
 TEST(ProtocolTest, ABlocksRequireWatchedOverridesTheStudysDefault) {

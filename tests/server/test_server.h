@@ -48,12 +48,13 @@ struct TestServerOptions {
   std::optional<std::uint64_t> seed = std::nullopt;  // serve --seed: replaces the protocol's
 };
 
-// The shipped protocol `name` as JSON for a `scalestudy serve` process: its features written to
-// `dir`/features.csv and its videos looked for in `dir` (bots need no videos).
+// The shipped protocol `name` as JSON for a `scalestudy serve` process: its features (as
+// generated, before the protocol's "normalize") written to `dir`/features.csv and its videos
+// looked for in `dir` (bots need no videos).
 inline nlohmann::json ProtocolServedFrom(const std::string& name, const std::string& dir) {
   const std::string source =
       std::string(SCALESTUDY_SOURCE_DIR) + "/study_protocols/" + name + ".json";
-  if (!environments::WriteFeaturesCsv(SetFor(study::LoadProtocol(source).value()),
+  if (!environments::WriteFeaturesCsv(RawSetFor(study::LoadProtocol(source).value()),
                                       dir + "/features.csv")
            .ok())
     throw std::runtime_error("cannot write " + dir + "/features.csv");

@@ -14,6 +14,7 @@
 #include "environments/driver_set.h"
 #include "environments/fetch.h"
 #include "environments/set_files.h"
+#include "learner/feature_scaling.h"
 #include "learner/trajectory_set.h"
 #include "study/protocol.h"
 
@@ -69,7 +70,9 @@ inline learner::TrajectorySet GenerateSetFor(const study::Protocol& protocol) {
       .features;
 }
 
-inline const learner::TrajectorySet& SetFor(const study::Protocol& protocol) {
+// The protocol's trajectory set as generated, before its "normalize" (what a features CSV of the
+// study holds).
+inline const learner::TrajectorySet& RawSetFor(const study::Protocol& protocol) {
   static std::map<std::string, learner::TrajectorySet> cache;
   static std::mutex mutex;
   std::lock_guard lock(mutex);
@@ -93,6 +96,22 @@ inline const learner::TrajectorySet& SetFor(const study::Protocol& protocol) {
 #else
   return cache.emplace(key, GenerateSetFor(protocol)).first->second;
 #endif
+}
+
+// The set as the server's learner sees it: RawSetFor with the protocol's "normalize" applied
+// (study::LoadTrajectories does the same to the features CSV).
+inline const learner::TrajectorySet& SetFor(const study::Protocol& protocol) {
+  const learner::TrajectorySet& raw = RawSetFor(protocol);
+  if (protocol.trajectories.normalize == learner::FeatureScaling::kNone) return raw;
+  static std::map<std::pair<const learner::TrajectorySet*, learner::FeatureScaling>,
+                  learner::TrajectorySet>
+      cache;
+  static std::mutex mutex;
+  std::lock_guard lock(mutex);
+  const auto key = std::make_pair(&raw, protocol.trajectories.normalize);
+  if (auto it = cache.find(key); it != cache.end()) return it->second;
+  return cache.emplace(key, learner::ScaleFeatures(raw, protocol.trajectories.normalize))
+      .first->second;
 }
 
 inline std::string TempDir(const std::string& name) {

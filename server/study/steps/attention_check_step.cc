@@ -12,18 +12,16 @@ namespace {
 
 using nlohmann::json;
 
-// How far from 0 a slider answer may be and still say "about equal": a slider is hard to set
-// exactly at its centre. A soft choice must be the About-equal button.
-constexpr double kEqualTolerance = 0.2;
-
-bool Passed(AttentionExpectation expect, double value) {
-  switch (expect) {
+// "equal": within the check's tolerance of 0 (a slider is hard to set exactly at its centre); a
+// soft choice must be the About-equal button (its other answers are -1 and 1).
+bool Passed(const AttentionCheck& check, double value) {
+  switch (check.expect) {
     case AttentionExpectation::kA:
       return value > 0;  // SIGN CONVENTION: positive prefers A
     case AttentionExpectation::kB:
       return value < 0;
     case AttentionExpectation::kEqual:
-      return std::abs(value) <= kEqualTolerance + 1e-9;
+      return std::abs(value) <= check.tolerance + 1e-9;
   }
   return false;
 }
@@ -57,7 +55,7 @@ class AttentionCheckStep final : public StepType {
                                        check.expect,
                                        answer->level,
                                        answer->value,
-                                       Passed(check.expect, answer->value),
+                                       Passed(check, answer->value),
                                        answer->rt_ms,
                                        answer->meta.dump()};
     StepWrite out;

@@ -1,0 +1,118 @@
+#include "study/study_files.h"
+
+#include <cstdio>
+#include <filesystem>
+
+#include "learner/feature_scaling.h"
+#include "study/study_learner.h"
+
+namespace scalestudy::study {
+namespace {
+
+// The first few trajectories whose video or poster is missing.
+std::vector<std::string> MissingMedia(const learner::TrajectorySet& set, const std::string& dir) {
+  std::vector<std::string> missing;
+  for (const std::string& id : set.ids()) {
+    for (const char* extension : {".mp4", ".jpg"}) {
+      if (!std::filesystem::is_regular_file(dir + "/" + id + extension))
+        missing.push_back(dir + "/" + id + extension);
+    }
+  }
+  return missing;
+}
+
+// "30 trajectories: t00, t01, t02, ..., t29": enough of the set's ids to see what they look like.
+std::string IdsOf(const learner::TrajectorySet& set) {
+  const std::vector<std::string>& ids = set.ids();
+  std::string text = std::to_string(ids.size()) + " trajectories: ";
+  for (size_t i = 0; i < ids.size() && i < 5; ++i) text += (i ? ", " : "") + ids[i];
+  if (ids.size() > 6) text += ", ...";
+  if (ids.size() > 5) text += ", " + ids.back();
+  return text;
+}
+
+// Every trajectory id the protocol names is in the set.
+base::Status CheckTrajectoryIds(const Protocol& protocol, const learner::TrajectorySet& set,
+                                const std::string& path) {
+  for (size_t b = 0; b < protocol.blocks.size(); ++b) {
+    const Block& block = protocol.blocks[b];
+    for (size_t c = 0; c < block.attention_checks.size(); ++c) {
+      const AttentionCheck& check = block.attention_checks[c];
+      for (const auto& [field, id] : {std::pair{"a", check.a}, std::pair{"b", check.b}}) {
+        if (set.IndexOf(id) >= 0) continue;
+        return base::Status::InvalidArgument(
+            "blocks[" + std::to_string(b) + "].attention_checks[" + std::to_string(c) + "]." +
+                field,
+            path + ": $.blocks[" + std::to_string(b) + "].attention_checks[" + std::to_string(c) +
+                "]." + field + ": trajectory '" + id + "' is not in " +
+                protocol.trajectories.features + " (" + IdsOf(set) + ")");
+      }
+    }
+  }
+  return base::Status::Ok();
+}
+
+std::string Fixed(double value, int digits) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.*f", digits, value);
+  return text;
+}
+
+}  // namespace
+
+base::StatusOr<learner::TrajectorySet> LoadTrajectories(const Protocol& protocol) {
+  const TrajectorySource& source = protocol.trajectories;
+  if (!std::filesystem::exists(source.features)) {
+    std::string hint = "make the trajectory set first";
+    if (!source.generate_environment.empty()) {
+      const std::string folder = std::filesystem::path(source.features).parent_path().string();
+      hint = "make it with: scalestudy envs generate " + source.generate_environment + " --n " +
+             std::to_string(source.generate_size) + " --seed " +
+             std::to_string(source.generate_seed) + " --out " + folder +
+             " && scalestudy render --set " + folder;
+    }
+    return base::Status::Error("trajectories.features '" + source.features + "' does not exist; " +
+                               hint);
+  }
+  auto set = learner::LoadTrajectorySetCsv(source.features);
+  if (!set.ok()) return set.status();
+  return learner::ScaleFeatures(*set, source.normalize);
+}
+
+base::StatusOr<StudyFiles> LoadStudyFiles(const std::string& path, StudyFilesOptions options) {
+  auto protocol = LoadProtocol(path);
+  if (!protocol.ok()) return protocol.status();
+  auto set = LoadTrajectories(*protocol);
+  if (!set.ok()) return base::Status::Error(path + ": " + set.status().message());
+  if (base::Status s = CheckTrajectoryIds(*protocol, *set, path); !s.ok()) return s;
+  if (auto learner = StudyLearner::Create(*protocol, *set); !learner.ok())
+    return base::Status::Error(path + ": " + learner.status().message());
+
+  StudyFiles files{std::move(protocol).value(), std::move(set).value(), {}, {}};
+  files.missing_media = MissingMedia(files.set, files.protocol.trajectories.videos);
+  if (!files.missing_media.empty() && options.require_media)
+    return base::Status::Error(path + ": " + std::to_string(files.missing_media.size()) +
+                               " videos or posters are missing, e.g. " +
+                               files.missing_media.front() +
+                               "; render them (scalestudy render --set DIR) or pass "
+                               "--allow-missing-videos for a dry run with bots");
+  files.warnings = files.protocol.warnings;
+  if (files.protocol.trajectories.normalize == learner::FeatureScaling::kNone) {
+    const std::vector<double> spreads = learner::FeatureSpreads(files.set);
+    const double ratio = learner::FeatureSpreadRatio(files.set);
+    if (ratio > kMaxFeatureSpreadRatio) {
+      std::string listed;
+      for (size_t j = 0; j < spreads.size(); ++j)
+        listed += (j ? ", " : "") + files.set.feature_names()[j] + " " + Fixed(spreads[j], 3);
+      files.warnings.push_back(
+          path + ": $.trajectories: the features' spreads (standard deviations) differ by " +
+          Fixed(ratio, 1) + "x (" + listed +
+          "): with \"normalize\": \"none\" the learner's prior favours the widest features; "
+          "set \"normalize\": \"zscore\" unless these units are what participants weigh "
+          "(docs/operations.md, section 1)");
+    }
+  }
+  return files;
+}
+
+}  // namespace scalestudy::study
