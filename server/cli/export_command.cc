@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -12,12 +13,39 @@
 
 namespace scalestudy {
 
+namespace {
+
+// The study to export: `requested`, or the database's only one. The error says which studies
+// the database holds.
+base::StatusOr<std::string> ChooseStudy(store::Database& db, const std::string& db_path,
+                                        const std::string& requested) {
+  auto ids = store::StudyIds(db);
+  if (!ids.ok()) return base::Status::Error(db_path + ": " + ids.status().message());
+  std::string listed;
+  for (const std::string& id : *ids) listed += (listed.empty() ? "" : ", ") + id;
+  if (!requested.empty()) {
+    if (std::find(ids->begin(), ids->end(), requested) != ids->end()) return requested;
+    return base::Status::Error(db_path + " has no study '" + requested + "'" +
+                               (ids->empty() ? " (it holds none)" : "; it holds: " + listed));
+  }
+  if (ids->empty()) return base::Status::Error(db_path + " holds no study yet");
+  if (ids->size() > 1)
+    return base::Status::InvalidArgument("study", db_path + " holds " +
+                                                      std::to_string(ids->size()) + " studies (" +
+                                                      listed + "): choose one with --study ID");
+  return ids->front();
+}
+
+}  // namespace
+
 int ExportCommand(const std::vector<std::string>& args) {
   namespace po = boost::program_options;
-  std::string db_path, format = "csv", out_dir;
+  std::string db_path, format = "csv", out_dir, study_id;
   po::options_description options(
       "scalestudy export: a study database's data as CSV or JSON files (safe while serving)");
   options.add_options()("help,h", "show this help")("db", po::value(&db_path), "SQLite database")(
+      "study", po::value(&study_id),
+      "the study to export (required when the database holds more than one)")(
       "format", po::value(&format)->default_value(format), "csv or json")(
       "out", po::value(&out_dir), "folder for the files (created if missing)")(
       "bom", "start CSV files with a UTF-8 byte-order mark (for Excel)");
@@ -32,7 +60,11 @@ int ExportCommand(const std::vector<std::string>& args) {
   if (!std::filesystem::is_regular_file(db_path)) return fail(db_path + ": no such database");
   auto db = store::Database::Open(db_path, store::Database::Options{.create = false});
   if (!db.ok()) return fail(db.status().message());
-  auto tables = store::ExportAll(**db);
+  auto study = ChooseStudy(**db, db_path, study_id);
+  if (!study.ok())
+    return fail(study.status().message(),
+                study.status().code() == base::StatusCode::kInvalidArgument ? 2 : 1);
+  auto tables = store::ExportAll(**db, *study);
   if (!tables.ok()) return fail(db_path + ": " + tables.status().message());
   exporting::InsertWideTable(*tables);
 
@@ -44,7 +76,7 @@ int ExportCommand(const std::vector<std::string>& args) {
   gmtime_r(&now, &tm);
   char date[16];
   std::strftime(date, sizeof(date), "%Y-%m-%d", &tm);
-  const std::string prefix = out_dir + "/scalestudy_" + date + "_";
+  const std::string prefix = out_dir + "/" + *study + "_" + date + "_";
   auto write = [](const std::string& path, auto&& body) {
     return WriteOutputFile("scalestudy export", path, body);
   };

@@ -5,10 +5,10 @@
 namespace scalestudy::store {
 namespace {
 
-// Runs `sql`; `columns` name its result columns in order.
-StatusOr<Table> Run(Database& db, const std::string& name, const std::string& sql,
-                    const std::vector<std::string>& columns) {
-  auto statement = db.Prepare(sql);
+// Runs `sql` with the study's id as its one parameter; `columns` name its result columns in order.
+StatusOr<Table> Run(Database& db, const std::string& study_id, const std::string& name,
+                    const std::string& sql, const std::vector<std::string>& columns) {
+  auto statement = db.Query(sql, study_id);
   if (!statement.ok()) return statement.status();
   Table table{name, columns, {}};
   while (true) {
@@ -60,9 +60,9 @@ std::vector<std::string> WithParticipantIds(std::initializer_list<std::string> c
 
 }  // namespace
 
-StatusOr<Table> ExportAnswers(Database& db) {
+StatusOr<Table> ExportAnswers(Database& db, const std::string& study_id) {
   return Run(
-      db, "answers",
+      db, study_id, "answers",
       std::string("SELECT ") + kParticipantIdsSql + kCompleted +
           ", q.block_position, json_extract(s.payload_json, '$.query.block.id'), q.role, "
           "q.feedback, q.epsilon, q.algorithm, q.query_index, q.trajectory_a, "
@@ -72,7 +72,7 @@ StatusOr<Table> ExportAnswers(Database& db) {
           ", a.posterior_mean_w_json, a.posterior_mean_alpha, a.posterior_mean_sigma, "
           "a.acceptance_rate, a.query_score FROM answers a JOIN queries q ON q.step_id = a.step_id "
           "JOIN steps s ON s.id = a.step_id JOIN participants p ON p.id = s.participant_id "
-          "ORDER BY p.id, s.step_index",
+          "WHERE p.study_id = ? ORDER BY p.id, s.step_index",
       WithParticipantIds({"completed",
                           "block_position",
                           "block",
@@ -101,8 +101,8 @@ StatusOr<Table> ExportAnswers(Database& db) {
                           "query_score"}));
 }
 
-StatusOr<Table> ExportParticipants(Database& db) {
-  return Run(db, "participants",
+StatusOr<Table> ExportParticipants(Database& db, const std::string& study_id) {
+  return Run(db, study_id, "participants",
              std::string("SELECT ") + kParticipantIdsSql + "p.status, " + kCompleted +
                  ", p.counterbalance_slot, (SELECT group_concat(block_index, ' ') FROM (SELECT "
                  "block_index FROM block_assignments b WHERE b.participant_id = p.id ORDER BY "
@@ -114,7 +114,7 @@ StatusOr<Table> ExportParticipants(Database& db) {
                  "attention_checks c JOIN steps s ON s.id = c.step_id WHERE s.participant_id = "
                  "p.id AND NOT c.passed), " +
                  kSecondsToCompleteSql + ", " + kBlockSecondsSql +
-                 " FROM participants p ORDER BY p.id",
+                 " FROM participants p WHERE p.study_id = ? ORDER BY p.id",
              WithParticipantIds({"status", "completed", "counterbalance_slot", "block_order",
                                  "current_step", "consent_version", "consent_given", "consent_at",
                                  "created_at", "last_seen_at", "completed_at", "answers",
@@ -122,71 +122,95 @@ StatusOr<Table> ExportParticipants(Database& db) {
                                  "seconds_to_complete", "block_seconds"}));
 }
 
-StatusOr<Table> ExportRatings(Database& db) {
-  return Run(db, "ratings",
+StatusOr<Table> ExportRatings(Database& db, const std::string& study_id) {
+  return Run(db, study_id, "ratings",
              std::string("SELECT p.id, p.prolific_pid, p.condition_id, ") + kCompleted +
                  ", r.block_position, json_extract(s.payload_json, '$.rating.block.id'), "
                  "r.trajectory, r.rating, s.shown_at, r.received_at FROM ratings r JOIN steps s ON "
                  "s.id = r.step_id JOIN participants p ON p.id = s.participant_id "
-                 "ORDER BY p.id, s.step_index",
+                 "WHERE p.study_id = ? ORDER BY p.id, s.step_index",
              {"participant", "prolific_pid", "condition", "completed", "block_position", "block",
               "trajectory", "rating", "shown_at", "answered_at"});
 }
 
-StatusOr<Table> ExportSurveys(Database& db) {
+StatusOr<Table> ExportSurveys(Database& db, const std::string& study_id) {
   return Run(
-      db, "surveys",
+      db, study_id, "surveys",
       std::string("SELECT p.id, p.prolific_pid, p.condition_id, ") + kCompleted +
           ", v.kind, v.response_json, v.received_at FROM surveys v JOIN steps s ON s.id = "
           "v.step_id JOIN participants p ON p.id = s.participant_id "
-          "ORDER BY p.id, s.step_index",
+          "WHERE p.study_id = ? ORDER BY p.id, s.step_index",
       {"participant", "prolific_pid", "condition", "completed", "kind", "response", "answered_at"});
 }
 
-StatusOr<Table> ExportQuizAttempts(Database& db) {
-  return Run(db, "quiz_attempts",
+StatusOr<Table> ExportQuizAttempts(Database& db, const std::string& study_id) {
+  return Run(db, study_id, "quiz_attempts",
              std::string("SELECT p.id, p.prolific_pid, p.condition_id, ") + kCompleted +
                  ", a.attempt, a.correct, a.response_json, a.received_at FROM quiz_attempts a "
                  "JOIN steps s ON s.id = a.step_id JOIN participants p ON p.id = s.participant_id "
-                 "ORDER BY p.id, a.attempt",
+                 "WHERE p.study_id = ? ORDER BY p.id, a.attempt",
              {"participant", "prolific_pid", "condition", "completed", "attempt", "correct",
               "response", "answered_at"});
 }
 
-StatusOr<Table> ExportAttentionChecks(Database& db) {
-  return Run(db, "attention_checks",
+StatusOr<Table> ExportAttentionChecks(Database& db, const std::string& study_id) {
+  return Run(db, study_id, "attention_checks",
              std::string("SELECT p.id, p.prolific_pid, p.condition_id, ") + kCompleted +
                  ", c.block_position, json_extract(s.payload_json, '$.query.block.id'), "
                  "c.check_index, c.trajectory_a, c.trajectory_b, c.expect, c.value, c.level, "
                  "c.passed, c.rt_ms, c.meta_json, s.shown_at, c.received_at, " +
                  ServerMsSql("c") +
                  " FROM attention_checks c JOIN steps s ON s.id = c.step_id "
-                 "JOIN participants p ON p.id = s.participant_id ORDER BY p.id, s.step_index",
+                 "JOIN participants p ON p.id = s.participant_id WHERE p.study_id = ? "
+                 "ORDER BY p.id, s.step_index",
              {"participant", "prolific_pid", "condition", "completed", "block_position", "block",
               "check_index", "trajectory_a", "trajectory_b", "expect", "response", "level",
               "passed", "rt_ms", "meta", "shown_at", "answered_at", "server_ms"});
 }
 
-StatusOr<Table> ExportClientEvents(Database& db) {
-  return Run(db, "client_events",
+StatusOr<Table> ExportClientEvents(Database& db, const std::string& study_id) {
+  return Run(db, study_id, "client_events",
              std::string("SELECT p.id, p.prolific_pid, p.condition_id, ") + kCompleted +
                  ", s.step_index, s.kind, e.kind, e.payload_json, strftime('%Y-%m-%dT%H:%M:%fZ', "
                  "e.client_time_ms / 1000.0, 'unixepoch'), e.client_time_ms, e.received_at, "
                  "e.tab, e.seq FROM client_events e JOIN participants p ON p.id = "
-                 "e.participant_id LEFT JOIN steps s ON s.id = e.step_id ORDER BY p.id, e.id",
+                 "e.participant_id LEFT JOIN steps s ON s.id = e.step_id WHERE p.study_id = ? "
+                 "ORDER BY p.id, e.id",
              {"participant", "prolific_pid", "condition", "completed", "step_index", "step_kind",
               "kind", "payload", "client_time", "client_time_ms", "received_at", "tab", "seq"});
 }
 
-StatusOr<std::vector<Table>> ExportAll(Database& db) {
+StatusOr<Table> ExportStudy(Database& db, const std::string& study_id) {
+  return Run(
+      db, study_id, "study",
+      "SELECT id, title, protocol_sha256, COALESCE(json_extract(protocol_json, "
+      "'$.trajectories.normalize'), 'none'), created_at, (SELECT COUNT(*) FROM "
+      "participants p WHERE p.study_id = studies.id) FROM studies WHERE id = ?",
+      {"study", "title", "protocol_sha256", "feature_normalization", "created_at", "participants"});
+}
+
+StatusOr<std::vector<Table>> ExportAll(Database& db, const std::string& study_id) {
   std::vector<Table> tables;
-  for (auto export_table : {ExportAnswers, ExportParticipants, ExportRatings, ExportSurveys,
-                            ExportQuizAttempts, ExportAttentionChecks, ExportClientEvents}) {
-    auto table = export_table(db);
+  for (auto export_table :
+       {ExportAnswers, ExportParticipants, ExportRatings, ExportSurveys, ExportQuizAttempts,
+        ExportAttentionChecks, ExportClientEvents, ExportStudy}) {
+    auto table = export_table(db, study_id);
     if (!table.ok()) return table.status();
     tables.push_back(std::move(table).value());
   }
   return tables;
+}
+
+StatusOr<std::vector<std::string>> StudyIds(Database& db) {
+  auto statement = db.Prepare("SELECT id FROM studies ORDER BY id");
+  if (!statement.ok()) return statement.status();
+  std::vector<std::string> ids;
+  while (true) {
+    auto row = statement->Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return ids;
+    ids.push_back(statement->ColumnText(0));
+  }
 }
 
 }  // namespace scalestudy::store

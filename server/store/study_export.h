@@ -1,6 +1,8 @@
-// The study's data as tables for experimenters (`scalestudy export`): one query per table, cells
-// typed as SQLite stored them (NULL stays distinct from empty text). Reads only; safe while the
-// server runs (WAL readers).
+// One study's data as tables for experimenters (`scalestudy export`): one query per table, cells
+// typed as SQLite stored them (NULL stays distinct from empty text). Every table holds only the
+// rows of the participants of `study_id`: a database file may hold several studies (each served
+// in turn, or by several servers), and an export of one must never carry another's. Reads only;
+// safe while the server runs (WAL readers).
 #ifndef SERVER_STORE_STUDY_EXPORT_H_
 #define SERVER_STORE_STUDY_EXPORT_H_
 
@@ -16,7 +18,7 @@ namespace scalestudy::store {
 using Cell = std::variant<std::monostate, std::int64_t, double, std::string>;  // monostate: NULL
 
 struct Table {
-  std::string name;  // answers, participants, ratings, surveys, quiz_attempts, client_events
+  std::string name;  // answers, participants, ratings, ..., client_events, study
   std::vector<std::string> columns;
   std::vector<std::vector<Cell>> rows;
 };
@@ -27,21 +29,29 @@ struct Table {
 // measurement (meta JSON), server times (shown, answered), the posterior mean w (JSON) and alpha
 // after the answer, the acceptance rate and the query's score (information gain in bits for
 // information blocks).
-StatusOr<Table> ExportAnswers(Database& db);
+StatusOr<Table> ExportAnswers(Database& db, const std::string& study_id);
 
 // One row per participant: ids, status, completed flag, consent, times, block order, counts.
-StatusOr<Table> ExportParticipants(Database& db);
+StatusOr<Table> ExportParticipants(Database& db, const std::string& study_id);
 
-StatusOr<Table> ExportRatings(Database& db);
+StatusOr<Table> ExportRatings(Database& db, const std::string& study_id);
 // Preference forms and post-surveys (kind form or survey, the response as JSON).
-StatusOr<Table> ExportSurveys(Database& db);
-StatusOr<Table> ExportQuizAttempts(Database& db);
+StatusOr<Table> ExportSurveys(Database& db, const std::string& study_id);
+StatusOr<Table> ExportQuizAttempts(Database& db, const std::string& study_id);
 // Every answered attention check with the expected answer and whether it passed.
-StatusOr<Table> ExportAttentionChecks(Database& db);
-StatusOr<Table> ExportClientEvents(Database& db);
+StatusOr<Table> ExportAttentionChecks(Database& db, const std::string& study_id);
+StatusOr<Table> ExportClientEvents(Database& db, const std::string& study_id);
+
+// One row: the study's id, title, the SHA-256 of the protocol it was served with, how its
+// features were normalized before learning (the protocol's trajectories.normalize: zscore,
+// range or none), when it was first served, and its participant count.
+StatusOr<Table> ExportStudy(Database& db, const std::string& study_id);
 
 // All of the above, in that order.
-StatusOr<std::vector<Table>> ExportAll(Database& db);
+StatusOr<std::vector<Table>> ExportAll(Database& db, const std::string& study_id);
+
+// The ids of the studies the database holds, in alphabetical order.
+StatusOr<std::vector<std::string>> StudyIds(Database& db);
 
 }  // namespace scalestudy::store
 

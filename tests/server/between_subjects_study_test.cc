@@ -62,7 +62,7 @@ TEST(BetweenSubjectsStudyTest, EachParticipantAnswersTheirConditionAndEveryTable
   EXPECT_EQ(counts, (std::map<std::string, int>{{"scale_info", 2}, {"soft_info", 2}}));
 
   // Every export table with a participant has the condition, and it is the participant's.
-  std::vector<store::Table> tables = store::ExportAll(*db).value();
+  std::vector<store::Table> tables = store::ExportAll(*db, protocol.study_id).value();
   exporting::InsertWideTable(tables);
   int checked_tables = 0;
   for (const store::Table& table : tables) {

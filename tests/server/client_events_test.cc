@@ -61,7 +61,7 @@ TEST_F(ClientEventsTest, ABatchSentTwiceIsStoredOnce) {
   EXPECT_EQ(CountRows(db_, "client_events"), 3);
 
   auto db = store::Database::Open(db_).value();
-  const store::Table events = store::ExportClientEvents(*db).value();
+  const store::Table events = store::ExportClientEvents(*db, "demo_driver").value();
   ASSERT_EQ(events.rows.size(), 3u);
   auto cell = [&](size_t row, const std::string& column) {
     const auto at = std::find(events.columns.begin(), events.columns.end(), column);

@@ -11,6 +11,7 @@
 #include "cli/commands.h"
 #include "export/table_formats.h"
 #include "store/study_export.h"
+#include "study/admin_auth.h"
 #include "study/utc_time.h"
 #include "test_server.h"
 
@@ -90,7 +91,7 @@ class ExportTest : public ::testing::Test {
 
 TEST_F(ExportTest, CsvRoundTripsTheDatabase) {
   auto db = store::Database::Open(db_).value();
-  const auto tables = store::ExportAll(*db).value();
+  const auto tables = store::ExportAll(*db, "demo_driver").value();
   const store::Table& answers = tables[0];
   const store::Table& participants = tables[1];
 
@@ -145,7 +146,7 @@ TEST_F(ExportTest, CsvRoundTripsTheDatabase) {
 // answer's arrival after its query was served.
 TEST_F(ExportTest, TimesAreTheServersClock) {
   auto db = store::Database::Open(db_).value();
-  const auto tables = store::ExportAll(*db).value();
+  const auto tables = store::ExportAll(*db, "demo_driver").value();
   auto seconds = [](const std::string& from, const std::string& to) {
     return std::chrono::duration<double>(study::ParseUtcTimestamp(to).value() -
                                          study::ParseUtcTimestamp(from).value())
@@ -203,7 +204,7 @@ TEST_F(ExportTest, TimesAreTheServersClock) {
 
 TEST_F(ExportTest, WideTableAndJsonAgreeWithTheLongTable) {
   auto db = store::Database::Open(db_).value();
-  const auto tables = store::ExportAll(*db).value();
+  const auto tables = store::ExportAll(*db, "demo_driver").value();
   const store::Table wide = exporting::WideTable(tables[1], tables[0], tables[2]);
   ASSERT_EQ(wide.rows.size(), 4u);
   // 15 query columns and 2 rating columns, named by block id.
@@ -215,7 +216,22 @@ TEST_F(ExportTest, WideTableAndJsonAgreeWithTheLongTable) {
   ASSERT_EQ(all["answers"].size(), 45u);
   const json& first = all["answers"][0];
   EXPECT_TRUE(first["meta"].is_object());
-  EXPECT_TRUE(first["posterior_mean_w"].is_array() || first["posterior_mean_w"].is_null());
+  // A learning answer carries the posterior mean after it (d numbers), a validation answer none.
+  int learning = 0, validation = 0;
+  for (const json& answer : all["answers"]) {
+    if (answer["role"] == "learning") {
+      ++learning;
+      ASSERT_TRUE(answer["posterior_mean_w"].is_array()) << answer.dump();
+      EXPECT_EQ(answer["posterior_mean_w"].size(), 10u);
+      for (const json& w : answer["posterior_mean_w"]) EXPECT_TRUE(w.is_number());
+    } else {
+      ++validation;
+      EXPECT_EQ(answer["role"], "validation");
+      EXPECT_TRUE(answer["posterior_mean_w"].is_null()) << answer.dump();
+    }
+  }
+  EXPECT_EQ(learning, 3 * 10);
+  EXPECT_EQ(validation, 3 * 5);
   // The wide cell of the first answer is its long-table response.
   const auto column = std::find(wide.columns.begin(), wide.columns.end(),
                                 first["block"].get<std::string>() + "_q" +
@@ -233,7 +249,7 @@ TEST_F(ExportTest, WideTableAndJsonAgreeWithTheLongTable) {
 // the text as it is.
 TEST_F(ExportTest, TextThatSpreadsheetsWouldEvaluateIsNeutralisedInCsvOnly) {
   auto db = store::Database::Open(db_).value();
-  std::vector<store::Table> tables = store::ExportAll(*db).value();
+  std::vector<store::Table> tables = store::ExportAll(*db, "demo_driver").value();
   exporting::InsertWideTable(tables);
   int numbers = 0, negative_numbers = 0;
   for (char first : {'=', '+', '-', '@', '\t', '\r'}) {
@@ -289,17 +305,70 @@ TEST_F(ExportTest, TextThatSpreadsheetsWouldEvaluateIsNeutralisedInCsvOnly) {
   EXPECT_EQ(json::parse(all)["participants"][3]["label"], "=1+1");
 }
 
+// Two studies served in turn on one database file export apart: through the store, the
+// dashboard's download and `scalestudy export`, which needs --study once the file holds two.
+TEST_F(ExportTest, TwoStudiesOnOneDatabaseExportApart) {
+  study::Protocol second = WithLightSampler(ShippedProtocol("demo_driver"));
+  second.study_id = "second_study";
+  const std::string token = "0123456789abcdef-export-admin";
+  auto admin = study::AdminAuth::Open(db_, token, nullptr).value();
+  {
+    TestServer server(second, db_, dir_, {.admin = admin.get()});
+    httplib::Client api(server.url());
+    for (int i = 0; i < 2; ++i)
+      ASSERT_EQ(
+          api.Post("/api/studies/second_study/participants", "{}", "application/json")->status,
+          201);
+    const auto download = api.Get("/api/admin/studies/second_study/export.json",
+                                  {{"Authorization", "Bearer " + token}});
+    ASSERT_EQ(download->status, 200) << download->body;
+    const json all = json::parse(download->body);
+    ASSERT_EQ(all["participants"].size(), 2u) << "the download holds another study's participants";
+    for (const json& row : all["participants"]) EXPECT_EQ(row["study"], "second_study");
+    EXPECT_TRUE(all["answers"].empty());
+  }
+  auto db = store::Database::Open(db_).value();
+  EXPECT_EQ(store::StudyIds(*db).value(),
+            (std::vector<std::string>{"demo_driver", "second_study"}));
+  for (const auto& [study, participants] :
+       std::vector<std::pair<std::string, size_t>>{{"demo_driver", 4}, {"second_study", 2}}) {
+    const auto tables = store::ExportAll(*db, study).value();
+    EXPECT_EQ(tables[1].rows.size(), participants) << study;
+    // Every row of every table is of a participant of that study.
+    std::set<std::int64_t> ids;
+    for (const auto& row : tables[1].rows) ids.insert(std::get<std::int64_t>(row[0]));
+    for (const store::Table& table : tables) {
+      if (table.name == "study") continue;
+      for (const auto& row : table.rows)
+        EXPECT_TRUE(ids.count(std::get<std::int64_t>(row[0]))) << study << ": " << table.name;
+    }
+    ASSERT_EQ(tables.back().name, "study");
+    ASSERT_EQ(tables.back().rows.size(), 1u);
+    EXPECT_EQ(std::get<std::string>(tables.back().rows[0][0]), study);
+    EXPECT_EQ(std::get<std::string>(tables.back().rows[0][3]), "zscore");  // the demo's
+  }
+  const std::string out = dir_ + "/two_studies";
+  EXPECT_EQ(ExportCommand({"--db", db_, "--out", out}), 2) << "which study, with two?";
+  EXPECT_EQ(ExportCommand({"--db", db_, "--out", out, "--study", "third"}), 1);
+  ASSERT_EQ(
+      ExportCommand({"--db", db_, "--out", out, "--study", "second_study", "--format", "json"}), 0);
+  ASSERT_EQ(std::distance(std::filesystem::directory_iterator(out), {}), 1);
+  const auto file = std::filesystem::directory_iterator(out)->path();
+  EXPECT_TRUE(file.filename().string().starts_with("second_study_")) << file;
+  EXPECT_EQ(json::parse(std::ifstream(file))["participants"].size(), 2u);
+}
+
 TEST_F(ExportTest, CommandWritesDatedFiles) {
   const std::string out = dir_ + "/out";
   ASSERT_EQ(ExportCommand({"--db", db_, "--out", out, "--bom"}), 0);
   ASSERT_EQ(ExportCommand({"--db", db_, "--out", out, "--format", "json"}), 0);
   std::set<std::string> names;
   for (const auto& entry : std::filesystem::directory_iterator(out))
-    names.insert(entry.path().filename().string().substr(22));  // after scalestudy_YYYY-MM-DD_
-  EXPECT_EQ(names,
-            (std::set<std::string>{"all.json", "answers.csv", "attention_checks.csv",
-                                   "client_events.csv", "participants.csv", "participants_wide.csv",
-                                   "quiz_attempts.csv", "ratings.csv", "surveys.csv"}));
+    names.insert(entry.path().filename().string().substr(23));  // after demo_driver_YYYY-MM-DD_
+  EXPECT_EQ(names, (std::set<std::string>{"all.json", "answers.csv", "attention_checks.csv",
+                                          "client_events.csv", "participants.csv",
+                                          "participants_wide.csv", "study.csv", "quiz_attempts.csv",
+                                          "ratings.csv", "surveys.csv"}));
   EXPECT_EQ(ExportCommand({"--db", dir_ + "/missing.sqlite3", "--out", out}), 1);
   EXPECT_EQ(ExportCommand({"--db", db_, "--out", out, "--format", "xml"}), 2);
 }

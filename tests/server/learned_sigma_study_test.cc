@@ -52,7 +52,7 @@ TEST(LearnedSigmaStudyTest, BotsDashboardExportAndAnalysisCarrySigma) {
   EXPECT_EQ(with_samples, 4 * 2);
 
   // The answers export: posterior_mean_sigma on learning answers, empty on validation ones.
-  const store::Table answers = store::ExportAnswers(*db).value();
+  const store::Table answers = store::ExportAnswers(*db, protocol.study_id).value();
   const auto column =
       std::find(answers.columns.begin(), answers.columns.end(), "posterior_mean_sigma") -
       answers.columns.begin();

@@ -54,7 +54,7 @@ TEST_F(RegistrationTest, ARetriedRegistrationReturnsTheSameParticipant) {
   EXPECT_EQ(second.body["participant"], 2);
   EXPECT_EQ(api.Post(path, json::object()).body["participant"], 3);
   auto db = store::Database::Open(db_).value();
-  const store::Table participants = store::ExportParticipants(*db).value();
+  const store::Table participants = store::ExportParticipants(*db, protocol_.study_id).value();
   const auto column =
       std::find(participants.columns.begin(), participants.columns.end(), "participant") -
       participants.columns.begin();

@@ -330,11 +330,11 @@ TEST_F(ParticipantPagesTest, ResponseTimesSurviveAReloadAndEventsAreStored) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   EXPECT_TRUE(kinds().count("sync")) << "sync";
   EXPECT_TRUE(kinds().count("reload")) << "reload";
-  const store::Table events = store::ExportClientEvents(*db).value();
+  const store::Table events = store::ExportClientEvents(*db, protocol_.study_id).value();
   EXPECT_GE(events.rows.size(), 2u);
   EXPECT_NE(std::find(events.columns.begin(), events.columns.end(), "client_time"),
             events.columns.end());
-  const store::Table answers = store::ExportAnswers(*db).value();
+  const store::Table answers = store::ExportAnswers(*db, protocol_.study_id).value();
   const auto server_ms = std::find(answers.columns.begin(), answers.columns.end(), "server_ms");
   ASSERT_NE(server_ms, answers.columns.end());
   EXPECT_GE(std::get<std::int64_t>(
