@@ -18,6 +18,7 @@
 #include "http/study_server.h"
 #include "learner/rng.h"
 #include "store/database.h"
+#include "store/study_results.h"
 #include "study/engine.h"
 #include "study/study_learner.h"
 
@@ -89,13 +90,19 @@ study::Protocol Simulated(study::Protocol protocol) {
   return protocol;
 }
 
+// A simulated study's analysis and its attention checks' outcomes.
+struct Replication {
+  analysis::StudyAnalysis analysis;
+  std::vector<store::ParticipantResults> participants;
+};
+
 // One simulated study of `n` participants: served on a temporary database, played by bots,
 // analysed.
-base::StatusOr<analysis::StudyAnalysis> RunOnce(const study::Protocol& protocol,
-                                                const learner::TrajectorySet& set,
-                                                const study::StudyLearner& learner,
-                                                const ProtocolSimulationSpec& spec, int n,
-                                                int replication, const std::string& call) {
+base::StatusOr<Replication> RunOnce(const study::Protocol& protocol,
+                                    const learner::TrajectorySet& set,
+                                    const study::StudyLearner& learner,
+                                    const ProtocolSimulationSpec& spec, int n, int replication,
+                                    const std::string& call) {
   const std::uint64_t seed = learner::DeriveSeed(
       spec.seed, {static_cast<std::uint64_t>(n), static_cast<std::uint64_t>(replication)});
   const std::filesystem::path dir =
@@ -160,7 +167,39 @@ base::StatusOr<analysis::StudyAnalysis> RunOnce(const study::Protocol& protocol,
   auto measures = analysis::MeasureStudy(**db, protocol, learner,
                                          analysis::PosteriorSource::kStoredOrReplay, false);
   if (!measures.ok()) return measures.status();
-  return analysis::Analyze(protocol, std::move(measures).value());
+  auto participants = store::LoadParticipantResults(**db, protocol.study_id);
+  if (!participants.ok()) return participants.status();
+  return Replication{analysis::Analyze(protocol, std::move(measures).value()),
+                     std::move(participants).value()};
+}
+
+// Every attention check of the protocol, none answered yet.
+std::vector<PredictedAttentionCheck> AttentionChecksOf(const study::Protocol& protocol) {
+  std::vector<PredictedAttentionCheck> checks;
+  for (const study::Block& block : protocol.blocks)
+    for (size_t c = 0; c < block.attention_checks.size(); ++c)
+      checks.push_back({block.id, static_cast<int>(c),
+                        std::string(study::ToString(block.attention_checks[c].expect)),
+                        block.attention_checks[c].tolerance, 0, 0});
+  return checks;
+}
+
+// Counts `participants`' answered checks into `checks` (AttentionChecksOf's list).
+void CountAttentionChecks(const study::Protocol& protocol,
+                          const std::vector<store::ParticipantResults>& participants,
+                          std::vector<PredictedAttentionCheck>& checks) {
+  for (const store::ParticipantResults& p : participants) {
+    for (const store::AttentionCheckResult& answered : p.attention_checks) {
+      if (answered.block_position >= static_cast<int>(p.block_order.size())) continue;
+      const study::Block& block =
+          protocol.blocks[static_cast<size_t>(p.block_order[answered.block_position])];
+      for (PredictedAttentionCheck& check : checks) {
+        if (check.block_id != block.id || check.check_index != answered.check_index) continue;
+        ++check.answered;
+        check.passed += answered.passed ? 1 : 0;
+      }
+    }
+  }
 }
 
 // R replications at size n, summarised.
@@ -179,7 +218,7 @@ base::StatusOr<PredictionAtSize> RunSize(const study::Protocol& protocol,
   const auto start = std::chrono::steady_clock::now();
   // The replications on spec.threads workers, each its own server and database; summarised in
   // replication order, so the result does not depend on the scheduling.
-  std::vector<std::optional<base::StatusOr<analysis::StudyAnalysis>>> runs(
+  std::vector<std::optional<base::StatusOr<Replication>>> runs(
       static_cast<size_t>(spec.replications));
   std::atomic<int> next{0};
   std::mutex progress_mutex;
@@ -194,9 +233,12 @@ base::StatusOr<PredictionAtSize> RunSize(const study::Protocol& protocol,
   for (int t = 1; t < std::min(spec.threads, spec.replications); ++t) pool.emplace_back(worker);
   worker();
   for (std::thread& thread : pool) thread.join();
+  out.attention_checks = AttentionChecksOf(protocol);
   for (int r = 0; r < spec.replications; ++r) {
-    const auto& analysed = *runs[static_cast<size_t>(r)];
-    if (!analysed.ok()) return analysed.status();
+    const auto& run = *runs[static_cast<size_t>(r)];
+    if (!run.ok()) return run.status();
+    CountAttentionChecks(protocol, run->participants, out.attention_checks);
+    const analysis::StudyAnalysis* analysed = &run->analysis;
     for (const analysis::ConditionSummary& c : analysed->conditions) {
       if (out.conditions.size() < analysed->conditions.size())
         out.conditions.push_back({c.condition.block_id, c.condition.label, {}, {}, {}});

@@ -52,11 +52,23 @@ struct PredictedTest {
   AcrossReplications hedges_g;
 };
 
+// An attention check of the protocol (block, index in its attention_checks) answered by honest
+// simulated participants: how often it passed, pooled over the replications.
+struct PredictedAttentionCheck {
+  std::string block_id;
+  int check_index = 0;  // from 0, in the block's attention_checks
+  std::string expect;   // a, equal or b
+  double tolerance = 0.0;
+  int answered = 0, passed = 0;
+  double pass_rate() const { return answered > 0 ? static_cast<double>(passed) / answered : 0.0; }
+};
+
 struct PredictionAtSize {
   int participants = 0;
   int replications = 0;
   std::vector<PredictedCondition> conditions;
   std::vector<PredictedTest> tests;
+  std::vector<PredictedAttentionCheck> attention_checks;  // in the protocol's order
   double seconds_per_replication = 0.0;
 };
 

@@ -57,11 +57,21 @@ json ProtocolSimulationJson(const ProtocolSimulationResult& result) {
                        {"p_values", t.p_values},
                        {"power", t.power},
                        {"hedges_g", Json(t.hedges_g)}});
+    json checks = json::array();
+    for (const PredictedAttentionCheck& c : at.attention_checks)
+      checks.push_back({{"block_id", c.block_id},
+                        {"check_index", c.check_index},
+                        {"expect", c.expect},
+                        {"tolerance", c.tolerance},
+                        {"answered", c.answered},
+                        {"passed", c.passed},
+                        {"pass_rate", c.answered > 0 ? json(c.pass_rate()) : json(nullptr)}});
     sizes.push_back({{"participants", at.participants},
                      {"replications", at.replications},
                      {"seconds_per_replication", at.seconds_per_replication},
                      {"conditions", conditions},
-                     {"tests", tests}});
+                     {"tests", tests},
+                     {"attention_checks", checks}});
   }
   json smallest = json::array();
   const auto& planned = result.sizes.front().tests;
@@ -138,6 +148,23 @@ std::string ProtocolSimulationReportHtml(const study::Protocol& protocol,
   }
   html << "</table></div>\n";
 
+  // How often honest participants pass each attention check: a check most of them fail excludes
+  // attentive people.
+  if (!planned.attention_checks.empty()) {
+    html << "<h2>Attention checks</h2>\n<p>The share of the simulated participants (answering "
+         << "honestly, with noise sigma = " << spec.true_sigma << ") who passed each check, over "
+         << "all replications of the planned size. A check expecting \"equal\" passes within its "
+         << "tolerance of the slider's centre.</p>\n<div class=\"scroll\"><table><tr><th "
+         << "class=\"text\">Block</th><th>Check</th><th class=\"text\">Expects</th><th>Tolerance"
+         << "</th><th>Answered</th><th>Pass rate</th></tr>\n";
+    for (const PredictedAttentionCheck& c : planned.attention_checks)
+      html << "<tr><td class=\"text\">" << XmlEscape(c.block_id) << "</td><td>" << c.check_index + 1
+           << "</td><td class=\"text\">" << XmlEscape(c.expect) << "</td><td>"
+           << (c.expect == "equal" ? Fixed(c.tolerance, 2) : "—") << "</td><td>" << c.answered
+           << "</td><td>" << (c.answered > 0 ? Fixed(c.pass_rate(), 2) : "—") << "</td></tr>\n";
+    html << "</table></div>\n";
+  }
+
   for (const PredictionAtSize& at : result.sizes) {
     html << "<h2>" << at.participants << " participants"
          << (&at == &planned ? " (the planned size)" : "")
@@ -180,6 +207,13 @@ std::string ProtocolSimulationSummary(const ProtocolSimulationResult& result) {
       out << "  " << t.measure << ": " << t.a << " vs " << t.b << " ("
           << (t.design == "within" ? "paired" : "Welch") << "): power " << Fixed(t.power, 2)
           << ", mean g " << Fixed(t.hedges_g.mean, 2) << "\n";
+    for (const PredictedAttentionCheck& c : at.attention_checks) {
+      out << "  attention check " << c.check_index + 1 << " of " << c.block_id << " (expects "
+          << c.expect;
+      if (c.expect == "equal") out << ", tolerance " << Fixed(c.tolerance, 2);
+      out << "): passed by " << (c.answered > 0 ? Fixed(c.pass_rate(), 2) : "—") << " of "
+          << c.answered << " honest answers\n";
+    }
   }
   if (result.sizes.size() > 1) {
     int largest = 0;

@@ -149,11 +149,14 @@ StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
                      });
   if (!status.ok()) return status;
   status = read_rows(
-      std::string("SELECT st.participant_id, c.passed FROM attention_checks c "
-                  "JOIN steps st ON st.id = c.step_id") +
-          kOfParticipants + "ORDER BY st.participant_id",
+      std::string("SELECT st.participant_id, c.passed, c.block_position, c.check_index FROM "
+                  "attention_checks c JOIN steps st ON st.id = c.step_id") +
+          kOfParticipants + "ORDER BY st.participant_id, st.step_index",
       [](ParticipantResults& p, const Statement& s) {
-        (s.ColumnInt(1) != 0 ? p.attention_checks_passed : p.attention_checks_failed) += 1;
+        const bool passed = s.ColumnInt(1) != 0;
+        (passed ? p.attention_checks_passed : p.attention_checks_failed) += 1;
+        p.attention_checks.push_back(
+            {static_cast<int>(s.ColumnInt(2)), static_cast<int>(s.ColumnInt(3)), passed});
         return Status::Ok();
       });
   if (!status.ok()) return status;

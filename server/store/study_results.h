@@ -30,6 +30,14 @@ struct AnsweredQueryResult {
   std::string shown_at, received_at;
 };
 
+// An answered attention check: where it was shown (block position in the participant's order,
+// its index in the block's attention_checks) and whether it passed.
+struct AttentionCheckResult {
+  int block_position = 0;
+  int check_index = 0;
+  bool passed = false;
+};
+
 struct ParticipantResults {
   std::int64_t id = 0;
   std::optional<std::string> label, prolific_pid;
@@ -48,6 +56,7 @@ struct ParticipantResults {
   std::vector<AnsweredQueryResult> answers;    // in the order answered
   std::vector<std::pair<int, int>> ratings;    // (block position, rating 1..5)
   std::vector<std::string> post_surveys_json;  // post-survey responses (JSON objects)
+  std::vector<AttentionCheckResult> attention_checks;  // in the order answered
   int attention_checks_passed = 0, attention_checks_failed = 0;
 };
 
