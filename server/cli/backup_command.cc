@@ -30,6 +30,12 @@ int BackupCommand(const std::vector<std::string>& args) {
     return fail("--out is the database itself");
   auto db = store::Database::Open(db_path, store::Database::Options{.create = false});
   if (!db.ok()) return fail(db.status().message());
+  // The copy's folder is made when missing (backups/ on a first backup).
+  if (const auto folder = std::filesystem::path(out_path).parent_path();
+      !folder.empty() && !std::filesystem::exists(folder, error)) {
+    std::filesystem::create_directories(folder, error);
+    if (error) return fail("cannot create the folder " + folder.string() + ": " + error.message());
+  }
   if (auto s = (*db)->BackupTo(out_path); !s.ok()) return fail(s.message());
 
   // The copy must be sound before anyone relies on it.

@@ -1,6 +1,8 @@
 #include "store/database.h"
 
+#include <fcntl.h>
 #include <sqlite3.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -105,6 +107,24 @@ bool Statement::ColumnIsNull(int column) const {
   return sqlite3_column_type(statement_, column) == SQLITE_NULL;
 }
 
+Status CreatePrivateFile(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+  if (fd >= 0) {
+    // The umask may only take bits away, but say it explicitly.
+    const int changed = ::fchmod(fd, 0600);
+    ::close(fd);
+    if (changed != 0) return Status::Error("chmod 0600 " + path + ": " + std::strerror(errno));
+    return Status::Ok();
+  }
+  if (errno == EEXIST) return Status::Ok();
+  if (errno == ENOENT) {
+    std::string folder = std::filesystem::path(path).parent_path().string();
+    return Status::Error("cannot create " + path + ": the folder " +
+                         (folder.empty() ? std::string(".") : folder) + " does not exist");
+  }
+  return Status::Error("cannot create " + path + ": " + std::strerror(errno));
+}
+
 Status Database::CheckWritable(const std::string& path) {
   std::string folder = std::filesystem::path(path).parent_path().string();
   if (folder.empty()) folder = ".";
@@ -126,6 +146,9 @@ Status Database::CheckWritable(const std::string& path) {
 }
 
 StatusOr<std::unique_ptr<Database>> Database::Open(const std::string& path, Options options) {
+  if (options.create && path != ":memory:" && !path.empty()) {
+    if (Status s = CreatePrivateFile(path); !s.ok()) return s;
+  }
   sqlite3* db = nullptr;
   const int flags =
       SQLITE_OPEN_READWRITE | (options.create ? SQLITE_OPEN_CREATE : 0) | SQLITE_OPEN_NOMUTEX;
@@ -180,6 +203,7 @@ int Database::Changes() const { return sqlite3_changes(db_); }
 Status Database::BackupTo(const std::string& destination) const {
   const std::string partial = destination + ".partial";
   std::remove(partial.c_str());
+  if (Status s = CreatePrivateFile(partial); !s.ok()) return s;
   sqlite3* copy = nullptr;
   int code =
       sqlite3_open_v2(partial.c_str(), &copy, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr);

@@ -74,9 +74,15 @@ class Statement {
   sqlite3_stmt* statement_;
 };
 
+// Creates an empty file at `path` readable and writable by its owner only (0600), unless a file
+// is there already (which is left as it is). What a study stores (Prolific ids, user agents, free
+// text) is for the experimenters, not for every user of the machine.
+Status CreatePrivateFile(const std::string& path);
+
 // One connection. Opened with WAL journaling, synchronous = FULL (a committed transaction is on
-// the disk when Commit() returns), foreign keys on and a busy timeout. Not thread-safe: use one
-// connection per thread.
+// the disk when Commit() returns), foreign keys on and a busy timeout. A database it creates is
+// created 0600 (CreatePrivateFile), and SQLite gives its -wal and -shm files the database's
+// mode. Not thread-safe: use one connection per thread.
 class Database {
  public:
   struct Options {
@@ -121,8 +127,8 @@ class Database {
   }
   // A consistent copy of the whole database at `destination` by SQLite's online backup API, safe
   // while other connections write (WAL: one read snapshot, writers are not blocked). Written to
-  // `destination`.partial first and renamed, so `destination` is never a half copy; an existing
-  // file there is replaced.
+  // `destination`.partial first (created 0600) and renamed, so `destination` is never a half
+  // copy; an existing file there is replaced.
   Status BackupTo(const std::string& destination) const;
 
   // Rows changed by the last INSERT, UPDATE or DELETE.

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# `scalestudy serve` as an experimenter runs it: refuses a study whose videos are missing, serves
-# the demo protocol, plays bots against it with `scalestudy bot`, logs one line per request with
+# `scalestudy serve` as an experimenter runs it: refuses a study whose videos are missing, makes a
+# missing database folder and keeps the database its owner's only (0600), serves the demo protocol, plays bots against it with `scalestudy bot`, logs one line per request with
 # tokens masked, and stops cleanly on SIGTERM. Usage: serve_cli_test.sh SCALESTUDY SOURCE_DIR OUT_DIR
 set -euo pipefail
 scalestudy=$1 source_dir=$2 out=$3
@@ -47,7 +47,16 @@ if "${as_other[@]}" "$scalestudy" serve --protocol "$protocol" --db "$out/shared
 grep -q "$out/shared/s.db is not writable by this user" "$out/err4" || fail "no file message: $(cat "$out/err4")"
 chmod 755 "$out/locked"
 
-"$scalestudy" serve --protocol "$protocol" --db "$out/s.db" --port 0 --allow-missing-videos \
+# A database in a folder that does not exist yet: the folder is made. An existing database that
+# other users may read gets a warning naming the fix.
+mkdir -p "$out/old"
+touch "$out/old/s.db" && chmod 644 "$out/old/s.db"
+"$scalestudy" serve --protocol "$protocol" --db "$out/old/s.db" --web "$out/no-pages" --allow-missing-videos \
+  >/dev/null 2>"$out/err5" || true
+grep -q "can be read by other users of this machine.*chmod 600 $out/old/s.db" "$out/err5" ||
+  fail "no warning about a readable database: $(cat "$out/err5")"
+
+"$scalestudy" serve --protocol "$protocol" --db "$out/new/folder/s.db" --port 0 --allow-missing-videos \
   >"$out/serve.out" 2>"$out/serve.err" &
 server=$!
 trap 'kill $server 2>/dev/null || true' EXIT
@@ -59,11 +68,17 @@ done
 port=$(sed -n 's/.* on 127\.0\.0\.1:\([0-9]*\) .*/\1/p' "$out/serve.out")
 [ -n "$port" ] || fail "no port printed: $(cat "$out/serve.out")"
 grep -q "participant link:  http://127.0.0.1:$port/s/demo_driver" "$out/serve.out" || fail "no participant link"
-[ -f "$out/s.db.secret" ] || fail "no secret file"
+[ -f "$out/new/folder/s.db.secret" ] || fail "no secret file"
 grep -q "experimenter link: http://127.0.0.1:$port/admin" "$out/serve.out" || fail "no experimenter link"
 admin_token=$(sed -n 's/.*admin token (shown this once, only its hash is kept): \([A-Za-z0-9_-]*\)$/\1/p' "$out/serve.out")
 [ ${#admin_token} -eq 32 ] || fail "no admin token printed: $(cat "$out/serve.out")"
-[ "$(stat -c %a "$out/s.db.secret")" = 600 ] || fail "secret file readable by others"
+[ "$(stat -c %a "$out/new/folder/s.db.secret")" = 600 ] || fail "secret file readable by others"
+grep -q "created the folder $out/new/folder" "$out/serve.err" || fail "no message about the new folder"
+# What the study stores is its owner's only: the database, its WAL and shared-memory files.
+for file in s.db s.db-wal s.db-shm; do
+  [ -f "$out/new/folder/$file" ] || fail "no $file"
+  [ "$(stat -c %a "$out/new/folder/$file")" = 600 ] || fail "$file has mode $(stat -c %a "$out/new/folder/$file")"
+done
 
 "$scalestudy" bot --url "http://127.0.0.1:$port" --protocol "$protocol" --participants 3 \
   --concurrency 3 --seed 5 >"$out/bot.out" || fail "bot run: $(cat "$out/bot.out")"
@@ -88,6 +103,6 @@ grep -Eq 'GET /api/participants/\{token\}/step 200' "$out/serve.err" || fail "no
 if grep -Eq '/participants/[A-Za-z0-9_-]{32}' "$out/serve.err"; then fail "a token in the log"; fi
 if grep -qF -- "$admin_token" "$out/serve.err"; then fail "the admin token in the log"; fi
 # The study kept its data: 3 participants completed.
-completed=$(sqlite3 "$out/s.db" "SELECT COUNT(*) FROM participants WHERE status = 'completed'" 2>/dev/null || echo skip)
+completed=$(sqlite3 "$out/new/folder/s.db" "SELECT COUNT(*) FROM participants WHERE status = 'completed'" 2>/dev/null || echo skip)
 [ "$completed" = skip ] || [ "$completed" = 3 ] || fail "completed participants: $completed"
 echo "serve CLI test passed (port $port)"

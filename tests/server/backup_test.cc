@@ -3,6 +3,8 @@
 // working and their progress where it was at the copy.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <atomic>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -28,21 +30,41 @@ TEST(BackupTest, AnOnlineCopyRestoresAndServes) {
     const auto report = bot::RunBots(options, SetFor(protocol));
     ASSERT_EQ(report.completed, 3);
     before = report.runs;
-    // Copies taken while four more participants answer.
+    // Copies taken while four more participants answer: from their first answer on, until they
+    // are done; at least one copy must hold some of their answers and not all of them.
     options.participants = 4;
     options.concurrency = 2;
     options.seed = 22;
-    std::thread answering([&] { EXPECT_EQ(bot::RunBots(options, SetFor(protocol)).completed, 4); });
-    for (int i = 0; i < 3; ++i) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(150));
+    std::atomic<bool> done{false};
+    std::thread answering([&] {
+      EXPECT_EQ(bot::RunBots(options, SetFor(protocol)).completed, 4);
+      done = true;
+    });
+    const std::int64_t first_wave = CountRows(db, "answers");
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    while (!done && CountRows(db, "answers") == first_wave &&
+           std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    std::vector<std::int64_t> copied_answers;
+    while (!done && copied_answers.size() < 50) {
       EXPECT_EQ(BackupCommand({"--db", db, "--out", dir + "/copy.sqlite3"}), 0);
+      copied_answers.push_back(CountRows(dir + "/copy.sqlite3", "answers"));
     }
     answering.join();
+    const std::int64_t all_answers = CountRows(db, "answers");
+    EXPECT_TRUE(std::any_of(copied_answers.begin(), copied_answers.end(),
+                            [&](std::int64_t n) { return n > first_wave && n < all_answers; }))
+        << "no copy was taken while the answers were being written (" << copied_answers.size()
+        << " copies)";
   }
   EXPECT_FALSE(std::filesystem::exists(dir + "/copy.sqlite3.partial"));
-  const auto perms = std::filesystem::status(dir + "/copy.sqlite3.secret").permissions();
-  EXPECT_EQ(perms & (std::filesystem::perms::group_all | std::filesystem::perms::others_all),
-            std::filesystem::perms::none);
+  // The copy and its secret are the owner's only (they hold recruitment ids and free text).
+  for (const std::string file : {"/copy.sqlite3", "/copy.sqlite3.secret"}) {
+    const auto perms = std::filesystem::status(dir + file).permissions();
+    EXPECT_EQ(perms & (std::filesystem::perms::group_all | std::filesystem::perms::others_all),
+              std::filesystem::perms::none)
+        << file;
+  }
   const std::int64_t copied = CountRows(dir + "/copy.sqlite3", "answers");
   EXPECT_GE(copied, 3 * 15);
   EXPECT_LE(copied, CountRows(db, "answers"));
@@ -65,6 +87,10 @@ TEST(BackupTest, AnOnlineCopyRestoresAndServes) {
   auto check = store::Database::Open(db).value()->Prepare("PRAGMA integrity_check").value();
   ASSERT_TRUE(check.Step().value());
   EXPECT_EQ(check.ColumnText(0), "ok");
+
+  // A copy into a folder that does not exist yet makes the folder.
+  EXPECT_EQ(BackupCommand({"--db", db, "--out", dir + "/backups/new/copy.sqlite3"}), 0);
+  EXPECT_TRUE(std::filesystem::is_regular_file(dir + "/backups/new/copy.sqlite3"));
 
   // Refusals name the problem.
   EXPECT_EQ(BackupCommand({"--db", dir + "/none.sqlite3", "--out", dir + "/x.sqlite3"}), 1);

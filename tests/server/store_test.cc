@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -35,6 +36,34 @@ class StoreTest : public ::testing::Test {
 
   std::string path_;
 };
+
+// What a study stores is for its experimenters: a new database, its WAL and shared memory, and
+// a backup of it are readable by their owner only, whatever the umask lets through.
+TEST_F(StoreTest, FilesItCreatesAreTheOwnersOnly) {
+  const mode_t umask_before = ::umask(022);
+  const std::string backup = path_ + ".backup";
+  {
+    auto db = Open();
+    ASSERT_TRUE(Migrate(*db).ok());
+    ASSERT_TRUE(db->Run("INSERT INTO studies (id, title, protocol_json, protocol_sha256) VALUES "
+                        "('s', 't', '{}', 'x')")
+                    .ok());
+    ASSERT_TRUE(db->BackupTo(backup).ok());
+    for (const std::string& file : {path_, path_ + "-wal", path_ + "-shm", backup}) {
+      struct stat info {};
+      ASSERT_EQ(::stat(file.c_str(), &info), 0) << file;
+      EXPECT_EQ(info.st_mode & 0777, 0600u) << file;
+    }
+  }
+  ::umask(umask_before);
+  std::filesystem::remove(backup);
+  // A file that is there already is opened as it is (an administrator's chmod stays).
+  ::chmod(path_.c_str(), 0640);
+  Open();
+  struct stat info {};
+  ASSERT_EQ(::stat(path_.c_str(), &info), 0);
+  EXPECT_EQ(info.st_mode & 0777, 0640u);
+}
 
 TEST_F(StoreTest, OpensWithWalFullSyncForeignKeysAndBusyTimeout) {
   auto db = Open();
