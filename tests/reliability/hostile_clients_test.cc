@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cstdio>
 #include <fstream>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -315,16 +316,27 @@ TEST_F(HostileClientsTest, IdleSlowAndBusyConnectionsDoNotStopAParticipant) {
 TEST_F(HostileClientsTest, IdleConnectionsCloseAfterTheKeepAliveTimeoutAndTheCapAnswers503) {
   StartServer({"--keep-alive-timeout", "1", "--max-connections", "50"});
   std::vector<int> fds;
+  const auto opened = std::chrono::steady_clock::now();
   for (int i = 0; i < 50; ++i) fds.push_back(ConnectLoopback(port_));
   // The 51st connection gets a 503 at once, and the reason in the log.
   const int extra = ConnectLoopback(port_);
   EXPECT_EQ(ReadStatus(extra, seconds(10)), 503);
   ::close(extra);
-  // The idle ones are closed after about a second.
-  std::this_thread::sleep_for(milliseconds(2500));
-  int closed = 0;
-  for (int fd : fds) closed += DrainOpen(fd) ? 0 : 1;
-  EXPECT_EQ(closed, 50);
+  // The idle ones are closed after the timeout, not before: each one's close is seen by polling,
+  // and none may come sooner than the second (less a margin for the clocks' granularity).
+  std::vector<std::optional<std::chrono::steady_clock::duration>> closed_after(fds.size());
+  const auto deadline = opened + seconds(10);
+  while (std::chrono::steady_clock::now() < deadline &&
+         std::count(closed_after.begin(), closed_after.end(), std::nullopt) > 0) {
+    for (size_t i = 0; i < fds.size(); ++i)
+      if (!closed_after[i] && !DrainOpen(fds[i]))
+        closed_after[i] = std::chrono::steady_clock::now() - opened;
+    std::this_thread::sleep_for(milliseconds(20));
+  }
+  for (size_t i = 0; i < fds.size(); ++i) {
+    ASSERT_TRUE(closed_after[i]) << "connection " << i << " still open after 10 s";
+    EXPECT_GE(*closed_after[i], milliseconds(900)) << "connection " << i << " closed too soon";
+  }
   for (int fd : fds) ::close(fd);
   httplib::Client api(server_->url());
   auto health = api.Get("/healthz");
