@@ -94,8 +94,14 @@ void Canvas::Fill(Color c) {
 
 void Canvas::Blend(int x, int y, Color c, double coverage) {
   if (x < 0 || y < 0 || x >= width_ || y >= height_ || coverage <= 0.0) return;
-  const double a = std::min(1.0, coverage);
   std::uint8_t* p = pixels_.data() + (static_cast<size_t>(y) * width_ + x) * 3;
+  if (coverage >= 1.0) {  // inside the shape, most pixels: the colour itself, no rounding
+    p[0] = c.r;
+    p[1] = c.g;
+    p[2] = c.b;
+    return;
+  }
+  const double a = coverage;
   p[0] = static_cast<std::uint8_t>(std::lround(p[0] + a * (c.r - p[0])));
   p[1] = static_cast<std::uint8_t>(std::lround(p[1] + a * (c.g - p[1])));
   p[2] = static_cast<std::uint8_t>(std::lround(p[2] + a * (c.b - p[2])));

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <filesystem>
 #include <functional>
+#include <iomanip>
 #include <iostream>
 #include <memory>
 #include <mutex>
@@ -98,18 +99,33 @@ int RenderCommand(const std::vector<std::string>& args) {
     return 1;
   }
   const auto start = std::chrono::steady_clock::now();
+  auto seconds = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  // What is to be rendered, and a line of progress each tenth of it (a first render of a set
+  // takes minutes; it must not look stuck).
+  std::vector<size_t> todo;
+  int skipped = 0;
+  for (size_t i = 0; i < ids.size(); ++i) {
+    if (!force && UpToDate(videos / (ids[i] + ".mp4"), videos / (ids[i] + ".jpg"), input)) {
+      ++skipped;
+    } else {
+      todo.push_back(i);
+    }
+  }
+  if (!todo.empty())
+    std::cerr << "rendering " << todo.size() << " videos on " << threads << " threads (" << skipped
+              << " up to date)\n";
+  const size_t report_every = std::max<size_t>(1, todo.size() / 10);
   std::atomic<size_t> next{0};
-  std::atomic<int> rendered{0}, skipped{0};
-  std::mutex error_mutex;
+  std::atomic<int> rendered{0};
+  std::mutex error_mutex;  // also orders the progress lines
   std::string first_error;
   auto worker = [&] {
-    for (size_t i = next++; i < ids.size(); i = next++) {
+    for (size_t k = next++; k < todo.size(); k = next++) {
+      const size_t i = todo[k];
       const fs::path mp4 = videos / (ids[i] + ".mp4");
       const fs::path poster = videos / (ids[i] + ".jpg");
-      if (!force && UpToDate(mp4, poster, input)) {
-        ++skipped;
-        continue;
-      }
       // Write under temporary names and rename, so an interrupted run leaves no half video.
       const fs::path tmp_mp4 = videos / (ids[i] + ".tmp.mp4");
       const fs::path tmp_poster = videos / (ids[i] + ".tmp.jpg");
@@ -125,7 +141,13 @@ int RenderCommand(const std::vector<std::string>& args) {
         if (first_error.empty()) first_error = s.message();
         continue;
       }
-      ++rendered;
+      const int done = ++rendered;
+      if (done % report_every == 0 || done == static_cast<int>(todo.size())) {
+        std::lock_guard lock(error_mutex);
+        std::cerr << "  " << done << " / " << todo.size() << " videos (" << std::fixed
+                  << std::setprecision(0) << seconds() << " s)\n"
+                  << std::defaultfloat;
+      }
     }
   };
   std::vector<std::thread> pool;
@@ -137,8 +159,7 @@ int RenderCommand(const std::vector<std::string>& args) {
     return 1;
   }
   std::cerr << "rendered " << rendered << " videos, " << skipped << " up to date, into "
-            << videos.string() << " in "
-            << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()
+            << videos.string() << " in " << std::fixed << std::setprecision(1) << seconds()
             << " s\n";
   return 0;
 }

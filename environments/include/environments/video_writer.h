@@ -25,14 +25,25 @@ class VideoWriter {
                                                            int width, int height);
   ~VideoWriter();
 
+  // The first frame is also the poster (encoded by a short ffmpeg run of its own: a second
+  // output of the video's ffmpeg would cost a third of its time).
   base::Status AddFrame(const Canvas& frame);
   // Flushes and waits for ffmpeg; an error if it failed.
   base::Status Close();
 
  private:
-  explicit VideoWriter(std::FILE* pipe, std::string path) : pipe_(pipe), path_(std::move(path)) {}
+  VideoWriter(std::FILE* pipe, std::string path, std::string poster_path, int width, int height)
+      : pipe_(pipe),
+        path_(std::move(path)),
+        poster_path_(std::move(poster_path)),
+        width_(width),
+        height_(height) {}
+  base::Status WritePoster(const Canvas& frame) const;
+
   std::FILE* pipe_;
-  std::string path_;
+  std::string path_, poster_path_;
+  int width_, height_;
+  bool poster_written_ = false;
 };
 
 }  // namespace environments
