@@ -1,6 +1,7 @@
 # Storage: SQLite, schema from the numbered files in migrations/ compiled into the binary.
 find_package(SQLite3 REQUIRED)
-file(GLOB SCALESTUDY_MIGRATIONS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/migrations/*.sql)
+file(GLOB SCALESTUDY_MIGRATIONS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/migrations/*.sql
+  ${PROJECT_SOURCE_DIR}/migrations/postgresql/*.sql)
 set(SCALESTUDY_EMBEDDED_MIGRATIONS ${CMAKE_CURRENT_BINARY_DIR}/embedded_migrations.cc)
 add_custom_command(
   OUTPUT ${SCALESTUDY_EMBEDDED_MIGRATIONS}
@@ -13,10 +14,16 @@ add_library(scalestudy_vocabulary study/vocabulary.cc)
 target_include_directories(scalestudy_vocabulary PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(scalestudy_vocabulary PUBLIC base)
 
-add_library(scalestudy_store store/database.cc store/migrations.cc store/study_store.cc
-  store/connection_pool.cc store/study_export.cc store/study_results.cc ${SCALESTUDY_EMBEDDED_MIGRATIONS})
+# One store, two backends: SQLite (embedded, the default) and PostgreSQL through libpq (replicas).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
+add_library(scalestudy_store store/database.cc store/sql_dialect.cc store/sqlite_database.cc
+  store/postgres_database.cc store/migrations.cc store/connection_pool.cc
+  store/participant_store.cc store/response_store.cc store/admin_store.cc
+  store/study_export.cc store/study_results.cc ${SCALESTUDY_EMBEDDED_MIGRATIONS})
 target_include_directories(scalestudy_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(scalestudy_store PUBLIC base scalestudy_vocabulary SQLite::SQLite3)
+target_link_libraries(scalestudy_store PUBLIC base scalestudy_vocabulary SQLite::SQLite3
+  PRIVATE PkgConfig::LIBPQ)
 
 # The study: protocols, step plans, tokens and the engine. No HTTP.
 add_library(scalestudy_study study/protocol.cc study/step_plan.cc study/token.cc
@@ -52,7 +59,6 @@ target_link_libraries(scalestudy_admin PUBLIC scalestudy_study scalestudy_analys
 
 # HTTP: the server on Boost.Beast / Boost.Asio (header-only), the bots on cpp-httplib's client
 # (from Debian, a compiled library: its pkg-config flags must be used).
-find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 add_library(scalestudy_http http/byte_range.cc http/form_body.cc http/request_limits.cc
   http/message.cc http/router.cc http/body_budget.cc http/http_server.cc http/api_error.cc

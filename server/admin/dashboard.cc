@@ -4,8 +4,8 @@
 
 #include "analysis/study_analysis.h"
 #include "store/database.h"
+#include "store/response_store.h"
 #include "store/study_results.h"
-#include "store/study_store.h"
 #include "study/step_plan.h"
 
 namespace scalestudy::admin {
@@ -118,7 +118,7 @@ base::StatusOr<json> Dashboard::Participant(std::int64_t participant_id) {
     auto results = store::LoadParticipantResults(*db, protocol.study_id, participant_id);
     if (!results.ok()) return StorageError(study_, results.status());
     if (results->empty()) return base::Status::NotFound("participant", "no such participant");
-    auto stored = store::StudyStore(*db).LoadPosteriorSnapshots(results->front().id);
+    auto stored = store::ResponseStore(*db).LoadPosteriorSnapshots(results->front().id);
     if (!stored.ok()) return StorageError(study_, stored.status());
     found = std::move(results).value();
     snapshots = std::move(stored).value();
@@ -224,7 +224,7 @@ base::StatusOr<json> Dashboard::Summary() {
           continue;
         }
       }
-      auto snapshots = store::StudyStore(*db).LoadPosteriorSnapshots(p.id);
+      auto snapshots = store::ResponseStore(*db).LoadPosteriorSnapshots(p.id);
       if (!snapshots.ok()) return StorageError(study_, snapshots.status());
       to_measure.emplace_back(&p, std::move(snapshots).value());
     }

@@ -199,7 +199,7 @@ base::StatusOr<std::vector<ParticipantMeasures>> MeasureStudy(store::Database& d
   std::vector<ParticipantMeasures> measures;
   for (const auto& p : *participants) {
     if (!include_incomplete && p.status != study::ParticipantStatus::kCompleted) continue;
-    auto snapshots = store::StudyStore(db).LoadPosteriorSnapshots(p.id);
+    auto snapshots = store::ResponseStore(db).LoadPosteriorSnapshots(p.id);
     if (!snapshots.ok()) return snapshots.status();
     auto measured = MeasureParticipant(protocol, learner, p, *snapshots, source);
     if (!measured.ok()) return measured.status();

@@ -13,8 +13,8 @@
 
 #include "base/status.h"
 #include "learner/posterior.h"
+#include "store/response_store.h"
 #include "store/study_results.h"
-#include "store/study_store.h"
 #include "study/protocol.h"
 #include "study/study_learner.h"
 
@@ -67,7 +67,7 @@ base::StatusOr<std::vector<LearnerAnswer>> LearnerAnswers(
     const study::Protocol& protocol, const store::ParticipantResults& participant,
     const learner::TrajectorySet& set);
 
-// `snapshots` are the participant's posterior snapshots (StudyStore::LoadPosteriorSnapshots).
+// `snapshots` are the participant's posterior snapshots (ResponseStore::LoadPosteriorSnapshots).
 base::StatusOr<ParticipantMeasures> MeasureParticipant(
     const study::Protocol& protocol, const study::StudyLearner& learner,
     const store::ParticipantResults& participant,

@@ -14,9 +14,9 @@
 #include "cli/output_file.h"
 #include "export/table_formats.h"
 #include "learner/trajectory_set.h"
+#include "store/admin_store.h"
 #include "store/database.h"
 #include "store/migrations.h"
-#include "store/study_store.h"
 #include "study/protocol.h"
 #include "study/study_files.h"
 #include "study/study_learner.h"
@@ -61,7 +61,8 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
   };
   if (db_path.empty() || protocol_path.empty() || out_dir.empty())
     return fail("--db FILE, --protocol FILE and --out DIR are required", 2);
-  if (!std::filesystem::is_regular_file(db_path)) return fail(db_path + ": no such database");
+  if (!store::IsPostgresTarget(db_path) && !std::filesystem::is_regular_file(db_path))
+    return fail(db_path + ": no such database");
   if (!mixed_validation.empty() && first_answers == 0)
     return fail(
         "--mixed-validation needs --first-answers K (the answers each posterior learns from)", 2);
@@ -73,16 +74,16 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
   }
   auto protocol = study::LoadProtocol(protocol_path);
   if (!protocol.ok()) return fail(protocol.status().message());
-  auto db = store::Database::Open(db_path, store::Database::Options{.create = false});
+  auto db = store::Database::Open(db_path, store::DatabaseOptions{.create = false});
   if (!db.ok()) return fail(db.status().message());
   auto version = store::SchemaVersion(**db);
   if (!version.ok()) return fail(db_path + ": " + version.status().message());
-  const int latest = static_cast<int>(store::BuiltInMigrations().size());
+  const int latest = static_cast<int>(store::BuiltInMigrations((*db)->dialect()).size());
   if (*version != latest)
     return fail(db_path + " has schema version " + std::to_string(*version) + ", this scalestudy " +
                 std::to_string(latest) + ": run scalestudy migrate --db " + db_path +
                 " (or serve it once) first");
-  auto stored = store::StudyStore(**db).StoredProtocolSha256(protocol->study_id);
+  auto stored = store::AdminStore(**db).StoredProtocolSha256(protocol->study_id);
   if (!stored.ok()) return fail(db_path + ": " + stored.status().message());
   if (!stored->has_value())
     return fail(db_path + " has no study '" + protocol->study_id + "' (the id in " + protocol_path +

@@ -3,7 +3,7 @@
 
 #include "cli/commands.h"
 #include "cli/options.h"
-#include "store/database.h"
+#include "store/sqlite_database.h"
 
 namespace scalestudy {
 
@@ -24,11 +24,16 @@ int BackupCommand(const std::vector<std::string>& args) {
     return code;
   };
   if (db_path.empty() || out_path.empty()) return fail("--db FILE and --out FILE are required", 2);
+  if (store::IsPostgresTarget(db_path))
+    return fail(
+        "a PostgreSQL database is backed up by PostgreSQL's own tools (pg_dump, or the "
+        "server's continuous archiving); to copy one study out of it, use scalestudy copy-db",
+        2);
   if (!std::filesystem::is_regular_file(db_path)) return fail(db_path + ": no such database");
   std::error_code error;
   if (std::filesystem::equivalent(db_path, out_path, error))
     return fail("--out is the database itself");
-  auto db = store::Database::Open(db_path, store::Database::Options{.create = false});
+  auto db = store::SqliteDatabase::Open(db_path, store::DatabaseOptions{.create = false});
   if (!db.ok()) return fail(db.status().message());
   // The copy's folder is made when missing (backups/ on a first backup).
   if (const auto folder = std::filesystem::path(out_path).parent_path();
@@ -39,7 +44,7 @@ int BackupCommand(const std::vector<std::string>& args) {
   if (auto s = (*db)->BackupTo(out_path); !s.ok()) return fail(s.message());
 
   // The copy must be sound before anyone relies on it.
-  auto copy = store::Database::Open(out_path, store::Database::Options{.create = false});
+  auto copy = store::Database::Open(out_path, store::DatabaseOptions{.create = false});
   if (!copy.ok()) return fail(copy.status().message());
   auto check = (*copy)->Query("PRAGMA integrity_check");
   if (!check.ok()) return fail(out_path + ": " + check.status().message());

@@ -57,8 +57,9 @@ int ExportCommand(const std::vector<std::string>& args) {
   };
   if (db_path.empty() || out_dir.empty()) return fail("--db FILE and --out DIR are required", 2);
   if (format != "csv" && format != "json") return fail("--format must be csv or json", 2);
-  if (!std::filesystem::is_regular_file(db_path)) return fail(db_path + ": no such database");
-  auto db = store::Database::Open(db_path, store::Database::Options{.create = false});
+  if (!store::IsPostgresTarget(db_path) && !std::filesystem::is_regular_file(db_path))
+    return fail(db_path + ": no such database");
+  auto db = store::Database::Open(db_path, store::DatabaseOptions{.create = false});
   if (!db.ok()) return fail(db.status().message());
   auto study = ChooseStudy(**db, db_path, study_id);
   if (!study.ok())

@@ -13,7 +13,8 @@ int MigrateCommand(const std::vector<std::string>& args) {
   po::options_description options(
       "scalestudy migrate: bring a study database to the current schema");
   options.add_options()("help,h", "show this help")("db", po::value(&db_path),
-                                                    "SQLite database file (created if missing)");
+                                                    "SQLite database file (created if missing) or "
+                                                    "PostgreSQL URI (postgresql://...)");
   po::variables_map vm;
   if (auto exit_code = ParseOptions(args, options, vm, "scalestudy migrate")) return *exit_code;
   if (db_path.empty()) {

@@ -128,7 +128,7 @@ base::StatusOr<Replication> RunOnce(const study::Protocol& protocol,
   } cleanup{dir};
   const std::string db_path = (dir / "study.sqlite3").string();
   study::EngineOptions engine_options;
-  engine_options.database_path = db_path;
+  engine_options.database = db_path;
   engine_options.secret_key = "scalestudy-simulate-" + std::to_string(seed);
   engine_options.learning_slots = 1;
   engine_options.seed = seed & study::kMaxStudySeed;

@@ -21,6 +21,7 @@
 #include "http/study_server.h"
 #include "learner/trajectory_set.h"
 #include "store/database.h"
+#include "store/sqlite_database.h"
 #include "study/admin_auth.h"
 #include "study/engine.h"
 #include "study/protocol.h"
@@ -65,6 +66,12 @@ struct Storage {
 
 base::StatusOr<Storage> OpenStorage(const ServeOptions& options, const std::string& study_id) {
   Storage storage{options.db_path, ""};
+  if (store::IsPostgresTarget(storage.db_path)) {  // a server's database: nothing on this disk
+    auto secret = study::LoadOrCreateSecret(options.secret_path);
+    if (!secret.ok()) return secret.status();
+    storage.secret = *secret;
+    return storage;
+  }
   if (storage.db_path.empty()) storage.db_path = "data/" + study_id + ".sqlite3";
   // A new database's folder is made, as export and analyze make their output folders.
   const std::filesystem::path folder = std::filesystem::path(storage.db_path).parent_path();
@@ -76,7 +83,7 @@ base::StatusOr<Storage> OpenStorage(const ServeOptions& options, const std::stri
                                  " for the database " + storage.db_path + ": " + error.message());
     std::cerr << "scalestudy serve: created the folder " << folder.string() << "\n";
   }
-  if (auto writable = store::Database::CheckWritable(storage.db_path); !writable.ok())
+  if (auto writable = store::SqliteDatabase::CheckWritable(storage.db_path); !writable.ok())
     return writable;
   struct stat file {};
   if (::stat(storage.db_path.c_str(), &file) == 0 && (file.st_mode & 077) != 0) {
@@ -173,7 +180,7 @@ int RunServe(const ServeOptions& options) {
     std::cerr << UtcNow() << " " << line << "\n";
   };
   auto engine = study::StudyEngine::Create(std::move(loaded->protocol), std::move(loaded->set),
-                                           {.database_path = storage->db_path,
+                                           {.database = storage->db_path,
                                             .secret_key = storage->secret,
                                             .database_connections = 8,
                                             .log = log,

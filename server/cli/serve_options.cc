@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "cli/options.h"
+#include "store/database.h"
 #include "study/protocol.h"
 
 namespace scalestudy {
@@ -26,6 +27,11 @@ base::Status ServeOptions::Validate() const {
     return base::Status::InvalidArgument(option, std::string(option) + ": " + what);
   };
   if (protocol_path.empty()) return invalid("--protocol", "a protocol FILE is required");
+  if (store::IsPostgresTarget(db_path) && secret_path.empty())
+    return invalid("--secret-file",
+                   "required with a PostgreSQL --db: every server of the database must make the "
+                   "same participant links, so give them all the same secret file (created by the "
+                   "first server that finds none)");
   if (port < 0 || port > 65535) return invalid("--port", "must be in [0, 65535]");
   if (threads < 1) return invalid("--threads", "must be at least 1");
   if (io_threads < 0) return invalid("--io-threads", "must be at least 0 (0: one per core)");
@@ -49,14 +55,18 @@ std::optional<int> ReadServeOptions(const std::vector<std::string>& args, ServeO
   po::options_description options("scalestudy serve: run a study (pages, JSON API, videos)");
   options.add_options()("help,h", "show this help")("protocol", po::value(&out.protocol_path),
                                                     "the study protocol (study_protocols/*.json)")(
-      "db", po::value(&out.db_path), "SQLite database (default: data/<study id>.sqlite3)")(
+      "db", po::value(&out.db_path),
+      "the study database: an SQLite file (default: data/<study id>.sqlite3), or a PostgreSQL "
+      "connection URI postgresql://USER@HOST:PORT/DB, which any number of servers may share (the "
+      "password from PGPASSWORD or ~/.pgpass)")(
       "host", po::value(&out.host)->default_value(defaults.host), "address to listen on")(
       "port", po::value(&out.port)->default_value(defaults.port),
       "port (0: any free port, printed)")("web",
                                           po::value(&out.web_dir)->default_value(defaults.web_dir),
                                           "folder of the participant pages")(
       "secret-file", po::value(&out.secret_path),
-      "the server secret for participant links (default: <db>.secret; created if missing)")(
+      "the server secret for participant links (default: <db>.secret for an SQLite file; "
+      "required with PostgreSQL, the same file for every server; created if missing)")(
       "public-url", po::value(&out.public_url),
       "the address participants use, for the printed links (default: http://host:port)")(
       "threads", po::value(&out.threads)->default_value(defaults.threads),

@@ -18,11 +18,11 @@ namespace scalestudy {
 
 struct ServeOptions {
   std::string protocol_path;                 // --protocol: required
-  std::string db_path;                       // --db; "": data/<study id>.sqlite3
+  std::string db_path;                       // --db: a file or a URI; "": data/<study id>.sqlite3
   std::string host = "127.0.0.1";            // --host: the address to listen on
   int port = 8080;                           // --port; 0: any free port (printed)
   std::string web_dir = SCALESTUDY_WEB_DIR;  // --web: the participant pages
-  std::string secret_path;                   // --secret-file; "": <db>.secret
+  std::string secret_path;                   // --secret-file; "": <db>.secret (SQLite only)
   std::string public_url;                    // --public-url; "": http://host:port
   int threads = 16;                   // --threads: workers for the database and the learner, >= 1
   int io_threads = 0;                 // --io-threads: the event loop's threads; 0: one per core

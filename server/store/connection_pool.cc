@@ -2,21 +2,28 @@
 
 namespace scalestudy::store {
 
-StatusOr<std::unique_ptr<ConnectionPool>> ConnectionPool::Open(const std::string& path, int size) {
+StatusOr<std::unique_ptr<ConnectionPool>> ConnectionPool::Open(const std::string& target,
+                                                               int size) {
   std::unique_ptr<ConnectionPool> pool(new ConnectionPool());
   for (int i = 0; i < std::max(1, size); ++i) {
-    auto db = Database::Open(path, Database::Options{.create = false, .writers = &pool->writers_});
+    auto db = Database::Open(target, DatabaseOptions{.create = false, .writers = &pool->writers_});
     if (!db.ok()) return db.status();
+    pool->dialect_ = (*db)->dialect();
     pool->idle_.push_back(std::move(db).value());
   }
   return pool;
 }
 
 ConnectionPool::Lease ConnectionPool::Acquire() {
-  std::unique_lock lock(mutex_);
-  available_.wait(lock, [&] { return !idle_.empty(); });
-  std::unique_ptr<Database> db = std::move(idle_.back());
-  idle_.pop_back();
+  std::unique_ptr<Database> db;
+  {
+    std::unique_lock lock(mutex_);
+    available_.wait(lock, [&] { return !idle_.empty(); });
+    db = std::move(idle_.back());
+    idle_.pop_back();
+  }
+  // Outside the pool's lock: a reconnect may wait for the server's connect timeout.
+  if (db->Broken()) db->Reconnect();
   return Lease(*this, std::move(db));
 }
 

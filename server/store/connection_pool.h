@@ -1,6 +1,9 @@
-// A fixed set of SQLite connections to one database file, lent out one per request (a
-// connection is not thread-safe). Acquire blocks while all are lent. The connections' write
-// transactions queue on one mutex (Database::Options::writers), not on SQLite's busy handler.
+// A fixed set of connections to one database (an SQLite file or a PostgreSQL server), lent out
+// one per request (a connection is not thread-safe). Acquire blocks while all are lent. SQLite:
+// the connections' write transactions queue on one mutex (DatabaseOptions::writers), not on
+// SQLite's busy handler. PostgreSQL: a connection found broken (the server restarted) is
+// reconnected before it is lent; if that fails it is lent anyway and its calls answer
+// kUnavailable (the client's 503), so the pool recovers by itself once the server is back.
 #ifndef SERVER_STORE_CONNECTION_POOL_H_
 #define SERVER_STORE_CONNECTION_POOL_H_
 
@@ -31,9 +34,11 @@ class ConnectionPool {
     std::unique_ptr<Database> db_;
   };
 
-  // Opens `size` connections (>= 1) to an existing, migrated database.
-  static StatusOr<std::unique_ptr<ConnectionPool>> Open(const std::string& path, int size);
+  // Opens `size` connections (>= 1) to an existing, migrated database: a file path or a
+  // PostgreSQL URI (Database::Open).
+  static StatusOr<std::unique_ptr<ConnectionPool>> Open(const std::string& target, int size);
   Lease Acquire();
+  Dialect dialect() const { return dialect_; }
 
  private:
   ConnectionPool() = default;
@@ -43,6 +48,7 @@ class ConnectionPool {
   std::mutex mutex_;
   std::condition_variable available_;
   std::vector<std::unique_ptr<Database>> idle_;
+  Dialect dialect_ = Dialect::kSqlite;
 };
 
 }  // namespace scalestudy::store

@@ -1,5 +1,7 @@
-// Forward-only schema migrations: numbered SQL files in migrations/ (NNNN_name.sql), compiled into
-// the binary, applied in one transaction, each recorded in schema_migrations.
+// Forward-only schema migrations: numbered SQL files, compiled into the binary, applied in one
+// transaction, each recorded in schema_migrations. One file per dialect and version:
+// migrations/NNNN_name.sql (SQLite) and migrations/postgresql/NNNN_name.sql (PostgreSQL), the
+// same numbers and names (checked at build time); a test proves the two schemas equal.
 #ifndef SERVER_STORE_MIGRATIONS_H_
 #define SERVER_STORE_MIGRATIONS_H_
 
@@ -16,8 +18,8 @@ struct Migration {
   std::string sql;
 };
 
-// The files of migrations/ at build time, in version order.
-const std::vector<Migration>& BuiltInMigrations();
+// The files of migrations/ (or migrations/postgresql/) at build time, in version order.
+const std::vector<Migration>& BuiltInMigrations(Dialect dialect);
 
 struct MigrationReport {
   int from_version = 0;
@@ -29,9 +31,11 @@ StatusOr<int> SchemaVersion(Database& db);
 
 // Applies every migration above the database's version in one transaction: all or nothing.
 // Migrations must be numbered 1..n without gaps; a database newer than the newest migration is
-// an error (an older scalestudy must not write to it).
-StatusOr<MigrationReport> Migrate(Database& db,
-                                  const std::vector<Migration>& migrations = BuiltInMigrations());
+// an error (an older scalestudy must not write to it). On PostgreSQL, servers starting together
+// migrate one after the other (an advisory lock held by the transaction). Default: the built-in
+// migrations of the database's dialect.
+StatusOr<MigrationReport> Migrate(Database& db);
+StatusOr<MigrationReport> Migrate(Database& db, const std::vector<Migration>& migrations);
 
 }  // namespace scalestudy::store
 

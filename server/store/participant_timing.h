@@ -1,32 +1,44 @@
 // How long a participant took, as SQL over a participants row aliased `p`, so that the export and
-// the dashboard (study_results.h) measure it the same way. Times are the server's: steps.shown_at
+// the dashboard (study_results.h) measure it the same way, on either backend and to the same
+// digit (integer milliseconds, then integer rounding). Times are the server's: steps.shown_at
 // (first served) and steps.answered_at.
 #ifndef SERVER_STORE_PARTICIPANT_TIMING_H_
 #define SERVER_STORE_PARTICIPANT_TIMING_H_
 
 #include <string>
 
+#include "store/sql_dialect.h"
+
 namespace scalestudy::store {
 
-// Seconds from registration to completion; NULL until completed.
-inline constexpr char kSecondsToCompleteSql[] =
-    "(CASE WHEN p.completed_at IS NULL THEN NULL ELSE round((julianday(p.completed_at) - "
-    "julianday(p.created_at)) * 86400, 1) END)";
+// Non-negative milliseconds `ms` in tenths of a second, rounded half up (an integer).
+inline std::string TenthsOfMs(const std::string& ms) { return "((" + ms + " + 50) / 100)"; }
+
+// Seconds from registration to completion, to 0.1 s; NULL until completed.
+inline std::string SecondsToCompleteSql(const SqlDialect& sql) {
+  return "(CASE WHEN p.completed_at IS NULL THEN NULL ELSE " +
+         TenthsOfMs(sql.MillisecondsBetween("p.created_at", "p.completed_at")) + " / 10.0 END)";
+}
 
 // Seconds per block, in the participant's block order, space separated ("61.2 48.0"): from its
 // first question shown to its last question answered, for the blocks with an answered question.
-inline constexpr char kBlockSecondsSql[] =
-    "(SELECT group_concat(seconds, ' ') FROM (SELECT printf('%.1f', (julianday(MAX(b.answered_at)) "
-    "- julianday(MIN(b.shown_at))) * 86400) AS seconds FROM steps b WHERE b.participant_id = p.id "
-    "AND b.kind IN ('query', 'attention_check') GROUP BY b.block_position HAVING "
-    "MAX(b.answered_at) IS NOT NULL ORDER BY b.block_position))";
+inline std::string BlockSecondsSql(const SqlDialect& sql) {
+  const std::string tenths =
+      TenthsOfMs(sql.MillisecondsBetween("MIN(b.shown_at)", "MAX(b.answered_at)"));
+  return "(SELECT " + sql.GroupConcat("seconds", "' '", "position") +
+         " FROM (SELECT b.block_position AS position, CAST(" + tenths +
+         " / 10 AS TEXT) || '.' || "
+         "CAST(" +
+         tenths +
+         " % 10 AS TEXT) AS seconds FROM steps b WHERE b.participant_id = p.id "
+         "AND b.kind IN ('query', 'attention_check') GROUP BY b.block_position HAVING "
+         "MAX(b.answered_at) IS NOT NULL ORDER BY b.block_position) AS blocks)";
+}
 
 // Milliseconds between a step first served and its answer received, by the server's clock, for
 // a steps row aliased `s` and its answer row aliased `answer` (with received_at).
-inline std::string ServerMsSql(const std::string& answer) {
-  return "CAST(round((julianday(" + answer +
-         ".received_at) - julianday(s.shown_at)) * 86400000) "
-         "AS INTEGER)";
+inline std::string ServerMsSql(const SqlDialect& sql, const std::string& answer) {
+  return sql.MillisecondsBetween("s.shown_at", answer + ".received_at");
 }
 
 }  // namespace scalestudy::store

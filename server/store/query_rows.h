@@ -61,6 +61,14 @@ StatusOr<std::vector<T>> QueryAll(StatusOr<Statement> statement, Read read) {
   }
 }
 
+// The integer in the first column of a query's one row (a count), 0 without a row.
+inline StatusOr<std::int64_t> QueryInt(StatusOr<Statement> statement) {
+  auto value = QueryOne<std::int64_t>(std::move(statement),
+                                      [](const Statement& s) { return s.ColumnInt(0); });
+  if (!value.ok()) return value.status();
+  return value->value_or(0);
+}
+
 }  // namespace scalestudy::store
 
 #endif  // SERVER_STORE_QUERY_ROWS_H_

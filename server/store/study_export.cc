@@ -18,13 +18,13 @@ StatusOr<Table> Run(Database& db, const std::string& study_id, const std::string
     std::vector<Cell> values;
     for (int c = 0; c < static_cast<int>(columns.size()); ++c) {
       switch (statement->Type(c)) {
-        case Statement::ColumnType::kNull:
+        case ColumnType::kNull:
           values.emplace_back(std::monostate{});
           break;
-        case Statement::ColumnType::kInteger:
+        case ColumnType::kInteger:
           values.emplace_back(statement->ColumnInt(c));
           break;
-        case Statement::ColumnType::kReal:
+        case ColumnType::kReal:
           values.emplace_back(statement->ColumnDouble(c));
           break;
         default:
@@ -36,7 +36,7 @@ StatusOr<Table> Run(Database& db, const std::string& study_id, const std::string
   }
 }
 
-constexpr char kCompleted[] = "(p.status = 'completed')";
+constexpr char kCompleted[] = "(CASE WHEN p.status = 'completed' THEN 1 ELSE 0 END)";
 
 // Who a row of the answers and participants tables belongs to: the participant's id, study,
 // label, recruitment ids and between-subject condition (empty without conditions), first in both
@@ -61,14 +61,16 @@ std::vector<std::string> WithParticipantIds(std::initializer_list<std::string> c
 }  // namespace
 
 StatusOr<Table> ExportAnswers(Database& db, const std::string& study_id) {
+  const SqlDialect& sql = db.sql();
   return Run(
       db, study_id, "answers",
-      std::string("SELECT ") + kParticipantIdsSql + kCompleted +
-          ", q.block_position, json_extract(s.payload_json, '$.query.block.id'), q.role, "
-          "q.feedback, q.epsilon, q.algorithm, q.query_index, q.trajectory_a, "
+      std::string("SELECT ") + kParticipantIdsSql + kCompleted + ", q.block_position, " +
+          sql.JsonText("s.payload_json", "query.block.id") +
+          ", q.role, q.feedback, q.epsilon, q.algorithm, q.query_index, q.trajectory_a, "
           "q.trajectory_b, a.value, a.level, a.rt_ms, a.slider_start, a.moved, a.replays, "
-          "a.meta_json, json_extract(a.meta_json, '$.reloads'), s.shown_at, a.received_at, " +
-          ServerMsSql("a") +
+          "a.meta_json, " +
+          sql.JsonNumber("a.meta_json", "reloads") + ", s.shown_at, a.received_at, " +
+          ServerMsSql(sql, "a") +
           ", a.posterior_mean_w_json, a.posterior_mean_alpha, a.posterior_mean_sigma, "
           "a.acceptance_rate, a.query_score FROM answers a JOIN queries q ON q.step_id = a.step_id "
           "JOIN steps s ON s.id = a.step_id JOIN participants p ON p.id = s.participant_id "
@@ -102,18 +104,21 @@ StatusOr<Table> ExportAnswers(Database& db, const std::string& study_id) {
 }
 
 StatusOr<Table> ExportParticipants(Database& db, const std::string& study_id) {
+  const SqlDialect& sql = db.sql();
   return Run(db, study_id, "participants",
              std::string("SELECT ") + kParticipantIdsSql + "p.status, " + kCompleted +
-                 ", p.counterbalance_slot, (SELECT group_concat(block_index, ' ') FROM (SELECT "
-                 "block_index FROM block_assignments b WHERE b.participant_id = p.id ORDER BY "
-                 "position)), p.current_step, p.consent_version, p.consent_given, p.consent_at, "
+                 ", p.counterbalance_slot, (SELECT " +
+                 sql.GroupConcat("block_index", "' '", "position") +
+                 " FROM (SELECT block_index, position FROM block_assignments b WHERE "
+                 "b.participant_id = p.id ORDER BY position) AS blocks), p.current_step, "
+                 "p.consent_version, p.consent_given, p.consent_at, "
                  "p.created_at, p.last_seen_at, p.completed_at, (SELECT COUNT(*) FROM answers a "
                  "JOIN steps s ON s.id = a.step_id WHERE s.participant_id = p.id), p.user_agent, "
                  "(SELECT COUNT(*) FROM attention_checks c JOIN steps s ON s.id = c.step_id "
-                 "WHERE s.participant_id = p.id AND c.passed), (SELECT COUNT(*) FROM "
+                 "WHERE s.participant_id = p.id AND c.passed = 1), (SELECT COUNT(*) FROM "
                  "attention_checks c JOIN steps s ON s.id = c.step_id WHERE s.participant_id = "
-                 "p.id AND NOT c.passed), " +
-                 kSecondsToCompleteSql + ", " + kBlockSecondsSql +
+                 "p.id AND c.passed = 0), " +
+                 SecondsToCompleteSql(sql) + ", " + BlockSecondsSql(sql) +
                  " FROM participants p WHERE p.study_id = ? ORDER BY p.id",
              WithParticipantIds({"status", "completed", "counterbalance_slot", "block_order",
                                  "current_step", "consent_version", "consent_given", "consent_at",
@@ -123,14 +128,15 @@ StatusOr<Table> ExportParticipants(Database& db, const std::string& study_id) {
 }
 
 StatusOr<Table> ExportRatings(Database& db, const std::string& study_id) {
-  return Run(db, study_id, "ratings",
-             std::string("SELECT p.id, p.prolific_pid, p.condition_id, ") + kCompleted +
-                 ", r.block_position, json_extract(s.payload_json, '$.rating.block.id'), "
-                 "r.trajectory, r.rating, s.shown_at, r.received_at FROM ratings r JOIN steps s ON "
-                 "s.id = r.step_id JOIN participants p ON p.id = s.participant_id "
-                 "WHERE p.study_id = ? ORDER BY p.id, s.step_index",
-             {"participant", "prolific_pid", "condition", "completed", "block_position", "block",
-              "trajectory", "rating", "shown_at", "answered_at"});
+  return Run(
+      db, study_id, "ratings",
+      std::string("SELECT p.id, p.prolific_pid, p.condition_id, ") + kCompleted +
+          ", r.block_position, " + db.sql().JsonText("s.payload_json", "rating.block.id") +
+          ", r.trajectory, r.rating, s.shown_at, r.received_at FROM ratings r JOIN steps s ON "
+          "s.id = r.step_id JOIN participants p ON p.id = s.participant_id "
+          "WHERE p.study_id = ? ORDER BY p.id, s.step_index",
+      {"participant", "prolific_pid", "condition", "completed", "block_position", "block",
+       "trajectory", "rating", "shown_at", "answered_at"});
 }
 
 StatusOr<Table> ExportSurveys(Database& db, const std::string& study_id) {
@@ -156,10 +162,10 @@ StatusOr<Table> ExportQuizAttempts(Database& db, const std::string& study_id) {
 StatusOr<Table> ExportAttentionChecks(Database& db, const std::string& study_id) {
   return Run(db, study_id, "attention_checks",
              std::string("SELECT p.id, p.prolific_pid, p.condition_id, ") + kCompleted +
-                 ", c.block_position, json_extract(s.payload_json, '$.query.block.id'), "
-                 "c.check_index, c.trajectory_a, c.trajectory_b, c.expect, c.value, c.level, "
+                 ", c.block_position, " + db.sql().JsonText("s.payload_json", "query.block.id") +
+                 ", c.check_index, c.trajectory_a, c.trajectory_b, c.expect, c.value, c.level, "
                  "c.passed, c.rt_ms, c.meta_json, s.shown_at, c.received_at, " +
-                 ServerMsSql("c") +
+                 ServerMsSql(db.sql(), "c") +
                  " FROM attention_checks c JOIN steps s ON s.id = c.step_id "
                  "JOIN participants p ON p.id = s.participant_id WHERE p.study_id = ? "
                  "ORDER BY p.id, s.step_index",
@@ -171,9 +177,10 @@ StatusOr<Table> ExportAttentionChecks(Database& db, const std::string& study_id)
 StatusOr<Table> ExportClientEvents(Database& db, const std::string& study_id) {
   return Run(db, study_id, "client_events",
              std::string("SELECT p.id, p.prolific_pid, p.condition_id, ") + kCompleted +
-                 ", s.step_index, s.kind, e.kind, e.payload_json, strftime('%Y-%m-%dT%H:%M:%fZ', "
-                 "e.client_time_ms / 1000.0, 'unixepoch'), e.client_time_ms, e.received_at, "
-                 "e.tab, e.seq FROM client_events e JOIN participants p ON p.id = "
+                 ", s.step_index, s.kind, e.kind, e.payload_json, " +
+                 db.sql().TimeOfEpochMs("e.client_time_ms") +
+                 ", e.client_time_ms, e.received_at, e.tab, e.seq FROM client_events e JOIN "
+                 "participants p ON p.id = "
                  "e.participant_id LEFT JOIN steps s ON s.id = e.step_id WHERE p.study_id = ? "
                  "ORDER BY p.id, e.id",
              {"participant", "prolific_pid", "condition", "completed", "step_index", "step_kind",
@@ -183,9 +190,10 @@ StatusOr<Table> ExportClientEvents(Database& db, const std::string& study_id) {
 StatusOr<Table> ExportStudy(Database& db, const std::string& study_id) {
   return Run(
       db, study_id, "study",
-      "SELECT id, title, protocol_sha256, COALESCE(json_extract(protocol_json, "
-      "'$.trajectories.normalize'), 'none'), created_at, (SELECT COUNT(*) FROM "
-      "participants p WHERE p.study_id = studies.id) FROM studies WHERE id = ?",
+      "SELECT id, title, protocol_sha256, COALESCE(" +
+          db.sql().JsonText("protocol_json", "trajectories.normalize") +
+          ", 'none'), created_at, (SELECT COUNT(*) FROM participants p WHERE p.study_id = "
+          "studies.id) FROM studies WHERE id = ?",
       {"study", "title", "protocol_sha256", "feature_normalization", "created_at", "participants"});
 }
 

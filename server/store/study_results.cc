@@ -23,7 +23,7 @@ std::optional<double> OptionalDouble(const Statement& s, int column) {
 // (NULL: all).
 constexpr char kOfParticipants[] =
     " JOIN participants p ON p.id = st.participant_id WHERE p.study_id = ?1 "
-    "AND (?2 IS NULL OR p.id = ?2) ";
+    "AND (CAST(?2 AS BIGINT) IS NULL OR p.id = ?2) ";
 
 // A row of LoadParticipantResults' participant query (the columns in its order).
 StatusOr<ParticipantResults> ReadParticipantResults(const Statement& s) {
@@ -46,7 +46,7 @@ StatusOr<ParticipantResults> ReadParticipantResults(const Statement& s) {
   p.last_seen_at = s.ColumnText(9);
   p.completed_at = OptionalText(s, 10);
   p.idle_seconds = s.ColumnInt(11);
-  if (s.Type(12) != Statement::ColumnType::kNull) p.seconds_to_complete = s.ColumnDouble(12);
+  if (!s.ColumnIsNull(12)) p.seconds_to_complete = s.ColumnDouble(12);
   p.condition = OptionalText(s, 14);
   std::istringstream blocks(s.ColumnText(13));
   for (double seconds; blocks >> seconds;) p.block_seconds.push_back(seconds);
@@ -87,15 +87,16 @@ Status ReadAnsweredQuery(ParticipantResults& p, const Statement& s) {
 StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
     Database& db, const std::string& study_id, std::optional<std::int64_t> participant_id) {
   auto participants = QueryAll<ParticipantResults>(
-      db.Query("SELECT p.id, p.label, p.prolific_pid, p.status, p.current_step, "
-               "COALESCE((SELECT kind FROM steps s WHERE s.participant_id = p.id "
-               "AND s.step_index = p.current_step), ''), p.seed, p.counterbalance_slot, "
-               "p.created_at, p.last_seen_at, p.completed_at, "
-               "CAST((julianday('now') - julianday(p.last_seen_at)) * 86400 AS INTEGER), " +
-                   std::string(kSecondsToCompleteSql) + ", " + kBlockSecondsSql +
-                   ", p.condition_id FROM participants p "
-                   "WHERE p.study_id = ?1 AND (?2 IS NULL OR p.id = ?2) ORDER BY p.id",
-               study_id, participant_id),
+      db.Query(
+          "SELECT p.id, p.label, p.prolific_pid, p.status, p.current_step, "
+          "COALESCE((SELECT kind FROM steps s WHERE s.participant_id = p.id "
+          "AND s.step_index = p.current_step), ''), p.seed, p.counterbalance_slot, "
+          "p.created_at, p.last_seen_at, p.completed_at, (" +
+              db.sql().MillisecondsBetween("p.last_seen_at", db.sql().Now()) + ") / 1000, " +
+              SecondsToCompleteSql(db.sql()) + ", " + BlockSecondsSql(db.sql()) +
+              ", p.condition_id FROM participants p "
+              "WHERE p.study_id = ?1 AND (CAST(?2 AS BIGINT) IS NULL OR p.id = ?2) ORDER BY p.id",
+          study_id, participant_id),
       ReadParticipantResults);
   if (!participants.ok()) return participants.status();
   std::unordered_map<std::int64_t, ParticipantResults*> by_id;

@@ -1,6 +1,6 @@
 #include "study/admin_auth.h"
 
-#include "store/study_store.h"
+#include "store/admin_store.h"
 
 namespace scalestudy::study {
 
@@ -9,9 +9,9 @@ AdminAuth::AdminAuth(Digest expected, std::unique_ptr<store::Database> db,
     : expected_(expected), clock_(std::move(clock)), db_(std::move(db)) {}
 
 base::StatusOr<std::unique_ptr<AdminAuth>> AdminAuth::Open(
-    const std::string& database_path, const std::optional<std::string>& environment_token,
+    const std::string& database, const std::optional<std::string>& environment_token,
     std::string* generated, std::function<WallClock::time_point()> clock) {
-  auto db = store::Database::Open(database_path);
+  auto db = store::Database::Open(database);
   if (!db.ok()) return db.status();
   auto make = [&](const Digest& expected) {
     return std::unique_ptr<AdminAuth>(new AdminAuth(expected, std::move(db).value(), clock));
@@ -21,7 +21,7 @@ base::StatusOr<std::unique_ptr<AdminAuth>> AdminAuth::Open(
       return base::Status::Error("SCALESTUDY_ADMIN_TOKEN must be at least 16 characters");
     return make(Sha256(*environment_token));
   }
-  store::StudyStore store(**db);
+  store::AdminStore store(**db);
   auto stored = store.AdminTokenHash();
   if (!stored.ok()) return stored.status();
   if (*stored) {
@@ -45,6 +45,11 @@ bool AdminAuth::CheckToken(std::string_view presented) const {
   return difference == 0 && !presented.empty();
 }
 
+store::Database& AdminAuth::Connection() {
+  if (db_->Broken()) db_->Reconnect();
+  return *db_;
+}
+
 std::string AdminAuth::Now() const { return UtcTimestamp(clock_ ? clock_() : WallClock::now()); }
 
 base::StatusOr<std::string> AdminAuth::StartSession() {
@@ -52,7 +57,7 @@ base::StatusOr<std::string> AdminAuth::StartSession() {
   if (!id.ok()) return id.status();
   const WallClock::time_point now = clock_ ? clock_() : WallClock::now();
   std::lock_guard lock(mutex_);
-  store::StudyStore store(*db_);
+  store::AdminStore store(Connection());
   if (auto s = store.DeleteExpiredAdminSessions(UtcTimestamp(now)); !s.ok()) return s;
   if (auto s = store.InsertAdminSession(Sha256Hex(*id), UtcTimestamp(now),
                                         UtcTimestamp(now + kSessionLifetime));
@@ -65,14 +70,14 @@ bool AdminAuth::CheckSession(std::string_view id) {
   if (id.empty()) return false;
   const std::string sha = Sha256Hex(id);  // hashed first: the lookup does not compare the id
   std::lock_guard lock(mutex_);
-  auto valid = store::StudyStore(*db_).AdminSessionValid(sha, Now());
+  auto valid = store::AdminStore(Connection()).AdminSessionValid(sha, Now());
   return valid.ok() && *valid;
 }
 
 base::Status AdminAuth::EndSession(std::string_view id) {
   const std::string sha = Sha256Hex(id);
   std::lock_guard lock(mutex_);
-  return store::StudyStore(*db_).RevokeAdminSession(sha, Now());
+  return store::AdminStore(Connection()).RevokeAdminSession(sha, Now());
 }
 
 }  // namespace scalestudy::study

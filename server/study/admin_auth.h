@@ -25,12 +25,12 @@ class AdminAuth {
  public:
   static constexpr std::chrono::hours kSessionLifetime{12};
 
-  // Opens its own connection to the study database at `database_path`. With
+  // Opens its own connection to the study database `database` (a file or a PostgreSQL URI). With
   // `environment_token` (at least 16 characters), that token; otherwise the one stored there,
   // generating and storing one when there is none: then `*generated` is set to it, for the
   // caller to print once. `clock` (null: the system's) dates the sessions.
   static base::StatusOr<std::unique_ptr<AdminAuth>> Open(
-      const std::string& database_path, const std::optional<std::string>& environment_token,
+      const std::string& database, const std::optional<std::string>& environment_token,
       std::string* generated, std::function<WallClock::time_point()> clock = nullptr);
 
   // Whether `presented` is the admin token (compares SHA-256 digests in constant time).
@@ -48,6 +48,8 @@ class AdminAuth {
   AdminAuth(Digest expected, std::unique_ptr<store::Database> db,
             std::function<WallClock::time_point()> clock);
   std::string Now() const;
+  // The connection, reconnected first if it was lost (a PostgreSQL restart). Under mutex_.
+  store::Database& Connection();
 
   const Digest expected_;
   std::function<WallClock::time_point()> clock_;

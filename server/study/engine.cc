@@ -3,7 +3,7 @@
 #include <exception>
 #include <thread>
 
-#include "store/study_store.h"
+#include "store/stores.h"
 #include "study/client_events.h"
 #include "study/step_views.h"
 #include "study/steps/step_type.h"
@@ -66,6 +66,15 @@ FailureWords WordsFor(Operation operation) {
 
 const base::Status kBusy = base::Status::Unavailable("busy, please retry");
 
+// A request for a participant may find their session stale (reloaded on the next attempt) or
+// lose a race with another server's write (read again, once more).
+constexpr int kAttempts = 3;
+
+// ParticipantStore::UpdateProgress's refusal: another server wrote the participant first.
+bool IsRevisionConflict(const base::Status& status) {
+  return status.code() == base::StatusCode::kConflict && status.field() == "revision";
+}
+
 base::Status UnknownLink() { return base::Status::NotFound("token", "unknown participant link"); }
 
 // Runs `operation`, turning an exception (a bug: nothing in the engine should throw) into
@@ -103,20 +112,30 @@ base::StatusOr<std::unique_ptr<StudyEngine>> StudyEngine::Create(Protocol protoc
     return base::Status::InvalidArgument("secret_key",
                                          "the server secret must be at least 16 bytes");
   auto study = StudyContext::Open(std::move(protocol), std::move(set),
-                                  {.database_path = options.database_path,
+                                  {.database = options.database,
                                    .database_connections = options.database_connections,
                                    .log = options.log,
                                    .clock = options.clock});
   if (!study.ok()) return study.status();
   {
     auto db = (*study)->pool().Acquire();
-    auto sample = store::StudyStore(*db).AnyParticipantToken((*study)->study_id());
+    auto sample = store::ParticipantStore(*db).AnyParticipantToken((*study)->study_id());
     if (!sample.ok()) return sample.status();
     if (sample->has_value() &&
         Sha256Hex(DeriveToken(options.secret_key, (*sample)->first)) != (*sample)->second)
       return base::Status::Error(
           "the server secret does not match this database (its participants' links were made "
           "with another key): restore the secret file that belongs to it");
+    // Every server on the database must make the same links: the first one's secret is
+    // recorded (as a fingerprint: a copy of the database still gives no working links), and a
+    // server with another one refuses to start, participants or not.
+    auto settled = store::AdminStore(*db).SettleLinkSecretFingerprint(
+        LinkSecretFingerprint(options.secret_key));
+    if (!settled.ok()) return settled.status();
+    if (*settled != LinkSecretFingerprint(options.secret_key))
+      return base::Status::Error(
+          "the server secret is not the one the other servers of this database use (their "
+          "participant links would not work here): give every server the same secret file");
   }
   return std::unique_ptr<StudyEngine>(
       new StudyEngine(std::move(study).value(), std::move(options)));
@@ -145,7 +164,7 @@ base::Status StudyEngine::Failure(Operation operation, const base::Status& cause
 base::StatusOr<StudyInfo> StudyEngine::Info() {
   return NoThrow<base::StatusOr<StudyInfo>>(*this, [&]() -> base::StatusOr<StudyInfo> {
     auto db = study_->pool().Acquire();
-    auto open = store::StudyStore(*db).IsOpen(study_->study_id());
+    auto open = store::AdminStore(*db).IsOpen(study_->study_id());
     if (!open.ok()) return StorageFailure(Operation::kReadStudy, open.status());
     return StudyInfo{study_->study_id(), protocol().title, *open};
   });
@@ -154,7 +173,7 @@ base::StatusOr<StudyInfo> StudyEngine::Info() {
 base::StatusOr<StudyProgress> StudyEngine::Progress() {
   return NoThrow<base::StatusOr<StudyProgress>>(*this, [&]() -> base::StatusOr<StudyProgress> {
     auto db = study_->pool().Acquire();
-    store::StudyStore store(*db);
+    store::AdminStore store(*db);
     auto open = store.IsOpen(study_->study_id());
     if (!open.ok()) return StorageFailure(Operation::kAdminRead, open.status());
     auto counts = store.Counts(study_->study_id());
@@ -169,7 +188,7 @@ base::StatusOr<StudyProgress> StudyEngine::Progress() {
 base::Status StudyEngine::SetStudyOpen(bool open) {
   return NoThrow<base::Status>(*this, [&] {
     auto db = study_->pool().Acquire();
-    if (base::Status s = store::StudyStore(*db).SetOpen(study_->study_id(), open); !s.ok())
+    if (base::Status s = store::AdminStore(*db).SetOpen(study_->study_id(), open); !s.ok())
       return StorageFailure(Operation::kAdminChange, s);
     return base::Status::Ok();
   });
@@ -188,8 +207,8 @@ base::StatusOr<bool> StudyEngine::Withdraw(std::string_view token, const json& b
           "", "this study does not offer withdrawal here; contact the researchers");
     std::lock_guard lock((*session)->mutex);  // no request of theirs runs meanwhile
     auto db = study_->pool().Acquire();
-    auto deleted = store::StudyStore(*db).DeleteParticipant(study_->study_id(), (*session)->row.id,
-                                                            DeletionReason::kWithdrawn);
+    auto deleted = store::ParticipantStore(*db).DeleteParticipant(
+        study_->study_id(), (*session)->row.id, DeletionReason::kWithdrawn);
     if (!deleted.ok()) return StorageFailure(Operation::kWithdraw, deleted.status());
     (*session)->stale = true;
     sessions_.Forget((*session)->token_sha256);
@@ -206,7 +225,7 @@ base::StatusOr<int> StudyEngine::RecordClientEvents(std::string_view token, cons
     if (!*session) return UnknownLink();
     const std::int64_t participant = (*session)->row.id;  // fixed once loaded: no lock needed
     auto db = study_->pool().Acquire();
-    store::StudyStore store(*db);
+    store::ParticipantStore store(*db);
     auto transaction = store::Transaction::Begin(*db);
     if (!transaction.ok()) return StorageFailure(Operation::kSaveEvents, transaction.status());
     auto stored = store.CountClientEvents(participant);
@@ -234,8 +253,8 @@ base::Status StudyEngine::DeleteParticipant(std::int64_t participant_id) {
     std::unique_lock<std::mutex> session_lock;
     if (session) session_lock = std::unique_lock(session->mutex);
     auto db = study_->pool().Acquire();
-    auto deleted = store::StudyStore(*db).DeleteParticipant(study_->study_id(), participant_id,
-                                                            DeletionReason::kAdmin);
+    auto deleted = store::ParticipantStore(*db).DeleteParticipant(
+        study_->study_id(), participant_id, DeletionReason::kAdmin);
     if (!deleted.ok()) return StorageFailure(Operation::kAdminChange, deleted.status());
     if (!*deleted) return base::Status::NotFound("participant", "no such participant");
     if (session) {
@@ -266,14 +285,28 @@ base::StatusOr<Registration> StudyEngine::CreateParticipant(const json& request,
   });
 }
 
+base::StatusOr<bool> StudyEngine::Current(Session& session) {
+  if (session.stale) return false;
+  auto db = study_->pool().Acquire();
+  auto revision = store::ParticipantStore(*db).Revision(session.row.id);
+  if (!revision.ok()) return revision.status();
+  if (*revision == session.row.revision) return true;
+  // Another server answered for this participant (or deleted them): read them again.
+  session.stale = true;
+  sessions_.Forget(session.token_sha256);
+  return false;
+}
+
 base::StatusOr<json> StudyEngine::CurrentStep(std::string_view token) {
   return NoThrow<base::StatusOr<json>>(*this, [&]() -> base::StatusOr<json> {
-    for (int attempt = 0; attempt < 2; ++attempt) {
+    for (int attempt = 0; attempt < kAttempts; ++attempt) {
       auto session = sessions_.Find(token);
       if (!session.ok()) return StorageFailure(Operation::kLoadStep, session.status());
       if (!*session) return UnknownLink();
       std::lock_guard lock((*session)->mutex);
-      if ((*session)->stale) continue;
+      auto current = Current(**session);
+      if (!current.ok()) return StorageFailure(Operation::kLoadStep, current.status());
+      if (!*current) continue;
       return StepJson(*study_, **session, (*session)->current_index());
     }
     return kBusy;
@@ -283,13 +316,23 @@ base::StatusOr<json> StudyEngine::CurrentStep(std::string_view token) {
 base::StatusOr<SubmitReply> StudyEngine::SubmitStep(std::string_view token,
                                                     std::string_view step_id, const json& body) {
   return NoThrow<base::StatusOr<SubmitReply>>(*this, [&]() -> base::StatusOr<SubmitReply> {
-    for (int attempt = 0; attempt < 2; ++attempt) {
+    for (int attempt = 0; attempt < kAttempts; ++attempt) {
       auto session = sessions_.Find(token);
       if (!session.ok()) return StorageFailure(Operation::kSaveAnswer, session.status());
       if (!*session) return UnknownLink();
       std::lock_guard lock((*session)->mutex);
-      if ((*session)->stale) continue;
+      auto current = Current(**session);
+      if (!current.ok()) return StorageFailure(Operation::kSaveAnswer, current.status());
+      if (!*current) continue;
       auto reply = Submit(**session, step_id, body);
+      if (!reply.ok() && IsRevisionConflict(reply.status())) {
+        // Another server wrote the participant between our read and our commit: nothing of
+        // ours was written; read them again and decide afresh (the same answer sent twice gets
+        // the stored reply).
+        (*session)->stale = true;
+        sessions_.Forget((*session)->token_sha256);
+        continue;
+      }
       if (!reply.ok()) {
         const base::StatusCode code = reply.status().code();
         if (code == base::StatusCode::kUnavailable || code == base::StatusCode::kInternal) {
@@ -311,24 +354,28 @@ base::Status StudyEngine::Commit(const Session& session, const store::StepRow& s
                                  const std::string& request_sha, std::optional<NewStep>& next,
                                  ParticipantStatus status) {
   auto db = study_->pool().Acquire();
-  store::StudyStore store(*db);
+  store::Stores stores(*db);
   auto transaction = store::Transaction::Begin(*db);
   if (!transaction.ok()) return transaction.status();
+  // The revision first: if another server moved the participant on, nothing else is tried.
+  int current = next ? next->row.index : step.index;
+  if (base::Status s =
+          stores.participants.UpdateProgress(session.row.id, session.row.revision, current, status);
+      !s.ok())
+    return s;
   if (write.write) {
-    if (base::Status s = write.write(store, step.id); !s.ok()) return s;
+    if (base::Status s = write.write(stores, step.id); !s.ok()) return s;
   }
-  int current = step.index;
   if (next) {
-    if (base::Status s = store.MarkStepAnswered(step.id, request_sha, body); !s.ok()) return s;
-    auto id = store.InsertStep(session.row.id, next->row);
+    if (base::Status s = stores.participants.MarkStepAnswered(step.id, request_sha, body); !s.ok())
+      return s;
+    auto id = stores.participants.InsertStep(session.row.id, next->row);
     if (!id.ok()) return id.status();
     next->row.id = *id;
-    current = next->row.index;
     if (next->query) {
-      if (base::Status s = store.InsertQuery(*id, *next->query); !s.ok()) return s;
+      if (base::Status s = stores.responses.InsertQuery(*id, *next->query); !s.ok()) return s;
     }
   }
-  if (base::Status s = store.UpdateProgress(session.row.id, current, status); !s.ok()) return s;
   return (*transaction)->Commit();
 }
 
@@ -406,9 +453,10 @@ base::StatusOr<SubmitReply> StudyEngine::Submit(Session& session, std::string_vi
   const int new_current = write.advance ? index + 1 : index;
   if (base::Status s = Commit(session, step, write, body.dump(), request_sha, next, status);
       !s.ok())
-    return StorageFailure(Operation::kSaveAnswer, s);
+    return IsRevisionConflict(s) ? s : StorageFailure(Operation::kSaveAnswer, s);
 
   // Committed: now the session may move on.
+  ++session.row.revision;
   session.row.status = status;
   session.row.current_step = new_current;
   if (updated) session.blocks[planned.block_position] = std::move(*updated);

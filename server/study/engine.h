@@ -33,8 +33,10 @@
 namespace scalestudy::study {
 
 struct EngineOptions {
-  std::string database_path;  // migrated before use
-  std::string secret_key;     // participant tokens are HMAC(key, nonce); see token.h
+  // The study database: an SQLite file or a PostgreSQL URI (store::Database::Open); migrated
+  // before use. Any number of engines (servers) may share a PostgreSQL database.
+  std::string database;
+  std::string secret_key;  // participant tokens are HMAC(key, nonce); see token.h
   int database_connections = 4;
   // How many learning computations run at once (0: one per core); the rest queue in arrival
   // order (fifo_gate.h).
@@ -118,6 +120,9 @@ class StudyEngine {
  private:
   StudyEngine(std::unique_ptr<StudyContext> study, EngineOptions options);
 
+  // Whether `session` is what the database holds: false (and the session dropped from the cache)
+  // when it was marked stale or another server has written the participant since (revisions).
+  base::StatusOr<bool> Current(Session& session);
   base::StatusOr<SubmitReply> Submit(Session& session, std::string_view step_id,
                                      const nlohmann::json& body);
   // Writes an accepted answer (and `next`, given its id) in one transaction.

@@ -3,7 +3,7 @@
 #include <map>
 
 #include "learner/rng.h"
-#include "store/study_store.h"
+#include "store/stores.h"
 #include "study/session.h"
 #include "study/step_views.h"
 #include "study/token.h"
@@ -82,10 +82,15 @@ base::StatusOr<Registration> Register(const StudyContext& study, const Registrat
   const Protocol& protocol = study.protocol();
   const bool keep_ids = protocol.store_recruitment_ids;
   auto db = study.pool().Acquire();
-  store::StudyStore store(*db);
+  store::ParticipantStore store(*db);
   auto transaction = store::Transaction::Begin(*db);
   if (!transaction.ok()) return Stored(transaction.status());
-  auto open = store.IsOpen(protocol.study_id);
+  // The slot first: taking it locks the study's counter until the commit, so concurrent
+  // registrations (through any server on the database) run the checks below one at a time, and
+  // a registration that does not insert (a resume, a refusal) rolls it back.
+  auto slot = store.TakeCounterbalanceSlot(protocol.study_id);
+  if (!slot.ok()) return Stored(slot.status());
+  auto open = store::AdminStore(*db).IsOpen(protocol.study_id);
   if (!open.ok()) return Stored(open.status());
   auto resume = [&](const store::ParticipantRow& existing) {
     return Registration{DeriveToken(options.secret_key, existing.token_nonce), true, existing.id};
@@ -114,8 +119,6 @@ base::StatusOr<Registration> Register(const StudyContext& study, const Registrat
                                                  std::to_string(*protocol.participant_cap) +
                                                  " participants); thank you for your interest");
   }
-  auto slot = store.NextCounterbalanceSlot(protocol.study_id);
-  if (!slot.ok()) return Stored(slot.status());
   std::uint8_t nonce[16];
   if (base::Status s = RandomBytes(nonce, sizeof(nonce)); !s.ok()) return s;
   auto seed = ParticipantSeed(options.seed ? options.seed : protocol.seed, *slot);

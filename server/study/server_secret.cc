@@ -30,13 +30,27 @@ base::StatusOr<std::string> LoadOrCreateSecret(const std::string& path) {
   }
   std::uint8_t bytes[32];
   if (auto s = RandomBytes(bytes, sizeof(bytes)); !s.ok()) return s;
-  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
+  // Written whole under a name of this process's, then linked into place: servers starting
+  // together on one shared secret file never read half of it, and exactly one key wins.
+  const std::string partial = path + ".partial." + std::to_string(::getpid());
+  ::unlink(partial.c_str());
+  const int fd = ::open(partial.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
   if (fd < 0)
     return base::Status::Error(path + ": cannot create the server secret: " + std::strerror(errno));
   const std::string hex = ToHex(bytes) + "\n";
   const bool written = ::write(fd, hex.data(), hex.size()) == static_cast<ssize_t>(hex.size());
   const bool closed = ::fsync(fd) == 0 && ::close(fd) == 0;
-  if (!written || !closed) return base::Status::Error(path + ": cannot write the server secret");
+  if (!written || !closed) {
+    ::unlink(partial.c_str());
+    return base::Status::Error(path + ": cannot write the server secret");
+  }
+  const bool linked = ::link(partial.c_str(), path.c_str()) == 0;
+  const int link_error = errno;
+  ::unlink(partial.c_str());
+  if (!linked && link_error == EEXIST) return LoadOrCreateSecret(path);  // another server's won
+  if (!linked)
+    return base::Status::Error(path +
+                               ": cannot create the server secret: " + std::strerror(link_error));
   return std::string(reinterpret_cast<const char*>(bytes), sizeof(bytes));
 }
 

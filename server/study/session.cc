@@ -10,7 +10,7 @@ base::StatusOr<BlockPosterior> ReplayBlockPosterior(const StudyContext& study,
   std::vector<std::vector<learner::Answer>> answers(session.block_order.size());
   {
     auto db = study.pool().Acquire();
-    auto stored = store::StudyStore(*db).LoadLearningAnswers(session.row.id);
+    auto stored = store::ResponseStore(*db).LoadLearningAnswers(session.row.id);
     if (!stored.ok()) return base::Status::Unavailable(stored.status().message());
     for (const auto& a : *stored) {
       if (a.block_position < 0 || a.block_position >= static_cast<int>(answers.size()))
@@ -64,7 +64,9 @@ base::StatusOr<std::shared_ptr<Session>> SessionCache::Load(const std::string& t
   auto session = std::make_shared<Session>();
   session->token_sha256 = token_sha256;
   auto db = study_.pool().Acquire();
-  store::StudyStore store(*db);
+  store::ParticipantStore store(*db);
+  // The row (with its revision) before the steps: steps newer than the revision read are caught
+  // by the revision check of the next request (engine.cc), never the other way round.
   auto row = store.FindParticipantByTokenHash(token_sha256);
   if (!row.ok()) return base::Status::Unavailable(row.status().message());
   if (!row->has_value() || (*row)->study_id != study_.study_id()) return std::shared_ptr<Session>();
@@ -78,7 +80,7 @@ base::StatusOr<std::shared_ptr<Session>> SessionCache::Load(const std::string& t
   session->steps = *steps;
   if (session->steps.empty())
     return base::Status::Error("participant " + std::to_string(session->row.id) + " has no steps");
-  auto attempts = store.LoadQuizAttempts(session->current().id);
+  auto attempts = store::ResponseStore(*db).LoadQuizAttempts(session->current().id);
   if (!attempts.ok()) return base::Status::Unavailable(attempts.status().message());
   session->attempts = *attempts;
   return session;

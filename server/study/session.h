@@ -18,7 +18,8 @@
 #include "base/status.h"
 #include "learner/answer.h"
 #include "learner/posterior.h"
-#include "store/study_store.h"
+#include "store/participant_store.h"
+#include "store/response_store.h"
 #include "study/step_plan.h"
 #include "study/study_context.h"
 

@@ -7,7 +7,8 @@
 #include <optional>
 
 #include "base/status.h"
-#include "store/study_store.h"
+#include "store/participant_store.h"
+#include "store/response_store.h"
 #include "study/session.h"
 #include "study/steps/step_type.h"
 #include "study/study_context.h"

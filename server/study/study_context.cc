@@ -1,7 +1,7 @@
 #include "study/study_context.h"
 
+#include "store/admin_store.h"
 #include "store/migrations.h"
-#include "store/study_store.h"
 #include "study/token.h"
 
 namespace scalestudy::study {
@@ -10,10 +10,10 @@ base::StatusOr<std::unique_ptr<StudyContext>> StudyContext::Open(Protocol protoc
                                                                  learner::TrajectorySet set,
                                                                  StudyContextOptions options) {
   {
-    auto db = store::Database::Open(options.database_path);
+    auto db = store::Database::Open(options.database);
     if (!db.ok()) return db.status();
     if (auto migrated = store::Migrate(**db); !migrated.ok()) return migrated.status();
-    if (base::Status s = store::StudyStore(**db).EnsureStudy(
+    if (base::Status s = store::AdminStore(**db).EnsureStudy(
             protocol.study_id, protocol.title, protocol.source_text,
             Sha256Hex(protocol.source_text), protocol.open);
         !s.ok())
@@ -24,7 +24,7 @@ base::StatusOr<std::unique_ptr<StudyContext>> StudyContext::Open(Protocol protoc
   auto learner = StudyLearner::Create(context->protocol_, context->set_);
   if (!learner.ok()) return learner.status();
   context->learner_ = std::move(learner).value();
-  auto pool = store::ConnectionPool::Open(context->options_.database_path,
+  auto pool = store::ConnectionPool::Open(context->options_.database,
                                           context->options_.database_connections);
   if (!pool.ok()) return pool.status();
   context->pool_ = std::move(pool).value();

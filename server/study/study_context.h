@@ -20,7 +20,7 @@
 namespace scalestudy::study {
 
 struct StudyContextOptions {
-  std::string database_path;  // migrated before use
+  std::string database;  // an SQLite file or a PostgreSQL URI; migrated before use
   int database_connections = 4;
   // The server's log for failures: what a client's 503 or 500 does not say (SQL, SQLite's and
   // the learner's messages). Called from request threads. Null: not logged.

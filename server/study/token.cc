@@ -51,6 +51,10 @@ std::string DeriveToken(std::string_view key, std::string_view nonce) {
   return Base64Url(mac.data(), kTokenBytes);
 }
 
+std::string LinkSecretFingerprint(std::string_view key) {
+  return ToHex(HmacSha256(key, "scalestudy link secret fingerprint v1"));
+}
+
 bool LooksLikeToken(std::string_view token) {
   if (token.size() != kTokenBytes / 3 * 4) return false;
   for (char c : token) {

@@ -30,6 +30,11 @@ bool LooksLikeToken(std::string_view token);
 // participant who resumes (same Prolific id) but not recomputed from a copy of the database.
 std::string DeriveToken(std::string_view key, std::string_view nonce);
 
+// What the database keeps of the key, so that every server on it can tell it uses the same one:
+// HMAC-SHA256(key, "scalestudy link secret fingerprint v1") in hex. It reveals nothing of the key
+// and makes no token (tokens are HMACs of another label).
+std::string LinkSecretFingerprint(std::string_view key);
+
 // SHA-256 (FIPS 180-4, OpenSSL libcrypto) of `data`, and as 64 lower-case hex digits (what the
 // database stores).
 Digest Sha256(std::string_view data);

@@ -7,7 +7,7 @@
 #include "api_client.h"
 #include "bot/study_bot.h"
 #include "learner/metrics.h"
-#include "store/study_store.h"
+#include "store/stores.h"
 #include "study/step_plan.h"
 #include "study/steps/step_type.h"
 #include "study/study_learner.h"
@@ -91,7 +91,7 @@ TEST_P(ShippedProtocolTest, BotsCompleteTheStudyAsTheProtocolDefines) {
     EXPECT_TRUE(report.errors.empty()) << bot::FormatReport(report);
 
     auto connection = store::Database::Open(db).value();
-    store::StudyStore store(*connection);
+    store::ParticipantStore store(*connection);
     for (const auto& run : report.runs) {
       auto participant = store.FindParticipantByTokenHash(study::Sha256Hex(run.token)).value();
       ASSERT_TRUE(participant.has_value());
@@ -141,7 +141,7 @@ TEST_F(StudyApiTest, LearningMovesThePosteriorTowardsTheBotsPreferences) {
   const bot::BotReport report = bot::RunBots(options, SetFor(protocol_));
   ASSERT_EQ(report.completed, bots) << bot::FormatReport(report);
   auto db = store::Database::Open(db_).value();
-  store::StudyStore store(*db);
+  store::ParticipantStore store(*db);
   auto learner = study::StudyLearner::Create(protocol_, SetFor(protocol_)).value();
   double prior = 0, learned = 0;
   int n = 0;
@@ -400,7 +400,7 @@ TEST_F(StudyApiTest, ParticipantCreationResumesByProlificIdAndHonoursCapAndClosi
   EXPECT_EQ(api.Post("/api/studies/nosuchstudy/participants", json::object()).status, 404);
   {
     auto db = store::Database::Open(db_).value();
-    ASSERT_TRUE(store::StudyStore(*db).SetOpen(protocol_.study_id, false).ok());
+    ASSERT_TRUE(store::AdminStore(*db).SetOpen(protocol_.study_id, false).ok());
   }
   EXPECT_EQ(api.Post(path, json::object()).status, 403);
   EXPECT_EQ(api.Get("/api/studies/" + protocol_.study_id).body["open"], false);
@@ -457,7 +457,10 @@ TEST_F(StudyApiTest, WithdrawalDeletesEverythingOfThatParticipantAndNothingElse)
   // The bots ran concurrently: which participant id each got is not known in advance.
   auto id_of = [&](const std::string& token) {
     auto db = store::Database::Open(db_).value();
-    return store::StudyStore(*db).FindParticipantByTokenHash(study::Sha256Hex(token)).value()->id;
+    return store::ParticipantStore(*db)
+        .FindParticipantByTokenHash(study::Sha256Hex(token))
+        .value()
+        ->id;
   };
   const std::int64_t leaving_id = id_of(leaving), staying_id = id_of(staying);
   const auto before_other = RowsOf(db_, staying_id);

@@ -84,7 +84,8 @@ TEST(BackupTest, AnOnlineCopyRestoresAndServes) {
   }
   bot::BotOptions more{restored.url(), protocol.study_id, 2, 2, 23};
   EXPECT_EQ(bot::RunBots(more, SetFor(protocol)).completed, 2);
-  auto check = store::Database::Open(db).value()->Prepare("PRAGMA integrity_check").value();
+  auto restored_db = store::Database::Open(db).value();
+  auto check = restored_db->Prepare("PRAGMA integrity_check").value();
   ASSERT_TRUE(check.Step().value());
   EXPECT_EQ(check.ColumnText(0), "ok");
 

@@ -18,7 +18,7 @@ class EngineHarness {
   explicit EngineHarness(study::Protocol protocol, const std::string& name = "engine")
       : protocol_(std::move(protocol)), dir_(TempDir(name)) {
     engine_ = study::StudyEngine::Create(protocol_, SetFor(protocol_),
-                                         {.database_path = dir_ + "/study.sqlite3",
+                                         {.database = dir_ + "/study.sqlite3",
                                           .secret_key = "0123456789abcdef0123456789abcdef"})
                   .value();
   }

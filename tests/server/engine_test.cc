@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "engine_harness.h"
-#include "store/study_store.h"
+#include "store/stores.h"
 #include "study/step_plan.h"
 #include "study/steps/step_type.h"
 #include "study/token.h"
@@ -43,7 +43,7 @@ TEST_F(EngineTest, PlaysEveryStepOfThePlanAndCompletes) {
   EXPECT_EQ(step["complete"]["declined"], false);
 
   auto db = store::Database::Open(harness_.database_path()).value();
-  store::StudyStore store(*db);
+  store::ParticipantStore store(*db);
   const auto participant = store.FindParticipantByTokenHash(study::Sha256Hex(token)).value();
   ASSERT_TRUE(participant.has_value());
   EXPECT_EQ(participant->status, ParticipantStatus::kCompleted);

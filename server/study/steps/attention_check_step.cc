@@ -59,8 +59,8 @@ class AttentionCheckStep final : public StepType {
                                        answer->rt_ms,
                                        answer->meta.dump()};
     StepWrite out;
-    out.write = [row](store::StudyStore& store, std::int64_t step_id) {
-      return store.InsertAttentionCheck(step_id, row);
+    out.write = [row](store::Stores& stores, std::int64_t step_id) {
+      return stores.responses.InsertAttentionCheck(step_id, row);
     };
     return out;
   }

@@ -25,8 +25,8 @@ class ConsentStep final : public StepType {
     out.declined = !*given;
     out.write = [participant = context.participant.id,
                  version = context.study.protocol().consent.version,
-                 given = *given](store::StudyStore& store, std::int64_t) {
-      return store.RecordConsent(participant, version, given);
+                 given = *given](store::Stores& stores, std::int64_t) {
+      return stores.participants.RecordConsent(participant, version, given);
     };
     return out;
   }

@@ -27,9 +27,9 @@ class FormStep final : public StepType {
     auto response = ParseFormResponse(body, context.study.protocol().*fields_);
     if (!response.ok()) return response.status();
     StepWrite out;
-    out.write = [kind = kind_, text = response->dump()](store::StudyStore& store,
+    out.write = [kind = kind_, text = response->dump()](store::Stores& stores,
                                                         std::int64_t step_id) {
-      return store.InsertSurvey(step_id, kind, text);
+      return stores.responses.InsertSurvey(step_id, kind, text);
     };
     return out;
   }

@@ -123,7 +123,7 @@ class QueryStep final : public StepType {
     store::QueryRow query;
     {
       auto db = study.pool().Acquire();
-      auto loaded = store::StudyStore(*db).LoadQuery(context.step.id);
+      auto loaded = store::ResponseStore(*db).LoadQuery(context.step.id);
       if (!loaded.ok()) return base::Status::Unavailable(loaded.status().message());
       query = *loaded;
     }
@@ -152,10 +152,11 @@ class QueryStep final : public StepType {
       row.acceptance_rate = next.posterior.acceptance_rate;
       out.posterior = std::move(next);
     }
-    out.write = [row, snapshot, participant = context.participant.id](store::StudyStore& store,
+    out.write = [row, snapshot, participant = context.participant.id](store::Stores& stores,
                                                                       std::int64_t step_id) {
-      if (base::Status s = store.InsertAnswer(step_id, row); !s.ok()) return s;
-      return snapshot ? store.InsertPosteriorSnapshot(participant, *snapshot) : base::Status::Ok();
+      if (base::Status s = stores.responses.InsertAnswer(step_id, row); !s.ok()) return s;
+      return snapshot ? stores.responses.InsertPosteriorSnapshot(participant, *snapshot)
+                      : base::Status::Ok();
     };
     return out;
   }

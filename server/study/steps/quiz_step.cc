@@ -68,8 +68,8 @@ class QuizStep final : public StepType {
                                         body["response"].dump(), correct};
     out.advance = correct;
     out.reply["correct"] = correct;
-    out.write = [row = *out.attempt](store::StudyStore& store, std::int64_t step_id) {
-      return store.InsertQuizAttempt(step_id, row);
+    out.write = [row = *out.attempt](store::Stores& stores, std::int64_t step_id) {
+      return stores.responses.InsertQuizAttempt(step_id, row);
     };
     return out;
   }

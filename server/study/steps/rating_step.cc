@@ -42,8 +42,8 @@ class RatingStep final : public StepType {
     StepWrite out;
     out.write = [position = context.planned.block_position,
                  trajectory = payload[kTrajectory].get<std::string>(),
-                 rating = *rating](store::StudyStore& store, std::int64_t step_id) {
-      return store.InsertRating(step_id, position, trajectory, rating);
+                 rating = *rating](store::Stores& stores, std::int64_t step_id) {
+      return stores.responses.InsertRating(step_id, position, trajectory, rating);
     };
     return out;
   }

@@ -18,7 +18,7 @@
 #include <string>
 
 #include "base/status.h"
-#include "store/study_store.h"
+#include "store/stores.h"
 #include "study/session.h"
 #include "study/step_plan.h"
 #include "study/study_context.h"
@@ -57,7 +57,7 @@ struct AnswerContext : StepContext {
 // What an accepted answer does, computed before the transaction.
 struct StepWrite {
   // The step's own rows, written in the answer's transaction. Null: nothing of its own.
-  std::function<base::Status(store::StudyStore&, std::int64_t step_id)> write;
+  std::function<base::Status(store::Stores&, std::int64_t step_id)> write;
   // False: the participant stays on this step (a quiz's wrong attempt is stored as `attempt`).
   bool advance = true;
   std::optional<store::QuizAttemptRow> attempt;

@@ -1,0 +1,114 @@
+#include "store/admin_store.h"
+
+#include "store/query_rows.h"
+
+namespace scalestudy::store {
+
+Status AdminStore::EnsureStudy(const std::string& id, const std::string& title,
+                               const std::string& protocol_json, const std::string& protocol_sha256,
+                               bool open) {
+  // Servers starting together on one database: the first inserts, the others find it.
+  if (Status s = db_.Run("INSERT INTO studies (id, title, protocol_json, protocol_sha256, "
+                         "is_open) VALUES (?, ?, ?, ?, ?) ON CONFLICT DO NOTHING",
+                         id, title, protocol_json, protocol_sha256, open);
+      !s.ok())
+    return s;
+  auto stored = StoredProtocolSha256(id);
+  if (!stored.ok()) return stored.status();
+  if (!stored->has_value()) return Status::Error("study '" + id + "' was not stored");
+  if (**stored == protocol_sha256) return Status::Ok();
+  auto participants =
+      QueryInt(db_.Query("SELECT COUNT(*) FROM participants WHERE study_id = ?", id));
+  if (!participants.ok()) return participants.status();
+  if (*participants > 0) {
+    return Status::Error("study '" + id + "' already has " + std::to_string(*participants) +
+                         " participants under a different protocol; give the changed protocol "
+                         "a new study id (their step plans depend on the protocol)");
+  }
+  return db_.Run(
+      "UPDATE studies SET title = ?, protocol_json = ?, protocol_sha256 = ?, is_open = ? "
+      "WHERE id = ?",
+      title, protocol_json, protocol_sha256, open, id);
+}
+
+StatusOr<std::optional<std::string>> AdminStore::StoredProtocolSha256(const std::string& study_id) {
+  return QueryOne<std::string>(
+      db_.Query("SELECT protocol_sha256 FROM studies WHERE id = ?", study_id),
+      [](const Statement& s) { return s.ColumnText(0); });
+}
+
+StatusOr<bool> AdminStore::IsOpen(const std::string& study_id) {
+  auto open = QueryInt(db_.Query("SELECT is_open FROM studies WHERE id = ?", study_id));
+  if (!open.ok()) return open.status();
+  return *open == 1;
+}
+
+Status AdminStore::SetOpen(const std::string& study_id, bool open) {
+  return db_.Run("UPDATE studies SET is_open = ? WHERE id = ?", open, study_id);
+}
+
+StatusOr<StudyCounts> AdminStore::Counts(const std::string& study_id) {
+  auto row = QueryOne<StudyCounts>(
+      db_.Query("SELECT COUNT(*), COALESCE(SUM(CASE WHEN status = 'completed' THEN 1 ELSE 0 "
+                "END), 0), (SELECT COUNT(*) FROM answers a JOIN steps s ON s.id = a.step_id "
+                "JOIN participants q ON q.id = s.participant_id WHERE q.study_id = ?1) "
+                "FROM participants WHERE study_id = ?1",
+                study_id),
+      [](const Statement& s) {
+        return StudyCounts{s.ColumnInt(0), s.ColumnInt(1), s.ColumnInt(2)};
+      });
+  if (!row.ok()) return row.status();
+  return row->value_or(StudyCounts{});
+}
+
+StatusOr<std::optional<std::string>> AdminStore::AdminTokenHash() {
+  return QueryOne<std::string>(
+      db_.Query("SELECT token_sha256 FROM admin_tokens ORDER BY id DESC LIMIT 1"),
+      [](const Statement& s) { return s.ColumnText(0); });
+}
+
+Status AdminStore::InsertAdminToken(const std::string& sha256) {
+  return db_.Run("INSERT INTO admin_tokens (token_sha256) VALUES (?)", sha256);
+}
+
+Status AdminStore::InsertAdminSession(const std::string& sha256, const std::string& created_at,
+                                      const std::string& expires_at) {
+  return db_.Run("INSERT INTO admin_sessions (id_sha256, created_at, expires_at) VALUES (?, ?, ?)",
+                 sha256, created_at, expires_at);
+}
+
+StatusOr<bool> AdminStore::AdminSessionValid(const std::string& sha256, const std::string& now) {
+  auto found = QueryOne<std::int64_t>(
+      db_.Query("SELECT 1 FROM admin_sessions WHERE id_sha256 = ? AND revoked_at IS NULL AND "
+                "expires_at > ?",
+                sha256, now),
+      [](const Statement& s) { return s.ColumnInt(0); });
+  if (!found.ok()) return found.status();
+  return found->has_value();
+}
+
+Status AdminStore::RevokeAdminSession(const std::string& sha256, const std::string& now) {
+  return db_.Run(
+      "UPDATE admin_sessions SET revoked_at = ? WHERE id_sha256 = ? AND revoked_at IS NULL", now,
+      sha256);
+}
+
+Status AdminStore::DeleteExpiredAdminSessions(const std::string& now) {
+  return db_.Run("DELETE FROM admin_sessions WHERE expires_at <= ?", now);
+}
+
+StatusOr<std::string> AdminStore::SettleLinkSecretFingerprint(const std::string& fingerprint) {
+  if (Status s =
+          db_.Run("INSERT INTO link_secrets (id, fingerprint) VALUES (1, ?) ON CONFLICT DO NOTHING",
+                  fingerprint);
+      !s.ok())
+    return s;
+  auto stored =
+      QueryOne<std::string>(db_.Query("SELECT fingerprint FROM link_secrets WHERE id = 1"),
+                            [](const Statement& s) { return s.ColumnText(0); });
+  if (!stored.ok()) return stored.status();
+  if (!stored->has_value()) return Status::Error("the link secret's fingerprint was not stored");
+  return **stored;
+}
+
+}  // namespace scalestudy::store

@@ -1,0 +1,21 @@
+// The store's aggregates over one connection, for code that writes several in one transaction
+// (the engine's commit of an answer: the step type's rows, the next step, the progress).
+#ifndef SERVER_STORE_STORES_H_
+#define SERVER_STORE_STORES_H_
+
+#include "store/admin_store.h"
+#include "store/participant_store.h"
+#include "store/response_store.h"
+
+namespace scalestudy::store {
+
+struct Stores {
+  explicit Stores(Database& db) : participants(db), responses(db), admin(db) {}
+  ParticipantStore participants;  // participants and steps
+  ResponseStore responses;        // answers and posteriors
+  AdminStore admin;               // the study row and access
+};
+
+}  // namespace scalestudy::store
+
+#endif  // SERVER_STORE_STORES_H_
