@@ -7,6 +7,7 @@
 #include <charconv>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -44,11 +45,15 @@ class Player {
       : options_(options),
         set_(set),
         recorder_(recorder),
-        client_(options.url),
         rng_(learner::DeriveSeed(options.seed, {static_cast<std::uint64_t>(index)})) {
-    client_.set_keep_alive(true);
-    client_.set_tcp_nodelay(true);  // as browsers do; else Nagle delays each body by 40 ms
-    client_.set_read_timeout(60);
+    clients_.push_back(std::make_unique<httplib::Client>(options.url));
+    for (const std::string& url : options.bounce_urls)
+      clients_.push_back(std::make_unique<httplib::Client>(url));
+    for (auto& client : clients_) {
+      client->set_keep_alive(true);
+      client->set_tcp_nodelay(true);  // as browsers do; else Nagle delays each body by 40 ms
+      client->set_read_timeout(60);
+    }
     run_.index = index;
     run_.w_true = rng_.UnitVector(set.dimension());
     run_.alpha = options.alpha_min + (1.0 - options.alpha_min) * rng_.Uniform();
@@ -76,6 +81,8 @@ class Player {
         run_.completed = true;
         return run_;
       }
+      if (step["kind"] == "query")
+        run_.queries.emplace_back(step["query"]["a"]["id"], step["query"]["b"]["id"]);
       if (options_.max_steps >= 0 && run_.steps >= options_.max_steps) return run_;
       // Like a participant: think, and never answer a query sooner than the server takes answers
       // (its min_answer_ms after serving the query, which was before we received it).
@@ -199,8 +206,9 @@ class Player {
     for (; attempt == 0 || KeepTrying(attempt); ++attempt) {
       const auto backoff = std::chrono::milliseconds(100 << std::min(attempt, 4));
       const auto start = Clock::now();
+      httplib::Client& client = *clients_[next_client_++ % clients_.size()];
       auto result =
-          method == "GET" ? client_.Get(path) : client_.Post(path, body, "application/json");
+          method == "GET" ? client.Get(path) : client.Post(path, body, "application/json");
       const double ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
       if (!result) {
         last = "connection (" + httplib::to_string(result.error()) + ")";
@@ -217,8 +225,8 @@ class Player {
         return false;
       }
       recorder_.Error(route + ": status " + std::to_string(result->status));
-      if (result->status == 503) {
-        last = "status 503 " + result->body;
+      if (result->status == 503 || result->status == 502 || result->status == 504) {
+        last = "status " + std::to_string(result->status) + " " + result->body;
         std::this_thread::sleep_for(backoff);
         continue;
       }
@@ -240,7 +248,8 @@ class Player {
   const BotOptions& options_;
   const learner::TrajectorySet& set_;
   Recorder& recorder_;
-  httplib::Client client_;
+  std::vector<std::unique_ptr<httplib::Client>> clients_;  // url, then the bounce_urls
+  size_t next_client_ = 0;
   learner::Rng rng_;
   BotRun run_;
   json last_quiz_;

@@ -33,7 +33,8 @@ struct BotOptions {
   int think_ms = 0;
   // Stop each participant after this many answered steps (-1: play to completion).
   int max_steps = -1;
-  // Tries per request on connection failures and 503 (the identical body each time), waiting
+  // Tries per request on connection failures, 503 and a proxy's 502 and 504 (the identical body
+  // each time: the API is idempotent), waiting
   // 0.1, 0.2, 0.4, 0.8, then 1.6 s between tries; after a 429 the try waits the reply's
   // Retry-After (at most 60 s).
   int max_attempts = 5;
@@ -41,6 +42,10 @@ struct BotOptions {
   // while this returns true. Lets a caller tie the bots' patience to its own clock (e.g. "until
   // the server has been up again for a minute") instead of a count. Called from the bot threads.
   std::function<bool(int failed_tries)> keep_trying = nullptr;
+  // More servers of the same study (replicas on one database): each participant's requests go
+  // to `url` and these in turn, one request each, so that every request of a participant meets
+  // another server than the one before. Empty: `url` only.
+  std::vector<std::string> bounce_urls = {};
 };
 
 // An answer the server acknowledged with 200, and where the server stores it.
@@ -62,6 +67,8 @@ struct BotRun {
   bool completed = false;
   int steps = 0;                   // steps answered
   std::vector<std::string> kinds;  // kind of every step seen, in order (repeats: quiz retries)
+  // The trajectory ids (A, B) of every query shown, in order (attention checks included).
+  std::vector<std::pair<std::string, std::string>> queries;
   // Every answer the server acknowledged (200), in order.
   std::vector<Acknowledgement> acknowledged;
   std::string error;  // the first failure, if any
