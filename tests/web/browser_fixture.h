@@ -124,6 +124,31 @@ constexpr char kFreezeVideosAtStart[] = R"js(
 })();
 )js";
 
+// Stands between the page and the server for the participant's answers (POST .../steps/...), as
+// a reverse proxy would: while window.proxy.reply is set ({status, type, body, once}), every
+// answer gets that reply instead of reaching the server (`once`: only the next one). Records
+// what the page sent (window.proxy.bodies) and how many replies it faked (window.proxy.served).
+constexpr char kFakeAnswerReplies[] = R"js(
+(() => {
+  const real = window.fetch.bind(window);
+  window.proxy = { reply: null, bodies: [], served: 0 };
+  window.fetch = (resource, init = {}) => {
+    const url = typeof resource === 'string' ? resource : resource.url;
+    if ((init.method || 'GET') === 'POST' && url.includes('/steps/')) {
+      window.proxy.bodies.push(init.body);
+      const r = window.proxy.reply;
+      if (r) {
+        window.proxy.served += 1;
+        if (r.once) window.proxy.reply = null;
+        return Promise.resolve(new Response(r.body, {
+          status: r.status, headers: { 'Content-Type': r.type } }));
+      }
+    }
+    return real(resource, init);
+  };
+})();
+)js";
+
 }  // namespace scalestudy::testing
 
 #endif  // TESTS_WEB_BROWSER_FIXTURE_H_

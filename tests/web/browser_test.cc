@@ -208,6 +208,75 @@ TEST_F(BrowserTest, UnknownLinksGetAClearPage) {
   Shot("unknown_link");
 }
 
+// Issue 26 item 8: a reply that is not the API's JSON (a reverse proxy's HTML error page, an
+// empty body), whatever its status, is retried with the identical answer behind the banner; the
+// answer stays on the page meanwhile, and once the server is reached again it is stored.
+TEST_F(BrowserTest, ANonJsonReplyIsRetriedWithTheSameAnswer) {
+  StartServer();
+  browser_->AddScriptOnNewDocument(kFakeAnswerReplies);
+  browser_->Navigate(server_->url() + "/p/" + ParticipantAt("query"));
+  const json fakes = json::array({
+      {{"status", 502},
+       {"type", "text/html"},
+       {"body", "<html><body><h1>502 Bad Gateway</h1><hr>nginx</body></html>"}},
+      {{"status", 413},
+       {"type", "text/html"},
+       {"body", "<html><head><title>413 Request Entity Too Large</title></head></html>"}},
+      {{"status", 200}, {"type", "text/html"}, {"body", ""}},
+      {{"status", 409}, {"type", "text/plain"}, {"body", ""}},
+  });
+  std::vector<double> sent;
+  for (const json& fake : fakes) {
+    SCOPED_TRACE(fake.dump());
+    ASSERT_TRUE(
+        browser_->WaitFor("return document.getElementById('app').dataset.kind === "
+                          "'query';"));
+    const std::string step = AppData("step");
+    const bool slider = browser_->Execute("return !!document.getElementById('slider');") == true;
+    if (slider) {
+      WaitUntilEnabled("#slider");
+      browser_->Type("#slider", "\ue012\ue012\ue012");  // ArrowLeft x3: towards A
+    } else {
+      WaitUntilEnabled("button.choice[data-value='1']");
+    }
+    browser_->Execute("Object.assign(window.proxy, {reply: arguments[0], bodies: [], served: 0});",
+                      json::array({fake}));
+    browser_->Click(slider ? "#submit" : "button.choice[data-value='1']");
+    // The page retries (the fake reply came at least twice) and says so; the answer stays.
+    const bool retrying = browser_->WaitFor(
+        "return window.proxy.served >= 2 && !document.getElementById('offline').hidden;", 10);
+    EXPECT_TRUE(retrying) << "no retry: " << browser_->Execute("return window.proxy.served;")
+                          << " fake replies, banner hidden "
+                          << browser_->Execute("return document.getElementById('offline').hidden;");
+    EXPECT_EQ(AppData("step"), step);
+    if (slider) {
+      EXPECT_EQ(browser_->Execute("return document.getElementById('slider-value').textContent;"),
+                "Prefer A (0.3)");
+    }
+    browser_->Execute("window.proxy.reply = null;");  // the proxy passes answers again
+    if (!retrying) {  // stuck: a reload shows the step again, for the next reply's turn
+      browser_->Refresh();
+      continue;
+    }
+    EXPECT_EQ(WaitForStepAfter(step, 15), "query");
+    EXPECT_EQ(browser_->Execute("return document.getElementById('offline').hidden;"), true);
+    const json bodies = browser_->Execute("return window.proxy.bodies;");
+    ASSERT_GE(bodies.size(), 3u);
+    for (const auto& body : bodies) EXPECT_EQ(body, bodies[0]) << "a retry changed the answer";
+    sent.push_back(json::parse(bodies[0].get<std::string>())["response"]["value"].get<double>());
+  }
+  // Every answer stored once, as the participant gave it.
+  auto db = store::Database::Open(db_).value();
+  auto rows = db->Prepare(
+                    "SELECT a.value FROM answers a JOIN steps s ON s.id = a.step_id "
+                    "ORDER BY s.step_index")
+                  .value();
+  std::vector<double> stored;
+  while (rows.Step().value()) stored.push_back(rows.ColumnDouble(0));
+  EXPECT_EQ(stored, sent);
+  EXPECT_EQ(sent.size(), fakes.size());
+}
+
 TEST_F(BrowserTest, WatchGateHoldsTheAnswerUntilBothVideosEnded) {
   protocol_.require_videos_watched = true;
   StartServer();

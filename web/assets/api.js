@@ -1,6 +1,7 @@
 // The JSON API (docs/api.md) as the pages use it: requests are retried with backoff on network
-// failures and 5xx with the identical body (the server is idempotent), and a banner shows while
-// the server is unreachable.
+// failures, 5xx and any reply that is not the API's JSON (a reverse proxy's own HTML error page,
+// an empty body), always with the identical body (the server is idempotent), and a banner shows
+// until the server itself answers.
 'use strict';
 
 const Api = (() => {
@@ -11,8 +12,19 @@ const Api = (() => {
     if (banner) banner.hidden = !offline;
   }
 
-  // Resolves to {status, body, retryAfter} (retryAfter: the Retry-After header in seconds, or
-  // null); retries until the server answers with a status below 500.
+  // The reply's body when it is the API's (every API reply is a JSON object), else null.
+  async function apiBody(response) {
+    try {
+      const body = JSON.parse(await response.text());
+      return body !== null && typeof body === 'object' && !Array.isArray(body) ? body : null;
+    } catch (error) {
+      return null;  // HTML, plain text, empty, or cut off
+    }
+  }
+
+  // Resolves to {status, body, retryAfter} (body: a JSON object; retryAfter: the Retry-After
+  // header in seconds, or null) once the server answers with a status below 500; retries until
+  // then.
   async function request(method, path, body) {
     const init = { method, headers: {}, cache: 'no-store' };
     if (body !== undefined) {
@@ -22,11 +34,11 @@ const Api = (() => {
     for (let attempt = 0; ; ++attempt) {
       try {
         const response = await fetch(path, init);
-        if (response.status < 500) {
+        const reply = response.status < 500 ? await apiBody(response) : null;
+        if (reply) {
           setOffline(false);
-          const text = await response.text();
           const retryAfter = Number.parseInt(response.headers.get('Retry-After') || '', 10);
-          return { status: response.status, body: text ? JSON.parse(text) : null,
+          return { status: response.status, body: reply,
             retryAfter: Number.isFinite(retryAfter) ? retryAfter : null };
         }
       } catch (error) {
