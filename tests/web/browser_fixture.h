@@ -110,6 +110,12 @@ class BrowserTest : public ::testing::Test {
   std::unique_ptr<WebDriver> browser_;
 };
 
+// A step's kind, and for a query its kind of feedback: "consent", "query/scale", ...
+inline std::string Shape(const nlohmann::json& step) {
+  const std::string kind = step["kind"];
+  return kind == "query" ? kind + "/" + step["query"]["feedback"]["type"].get<std::string>() : kind;
+}
+
 // Every video pauses as soon as it starts playing (so it has started, for the page, but cannot
 // end) until the test calls window.playVideos(): checks made "before the videos ended" then do
 // not depend on how fast the machine is.

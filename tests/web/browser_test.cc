@@ -9,6 +9,7 @@
 #include <fstream>
 #include <set>
 
+#include "../server/api_client.h"
 #include "analysis/bar_chart_svg.h"
 #include "bot/study_bot.h"
 #include "browser_fixture.h"
@@ -303,6 +304,63 @@ TEST_F(BrowserTest, WatchGateHoldsTheAnswerUntilBothVideosEnded) {
   const std::string step = AppData("step");
   browser_->Click("#submit");
   EXPECT_EQ(WaitForStepAfter(step), "query");
+}
+
+// Issue 26 item 9: an answer the server refuses leaves the soft-choice buttons as the page's
+// gate says (min_exposure_ms, both videos started and, with require_watched, ended), not simply
+// enabled: shut while the videos have not ended, open once they have.
+TEST_F(BrowserTest, ARefusedAnswerLeavesTheAnswerGateAsItWas) {
+  protocol_.require_videos_watched = true;
+  StartServer();
+  browser_->AddScriptOnNewDocument(std::string(kFreezeVideosAtStart) + kFakeAnswerReplies);
+  const std::string token = ParticipantAt("query");
+  Api api(server_->url());
+  json step = api.Get("/api/participants/" + token + "/step").body;
+  // To the first soft-choice question: a slider block and its rating may come first.
+  for (int guard = 0; guard < 10 && Shape(step) != "query/soft_choice"; ++guard) {
+    step = api.Post("/api/participants/" + token + "/steps/" + step["id"].get<std::string>(),
+                    ValidAnswer(protocol_, step))
+               .body["next"];
+  }
+  ASSERT_EQ(Shape(step), "query/soft_choice");
+  const std::int64_t answers_before = CountRows(db_, "answers");
+  browser_->Navigate(server_->url() + "/p/" + token);
+  ASSERT_TRUE(browser_->WaitFor("return document.getElementById('app').dataset.step === '" +
+                                step["id"].get<std::string>() + "';"));
+  auto state = [&] {
+    return browser_->Execute(
+        "return {disabled: [...document.querySelectorAll('button.choice')].map(b => b.disabled),"
+        " hint: !document.querySelector('.hint').hidden,"
+        " error: document.querySelector('.form-error').textContent};");
+  };
+  const json all_disabled = json::array({true, true, true});
+  // The videos started but cannot end: the gate is shut. No click can send an answer now (the
+  // buttons are disabled), so the page's own answer function sends one, as a click that raced
+  // the gate would; the server refuses it (0.5 is not a soft choice).
+  ASSERT_TRUE(browser_->WaitFor(
+      "return [...document.querySelectorAll('.videos video')].every(v => v.readyState >= 2);"));
+  EXPECT_EQ(state()["disabled"], all_disabled);
+  browser_->Execute("submit({id: document.getElementById('app').dataset.step}, {value: 0.5}, {});");
+  ASSERT_TRUE(browser_->WaitFor("return document.querySelector('.form-error').textContent !== '';"))
+      << "the refusal was not shown";
+  json now = state();
+  EXPECT_EQ(now["disabled"], all_disabled) << "a refusal opened the gate: " << now;
+  EXPECT_EQ(now["hint"], true) << now;
+  // Both videos end: the gate opens; a refused click leaves it open, and the next click answers.
+  browser_->Execute("window.playVideos();");
+  WaitUntilEnabled("button.choice[data-value='1']");
+  browser_->Execute(
+      "window.proxy.reply = {status: 422, type: 'application/json', once: true,"
+      " body: JSON.stringify({error: {field: 'response', message: 'Refused by the test.'}})};");
+  browser_->Click("button.choice[data-value='1']");
+  ASSERT_TRUE(browser_->WaitFor(
+      "return document.querySelector('.form-error').textContent === 'Refused by the test.';"));
+  now = state();
+  EXPECT_EQ(now["disabled"], json::array({false, false, false})) << now;
+  EXPECT_EQ(now["hint"], false) << now;
+  browser_->Click("button.choice[data-value='-1']");
+  EXPECT_EQ(WaitForStepAfter(step["id"]), "query");
+  EXPECT_EQ(CountRows(db_, "answers"), answers_before + 1);
 }
 
 // Focus is not an answer: Tab onto and past the slider leaves Submit disabled; a tap on the

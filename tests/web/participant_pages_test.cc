@@ -43,11 +43,6 @@ const std::map<std::string, std::vector<std::string>> kControls = {
     {"complete", {"h1", ".code"}},
 };
 
-std::string Shape(const json& step) {
-  const std::string kind = step["kind"];
-  return kind == "query" ? kind + "/" + step["query"]["feedback"]["type"].get<std::string>() : kind;
-}
-
 class ParticipantPagesTest : public BrowserTest {
  protected:
   // Shows the participant's current step in the browser and waits until it is drawn (for a

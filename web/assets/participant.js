@@ -77,6 +77,10 @@ function showError(reply) {
   app.replaceChildren(el('h1', { text: 'Sorry' }), el('p', { class: 'error', text: message }));
 }
 
+// Gives the shown step's answer controls back after a refused answer, as the step's own rules
+// have them (a query's gate: exposure, videos started, watched); null: enable the clicked button.
+let restoreControls = null;
+
 async function submit(step, response, meta, button) {
   if (button) button.disabled = true;
   ClientEvents.flush();
@@ -86,8 +90,8 @@ async function submit(step, response, meta, button) {
     'POST', '/api/participants/' + encodeURIComponent(token) + '/steps/' + encodeURIComponent(step.id), body);
   if (reply.status === 200) return show(reply.body.next, reply.body);
   if (reply.status === 409 && reply.body.current) return show(reply.body.current);
-  if (button) button.disabled = false;
-  for (const choice of app.querySelectorAll('button.choice')) choice.disabled = false;
+  if (restoreControls) restoreControls();
+  else if (button) button.disabled = false;
   const error = reply.body && reply.body.error ? reply.body.error.message : 'Please check your answer.';
   const note = app.querySelector('.form-error');
   if (note) note.textContent = error;
@@ -109,6 +113,7 @@ function show(step, reply, loaded = false) {
   app.replaceChildren(top);
   app.dataset.kind = step.kind;  // what is shown, for tests and styling
   app.dataset.step = step.id;
+  restoreControls = null;
   render(step, reply, loaded);
   const focus = app.querySelector('h1');
   if (focus) { focus.tabIndex = -1; focus.focus(); }
@@ -419,6 +424,7 @@ function showQuery(step, reply, loaded) {
       el('p', { class: 'form-error', role: 'alert' }));
   }
   update();
+  restoreControls = () => update();
   if (!exposed) setTimeout(() => { exposed = true; update(); }, exposureMs);
   prefetch(step.prefetch);
 }
