@@ -363,6 +363,49 @@ TEST_F(BrowserTest, ARefusedAnswerLeavesTheAnswerGateAsItWas) {
   EXPECT_EQ(CountRows(db_, "answers"), answers_before + 1);
 }
 
+// Issue 26 item 10: a wrong quiz attempt keeps the answers that were right (also across a
+// reload) and clears only the wrong ones, which the participant answers again.
+TEST_F(BrowserTest, AWrongQuizAttemptKeepsTheRightAnswers) {
+  protocol_ = ShippedProtocol("fetch_experiment1");
+  ASSERT_EQ(protocol_.quiz.size(), 2u);
+  StartServer();
+  browser_->Navigate(server_->url() + "/p/" + ParticipantAt("quiz"));
+  ASSERT_TRUE(browser_->WaitFor("return document.getElementById('app').dataset.kind === 'quiz';"));
+  const study::QuizQuestion& right = protocol_.quiz[0];
+  const study::QuizQuestion& wrong = protocol_.quiz[1];
+  const int wrong_answer = (wrong.correct + 1) % static_cast<int>(wrong.options.size());
+  auto radio = [](const std::string& name, int value) {
+    return "input[name='" + name + "'][value='" + std::to_string(value) + "']";
+  };
+  browser_->Click(radio(right.id, right.correct));
+  browser_->Click(radio(wrong.id, wrong_answer));
+  browser_->Click("button[type=submit]");
+  ASSERT_TRUE(browser_->WaitFor("return !!document.querySelector('fieldset.wrong');"));
+  auto checked = [&] {
+    return browser_->Execute(
+        "return [...document.querySelectorAll('input[type=radio]:checked')].map(i => "
+        "i.name + '=' + i.value);");
+  };
+  const json kept = json::array({right.id + "=" + std::to_string(right.correct)});
+  EXPECT_EQ(checked(), kept) << "the right answer was cleared, or the wrong one kept";
+  EXPECT_EQ(browser_->Execute("return [...document.querySelectorAll('fieldset.wrong input')]"
+                              ".map(i => i.name).filter((n, i, all) => all.indexOf(n) === i);"),
+            json::array({wrong.id}));
+  const std::string step = AppData("step");
+  browser_->Refresh();  // the same attempt's answers, after a reload too
+  ASSERT_TRUE(browser_->WaitFor("return !!document.querySelector('fieldset.wrong');"));
+  EXPECT_EQ(checked(), kept) << "after a reload";
+  browser_->Click(radio(wrong.id, wrong.correct));  // only the wrong one answered again
+  browser_->Click("button[type=submit]");
+  EXPECT_EQ(WaitForStepAfter(step), "form");
+  auto db = store::Database::Open(db_).value();
+  auto rows = db->Prepare("SELECT response_json FROM quiz_attempts ORDER BY attempt").value();
+  ASSERT_TRUE(rows.Step().value());
+  ASSERT_TRUE(rows.Step().value());
+  EXPECT_EQ(json::parse(rows.ColumnText(0))["answers"],
+            (json{{right.id, right.correct}, {wrong.id, wrong.correct}}));
+}
+
 // Focus is not an answer: Tab onto and past the slider leaves Submit disabled; a tap on the
 // handle at the neutral position is an answer ("No preference", moved false); arrow keys change
 // the value (moved true).

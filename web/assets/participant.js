@@ -156,12 +156,31 @@ function showInstructions(step) {
     el('div', { class: 'actions' }, next));
 }
 
+// This tab's last quiz attempt per step, {attempt, answers}: in sessionStorage, so that a reload
+// keeps it (in this page's memory when storage is refused).
+const quizAttempts = {};
+const quizKey = (stepId) => 'scalestudy:quiz:' + token + ':' + stepId;
+function rememberQuizAttempt(stepId, attempt) {
+  quizAttempts[stepId] = attempt;
+  try { sessionStorage.setItem(quizKey(stepId), JSON.stringify(attempt)); } catch (error) { /* memory only */ }
+}
+function lastQuizAttempt(stepId) {
+  try {
+    const stored = JSON.parse(sessionStorage.getItem(quizKey(stepId)) || 'null');
+    if (stored) return stored;
+  } catch (error) { /* memory only */ }
+  return quizAttempts[stepId] || null;
+}
+
 // A wrong answer marks its question, says why in one line (the protocol's explanation) and
-// offers the instructions to read again.
+// offers the instructions to read again; the answers that were right stay chosen, so the
+// participant only answers the wrong ones again.
 function showQuiz(step, reply) {
   const form = el('form', { class: 'fields' });
   const incorrect = new Set(step.quiz.incorrect || []);
   const explanations = step.quiz.explanations || {};
+  const last = lastQuizAttempt(step.id);
+  const kept = last && last.attempt === step.quiz.attempts ? last.answers : {};
   for (const q of step.quiz.questions) {
     const wrong = incorrect.has(q.id);
     const set = el('fieldset', { class: wrong ? 'wrong' : '', 'aria-invalid': wrong ? 'true' : false },
@@ -172,7 +191,8 @@ function showQuiz(step, reply) {
     }
     q.options.forEach((option, i) => {
       set.append(el('label', { class: 'option' },
-        el('input', { type: 'radio', name: q.id, value: String(i), required: true }), ' ', placed('span', {}, option)));
+        el('input', { type: 'radio', name: q.id, value: String(i), required: true,
+          checked: !wrong && kept[q.id] === i }), ' ', placed('span', {}, option)));
     });
     form.append(set);
   }
@@ -184,6 +204,7 @@ function showQuiz(step, reply) {
     event.preventDefault();
     const answers = {};
     for (const q of step.quiz.questions) answers[q.id] = Number(new FormData(form).get(q.id));
+    rememberQuizAttempt(step.id, { attempt: step.quiz.attempts + 1, answers });
     submit(step, { attempt: step.quiz.attempts + 1, answers }, null, send);
   });
   app.append(el('h1', { text: 'A few questions about the instructions' }));
