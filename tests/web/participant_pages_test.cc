@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <functional>
 #include <set>
 
 #include "../server/api_client.h"
@@ -69,6 +70,58 @@ class ParticipantPagesTest : public BrowserTest {
         json::array({css}));
   }
   std::string ShownText() { return browser_->Execute("return document.body.innerText;"); }
+  // Polls `problems` until it reports none, for at most `seconds`; returns its last report (the
+  // page may still be laying itself out after what the test waited for).
+  std::string Settled(const std::function<std::string()>& problems, double seconds = 5) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    std::string report = problems();
+    while (!report.empty() && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      report = problems();
+    }
+    return report;
+  }
+  // What keeps the question's videos from being as large as the screen allows (empty: nothing):
+  // the page scrolls, or the videos are narrower than the screen while the question leaves an
+  // empty band below its last control.
+  std::string VideoFitProblems() {
+    return browser_->Execute(R"js(
+      const v = document.querySelector('.videos video').getBoundingClientRect();
+      const app = document.getElementById('app').getBoundingClientRect();
+      const out = [], below = innerHeight - app.bottom;
+      if (document.documentElement.scrollHeight > innerHeight + 0.5)
+        out.push(`the page scrolls: ${document.documentElement.scrollHeight} > ${innerHeight}`);
+      if (v.width < innerWidth - 1 && below > 24)
+        out.push(`videos ${Math.round(v.width)} px wide in ${innerWidth}, ${Math.round(below)} px empty below`);
+      return out.join('; ');
+    )js");
+  }
+  // What is wrong with the ended videos' Replay buttons (empty: nothing): each must be shown,
+  // inside its video, in a corner (within 16 px of two edges), clear of the A/B label, at
+  // least 24 x 24 px (WCAG 2.5.8) and covering at most 15 % of the video.
+  std::string ReplayProblems() {
+    return browser_->Execute(R"js(
+      const out = [];
+      for (const f of document.querySelectorAll('figure.video')) {
+        const side = f.dataset.side, b = f.querySelector('button.replay');
+        if (!b || b.hidden) { out.push(`${side}: no Replay`); continue; }
+        const r = b.getBoundingClientRect(), v = f.querySelector('video').getBoundingClientRect();
+        const l = f.querySelector('.video-label').getBoundingClientRect();
+        const share = (r.width * r.height) / (v.width * v.height);
+        const box = (x) => `[${[x.left, x.top, x.right, x.bottom].map(Math.round)}]`;
+        if (share > 0.15) out.push(`${side}: Replay covers ${Math.round(share * 100)} % of the video`);
+        if (r.width < 24 || r.height < 24) out.push(`${side}: Replay smaller than 24 px: ${box(r)}`);
+        const inside = r.left >= v.left - 0.5 && r.right <= v.right + 0.5 && r.top >= v.top - 0.5 &&
+          r.bottom <= v.bottom + 0.5;
+        const corner = Math.min(r.left - v.left, v.right - r.right) <= 16 &&
+          Math.min(r.top - v.top, v.bottom - r.bottom) <= 16;
+        if (!inside || !corner) out.push(`${side}: Replay ${box(r)} not in a corner of ${box(v)}`);
+        if (r.left < l.right && l.left < r.right && r.top < l.bottom && l.top < r.bottom)
+          out.push(`${side}: Replay over the label`);
+      }
+      return out.join('; ');
+    )js");
+  }
 };
 
 // Item 1 and 2: at each size every step kind of the demo (and the Fetch study's preference form)
@@ -253,6 +306,7 @@ TEST_F(ParticipantPagesTest, SliderSaysWhatItShowsAndEndedVideosOfferAReplay) {
       "b.getBoundingClientRect().height > 0);",
       15));
   Shot("desktop_1280x720_query_ended");
+  EXPECT_EQ(ReplayProblems(), "");  // small, in a corner (issue 26 item 11)
   browser_->Execute("document.querySelector('h1').focus();");
   browser_->Type("h1", "\ue004");  // Tab
   EXPECT_EQ(browser_->Execute("return document.activeElement.textContent;"), "↻ Replay A");
@@ -266,6 +320,44 @@ TEST_F(ParticipantPagesTest, SliderSaysWhatItShowsAndEndedVideosOfferAReplay) {
   auto row = db->Prepare("SELECT replays FROM answers").value();
   ASSERT_TRUE(row.Step().value());
   EXPECT_EQ(row.ColumnInt(0), 1);
+}
+
+// Issue 26 item 11: on a phone the stacked videos are as large as the screen allows (as wide as
+// the screen, or as tall as the height the question leaves: no empty band below the answer), on
+// a part's first question (with its banner) and the next, while the watch hint shows and after
+// both videos ended (the hint gone); an ended video's Replay is a small button in a corner.
+TEST_F(ParticipantPagesTest, OnAPhoneTheVideosUseTheScreen) {
+  protocol_.require_videos_watched = true;
+  StartServer();
+  browser_->EmulateViewport(390, 844, true);
+  const std::string token = ParticipantAt("query");
+  Api api(server_->url());
+  json step = api.Get("/api/participants/" + token + "/step").body;
+  std::set<std::string> seen;
+  for (int guard = 0; guard < 20 && seen.size() < 4; ++guard) {
+    if (step["kind"] == "query") {
+      const bool first = step["query"]["index"] == 0;
+      std::string name = Shape(step) + (first ? "_first" : "_next");
+      if (seen.insert(name).second) {
+        SCOPED_TRACE(name);
+        std::replace(name.begin(), name.end(), '/', '_');
+        ShowInBrowser(token, step["id"]);
+        Shot("phone_390x844_" + name);
+        EXPECT_TRUE(browser_->WaitFor("return !document.querySelector('.hint').hidden;", 1));
+        EXPECT_EQ(Settled([&] { return VideoFitProblems(); }, 2), "") << "while the hint shows";
+        ASSERT_TRUE(browser_->WaitFor(
+            "return [...document.querySelectorAll('.videos video')].every(v => v.ended);", 15));
+        EXPECT_TRUE(browser_->WaitFor("return document.querySelector('.hint').hidden;", 5));
+        EXPECT_EQ(Settled([&] { return VideoFitProblems(); }), "") << "after the videos ended";
+        EXPECT_EQ(Settled([&] { return ReplayProblems(); }), "");
+        Shot("phone_390x844_" + name + "_ended");
+      }
+    }
+    step = api.Post("/api/participants/" + token + "/steps/" + step["id"].get<std::string>(),
+                    ValidAnswer(protocol_, step))
+               .body["next"];
+  }
+  EXPECT_EQ(seen.size(), 4u) << "both kinds of question, first and next";
 }
 
 // Items 4 and 5: the response time runs from the question's first display in this tab, across a

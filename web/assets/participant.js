@@ -330,6 +330,13 @@ function fitVideos() {
   for (const f of figures) f.style.maxWidth = width + 'px';
 }
 window.addEventListener('resize', fitVideos);
+// The rest of a question changes height as it goes on (the watch hint goes, a tap-to-play button
+// comes): fit again, in the next frame rather than inside the observer's notification.
+let refit = 0;
+new ResizeObserver(() => {
+  cancelAnimationFrame(refit);
+  refit = requestAnimationFrame(fitVideos);
+}).observe(app);
 
 // Warms the browser's cache with videos the server says come next (validation queries are fixed).
 function prefetch(urls) {
