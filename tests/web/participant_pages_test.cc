@@ -122,6 +122,33 @@ class ParticipantPagesTest : public BrowserTest {
       return out.join('; ');
     )js");
   }
+  // What is wrong with the page's fieldsets (empty: nothing): a legend must lie inside its box
+  // (below the top border, not on it), every option inside the box, and the points of the Likert
+  // questions (radio groups named in `likert`) on one row or one per row, never wrapped 2+2+1.
+  std::string FieldsetProblems(const json& likert) {
+    return browser_->Execute(R"js(
+      const out = [], box = (x) => `[${[x.left, x.top, x.right, x.bottom].map(Math.round)}]`;
+      for (const f of document.querySelectorAll('fieldset')) {
+        const b = f.getBoundingClientRect(), border = parseFloat(getComputedStyle(f).borderTopWidth);
+        const legend = f.querySelector('legend');
+        const name = legend ? legend.textContent.slice(0, 25) : '(no legend)';
+        if (legend) {
+          const r = legend.getBoundingClientRect();
+          if (r.top < b.top + border - 0.5) out.push(`${name}: legend ${box(r)} on the border of ${box(b)}`);
+          if (r.left < b.left - 0.5 || r.right > b.right + 0.5) out.push(`${name}: legend wider than its box`);
+        }
+        const points = [...f.querySelectorAll('.option')].map((o) => o.getBoundingClientRect());
+        if (points.some((r) => r.left < b.left - 0.5 || r.right > b.right + 0.5 || r.bottom > b.bottom + 0.5))
+          out.push(`${name}: an option outside its box`);
+        if (arguments[0].some((n) => f.querySelector(`input[name="${n}"]`))) {
+          const rows = new Set(points.map((r) => Math.round(r.top))).size;
+          if (rows !== 1 && rows !== points.length) out.push(`${name}: ${points.length} points on ${rows} rows`);
+        }
+      }
+      return out.join('; ');
+    )js",
+                             json::array({likert}));
+  }
 };
 
 // Item 1 and 2: at each size every step kind of the demo (and the Fetch study's preference form)
@@ -267,6 +294,48 @@ TEST_F(ParticipantPagesTest, TheFetchPreferenceFormFitsEachScreen) {
               true)
         << "a legend overflows its fieldset";
   }
+}
+
+// Issue 26 item 11: at each size, a question's legend sits inside its box (not on its border),
+// and a Likert question's points are on one row or one per row, never wrapped 2+2+1: the quiz,
+// a preference form with a Likert question, and the rating.
+TEST_F(ParticipantPagesTest, LegendsAndLikertPointsKeepTheirPlace) {
+  using study::FormFieldType;
+  protocol_.preference_form = {{"drive",
+                                "How do you like to be driven?",
+                                FormFieldType::kChoice,
+                                true,
+                                {"Calmly", "Quickly", "No preference"}},
+                               {"ease",
+                                "How easy is it to say how you like to be driven?",
+                                FormFieldType::kLikert,
+                                true,
+                                {"1 Very hard", "2", "3", "4", "5 Very easy"}}};
+  StartServer();
+  const json likert = json::array({"ease", "rating"});
+  Api api(server_->url());
+  const std::string token =
+      api.Post("/api/studies/demo_driver/participants", json::object()).body["token"];
+  json step = api.Get("/api/participants/" + token + "/step").body;
+  std::set<std::string> seen;
+  for (int guard = 0; guard < 20 && step["kind"] != "survey"; ++guard) {
+    const std::string kind = step["kind"];
+    if ((kind == "quiz" || kind == "form" || kind == "rating") && seen.insert(kind).second) {
+      for (const Screen& screen : kScreens) {
+        SCOPED_TRACE(kind + " " + screen.name);
+        browser_->EmulateViewport(screen.width, screen.height, screen.phone);
+        ShowInBrowser(token, step["id"]);
+        Shot(std::string(screen.name) + "_" + kind + "_fields");
+        EXPECT_EQ(FieldsetProblems(likert), "");
+        for (const std::string& css : kControls.at(kind))
+          EXPECT_EQ(OutsideViewport(css), "") << css;
+      }
+    }
+    step = api.Post("/api/participants/" + token + "/steps/" + step["id"].get<std::string>(),
+                    ValidAnswer(protocol_, step))
+               .body["next"];
+  }
+  EXPECT_EQ(seen.size(), 3u);
 }
 
 // Item 3: the slider's track is neutral with a tick at its centre, and a screen reader hears what

@@ -222,8 +222,9 @@ function showForm(step) {
     const id = 'field-' + f.id;
     let input;
     if (f.type === 'choice' || f.type === 'likert') {
-      input = el('fieldset', { class: 'options-row' }, placed('legend', {}, f.label));
       const options = f.type === 'choice' ? f.options : f.labels;
+      input = el('fieldset', { class: f.type === 'choice' ? 'options-row' : 'likert' }, placed('legend', {}, f.label));
+      if (f.type === 'likert') input.style.setProperty('--points', options.length);
       options.forEach((option, i) => input.append(el('label', { class: 'option' },
         el('input', { type: 'radio', name: f.id, value: f.type === 'choice' ? option : String(i + 1),
           required: f.required }), ' ', placed('span', {}, option))));
@@ -462,9 +463,11 @@ function showRating(step) {
   const video = el('video', { src: r.trajectory.video, poster: r.trajectory.poster, muted: true,
     playsinline: true, preload: 'auto', controls: true, autoplay: true });
   video.muted = true;
-  const set = el('fieldset', { class: 'likert options-row' }, placed('legend', {}, r.statement));
+  const set = el('fieldset', { class: 'likert' }, placed('legend', {}, r.statement));
+  set.style.setProperty('--points', r.labels.length);
   r.labels.forEach((label, i) => set.append(el('label', { class: 'option' },
-    el('input', { type: 'radio', name: 'rating', value: String(i + 1), required: true }), ' ' + label)));
+    el('input', { type: 'radio', name: 'rating', value: String(i + 1), required: true }), ' ',
+    el('span', { text: label }))));
   const send = el('button', { class: 'primary', type: 'submit', text: 'Continue' });
   const form = el('form', {}, set, el('div', { class: 'actions' }, send));
   form.addEventListener('submit', (event) => {
