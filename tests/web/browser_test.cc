@@ -540,6 +540,70 @@ TEST_F(BrowserTest, WithdrawingDeletesTheParticipant) {
   ASSERT_TRUE(browser_->WaitFor("return !!document.querySelector('.error');"));
 }
 
+// Issue 26 item 12: required fields say so where they are asked (visibly, a * after the question
+// that the form explains, and to assistive technology: `required`, and aria-required on a radio
+// group); optional ones do not, and the form goes through with them left empty.
+TEST_F(BrowserTest, RequiredFieldsAreMarkedAsRequired) {
+  protocol_ = ShippedProtocol("fetch_experiment1");  // its form: five required choices
+  using study::FormFieldType;
+  protocol_.preference_form.push_back({"ease",
+                                       "How easy is it to say what you prefer?",
+                                       FormFieldType::kLikert,
+                                       true,
+                                       {"1 Very hard", "2", "3", "4", "5 Very easy"}});
+  protocol_.preference_form.push_back({"experience",
+                                       "Years of experience with robots",
+                                       FormFieldType::kNumber,
+                                       true,
+                                       {},
+                                       0,
+                                       0,
+                                       50});
+  protocol_.preference_form.push_back(
+      {"pets", "Pets at home", FormFieldType::kChoice, false, {"None", "Some"}});
+  protocol_.preference_form.push_back(
+      {"notes", "Anything else?", FormFieldType::kText, false, {}, 2000});
+  StartServer();
+  browser_->Navigate(server_->url() + "/p/" + ParticipantAt("form"));
+  ASSERT_TRUE(browser_->WaitFor("return document.getElementById('app').dataset.kind === 'form';"));
+  json fields = json::array();
+  for (const auto& f : protocol_.preference_form) fields.push_back({f.id, f.required});
+  const json marks = browser_->Execute(R"js(
+    return arguments[0].map(([id, required]) => {
+      const controls = [...document.getElementsByName(id)];
+      const radio = controls[0].type === 'radio';
+      const group = controls[0].closest('fieldset');
+      const label = radio ? group.querySelector('legend')
+                          : document.querySelector(`label[for="${controls[0].id}"]`);
+      return [id, required, /\*\s*$/.test(label.innerText),
+              controls.every((c) => c.required),
+              radio ? group.getAttribute('aria-required') === 'true' : controls[0].required];
+    });
+  )js",
+                                       json::array({fields}));
+  EXPECT_NE(browser_->Execute("return document.querySelector('form').innerText;")
+                .get<std::string>()
+                .find("Questions marked * need an answer."),
+            std::string::npos);
+  for (const auto& m : marks) {
+    const bool required = m[1];
+    EXPECT_EQ(m[2], required) << m[0] << ": shown as required";
+    EXPECT_EQ(m[3], required) << m[0] << ": `required`";
+    EXPECT_EQ(m[4], required) << m[0] << ": aria-required";
+  }
+  Shot("form_required");
+  // Only the required fields answered: the form goes through.
+  const std::string step = AppData("step");
+  for (const auto& f : protocol_.preference_form) {
+    if (!f.required) continue;
+    if (f.type == FormFieldType::kNumber) browser_->Type("input[name='" + f.id + "']", "3");
+    if (f.type == FormFieldType::kChoice || f.type == FormFieldType::kLikert)
+      browser_->Click("input[name='" + f.id + "']");
+  }
+  browser_->Click("button[type=submit]");
+  EXPECT_EQ(WaitForStepAfter(step), "query");
+}
+
 TEST_F(BrowserTest, PreferenceFormOfTheFetchStudy) {
   protocol_ = ShippedProtocol("fetch_experiment1");
   StartServer();

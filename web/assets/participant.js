@@ -215,15 +215,27 @@ function showQuiz(step, reply) {
   app.append(form);
 }
 
+// A field's question, marked with * when an answer is required (the form says what * means); the
+// control's own `required` (aria-required on a radio group) tells assistive technology.
+function fieldLabel(tag, attributes, f) {
+  return el(tag, attributes, placed('span', {}, f.label),
+    f.required ? el('span', { class: 'required', 'aria-hidden': 'true', text: ' *' }) : null);
+}
+
 function showForm(step) {
   const fields = step[step.kind].fields;
   const form = el('form', { class: 'fields' });
+  if (fields.some((f) => f.required)) {
+    form.append(el('p', { class: 'form-note' }, 'Questions marked ',
+      el('span', { class: 'required', text: '*' }), ' need an answer.'));
+  }
   for (const f of fields) {
     const id = 'field-' + f.id;
     let input;
     if (f.type === 'choice' || f.type === 'likert') {
       const options = f.type === 'choice' ? f.options : f.labels;
-      input = el('fieldset', { class: f.type === 'choice' ? 'options-row' : 'likert' }, placed('legend', {}, f.label));
+      input = el('fieldset', { class: f.type === 'choice' ? 'options-row' : 'likert', role: 'radiogroup',
+        'aria-required': f.required ? 'true' : false }, fieldLabel('legend', {}, f));
       if (f.type === 'likert') input.style.setProperty('--points', options.length);
       options.forEach((option, i) => input.append(el('label', { class: 'option' },
         el('input', { type: 'radio', name: f.id, value: f.type === 'choice' ? option : String(i + 1),
@@ -236,7 +248,7 @@ function showForm(step) {
     } else {
       input = el('textarea', { id, name: f.id, maxlength: f.max_length, rows: 3, required: f.required });
     }
-    form.append(placed('label', { for: id, class: 'field-label' }, f.label), input);
+    form.append(fieldLabel('label', { for: id, class: 'field-label' }, f), input);
   }
   const send = el('button', { class: 'primary', type: 'submit', text: 'Continue' });
   form.append(el('p', { class: 'form-error', role: 'alert' }), el('div', { class: 'actions' }, send));
