@@ -533,11 +533,28 @@ TEST_F(BrowserTest, WithdrawingDeletesTheParticipant) {
   ASSERT_TRUE(
       browser_->WaitFor("return document.getElementById('app').dataset.kind === 'withdrawn';"));
   Shot("withdrawn");
+  // The tab no longer names the question (issue 26 item 12).
+  EXPECT_EQ(browser_->Execute("return document.title;"), "Withdrawn - " + protocol_.title);
   EXPECT_EQ(CountRows(db_, "participants"), 0);
   EXPECT_EQ(CountRows(db_, "steps"), 0);
   EXPECT_EQ(CountRows(db_, "deletions"), 1);
   browser_->Refresh();  // the link no longer works
   ASSERT_TRUE(browser_->WaitFor("return !!document.querySelector('.error');"));
+}
+
+// Issue 26 item 12: "Withdraw" is not offered before consent (there is nothing to withdraw
+// from yet); it is once the participant agreed.
+TEST_F(BrowserTest, WithdrawIsOfferedOnlyAfterConsent) {
+  protocol_.allow_withdrawal = true;
+  StartServer();
+  browser_->Navigate(server_->url() + "/s/demo_driver");
+  ASSERT_EQ(WaitForStepAfter(""), "consent");
+  EXPECT_EQ(browser_->Execute("return !!document.querySelector('button.withdraw');"), false)
+      << "withdrawal offered before consent";
+  const std::string consent = AppData("step");
+  browser_->Click("button.primary");  // I agree
+  EXPECT_EQ(WaitForStepAfter(consent), "instructions");
+  EXPECT_EQ(browser_->Execute("return !!document.querySelector('button.withdraw');"), true);
 }
 
 // Issue 26 item 12: required fields say so where they are asked (visibly, a * after the question

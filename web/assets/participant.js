@@ -54,7 +54,8 @@ function progress(step) {
 }
 
 const STEP_TITLES = { consent: 'Consent', instructions: 'Instructions', quiz: 'Questions about the instructions',
-  form: 'Your preferences', survey: 'About the questions', rating: 'What the robot learned', complete: 'Thank you' };
+  form: 'Your preferences', survey: 'About the questions', rating: 'What the robot learned', complete: 'Thank you',
+  withdrawn: 'Withdrawn' };
 function titleOf(step) {
   const what = step.kind === 'query' ? `Question ${step.query.index + 1} of ${step.query.count}` : STEP_TITLES[step.kind];
   return step.study && step.study.title ? what + ' - ' + step.study.title : what;
@@ -109,7 +110,8 @@ function show(step, reply, loaded = false) {
   ClientEvents.onStep(step.id);
   document.title = titleOf(step);
   const top = el('div', { class: 'topline' }, progress(step));
-  if (step.withdrawal && step.kind !== 'complete') top.append(withdrawControl());
+  // Withdrawing is for participants: offered once they consented, until they completed.
+  if (step.withdrawal && step.kind !== 'consent' && step.kind !== 'complete') top.append(withdrawControl(step));
   app.replaceChildren(top);
   app.dataset.kind = step.kind;  // what is shown, for tests and styling
   app.dataset.step = step.id;
@@ -122,7 +124,7 @@ function show(step, reply, loaded = false) {
 
 // "Withdraw and delete my data", when the protocol allows it: after a confirmation every row of
 // this participant is deleted on the server.
-function withdrawControl() {
+function withdrawControl(step) {
   const button = el('button', { class: 'withdraw', text: 'Withdraw and delete my data' });
   button.addEventListener('click', async () => {
     if (!window.confirm('Withdraw from the study and delete all your answers? This cannot be undone.')) return;
@@ -130,6 +132,7 @@ function withdrawControl() {
     const reply = await Api.request('POST', '/api/participants/' + encodeURIComponent(token) + '/withdraw', { confirm: true });
     if (reply.status === 200) {
       app.dataset.kind = 'withdrawn';
+      document.title = titleOf({ kind: 'withdrawn', study: step.study });
       app.replaceChildren(el('h1', { text: 'Your data has been deleted' }),
         el('p', { text: 'You have withdrawn from the study. You can close this page.' }));
     } else {
