@@ -5,6 +5,7 @@
 // (SCALESTUDY_SCREENSHOT_DIR).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <set>
@@ -624,13 +625,27 @@ TEST_F(BrowserTest, RequiredFieldsAreMarkedAsRequired) {
 TEST_F(BrowserTest, PreferenceFormOfTheFetchStudy) {
   protocol_ = ShippedProtocol("fetch_experiment1");
   StartServer();
+  browser_->AddScriptOnNewDocument(kFakeAnswerReplies);  // only to see what the page sends
   browser_->Navigate(server_->url() + "/p/" + ParticipantAt("form"));
   ASSERT_TRUE(browser_->WaitFor("return document.getElementById('app').dataset.kind === 'form';"));
   Shot("form");
-  // Submitting with nothing chosen is stopped by the page (required fields).
+  // Submitting with nothing chosen is stopped by the page (required fields): the browser's own
+  // check refuses the form, an `invalid` event for each unanswered field, and the page sends
+  // nothing (the server would refuse it too, so the step staying is no proof). The check and a
+  // submission both run within the click, before it returns.
   const std::string step = AppData("step");
+  browser_->Execute(
+      "window.invalidFields = new Set(); document.querySelector('form').addEventListener("
+      "'invalid', (e) => window.invalidFields.add(e.target.name), true);");
   browser_->Click("button[type=submit]");
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ASSERT_TRUE(browser_->WaitFor("return window.invalidFields.size > 0;", 5))
+      << "the page did not refuse the empty form; it sent "
+      << browser_->Execute("return window.proxy.bodies;");
+  std::vector<std::string> required;
+  for (const auto& field : protocol_.preference_form) required.push_back(field.id);
+  std::sort(required.begin(), required.end());
+  EXPECT_EQ(browser_->Execute("return [...window.invalidFields].sort();"), json(required));
+  EXPECT_EQ(browser_->Execute("return window.proxy.bodies;"), json::array());
   EXPECT_EQ(AppData("step"), step);
   for (const auto& field : protocol_.preference_form) {
     if (field.type == study::FormFieldType::kChoice || field.type == study::FormFieldType::kLikert)
