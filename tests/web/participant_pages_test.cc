@@ -91,7 +91,7 @@ class ParticipantPagesTest : public BrowserTest {
       const out = [], below = innerHeight - app.bottom;
       if (document.documentElement.scrollHeight > innerHeight + 0.5)
         out.push(`the page scrolls: ${document.documentElement.scrollHeight} > ${innerHeight}`);
-      if (v.width < innerWidth - 1 && below > 24)
+      if (v.width < innerWidth - 1 && below > 12)
         out.push(`videos ${Math.round(v.width)} px wide in ${innerWidth}, ${Math.round(below)} px empty below`);
       return out.join('; ');
     )js");
@@ -427,6 +427,26 @@ TEST_F(ParticipantPagesTest, OnAPhoneTheVideosUseTheScreen) {
                .body["next"];
   }
   EXPECT_EQ(seen.size(), 4u) << "both kinds of question, first and next";
+}
+
+// The same in a narrow desktop window, whose scrollbar takes room from the page (a phone's
+// floats over it): fitting the videos must not measure the page in a state that scrolls, where
+// its texts wrap to more lines than in the fitted page.
+TEST_F(ParticipantPagesTest, InANarrowDesktopWindowTheVideosUseTheHeight) {
+  StartServer();
+  browser_->EmulateViewport(390, 700, false);
+  const std::string token = ParticipantAt("query");
+  Api api(server_->url());
+  json step = api.Get("/api/participants/" + token + "/step").body;
+  for (int guard = 0; guard < 10 && Shape(step) != "query/scale"; ++guard) {
+    step = api.Post("/api/participants/" + token + "/steps/" + step["id"].get<std::string>(),
+                    ValidAnswer(protocol_, step))
+               .body["next"];
+  }
+  ASSERT_EQ(Shape(step), "query/scale");
+  ShowInBrowser(token, step["id"]);
+  EXPECT_EQ(Settled([&] { return VideoFitProblems(); }), "");
+  Shot("narrow_window_390x700_query_scale");
 }
 
 // Items 4 and 5: the response time runs from the question's first display in this tab, across a

@@ -329,11 +329,13 @@ function videoPair(a, b, counters, onChange) {
 }
 
 // Scales the videos so that the whole question fits the window's height (the answer controls
-// are never below the fold); on a wide screen they are limited by their column's width.
+// are never below the fold); on a wide screen they are limited by their column's width. Measured
+// as the page is, without first letting the videos grow: a page taller than the window gets a
+// scrollbar (on a desktop), its texts wrap to more lines, and what the videos leave would be
+// overestimated; a page that changes height is fitted again (the ResizeObserver below).
 function fitVideos() {
   const figures = [...app.querySelectorAll('figure.video')];
   if (figures.length === 0) return;
-  for (const f of figures) f.style.maxWidth = '';
   const area = app.querySelector('.videos') || figures[0];  // the pair, or the rating's one video
   const columns = area === figures[0] ? 1 : getComputedStyle(area).gridTemplateColumns.split(' ').length;
   const rows = Math.ceil(figures.length / columns);
