@@ -110,6 +110,12 @@ class BrowserTest : public ::testing::Test {
   std::unique_ptr<WebDriver> browser_;
 };
 
+// A step's kind, and for a query its kind of feedback: "consent", "query/scale", ...
+inline std::string Shape(const nlohmann::json& step) {
+  const std::string kind = step["kind"];
+  return kind == "query" ? kind + "/" + step["query"]["feedback"]["type"].get<std::string>() : kind;
+}
+
 // Every video pauses as soon as it starts playing (so it has started, for the page, but cannot
 // end) until the test calls window.playVideos(): checks made "before the videos ended" then do
 // not depend on how fast the machine is.
@@ -120,6 +126,31 @@ constexpr char kFreezeVideosAtStart[] = R"js(
   window.playVideos = () => {
     frozen = false;
     for (const v of document.querySelectorAll('video')) v.play();
+  };
+})();
+)js";
+
+// Stands between the page and the server for the participant's answers (POST .../steps/...), as
+// a reverse proxy would: while window.proxy.reply is set ({status, type, body, once}), every
+// answer gets that reply instead of reaching the server (`once`: only the next one). Records
+// what the page sent (window.proxy.bodies) and how many replies it faked (window.proxy.served).
+constexpr char kFakeAnswerReplies[] = R"js(
+(() => {
+  const real = window.fetch.bind(window);
+  window.proxy = { reply: null, bodies: [], served: 0 };
+  window.fetch = (resource, init = {}) => {
+    const url = typeof resource === 'string' ? resource : resource.url;
+    if ((init.method || 'GET') === 'POST' && url.includes('/steps/')) {
+      window.proxy.bodies.push(init.body);
+      const r = window.proxy.reply;
+      if (r) {
+        window.proxy.served += 1;
+        if (r.once) window.proxy.reply = null;
+        return Promise.resolve(new Response(r.body, {
+          status: r.status, headers: { 'Content-Type': r.type } }));
+      }
+    }
+    return real(resource, init);
   };
 })();
 )js";

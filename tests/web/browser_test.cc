@@ -5,10 +5,12 @@
 // (SCALESTUDY_SCREENSHOT_DIR).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <set>
 
+#include "../server/api_client.h"
 #include "analysis/bar_chart_svg.h"
 #include "bot/study_bot.h"
 #include "browser_fixture.h"
@@ -208,6 +210,75 @@ TEST_F(BrowserTest, UnknownLinksGetAClearPage) {
   Shot("unknown_link");
 }
 
+// Issue 26 item 8: a reply that is not the API's JSON (a reverse proxy's HTML error page, an
+// empty body), whatever its status, is retried with the identical answer behind the banner; the
+// answer stays on the page meanwhile, and once the server is reached again it is stored.
+TEST_F(BrowserTest, ANonJsonReplyIsRetriedWithTheSameAnswer) {
+  StartServer();
+  browser_->AddScriptOnNewDocument(kFakeAnswerReplies);
+  browser_->Navigate(server_->url() + "/p/" + ParticipantAt("query"));
+  const json fakes = json::array({
+      {{"status", 502},
+       {"type", "text/html"},
+       {"body", "<html><body><h1>502 Bad Gateway</h1><hr>nginx</body></html>"}},
+      {{"status", 413},
+       {"type", "text/html"},
+       {"body", "<html><head><title>413 Request Entity Too Large</title></head></html>"}},
+      {{"status", 200}, {"type", "text/html"}, {"body", ""}},
+      {{"status", 409}, {"type", "text/plain"}, {"body", ""}},
+  });
+  std::vector<double> sent;
+  for (const json& fake : fakes) {
+    SCOPED_TRACE(fake.dump());
+    ASSERT_TRUE(
+        browser_->WaitFor("return document.getElementById('app').dataset.kind === "
+                          "'query';"));
+    const std::string step = AppData("step");
+    const bool slider = browser_->Execute("return !!document.getElementById('slider');") == true;
+    if (slider) {
+      WaitUntilEnabled("#slider");
+      browser_->Type("#slider", "\ue012\ue012\ue012");  // ArrowLeft x3: towards A
+    } else {
+      WaitUntilEnabled("button.choice[data-value='1']");
+    }
+    browser_->Execute("Object.assign(window.proxy, {reply: arguments[0], bodies: [], served: 0});",
+                      json::array({fake}));
+    browser_->Click(slider ? "#submit" : "button.choice[data-value='1']");
+    // The page retries (the fake reply came at least twice) and says so; the answer stays.
+    const bool retrying = browser_->WaitFor(
+        "return window.proxy.served >= 2 && !document.getElementById('offline').hidden;", 10);
+    EXPECT_TRUE(retrying) << "no retry: " << browser_->Execute("return window.proxy.served;")
+                          << " fake replies, banner hidden "
+                          << browser_->Execute("return document.getElementById('offline').hidden;");
+    EXPECT_EQ(AppData("step"), step);
+    if (slider) {
+      EXPECT_EQ(browser_->Execute("return document.getElementById('slider-value').textContent;"),
+                "Prefer A (0.3)");
+    }
+    browser_->Execute("window.proxy.reply = null;");  // the proxy passes answers again
+    if (!retrying) {  // stuck: a reload shows the step again, for the next reply's turn
+      browser_->Refresh();
+      continue;
+    }
+    EXPECT_EQ(WaitForStepAfter(step, 15), "query");
+    EXPECT_EQ(browser_->Execute("return document.getElementById('offline').hidden;"), true);
+    const json bodies = browser_->Execute("return window.proxy.bodies;");
+    ASSERT_GE(bodies.size(), 3u);
+    for (const auto& body : bodies) EXPECT_EQ(body, bodies[0]) << "a retry changed the answer";
+    sent.push_back(json::parse(bodies[0].get<std::string>())["response"]["value"].get<double>());
+  }
+  // Every answer stored once, as the participant gave it.
+  auto db = store::Database::Open(db_).value();
+  auto rows = db->Prepare(
+                    "SELECT a.value FROM answers a JOIN steps s ON s.id = a.step_id "
+                    "ORDER BY s.step_index")
+                  .value();
+  std::vector<double> stored;
+  while (rows.Step().value()) stored.push_back(rows.ColumnDouble(0));
+  EXPECT_EQ(stored, sent);
+  EXPECT_EQ(sent.size(), fakes.size());
+}
+
 TEST_F(BrowserTest, WatchGateHoldsTheAnswerUntilBothVideosEnded) {
   protocol_.require_videos_watched = true;
   StartServer();
@@ -234,6 +305,106 @@ TEST_F(BrowserTest, WatchGateHoldsTheAnswerUntilBothVideosEnded) {
   const std::string step = AppData("step");
   browser_->Click("#submit");
   EXPECT_EQ(WaitForStepAfter(step), "query");
+}
+
+// Issue 26 item 9: an answer the server refuses leaves the soft-choice buttons as the page's
+// gate says (min_exposure_ms, both videos started and, with require_watched, ended), not simply
+// enabled: shut while the videos have not ended, open once they have.
+TEST_F(BrowserTest, ARefusedAnswerLeavesTheAnswerGateAsItWas) {
+  protocol_.require_videos_watched = true;
+  StartServer();
+  browser_->AddScriptOnNewDocument(std::string(kFreezeVideosAtStart) + kFakeAnswerReplies);
+  const std::string token = ParticipantAt("query");
+  Api api(server_->url());
+  json step = api.Get("/api/participants/" + token + "/step").body;
+  // To the first soft-choice question: a slider block and its rating may come first.
+  for (int guard = 0; guard < 10 && Shape(step) != "query/soft_choice"; ++guard) {
+    step = api.Post("/api/participants/" + token + "/steps/" + step["id"].get<std::string>(),
+                    ValidAnswer(protocol_, step))
+               .body["next"];
+  }
+  ASSERT_EQ(Shape(step), "query/soft_choice");
+  const std::int64_t answers_before = CountRows(db_, "answers");
+  browser_->Navigate(server_->url() + "/p/" + token);
+  ASSERT_TRUE(browser_->WaitFor("return document.getElementById('app').dataset.step === '" +
+                                step["id"].get<std::string>() + "';"));
+  auto state = [&] {
+    return browser_->Execute(
+        "return {disabled: [...document.querySelectorAll('button.choice')].map(b => b.disabled),"
+        " hint: !document.querySelector('.hint').hidden,"
+        " error: document.querySelector('.form-error').textContent};");
+  };
+  const json all_disabled = json::array({true, true, true});
+  // The videos started but cannot end: the gate is shut. No click can send an answer now (the
+  // buttons are disabled), so the page's own answer function sends one, as a click that raced
+  // the gate would; the server refuses it (0.5 is not a soft choice).
+  ASSERT_TRUE(browser_->WaitFor(
+      "return [...document.querySelectorAll('.videos video')].every(v => v.readyState >= 2);"));
+  EXPECT_EQ(state()["disabled"], all_disabled);
+  browser_->Execute("submit({id: document.getElementById('app').dataset.step}, {value: 0.5}, {});");
+  ASSERT_TRUE(browser_->WaitFor("return document.querySelector('.form-error').textContent !== '';"))
+      << "the refusal was not shown";
+  json now = state();
+  EXPECT_EQ(now["disabled"], all_disabled) << "a refusal opened the gate: " << now;
+  EXPECT_EQ(now["hint"], true) << now;
+  // Both videos end: the gate opens; a refused click leaves it open, and the next click answers.
+  browser_->Execute("window.playVideos();");
+  WaitUntilEnabled("button.choice[data-value='1']");
+  browser_->Execute(
+      "window.proxy.reply = {status: 422, type: 'application/json', once: true,"
+      " body: JSON.stringify({error: {field: 'response', message: 'Refused by the test.'}})};");
+  browser_->Click("button.choice[data-value='1']");
+  ASSERT_TRUE(browser_->WaitFor(
+      "return document.querySelector('.form-error').textContent === 'Refused by the test.';"));
+  now = state();
+  EXPECT_EQ(now["disabled"], json::array({false, false, false})) << now;
+  EXPECT_EQ(now["hint"], false) << now;
+  browser_->Click("button.choice[data-value='-1']");
+  EXPECT_EQ(WaitForStepAfter(step["id"]), "query");
+  EXPECT_EQ(CountRows(db_, "answers"), answers_before + 1);
+}
+
+// Issue 26 item 10: a wrong quiz attempt keeps the answers that were right (also across a
+// reload) and clears only the wrong ones, which the participant answers again.
+TEST_F(BrowserTest, AWrongQuizAttemptKeepsTheRightAnswers) {
+  protocol_ = ShippedProtocol("fetch_experiment1");
+  ASSERT_EQ(protocol_.quiz.size(), 2u);
+  StartServer();
+  browser_->Navigate(server_->url() + "/p/" + ParticipantAt("quiz"));
+  ASSERT_TRUE(browser_->WaitFor("return document.getElementById('app').dataset.kind === 'quiz';"));
+  const study::QuizQuestion& right = protocol_.quiz[0];
+  const study::QuizQuestion& wrong = protocol_.quiz[1];
+  const int wrong_answer = (wrong.correct + 1) % static_cast<int>(wrong.options.size());
+  auto radio = [](const std::string& name, int value) {
+    return "input[name='" + name + "'][value='" + std::to_string(value) + "']";
+  };
+  browser_->Click(radio(right.id, right.correct));
+  browser_->Click(radio(wrong.id, wrong_answer));
+  browser_->Click("button[type=submit]");
+  ASSERT_TRUE(browser_->WaitFor("return !!document.querySelector('fieldset.wrong');"));
+  auto checked = [&] {
+    return browser_->Execute(
+        "return [...document.querySelectorAll('input[type=radio]:checked')].map(i => "
+        "i.name + '=' + i.value);");
+  };
+  const json kept = json::array({right.id + "=" + std::to_string(right.correct)});
+  EXPECT_EQ(checked(), kept) << "the right answer was cleared, or the wrong one kept";
+  EXPECT_EQ(browser_->Execute("return [...document.querySelectorAll('fieldset.wrong input')]"
+                              ".map(i => i.name).filter((n, i, all) => all.indexOf(n) === i);"),
+            json::array({wrong.id}));
+  const std::string step = AppData("step");
+  browser_->Refresh();  // the same attempt's answers, after a reload too
+  ASSERT_TRUE(browser_->WaitFor("return !!document.querySelector('fieldset.wrong');"));
+  EXPECT_EQ(checked(), kept) << "after a reload";
+  browser_->Click(radio(wrong.id, wrong.correct));  // only the wrong one answered again
+  browser_->Click("button[type=submit]");
+  EXPECT_EQ(WaitForStepAfter(step), "form");
+  auto db = store::Database::Open(db_).value();
+  auto rows = db->Prepare("SELECT response_json FROM quiz_attempts ORDER BY attempt").value();
+  ASSERT_TRUE(rows.Step().value());
+  ASSERT_TRUE(rows.Step().value());
+  EXPECT_EQ(json::parse(rows.ColumnText(0))["answers"],
+            (json{{right.id, right.correct}, {wrong.id, wrong.correct}}));
 }
 
 // Focus is not an answer: Tab onto and past the slider leaves Submit disabled; a tap on the
@@ -363,6 +534,8 @@ TEST_F(BrowserTest, WithdrawingDeletesTheParticipant) {
   ASSERT_TRUE(
       browser_->WaitFor("return document.getElementById('app').dataset.kind === 'withdrawn';"));
   Shot("withdrawn");
+  // The tab no longer names the question (issue 26 item 12).
+  EXPECT_EQ(browser_->Execute("return document.title;"), "Withdrawn - " + protocol_.title);
   EXPECT_EQ(CountRows(db_, "participants"), 0);
   EXPECT_EQ(CountRows(db_, "steps"), 0);
   EXPECT_EQ(CountRows(db_, "deletions"), 1);
@@ -370,16 +543,109 @@ TEST_F(BrowserTest, WithdrawingDeletesTheParticipant) {
   ASSERT_TRUE(browser_->WaitFor("return !!document.querySelector('.error');"));
 }
 
-TEST_F(BrowserTest, PreferenceFormOfTheFetchStudy) {
-  protocol_ = ShippedProtocol("fetch_experiment1");
+// Issue 26 item 12: "Withdraw" is not offered before consent (there is nothing to withdraw
+// from yet); it is once the participant agreed.
+TEST_F(BrowserTest, WithdrawIsOfferedOnlyAfterConsent) {
+  protocol_.allow_withdrawal = true;
+  StartServer();
+  browser_->Navigate(server_->url() + "/s/demo_driver");
+  ASSERT_EQ(WaitForStepAfter(""), "consent");
+  EXPECT_EQ(browser_->Execute("return !!document.querySelector('button.withdraw');"), false)
+      << "withdrawal offered before consent";
+  const std::string consent = AppData("step");
+  browser_->Click("button.primary");  // I agree
+  EXPECT_EQ(WaitForStepAfter(consent), "instructions");
+  EXPECT_EQ(browser_->Execute("return !!document.querySelector('button.withdraw');"), true);
+}
+
+// Issue 26 item 12: required fields say so where they are asked (visibly, a * after the question
+// that the form explains, and to assistive technology: `required`, and aria-required on a radio
+// group); optional ones do not, and the form goes through with them left empty.
+TEST_F(BrowserTest, RequiredFieldsAreMarkedAsRequired) {
+  protocol_ = ShippedProtocol("fetch_experiment1");  // its form: five required choices
+  using study::FormFieldType;
+  protocol_.preference_form.push_back({"ease",
+                                       "How easy is it to say what you prefer?",
+                                       FormFieldType::kLikert,
+                                       true,
+                                       {"1 Very hard", "2", "3", "4", "5 Very easy"}});
+  protocol_.preference_form.push_back({"experience",
+                                       "Years of experience with robots",
+                                       FormFieldType::kNumber,
+                                       true,
+                                       {},
+                                       0,
+                                       0,
+                                       50});
+  protocol_.preference_form.push_back(
+      {"pets", "Pets at home", FormFieldType::kChoice, false, {"None", "Some"}});
+  protocol_.preference_form.push_back(
+      {"notes", "Anything else?", FormFieldType::kText, false, {}, 2000});
   StartServer();
   browser_->Navigate(server_->url() + "/p/" + ParticipantAt("form"));
   ASSERT_TRUE(browser_->WaitFor("return document.getElementById('app').dataset.kind === 'form';"));
-  Shot("form");
-  // Submitting with nothing chosen is stopped by the page (required fields).
+  json fields = json::array();
+  for (const auto& f : protocol_.preference_form) fields.push_back({f.id, f.required});
+  const json marks = browser_->Execute(R"js(
+    return arguments[0].map(([id, required]) => {
+      const controls = [...document.getElementsByName(id)];
+      const radio = controls[0].type === 'radio';
+      const group = controls[0].closest('fieldset');
+      const label = radio ? group.querySelector('legend')
+                          : document.querySelector(`label[for="${controls[0].id}"]`);
+      return [id, required, /\*\s*$/.test(label.innerText),
+              controls.every((c) => c.required),
+              radio ? group.getAttribute('aria-required') === 'true' : controls[0].required];
+    });
+  )js",
+                                       json::array({fields}));
+  EXPECT_NE(browser_->Execute("return document.querySelector('form').innerText;")
+                .get<std::string>()
+                .find("Questions marked * need an answer."),
+            std::string::npos);
+  for (const auto& m : marks) {
+    const bool required = m[1];
+    EXPECT_EQ(m[2], required) << m[0] << ": shown as required";
+    EXPECT_EQ(m[3], required) << m[0] << ": `required`";
+    EXPECT_EQ(m[4], required) << m[0] << ": aria-required";
+  }
+  Shot("form_required");
+  // Only the required fields answered: the form goes through.
   const std::string step = AppData("step");
+  for (const auto& f : protocol_.preference_form) {
+    if (!f.required) continue;
+    if (f.type == FormFieldType::kNumber) browser_->Type("input[name='" + f.id + "']", "3");
+    if (f.type == FormFieldType::kChoice || f.type == FormFieldType::kLikert)
+      browser_->Click("input[name='" + f.id + "']");
+  }
   browser_->Click("button[type=submit]");
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_EQ(WaitForStepAfter(step), "query");
+}
+
+TEST_F(BrowserTest, PreferenceFormOfTheFetchStudy) {
+  protocol_ = ShippedProtocol("fetch_experiment1");
+  StartServer();
+  browser_->AddScriptOnNewDocument(kFakeAnswerReplies);  // only to see what the page sends
+  browser_->Navigate(server_->url() + "/p/" + ParticipantAt("form"));
+  ASSERT_TRUE(browser_->WaitFor("return document.getElementById('app').dataset.kind === 'form';"));
+  Shot("form");
+  // Submitting with nothing chosen is stopped by the page (required fields): the browser's own
+  // check refuses the form, an `invalid` event for each unanswered field, and the page sends
+  // nothing (the server would refuse it too, so the step staying is no proof). The check and a
+  // submission both run within the click, before it returns.
+  const std::string step = AppData("step");
+  browser_->Execute(
+      "window.invalidFields = new Set(); document.querySelector('form').addEventListener("
+      "'invalid', (e) => window.invalidFields.add(e.target.name), true);");
+  browser_->Click("button[type=submit]");
+  ASSERT_TRUE(browser_->WaitFor("return window.invalidFields.size > 0;", 5))
+      << "the page did not refuse the empty form; it sent "
+      << browser_->Execute("return window.proxy.bodies;");
+  std::vector<std::string> required;
+  for (const auto& field : protocol_.preference_form) required.push_back(field.id);
+  std::sort(required.begin(), required.end());
+  EXPECT_EQ(browser_->Execute("return [...window.invalidFields].sort();"), json(required));
+  EXPECT_EQ(browser_->Execute("return window.proxy.bodies;"), json::array());
   EXPECT_EQ(AppData("step"), step);
   for (const auto& field : protocol_.preference_form) {
     if (field.type == study::FormFieldType::kChoice || field.type == study::FormFieldType::kLikert)

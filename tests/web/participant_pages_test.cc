@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <functional>
 #include <set>
 
 #include "../server/api_client.h"
@@ -43,11 +44,6 @@ const std::map<std::string, std::vector<std::string>> kControls = {
     {"complete", {"h1", ".code"}},
 };
 
-std::string Shape(const json& step) {
-  const std::string kind = step["kind"];
-  return kind == "query" ? kind + "/" + step["query"]["feedback"]["type"].get<std::string>() : kind;
-}
-
 class ParticipantPagesTest : public BrowserTest {
  protected:
   // Shows the participant's current step in the browser and waits until it is drawn (for a
@@ -74,6 +70,85 @@ class ParticipantPagesTest : public BrowserTest {
         json::array({css}));
   }
   std::string ShownText() { return browser_->Execute("return document.body.innerText;"); }
+  // Polls `problems` until it reports none, for at most `seconds`; returns its last report (the
+  // page may still be laying itself out after what the test waited for).
+  std::string Settled(const std::function<std::string()>& problems, double seconds = 5) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    std::string report = problems();
+    while (!report.empty() && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      report = problems();
+    }
+    return report;
+  }
+  // What keeps the question's videos from being as large as the screen allows (empty: nothing):
+  // the page scrolls, or the videos are narrower than the screen while the question leaves an
+  // empty band below its last control.
+  std::string VideoFitProblems() {
+    return browser_->Execute(R"js(
+      const v = document.querySelector('.videos video').getBoundingClientRect();
+      const app = document.getElementById('app').getBoundingClientRect();
+      const out = [], below = innerHeight - app.bottom;
+      if (document.documentElement.scrollHeight > innerHeight + 0.5)
+        out.push(`the page scrolls: ${document.documentElement.scrollHeight} > ${innerHeight}`);
+      if (v.width < innerWidth - 1 && below > 12)
+        out.push(`videos ${Math.round(v.width)} px wide in ${innerWidth}, ${Math.round(below)} px empty below`);
+      return out.join('; ');
+    )js");
+  }
+  // What is wrong with the ended videos' Replay buttons (empty: nothing): each must be shown,
+  // inside its video, in a corner (within 16 px of two edges), clear of the A/B label, at
+  // least 24 x 24 px (WCAG 2.5.8) and covering at most 15 % of the video.
+  std::string ReplayProblems() {
+    return browser_->Execute(R"js(
+      const out = [];
+      for (const f of document.querySelectorAll('figure.video')) {
+        const side = f.dataset.side, b = f.querySelector('button.replay');
+        if (!b || b.hidden) { out.push(`${side}: no Replay`); continue; }
+        const r = b.getBoundingClientRect(), v = f.querySelector('video').getBoundingClientRect();
+        const l = f.querySelector('.video-label').getBoundingClientRect();
+        const share = (r.width * r.height) / (v.width * v.height);
+        const box = (x) => `[${[x.left, x.top, x.right, x.bottom].map(Math.round)}]`;
+        if (share > 0.15) out.push(`${side}: Replay covers ${Math.round(share * 100)} % of the video`);
+        if (r.width < 24 || r.height < 24) out.push(`${side}: Replay smaller than 24 px: ${box(r)}`);
+        const inside = r.left >= v.left - 0.5 && r.right <= v.right + 0.5 && r.top >= v.top - 0.5 &&
+          r.bottom <= v.bottom + 0.5;
+        const corner = Math.min(r.left - v.left, v.right - r.right) <= 16 &&
+          Math.min(r.top - v.top, v.bottom - r.bottom) <= 16;
+        if (!inside || !corner) out.push(`${side}: Replay ${box(r)} not in a corner of ${box(v)}`);
+        if (r.left < l.right && l.left < r.right && r.top < l.bottom && l.top < r.bottom)
+          out.push(`${side}: Replay over the label`);
+      }
+      return out.join('; ');
+    )js");
+  }
+  // What is wrong with the page's fieldsets (empty: nothing): a legend must lie inside its box
+  // (below the top border, not on it), every option inside the box, and the points of the Likert
+  // questions (radio groups named in `likert`) on one row or one per row, never wrapped 2+2+1.
+  std::string FieldsetProblems(const json& likert) {
+    return browser_->Execute(R"js(
+      const out = [], box = (x) => `[${[x.left, x.top, x.right, x.bottom].map(Math.round)}]`;
+      for (const f of document.querySelectorAll('fieldset')) {
+        const b = f.getBoundingClientRect(), border = parseFloat(getComputedStyle(f).borderTopWidth);
+        const legend = f.querySelector('legend');
+        const name = legend ? legend.textContent.slice(0, 25) : '(no legend)';
+        if (legend) {
+          const r = legend.getBoundingClientRect();
+          if (r.top < b.top + border - 0.5) out.push(`${name}: legend ${box(r)} on the border of ${box(b)}`);
+          if (r.left < b.left - 0.5 || r.right > b.right + 0.5) out.push(`${name}: legend wider than its box`);
+        }
+        const points = [...f.querySelectorAll('.option')].map((o) => o.getBoundingClientRect());
+        if (points.some((r) => r.left < b.left - 0.5 || r.right > b.right + 0.5 || r.bottom > b.bottom + 0.5))
+          out.push(`${name}: an option outside its box`);
+        if (arguments[0].some((n) => f.querySelector(`input[name="${n}"]`))) {
+          const rows = new Set(points.map((r) => Math.round(r.top))).size;
+          if (rows !== 1 && rows !== points.length) out.push(`${name}: ${points.length} points on ${rows} rows`);
+        }
+      }
+      return out.join('; ');
+    )js",
+                             json::array({likert}));
+  }
 };
 
 // Item 1 and 2: at each size every step kind of the demo (and the Fetch study's preference form)
@@ -221,6 +296,48 @@ TEST_F(ParticipantPagesTest, TheFetchPreferenceFormFitsEachScreen) {
   }
 }
 
+// Issue 26 item 11: at each size, a question's legend sits inside its box (not on its border),
+// and a Likert question's points are on one row or one per row, never wrapped 2+2+1: the quiz,
+// a preference form with a Likert question, and the rating.
+TEST_F(ParticipantPagesTest, LegendsAndLikertPointsKeepTheirPlace) {
+  using study::FormFieldType;
+  protocol_.preference_form = {{"drive",
+                                "How do you like to be driven?",
+                                FormFieldType::kChoice,
+                                true,
+                                {"Calmly", "Quickly", "No preference"}},
+                               {"ease",
+                                "How easy is it to say how you like to be driven?",
+                                FormFieldType::kLikert,
+                                true,
+                                {"1 Very hard", "2", "3", "4", "5 Very easy"}}};
+  StartServer();
+  const json likert = json::array({"ease", "rating"});
+  Api api(server_->url());
+  const std::string token =
+      api.Post("/api/studies/demo_driver/participants", json::object()).body["token"];
+  json step = api.Get("/api/participants/" + token + "/step").body;
+  std::set<std::string> seen;
+  for (int guard = 0; guard < 20 && step["kind"] != "survey"; ++guard) {
+    const std::string kind = step["kind"];
+    if ((kind == "quiz" || kind == "form" || kind == "rating") && seen.insert(kind).second) {
+      for (const Screen& screen : kScreens) {
+        SCOPED_TRACE(kind + " " + screen.name);
+        browser_->EmulateViewport(screen.width, screen.height, screen.phone);
+        ShowInBrowser(token, step["id"]);
+        Shot(std::string(screen.name) + "_" + kind + "_fields");
+        EXPECT_EQ(FieldsetProblems(likert), "");
+        for (const std::string& css : kControls.at(kind))
+          EXPECT_EQ(OutsideViewport(css), "") << css;
+      }
+    }
+    step = api.Post("/api/participants/" + token + "/steps/" + step["id"].get<std::string>(),
+                    ValidAnswer(protocol_, step))
+               .body["next"];
+  }
+  EXPECT_EQ(seen.size(), 3u);
+}
+
 // Item 3: the slider's track is neutral with a tick at its centre, and a screen reader hears what
 // the page shows; a video that ended offers Replay, which the keyboard reaches and starts.
 TEST_F(ParticipantPagesTest, SliderSaysWhatItShowsAndEndedVideosOfferAReplay) {
@@ -258,6 +375,7 @@ TEST_F(ParticipantPagesTest, SliderSaysWhatItShowsAndEndedVideosOfferAReplay) {
       "b.getBoundingClientRect().height > 0);",
       15));
   Shot("desktop_1280x720_query_ended");
+  EXPECT_EQ(ReplayProblems(), "");  // small, in a corner (issue 26 item 11)
   browser_->Execute("document.querySelector('h1').focus();");
   browser_->Type("h1", "\ue004");  // Tab
   EXPECT_EQ(browser_->Execute("return document.activeElement.textContent;"), "↻ Replay A");
@@ -271,6 +389,64 @@ TEST_F(ParticipantPagesTest, SliderSaysWhatItShowsAndEndedVideosOfferAReplay) {
   auto row = db->Prepare("SELECT replays FROM answers").value();
   ASSERT_TRUE(row.Step().value());
   EXPECT_EQ(row.ColumnInt(0), 1);
+}
+
+// Issue 26 item 11: on a phone the stacked videos are as large as the screen allows (as wide as
+// the screen, or as tall as the height the question leaves: no empty band below the answer), on
+// a part's first question (with its banner) and the next, while the watch hint shows and after
+// both videos ended (the hint gone); an ended video's Replay is a small button in a corner.
+TEST_F(ParticipantPagesTest, OnAPhoneTheVideosUseTheScreen) {
+  protocol_.require_videos_watched = true;
+  StartServer();
+  browser_->EmulateViewport(390, 844, true);
+  const std::string token = ParticipantAt("query");
+  Api api(server_->url());
+  json step = api.Get("/api/participants/" + token + "/step").body;
+  std::set<std::string> seen;
+  for (int guard = 0; guard < 20 && seen.size() < 4; ++guard) {
+    if (step["kind"] == "query") {
+      const bool first = step["query"]["index"] == 0;
+      std::string name = Shape(step) + (first ? "_first" : "_next");
+      if (seen.insert(name).second) {
+        SCOPED_TRACE(name);
+        std::replace(name.begin(), name.end(), '/', '_');
+        ShowInBrowser(token, step["id"]);
+        Shot("phone_390x844_" + name);
+        EXPECT_TRUE(browser_->WaitFor("return !document.querySelector('.hint').hidden;", 1));
+        EXPECT_EQ(Settled([&] { return VideoFitProblems(); }, 2), "") << "while the hint shows";
+        ASSERT_TRUE(browser_->WaitFor(
+            "return [...document.querySelectorAll('.videos video')].every(v => v.ended);", 15));
+        EXPECT_TRUE(browser_->WaitFor("return document.querySelector('.hint').hidden;", 5));
+        EXPECT_EQ(Settled([&] { return VideoFitProblems(); }), "") << "after the videos ended";
+        EXPECT_EQ(Settled([&] { return ReplayProblems(); }), "");
+        Shot("phone_390x844_" + name + "_ended");
+      }
+    }
+    step = api.Post("/api/participants/" + token + "/steps/" + step["id"].get<std::string>(),
+                    ValidAnswer(protocol_, step))
+               .body["next"];
+  }
+  EXPECT_EQ(seen.size(), 4u) << "both kinds of question, first and next";
+}
+
+// The same in a narrow desktop window, whose scrollbar takes room from the page (a phone's
+// floats over it): fitting the videos must not measure the page in a state that scrolls, where
+// its texts wrap to more lines than in the fitted page.
+TEST_F(ParticipantPagesTest, InANarrowDesktopWindowTheVideosUseTheHeight) {
+  StartServer();
+  browser_->EmulateViewport(390, 700, false);
+  const std::string token = ParticipantAt("query");
+  Api api(server_->url());
+  json step = api.Get("/api/participants/" + token + "/step").body;
+  for (int guard = 0; guard < 10 && Shape(step) != "query/scale"; ++guard) {
+    step = api.Post("/api/participants/" + token + "/steps/" + step["id"].get<std::string>(),
+                    ValidAnswer(protocol_, step))
+               .body["next"];
+  }
+  ASSERT_EQ(Shape(step), "query/scale");
+  ShowInBrowser(token, step["id"]);
+  EXPECT_EQ(Settled([&] { return VideoFitProblems(); }), "");
+  Shot("narrow_window_390x700_query_scale");
 }
 
 // Items 4 and 5: the response time runs from the question's first display in this tab, across a

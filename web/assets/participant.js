@@ -54,7 +54,8 @@ function progress(step) {
 }
 
 const STEP_TITLES = { consent: 'Consent', instructions: 'Instructions', quiz: 'Questions about the instructions',
-  form: 'Your preferences', survey: 'About the questions', rating: 'What the robot learned', complete: 'Thank you' };
+  form: 'Your preferences', survey: 'About the questions', rating: 'What the robot learned', complete: 'Thank you',
+  withdrawn: 'Withdrawn' };
 function titleOf(step) {
   const what = step.kind === 'query' ? `Question ${step.query.index + 1} of ${step.query.count}` : STEP_TITLES[step.kind];
   return step.study && step.study.title ? what + ' - ' + step.study.title : what;
@@ -77,6 +78,10 @@ function showError(reply) {
   app.replaceChildren(el('h1', { text: 'Sorry' }), el('p', { class: 'error', text: message }));
 }
 
+// Gives the shown step's answer controls back after a refused answer, as the step's own rules
+// have them (a query's gate: exposure, videos started, watched); null: enable the clicked button.
+let restoreControls = null;
+
 async function submit(step, response, meta, button) {
   if (button) button.disabled = true;
   ClientEvents.flush();
@@ -86,8 +91,8 @@ async function submit(step, response, meta, button) {
     'POST', '/api/participants/' + encodeURIComponent(token) + '/steps/' + encodeURIComponent(step.id), body);
   if (reply.status === 200) return show(reply.body.next, reply.body);
   if (reply.status === 409 && reply.body.current) return show(reply.body.current);
-  if (button) button.disabled = false;
-  for (const choice of app.querySelectorAll('button.choice')) choice.disabled = false;
+  if (restoreControls) restoreControls();
+  else if (button) button.disabled = false;
   const error = reply.body && reply.body.error ? reply.body.error.message : 'Please check your answer.';
   const note = app.querySelector('.form-error');
   if (note) note.textContent = error;
@@ -105,10 +110,12 @@ function show(step, reply, loaded = false) {
   ClientEvents.onStep(step.id);
   document.title = titleOf(step);
   const top = el('div', { class: 'topline' }, progress(step));
-  if (step.withdrawal && step.kind !== 'complete') top.append(withdrawControl());
+  // Withdrawing is for participants: offered once they consented, until they completed.
+  if (step.withdrawal && step.kind !== 'consent' && step.kind !== 'complete') top.append(withdrawControl(step));
   app.replaceChildren(top);
   app.dataset.kind = step.kind;  // what is shown, for tests and styling
   app.dataset.step = step.id;
+  restoreControls = null;
   render(step, reply, loaded);
   const focus = app.querySelector('h1');
   if (focus) { focus.tabIndex = -1; focus.focus(); }
@@ -117,7 +124,7 @@ function show(step, reply, loaded = false) {
 
 // "Withdraw and delete my data", when the protocol allows it: after a confirmation every row of
 // this participant is deleted on the server.
-function withdrawControl() {
+function withdrawControl(step) {
   const button = el('button', { class: 'withdraw', text: 'Withdraw and delete my data' });
   button.addEventListener('click', async () => {
     if (!window.confirm('Withdraw from the study and delete all your answers? This cannot be undone.')) return;
@@ -125,6 +132,7 @@ function withdrawControl() {
     const reply = await Api.request('POST', '/api/participants/' + encodeURIComponent(token) + '/withdraw', { confirm: true });
     if (reply.status === 200) {
       app.dataset.kind = 'withdrawn';
+      document.title = titleOf({ kind: 'withdrawn', study: step.study });
       app.replaceChildren(el('h1', { text: 'Your data has been deleted' }),
         el('p', { text: 'You have withdrawn from the study. You can close this page.' }));
     } else {
@@ -151,12 +159,31 @@ function showInstructions(step) {
     el('div', { class: 'actions' }, next));
 }
 
+// This tab's last quiz attempt per step, {attempt, answers}: in sessionStorage, so that a reload
+// keeps it (in this page's memory when storage is refused).
+const quizAttempts = {};
+const quizKey = (stepId) => 'scalestudy:quiz:' + token + ':' + stepId;
+function rememberQuizAttempt(stepId, attempt) {
+  quizAttempts[stepId] = attempt;
+  try { sessionStorage.setItem(quizKey(stepId), JSON.stringify(attempt)); } catch (error) { /* memory only */ }
+}
+function lastQuizAttempt(stepId) {
+  try {
+    const stored = JSON.parse(sessionStorage.getItem(quizKey(stepId)) || 'null');
+    if (stored) return stored;
+  } catch (error) { /* memory only */ }
+  return quizAttempts[stepId] || null;
+}
+
 // A wrong answer marks its question, says why in one line (the protocol's explanation) and
-// offers the instructions to read again.
+// offers the instructions to read again; the answers that were right stay chosen, so the
+// participant only answers the wrong ones again.
 function showQuiz(step, reply) {
   const form = el('form', { class: 'fields' });
   const incorrect = new Set(step.quiz.incorrect || []);
   const explanations = step.quiz.explanations || {};
+  const last = lastQuizAttempt(step.id);
+  const kept = last && last.attempt === step.quiz.attempts ? last.answers : {};
   for (const q of step.quiz.questions) {
     const wrong = incorrect.has(q.id);
     const set = el('fieldset', { class: wrong ? 'wrong' : '', 'aria-invalid': wrong ? 'true' : false },
@@ -167,7 +194,8 @@ function showQuiz(step, reply) {
     }
     q.options.forEach((option, i) => {
       set.append(el('label', { class: 'option' },
-        el('input', { type: 'radio', name: q.id, value: String(i), required: true }), ' ', placed('span', {}, option)));
+        el('input', { type: 'radio', name: q.id, value: String(i), required: true,
+          checked: !wrong && kept[q.id] === i }), ' ', placed('span', {}, option)));
     });
     form.append(set);
   }
@@ -179,6 +207,7 @@ function showQuiz(step, reply) {
     event.preventDefault();
     const answers = {};
     for (const q of step.quiz.questions) answers[q.id] = Number(new FormData(form).get(q.id));
+    rememberQuizAttempt(step.id, { attempt: step.quiz.attempts + 1, answers });
     submit(step, { attempt: step.quiz.attempts + 1, answers }, null, send);
   });
   app.append(el('h1', { text: 'A few questions about the instructions' }));
@@ -189,15 +218,28 @@ function showQuiz(step, reply) {
   app.append(form);
 }
 
+// A field's question, marked with * when an answer is required (the form says what * means); the
+// control's own `required` (aria-required on a radio group) tells assistive technology.
+function fieldLabel(tag, attributes, f) {
+  return el(tag, attributes, placed('span', {}, f.label),
+    f.required ? el('span', { class: 'required', 'aria-hidden': 'true', text: ' *' }) : null);
+}
+
 function showForm(step) {
   const fields = step[step.kind].fields;
   const form = el('form', { class: 'fields' });
+  if (fields.some((f) => f.required)) {
+    form.append(el('p', { class: 'form-note' }, 'Questions marked ',
+      el('span', { class: 'required', text: '*' }), ' need an answer.'));
+  }
   for (const f of fields) {
     const id = 'field-' + f.id;
     let input;
     if (f.type === 'choice' || f.type === 'likert') {
-      input = el('fieldset', { class: 'options-row' }, placed('legend', {}, f.label));
       const options = f.type === 'choice' ? f.options : f.labels;
+      input = el('fieldset', { class: f.type === 'choice' ? 'options-row' : 'likert', role: 'radiogroup',
+        'aria-required': f.required ? 'true' : false }, fieldLabel('legend', {}, f));
+      if (f.type === 'likert') input.style.setProperty('--points', options.length);
       options.forEach((option, i) => input.append(el('label', { class: 'option' },
         el('input', { type: 'radio', name: f.id, value: f.type === 'choice' ? option : String(i + 1),
           required: f.required }), ' ', placed('span', {}, option))));
@@ -209,7 +251,7 @@ function showForm(step) {
     } else {
       input = el('textarea', { id, name: f.id, maxlength: f.max_length, rows: 3, required: f.required });
     }
-    form.append(placed('label', { for: id, class: 'field-label' }, f.label), input);
+    form.append(fieldLabel('label', { for: id, class: 'field-label' }, f), input);
   }
   const send = el('button', { class: 'primary', type: 'submit', text: 'Continue' });
   form.append(el('p', { class: 'form-error', role: 'alert' }), el('div', { class: 'actions' }, send));
@@ -287,11 +329,13 @@ function videoPair(a, b, counters, onChange) {
 }
 
 // Scales the videos so that the whole question fits the window's height (the answer controls
-// are never below the fold); on a wide screen they are limited by their column's width.
+// are never below the fold); on a wide screen they are limited by their column's width. Measured
+// as the page is, without first letting the videos grow: a page taller than the window gets a
+// scrollbar (on a desktop), its texts wrap to more lines, and what the videos leave would be
+// overestimated; a page that changes height is fitted again (the ResizeObserver below).
 function fitVideos() {
   const figures = [...app.querySelectorAll('figure.video')];
   if (figures.length === 0) return;
-  for (const f of figures) f.style.maxWidth = '';
   const area = app.querySelector('.videos') || figures[0];  // the pair, or the rating's one video
   const columns = area === figures[0] ? 1 : getComputedStyle(area).gridTemplateColumns.split(' ').length;
   const rows = Math.ceil(figures.length / columns);
@@ -304,6 +348,13 @@ function fitVideos() {
   for (const f of figures) f.style.maxWidth = width + 'px';
 }
 window.addEventListener('resize', fitVideos);
+// The rest of a question changes height as it goes on (the watch hint goes, a tap-to-play button
+// comes): fit again, in the next frame rather than inside the observer's notification.
+let refit = 0;
+new ResizeObserver(() => {
+  cancelAnimationFrame(refit);
+  refit = requestAnimationFrame(fitVideos);
+}).observe(app);
 
 // Warms the browser's cache with videos the server says come next (validation queries are fixed).
 function prefetch(urls) {
@@ -419,6 +470,7 @@ function showQuery(step, reply, loaded) {
       el('p', { class: 'form-error', role: 'alert' }));
   }
   update();
+  restoreControls = () => update();
   if (!exposed) setTimeout(() => { exposed = true; update(); }, exposureMs);
   prefetch(step.prefetch);
 }
@@ -428,9 +480,11 @@ function showRating(step) {
   const video = el('video', { src: r.trajectory.video, poster: r.trajectory.poster, muted: true,
     playsinline: true, preload: 'auto', controls: true, autoplay: true });
   video.muted = true;
-  const set = el('fieldset', { class: 'likert options-row' }, placed('legend', {}, r.statement));
+  const set = el('fieldset', { class: 'likert' }, placed('legend', {}, r.statement));
+  set.style.setProperty('--points', r.labels.length);
   r.labels.forEach((label, i) => set.append(el('label', { class: 'option' },
-    el('input', { type: 'radio', name: 'rating', value: String(i + 1), required: true }), ' ' + label)));
+    el('input', { type: 'radio', name: 'rating', value: String(i + 1), required: true }), ' ',
+    el('span', { text: label }))));
   const send = el('button', { class: 'primary', type: 'submit', text: 'Continue' });
   const form = el('form', {}, set, el('div', { class: 'actions' }, send));
   form.addEventListener('submit', (event) => {
