@@ -47,7 +47,8 @@ gtest_discover_tests(environments_tests DISCOVERY_TIMEOUT 60)
 
 scalestudy_cli_test(envs_generate_and_render envs_cli_test.cmake)
 
-add_executable(store_tests server/store_test.cc)
+# The store on both backends (PostgreSQL when SCALESTUDY_TEST_POSTGRES names a server).
+add_executable(store_tests server/store_test.cc server/schema_equality_test.cc)
 target_link_libraries(store_tests PRIVATE scalestudy_store GTest::gtest_main)
 gtest_discover_tests(store_tests DISCOVERY_TIMEOUT 60)
 
