@@ -20,7 +20,7 @@ pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
 add_library(scalestudy_store store/database.cc store/sql_dialect.cc store/sqlite_database.cc
   store/postgres_database.cc store/migrations.cc store/connection_pool.cc
   store/participant_store.cc store/response_store.cc store/admin_store.cc
-  store/study_export.cc store/study_results.cc ${SCALESTUDY_EMBEDDED_MIGRATIONS})
+  store/study_export.cc store/study_results.cc store/study_copy.cc ${SCALESTUDY_EMBEDDED_MIGRATIONS})
 target_include_directories(scalestudy_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(scalestudy_store PUBLIC base scalestudy_vocabulary SQLite::SQLite3
   PRIVATE PkgConfig::LIBPQ)
@@ -91,6 +91,7 @@ add_library(scalestudy_cli
   cli/export_command.cc
   cli/analyze_command.cc
   cli/backup_command.cc
+  cli/copy_db_command.cc
 )
 target_compile_definitions(scalestudy_cli PRIVATE SCALESTUDY_WEB_DIR="${PROJECT_SOURCE_DIR}/web")
 target_include_directories(scalestudy_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -39,6 +39,9 @@ int AnalyzeCommand(const std::vector<std::string>& args);
 // `scalestudy backup --db FILE --out FILE`: an online copy of the database and its secret.
 int BackupCommand(const std::vector<std::string>& args);
 
+// `scalestudy copy-db --from DB --to DB [--study ID]`: a study moved to another database.
+int CopyDbCommand(const std::vector<std::string>& args);
+
 }  // namespace scalestudy
 
 #endif  // SERVER_CLI_COMMANDS_H_

@@ -7,36 +7,12 @@
 #include "cli/commands.h"
 #include "cli/options.h"
 #include "cli/output_file.h"
+#include "cli/study_choice.h"
 #include "export/table_formats.h"
 #include "store/database.h"
 #include "store/study_export.h"
 
 namespace scalestudy {
-
-namespace {
-
-// The study to export: `requested`, or the database's only one. The error says which studies
-// the database holds.
-base::StatusOr<std::string> ChooseStudy(store::Database& db, const std::string& db_path,
-                                        const std::string& requested) {
-  auto ids = store::StudyIds(db);
-  if (!ids.ok()) return base::Status::Error(db_path + ": " + ids.status().message());
-  std::string listed;
-  for (const std::string& id : *ids) listed += (listed.empty() ? "" : ", ") + id;
-  if (!requested.empty()) {
-    if (std::find(ids->begin(), ids->end(), requested) != ids->end()) return requested;
-    return base::Status::Error(db_path + " has no study '" + requested + "'" +
-                               (ids->empty() ? " (it holds none)" : "; it holds: " + listed));
-  }
-  if (ids->empty()) return base::Status::Error(db_path + " holds no study yet");
-  if (ids->size() > 1)
-    return base::Status::InvalidArgument("study", db_path + " holds " +
-                                                      std::to_string(ids->size()) + " studies (" +
-                                                      listed + "): choose one with --study ID");
-  return ids->front();
-}
-
-}  // namespace
 
 int ExportCommand(const std::vector<std::string>& args) {
   namespace po = boost::program_options;
@@ -61,7 +37,7 @@ int ExportCommand(const std::vector<std::string>& args) {
     return fail(db_path + ": no such database");
   auto db = store::Database::Open(db_path, store::DatabaseOptions{.create = false});
   if (!db.ok()) return fail(db.status().message());
-  auto study = ChooseStudy(**db, db_path, study_id);
+  auto study = ChooseStudy(**db, study_id);
   if (!study.ok())
     return fail(study.status().message(),
                 study.status().code() == base::StatusCode::kInvalidArgument ? 2 : 1);

@@ -14,13 +14,14 @@ constexpr char kUsage[] =
     "simulated users\n"
     "  envs       generate the driver or Fetch trajectory set (envs generate --help)\n"
     "  render     render a generated set's videos with ffmpeg\n"
-    "  migrate    create or upgrade a study database (SQLite)\n"
+    "  migrate    create or upgrade a study database (SQLite file or PostgreSQL)\n"
     "  check-protocol  validate study protocol files\n"
     "  serve      run a study: participant pages, JSON API and videos\n"
     "  bot        simulated participants playing a running study over HTTP\n"
     "  export     a study database's data as CSV or JSON files\n"
     "  analyze    the paper's measures, t-tests, figures and an HTML report\n"
     "  backup     a consistent copy of a study database while it is served\n"
+    "  copy-db    move a study to another database (e.g. SQLite to PostgreSQL)\n"
     "\n"
     "Run 'scalestudy <command> --help' for a command's options.\n";
 
@@ -43,6 +44,7 @@ int main(int argc, char** argv) {
   if (command == "export") return scalestudy::ExportCommand(args);
   if (command == "analyze") return scalestudy::AnalyzeCommand(args);
   if (command == "backup") return scalestudy::BackupCommand(args);
+  if (command == "copy-db") return scalestudy::CopyDbCommand(args);
   if (command == "--help" || command == "-h" || command == "help") {
     std::cout << kUsage;
     return 0;
