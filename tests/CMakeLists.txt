@@ -111,7 +111,8 @@ gtest_discover_tests(browser_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 # Reliability: the real executable killed with SIGKILL under load, a full disk, and hostile
 # clients (limits, memory, idle and slow connections).
-add_executable(reliability_tests reliability/crash_test.cc reliability/hostile_clients_test.cc)
+add_executable(reliability_tests reliability/crash_test.cc reliability/hostile_clients_test.cc
+  reliability/replicas_test.cc)
 target_link_libraries(reliability_tests PRIVATE scalestudy_http environments GTest::gtest_main)
 target_compile_definitions(reliability_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SCALESTUDY_TEST_SET_CACHE="${SCALESTUDY_TEST_SET_CACHE}"
