@@ -18,6 +18,7 @@
 #include "store/migrations.h"
 #include "store/participant_store.h"
 #include "store/sqlite_database.h"
+#include "store/study_copy.h"
 #include "test_databases.h"
 
 namespace scalestudy::store {
@@ -484,6 +485,41 @@ TEST_P(StoreTest, AStudyIsStoredOnceAndItsProtocolKeptWhileItHasParticipants) {
   ASSERT_FALSE(changed.ok());
   EXPECT_NE(changed.message().find("already has 1 participants"), std::string::npos);
   EXPECT_EQ(admin.Counts("s").value().participants, 1);
+}
+
+// copy-db copies every column of every table of a study: a migration that adds one must add it
+// to study_copy.cc too, or this fails.
+TEST_P(StoreTest, CopyStudyKnowsEveryColumnOfTheSchema) {
+  auto db = Open();
+  ASSERT_TRUE(Migrate(*db).ok());
+  const bool sqlite = GetParam() == Backend::kSqlite;
+  auto columns_of = [&](const std::string& table) {
+    std::set<std::string> names;
+    auto s = db->Query(sqlite ? "SELECT name FROM pragma_table_info(?)"
+                              : "SELECT column_name FROM information_schema.columns WHERE "
+                                "table_schema = current_schema() AND table_name = ?",
+                       table)
+                 .value();
+    while (s.Step().value()) names.insert(s.ColumnText(0));
+    return names;
+  };
+  std::set<std::string> copied_tables;
+  for (const auto& [table, columns] : CopiedColumns()) {
+    copied_tables.insert(table);
+    EXPECT_EQ(std::set<std::string>(columns.begin(), columns.end()), columns_of(table)) << table;
+  }
+  auto tables = db->Prepare(sqlite ? "SELECT name FROM sqlite_master WHERE type = 'table' AND "
+                                     "name NOT LIKE 'sqlite_%'"
+                                   : "SELECT tablename FROM pg_catalog.pg_tables WHERE "
+                                     "schemaname = current_schema()")
+                    .value();
+  const std::set<std::string> not_a_studys = {"schema_migrations", "admin_tokens", "admin_sessions",
+                                              "link_secrets"};
+  while (tables.Step().value()) {
+    const std::string table = tables.ColumnText(0);
+    EXPECT_TRUE(copied_tables.count(table) || not_a_studys.count(table))
+        << table << " is neither copied with a study nor the database's own";
+  }
 }
 
 // --- SQLite's file ---------------------------------------------------------------------------
