@@ -76,13 +76,7 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
   if (!protocol.ok()) return fail(protocol.status().message());
   auto db = store::Database::Open(db_path, store::DatabaseOptions{.create = false});
   if (!db.ok()) return fail(db.status().message());
-  auto version = store::SchemaVersion(**db);
-  if (!version.ok()) return fail(db_path + ": " + version.status().message());
-  const int latest = static_cast<int>(store::BuiltInMigrations((*db)->dialect()).size());
-  if (*version != latest)
-    return fail(db_path + " has schema version " + std::to_string(*version) + ", this scalestudy " +
-                std::to_string(latest) + ": run scalestudy migrate --db " + db_path +
-                " (or serve it once) first");
+  if (base::Status s = store::CheckSchemaCurrent(**db); !s.ok()) return fail(s.message());
   auto stored = store::AdminStore(**db).StoredProtocolSha256(protocol->study_id);
   if (!stored.ok()) return fail(db_path + ": " + stored.status().message());
   if (!stored->has_value())

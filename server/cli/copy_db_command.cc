@@ -31,12 +31,7 @@ int CopyDbCommand(const std::vector<std::string>& args) {
   if (from == to) return fail("--from and --to are the same database", 2);
   auto source = store::Database::Open(from, store::DatabaseOptions{.create = false});
   if (!source.ok()) return fail(source.status().message());
-  auto version = store::SchemaVersion(**source);
-  if (!version.ok()) return fail(from + ": " + version.status().message());
-  const int latest = static_cast<int>(store::BuiltInMigrations((*source)->dialect()).size());
-  if (*version != latest)
-    return fail(from + " has schema version " + std::to_string(*version) + ", this scalestudy " +
-                std::to_string(latest) + ": run scalestudy migrate --db " + from + " first");
+  if (base::Status s = store::CheckSchemaCurrent(**source); !s.ok()) return fail(s.message());
   auto study = ChooseStudy(**source, study_id);
   if (!study.ok())
     return fail(study.status().message(),

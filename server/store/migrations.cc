@@ -67,6 +67,16 @@ StatusOr<int> SchemaVersion(Database& db) {
   return static_cast<int>(version->ColumnInt(0));
 }
 
+Status CheckSchemaCurrent(Database& db) {
+  auto version = SchemaVersion(db);
+  if (!version.ok()) return Status::Error(db.name() + ": " + version.status().message());
+  const int latest = static_cast<int>(BuiltInMigrations(db.dialect()).size());
+  if (*version == latest) return Status::Ok();
+  return Status::Error(db.name() + " has schema version " + std::to_string(*version) +
+                       ", this scalestudy " + std::to_string(latest) +
+                       ": run scalestudy migrate --db " + db.name() + " (or serve it once) first");
+}
+
 StatusOr<MigrationReport> Migrate(Database& db) {
   return Migrate(db, BuiltInMigrations(db.dialect()));
 }

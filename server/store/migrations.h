@@ -29,6 +29,10 @@ struct MigrationReport {
 // The highest applied version (0 for a new database).
 StatusOr<int> SchemaVersion(Database& db);
 
+// OK when the database is at the newest version this binary knows; else an error saying which
+// version it has and to run `scalestudy migrate --db <it>` first (for commands that only read).
+Status CheckSchemaCurrent(Database& db);
+
 // Applies every migration above the database's version in one transaction: all or nothing.
 // Migrations must be numbered 1..n without gaps; a database newer than the newest migration is
 // an error (an older scalestudy must not write to it). On PostgreSQL, servers starting together

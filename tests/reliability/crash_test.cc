@@ -14,6 +14,7 @@
 #include "bot/study_bot.h"
 #include "environments/set_files.h"
 #include "server_process.h"
+#include "stored_as_acknowledged.h"
 
 namespace scalestudy::testing {
 namespace {
@@ -122,50 +123,16 @@ TEST_F(CrashTest, SigkillAtRandomMomentsLosesNothingAcknowledged) {
   server->Kill(SIGTERM);
   ASSERT_EQ(failure, "") << Log();
 
-  // Every participant completed, through every restart. Each acknowledged answer is compared with
-  // where the server stores it: an answer that completed its step with `steps`, a quiz attempt
-  // (wrong or right) with `quiz_attempts`, a query's answer with `answers` (or, for an attention
-  // check, with `attention_checks`).
+  // Every participant completed, through every restart, and what was acknowledged is stored
+  // exactly once.
   ASSERT_GE(runs.size(), 6u);
-  int answers_seen = 0;
-  std::set<std::string> completed_steps;
-  std::set<std::pair<std::string, std::int64_t>> quiz_attempts;
-  for (const auto& run : runs) {
-    EXPECT_TRUE(run.completed) << run.index << ": " << run.error;
-    for (const auto& ack : run.acknowledged) {
-      if (ack.completed_step) {
-        EXPECT_TRUE(completed_steps.insert(ack.step).second) << "completed twice: " << ack.step;
-      }
-      if (ack.kind == "quiz") {
-        EXPECT_TRUE(quiz_attempts.emplace(ack.step, ack.quiz_attempt).second)
-            << "attempt acknowledged twice: " << ack.step << " " << ack.quiz_attempt;
-      }
-      answers_seen += ack.kind == "query";
-    }
-  }
-  // Stored exactly what was acknowledged: no acknowledged answer missing, none extra.
-  std::set<std::string> stored_steps;
-  for (const auto& [step, owner] : AnsweredSteps()) stored_steps.insert(step);
-  EXPECT_EQ(stored_steps, completed_steps);
-  EXPECT_EQ(StoredQuizAttempts(), quiz_attempts);
   auto db = store::Database::Open(db_).value();
-  auto count = [&](const std::string& sql) {
-    auto s = db->Prepare(sql).value();
-    s.Step().value();
-    return s.ColumnInt(0);
-  };
-  // (The demo's attention check is shown as a query and stored in attention_checks.)
-  EXPECT_EQ(count("SELECT (SELECT COUNT(*) FROM answers) + (SELECT COUNT(*) FROM "
-                  "attention_checks)"),
-            answers_seen);
-  EXPECT_EQ(count("SELECT COUNT(*) FROM participants"), static_cast<std::int64_t>(runs.size()));
-  EXPECT_EQ(count("SELECT COUNT(*) FROM participants WHERE status = 'completed'"),
-            static_cast<std::int64_t>(runs.size()));
+  const AcknowledgedCounts acknowledged = ExpectStoredExactlyAsAcknowledged(*db, runs);
   auto integrity = db->Prepare("PRAGMA integrity_check").value();
   ASSERT_TRUE(integrity.Step().value());
   EXPECT_EQ(integrity.ColumnText(0), "ok");
   std::cout << "[ crash ] " << kills << " SIGKILLs, " << runs.size() << " participants, "
-            << answers_seen << " acknowledged answers and " << quiz_attempts.size()
+            << acknowledged.answers << " acknowledged answers and " << acknowledged.quiz_attempts
             << " quiz attempts checked\n";
 }
 

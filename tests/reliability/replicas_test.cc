@@ -20,6 +20,7 @@
 #include "../server/test_server.h"
 #include "bot/study_bot.h"
 #include "server_process.h"
+#include "stored_as_acknowledged.h"
 
 namespace scalestudy::testing {
 namespace {
@@ -162,44 +163,10 @@ class ReplicasTest : public ::testing::Test {
     return s.ColumnInt(0);
   }
 
-  // Every acknowledged answer of `runs` is stored exactly once in `database`, and nothing else
-  // is: as the crash test checks it for one server.
-  void ExpectStoredExactlyAsAcknowledged(const std::string& database,
-                                         const std::vector<bot::BotRun>& runs) {
-    std::set<std::string> completed_steps;
-    std::set<std::pair<std::string, std::int64_t>> quiz_attempts;
-    int answers_seen = 0;
-    for (const auto& run : runs) {
-      EXPECT_TRUE(run.completed) << run.index << ": " << run.error;
-      for (const auto& ack : run.acknowledged) {
-        if (ack.completed_step)
-          EXPECT_TRUE(completed_steps.insert(ack.step).second) << "completed twice: " << ack.step;
-        if (ack.kind == "quiz")
-          EXPECT_TRUE(quiz_attempts.emplace(ack.step, ack.quiz_attempt).second) << ack.step;
-        answers_seen += ack.kind == "query";
-      }
-    }
+  // Every acknowledged answer of `runs` is stored exactly once in `database`, nothing else is.
+  void ExpectStoredIn(const std::string& database, const std::vector<bot::BotRun>& runs) {
     auto db = store::Database::Open(database).value();
-    std::set<std::string> stored_steps;
-    auto steps = db->Prepare("SELECT public_id FROM steps WHERE answered_at IS NOT NULL").value();
-    while (steps.Step().value()) stored_steps.insert(steps.ColumnText(0));
-    EXPECT_EQ(stored_steps, completed_steps);
-    std::set<std::pair<std::string, std::int64_t>> stored_attempts;
-    auto attempts = db->Prepare(
-                          "SELECT s.public_id, a.attempt FROM quiz_attempts a JOIN steps s ON "
-                          "s.id = a.step_id")
-                        .value();
-    while (attempts.Step().value())
-      stored_attempts.emplace(attempts.ColumnText(0), attempts.ColumnInt(1));
-    EXPECT_EQ(stored_attempts, quiz_attempts);
-    EXPECT_EQ(Count(database,
-                    "SELECT (SELECT COUNT(*) FROM answers) + (SELECT COUNT(*) FROM "
-                    "attention_checks)"),
-              answers_seen);
-    EXPECT_EQ(Count(database, "SELECT COUNT(*) FROM participants WHERE status = 'completed'"),
-              static_cast<std::int64_t>(runs.size()));
-    EXPECT_EQ(Count(database, "SELECT COUNT(*) FROM participants"),
-              static_cast<std::int64_t>(runs.size()));
+    ExpectStoredExactlyAsAcknowledged(*db, runs);
   }
 
   std::string dir_;
@@ -319,7 +286,7 @@ TEST_F(ReplicasTest, ReplicasKilledMidStudyLoseNoAcknowledgedAnswer) {
   bots.join();
   ASSERT_EQ(failure, "") << Log();
   ASSERT_GE(runs.size(), 8u);
-  ExpectStoredExactlyAsAcknowledged(database, runs);
+  ExpectStoredIn(database, runs);
   std::cout << "[ replicas ] " << kills << " SIGKILLs of a replica behind nginx, " << runs.size()
             << " participants checked\n";
 }
@@ -360,7 +327,7 @@ TEST_F(ReplicasTest, APostgresRestartGives503AndTheReplicasReconnect) {
   EXPECT_GT(unavailable, 0) << "no request met the restart: " << bot::FormatReport(report);
   for (const auto& [what, count] : report.errors)
     EXPECT_EQ(what.find("status 500"), std::string::npos) << what << " x" << count;
-  ExpectStoredExactlyAsAcknowledged(database, report.runs);
+  ExpectStoredIn(database, report.runs);
   // Both replicas are still up and serve a new participant.
   for (ServerProcess* replica : replicas) {
     httplib::Client client(replica->url());
