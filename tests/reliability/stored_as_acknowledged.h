@@ -30,11 +30,13 @@ inline AcknowledgedCounts ExpectStoredExactlyAsAcknowledged(store::Database& db,
   for (const auto& run : runs) {
     EXPECT_TRUE(run.completed) << run.index << ": " << run.error;
     for (const auto& ack : run.acknowledged) {
-      if (ack.completed_step)
+      if (ack.completed_step) {
         EXPECT_TRUE(completed_steps.insert(ack.step).second) << "completed twice: " << ack.step;
-      if (ack.kind == "quiz")
+      }
+      if (ack.kind == "quiz") {
         EXPECT_TRUE(quiz_attempts.emplace(ack.step, ack.quiz_attempt).second)
             << "attempt acknowledged twice: " << ack.step << " " << ack.quiz_attempt;
+      }
       counts.answers += ack.kind == "query";
     }
   }

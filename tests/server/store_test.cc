@@ -291,7 +291,9 @@ TEST_P(StoreTest, TheAttentionCheckMigrationKeepsEveryStepAndTheCascades) {
   EXPECT_EQ(Count(*db, "SELECT count(*) FROM steps WHERE kind = 'query'"), 2);
   EXPECT_EQ(Count(*db, "SELECT count(*) FROM answers"), 2);
   EXPECT_EQ(Count(*db, "SELECT count(*) FROM quiz_attempts"), 1);
-  if (GetParam() == Backend::kSqlite) EXPECT_EQ(Count(*db, "PRAGMA foreign_keys"), 1);
+  if (GetParam() == Backend::kSqlite) {
+    EXPECT_EQ(Count(*db, "PRAGMA foreign_keys"), 1);
+  }
   const std::string step =
       "INSERT INTO steps (id, participant_id, step_index, public_id, kind, "
       "payload_json) VALUES (";
@@ -336,7 +338,9 @@ TEST_P(StoreTest, TheSoftChoiceRenameKeepsEveryRowAndTheForeignKeys) {
                   "AND algorithm = 'regret' AND score IS NULL"),
             1);
   EXPECT_EQ(Count(*db, "SELECT count(*) FROM answers"), 2);
-  if (GetParam() == Backend::kSqlite) EXPECT_EQ(Count(*db, "PRAGMA foreign_keys"), 1);
+  if (GetParam() == Backend::kSqlite) {
+    EXPECT_EQ(Count(*db, "PRAGMA foreign_keys"), 1);
+  }
   ASSERT_TRUE(db->Exec("INSERT INTO steps (id, participant_id, step_index, public_id, kind, "
                        "payload_json) VALUES (30, 2, 1, 'p30', 'query', '{}')")
                   .ok());
