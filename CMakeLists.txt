@@ -10,6 +10,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(SCALESTUDY_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(SCALESTUDY_BROWSER_TESTS "With the tests, build the headless-Chromium suite (tests/web)" ON)
 option(SCALESTUDY_BUILD_BENCHMARKS "Build the Google Benchmark programs in bench/" ON)
 option(SCALESTUDY_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(SCALESTUDY_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)

@@ -60,7 +60,10 @@ target_link_libraries(scalestudy_admin PUBLIC scalestudy_study scalestudy_analys
 # HTTP: the server on Boost.Beast / Boost.Asio (header-only), the bots on cpp-httplib's client
 # (from Debian, a compiled library: its pkg-config flags must be used).
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-add_library(scalestudy_http http/byte_range.cc http/form_body.cc http/request_limits.cc
+# The request limits (body sizes, JSON depth, rate limits) alone, for the request fuzzer.
+add_library(scalestudy_request_limits http/request_limits.cc)
+target_include_directories(scalestudy_request_limits PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+add_library(scalestudy_http http/byte_range.cc http/form_body.cc
   http/message.cc http/router.cc http/body_budget.cc http/http_server.cc http/api_error.cc
   http/static_files.cc http/study_server.cc
   bot/study_bot.cc)
@@ -71,8 +74,8 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   set_source_files_properties(http/router.cc PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized
                               SKIP_UNITY_BUILD_INCLUSION ON)
 endif()
-target_link_libraries(scalestudy_http PUBLIC scalestudy_study scalestudy_export scalestudy_admin
-  Boost::headers Threads::Threads PkgConfig::HTTPLIB)
+target_link_libraries(scalestudy_http PUBLIC scalestudy_study scalestudy_request_limits
+  scalestudy_export scalestudy_admin Boost::headers Threads::Threads PkgConfig::HTTPLIB)
 
 # Command-line application: subcommands wiring the learner, environments and the store.
 add_library(scalestudy_cli

@@ -100,14 +100,17 @@ add_test(NAME cli.serve_bot_and_shutdown
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/serve_cli_test.sh $<TARGET_FILE:scalestudy>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/serve_cli_out)
 
-# The participant pages in headless Chromium through chromedriver (Debian packages).
-add_executable(browser_tests web/browser_test.cc web/participant_pages_test.cc)
-target_link_libraries(browser_tests PRIVATE scalestudy_http scalestudy_analysis environments
-  GTest::gtest_main)
-target_compile_definitions(browser_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  SCALESTUDY_TEST_SET_CACHE="${SCALESTUDY_TEST_SET_CACHE}"
-  SCALESTUDY_SCREENSHOT_DIR="${CMAKE_BINARY_DIR}/screenshots")
-gtest_discover_tests(browser_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+# The participant pages in headless Chromium through chromedriver (Debian packages). Off in the
+# sanitizer stage of scripts/test: most of their time is the browser's, not the server's.
+if(SCALESTUDY_BROWSER_TESTS)
+  add_executable(browser_tests web/browser_test.cc web/participant_pages_test.cc)
+  target_link_libraries(browser_tests PRIVATE scalestudy_http scalestudy_analysis environments
+    GTest::gtest_main)
+  target_compile_definitions(browser_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    SCALESTUDY_TEST_SET_CACHE="${SCALESTUDY_TEST_SET_CACHE}"
+    SCALESTUDY_SCREENSHOT_DIR="${CMAKE_BINARY_DIR}/screenshots")
+  gtest_discover_tests(browser_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endif()
 
 # Reliability: the real executable killed with SIGKILL under load, a full disk, and hostile
 # clients (limits, memory, idle and slow connections).

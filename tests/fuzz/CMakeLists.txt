@@ -4,7 +4,7 @@
 set(SCALESTUDY_FUZZ_TARGETS protocol features_csv request)
 set(protocol_fuzz_libraries scalestudy_study)
 set(features_csv_fuzz_libraries learner)
-set(request_fuzz_libraries scalestudy_http)
+set(request_fuzz_libraries scalestudy_study scalestudy_request_limits)
 
 foreach(target IN LISTS SCALESTUDY_FUZZ_TARGETS)
   add_executable(${target}_fuzz_replay replay_main.cc ${target}_fuzzer.cc)
