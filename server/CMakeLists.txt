@@ -65,7 +65,7 @@ add_library(scalestudy_request_limits http/request_limits.cc)
 target_include_directories(scalestudy_request_limits PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 add_library(scalestudy_http http/byte_range.cc http/form_body.cc
   http/message.cc http/router.cc http/body_budget.cc http/http_server.cc http/api_error.cc
-  http/static_files.cc http/study_server.cc
+  http/static_files.cc http/study_catalog.cc http/study_server.cc
   bot/study_bot.cc)
 target_include_directories(scalestudy_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
@@ -90,6 +90,7 @@ add_library(scalestudy_cli
   cli/simulate_protocol_command.cc
   cli/serve_command.cc
   cli/serve_options.cc
+  cli/studies_folder.cc
   cli/bot_command.cc
   cli/export_command.cc
   cli/analyze_command.cc

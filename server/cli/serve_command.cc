@@ -18,6 +18,7 @@
 
 #include "cli/commands.h"
 #include "cli/serve_options.h"
+#include "cli/studies_folder.h"
 #include "http/study_server.h"
 #include "learner/trajectory_set.h"
 #include "store/database.h"
@@ -64,7 +65,8 @@ struct Storage {
   std::string secret;
 };
 
-base::StatusOr<Storage> OpenStorage(const ServeOptions& options, const std::string& study_id) {
+// `default_name`: the file's name in data/ when --db is not given.
+base::StatusOr<Storage> OpenStorage(const ServeOptions& options, const std::string& default_name) {
   Storage storage{options.db_path, ""};
   if (store::IsPostgresTarget(storage.db_path)) {  // a server's database: nothing on this disk
     auto secret = study::LoadOrCreateSecret(options.secret_path);
@@ -72,7 +74,7 @@ base::StatusOr<Storage> OpenStorage(const ServeOptions& options, const std::stri
     storage.secret = *secret;
     return storage;
   }
-  if (storage.db_path.empty()) storage.db_path = "data/" + study_id + ".sqlite3";
+  if (storage.db_path.empty()) storage.db_path = "data/" + default_name + ".sqlite3";
   // A new database's folder is made, as export and analyze make their output folders.
   const std::filesystem::path folder = std::filesystem::path(storage.db_path).parent_path();
   std::error_code error;
@@ -119,17 +121,21 @@ http::ServerOptions HttpOptions(const ServeOptions& options, const std::string& 
   return out;
 }
 
-void PrintLinks(const std::string& study_id, const std::string& host, int port,
-                const std::string& public_url, const std::string& db_path, size_t missing,
-                bool token_from_environment, const std::string& generated_admin_token) {
+void PrintLinks(const std::vector<std::shared_ptr<http::ServedStudy>>& studies,
+                const std::string& host, int port, const std::string& public_url,
+                const std::string& db_path, bool token_from_environment,
+                const std::string& generated_admin_token) {
   const std::string url =
       public_url.empty() ? "http://" + host + ":" + std::to_string(port) : public_url;
-  std::cout << "scalestudy: serving study '" << study_id << "' on " << host << ":" << port
-            << " (database " << db_path << ", " << missing << " media files missing)\n"
-            << "  participant link:  " << url << "/s/" << study_id
-            << "   (Prolific: append ?PROLIFIC_PID={{%PROLIFIC_PID%}}&STUDY_ID={{%STUDY_ID%}}"
-               "&SESSION_ID={{%SESSION_ID%}})\n"
-            << "  experimenter link: " << url << "/admin"
+  for (const auto& study : studies) {
+    std::cout << "scalestudy: serving study '" << study->id() << "' on " << host << ":" << port
+              << " (database " << db_path << ", " << study->missing_media
+              << " media files missing)\n"
+              << "  participant link:  " << url << "/s/" << study->id()
+              << "   (Prolific: append ?PROLIFIC_PID={{%PROLIFIC_PID%}}&STUDY_ID={{%STUDY_ID%}}"
+                 "&SESSION_ID={{%SESSION_ID%}})\n";
+  }
+  std::cout << "  experimenter link: " << url << "/admin"
             << (token_from_environment ? "   (admin token: SCALESTUDY_ADMIN_TOKEN)\n"
                 : generated_admin_token.empty()
                     ? "   (admin token: the one printed at the first start; only its hash is "
@@ -140,14 +146,23 @@ void PrintLinks(const std::string& study_id, const std::string& host, int port,
             << std::flush;
 }
 
-// Serves until SIGINT or SIGTERM, which the caller has blocked in every thread: one waiting
-// thread takes it and stops the server; Run() returns once in-flight requests are done.
-void ServeUntilStopped(http::StudyServer& server, const sigset_t& stop_signals) {
+// Serves until SIGINT or SIGTERM, which the caller has blocked in every thread with SIGHUP: one
+// waiting thread takes them, rereads the studies on SIGHUP and stops the server on the others;
+// Run() returns once in-flight requests are done.
+void ServeUntilStopped(http::StudyServer& server, const sigset_t& signals,
+                       const std::function<void()>& reread) {
   std::thread stopper([&] {
-    int signal = 0;
-    sigwait(&stop_signals, &signal);
-    std::cerr << "scalestudy: " << (signal == SIGINT ? "SIGINT" : "SIGTERM") << ", stopping\n";
-    server.Stop();
+    for (;;) {
+      int signal = 0;
+      sigwait(&signals, &signal);
+      if (signal == SIGHUP) {
+        reread();
+        continue;
+      }
+      std::cerr << "scalestudy: " << (signal == SIGINT ? "SIGINT" : "SIGTERM") << ", stopping\n";
+      server.Stop();
+      return;
+    }
   });
   server.Run();
   // Run() also returns if the listening socket fails: wake the stopper so it can be joined.
@@ -155,20 +170,34 @@ void ServeUntilStopped(http::StudyServer& server, const sigset_t& stop_signals) 
   stopper.join();
 }
 
+// What a reread changed, in one line for the log.
+std::string RereadSummary(const nlohmann::json& report) {
+  std::string line = "studies reread:";
+  for (const char* key : {"added", "reloaded", "closed", "unchanged"}) {
+    line += std::string(" ") + key + " [";
+    for (size_t i = 0; i < report[key].size(); ++i)
+      line += (i ? ", " : "") + report[key][i].get<std::string>();
+    line += "]";
+  }
+  for (const auto& refused : report["refused"])
+    line += "; refused " + refused["file"].get<std::string>() + ": " +
+            refused["reason"].get<std::string>();
+  return line;
+}
+
 int RunServe(const ServeOptions& options) {
   auto fail = [](const std::string& message) {
     std::cerr << "scalestudy serve: " << message << "\n";
     return 1;
   };
-  auto loaded = study::LoadStudyFiles(options.protocol_path,
-                                      {.require_media = !options.allow_missing_videos});
-  if (!loaded.ok()) return fail(loaded.status().message());
-  for (const std::string& warning : loaded->warnings)
-    std::cerr << "scalestudy serve: warning: " << warning << "\n";
-  const std::string study_id = loaded->protocol.study_id;
-  const std::string videos = loaded->protocol.trajectories.videos;
-  const size_t missing = loaded->missing_media.size();
-  auto storage = OpenStorage(options, study_id);
+  // The database's default name is the study's (one protocol) or "studies" (a folder).
+  std::string default_name = "studies";
+  if (!options.protocol_path.empty()) {
+    auto protocol = study::LoadProtocol(options.protocol_path);
+    if (!protocol.ok()) return fail(protocol.status().message());
+    default_name = protocol->study_id;
+  }
+  auto storage = OpenStorage(options, default_name);
   if (!storage.ok()) return fail(storage.status().message());
   if (!std::filesystem::is_regular_file(options.web_dir + "/participant.html"))
     return fail("--web " + options.web_dir + ": participant.html not found there");
@@ -179,13 +208,18 @@ int RunServe(const ServeOptions& options) {
     std::lock_guard lock(log_mutex);
     std::cerr << UtcNow() << " " << line << "\n";
   };
-  auto engine = study::StudyEngine::Create(std::move(loaded->protocol), std::move(loaded->set),
-                                           {.database = storage->db_path,
-                                            .secret_key = storage->secret,
-                                            .database_connections = 8,
-                                            .log = log,
-                                            .seed = options.seed});
-  if (!engine.ok()) return fail(storage->db_path + ": " + engine.status().message());
+  StudiesFolder studies({.database = storage->db_path,
+                         .secret_key = storage->secret,
+                         .allow_missing_videos = options.allow_missing_videos,
+                         .seed = options.seed,
+                         .log = log,
+                         .warning = [](const std::string& warning) {
+                           std::cerr << "scalestudy serve: warning: " << warning << "\n";
+                         }});
+  if (base::Status loaded = options.protocol_path.empty() ? studies.LoadFolder(options.studies_dir)
+                                                          : studies.LoadFile(options.protocol_path);
+      !loaded.ok())
+    return fail(loaded.message());
 
   // The experimenters' token: SCALESTUDY_ADMIN_TOKEN, or generated now (printed below, once).
   std::string generated_admin_token;
@@ -196,18 +230,34 @@ int RunServe(const ServeOptions& options) {
   if (!admin.ok()) return fail(admin.status().message());
 
   RaiseOpenFileLimit(options.max_connections);
-  http::StudyServer server(**engine, HttpOptions(options, videos, admin->get(), log));
+  http::ServerOptions server_options = HttpOptions(options, "", admin->get(), log);
+  server_options.failure_log = log;
+  auto reread = [&studies, log]() -> base::StatusOr<nlohmann::json> {
+    auto report = studies.Reread();
+    if (report.ok()) log(RereadSummary(*report));
+    return report;
+  };
+  if (!options.studies_dir.empty()) server_options.reload = reread;
+  http::StudyServer server(studies.catalog(), std::move(server_options));
   // Blocked before the server's threads exist, so that only the stopper takes them.
-  sigset_t stop_signals;
-  sigemptyset(&stop_signals);
-  sigaddset(&stop_signals, SIGINT);
-  sigaddset(&stop_signals, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGHUP);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
   auto bound = server.Bind(options.host, options.port);
   if (!bound.ok()) return fail(bound.status().message());
-  PrintLinks(study_id, options.host, *bound, options.public_url, storage->db_path, missing,
+  PrintLinks(studies.catalog().All(), options.host, *bound, options.public_url, storage->db_path,
              environment_token.has_value(), generated_admin_token);
-  ServeUntilStopped(server, stop_signals);
+  ServeUntilStopped(server, signals, [&] {
+    if (options.studies_dir.empty()) {
+      log("SIGHUP: nothing to reread (one protocol file, --protocol; restart to change it)");
+      return;
+    }
+    auto report = reread();
+    if (!report.ok()) log("SIGHUP: " + report.status().message());
+  });
   std::cerr << "scalestudy: stopped\n";
   return 0;
 }

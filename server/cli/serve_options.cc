@@ -26,7 +26,11 @@ base::Status ServeOptions::Validate() const {
   auto invalid = [](const char* option, const std::string& what) {
     return base::Status::InvalidArgument(option, std::string(option) + ": " + what);
   };
-  if (protocol_path.empty()) return invalid("--protocol", "a protocol FILE is required");
+  if (protocol_path.empty() && studies_dir.empty())
+    return invalid("--protocol",
+                   "a protocol FILE is required (or --studies DIR for every protocol in DIR)");
+  if (!protocol_path.empty() && !studies_dir.empty())
+    return invalid("--studies", "give either --protocol FILE or --studies DIR, not both");
   if (store::IsPostgresTarget(db_path) && secret_path.empty())
     return invalid("--secret-file",
                    "required with a PostgreSQL --db: every server of the database must make the "
@@ -55,8 +59,13 @@ std::optional<int> ReadServeOptions(const std::vector<std::string>& args, ServeO
   po::options_description options("scalestudy serve: run a study (pages, JSON API, videos)");
   options.add_options()("help,h", "show this help")("protocol", po::value(&out.protocol_path),
                                                     "the study protocol (study_protocols/*.json)")(
+      "studies", po::value(&out.studies_dir),
+      "serve every protocol (*.json) in this folder, each under its own study id, on one "
+      "database; SIGHUP rereads it (new files are added, changed ones reloaded, removed ones "
+      "closed)")(
       "db", po::value(&out.db_path),
-      "the study database: an SQLite file (default: data/<study id>.sqlite3), or a PostgreSQL "
+      "the study database: an SQLite file (default: data/<study id>.sqlite3, with --studies "
+      "data/studies.sqlite3), or a PostgreSQL "
       "connection URI postgresql://USER@HOST:PORT/DB, which any number of servers may share (the "
       "password from PGPASSWORD or ~/.pgpass)")(
       "host", po::value(&out.host)->default_value(defaults.host), "address to listen on")(

@@ -17,10 +17,12 @@
 namespace scalestudy {
 
 struct ServeOptions {
-  std::string protocol_path;                 // --protocol: required
-  std::string db_path;                       // --db: a file or a URI; "": data/<study id>.sqlite3
-  std::string host = "127.0.0.1";            // --host: the address to listen on
-  int port = 8080;                           // --port; 0: any free port (printed)
+  std::string protocol_path;       // --protocol: one study (or --studies)
+  std::string studies_dir;         // --studies: every *.json protocol in the folder
+  std::string db_path;             // --db: a file or a URI; "": data/<study id>.sqlite3 (--studies:
+                                   // data/studies.sqlite3)
+  std::string host = "127.0.0.1";  // --host: the address to listen on
+  int port = 8080;                 // --port; 0: any free port (printed)
   std::string web_dir = SCALESTUDY_WEB_DIR;  // --web: the participant pages
   std::string secret_path;                   // --secret-file; "": <db>.secret (SQLite only)
   std::string public_url;                    // --public-url; "": http://host:port

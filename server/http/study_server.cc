@@ -78,8 +78,30 @@ std::string MaskTokens(const std::string& path) {
   return out;
 }
 
+// One engine, not owned: the caller's engine outlives the server.
+static std::unique_ptr<StudyCatalog> CatalogOf(study::StudyEngine& engine,
+                                               const std::string& videos_dir) {
+  auto catalog = std::make_unique<StudyCatalog>();
+  catalog->Put(std::make_shared<ServedStudy>(
+      std::shared_ptr<study::StudyEngine>(&engine, [](study::StudyEngine*) {}), videos_dir));
+  return catalog;
+}
+
+StudyServer::StudyServer(StudyCatalog& catalog, ServerOptions options)
+    : catalog_(catalog), options_(std::move(options)) {
+  Init();
+}
+
 StudyServer::StudyServer(study::StudyEngine& engine, ServerOptions options)
-    : engine_(engine), options_(std::move(options)) {
+    : own_catalog_(CatalogOf(engine, options.videos_dir)),
+      catalog_(*own_catalog_),
+      options_(std::move(options)) {
+  if (!options_.failure_log)
+    options_.failure_log = [&engine](const std::string& line) { engine.Log(line); };
+  Init();
+}
+
+void StudyServer::Init() {
   Routes();
   FileRoutes();
   AdminRoutes();
@@ -107,8 +129,12 @@ StudyServer::StudyServer(study::StudyEngine& engine, ServerOptions options)
           (req.path.empty() ? std::string("-") : MaskTokens(req.path)) + line);
     };
   }
-  http.notice = [this](const std::string& line) { engine_.Log(line); };
+  http.notice = [this](const std::string& line) { Fail(line); };
   server_ = std::make_unique<HttpServer>(router_, std::move(http));
+}
+
+void StudyServer::Fail(const std::string& line) const {
+  if (options_.failure_log) options_.failure_log(line);
 }
 
 StudyServer::~StudyServer() = default;
@@ -155,7 +181,7 @@ void StudyServer::Routes() {
   // participants' locks). POST bodies are parsed here: nested too deep or not JSON is a 400
   // before the engine sees them; an empty registration body is {}.
   auto json_body = [](auto handler, bool empty_is_object = false) {
-    return [handler, empty_is_object](const Request& req, Response& res) {
+    return [handler, empty_is_object](const Request& req, Response& res, ServedStudy& study) {
       if (!JsonNestingWithin(req.body, kMaxJsonDepth)) {
         SendError(res, 400, "",
                   "JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
@@ -167,72 +193,76 @@ void StudyServer::Routes() {
         SendError(res, 400, "", "the body is not valid JSON");
         return;
       }
-      handler(req, res, body);
+      handler(req, res, study, body);
     };
   };
-  s.Get(R"(/api/studies/([^/]+))", OfStudy([this](const Request&, Response& res) {
-          Send(res, engine_.Info(), StudyInfoJson);
+  s.Get(R"(/api/studies/([^/]+))", OfStudy([](const Request&, Response& res, ServedStudy& study) {
+          Send(res, study.engine->Info(), StudyInfoJson);
         }));
   s.Post(R"(/api/studies/([^/]+)/participants)",
          OfStudy(json_body(
-             [this](const Request& req, Response& res, const json& body) {
+             [this](const Request& req, Response& res, ServedStudy& study, const json& body) {
                // Each address may register so many per minute: a script cannot fill the cap or
                // the counterbalancing slots.
                if (const long wait = registrations_.Acquire(ClientAddress(req)); wait > 0) {
                  SendTooManyRequests(res, "", "too many registrations from this address", wait);
                  return;
                }
-               auto registration = engine_.CreateParticipant(body, req.Header("User-Agent"));
+               auto registration = study.engine->CreateParticipant(body, req.Header("User-Agent"));
                Send(res, registration, RegistrationJson,
                     registration.ok() && !registration->resumed ? 201 : 200);
              },
              true)));
-  s.Get(R"(/api/participants/([^/]+)/step)", [this](const Request& req, Response& res) {
-    auto step = engine_.CurrentStep(req.captures[1]);
-    if (!step.ok()) return SendParticipantError(req, res, step.status());
-    SendJson(res, 200, *step);
-  });
+  s.Get(R"(/api/participants/([^/]+)/step)",
+        OfParticipant([this](const Request& req, Response& res, ServedStudy& study) {
+          auto step = study.engine->CurrentStep(req.captures[1]);
+          if (!step.ok()) return SendParticipantError(req, res, step.status());
+          SendJson(res, 200, *step);
+        }));
   s.Post(R"(/api/participants/([^/]+)/steps/([^/]+))",
-         json_body([this](const Request& req, Response& res, const json& body) {
-           auto reply = engine_.SubmitStep(req.captures[1], req.captures[2], body);
-           if (!reply.ok()) return SendParticipantError(req, res, reply.status());
-           json out = reply->fields;
-           out["next"] = reply->next;
-           SendJson(res, 200, out);
-         }));
+         OfParticipant(json_body(
+             [this](const Request& req, Response& res, ServedStudy& study, const json& body) {
+               auto reply = study.engine->SubmitStep(req.captures[1], req.captures[2], body);
+               if (!reply.ok()) return SendParticipantError(req, res, reply.status());
+               json out = reply->fields;
+               out["next"] = reply->next;
+               SendJson(res, 200, out);
+             })));
 
   s.Post(R"(/api/participants/([^/]+)/withdraw)",
-         json_body([this](const Request& req, Response& res, const json& body) {
-           auto deleted = engine_.Withdraw(req.captures[1], body);
-           if (!deleted.ok()) return SendParticipantError(req, res, deleted.status());
-           SendJson(res, 200, {{"deleted", *deleted}});
-         }));
+         OfParticipant(json_body(
+             [this](const Request& req, Response& res, ServedStudy& study, const json& body) {
+               auto deleted = study.engine->Withdraw(req.captures[1], body);
+               if (!deleted.ok()) return SendParticipantError(req, res, deleted.status());
+               SendJson(res, 200, {{"deleted", *deleted}});
+             })));
   // The page's events (visibility, focus, reloads, replays, syncs, video failures), batched;
   // sent with navigator.sendBeacon when the page is hidden, so its reply is often not read.
   s.Post(R"(/api/participants/([^/]+)/events)",
-         json_body([this](const Request& req, Response& res, const json& body) {
-           auto stored = engine_.RecordClientEvents(req.captures[1], body);
-           if (!stored.ok()) return SendParticipantError(req, res, stored.status());
-           SendJson(res, 200, {{"stored", *stored}});
-         }));
+         OfParticipant(json_body(
+             [this](const Request& req, Response& res, ServedStudy& study, const json& body) {
+               auto stored = study.engine->RecordClientEvents(req.captures[1], body);
+               if (!stored.ok()) return SendParticipantError(req, res, stored.status());
+               SendJson(res, 200, {{"stored", *stored}});
+             })));
 }
 
 // Files (media, pages, assets) are answered on the I/O thread: they only open a file, which the
 // HTTP layer streams.
 void StudyServer::FileRoutes() {
   Router& s = router_;
-  const std::string study = engine_.protocol().study_id;
   constexpr RunOn kFiles = RunOn::kIoThread;
-  // Media: only <id>.mp4 and <id>.jpg of the study's trajectory set.
+  // Media: only <id>.mp4 and <id>.jpg of the study's trajectory set, from its own folder.
   s.Get(R"(/media/([^/]+)/([^/]+)\.(mp4|jpg))",
-        [this, study](const Request& req, Response& res) {
+        [this](const Request& req, Response& res) {
           const std::string id = req.captures[2];
-          if (req.captures[1] != study || engine_.set().IndexOf(id) < 0 || !IsPlainFileName(id)) {
+          const std::shared_ptr<ServedStudy> study = catalog_.Find(req.captures[1]);
+          if (!study || study->engine->set().IndexOf(id) < 0 || !IsPlainFileName(id)) {
             res.status = 404;
             res.SetContent("not found\n", "text/plain");
             return;
           }
-          ServeFile(req, res, options_.videos_dir + "/" + id + "." + req.captures[3],
+          ServeFile(req, res, study->videos_dir + "/" + id + "." + req.captures[3],
                     "public, max-age=86400");
         },
         kFiles);
@@ -243,8 +273,19 @@ void StudyServer::FileRoutes() {
       ServeFile(req, res, options_.web_dir + "/" + file, "no-cache");
     };
   };
+  // The root leads to the study when there is one; with several, each has its own link.
   s.Get(
-      "/", [study](const Request&, Response& res) { res.SetRedirect("/s/" + study); }, kFiles);
+      "/",
+      [this](const Request&, Response& res) {
+        const auto studies = catalog_.All();
+        if (studies.size() == 1) {
+          res.SetRedirect("/s/" + studies.front()->id());
+          return;
+        }
+        res.status = 404;
+        res.SetContent("not found: open your study's own link\n", "text/plain");
+      },
+      kFiles);
   s.Get(R"(/s/([^/]+))", page("start.html"), kFiles);
   s.Get(R"(/p/([^/]+))", page("participant.html"), kFiles);
   // Browsers ask for /favicon.ico whatever the pages link; the pages link the same file.
@@ -284,11 +325,23 @@ void StudyServer::SendParticipantError(const Request& req, Response& res,
   SendStatus(res, error);
 }
 
-Handler StudyServer::OfStudy(Handler handler) const {
+Handler StudyServer::OfStudy(StudyHandler handler) const {
   return [this, handler = std::move(handler)](const Request& req, Response& res) {
-    if (req.captures.size() < 2 || req.captures[1] != engine_.protocol().study_id)
-      return SendStatus(res, base::Status::NotFound("study", "no such study"));
-    handler(req, res);
+    const std::shared_ptr<ServedStudy> study =
+        req.captures.size() < 2 ? nullptr : catalog_.Find(req.captures[1]);
+    if (!study) return SendStatus(res, base::Status::NotFound("study", "no such study"));
+    handler(req, res, *study);
+  };
+}
+
+Handler StudyServer::OfParticipant(StudyHandler handler) {
+  return [this, handler = std::move(handler)](const Request& req, Response& res) {
+    auto study = catalog_.ForToken(req.captures[1]);
+    if (!study.ok()) return SendStatus(res, study.status());
+    if (!*study)
+      return SendParticipantError(req, res,
+                                  base::Status::NotFound("token", "unknown participant link"));
+    handler(req, res, **study);
   };
 }
 
@@ -344,47 +397,56 @@ void StudyServer::AdminRoutes() {
   };
   const auto as_json = [](const json& j) { return j; };
   s.Get("/api/admin/studies", guarded([this](const Request&, Response& res) {
-          Send(res, engine_.Progress(),
-               [](const study::StudyProgress& p) { return json::array({ProgressJson(p)}); });
+          // Every study, by id (one that cannot be read now makes the whole list a 503).
+          json list = json::array();
+          for (const auto& study : catalog_.All()) {
+            auto progress = study->engine->Progress();
+            if (!progress.ok()) return SendStatus(res, progress.status());
+            list.push_back(ProgressJson(*progress));
+          }
+          SendJson(res, 200, list);
         }));
-  s.Get(R"(/api/admin/studies/([^/]+))", guarded(OfStudy([this](const Request&, Response& res) {
-          Send(res, engine_.Progress(), ProgressJson);
+  s.Get(R"(/api/admin/studies/([^/]+))",
+        guarded(OfStudy([](const Request&, Response& res, ServedStudy& study) {
+          Send(res, study.engine->Progress(), ProgressJson);
         })));
   s.Post(R"(/api/admin/studies/([^/]+)/(open|close))",
-         guarded(OfStudy([this](const Request& req, Response& res) {
-                   if (base::Status s = engine_.SetStudyOpen(req.captures[2] == "open"); !s.ok())
+         guarded(OfStudy([](const Request& req, Response& res, ServedStudy& study) {
+                   if (base::Status s = study.engine->SetStudyOpen(req.captures[2] == "open");
+                       !s.ok())
                      return SendStatus(res, s);
-                   Send(res, engine_.Progress(), ProgressJson);
+                   Send(res, study.engine->Progress(), ProgressJson);
                  }),
                  true));
-  s.Delete(R"(/api/admin/studies/([^/]+)/participants/([0-9]{1,18}))",
-           guarded(OfStudy([this](const Request& req, Response& res) {
-                     if (base::Status s = engine_.DeleteParticipant(std::stoll(req.captures[2]));
-                         !s.ok())
-                       return SendStatus(res, s);
-                     SendJson(res, 200, {{"deleted", true}});
-                   }),
-                   true));
+  s.Delete(
+      R"(/api/admin/studies/([^/]+)/participants/([0-9]{1,18}))",
+      guarded(OfStudy([](const Request& req, Response& res, ServedStudy& study) {
+                if (base::Status s = study.engine->DeleteParticipant(std::stoll(req.captures[2]));
+                    !s.ok())
+                  return SendStatus(res, s);
+                SendJson(res, 200, {{"deleted", true}});
+              }),
+              true));
   // The dashboard's data (admin/dashboard.h).
   s.Get(R"(/api/admin/studies/([^/]+)/participants)",
-        guarded(OfStudy([this, as_json](const Request&, Response& res) {
-          Send(res, dashboard_.Participants(), as_json);
+        guarded(OfStudy([as_json](const Request&, Response& res, ServedStudy& study) {
+          Send(res, study.dashboard.Participants(), as_json);
         })));
   s.Get(R"(/api/admin/studies/([^/]+)/participants/([0-9]{1,18}))",
-        guarded(OfStudy([this, as_json](const Request& req, Response& res) {
-          Send(res, dashboard_.Participant(std::stoll(req.captures[2])), as_json);
+        guarded(OfStudy([as_json](const Request& req, Response& res, ServedStudy& study) {
+          Send(res, study.dashboard.Participant(std::stoll(req.captures[2])), as_json);
         })));
   s.Get(R"(/api/admin/studies/([^/]+)/summary)",
-        guarded(OfStudy([this, as_json](const Request&, Response& res) {
-          Send(res, dashboard_.Summary(), as_json);
+        guarded(OfStudy([as_json](const Request&, Response& res, ServedStudy& study) {
+          Send(res, study.dashboard.Summary(), as_json);
         })));
   // Downloads: export.json, or export/<table>.csv (?bom=1 for Excel).
   s.Get(R"(/api/admin/studies/([^/]+)/export(\.json|/([a-z_]+)\.csv))",
-        guarded(OfStudy([this](const Request& req, Response& res) {
-          auto tables = engine_.ExportTables();
+        guarded(OfStudy([](const Request& req, Response& res, ServedStudy& served) {
+          auto tables = served.engine->ExportTables();
           if (!tables.ok()) return SendStatus(res, tables.status());
           exporting::InsertWideTable(*tables);
-          const std::string study = engine_.protocol().study_id;
+          const std::string study = served.id();
           res.SetHeader("Cache-Control", "no-store");
           if (req.captures[2] == ".json") {
             res.SetHeader("Content-Disposition", "attachment; filename=\"" + study + ".json\"");
@@ -402,6 +464,21 @@ void StudyServer::AdminRoutes() {
           }
           SendError(res, 404, "table", "no such table");
         })));
+  // Who is signed in and what they may do beyond a study's routes (the dashboard's header).
+  s.Get("/api/admin/me", guarded([this](const Request&, Response& res) {
+          SendJson(res, 200,
+                   {{"role", "superuser"}, {"can_reread_studies", options_.reload != nullptr}});
+        }));
+  // A superuser's action (serve --studies): reread the studies folder.
+  s.Post("/api/admin/reload", guarded(
+                                  [this](const Request&, Response& res) {
+                                    if (!options_.reload)
+                                      return SendError(res, 404, "",
+                                                       "this server does not serve a studies "
+                                                       "folder (serve --studies DIR)");
+                                    Send(res, options_.reload(), [](const json& j) { return j; });
+                                  },
+                                  true));
 }
 
 void StudyServer::AdminPageRoutes() {
@@ -439,7 +516,7 @@ void StudyServer::AdminPageRoutes() {
     }
     auto session = options_.admin->StartSession();
     if (!session.ok()) {
-      engine_.Log("storage error (admin login): " + session.status().message());
+      Fail("storage error (admin login): " + session.status().message());
       SendError(res, 503, "", "the login could not be saved right now; try again in a moment");
       return;
     }
@@ -459,7 +536,7 @@ void StudyServer::AdminPageRoutes() {
         return;
       }
       if (auto ended = options_.admin->EndSession(cookie); !ended.ok())
-        engine_.Log("storage error (admin logout): " + ended.message());
+        Fail("storage error (admin logout): " + ended.message());
     }
     for (const char* path : kAdminCookiePaths)
       res.AddHeader("Set-Cookie", std::string(kAdminCookie) + "=; Path=" + path +

@@ -1,7 +1,7 @@
-// The HTTP face of one study: the JSON API (docs/api.md), the participant pages from web/, and
-// the study's videos and posters, as routes (router.h) on the event-driven server
-// (http_server.h). Routing and HTTP details only; every decision about participants is the
-// engine's.
+// The HTTP face of the studies of a catalog (study_catalog.h): the JSON API (docs/api.md), the
+// participant pages from web/, and each study's videos and posters, as routes (router.h) on the
+// event-driven server (http_server.h). Routing and HTTP details only; every decision about
+// participants is their study's engine's, and no route of one study reaches another's data.
 #ifndef SERVER_HTTP_STUDY_SERVER_H_
 #define SERVER_HTTP_STUDY_SERVER_H_
 
@@ -10,12 +10,12 @@
 #include <memory>
 #include <string>
 
-#include "admin/dashboard.h"
 #include "base/status.h"
 #include "http/http_server.h"
 #include "http/message.h"
 #include "http/request_limits.h"
 #include "http/router.h"
+#include "http/study_catalog.h"
 #include "study/admin_auth.h"
 #include "study/engine.h"
 
@@ -23,7 +23,7 @@ namespace scalestudy::http {
 
 struct ServerOptions {
   std::string web_dir;     // the pages and assets (web/)
-  std::string videos_dir;  // the trajectory set's <id>.mp4 and <id>.jpg
+  std::string videos_dir;  // the one engine's <id>.mp4 and <id>.jpg (with a catalog: per study)
   int io_threads = 0;      // threads of the event loop (0: one per core)
   int threads = 16;        // workers for the routes that use the engine (database, learning)
   size_t max_body_bytes = 64 * 1024;
@@ -35,6 +35,12 @@ struct ServerOptions {
   int max_connections = 20'000;
   // One line per request: method, path with tokens masked, status, duration. Null: no log.
   std::function<void(const std::string&)> log;
+  // The server's own failures (a login that could not be stored, the HTTP layer's notices).
+  // Null: the one engine's log (StudyEngine::Log), or none with a catalog.
+  std::function<void(const std::string&)> failure_log;
+  // POST /api/admin/reload (a superuser's dashboard action; serve --studies): rereads the studies
+  // folder and says what changed. Null: the route answers 404.
+  std::function<base::StatusOr<nlohmann::json>()> reload;
   // Checks the experimenters' token and login sessions for /admin and /api/admin/*; null: those
   // routes answer 401.
   study::AdminAuth* admin = nullptr;
@@ -50,6 +56,9 @@ struct ServerOptions {
 
 class StudyServer {
  public:
+  // Serves the studies of `catalog`, which must outlive the server.
+  StudyServer(StudyCatalog& catalog, ServerOptions options);
+  // Serves one study, its media in options.videos_dir.
   StudyServer(study::StudyEngine& engine, ServerOptions options);
   ~StudyServer();
 
@@ -64,6 +73,7 @@ class StudyServer {
   // How a request proves it comes from an experimenter.
   enum class AdminCredential { kNone, kBearerToken, kSessionCookie };
 
+  void Init();             // the routes and the HTTP server
   void Routes();           // the participants' JSON API and /healthz
   void FileRoutes();       // media, pages and assets
   void AdminRoutes();      // the experimenters' JSON API and downloads
@@ -77,12 +87,19 @@ class StudyServer {
   bool FromOwnOrigin(const Request& req) const;
   // Sends a participant route's error, counting unknown-token answers against the address.
   void SendParticipantError(const Request& req, Response& res, const base::Status& error);
-  // `handler` for routes whose first capture is the study's id: another id is a 404 ("study").
-  Handler OfStudy(Handler handler) const;
+  // A route's handler given the study it is about.
+  using StudyHandler = std::function<void(const Request&, Response&, ServedStudy&)>;
+  // `handler` for routes whose first capture is a study's id: an id not served is a 404
+  // ("study").
+  Handler OfStudy(StudyHandler handler) const;
+  // `handler` for routes whose first capture is a participant's link: the link's study, or a
+  // 404 ("token") when no study knows it.
+  Handler OfParticipant(StudyHandler handler);
+  void Fail(const std::string& line) const;
 
-  study::StudyEngine& engine_;
+  std::unique_ptr<StudyCatalog> own_catalog_;  // the one engine's (second constructor)
+  StudyCatalog& catalog_;
   ServerOptions options_;
-  admin::Dashboard dashboard_{engine_.context()};
   AddressRateLimiter unknown_tokens_{30};
   AddressRateLimiter registrations_{options_.registrations_per_minute};
   AddressRateLimiter admin_logins_{options_.admin_login_failures_per_minute};

@@ -194,6 +194,14 @@ base::Status StudyEngine::SetStudyOpen(bool open) {
   });
 }
 
+base::StatusOr<bool> StudyEngine::HasParticipant(std::string_view token) {
+  return NoThrow<base::StatusOr<bool>>(*this, [&]() -> base::StatusOr<bool> {
+    auto session = sessions_.Find(token);
+    if (!session.ok()) return StorageFailure(Operation::kLoadStep, session.status());
+    return *session != nullptr;
+  });
+}
+
 base::StatusOr<bool> StudyEngine::Withdraw(std::string_view token, const json& body) {
   return NoThrow<base::StatusOr<bool>>(*this, [&]() -> base::StatusOr<bool> {
     if (!body.is_object() || !body.contains("confirm") || body["confirm"] != true)

@@ -87,6 +87,10 @@ class StudyEngine {
                                                  std::string_view user_agent);
   // GET /api/studies/{study}
   base::StatusOr<StudyInfo> Info();
+  // Whether `token` is the link of one of this study's participants (loaded as the participant
+  // routes load them): how a server of several studies finds a link's study. An error only when
+  // the database fails.
+  base::StatusOr<bool> HasParticipant(std::string_view token);
   // GET /api/participants/{token}/step: the current step's JSON. kNotFound (field "token") for
   // an unknown link.
   base::StatusOr<nlohmann::json> CurrentStep(std::string_view token);

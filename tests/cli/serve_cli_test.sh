@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # `scalestudy serve` as an experimenter runs it: refuses a study whose videos are missing, makes a
-# missing database folder and keeps the database its owner's only (0600), serves the demo protocol, plays bots against it with `scalestudy bot`, logs one line per request with
-# tokens masked, and stops cleanly on SIGTERM. Usage: serve_cli_test.sh SCALESTUDY SOURCE_DIR OUT_DIR
+# missing database folder and keeps the database its owner's only (0600), serves the demo
+# protocol, plays bots against it with `scalestudy bot`, logs one line per request with tokens
+# masked, and stops cleanly on SIGTERM; `serve --studies DIR` serves a folder and SIGHUP adds a
+# new file's study. Usage: serve_cli_test.sh SCALESTUDY SOURCE_DIR OUT_DIR
 set -euo pipefail
 scalestudy=$1 source_dir=$2 out=$3
 rm -rf "$out" && mkdir -p "$out/study_protocols"
@@ -91,6 +93,10 @@ code=$(curl -s -o /dev/null -w '%{http_code}' -H "Authorization: Bearer $admin_t
 [ "$code" = skip ] || [ "$code" = 200 ] || fail "admin API with the printed token: $code"
 code=$(curl -s -o /dev/null -w '%{http_code}' "http://127.0.0.1:$port/api/admin/studies/demo_driver" 2>/dev/null || echo skip)
 [ "$code" = skip ] || [ "$code" = 401 ] || fail "admin API without a token: $code"
+# SIGHUP rereads a studies folder; with one protocol file there is nothing to reread, and the
+# server goes on.
+kill -HUP $server
+until grep -q "SIGHUP: nothing to reread" "$out/serve.err"; do kill -0 $server || fail "SIGHUP stopped serve"; sleep 0.1; done
 kill -TERM $server
 rc=0; wait $server || rc=$?
 trap - EXIT
@@ -105,4 +111,33 @@ if grep -qF -- "$admin_token" "$out/serve.err"; then fail "the admin token in th
 # The study kept its data: 3 participants completed.
 completed=$(sqlite3 "$out/new/folder/s.db" "SELECT COUNT(*) FROM participants WHERE status = 'completed'" 2>/dev/null || echo skip)
 [ "$completed" = skip ] || [ "$completed" = 3 ] || fail "completed participants: $completed"
+
+# A lab's server: every protocol of a folder on one database; SIGHUP adds a new file's study.
+mkdir -p "$out/studies"
+cp "$protocol" "$out/studies/demo_driver.json"
+"$scalestudy" serve --studies "$out/studies" --protocol "$protocol" --port 0 2>"$out/err6" &&
+  fail "served --studies with --protocol"
+grep -q "either --protocol FILE or --studies DIR" "$out/err6" || fail "no usage message: $(cat "$out/err6")"
+"$scalestudy" serve --studies "$out/studies" --db "$out/lab/lab.db" --port 0 --allow-missing-videos \
+  --quiet >"$out/lab.out" 2>"$out/lab.err" &
+server=$!
+trap 'kill $server 2>/dev/null || true' EXIT
+until grep -q "experimenter link" "$out/lab.out" 2>/dev/null; do
+  kill -0 $server 2>/dev/null || fail "serve --studies exited: $(cat "$out/lab.err")"
+  sleep 0.1
+done
+port=$(sed -n 's/.* on 127\.0\.0\.1:\([0-9]*\) .*/\1/p' "$out/lab.out" | head -1)
+sed 's/"id": "demo_driver"/"id": "lab_second"/' "$protocol" >"$out/studies/lab_second.json"
+kill -HUP $server
+until grep -q "studies reread: added \[lab_second\] reloaded \[\] closed \[\] unchanged \[demo_driver\]" "$out/lab.err"; do
+  kill -0 $server || fail "SIGHUP stopped serve --studies"
+  sleep 0.1
+done
+"$scalestudy" bot --url "http://127.0.0.1:$port" --protocol "$out/studies/lab_second.json" \
+  --participants 1 >"$out/bot2.out" || fail "bot run on the added study: $(cat "$out/bot2.out")"
+grep -q "completed 1 of 1 participants" "$out/bot2.out" || fail "bot summary: $(cat "$out/bot2.out")"
+kill -TERM $server
+rc=0; wait $server || rc=$?
+trap - EXIT
+[ $rc -eq 0 ] || fail "serve --studies: exit code $rc after SIGTERM"
 echo "serve CLI test passed (port $port)"

@@ -14,6 +14,7 @@
 #include "analysis/bar_chart_svg.h"
 #include "bot/study_bot.h"
 #include "browser_fixture.h"
+#include "http/study_server.h"
 #include "store/database.h"
 #include "study/admin_auth.h"
 
@@ -657,6 +658,79 @@ TEST_F(BrowserTest, PreferenceFormOfTheFetchStudy) {
   auto row = db->Prepare("SELECT response_json FROM surveys WHERE kind = 'form'").value();
   ASSERT_TRUE(row.Step().value());
   EXPECT_EQ(json::parse(row.ColumnText(0)).size(), protocol_.preference_form.size());
+}
+
+// A lab's server with two studies: the dashboard offers a switcher, the choice is the page's
+// address, and the header fits a phone.
+TEST_F(BrowserTest, TheDashboardSwitchesBetweenTheStudiesOfOneServer) {
+  const std::string token = "switcher-test-token-0123456789";
+  const auto auth = study::AdminAuth::Open(db_, token, nullptr).value();
+  study::Protocol second = WithLightSampler(protocol_);
+  second.study_id = "lab_second";
+  second.title = "A second study";
+  const std::string secret = "0123456789abcdef0123456789abcdef";
+  http::StudyCatalog catalog;
+  for (const study::Protocol& p : {WithLightSampler(protocol_), second})
+    catalog.Put(std::make_shared<http::ServedStudy>(
+        std::shared_ptr<study::StudyEngine>(
+            study::StudyEngine::Create(p, SetFor(protocol_), {db_, secret}).value()),
+        dir_));
+  http::ServerOptions options;
+  options.web_dir = std::string(SCALESTUDY_SOURCE_DIR) + "/web";
+  options.admin = auth.get();
+  http::StudyServer server(catalog, options);
+  const int port = server.Bind("127.0.0.1", 0).value();
+  std::thread serving([&] { server.Run(); });
+  const std::string url = "http://127.0.0.1:" + std::to_string(port);
+  httplib::Client api(url);
+  ASSERT_EQ(api.Post("/api/studies/lab_second/participants", "{}", "application/json")->status,
+            201);
+
+  for (const auto& [width, height, name] :
+       {std::tuple{1280, 900, "desktop"}, std::tuple{390, 844, "phone"}}) {
+    browser_->SetWindowSize(width, height);
+    browser_->Navigate(url + "/admin");  // the first study, whatever was chosen before
+    ASSERT_TRUE(
+        browser_->WaitFor("return !!document.getElementById('token') || "
+                          "!!document.getElementById('study-switcher');"));
+    if (browser_->Execute("return !!document.getElementById('token');") == true) {
+      browser_->Type("#token", token);
+      browser_->Click("button[type=submit]");
+    }
+    ASSERT_TRUE(browser_->WaitFor("return !!document.getElementById('study-switcher');")) << name;
+    EXPECT_EQ(browser_->Execute("return document.querySelector('h1').textContent;"),
+              protocol_.title);
+    EXPECT_EQ(browser_->Execute("return [...document.querySelectorAll('#study-switcher option')]"
+                                ".map((o) => o.value);"),
+              json::array({"demo_driver", "lab_second"}));
+    browser_->Execute(
+        "const s = document.getElementById('study-switcher');"
+        "s.value = 'lab_second'; s.dispatchEvent(new Event('change'));");
+    ASSERT_TRUE(
+        browser_->WaitFor("return location.search === '?study=lab_second' && "
+                          "document.querySelector('h1')?.textContent === 'A second study' "
+                          "&& !!document.getElementById('counts');"))
+        << name;
+    EXPECT_NE(browser_->Execute("return document.getElementById('counts').textContent;")
+                  .get<std::string>()
+                  .find("1 participants"),
+              std::string::npos);
+    EXPECT_EQ(browser_->Execute("return document.getElementById('study-switcher').value;"),
+              "lab_second");
+    // Nothing wider than the screen; the switcher is labelled and big enough to tap.
+    EXPECT_EQ(browser_->Execute("return document.documentElement.scrollWidth <= innerWidth;"), true)
+        << name;
+    EXPECT_GE(browser_
+                  ->Execute("return document.getElementById('study-switcher')"
+                            ".getBoundingClientRect().height;")
+                  .get<double>(),
+              24.0);
+    EXPECT_EQ(browser_->Execute("return document.getElementById('study-switcher').labels.length;"),
+              1);
+    Shot(std::string("dashboard_switcher_") + name);
+  }
+  server.Stop();
+  serving.join();
 }
 
 TEST_F(BrowserTest, DashboardShowsParticipantsPlotsAndUpdatesLive) {

@@ -23,7 +23,7 @@ function el(tag, attributes = {}, ...children) {
     else if (value === true) node.setAttribute(key, '');
     else if (value !== false) node.setAttribute(key, value);
   }
-  node.append(...children);
+  node.append(...children.filter((child) => child !== null && child !== undefined));
   return node;
 }
 
@@ -60,7 +60,36 @@ function section(id, title) {
   return el('section', { id, class: 'admin-section' }, el('h2', { text: title }));
 }
 
-function layout(study) {
+// The studies this server serves, to switch between when there are several: the choice is the
+// page's address (/admin?study=ID), so a reload or a bookmark keeps it.
+function switcher(studies, study) {
+  if (studies.length < 2) return null;
+  const choose = el('select', { id: 'study-switcher', onchange: () => {
+    location.search = '?study=' + encodeURIComponent(choose.value);
+  } }, ...studies.map((s) => el('option', { value: s.id,
+    text: s.title + ' (' + s.id + (s.open ? '' : ', closed') + ')', selected: s.id === study.id })));
+  return el('label', { class: 'study-switcher' }, 'Study ', choose);
+}
+
+// A superuser's action on a server of a studies folder: reread it (new, changed, removed files).
+function rereadButton(me) {
+  if (!me || !me.can_reread_studies) return null;
+  const button = el('button', { id: 'reread-studies', type: 'button', text: 'Reread the studies folder',
+    onclick: async () => {
+      button.disabled = true;
+      const reply = await fetch('/api/admin/reload', { method: 'POST' });
+      if (!reply.ok) { alert('The folder could not be reread: ' + await errorOf(reply)); button.disabled = false; return; }
+      const report = await reply.json();
+      const lines = ['added', 'reloaded', 'closed'].filter((k) => report[k].length)
+        .map((k) => k + ': ' + report[k].join(', '));
+      for (const refused of report.refused) lines.push('refused ' + refused.file + ': ' + refused.reason);
+      alert(lines.length ? lines.join('\n') : 'Nothing changed in the studies folder.');
+      location.reload();
+    } });
+  return button;
+}
+
+function layout(study, studies, me) {
   base = '/api/admin/studies/' + encodeURIComponent(study.id);
   const logout = el('form', { method: 'post', action: '/admin/logout', class: 'inline' },
     el('button', { type: 'submit', text: 'Log out' }));
@@ -72,7 +101,7 @@ function layout(study) {
     't-tests and an HTML report, run scalestudy analyze on the database.' }));
   app.replaceChildren(
     el('header', { class: 'admin-header' }, el('h1', { text: study.title }),
-      el('span', { id: 'updated', class: 'progress' }), logout),
+      switcher(studies, study), rereadButton(me), el('span', { id: 'updated', class: 'progress' }), logout),
     el('div', { id: 'study-state' }),
     section('overview', 'Study-wide (completed participants, mean ± s.e.)'),
     section('participants', 'Participants'),
@@ -235,8 +264,10 @@ async function select(id) {
 
 async function refresh() {
   try {
-    const [study] = await getJson('/api/admin/studies');
-    if (!base) layout(study);
+    const studies = await getJson('/api/admin/studies');
+    const wanted = new URLSearchParams(location.search).get('study');
+    const study = studies.find((s) => s.id === wanted) || studies[0];
+    if (!base) layout(study, studies, await getJson('/api/admin/me').catch(() => null));
     const [list, summary] = await Promise.all([getJson(base + '/participants'), getJson(base + '/summary')]);
     showState(study, list.counts);
     showOverview(summary);

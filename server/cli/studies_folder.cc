@@ -1,0 +1,150 @@
+#include "cli/studies_folder.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "study/study_files.h"
+
+namespace scalestudy {
+namespace {
+
+using nlohmann::json;
+
+std::string ReadText(const std::string& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+}  // namespace
+
+base::StatusOr<std::shared_ptr<http::ServedStudy>> StudiesFolder::Load(const std::string& file) {
+  auto loaded = study::LoadStudyFiles(file, {.require_media = !options_.allow_missing_videos});
+  if (!loaded.ok()) return loaded.status();
+  if (options_.warning)
+    for (const std::string& warning : loaded->warnings) options_.warning(warning);
+  const std::string videos = loaded->protocol.trajectories.videos;
+  const size_t missing_media = loaded->missing_media.size();
+  auto engine = study::StudyEngine::Create(std::move(loaded->protocol), std::move(loaded->set),
+                                           {.database = options_.database,
+                                            .secret_key = options_.secret_key,
+                                            .database_connections = 8,
+                                            .log = options_.log,
+                                            .seed = options_.seed});
+  if (!engine.ok())
+    return base::Status::Error(file + ": " + options_.database + ": " + engine.status().message());
+  auto served = std::make_shared<http::ServedStudy>(
+      std::shared_ptr<study::StudyEngine>(std::move(*engine)), videos, file);
+  served->missing_media = missing_media;
+  return served;
+}
+
+base::Status StudiesFolder::LoadFile(const std::string& file) {
+  auto study = Load(file);
+  if (!study.ok()) return study.status();
+  files_[file] = {(*study)->id(), ReadText(file)};
+  catalog_.Put(std::move(*study));
+  return base::Status::Ok();
+}
+
+std::vector<std::string> StudiesFolder::ProtocolFiles() const {
+  std::vector<std::string> files;
+  std::error_code error;
+  for (const auto& entry : std::filesystem::directory_iterator(dir_, error))
+    if (entry.is_regular_file() && entry.path().extension() == ".json")
+      files.push_back(entry.path().string());
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+base::Status StudiesFolder::LoadFolder(const std::string& dir) {
+  std::lock_guard lock(mutex_);
+  if (!std::filesystem::is_directory(dir))
+    return base::Status::InvalidArgument("--studies", "--studies " + dir + ": not a folder");
+  dir_ = dir;
+  const std::vector<std::string> files = ProtocolFiles();
+  if (files.empty())
+    return base::Status::InvalidArgument("--studies",
+                                         "--studies " + dir + ": no protocol (*.json) in it");
+  std::map<std::string, std::string> file_of_study;
+  for (const std::string& file : files) {
+    auto study = Load(file);
+    if (!study.ok()) return study.status();
+    const std::string id = (*study)->id();
+    if (const auto other = file_of_study.find(id); other != file_of_study.end())
+      return base::Status::InvalidArgument(
+          "study_id", file + ": study id '" + id + "' is also the study of " + other->second +
+                          "; every protocol in the folder needs its own study_id");
+    file_of_study[id] = file;
+    files_[file] = {id, ReadText(file)};
+    catalog_.Put(std::move(*study));
+  }
+  return base::Status::Ok();
+}
+
+base::StatusOr<json> StudiesFolder::Reread() {
+  std::lock_guard lock(mutex_);
+  if (dir_.empty())
+    return base::Status::Conflict(
+        "", "this server serves one protocol file (--protocol), not a studies folder");
+  json report = {{"added", json::array()},
+                 {"reloaded", json::array()},
+                 {"closed", json::array()},
+                 {"unchanged", json::array()},
+                 {"refused", json::array()}};
+  auto refuse = [&](const std::string& file, const std::string& reason) {
+    report["refused"].push_back({{"file", file}, {"reason", reason}});
+  };
+  auto close = [&](const std::string& study_id) {
+    const auto study = catalog_.Find(study_id);
+    if (!study) return;
+    if (base::Status closed = study->engine->SetStudyOpen(false); !closed.ok())
+      return refuse(study->source, "could not close study '" + study_id + "': " + closed.message());
+    report["closed"].push_back(study_id);
+  };
+  const std::vector<std::string> files = ProtocolFiles();
+  const std::set<std::string> present(files.begin(), files.end());
+  // Removed files: their studies close (still served until the restart, for those in progress).
+  for (auto it = files_.begin(); it != files_.end();) {
+    if (present.count(it->first)) {
+      ++it;
+      continue;
+    }
+    close(it->second.study_id);
+    it = files_.erase(it);
+  }
+  for (const std::string& file : files) {
+    const std::string text = ReadText(file);
+    const auto known = files_.find(file);
+    if (known != files_.end() && known->second.text == text) {
+      report["unchanged"].push_back(known->second.study_id);
+      continue;
+    }
+    auto study = Load(file);
+    if (!study.ok()) {
+      refuse(file, study.status().message() + (known != files_.end()
+                                                   ? " (study '" + known->second.study_id +
+                                                         "' keeps being served as it was)"
+                                                   : ""));
+      continue;
+    }
+    const std::string id = (*study)->id();
+    const auto existing = catalog_.Find(id);
+    const bool same_file = known != files_.end() && known->second.study_id == id;
+    if (existing && !same_file && existing->source != file) {
+      refuse(file, "study id '" + id + "' is already the study of " + existing->source);
+      continue;
+    }
+    if (known != files_.end() && known->second.study_id != id) close(known->second.study_id);
+    report[same_file ? "reloaded" : "added"].push_back(id);
+    files_[file] = {id, text};
+    catalog_.Put(std::move(*study));
+  }
+  return report;
+}
+
+}  // namespace scalestudy

@@ -1,0 +1,65 @@
+// The studies `scalestudy serve` serves, loaded into its catalog: the one protocol of --protocol,
+// or every *.json protocol of `serve --studies DIR`, each under its own study id, all on one
+// database. Reread (SIGHUP, or a superuser's dashboard action) applies what changed in DIR: a
+// new file adds its study, a changed one is served in its new form when the store accepts it
+// (else the running form stays, with the reason), a removed one closes its study (its data stay,
+// its participants in progress may finish; it is no longer served after a restart).
+#ifndef SERVER_CLI_STUDIES_FOLDER_H_
+#define SERVER_CLI_STUDIES_FOLDER_H_
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "base/status.h"
+#include "http/study_catalog.h"
+#include "study/engine.h"
+
+namespace scalestudy {
+
+struct StudiesFolderOptions {
+  std::string database, secret_key;
+  bool allow_missing_videos = false;
+  std::optional<std::uint64_t> seed = std::nullopt;           // serve --seed
+  std::function<void(const std::string&)> log = nullptr;      // the server's failure log
+  std::function<void(const std::string&)> warning = nullptr;  // a protocol's warnings, at load
+};
+
+class StudiesFolder {
+ public:
+  explicit StudiesFolder(StudiesFolderOptions options) : options_(std::move(options)) {}
+
+  // Serves the protocol `file` (serve --protocol); the message names the file on failure.
+  base::Status LoadFile(const std::string& file);
+  // Serves every *.json in `dir`, by name; any file that cannot be served stops the start, and
+  // two files of one study id are refused.
+  base::Status LoadFolder(const std::string& dir);
+  // Applies what changed in the folder since: {"added", "reloaded", "closed", "unchanged":
+  // [study ids], "refused": [{"file", "reason"}]}. Without a folder, kConflict.
+  base::StatusOr<nlohmann::json> Reread();
+
+  http::StudyCatalog& catalog() { return catalog_; }
+
+ private:
+  struct Loaded {
+    std::string study_id, text;  // the protocol file's study and its text when loaded
+  };
+  // The study of `file` as an engine on the database, with its media folder.
+  base::StatusOr<std::shared_ptr<http::ServedStudy>> Load(const std::string& file);
+  std::vector<std::string> ProtocolFiles() const;
+
+  StudiesFolderOptions options_;
+  http::StudyCatalog catalog_;
+  std::string dir_;
+  std::mutex mutex_;                     // one reread at a time
+  std::map<std::string, Loaded> files_;  // by file path
+};
+
+}  // namespace scalestudy
+
+#endif  // SERVER_CLI_STUDIES_FOLDER_H_

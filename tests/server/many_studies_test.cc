@@ -1,0 +1,232 @@
+// A lab's server: several protocols of one studies folder served at once on one database
+// (`serve --studies DIR`, cli/studies_folder.h): bots walk each, every route and download stays
+// within its study, each study's media come from its own folder, and rereading the folder adds,
+// closes and refuses as it says.
+#include <gtest/gtest.h>
+#include <httplib.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "bot/study_bot.h"
+#include "cli/studies_folder.h"
+#include "http/study_server.h"
+#include "store/database.h"
+#include "study/admin_auth.h"
+#include "test_server.h"
+#include "test_study.h"
+
+namespace scalestudy::testing {
+namespace {
+
+using nlohmann::json;
+
+constexpr char kToken[] = "0123456789abcdef-lab-admin";
+
+class ManyStudiesTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::filesystem::create_directories(dir_ + "/studies");
+    admin_ = study::AdminAuth::Open(db_path(), std::string(kToken), nullptr).value();
+  }
+  void TearDown() override {
+    if (server_) {
+      server_->Stop();
+      thread_.join();
+    }
+    std::filesystem::remove_all(dir_);
+  }
+
+  std::string db_path() const { return dir_ + "/lab.sqlite3"; }
+  std::string file_of(const std::string& name) const { return dir_ + "/studies/" + name + ".json"; }
+
+  // Writes the shipped protocol `shipped` into the studies folder as `name`.json (its set and a
+  // video of its first trajectory in a folder of its own), with `edit` applied to its JSON.
+  void WriteProtocol(const std::string& shipped, const std::string& name,
+                     const std::function<void(json&)>& edit = nullptr) {
+    const std::string files = dir_ + "/" + name;
+    std::filesystem::create_directories(files);
+    json protocol = ProtocolServedFrom(shipped, files);
+    UseLightSampler(protocol);
+    protocol["study"]["id"] = name;
+    protocol["min_answer_ms"] = 0;
+    if (edit) edit(protocol);
+    const study::Protocol parsed = ShippedProtocol(shipped);
+    std::ofstream(files + "/" + SetFor(parsed).ids()[0] + ".mp4") << "video of " << name;
+    std::ofstream(file_of(name)) << protocol.dump(1);
+  }
+
+  void Serve(StudiesFolder& folder, bool with_reload) {
+    http::ServerOptions options;
+    options.web_dir = std::string(SCALESTUDY_SOURCE_DIR) + "/web";
+    options.admin = admin_.get();
+    options.registrations_per_minute = 0;
+    if (with_reload) options.reload = [&folder] { return folder.Reread(); };
+    server_ = std::make_unique<http::StudyServer>(folder.catalog(), options);
+    port_ = server_->Bind("127.0.0.1", 0).value();
+    thread_ = std::thread([this] { server_->Run(); });
+  }
+  StudiesFolderOptions FolderOptions() const {
+    return {.database = db_path(),
+            .secret_key = "0123456789abcdef0123456789abcdef",
+            .allow_missing_videos = true};
+  }
+  std::string url() const { return "http://127.0.0.1:" + std::to_string(port_); }
+  httplib::Headers admin() const { return {{"Authorization", std::string("Bearer ") + kToken}}; }
+
+  bot::BotReport PlayBots(const std::string& study, const std::string& shipped, int n) {
+    bot::BotOptions options;
+    options.url = url();
+    options.study = study;
+    options.participants = n;
+    options.concurrency = n;
+    return bot::RunBots(options, SetFor(ShippedProtocol(shipped)));
+  }
+
+  const std::string dir_ = TempDir("many_studies");
+  std::unique_ptr<study::AdminAuth> admin_;
+  std::unique_ptr<http::StudyServer> server_;
+  std::thread thread_;
+  int port_ = 0;
+};
+
+TEST_F(ManyStudiesTest, TwoStudiesOnOneDatabaseAreWalkedByBotsAndStayApart) {
+  WriteProtocol("demo_driver", "lab_driving");
+  WriteProtocol("fetch_pilot", "lab_serving");
+  StudiesFolder folder(FolderOptions());
+  ASSERT_TRUE(folder.LoadFolder(dir_ + "/studies").ok());
+  Serve(folder, false);
+
+  const bot::BotReport driving = PlayBots("lab_driving", "demo_driver", 2);
+  const bot::BotReport serving = PlayBots("lab_serving", "fetch_pilot", 3);
+  ASSERT_EQ(driving.completed, 2) << (driving.runs.empty() ? "" : driving.runs[0].error);
+  ASSERT_EQ(serving.completed, 3) << (serving.runs.empty() ? "" : serving.runs[0].error);
+
+  httplib::Client api(url());
+  const auto list = api.Get("/api/admin/studies", admin());
+  ASSERT_EQ(list->status, 200);
+  std::map<std::string, int> participants_of;
+  for (const json& study : json::parse(list->body))
+    participants_of[study["id"]] = study["participants"];
+  EXPECT_EQ(participants_of, (std::map<std::string, int>{{"lab_driving", 2}, {"lab_serving", 3}}));
+
+  // Each download holds its own study's participants only, and the two are disjoint.
+  std::map<std::string, std::set<std::int64_t>> ids;
+  for (const auto& [study, n] : participants_of) {
+    const auto download = api.Get("/api/admin/studies/" + study + "/export.json", admin());
+    ASSERT_EQ(download->status, 200);
+    const json all = json::parse(download->body);
+    ASSERT_EQ(all["participants"].size(), static_cast<size_t>(n)) << study;
+    for (const json& row : all["participants"]) {
+      EXPECT_EQ(row["study"], study);
+      ids[study].insert(row["participant"].get<std::int64_t>());
+    }
+    for (const json& answer : all["answers"])
+      EXPECT_TRUE(ids[study].count(answer["participant"].get<std::int64_t>())) << study;
+  }
+  for (std::int64_t id : ids["lab_driving"]) EXPECT_FALSE(ids["lab_serving"].count(id));
+
+  // A participant of one study is no one in the other's routes: not shown, not deleted.
+  const std::int64_t driver = *ids["lab_driving"].begin();
+  const std::string other = "/api/admin/studies/lab_serving/participants/" + std::to_string(driver);
+  EXPECT_EQ(api.Get(other, admin())->status, 404);
+  httplib::Headers changing = admin();
+  EXPECT_EQ(api.Delete(other, changing)->status, 404);
+  EXPECT_EQ(
+      api.Get("/api/admin/studies/lab_driving/participants/" + std::to_string(driver), admin())
+          ->status,
+      200);
+
+  // Each study's media from its own folder; a study not served is a 404 everywhere.
+  const std::string first = SetFor(ShippedProtocol("demo_driver")).ids()[0];
+  EXPECT_EQ(api.Get("/media/lab_driving/" + first + ".mp4")->body, "video of lab_driving");
+  const std::string fetch_first = SetFor(ShippedProtocol("fetch_pilot")).ids()[0];
+  EXPECT_EQ(api.Get("/media/lab_serving/" + fetch_first + ".mp4")->body, "video of lab_serving");
+  EXPECT_EQ(api.Get("/media/lab_other/" + first + ".mp4")->status, 404);
+  EXPECT_EQ(api.Get("/api/studies/lab_other")->status, 404);
+  EXPECT_EQ(api.Get("/api/admin/studies/lab_other/export.json", admin())->status, 404);
+  // The root cannot guess which study a visitor wants.
+  EXPECT_EQ(api.Get("/")->status, 404);
+  // Each participant's link leads to their own study's steps (the page's title is the study's).
+  for (const auto& [report, shipped] :
+       {std::pair{&driving, "demo_driver"}, std::pair{&serving, "fetch_pilot"}}) {
+    const auto step = api.Get("/api/participants/" + report->runs[0].token + "/step");
+    ASSERT_EQ(step->status, 200);
+    EXPECT_EQ(json::parse(step->body)["study"]["title"], ShippedProtocol(shipped).title);
+  }
+  EXPECT_EQ(api.Get("/api/participants/" + std::string(43, 'x') + "/step")->status, 404);
+  // Without a folder to reread, the reload action is not offered.
+  EXPECT_EQ(json::parse(api.Get("/api/admin/me", admin())->body)["can_reread_studies"], false);
+  EXPECT_EQ(api.Post("/api/admin/reload", admin(), "", "application/json")->status, 404);
+}
+
+TEST_F(ManyStudiesTest, RereadingTheFolderAddsClosesAndKeepsWhatItCannotChange) {
+  WriteProtocol("demo_driver", "lab_driving");
+  StudiesFolder folder(FolderOptions());
+  ASSERT_TRUE(folder.LoadFolder(dir_ + "/studies").ok());
+  Serve(folder, true);
+  httplib::Client api(url());
+  ASSERT_EQ(api.Post("/api/studies/lab_driving/participants", "{}", "application/json")->status,
+            201);
+
+  EXPECT_EQ(json::parse(api.Get("/api/admin/me", admin())->body)["can_reread_studies"], true);
+  // A new file, a changed one of a study with a participant, one that takes another's id.
+  WriteProtocol("fetch_pilot", "lab_serving");
+  WriteProtocol("demo_driver", "lab_driving", [](json& p) { p["study"]["title"] = "Changed"; });
+  WriteProtocol("demo_driver", "lab_zcopy", [](json& p) { p["study"]["id"] = "lab_serving"; });
+  auto reread = api.Post("/api/admin/reload", admin(), "", "application/json");
+  ASSERT_EQ(reread->status, 200) << reread->body;
+  json report = json::parse(reread->body);
+  EXPECT_EQ(report["added"], json::array({"lab_serving"}));
+  EXPECT_EQ(report["reloaded"], json::array());
+  ASSERT_EQ(report["refused"].size(), 2u) << report.dump();
+  // In the folder's order (by file name).
+  EXPECT_EQ(report["refused"][0]["file"], file_of("lab_driving"));
+  EXPECT_NE(report["refused"][0]["reason"].get<std::string>().find("keeps being served"),
+            std::string::npos);
+  EXPECT_EQ(report["refused"][1]["file"], file_of("lab_zcopy"));
+  EXPECT_NE(report["refused"][1]["reason"].get<std::string>().find("already the study of"),
+            std::string::npos);
+  // The refused change left the running study as it was.
+  EXPECT_NE(api.Get("/api/studies/lab_driving")->body.find("self-driving"), std::string::npos);
+  EXPECT_EQ(api.Post("/api/studies/lab_serving/participants", "{}", "application/json")->status,
+            201);
+
+  // A removed file closes its study: listed, its data kept, no new participants.
+  std::filesystem::remove(file_of("lab_serving"));
+  std::filesystem::remove(file_of("lab_zcopy"));
+  report = folder.Reread().value();
+  EXPECT_EQ(report["closed"], json::array({"lab_serving"}));
+  const auto closed = api.Post("/api/studies/lab_serving/participants", "{}", "application/json");
+  EXPECT_EQ(closed->status, 403) << closed->body;
+  const auto listed = json::parse(api.Get("/api/admin/studies", admin())->body);
+  ASSERT_EQ(listed.size(), 2u);
+  EXPECT_EQ(listed[1]["id"], "lab_serving");
+  EXPECT_EQ(listed[1]["open"], false);
+  EXPECT_EQ(listed[1]["participants"], 1);
+
+  // The reread is an experimenter's change: a credential first, and from the dashboard's origin.
+  EXPECT_EQ(api.Post("/api/admin/reload", "", "application/json")->status, 401);
+}
+
+TEST_F(ManyStudiesTest, AFolderThatCannotBeServedStopsTheStartNamingTheFile) {
+  StudiesFolder empty(FolderOptions());
+  base::Status status = empty.LoadFolder(dir_ + "/studies");
+  ASSERT_FALSE(status.ok());
+  EXPECT_NE(status.message().find("no protocol"), std::string::npos) << status.message();
+  EXPECT_FALSE(StudiesFolder(FolderOptions()).LoadFolder(dir_ + "/missing").ok());
+
+  WriteProtocol("demo_driver", "lab_a");
+  WriteProtocol("demo_driver", "lab_b", [](json& p) { p["study"]["id"] = "lab_a"; });
+  StudiesFolder twice(FolderOptions());
+  status = twice.LoadFolder(dir_ + "/studies");
+  ASSERT_FALSE(status.ok());
+  EXPECT_NE(status.message().find(file_of("lab_b")), std::string::npos) << status.message();
+  EXPECT_NE(status.message().find(file_of("lab_a")), std::string::npos) << status.message();
+  EXPECT_FALSE(StudiesFolder(FolderOptions()).Reread().ok()) << "no folder, nothing to reread";
+}
+
+}  // namespace
+}  // namespace scalestudy::testing
