@@ -10,7 +10,7 @@ FROM debian:12 AS build
 RUN apt-get update \
  && apt-get install -y --no-install-recommends cmake ninja-build g++ pkg-config \
       libeigen3-dev libboost-dev libboost-program-options-dev nlohmann-json3-dev \
-      libsqlite3-dev libpq-dev libssl-dev libcpp-httplib-dev \
+      libsqlite3-dev libpq-dev libssl-dev libsodium-dev libcpp-httplib-dev \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY CMakeLists.txt ./
@@ -28,7 +28,7 @@ FROM debian:12-slim
 # Runtime libraries only (ffmpeg for `scalestudy render`, curl for the health check).
 RUN apt-get update \
  && apt-get install -y --no-install-recommends libsqlite3-0 libboost-program-options1.74.0 \
-      libcpp-httplib0.11 libpq5 libssl3 ffmpeg curl ca-certificates \
+      libcpp-httplib0.11 libpq5 libssl3 libsodium23 ffmpeg curl ca-certificates \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --uid 10001 --home-dir /data --shell /usr/sbin/nologin scalestudy \
  && mkdir -p /data /study /secrets && chown scalestudy:scalestudy /data /secrets

@@ -19,7 +19,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
 add_library(scalestudy_store store/database.cc store/sql_dialect.cc store/sqlite_database.cc
   store/postgres_database.cc store/migrations.cc store/connection_pool.cc
-  store/participant_store.cc store/response_store.cc store/admin_store.cc
+  store/participant_store.cc store/response_store.cc store/admin_store.cc store/account_store.cc
   store/study_export.cc store/study_results.cc store/study_copy.cc ${SCALESTUDY_EMBEDDED_MIGRATIONS})
 target_include_directories(scalestudy_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(scalestudy_store PUBLIC base scalestudy_vocabulary SQLite::SQLite3
@@ -28,7 +28,7 @@ target_link_libraries(scalestudy_store PUBLIC base scalestudy_vocabulary SQLite:
 # The study: protocols, step plans, tokens and the engine. No HTTP.
 add_library(scalestudy_study study/protocol.cc study/step_plan.cc study/token.cc
   study/server_secret.cc study/study_learner.cc study/responses.cc study/client_events.cc study/utc_time.cc
-  study/admin_auth.cc study/study_context.cc study/session.cc study/registration.cc
+  study/admin_auth.cc study/passwords.cc study/accounts.cc study/study_context.cc study/session.cc study/registration.cc
   study/step_views.cc study/engine.cc study/study_files.cc
   # One step type per kind (steps/step_type.h), picked by kind in steps/step_types.cc.
   study/steps/step_types.cc study/steps/consent_step.cc study/steps/instructions_step.cc
@@ -36,8 +36,10 @@ add_library(scalestudy_study study/protocol.cc study/step_plan.cc study/token.cc
   study/steps/rating_step.cc study/steps/complete_step.cc)
 target_include_directories(scalestudy_study PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+# Experimenters' passwords: argon2id from libsodium (Debian libsodium-dev).
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 target_link_libraries(scalestudy_study PUBLIC learner scalestudy_vocabulary scalestudy_store nlohmann_json::nlohmann_json
-  Threads::Threads PRIVATE OpenSSL::Crypto)
+  Threads::Threads PRIVATE OpenSSL::Crypto PkgConfig::SODIUM)
 
 # Export formats (CSV, wide table, JSON) for experimenters.
 add_library(scalestudy_export export/table_formats.cc)
@@ -91,6 +93,7 @@ add_library(scalestudy_cli
   cli/serve_command.cc
   cli/serve_options.cc
   cli/studies_folder.cc
+  cli/accounts_command.cc
   cli/bot_command.cc
   cli/export_command.cc
   cli/analyze_command.cc

@@ -42,6 +42,9 @@ int BackupCommand(const std::vector<std::string>& args);
 // `scalestudy copy-db --from DB --to DB [--study ID]`: a study moved to another database.
 int CopyDbCommand(const std::vector<std::string>& args);
 
+// `scalestudy accounts add|list|disable|enable|reset|grant|revoke ...`: experimenter accounts.
+int AccountsCommand(const std::vector<std::string>& args);
+
 }  // namespace scalestudy
 
 #endif  // SERVER_CLI_COMMANDS_H_

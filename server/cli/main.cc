@@ -22,6 +22,7 @@ constexpr char kUsage[] =
     "  analyze    the paper's measures, t-tests, figures and an HTML report\n"
     "  backup     a consistent copy of a study database while it is served\n"
     "  copy-db    move a study to another database (e.g. SQLite to PostgreSQL)\n"
+    "  accounts   experimenter accounts and their roles in studies (accounts --help)\n"
     "\n"
     "Run 'scalestudy <command> --help' for a command's options.\n";
 
@@ -45,6 +46,7 @@ int main(int argc, char** argv) {
   if (command == "analyze") return scalestudy::AnalyzeCommand(args);
   if (command == "backup") return scalestudy::BackupCommand(args);
   if (command == "copy-db") return scalestudy::CopyDbCommand(args);
+  if (command == "accounts") return scalestudy::AccountsCommand(args);
   if (command == "--help" || command == "-h" || command == "help") {
     std::cout << kUsage;
     return 0;

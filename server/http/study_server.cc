@@ -345,17 +345,26 @@ Handler StudyServer::OfParticipant(StudyHandler handler) {
   };
 }
 
-StudyServer::AdminCredential StudyServer::Admin(const Request& req) const {
-  if (options_.admin == nullptr) return AdminCredential::kNone;
+StudyServer::AdminRequest StudyServer::Admin(const Request& req) const {
+  if (options_.admin == nullptr) return {};
   const std::string authorization = req.Header("Authorization");
   constexpr std::string_view kBearer = "Bearer ";
   if (authorization.rfind(kBearer, 0) == 0 &&
       options_.admin->CheckToken(std::string_view(authorization).substr(kBearer.size())))
-    return AdminCredential::kBearerToken;
+    return {AdminCredential::kBearerToken, {}};
   const std::string cookie = CookieValue(req.Header("Cookie"), kAdminCookie);
-  if (!cookie.empty() && options_.admin->CheckSession(cookie))
-    return AdminCredential::kSessionCookie;
-  return AdminCredential::kNone;
+  if (cookie.empty()) return {};
+  if (auto who = options_.admin->Session(cookie)) return {AdminCredential::kSessionCookie, *who};
+  return {};
+}
+
+void StudyServer::Audit(const Request& req, const std::string& actor, const std::string& action,
+                        const std::optional<std::string>& study_id,
+                        const std::string& detail) const {
+  if (options_.admin == nullptr) return;
+  if (base::Status s = options_.admin->Audit(actor, action, study_id, detail, ClientAddress(req));
+      !s.ok())
+    Fail("storage error (audit log, " + action + " by " + actor + "): " + s.message());
 }
 
 bool StudyServer::OverTls(const Request& req) const {
@@ -376,85 +385,179 @@ bool StudyServer::FromOwnOrigin(const Request& req) const {
 // Experimenters: every route checks the admin token (Bearer header) or a login session (cookie);
 // with the cookie, routes that change something also check that the request comes from this
 // server's own pages (Origin or Referer), so another site cannot make the browser change them.
+Handler StudyServer::Guarded(AdminHandler handler, bool changes) const {
+  return [this, handler = std::move(handler), changes](const Request& req, Response& res) {
+    const AdminRequest admin = Admin(req);
+    if (admin.credential == AdminCredential::kNone) {
+      SendError(res, 401, "Authorization",
+                "admin token required: Authorization: Bearer <token>, or log in at /admin");
+      return;
+    }
+    if (changes && admin.credential == AdminCredential::kSessionCookie && !FromOwnOrigin(req)) {
+      SendError(res, 403, "Origin",
+                "this change must come from the dashboard's own page (the request's Origin "
+                "is not this server's); open /admin here, or use Authorization: Bearer");
+      return;
+    }
+    handler(req, res, admin.who);
+  };
+}
+
+Handler StudyServer::AdminOfStudy(study::StudyRole needed, AdminStudyHandler handler,
+                                  bool changes) const {
+  return Guarded(
+      [this, needed, handler = std::move(handler)](const Request& req, Response& res,
+                                                   const study::AdminIdentity& who) {
+        const std::shared_ptr<ServedStudy> study = catalog_.Find(req.captures[1]);
+        auto role = study ? options_.admin->RoleIn(who, study->id())
+                          : base::StatusOr<std::optional<study::StudyRole>>(std::nullopt);
+        if (!role.ok()) {
+          Fail("storage error (study role of " + who.Actor() + "): " + role.status().message());
+          return SendStatus(res, base::Status::Unavailable(
+                                     "your access could not be checked right now; try again"));
+        }
+        if (!*role) return SendStatus(res, base::Status::NotFound("study", "no such study"));
+        if (**role < needed)
+          return SendError(res, 403, "role",
+                           "your role in this study (" + std::string(study::ToString(**role)) +
+                               ") does not allow this; it needs " +
+                               std::string(study::ToString(needed)));
+        handler(req, res, *study, StudyAccess{who, **role});
+      },
+      changes);
+}
+
+namespace {
+
+// What a viewer may not see (identifying columns): removed from every object of `j`.
+void HideIdentifyingFields(json& j) {
+  static const char* const kIdentifying[] = {
+      "label",           "prolific_pid",        "prolific_study_id", "prolific_session_id",
+      "mturk_worker_id", "mturk_assignment_id", "user_agent"};
+  if (j.is_object()) {
+    for (const char* key : kIdentifying)
+      if (j.contains(key)) j[key] = nullptr;
+    for (auto& [key, value] : j.items()) HideIdentifyingFields(value);
+  } else if (j.is_array()) {
+    for (json& item : j) HideIdentifyingFields(item);
+  }
+}
+
+json AuditJson(const std::vector<store::AuditRow>& rows) {
+  json out = json::array();
+  for (const store::AuditRow& r : rows)
+    out.push_back({{"id", r.id},
+                   {"at", r.at},
+                   {"actor", r.actor},
+                   {"action", r.action},
+                   {"study", r.study_id ? json(*r.study_id) : json(nullptr)},
+                   {"detail", r.detail},
+                   {"address", r.address}});
+  return out;
+}
+
+}  // namespace
+
+// Experimenters: every route checks the admin token (Bearer header) or a login session (cookie);
+// with the cookie, routes that change something also check that the request comes from this
+// server's own pages (Origin or Referer), so another site cannot make the browser change them.
+// A study's routes need a role in it (AdminOfStudy): viewer (the dashboard without identifying
+// columns), analyst (the dashboard, exports), owner (open, close, delete, the audit log).
 void StudyServer::AdminRoutes() {
   Router& s = router_;
-  auto guarded = [this](auto handler, bool changes = false) {
-    return [this, handler, changes](const Request& req, Response& res) {
-      const AdminCredential credential = Admin(req);
-      if (credential == AdminCredential::kNone) {
-        SendError(res, 401, "Authorization",
-                  "admin token required: Authorization: Bearer <token>, or log in at /admin");
-        return;
-      }
-      if (changes && credential == AdminCredential::kSessionCookie && !FromOwnOrigin(req)) {
-        SendError(res, 403, "Origin",
-                  "this change must come from the dashboard's own page (the request's Origin "
-                  "is not this server's); open /admin here, or use Authorization: Bearer");
-        return;
-      }
-      handler(req, res);
-    };
+  using study::StudyRole;
+  const auto dashboard = [](const base::StatusOr<json>& data, const StudyAccess& access,
+                            Response& res) {
+    if (!data.ok()) return SendStatus(res, data.status());
+    json out = *data;
+    if (access.role == StudyRole::kViewer) HideIdentifyingFields(out);
+    SendJson(res, 200, out);
   };
-  const auto as_json = [](const json& j) { return j; };
-  s.Get("/api/admin/studies", guarded([this](const Request&, Response& res) {
-          // Every study, by id (one that cannot be read now makes the whole list a 503).
+  const auto progress = [](Response& res, ServedStudy& study, StudyRole role) {
+    auto p = study.engine->Progress();
+    if (!p.ok()) return SendStatus(res, p.status());
+    json out = ProgressJson(*p);
+    out["role"] = study::ToString(role);
+    SendJson(res, 200, out);
+  };
+  s.Get("/api/admin/studies",
+        Guarded([this](const Request&, Response& res, const study::AdminIdentity& who) {
+          // Every study the experimenter is a member of, by id.
           json list = json::array();
           for (const auto& study : catalog_.All()) {
-            auto progress = study->engine->Progress();
-            if (!progress.ok()) return SendStatus(res, progress.status());
-            list.push_back(ProgressJson(*progress));
+            auto role = options_.admin->RoleIn(who, study->id());
+            if (!role.ok())
+              return SendStatus(res, base::Status::Unavailable(role.status().message()));
+            if (!*role) continue;
+            auto p = study->engine->Progress();
+            if (!p.ok()) return SendStatus(res, p.status());
+            json entry = ProgressJson(*p);
+            entry["role"] = study::ToString(**role);
+            list.push_back(entry);
           }
           SendJson(res, 200, list);
         }));
   s.Get(R"(/api/admin/studies/([^/]+))",
-        guarded(OfStudy([](const Request&, Response& res, ServedStudy& study) {
-          Send(res, study.engine->Progress(), ProgressJson);
-        })));
+        AdminOfStudy(StudyRole::kViewer,
+                     [progress](const Request&, Response& res, ServedStudy& study,
+                                const StudyAccess& a) { progress(res, study, a.role); }));
   s.Post(R"(/api/admin/studies/([^/]+)/(open|close))",
-         guarded(OfStudy([](const Request& req, Response& res, ServedStudy& study) {
-                   if (base::Status s = study.engine->SetStudyOpen(req.captures[2] == "open");
-                       !s.ok())
-                     return SendStatus(res, s);
-                   Send(res, study.engine->Progress(), ProgressJson);
-                 }),
-                 true));
-  s.Delete(
-      R"(/api/admin/studies/([^/]+)/participants/([0-9]{1,18}))",
-      guarded(OfStudy([](const Request& req, Response& res, ServedStudy& study) {
-                if (base::Status s = study.engine->DeleteParticipant(std::stoll(req.captures[2]));
-                    !s.ok())
-                  return SendStatus(res, s);
-                SendJson(res, 200, {{"deleted", true}});
-              }),
-              true));
+         AdminOfStudy(
+             StudyRole::kOwner,
+             [this, progress](const Request& req, Response& res, ServedStudy& study,
+                              const StudyAccess& a) {
+               if (base::Status s = study.engine->SetStudyOpen(req.captures[2] == "open"); !s.ok())
+                 return SendStatus(res, s);
+               Audit(req, a.who.Actor(), req.captures[2], study.id());
+               progress(res, study, a.role);
+             },
+             true));
+  s.Delete(R"(/api/admin/studies/([^/]+)/participants/([0-9]{1,18}))",
+           AdminOfStudy(
+               StudyRole::kOwner,
+               [this](const Request& req, Response& res, ServedStudy& study, const StudyAccess& a) {
+                 if (base::Status s = study.engine->DeleteParticipant(std::stoll(req.captures[2]));
+                     !s.ok())
+                   return SendStatus(res, s);
+                 Audit(req, a.who.Actor(), "delete_participant", study.id(),
+                       "participant " + req.captures[2]);
+                 SendJson(res, 200, {{"deleted", true}});
+               },
+               true));
   // The dashboard's data (admin/dashboard.h).
   s.Get(R"(/api/admin/studies/([^/]+)/participants)",
-        guarded(OfStudy([as_json](const Request&, Response& res, ServedStudy& study) {
-          Send(res, study.dashboard.Participants(), as_json);
-        })));
+        AdminOfStudy(StudyRole::kViewer, [dashboard](const Request&, Response& res,
+                                                     ServedStudy& study, const StudyAccess& a) {
+          dashboard(study.dashboard.Participants(), a, res);
+        }));
   s.Get(R"(/api/admin/studies/([^/]+)/participants/([0-9]{1,18}))",
-        guarded(OfStudy([as_json](const Request& req, Response& res, ServedStudy& study) {
-          Send(res, study.dashboard.Participant(std::stoll(req.captures[2])), as_json);
-        })));
+        AdminOfStudy(StudyRole::kViewer, [dashboard](const Request& req, Response& res,
+                                                     ServedStudy& study, const StudyAccess& a) {
+          dashboard(study.dashboard.Participant(std::stoll(req.captures[2])), a, res);
+        }));
   s.Get(R"(/api/admin/studies/([^/]+)/summary)",
-        guarded(OfStudy([as_json](const Request&, Response& res, ServedStudy& study) {
-          Send(res, study.dashboard.Summary(), as_json);
-        })));
-  // Downloads: export.json, or export/<table>.csv (?bom=1 for Excel).
+        AdminOfStudy(StudyRole::kViewer, [dashboard](const Request&, Response& res,
+                                                     ServedStudy& study, const StudyAccess& a) {
+          dashboard(study.dashboard.Summary(), a, res);
+        }));
+  // Downloads (analysts and owners): export.json, or export/<table>.csv (?bom=1 for Excel).
   s.Get(R"(/api/admin/studies/([^/]+)/export(\.json|/([a-z_]+)\.csv))",
-        guarded(OfStudy([](const Request& req, Response& res, ServedStudy& served) {
+        AdminOfStudy(StudyRole::kAnalyst, [this](const Request& req, Response& res,
+                                                 ServedStudy& served, const StudyAccess& a) {
           auto tables = served.engine->ExportTables();
           if (!tables.ok()) return SendStatus(res, tables.status());
           exporting::InsertWideTable(*tables);
           const std::string study = served.id();
           res.SetHeader("Cache-Control", "no-store");
           if (req.captures[2] == ".json") {
+            Audit(req, a.who.Actor(), "export", study, "export.json");
             res.SetHeader("Content-Disposition", "attachment; filename=\"" + study + ".json\"");
             res.SetContent(exporting::TablesJson(*tables).dump(2), "application/json");
             return;
           }
           for (const auto& table : *tables) {
             if (table.name != req.captures[3]) continue;
+            Audit(req, a.who.Actor(), "download", study, table.name + ".csv");
             std::ostringstream csv;
             exporting::WriteCsv(table, csv, req.QueryParam("bom") == "1");
             res.SetHeader("Content-Disposition",
@@ -463,22 +566,60 @@ void StudyServer::AdminRoutes() {
             return;
           }
           SendError(res, 404, "table", "no such table");
-        })));
+        }));
+  // The audit log of a study (owners), and of the whole server (superusers): read only; no route
+  // writes or changes a row.
+  s.Get(R"(/api/admin/studies/([^/]+)/audit(\.csv)?)",
+        AdminOfStudy(StudyRole::kOwner, [this](const Request& req, Response& res,
+                                               ServedStudy& study, const StudyAccess&) {
+          auto rows = options_.admin->AuditLog(study.id());
+          if (!rows.ok())
+            return SendStatus(res, base::Status::Unavailable(rows.status().message()));
+          if (req.captures[2].empty()) return SendJson(res, 200, AuditJson(*rows));
+          store::Table table{
+              "audit", {"id", "at", "actor", "action", "study", "detail", "address"}, {}};
+          for (const store::AuditRow& r : *rows)
+            table.rows.push_back({r.id, r.at, r.actor, r.action, study.id(), r.detail, r.address});
+          std::ostringstream csv;
+          exporting::WriteCsv(table, csv, req.QueryParam("bom") == "1");
+          res.SetHeader("Cache-Control", "no-store");
+          res.SetHeader("Content-Disposition",
+                        "attachment; filename=\"" + study.id() + "_audit.csv\"");
+          res.SetContent(csv.str(), "text/csv; charset=utf-8");
+        }));
+  s.Get("/api/admin/audit",
+        Guarded([this](const Request&, Response& res, const study::AdminIdentity& who) {
+          if (!who.superuser)
+            return SendError(res, 403, "role", "the server's audit log is for superusers");
+          auto rows = options_.admin->AuditLog(std::nullopt);
+          if (!rows.ok())
+            return SendStatus(res, base::Status::Unavailable(rows.status().message()));
+          SendJson(res, 200, AuditJson(*rows));
+        }));
   // Who is signed in and what they may do beyond a study's routes (the dashboard's header).
-  s.Get("/api/admin/me", guarded([this](const Request&, Response& res) {
+  s.Get("/api/admin/me",
+        Guarded([this](const Request&, Response& res, const study::AdminIdentity& who) {
           SendJson(res, 200,
-                   {{"role", "superuser"}, {"can_reread_studies", options_.reload != nullptr}});
+                   {{"role", who.superuser ? "superuser" : "experimenter"},
+                    {"email", who.account_id ? json(who.email) : json(nullptr)},
+                    {"can_reread_studies", who.superuser && options_.reload != nullptr}});
         }));
   // A superuser's action (serve --studies): reread the studies folder.
-  s.Post("/api/admin/reload", guarded(
-                                  [this](const Request&, Response& res) {
-                                    if (!options_.reload)
-                                      return SendError(res, 404, "",
-                                                       "this server does not serve a studies "
-                                                       "folder (serve --studies DIR)");
-                                    Send(res, options_.reload(), [](const json& j) { return j; });
-                                  },
-                                  true));
+  s.Post("/api/admin/reload",
+         Guarded(
+             [this](const Request& req, Response& res, const study::AdminIdentity& who) {
+               if (!who.superuser)
+                 return SendError(res, 403, "role", "rereading the studies is for superusers");
+               if (!options_.reload)
+                 return SendError(res, 404, "",
+                                  "this server does not serve a studies folder (serve --studies "
+                                  "DIR)");
+               auto report = options_.reload();
+               if (!report.ok()) return SendStatus(res, report.status());
+               Audit(req, who.Actor(), "reread_studies", std::nullopt, report->dump());
+               SendJson(res, 200, *report);
+             },
+             true));
 }
 
 void StudyServer::AdminPageRoutes() {
@@ -487,45 +628,108 @@ void StudyServer::AdminPageRoutes() {
   // requests must carry the page's origin (checked in AdminRoutes), so it sends it: same-origin
   // referrer policy instead of no-referrer (its address holds no secret).
   s.Get("/admin", [this](const Request& req, Response& res) {
-    ServeFile(req, res,
-              options_.web_dir +
-                  (Admin(req) != AdminCredential::kNone ? "/admin.html" : "/admin_login.html"),
-              "no-store");
+    ServeFile(
+        req, res,
+        options_.web_dir +
+            (Admin(req).credential != AdminCredential::kNone ? "/admin.html" : "/admin_login.html"),
+        "no-store");
     res.SetHeader("Referrer-Policy", "same-origin");
   });
-  // Login: the token only in the form body (a URL's query string lands in proxy logs), at most
-  // admin_login_failures_per_minute wrong ones per address, then a new session in the cookie.
-  s.Post("/admin/login", [this](const Request& req, Response& res) {
-    if (req.target.find('?') != std::string::npos &&
-        FormField(req.target.substr(req.target.find('?') + 1), "token")) {
-      SendError(res, 400, "token",
-                "send the admin token in the form body (POST, "
-                "application/x-www-form-urlencoded), never in the URL");
-      return;
-    }
-    const std::string address = ClientAddress(req);
-    if (const long wait = admin_logins_.RetryAfterSeconds(address); wait > 0) {
-      SendTooManyRequests(res, "token", "too many wrong admin tokens from this address", wait);
-      return;
-    }
-    const std::optional<std::string> token = FormField(req.body, "token");
-    if (options_.admin == nullptr || !token || !options_.admin->CheckToken(*token)) {
-      admin_logins_.Record(address);
-      res.SetRedirect("/admin?login=failed", 303);
-      return;
-    }
-    auto session = options_.admin->StartSession();
+  // A new session in the cookie, for the experimenters' paths only: the browser never sends it
+  // with a participant page.
+  auto start_session = [this](const Request& req, Response& res, const study::AdminIdentity& who) {
+    auto session = options_.admin->StartSession(who);
     if (!session.ok()) {
       Fail("storage error (admin login): " + session.status().message());
       SendError(res, 503, "", "the login could not be saved right now; try again in a moment");
       return;
     }
-    // Only for the experimenters' paths: the browser never sends it with a participant page.
     for (const char* path : kAdminCookiePaths)
       res.AddHeader("Set-Cookie", std::string(kAdminCookie) + "=" + *session + "; Path=" + path +
                                       "; HttpOnly; SameSite=Strict; Max-Age=43200" +
                                       (OverTls(req) ? "; Secure" : ""));
     res.SetRedirect("/admin", 303);
+  };
+  // Login by email and password, or by the admin token; the secret only in the form body (a
+  // URL's query string lands in proxy logs), at most admin_login_failures_per_minute failures
+  // per address, then a new session in the cookie.
+  s.Post("/admin/login", [this, start_session](const Request& req, Response& res) {
+    const std::string query = req.target.find('?') == std::string::npos
+                                  ? ""
+                                  : req.target.substr(req.target.find('?') + 1);
+    for (const char* secret : {"token", "password"}) {
+      if (!query.empty() && FormField(query, secret)) {
+        SendError(res, 400, secret,
+                  std::string("send the ") + secret +
+                      " in the form body (POST, application/x-www-form-urlencoded), never in "
+                      "the URL");
+        return;
+      }
+    }
+    const std::string address = ClientAddress(req);
+    if (const long wait = admin_logins_.RetryAfterSeconds(address); wait > 0) {
+      SendTooManyRequests(res, "token", "too many failed logins from this address", wait);
+      return;
+    }
+    const std::optional<std::string> token = FormField(req.body, "token");
+    const std::optional<std::string> email = FormField(req.body, "email");
+    const std::optional<std::string> password = FormField(req.body, "password");
+    std::optional<study::AdminIdentity> who;
+    std::string attempted = "admin token";
+    if (options_.admin != nullptr && token && options_.admin->CheckToken(*token)) {
+      who = study::AdminIdentity{};
+    } else if (options_.admin != nullptr && email && password && !token) {
+      attempted = *email;
+      auto checked = options_.admin->CheckPassword(*email, *password);
+      if (!checked.ok()) {
+        Fail("storage error (admin login): " + checked.status().message());
+        SendError(res, 503, "", "the login could not be checked right now; try again in a moment");
+        return;
+      }
+      who = *checked;
+    }
+    if (!who) {
+      admin_logins_.Record(address);
+      Audit(req, attempted.substr(0, 256), "login_failed", std::nullopt);
+      res.SetRedirect("/admin?login=failed", 303);
+      return;
+    }
+    Audit(req, who->Actor(), "login", std::nullopt);
+    start_session(req, res, *who);
+  });
+  // An account's one-time setup link (/admin/setup#<token>, printed by `scalestudy accounts`):
+  // the page posts the token and the new password in its body; then the experimenter is logged in.
+  s.Get("/admin/setup", [this](const Request& req, Response& res) {
+    ServeFile(req, res, options_.web_dir + "/admin_setup.html", "no-store");
+    res.SetHeader("Referrer-Policy", "same-origin");
+  });
+  s.Post("/admin/setup", [this, start_session](const Request& req, Response& res) {
+    const std::string address = ClientAddress(req);
+    if (const long wait = admin_logins_.RetryAfterSeconds(address); wait > 0) {
+      SendTooManyRequests(res, "token", "too many failed logins from this address", wait);
+      return;
+    }
+    const std::optional<std::string> token = FormField(req.body, "token");
+    const std::optional<std::string> password = FormField(req.body, "password");
+    if (options_.admin == nullptr || !token || !password) {
+      SendError(res, 400, !token ? "token" : "password", "send the setup token and a password");
+      return;
+    }
+    auto who = options_.admin->CompleteSetup(*token, *password);
+    if (!who.ok()) {
+      const base::Status& error = who.status();
+      if (error.code() == base::StatusCode::kInvalidArgument)
+        return res.SetRedirect("/admin/setup?error=password", 303);
+      if (error.code() == base::StatusCode::kNotFound) {
+        admin_logins_.Record(address);
+        return res.SetRedirect("/admin/setup?error=link", 303);
+      }
+      Fail("storage error (account setup): " + error.message());
+      SendError(res, 503, "", "the password could not be saved right now; try again in a moment");
+      return;
+    }
+    Audit(req, who->Actor(), "account_setup", std::nullopt, "password set");
+    start_session(req, res, *who);
   });
   // Logout revokes the session on the server, not only in this browser.
   s.Post("/admin/logout", [this](const Request& req, Response& res) {
@@ -535,6 +739,8 @@ void StudyServer::AdminPageRoutes() {
         SendError(res, 403, "Origin", "log out from the dashboard's own page");
         return;
       }
+      if (auto who = options_.admin->Session(cookie))
+        Audit(req, who->Actor(), "logout", std::nullopt);
       if (auto ended = options_.admin->EndSession(cookie); !ended.ok())
         Fail("storage error (admin logout): " + ended.message());
     }

@@ -70,15 +70,38 @@ class StudyServer {
   void Stop();
 
  private:
-  // How a request proves it comes from an experimenter.
+  // How a request proves it comes from an experimenter, and who they are.
   enum class AdminCredential { kNone, kBearerToken, kSessionCookie };
+  struct AdminRequest {
+    AdminCredential credential = AdminCredential::kNone;
+    study::AdminIdentity who;
+  };
+  // An experimenter's request about one study: who, and their role in it.
+  struct StudyAccess {
+    study::AdminIdentity who;
+    study::StudyRole role = study::StudyRole::kViewer;
+  };
+  using AdminHandler = std::function<void(const Request&, Response&, const study::AdminIdentity&)>;
+  using AdminStudyHandler =
+      std::function<void(const Request&, Response&, ServedStudy&, const StudyAccess&)>;
 
   void Init();             // the routes and the HTTP server
   void Routes();           // the participants' JSON API and /healthz
   void FileRoutes();       // media, pages and assets
   void AdminRoutes();      // the experimenters' JSON API and downloads
   void AdminPageRoutes();  // the dashboard page, login and logout
-  AdminCredential Admin(const Request& req) const;
+  AdminRequest Admin(const Request& req) const;
+  // `handler` for an admin route: 401 without a credential; with the session cookie, a route
+  // that `changes` something must come from the server's own origin (else 403 "Origin").
+  Handler Guarded(AdminHandler handler, bool changes = false) const;
+  // `handler` for an admin route of the study of the first capture: 404 ("study") for a study
+  // not served or one the experimenter is no member of (as if it did not exist), 403 ("role")
+  // when their role is below `needed`.
+  Handler AdminOfStudy(study::StudyRole needed, AdminStudyHandler handler,
+                       bool changes = false) const;
+  // Appends to the audit log; a failure is logged, not answered.
+  void Audit(const Request& req, const std::string& actor, const std::string& action,
+             const std::optional<std::string>& study_id, const std::string& detail = "") const;
   std::string ClientAddress(const Request& req) const;
   // https when a proxy (behind_proxy) says the client used TLS, else http.
   bool OverTls(const Request& req) const;

@@ -72,9 +72,31 @@ Status AdminStore::InsertAdminToken(const std::string& sha256) {
 }
 
 Status AdminStore::InsertAdminSession(const std::string& sha256, const std::string& created_at,
-                                      const std::string& expires_at) {
-  return db_.Run("INSERT INTO admin_sessions (id_sha256, created_at, expires_at) VALUES (?, ?, ?)",
-                 sha256, created_at, expires_at);
+                                      const std::string& expires_at,
+                                      std::optional<std::int64_t> account_id) {
+  return db_.Run(
+      "INSERT INTO admin_sessions (id_sha256, created_at, expires_at, account_id) "
+      "VALUES (?, ?, ?, ?)",
+      sha256, created_at, expires_at, account_id);
+}
+
+StatusOr<std::optional<AdminSessionOwner>> AdminStore::AdminSessionOwnerOf(
+    const std::string& sha256, const std::string& now) {
+  return QueryOne<AdminSessionOwner>(
+      db_.Query("SELECT s.account_id, a.email, a.role, a.disabled FROM admin_sessions s LEFT JOIN "
+                "accounts a ON a.id = s.account_id WHERE s.id_sha256 = ? AND s.revoked_at IS "
+                "NULL AND s.expires_at > ?",
+                sha256, now),
+      [](const Statement& s) {
+        AdminSessionOwner owner;
+        if (!s.ColumnIsNull(0)) {
+          owner.account_id = s.ColumnInt(0);
+          owner.email = s.ColumnText(1);
+          owner.role = s.ColumnText(2);
+          owner.disabled = s.ColumnInt(3) != 0;
+        }
+        return owner;
+      });
 }
 
 StatusOr<bool> AdminStore::AdminSessionValid(const std::string& sha256, const std::string& now) {

@@ -17,6 +17,13 @@ struct StudyCounts {
   std::int64_t participants = 0, completed = 0, answers = 0;
 };
 
+// A login session's account (migration 0012): none for the admin token's sessions.
+struct AdminSessionOwner {
+  std::optional<std::int64_t> account_id;
+  std::string email, role;  // the account's ("" for the admin token)
+  bool disabled = false;
+};
+
 class AdminStore {
  public:
   explicit AdminStore(Database& db) : db_(db) {}
@@ -36,8 +43,13 @@ class AdminStore {
   StatusOr<std::optional<std::string>> AdminTokenHash();
   Status InsertAdminToken(const std::string& sha256);
   // Admin login sessions by the SHA-256 of their id; times as UTC ISO 8601 text (utc_time.h).
+  // `account_id`: whose login (nullopt: the admin token's).
   Status InsertAdminSession(const std::string& sha256, const std::string& created_at,
-                            const std::string& expires_at);
+                            const std::string& expires_at,
+                            std::optional<std::int64_t> account_id = std::nullopt);
+  // Who a valid session (not revoked, expiring after `now`) belongs to; nullopt when invalid.
+  StatusOr<std::optional<AdminSessionOwner>> AdminSessionOwnerOf(const std::string& sha256,
+                                                                 const std::string& now);
   // Whether the session exists, is not revoked and expires after `now`.
   StatusOr<bool> AdminSessionValid(const std::string& sha256, const std::string& now);
   Status RevokeAdminSession(const std::string& sha256, const std::string& now);

@@ -1,8 +1,29 @@
 #include "study/admin_auth.h"
 
+#include "store/account_store.h"
 #include "store/admin_store.h"
+#include "store/migrations.h"
+#include "study/passwords.h"
 
 namespace scalestudy::study {
+
+std::string_view ToString(StudyRole role) {
+  switch (role) {
+    case StudyRole::kViewer:
+      return "viewer";
+    case StudyRole::kAnalyst:
+      return "analyst";
+    case StudyRole::kOwner:
+      return "owner";
+  }
+  return "viewer";
+}
+
+std::optional<StudyRole> ParseStudyRole(std::string_view text) {
+  for (StudyRole role : {StudyRole::kViewer, StudyRole::kAnalyst, StudyRole::kOwner})
+    if (ToString(role) == text) return role;
+  return std::nullopt;
+}
 
 AdminAuth::AdminAuth(Digest expected, std::unique_ptr<store::Database> db,
                      std::function<WallClock::time_point()> clock)
@@ -13,6 +34,7 @@ base::StatusOr<std::unique_ptr<AdminAuth>> AdminAuth::Open(
     std::string* generated, std::function<WallClock::time_point()> clock) {
   auto db = store::Database::Open(database);
   if (!db.ok()) return db.status();
+  if (auto migrated = store::Migrate(**db); !migrated.ok()) return migrated.status();
   auto make = [&](const Digest& expected) {
     return std::unique_ptr<AdminAuth>(new AdminAuth(expected, std::move(db).value(), clock));
   };
@@ -52,7 +74,7 @@ store::Database& AdminAuth::Connection() {
 
 std::string AdminAuth::Now() const { return UtcTimestamp(clock_ ? clock_() : WallClock::now()); }
 
-base::StatusOr<std::string> AdminAuth::StartSession() {
+base::StatusOr<std::string> AdminAuth::StartSession(const AdminIdentity& who) {
   auto id = GenerateToken();
   if (!id.ok()) return id.status();
   const WallClock::time_point now = clock_ ? clock_() : WallClock::now();
@@ -60,24 +82,84 @@ base::StatusOr<std::string> AdminAuth::StartSession() {
   store::AdminStore store(Connection());
   if (auto s = store.DeleteExpiredAdminSessions(UtcTimestamp(now)); !s.ok()) return s;
   if (auto s = store.InsertAdminSession(Sha256Hex(*id), UtcTimestamp(now),
-                                        UtcTimestamp(now + kSessionLifetime));
+                                        UtcTimestamp(now + kSessionLifetime), who.account_id);
       !s.ok())
     return s;
   return id;
 }
 
-bool AdminAuth::CheckSession(std::string_view id) {
-  if (id.empty()) return false;
+std::optional<AdminIdentity> AdminAuth::Session(std::string_view id) {
+  if (id.empty()) return std::nullopt;
   const std::string sha = Sha256Hex(id);  // hashed first: the lookup does not compare the id
   std::lock_guard lock(mutex_);
-  auto valid = store::AdminStore(Connection()).AdminSessionValid(sha, Now());
-  return valid.ok() && *valid;
+  auto owner = store::AdminStore(Connection()).AdminSessionOwnerOf(sha, Now());
+  if (!owner.ok() || !owner->has_value() || (*owner)->disabled) return std::nullopt;
+  const store::AdminSessionOwner& o = **owner;
+  if (!o.account_id) return AdminIdentity{};
+  return AdminIdentity{o.account_id, o.email, o.role == "superuser"};
+}
+
+base::StatusOr<std::optional<AdminIdentity>> AdminAuth::CheckPassword(const std::string& email,
+                                                                      std::string_view password) {
+  std::optional<store::AccountRow> account;
+  {
+    std::lock_guard lock(mutex_);
+    auto found = store::AccountStore(Connection()).FindByEmail(email);
+    if (!found.ok()) return found.status();
+    account = *found;
+  }
+  // Hashed outside the lock (tens of milliseconds), and for an unknown email too.
+  static const std::string kNoOnesHash = HashPassword("not anybody's password").value();
+  const bool matches = VerifyPassword(
+      account && account->password_hash ? *account->password_hash : kNoOnesHash, password);
+  if (!matches || !account || !account->password_hash || account->disabled)
+    return std::optional<AdminIdentity>();
+  return std::optional<AdminIdentity>(
+      AdminIdentity{account->id, account->email, account->role == "superuser"});
+}
+
+base::StatusOr<AdminIdentity> AdminAuth::CompleteSetup(std::string_view setup_token,
+                                                       std::string_view password) {
+  auto hash = HashPassword(password);
+  if (!hash.ok()) return hash.status();
+  std::lock_guard lock(mutex_);
+  store::AccountStore accounts(Connection());
+  auto account = accounts.FindBySetup(Sha256Hex(setup_token), Now());
+  if (!account.ok()) return account.status();
+  if (!account->has_value())
+    return base::Status::NotFound(
+        "token", "this setup link was used, has expired or is unknown; ask for a new one");
+  if (auto s = accounts.SetPassword((*account)->id, *hash); !s.ok()) return s;
+  return AdminIdentity{(*account)->id, (*account)->email, (*account)->role == "superuser"};
+}
+
+base::StatusOr<std::optional<StudyRole>> AdminAuth::RoleIn(const AdminIdentity& who,
+                                                           const std::string& study_id) {
+  if (who.superuser) return std::optional<StudyRole>(StudyRole::kOwner);
+  std::lock_guard lock(mutex_);
+  auto role = store::AccountStore(Connection()).MemberRole(study_id, *who.account_id);
+  if (!role.ok()) return role.status();
+  if (!role->has_value()) return std::optional<StudyRole>();
+  return ParseStudyRole(**role);
+}
+
+base::Status AdminAuth::Audit(const std::string& actor, const std::string& action,
+                              const std::optional<std::string>& study_id, const std::string& detail,
+                              const std::string& address) {
+  std::lock_guard lock(mutex_);
+  return store::AccountStore(Connection()).InsertAudit(actor, action, study_id, detail, address);
 }
 
 base::Status AdminAuth::EndSession(std::string_view id) {
   const std::string sha = Sha256Hex(id);
   std::lock_guard lock(mutex_);
   return store::AdminStore(Connection()).RevokeAdminSession(sha, Now());
+}
+
+base::StatusOr<std::vector<store::AuditRow>> AdminAuth::AuditLog(
+    const std::optional<std::string>& study_id) {
+  std::lock_guard lock(mutex_);
+  return store::AccountStore(Connection()).Audit(study_id);
 }
 
 }  // namespace scalestudy::study

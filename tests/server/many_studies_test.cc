@@ -14,6 +14,7 @@
 #include "cli/studies_folder.h"
 #include "http/study_server.h"
 #include "store/database.h"
+#include "study/accounts.h"
 #include "study/admin_auth.h"
 #include "test_server.h"
 #include "test_study.h"
@@ -226,6 +227,229 @@ TEST_F(ManyStudiesTest, AFolderThatCannotBeServedStopsTheStartNamingTheFile) {
   EXPECT_NE(status.message().find(file_of("lab_b")), std::string::npos) << status.message();
   EXPECT_NE(status.message().find(file_of("lab_a")), std::string::npos) << status.message();
   EXPECT_FALSE(StudiesFolder(FolderOptions()).Reread().ok()) << "no folder, nothing to reread";
+}
+
+// An experimenter signed in to the server: the cookie of a login session.
+struct SignedIn {
+  std::string email;
+  httplib::Headers headers;
+};
+
+class AccountsTest : public ManyStudiesTest {
+ protected:
+  // An account made as `scalestudy accounts add` makes it, its password set through its setup
+  // link (the page's POST), which also logs it in.
+  SignedIn Account(const std::string& email, const std::string& role = "experimenter") {
+    auto db = store::Database::Open(db_path()).value();
+    const study::SetupLink link = study::AddAccount(*db, email, role, "test").value();
+    httplib::Client api(url());
+    const auto set =
+        api.Post("/admin/setup", "token=" + link.token + "&password=" + Password(email),
+                 "application/x-www-form-urlencoded");
+    EXPECT_EQ(set->status, 303);
+    EXPECT_EQ(set->get_header_value("Location"), "/admin");
+    return {email, {{"Cookie", SessionCookie(*set)}, {"Origin", url()}}};
+  }
+  static std::string Password(const std::string& email) { return "password of " + email; }
+  static std::string SessionCookie(const httplib::Response& reply) {
+    const std::string set_cookie = reply.get_header_value("Set-Cookie");
+    return set_cookie.substr(0, set_cookie.find(';'));
+  }
+  void Grant(const std::string& email, const std::string& study, const std::string& role) {
+    auto db = store::Database::Open(db_path()).value();
+    ASSERT_TRUE(study::GrantStudyRole(*db, email, study, role, "test").ok());
+  }
+  // The status of every admin route of `study` for `who` (participant `id` where one is named).
+  std::map<std::string, int> Statuses(const httplib::Headers& who, const std::string& study,
+                                      std::int64_t id) {
+    httplib::Client api(url());
+    const std::string base = "/api/admin/studies/" + study;
+    const std::string participant = base + "/participants/" + std::to_string(id);
+    std::map<std::string, int> out;
+    for (const std::string& path :
+         {base, base + "/participants", participant, base + "/summary", base + "/export.json",
+          base + "/export/participants.csv", base + "/audit"})
+      out["GET " + path.substr(base.size())] = api.Get(path, who)->status;
+    out["POST /close"] = api.Post(base + "/close", who, "", "application/json")->status;
+    out["POST /open"] = api.Post(base + "/open", who, "", "application/json")->status;
+    out["DELETE /participants/id"] = api.Delete(participant, who)->status;
+    return out;
+  }
+};
+
+TEST_F(AccountsTest, EachRoleSeesAndDoesWhatItMayAndANonMemberFindsNothing) {
+  WriteProtocol("demo_driver", "lab_driving", [](json& p) {
+    p["participants"]["store_recruitment_ids"] = true;  // a Prolific id to hide from viewers
+    p["participants"]["store_user_agent"] = true;
+  });
+  WriteProtocol("fetch_pilot", "lab_serving");
+  StudiesFolder folder(FolderOptions());
+  ASSERT_TRUE(folder.LoadFolder(dir_ + "/studies").ok());
+  Serve(folder, true);
+  httplib::Client api(url());
+  const auto registered = api.Post("/api/studies/lab_driving/participants",
+                                   R"({"prolific_pid": "PPID-0123456789"})", "application/json");
+  ASSERT_EQ(registered->status, 201);
+  const std::int64_t id = json::parse(registered->body)["participant"];
+  ASSERT_EQ(api.Post("/api/studies/lab_serving/participants", "{}", "application/json")->status,
+            201);
+
+  const SignedIn owner = Account("owner@lab.example");
+  const SignedIn analyst = Account("Analyst@Lab.example");
+  const SignedIn viewer = Account("viewer@lab.example");
+  const SignedIn outsider = Account("outsider@lab.example");
+  Grant(owner.email, "lab_driving", "owner");
+  Grant("analyst@lab.example", "lab_driving", "analyst");
+  Grant(viewer.email, "lab_driving", "viewer");
+  Grant(outsider.email, "lab_serving", "owner");
+
+  // Everyone lists only their own studies, with their role.
+  auto listed = [&](const SignedIn& who) {
+    std::vector<std::string> out;
+    for (const json& s : json::parse(api.Get("/api/admin/studies", who.headers)->body))
+      out.push_back(s["id"].get<std::string>() + ":" + s["role"].get<std::string>());
+    return out;
+  };
+  EXPECT_EQ(listed(viewer), std::vector<std::string>{"lab_driving:viewer"});
+  EXPECT_EQ(listed(outsider), std::vector<std::string>{"lab_serving:owner"});
+
+  // A non-member: every route of the study is a 404, as for a study that does not exist.
+  for (const auto& [route, status] : Statuses(outsider.headers, "lab_driving", id))
+    EXPECT_EQ(status, 404) << route;
+  // A viewer: the dashboard without identifying columns; no downloads, changes or audit log.
+  const std::map<std::string, int> viewer_may = {{"GET ", 200},
+                                                 {"GET /participants", 200},
+                                                 {"GET /participants/" + std::to_string(id), 200},
+                                                 {"GET /summary", 200},
+                                                 {"GET /export.json", 403},
+                                                 {"GET /export/participants.csv", 403},
+                                                 {"GET /audit", 403},
+                                                 {"POST /close", 403},
+                                                 {"POST /open", 403},
+                                                 {"DELETE /participants/id", 403}};
+  EXPECT_EQ(Statuses(viewer.headers, "lab_driving", id), viewer_may);
+  for (const std::string& path : std::vector<std::string>{
+           "/participants", "/participants/" + std::to_string(id), "/summary"}) {
+    const auto reply = api.Get("/api/admin/studies/lab_driving" + path, viewer.headers);
+    EXPECT_EQ(reply->body.find("PPID-0123456789"), std::string::npos) << path;
+  }
+  // An analyst: the dashboard with the ids, and the downloads; no changes.
+  std::map<std::string, int> analyst_may = viewer_may;
+  analyst_may["GET /export.json"] = analyst_may["GET /export/participants.csv"] = 200;
+  EXPECT_EQ(Statuses(analyst.headers, "lab_driving", id), analyst_may);
+  EXPECT_NE(api.Get("/api/admin/studies/lab_driving/participants", analyst.headers)
+                ->body.find("PPID-0123456789"),
+            std::string::npos);
+  EXPECT_NE(api.Get("/api/admin/studies/lab_driving/export/participants.csv", analyst.headers)
+                ->body.find("PPID-0123456789"),
+            std::string::npos);
+  // Rereading the studies is a superuser's.
+  EXPECT_EQ(api.Post("/api/admin/reload", owner.headers, "", "application/json")->status, 403);
+  EXPECT_EQ(api.Get("/api/admin/audit", owner.headers)->status, 403);
+  // The owner: everything, the deletion last.
+  for (const auto& [route, status] : Statuses(owner.headers, "lab_driving", id))
+    EXPECT_EQ(status, 200) << route;
+  EXPECT_EQ(
+      api.Get("/api/admin/studies/lab_driving/participants/" + std::to_string(id), owner.headers)
+          ->status,
+      404)
+      << "deleted";
+
+  // The audit log: who did what in the study, from where; no route changes it.
+  const json audit =
+      json::parse(api.Get("/api/admin/studies/lab_driving/audit", owner.headers)->body);
+  std::set<std::string> seen;
+  for (const json& row : audit) {
+    seen.insert(row["actor"].get<std::string>() + " " + row["action"].get<std::string>());
+    EXPECT_EQ(row["study"], "lab_driving");
+    if (row["actor"] != "test") {
+      EXPECT_EQ(row["address"], "127.0.0.1") << row.dump();
+    }
+  }
+  for (const char* expected :
+       {"test member_grant", "analyst@lab.example export", "analyst@lab.example download",
+        "owner@lab.example close", "owner@lab.example open", "owner@lab.example export",
+        "owner@lab.example delete_participant"})
+    EXPECT_TRUE(seen.count(expected)) << expected << " in " << audit.dump();
+  for (const auto& row : audit) EXPECT_NE(row["actor"], "outsider@lab.example");
+  const auto csv = api.Get("/api/admin/studies/lab_driving/audit.csv", owner.headers);
+  ASSERT_EQ(csv->status, 200);
+  EXPECT_TRUE(csv->body.starts_with("id,at,actor,action,study,detail,address")) << csv->body;
+  EXPECT_EQ(static_cast<size_t>(std::count(csv->body.begin(), csv->body.end(), '\n')),
+            audit.size() + 1);
+  EXPECT_EQ(api.Get("/api/admin/studies/lab_driving/audit.csv", analyst.headers)->status, 403);
+  EXPECT_EQ(api.Delete("/api/admin/studies/lab_driving/audit", owner.headers)->status, 404);
+  EXPECT_EQ(api.Put("/api/admin/studies/lab_driving/audit", owner.headers, "[]", "application/json")
+                ->status,
+            404);
+  const json server_log = json::parse(api.Get("/api/admin/audit", admin())->body);
+  std::set<std::string> server_actions;
+  for (const json& row : server_log) server_actions.insert(row["action"]);
+  for (const char* action : {"account_add", "account_setup", "member_grant", "close"})
+    EXPECT_TRUE(server_actions.count(action)) << action;
+}
+
+TEST_F(AccountsTest, LoginByEmailAndPasswordDisablingAndResettingAnAccount) {
+  WriteProtocol("demo_driver", "lab_driving");
+  StudiesFolder folder(FolderOptions());
+  ASSERT_TRUE(folder.LoadFolder(dir_ + "/studies").ok());
+  Serve(folder, false);
+  const SignedIn first = Account("person@lab.example");
+  Grant(first.email, "lab_driving", "owner");
+  httplib::Client api(url());
+  auto login = [&](const std::string& email, const std::string& password) {
+    return api.Post("/admin/login", "email=" + email + "&password=" + password,
+                    "application/x-www-form-urlencoded");
+  };
+  const auto wrong = login("person@lab.example", "not the password");
+  EXPECT_EQ(wrong->get_header_value("Location"), "/admin?login=failed");
+  EXPECT_EQ(login("nobody@lab.example", "whatever at all")->get_header_value("Location"),
+            "/admin?login=failed");
+  const auto right = login("person@lab.example", Password("person@lab.example"));
+  ASSERT_EQ(right->get_header_value("Location"), "/admin");
+  const httplib::Headers session = {{"Cookie", SessionCookie(*right)}};
+  const json me = json::parse(api.Get("/api/admin/me", session)->body);
+  EXPECT_EQ(me["email"], "person@lab.example");
+  EXPECT_EQ(me["role"], "experimenter");
+  // The password never in the URL.
+  EXPECT_EQ(api.Post("/admin/login?email=person@lab.example&password=x", "", "text/plain")->status,
+            400);
+
+  // Disabled: every session of the account stops at once, and it cannot log in.
+  auto db = store::Database::Open(db_path()).value();
+  ASSERT_TRUE(study::SetAccountDisabled(*db, "person@lab.example", true, "test").ok());
+  EXPECT_EQ(api.Get("/api/admin/studies/lab_driving", session)->status, 401);
+  EXPECT_EQ(api.Get("/api/admin/studies/lab_driving", first.headers)->status, 401);
+  EXPECT_EQ(
+      login("person@lab.example", Password("person@lab.example"))->get_header_value("Location"),
+      "/admin?login=failed");
+  ASSERT_TRUE(study::SetAccountDisabled(*db, "person@lab.example", false, "test").ok());
+  // Reset: the old password stops working; the new link sets a new one, once.
+  const study::SetupLink reset = study::ResetAccount(*db, "person@lab.example", "test").value();
+  EXPECT_EQ(
+      login("person@lab.example", Password("person@lab.example"))->get_header_value("Location"),
+      "/admin?login=failed");
+  const auto set = api.Post("/admin/setup", "token=" + reset.token + "&password=a-new-password",
+                            "application/x-www-form-urlencoded");
+  EXPECT_EQ(set->get_header_value("Location"), "/admin");
+  EXPECT_EQ(api.Post("/admin/setup", "token=" + reset.token + "&password=another-password",
+                     "application/x-www-form-urlencoded")
+                ->get_header_value("Location"),
+            "/admin/setup?error=link");
+  EXPECT_EQ(login("person@lab.example", "a-new-password")->get_header_value("Location"), "/admin");
+
+  // Only the argon2id hash is stored.
+  auto stored = db->Prepare("SELECT password_hash FROM accounts").value();
+  ASSERT_TRUE(stored.Step().value());
+  EXPECT_TRUE(stored.ColumnText(0).starts_with("$argon2id$")) << stored.ColumnText(0);
+  // The audit log has the failed logins (by the address they came from) and the account changes.
+  std::set<std::string> actions;
+  const std::vector<store::AuditRow> log = admin_->AuditLog(std::nullopt).value();
+  for (const store::AuditRow& row : log) actions.insert(row.actor + " " + row.action);
+  for (const char* expected : {"person@lab.example login_failed", "nobody@lab.example login_failed",
+                               "person@lab.example login", "test account_disable",
+                               "test account_reset", "person@lab.example account_setup"})
+    EXPECT_TRUE(actions.count(expected)) << expected;
 }
 
 }  // namespace

@@ -517,8 +517,11 @@ TEST_P(StoreTest, CopyStudyKnowsEveryColumnOfTheSchema) {
                                    : "SELECT tablename FROM pg_catalog.pg_tables WHERE "
                                      "schemaname = current_schema()")
                     .value();
-  const std::set<std::string> not_a_studys = {"schema_migrations", "admin_tokens", "admin_sessions",
-                                              "link_secrets"};
+  // The server's own: access (tokens, sessions, accounts and their memberships), the secret's
+  // fingerprint and the audit log, which stays with the server a study was run on.
+  const std::set<std::string> not_a_studys = {"schema_migrations", "admin_tokens",   "admin_sessions",
+                                              "link_secrets",      "accounts",       "study_members",
+                                              "audit_log"};
   while (tables.Step().value()) {
     const std::string table = tables.ColumnText(0);
     EXPECT_TRUE(copied_tables.count(table) || not_a_studys.count(table))

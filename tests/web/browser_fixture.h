@@ -99,6 +99,19 @@ class BrowserTest : public ::testing::Test {
         << "still at step " << previous;
     return AppData("kind");
   }
+  // On the login page (/admin): the server's admin token, in the form folded under the account
+  // login, as a person opens it.
+  void LogInWithToken(const std::string& token) {
+    browser_->Click("#token-login-toggle");
+    browser_->Type("#token", token);
+    browser_->Click("#token-login button[type=submit]");
+  }
+  // On the login page: an account's email and password.
+  void LogIn(const std::string& email, const std::string& password) {
+    browser_->Type("#email", email);
+    browser_->Type("#password", password);
+    browser_->Click("#account-login button[type=submit]");
+  }
   void Shot(const std::string& name) {
     browser_->Screenshot(std::string(SCALESTUDY_SCREENSHOT_DIR) + "/" + name + ".png");
   }

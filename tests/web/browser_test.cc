@@ -16,6 +16,7 @@
 #include "browser_fixture.h"
 #include "http/study_server.h"
 #include "store/database.h"
+#include "study/accounts.h"
 #include "study/admin_auth.h"
 
 namespace scalestudy::testing {
@@ -686,16 +687,36 @@ TEST_F(BrowserTest, TheDashboardSwitchesBetweenTheStudiesOfOneServer) {
   ASSERT_EQ(api.Post("/api/studies/lab_second/participants", "{}", "application/json")->status,
             201);
 
+  // An account: viewer of the demo, owner of the second study, its password set as the setup
+  // link sets it.
+  {
+    auto db = store::Database::Open(db_).value();
+    const auto link = study::AddAccount(*db, "member@lab.example", "experimenter", "test").value();
+    ASSERT_TRUE(auth->CompleteSetup(link.token, "member's password").ok());
+    ASSERT_TRUE(
+        study::GrantStudyRole(*db, "member@lab.example", protocol_.study_id, "viewer", "test")
+            .ok());
+    ASSERT_TRUE(
+        study::GrantStudyRole(*db, "member@lab.example", "lab_second", "owner", "test").ok());
+  }
+
+  // On a desktop with the admin token, on a phone with the account (after logging out).
   for (const auto& [width, height, name] :
        {std::tuple{1280, 900, "desktop"}, std::tuple{390, 844, "phone"}}) {
     browser_->SetWindowSize(width, height);
     browser_->Navigate(url + "/admin");  // the first study, whatever was chosen before
-    ASSERT_TRUE(
-        browser_->WaitFor("return !!document.getElementById('token') || "
-                          "!!document.getElementById('study-switcher');"));
-    if (browser_->Execute("return !!document.getElementById('token');") == true) {
-      browser_->Type("#token", token);
-      browser_->Click("button[type=submit]");
+    const bool phone = std::string(name) == "phone";
+    if (phone) {
+      ASSERT_TRUE(
+          browser_->WaitFor("return !!document.querySelector('form[action=\"/admin/logout\"]');"));
+      browser_->Click("form[action='/admin/logout'] button");
+    }
+    ASSERT_TRUE(browser_->WaitFor("return !!document.getElementById('email');")) << name;
+    if (phone) {
+      Shot("admin_login_phone");
+      LogIn("member@lab.example", "member's password");
+    } else {
+      LogInWithToken(token);
     }
     ASSERT_TRUE(browser_->WaitFor("return !!document.getElementById('study-switcher');")) << name;
     EXPECT_EQ(browser_->Execute("return document.querySelector('h1').textContent;"),
@@ -717,6 +738,8 @@ TEST_F(BrowserTest, TheDashboardSwitchesBetweenTheStudiesOfOneServer) {
               std::string::npos);
     EXPECT_EQ(browser_->Execute("return document.getElementById('study-switcher').value;"),
               "lab_second");
+    // The second study is the account's own (owner) and the token's: its audit log is shown.
+    EXPECT_TRUE(browser_->WaitFor("return !!document.getElementById('audit-table');")) << name;
     // Nothing wider than the screen; the switcher is labelled and big enough to tap.
     EXPECT_EQ(browser_->Execute("return document.documentElement.scrollWidth <= innerWidth;"), true)
         << name;
@@ -747,8 +770,7 @@ TEST_F(BrowserTest, DashboardShowsParticipantsPlotsAndUpdatesLive) {
   browser_->SetWindowSize(1400, 2600);
   browser_->Navigate(server_->url() + "/admin");
   ASSERT_TRUE(browser_->WaitFor("return !!document.getElementById('token');"));
-  browser_->Type("#token", token);
-  browser_->Click("button[type=submit]");
+  LogInWithToken(token);
   auto count = [&](const std::string& css) {
     return browser_->Execute("return document.querySelectorAll(\"" + css + "\").length;")
         .get<int>();

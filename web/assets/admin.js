@@ -14,6 +14,7 @@ const STATUS_NAMES = { started: 'started', in_progress: 'in progress', completed
 const app = document.getElementById('app');
 let base = '';
 let selected = null;  // the participant whose details are shown
+let role = 'owner';  // the experimenter's role in the study shown (owner, analyst, viewer)
 
 function el(tag, attributes = {}, ...children) {
   const node = document.createElement(tag);
@@ -96,9 +97,15 @@ function layout(study, studies, me) {
   const downloads = el('ul', {}, el('li', {}, el('a', { href: base + '/export.json', text: 'Everything (JSON)' })),
     ...TABLES.map((t) => el('li', {}, el('a', { href: base + '/export/' + t + '.csv', text: t + '.csv' }),
       ' (', el('a', { href: base + '/export/' + t + '.csv?bom=1', text: 'for Excel' }), ')')));
+  role = study.role || 'owner';
   const data = section('data', 'Data');
-  data.append(downloads, el('p', { class: 'hint-left', text: 'For the paper\'s analysis with ' +
-    't-tests and an HTML report, run scalestudy analyze on the database.' }));
+  if (role === 'viewer') {
+    data.append(el('p', { class: 'hint-left', text: 'Viewers see the dashboard without identifying ' +
+      'columns; the downloads are for the study\'s analysts and owners.' }));
+  } else {
+    data.append(downloads, el('p', { class: 'hint-left', text: 'For the paper\'s analysis with ' +
+      't-tests and an HTML report, run scalestudy analyze on the database.' }));
+  }
   app.replaceChildren(
     el('header', { class: 'admin-header' }, el('h1', { text: study.title }),
       switcher(studies, study), rereadButton(me), el('span', { id: 'updated', class: 'progress' }), logout),
@@ -106,7 +113,7 @@ function layout(study, studies, me) {
     section('overview', 'Study-wide (completed participants, mean ± s.e.)'),
     section('participants', 'Participants'),
     el('section', { id: 'participant-detail', class: 'admin-section', hidden: true }),
-    data);
+    data, role === 'owner' ? section('audit', 'Audit log') : null);
   app.setAttribute('data-dashboard', 'ready');
 }
 
@@ -122,6 +129,7 @@ function showState(study, counts) {
       if (!reply.ok) alert('The study could not be ' + (study.open ? 'closed' : 'opened') + ': ' + await errorOf(reply));
       refresh();
     } });
+  if (role !== 'owner') toggle.hidden = true;  // opening and closing are the owners'
   const chips = Object.keys(STATUS_NAMES).map((s) =>
     el('span', { class: 'chip status-' + s, 'data-status': s, text: STATUS_NAMES[s] + ': ' + (counts[s] || 0) }));
   document.getElementById('study-state').replaceChildren(
@@ -251,7 +259,19 @@ function showDetail(p) {
       (p.block_seconds.length ? ' (' + p.block_seconds.map((b) => b.block_id + ' ' + duration(b.seconds)).join(', ') + ')' : '') }),
     ...p.learning_blocks.map((b) => posteriorCharts(b, p.features)),
     el('h3', { text: 'Answers' }), p.answers.length ? answers : el('p', { text: 'No answers yet.' }),
-    el('div', { class: 'actions' }, remove));
+    role === 'owner' ? el('div', { class: 'actions' }, remove) : null);
+}
+
+// The owners' audit log: who did what in the study, newest first (read only).
+function showAudit(rows) {
+  const node = document.getElementById('audit');
+  if (!node || !rows) return;
+  const recent = rows.slice(-50).reverse();
+  node.replaceChildren(el('h2', { text: 'Audit log' }),
+    el('p', {}, el('a', { href: base + '/audit.csv', text: 'Download the whole log (CSV)' })), recent.length ? el('table', { class: 'data', id: 'audit-table' },
+    el('tr', {}, ...['When (UTC)', 'Who', 'What', 'Detail', 'From'].map((h) => el('th', { text: h }))),
+    ...recent.map((r) => el('tr', {}, ...[r.at.replace('T', ' ').slice(0, 19), r.actor, r.action.replace(/_/g, ' '),
+      r.detail, r.address].map((v) => el('td', { text: v }))))) : el('p', { text: 'Nothing yet.' }));
 }
 
 async function select(id) {
@@ -272,6 +292,7 @@ async function refresh() {
     showState(study, list.counts);
     showOverview(summary);
     showParticipants(list);
+    if (role === 'owner') showAudit(await getJson(base + '/audit').catch(() => null));
     if (selected !== null) {
       if (list.participants.some((p) => p.id === selected)) showDetail(await getJson(base + '/participants/' + selected));
       else { selected = null; showDetail(null); }

@@ -1,0 +1,124 @@
+#include <pwd.h>
+#include <unistd.h>
+
+#include <iostream>
+
+#include "cli/commands.h"
+#include "cli/options.h"
+#include "store/database.h"
+#include "store/migrations.h"
+#include "study/accounts.h"
+
+namespace scalestudy {
+namespace {
+
+constexpr char kAccountsUsage[] =
+    "scalestudy accounts: the experimenters' accounts of a study database\n"
+    "  accounts add EMAIL --role superuser|experimenter --db DB   (prints a one-time setup link)\n"
+    "  accounts list --db DB\n"
+    "  accounts disable EMAIL --db DB | enable EMAIL --db DB\n"
+    "  accounts reset EMAIL --db DB                                (a new setup link)\n"
+    "  accounts grant EMAIL --study ID --role owner|analyst|viewer --db DB\n"
+    "  accounts revoke EMAIL --study ID --db DB\n";
+
+// Who ran the command, for the audit log: "cli:<user>".
+std::string CommandActor() {
+  const passwd* user = ::getpwuid(::getuid());
+  return std::string("cli:") + (user != nullptr ? user->pw_name : std::to_string(::getuid()));
+}
+
+void PrintAccountSetupLink(const study::SetupLink& link, const std::string& public_url) {
+  std::cout << "setup link for " << link.email << " (once, until " << link.expires_at << "):\n  "
+            << (public_url.empty() ? "http://127.0.0.1:8080" : public_url) << "/admin/setup#"
+            << link.token << "\n"
+            << "Send it to them privately; it sets their password and logs them in.\n";
+}
+
+}  // namespace
+
+int AccountsCommand(const std::vector<std::string>& args) {
+  namespace po = boost::program_options;
+  auto usage = [](const std::string& message) {
+    std::cerr << "scalestudy accounts: " << message << "\n" << kAccountsUsage;
+    return 2;
+  };
+  if (args.empty()) return usage("which action?");
+  if (args[0] == "--help" || args[0] == "-h") {
+    std::cout << kAccountsUsage;
+    return 0;
+  }
+  const std::string action = args[0];
+  const bool needs_email = action != "list";
+  if (action != "add" && action != "list" && action != "disable" && action != "enable" &&
+      action != "reset" && action != "grant" && action != "revoke")
+    return usage("unknown action '" + action + "'");
+  if (needs_email && (args.size() < 2 || args[1].rfind("--", 0) == 0))
+    return usage(action + " needs an EMAIL");
+  const std::string email = needs_email ? args[1] : "";
+  std::string db_path, role, study_id, public_url;
+  po::options_description options("options");
+  options.add_options()("help,h", "show this help")(
+      "db", po::value(&db_path), "the study database (SQLite file or PostgreSQL URI)")(
+      "role", po::value(&role), "add: superuser|experimenter; grant: owner|analyst|viewer")(
+      "study", po::value(&study_id), "grant, revoke: the study id")(
+      "public-url", po::value(&public_url),
+      "the server's address, for the printed setup link (default http://127.0.0.1:8080)");
+  po::variables_map vm;
+  const std::vector<std::string> rest(args.begin() + (needs_email ? 2 : 1), args.end());
+  if (auto exit_code =
+          ParseOptions(rest, options, vm, "scalestudy accounts " + action, kAccountsUsage))
+    return *exit_code;
+  if (db_path.empty()) return usage("--db DB is required");
+  if ((action == "add" || action == "grant") && role.empty())
+    return usage(action + " needs --role");
+  if ((action == "grant" || action == "revoke") && study_id.empty())
+    return usage(action + " needs --study ID");
+
+  auto fail = [](const base::Status& status) {
+    std::cerr << "scalestudy accounts: " << status.message() << "\n";
+    return status.code() == base::StatusCode::kInvalidArgument ? 2 : 1;
+  };
+  auto db = store::Database::Open(db_path);
+  if (!db.ok()) return fail(db.status());
+  if (auto migrated = store::Migrate(**db); !migrated.ok()) return fail(migrated.status());
+  const std::string actor = CommandActor();
+  if (action == "add" || action == "reset") {
+    auto link = action == "add" ? study::AddAccount(**db, email, role, actor)
+                                : study::ResetAccount(**db, email, actor);
+    if (!link.ok()) return fail(link.status());
+    PrintAccountSetupLink(*link, public_url);
+    return 0;
+  }
+  if (action == "disable" || action == "enable") {
+    if (base::Status s = study::SetAccountDisabled(**db, email, action == "disable", actor);
+        !s.ok())
+      return fail(s);
+    std::cout << email << ": " << action << "d\n";
+    return 0;
+  }
+  if (action == "grant" || action == "revoke") {
+    base::Status s = action == "grant" ? study::GrantStudyRole(**db, email, study_id, role, actor)
+                                       : study::RevokeStudyRole(**db, email, study_id, actor);
+    if (!s.ok()) return fail(s);
+    std::cout << email << (action == "grant" ? ": " + role + " of " : ": no longer a member of ")
+              << study_id << "\n";
+    return 0;
+  }
+  auto listing = study::ListAccounts(**db);
+  if (!listing.ok()) return fail(listing.status());
+  if (listing->empty()) std::cout << "no accounts (the admin token is the only credential)\n";
+  for (const study::AccountListing& entry : *listing) {
+    const store::AccountRow& a = entry.account;
+    std::cout << a.email << "  " << a.role
+              << (a.disabled         ? "  disabled"
+                  : !a.password_hash ? "  setup link not used yet"
+                                     : "")
+              << "  since " << a.created_at.substr(0, 10);
+    for (const store::MembershipRow& m : entry.memberships)
+      std::cout << "\n    " << m.role << " of " << m.study_id;
+    std::cout << "\n";
+  }
+  return 0;
+}
+
+}  // namespace scalestudy
