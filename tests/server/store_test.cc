@@ -519,8 +519,8 @@ TEST_P(StoreTest, CopyStudyKnowsEveryColumnOfTheSchema) {
                     .value();
   // The server's own: access (tokens, sessions, accounts and their memberships), the secret's
   // fingerprint and the audit log, which stays with the server a study was run on.
-  const std::set<std::string> not_a_studys = {"schema_migrations", "admin_tokens",   "admin_sessions",
-                                              "link_secrets",      "accounts",       "study_members",
+  const std::set<std::string> not_a_studys = {"schema_migrations", "admin_tokens", "admin_sessions",
+                                              "link_secrets",      "accounts",     "study_members",
                                               "audit_log"};
   while (tables.Step().value()) {
     const std::string table = tables.ColumnText(0);
