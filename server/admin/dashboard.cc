@@ -39,12 +39,17 @@ json KindJson(const std::optional<study::StepKind>& kind) {
 
 json Counts(const std::vector<store::ParticipantResults>& participants,
             const std::vector<std::pair<study::DeletionReason, std::int64_t>>& deletions) {
-  json counts = {{"total", participants.size()}, {"timed_out", 0}, {"deleted_by_admin", 0}};
+  // Previews (a preview link's participants) are counted apart, in none of the others.
+  json counts = {{"total", 0}, {"timed_out", 0}, {"deleted_by_admin", 0}, {"previews", 0}};
   for (auto status :
        {ParticipantStatus::kStarted, ParticipantStatus::kInProgress, ParticipantStatus::kCompleted,
         ParticipantStatus::kReturned, ParticipantStatus::kWithdrawn})
     counts[std::string(study::ToString(status))] = 0;
-  for (const auto& p : participants) counts[ShownStatus(p)] = counts[ShownStatus(p)].get<int>() + 1;
+  for (const auto& p : participants) {
+    const std::string counted = p.preview ? "previews" : ShownStatus(p);
+    counts[counted] = counts[counted].get<int>() + 1;
+    if (!p.preview) counts["total"] = counts["total"].get<int>() + 1;
+  }
   for (const auto& [reason, count] : deletions)
     counts[reason == study::DeletionReason::kWithdrawn ? "withdrawn" : "deleted_by_admin"] = count;
   return counts;
@@ -86,6 +91,7 @@ base::StatusOr<json> Dashboard::Participants() {
         {{"id", p.id},
          {"label", OrNull(p.label)},
          {"condition", OrNull(p.condition)},
+         {"preview", p.preview},
          {"prolific_pid", OrNull(p.prolific_pid)},
          {"status", ShownStatus(p)},
          {"stored_status", std::string(study::ToString(p.status))},
@@ -216,7 +222,7 @@ base::StatusOr<json> Dashboard::Summary() {
     if (!loaded.ok()) return loaded.status();
     state = std::move(loaded).value();
     for (const auto& p : state.participants) {
-      if (p.status != ParticipantStatus::kCompleted) continue;
+      if (p.status != ParticipantStatus::kCompleted || p.preview) continue;
       {
         std::lock_guard lock(cache_mutex_);
         if (auto it = completed_measures_.find(p.id); it != completed_measures_.end()) {

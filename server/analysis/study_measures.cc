@@ -189,16 +189,15 @@ base::StatusOr<ParticipantMeasures> MeasureParticipant(
   return out;
 }
 
-base::StatusOr<std::vector<ParticipantMeasures>> MeasureStudy(store::Database& db,
-                                                              const study::Protocol& protocol,
-                                                              const study::StudyLearner& learner,
-                                                              PosteriorSource source,
-                                                              bool include_incomplete) {
+base::StatusOr<std::vector<ParticipantMeasures>> MeasureStudy(
+    store::Database& db, const study::Protocol& protocol, const study::StudyLearner& learner,
+    PosteriorSource source, bool include_incomplete, bool include_previews) {
   auto participants = store::LoadParticipantResults(db, protocol.study_id);
   if (!participants.ok()) return participants.status();
   std::vector<ParticipantMeasures> measures;
   for (const auto& p : *participants) {
     if (!include_incomplete && p.status != study::ParticipantStatus::kCompleted) continue;
+    if (p.preview && !include_previews) continue;
     auto snapshots = store::ResponseStore(db).LoadPosteriorSnapshots(p.id);
     if (!snapshots.ok()) return snapshots.status();
     auto measured = MeasureParticipant(protocol, learner, p, *snapshots, source);

@@ -73,13 +73,11 @@ base::StatusOr<ParticipantMeasures> MeasureParticipant(
     const store::ParticipantResults& participant,
     const std::vector<store::PosteriorSnapshotRow>& snapshots, PosteriorSource source);
 
-// Every participant of the study (completed ones only unless `include_incomplete`) measured, read
-// on `db` (safe while the server runs).
-base::StatusOr<std::vector<ParticipantMeasures>> MeasureStudy(store::Database& db,
-                                                              const study::Protocol& protocol,
-                                                              const study::StudyLearner& learner,
-                                                              PosteriorSource source,
-                                                              bool include_incomplete);
+// Every participant of the study (completed ones only unless `include_incomplete`; previews only
+// with `include_previews`) measured, read on `db` (safe while the server runs).
+base::StatusOr<std::vector<ParticipantMeasures>> MeasureStudy(
+    store::Database& db, const study::Protocol& protocol, const study::StudyLearner& learner,
+    PosteriorSource source, bool include_incomplete, bool include_previews = false);
 
 // The samples of a stored snapshot (migration 0003's samples_json format).
 base::StatusOr<learner::Posterior> ParseStoredSamples(const std::string& samples_json,

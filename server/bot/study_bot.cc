@@ -63,9 +63,10 @@ class Player {
 
   BotRun Play() {
     json created;
-    const json body = {
+    json body = {
         {"prolific_pid", "bot-" + std::to_string(options_.seed) + "-" + std::to_string(run_.index)},
         {"label", "bot"}};
+    if (!options_.preview_key.empty()) body["preview"] = options_.preview_key;
     if (!Request("create", "POST", "/api/studies/" + options_.study + "/participants", body.dump(),
                  created, {200, 201}))
       return run_;

@@ -46,6 +46,8 @@ struct BotOptions {
   // to `url` and these in turn, one request each, so that every request of a participant meets
   // another server than the one before. Empty: `url` only.
   std::vector<std::string> bounce_urls = {};
+  // The study's preview key (the preview link's ?preview=): the bots register as previews.
+  std::string preview_key = {};
 };
 
 // An answer the server acknowledged with 200, and where the server stores it.

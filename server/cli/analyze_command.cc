@@ -39,9 +39,11 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
       "out", po::value(&out_dir), "folder for the files (created if missing)")(
       "include-incomplete",
       "also analyse participants who have not completed (their finished "
-      "blocks)")("replay",
-                 "recompute every posterior from the stored answers instead of reading the "
-                 "stored samples (a check: the results are the same)")(
+      "blocks)")("include-previews",
+                 "also analyse the preview link's participants (left out by default)")(
+      "replay",
+      "recompute every posterior from the stored answers instead of reading the "
+      "stored samples (a check: the results are the same)")(
       "fit-sigma", po::value(&fit_sigma),
       "FROM:TO:STEP, e.g. 0.05:1.00:0.05: the paper's pilot procedure - for each sigma, one "
       "posterior per participant from all learning answers (of every kind) and the validation "
@@ -93,7 +95,7 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
       analysis::MeasureStudy(**db, *protocol, **learner,
                              vm.count("replay") ? analysis::PosteriorSource::kReplay
                                                 : analysis::PosteriorSource::kStoredOrReplay,
-                             vm.count("include-incomplete") > 0);
+                             vm.count("include-incomplete") > 0, vm.count("include-previews") > 0);
   if (!measures.ok()) return fail(db_path + ": " + measures.status().message());
   const analysis::StudyAnalysis result = analysis::Analyze(*protocol, std::move(measures).value());
 
@@ -111,6 +113,7 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
     if (!all.ok()) return all.status();
     std::vector<store::ParticipantResults> chosen;
     for (auto& p : *all) {
+      if (p.preview && !vm.count("include-previews")) continue;
       if (p.status == study::ParticipantStatus::kCompleted || vm.count("include-incomplete"))
         chosen.push_back(std::move(p));
     }

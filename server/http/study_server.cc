@@ -31,6 +31,8 @@ json ProgressJson(const study::StudyProgress& progress) {
   out["participants"] = progress.participants;
   out["completed"] = progress.completed;
   out["answers"] = progress.answers;
+  out["previews"] = progress.previews;
+  out["preview_link"] = progress.preview_link;
   return out;
 }
 
@@ -522,6 +524,18 @@ void StudyServer::AdminRoutes() {
                  Audit(req, a.who.Actor(), "delete_participant", study.id(),
                        "participant " + req.captures[2]);
                  SendJson(res, 200, {{"deleted", true}});
+               },
+               true));
+  // The preview participants, all at once (owners).
+  s.Delete(R"(/api/admin/studies/([^/]+)/previews)",
+           AdminOfStudy(
+               StudyRole::kOwner,
+               [this](const Request& req, Response& res, ServedStudy& study, const StudyAccess& a) {
+                 auto deleted = study.engine->DeletePreviews();
+                 if (!deleted.ok()) return SendStatus(res, deleted.status());
+                 Audit(req, a.who.Actor(), "delete_previews", study.id(),
+                       std::to_string(*deleted) + " previews");
+                 SendJson(res, 200, {{"deleted", *deleted}});
                },
                true));
   // The dashboard's data (admin/dashboard.h).

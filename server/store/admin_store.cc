@@ -49,13 +49,14 @@ Status AdminStore::SetOpen(const std::string& study_id, bool open) {
 
 StatusOr<StudyCounts> AdminStore::Counts(const std::string& study_id) {
   auto row = QueryOne<StudyCounts>(
-      db_.Query("SELECT COUNT(*), COALESCE(SUM(CASE WHEN status = 'completed' THEN 1 ELSE 0 "
-                "END), 0), (SELECT COUNT(*) FROM answers a JOIN steps s ON s.id = a.step_id "
-                "JOIN participants q ON q.id = s.participant_id WHERE q.study_id = ?1) "
-                "FROM participants WHERE study_id = ?1",
+      db_.Query("SELECT COALESCE(SUM(1 - preview), 0), COALESCE(SUM(CASE WHEN status = "
+                "'completed' AND preview = 0 THEN 1 ELSE 0 END), 0), (SELECT COUNT(*) FROM "
+                "answers a JOIN steps s ON s.id = a.step_id JOIN participants q ON q.id = "
+                "s.participant_id WHERE q.study_id = ?1 AND q.preview = 0), "
+                "COALESCE(SUM(preview), 0) FROM participants WHERE study_id = ?1",
                 study_id),
       [](const Statement& s) {
-        return StudyCounts{s.ColumnInt(0), s.ColumnInt(1), s.ColumnInt(2)};
+        return StudyCounts{s.ColumnInt(0), s.ColumnInt(1), s.ColumnInt(2), s.ColumnInt(3)};
       });
   if (!row.ok()) return row.status();
   return row->value_or(StudyCounts{});

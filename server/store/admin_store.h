@@ -13,8 +13,9 @@
 
 namespace scalestudy::store {
 
+// The study's participants (previews left out), completed ones and answers, and its previews.
 struct StudyCounts {
-  std::int64_t participants = 0, completed = 0, answers = 0;
+  std::int64_t participants = 0, completed = 0, answers = 0, previews = 0;
 };
 
 // A login session's account (migration 0012): none for the admin token's sessions.

@@ -34,7 +34,21 @@ StatusOr<ParticipantRow> ReadParticipant(const Statement& s) {
 
 StatusOr<std::int64_t> ParticipantStore::ActiveParticipants(const std::string& study_id) {
   return QueryInt(db_.Query(
-      "SELECT COUNT(*) FROM participants WHERE study_id = ? AND status != 'withdrawn'", study_id));
+      "SELECT COUNT(*) FROM participants WHERE study_id = ? AND status != 'withdrawn' AND "
+      "preview = 0",
+      study_id));
+}
+
+StatusOr<std::int64_t> ParticipantStore::PreviewParticipants(const std::string& study_id) {
+  return QueryInt(
+      db_.Query("SELECT COUNT(*) FROM participants WHERE study_id = ? AND preview = 1", study_id));
+}
+
+StatusOr<std::int64_t> ParticipantStore::DeletePreviews(const std::string& study_id) {
+  auto deleted = db_.Query("DELETE FROM participants WHERE study_id = ? AND preview = 1", study_id);
+  if (!deleted.ok()) return deleted.status();
+  if (Status s = deleted->Run(); !s.ok()) return s;
+  return deleted->Changes();
 }
 
 StatusOr<std::int64_t> ParticipantStore::TakeCounterbalanceSlot(const std::string& study_id) {
@@ -62,12 +76,12 @@ StatusOr<std::int64_t> ParticipantStore::InsertParticipant(const NewParticipant&
       db_.Query("INSERT INTO participants (study_id, token_sha256, token_nonce, seed, "
                 "counterbalance_slot, label, prolific_pid, prolific_study_id, "
                 "prolific_session_id, mturk_worker_id, mturk_assignment_id, user_agent, "
-                "client_request_sha256, condition_id) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?) RETURNING id",
+                "client_request_sha256, condition_id, preview) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?) RETURNING id",
                 p.study_id, p.token_sha256, p.token_nonce, static_cast<std::int64_t>(p.seed),
                 p.counterbalance_slot, p.label, p.prolific_pid, p.prolific_study_id,
                 p.prolific_session_id, p.mturk_worker_id, p.mturk_assignment_id, p.user_agent,
-                p.client_request_sha256, p.condition),
+                p.client_request_sha256, p.condition, p.preview),
       [](const Statement& s) { return s.ColumnInt(0); });
   if (!id.ok()) return id.status();
   return id->value_or(0);

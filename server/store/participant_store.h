@@ -40,6 +40,7 @@ struct NewParticipant {
       mturk_worker_id, mturk_assignment_id, user_agent;
   std::optional<std::string> client_request_sha256;  // of the registration's client_request_id
   std::optional<std::string> condition;              // the between-subject condition's id
+  bool preview = false;  // a preview link's participant (migration 0013)
 };
 
 struct StepRow {
@@ -69,8 +70,13 @@ class ParticipantStore {
  public:
   explicit ParticipantStore(Database& db) : db_(db) {}
 
-  // Participants who count against the cap (everyone not withdrawn).
+  // Participants who count against the cap (everyone not withdrawn, previews left out).
   StatusOr<std::int64_t> ActiveParticipants(const std::string& study_id);
+  // How many preview participants the study has now (a preview's slot: previews see every
+  // block order in turn without taking the study's slots).
+  StatusOr<std::int64_t> PreviewParticipants(const std::string& study_id);
+  // Deletes every preview participant of the study (their rows cascade); how many.
+  StatusOr<std::int64_t> DeletePreviews(const std::string& study_id);
   // Takes the next registration's counterbalancing slot from the study's counter (migration
   // 0011): distinct and gap-free across every server on the database, because the counter's row
   // stays locked until the caller's transaction ends (and a rollback gives the slot back). Call

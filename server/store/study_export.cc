@@ -62,45 +62,46 @@ std::vector<std::string> WithParticipantIds(std::initializer_list<std::string> c
 
 StatusOr<Table> ExportAnswers(Database& db, const std::string& study_id) {
   const SqlDialect& sql = db.sql();
-  return Run(
-      db, study_id, "answers",
-      std::string("SELECT ") + kParticipantIdsSql + kCompleted + ", q.block_position, " +
-          sql.JsonText("s.payload_json", "query.block.id") +
-          ", q.role, q.feedback, q.epsilon, q.algorithm, q.query_index, q.trajectory_a, "
-          "q.trajectory_b, a.value, a.level, a.rt_ms, a.slider_start, a.moved, a.replays, "
-          "a.meta_json, " +
-          sql.JsonNumber("a.meta_json", "reloads") + ", s.shown_at, a.received_at, " +
-          ServerMsSql(sql, "a") +
-          ", a.posterior_mean_w_json, a.posterior_mean_alpha, a.posterior_mean_sigma, "
-          "a.acceptance_rate, a.query_score FROM answers a JOIN queries q ON q.step_id = a.step_id "
-          "JOIN steps s ON s.id = a.step_id JOIN participants p ON p.id = s.participant_id "
-          "WHERE p.study_id = ? ORDER BY p.id, s.step_index",
-      WithParticipantIds({"completed",
-                          "block_position",
-                          "block",
-                          "role",
-                          "feedback",
-                          "epsilon",
-                          "algorithm",
-                          "query_index",
-                          "trajectory_a",
-                          "trajectory_b",
-                          "response",
-                          "level",
-                          "rt_ms",
-                          "slider_start",
-                          "moved",
-                          "replays",
-                          "meta",
-                          "reloads",
-                          "shown_at",
-                          "answered_at",
-                          "server_ms",
-                          "posterior_mean_w",
-                          "posterior_mean_alpha",
-                          "posterior_mean_sigma",
-                          "acceptance_rate",
-                          "query_score"}));
+  return Run(db, study_id, "answers",
+             std::string("SELECT ") + kParticipantIdsSql + kCompleted + ", q.block_position, " +
+                 sql.JsonText("s.payload_json", "query.block.id") +
+                 ", q.role, q.feedback, q.epsilon, q.algorithm, q.query_index, q.trajectory_a, "
+                 "q.trajectory_b, a.value, a.level, a.rt_ms, a.slider_start, a.moved, a.replays, "
+                 "a.meta_json, " +
+                 sql.JsonNumber("a.meta_json", "reloads") + ", s.shown_at, a.received_at, " +
+                 ServerMsSql(sql, "a") +
+                 ", a.posterior_mean_w_json, a.posterior_mean_alpha, a.posterior_mean_sigma, "
+                 "a.acceptance_rate, a.query_score, p.preview FROM answers a JOIN queries q ON "
+                 "q.step_id = a.step_id "
+                 "JOIN steps s ON s.id = a.step_id JOIN participants p ON p.id = s.participant_id "
+                 "WHERE p.study_id = ? ORDER BY p.id, s.step_index",
+             WithParticipantIds({"completed",
+                                 "block_position",
+                                 "block",
+                                 "role",
+                                 "feedback",
+                                 "epsilon",
+                                 "algorithm",
+                                 "query_index",
+                                 "trajectory_a",
+                                 "trajectory_b",
+                                 "response",
+                                 "level",
+                                 "rt_ms",
+                                 "slider_start",
+                                 "moved",
+                                 "replays",
+                                 "meta",
+                                 "reloads",
+                                 "shown_at",
+                                 "answered_at",
+                                 "server_ms",
+                                 "posterior_mean_w",
+                                 "posterior_mean_alpha",
+                                 "posterior_mean_sigma",
+                                 "acceptance_rate",
+                                 "query_score",
+                                 "preview"}));
 }
 
 StatusOr<Table> ExportParticipants(Database& db, const std::string& study_id) {
@@ -119,44 +120,46 @@ StatusOr<Table> ExportParticipants(Database& db, const std::string& study_id) {
                  "attention_checks c JOIN steps s ON s.id = c.step_id WHERE s.participant_id = "
                  "p.id AND c.passed = 0), " +
                  SecondsToCompleteSql(sql) + ", " + BlockSecondsSql(sql) +
-                 " FROM participants p WHERE p.study_id = ? ORDER BY p.id",
+                 ", p.preview FROM participants p WHERE p.study_id = ? ORDER BY p.id",
              WithParticipantIds({"status", "completed", "counterbalance_slot", "block_order",
                                  "current_step", "consent_version", "consent_given", "consent_at",
                                  "created_at", "last_seen_at", "completed_at", "answers",
                                  "user_agent", "attention_checks_passed", "attention_checks_failed",
-                                 "seconds_to_complete", "block_seconds"}));
+                                 "seconds_to_complete", "block_seconds", "preview"}));
 }
 
 StatusOr<Table> ExportRatings(Database& db, const std::string& study_id) {
-  return Run(
-      db, study_id, "ratings",
-      std::string("SELECT p.id, p.prolific_pid, p.condition_id, ") + kCompleted +
-          ", r.block_position, " + db.sql().JsonText("s.payload_json", "rating.block.id") +
-          ", r.trajectory, r.rating, s.shown_at, r.received_at FROM ratings r JOIN steps s ON "
-          "s.id = r.step_id JOIN participants p ON p.id = s.participant_id "
-          "WHERE p.study_id = ? ORDER BY p.id, s.step_index",
-      {"participant", "prolific_pid", "condition", "completed", "block_position", "block",
-       "trajectory", "rating", "shown_at", "answered_at"});
+  return Run(db, study_id, "ratings",
+             std::string("SELECT p.id, p.prolific_pid, p.condition_id, ") + kCompleted +
+                 ", r.block_position, " + db.sql().JsonText("s.payload_json", "rating.block.id") +
+                 ", r.trajectory, r.rating, s.shown_at, r.received_at, p.preview FROM ratings r "
+                 "JOIN steps s ON "
+                 "s.id = r.step_id JOIN participants p ON p.id = s.participant_id "
+                 "WHERE p.study_id = ? ORDER BY p.id, s.step_index",
+             {"participant", "prolific_pid", "condition", "completed", "block_position", "block",
+              "trajectory", "rating", "shown_at", "answered_at", "preview"});
 }
 
 StatusOr<Table> ExportSurveys(Database& db, const std::string& study_id) {
-  return Run(
-      db, study_id, "surveys",
-      std::string("SELECT p.id, p.prolific_pid, p.condition_id, ") + kCompleted +
-          ", v.kind, v.response_json, v.received_at FROM surveys v JOIN steps s ON s.id = "
-          "v.step_id JOIN participants p ON p.id = s.participant_id "
-          "WHERE p.study_id = ? ORDER BY p.id, s.step_index",
-      {"participant", "prolific_pid", "condition", "completed", "kind", "response", "answered_at"});
+  return Run(db, study_id, "surveys",
+             std::string("SELECT p.id, p.prolific_pid, p.condition_id, ") + kCompleted +
+                 ", v.kind, v.response_json, v.received_at, p.preview FROM surveys v JOIN steps s "
+                 "ON s.id = "
+                 "v.step_id JOIN participants p ON p.id = s.participant_id "
+                 "WHERE p.study_id = ? ORDER BY p.id, s.step_index",
+             {"participant", "prolific_pid", "condition", "completed", "kind", "response",
+              "answered_at", "preview"});
 }
 
 StatusOr<Table> ExportQuizAttempts(Database& db, const std::string& study_id) {
-  return Run(db, study_id, "quiz_attempts",
-             std::string("SELECT p.id, p.prolific_pid, p.condition_id, ") + kCompleted +
-                 ", a.attempt, a.correct, a.response_json, a.received_at FROM quiz_attempts a "
-                 "JOIN steps s ON s.id = a.step_id JOIN participants p ON p.id = s.participant_id "
-                 "WHERE p.study_id = ? ORDER BY p.id, a.attempt",
-             {"participant", "prolific_pid", "condition", "completed", "attempt", "correct",
-              "response", "answered_at"});
+  return Run(
+      db, study_id, "quiz_attempts",
+      std::string("SELECT p.id, p.prolific_pid, p.condition_id, ") + kCompleted +
+          ", a.attempt, a.correct, a.response_json, a.received_at, p.preview FROM quiz_attempts a "
+          "JOIN steps s ON s.id = a.step_id JOIN participants p ON p.id = s.participant_id "
+          "WHERE p.study_id = ? ORDER BY p.id, a.attempt",
+      {"participant", "prolific_pid", "condition", "completed", "attempt", "correct", "response",
+       "answered_at", "preview"});
 }
 
 StatusOr<Table> ExportAttentionChecks(Database& db, const std::string& study_id) {
@@ -166,25 +169,26 @@ StatusOr<Table> ExportAttentionChecks(Database& db, const std::string& study_id)
                  ", c.check_index, c.trajectory_a, c.trajectory_b, c.expect, c.value, c.level, "
                  "c.passed, c.rt_ms, c.meta_json, s.shown_at, c.received_at, " +
                  ServerMsSql(db.sql(), "c") +
-                 " FROM attention_checks c JOIN steps s ON s.id = c.step_id "
+                 ", p.preview FROM attention_checks c JOIN steps s ON s.id = c.step_id "
                  "JOIN participants p ON p.id = s.participant_id WHERE p.study_id = ? "
                  "ORDER BY p.id, s.step_index",
              {"participant", "prolific_pid", "condition", "completed", "block_position", "block",
               "check_index", "trajectory_a", "trajectory_b", "expect", "response", "level",
-              "passed", "rt_ms", "meta", "shown_at", "answered_at", "server_ms"});
+              "passed", "rt_ms", "meta", "shown_at", "answered_at", "server_ms", "preview"});
 }
 
 StatusOr<Table> ExportClientEvents(Database& db, const std::string& study_id) {
-  return Run(db, study_id, "client_events",
-             std::string("SELECT p.id, p.prolific_pid, p.condition_id, ") + kCompleted +
-                 ", s.step_index, s.kind, e.kind, e.payload_json, " +
-                 db.sql().TimeOfEpochMs("e.client_time_ms") +
-                 ", e.client_time_ms, e.received_at, e.tab, e.seq FROM client_events e JOIN "
-                 "participants p ON p.id = "
-                 "e.participant_id LEFT JOIN steps s ON s.id = e.step_id WHERE p.study_id = ? "
-                 "ORDER BY p.id, e.id",
-             {"participant", "prolific_pid", "condition", "completed", "step_index", "step_kind",
-              "kind", "payload", "client_time", "client_time_ms", "received_at", "tab", "seq"});
+  return Run(
+      db, study_id, "client_events",
+      std::string("SELECT p.id, p.prolific_pid, p.condition_id, ") + kCompleted +
+          ", s.step_index, s.kind, e.kind, e.payload_json, " +
+          db.sql().TimeOfEpochMs("e.client_time_ms") +
+          ", e.client_time_ms, e.received_at, e.tab, e.seq, p.preview FROM client_events e JOIN "
+          "participants p ON p.id = "
+          "e.participant_id LEFT JOIN steps s ON s.id = e.step_id WHERE p.study_id = ? "
+          "ORDER BY p.id, e.id",
+      {"participant", "prolific_pid", "condition", "completed", "step_index", "step_kind", "kind",
+       "payload", "client_time", "client_time_ms", "received_at", "tab", "seq", "preview"});
 }
 
 StatusOr<Table> ExportStudy(Database& db, const std::string& study_id) {

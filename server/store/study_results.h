@@ -42,6 +42,7 @@ struct ParticipantResults {
   std::int64_t id = 0;
   std::optional<std::string> label, prolific_pid;
   std::optional<std::string> condition;  // the between-subject condition's id, if any
+  bool preview = false;                  // a preview link's participant
   study::ParticipantStatus status = study::ParticipantStatus::kStarted;
   int current_step = 0;
   std::optional<study::StepKind> current_kind;  // of the step shown now (none before the first)

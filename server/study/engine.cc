@@ -181,7 +181,21 @@ base::StatusOr<StudyProgress> StudyEngine::Progress() {
     return StudyProgress{{study_->study_id(), protocol().title, *open},
                          counts->participants,
                          counts->completed,
-                         counts->answers};
+                         counts->answers,
+                         counts->previews,
+                         "/s/" + UrlEncode(study_->study_id()) +
+                             "?preview=" + PreviewKey(options_.secret_key, study_->study_id())};
+  });
+}
+
+base::StatusOr<std::int64_t> StudyEngine::DeletePreviews() {
+  return NoThrow<base::StatusOr<std::int64_t>>(*this, [&]() -> base::StatusOr<std::int64_t> {
+    auto db = study_->pool().Acquire();
+    auto deleted = store::ParticipantStore(*db).DeletePreviews(study_->study_id());
+    if (!deleted.ok()) return StorageFailure(Operation::kAdminChange, deleted.status());
+    // A preview's session still in memory is dropped by its next request's revision check
+    // (Current): the participant is gone, and its link is then unknown.
+    return *deleted;
   });
 }
 

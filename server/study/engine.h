@@ -57,7 +57,9 @@ struct StudyInfo {
 };
 struct StudyProgress {
   StudyInfo info;
-  std::int64_t participants = 0, completed = 0, answers = 0;
+  std::int64_t participants = 0, completed = 0, answers = 0;  // previews left out
+  std::int64_t previews = 0;
+  std::string preview_link;  // /s/<study>?preview=<key> (registration.h: PreviewKey)
 };
 
 // The reply to an accepted answer: the step now shown (JSON, docs/api.md) and the step type's
@@ -113,6 +115,8 @@ class StudyEngine {
   base::Status DeleteParticipant(std::int64_t participant_id);
   // GET /api/admin/studies/{study}: title, open, participant / completed / answer counts.
   base::StatusOr<StudyProgress> Progress();
+  // DELETE /api/admin/studies/{study}/previews: every preview participant; how many.
+  base::StatusOr<std::int64_t> DeletePreviews();
   // POST /api/admin/studies/{study}/open and /close.
   base::Status SetStudyOpen(bool open);
   // Every export table (store/study_export.h), read on one connection.

@@ -35,6 +35,14 @@ base::StatusOr<std::uint64_t> ParticipantSeed(std::optional<std::uint64_t> study
   return seed >> 1;  // fits SQLite's signed 64-bit integers
 }
 
+// Whether two texts are equal, in time independent of where they differ.
+bool SameText(const std::string& a, const std::string& b) {
+  if (a.size() != b.size()) return false;
+  unsigned char difference = 0;
+  for (size_t i = 0; i < a.size(); ++i) difference |= static_cast<unsigned char>(a[i] ^ b[i]);
+  return difference == 0;
+}
+
 // A failure of the store: kUnavailable (the engine answers 503 in the operation's words).
 base::Status Stored(const base::Status& failure) {
   return base::Status::Unavailable(failure.message());
@@ -46,7 +54,7 @@ base::StatusOr<Fields> ParseFields(const json& request) {
   Fields fields = {{"prolific_pid", {}},        {"study_id", {}},
                    {"session_id", {}},          {"mturk_worker_id", {}},
                    {"mturk_assignment_id", {}}, {"label", {}},
-                   {"client_request_id", {}}};
+                   {"client_request_id", {}},   {"preview", {}}};
   if (!request.is_object())
     return base::Status::InvalidArgument("", "the body must be a JSON object");
   for (const auto& [key, value] : request.items()) {
@@ -54,7 +62,7 @@ base::StatusOr<Fields> ParseFields(const json& request) {
       return base::Status::InvalidArgument(
           key,
           "unknown field (known: label, prolific_pid, study_id, session_id, mturk_worker_id, "
-          "mturk_assignment_id, client_request_id)");
+          "mturk_assignment_id, client_request_id, preview)");
     if (value.is_null()) continue;
     if (key == "client_request_id") {
       if (!IsClientRequestId(value))
@@ -74,6 +82,10 @@ base::StatusOr<Fields> ParseFields(const json& request) {
 
 }  // namespace
 
+std::string PreviewKey(const std::string& secret_key, const std::string& study_id) {
+  return DeriveToken(secret_key, "preview:" + study_id);
+}
+
 base::StatusOr<Registration> Register(const StudyContext& study, const RegistrationOptions& options,
                                       const json& request, std::string_view user_agent) {
   auto parsed = ParseFields(request);
@@ -83,19 +95,24 @@ base::StatusOr<Registration> Register(const StudyContext& study, const Registrat
   const bool keep_ids = protocol.store_recruitment_ids;
   auto db = study.pool().Acquire();
   store::ParticipantStore store(*db);
+  const bool preview = fields["preview"].has_value();
+  if (preview && !SameText(*fields["preview"], PreviewKey(options.secret_key, protocol.study_id)))
+    return base::Status::InvalidArgument("preview", "this is not the study's preview link");
   auto transaction = store::Transaction::Begin(*db);
   if (!transaction.ok()) return Stored(transaction.status());
   // The slot first: taking it locks the study's counter until the commit, so concurrent
   // registrations (through any server on the database) run the checks below one at a time, and
-  // a registration that does not insert (a resume, a refusal) rolls it back.
-  auto slot = store.TakeCounterbalanceSlot(protocol.study_id);
+  // a registration that does not insert (a resume, a refusal) rolls it back. A preview takes
+  // none of the study's slots: the previews so far (so previews see the block orders in turn).
+  auto slot = preview ? store.PreviewParticipants(protocol.study_id)
+                      : store.TakeCounterbalanceSlot(protocol.study_id);
   if (!slot.ok()) return Stored(slot.status());
   auto open = store::AdminStore(*db).IsOpen(protocol.study_id);
   if (!open.ok()) return Stored(open.status());
   auto resume = [&](const store::ParticipantRow& existing) {
     return Registration{DeriveToken(options.secret_key, existing.token_nonce), true, existing.id};
   };
-  if (keep_ids && fields["prolific_pid"]) {
+  if (keep_ids && fields["prolific_pid"] && !preview) {
     auto existing = store.FindParticipantByProlificId(protocol.study_id, *fields["prolific_pid"]);
     if (!existing.ok()) return Stored(existing.status());
     if (existing->has_value()) return resume(**existing);  // the same participant and token
@@ -108,10 +125,11 @@ base::StatusOr<Registration> Register(const StudyContext& study, const Registrat
     if (!existing.ok()) return Stored(existing.status());
     if (existing->has_value()) return resume(**existing);
   }
-  if (!*open)
+  // A preview may be taken of a closed or full study (before it opens, for an ethics board).
+  if (!*open && !preview)
     return base::Status::PermissionDenied(
         "study", "this study is closed and does not take new participants");
-  if (protocol.participant_cap) {
+  if (protocol.participant_cap && !preview) {
     auto active = store.ActiveParticipants(protocol.study_id);
     if (!active.ok()) return Stored(active.status());
     if (*active >= *protocol.participant_cap)
@@ -134,6 +152,7 @@ base::StatusOr<Registration> Register(const StudyContext& study, const Registrat
     participant.condition =
         protocol.conditions[static_cast<size_t>(ConditionOfSlot(protocol, *slot))].id;
   participant.label = fields["label"];
+  participant.preview = preview;
   participant.client_request_sha256 = client_request_sha;
   if (keep_ids) {
     participant.prolific_pid = fields["prolific_pid"];

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "analysis/study_measures.h"
 #include "bot/study_bot.h"
 #include "cli/studies_folder.h"
 #include "http/study_server.h"
@@ -450,6 +451,91 @@ TEST_F(AccountsTest, LoginByEmailAndPasswordDisablingAndResettingAnAccount) {
                                "person@lab.example login", "test account_disable",
                                "test account_reset", "person@lab.example account_setup"})
     EXPECT_TRUE(actions.count(expected)) << expected;
+}
+
+// A preview run (the study's preview link): the whole study with its real learning, marked in
+// every export table, without a slot of the study's counter, a place in the counts or in the
+// analysis, deleted in one action.
+TEST_F(AccountsTest, APreviewRunLeavesTheSlotsCountsAndAnalysisAsTheyWere) {
+  WriteProtocol("demo_driver", "lab_driving");
+  StudiesFolder folder(FolderOptions());
+  ASSERT_TRUE(folder.LoadFolder(dir_ + "/studies").ok());
+  Serve(folder, false);
+  httplib::Client api(url());
+  ASSERT_EQ(PlayBots("lab_driving", "demo_driver", 2).completed, 2);
+  const std::string study = "/api/admin/studies/lab_driving";
+  const json before = json::parse(api.Get(study, admin())->body);
+  const std::string link = before["preview_link"];
+  ASSERT_TRUE(link.starts_with("/s/lab_driving?preview=")) << link;
+  const std::string key = link.substr(link.find('=') + 1);
+  auto measured = [&] {
+    auto db = store::Database::Open(db_path()).value();
+    const auto served = folder.catalog().Find("lab_driving");
+    return analysis::MeasureStudy(*db, served->engine->protocol(),
+                                  served->engine->context().learner(),
+                                  analysis::PosteriorSource::kStoredOrReplay, false)
+        .value()
+        .size();
+  };
+  ASSERT_EQ(measured(), 2u);
+
+  // A wrong key is refused; the right one, even while the study is closed, makes a preview.
+  EXPECT_EQ(api.Post("/api/studies/lab_driving/participants", R"({"preview": "guess"})",
+                     "application/json")
+                ->status,
+            422);
+  ASSERT_EQ(api.Post(study + "/close", admin(), "", "application/json")->status, 200);
+  bot::BotOptions previews;
+  previews.url = url();
+  previews.study = "lab_driving";
+  previews.participants = 2;
+  previews.preview_key = key;
+  ASSERT_EQ(bot::RunBots(previews, SetFor(ShippedProtocol("demo_driver"))).completed, 2);
+  ASSERT_EQ(api.Post(study + "/open", admin(), "", "application/json")->status, 200);
+
+  // The counts and the analysis are those of before; the previews are counted apart.
+  const json after = json::parse(api.Get(study, admin())->body);
+  for (const char* count : {"participants", "completed", "answers"})
+    EXPECT_EQ(after[count], before[count]) << count;
+  EXPECT_EQ(after["previews"], 2);
+  EXPECT_EQ(measured(), 2u);
+  const json list = json::parse(api.Get(study + "/participants", admin())->body);
+  EXPECT_EQ(list["counts"]["total"], 2);
+  EXPECT_EQ(list["counts"]["completed"], 2);
+  EXPECT_EQ(list["counts"]["previews"], 2);
+  // The next real participant takes the next slot of the study's counter: previews took none.
+  const auto next = api.Post("/api/studies/lab_driving/participants", "{}", "application/json");
+  ASSERT_EQ(next->status, 201);
+  auto db = store::Database::Open(db_path()).value();
+  auto slot =
+      db->Prepare("SELECT counterbalance_slot FROM participants WHERE id = " +
+                  std::to_string(json::parse(next->body)["participant"].get<std::int64_t>()))
+          .value();
+  ASSERT_TRUE(slot.Step().value());
+  EXPECT_EQ(slot.ColumnInt(0), 2);
+
+  // Every export table with participants marks them: 1 for the previews, 0 for the others.
+  const json all = json::parse(api.Get(study + "/export.json", admin())->body);
+  int tables = 0;
+  for (const auto& [name, rows] : all.items()) {
+    if (name == "study" || rows.empty() || !rows[0].contains("participant")) continue;
+    ++tables;
+    std::set<int> marks;
+    for (const json& row : rows) {
+      ASSERT_TRUE(row.contains("preview")) << name;
+      marks.insert(row["preview"].get<int>());
+    }
+    EXPECT_EQ(marks, (std::set<int>{0, 1})) << name;
+  }
+  EXPECT_GE(tables, 6);
+
+  // One action deletes them all, and only them.
+  const auto deleted = api.Delete(study + "/previews", admin());
+  ASSERT_EQ(deleted->status, 200);
+  EXPECT_EQ(json::parse(deleted->body)["deleted"], 2);
+  const json cleared = json::parse(api.Get(study, admin())->body);
+  EXPECT_EQ(cleared["previews"], 0);
+  EXPECT_EQ(cleared["participants"], 3);
 }
 
 }  // namespace

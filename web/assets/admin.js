@@ -132,7 +132,19 @@ function showState(study, counts) {
   if (role !== 'owner') toggle.hidden = true;  // opening and closing are the owners'
   const chips = Object.keys(STATUS_NAMES).map((s) =>
     el('span', { class: 'chip status-' + s, 'data-status': s, text: STATUS_NAMES[s] + ': ' + (counts[s] || 0) }));
-  document.getElementById('study-state').replaceChildren(
+  // The preview link: the whole study, marked as a preview, without a slot or a place in the counts.
+  const removePreviews = el('button', { class: 'danger', id: 'delete-previews', type: 'button',
+    text: 'Delete the previews', hidden: role !== 'owner' || !study.previews,
+    onclick: async () => {
+      if (!confirm('Delete every preview participant of this study?')) return;
+      const reply = await fetch(base + '/previews', { method: 'DELETE' });
+      if (!reply.ok) alert('The previews could not be deleted: ' + await errorOf(reply));
+      refresh();
+    } });
+  const preview = el('p', { id: 'preview' }, 'Preview link (no slot, left out of the counts and the analysis): ',
+    el('a', { href: study.preview_link, target: '_blank', rel: 'noopener', text: location.origin + study.preview_link }),
+    ' · ' + (study.previews || 0) + ' previews ', removePreviews);
+  document.getElementById('study-state').replaceChildren(preview,
     el('p', { id: 'counts' }, el('strong', { text: counts.total + ' participants' }), ' · ' +
       study.answers + ' answers · the study is ' + (study.open ? 'open' : 'closed') + ' ', toggle),
     el('p', { class: 'chips' }, ...chips));
@@ -181,7 +193,7 @@ function showParticipants(list) {
   const rows = list.participants.map((p) => el('tr', {
     class: 'clickable' + (p.id === selected ? ' selected' : ''), 'data-participant': p.id, tabindex: 0,
     onclick: () => select(p.id), onkeydown: (e) => { if (e.key === 'Enter') select(p.id); } },
-  ...[p.id, p.prolific_pid || p.label || '', ...(conditions ? [p.condition || '—'] : []),
+  ...[p.id, p.preview ? 'preview' : p.prolific_pid || p.label || '', ...(conditions ? [p.condition || '—'] : []),
     STATUS_NAMES[p.status] || p.status,
     `${Math.min(p.current_step + 1, p.steps_total)} / ${p.steps_total} (${p.current_kind})`,
     ago(p.idle_seconds), p.block_order.join(' → '), p.answers, attentionText(p.attention_checks),

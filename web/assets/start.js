@@ -21,7 +21,10 @@ function randomId() {
   for (const [param, field] of Object.entries(ids)) {
     if (query.get(param)) body[field] = query.get(param);
   }
-  const key = 'scalestudy.registration.' + study;
+  // The study's preview link (/s/<study>?preview=<key>): a preview participant, apart from any
+  // real registration of this tab.
+  if (query.get('preview')) body.preview = query.get('preview');
+  const key = 'scalestudy.registration.' + study + (body.preview ? '.preview' : '');
   let requestId = null;
   try {
     requestId = sessionStorage.getItem(key);
