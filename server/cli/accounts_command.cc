@@ -19,7 +19,8 @@ constexpr char kAccountsUsage[] =
     "  accounts disable EMAIL --db DB | enable EMAIL --db DB\n"
     "  accounts reset EMAIL --db DB                                (a new setup link)\n"
     "  accounts grant EMAIL --study ID --role owner|analyst|viewer --db DB\n"
-    "  accounts revoke EMAIL --study ID --db DB\n";
+    "  accounts revoke EMAIL --study ID --db DB\n"
+    "add and reset take --public-url URL, the server's address for the printed link.\n";
 
 // Who ran the command, for the audit log: "cli:<user>".
 std::string CommandActor() {

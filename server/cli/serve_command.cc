@@ -216,10 +216,17 @@ int RunServe(const ServeOptions& options) {
                          .warning = [](const std::string& warning) {
                            std::cerr << "scalestudy serve: warning: " << warning << "\n";
                          }});
-  if (base::Status loaded = options.protocol_path.empty() ? studies.LoadFolder(options.studies_dir)
-                                                          : studies.LoadFile(options.protocol_path);
-      !loaded.ok())
+  if (options.protocol_path.empty()) {
+    auto loaded = studies.LoadFolder(options.studies_dir);
+    if (!loaded.ok()) return fail(loaded.status().message());
+    // The lab's other studies are served; each refused file is said, and a reread (SIGHUP)
+    // tries it again once it is fixed.
+    for (const auto& refused : (*loaded)["refused"])
+      std::cerr << "scalestudy serve: warning: not serving " << refused["file"].get<std::string>()
+                << ": " << refused["reason"].get<std::string>() << "\n";
+  } else if (base::Status loaded = studies.LoadFile(options.protocol_path); !loaded.ok()) {
     return fail(loaded.message());
+  }
 
   // The experimenters' token: SCALESTUDY_ADMIN_TOKEN, or generated now (printed below, once).
   std::string generated_admin_token;
@@ -256,7 +263,11 @@ int RunServe(const ServeOptions& options) {
       return;
     }
     auto report = reread();
-    if (!report.ok()) log("SIGHUP: " + report.status().message());
+    if (!report.ok()) return log("SIGHUP: " + report.status().message());
+    if (base::Status s =
+            (*admin)->Audit("SIGHUP", "reread_studies", std::nullopt, report->dump(), "");
+        !s.ok())
+      log("storage error (audit log, SIGHUP reread): " + s.message());
   });
   std::cerr << "scalestudy: stopped\n";
   return 0;

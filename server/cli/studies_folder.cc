@@ -61,7 +61,7 @@ std::vector<std::string> StudiesFolder::ProtocolFiles() const {
   return files;
 }
 
-base::Status StudiesFolder::LoadFolder(const std::string& dir) {
+base::StatusOr<json> StudiesFolder::LoadFolder(const std::string& dir) {
   std::lock_guard lock(mutex_);
   if (!std::filesystem::is_directory(dir))
     return base::Status::InvalidArgument("--studies", "--studies " + dir + ": not a folder");
@@ -70,20 +70,35 @@ base::Status StudiesFolder::LoadFolder(const std::string& dir) {
   if (files.empty())
     return base::Status::InvalidArgument("--studies",
                                          "--studies " + dir + ": no protocol (*.json) in it");
+  json report = {{"added", json::array()}, {"refused", json::array()}};
   std::map<std::string, std::string> file_of_study;
   for (const std::string& file : files) {
     auto study = Load(file);
-    if (!study.ok()) return study.status();
+    if (!study.ok()) {
+      report["refused"].push_back({{"file", file}, {"reason", study.status().message()}});
+      continue;
+    }
     const std::string id = (*study)->id();
-    if (const auto other = file_of_study.find(id); other != file_of_study.end())
-      return base::Status::InvalidArgument(
-          "study_id", file + ": study id '" + id + "' is also the study of " + other->second +
-                          "; every protocol in the folder needs its own study_id");
+    if (const auto other = file_of_study.find(id); other != file_of_study.end()) {
+      report["refused"].push_back(
+          {{"file", file},
+           {"reason", file + ": study id '" + id + "' is also the study of " + other->second +
+                          "; every protocol in the folder needs its own study.id"}});
+      continue;
+    }
     file_of_study[id] = file;
     files_[file] = {id, ReadText(file)};
     catalog_.Put(std::move(*study));
+    report["added"].push_back(id);
   }
-  return base::Status::Ok();
+  if (report["added"].empty()) {
+    std::string reasons;
+    for (const json& refused : report["refused"])
+      reasons += "\n  " + refused["reason"].get<std::string>();
+    return base::Status::InvalidArgument(
+        "--studies", "--studies " + dir + ": no study can be served:" + reasons);
+  }
+  return report;
 }
 
 base::StatusOr<json> StudiesFolder::Reread() {

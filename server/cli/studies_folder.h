@@ -36,9 +36,11 @@ class StudiesFolder {
 
   // Serves the protocol `file` (serve --protocol); the message names the file on failure.
   base::Status LoadFile(const std::string& file);
-  // Serves every *.json in `dir`, by name; any file that cannot be served stops the start, and
-  // two files of one study id are refused.
-  base::Status LoadFolder(const std::string& dir);
+  // Serves every *.json in `dir`, by name. A file that cannot be served (a broken protocol, a
+  // changed one of a study with participants, a second file of one study id) is refused with the
+  // reason and the others are served: {"added": [study ids], "refused": [{"file", "reason"}]}. An
+  // error when `dir` is no folder, holds no protocol, or none of its protocols can be served.
+  base::StatusOr<nlohmann::json> LoadFolder(const std::string& dir);
   // Applies what changed in the folder since: {"added", "reloaded", "closed", "unchanged":
   // [study ids], "refused": [{"file", "reason"}]}. Without a folder, kConflict.
   base::StatusOr<nlohmann::json> Reread();

@@ -1,5 +1,6 @@
 #include "http/study_server.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <sstream>
@@ -73,11 +74,28 @@ std::string MaskTokens(const std::string& path) {
       const size_t start = at + prefix.size();
       size_t end = start;
       while (end < out.size() && out[end] != '/') ++end;
-      if (study::LooksLikeToken(std::string_view(out).substr(start, end - start)))
-        out.replace(start, end - start, "{token}");
+      const std::string_view segment = std::string_view(out).substr(start, end - start);
+      // A link however it arrived (a pasted one often ends in punctuation); not an admin
+      // route's numeric participant id.
+      const bool number =
+          !segment.empty() &&
+          std::all_of(segment.begin(), segment.end(), [](char c) { return c >= '0' && c <= '9'; });
+      if (!segment.empty() && !number) out.replace(start, end - start, "{token}");
     }
   }
-  return out;
+  // The path is decoded: control bytes (a %0a, a %00) are written as %XX, so a request cannot
+  // write lines of its own into the log.
+  std::string escaped;
+  for (unsigned char c : out) {
+    if (c < 0x20 || c == 0x7f) {
+      char hex[4];
+      std::snprintf(hex, sizeof(hex), "%%%02X", c);
+      escaped += hex;
+    } else {
+      escaped += static_cast<char>(c);
+    }
+  }
+  return escaped;
 }
 
 // One engine, not owned: the caller's engine outlives the server.
@@ -389,7 +407,20 @@ bool StudyServer::FromOwnOrigin(const Request& req) const {
 // server's own pages (Origin or Referer), so another site cannot make the browser change them.
 Handler StudyServer::Guarded(AdminHandler handler, bool changes) const {
   return [this, handler = std::move(handler), changes](const Request& req, Response& res) {
+    // Wrong Bearer tokens are limited as failed logins are: an address that guesses is held off
+    // (429), whatever it presents meanwhile.
+    const bool bearer = req.Header("Authorization").rfind("Bearer ", 0) == 0;
+    const std::string address = bearer ? ClientAddress(req) : std::string();
+    if (bearer) {
+      if (const long wait = bearer_failures_.RetryAfterSeconds(address); wait > 0)
+        return SendTooManyRequests(res, "Authorization", "too many failed logins from this address",
+                                   wait);
+    }
     const AdminRequest admin = Admin(req);
+    if (bearer && admin.credential != AdminCredential::kBearerToken) {
+      bearer_failures_.Record(address);
+      Audit(req, "admin token", "login_failed", std::nullopt, "wrong Bearer token");
+    }
     if (admin.credential == AdminCredential::kNone) {
       SendError(res, 401, "Authorization",
                 "admin token required: Authorization: Bearer <token>, or log in at /admin");
@@ -671,7 +702,7 @@ void StudyServer::AdminPageRoutes() {
     const std::string query = req.target.find('?') == std::string::npos
                                   ? ""
                                   : req.target.substr(req.target.find('?') + 1);
-    for (const char* secret : {"token", "password"}) {
+    for (const char* secret : {"token", "password", "email"}) {
       if (!query.empty() && FormField(query, secret)) {
         SendError(res, 400, secret,
                   std::string("send the ") + secret +
@@ -718,6 +749,19 @@ void StudyServer::AdminPageRoutes() {
     res.SetHeader("Referrer-Policy", "same-origin");
   });
   s.Post("/admin/setup", [this, start_session](const Request& req, Response& res) {
+    // As the login: the secrets only in the body, never in a URL a proxy logs.
+    const std::string query = req.target.find('?') == std::string::npos
+                                  ? ""
+                                  : req.target.substr(req.target.find('?') + 1);
+    for (const char* secret : {"token", "password"}) {
+      if (!query.empty() && FormField(query, secret)) {
+        SendError(res, 400, secret,
+                  std::string("send the ") + secret +
+                      " in the form body (POST, application/x-www-form-urlencoded), never in "
+                      "the URL");
+        return;
+      }
+    }
     const std::string address = ClientAddress(req);
     if (const long wait = admin_logins_.RetryAfterSeconds(address); wait > 0) {
       SendTooManyRequests(res, "token", "too many failed logins from this address", wait);
@@ -736,6 +780,7 @@ void StudyServer::AdminPageRoutes() {
         return res.SetRedirect("/admin/setup?error=password", 303);
       if (error.code() == base::StatusCode::kNotFound) {
         admin_logins_.Record(address);
+        Audit(req, "setup link", "setup_failed", std::nullopt, "used, expired or unknown link");
         return res.SetRedirect("/admin/setup?error=link", 303);
       }
       Fail("storage error (account setup): " + error.message());

@@ -52,6 +52,9 @@ struct ServerOptions {
   int registrations_per_minute = 20;
   // Failed admin logins one address may make per minute, then 429 until the minute is over.
   int admin_login_failures_per_minute = 10;
+  // Wrong Bearer tokens one address may send per minute, then 429 (the right one too) until the
+  // minute is over: the token cannot be guessed at the API either.
+  int bearer_failures_per_minute = 10;
 };
 
 class StudyServer {
@@ -126,11 +129,15 @@ class StudyServer {
   AddressRateLimiter unknown_tokens_{30};
   AddressRateLimiter registrations_{options_.registrations_per_minute};
   AddressRateLimiter admin_logins_{options_.admin_login_failures_per_minute};
+  // Wrong Bearer tokens per address (recorded by Guarded, from const routes).
+  mutable AddressRateLimiter bearer_failures_{options_.bearer_failures_per_minute};
   Router router_;
   std::unique_ptr<HttpServer> server_;
 };
 
-// The request path as logged: participant tokens replaced by "{token}".
+// The request path as logged: every participant link's segment (after /p/ or /participants/,
+// whatever its shape; an admin route's numeric id stays) replaced by "{token}", control bytes
+// written as %XX.
 std::string MaskTokens(const std::string& path);
 
 }  // namespace scalestudy::http

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 
+#include "store/study_export.h"
 #include "study/admin_auth.h"
 #include "study/token.h"
 #include "study/utc_time.h"
@@ -129,6 +130,16 @@ base::Status GrantStudyRole(store::Database& db, const std::string& email,
     store::AccountStore accounts(db);
     auto account = Existing(accounts, email);
     if (!account.ok()) return account.status();
+    // A typo must not grant a study that may appear later under that id.
+    auto studies = store::StudyIds(db);
+    if (!studies.ok()) return studies.status();
+    if (std::find(studies->begin(), studies->end(), study_id) == studies->end()) {
+      std::string known;
+      for (const std::string& id : *studies) known += (known.empty() ? "" : ", ") + id;
+      return base::Status::NotFound("study", "no study '" + study_id + "' in this database (" +
+                                                 (known.empty() ? "none yet" : known) +
+                                                 "); serve it once first");
+    }
     if (base::Status s = accounts.SetMember(study_id, account->id, role); !s.ok()) return s;
     if (base::Status s = accounts.InsertAudit(actor, "member_grant", study_id,
                                               account->email + " as " + role, "");

@@ -30,11 +30,16 @@ class AdminTest : public ::testing::Test {
     auth_ = study::AdminAuth::Open(db_, kToken, nullptr, [this] {
               return study::WallClock::time_point(std::chrono::milliseconds(now_ms_.load()));
             }).value();
-    server_ = std::make_unique<TestServer>(protocol_, db_, dir_, "0123456789abcdef0123456789abcdef",
-                                           0, auth_.get(), [this](const std::string& line) {
-                                             std::lock_guard lock(log_mutex_);
-                                             log_ += line + "\n";
-                                           });
+    // The route tests send many wrong Bearer tokens on purpose; their limit has a test of its own
+    // (AccountsTest).
+    server_ = std::make_unique<TestServer>(protocol_, db_, dir_,
+                                           TestServerOptions{.admin = auth_.get(),
+                                                             .request_log =
+                                                                 [this](const std::string& line) {
+                                                                   std::lock_guard lock(log_mutex_);
+                                                                   log_ += line + "\n";
+                                                                 },
+                                                             .bearer_failures_per_minute = 1000});
   }
   void TearDown() override {
     server_.reset();

@@ -43,6 +43,15 @@ TEST(RequestLogTest, TokensAreMasked) {
   EXPECT_EQ(MaskTokens("/p/" + token), "/p/{token}");
   EXPECT_EQ(MaskTokens("/api/studies/demo/participants"), "/api/studies/demo/participants");
   EXPECT_EQ(MaskTokens("/media/demo/d001.mp4"), "/media/demo/d001.mp4");
+  // A link pasted with a trailing character is still a link; an admin route's id is not.
+  EXPECT_EQ(MaskTokens("/p/" + token + "."), "/p/{token}");
+  EXPECT_EQ(MaskTokens("/api/participants/" + token + "x/step"), "/api/participants/{token}/step");
+  EXPECT_EQ(MaskTokens("/api/admin/studies/demo/participants/12"),
+            "/api/admin/studies/demo/participants/12");
+  // Decoded control bytes cannot start a line of their own in the log.
+  const char forged[] = "/media/x\n2026 GET /api 200\r\0.mp4";
+  EXPECT_EQ(MaskTokens(std::string(forged, sizeof(forged) - 1)),
+            "/media/x%0A2026 GET /api 200%0D%00.mp4");
 }
 
 }  // namespace

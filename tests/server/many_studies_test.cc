@@ -213,20 +213,48 @@ TEST_F(ManyStudiesTest, RereadingTheFolderAddsClosesAndKeepsWhatItCannotChange) 
   EXPECT_EQ(api.Post("/api/admin/reload", "", "application/json")->status, 401);
 }
 
-TEST_F(ManyStudiesTest, AFolderThatCannotBeServedStopsTheStartNamingTheFile) {
+TEST_F(ManyStudiesTest, AFileThatCannotBeServedIsRefusedAndTheOthersAreServed) {
   StudiesFolder empty(FolderOptions());
-  base::Status status = empty.LoadFolder(dir_ + "/studies");
-  ASSERT_FALSE(status.ok());
-  EXPECT_NE(status.message().find("no protocol"), std::string::npos) << status.message();
+  auto loaded = empty.LoadFolder(dir_ + "/studies");
+  ASSERT_FALSE(loaded.ok());
+  EXPECT_NE(loaded.status().message().find("no protocol"), std::string::npos);
   EXPECT_FALSE(StudiesFolder(FolderOptions()).LoadFolder(dir_ + "/missing").ok());
 
+  // A second file of one study id, and a protocol edited after its study had participants (as
+  // before a restart): each refused with its file named, the others served.
   WriteProtocol("demo_driver", "lab_a");
+  WriteProtocol("demo_driver", "lab_c");
+  {
+    StudiesFolder first(FolderOptions());
+    ASSERT_TRUE(first.LoadFolder(dir_ + "/studies").ok());
+    ASSERT_TRUE(first.catalog().Find("lab_c")->engine->CreateParticipant(json::object(), "").ok());
+  }
   WriteProtocol("demo_driver", "lab_b", [](json& p) { p["study"]["id"] = "lab_a"; });
+  WriteProtocol("demo_driver", "lab_c", [](json& p) { p["study"]["title"] = "Edited"; });
   StudiesFolder twice(FolderOptions());
-  status = twice.LoadFolder(dir_ + "/studies");
-  ASSERT_FALSE(status.ok());
-  EXPECT_NE(status.message().find(file_of("lab_b")), std::string::npos) << status.message();
-  EXPECT_NE(status.message().find(file_of("lab_a")), std::string::npos) << status.message();
+  loaded = twice.LoadFolder(dir_ + "/studies");
+  ASSERT_TRUE(loaded.ok()) << loaded.status().message();
+  EXPECT_EQ((*loaded)["added"], json::array({"lab_a"}));
+  ASSERT_EQ((*loaded)["refused"].size(), 2u) << loaded->dump();
+  EXPECT_EQ((*loaded)["refused"][0]["file"], file_of("lab_b"));
+  EXPECT_NE((*loaded)["refused"][0]["reason"].get<std::string>().find(file_of("lab_a")),
+            std::string::npos);
+  EXPECT_EQ((*loaded)["refused"][1]["file"], file_of("lab_c"));
+  EXPECT_NE((*loaded)["refused"][1]["reason"].get<std::string>().find("already has 1 participants"),
+            std::string::npos);
+  // Fixed (the edit undone), a reread serves it.
+  WriteProtocol("demo_driver", "lab_c");
+  std::filesystem::remove(file_of("lab_b"));
+  const json reread = twice.Reread().value();
+  EXPECT_EQ(reread["added"], json::array({"lab_c"})) << reread.dump();
+
+  // Every file refused: nothing to serve, and the reasons say why.
+  std::filesystem::remove(file_of("lab_a"));
+  WriteProtocol("demo_driver", "lab_c", [](json& p) { p["study"]["title"] = "Edited again"; });
+  loaded = StudiesFolder(FolderOptions()).LoadFolder(dir_ + "/studies");
+  ASSERT_FALSE(loaded.ok());
+  EXPECT_NE(loaded.status().message().find("no study can be served"), std::string::npos)
+      << loaded.status().message();
   EXPECT_FALSE(StudiesFolder(FolderOptions()).Reread().ok()) << "no folder, nothing to reread";
 }
 
@@ -438,6 +466,17 @@ TEST_F(AccountsTest, LoginByEmailAndPasswordDisablingAndResettingAnAccount) {
                 ->get_header_value("Location"),
             "/admin/setup?error=link");
   EXPECT_EQ(login("person@lab.example", "a-new-password")->get_header_value("Location"), "/admin");
+
+  // The admin token cannot be guessed at the API: after 10 wrong Bearer tokens in a minute, even
+  // the right one waits (the form's failures above are counted apart).
+  for (int i = 0; i < 10; ++i)
+    EXPECT_EQ(
+        api.Get("/api/admin/me", {{"Authorization", "Bearer guess-" + std::to_string(i)}})->status,
+        401);
+  const auto held = api.Get("/api/admin/me", admin());
+  EXPECT_EQ(held->status, 429);
+  EXPECT_GT(std::stol(held->get_header_value("Retry-After")), 0);
+  EXPECT_EQ(api.Get("/api/admin/me", session)->status, 401) << "the disabled session stays out";
 
   // Only the argon2id hash is stored.
   auto stored = db->Prepare("SELECT password_hash FROM accounts").value();

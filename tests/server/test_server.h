@@ -43,8 +43,9 @@ struct TestServerOptions {
   // answer a query at once; nullopt keeps the protocol's.
   std::optional<int> min_answer_ms = 0;
   std::function<study::WallClock::time_point()> clock = nullptr;  // null: the system's
-  int registrations_per_minute = 0;  // per address; 0: no limit (tests register many)
-  bool behind_proxy = false;         // trust X-Forwarded-For and X-Forwarded-Proto
+  int registrations_per_minute = 0;     // per address; 0: no limit (tests register many)
+  int bearer_failures_per_minute = 10;  // wrong Bearer tokens per address, then 429
+  bool behind_proxy = false;            // trust X-Forwarded-For and X-Forwarded-Proto
   std::optional<std::uint64_t> seed = std::nullopt;  // serve --seed: replaces the protocol's
 };
 
@@ -105,6 +106,7 @@ class TestServer {
     options.admin = test_options.admin;
     options.log = test_options.request_log;
     options.registrations_per_minute = test_options.registrations_per_minute;
+    options.bearer_failures_per_minute = test_options.bearer_failures_per_minute;
     options.behind_proxy = test_options.behind_proxy;
     server_ = std::make_unique<http::StudyServer>(*engine_, options);
     port_ = server_->Bind("127.0.0.1", test_options.port).value();

@@ -6,5 +6,5 @@ document.getElementById('setup-token').value = token;
 const error = new URLSearchParams(location.search).get('error');
 const failed = document.getElementById('failed');
 if (error === 'link') failed.textContent = 'This setup link was used, has expired or is unknown: ask for a new one.';
-else if (error === 'password') failed.textContent = 'The password needs at least 10 characters. Open your setup link again.';
+else if (error === 'password') failed.textContent = 'The password needs 10 to 1024 characters. Open your setup link again.';
 else if (!token) failed.textContent = 'Open the setup link you were given (it ends with #...).';
