@@ -667,6 +667,26 @@ void StudyServer::AdminRoutes() {
              true));
 }
 
+bool StudyServer::RefusedCredentialRequest(const Request& req, Response& res,
+                                           const std::string& address) {
+  const size_t question = req.target.find('?');
+  const std::string query = question == std::string::npos ? "" : req.target.substr(question + 1);
+  for (const char* field : {"token", "password", "email"}) {
+    if (!query.empty() && FormField(query, field)) {
+      SendError(res, 400, field,
+                std::string("send the ") + field +
+                    " in the form body (POST, application/x-www-form-urlencoded), never in the "
+                    "URL");
+      return true;
+    }
+  }
+  if (const long wait = admin_logins_.RetryAfterSeconds(address); wait > 0) {
+    SendTooManyRequests(res, "token", "too many failed logins from this address", wait);
+    return true;
+  }
+  return false;
+}
+
 void StudyServer::AdminPageRoutes() {
   Router& s = router_;
   // The page: the login form until a session's cookie is set, then the study's page. Its
@@ -699,23 +719,8 @@ void StudyServer::AdminPageRoutes() {
   // URL's query string lands in proxy logs), at most admin_login_failures_per_minute failures
   // per address, then a new session in the cookie.
   s.Post("/admin/login", [this, start_session](const Request& req, Response& res) {
-    const std::string query = req.target.find('?') == std::string::npos
-                                  ? ""
-                                  : req.target.substr(req.target.find('?') + 1);
-    for (const char* secret : {"token", "password", "email"}) {
-      if (!query.empty() && FormField(query, secret)) {
-        SendError(res, 400, secret,
-                  std::string("send the ") + secret +
-                      " in the form body (POST, application/x-www-form-urlencoded), never in "
-                      "the URL");
-        return;
-      }
-    }
     const std::string address = ClientAddress(req);
-    if (const long wait = admin_logins_.RetryAfterSeconds(address); wait > 0) {
-      SendTooManyRequests(res, "token", "too many failed logins from this address", wait);
-      return;
-    }
+    if (RefusedCredentialRequest(req, res, address)) return;
     const std::optional<std::string> token = FormField(req.body, "token");
     const std::optional<std::string> email = FormField(req.body, "email");
     const std::optional<std::string> password = FormField(req.body, "password");
@@ -749,24 +754,8 @@ void StudyServer::AdminPageRoutes() {
     res.SetHeader("Referrer-Policy", "same-origin");
   });
   s.Post("/admin/setup", [this, start_session](const Request& req, Response& res) {
-    // As the login: the secrets only in the body, never in a URL a proxy logs.
-    const std::string query = req.target.find('?') == std::string::npos
-                                  ? ""
-                                  : req.target.substr(req.target.find('?') + 1);
-    for (const char* secret : {"token", "password"}) {
-      if (!query.empty() && FormField(query, secret)) {
-        SendError(res, 400, secret,
-                  std::string("send the ") + secret +
-                      " in the form body (POST, application/x-www-form-urlencoded), never in "
-                      "the URL");
-        return;
-      }
-    }
     const std::string address = ClientAddress(req);
-    if (const long wait = admin_logins_.RetryAfterSeconds(address); wait > 0) {
-      SendTooManyRequests(res, "token", "too many failed logins from this address", wait);
-      return;
-    }
+    if (RefusedCredentialRequest(req, res, address)) return;
     const std::optional<std::string> token = FormField(req.body, "token");
     const std::optional<std::string> password = FormField(req.body, "password");
     if (options_.admin == nullptr || !token || !password) {

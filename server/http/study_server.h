@@ -102,6 +102,9 @@ class StudyServer {
   // when their role is below `needed`.
   Handler AdminOfStudy(study::StudyRole needed, AdminStudyHandler handler,
                        bool changes = false) const;
+  // For the login and setup forms: a 400 when a credential field is in the URL (query strings end
+  // up in proxy logs), a 429 while `address` has used up its failures; whether it answered.
+  bool RefusedCredentialRequest(const Request& req, Response& res, const std::string& address);
   // Appends to the audit log; a failure is logged, not answered.
   void Audit(const Request& req, const std::string& actor, const std::string& action,
              const std::optional<std::string>& study_id, const std::string& detail = "") const;
