@@ -462,18 +462,14 @@ Handler StudyServer::AdminOfStudy(study::StudyRole needed, AdminStudyHandler han
 
 namespace {
 
-// What a viewer may not see (identifying columns): removed from every object of `j`.
-void HideIdentifyingFields(json& j) {
+// What a viewer may not see of a participant (identifying columns): nulled in `participant`, one
+// participant's object of the dashboard's data. (The summary has no participant's.)
+void HideIdentifyingFields(json& participant) {
   static const char* const kIdentifying[] = {
       "label",           "prolific_pid",        "prolific_study_id", "prolific_session_id",
       "mturk_worker_id", "mturk_assignment_id", "user_agent"};
-  if (j.is_object()) {
-    for (const char* key : kIdentifying)
-      if (j.contains(key)) j[key] = nullptr;
-    for (auto& [key, value] : j.items()) HideIdentifyingFields(value);
-  } else if (j.is_array()) {
-    for (json& item : j) HideIdentifyingFields(item);
-  }
+  for (const char* key : kIdentifying)
+    if (participant.contains(key)) participant[key] = nullptr;
 }
 
 json AuditJson(const std::vector<store::AuditRow>& rows) {
@@ -499,11 +495,17 @@ json AuditJson(const std::vector<store::AuditRow>& rows) {
 void StudyServer::AdminRoutes() {
   Router& s = router_;
   using study::StudyRole;
+  // The dashboard's data; for a viewer without the participants' identifying fields (of each
+  // row of a list, or of the one participant).
+  enum class Holds { kParticipantList, kParticipant, kAggregates };
   const auto dashboard = [](const base::StatusOr<json>& data, const StudyAccess& access,
-                            Response& res) {
+                            Holds holds, Response& res) {
     if (!data.ok()) return SendStatus(res, data.status());
     json out = *data;
-    if (access.role == StudyRole::kViewer) HideIdentifyingFields(out);
+    if (access.role == StudyRole::kViewer && holds == Holds::kParticipantList)
+      for (json& row : out["participants"]) HideIdentifyingFields(row);
+    if (access.role == StudyRole::kViewer && holds == Holds::kParticipant)
+      HideIdentifyingFields(out);
     SendJson(res, 200, out);
   };
   const auto progress = [](Response& res, ServedStudy& study, StudyRole role) {
@@ -573,17 +575,18 @@ void StudyServer::AdminRoutes() {
   s.Get(R"(/api/admin/studies/([^/]+)/participants)",
         AdminOfStudy(StudyRole::kViewer, [dashboard](const Request&, Response& res,
                                                      ServedStudy& study, const StudyAccess& a) {
-          dashboard(study.dashboard.Participants(), a, res);
+          dashboard(study.dashboard.Participants(), a, Holds::kParticipantList, res);
         }));
   s.Get(R"(/api/admin/studies/([^/]+)/participants/([0-9]{1,18}))",
         AdminOfStudy(StudyRole::kViewer, [dashboard](const Request& req, Response& res,
                                                      ServedStudy& study, const StudyAccess& a) {
-          dashboard(study.dashboard.Participant(std::stoll(req.captures[2])), a, res);
+          dashboard(study.dashboard.Participant(std::stoll(req.captures[2])), a,
+                    Holds::kParticipant, res);
         }));
   s.Get(R"(/api/admin/studies/([^/]+)/summary)",
         AdminOfStudy(StudyRole::kViewer, [dashboard](const Request&, Response& res,
                                                      ServedStudy& study, const StudyAccess& a) {
-          dashboard(study.dashboard.Summary(), a, res);
+          dashboard(study.dashboard.Summary(), a, Holds::kAggregates, res);
         }));
   // Downloads (analysts and owners): export.json, or export/<table>.csv (?bom=1 for Excel).
   s.Get(R"(/api/admin/studies/([^/]+)/export(\.json|/([a-z_]+)\.csv))",

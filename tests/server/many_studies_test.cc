@@ -362,6 +362,12 @@ TEST_F(AccountsTest, EachRoleSeesAndDoesWhatItMayAndANonMemberFindsNothing) {
     const auto reply = api.Get("/api/admin/studies/lab_driving" + path, viewer.headers);
     EXPECT_EQ(reply->body.find("PPID-0123456789"), std::string::npos) << path;
   }
+  // The summary's charts keep their labels (the conditions', not a participant's).
+  const json summary =
+      json::parse(api.Get("/api/admin/studies/lab_driving/summary", viewer.headers)->body);
+  ASSERT_FALSE(summary["conditions"].empty());
+  for (const json& condition : summary["conditions"])
+    EXPECT_TRUE(condition["label"].is_string()) << condition.dump();
   // An analyst: the dashboard with the ids, and the downloads; no changes.
   std::map<std::string, int> analyst_may = viewer_may;
   analyst_may["GET /export.json"] = analyst_may["GET /export/participants.csv"] = 200;
