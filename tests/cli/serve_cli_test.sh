@@ -10,6 +10,15 @@ rm -rf "$out" && mkdir -p "$out/study_protocols"
 cp "$source_dir/study_protocols/demo_driver.json" "$out/study_protocols/"
 protocol="$out/study_protocols/demo_driver.json"
 fail() { echo "FAIL: $*" >&2; [ -f "$out/serve.err" ] && tail -20 "$out/serve.err" >&2; exit 1; }
+# wait_for FILE PATTERN MESSAGE [SHOW]: waits until FILE has a line matching PATTERN (however
+# long a busy machine takes); the server $server exiting meanwhile fails with MESSAGE and SHOW's
+# text.
+wait_for() {
+  until grep -q "$2" "$1" 2>/dev/null; do
+    kill -0 "$server" 2>/dev/null || fail "$3${4:+: $(cat "$4")}"
+    sleep 0.1
+  done
+}
 
 # No trajectory set yet: the error says how to make it.
 if "$scalestudy" serve --protocol "$protocol" --db "$out/s.db" --port 0 2>"$out/err1"; then fail "served without a set"; fi
@@ -63,10 +72,7 @@ grep -q "can be read by other users of this machine.*chmod 600 $out/old/s.db" "$
 server=$!
 trap 'kill $server 2>/dev/null || true' EXIT
 # Ready when it prints the link (however long a busy machine takes); an exit is a failure.
-until grep -q "participant link" "$out/serve.out" 2>/dev/null; do
-  kill -0 $server 2>/dev/null || fail "serve exited before printing the link: $(cat "$out/serve.out")"
-  sleep 0.1
-done
+wait_for "$out/serve.out" "participant link" "serve exited before printing the link" "$out/serve.out"
 port=$(sed -n 's/.* on 127\.0\.0\.1:\([0-9]*\) .*/\1/p' "$out/serve.out")
 [ -n "$port" ] || fail "no port printed: $(cat "$out/serve.out")"
 grep -q "participant link:  http://127.0.0.1:$port/s/demo_driver" "$out/serve.out" || fail "no participant link"
@@ -96,7 +102,7 @@ code=$(curl -s -o /dev/null -w '%{http_code}' "http://127.0.0.1:$port/api/admin/
 # SIGHUP rereads a studies folder; with one protocol file there is nothing to reread, and the
 # server goes on.
 kill -HUP $server
-until grep -q "SIGHUP: nothing to reread" "$out/serve.err"; do kill -0 $server || fail "SIGHUP stopped serve"; sleep 0.1; done
+wait_for "$out/serve.err" "SIGHUP: nothing to reread" "SIGHUP stopped serve"
 kill -TERM $server
 rc=0; wait $server || rc=$?
 trap - EXIT
@@ -122,17 +128,12 @@ grep -q "either --protocol FILE or --studies DIR" "$out/err6" || fail "no usage 
   --quiet >"$out/lab.out" 2>"$out/lab.err" &
 server=$!
 trap 'kill $server 2>/dev/null || true' EXIT
-until grep -q "experimenter link" "$out/lab.out" 2>/dev/null; do
-  kill -0 $server 2>/dev/null || fail "serve --studies exited: $(cat "$out/lab.err")"
-  sleep 0.1
-done
+wait_for "$out/lab.out" "experimenter link" "serve --studies exited" "$out/lab.err"
 port=$(sed -n 's/.* on 127\.0\.0\.1:\([0-9]*\) .*/\1/p' "$out/lab.out" | head -1)
 sed 's/"id": "demo_driver"/"id": "lab_second"/' "$protocol" >"$out/studies/lab_second.json"
 kill -HUP $server
-until grep -q "studies reread: added \[lab_second\] reloaded \[\] closed \[\] unchanged \[demo_driver\]" "$out/lab.err"; do
-  kill -0 $server || fail "SIGHUP stopped serve --studies"
-  sleep 0.1
-done
+wait_for "$out/lab.err" "studies reread: added \[lab_second\] reloaded \[\] closed \[\] unchanged \[demo_driver\]" \
+  "SIGHUP stopped serve --studies"
 "$scalestudy" bot --url "http://127.0.0.1:$port" --protocol "$out/studies/lab_second.json" \
   --participants 1 >"$out/bot2.out" || fail "bot run on the added study: $(cat "$out/bot2.out")"
 grep -q "completed 1 of 1 participants" "$out/bot2.out" || fail "bot summary: $(cat "$out/bot2.out")"
