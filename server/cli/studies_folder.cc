@@ -6,6 +6,7 @@
 #include <set>
 #include <sstream>
 
+#include "study/protocol.h"
 #include "study/study_files.h"
 
 namespace scalestudy {
@@ -18,6 +19,14 @@ std::string ReadText(const std::string& file) {
   std::ostringstream text;
   text << in.rdbuf();
   return text.str();
+}
+
+// The study id a protocol file names, read before its study is loaded: loading stores the
+// protocol, which must not happen for a file that takes another file's study.
+base::StatusOr<std::string> StudyIdOf(const std::string& file) {
+  auto protocol = study::LoadProtocol(file);
+  if (!protocol.ok()) return protocol.status();
+  return protocol->study_id;
 }
 
 }  // namespace
@@ -73,23 +82,28 @@ base::StatusOr<json> StudiesFolder::LoadFolder(const std::string& dir) {
   json report = {{"added", json::array()}, {"refused", json::array()}};
   std::map<std::string, std::string> file_of_study;
   for (const std::string& file : files) {
+    auto refuse = [&](const std::string& reason) {
+      report["refused"].push_back({{"file", file}, {"reason", reason}});
+    };
+    auto id = StudyIdOf(file);
+    if (!id.ok()) {
+      refuse(id.status().message());
+      continue;
+    }
+    if (const auto other = file_of_study.find(*id); other != file_of_study.end()) {
+      refuse(file + ": study id '" + *id + "' is also the study of " + other->second +
+             "; every protocol in the folder needs its own study.id");
+      continue;
+    }
     auto study = Load(file);
     if (!study.ok()) {
-      report["refused"].push_back({{"file", file}, {"reason", study.status().message()}});
+      refuse(study.status().message());
       continue;
     }
-    const std::string id = (*study)->id();
-    if (const auto other = file_of_study.find(id); other != file_of_study.end()) {
-      report["refused"].push_back(
-          {{"file", file},
-           {"reason", file + ": study id '" + id + "' is also the study of " + other->second +
-                          "; every protocol in the folder needs its own study.id"}});
-      continue;
-    }
-    file_of_study[id] = file;
-    files_[file] = {id, ReadText(file)};
+    file_of_study[*id] = file;
+    files_[file] = {*id, ReadText(file)};
     catalog_.Put(std::move(*study));
-    report["added"].push_back(id);
+    report["added"].push_back(*id);
   }
   if (report["added"].empty()) {
     std::string reasons;
@@ -139,19 +153,24 @@ base::StatusOr<json> StudiesFolder::Reread() {
       report["unchanged"].push_back(known->second.study_id);
       continue;
     }
-    auto study = Load(file);
-    if (!study.ok()) {
-      refuse(file, study.status().message() + (known != files_.end()
-                                                   ? " (study '" + known->second.study_id +
+    const std::string kept = known != files_.end() ? " (study '" + known->second.study_id +
                                                          "' keeps being served as it was)"
-                                                   : ""));
+                                                   : "";
+    auto named = StudyIdOf(file);
+    if (!named.ok()) {
+      refuse(file, named.status().message() + kept);
       continue;
     }
-    const std::string id = (*study)->id();
+    const std::string id = *named;
     const auto existing = catalog_.Find(id);
     const bool same_file = known != files_.end() && known->second.study_id == id;
     if (existing && !same_file && existing->source != file) {
       refuse(file, "study id '" + id + "' is already the study of " + existing->source);
+      continue;
+    }
+    auto study = Load(file);
+    if (!study.ok()) {
+      refuse(file, study.status().message() + kept);
       continue;
     }
     if (known != files_.end() && known->second.study_id != id) close(known->second.study_id);

@@ -14,6 +14,7 @@
 #include "bot/study_bot.h"
 #include "cli/studies_folder.h"
 #include "http/study_server.h"
+#include "store/admin_store.h"
 #include "store/database.h"
 #include "study/accounts.h"
 #include "study/admin_auth.h"
@@ -229,11 +230,21 @@ TEST_F(ManyStudiesTest, AFileThatCannotBeServedIsRefusedAndTheOthersAreServed) {
     ASSERT_TRUE(first.LoadFolder(dir_ + "/studies").ok());
     ASSERT_TRUE(first.catalog().Find("lab_c")->engine->CreateParticipant(json::object(), "").ok());
   }
-  WriteProtocol("demo_driver", "lab_b", [](json& p) { p["study"]["id"] = "lab_a"; });
+  WriteProtocol("demo_driver", "lab_b", [](json& p) {
+    p["study"]["id"] = "lab_a";
+    p["study"]["title"] = "Another protocol under lab_a's id";
+  });
   WriteProtocol("demo_driver", "lab_c", [](json& p) { p["study"]["title"] = "Edited"; });
+  auto stored_sha = [&] {
+    auto db = store::Database::Open(db_path()).value();
+    return store::AdminStore(*db).StoredProtocolSha256("lab_a").value();
+  };
+  const auto lab_a_sha = stored_sha();
   StudiesFolder twice(FolderOptions());
   loaded = twice.LoadFolder(dir_ + "/studies");
   ASSERT_TRUE(loaded.ok()) << loaded.status().message();
+  // The refused second file did not store its protocol over the served one's.
+  EXPECT_EQ(stored_sha(), lab_a_sha);
   EXPECT_EQ((*loaded)["added"], json::array({"lab_a"}));
   ASSERT_EQ((*loaded)["refused"].size(), 2u) << loaded->dump();
   EXPECT_EQ((*loaded)["refused"][0]["file"], file_of("lab_b"));
