@@ -20,6 +20,7 @@ pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
 add_library(scalestudy_store store/database.cc store/sql_dialect.cc store/sqlite_database.cc
   store/postgres_database.cc store/migrations.cc store/connection_pool.cc
   store/participant_store.cc store/response_store.cc store/admin_store.cc store/account_store.cc
+  store/protocol_version_store.cc
   store/study_export.cc store/study_results.cc store/study_copy.cc ${SCALESTUDY_EMBEDDED_MIGRATIONS})
 target_include_directories(scalestudy_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(scalestudy_store PUBLIC base scalestudy_vocabulary SQLite::SQLite3
@@ -28,7 +29,7 @@ target_link_libraries(scalestudy_store PUBLIC base scalestudy_vocabulary SQLite:
 # The study: protocols, step plans, tokens and the engine. No HTTP.
 add_library(scalestudy_study study/protocol.cc study/step_plan.cc study/token.cc
   study/server_secret.cc study/study_learner.cc study/responses.cc study/client_events.cc study/utc_time.cc
-  study/admin_auth.cc study/passwords.cc study/accounts.cc study/study_context.cc study/session.cc study/registration.cc
+  study/admin_auth.cc study/passwords.cc study/accounts.cc study/study_context.cc study/protocol_versions.cc study/session.cc study/registration.cc
   study/step_views.cc study/engine.cc study/study_files.cc
   # One step type per kind (steps/step_type.h), picked by kind in steps/step_types.cc.
   study/steps/step_types.cc study/steps/consent_step.cc study/steps/instructions_step.cc

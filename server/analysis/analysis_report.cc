@@ -9,6 +9,19 @@
 namespace scalestudy::analysis {
 namespace {
 
+// "Protocol version 2." or "Protocol versions 1, 2 pooled (they differ: ...)."
+std::string VersionsSentence(const StudyAnalysis& analysis) {
+  const auto& versions = analysis.protocol_versions;
+  std::string list;
+  for (size_t i = 0; i < versions.size(); ++i)
+    list += (i ? ", " : "") + std::to_string(versions[i]);
+  std::string sentence = (versions.size() == 1 ? "Protocol version " : "Protocol versions ") + list;
+  if (analysis.pooled_difference)
+    sentence += " pooled although their learning or validation differs (" +
+                XmlEscape(*analysis.pooled_difference) + ")";
+  return sentence + ".";
+}
+
 std::string Fixed(double v, int digits) {
   if (!std::isfinite(v)) return "&#8211;";
   char text[32];
@@ -76,7 +89,7 @@ std::string ReportHtml(const StudyAnalysis& analysis, const std::vector<Figure>&
                ? std::string("as given (not normalized)")
                : "normalized (" + std::string(learner::ToString(analysis.feature_normalization)) +
                      ") before learning")
-       << ".</p>\n"
+       << ". " << VersionsSentence(analysis) << "</p>\n"
        << "<div class=\"figures\">\n";
   for (const auto& f : figures) html << "<figure>" << f.svg << "</figure>\n";
   html << "</div>\n<h2>Conditions</h2>\n<table><tr><th>Condition</th><th>Block</th>"

@@ -110,7 +110,8 @@ base::StatusOr<std::vector<ParticipantMeasures>> MeasureOnMixedValidation(
                                  std::string(study::ToString(participant.status)),
                                  {},
                                  {},
-                                 {}};
+                                 {},
+                                 participant.protocol_version};
     for (size_t index = 0; index < protocol.blocks.size(); ++index) {
       if (protocol.blocks[index].role != study::BlockRole::kLearning) continue;
       const auto& list = answers[static_cast<int>(index)];

@@ -106,7 +106,9 @@ StudyAnalysis Analyze(const study::Protocol& protocol,
                     std::move(participants),
                     {},
                     {},
-                    {}};
+                    {},
+                    {1},
+                    std::nullopt};
   const auto& ps = out.participants;
   const std::vector<Condition> conditions = LearningConditions(protocol);
   auto ll_of = [](int block) {
@@ -193,6 +195,9 @@ json AnalysisJson(const StudyAnalysis& analysis) {
           {"title", analysis.title},
           {"feature_normalization", learner::ToString(analysis.feature_normalization)},
           {"participants", analysis.participants.size()},
+          {"protocol_versions", analysis.protocol_versions},
+          {"pooled_difference",
+           analysis.pooled_difference ? json(*analysis.pooled_difference) : json(nullptr)},
           {"conditions", conditions},
           {"survey", survey},
           {"comparisons", comparisons}};
@@ -201,7 +206,7 @@ json AnalysisJson(const StudyAnalysis& analysis) {
 store::Table MeasuresTable(const StudyAnalysis& analysis) {
   store::Table table{"measures",
                      {"participant_id", "label", "status", "block_id", "condition", "feedback",
-                      "algorithm", "validation_log_likelihood", "rating"},
+                      "algorithm", "validation_log_likelihood", "rating", "protocol_version"},
                      {}};
   for (const auto& p : analysis.participants) {
     for (const auto& c : analysis.conditions) {
@@ -210,7 +215,8 @@ store::Table MeasuresTable(const StudyAnalysis& analysis) {
       if (auto r = Lookup(p.rating, block)) rating = static_cast<std::int64_t>(*r);
       table.rows.push_back({p.participant_id, CellOf(p.label), p.status, c.condition.block_id,
                             c.condition.label, c.condition.feedback, c.condition.algorithm,
-                            CellOf(Lookup(p.validation_log_likelihood, block)), CellOf(rating)});
+                            CellOf(Lookup(p.validation_log_likelihood, block)), CellOf(rating),
+                            std::int64_t{p.protocol_version}});
     }
   }
   return table;
@@ -220,9 +226,11 @@ store::Table SurveyTable(const StudyAnalysis& analysis, const study::Protocol& p
   store::Table table{"survey", {"participant_id", "label", "status"}, {}};
   const std::vector<std::string> fields = SurveyLikertFields(protocol);
   for (const auto& f : fields) table.columns.push_back(f);
+  table.columns.push_back("protocol_version");
   for (const auto& p : analysis.participants) {
     std::vector<store::Cell> row = {p.participant_id, CellOf(p.label), p.status};
     for (const auto& f : fields) row.push_back(CellOf(Lookup(p.survey, f)));
+    row.push_back(std::int64_t{p.protocol_version});
     table.rows.push_back(std::move(row));
   }
   return table;

@@ -60,6 +60,10 @@ struct StudyAnalysis {
   std::vector<ConditionSummary> conditions;
   std::vector<SurveySummary> survey;
   std::vector<Comparison> comparisons;
+  // The protocol versions whose participants were analysed, and, when versions whose learning or
+  // validation differ were pooled (analyze --pool-versions), where they differ.
+  std::vector<int> protocol_versions = {1};
+  std::optional<std::string> pooled_difference;
 };
 
 // Summaries and tests over `participants` (typically the completed ones). Every pair of

@@ -118,7 +118,8 @@ base::StatusOr<ParticipantMeasures> MeasureParticipant(
                           std::string(study::ToString(participant.status)),
                           {},
                           {},
-                          {}};
+                          {},
+                          participant.protocol_version};
   const int positions = static_cast<int>(participant.block_order.size());
   auto block_at = [&](int position) -> const Block* {
     if (position < 0 || position >= positions) return nullptr;
@@ -191,13 +192,15 @@ base::StatusOr<ParticipantMeasures> MeasureParticipant(
 
 base::StatusOr<std::vector<ParticipantMeasures>> MeasureStudy(
     store::Database& db, const study::Protocol& protocol, const study::StudyLearner& learner,
-    PosteriorSource source, bool include_incomplete, bool include_previews) {
+    PosteriorSource source, bool include_incomplete, bool include_previews,
+    std::optional<int> protocol_version) {
   auto participants = store::LoadParticipantResults(db, protocol.study_id);
   if (!participants.ok()) return participants.status();
   std::vector<ParticipantMeasures> measures;
   for (const auto& p : *participants) {
     if (!include_incomplete && p.status != study::ParticipantStatus::kCompleted) continue;
     if (p.preview && !include_previews) continue;
+    if (protocol_version && p.protocol_version != *protocol_version) continue;
     auto snapshots = store::ResponseStore(db).LoadPosteriorSnapshots(p.id);
     if (!snapshots.ok()) return snapshots.status();
     auto measured = MeasureParticipant(protocol, learner, p, *snapshots, source);

@@ -41,6 +41,7 @@ struct ParticipantMeasures {
   std::map<int, double> validation_log_likelihood;
   std::map<int, int> rating;             // by learning block index, 1 .. 5
   std::map<std::string, double> survey;  // post-survey Likert field id -> 1 .. k
+  int protocol_version = 1;              // the protocol version they were served
 };
 
 // Where a learning block's final posterior comes from.
@@ -74,10 +75,12 @@ base::StatusOr<ParticipantMeasures> MeasureParticipant(
     const std::vector<store::PosteriorSnapshotRow>& snapshots, PosteriorSource source);
 
 // Every participant of the study (completed ones only unless `include_incomplete`; previews only
-// with `include_previews`) measured, read on `db` (safe while the server runs).
+// with `include_previews`; of protocol version `protocol_version` only when it is set) measured,
+// read on `db` (safe while the server runs).
 base::StatusOr<std::vector<ParticipantMeasures>> MeasureStudy(
     store::Database& db, const study::Protocol& protocol, const study::StudyLearner& learner,
-    PosteriorSource source, bool include_incomplete, bool include_previews = false);
+    PosteriorSource source, bool include_incomplete, bool include_previews = false,
+    std::optional<int> protocol_version = std::nullopt);
 
 // The samples of a stored snapshot (migration 0003's samples_json format).
 base::StatusOr<learner::Posterior> ParseStoredSamples(const std::string& samples_json,

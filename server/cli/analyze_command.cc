@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -17,17 +18,117 @@
 #include "store/admin_store.h"
 #include "store/database.h"
 #include "store/migrations.h"
+#include "store/protocol_version_store.h"
 #include "study/protocol.h"
+#include "study/protocol_versions.h"
 #include "study/study_files.h"
 #include "study/study_learner.h"
 #include "study/token.h"
 
 namespace scalestudy {
+namespace {
+
+// A protocol version whose participants `analyze` reads, with its own learner.
+struct AnalysedVersion {
+  int version = 1;
+  std::unique_ptr<study::Protocol> protocol;  // on the heap: `learner` refers to it
+  std::unique_ptr<study::StudyLearner> learner;
+};
+
+struct VersionChoice {
+  std::vector<AnalysedVersion> versions;  // the first is the one the analysis is written in
+  std::optional<std::string> difference;  // where pooled versions' learning differs
+  bool Includes(int version) const {
+    for (const auto& v : versions)
+      if (v.version == version) return true;
+    return false;
+  }
+};
+
+struct VersionRequest {
+  std::optional<int> only;  // --protocol-version
+  bool pool = false;        // --pool-versions
+  bool include_previews = false;
+};
+
+// The versions to analyse: `only`, or every version with participants, refused when their
+// learning or validation differs from the file's (study/protocol_versions.h: LearningDifference)
+// unless `pool`. `file` must be one of the study's versions.
+base::StatusOr<VersionChoice> ChooseVersions(store::Database& db, const study::Protocol& file,
+                                             const std::string& file_path,
+                                             const learner::TrajectorySet& set,
+                                             const VersionRequest& request) {
+  auto rows = store::ProtocolVersionStore(db).Versions(file.study_id);
+  if (!rows.ok()) return rows.status();
+  const std::string sha = study::Sha256Hex(file.source_text);
+  const store::ProtocolVersionRow* reference = nullptr;
+  std::string known;
+  for (const auto& row : *rows) {
+    if (row.protocol_sha256 == sha) reference = &row;
+    known += (known.empty() ? "" : ", ") + std::to_string(row.version) + " (sha256 " +
+             row.protocol_sha256.substr(0, 12) + ")";
+  }
+  if (!reference)
+    return base::Status::Error(
+        file_path + " is none of the protocol versions study '" + file.study_id +
+        "' was served with (" + known +
+        "): use the file it was served with; the export's protocol_versions table holds each "
+        "version's text");
+  if (reference->trajectory_set_sha256 &&
+      *reference->trajectory_set_sha256 != study::TrajectorySetSha256(set))
+    return base::Status::Error(file_path +
+                               ": its trajectory set (features or normalization) "
+                               "has changed since the study was served; restore those files");
+  std::vector<const store::ProtocolVersionRow*> chosen;
+  for (const auto& row : *rows) {
+    const std::int64_t counted = row.participants - (request.include_previews ? 0 : row.previews);
+    if (request.only ? row.version == *request.only : counted > 0) chosen.push_back(&row);
+  }
+  if (request.only && chosen.empty())
+    return base::Status::InvalidArgument(
+        "protocol-version", "study '" + file.study_id + "' has no version " +
+                                std::to_string(*request.only) + " (it has " + known + ")");
+  if (chosen.empty()) chosen.push_back(reference);
+  // The file's version first, when it is analysed: the report is written in its blocks.
+  std::stable_partition(chosen.begin(), chosen.end(),
+                        [&](const auto* row) { return row == reference; });
+  VersionChoice choice;
+  for (const auto* row : chosen) {
+    AnalysedVersion v;
+    v.version = row->version;
+    if (row == reference) {
+      v.protocol = std::make_unique<study::Protocol>(file);
+    } else {
+      auto stored = study::StoredVersionProtocol(file.study_id, *row, file.source_dir);
+      if (!stored.ok()) return stored.status();
+      v.protocol = std::make_unique<study::Protocol>(std::move(stored).value());
+    }
+    if (!choice.versions.empty()) {
+      if (auto difference =
+              study::LearningDifference(*choice.versions.front().protocol, *v.protocol)) {
+        const std::string where = "versions " + std::to_string(choice.versions.front().version) +
+                                  " and " + std::to_string(v.version) + " differ in " + *difference;
+        if (!request.pool)
+          return base::Status::Error(where +
+                                     ": analyse one version with --protocol-version N, or pool "
+                                     "them anyway with --pool-versions");
+        if (!choice.difference) choice.difference = where;
+      }
+    }
+    auto made = study::StudyLearner::Create(*v.protocol, set);
+    if (!made.ok()) return made.status();
+    v.learner = std::move(made).value();
+    choice.versions.push_back(std::move(v));
+  }
+  return choice;
+}
+
+}  // namespace
 
 int AnalyzeCommand(const std::vector<std::string>& args) {
   namespace po = boost::program_options;
   std::string db_path, protocol_path, out_dir, fit_sigma, mixed_validation;
-  int first_answers = 0;
+  int first_answers = 0, protocol_version = 0;
   po::options_description options(
       "scalestudy analyze: the paper's dependent measures (section 6) of a study database - the "
       "validation log-likelihood per learning block, Likert ratings, the post-survey - with mean "
@@ -37,6 +138,12 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
       "protocol", po::value(&protocol_path),
       "the protocol file the study was served with (for its blocks and trajectory set)")(
       "out", po::value(&out_dir), "folder for the files (created if missing)")(
+      "protocol-version", po::value(&protocol_version),
+      "analyse only the participants of this protocol version (default: every version with "
+      "participants, refused when their learning or validation blocks differ)")(
+      "pool-versions",
+      "analyse protocol versions together even though their learning or validation blocks "
+      "differ (each participant measured under their own version; the report says so)")(
       "include-incomplete",
       "also analyse participants who have not completed (their finished "
       "blocks)")("include-previews",
@@ -74,30 +181,45 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
     if (!grid.ok()) return fail("--fit-sigma: " + grid.status().message(), 2);
     sigmas = std::move(grid).value();
   }
-  auto protocol = study::LoadProtocol(protocol_path);
-  if (!protocol.ok()) return fail(protocol.status().message());
+  auto file_protocol = study::LoadProtocol(protocol_path);
+  if (!file_protocol.ok()) return fail(file_protocol.status().message());
   auto db = store::Database::Open(db_path, store::DatabaseOptions{.create = false});
   if (!db.ok()) return fail(db.status().message());
   if (base::Status s = store::CheckSchemaCurrent(**db); !s.ok()) return fail(s.message());
-  auto stored = store::AdminStore(**db).StoredProtocolSha256(protocol->study_id);
+  auto stored = store::AdminStore(**db).StoredProtocolSha256(file_protocol->study_id);
   if (!stored.ok()) return fail(db_path + ": " + stored.status().message());
   if (!stored->has_value())
-    return fail(db_path + " has no study '" + protocol->study_id + "' (the id in " + protocol_path +
-                ")");
-  if (**stored != study::Sha256Hex(protocol->source_text))
-    return fail(protocol_path + " is not the protocol study '" + protocol->study_id +
-                "' was served with (it has changed since); use that file");
-  auto set = study::LoadTrajectories(*protocol);
+    return fail(db_path + " has no study '" + file_protocol->study_id + "' (the id in " +
+                protocol_path + ")");
+  auto set = study::LoadTrajectories(*file_protocol);
   if (!set.ok()) return fail(protocol_path + ": " + set.status().message());
-  auto learner = study::StudyLearner::Create(*protocol, *set);
-  if (!learner.ok()) return fail(learner.status().message());
-  auto measures =
-      analysis::MeasureStudy(**db, *protocol, **learner,
-                             vm.count("replay") ? analysis::PosteriorSource::kReplay
-                                                : analysis::PosteriorSource::kStoredOrReplay,
-                             vm.count("include-incomplete") > 0, vm.count("include-previews") > 0);
-  if (!measures.ok()) return fail(db_path + ": " + measures.status().message());
-  const analysis::StudyAnalysis result = analysis::Analyze(*protocol, std::move(measures).value());
+  auto choice = ChooseVersions(
+      **db, *file_protocol, protocol_path, *set,
+      {.only = vm.count("protocol-version") ? std::optional<int>(protocol_version) : std::nullopt,
+       .pool = vm.count("pool-versions") > 0,
+       .include_previews = vm.count("include-previews") > 0});
+  if (!choice.ok()) return fail(choice.status().message(), choice.status().field().empty() ? 1 : 2);
+  const study::Protocol* protocol = choice->versions.front().protocol.get();
+  const study::StudyLearner* learner = choice->versions.front().learner.get();
+  std::vector<analysis::ParticipantMeasures> measured_all;
+  for (const auto& version : choice->versions) {
+    auto measures = analysis::MeasureStudy(
+        **db, *version.protocol, *version.learner,
+        vm.count("replay") ? analysis::PosteriorSource::kReplay
+                           : analysis::PosteriorSource::kStoredOrReplay,
+        vm.count("include-incomplete") > 0, vm.count("include-previews") > 0, version.version);
+    if (!measures.ok()) return fail(db_path + ": " + measures.status().message());
+    for (auto& m : *measures) measured_all.push_back(std::move(m));
+  }
+  std::sort(measured_all.begin(), measured_all.end(),
+            [](const auto& a, const auto& b) { return a.participant_id < b.participant_id; });
+  analysis::StudyAnalysis result = analysis::Analyze(*protocol, std::move(measured_all));
+  result.protocol_versions.clear();
+  for (const auto& version : choice->versions) result.protocol_versions.push_back(version.version);
+  std::sort(result.protocol_versions.begin(), result.protocol_versions.end());
+  result.pooled_difference = choice->difference;
+  if (choice->difference)
+    std::cerr << "scalestudy analyze: pooling " << *choice->difference << "\n";
 
   std::error_code error;
   std::filesystem::create_directories(out_dir, error);
@@ -114,6 +236,7 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
     std::vector<store::ParticipantResults> chosen;
     for (auto& p : *all) {
       if (p.preview && !vm.count("include-previews")) continue;
+      if (!choice->Includes(p.protocol_version)) continue;
       if (p.status == study::ParticipantStatus::kCompleted || vm.count("include-incomplete"))
         chosen.push_back(std::move(p));
     }
@@ -125,7 +248,7 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
     if (!spec.ok()) return fail("--" + spec.status().field() + ": " + spec.status().message(), 2);
     auto chosen = chosen_participants();
     if (!chosen.ok()) return fail(db_path + ": " + chosen.status().message());
-    auto measured = analysis::MeasureOnMixedValidation(*protocol, **learner, *chosen, *spec);
+    auto measured = analysis::MeasureOnMixedValidation(*protocol, *learner, *chosen, *spec);
     if (!measured.ok()) return fail(db_path + ": " + measured.status().message());
     mixed = analysis::Analyze(*protocol, std::move(measured).value());
     analysis::BarChart chart{"Mixed validation set (" + mixed_validation + "), first " +

@@ -34,6 +34,14 @@ json ProgressJson(const study::StudyProgress& progress) {
   out["answers"] = progress.answers;
   out["previews"] = progress.previews;
   out["preview_link"] = progress.preview_link;
+  out["protocol_version"] = progress.protocol_version;
+  out["protocol_versions"] = json::array();
+  for (const auto& v : progress.versions)
+    out["protocol_versions"].push_back({{"version", v.version},
+                                        {"protocol_sha256", v.protocol_sha256},
+                                        {"created_at", v.created_at},
+                                        {"participants", v.participants - v.previews},
+                                        {"previews", v.previews}});
   return out;
 }
 

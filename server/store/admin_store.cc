@@ -4,33 +4,6 @@
 
 namespace scalestudy::store {
 
-Status AdminStore::EnsureStudy(const std::string& id, const std::string& title,
-                               const std::string& protocol_json, const std::string& protocol_sha256,
-                               bool open) {
-  // Servers starting together on one database: the first inserts, the others find it.
-  if (Status s = db_.Run("INSERT INTO studies (id, title, protocol_json, protocol_sha256, "
-                         "is_open) VALUES (?, ?, ?, ?, ?) ON CONFLICT DO NOTHING",
-                         id, title, protocol_json, protocol_sha256, open);
-      !s.ok())
-    return s;
-  auto stored = StoredProtocolSha256(id);
-  if (!stored.ok()) return stored.status();
-  if (!stored->has_value()) return Status::Error("study '" + id + "' was not stored");
-  if (**stored == protocol_sha256) return Status::Ok();
-  auto participants =
-      QueryInt(db_.Query("SELECT COUNT(*) FROM participants WHERE study_id = ?", id));
-  if (!participants.ok()) return participants.status();
-  if (*participants > 0) {
-    return Status::Error("study '" + id + "' already has " + std::to_string(*participants) +
-                         " participants under a different protocol; give the changed protocol "
-                         "a new study id (their step plans depend on the protocol)");
-  }
-  return db_.Run(
-      "UPDATE studies SET title = ?, protocol_json = ?, protocol_sha256 = ?, is_open = ? "
-      "WHERE id = ?",
-      title, protocol_json, protocol_sha256, open, id);
-}
-
 StatusOr<std::optional<std::string>> AdminStore::StoredProtocolSha256(const std::string& study_id) {
   return QueryOne<std::string>(
       db_.Query("SELECT protocol_sha256 FROM studies WHERE id = ?", study_id),

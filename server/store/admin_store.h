@@ -1,4 +1,4 @@
-// The study's own row (its protocol, open or closed, its counts) and what the experimenters and
+// The study's own row (open or closed, its counts) and what the experimenters and
 // the servers share about access: the admin token's hash, login sessions, and the fingerprint of
 // the secret participant links are made with. On one connection, inside the caller's
 // Transaction where one is needed.
@@ -29,12 +29,8 @@ class AdminStore {
  public:
   explicit AdminStore(Database& db) : db_(db) {}
 
-  // Inserts the study, or checks that the stored protocol is the same. A changed protocol is
-  // accepted only while the study has no participants (their step plans depend on it).
-  Status EnsureStudy(const std::string& id, const std::string& title,
-                     const std::string& protocol_json, const std::string& protocol_sha256,
-                     bool open);
-  // The SHA-256 of the protocol the study was served with; nullopt for an unknown study.
+  // The SHA-256 of the study's current protocol version (store/protocol_version_store.h);
+  // nullopt for an unknown study.
   StatusOr<std::optional<std::string>> StoredProtocolSha256(const std::string& study_id);
   StatusOr<bool> IsOpen(const std::string& study_id);
   Status SetOpen(const std::string& study_id, bool open);

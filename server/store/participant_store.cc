@@ -7,8 +7,8 @@ namespace {
 
 constexpr char kParticipantColumns[] =
     "SELECT id, study_id, token_nonce, seed, counterbalance_slot, status, current_step, "
-    "prolific_pid, prolific_study_id, prolific_session_id, label, condition_id, revision "
-    "FROM participants ";
+    "prolific_pid, prolific_study_id, prolific_session_id, label, condition_id, revision, "
+    "protocol_version FROM participants ";
 
 StatusOr<ParticipantRow> ReadParticipant(const Statement& s) {
   auto status = ColumnWord(s, 5, study::ParseParticipantStatus);
@@ -27,6 +27,7 @@ StatusOr<ParticipantRow> ReadParticipant(const Statement& s) {
   p.label = OptionalText(s, 10);
   p.condition = OptionalText(s, 11);
   p.revision = s.ColumnInt(12);
+  p.protocol_version = static_cast<int>(s.ColumnInt(13));
   return p;
 }
 
@@ -76,12 +77,12 @@ StatusOr<std::int64_t> ParticipantStore::InsertParticipant(const NewParticipant&
       db_.Query("INSERT INTO participants (study_id, token_sha256, token_nonce, seed, "
                 "counterbalance_slot, label, prolific_pid, prolific_study_id, "
                 "prolific_session_id, mturk_worker_id, mturk_assignment_id, user_agent, "
-                "client_request_sha256, condition_id, preview) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?) RETURNING id",
+                "client_request_sha256, condition_id, preview, protocol_version) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?) RETURNING id",
                 p.study_id, p.token_sha256, p.token_nonce, static_cast<std::int64_t>(p.seed),
                 p.counterbalance_slot, p.label, p.prolific_pid, p.prolific_study_id,
                 p.prolific_session_id, p.mturk_worker_id, p.mturk_assignment_id, p.user_agent,
-                p.client_request_sha256, p.condition, p.preview),
+                p.client_request_sha256, p.condition, p.preview, p.protocol_version),
       [](const Statement& s) { return s.ColumnInt(0); });
   if (!id.ok()) return id.status();
   return id->value_or(0);

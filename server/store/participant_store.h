@@ -28,6 +28,7 @@ struct ParticipantRow {
   // How many times the participant's progress was written (migration 0011): what a server holding
   // the participant in memory compares to find that another server moved them on.
   std::int64_t revision = 0;
+  int protocol_version = 1;  // the version they registered under, served to the end (0014)
 };
 
 struct NewParticipant {
@@ -40,7 +41,8 @@ struct NewParticipant {
       mturk_worker_id, mturk_assignment_id, user_agent;
   std::optional<std::string> client_request_sha256;  // of the registration's client_request_id
   std::optional<std::string> condition;              // the between-subject condition's id
-  bool preview = false;  // a preview link's participant (migration 0013)
+  bool preview = false;      // a preview link's participant (migration 0013)
+  int protocol_version = 1;  // the study's current version (study/protocol_versions.h)
 };
 
 struct StepRow {

@@ -42,10 +42,13 @@ StatusOr<Table> ExportQuizAttempts(Database& db, const std::string& study_id);
 StatusOr<Table> ExportAttentionChecks(Database& db, const std::string& study_id);
 StatusOr<Table> ExportClientEvents(Database& db, const std::string& study_id);
 
-// One row: the study's id, title, the SHA-256 of the protocol it was served with, how its
+// One row: the study's id, title, the SHA-256 of its current protocol version, how its
 // features were normalized before learning (the protocol's trajectories.normalize: zscore,
 // range or none), when it was first served, and its participant count.
 StatusOr<Table> ExportStudy(Database& db, const std::string& study_id);
+// One row per protocol version (study/protocol_versions.h): its number, SHA-256, when it was
+// stored, its participants and previews, and its text.
+StatusOr<Table> ExportProtocolVersions(Database& db, const std::string& study_id);
 
 // All of the above, in that order.
 StatusOr<std::vector<Table>> ExportAll(Database& db, const std::string& study_id);

@@ -49,6 +49,7 @@ StatusOr<ParticipantResults> ReadParticipantResults(const Statement& s) {
   if (!s.ColumnIsNull(12)) p.seconds_to_complete = s.ColumnDouble(12);
   p.condition = OptionalText(s, 14);
   p.preview = s.ColumnInt(15) != 0;
+  p.protocol_version = static_cast<int>(s.ColumnInt(16));
   std::istringstream blocks(s.ColumnText(13));
   for (double seconds; blocks >> seconds;) p.block_seconds.push_back(seconds);
   return p;
@@ -95,7 +96,7 @@ StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
           "p.created_at, p.last_seen_at, p.completed_at, (" +
               db.sql().MillisecondsBetween("p.last_seen_at", db.sql().Now()) + ") / 1000, " +
               SecondsToCompleteSql(db.sql()) + ", " + BlockSecondsSql(db.sql()) +
-              ", p.condition_id, p.preview FROM participants p "
+              ", p.condition_id, p.preview, p.protocol_version FROM participants p "
               "WHERE p.study_id = ?1 AND (CAST(?2 AS BIGINT) IS NULL OR p.id = ?2) ORDER BY p.id",
           study_id, participant_id),
       ReadParticipantResults);

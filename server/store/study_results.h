@@ -43,6 +43,7 @@ struct ParticipantResults {
   std::optional<std::string> label, prolific_pid;
   std::optional<std::string> condition;  // the between-subject condition's id, if any
   bool preview = false;                  // a preview link's participant
+  int protocol_version = 1;              // the protocol version they were served
   study::ParticipantStatus status = study::ParticipantStatus::kStarted;
   int current_step = 0;
   std::optional<study::StepKind> current_kind;  // of the step shown now (none before the first)

@@ -96,7 +96,9 @@ Result NoThrow(const StudyEngine& engine, Operation operation) {
 }  // namespace
 
 StudyEngine::StudyEngine(std::unique_ptr<StudyContext> study, EngineOptions options)
-    : study_(std::move(study)), options_(std::move(options)), sessions_(*study_) {
+    : study_(std::move(study)),
+      options_(std::move(options)),
+      sessions_(*study_, [this](int version) { return VersionContext(version); }) {
   const int slots = options_.learning_slots > 0
                         ? options_.learning_slots
                         : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -141,6 +143,27 @@ base::StatusOr<std::unique_ptr<StudyEngine>> StudyEngine::Create(Protocol protoc
       new StudyEngine(std::move(study).value(), std::move(options)));
 }
 
+base::StatusOr<const StudyContext*> StudyEngine::VersionContext(int version) {
+  if (version == study_->protocol_version()) return study_.get();
+  std::lock_guard lock(versions_mutex_);
+  if (auto it = older_versions_.find(version); it != older_versions_.end()) return it->second.get();
+  // A participant of an earlier version (or of a later one, stored by another server): its
+  // stored text, loaded once.
+  auto db = study_->pool().Acquire();
+  auto versions = store::ProtocolVersionStore(*db).Versions(study_->study_id());
+  if (!versions.ok()) return base::Status::Unavailable(versions.status().message());
+  for (const auto& row : *versions) {
+    if (row.version != version) continue;
+    auto context = study_->ForVersion(row);
+    if (!context.ok())
+      return base::Status::Internal("protocol version " + std::to_string(version) +
+                                    " cannot be served: " + context.status().message());
+    return older_versions_.emplace(version, std::move(context).value()).first->second.get();
+  }
+  return base::Status::Internal("study '" + study_->study_id() + "' has no protocol version " +
+                                std::to_string(version));
+}
+
 base::Status StudyEngine::StorageFailure(Operation operation, const base::Status& cause) const {
   const FailureWords words = WordsFor(operation);
   Log(std::string("storage error (") + words.name + "): " + cause.message());
@@ -178,13 +201,17 @@ base::StatusOr<StudyProgress> StudyEngine::Progress() {
     if (!open.ok()) return StorageFailure(Operation::kAdminRead, open.status());
     auto counts = store.Counts(study_->study_id());
     if (!counts.ok()) return StorageFailure(Operation::kAdminRead, counts.status());
+    auto versions = store::ProtocolVersionStore(*db).Versions(study_->study_id());
+    if (!versions.ok()) return StorageFailure(Operation::kAdminRead, versions.status());
     return StudyProgress{{study_->study_id(), protocol().title, *open},
                          counts->participants,
                          counts->completed,
                          counts->answers,
                          counts->previews,
                          "/s/" + UrlEncode(study_->study_id()) +
-                             "?preview=" + PreviewKey(options_.secret_key, study_->study_id())};
+                             "?preview=" + PreviewKey(options_.secret_key, study_->study_id()),
+                         study_->protocol_version(),
+                         std::move(versions).value()};
   });
 }
 
@@ -211,7 +238,7 @@ base::Status StudyEngine::SetStudyOpen(bool open) {
 base::StatusOr<bool> StudyEngine::HasParticipant(std::string_view token) {
   return NoThrow<base::StatusOr<bool>>(*this, [&]() -> base::StatusOr<bool> {
     auto session = sessions_.Find(token);
-    if (!session.ok()) return StorageFailure(Operation::kLoadStep, session.status());
+    if (!session.ok()) return Failure(Operation::kLoadStep, session.status());
     return *session != nullptr;
   });
 }
@@ -222,9 +249,9 @@ base::StatusOr<bool> StudyEngine::Withdraw(std::string_view token, const json& b
       return base::Status::InvalidArgument(
           "confirm", "send {\"confirm\": true} to withdraw and delete your data");
     auto session = sessions_.Find(token);
-    if (!session.ok()) return StorageFailure(Operation::kWithdraw, session.status());
+    if (!session.ok()) return Failure(Operation::kWithdraw, session.status());
     if (!*session) return UnknownLink();
-    if (!protocol().allow_withdrawal)
+    if (!(*session)->study->protocol().allow_withdrawal)
       return base::Status::PermissionDenied(
           "", "this study does not offer withdrawal here; contact the researchers");
     std::lock_guard lock((*session)->mutex);  // no request of theirs runs meanwhile
@@ -243,7 +270,7 @@ base::StatusOr<int> StudyEngine::RecordClientEvents(std::string_view token, cons
     auto batch = ParseClientEvents(body);
     if (!batch.ok()) return batch.status();
     auto session = sessions_.Find(token);
-    if (!session.ok()) return StorageFailure(Operation::kSaveEvents, session.status());
+    if (!session.ok()) return Failure(Operation::kSaveEvents, session.status());
     if (!*session) return UnknownLink();
     const std::int64_t participant = (*session)->row.id;  // fixed once loaded: no lock needed
     auto db = study_->pool().Acquire();
@@ -323,13 +350,13 @@ base::StatusOr<json> StudyEngine::CurrentStep(std::string_view token) {
   return NoThrow<base::StatusOr<json>>(*this, [&]() -> base::StatusOr<json> {
     for (int attempt = 0; attempt < kAttempts; ++attempt) {
       auto session = sessions_.Find(token);
-      if (!session.ok()) return StorageFailure(Operation::kLoadStep, session.status());
+      if (!session.ok()) return Failure(Operation::kLoadStep, session.status());
       if (!*session) return UnknownLink();
       std::lock_guard lock((*session)->mutex);
       auto current = Current(**session);
       if (!current.ok()) return StorageFailure(Operation::kLoadStep, current.status());
       if (!*current) continue;
-      return StepJson(*study_, **session, (*session)->current_index());
+      return StepJson(*(*session)->study, **session, (*session)->current_index());
     }
     return kBusy;
   });
@@ -340,7 +367,7 @@ base::StatusOr<SubmitReply> StudyEngine::SubmitStep(std::string_view token,
   return NoThrow<base::StatusOr<SubmitReply>>(*this, [&]() -> base::StatusOr<SubmitReply> {
     for (int attempt = 0; attempt < kAttempts; ++attempt) {
       auto session = sessions_.Find(token);
-      if (!session.ok()) return StorageFailure(Operation::kSaveAnswer, session.status());
+      if (!session.ok()) return Failure(Operation::kSaveAnswer, session.status());
       if (!*session) return UnknownLink();
       std::lock_guard lock((*session)->mutex);
       auto current = Current(**session);
@@ -411,14 +438,14 @@ base::StatusOr<SubmitReply> StudyEngine::Submit(Session& session, std::string_vi
   if (index < 0) return base::Status::NotFound("step_id", "no such step for this participant");
   auto conflict = [&](base::Status status) {
     return std::move(status).WithDetail(
-        json{{"current", StepJson(*study_, session, current)}}.dump());
+        json{{"current", StepJson(*session.study, session, current)}}.dump());
   };
   const std::string request_sha = Sha256Hex(body.dump());
   const store::StepRow& step = session.steps[static_cast<size_t>(index)];
   const StepType& type = StepTypeFor(step.kind);
   if (step.request_sha256) {  // answered before: the same request again gets the same reply
     if (*step.request_sha256 == request_sha && index < current)
-      return SubmitReply{StepJson(*study_, session, index + 1), type.ReplayReply()};
+      return SubmitReply{StepJson(*session.study, session, index + 1), type.ReplayReply()};
     return conflict(base::Status::Conflict("step_id", "this step was already answered"));
   }
   const PlannedStep& planned = session.plan[static_cast<size_t>(index)];
@@ -434,7 +461,7 @@ base::StatusOr<SubmitReply> StudyEngine::Submit(Session& session, std::string_vi
       if (updated && planned.block_position == block_position) return &*updated;
       if (auto it = session.blocks.find(block_position); it != session.blocks.end())
         return &it->second;
-      auto replayed = ReplayBlockPosterior(*study_, session, block_position);
+      auto replayed = ReplayBlockPosterior(*session.study, session, block_position);
       if (!replayed.ok()) return replayed.status();
       return &(session.blocks[block_position] = std::move(replayed).value());  // committed state
     };
@@ -442,7 +469,7 @@ base::StatusOr<SubmitReply> StudyEngine::Submit(Session& session, std::string_vi
 
   const PosteriorSource this_posterior = posterior_of(planned.block_position);
   const AnswerContext answer{
-      {*study_, session.row, planned, this_posterior}, step, session.attempts, request_sha};
+      {*session.study, session.row, planned, this_posterior}, step, session.attempts, request_sha};
   auto accepted = type.Accept(answer, body);
   if (!accepted.ok()) {
     if (accepted.status().code() == base::StatusCode::kConflict) return conflict(accepted.status());
@@ -450,7 +477,7 @@ base::StatusOr<SubmitReply> StudyEngine::Submit(Session& session, std::string_vi
   }
   StepWrite& write = *accepted;
   if (write.already_stored)
-    return SubmitReply{StepJson(*study_, session, current), std::move(write.reply)};
+    return SubmitReply{StepJson(*session.study, session, current), std::move(write.reply)};
   if (write.posterior) updated = std::move(write.posterior);
 
   ParticipantStatus status = session.row.status == ParticipantStatus::kStarted
@@ -463,7 +490,8 @@ base::StatusOr<SubmitReply> StudyEngine::Submit(Session& session, std::string_vi
     const int next_index = index + 1;
     const int next_block =
         write.declined ? -1 : session.plan[static_cast<size_t>(next_index)].block_position;
-    auto made = MakeStep(*study_, session, next_index, write.declined, posterior_of(next_block));
+    auto made =
+        MakeStep(*session.study, session, next_index, write.declined, posterior_of(next_block));
     if (!made.ok()) return Failure(Operation::kSaveAnswer, made.status());
     next = std::move(made).value();
     next->row.shown_at = UtcTimestamp(study_->Now());  // served with this reply, once committed
@@ -490,7 +518,7 @@ base::StatusOr<SubmitReply> StudyEngine::Submit(Session& session, std::string_vi
     session.attempts.clear();
   }
   if (!IsActive(status)) session.blocks.clear();  // no more learning
-  return SubmitReply{StepJson(*study_, session, new_current), std::move(write.reply)};
+  return SubmitReply{StepJson(*session.study, session, new_current), std::move(write.reply)};
 }
 
 }  // namespace scalestudy::study

@@ -14,7 +14,9 @@
 
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -22,6 +24,7 @@
 
 #include "base/status.h"
 #include "learner/trajectory_set.h"
+#include "store/protocol_version_store.h"
 #include "store/study_export.h"
 #include "study/fifo_gate.h"
 #include "study/protocol.h"
@@ -60,6 +63,8 @@ struct StudyProgress {
   std::int64_t participants = 0, completed = 0, answers = 0;  // previews left out
   std::int64_t previews = 0;
   std::string preview_link;  // /s/<study>?preview=<key> (registration.h: PreviewKey)
+  int protocol_version = 1;  // the one this server registers new participants under
+  std::vector<store::ProtocolVersionRow> versions;  // oldest first
 };
 
 // The reply to an accepted answer: the step now shown (JSON, docs/api.md) and the step type's
@@ -121,6 +126,9 @@ class StudyEngine {
   base::Status SetStudyOpen(bool open);
   // Every export table (store/study_export.h), read on one connection.
   base::StatusOr<std::vector<store::Table>> ExportTables();
+  // The context serving protocol version `version` (study/protocol_versions.h): the current one,
+  // or another stored one, loaded from the database on first use and kept as long as the engine.
+  base::StatusOr<const StudyContext*> VersionContext(int version);
 
   // What a request was doing when the database failed (its kUnavailable message says so).
   enum class Operation : int;
@@ -143,8 +151,10 @@ class StudyEngine {
   // the server's, else as it is (the participant's).
   base::Status Failure(Operation operation, const base::Status& cause) const;
 
-  std::unique_ptr<StudyContext> study_;
+  std::unique_ptr<StudyContext> study_;  // the current protocol version
   EngineOptions options_;
+  std::mutex versions_mutex_;  // guards older_versions_
+  std::map<int, std::unique_ptr<StudyContext>> older_versions_;
   std::unique_ptr<FifoGate> learning_gate_;
   SessionCache sessions_;
 };

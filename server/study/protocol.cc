@@ -656,6 +656,7 @@ base::StatusOr<Protocol> ParseProtocol(std::string_view json_text, std::string_v
     return Status::Error(std::string(source) + ": " + s.message());
   }
   protocol.source_text = std::string(json_text);
+  protocol.source_dir = base_dir;
   for (std::string& warning : protocol.warnings) warning = std::string(source) + ": " + warning;
   return protocol;
 }

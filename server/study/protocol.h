@@ -174,6 +174,7 @@ struct Protocol {
   bool allow_withdrawal = false;
 
   std::string source_text;  // the protocol file as read (stored with the study)
+  std::string source_dir;   // the folder its relative paths were resolved against
   // What is valid but probably a mistake, each naming its JSON path (texts that say "left" or
   // "right" instead of {A} and {B}). check-protocol and serve print them.
   std::vector<std::string> warnings;

@@ -153,6 +153,7 @@ base::StatusOr<Registration> Register(const StudyContext& study, const Registrat
         protocol.conditions[static_cast<size_t>(ConditionOfSlot(protocol, *slot))].id;
   participant.label = fields["label"];
   participant.preview = preview;
+  participant.protocol_version = study.protocol_version();
   participant.client_request_sha256 = client_request_sha;
   if (keep_ids) {
     participant.prolific_pid = fields["prolific_pid"];

@@ -71,10 +71,13 @@ base::StatusOr<std::shared_ptr<Session>> SessionCache::Load(const std::string& t
   if (!row.ok()) return base::Status::Unavailable(row.status().message());
   if (!row->has_value() || (*row)->study_id != study_.study_id()) return std::shared_ptr<Session>();
   session->row = **row;
+  auto version = versions_(session->row.protocol_version);
+  if (!version.ok()) return version.status();
+  session->study = *version;
   auto order = store.LoadBlockOrder(session->row.id);
   if (!order.ok()) return base::Status::Unavailable(order.status().message());
   session->block_order = *order;
-  session->plan = PlanSteps(study_.protocol(), session->block_order);
+  session->plan = PlanSteps(session->study->protocol(), session->block_order);
   auto steps = store.LoadSteps(session->row.id);
   if (!steps.ok()) return base::Status::Unavailable(steps.status().message());
   session->steps = *steps;

@@ -7,6 +7,7 @@
 #define SERVER_STUDY_SESSION_H_
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -36,6 +37,9 @@ struct BlockPosterior {
 struct Session {
   std::mutex mutex;    // serialises this participant's requests
   bool stale = false;  // set when a write failed: the next request reloads from the database
+  // The protocol version the participant registered under (row.protocol_version): what serves
+  // them to the end. Owned by the engine, which outlives its sessions.
+  const StudyContext* study = nullptr;
   std::string token_sha256;
   store::ParticipantRow row;
   std::vector<int> block_order;
@@ -57,7 +61,8 @@ base::StatusOr<BlockPosterior> ReplayBlockPosterior(const StudyContext& study,
 
 class SessionCache {
  public:
-  explicit SessionCache(const StudyContext& study) : study_(study) {}
+  SessionCache(const StudyContext& study, VersionContexts versions)
+      : study_(study), versions_(std::move(versions)) {}
 
   // The participant of `token`, loaded from the database on first use; null for an unknown token
   // (or one of another study). An error only when the database fails.
@@ -70,7 +75,8 @@ class SessionCache {
  private:
   base::StatusOr<std::shared_ptr<Session>> Load(const std::string& token_sha256);
 
-  const StudyContext& study_;
+  const StudyContext& study_;  // the current version: the study id
+  VersionContexts versions_;
   std::mutex mutex_;                                                    // guards the map only
   std::unordered_map<std::string, std::shared_ptr<Session>> sessions_;  // by token hash
 };

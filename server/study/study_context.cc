@@ -1,7 +1,7 @@
 #include "study/study_context.h"
 
-#include "store/admin_store.h"
 #include "store/migrations.h"
+#include "study/protocol_versions.h"
 #include "study/token.h"
 
 namespace scalestudy::study {
@@ -9,25 +9,42 @@ namespace scalestudy::study {
 base::StatusOr<std::unique_ptr<StudyContext>> StudyContext::Open(Protocol protocol,
                                                                  learner::TrajectorySet set,
                                                                  StudyContextOptions options) {
+  std::string set_sha256 = TrajectorySetSha256(set);
+  int version = 1;
   {
     auto db = store::Database::Open(options.database);
     if (!db.ok()) return db.status();
     if (auto migrated = store::Migrate(**db); !migrated.ok()) return migrated.status();
-    if (base::Status s = store::AdminStore(**db).EnsureStudy(
-            protocol.study_id, protocol.title, protocol.source_text,
-            Sha256Hex(protocol.source_text), protocol.open);
-        !s.ok())
-      return s;
+    auto settled = SettleProtocolVersion(**db, protocol, set_sha256);
+    if (!settled.ok()) return settled.status();
+    version = settled->version;
   }
-  std::unique_ptr<StudyContext> context(
-      new StudyContext(std::move(protocol), std::move(set), std::move(options)));
-  auto learner = StudyLearner::Create(context->protocol_, context->set_);
+  std::unique_ptr<StudyContext> context(new StudyContext(
+      std::move(protocol), version, std::make_shared<const learner::TrajectorySet>(std::move(set)),
+      std::move(set_sha256), std::move(options)));
+  auto learner = StudyLearner::Create(context->protocol_, *context->set_);
   if (!learner.ok()) return learner.status();
   context->learner_ = std::move(learner).value();
   auto pool = store::ConnectionPool::Open(context->options_.database,
                                           context->options_.database_connections);
   if (!pool.ok()) return pool.status();
   context->pool_ = std::move(pool).value();
+  return context;
+}
+
+base::StatusOr<std::unique_ptr<StudyContext>> StudyContext::ForVersion(
+    const store::ProtocolVersionRow& version) const {
+  if (version.trajectory_set_sha256 && *version.trajectory_set_sha256 != set_sha256_)
+    return base::Status::Error("version " + std::to_string(version.version) + " of study '" +
+                               study_id() + "' was served with another trajectory set");
+  auto protocol = StoredVersionProtocol(study_id(), version, protocol_.source_dir);
+  if (!protocol.ok()) return protocol.status();
+  std::unique_ptr<StudyContext> context(
+      new StudyContext(std::move(protocol).value(), version.version, set_, set_sha256_, options_));
+  auto learner = StudyLearner::Create(context->protocol_, *context->set_);
+  if (!learner.ok()) return learner.status();
+  context->learner_ = std::move(learner).value();
+  context->pool_ = pool_;
   return context;
 }
 
@@ -40,12 +57,12 @@ WallClock::time_point StudyContext::Now() const {
 }
 
 std::string StudyContext::MediaUrl(int trajectory, std::string_view extension) const {
-  return "/media/" + UrlEncode(protocol_.study_id) + "/" + UrlEncode(set_.ids()[trajectory]) +
+  return "/media/" + UrlEncode(protocol_.study_id) + "/" + UrlEncode(set_->ids()[trajectory]) +
          std::string(extension);
 }
 
 nlohmann::json StudyContext::TrajectoryJson(int trajectory) const {
-  return {{"id", set_.ids()[trajectory]},
+  return {{"id", set_->ids()[trajectory]},
           {"video", MediaUrl(trajectory, ".mp4")},
           {"poster", MediaUrl(trajectory, ".jpg")}};
 }

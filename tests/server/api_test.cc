@@ -496,7 +496,7 @@ TEST_F(StudyApiTest, WithdrawalIsRefusedWhenTheProtocolDoesNotOfferIt) {
       404);
 }
 
-TEST_F(StudyApiTest, ChangedSecretOrProtocolIsRefusedAtStart) {
+TEST_F(StudyApiTest, ChangedSecretOrBreakingProtocolIsRefusedAtStart) {
   Start();
   Api api(server_->url());
   NewParticipant(api);
@@ -505,12 +505,24 @@ TEST_F(StudyApiTest, ChangedSecretOrProtocolIsRefusedAtStart) {
                                                  {db_, "another secret of 32 bytes!!!!!", 1});
   ASSERT_FALSE(wrong_secret.ok());
   EXPECT_NE(wrong_secret.status().message().find("secret"), std::string::npos);
+  // A change that would break the stored answers (a block removed) is refused with the reason;
+  // a harmless one becomes version 2 (protocol_versions_test.cc walks that through).
+  study::Protocol broken = protocol_;
+  const std::string removed = broken.blocks.back().id;
+  broken.blocks.pop_back();
+  broken.source_text += " ";
+  auto refused = study::StudyEngine::Create(broken, SetFor(protocol_),
+                                            {db_, "0123456789abcdef0123456789abcdef", 1});
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.status().message().find("block '" + removed + "'"), std::string::npos)
+      << refused.status().message();
+  EXPECT_NE(refused.status().message().find("new study id"), std::string::npos);
   study::Protocol changed = protocol_;
   changed.source_text += " ";
-  auto changed_protocol = study::StudyEngine::Create(changed, SetFor(protocol_),
-                                                     {db_, "0123456789abcdef0123456789abcdef", 1});
-  ASSERT_FALSE(changed_protocol.ok());
-  EXPECT_NE(changed_protocol.status().message().find("new study id"), std::string::npos);
+  auto accepted = study::StudyEngine::Create(changed, SetFor(protocol_),
+                                             {db_, "0123456789abcdef0123456789abcdef", 1});
+  ASSERT_TRUE(accepted.ok()) << accepted.status().message();
+  EXPECT_EQ((*accepted)->context().protocol_version(), 2);
 }
 
 TEST_F(StudyApiTest, DecliningConsentEndsTheStudyWithoutACode) {

@@ -338,7 +338,10 @@ TEST_F(ExportTest, TwoStudiesOnOneDatabaseExportApart) {
     std::set<std::int64_t> ids;
     for (const auto& row : tables[1].rows) ids.insert(std::get<std::int64_t>(row[0]));
     for (const store::Table& table : tables) {
-      if (table.name == "study") continue;
+      if (table.name == "study" || table.name == "protocol_versions") {
+        for (const auto& row : table.rows) EXPECT_EQ(std::get<std::string>(row[0]), study);
+        continue;
+      }
       for (const auto& row : table.rows)
         EXPECT_TRUE(ids.count(std::get<std::int64_t>(row[0]))) << study << ": " << table.name;
     }
@@ -365,10 +368,10 @@ TEST_F(ExportTest, CommandWritesDatedFiles) {
   std::set<std::string> names;
   for (const auto& entry : std::filesystem::directory_iterator(out))
     names.insert(entry.path().filename().string().substr(23));  // after demo_driver_YYYY-MM-DD_
-  EXPECT_EQ(names, (std::set<std::string>{"all.json", "answers.csv", "attention_checks.csv",
-                                          "client_events.csv", "participants.csv",
-                                          "participants_wide.csv", "study.csv", "quiz_attempts.csv",
-                                          "ratings.csv", "surveys.csv"}));
+  EXPECT_EQ(names, (std::set<std::string>{
+                       "all.json", "answers.csv", "attention_checks.csv", "client_events.csv",
+                       "participants.csv", "participants_wide.csv", "protocol_versions.csv",
+                       "study.csv", "quiz_attempts.csv", "ratings.csv", "surveys.csv"}));
   EXPECT_EQ(ExportCommand({"--db", dir_ + "/missing.sqlite3", "--out", out}), 1);
   EXPECT_EQ(ExportCommand({"--db", db_, "--out", out, "--format", "xml"}), 2);
 }

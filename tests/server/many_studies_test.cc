@@ -175,9 +175,13 @@ TEST_F(ManyStudiesTest, RereadingTheFolderAddsClosesAndKeepsWhatItCannotChange) 
             201);
 
   EXPECT_EQ(json::parse(api.Get("/api/admin/me", admin())->body)["can_reread_studies"], true);
-  // A new file, a changed one of a study with a participant, one that takes another's id.
+  // A new file, a change of a study with a participant that would break its stored answers (a
+  // block removed), one that takes another's id.
   WriteProtocol("fetch_pilot", "lab_serving");
-  WriteProtocol("demo_driver", "lab_driving", [](json& p) { p["study"]["title"] = "Changed"; });
+  WriteProtocol("demo_driver", "lab_driving", [](json& p) {
+    p["study"]["title"] = "Changed";
+    p["blocks"].erase(p["blocks"].size() - 1);
+  });
   WriteProtocol("demo_driver", "lab_zcopy", [](json& p) { p["study"]["id"] = "lab_serving"; });
   auto reread = api.Post("/api/admin/reload", admin(), "", "application/json");
   ASSERT_EQ(reread->status, 200) << reread->body;
@@ -187,13 +191,25 @@ TEST_F(ManyStudiesTest, RereadingTheFolderAddsClosesAndKeepsWhatItCannotChange) 
   ASSERT_EQ(report["refused"].size(), 2u) << report.dump();
   // In the folder's order (by file name).
   EXPECT_EQ(report["refused"][0]["file"], file_of("lab_driving"));
-  EXPECT_NE(report["refused"][0]["reason"].get<std::string>().find("keeps being served"),
-            std::string::npos);
+  const std::string reason = report["refused"][0]["reason"];
+  EXPECT_NE(reason.find("keeps being served"), std::string::npos) << reason;
+  EXPECT_NE(reason.find("block 'validation' (position 3) was removed"), std::string::npos)
+      << reason;
   EXPECT_EQ(report["refused"][1]["file"], file_of("lab_zcopy"));
   EXPECT_NE(report["refused"][1]["reason"].get<std::string>().find("already the study of"),
             std::string::npos);
   // The refused change left the running study as it was.
   EXPECT_NE(api.Get("/api/studies/lab_driving")->body.find("self-driving"), std::string::npos);
+  // A harmless change (the title) becomes the study's version 2.
+  WriteProtocol("demo_driver", "lab_driving", [](json& p) { p["study"]["title"] = "Changed"; });
+  report = folder.Reread().value();
+  EXPECT_EQ(report["reloaded"], json::array({"lab_driving"})) << report.dump();
+  EXPECT_NE(api.Get("/api/studies/lab_driving")->body.find("Changed"), std::string::npos);
+  const json progress = json::parse(api.Get("/api/admin/studies/lab_driving", admin())->body);
+  EXPECT_EQ(progress["protocol_version"], 2);
+  ASSERT_EQ(progress["protocol_versions"].size(), 2u) << progress.dump();
+  EXPECT_EQ(progress["protocol_versions"][0]["participants"], 1);
+  EXPECT_EQ(progress["protocol_versions"][1]["participants"], 0);
   EXPECT_EQ(api.Post("/api/studies/lab_serving/participants", "{}", "application/json")->status,
             201);
 
@@ -234,7 +250,9 @@ TEST_F(ManyStudiesTest, AFileThatCannotBeServedIsRefusedAndTheOthersAreServed) {
     p["study"]["id"] = "lab_a";
     p["study"]["title"] = "Another protocol under lab_a's id";
   });
-  WriteProtocol("demo_driver", "lab_c", [](json& p) { p["study"]["title"] = "Edited"; });
+  WriteProtocol("demo_driver", "lab_c", [](json& p) {
+    p["blocks"][0]["feedback"] = {{"type", "soft_choice"}};
+  });
   auto stored_sha = [&] {
     auto db = store::Database::Open(db_path()).value();
     return store::AdminStore(*db).StoredProtocolSha256("lab_a").value();
@@ -251,8 +269,11 @@ TEST_F(ManyStudiesTest, AFileThatCannotBeServedIsRefusedAndTheOthersAreServed) {
   EXPECT_NE((*loaded)["refused"][0]["reason"].get<std::string>().find(file_of("lab_a")),
             std::string::npos);
   EXPECT_EQ((*loaded)["refused"][1]["file"], file_of("lab_c"));
-  EXPECT_NE((*loaded)["refused"][1]["reason"].get<std::string>().find("already has 1 participants"),
-            std::string::npos);
+  EXPECT_NE((*loaded)["refused"][1]["reason"].get<std::string>().find(
+                "version 1 has 1 participant whose stored answers would not fit it: block "
+                "'scale_information' changed its feedback type from scale to soft_choice"),
+            std::string::npos)
+      << (*loaded)["refused"][1]["reason"];
   // Fixed (the edit undone), a reread serves it.
   WriteProtocol("demo_driver", "lab_c");
   std::filesystem::remove(file_of("lab_b"));
@@ -261,7 +282,8 @@ TEST_F(ManyStudiesTest, AFileThatCannotBeServedIsRefusedAndTheOthersAreServed) {
 
   // Every file refused: nothing to serve, and the reasons say why.
   std::filesystem::remove(file_of("lab_a"));
-  WriteProtocol("demo_driver", "lab_c", [](json& p) { p["study"]["title"] = "Edited again"; });
+  WriteProtocol("demo_driver", "lab_c",
+                [](json& p) { p["blocks"][0]["feedback"]["epsilon"] = 0.2; });
   loaded = StudiesFolder(FolderOptions()).LoadFolder(dir_ + "/studies");
   ASSERT_FALSE(loaded.ok());
   EXPECT_NE(loaded.status().message().find("no study can be served"), std::string::npos)

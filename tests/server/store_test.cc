@@ -17,6 +17,7 @@
 #include "store/database.h"
 #include "store/migrations.h"
 #include "store/participant_store.h"
+#include "store/protocol_version_store.h"
 #include "store/sqlite_database.h"
 #include "store/study_copy.h"
 #include "test_databases.h"
@@ -470,25 +471,43 @@ TEST_P(StoreTest, TheLinkSecretFingerprintIsSettledOnce) {
   EXPECT_EQ(Count(*db, "SELECT count(*) FROM link_secrets"), 1);
 }
 
-TEST_P(StoreTest, AStudyIsStoredOnceAndItsProtocolKeptWhileItHasParticipants) {
+TEST_P(StoreTest, AStudyIsStoredOnceAndKeepsEveryProtocolVersion) {
   auto db = Open();
   ASSERT_TRUE(Migrate(*db).ok());
+  ProtocolVersionStore versions(*db);
   AdminStore admin(*db);
-  ASSERT_TRUE(admin.EnsureStudy("s", "Title", "{}", "h1", true).ok());
-  ASSERT_TRUE(admin.EnsureStudy("s", "Title", "{}", "h1", true).ok());
-  ASSERT_TRUE(admin.EnsureStudy("s", "Changed", "{\"a\": 1}", "h2", false).ok());  // no one yet
+  ASSERT_TRUE(versions.InsertStudy("s", "Title", {"{}", "h1", "set"}, false).ok());
+  ASSERT_TRUE(versions.InsertStudy("s", "Other", {"{\"a\": 1}", "h2", "set"}, true).ok());
+  EXPECT_EQ(admin.StoredProtocolSha256("s").value(), "h1");  // the first one stays
   EXPECT_FALSE(admin.IsOpen("s").value());
-  ASSERT_TRUE(admin.SetOpen("s", true).ok());
-  EXPECT_TRUE(admin.IsOpen("s").value());
   NewParticipant p;
   p.study_id = "s";
   p.token_sha256 = "x";
   p.token_nonce = "n";
-  EXPECT_GT(ParticipantStore(*db).InsertParticipant(p).value(), 0);
-  const Status changed = admin.EnsureStudy("s", "Again", "{}", "h3", true);
-  ASSERT_FALSE(changed.ok());
-  EXPECT_NE(changed.message().find("already has 1 participants"), std::string::npos);
-  EXPECT_EQ(admin.Counts("s").value().participants, 1);
+  ASSERT_GT(ParticipantStore(*db).InsertParticipant(p).value(), 0);
+  EXPECT_TRUE(versions.InsertVersion("s", 2, {"{\"b\": 2}", "h3", "set"}).value());
+  EXPECT_FALSE(versions.InsertVersion("s", 2, {"{\"c\": 3}", "h4", "set"}).value());  // taken
+  ASSERT_TRUE(versions.MakeCurrent("s", 2, "Second", std::nullopt).ok());
+  EXPECT_EQ(versions.CurrentVersion("s").value(), 2);
+  EXPECT_EQ(admin.StoredProtocolSha256("s").value(), "h3");
+  EXPECT_FALSE(admin.IsOpen("s").value());  // no `open`: unchanged
+  p.token_sha256 = "y";
+  p.protocol_version = 2;
+  ASSERT_GT(ParticipantStore(*db).InsertParticipant(p).value(), 0);
+  p.token_sha256 = "z";
+  p.preview = true;
+  ASSERT_GT(ParticipantStore(*db).InsertParticipant(p).value(), 0);
+  auto rows = versions.Versions("s").value();
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].version, 1);
+  EXPECT_EQ(rows[0].protocol_sha256, "h1");
+  EXPECT_EQ(rows[0].participants, 1);
+  EXPECT_EQ(rows[1].participants, 2);
+  EXPECT_EQ(rows[1].previews, 1);
+  EXPECT_EQ(ParticipantStore(*db).FindParticipantByTokenHash("y").value()->protocol_version, 2);
+  ASSERT_TRUE(versions.ReplaceVersion("s", 2, {"{}", "h5", "other set"}).ok());
+  EXPECT_EQ(versions.Versions("s").value()[1].trajectory_set_sha256, "other set");
+  EXPECT_TRUE(versions.Versions("unknown").value().empty());
 }
 
 // copy-db copies every column of every table of a study: a migration that adds one must add it
