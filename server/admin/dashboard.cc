@@ -1,11 +1,13 @@
 #include "admin/dashboard.h"
 
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "analysis/study_analysis.h"
 #include "store/database.h"
 #include "store/response_store.h"
 #include "store/study_results.h"
+#include "study/protocol_versions.h"
 #include "study/step_plan.h"
 
 namespace scalestudy::admin {
@@ -78,13 +80,22 @@ json JsonArray(const std::string& text) {
 
 }  // namespace
 
+const study::StudyContext& Dashboard::VersionOf(int protocol_version) const {
+  if (!versions_ || protocol_version == study_.protocol_version()) return study_;
+  auto context = versions_(protocol_version);
+  if (context.ok()) return **context;
+  study_.Log("dashboard: protocol version " + std::to_string(protocol_version) +
+             " shown as the current one: " + context.status().message());
+  return study_;
+}
+
 base::StatusOr<json> Dashboard::Participants() {
   auto loaded = LoadStudyState(study_, *study_.pool().Acquire());
   if (!loaded.ok()) return loaded.status();
   const StudyState& state = *loaded;
-  const study::Protocol& protocol = study_.protocol();
   json rows = json::array();
   for (const auto& p : state.participants) {
+    const study::Protocol& protocol = VersionOf(p.protocol_version).protocol();
     json order = json::array();
     for (int index : p.block_order) order.push_back(protocol.blocks.at(index).id);
     rows.push_back(
@@ -92,6 +103,7 @@ base::StatusOr<json> Dashboard::Participants() {
          {"label", OrNull(p.label)},
          {"condition", OrNull(p.condition)},
          {"preview", p.preview},
+         {"protocol_version", p.protocol_version},
          {"prolific_pid", OrNull(p.prolific_pid)},
          {"status", ShownStatus(p)},
          {"stored_status", std::string(study::ToString(p.status))},
@@ -109,19 +121,18 @@ base::StatusOr<json> Dashboard::Participants() {
          {"attention_checks",
           {{"passed", p.attention_checks_passed}, {"failed", p.attention_checks_failed}}}});
   }
-  return json{{"study", protocol.study_id},
+  return json{{"study", study_.study_id()},
               {"counts", state.counts},
               {"timed_out_after_seconds", kTimedOutAfterSeconds},
               {"participants", rows}};
 }
 
 base::StatusOr<json> Dashboard::Participant(std::int64_t participant_id) {
-  const study::Protocol& protocol = study_.protocol();
   std::vector<store::ParticipantResults> found;
   std::vector<store::PosteriorSnapshotRow> snapshots;
   {
     auto db = study_.pool().Acquire();
-    auto results = store::LoadParticipantResults(*db, protocol.study_id, participant_id);
+    auto results = store::LoadParticipantResults(*db, study_.study_id(), participant_id);
     if (!results.ok()) return StorageError(study_, results.status());
     if (results->empty()) return base::Status::NotFound("participant", "no such participant");
     auto stored = store::ResponseStore(*db).LoadPosteriorSnapshots(results->front().id);
@@ -130,6 +141,7 @@ base::StatusOr<json> Dashboard::Participant(std::int64_t participant_id) {
     snapshots = std::move(stored).value();
   }
   const store::ParticipantResults& p = found.front();
+  const study::Protocol& protocol = VersionOf(p.protocol_version).protocol();
   auto block_id = [&](int position) {
     return position < static_cast<int>(p.block_order.size())
                ? protocol.blocks.at(p.block_order[position]).id
@@ -190,6 +202,7 @@ base::StatusOr<json> Dashboard::Participant(std::int64_t participant_id) {
   return json{{"id", p.id},
               {"label", OrNull(p.label)},
               {"condition", OrNull(p.condition)},
+              {"protocol_version", p.protocol_version},
               {"prolific_pid", OrNull(p.prolific_pid)},
               {"status", ShownStatus(p)},
               {"current_step", p.current_step},
@@ -236,8 +249,10 @@ base::StatusOr<json> Dashboard::Summary() {
     }
   }
   for (const auto& [p, snapshots] : to_measure) {
-    auto measured = analysis::MeasureParticipant(protocol, study_.learner(), *p, snapshots,
-                                                 analysis::PosteriorSource::kStoredOrReplay);
+    const study::StudyContext& version = VersionOf(p->protocol_version);
+    auto measured =
+        analysis::MeasureParticipant(version.protocol(), version.learner(), *p, snapshots,
+                                     analysis::PosteriorSource::kStoredOrReplay);
     if (!measured.ok()) {
       study_.Log("dashboard summary of participant " + std::to_string(p->id) + ": " +
                  measured.status().message());
@@ -248,7 +263,18 @@ base::StatusOr<json> Dashboard::Summary() {
     completed_measures_.emplace(p->id, *measured);
     measures.push_back(std::move(measured).value());
   }
-  json body = analysis::AnalysisJson(analysis::Analyze(protocol, std::move(measures)));
+  // Each participant measured under their own version; the versions pooled are named, with
+  // where their learning differs (as `analyze` would refuse to pool them).
+  std::set<int> versions;
+  for (const auto& m : measures) versions.insert(m.protocol_version);
+  analysis::StudyAnalysis analysed = analysis::Analyze(protocol, std::move(measures));
+  analysed.protocol_versions.assign(versions.begin(), versions.end());
+  for (int v : versions)
+    if (auto difference = study::LearningDifference(protocol, VersionOf(v).protocol());
+        difference && !analysed.pooled_difference)
+      analysed.pooled_difference = "versions " + std::to_string(study_.protocol_version()) +
+                                   " and " + std::to_string(v) + " differ in " + *difference;
+  json body = analysis::AnalysisJson(analysed);
   body["counts"] = state.counts;
   return body;
 }

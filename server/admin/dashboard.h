@@ -25,8 +25,10 @@ inline constexpr std::int64_t kTimedOutAfterSeconds = 30 * 60;
 class Dashboard {
  public:
   // Holds a reference to `study` (its protocol, trajectory set, learner and pool), which must
-  // outlive the dashboard. Thread-safe.
-  explicit Dashboard(const study::StudyContext& study) : study_(study) {}
+  // outlive the dashboard; `versions` gives each participant's protocol version (the engine's
+  // StudyEngine::VersionContext; null: every participant is shown under `study`). Thread-safe.
+  explicit Dashboard(const study::StudyContext& study, study::VersionContexts versions = nullptr)
+      : study_(study), versions_(std::move(versions)) {}
 
   // GET /api/admin/studies/{study}/participants: every participant's status, step, last seen,
   // block order and answer count, and the counts by status (withdrawn and deleted included).
@@ -40,7 +42,12 @@ class Dashboard {
   base::StatusOr<nlohmann::json> Summary();
 
  private:
+  // The context of the participant's protocol version (the current one if it cannot be loaded:
+  // logged).
+  const study::StudyContext& VersionOf(int protocol_version) const;
+
   const study::StudyContext& study_;
+  study::VersionContexts versions_;
   // Completed participants' measures never change: computed once (a deleted participant's entry
   // is simply no longer asked for).
   std::mutex cache_mutex_;

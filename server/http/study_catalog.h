@@ -23,7 +23,8 @@ struct ServedStudy {
   ServedStudy(std::shared_ptr<study::StudyEngine> served, std::string videos,
               std::string protocol_file = "")
       : engine(std::move(served)),
-        dashboard(engine->context()),
+        dashboard(engine->context(),
+                  [engine = engine.get()](int version) { return engine->VersionContext(version); }),
         videos_dir(std::move(videos)),
         source(std::move(protocol_file)) {}
   const std::string& id() const { return engine->protocol().study_id; }

@@ -144,7 +144,12 @@ function showState(study, counts) {
   const preview = el('p', { id: 'preview' }, 'Preview link (no slot, left out of the counts and the analysis): ',
     el('a', { href: study.preview_link, target: '_blank', rel: 'noopener', text: location.origin + study.preview_link }),
     ' · ' + (study.previews || 0) + ' previews ', removePreviews);
-  document.getElementById('study-state').replaceChildren(preview,
+  // Protocol versions: each participant is served by the one they registered under.
+  const versions = study.protocol_versions || [];
+  const version = el('p', { id: 'protocol-version' }, 'Protocol version ' + study.protocol_version +
+    (versions.length > 1 ? ' (' + versions.map((v) => 'version ' + v.version + ': ' + v.participants +
+      ' participants').join(', ') + '; each participant keeps theirs)' : ''));
+  document.getElementById('study-state').replaceChildren(version, preview,
     el('p', { id: 'counts' }, el('strong', { text: counts.total + ' participants' }), ' · ' +
       study.answers + ' answers · the study is ' + (study.open ? 'open' : 'closed') + ' ', toggle),
     el('p', { class: 'chips' }, ...chips));
@@ -175,7 +180,9 @@ function showOverview(summary) {
   const node = document.getElementById('overview');
   node.replaceChildren(node.firstChild, el('p', { class: 'hint-left', text: summary.participants +
     ' completed participants. Two-sided t-tests between conditions: paired within participants, ' +
-    "Welch's between participants (between-subject conditions)." }), charts,
+    "Welch's between participants (between-subject conditions)." +
+    (summary.pooled_difference ? ' Protocol versions pooled although ' + summary.pooled_difference +
+      ' (analyze refuses this unless told --pool-versions).' : '') }), charts,
   summary.comparisons.length ? tests : el('p', { text: 'Tests need two completed participants.' }));
 }
 
