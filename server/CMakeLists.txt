@@ -26,6 +26,12 @@ target_include_directories(scalestudy_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(scalestudy_store PUBLIC base scalestudy_vocabulary SQLite::SQLite3
   PRIVATE PkgConfig::LIBPQ)
 
+# Video clips for the web: probing (ffprobe), checking and preparing (ffmpeg) a study's clips.
+add_library(scalestudy_media media/subprocess.cc media/clip_probe.cc media/clip_check.cc
+  media/clip_preparation.cc)
+target_include_directories(scalestudy_media PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(scalestudy_media PUBLIC base nlohmann_json::nlohmann_json Threads::Threads)
+
 # The study: protocols, step plans, tokens and the engine. No HTTP.
 add_library(scalestudy_study study/protocol.cc study/step_plan.cc study/token.cc
   study/server_secret.cc study/study_learner.cc study/responses.cc study/client_events.cc study/utc_time.cc
@@ -39,7 +45,7 @@ target_include_directories(scalestudy_study PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 # Experimenters' passwords: argon2id from libsodium (Debian libsodium-dev).
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
-target_link_libraries(scalestudy_study PUBLIC learner scalestudy_vocabulary scalestudy_store nlohmann_json::nlohmann_json
+target_link_libraries(scalestudy_study PUBLIC learner scalestudy_vocabulary scalestudy_store scalestudy_media nlohmann_json::nlohmann_json
   Threads::Threads PRIVATE OpenSSL::Crypto PkgConfig::SODIUM)
 
 # Export formats (CSV, wide table, JSON) for experimenters.
@@ -83,6 +89,7 @@ target_link_libraries(scalestudy_http PUBLIC scalestudy_study scalestudy_request
 # Command-line application: subcommands wiring the learner, environments and the store.
 add_library(scalestudy_cli
   cli/check_protocol_command.cc
+  cli/media_command.cc
   cli/envs_command.cc
   cli/migrate_command.cc
   cli/render_command.cc

@@ -82,7 +82,7 @@ add_executable(api_tests server/api_test.cc server/byte_range_test.cc server/exp
   server/client_events_test.cc server/sigma_fit_test.cc server/learned_sigma_study_test.cc
   server/prior_block_study_test.cc server/between_subjects_study_test.cc
   server/protocol_simulation_test.cc server/postgres_study_test.cc server/many_studies_test.cc
-  server/protocol_versions_test.cc)
+  server/protocol_versions_test.cc server/media_test.cc)
 target_link_libraries(api_tests PRIVATE scalestudy_http scalestudy_cli environments GTest::gtest_main)
 # The heavy headers every server test includes, parsed once (Eigen before httplib.h: the latter's
 # <resolv.h> defines _res, a name inside Eigen).

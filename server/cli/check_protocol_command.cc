@@ -1,6 +1,7 @@
 #include <iostream>
 
 #include "cli/commands.h"
+#include "cli/progress_bar.h"
 #include "study/protocol.h"
 #include "study/study_files.h"
 
@@ -28,7 +29,8 @@ base::StatusOr<study::Protocol> Check(const std::string& path, bool protocol_onl
         std::cerr << "warning: " << warning << "\n";
     return protocol;
   }
-  auto files = study::LoadStudyFiles(path, {.require_media = !allow_missing_media});
+  auto files = study::LoadStudyFiles(path, {.require_media = !allow_missing_media,
+                                            .media_progress = ProgressBar("inspecting videos")});
   if (!files.ok()) return files.status();
   for (const std::string& warning : files->warnings) std::cerr << "warning: " << warning << "\n";
   missing_media = files->missing_media.size();

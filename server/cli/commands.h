@@ -35,6 +35,8 @@ int ExportCommand(const std::vector<std::string>& args);
 
 // `scalestudy analyze --db FILE --protocol FILE --out DIR`: the paper's measures and report.
 int AnalyzeCommand(const std::vector<std::string>& args);
+// scalestudy media check DIR | media prepare IN OUT: clips for the web (media/clip_check.h).
+int MediaCommand(const std::vector<std::string>& args);
 
 // `scalestudy backup --db FILE --out FILE`: an online copy of the database and its secret.
 int BackupCommand(const std::vector<std::string>& args);

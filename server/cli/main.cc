@@ -14,6 +14,7 @@ constexpr char kUsage[] =
     "simulated users\n"
     "  envs       generate the driver or Fetch trajectory set (envs generate --help)\n"
     "  render     render a generated set's videos with ffmpeg\n"
+    "  media      check a folder of clips, or prepare a lab's own clips for the web\n"
     "  migrate    create or upgrade a study database (SQLite file or PostgreSQL)\n"
     "  check-protocol  validate study protocol files\n"
     "  serve      run a study: participant pages, JSON API and videos\n"
@@ -38,6 +39,7 @@ int main(int argc, char** argv) {
   if (command == "simulate") return scalestudy::SimulateCommand(args);
   if (command == "envs") return scalestudy::EnvsCommand(args);
   if (command == "render") return scalestudy::RenderCommand(args);
+  if (command == "media") return scalestudy::MediaCommand(args);
   if (command == "migrate") return scalestudy::MigrateCommand(args);
   if (command == "check-protocol") return scalestudy::CheckProtocolCommand(args);
   if (command == "serve") return scalestudy::ServeCommand(args);

@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "cli/commands.h"
+#include "cli/progress_bar.h"
 #include "cli/serve_options.h"
 #include "cli/studies_folder.h"
 #include "http/study_server.h"
@@ -213,9 +214,11 @@ int RunServe(const ServeOptions& options) {
                          .allow_missing_videos = options.allow_missing_videos,
                          .seed = options.seed,
                          .log = log,
-                         .warning = [](const std::string& warning) {
-                           std::cerr << "scalestudy serve: warning: " << warning << "\n";
-                         }});
+                         .warning =
+                             [](const std::string& warning) {
+                               std::cerr << "scalestudy serve: warning: " << warning << "\n";
+                             },
+                         .media_progress = ProgressBar("scalestudy serve: inspecting videos")});
   if (options.protocol_path.empty()) {
     auto loaded = studies.LoadFolder(options.studies_dir);
     if (!loaded.ok()) return fail(loaded.status().message());

@@ -32,7 +32,8 @@ base::StatusOr<std::string> StudyIdOf(const std::string& file) {
 }  // namespace
 
 base::StatusOr<std::shared_ptr<http::ServedStudy>> StudiesFolder::Load(const std::string& file) {
-  auto loaded = study::LoadStudyFiles(file, {.require_media = !options_.allow_missing_videos});
+  auto loaded = study::LoadStudyFiles(file, {.require_media = !options_.allow_missing_videos,
+                                             .media_progress = options_.media_progress});
   if (!loaded.ok()) return loaded.status();
   if (options_.warning)
     for (const std::string& warning : loaded->warnings) options_.warning(warning);

@@ -28,6 +28,7 @@ struct StudiesFolderOptions {
   std::optional<std::uint64_t> seed = std::nullopt;           // serve --seed
   std::function<void(const std::string&)> log = nullptr;      // the server's failure log
   std::function<void(const std::string&)> warning = nullptr;  // a protocol's warnings, at load
+  std::function<void(int, int)> media_progress = nullptr;     // videos probed at load
 };
 
 class StudiesFolder {

@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "learner/feature_scaling.h"
+#include "media/clip_check.h"
 #include "study/study_learner.h"
 
 namespace scalestudy::study {
@@ -52,6 +53,20 @@ base::Status CheckTrajectoryIds(const Protocol& protocol, const learner::Traject
   return base::Status::Ok();
 }
 
+// The set's videos that exist, probed and checked (media/clip_check.h): one line per problem.
+std::vector<std::string> InspectVideos(const StudyFiles& files, const StudyFilesOptions& options) {
+  const std::string& dir = files.protocol.trajectories.videos;
+  std::vector<std::string> present;
+  for (const std::string& id : files.set.ids())
+    if (std::filesystem::is_regular_file(dir + "/" + id + ".mp4")) present.push_back(id + ".mp4");
+  if (present.empty()) return {};
+  auto inspection = media::InspectClips(dir, present, {.progress = options.media_progress});
+  if (!inspection.ok()) return {"the videos were not inspected: " + inspection.status().message()};
+  std::vector<media::ClipFinding> findings = media::CheckClips(inspection->clips);
+  findings.insert(findings.end(), inspection->unreadable.begin(), inspection->unreadable.end());
+  return media::DescribeFindings(dir, *inspection, findings);
+}
+
 std::string Fixed(double value, int digits) {
   char text[32];
   std::snprintf(text, sizeof(text), "%.*f", digits, value);
@@ -97,6 +112,11 @@ base::StatusOr<StudyFiles> LoadStudyFiles(const std::string& path, StudyFilesOpt
                                "; render them (scalestudy render --set DIR) or pass "
                                "--allow-missing-videos for a dry run with bots");
   files.warnings = files.protocol.warnings;
+  if (options.inspect_media) {
+    for (std::string& warning : InspectVideos(files, options)) {
+      files.warnings.push_back(path + ": " + warning);
+    }
+  }
   if (files.protocol.trajectories.normalize == learner::FeatureScaling::kNone) {
     const std::vector<double> spreads = learner::FeatureSpreads(files.set);
     const double ratio = learner::FeatureSpreadRatio(files.set);

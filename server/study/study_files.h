@@ -4,6 +4,7 @@
 #ifndef SERVER_STUDY_STUDY_FILES_H_
 #define SERVER_STUDY_STUDY_FILES_H_
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,12 @@ base::StatusOr<learner::TrajectorySet> LoadTrajectories(const Protocol& protocol
 
 struct StudyFilesOptions {
   bool require_media = true;  // missing videos or posters are an error (else only counted)
+  // Probe every video (media/clip_check.h: codec, pixel format, index first, bitrate, equal
+  // lengths and sizes); what is not web-ready becomes warnings naming each file and the fix.
+  bool inspect_media = true;
+  // Called as clips are probed (the first inspection of a set takes seconds; later ones read
+  // the folder's cache). Null: silent.
+  std::function<void(int done, int total)> media_progress = nullptr;
 };
 
 struct StudyFiles {
@@ -26,7 +33,7 @@ struct StudyFiles {
   learner::TrajectorySet set;              // as LoadTrajectories gives it
   std::vector<std::string> missing_media;  // videos and posters not found
   // The protocol's warnings, then those about the files: features whose spreads differ by more
-  // than 10x while "normalize" is "none".
+  // than 10x while "normalize" is "none", and clips that are not web-ready.
   std::vector<std::string> warnings;
 };
 
@@ -36,7 +43,8 @@ inline constexpr double kMaxFeatureSpreadRatio = 10.0;
 
 // Loads the protocol at `path` and its files; checks that the set has every trajectory the
 // protocol names (attention checks), that the learner accepts the protocol with this set
-// (StudyLearner::Create) and, unless options say otherwise, that every video and poster exists.
+// (StudyLearner::Create) and, unless options say otherwise, that every video and poster exists
+// and how web-ready the videos are.
 base::StatusOr<StudyFiles> LoadStudyFiles(const std::string& path, StudyFilesOptions options = {});
 
 }  // namespace scalestudy::study

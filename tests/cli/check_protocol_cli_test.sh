@@ -63,8 +63,12 @@ serve_rc=0
 [ $serve_rc -eq 1 ] || fail "serve without videos: exit $serve_rc"
 grep -q "12 videos or posters are missing" "$out/serve_videos.err" || fail "serve: $(cat "$out/serve_videos.err")"
 
+# Web-ready clips (as media prepare makes them), one copied per trajectory.
+ffmpeg -loglevel error -y -f lavfi -i testsrc=size=160x90:rate=10 -t 1 -c:v libx264 \
+  -pix_fmt yuv420p -movflags +faststart "$out/clip.mp4" || fail "ffmpeg could not make a clip"
 for id in r01 r02 r03 r04 r05 r06; do
-  touch "$out/robot/videos/$id.mp4" "$out/robot/videos/$id.jpg"
+  cp "$out/clip.mp4" "$out/robot/videos/$id.mp4"
+  touch "$out/robot/videos/$id.jpg"
 done
 # Raw units: ok, with a warning that names the spreads and the fix.
 run raw "$out/p.json"
@@ -77,8 +81,22 @@ grep -q '"normalize": "zscore"' "$out/raw.err" || fail "no advice: $(cat "$out/r
 protocol r01 zscore "Compare {A} and {B}." >"$out/z.json"
 run zscore "$out/z.json"
 [ $rc -eq 0 ] || fail "zscore: exit $rc"
-[ ! -s "$out/zscore.err" ] || fail "warnings with zscore: $(cat "$out/zscore.err")"
+! grep -q "warning" "$out/zscore.err" || fail "warnings with zscore: $(cat "$out/zscore.err")"
 grep -q "features normalized (zscore)" "$out/zscore.out" || fail "zscore: $(cat "$out/zscore.out")"
+# A clip that is not web-ready (a phone's: another codec, the index at the end): a warning naming
+# the file, the predicted wait and the fix; still ok (it is the experimenter's call).
+ffmpeg -loglevel error -y -f lavfi -i testsrc=size=160x90:rate=10 -t 1 -c:v mpeg4 \
+  "$out/robot/videos/r06.mp4" || fail "ffmpeg could not make the phone clip"
+run phone "$out/z.json"
+[ $rc -eq 0 ] || fail "phone clip: exit $rc: $(cat "$out/phone.err")"
+grep -q "warning: $out/z.json: $out/robot/videos/r06.mp4: codec mpeg4: browsers play H.264" "$out/phone.err" ||
+  fail "no codec warning: $(cat "$out/phone.err")"
+grep -q "r06.mp4: the index (moov) is after the data" "$out/phone.err" || fail "no index warning: $(cat "$out/phone.err")"
+grep -q "predicted wait before a pair plays at 1.6 Mbit/s: median" "$out/phone.err" || fail "no wait: $(cat "$out/phone.err")"
+grep -q "scalestudy media prepare $out/robot/videos NEW_FOLDER" "$out/phone.err" || fail "no fix: $(cat "$out/phone.err")"
+[ "$(grep -c "r0[1-5].mp4" "$out/phone.err")" -eq 0 ] || fail "good clips named: $(cat "$out/phone.err")"
+cp "$out/clip.mp4" "$out/robot/videos/r06.mp4"
+
 # An unknown normalization is an error naming the path and the choices.
 protocol r01 z-score "Compare {A} and {B}." >"$out/bad_norm.json"
 run bad_norm "$out/bad_norm.json"

@@ -1,0 +1,113 @@
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+
+#include "cli/commands.h"
+#include "cli/options.h"
+#include "cli/progress_bar.h"
+#include "media/clip_check.h"
+#include "media/clip_preparation.h"
+
+namespace scalestudy {
+namespace {
+
+constexpr char kMediaUsage[] =
+    "scalestudy media: a study's video clips for the web\n"
+    "  media check DIR                 inspect every *.mp4 of DIR as check-protocol does\n"
+    "  media prepare IN_DIR OUT_DIR [--height 480|720] [--max-kbps N] [--jobs N]\n"
+    "        web-ready copies of any clips ffmpeg reads: H.264, yuv420p, index first, capped\n"
+    "        bitrate, no sound, and a poster (<name>.jpg) for each\n";
+
+int Check(const std::string& dir) {
+  std::vector<std::string> files;
+  std::error_code error;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, error))
+    if (entry.is_regular_file() && entry.path().extension() == ".mp4")
+      files.push_back(entry.path().filename().string());
+  if (error) {
+    std::cerr << "scalestudy media check: " << dir << ": " << error.message() << "\n";
+    return 1;
+  }
+  std::sort(files.begin(), files.end());
+  auto inspection = media::InspectClips(dir, files, {.progress = ProgressBar("inspecting videos")});
+  if (!inspection.ok()) {
+    std::cerr << "scalestudy media check: " << inspection.status().message() << "\n";
+    return 1;
+  }
+  auto findings = media::CheckClips(inspection->clips);
+  findings.insert(findings.end(), inspection->unreadable.begin(), inspection->unreadable.end());
+  for (const auto& line : media::DescribeFindings(dir, *inspection, findings, 1000))
+    std::cout << line << "\n";
+  if (findings.empty()) std::cout << media::PredictedWaitLine(dir, *inspection) << "\n";
+  std::cout << dir << ": " << files.size() << " clips, "
+            << (findings.empty() ? "web-ready" : std::to_string(findings.size()) + " problems")
+            << "\n";
+  return findings.empty() ? 0 : 1;
+}
+
+}  // namespace
+
+int MediaCommand(const std::vector<std::string>& args) {
+  namespace po = boost::program_options;
+  auto usage = [](const std::string& message) {
+    std::cerr << "scalestudy media: " << message << "\n" << kMediaUsage;
+    return 2;
+  };
+  if (args.empty()) return usage("which action, check or prepare?");
+  if (args[0] == "--help" || args[0] == "-h") {
+    std::cout << kMediaUsage;
+    return 0;
+  }
+  const std::string action = args[0];
+  if (action == "check") {
+    if (args.size() != 2) return usage("check takes one folder");
+    return Check(args[1]);
+  }
+  if (action != "prepare") return usage("unknown action '" + action + "'");
+  media::PreparationOptions prepare;
+  po::options_description options("media prepare options");
+  options.add_options()("help,h", "show this help")(
+      "height", po::value(&prepare.height)->default_value(720),
+      "the copies' height at most, in pixels (480 or 720; a smaller clip keeps its own)")(
+      "max-kbps", po::value(&prepare.max_kbps)->default_value(1200),
+      "the copies' bitrate cap in kbit/s (a pair of 1200 kbit/s clips plays after about 1.7 s "
+      "at 1.6 Mbit/s)")("jobs", po::value(&prepare.jobs)->default_value(0),
+                        "clips encoded at once (0: one per core)");
+  std::vector<std::string> positional, rest;
+  for (size_t i = 1; i < args.size(); ++i) {
+    if (args[i].rfind("-", 0) == 0) {
+      rest.push_back(args[i]);
+      if (args[i] != "--help" && args[i] != "-h" && args[i].find('=') == std::string::npos &&
+          i + 1 < args.size())
+        rest.push_back(args[++i]);
+    } else {
+      positional.push_back(args[i]);
+    }
+  }
+  po::variables_map vm;
+  if (auto exit_code = ParseOptions(rest, options, vm, "scalestudy media prepare", kMediaUsage))
+    return *exit_code;
+  if (positional.size() != 2) return usage("prepare takes IN_DIR and OUT_DIR");
+  prepare.progress = ProgressBar("preparing");
+  const auto started = std::chrono::steady_clock::now();
+  auto report = media::PrepareClips(positional[0], positional[1], prepare);
+  if (!report.ok()) {
+    std::cerr << "scalestudy media prepare: --" << report.status().field() << ": "
+              << report.status().message() << "\n";
+    return 2;
+  }
+  for (const auto& failure : report->failures)
+    std::cerr << "scalestudy media prepare: " << failure << "\n";
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  std::cout << "prepared " << report->prepared << " clips into " << positional[1] << " in "
+            << static_cast<int>(seconds + 0.5) << " s"
+            << (report->failures.empty()
+                    ? ""
+                    : "; " + std::to_string(report->failures.size()) + " failed")
+            << "\n";
+  return report->failures.empty() ? 0 : 1;
+}
+
+}  // namespace scalestudy
