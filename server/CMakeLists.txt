@@ -32,8 +32,19 @@ add_library(scalestudy_media media/subprocess.cc media/clip_probe.cc media/clip_
 target_include_directories(scalestudy_media PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(scalestudy_media PUBLIC base nlohmann_json::nlohmann_json Threads::Threads)
 
+# The pages' message catalogs (web/i18n/*.json), compiled in for the protocol's default texts.
+file(GLOB SCALESTUDY_CATALOGS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/web/i18n/*.json)
+set(SCALESTUDY_EMBEDDED_CATALOGS ${CMAKE_CURRENT_BINARY_DIR}/embedded_catalogs.cc)
+add_custom_command(
+  OUTPUT ${SCALESTUDY_EMBEDDED_CATALOGS}
+  COMMAND ${CMAKE_COMMAND} -DCATALOG_DIR=${PROJECT_SOURCE_DIR}/web/i18n
+          -DOUTPUT=${SCALESTUDY_EMBEDDED_CATALOGS} -P ${CMAKE_CURRENT_SOURCE_DIR}/study/embed_catalogs.cmake
+  DEPENDS ${SCALESTUDY_CATALOGS} ${CMAKE_CURRENT_SOURCE_DIR}/study/embed_catalogs.cmake
+  COMMENT "Embedding web/i18n/*.json")
+
 # The study: protocols, step plans, tokens and the engine. No HTTP.
-add_library(scalestudy_study study/protocol.cc study/step_plan.cc study/token.cc
+add_library(scalestudy_study study/protocol.cc study/message_catalog.cc ${SCALESTUDY_EMBEDDED_CATALOGS}
+  study/step_plan.cc study/token.cc
   study/server_secret.cc study/study_learner.cc study/responses.cc study/client_events.cc study/utc_time.cc
   study/admin_auth.cc study/passwords.cc study/accounts.cc study/study_context.cc study/protocol_versions.cc study/session.cc study/registration.cc
   study/step_views.cc study/engine.cc study/study_files.cc

@@ -9,6 +9,7 @@
 #include "http/api_error.h"
 #include "http/form_body.h"
 #include "http/static_files.h"
+#include "study/message_catalog.h"
 #include "study/token.h"
 
 namespace scalestudy::http {
@@ -24,7 +25,11 @@ json RegistrationJson(const study::Registration& r) {
 }
 
 json StudyInfoJson(const study::StudyInfo& info) {
-  return {{"id", info.id}, {"title", info.title}, {"open", info.open}};
+  return {{"id", info.id},
+          {"title", info.title},
+          {"open", info.open},
+          {"language", info.language},
+          {"dir", study::TextDirection(info.language)}};
 }
 
 json ProgressJson(const study::StudyProgress& progress) {
@@ -323,16 +328,20 @@ void StudyServer::FileRoutes() {
         ServeFile(req, res, options_.web_dir + "/assets/favicon.svg", "no-cache");
       },
       kFiles);
-  s.Get(R"(/assets/([^/]+))",
-        [this](const Request& req, Response& res) {
+  // web/assets, and web/i18n: the pages' message catalogs (<language>.json).
+  for (const char* folder : {"assets", "i18n"}) {
+    s.Get(
+        std::string("/") + folder + "/([^/]+)",
+        [this, folder](const Request& req, Response& res) {
           const std::string name = req.captures[1];
           if (!IsPlainFileName(name)) {
             res.status = 404;
             return;
           }
-          ServeFile(req, res, options_.web_dir + "/assets/" + name, "no-cache");
+          ServeFile(req, res, options_.web_dir + "/" + folder + "/" + name, "no-cache");
         },
         kFiles);
+  }
 }
 
 std::string StudyServer::ClientAddress(const Request& req) const {

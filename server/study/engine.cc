@@ -189,7 +189,7 @@ base::StatusOr<StudyInfo> StudyEngine::Info() {
     auto db = study_->pool().Acquire();
     auto open = store::AdminStore(*db).IsOpen(study_->study_id());
     if (!open.ok()) return StorageFailure(Operation::kReadStudy, open.status());
-    return StudyInfo{study_->study_id(), protocol().title, *open};
+    return StudyInfo{study_->study_id(), protocol().title, *open, protocol().language};
   });
 }
 
@@ -203,7 +203,7 @@ base::StatusOr<StudyProgress> StudyEngine::Progress() {
     if (!counts.ok()) return StorageFailure(Operation::kAdminRead, counts.status());
     auto versions = store::ProtocolVersionStore(*db).Versions(study_->study_id());
     if (!versions.ok()) return StorageFailure(Operation::kAdminRead, versions.status());
-    return StudyProgress{{study_->study_id(), protocol().title, *open},
+    return StudyProgress{{study_->study_id(), protocol().title, *open, protocol().language},
                          counts->participants,
                          counts->completed,
                          counts->answers,

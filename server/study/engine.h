@@ -57,6 +57,7 @@ struct EngineOptions {
 struct StudyInfo {
   std::string id, title;
   bool open = true;
+  std::string language = "en";  // the pages' (Protocol::language)
 };
 struct StudyProgress {
   StudyInfo info;

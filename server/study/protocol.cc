@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "learner/slider_scale.h"
+#include "study/message_catalog.h"
 #include "study/step_plan.h"
 
 namespace scalestudy::study {
@@ -250,22 +251,30 @@ Status ParseAttentionChecks(const Node& list, Block& block) {
   return Status::Ok();
 }
 
-Status ParseFeedback(const Node& f, FeedbackType& out) {
+// The default text `key` of the protocol's language (message_catalog.h).
+std::string DefaultText(const std::string& language, const char* key) {
+  return CatalogText(language, key).get<std::string>();
+}
+
+Status ParseFeedback(const Node& f, FeedbackType& out, const std::string& language) {
   SCALESTUDY_RETURN_IF_ERROR(f.ExpectObject());
   SCALESTUDY_RETURN_IF_ERROR(f.OnlyKeys({"type", "epsilon", "label_a", "label_neutral", "label_b",
                                          "slider_start", "min_exposure_ms"}));
   SCALESTUDY_RETURN_IF_ERROR(f.ReadWord(out.kind, "type", true, ParseFeedbackKind));
   if (out.kind == FeedbackKind::kScale) {
     out.epsilon = 0.1;
+    out.label_a = DefaultText(language, "protocol.label_a");
+    out.label_neutral = DefaultText(language, "protocol.label_neutral");
+    out.label_b = DefaultText(language, "protocol.label_b");
     SCALESTUDY_RETURN_IF_ERROR(f.Read(out.epsilon, "epsilon", false));
     if (auto scale = learner::SliderScale::Create(out.epsilon); !scale.ok()) {
       return f["epsilon"].Error(scale.status().message() + "; use a step that divides 2, e.g. 0.1");
     }
   } else {
     out.epsilon = 1.0;
-    out.label_a = "A";
-    out.label_neutral = "About equal";
-    out.label_b = "B";
+    out.label_a = DefaultText(language, "protocol.choice_a");
+    out.label_neutral = DefaultText(language, "protocol.choice_neutral");
+    out.label_b = DefaultText(language, "protocol.choice_b");
     if (f.Has("epsilon")) return f["epsilon"].Error("soft choice has no epsilon (it is 1)");
   }
   SCALESTUDY_RETURN_IF_ERROR(f.ReadText(out.label_a, "label_a", false));
@@ -398,7 +407,7 @@ Status ParseQuiz(const Node& quiz, Protocol& p) {
   return Status::Ok();
 }
 
-Status ParseBlock(const Node& b, Block& block) {
+Status ParseBlock(const Node& b, Block& block, const std::string& language) {
   SCALESTUDY_RETURN_IF_ERROR(b.ExpectObject());
   SCALESTUDY_RETURN_IF_ERROR(b.OnlyKeys({"id", "role", "feedback", "algorithm", "queries",
                                          "attention_checks", "require_watched", "prior"}));
@@ -408,7 +417,7 @@ Status ParseBlock(const Node& b, Block& block) {
   if (block.queries < 1 || block.queries > 200) return b["queries"].Error("must be in [1, 200]");
   if (!b.Has("feedback"))
     return b.Error("missing required field 'feedback' ({\"type\": \"scale\" | \"soft_choice\"})");
-  SCALESTUDY_RETURN_IF_ERROR(ParseFeedback(b["feedback"], block.feedback));
+  SCALESTUDY_RETURN_IF_ERROR(ParseFeedback(b["feedback"], block.feedback, language));
   if (block.role == BlockRole::kLearning) {
     SCALESTUDY_RETURN_IF_ERROR(b.ReadWord(block.algorithm, "algorithm", true, ParseAlgorithm));
   } else {
@@ -517,7 +526,7 @@ Status ParseBlocks(const Node& blocks, Protocol& p) {
   std::set<std::string> ids;
   for (size_t i = 0; i < blocks.value().size(); ++i) {
     Block block;
-    SCALESTUDY_RETURN_IF_ERROR(ParseBlock(blocks.At(i), block));
+    SCALESTUDY_RETURN_IF_ERROR(ParseBlock(blocks.At(i), block, p.language));
     if (!ids.insert(block.id).second)
       return blocks.At(i)["id"].Error("duplicate block id '" + block.id + "'");
     p.blocks.push_back(std::move(block));
@@ -593,6 +602,24 @@ Status ParseParticipants(const Node& pp, Protocol& p) {
   return pp.Read(p.allow_withdrawal, "allow_withdrawal");
 }
 
+// "language": a language of the pages' catalogs; the texts the protocol leaves out default to
+// that language's (the rating's here, the feedback labels with their block).
+Status ParseLanguage(const Node& root, Protocol& p) {
+  SCALESTUDY_RETURN_IF_ERROR(root.Read(p.language, "language", false));
+  if (!HasCatalog(p.language)) {
+    std::string known;
+    for (const std::string& language : CatalogLanguages())
+      known += (known.empty() ? "" : ", ") + language;
+    return root["language"].Error("unknown language '" + p.language + "' (the pages speak " +
+                                  known + "; web/i18n/ has a file per language)");
+  }
+  p.rating.statement = DefaultText(p.language, "protocol.rating_statement");
+  p.rating.explanation = DefaultText(p.language, "protocol.rating_explanation");
+  p.rating.labels =
+      CatalogText(p.language, "protocol.rating_labels").get<std::vector<std::string>>();
+  return Status::Ok();
+}
+
 Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
   SCALESTUDY_RETURN_IF_ERROR(root.ExpectObject());
   // The top-level keys in the order they are read (min_answer_ms after the blocks it checks),
@@ -604,6 +631,7 @@ Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
     bool even_if_absent = false;  // checks what other keys gave (min_answer_ms's default)
   };
   const Key keys[] = {
+      {"language", nullptr, [&](const Node&) { return ParseLanguage(root, p); }, true},
       {"study", "{\"id\", \"title\"}", [&](const Node& n) { return ParseStudy(n, p); }},
       {"trajectories", "", [&](const Node& n) { return ParseTrajectories(n, p, base_dir); }},
       {"model", nullptr, [&](const Node& n) { return ParseModel(n, p); }},
@@ -627,9 +655,9 @@ Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
       {"participants", nullptr, [&](const Node& n) { return ParseParticipants(n, p); }},
   };
   SCALESTUDY_RETURN_IF_ERROR(root.OnlyKeys(
-      {"study", "trajectories", "model", "consent", "instructions", "quiz", "preference_form",
-       "blocks", "conditions", "block_order", "require_videos_watched", "min_answer_ms", "seed",
-       "rating", "post_survey", "completion", "participants"}));
+      {"language", "study", "trajectories", "model", "consent", "instructions", "quiz",
+       "preference_form", "blocks", "conditions", "block_order", "require_videos_watched",
+       "min_answer_ms", "seed", "rating", "post_survey", "completion", "participants"}));
   for (const Key& key : keys) {
     if (!root.Has(key.name) && !key.even_if_absent) {
       if (key.required == nullptr) continue;

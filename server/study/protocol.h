@@ -144,6 +144,9 @@ inline constexpr std::uint64_t kMaxStudySeed = (std::uint64_t{1} << 53) - 1;
 struct Protocol {
   std::string study_id;
   std::string title;
+  // The participant pages' language (message_catalog.h: "en", "de", "es", "zh-Hans", "ar"): their
+  // own words, <html lang> and dir, and the defaults of the texts below that the file leaves out.
+  std::string language = "en";
   TrajectorySource trajectories;
   ModelOptions model;
   Consent consent;

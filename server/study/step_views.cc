@@ -1,5 +1,6 @@
 #include "study/step_views.h"
 
+#include "study/message_catalog.h"
 #include "study/token.h"
 
 namespace scalestudy::study {
@@ -32,8 +33,10 @@ nlohmann::json StepJson(const StudyContext& study, const Session& session, int i
   j["kind"] = std::string(ToString(type.shown_as()));
   j["index"] = step.index;
   j["total"] = static_cast<int>(session.plan.size());
-  j["withdrawal"] = study.protocol().allow_withdrawal;  // the page offers "withdraw my data"
-  j["study"] = {{"title", study.protocol().title}};     // for the page's title
+  j["withdrawal"] = study.protocol().allow_withdrawal;    // the page offers "withdraw my data"
+  j["study"] = {{"title", study.protocol().title},        // for the page's title
+                {"language", study.protocol().language},  // its words, <html lang> and dir
+                {"dir", TextDirection(study.protocol().language)}};
   // Metadata for scripted clients and the export, not shown on the page.
   if (session.row.condition) j["study"]["condition"] = *session.row.condition;
   const bool current = index == session.current_index();

@@ -97,6 +97,9 @@ INSTANTIATE_TEST_SUITE_P(
                     "$.study: missing required field 'id'"},
         BadProtocol{"StudyIdWithSpaces", [](auto& j) { j["study"]["id"] = "my study"; },
                     "$.study.id: use only letters"},
+        BadProtocol{"UnknownLanguage", [](auto& j) { j["language"] = "fr"; },
+                    "$.language: unknown language 'fr' (the pages speak ar, de, en, es, zh-Hans"},
+        BadProtocol{"LanguageNotAString", [](auto& j) { j["language"] = 7; }, "$.language"},
         BadProtocol{"TypoInField", [](auto& j) { j["blokcs"] = j["blocks"]; },
                     "$: unknown field 'blokcs'"},
         BadProtocol{"EpsilonNotDividingTwo",
@@ -245,6 +248,24 @@ TEST(ProtocolTest, ToleranceAndNormalizationAreReadWithTheirDefaults) {
   EXPECT_DOUBLE_EQ(p.blocks[2].attention_checks[0].tolerance, 0.5);
   EXPECT_EQ(LoadProtocol(ShippedProtocolPath("demo_driver.json")).value().trajectories.normalize,
             learner::FeatureScaling::kZScore);
+}
+
+// "language": the pages' words and the texts the protocol leaves out in that language; what the
+// protocol gives stays as given.
+TEST(ProtocolTest, TheLanguageGivesTheDefaultTextsAndKeepsTheGivenOnes) {
+  nlohmann::json j = Demo();
+  EXPECT_EQ(ParseProtocol(j.dump(), "p.json").value().language, "en");
+  j["language"] = "es";
+  j.erase("rating");
+  j["blocks"][0]["feedback"]["label_neutral"] = "Me da igual";
+  Protocol p = ParseProtocol(j.dump(), "p.json").value();
+  EXPECT_EQ(p.language, "es");
+  EXPECT_EQ(p.blocks[0].feedback.label_a, "Prefiero claramente A");
+  EXPECT_EQ(p.blocks[0].feedback.label_neutral, "Me da igual");
+  EXPECT_EQ(p.blocks[1].feedback.label_neutral, "Más o menos igual");  // soft choice
+  EXPECT_EQ(p.rating.labels.front(), "Totalmente en desacuerdo");
+  EXPECT_EQ(p.rating.statement,
+            "La trayectoria mostrada se ajusta a mis preferencias para la tarea.");
 }
 
 // A participant text that says "left" or "right" is valid but wrong on a phone: a warning names

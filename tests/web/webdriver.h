@@ -147,6 +147,22 @@ class WebDriver {
     Send("POST", session_ + "/actions", actions);
     Send("DELETE", session_ + "/actions");
   }
+  // A click `dx`, `dy` CSS pixels from the centre of the first element matching `css` (a
+  // slider's end, as a finger or a mouse reaches it).
+  void ClickAt(const std::string& css, int dx, int dy) {
+    const nlohmann::json origin = {{"element-6066-11e4-a52e-4f735466cecf", Find(css)}};
+    const nlohmann::json actions = {
+        {"actions",
+         {{{"type", "pointer"},
+           {"id", "mouse"},
+           {"parameters", {{"pointerType", "mouse"}}},
+           {"actions",
+            {{{"type", "pointerMove"}, {"duration", 0}, {"origin", origin}, {"x", dx}, {"y", dy}},
+             {{"type", "pointerDown"}, {"button", 0}},
+             {{"type", "pointerUp"}, {"button", 0}}}}}}}};
+    Send("POST", session_ + "/actions", actions);
+    Send("DELETE", session_ + "/actions");
+  }
   void Type(const std::string& css, const std::string& keys) {
     Send("POST", session_ + "/element/" + Find(css) + "/value", {{"text", keys}});
   }

@@ -16,12 +16,17 @@ const SOFT_CHOICES = [
 
 const token = location.pathname.split('/')[2] || '';
 const app = document.getElementById('app');
+const t = (key, values) => I18n.t(key, values);
 
 // Where the videos are: side by side, or A above B on a narrow screen (style.css, same width).
-// Protocol texts name them with {A} and {B}; the page writes the position the participant sees.
+// A comes first in reading order: on the left, or on the right of a right-to-left page. Protocol
+// texts name them with {A} and {B}; the page writes the position the participant sees.
 const stacked = window.matchMedia('(max-width: 700px)');
-const placeWords = () => (stacked.matches
-  ? { A: 'A (top)', B: 'B (bottom)' } : { A: 'A (left)', B: 'B (right)' });
+const placeWords = () => {
+  if (stacked.matches) return { A: t('place.top', { side: 'A' }), B: t('place.bottom', { side: 'B' }) };
+  const [first, second] = I18n.rtl ? ['place.right', 'place.left'] : ['place.left', 'place.right'];
+  return { A: t(first, { side: 'A' }), B: t(second, { side: 'B' }) };
+};
 const place = (text) => String(text).replace(/\{([AB])\}/g, (_, side) => placeWords()[side]);
 // An element showing protocol text; it is written again when the layout changes.
 function placed(tag, attributes, template) {
@@ -46,23 +51,21 @@ function el(tag, attributes = {}, ...children) {
 }
 
 function progress(step) {
-  let text = 'Step ' + (step.index + 1) + ' of ' + step.total;
-  if (step.kind === 'query') {
-    text += ' · question ' + (step.query.index + 1) + ' of ' + step.query.count;
-  }
-  return el('p', { class: 'progress', text });
+  const values = { n: step.index + 1, total: step.total };
+  if (step.kind === 'query') Object.assign(values, { q: step.query.index + 1, count: step.query.count });
+  return el('p', { class: 'progress', text: t(step.kind === 'query' ? 'progress.step_question' : 'progress.step', values) });
 }
 
-const STEP_TITLES = { consent: 'Consent', instructions: 'Instructions', quiz: 'Questions about the instructions',
-  form: 'Your preferences', survey: 'About the questions', rating: 'What the robot learned', complete: 'Thank you',
-  withdrawn: 'Withdrawn' };
 function titleOf(step) {
-  const what = step.kind === 'query' ? `Question ${step.query.index + 1} of ${step.query.count}` : STEP_TITLES[step.kind];
+  const what = step.kind === 'query'
+    ? t('title.question', { q: step.query.index + 1, count: step.query.count }) : t('title.' + step.kind);
   return step.study && step.study.title ? what + ' - ' + step.study.title : what;
 }
 
 async function load() {
   const reply = await Api.request('GET', '/api/participants/' + encodeURIComponent(token) + '/step');
+  const study = reply.status === 200 && reply.body.study ? reply.body.study : null;
+  await I18n.load(study ? study.language : I18n.browserLanguage(), study ? study.dir : undefined);
   if (reply.status !== 200) return showError(reply);
   ClientEvents.start(token);  // a known link only: an unknown one's events would count as guesses
   show(reply.body, null, true);
@@ -71,11 +74,15 @@ async function load() {
   if (navigation && navigation.type !== 'navigate') ClientEvents.record('reload', { navigation: navigation.type });
 }
 
+// The server's messages are English: shown as they are on an English page, else the catalog's
+// general words.
+function errorText(reply, fallback) {
+  return I18n.language === 'en' && reply.body && reply.body.error ? reply.body.error.message : t(fallback);
+}
+
 function showError(reply) {
-  const message = reply.status === 404
-    ? 'This study link is not valid. Please use the link you were given.'
-    : (reply.body && reply.body.error ? reply.body.error.message : 'Something went wrong.');
-  app.replaceChildren(el('h1', { text: 'Sorry' }), el('p', { class: 'error', text: message }));
+  const message = reply.status === 404 ? t('error.invalid_link') : errorText(reply, 'error.generic');
+  app.replaceChildren(el('h1', { text: t('error.title') }), el('p', { class: 'error', text: message }));
 }
 
 // Gives the shown step's answer controls back after a refused answer, as the step's own rules
@@ -93,7 +100,7 @@ async function submit(step, response, meta, button) {
   if (reply.status === 409 && reply.body.current) return show(reply.body.current);
   if (restoreControls) restoreControls();
   else if (button) button.disabled = false;
-  const error = reply.body && reply.body.error ? reply.body.error.message : 'Please check your answer.';
+  const error = errorText(reply, 'error.check_answer');
   const note = app.querySelector('.form-error');
   if (note) note.textContent = error;
   else showError(reply);
@@ -125,16 +132,16 @@ function show(step, reply, loaded = false) {
 // "Withdraw and delete my data", when the protocol allows it: after a confirmation every row of
 // this participant is deleted on the server.
 function withdrawControl(step) {
-  const button = el('button', { class: 'withdraw', text: 'Withdraw and delete my data' });
+  const button = el('button', { class: 'withdraw', text: t('withdraw.button') });
   button.addEventListener('click', async () => {
-    if (!window.confirm('Withdraw from the study and delete all your answers? This cannot be undone.')) return;
+    if (!window.confirm(t('withdraw.confirm'))) return;
     button.disabled = true;
     const reply = await Api.request('POST', '/api/participants/' + encodeURIComponent(token) + '/withdraw', { confirm: true });
     if (reply.status === 200) {
       app.dataset.kind = 'withdrawn';
       document.title = titleOf({ kind: 'withdrawn', study: step.study });
-      app.replaceChildren(el('h1', { text: 'Your data has been deleted' }),
-        el('p', { text: 'You have withdrawn from the study. You can close this page.' }));
+      app.replaceChildren(el('h1', { text: t('withdraw.done_title') }),
+        el('p', { text: t('withdraw.done_text') }));
     } else {
       button.disabled = false;
       showError(reply);
@@ -144,18 +151,18 @@ function withdrawControl(step) {
 }
 
 function showConsent(step) {
-  const agree = el('button', { class: 'primary', text: 'I agree',
+  const agree = el('button', { class: 'primary', text: t('consent.agree'),
     onclick: () => submit(step, { consent: true }, null, agree) });
-  const decline = el('button', { text: 'I do not agree',
+  const decline = el('button', { text: t('consent.decline'),
     onclick: () => submit(step, { consent: false }, null, decline) });
-  app.append(el('h1', { text: 'Consent' }), placed('p', { class: 'text' }, step.consent.text),
+  app.append(el('h1', { text: t('consent.heading') }), placed('p', { class: 'text' }, step.consent.text),
     el('div', { class: 'actions' }, decline, agree), el('p', { class: 'form-error', role: 'alert' }));
 }
 
 function showInstructions(step) {
-  const next = el('button', { class: 'primary', text: 'Continue',
+  const next = el('button', { class: 'primary', text: t('common.continue'),
     onclick: () => submit(step, {}, null, next) });
-  app.append(el('h1', { text: 'Instructions' }), placed('p', { class: 'text' }, step.instructions.text),
+  app.append(el('h1', { text: t('instructions.heading') }), placed('p', { class: 'text' }, step.instructions.text),
     el('div', { class: 'actions' }, next));
 }
 
@@ -189,8 +196,8 @@ function showQuiz(step, reply) {
     const set = el('fieldset', { class: wrong ? 'wrong' : '', 'aria-invalid': wrong ? 'true' : false },
       placed('legend', {}, q.question));
     if (wrong) {
-      set.append(el('p', { class: 'why' }, el('strong', { text: 'Not correct. ' }),
-        placed('span', {}, explanations[q.id] || 'This answer does not match the instructions.')));
+      set.append(el('p', { class: 'why' }, el('strong', { text: t('quiz.not_correct') + ' ' }),
+        placed('span', {}, explanations[q.id] || t('quiz.no_explanation'))));
     }
     q.options.forEach((option, i) => {
       set.append(el('label', { class: 'option' },
@@ -200,8 +207,8 @@ function showQuiz(step, reply) {
     form.append(set);
   }
   const note = el('p', { class: 'form-error', role: 'alert',
-    text: reply && reply.correct === false ? 'Not quite: please look at the marked questions again.' : '' });
-  const send = el('button', { class: 'primary', type: 'submit', text: 'Check answers' });
+    text: reply && reply.correct === false ? t('quiz.not_quite') : '' });
+  const send = el('button', { class: 'primary', type: 'submit', text: t('quiz.check') });
   form.append(note, el('div', { class: 'actions' }, send));
   form.addEventListener('submit', (event) => {
     event.preventDefault();
@@ -210,10 +217,10 @@ function showQuiz(step, reply) {
     rememberQuizAttempt(step.id, { attempt: step.quiz.attempts + 1, answers });
     submit(step, { attempt: step.quiz.attempts + 1, answers }, null, send);
   });
-  app.append(el('h1', { text: 'A few questions about the instructions' }));
+  app.append(el('h1', { text: t('quiz.heading') }));
   if (incorrect.size > 0 && step.quiz.instructions) {
     app.append(el('details', { class: 'reread', open: true },
-      el('summary', { text: 'Read the instructions again' }), placed('p', { class: 'text' }, step.quiz.instructions)));
+      el('summary', { text: t('quiz.reread') }), placed('p', { class: 'text' }, step.quiz.instructions)));
   }
   app.append(form);
 }
@@ -229,8 +236,9 @@ function showForm(step) {
   const fields = step[step.kind].fields;
   const form = el('form', { class: 'fields' });
   if (fields.some((f) => f.required)) {
-    form.append(el('p', { class: 'form-note' }, 'Questions marked ',
-      el('span', { class: 'required', text: '*' }), ' need an answer.'));
+    const [before, after] = t('form.required_note').split('{star}');
+    form.append(el('p', { class: 'form-note' }, before,
+      el('span', { class: 'required', text: '*' }), after === undefined ? '' : after));
   }
   for (const f of fields) {
     const id = 'field-' + f.id;
@@ -253,7 +261,7 @@ function showForm(step) {
     }
     form.append(fieldLabel('label', { for: id, class: 'field-label' }, f), input);
   }
-  const send = el('button', { class: 'primary', type: 'submit', text: 'Continue' });
+  const send = el('button', { class: 'primary', type: 'submit', text: t('common.continue') });
   form.append(el('p', { class: 'form-error', role: 'alert' }), el('div', { class: 'actions' }, send));
   form.addEventListener('submit', (event) => {
     event.preventDefault();
@@ -266,7 +274,7 @@ function showForm(step) {
     }
     submit(step, response, null, send);
   });
-  app.append(el('h1', { text: step.kind === 'form' ? 'Your preferences' : 'About the questions' }), form);
+  app.append(el('h1', { text: t(step.kind === 'form' ? 'form.heading_preferences' : 'form.heading_survey') }), form);
 }
 
 // Two videos, A and B, started together; Sync restarts both from 0 in the same user gesture; a
@@ -276,9 +284,9 @@ function showForm(step) {
 function videoPair(a, b, counters, onChange) {
   const make = (side, trajectory) => {
     const video = el('video', { src: trajectory.video, poster: trajectory.poster, muted: true,
-      playsinline: true, preload: 'auto', 'aria-label': 'Video ' + side });
+      playsinline: true, preload: 'auto', 'aria-label': t('video.label', { side }) });
     video.muted = true;
-    const replay = el('button', { class: 'replay', type: 'button', hidden: true, text: '↻ Replay ' + side });
+    const replay = el('button', { class: 'replay', type: 'button', hidden: true, text: t('video.replay', { side }) });
     const again = () => {
       counters.replays += 1;
       ClientEvents.record('replay', { video: side });
@@ -319,10 +327,10 @@ function videoPair(a, b, counters, onChange) {
       });
     }
   };
-  const tap = el('button', { class: 'tap primary', type: 'button', hidden: true, text: 'Tap to play the videos',
+  const tap = el('button', { class: 'tap primary', type: 'button', hidden: true, text: t('video.tap'),
     onclick: () => { tap.hidden = true; playBoth(); } });
-  const sync = el('button', { id: 'sync', class: 'secondary', type: 'button', text: '⟲ Sync Videos',
-    title: 'Restart both videos together',
+  const sync = el('button', { id: 'sync', class: 'secondary', type: 'button', text: t('video.sync'),
+    title: t('video.sync_title'),
     onclick: () => { counters.syncs += 1; ClientEvents.record('sync'); playBoth(); } });
   playBoth();
   return [el('div', { class: 'videos' }, first, second), el('div', { class: 'video-tools' }, tap, sync)];
@@ -373,7 +381,7 @@ window.addEventListener('focus', () => { attention.focuses += 1; });
 
 function sliderText(value, labels) {
   if (Math.abs(value) < 1e-9) return labels.neutral;
-  return (value > 0 ? 'Prefer A' : 'Prefer B') + ' (' + Math.abs(value).toFixed(2).replace(/0$/, '') + ')';
+  return t('slider.prefer', { side: value > 0 ? 'A' : 'B', amount: I18n.number(Math.abs(value)) });
 }
 
 // When this tab first showed the step, and how many times a page load showed it again (a
@@ -389,10 +397,6 @@ function displayRecord(stepId, loaded) {
   return record;
 }
 
-const PART_TEXT = {
-  scale: 'New part: answer with the slider. Move it towards the video you prefer, further the more you prefer it.',
-  soft_choice: 'New part: answer with the three buttons under the videos: A, About equal, or B.',
-};
 
 function showQuery(step, reply, loaded) {
   const q = step.query;
@@ -416,20 +420,20 @@ function showQuery(step, reply, loaded) {
     focuses: attention.focuses,
   }, extra);
   const scale = q.feedback.type === 'scale';
-  if (q.index === 0) app.append(el('p', { class: 'part-banner', role: 'status', text: PART_TEXT[q.feedback.type] }));
-  app.append(el('h1', { text: scale ? 'Which video do you prefer, and how much?' : 'Which video do you prefer?' }),
+  if (q.index === 0) app.append(el('p', { class: 'part-banner', role: 'status', text: t('part.' + q.feedback.type) }));
+  app.append(el('h1', { text: t(scale ? 'query.heading_scale' : 'query.heading_choice') }),
     ...videoPair(q.a, q.b, counters, () => update()));
-  const gate = el('p', { class: 'hint', text: q.require_watched ? 'Please watch both videos to the end first.' : '' });
+  const gate = el('p', { class: 'hint', text: q.require_watched ? t('query.watch_first') : '' });
   if (scale) {
     const start = valueToSlider(q.feedback.start);
     // chosen: the participant answered with the slider (a pointer down on it, or a change of its
     // value; focus alone, e.g. Tab, is not an answer). moved: the value changed at least once.
     let chosen = false, moved = false;
     const slider = el('input', { type: 'range', id: 'slider', min: -1, max: 1, step: q.feedback.epsilon,
-      value: start, disabled: true, 'aria-label': 'Preference between video A and video B',
-      'aria-valuetext': sliderText(sliderToValue(start), q.feedback.labels) + ', not answered yet' });
-    const value = el('output', { id: 'slider-value', for: 'slider', text: 'Move the slider' });
-    const send = el('button', { id: 'submit', class: 'primary', text: 'Submit', disabled: true });
+      value: start, disabled: true, 'aria-label': t('slider.label'),
+      'aria-valuetext': t('slider.not_answered', { value: sliderText(sliderToValue(start), q.feedback.labels) }) });
+    const value = el('output', { id: 'slider-value', for: 'slider', text: t('slider.move') });
+    const send = el('button', { id: 'submit', class: 'primary', text: t('slider.submit'), disabled: true });
     update = () => {
       slider.disabled = !open();
       send.disabled = !(open() && chosen && watched());
@@ -466,7 +470,7 @@ function showQuery(step, reply, loaded) {
       for (const b of buttons) b.disabled = !(open() && watched());
       gate.hidden = watched();
     };
-    app.append(el('div', { class: 'choices', role: 'group', 'aria-label': 'Your answer' }, ...buttons), gate,
+    app.append(el('div', { class: 'choices', role: 'group', 'aria-label': t('query.answer_group') }, ...buttons), gate,
       el('p', { class: 'form-error', role: 'alert' }));
   }
   update();
@@ -485,28 +489,27 @@ function showRating(step) {
   r.labels.forEach((label, i) => set.append(el('label', { class: 'option' },
     el('input', { type: 'radio', name: 'rating', value: String(i + 1), required: true }), ' ',
     el('span', { text: label }))));
-  const send = el('button', { class: 'primary', type: 'submit', text: 'Continue' });
+  const send = el('button', { class: 'primary', type: 'submit', text: t('common.continue') });
   const form = el('form', {}, set, el('div', { class: 'actions' }, send));
   form.addEventListener('submit', (event) => {
     event.preventDefault();
     submit(step, { rating: Number(new FormData(form).get('rating')) }, null, send);
   });
-  app.append(el('h1', { text: 'What the robot learned' }),
-    placed('p', { class: 'explanation' }, r.explanation ||
-      'This video shows what the robot learned from your answers in the last part.'),
+  app.append(el('h1', { text: t('rating.heading') }),
+    placed('p', { class: 'explanation' }, r.explanation || t('protocol.rating_explanation')),
     el('figure', { class: 'video single' }, video), form);
 }
 
 function showComplete(step) {
   const c = step.complete;
   if (c.declined) {
-    app.append(el('h1', { text: 'Thank you' }), el('p', { text: 'You did not agree to take part. You can close this page.' }));
+    app.append(el('h1', { text: t('complete.declined_title') }), el('p', { text: t('complete.declined_text') }));
     return;
   }
-  app.append(el('h1', { text: 'Thank you!' }), el('p', { text: 'Your answers are saved. Your completion code is:' }),
+  app.append(el('h1', { text: t('complete.title') }), el('p', { text: t('complete.code') }),
     el('p', { class: 'code', text: c.code }));
   if (c.redirect_url) {
-    app.append(el('p', {}, el('a', { href: c.redirect_url, text: 'Return to the recruitment site' })));
+    app.append(el('p', {}, el('a', { href: c.redirect_url, text: t('complete.return') })));
     setTimeout(() => location.assign(c.redirect_url), 3000);
   }
 }

@@ -36,6 +36,11 @@ function randomId() {
     requestId = randomId();  // storage blocked: still safe to retry within this page
   }
   body.client_request_id = requestId;
+  // The study's language first: every word below is in it.
+  const info = await Api.request('GET', '/api/studies/' + encodeURIComponent(study));
+  await I18n.load(info.status === 200 ? info.body.language : I18n.browserLanguage(),
+    info.status === 200 ? info.body.dir : 'ltr');
+  const t = I18n.t;
   const app = document.getElementById('app');
   const show = (text, className) => {
     const p = document.createElement('p');
@@ -50,14 +55,17 @@ function randomId() {
     reply = await Api.request('POST', '/api/studies/' + encodeURIComponent(study) + '/participants', body);
     if (reply.status !== 429) break;
     const wait = Math.min(60, Math.max(1, reply.retryAfter || 5));
-    show('Many participants are starting from your network right now. Please keep this page ' +
-      'open: the study starts by itself in about ' + wait + ' s.');
+    show(t('start.busy', { seconds: wait }));
     await new Promise((resolve) => setTimeout(resolve, wait * 1000));
   }
   if (reply.status === 200 || reply.status === 201) {
     location.replace(reply.body.url);
     return;
   }
-  show(reply.body && reply.body.error ? reply.body.error.message
-    : 'The study could not be started. Please try again later.', 'error');
+  // The server's own words in English; the catalog's for what a participant can meet.
+  const field = reply.body && reply.body.error ? reply.body.error.field : '';
+  const known = { 403: 'start.closed', 409: 'start.full' }[reply.status];
+  show(known && field === 'study' ? t(known)
+    : (I18n.language === 'en' && reply.body && reply.body.error ? reply.body.error.message
+      : t(reply.status === 404 ? 'error.invalid_link' : 'start.failed')), 'error');
 })();
