@@ -4,11 +4,14 @@
 # and install into PREFIX (default /opt/scalestudy): bin/scalestudy, share/scalestudy/web,
 # share/scalestudy/study_protocols.
 # Usage: docker/build-steps.sh [PREFIX] [BUILD_DIR]
+# SCALESTUDY_DOCKER_BUILD_TYPE replaces the image's Release (docker/check uses an unoptimized
+# build: the same steps and files, compiled without optimization).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 prefix=${1:-/opt/scalestudy}
 build=${2:-build-docker}
-cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DSCALESTUDY_PORTABLE=ON \
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE="${SCALESTUDY_DOCKER_BUILD_TYPE:-Release}" \
+  -DSCALESTUDY_PORTABLE=ON \
   -DSCALESTUDY_BUILD_TESTS=OFF -DSCALESTUDY_BUILD_BENCHMARKS=OFF -DCMAKE_INSTALL_PREFIX="$prefix"
 cmake --build "$build" --target scalestudy
 cmake --install "$build"
