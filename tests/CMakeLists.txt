@@ -105,7 +105,7 @@ add_test(NAME cli.serve_bot_and_shutdown
 # sanitizer stage of scripts/test: most of their time is the browser's, not the server's.
 if(SCALESTUDY_BROWSER_TESTS)
   add_executable(browser_tests web/browser_test.cc web/participant_pages_test.cc
-    web/languages_test.cc)
+    web/languages_test.cc web/keyboard_test.cc web/axe_test.cc)
   target_link_libraries(browser_tests PRIVATE scalestudy_http scalestudy_analysis environments
     GTest::gtest_main)
   target_compile_definitions(browser_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

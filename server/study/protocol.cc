@@ -306,13 +306,25 @@ Status ParseStudy(const Node& study, Protocol& p) {
 
 Status ParseTrajectories(const Node& t, Protocol& p, const std::string& base_dir) {
   SCALESTUDY_RETURN_IF_ERROR(t.ExpectObject());
-  SCALESTUDY_RETURN_IF_ERROR(t.OnlyKeys({"features", "videos", "normalize", "generate"}));
+  SCALESTUDY_RETURN_IF_ERROR(
+      t.OnlyKeys({"features", "videos", "normalize", "generate", "descriptions"}));
   SCALESTUDY_RETURN_IF_ERROR(t.Read(p.trajectories.features, "features", true));
   SCALESTUDY_RETURN_IF_ERROR(t.Read(p.trajectories.videos, "videos", true));
   SCALESTUDY_RETURN_IF_ERROR(
       t.ReadWord(p.trajectories.normalize, "normalize", false, learner::ParseFeatureScaling));
   p.trajectories.features = Resolve(base_dir, p.trajectories.features);
   p.trajectories.videos = Resolve(base_dir, p.trajectories.videos);
+  if (t.Has("descriptions")) {  // {"<trajectory id>": "what its video shows", ...}
+    const Node d = t["descriptions"];
+    SCALESTUDY_RETURN_IF_ERROR(d.ExpectObject());
+    for (const auto& [id, unused] : d.value().items()) {
+      std::string text;
+      SCALESTUDY_RETURN_IF_ERROR(d.Read(text, id, true));
+      if (text.empty() || text.size() > 500)
+        return d[id].Error("a description of 1 to 500 characters");
+      p.trajectories.descriptions[id] = text;
+    }
+  }
   if (!t.Has("generate")) return Status::Ok();
   const Node g = t["generate"];
   SCALESTUDY_RETURN_IF_ERROR(g.ExpectObject());

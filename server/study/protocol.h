@@ -5,6 +5,7 @@
 #define SERVER_STUDY_PROTOCOL_H_
 
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -32,6 +33,10 @@ struct TrajectorySource {
   // "normalize": how each feature is rescaled once, when the set is loaded, before anything
   // learns from it (learner/feature_scaling.h). The default keeps the features as given.
   learner::FeatureScaling normalize = learner::FeatureScaling::kNone;
+  // "descriptions": {"<id>": text}: an opt-in text alternative of a trajectory's video, given to
+  // screen readers with it (the ids are checked against the set when the study starts). A
+  // description can bias a comparison: docs/operations.md, section 2.
+  std::map<std::string, std::string> descriptions;
 };
 
 struct ModelOptions {

@@ -62,9 +62,13 @@ std::string StudyContext::MediaUrl(int trajectory, std::string_view extension) c
 }
 
 nlohmann::json StudyContext::TrajectoryJson(int trajectory) const {
-  return {{"id", set_->ids()[trajectory]},
-          {"video", MediaUrl(trajectory, ".mp4")},
-          {"poster", MediaUrl(trajectory, ".jpg")}};
+  nlohmann::json out = {{"id", set_->ids()[trajectory]},
+                        {"video", MediaUrl(trajectory, ".mp4")},
+                        {"poster", MediaUrl(trajectory, ".jpg")}};
+  const auto& descriptions = protocol_.trajectories.descriptions;
+  if (auto it = descriptions.find(set_->ids()[trajectory]); it != descriptions.end())
+    out["description"] = it->second;
+  return out;
 }
 
 std::string UrlEncode(std::string_view text) {

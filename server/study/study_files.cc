@@ -35,6 +35,13 @@ std::string IdsOf(const learner::TrajectorySet& set) {
 // Every trajectory id the protocol names is in the set.
 base::Status CheckTrajectoryIds(const Protocol& protocol, const learner::TrajectorySet& set,
                                 const std::string& path) {
+  for (const auto& [id, unused] : protocol.trajectories.descriptions) {
+    if (set.IndexOf(id) >= 0) continue;
+    return base::Status::InvalidArgument(
+        "trajectories.descriptions", path + ": $.trajectories.descriptions." + id +
+                                         ": trajectory '" + id + "' is not in " +
+                                         protocol.trajectories.features + " (" + IdsOf(set) + ")");
+  }
   for (size_t b = 0; b < protocol.blocks.size(); ++b) {
     const Block& block = protocol.blocks[b];
     for (size_t c = 0; c < block.attention_checks.size(); ++c) {

@@ -212,6 +212,89 @@ TEST_F(BrowserTest, UnknownLinksGetAClearPage) {
   Shot("unknown_link");
 }
 
+// Issue 29 item 3: an answer given while the browser is offline (DevTools' network emulation, as a
+// phone losing its signal) is kept on the page behind the banner and stored once the link
+// returns, once.
+TEST_F(BrowserTest, AnAnswerGivenOfflineIsSentWhenTheLinkReturns) {
+  StartServer();
+  browser_->Navigate(server_->url() + "/p/" + ParticipantAt("query"));
+  ASSERT_TRUE(browser_->WaitFor("return document.getElementById('app').dataset.kind === 'query';"));
+  const std::string step = AppData("step");
+  auto answers = [&] {
+    auto db = store::Database::Open(db_).value();
+    auto s = db->Prepare("SELECT COUNT(*) FROM answers").value();
+    s.Step().value();
+    return s.ColumnInt(0);
+  };
+  auto link = [&](bool offline) {
+    browser_->Cdp("Network.enable", json::object());
+    browser_->Cdp("Network.emulateNetworkConditions", {{"offline", offline},
+                                                       {"latency", 0},
+                                                       {"downloadThroughput", -1},
+                                                       {"uploadThroughput", -1}});
+  };
+  const bool slider = browser_->Execute("return !!document.getElementById('slider');") == true;
+  WaitUntilEnabled(slider ? "#slider" : "button.choice[data-value='1']");
+  link(true);
+  if (slider) {
+    browser_->Type("#slider", "\ue012\ue012");  // towards A: +0.2
+    browser_->Click("#submit");
+  } else {
+    browser_->Click("button.choice[data-value='1']");
+  }
+  EXPECT_TRUE(browser_->WaitFor("return !document.getElementById('offline').hidden;", 10));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // still offline: nothing stored
+  EXPECT_EQ(answers(), 0);
+  EXPECT_EQ(AppData("step"), step) << "the answered question stays on the page";
+  link(false);
+  EXPECT_NE(WaitForStepAfter(step), "");
+  EXPECT_TRUE(browser_->WaitFor("return document.getElementById('offline').hidden;"));
+  EXPECT_EQ(answers(), 1);
+  auto db = store::Database::Open(db_).value();
+  auto value = db->Prepare("SELECT value FROM answers").value();
+  ASSERT_TRUE(value.Step().value());
+  EXPECT_NEAR(value.ColumnDouble(0), slider ? 0.2 : 1.0, 1e-9);
+}
+
+// Issue 29 item 4: with prefers-reduced-motion nothing plays by itself: the pair waits for its
+// play button (and the answer for the pair, as always); each video's accessible name says which
+// one it is, how long and that it is silent.
+TEST_F(BrowserTest, ReducedMotionWaitsForThePlayButtonAndVideosSayWhatTheyAre) {
+  for (const auto& id : SetFor(protocol_).ids())  // the opt-in text alternative
+    protocol_.trajectories.descriptions[id] = "Trajectory " + id + " in words.";
+  StartServer();
+  browser_->Cdp(
+      "Emulation.setEmulatedMedia",
+      {{"features", json::array({{{"name", "prefers-reduced-motion"}, {"value", "reduce"}}})}});
+  browser_->Navigate(server_->url() + "/p/" + ParticipantAt("query"));
+  ASSERT_TRUE(browser_->WaitFor("return document.getElementById('app').dataset.kind === 'query';"));
+  ASSERT_TRUE(browser_->WaitFor(
+      "return [...document.querySelectorAll('.videos video')].every(v => v.readyState >= 1);"));
+  EXPECT_EQ(browser_->Execute("return [...document.querySelectorAll('.videos video')].map(v => "
+                              "v.getAttribute('aria-label'));"),
+            json::array({"Video A, 4 seconds, no sound", "Video B, 4 seconds, no sound"}));
+  const json described = browser_->Execute(
+      "return [...document.querySelectorAll('.videos video')].map(v => "
+      "document.getElementById(v.getAttribute('aria-describedby')).textContent);");
+  ASSERT_EQ(described.size(), 2u);
+  for (const auto& text : described)
+    EXPECT_TRUE(text.get<std::string>().starts_with("Trajectory ")) << described;
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // past min_exposure_ms
+  EXPECT_EQ(browser_->Execute("return [...document.querySelectorAll('.videos video')].every(v => "
+                              "v.paused && v.currentTime === 0);"),
+            true);
+  EXPECT_EQ(browser_->Execute("return document.querySelector('button.tap').hidden;"), false);
+  EXPECT_EQ(browser_->Execute("return [...document.querySelectorAll('#slider, button.choice')]"
+                              ".every(e => e.disabled);"),
+            true)
+      << "no answer before the videos started";
+  Shot("reduced_motion");
+  browser_->Click("button.tap");
+  EXPECT_TRUE(browser_->WaitFor(
+      "return [...document.querySelectorAll('#slider, button.choice')].some(e => !e.disabled);"));
+  EXPECT_EQ(browser_->Execute("return document.querySelector('button.tap').hidden;"), true);
+}
+
 // Issue 26 item 8: a reply that is not the API's JSON (a reverse proxy's HTML error page, an
 // empty body), whatever its status, is retried with the identical answer behind the banner; the
 // answer stays on the page meanwhile, and once the server is reached again it is stored.

@@ -18,6 +18,7 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <vector>
 
 extern char** environ;
 
@@ -108,6 +109,12 @@ class WebDriver {
   nlohmann::json Execute(const std::string& script, nlohmann::json args = nlohmann::json::array()) {
     return Send("POST", session_ + "/execute/sync", {{"script", script}, {"args", args}});
   }
+  // Runs `script` asynchronously: it ends by calling arguments[arguments.length - 1](value), whose
+  // value is returned (WebDriver's script timeout: 30 s).
+  nlohmann::json ExecuteAsync(const std::string& script) {
+    return Send("POST", session_ + "/execute/async",
+                {{"script", script}, {"args", nlohmann::json::array()}});
+  }
   // The first element matching `css` (throws if none).
   std::string Find(const std::string& css) {
     const nlohmann::json found =
@@ -161,6 +168,21 @@ class WebDriver {
              {{"type", "pointerDown"}, {"button", 0}},
              {{"type", "pointerUp"}, {"button", 0}}}}}}}};
     Send("POST", session_ + "/actions", actions);
+    Send("DELETE", session_ + "/actions");
+  }
+  // Key presses to whatever has the focus, as a keyboard sends them: each of `keys` (WebDriver
+  // key codes: "\ue004" Tab, "\ue007" Enter, "\ue00d" Space, "\ue012".."\ue015" arrows) down and
+  // up in turn; with `shift`, Shift held throughout.
+  void PressKeys(const std::vector<std::string>& keys, bool shift = false) {
+    nlohmann::json actions = nlohmann::json::array();
+    if (shift) actions.push_back({{"type", "keyDown"}, {"value", "\ue008"}});
+    for (const std::string& key : keys) {
+      actions.push_back({{"type", "keyDown"}, {"value", key}});
+      actions.push_back({{"type", "keyUp"}, {"value", key}});
+    }
+    if (shift) actions.push_back({{"type", "keyUp"}, {"value", "\ue008"}});
+    Send("POST", session_ + "/actions",
+         {{"actions", {{{"type", "key"}, {"id", "keyboard"}, {"actions", actions}}}}});
     Send("DELETE", session_ + "/actions");
   }
   void Type(const std::string& css, const std::string& keys) {

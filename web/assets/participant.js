@@ -277,6 +277,8 @@ function showForm(step) {
   app.append(el('h1', { text: t(step.kind === 'form' ? 'form.heading_preferences' : 'form.heading_survey') }), form);
 }
 
+const reducedMotion = window.matchMedia('(prefers-reduced-motion: reduce)');
+
 // Two videos, A and B, started together; Sync restarts both from 0 in the same user gesture; a
 // video that ended shows a Replay button (a click on the video replays it too). `counters`
 // collects what the answer reports; `onChange` runs when a video starts playing, fails to load,
@@ -311,9 +313,19 @@ function videoPair(a, b, counters, onChange) {
       });
     }
     video.addEventListener('ended', () => { counters.ended[side] = true; replay.hidden = false; onChange(); });
-    video.addEventListener('loadedmetadata', fitVideos);
+    video.addEventListener('loadedmetadata', () => {
+      // Its accessible name says what a screen reader cannot see: which one, how long, silent.
+      if (Number.isFinite(video.duration)) {
+        video.setAttribute('aria-label', t('video.described', { side, seconds: Math.round(video.duration) }));
+      }
+      fitVideos();
+    });
+    // The experimenter's text alternative, when the protocol gives one: read with the video.
+    const description = trajectory.description
+      ? el('p', { class: 'visually-hidden', id: 'description-' + side, text: trajectory.description }) : null;
+    if (description) video.setAttribute('aria-describedby', description.id);
     return el('figure', { class: 'video', 'data-side': side }, video,
-      el('span', { class: 'video-label', 'aria-hidden': 'true', text: side }), replay);
+      el('span', { class: 'video-label', 'aria-hidden': 'true', text: side }), replay, description);
   };
   const first = make('A', a), second = make('B', b);
   const videos = [first.querySelector('video'), second.querySelector('video')];
@@ -332,7 +344,10 @@ function videoPair(a, b, counters, onChange) {
   const sync = el('button', { id: 'sync', class: 'secondary', type: 'button', text: t('video.sync'),
     title: t('video.sync_title'),
     onclick: () => { counters.syncs += 1; ClientEvents.record('sync'); playBoth(); } });
-  playBoth();
+  // A participant who asks for reduced motion starts the pair themselves (the answer waits for
+  // both to have started, as always).
+  if (reducedMotion.matches) tap.hidden = false;
+  else playBoth();
   return [el('div', { class: 'videos' }, first, second), el('div', { class: 'video-tools' }, tap, sync)];
 }
 
@@ -482,7 +497,7 @@ function showQuery(step, reply, loaded) {
 function showRating(step) {
   const r = step.rating;
   const video = el('video', { src: r.trajectory.video, poster: r.trajectory.poster, muted: true,
-    playsinline: true, preload: 'auto', controls: true, autoplay: true });
+    playsinline: true, preload: 'auto', controls: true, autoplay: !reducedMotion.matches });
   video.muted = true;
   const set = el('fieldset', { class: 'likert' }, placed('legend', {}, r.statement));
   set.style.setProperty('--points', r.labels.length);
