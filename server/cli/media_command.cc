@@ -70,10 +70,11 @@ int MediaCommand(const std::vector<std::string>& args) {
   options.add_options()("help,h", "show this help")(
       "height", po::value(&prepare.height)->default_value(720),
       "the copies' height at most, in pixels (480 or 720; a smaller clip keeps its own)")(
-      "max-kbps", po::value(&prepare.max_kbps)->default_value(1200),
-      "the copies' bitrate cap in kbit/s (a pair of 1200 kbit/s clips plays after about 1.7 s "
-      "at 1.6 Mbit/s)")("jobs", po::value(&prepare.jobs)->default_value(0),
-                        "clips encoded at once (0: one per core)");
+      "max-kbps", po::value(&prepare.max_kbps)->default_value(400),
+      "the copies' bitrate cap in kbit/s (measured on a 1.6 Mbit/s link: a 720p pair at about "
+      "460 kbit/s played after a median 2.2 s, at 1400 kbit/s after 5.3 s)")(
+      "jobs", po::value(&prepare.jobs)->default_value(0),
+      "clips encoded at once (0: one per core)");
   std::vector<std::string> positional, rest;
   for (size_t i = 1; i < args.size(); ++i) {
     if (args[i].rfind("-", 0) == 0) {

@@ -19,9 +19,10 @@ namespace scalestudy::media {
 // emulation in the browser tests): 1.6 Mbit/s down, 150 ms round trip.
 inline constexpr double kSlowLinkKbps = 1600;
 inline constexpr double kSlowLinkRoundTripSeconds = 0.15;
-// How much of a clip the prediction assumes a browser loads before it can play (a guess on the
-// safe side of Chromium's HAVE_FUTURE_DATA; the browser tests measure the real wait).
-inline constexpr double kStartBufferSeconds = 1.0;
+// How much of a clip the prediction assumes a browser loads before it can play: fitted to
+// Chromium's `canplay` on an emulated 1.6 Mbit/s link (bench/slow_link: 720p pairs at 465, 582
+// and 1377 kbit/s waited a median 2.2, 2.5 and 5.3 s, i.e. about 3 s of each clip).
+inline constexpr double kStartBufferSeconds = 3.0;
 // Beyond these a clip is flagged: more than a side-by-side video needs.
 inline constexpr int kMaxWebHeight = 720;
 inline constexpr double kMaxWebKbps = 2000;

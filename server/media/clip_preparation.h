@@ -13,9 +13,11 @@
 namespace scalestudy::media {
 
 struct PreparationOptions {
-  int height = 720;     // at most (a smaller source keeps its height); an even number
-  int max_kbps = 1200;  // the encoder's cap (VBV: maxrate with a two-second buffer)
-  int jobs = 0;         // clips encoded at once (0: one per core)
+  int height = 720;  // at most (a smaller source keeps its height); an even number
+  // The encoder's cap (VBV: maxrate with a two-second buffer). 400 kbit/s: a pair plays after
+  // about 2 s on a 1.6 Mbit/s link (bench/slow_link; docs/operations.md, section 1).
+  int max_kbps = 400;
+  int jobs = 0;  // clips encoded at once (0: one per core)
   std::function<void(int done, int total)> progress = nullptr;
 };
 
