@@ -105,7 +105,7 @@ INSTANTIATE_TEST_SUITE_P(
                     "$.trajectories.descriptions.d001"},
         BadProtocol{"DescriptionEmpty",
                     [](auto& j) { j["trajectories"]["descriptions"] = {{"d001", ""}}; },
-                    "$.trajectories.descriptions.d001: a description of 1 to 500 characters"},
+                    "$.trajectories.descriptions.d001: must not be empty"},
         BadProtocol{"TypoInField", [](auto& j) { j["blokcs"] = j["blocks"]; },
                     "$: unknown field 'blokcs'"},
         BadProtocol{"EpsilonNotDividingTwo",
