@@ -54,42 +54,26 @@ TEST_F(AxeTest, EveryPageKindAtThreeSizesHasNoViolation) {
     bool quiz_failed = false;
     for (int guard = 0; guard < 60 && kind != "complete"; ++guard) {
       const std::string step = AppData("step");
-      const bool slider = browser_->Execute("return !!document.getElementById('slider');") == true;
+      const bool slider = kind == "query" && ShowsSlider();
       const std::string shape = kind == "query" ? (slider ? "query_scale" : "query_soft") : kind;
-      if (kind == "query")
-        browser_->WaitFor(
-            "return [...document.querySelectorAll('#slider, button.choice')].some(e => "
-            "!e.disabled);");
+      if (kind == "query") WaitUntilAnswerable();
       if (audited.insert(shape).second) {
         EXPECT_EQ(Violations(), "") << size << " " << shape;
       }
-      if (kind == "consent" || kind == "instructions") {
-        browser_->Click("button.primary");
-      } else if (kind == "quiz") {
-        browser_->Click("input[value='" +
-                        std::to_string(quiz_failed ? protocol_.quiz[0].correct : 0) + "']");
+      if (kind == "quiz" && !quiz_failed) {  // first a wrong answer, marked with its explanation
+        browser_->Click("input[value='0']");
         browser_->Click("button[type=submit]");
-        if (!quiz_failed) {  // the marked wrong answer, with its explanation
-          ASSERT_TRUE(browser_->WaitFor("return !!document.querySelector('fieldset.wrong');"));
-          EXPECT_EQ(Violations(), "") << size << " quiz feedback";
-          quiz_failed = true;
-          continue;
-        }
-      } else if (kind == "query") {
-        if (slider) {
-          browser_->Type("#slider", "\ue012");
-          if (audited.insert("query_scale_answered").second) {
-            EXPECT_EQ(Violations(), "") << size << " slider moved";
-          }
-          browser_->Click("#submit");
-        } else {
-          browser_->Click("button.choice");
-        }
-      } else if (kind == "rating") {
-        browser_->Click("input[name=rating][value='3']");
-        browser_->Click("button[type=submit]");
+        ASSERT_TRUE(browser_->WaitFor("return !!document.querySelector('fieldset.wrong');"));
+        EXPECT_EQ(Violations(), "") << size << " quiz feedback";
+        quiz_failed = true;
+        continue;
+      }
+      if (slider && audited.insert("query_scale_answered").second) {  // the moved slider too
+        browser_->Type("#slider", "\ue012");
+        EXPECT_EQ(Violations(), "") << size << " slider moved";
+        browser_->Click("#submit");
       } else {
-        browser_->Click("button[type=submit]");
+        AnswerByClicks(kind);
       }
       kind = WaitForStepAfter(step);
     }

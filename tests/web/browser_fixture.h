@@ -80,6 +80,36 @@ class BrowserTest : public ::testing::Test {
     return token;
   }
 
+  // Whether the shown query answers with the slider (else with the soft-choice buttons).
+  bool ShowsSlider() {
+    return browser_->Execute("return !!document.getElementById('slider');") == true;
+  }
+  // Waits until the shown query's answer controls take input.
+  void WaitUntilAnswerable() {
+    browser_->WaitFor(
+        "return [...document.querySelectorAll('#slider, button.choice')].some(e => !e.disabled);");
+  }
+  // Answers the shown step of `kind` validly with clicks on the page's own controls: the quiz
+  // right, the slider one step towards A, the first soft-choice button, the rating `rating`.
+  void AnswerByClicks(const std::string& kind, int rating = 3) {
+    if (kind == "consent" || kind == "instructions") {
+      browser_->Click("button.primary");
+    } else if (kind == "quiz") {
+      browser_->Click("input[value='" + std::to_string(protocol_.quiz[0].correct) + "']");
+      browser_->Click("button[type=submit]");
+    } else if (kind == "query" && ShowsSlider()) {
+      browser_->Type("#slider", "\ue012");
+      browser_->Click("#submit");
+    } else if (kind == "query") {
+      browser_->Click("button.choice");
+    } else if (kind == "rating") {
+      browser_->Click("input[name=rating][value='" + std::to_string(rating) + "']");
+      browser_->Click("button[type=submit]");
+    } else {
+      browser_->Click("button[type=submit]");
+    }
+  }
+
   void TearDown() override {
     browser_.reset();
     server_.reset();

@@ -70,10 +70,8 @@ TEST_F(KeyboardTest, TheDemoIsCompletedWithTheKeyboardAlone) {
       TabTo("button[type=submit]");
       browser_->PressKeys({kEnter});
     } else if (kind == "query") {
-      browser_->WaitFor(
-          "return [...document.querySelectorAll('#slider, button.choice')].some(e => "
-          "!e.disabled);");
-      if (browser_->Execute("return !!document.getElementById('slider');") == true) {
+      WaitUntilAnswerable();
+      if (ShowsSlider()) {
         TabTo("#slider");
         browser_->PressKeys({kLeft, kLeft});
         TabTo("#submit");
@@ -115,31 +113,10 @@ TEST_F(KeyboardTest, NoStepScrollsSidewaysAt320PixelsOrAt200PercentZoom) {
     const std::string size = std::to_string(width) + "x" + std::to_string(height);
     for (int guard = 0; guard < 60 && kind != "complete"; ++guard) {
       const std::string step = AppData("step");
-      if (kind == "query")
-        browser_->WaitFor(
-            "return [...document.querySelectorAll('#slider, button.choice')].some(e => "
-            "!e.disabled);");
+      if (kind == "query") WaitUntilAnswerable();
       ExpectNoSidewaysScroll(size + " " + kind);
       if (kind == "query" || kind == "quiz") Shot("reflow_" + size + "_" + kind);
-      // Answered through the page's own controls, as in the keyboard walk but with clicks.
-      if (kind == "consent" || kind == "instructions") {
-        browser_->Click("button.primary");
-      } else if (kind == "quiz") {
-        browser_->Click("input[value='" + std::to_string(protocol_.quiz[0].correct) + "']");
-        browser_->Click("button[type=submit]");
-      } else if (kind == "query") {
-        if (browser_->Execute("return !!document.getElementById('slider');") == true) {
-          browser_->Type("#slider", kLeft);
-          browser_->Click("#submit");
-        } else {
-          browser_->Click("button.choice");
-        }
-      } else if (kind == "rating") {
-        browser_->Click("input[name=rating][value='3']");
-        browser_->Click("button[type=submit]");
-      } else {
-        browser_->Click("button[type=submit]");
-      }
+      AnswerByClicks(kind);  // as in the keyboard walk, but with clicks
       kind = WaitForStepAfter(step);
     }
     ASSERT_EQ(kind, "complete") << size;

@@ -127,18 +127,10 @@ class LanguagesTest : public BrowserTest {
     std::set<std::string> shot;
     for (int guard = 0; guard < 60 && kind != "complete"; ++guard) {
       const std::string step = AppData("step");
-      if (kind == "query") {
-        browser_->WaitFor(
-            "return [...document.querySelectorAll('#slider, button.choice')].some(e => "
-            "!e.disabled);");
-      }
+      if (kind == "query") WaitUntilAnswerable();
       EXPECT_EQ(EnglishOnPage(english), "") << language << ", step " << kind;
       const std::string shape =
-          kind == "query" &&
-                  browser_->Execute("return !!document.getElementById('slider');") == true
-              ? "query_scale"
-          : kind == "query" ? "query_soft"
-                            : kind;
+          kind == "query" ? (ShowsSlider() ? "query_scale" : "query_soft") : kind;
       if (!shot.count(shape)) {
         Shot(language + "_" + shape);
         shot.insert(shape);
@@ -157,7 +149,7 @@ class LanguagesTest : public BrowserTest {
         }
       } else if (kind == "query") {
         if (!on_query(kind, queries++)) {
-          if (browser_->Execute("return !!document.getElementById('slider');") == true) {
+          if (ShowsSlider()) {
             browser_->Type("#slider", "\ue012");
             EXPECT_EQ(EnglishOnPage(english), "") << language << ", slider moved";
             browser_->Click("#submit");
@@ -241,7 +233,7 @@ TEST_F(LanguagesTest, InArabicTheRightHandVideoIsTheOneAnAnswerPrefers) {
         "const r = f.map(x => x.getBoundingClientRect());"
         "return f[r[0].left > r[1].left ? 0 : 1].dataset.side;");
     EXPECT_EQ(right, "A");
-    if (browser_->Execute("return !!document.getElementById('slider');") == true) {
+    if (ShowsSlider()) {
       if (slider_checked) return false;
       // The participant drags towards the right-hand video: a click near the slider's right end.
       const int half = browser_

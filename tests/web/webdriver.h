@@ -138,36 +138,36 @@ class WebDriver {
   // Two clicks on the first element matching `css`, `gap_ms` apart, with the pointer as a user's
   // (W3C actions: press, release, pause, press, release).
   void DoubleClick(const std::string& css, int gap_ms) {
-    const nlohmann::json origin = {{"element-6066-11e4-a52e-4f735466cecf", Find(css)}};
-    const nlohmann::json actions = {
-        {"actions",
-         {{{"type", "pointer"},
-           {"id", "mouse"},
-           {"parameters", {{"pointerType", "mouse"}}},
-           {"actions",
-            {{{"type", "pointerMove"}, {"duration", 0}, {"origin", origin}, {"x", 0}, {"y", 0}},
-             {{"type", "pointerDown"}, {"button", 0}},
-             {{"type", "pointerUp"}, {"button", 0}},
-             {{"type", "pause"}, {"duration", gap_ms}},
-             {{"type", "pointerDown"}, {"button", 0}},
-             {{"type", "pointerUp"}, {"button", 0}}}}}}}};
-    Send("POST", session_ + "/actions", actions);
-    Send("DELETE", session_ + "/actions");
+    PointerAt(css, 0, 0,
+              {{{"type", "pointerDown"}, {"button", 0}},
+               {{"type", "pointerUp"}, {"button", 0}},
+               {{"type", "pause"}, {"duration", gap_ms}},
+               {{"type", "pointerDown"}, {"button", 0}},
+               {{"type", "pointerUp"}, {"button", 0}}});
   }
   // A click `dx`, `dy` CSS pixels from the centre of the first element matching `css` (a
   // slider's end, as a finger or a mouse reaches it).
   void ClickAt(const std::string& css, int dx, int dy) {
+    PointerAt(css, dx, dy,
+              {{{"type", "pointerDown"}, {"button", 0}}, {{"type", "pointerUp"}, {"button", 0}}});
+  }
+  // The mouse moved to `dx`, `dy` from the centre of the first element matching `css`, then
+  // `then` (W3C pointer actions), released afterwards.
+  void PointerAt(const std::string& css, int dx, int dy, nlohmann::json then) {
     const nlohmann::json origin = {{"element-6066-11e4-a52e-4f735466cecf", Find(css)}};
-    const nlohmann::json actions = {
-        {"actions",
-         {{{"type", "pointer"},
-           {"id", "mouse"},
-           {"parameters", {{"pointerType", "mouse"}}},
-           {"actions",
-            {{{"type", "pointerMove"}, {"duration", 0}, {"origin", origin}, {"x", dx}, {"y", dy}},
-             {{"type", "pointerDown"}, {"button", 0}},
-             {{"type", "pointerUp"}, {"button", 0}}}}}}}};
-    Send("POST", session_ + "/actions", actions);
+    nlohmann::json move = nlohmann::json::object();
+    move["type"] = "pointerMove";
+    move["duration"] = 0;
+    move["origin"] = origin;
+    move["x"] = dx;
+    move["y"] = dy;
+    then.insert(then.begin(), move);
+    Send("POST", session_ + "/actions",
+         {{"actions",
+           {{{"type", "pointer"},
+             {"id", "mouse"},
+             {"parameters", {{"pointerType", "mouse"}}},
+             {"actions", then}}}}});
     Send("DELETE", session_ + "/actions");
   }
   // Key presses to whatever has the focus, as a keyboard sends them: each of `keys` (WebDriver
