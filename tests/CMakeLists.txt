@@ -84,6 +84,9 @@ add_executable(api_tests server/api_test.cc server/byte_range_test.cc server/exp
   server/protocol_simulation_test.cc server/postgres_study_test.cc server/many_studies_test.cc
   server/protocol_versions_test.cc server/media_test.cc)
 target_link_libraries(api_tests PRIVATE scalestudy_http scalestudy_cli environments GTest::gtest_main)
+# The largest test target in batches of 8, not 16: ninja (1.11, Debian 12) does not schedule by
+# the longest path, and one 16-file batch compiled last left a core idle for ~40 s of each build.
+set_target_properties(api_tests PROPERTIES UNITY_BUILD_BATCH_SIZE 8)
 # The heavy headers every server test includes, parsed once (Eigen before httplib.h: the latter's
 # <resolv.h> defines _res, a name inside Eigen).
 target_precompile_headers(api_tests PRIVATE <Eigen/Dense> <nlohmann/json.hpp> <gtest/gtest.h>
