@@ -176,10 +176,7 @@ class RandomSelector final : public QuerySelector {
   explicit RandomSelector(const TrajectorySet& set) : set_(set) {}
 
   base::StatusOr<Query> Select(const Posterior& /*posterior*/, Rng& rng) const override {
-    const int p = rng.UniformInt(set_.size());
-    int q = rng.UniformInt(set_.size() - 1);
-    if (q >= p) ++q;
-    return Query{p, q, 0.0};
+    return RandomQuery(set_, rng);
   }
 
  private:
@@ -187,6 +184,13 @@ class RandomSelector final : public QuerySelector {
 };
 
 }  // namespace
+
+Query RandomQuery(const TrajectorySet& set, Rng& rng) {
+  const int p = rng.UniformInt(set.size());
+  int q = rng.UniformInt(set.size() - 1);
+  if (q >= p) ++q;
+  return Query{p, q, 0.0};
+}
 
 std::string ToString(QueryStrategy strategy) {
   switch (strategy) {

@@ -70,9 +70,9 @@ int MediaCommand(const std::vector<std::string>& args) {
   options.add_options()("help,h", "show this help")(
       "height", po::value(&prepare.height)->default_value(720),
       "the copies' height at most, in pixels (480 or 720; a smaller clip keeps its own)")(
-      "max-kbps", po::value(&prepare.max_kbps)->default_value(400),
+      "max-kbps", po::value(&prepare.max_kbps)->default_value(1000),
       "the copies' bitrate cap in kbit/s (measured on a 1.6 Mbit/s link: a 720p pair at about "
-      "460 kbit/s played after a median 2.2 s, at 1400 kbit/s after 5.3 s)")(
+      "1080 kbit/s played after a median 1.5 s, at 440 kbit/s after 0.8 s)")(
       "jobs", po::value(&prepare.jobs)->default_value(0),
       "clips encoded at once (0: one per core)");
   std::vector<std::string> positional, rest;

@@ -137,8 +137,8 @@ std::vector<ClipFinding> CheckClips(const std::vector<NamedClip>& clips) {
 }
 
 double PredictedPairWaitSeconds(const ClipInfo& a, const ClipInfo& b) {
-  // One round trip to request each clip, one more for an index at the end (a Range request).
-  const int trips = 1 + ((a.index_first.value_or(false) && b.index_first.value_or(false)) ? 0 : 1);
+  // The request and the range request after the index; one more for an index at the end.
+  const int trips = 2 + ((a.index_first.value_or(false) && b.index_first.value_or(false)) ? 0 : 1);
   return trips * kSlowLinkRoundTripSeconds + (StartKilobits(a) + StartKilobits(b)) / kSlowLinkKbps;
 }
 

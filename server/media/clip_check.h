@@ -20,12 +20,14 @@ namespace scalestudy::media {
 inline constexpr double kSlowLinkKbps = 1600;
 inline constexpr double kSlowLinkRoundTripSeconds = 0.15;
 // How much of a clip the prediction assumes a browser loads before it can play: fitted to
-// Chromium's `canplay` on an emulated 1.6 Mbit/s link (bench/slow_link: 720p pairs at 465, 582
-// and 1377 kbit/s waited a median 2.2, 2.5 and 5.3 s, i.e. about 3 s of each clip).
-inline constexpr double kStartBufferSeconds = 3.0;
-// Beyond these a clip is flagged: more than a side-by-side video needs.
+// Chromium's `canplay` on an emulated 1.6 Mbit/s link (bench/slow_link: 720p pairs at 435, 756
+// and 1076 kbit/s waited a median 0.81, 1.11 and 1.46 s, two round trips plus 0.85 s of each
+// clip; at `canplay` the page had 0.6 to 1.5 s of each buffered).
+inline constexpr double kStartBufferSeconds = 0.85;
+// Beyond these a clip is flagged: more than a side-by-side video needs (above 1500 kbit/s a
+// pair's predicted wait on the slow link passes 1.9 s).
 inline constexpr int kMaxWebHeight = 720;
-inline constexpr double kMaxWebKbps = 2000;
+inline constexpr double kMaxWebKbps = 1500;
 // A pair's clips may differ in length by this much before the synced pair visibly ends apart.
 inline constexpr double kDurationToleranceSeconds = 0.25;
 
@@ -45,8 +47,10 @@ struct ClipFinding {
 std::vector<ClipFinding> CheckClips(const std::vector<NamedClip>& clips);
 
 // Seconds from a pair's display until both clips can play over the slow link (both loading at
-// once): round trips (one more for a clip whose index is at its end, fetched by a second range
-// request) plus each clip's index and first kStartBufferSeconds of data at kSlowLinkKbps.
+// once): two round trips (the request, and the range request once the index is read; one more
+// for a clip whose index is at its end) plus each clip's index and first kStartBufferSeconds of
+// data at kSlowLinkKbps. Fitted to web-ready clips: for an index at the end Chromium loads more
+// (1080p clips at 10 Mbit/s waited 17.6 s where this says 11.4 s), a lower bound there.
 double PredictedPairWaitSeconds(const ClipInfo& a, const ClipInfo& b);
 
 // Probes every file of `files` in `dir` (names, not paths), in parallel, reusing what an earlier

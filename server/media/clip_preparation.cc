@@ -43,8 +43,7 @@ std::vector<std::string> VideoCommand(const std::string& in, const std::string& 
           // No taller than `height`, never upscaled, both sides even (yuv420p needs it).
           "-vf", "scale=-2:'trunc(min(" + h + ",ih)/2)*2',format=yuv420p", "-c:v", "libx264",
           "-preset", "medium", "-crf", "23", "-profile:v", "high", "-maxrate", kbps + "k",
-          "-bufsize", std::to_string(2 * options.max_kbps) + "k", "-an", "-movflags", "+faststart",
-          out_mp4};
+          "-bufsize", kbps + "k", "-an", "-movflags", "+faststart", out_mp4};
 }
 
 std::vector<std::string> PosterCommand(const std::string& out_mp4, const std::string& out_jpg) {

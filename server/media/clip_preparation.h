@@ -14,9 +14,10 @@ namespace scalestudy::media {
 
 struct PreparationOptions {
   int height = 720;  // at most (a smaller source keeps its height); an even number
-  // The encoder's cap (VBV: maxrate with a two-second buffer). 400 kbit/s: a pair plays after
-  // about 2 s on a 1.6 Mbit/s link (bench/slow_link; docs/operations.md, section 1).
-  int max_kbps = 400;
+  // The encoder's cap (VBV: maxrate with a one-second buffer, so the start is not front-loaded).
+  // 1000 kbit/s: a 720p pair played after a median 1.5 s on a 1.6 Mbit/s link (bench/slow_link;
+  // docs/operations.md, section 1).
+  int max_kbps = 1000;
   int jobs = 0;  // clips encoded at once (0: one per core)
   std::function<void(int done, int total)> progress = nullptr;
 };

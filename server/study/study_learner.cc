@@ -12,6 +12,12 @@ namespace {
 // Independent random streams of one participant.
 enum Stream : std::uint64_t { kPosteriorStream = 1, kQueryStream = 2, kValidationStream = 3 };
 
+// The seed of query `query_index` of the block at `block_position`.
+std::uint64_t QuerySeed(std::uint64_t seed, int block_position, int query_index) {
+  return learner::DeriveSeed(seed, {kQueryStream, static_cast<std::uint64_t>(block_position),
+                                    static_cast<std::uint64_t>(query_index)});
+}
+
 }  // namespace
 
 learner::QueryStrategy ToQueryStrategy(Algorithm algorithm) {
@@ -134,10 +140,19 @@ base::StatusOr<PosteriorStart> StudyLearner::StartOf(
 base::StatusOr<learner::Query> StudyLearner::SelectQuery(
     int block_index, std::uint64_t seed, int block_position, int query_index,
     const learner::Posterior& posterior) const {
-  learner::Rng rng(
-      learner::DeriveSeed(seed, {kQueryStream, static_cast<std::uint64_t>(block_position),
-                                 static_cast<std::uint64_t>(query_index)}));
+  learner::Rng rng(QuerySeed(seed, block_position, query_index));
   return selectors_[block_index]->Select(posterior, rng);
+}
+
+std::optional<std::pair<int, int>> StudyLearner::PlannedQuery(int block_index, std::uint64_t seed,
+                                                              int block_position,
+                                                              int query_index) const {
+  const Block& block = protocol_.blocks[block_index];
+  if (block.role != BlockRole::kLearning || block.algorithm != Algorithm::kRandom)
+    return std::nullopt;
+  learner::Rng rng(QuerySeed(seed, block_position, query_index));
+  const learner::Query query = learner::RandomQuery(set_, rng);
+  return std::pair{query.p, query.q};
 }
 
 std::vector<std::pair<int, int>> StudyLearner::ValidationQueries(std::uint64_t seed,

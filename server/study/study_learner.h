@@ -72,6 +72,12 @@ class StudyLearner {
                                              int block_position, int query_index,
                                              const learner::Posterior& posterior) const;
 
+  // The query SelectQuery will choose, when the block's algorithm does not look at the answers
+  // (random): the page can load its videos while the question before it is shown. nullopt for
+  // the adaptive algorithms.
+  std::optional<std::pair<int, int>> PlannedQuery(int block_index, std::uint64_t seed,
+                                                  int block_position, int query_index) const;
+
   // The `count` queries of a validation block: distinct random pairs, fixed by (seed,
   // block_position). `count` must be at most N (N - 1) / 2.
   std::vector<std::pair<int, int>> ValidationQueries(std::uint64_t seed, int block_position,

@@ -2,6 +2,8 @@
 // of its errors. The HTTP tests (api_test.cc) check the same behaviour on the wire.
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include "engine_harness.h"
 #include "store/stores.h"
 #include "study/step_plan.h"
@@ -168,6 +170,38 @@ TEST_F(EngineTest, AdminDeletionOfAnUnknownParticipantIsNotFound) {
   const auto id = engine().CreateParticipant(json::object(), "").value().participant;
   EXPECT_TRUE(engine().DeleteParticipant(id).ok());
   EXPECT_TRUE(engine().CurrentStep(token).ok());  // only that participant
+}
+
+// A question whose successor does not depend on its answer names the successor's videos for the
+// page to load ahead: a random learning block's queries do; an information-gain block's do not.
+TEST(PrefetchTest, ARandomBlockPrefetchesItsNextQueryAndAnAdaptiveBlockDoesNot) {
+  study::Protocol protocol = WithoutAnswerFloor(WithLightSampler(ShippedProtocol("demo_driver")));
+  ASSERT_EQ(protocol.blocks[0].algorithm, study::Algorithm::kInformationGain);
+  protocol.blocks[0].algorithm = study::Algorithm::kRandom;
+  const std::string random_block = protocol.blocks[0].id, adaptive_block = protocol.blocks[1].id;
+  ASSERT_EQ(protocol.blocks[1].algorithm, study::Algorithm::kInformationGain);
+  ASSERT_TRUE(protocol.blocks[0].attention_checks.empty() &&
+              protocol.blocks[1].attention_checks.empty());
+  EngineHarness harness(protocol, "prefetch");
+  const std::string token = harness.Register();
+  std::map<std::string, std::vector<json>> shown;  // block id -> its questions' steps
+  json step = harness.engine().CurrentStep(token).value();
+  while (step["kind"] != "complete") {
+    if (step["kind"] == "query") shown[step["query"]["block"]["id"]].push_back(step);
+    auto reply = harness.engine().SubmitStep(token, step["id"].get<std::string>(),
+                                             harness.AnswerFor(step, 0.3));
+    ASSERT_TRUE(reply.ok()) << reply.status().message();
+    step = reply->next;
+  }
+  const std::vector<json>& random = shown[random_block];
+  ASSERT_EQ(random.size(), static_cast<size_t>(protocol.blocks[0].queries));
+  for (size_t i = 0; i + 1 < random.size(); ++i) {
+    const json& next = random[i + 1]["query"];
+    EXPECT_EQ(random[i]["prefetch"], json({next["a"]["video"], next["b"]["video"]})) << i;
+  }
+  EXPECT_FALSE(random.back().contains("prefetch"));  // the block's last question
+  ASSERT_FALSE(shown[adaptive_block].empty());
+  for (const json& query : shown[adaptive_block]) EXPECT_FALSE(query.contains("prefetch"));
 }
 
 // The demo's validation block has an attention check (identical trajectories, "equal") after

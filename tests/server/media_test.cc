@@ -115,15 +115,15 @@ TEST(MediaTest, ThePredictedWaitIsRoundTripsPlusTheStartOfBothClipsOverTheLink) 
   ClipInfo a = WebReady(), b = WebReady();
   b.kbps = 1600;
   b.index_bytes = 20000;
-  // (80 + 800 + 160 + 1600) kbit at 1600 kbit/s, one round trip.
-  EXPECT_DOUBLE_EQ(
-      media::PredictedPairWaitSeconds(a, b),
-      0.15 + (80.0 + 800 * media::kStartBufferSeconds + 160 + 1600 * media::kStartBufferSeconds) /
-                 1600);
-  b.index_first = false;  // its index is fetched by a second request
+  // (80 + 800 + 160 + 1600) kbit at 1600 kbit/s, two round trips.
   EXPECT_DOUBLE_EQ(
       media::PredictedPairWaitSeconds(a, b),
       0.30 + (80.0 + 800 * media::kStartBufferSeconds + 160 + 1600 * media::kStartBufferSeconds) /
+                 1600);
+  b.index_first = false;  // its index is fetched by one more request
+  EXPECT_DOUBLE_EQ(
+      media::PredictedPairWaitSeconds(a, b),
+      0.45 + (80.0 + 800 * media::kStartBufferSeconds + 160 + 1600 * media::kStartBufferSeconds) /
                  1600);
 }
 

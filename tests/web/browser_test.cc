@@ -256,6 +256,39 @@ TEST_F(BrowserTest, AnAnswerGivenOfflineIsSentWhenTheLinkReturns) {
   EXPECT_NEAR(value.ColumnDouble(0), slider ? 0.2 : 1.0, 1e-9);
 }
 
+// Issue 29 item 3: a question whose next pair is known ahead (a random block) loads that pair once
+// its own can play through; an answered question's videos stop loading (on a slow link they
+// would take the next question's bandwidth).
+TEST_F(BrowserTest, TheNextKnownPairLoadsAheadAndAnAnsweredPairStopsLoading) {
+  for (auto& block : protocol_.blocks)
+    if (block.role == study::BlockRole::kLearning) block.algorithm = study::Algorithm::kRandom;
+  StartServer();
+  browser_->Navigate(server_->url() + "/p/" + ParticipantAt("query"));
+  ASSERT_TRUE(browser_->WaitFor("return document.getElementById('app').dataset.kind === 'query';"));
+  browser_->Execute(
+      "window.__removed = [];"
+      "new MutationObserver(ms => { for (const m of ms) for (const n of m.removedNodes)"
+      "  if (n.querySelectorAll) window.__removed.push(...n.querySelectorAll('video')); })"
+      ".observe(document.getElementById('app'), { childList: true, subtree: true });");
+  const std::string shown = "[...document.querySelectorAll('.videos video')]";
+  ASSERT_TRUE(browser_->WaitFor("return " + shown + ".every(v => v.readyState >= 4);"));
+  ASSERT_TRUE(browser_->WaitFor("return warming.length === 2;"))
+      << "the next pair is not loading ahead";
+  const json ahead = browser_->Execute("return warming.map(v => v.src);");
+  const json current = browser_->Execute("return " + shown + ".map(v => v.src);");
+  EXPECT_NE(ahead, current);
+  const std::string step = AppData("step");
+  WaitUntilAnswerable();
+  AnswerByClicks("query");
+  ASSERT_EQ(WaitForStepAfter(step), "query");
+  EXPECT_EQ(browser_->Execute("return " + shown + ".map(v => v.src);"), ahead);
+  EXPECT_EQ(browser_->Execute("return window.__removed.length;"), 2);
+  EXPECT_EQ(browser_->Execute("return window.__removed.every(v => !v.hasAttribute('src') && "
+                              "v.networkState === HTMLMediaElement.NETWORK_EMPTY);"),
+            true)
+      << "an answered question's videos still load";
+}
+
 // Issue 29 item 4: with prefers-reduced-motion nothing plays by itself: the pair waits for its
 // play button (and the answer for the pair, as always); each video's accessible name says which
 // one it is, how long and that it is silent.

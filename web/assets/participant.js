@@ -119,6 +119,12 @@ function show(step, reply, loaded = false) {
   const top = el('div', { class: 'topline' }, progress(step));
   // Withdrawing is for participants: offered once they consented, until they completed.
   if (step.withdrawal && step.kind !== 'consent' && step.kind !== 'complete') top.append(withdrawControl(step));
+  // The step shown until now stops loading its videos: on a slow link they would take the next
+  // step's bandwidth (a removed element keeps loading until it is collected).
+  for (const video of app.querySelectorAll('video')) {
+    video.removeAttribute('src');
+    video.load();
+  }
   app.replaceChildren(top);
   app.dataset.kind = step.kind;  // what is shown, for tests and styling
   app.dataset.step = step.id;
@@ -379,13 +385,49 @@ new ResizeObserver(() => {
   refit = requestAnimationFrame(fitVideos);
 }).observe(app);
 
-// Warms the browser's cache with videos the server says come next (validation queries are fixed).
+// Loads the videos the server says come next (a question whose pair does not depend on this
+// answer), once the shown question's own can play through: before, they would share a slow link
+// with them. The loading elements are kept until the next question's videos can play (the
+// browser's media cache keeps what a live element loaded), then let go.
+let warming = [];
 function prefetch(urls) {
-  for (const url of urls || []) {
-    const video = document.createElement('video');
-    video.preload = 'auto';
-    video.muted = true;
-    video.src = url;
+  const previous = warming;
+  warming = [];
+  const shown = [...app.querySelectorAll('.videos video')];
+  whenEach(shown, 'canplay', HTMLMediaElement.HAVE_FUTURE_DATA, () => {
+    for (const video of previous) {
+      video.removeAttribute('src');
+      video.load();
+    }
+  });
+  whenEach(shown, 'canplaythrough', HTMLMediaElement.HAVE_ENOUGH_DATA, () => {
+    for (const url of urls || []) {
+      const video = document.createElement('video');
+      video.preload = 'auto';
+      video.muted = true;
+      video.src = url;
+      warming.push(video);
+    }
+  });
+}
+
+// Runs `then` once every video has reached `state` (or failed), `event` announcing it.
+function whenEach(videos, event, state, then) {
+  let waiting = videos.length;
+  const one = () => { if (--waiting === 0) then(); };
+  if (waiting === 0) then();
+  for (const video of videos) {
+    if (video.readyState >= state || video.error) {
+      one();
+      continue;
+    }
+    const reached = () => {
+      video.removeEventListener(event, reached);
+      video.removeEventListener('error', reached);
+      one();
+    };
+    video.addEventListener(event, reached);
+    video.addEventListener('error', reached);
   }
 }
 

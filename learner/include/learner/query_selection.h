@@ -52,6 +52,10 @@ std::unique_ptr<QuerySelector> CreateQuerySelector(
     QueryStrategy strategy, const TrajectorySet& set, const FeedbackModel& model,
     std::optional<std::vector<std::pair<int, int>>> candidates = std::nullopt);
 
+// The kRandom strategy's choice: a uniformly random pair of distinct trajectories. It does not
+// depend on any answer, so a query it will choose is known before the answers before it are.
+Query RandomQuery(const TrajectorySet& set, Rng& rng);
+
 // Information gain of one query (eq. 16) under the posterior samples, in bits, with the
 // tabulated model: I(mu; (w, alpha)) = H(mean_m P(. | psi_m)) - mean_m H(P(. | psi_m)).
 // Always in [0, log2(levels)]; 0 for a posterior without samples.

@@ -38,7 +38,7 @@ class AttentionCheckStep final : public StepType {
       return base::Status::Internal("attention check names a trajectory not in the set");
     StepPayload out;
     out.payload["query"] = QueryPayload(context.study, context.planned, a, b);
-    if (auto prefetch = ValidationPrefetch(context)) out.payload["prefetch"] = *prefetch;
+    if (auto prefetch = NextQuestionPrefetch(context)) out.payload["prefetch"] = *prefetch;
     return out;
   }
 

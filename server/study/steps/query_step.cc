@@ -96,8 +96,8 @@ class QueryStep final : public StepType {
       const auto pairs = study.learner().ValidationQueries(context.participant.seed,
                                                            planned.block_position, block.queries);
       std::tie(p, q) = pairs[static_cast<size_t>(planned.query_index)];
-      if (auto prefetch = ValidationPrefetch(context)) out.payload["prefetch"] = *prefetch;
     }
+    if (auto prefetch = NextQuestionPrefetch(context)) out.payload["prefetch"] = *prefetch;
     out.payload["query"] = QueryPayload(study, planned, p, q);
     out.query = store::QueryRow{planned.block_position,
                                 planned.query_index,
@@ -164,20 +164,25 @@ class QueryStep final : public StepType {
 
 }  // namespace
 
-std::optional<json> ValidationPrefetch(const StepContext& context) {
+std::optional<json> NextQuestionPrefetch(const StepContext& context) {
   const StudyContext& study = context.study;
   const Block& block = study.protocol().blocks[context.planned.block_index];
-  if (block.role != BlockRole::kValidation) return std::nullopt;
   const auto next = NextQuestion(study.protocol(), context.planned);
   if (!next) return std::nullopt;
   int p = 0, q = 0;
   if (next->kind == StepKind::kAttentionCheck) {
     const AttentionCheck& check = block.attention_checks[static_cast<size_t>(next->check_index)];
     p = study.set().IndexOf(check.a), q = study.set().IndexOf(check.b);
-  } else {
+  } else if (block.role == BlockRole::kValidation) {
     const auto pairs = study.learner().ValidationQueries(
         context.participant.seed, context.planned.block_position, block.queries);
     std::tie(p, q) = pairs[static_cast<size_t>(next->query_index)];
+  } else if (auto planned =
+                 study.learner().PlannedQuery(next->block_index, context.participant.seed,
+                                              next->block_position, next->query_index)) {
+    std::tie(p, q) = *planned;
+  } else {
+    return std::nullopt;  // chosen from this answer's posterior
   }
   if (p < 0 || q < 0) return std::nullopt;
   return json{study.MediaUrl(p, ".mp4"), study.MediaUrl(q, ".mp4")};

@@ -22,9 +22,11 @@ const StepType& CompleteStepType();
 // (set indices).
 nlohmann::json QueryPayload(const StudyContext& study, const PlannedStep& planned, int a, int b);
 
-// The videos of the question shown after this one, in a validation block (its pairs are known
-// ahead, so the page can warm them; learning queries depend on the answer): [a.mp4, b.mp4].
-std::optional<nlohmann::json> ValidationPrefetch(const StepContext& context);
+// The videos of the question shown after this one in its block, when its pair does not depend
+// on this answer, so the page can load them while this one is shown: [a.mp4, b.mp4]. That is an
+// attention check, a validation query, or a query of a random learning block; an information-gain
+// or max-regret query depends on the answer, so it has none.
+std::optional<nlohmann::json> NextQuestionPrefetch(const StepContext& context);
 
 // Refuses (kConflict, field "response") an answer that arrives sooner than the protocol's
 // min_answer_ms after the step was served, by the server's clock: a double click that reached
