@@ -61,6 +61,8 @@ void BM_InformationGainAllPairs(benchmark::State& state) {
 }
 BENCHMARK(BM_InformationGainAllPairs)
     ->ArgsProduct({{120, 200, 500}, {200, 1000}, {21, 3}})
+    ->Args({1000, 200, 21})  // large sets (issue 30 item 3)
+    ->Args({2000, 200, 21})
     ->Unit(benchmark::kMillisecond)
     ->Repetitions(5)
     ->ComputeStatistics("min", Min);
@@ -102,8 +104,9 @@ BENCHMARK(BM_PosteriorUpdate)
     ->Repetitions(5)
     ->ComputeStatistics("min", Min);
 
-// The server's per-answer work at the paper's settings: append the answer, update the
-// posterior (warm-started), select the next query by information gain; after `k` answers.
+// The server's per-answer work at the paper's settings: update the posterior (warm-started)
+// after `k` answers, select the next query by information gain; in the buffers of one thread's
+// scratch, as the server does.
 void AnswerToNextQuery(benchmark::State& state, const FeedbackModel& model, int k) {
   const TrajectorySet set = MakeExampleTrajectorySet(200, kDimension, 1);
   auto answers = SimulatedAnswers(set, model.scale(), k);
@@ -112,9 +115,12 @@ void AnswerToNextQuery(benchmark::State& state, const FeedbackModel& model, int 
   const auto selector = CreateQuerySelector(QueryStrategy::kInformationGain, set, model);
   Rng rng(3);
   const Posterior previous = sampler.Sample(answers, rng).value();
+  SamplerScratch sampler_scratch;
+  SelectionScratch selection_scratch;
+  Posterior next;
   for (auto _ : state) {
-    auto next = sampler.Sample(answers, rng, &previous);
-    auto query = selector->Select(*next, rng);
+    benchmark::DoNotOptimize(sampler.SampleInto(answers, rng, &previous, next, sampler_scratch));
+    auto query = selector->SelectWithScratch(next, rng, selection_scratch);
     benchmark::DoNotOptimize(query);
   }
 }

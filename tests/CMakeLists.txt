@@ -20,6 +20,14 @@ target_compile_definitions(learner_tests PRIVATE
   SCALESTUDY_REFERENCE_DIR="${PROJECT_SOURCE_DIR}/../shared/reference/original_code_data")
 gtest_discover_tests(learner_tests DISCOVERY_TIMEOUT 60)
 
+# The learner's hot path counted for heap allocations: its own executable (it replaces malloc),
+# not under the sanitizers (which replace malloc themselves).
+if(NOT SCALESTUDY_SANITIZE AND NOT SCALESTUDY_TSAN AND NOT SCALESTUDY_FUZZ)
+  add_executable(allocation_tests learner/no_allocation_test.cc)
+  target_link_libraries(allocation_tests PRIVATE learner GTest::gtest_main)
+  gtest_discover_tests(allocation_tests DISCOVERY_TIMEOUT 60)
+endif()
+
 add_executable(cli_tests cli/simulation_experiment_test.cc)
 target_link_libraries(cli_tests PRIVATE scalestudy_cli GTest::gtest_main)
 gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60)

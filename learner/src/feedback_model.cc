@@ -25,13 +25,14 @@ struct LogTable {
   // sum_k At(levels[k], psi[k]) for psi in [-1, 1].
   double Sum(std::span<const int> levels, int stride,
              const Eigen::Ref<const Eigen::ArrayXd>& psi) const {
-    const Eigen::ArrayXd position = (psi + 1.0) * (1.0 / spacing);
+    const double inverse_spacing = 1.0 / spacing;
     const int last_cell = size - 2;
     const double* table = values.data();
     double sum = 0.0;
     for (Eigen::Index k = 0; k < psi.size(); ++k) {
-      const int cell = std::min(static_cast<int>(position[k]), last_cell);
-      const double fraction = position[k] - cell;
+      const double position = (psi[k] + 1.0) * inverse_spacing;
+      const int cell = std::min(static_cast<int>(position), last_cell);
+      const double fraction = position - cell;
       const double* left = table + static_cast<size_t>(cell) * stride + levels[k];
       sum += left[0] + fraction * (left[stride] - left[0]);
     }

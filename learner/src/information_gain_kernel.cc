@@ -12,35 +12,55 @@ constexpr int kLanes = 4;
 
 }  // namespace
 
-InformationGainKernel::InformationGainKernel(const TrajectorySet& set, const FeedbackModel& model,
-                                             const Posterior& posterior)
-    : table_(model.probability_table()),
-      num_samples_(static_cast<int>(posterior.samples.size())),
+InformationGainKernel::InformationGainKernel(const TrajectorySet& set, const FeedbackModel& model)
+    : set_(set),
+      model_(model),
+      table_(model.probability_table()),
+      centred_(set.features().rowwise() - set.features().colwise().mean()),
       inverse_spacing_(static_cast<float>(1.0 / table_.spacing)),
       padded_levels_(std::max(table_.width, (table_.num_levels + 3) / 4 * 4)) {
-  const int n = set.size();
-  Eigen::MatrixXd weights(set.dimension(), num_samples_);
+  accumulator_.resize(static_cast<size_t>(kLanes) * padded_levels_);
+}
+
+InformationGainKernel::InformationGainKernel(const TrajectorySet& set, const FeedbackModel& model,
+                                             const Posterior& posterior)
+    : InformationGainKernel(set, model) {
+  Reset(posterior);
+}
+
+void InformationGainKernel::Reset(const Posterior& posterior) {
+  const FeedbackModel& model = model_;
+  num_samples_ = static_cast<int>(posterior.samples.size());
+  const int n = set_.size();
+  weights_.resize(set_.dimension(), num_samples_);
   inverse_scale_.resize(num_samples_);
   for (int m = 0; m < num_samples_; ++m) {
     const PosteriorSample& s = posterior.samples[m];
-    weights.col(m) = s.w;
+    weights_.col(m) = s.w;
     // psi = gap / (alpha delta) (eq. 7); a zero delta means every gap is 0, so psi = 0.
     const double scale = s.alpha * s.delta;
     inverse_scale_[m] = scale > 0.0 ? static_cast<float>(std::min(1.0 / scale, 1e30)) : 0.0f;
   }
-  // Rewards of the centred features: differences are unchanged, and single precision keeps its
-  // relative accuracy even when the features carry a large common offset.
-  const Matrix centred = set.features().rowwise() - set.features().colwise().mean();
-  const Eigen::MatrixXd rewards = centred * weights;  // N x M
+  rewards_double_.resize(n, num_samples_);
+  rewards_double_.noalias() = centred_ * weights_;  // N x M
   rewards_.resize(static_cast<size_t>(n) * num_samples_);
   for (int i = 0; i < n; ++i) {
     for (int m = 0; m < num_samples_; ++m) {
-      rewards_[static_cast<size_t>(i) * num_samples_ + m] = static_cast<float>(rewards(i, m));
+      rewards_[static_cast<size_t>(i) * num_samples_ + m] =
+          static_cast<float>(rewards_double_(i, m));
     }
   }
-  accumulator_.resize(static_cast<size_t>(kLanes) * padded_levels_);
   cell_.resize(num_samples_);
   t_.resize(num_samples_);
+  pair_buffer_.resize(num_samples_);
+  side_buffer_.resize(num_samples_);
+  around_.clear();
+  for (SigmaSide* side : {&lower_, &upper_}) {
+    side->blocks.clear();
+    side->inverse_spacing.clear();
+    side->weight.clear();
+    side->last_cell.clear();
+  }
   mean_sigma2_ = geometric_mean_sigma2_ = model.sigma() * model.sigma();
   if (model.learns_sigma() && num_samples_ > 0) {
     double sum = 0.0, log_sum = 0.0;
@@ -154,7 +174,8 @@ float InformationGainKernel::PsiVariance(int p, int q) const {
   const Eigen::Map<const Array> rq(rewards_.data() + static_cast<size_t>(q) * num_samples_,
                                    num_samples_);
   const Eigen::Map<const Array> inverse_scale(inverse_scale_.data(), num_samples_);
-  const Array psi = ((rp - rq) * inverse_scale).max(-1.0f).min(1.0f);
+  Eigen::ArrayXf& psi = pair_buffer_;
+  psi = ((rp - rq) * inverse_scale).max(-1.0f).min(1.0f);
   const float mean = psi.mean();
   return std::max(0.0f, psi.square().mean() - mean * mean);
 }
@@ -164,8 +185,8 @@ void InformationGainKernel::Locate(const float* reward_p, const float* reward_q)
   const Eigen::Map<const Array> rp(reward_p, num_samples_);
   const Eigen::Map<const Array> rq(reward_q, num_samples_);
   const Eigen::Map<const Array> inverse_scale(inverse_scale_.data(), num_samples_);
-  const Array position =
-      (((rp - rq) * inverse_scale).max(-1.0f).min(1.0f) + 1.0f) * inverse_spacing_;
+  Eigen::ArrayXf& position = pair_buffer_;
+  position = (((rp - rq) * inverse_scale).max(-1.0f).min(1.0f) + 1.0f) * inverse_spacing_;
   Eigen::Map<Eigen::ArrayXi> cell(cell_.data(), num_samples_);
   cell = position.cast<int>().min(table_.cells - 1);
   Eigen::Map<Array>(t_.data(), num_samples_) = position - cell.cast<float>();
@@ -215,9 +236,11 @@ void InformationGainKernel::LocateLearned(const float* reward_p, const float* re
   using Map = Eigen::Map<const Array>;
   const Map rp(reward_p, num_samples_), rq(reward_q, num_samples_);
   const Map inverse_scale(inverse_scale_.data(), num_samples_);
-  const Array shifted = ((rp - rq) * inverse_scale).max(-1.0f).min(1.0f) + 1.0f;
+  Eigen::ArrayXf& shifted = pair_buffer_;
+  shifted = ((rp - rq) * inverse_scale).max(-1.0f).min(1.0f) + 1.0f;
   for (SigmaSide* side : {&lower_, &upper_}) {
-    const Array position = shifted * Map(side->inverse_spacing.data(), num_samples_);
+    Eigen::ArrayXf& position = side_buffer_;
+    position = shifted * Map(side->inverse_spacing.data(), num_samples_);
     Eigen::Map<Eigen::ArrayXi> cell(side->cell.data(), num_samples_);
     cell = position.cast<int>().min(
         Eigen::Map<const Eigen::ArrayXi>(side->last_cell.data(), num_samples_));

@@ -14,11 +14,14 @@ namespace learner::internal {
 // Precomputes, for one posterior, the rewards of every trajectory under every sample and the
 // per-sample scale 1 / (alpha delta), then scores pairs with the model's ProbabilityTable; when
 // the model learns sigma, with each sample's own sigma (the two sigma-node tables around it,
-// interpolated). Not thread-safe (owns a scratch buffer); cheap to build per selection.
+// interpolated). Not thread-safe (owns scratch buffers). Reset moves it to another posterior
+// in the buffers it has: once they have grown, without allocating.
 class InformationGainKernel {
  public:
+  InformationGainKernel(const TrajectorySet& set, const FeedbackModel& model);
   InformationGainKernel(const TrajectorySet& set, const FeedbackModel& model,
                         const Posterior& posterior);
+  void Reset(const Posterior& posterior);
 
   // I(mu; (w, alpha)) for the query (p, q) in bits, >= 0.
   double Score(int p, int q);
@@ -49,14 +52,24 @@ class InformationGainKernel {
   float AccumulateLearnedRows();
   float AccumulateLearned(const float* reward_p, const float* reward_q);
 
+  const TrajectorySet& set_;
+  const FeedbackModel& model_;
   const ProbabilityTable& table_;
-  int num_samples_;
+  // The centred features (differences are unchanged, and single precision keeps its relative
+  // accuracy even when the features carry a large common offset), and per posterior its
+  // samples' w (d x M) and the rewards (N x M) in double precision before rounding.
+  const Matrix centred_;
+  Eigen::MatrixXd weights_, rewards_double_;
+  int num_samples_ = 0;
   float inverse_spacing_;
-  std::vector<float> rewards_;                       // N x M, row-major
-  std::vector<float> inverse_scale_;                 // M
-  int padded_levels_;                                // floats per accumulator lane
-  std::vector<float> accumulator_;                   // kLanes x padded_levels_
-  std::vector<int> cell_;                            // M, scratch
+  std::vector<float> rewards_;        // N x M, row-major
+  std::vector<float> inverse_scale_;  // M
+  int padded_levels_;                 // floats per accumulator lane
+  std::vector<float> accumulator_;    // kLanes x padded_levels_
+  std::vector<int> cell_;             // M, scratch
+  // M, scratch: a pair's psi (or cell positions), and a sigma side's positions.
+  mutable Eigen::ArrayXf pair_buffer_;
+  Eigen::ArrayXf side_buffer_;
   std::vector<float> t_;                             // M, scratch
   std::vector<FeedbackModel::TablesAround> around_;  // M when sigma is learned, else empty
   // Learned sigma, per sample: each of the two tables' first block, 1 / spacing and last cell,

@@ -13,8 +13,11 @@ base::StatusOr<std::vector<IterationMetrics>> RunLearning(
   std::vector<Answer> answers;
   std::vector<IterationMetrics> history;
 
+  SamplerScratch sampler_scratch;
+  SelectionScratch selection_scratch;
   auto posterior = sampler.Sample(answers, rng);
   if (!posterior.ok()) return posterior.status();
+  Posterior next;
   auto record = [&](int k, const Posterior& p, double score) {
     const Vector mean_w = p.MeanW();
     history.push_back({k, Alignment(mean_w, user.w_true()),
@@ -24,13 +27,14 @@ base::StatusOr<std::vector<IterationMetrics>> RunLearning(
   };
   record(0, *posterior, 0.0);
   for (int k = 1; k <= config.iterations; ++k) {
-    auto query = selector.Select(*posterior, rng);
+    auto query = selector.SelectWithScratch(*posterior, rng, selection_scratch);
     if (!query.ok()) return query.status();
     answers.push_back(
         {query->p, query->q, user.AnswerLevel(query->p, query->q, model.scale(), rng)});
-    auto next = sampler.Sample(answers, rng, &posterior.value());
-    if (!next.ok()) return next.status();
-    posterior = std::move(next);
+    if (base::Status s = sampler.SampleInto(answers, rng, &*posterior, next, sampler_scratch);
+        !s.ok())
+      return s;
+    std::swap(*posterior, next);
     record(k, *posterior, query->score);
   }
   return history;

@@ -1,13 +1,31 @@
 #include "learner/query_selection.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numeric>
 
 #include "information_gain_kernel.h"
 
 namespace learner {
+
+struct SelectionScratch::Buffers {
+  // The kernel of the selector numbered `kernel_owner` (numbers are never reused, so a kernel of
+  // a selector gone, whose set's address a new one may have, is never taken for the new one's).
+  std::unique_ptr<internal::InformationGainKernel> kernel;
+  std::uint64_t kernel_owner = 0;
+  std::vector<float> variances;  // per pair, lexicographic
+  std::vector<int> first;        // pair indices, by variance
+  std::vector<char> scored;
+};
+
+SelectionScratch::SelectionScratch() : buffers_(std::make_unique<Buffers>()) {}
+SelectionScratch::~SelectionScratch() = default;
+SelectionScratch::SelectionScratch(SelectionScratch&&) noexcept = default;
+SelectionScratch& SelectionScratch::operator=(SelectionScratch&&) noexcept = default;
+
 namespace {
 
 constexpr double kNegInf = -std::numeric_limits<double>::infinity();
@@ -23,9 +41,21 @@ class InformationGainSelector final : public QuerySelector {
                           std::optional<std::vector<std::pair<int, int>>> candidates)
       : set_(set), model_(model), candidates_(std::move(candidates)) {}
 
-  base::StatusOr<Query> Select(const Posterior& posterior, Rng& /*rng*/) const override {
+  base::StatusOr<Query> Select(const Posterior& posterior, Rng& rng) const override {
+    SelectionScratch scratch;
+    return SelectWithScratch(posterior, rng, scratch);
+  }
+
+  base::StatusOr<Query> SelectWithScratch(const Posterior& posterior, Rng& /*rng*/,
+                                          SelectionScratch& scratch) const override {
     if (posterior.samples.empty()) return base::Status::Error("the posterior has no samples");
-    internal::InformationGainKernel kernel(set_, model_, posterior);
+    SelectionScratch::Buffers& buffers = BuffersOf(scratch);
+    if (!buffers.kernel || buffers.kernel_owner != id_) {
+      buffers.kernel = std::make_unique<internal::InformationGainKernel>(set_, model_);
+      buffers.kernel_owner = id_;
+    }
+    internal::InformationGainKernel& kernel = *buffers.kernel;
+    kernel.Reset(posterior);
     Query best{0, 1, kNegInf};
     if (candidates_) {
       if (candidates_->empty())
@@ -64,19 +94,21 @@ class InformationGainSelector final : public QuerySelector {
                  : geometric_sigma2 * std::expm1(2.0 * (best_score - margin) * std::log(2.0)) +
                        (geometric_sigma2 - mean_sigma2);
     };
-    std::vector<float> variances;  // lexicographic order of (p, q), p < q
-    variances.reserve(static_cast<size_t>(n) * (n - 1) / 2);
+    std::vector<float>& variances = buffers.variances;  // lexicographic order of (p, q), p < q
+    variances.clear();
     for (int p = 0; p < n; ++p) {
       for (int q = p + 1; q < n; ++q) variances.push_back(kernel.PsiVariance(p, q));
     }
-    std::vector<int> first(variances.size());
+    std::vector<int>& first = buffers.first;
+    first.resize(variances.size());
     std::iota(first.begin(), first.end(), 0);
     const size_t count = std::min(kFirst, first.size());
     std::partial_sort(first.begin(), first.begin() + static_cast<std::ptrdiff_t>(count),
                       first.end(), [&](int a, int b) {
                         return variances[a] != variances[b] ? variances[a] > variances[b] : a < b;
                       });
-    std::vector<char> scored(variances.size(), 0);
+    std::vector<char>& scored = buffers.scored;
+    scored.assign(variances.size(), 0);
     auto pair_of = [n](int index) {  // inverse of the lexicographic index
       int p = 0;
       for (int row = n - 1; index >= row; --row) index -= row, ++p;
@@ -104,9 +136,15 @@ class InformationGainSelector final : public QuerySelector {
   }
 
  private:
+  static std::uint64_t NextId() {
+    static std::atomic<std::uint64_t> next{1};
+    return next.fetch_add(1);
+  }
+
   const TrajectorySet& set_;
   const FeedbackModel& model_;
   std::optional<std::vector<std::pair<int, int>>> candidates_;
+  const std::uint64_t id_ = NextId();
 };
 
 // Eq. 14 over pairs (i, j) of posterior samples: maximise

@@ -59,6 +59,8 @@ base::StatusOr<std::unique_ptr<StudyLearner>> StudyLearner::Create(
                                                 ? ToQueryStrategy(protocol.blocks[b].algorithm)
                                                 : learner::QueryStrategy::kRandom;
     learner->selectors_.push_back(learner::CreateQuerySelector(strategy, set, learner->models_[b]));
+    learner->samplers_.emplace_back(set, learner->models_[b], learner->alpha_prior_,
+                                    protocol.model.sampler);
   }
   for (const Block& block : protocol.blocks) {
     for (size_t c = 0; c < block.attention_checks.size(); ++c) {
@@ -83,15 +85,23 @@ base::StatusOr<learner::Posterior> StudyLearner::Update(
     int block_index, std::uint64_t seed, int block_position,
     std::span<const learner::Answer> answers, const learner::Posterior* previous,
     std::span<const learner::ModelledAnswer> inherited) const {
-  const learner::PosteriorSampler sampler(set_, models_[block_index], alpha_prior_,
-                                          protocol_.model.sampler);
+  const learner::PosteriorSampler& sampler = samplers_[block_index];
   learner::Rng rng(learner::DeriveSeed(
       seed, {kPosteriorStream, static_cast<std::uint64_t>(block_position), answers.size()}));
-  if (inherited.empty()) return sampler.Sample(answers, rng, previous);
-  // Eq. 19 over the inherited answers and this block's, each under its own block's model.
-  std::vector<learner::ModelledAnswer> all(inherited.begin(), inherited.end());
-  for (const learner::Answer& a : answers) all.push_back({a, &models_[block_index]});
-  return sampler.Sample(all, rng, previous);
+  // The chain's buffers, kept per request thread (the sampler is shared and const).
+  thread_local learner::SamplerScratch scratch;
+  learner::Posterior posterior;
+  base::Status sampled;
+  if (inherited.empty()) {
+    sampled = sampler.SampleInto(answers, rng, previous, posterior, scratch);
+  } else {
+    // Eq. 19 over the inherited answers and this block's, each under its own block's model.
+    std::vector<learner::ModelledAnswer> all(inherited.begin(), inherited.end());
+    for (const learner::Answer& a : answers) all.push_back({a, &models_[block_index]});
+    sampled = sampler.SampleInto(all, rng, previous, posterior, scratch);
+  }
+  if (!sampled.ok()) return sampled;
+  return posterior;
 }
 
 base::StatusOr<learner::Posterior> StudyLearner::Replay(int block_index, std::uint64_t seed,
@@ -141,7 +151,8 @@ base::StatusOr<learner::Query> StudyLearner::SelectQuery(
     int block_index, std::uint64_t seed, int block_position, int query_index,
     const learner::Posterior& posterior) const {
   learner::Rng rng(QuerySeed(seed, block_position, query_index));
-  return selectors_[block_index]->Select(posterior, rng);
+  thread_local learner::SelectionScratch scratch;  // per request thread
+  return selectors_[block_index]->SelectWithScratch(posterior, rng, scratch);
 }
 
 std::optional<std::pair<int, int>> StudyLearner::PlannedQuery(int block_index, std::uint64_t seed,

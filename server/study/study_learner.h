@@ -96,6 +96,7 @@ class StudyLearner {
   learner::UniformAlphaPrior alpha_prior_;
   std::vector<learner::FeedbackModel> models_;                      // per block index
   std::vector<std::unique_ptr<learner::QuerySelector>> selectors_;  // per block index
+  std::vector<learner::PosteriorSampler> samplers_;                 // per block index
 };
 
 }  // namespace scalestudy::study

@@ -3,6 +3,7 @@
 #ifndef LEARNER_POSTERIOR_H_
 #define LEARNER_POSTERIOR_H_
 
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -76,6 +77,22 @@ struct SamplerOptions {
   base::Status Validate() const;
 };
 
+// What a chain reuses from one SampleInto to the next (the answers in the likelihood's form, the
+// chain's vectors). With one per thread, and the Posterior it fills reused too, SampleInto
+// allocates nothing once both have grown to the largest call's sizes. Not thread-safe.
+class SamplerScratch {
+ public:
+  SamplerScratch();
+  ~SamplerScratch();
+  SamplerScratch(SamplerScratch&&) noexcept;
+  SamplerScratch& operator=(SamplerScratch&&) noexcept;
+  struct Buffers;  // defined where the sampler is
+
+ private:
+  friend class PosteriorSampler;
+  std::unique_ptr<Buffers> buffers_;
+};
+
 // Samples the posterior over (w, alpha) given answers D (eq. 19) with prior w uniform on the
 // unit sphere and alpha from `alpha_prior`:
 //   f(w, alpha | D) ~ p(w) p(alpha) prod_k P(mu_k | psi(w, alpha; P_k, Q_k)).
@@ -106,6 +123,13 @@ class PosteriorSampler {
   // for bit.
   base::StatusOr<Posterior> Sample(std::span<const ModelledAnswer> answers, Rng& rng,
                                    const Posterior* warm_start = nullptr) const;
+  // The same chains, written into `out` (its storage reused; `warm_start` may be `out` itself)
+  // with `scratch`'s buffers: the server's path, which allocates nothing once warmed up.
+  base::Status SampleInto(std::span<const Answer> answers, Rng& rng, const Posterior* warm_start,
+                          Posterior& out, SamplerScratch& scratch) const;
+  base::Status SampleInto(std::span<const ModelledAnswer> answers, Rng& rng,
+                          const Posterior* warm_start, Posterior& out,
+                          SamplerScratch& scratch) const;
 
   // log f(w, alpha [, sigma] | D) up to a constant, with the tabulated likelihood used by the
   // sampler; w need not be normalised; sigma is used only when the model learns it. -infinity
@@ -116,10 +140,14 @@ class PosteriorSampler {
                       double sigma = 0.0) const;
 
  private:
+  base::Status CheckAnswers(std::span<const ModelledAnswer> answers) const;
+
   const TrajectorySet& set_;
   const FeedbackModel& model_;
   const AlphaPrior& alpha_prior_;
   SamplerOptions options_;
+  // The centred features in single precision, column-major, for delta(w) (see ChainState).
+  Eigen::MatrixXf centred_features_;
 };
 
 }  // namespace learner

@@ -36,6 +36,22 @@ struct Query {
   double score = 0.0;
 };
 
+// What an information-gain selection reuses from one call to the next (its kernel's buffers, the
+// pairs' bounds): with one per thread, SelectWithScratch allocates nothing once they have grown.
+// Not thread-safe.
+class SelectionScratch {
+ public:
+  SelectionScratch();
+  ~SelectionScratch();
+  SelectionScratch(SelectionScratch&&) noexcept;
+  SelectionScratch& operator=(SelectionScratch&&) noexcept;
+  struct Buffers;  // defined where the selectors are
+
+ private:
+  friend class QuerySelector;
+  std::unique_ptr<Buffers> buffers_;
+};
+
 // One interface for the three strategies. Implementations hold references to the set and the
 // model (they must outlive the selector), are immutable and thread-safe.
 class QuerySelector {
@@ -44,6 +60,17 @@ class QuerySelector {
   // The best query under `posterior` (which must have at least one sample). Deterministic for
   // a given posterior and Rng state; ties go to the lexicographically smallest (p, q).
   virtual base::StatusOr<Query> Select(const Posterior& posterior, Rng& rng) const = 0;
+  // The same query with `scratch`'s buffers: the server's path. Information gain allocates
+  // nothing once they have grown; the other strategies do not use them.
+  virtual base::StatusOr<Query> SelectWithScratch(const Posterior& posterior, Rng& rng,
+                                                  SelectionScratch& /*scratch*/) const {
+    return Select(posterior, rng);
+  }
+
+ protected:
+  static SelectionScratch::Buffers& BuffersOf(SelectionScratch& scratch) {
+    return *scratch.buffers_;
+  }
 };
 
 // `candidates`, for information gain only: the pairs to score (each p != q); by default all
