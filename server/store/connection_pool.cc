@@ -22,8 +22,10 @@ ConnectionPool::Lease ConnectionPool::Acquire() {
     db = std::move(idle_.back());
     idle_.pop_back();
   }
-  // Outside the pool's lock: a reconnect may wait for the server's connect timeout.
-  if (db->Broken()) db->Reconnect();
+  // Outside the pool's lock: a reconnect may wait for the server's connect timeout. One that fails
+  // leaves the connection broken: its first statement answers Unavailable, and the next lease
+  // tries again.
+  if (db->Broken()) db->Reconnect().IgnoreError();
   return Lease(*this, std::move(db));
 }
 

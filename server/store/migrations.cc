@@ -25,7 +25,8 @@ class ForeignKeysOff {
     if (db_.dialect() == Dialect::kSqlite) status_ = db_.Exec("PRAGMA foreign_keys = OFF");
   }
   ~ForeignKeysOff() {
-    if (db_.dialect() == Dialect::kSqlite) db_.Exec("PRAGMA foreign_keys = ON");
+    // Fails only on a broken connection, which the pool reconnects (with foreign keys on).
+    if (db_.dialect() == Dialect::kSqlite) db_.Exec("PRAGMA foreign_keys = ON").IgnoreError();
   }
   const Status& status() const { return status_; }
 

@@ -200,13 +200,13 @@ Status SqliteDatabase::Begin() {
 
 Status SqliteDatabase::Commit() {
   Status status = Exec("COMMIT");
-  if (!status.ok()) Exec("ROLLBACK");
+  if (!status.ok()) Exec("ROLLBACK").IgnoreError();  // the commit's error is the one to report
   if (writer_.owns_lock()) writer_.unlock();
   return status;
 }
 
 void SqliteDatabase::Rollback() {
-  Exec("ROLLBACK");
+  Exec("ROLLBACK").IgnoreError();  // nothing to roll back, or a broken connection: nothing to do
   if (writer_.owns_lock()) writer_.unlock();
 }
 

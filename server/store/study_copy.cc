@@ -316,7 +316,7 @@ class SnapshotRead {
                            : "BEGIN ISOLATION LEVEL REPEATABLE READ READ ONLY");
   }
   ~SnapshotRead() {
-    if (status_.ok()) db_.Exec("COMMIT");
+    if (status_.ok()) db_.Exec("COMMIT").IgnoreError();  // a read-only snapshot: nothing to lose
   }
   const Status& status() const { return status_; }
 

@@ -68,7 +68,9 @@ bool AdminAuth::CheckToken(std::string_view presented) const {
 }
 
 store::Database& AdminAuth::Connection() {
-  if (db_->Broken()) db_->Reconnect();
+  // One that fails leaves it broken: its first statement answers Unavailable, the next call
+  // retries.
+  if (db_->Broken()) db_->Reconnect().IgnoreError();
   return *db_;
 }
 

@@ -82,7 +82,7 @@ class TestDatabase {
       return;
     }
     if (auto db = store::Database::Open(admin_); db.ok())
-      (*db)->Exec("DROP DATABASE IF EXISTS " + name_ + " WITH (FORCE)");
+      (*db)->Exec("DROP DATABASE IF EXISTS " + name_ + " WITH (FORCE)").IgnoreError();  // cleanup
   }
   TestDatabase(const TestDatabase&) = delete;
   TestDatabase& operator=(const TestDatabase&) = delete;

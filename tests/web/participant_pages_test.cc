@@ -497,7 +497,7 @@ TEST_F(ParticipantPagesTest, ResponseTimesSurviveAReloadAndEventsAreStored) {
                    "SELECT e.kind FROM client_events e JOIN steps s ON s.id = e.step_id "
                    "WHERE s.public_id = ?")
                  .value();
-    q.Bind(1, step["id"].get<std::string>());
+    EXPECT_TRUE(q.Bind(1, step["id"].get<std::string>()).ok());
     while (q.Step().value()) found.insert(q.ColumnText(0));
     return found;
   };

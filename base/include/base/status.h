@@ -27,7 +27,10 @@ enum class StatusCode {
 // "ok", "invalid_argument", "not_found", ...
 std::string_view ToString(StatusCode code);
 
-class Status {
+// [[nodiscard]], as is StatusOr: a result nobody looked at is a failure nobody handled. A
+// best-effort call whose failure changes nothing the caller could do (a rollback after a failed
+// commit) says so with IgnoreError().
+class [[nodiscard]] Status {
  public:
   Status() = default;  // OK
   static Status Ok() { return Status(); }
@@ -59,6 +62,7 @@ class Status {
   }
 
   bool ok() const { return code_ == StatusCode::kOk; }
+  void IgnoreError() const {}
   StatusCode code() const { return code_; }
   // The request field the error concerns, as a JSON path ("response.value"); "" when none.
   const std::string& field() const { return field_; }
@@ -86,7 +90,7 @@ class Status {
 // A value of type T, or the error Status that prevented computing it.
 // value() on an error aborts: callers must check ok() first.
 template <typename T>
-class StatusOr {
+class [[nodiscard]] StatusOr {
  public:
   StatusOr(T value) : state_(std::move(value)) {}        // NOLINT: implicit by design
   StatusOr(Status status) : state_(std::move(status)) {  // NOLINT: implicit by design
