@@ -150,6 +150,129 @@ class ChainState {
   Eigen::Index answers_ = 0;
 };
 
+// One Metropolis-Hastings chain over (w, alpha [, log sigma]) targeting f(w, alpha | D) (eq. 19),
+// its point in `w` and the scratch's other buffers. The phases of PosteriorSampler::SampleInto:
+// a start, a burn-in that adapts the step, then the kept samples, one every `thinning` steps.
+class Chain {
+ public:
+  Chain(ChainState& state, const SamplerOptions& options, const SigmaPrior* sigma_prior, Vector& w,
+        Vector& proposal)
+      : state_(state), options_(options), sigma_prior_(sigma_prior), w_(w), proposal_(proposal) {}
+
+  // Starts at a previous posterior's sample (the paper's reuse of the previous chain); returns
+  // its tuned step, clamped.
+  double StartAt(const PosteriorSample& sample, double tuned_step, Rng& rng) {
+    w_ = sample.w;
+    w_.normalize();
+    alpha_ = sample.alpha;
+    if (sigma_prior_) {
+      log_sigma_ = sample.sigma > 0.0
+                       ? std::clamp(std::log(sample.sigma), std::log(sigma_prior_->min),
+                                    std::log(sigma_prior_->max))
+                       : sigma_prior_->SampleLog(rng);
+    }
+    return std::clamp(tuned_step, kMinStep, kMaxStep);
+  }
+  void StartAtPriorDraw(int dimension, const AlphaPrior& alpha_prior, Rng& rng) {
+    w_ = rng.UnitVector(dimension);
+    alpha_ = alpha_prior.Sample(rng);
+    if (sigma_prior_) log_sigma_ = sigma_prior_->SampleLog(rng);
+  }
+
+  // burn_in steps, the step adapted after each random-walk one towards target_acceptance
+  // (Robbins-Monro on log step, gain 1 / sqrt(1 + t)); returns the final step.
+  double BurnIn(double step, Rng& rng) {
+    log_p_ = state_.Evaluate(w_, alpha_, log_sigma_, &delta_);
+    proposal_.resize(w_.size());
+    double log_step = std::log(step);
+    for (int t = 0; t < options_.burn_in; ++t) {
+      const Move move = Step(step, rng);
+      if (options_.adapt_step && !move.antipodal) {
+        const double gain = 1.0 / std::sqrt(1.0 + t);
+        log_step += gain * ((move.accepted ? 1.0 : 0.0) - options_.target_acceptance);
+        log_step = std::clamp(log_step, std::log(kMinStep), std::log(kMaxStep));
+        step = std::exp(log_step);
+      }
+    }
+    return step;
+  }
+
+  // num_samples x thinning steps at a fixed step (so a valid MH chain), keeping the point after
+  // every thinning-th into `samples` (num_samples of them); returns the acceptance rate.
+  double Keep(double step, Rng& rng, std::vector<PosteriorSample>& samples) {
+    int accepted = 0;
+    for (PosteriorSample& s : samples) {
+      for (int t = 0; t < options_.thinning; ++t) accepted += Step(step, rng).accepted;
+      s.w = w_;
+      s.alpha = alpha_;
+      s.delta = delta_;
+      s.log_posterior = log_p_;
+      s.sigma = sigma_prior_ ? std::exp(log_sigma_) : 0.0;
+    }
+    return static_cast<double>(accepted) / (options_.num_samples * options_.thinning);
+  }
+
+ private:
+  struct Move {
+    bool accepted = false;
+    bool antipodal = false;
+  };
+
+  // One step: with antipodal_probability (-w, alpha), else w' = normalise(w + step N(0, I)),
+  // alpha' = alpha + step U(-1/2, 1/2) (and log sigma' = log sigma + step N(0, 1)); accepted
+  // when log U < log f' - log f.
+  Move Step(double step, Rng& rng) {
+    Move move;
+    move.antipodal = rng.Uniform() < options_.antipodal_probability;
+    double proposal_alpha = alpha_;
+    double proposal_log_sigma = log_sigma_;
+    double norm = 1.0;
+    if (move.antipodal) {
+      proposal_ = -w_;
+    } else {
+      for (Eigen::Index i = 0; i < w_.size(); ++i) proposal_[i] = w_[i] + step * rng.Normal();
+      norm = proposal_.norm();
+      proposal_alpha = alpha_ + step * (rng.Uniform() - 0.5);
+      if (sigma_prior_) proposal_log_sigma = log_sigma_ + step * rng.Normal();
+    }
+    const double log_u = std::log(1.0 - rng.Uniform());  // log U(0, 1]
+    if (norm <= 1e-12) return move;
+    proposal_ /= norm;
+    double proposal_delta = 0.0;
+    const double proposal_log_p =
+        state_.Evaluate(proposal_, proposal_alpha, proposal_log_sigma, &proposal_delta);
+    if (log_u < proposal_log_p - log_p_) {
+      move.accepted = true;
+      w_.swap(proposal_);
+      alpha_ = proposal_alpha;
+      log_sigma_ = proposal_log_sigma;
+      delta_ = proposal_delta;
+      log_p_ = proposal_log_p;
+    }
+    return move;
+  }
+
+  ChainState& state_;
+  const SamplerOptions& options_;
+  const SigmaPrior* sigma_prior_;
+  Vector& w_;
+  Vector& proposal_;
+  double alpha_ = 0.0, log_sigma_ = 0.0, delta_ = 0.0, log_p_ = 0.0;
+};
+
+// The posterior without answers is the prior: `out`'s samples drawn from it exactly.
+void DrawPrior(ChainState& state, const AlphaPrior& alpha_prior, const SigmaPrior* sigma_prior,
+               int dimension, Rng& rng, Posterior& out) {
+  for (PosteriorSample& s : out.samples) {
+    s.w = rng.UnitVector(dimension);
+    s.alpha = alpha_prior.Sample(rng);
+    const double log_sigma = sigma_prior ? sigma_prior->SampleLog(rng) : 0.0;
+    s.sigma = sigma_prior ? std::exp(log_sigma) : 0.0;
+    s.log_posterior = state.Evaluate(s.w, s.alpha, log_sigma, &s.delta);
+  }
+  out.acceptance_rate = 1.0;
+}
+
 }  // namespace
 
 Vector Posterior::MeanW() const {
@@ -289,107 +412,25 @@ base::Status PosteriorSampler::SampleInto(std::span<const ModelledAnswer> answer
   if (base::Status status = options_.Validate(); !status.ok()) return status;
   if (base::Status status = CheckAnswers(answers); !status.ok()) return status;
   const SigmaPrior* sigma_prior = model_.learns_sigma() ? &model_.sigma_prior() : nullptr;
-  const int d = set_.dimension();
   SamplerScratch::Buffers& b = *scratch.buffers_;
   Prepare(set_, answers, b.data);
   ChainState state(centred_features_, alpha_prior_, sigma_prior, b);
-  // Where the chain starts: the warm start's last sample with its tuned step (read before `out`,
-  // which may be the warm start, is written), or a draw from the prior.
+  Chain chain(state, options_, sigma_prior, b.w, b.proposal);
+  // Read before `out`, which may be the warm start, is written.
   const bool warm = warm_start != nullptr && !warm_start->samples.empty() &&
-                    warm_start->samples.back().w.size() == d;
-  double step = options_.step_size;
+                    warm_start->samples.back().w.size() == set_.dimension();
   const double warm_step = warm_start ? warm_start->step_size : options_.step_size;
-  Vector& w = b.w;
-  double alpha = 0.0, log_sigma = 0.0;
-  if (!answers.empty() && warm) {
-    w = warm_start->samples.back().w;
-    w.normalize();
-    alpha = warm_start->samples.back().alpha;
-    step = std::clamp(warm_start->step_size, kMinStep, kMaxStep);
-    if (sigma_prior) {
-      const double last = warm_start->samples.back().sigma;
-      log_sigma = last > 0.0 ? std::clamp(std::log(last), std::log(sigma_prior->min),
-                                          std::log(sigma_prior->max))
-                             : sigma_prior->SampleLog(rng);
-    }
-  }
+  double step = options_.step_size;
+  if (!answers.empty() && warm) step = chain.StartAt(warm_start->samples.back(), warm_step, rng);
   out.samples.resize(static_cast<size_t>(options_.num_samples));
-
   if (answers.empty()) {  // the posterior is the prior: draw it exactly
-    for (PosteriorSample& s : out.samples) {
-      s.w = rng.UnitVector(d);
-      s.alpha = alpha_prior_.Sample(rng);
-      const double sample_log_sigma = sigma_prior ? sigma_prior->SampleLog(rng) : 0.0;
-      s.sigma = sigma_prior ? std::exp(sample_log_sigma) : 0.0;
-      s.log_posterior = state.Evaluate(s.w, s.alpha, sample_log_sigma, &s.delta);
-    }
-    out.acceptance_rate = 1.0;
+    DrawPrior(state, alpha_prior_, sigma_prior, set_.dimension(), rng, out);
     out.step_size = warm_step;
     return base::Status::Ok();
   }
-  if (!warm) {
-    w = rng.UnitVector(d);
-    alpha = alpha_prior_.Sample(rng);
-    if (sigma_prior) log_sigma = sigma_prior->SampleLog(rng);
-  }
-  double delta = 0.0;
-  double log_p = state.Evaluate(w, alpha, log_sigma, &delta);
-
-  Vector& proposal = b.proposal;
-  proposal.resize(d);
-  const int total_steps = options_.burn_in + options_.num_samples * options_.thinning;
-  int accepted_after_burn_in = 0, kept = 0;
-  double log_step = std::log(step);
-  for (int t = 0; t < total_steps; ++t) {
-    const bool antipodal = rng.Uniform() < options_.antipodal_probability;
-    double proposal_alpha = alpha;
-    double proposal_log_sigma = log_sigma;
-    double norm = 1.0;
-    if (antipodal) {
-      proposal = -w;
-    } else {
-      for (int i = 0; i < d; ++i) proposal[i] = w[i] + step * rng.Normal();
-      norm = proposal.norm();
-      proposal_alpha = alpha + step * (rng.Uniform() - 0.5);
-      if (sigma_prior) proposal_log_sigma = log_sigma + step * rng.Normal();
-    }
-    const double log_u = std::log(1.0 - rng.Uniform());  // log U(0, 1]
-    bool accept = false;
-    if (norm > 1e-12) {
-      proposal /= norm;
-      double proposal_delta = 0.0;
-      const double proposal_log_p =
-          state.Evaluate(proposal, proposal_alpha, proposal_log_sigma, &proposal_delta);
-      if (log_u < proposal_log_p - log_p) {
-        accept = true;
-        w.swap(proposal);
-        alpha = proposal_alpha;
-        log_sigma = proposal_log_sigma;
-        delta = proposal_delta;
-        log_p = proposal_log_p;
-      }
-    }
-    if (t < options_.burn_in) {
-      if (options_.adapt_step && !antipodal) {
-        const double gain = 1.0 / std::sqrt(1.0 + t);
-        log_step += gain * ((accept ? 1.0 : 0.0) - options_.target_acceptance);
-        log_step = std::clamp(log_step, std::log(kMinStep), std::log(kMaxStep));
-        step = std::exp(log_step);
-      }
-      continue;
-    }
-    if (accept) ++accepted_after_burn_in;
-    if ((t - options_.burn_in + 1) % options_.thinning == 0) {
-      PosteriorSample& s = out.samples[static_cast<size_t>(kept++)];
-      s.w = w;
-      s.alpha = alpha;
-      s.delta = delta;
-      s.log_posterior = log_p;
-      s.sigma = sigma_prior ? std::exp(log_sigma) : 0.0;
-    }
-  }
-  out.acceptance_rate =
-      static_cast<double>(accepted_after_burn_in) / (total_steps - options_.burn_in);
+  if (!warm) chain.StartAtPriorDraw(set_.dimension(), alpha_prior_, rng);
+  step = chain.BurnIn(step, rng);
+  out.acceptance_rate = chain.Keep(step, rng, out.samples);
   out.step_size = step;
   return base::Status::Ok();
 }
