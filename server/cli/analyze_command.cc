@@ -123,21 +123,37 @@ base::StatusOr<VersionChoice> ChooseVersions(store::Database& db, const study::P
   return choice;
 }
 
-}  // namespace
+struct AnalyzeOptions {
+  std::string db_path, protocol_path, out_dir;
+  std::optional<int> protocol_version;  // only this version's participants
+  bool pool_versions = false, include_incomplete = false, include_previews = false;
+  bool replay = false;           // recompute the posteriors instead of reading the stored samples
+  std::vector<double> sigmas;    // --fit-sigma's grid; empty: no fit
+  std::string mixed_validation;  // --mixed-validation's text; empty: none
+  int first_answers = 0;
+};
 
-int AnalyzeCommand(const std::vector<std::string>& args) {
+int Fail(const std::string& message, int code = 1) {
+  std::cerr << "scalestudy analyze: " << message << "\n";
+  return code;
+}
+
+// The command line into `out`; an exit code when the command stops here (--help: 0; a usage
+// error: 2, said on stderr).
+std::optional<int> ReadAnalyzeOptions(const std::vector<std::string>& args, AnalyzeOptions& out) {
   namespace po = boost::program_options;
-  std::string db_path, protocol_path, out_dir, fit_sigma, mixed_validation;
-  int first_answers = 0, protocol_version = 0;
+  std::string fit_sigma;
+  int protocol_version = 0;
   po::options_description options(
       "scalestudy analyze: the paper's dependent measures (section 6) of a study database - the "
       "validation log-likelihood per learning block, Likert ratings, the post-survey - with mean "
       "and standard error per condition, paired t-tests, SVG figures and an HTML report (safe "
       "while serving)");
-  options.add_options()("help,h", "show this help")("db", po::value(&db_path), "SQLite database")(
-      "protocol", po::value(&protocol_path),
+  options.add_options()("help,h", "show this help")("db", po::value(&out.db_path),
+                                                    "SQLite database")(
+      "protocol", po::value(&out.protocol_path),
       "the protocol file the study was served with (for its blocks and trajectory set)")(
-      "out", po::value(&out_dir), "folder for the files (created if missing)")(
+      "out", po::value(&out.out_dir), "folder for the files (created if missing)")(
       "protocol-version", po::value(&protocol_version),
       "analyse only the participants of this protocol version (default: every version with "
       "participants, refused when their learning or validation blocks differ)")(
@@ -156,130 +172,127 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
       "posterior per participant from all learning answers (of every kind) and the validation "
       "log-likelihood under the same sigma; prints the curve and its argmax, writes "
       "sigma_fit.csv and figure_sigma_fit.svg and adds the figure to the report")(
-      "mixed-validation", po::value(&mixed_validation),
+      "mixed-validation", po::value(&out.mixed_validation),
       "BLOCK:FIRST-LAST,...: a validation set of named answers from several blocks (the paper's "
       "appendix: validation:1-3,soft_random:8-10), scored under each learning block's posterior "
       "from its first --first-answers K answers; writes mixed_validation.json and "
-      "figure_mixed_validation.svg")("first-answers", po::value(&first_answers),
+      "figure_mixed_validation.svg")("first-answers", po::value(&out.first_answers),
                                      "K for --mixed-validation (the appendix: 7)");
   po::variables_map vm;
   if (auto exit_code = ParseOptions(args, options, vm, "scalestudy analyze")) return *exit_code;
-  auto fail = [](const std::string& message, int code = 1) {
-    std::cerr << "scalestudy analyze: " << message << "\n";
-    return code;
-  };
-  if (db_path.empty() || protocol_path.empty() || out_dir.empty())
-    return fail("--db FILE, --protocol FILE and --out DIR are required", 2);
-  if (!store::IsPostgresTarget(db_path) && !std::filesystem::is_regular_file(db_path))
-    return fail(db_path + ": no such database");
-  if (!mixed_validation.empty() && first_answers == 0)
-    return fail(
+  if (vm.count("protocol-version")) out.protocol_version = protocol_version;
+  out.pool_versions = vm.count("pool-versions") > 0;
+  out.include_incomplete = vm.count("include-incomplete") > 0;
+  out.include_previews = vm.count("include-previews") > 0;
+  out.replay = vm.count("replay") > 0;
+  if (out.db_path.empty() || out.protocol_path.empty() || out.out_dir.empty())
+    return Fail("--db FILE, --protocol FILE and --out DIR are required", 2);
+  if (!store::IsPostgresTarget(out.db_path) && !std::filesystem::is_regular_file(out.db_path))
+    return Fail(out.db_path + ": no such database");
+  if (!out.mixed_validation.empty() && out.first_answers == 0)
+    return Fail(
         "--mixed-validation needs --first-answers K (the answers each posterior learns from)", 2);
-  std::vector<double> sigmas;
   if (!fit_sigma.empty()) {
     auto grid = analysis::ParseSigmaGrid(fit_sigma);
-    if (!grid.ok()) return fail("--fit-sigma: " + grid.status().message(), 2);
-    sigmas = std::move(grid).value();
+    if (!grid.ok()) return Fail("--fit-sigma: " + grid.status().message(), 2);
+    out.sigmas = std::move(grid).value();
   }
-  auto file_protocol = study::LoadProtocol(protocol_path);
-  if (!file_protocol.ok()) return fail(file_protocol.status().message());
-  auto db = store::Database::Open(db_path, store::DatabaseOptions{.create = false});
-  if (!db.ok()) return fail(db.status().message());
-  if (base::Status s = store::CheckSchemaCurrent(**db); !s.ok()) return fail(s.message());
-  auto stored = store::AdminStore(**db).StoredProtocolSha256(file_protocol->study_id);
-  if (!stored.ok()) return fail(db_path + ": " + stored.status().message());
-  if (!stored->has_value())
-    return fail(db_path + " has no study '" + file_protocol->study_id + "' (the id in " +
-                protocol_path + ")");
-  auto set = study::LoadTrajectories(*file_protocol);
-  if (!set.ok()) return fail(protocol_path + ": " + set.status().message());
-  auto choice = ChooseVersions(
-      **db, *file_protocol, protocol_path, *set,
-      {.only = vm.count("protocol-version") ? std::optional<int>(protocol_version) : std::nullopt,
-       .pool = vm.count("pool-versions") > 0,
-       .include_previews = vm.count("include-previews") > 0});
-  if (!choice.ok()) return fail(choice.status().message(), choice.status().field().empty() ? 1 : 2);
-  const study::Protocol* protocol = choice->versions.front().protocol.get();
-  const study::StudyLearner* learner = choice->versions.front().learner.get();
+  return std::nullopt;
+}
+
+// The dependent measures of every chosen version's participants, in participant order.
+base::StatusOr<analysis::StudyAnalysis> MeasureVersions(store::Database& db,
+                                                        const VersionChoice& choice,
+                                                        const AnalyzeOptions& options) {
   std::vector<analysis::ParticipantMeasures> measured_all;
-  for (const auto& version : choice->versions) {
+  for (const auto& version : choice.versions) {
     auto measures = analysis::MeasureStudy(
-        **db, *version.protocol, *version.learner,
-        vm.count("replay") ? analysis::PosteriorSource::kReplay
-                           : analysis::PosteriorSource::kStoredOrReplay,
-        vm.count("include-incomplete") > 0, vm.count("include-previews") > 0, version.version);
-    if (!measures.ok()) return fail(db_path + ": " + measures.status().message());
+        db, *version.protocol, *version.learner,
+        options.replay ? analysis::PosteriorSource::kReplay
+                       : analysis::PosteriorSource::kStoredOrReplay,
+        options.include_incomplete, options.include_previews, version.version);
+    if (!measures.ok()) return measures.status();
     for (auto& m : *measures) measured_all.push_back(std::move(m));
   }
   std::sort(measured_all.begin(), measured_all.end(),
             [](const auto& a, const auto& b) { return a.participant_id < b.participant_id; });
-  analysis::StudyAnalysis result = analysis::Analyze(*protocol, std::move(measured_all));
+  analysis::StudyAnalysis result =
+      analysis::Analyze(*choice.versions.front().protocol, std::move(measured_all));
   result.protocol_versions.clear();
-  for (const auto& version : choice->versions) result.protocol_versions.push_back(version.version);
+  for (const auto& version : choice.versions) result.protocol_versions.push_back(version.version);
   std::sort(result.protocol_versions.begin(), result.protocol_versions.end());
-  result.pooled_difference = choice->difference;
-  if (choice->difference)
-    std::cerr << "scalestudy analyze: pooling " << *choice->difference << "\n";
+  result.pooled_difference = choice.difference;
+  return result;
+}
 
-  std::error_code error;
-  std::filesystem::create_directories(out_dir, error);
-  if (error) return fail(out_dir + ": " + error.message());
+// The participants the extra analyses read: the completed ones (all with --include-incomplete)
+// of the chosen versions, previews only with --include-previews.
+base::StatusOr<std::vector<store::ParticipantResults>> ChosenParticipants(
+    store::Database& db, const std::string& study_id, const VersionChoice& choice,
+    const AnalyzeOptions& options) {
+  auto all = store::LoadParticipantResults(db, study_id);
+  if (!all.ok()) return all.status();
+  std::vector<store::ParticipantResults> chosen;
+  for (auto& p : *all) {
+    if (p.preview && !options.include_previews) continue;
+    if (!choice.Includes(p.protocol_version)) continue;
+    if (p.status == study::ParticipantStatus::kCompleted || options.include_incomplete)
+      chosen.push_back(std::move(p));
+  }
+  return chosen;
+}
+
+// --mixed-validation (its parsed `spec`): its analysis, printed, and its figure added to
+// `figures`.
+base::StatusOr<analysis::StudyAnalysis> MixedValidation(
+    const study::Protocol& protocol, const study::StudyLearner& learner,
+    const std::vector<store::ParticipantResults>& participants,
+    const analysis::MixedValidationSpec& spec, const AnalyzeOptions& options,
+    std::vector<analysis::Figure>& figures) {
+  auto measured = analysis::MeasureOnMixedValidation(protocol, learner, participants, spec);
+  if (!measured.ok()) return measured.status();
+  analysis::StudyAnalysis mixed = analysis::Analyze(protocol, std::move(measured).value());
+  analysis::BarChart chart{"Mixed validation set (" + options.mixed_validation + "), first " +
+                               std::to_string(options.first_answers) + " answers",
+                           "log P(D_validation | D)",
+                           {},
+                           std::nullopt,
+                           std::nullopt};
+  for (const auto& c : mixed.conditions) {
+    chart.bars.push_back(
+        {c.condition.label, c.log_likelihood.mean, c.log_likelihood.standard_error});
+    std::cout << "mixed validation: " << c.condition.label << " " << c.log_likelihood.mean << " +- "
+              << c.log_likelihood.standard_error << " (n = " << c.log_likelihood.n << ")\n";
+  }
+  figures.push_back({"figure_mixed_validation.svg", analysis::BarChartSvg(chart)});
+  return mixed;
+}
+
+// --fit-sigma: the curve, printed, and its figure added to `figures`.
+base::StatusOr<analysis::SigmaFit> SigmaFitOf(
+    const study::Protocol& protocol, const learner::TrajectorySet& set,
+    const std::vector<store::ParticipantResults>& participants, const AnalyzeOptions& options,
+    std::vector<analysis::Figure>& figures) {
+  auto fit =
+      analysis::FitSigma(protocol, set, participants, options.sigmas, protocol.model.sampler);
+  if (!fit.ok()) return fit.status();
+  std::cout << "sigma\tvalidation_log_likelihood\n";
+  for (const auto& point : fit->curve)
+    std::cout << point.sigma << "\t" << point.log_likelihood << "\n";
+  std::cout << "best sigma: " << fit->best_sigma << " (" << fit->participants << " participants)\n";
+  figures.push_back({"figure_sigma_fit.svg", analysis::SigmaFitSvg(*fit)});
+  return fit;
+}
+
+// Every file of the analysis into the output folder; false (said on stderr) when one fails.
+bool WriteAnalysis(const std::string& out_dir, const analysis::StudyAnalysis& result,
+                   const study::Protocol& protocol,
+                   const std::optional<analysis::StudyAnalysis>& mixed,
+                   const std::optional<analysis::SigmaFit>& sigma_fit,
+                   const std::vector<analysis::Figure>& figures) {
   auto write = [&](const std::string& name, auto&& body) {
     return WriteOutputFile("scalestudy analyze", out_dir + "/" + name, body);
   };
-  auto figures = analysis::AnalysisFigures(result);
-  // The participants the extra analyses read: the completed ones, or all with
-  // --include-incomplete.
-  auto chosen_participants = [&]() -> base::StatusOr<std::vector<store::ParticipantResults>> {
-    auto all = store::LoadParticipantResults(**db, protocol->study_id);
-    if (!all.ok()) return all.status();
-    std::vector<store::ParticipantResults> chosen;
-    for (auto& p : *all) {
-      if (p.preview && !vm.count("include-previews")) continue;
-      if (!choice->Includes(p.protocol_version)) continue;
-      if (p.status == study::ParticipantStatus::kCompleted || vm.count("include-incomplete"))
-        chosen.push_back(std::move(p));
-    }
-    return chosen;
-  };
-  std::optional<analysis::StudyAnalysis> mixed;
-  if (!mixed_validation.empty()) {
-    auto spec = analysis::ParseMixedValidation(*protocol, mixed_validation, first_answers);
-    if (!spec.ok()) return fail("--" + spec.status().field() + ": " + spec.status().message(), 2);
-    auto chosen = chosen_participants();
-    if (!chosen.ok()) return fail(db_path + ": " + chosen.status().message());
-    auto measured = analysis::MeasureOnMixedValidation(*protocol, *learner, *chosen, *spec);
-    if (!measured.ok()) return fail(db_path + ": " + measured.status().message());
-    mixed = analysis::Analyze(*protocol, std::move(measured).value());
-    analysis::BarChart chart{"Mixed validation set (" + mixed_validation + "), first " +
-                                 std::to_string(first_answers) + " answers",
-                             "log P(D_validation | D)",
-                             {},
-                             std::nullopt,
-                             std::nullopt};
-    for (const auto& c : mixed->conditions) {
-      chart.bars.push_back(
-          {c.condition.label, c.log_likelihood.mean, c.log_likelihood.standard_error});
-      std::cout << "mixed validation: " << c.condition.label << " " << c.log_likelihood.mean
-                << " +- " << c.log_likelihood.standard_error << " (n = " << c.log_likelihood.n
-                << ")\n";
-    }
-    figures.push_back({"figure_mixed_validation.svg", analysis::BarChartSvg(chart)});
-  }
-  std::optional<analysis::SigmaFit> sigma_fit;
-  if (!sigmas.empty()) {
-    auto fitted = chosen_participants();
-    if (!fitted.ok()) return fail(db_path + ": " + fitted.status().message());
-    auto fit = analysis::FitSigma(*protocol, *set, *fitted, sigmas, protocol->model.sampler);
-    if (!fit.ok()) return fail(fit.status().message());
-    sigma_fit = std::move(fit).value();
-    std::cout << "sigma\tvalidation_log_likelihood\n";
-    for (const auto& point : sigma_fit->curve)
-      std::cout << point.sigma << "\t" << point.log_likelihood << "\n";
-    std::cout << "best sigma: " << sigma_fit->best_sigma << " (" << sigma_fit->participants
-              << " participants)\n";
-    figures.push_back({"figure_sigma_fit.svg", analysis::SigmaFitSvg(*sigma_fit)});
-  }
   bool ok = write("analysis.json", [&](std::ostream& out) {
     out << analysis::AnalysisJson(result).dump(2) << "\n";
   });
@@ -287,7 +300,7 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
          exporting::WriteCsv(analysis::MeasuresTable(result), out, false);
        });
   ok = ok && write("survey.csv", [&](std::ostream& out) {
-         exporting::WriteCsv(analysis::SurveyTable(result, *protocol), out, false);
+         exporting::WriteCsv(analysis::SurveyTable(result, protocol), out, false);
        });
   if (mixed) {
     ok = ok && write("mixed_validation.json", [&](std::ostream& out) {
@@ -304,12 +317,70 @@ int AnalyzeCommand(const std::vector<std::string>& args) {
   }
   for (const auto& f : figures)
     ok = ok && write(f.file_name, [&](std::ostream& out) { out << f.svg; });
-  ok = ok && write("report.html",
-                   [&](std::ostream& out) { out << analysis::ReportHtml(result, figures); });
-  if (!ok) return 1;
-  std::cerr << "analysed " << result.participants.size() << " participants of study '"
-            << result.study_id << "'\n";
+  return ok && write("report.html",
+                     [&](std::ostream& out) { out << analysis::ReportHtml(result, figures); });
+}
+
+// The study's protocol versions chosen, measured, the extra analyses run, and the files written.
+int RunAnalyze(const AnalyzeOptions& o) {
+  auto file_protocol = study::LoadProtocol(o.protocol_path);
+  if (!file_protocol.ok()) return Fail(file_protocol.status().message());
+  auto db = store::Database::Open(o.db_path, store::DatabaseOptions{.create = false});
+  if (!db.ok()) return Fail(db.status().message());
+  if (base::Status s = store::CheckSchemaCurrent(**db); !s.ok()) return Fail(s.message());
+  auto stored = store::AdminStore(**db).StoredProtocolSha256(file_protocol->study_id);
+  if (!stored.ok()) return Fail(o.db_path + ": " + stored.status().message());
+  if (!stored->has_value())
+    return Fail(o.db_path + " has no study '" + file_protocol->study_id + "' (the id in " +
+                o.protocol_path + ")");
+  auto set = study::LoadTrajectories(*file_protocol);  // the learners below refer to it
+  if (!set.ok()) return Fail(o.protocol_path + ": " + set.status().message());
+  auto choice = ChooseVersions(**db, *file_protocol, o.protocol_path, *set,
+                               {.only = o.protocol_version,
+                                .pool = o.pool_versions,
+                                .include_previews = o.include_previews});
+  if (!choice.ok()) return Fail(choice.status().message(), choice.status().field().empty() ? 1 : 2);
+  const study::Protocol& protocol = *choice->versions.front().protocol;
+  const study::StudyLearner& learner = *choice->versions.front().learner;
+  auto result = MeasureVersions(**db, *choice, o);
+  if (!result.ok()) return Fail(o.db_path + ": " + result.status().message());
+  if (choice->difference)
+    std::cerr << "scalestudy analyze: pooling " << *choice->difference << "\n";
+
+  std::error_code error;
+  std::filesystem::create_directories(o.out_dir, error);
+  if (error) return Fail(o.out_dir + ": " + error.message());
+  auto figures = analysis::AnalysisFigures(*result);
+  std::optional<analysis::StudyAnalysis> mixed;
+  std::optional<analysis::SigmaFit> sigma_fit;
+  if (!o.mixed_validation.empty()) {
+    auto spec = analysis::ParseMixedValidation(protocol, o.mixed_validation, o.first_answers);
+    if (!spec.ok()) return Fail("--" + spec.status().field() + ": " + spec.status().message(), 2);
+    auto chosen = ChosenParticipants(**db, protocol.study_id, *choice, o);
+    if (!chosen.ok()) return Fail(o.db_path + ": " + chosen.status().message());
+    auto measured = MixedValidation(protocol, learner, *chosen, *spec, o, figures);
+    if (!measured.ok()) return Fail(o.db_path + ": " + measured.status().message());
+    mixed = std::move(measured).value();
+  }
+  if (!o.sigmas.empty()) {
+    auto chosen = ChosenParticipants(**db, protocol.study_id, *choice, o);
+    if (!chosen.ok()) return Fail(o.db_path + ": " + chosen.status().message());
+    auto fit = SigmaFitOf(protocol, *set, *chosen, o, figures);
+    if (!fit.ok()) return Fail(fit.status().message());
+    sigma_fit = std::move(fit).value();
+  }
+  if (!WriteAnalysis(o.out_dir, *result, protocol, mixed, sigma_fit, figures)) return 1;
+  std::cerr << "analysed " << result->participants.size() << " participants of study '"
+            << result->study_id << "'\n";
   return 0;
+}
+
+}  // namespace
+
+int AnalyzeCommand(const std::vector<std::string>& args) {
+  AnalyzeOptions options;
+  if (auto exit_code = ReadAnalyzeOptions(args, options)) return *exit_code;
+  return RunAnalyze(options);
 }
 
 }  // namespace scalestudy
