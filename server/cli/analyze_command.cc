@@ -353,19 +353,27 @@ int RunAnalyze(const AnalyzeOptions& o) {
   auto figures = analysis::AnalysisFigures(*result);
   std::optional<analysis::StudyAnalysis> mixed;
   std::optional<analysis::SigmaFit> sigma_fit;
+  std::optional<analysis::MixedValidationSpec> spec;
   if (!o.mixed_validation.empty()) {
-    auto spec = analysis::ParseMixedValidation(protocol, o.mixed_validation, o.first_answers);
-    if (!spec.ok()) return Fail("--" + spec.status().field() + ": " + spec.status().message(), 2);
-    auto chosen = ChosenParticipants(**db, protocol.study_id, *choice, o);
-    if (!chosen.ok()) return Fail(o.db_path + ": " + chosen.status().message());
-    auto measured = MixedValidation(protocol, learner, *chosen, *spec, o, figures);
+    auto parsed = analysis::ParseMixedValidation(protocol, o.mixed_validation, o.first_answers);
+    if (!parsed.ok())
+      return Fail("--" + parsed.status().field() + ": " + parsed.status().message(), 2);
+    spec = std::move(parsed).value();
+  }
+  // The participants both extra analyses read, loaded once.
+  std::vector<store::ParticipantResults> chosen;
+  if (spec || !o.sigmas.empty()) {
+    auto loaded = ChosenParticipants(**db, protocol.study_id, *choice, o);
+    if (!loaded.ok()) return Fail(o.db_path + ": " + loaded.status().message());
+    chosen = std::move(loaded).value();
+  }
+  if (spec) {
+    auto measured = MixedValidation(protocol, learner, chosen, *spec, o, figures);
     if (!measured.ok()) return Fail(o.db_path + ": " + measured.status().message());
     mixed = std::move(measured).value();
   }
   if (!o.sigmas.empty()) {
-    auto chosen = ChosenParticipants(**db, protocol.study_id, *choice, o);
-    if (!chosen.ok()) return Fail(o.db_path + ": " + chosen.status().message());
-    auto fit = SigmaFitOf(protocol, *set, *chosen, o, figures);
+    auto fit = SigmaFitOf(protocol, *set, chosen, o, figures);
     if (!fit.ok()) return Fail(fit.status().message());
     sigma_fit = std::move(fit).value();
   }
