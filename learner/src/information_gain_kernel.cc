@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace learner::internal {
 namespace {
@@ -9,6 +10,11 @@ namespace {
 // Samples are spread over this many accumulator copies, so that consecutive samples adding into
 // the same band do not wait on each other's stores.
 constexpr int kLanes = 4;
+
+// A bound on PsiVariance's error in single precision, absolute: E[psi^2] - E[psi]^2 with
+// |psi| <= 1, each summed in 8 lanes of M / 8 terms, is within about (M / 8 + 3) unit roundoffs
+// (6e-8) of the exact variance; twice that. 4e-6 at M = 200: in bits, below the pruning margin.
+double FloatVarianceError(int num_samples) { return 1.2e-7 * (num_samples / 8.0 + 3.0); }
 
 }  // namespace
 
@@ -20,6 +26,7 @@ InformationGainKernel::InformationGainKernel(const TrajectorySet& set, const Fee
       inverse_spacing_(static_cast<float>(1.0 / table_.spacing)),
       padded_levels_(std::max(table_.width, (table_.num_levels + 3) / 4 * 4)) {
   accumulator_.resize(static_cast<size_t>(kLanes) * padded_levels_);
+  cholesky_ = Eigen::LLT<Eigen::MatrixXd>(set.dimension());
 }
 
 InformationGainKernel::InformationGainKernel(const TrajectorySet& set, const FeedbackModel& model,
@@ -50,6 +57,7 @@ void InformationGainKernel::Reset(const Posterior& posterior) {
           static_cast<float>(rewards_double_(i, m));
     }
   }
+  ResetBound();
   cell_.resize(num_samples_);
   t_.resize(num_samples_);
   pair_buffer_.resize(num_samples_);
@@ -167,17 +175,74 @@ double InformationGainKernel::Score(int p, int q) {
   return std::max(0.0, static_cast<double>(marginal_entropy - entropy_sum * inverse_m));
 }
 
+// z_m with the kernel's own (single-precision) scales, so the bound is on the variance that
+// PsiVariance computes.
+void InformationGainKernel::ResetBound() {
+  const int d = set_.dimension();
+  scaled_weights_.resize(d, num_samples_);
+  for (int m = 0; m < num_samples_; ++m)
+    scaled_weights_.col(m) = weights_.col(m) * static_cast<double>(inverse_scale_[m]);
+  mean_scaled_weight_ = scaled_weights_.rowwise().sum() / std::max(num_samples_, 1);
+  scaled_weights_.colwise() -= mean_scaled_weight_;  // two passes: no cancellation
+  covariance_.resize(d, d);
+  covariance_.noalias() = scaled_weights_ * scaled_weights_.transpose();
+  covariance_ /= std::max(num_samples_, 1);
+  // C + r I with r = 1e-10 trace(C) is positive definite, and r exceeds the Cholesky factor's
+  // backward error (about d machine epsilons times |C| <= trace(C)): |y_p - y_q|^2 with
+  // L L' = C + r I then bounds v' C v from above.
+  const double ridge = 1e-10 * covariance_.trace() + 1e-300;
+  covariance_.diagonal().array() += ridge;
+  cholesky_.compute(covariance_);
+  bound_slack_ = FloatVarianceError(num_samples_);
+  if (!std::isfinite(ridge) || cholesky_.info() != Eigen::Success) {
+    bound_slack_ = std::numeric_limits<double>::infinity();  // no bound: every pair is checked
+    bound_points_.setZero(set_.size(), d);
+    return;
+  }
+  cholesky_factor_ = cholesky_.matrixL();
+  bound_points_.resize(set_.size(), d);
+  bound_points_.noalias() = centred_ * cholesky_factor_;
+}
+
+// Vectorised over q: one pass over the row per dimension.
+void InformationGainKernel::BoundRow(int p) {
+  const int n = set_.size();
+  row_bounds_.resize(static_cast<size_t>(n));
+  const Eigen::Index length = n - p - 1;
+  if (length <= 0) return;
+  Eigen::Map<Eigen::ArrayXd> row(row_bounds_.data() + p + 1, length);
+  row.setZero();
+  for (Eigen::Index j = 0; j < bound_points_.cols(); ++j)
+    row += (bound_points_.col(j).segment(p + 1, length).array() - bound_points_(p, j)).square();
+  row = row * (1.0 + 1e-5) + bound_slack_;
+}
+
+// One pass over the samples in 8-float packets (sums of psi and psi^2 kept in registers), the
+// tail one by one.
 float InformationGainKernel::PsiVariance(int p, int q) const {
-  using Array = Eigen::Array<float, Eigen::Dynamic, 1>;
-  const Eigen::Map<const Array> rp(rewards_.data() + static_cast<size_t>(p) * num_samples_,
-                                   num_samples_);
-  const Eigen::Map<const Array> rq(rewards_.data() + static_cast<size_t>(q) * num_samples_,
-                                   num_samples_);
-  const Eigen::Map<const Array> inverse_scale(inverse_scale_.data(), num_samples_);
-  Eigen::ArrayXf& psi = pair_buffer_;
-  psi = ((rp - rq) * inverse_scale).max(-1.0f).min(1.0f);
-  const float mean = psi.mean();
-  return std::max(0.0f, psi.square().mean() - mean * mean);
+  using Packet = Eigen::Array<float, 8, 1>;
+  const float* rp = rewards_.data() + static_cast<size_t>(p) * num_samples_;
+  const float* rq = rewards_.data() + static_cast<size_t>(q) * num_samples_;
+  const float* inverse_scale = inverse_scale_.data();
+  Packet sum = Packet::Zero(), sum_squares = Packet::Zero();
+  int m = 0;
+  for (; m + 8 <= num_samples_; m += 8) {
+    const Packet psi = ((Eigen::Map<const Packet>(rp + m) - Eigen::Map<const Packet>(rq + m)) *
+                        Eigen::Map<const Packet>(inverse_scale + m))
+                           .max(-1.0f)
+                           .min(1.0f);
+    sum += psi;
+    sum_squares += psi * psi;
+  }
+  float tail = 0.0f, tail_squares = 0.0f;
+  for (; m < num_samples_; ++m) {
+    const float psi = std::clamp((rp[m] - rq[m]) * inverse_scale[m], -1.0f, 1.0f);
+    tail += psi;
+    tail_squares += psi * psi;
+  }
+  const float mean = (sum.sum() + tail) / static_cast<float>(num_samples_);
+  const float mean_square = (sum_squares.sum() + tail_squares) / static_cast<float>(num_samples_);
+  return std::max(0.0f, mean_square - mean * mean);
 }
 
 void InformationGainKernel::Locate(const float* reward_p, const float* reward_q) {

@@ -29,6 +29,15 @@ class InformationGainKernel {
   // Var_m(psi_m) of the query (p, q) over the samples: cheap (no table), for the upper bound
   // I <= 1/2 log2(1 + Var(psi) / sigma^2) (see query_selection.cc).
   float PsiVariance(int p, int q) const;
+  // Upper bounds on PsiVariance(p, q) for every q > p, O(d) per pair, into row_bounds()[q]
+  // (entries q <= p are left as they were): the variance of psi before the clipping of eq. 7,
+  // which clipping (1-Lipschitz) cannot increase. With x_m = v . z_m, v = phi_p - phi_q and
+  // z_m = w_m / (alpha_m delta_m), Var_m(x_m) = v' C v = |y_p - y_q|^2, C the covariance of the
+  // z_m and y_i = L' phi_i (L L' = C). Tight when few samples saturate (after a few answers);
+  // loose under the prior, where small alphas do. Allows for PsiVariance's single precision
+  // (1e-5 relative and absolute) and the factor's error.
+  void BoundRow(int p);
+  const std::vector<double>& row_bounds() const { return row_bounds_; }
   // E_m[sigma_m^2] and exp(E_m[log sigma_m^2]) over the samples (both sigma^2 when it is fixed),
   // for the same bound with per-sample sigma.
   double mean_sigma2() const { return mean_sigma2_; }
@@ -37,6 +46,8 @@ class InformationGainKernel {
   double score_error() const { return around_.empty() ? 5e-4 : 5e-3; }
 
  private:
+  // bound_points_ and bound_slack_ for the samples of Reset.
+  void ResetBound();
   // Fills cell_ and t_ for every sample of the pair (vectorised, branch-free).
   void Locate(const float* reward_p, const float* reward_q);
   // Add P(. | psi_m) of every sample into accumulator_; return sum_m H(P(. | psi_m)).
@@ -60,6 +71,15 @@ class InformationGainKernel {
   // samples' w (d x M) and the rewards (N x M) in double precision before rounding.
   const Matrix centred_;
   Eigen::MatrixXd weights_, rewards_double_;
+  // BoundRow's y_i (N x d; a column per dimension, contiguous over the trajectories) and its
+  // +infinity when there is no bound; the row's bounds.
+  Eigen::MatrixXd bound_points_;
+  double bound_slack_ = 0.0;
+  std::vector<double> row_bounds_;
+  // The covariance C of the z_m, its Cholesky factor L (of C plus a ridge).
+  Eigen::MatrixXd scaled_weights_, covariance_, cholesky_factor_;
+  Eigen::VectorXd mean_scaled_weight_;
+  Eigen::LLT<Eigen::MatrixXd> cholesky_;
   int num_samples_ = 0;
   float inverse_spacing_;
   std::vector<float> rewards_;        // N x M, row-major

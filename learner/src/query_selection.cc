@@ -16,9 +16,9 @@ struct SelectionScratch::Buffers {
   // a selector gone, whose set's address a new one may have, is never taken for the new one's).
   std::unique_ptr<internal::InformationGainKernel> kernel;
   std::uint64_t kernel_owner = 0;
-  std::vector<float> variances;  // per pair, lexicographic
-  std::vector<int> first;        // pair indices, by variance
-  std::vector<char> scored;
+  // The pairs scored first: candidates with their variances, then their lexicographic indices.
+  std::vector<std::pair<double, int>> leaders;
+  std::vector<int> first;
 };
 
 SelectionScratch::SelectionScratch() : buffers_(std::make_unique<Buffers>()) {}
@@ -78,11 +78,11 @@ class InformationGainSelector final : public QuerySelector {
     //   <= 1/2 log2(2 pi e (Var_m(psi_m) + E[sigma_m^2])) - E[1/2 log2(2 pi e sigma_m^2)]
     //   = 1/2 log2((Var_m(psi_m) + S) / G), S = E[sigma_m^2], G = exp(E[log sigma_m^2])
     // (with a fixed sigma, S = G = sigma^2: 1/2 log2(1 + Var / sigma^2)).
-    // The pairs with the largest bounds are scored first; then every pair whose bound is not
+    // Var(psi) is bounded in turn by the kernel's O(d) BoundRow, which is checked first.
+    // The pairs with the largest bounds are scored first; then every pair whose bounds are not
     // below the best score (minus a margin for the table's and single precision's error, above
     // both) is scored in lexicographic order, so ties still go to the smallest pair.
     const double margin = 2.0 * kernel.score_error();  // bits
-    constexpr size_t kFirst = 32;  // pairs scored first, to find a good best quickly
     const int n = set_.size();
     const double mean_sigma2 = kernel.mean_sigma2();
     const double geometric_sigma2 = kernel.geometric_mean_sigma2();
@@ -94,37 +94,19 @@ class InformationGainSelector final : public QuerySelector {
                  : geometric_sigma2 * std::expm1(2.0 * (best_score - margin) * std::log(2.0)) +
                        (geometric_sigma2 - mean_sigma2);
     };
-    std::vector<float>& variances = buffers.variances;  // lexicographic order of (p, q), p < q
-    variances.clear();
-    for (int p = 0; p < n; ++p) {
-      for (int q = p + 1; q < n; ++q) variances.push_back(kernel.PsiVariance(p, q));
-    }
-    std::vector<int>& first = buffers.first;
-    first.resize(variances.size());
-    std::iota(first.begin(), first.end(), 0);
-    const size_t count = std::min(kFirst, first.size());
-    std::partial_sort(first.begin(), first.begin() + static_cast<std::ptrdiff_t>(count),
-                      first.end(), [&](int a, int b) {
-                        return variances[a] != variances[b] ? variances[a] > variances[b] : a < b;
-                      });
-    std::vector<char>& scored = buffers.scored;
-    scored.assign(variances.size(), 0);
-    auto pair_of = [n](int index) {  // inverse of the lexicographic index
-      int p = 0;
-      for (int row = n - 1; index >= row; --row) index -= row, ++p;
-      return std::pair{p, p + 1 + index};
-    };
-    for (size_t k = 0; k < count; ++k) {
-      const auto [p, q] = pair_of(first[k]);
-      const double score = kernel.Score(p, q);
-      scored[first[k]] = 1;
-      if (Better(score, p, q, best)) best = {p, q, score};
-    }
+    std::vector<int>& first = ScoreFirst(kernel, buffers, &best);
     double threshold = variance_needed(best.score);
     size_t index = 0;
+    auto next_first = first.begin();  // `first` is sorted
+    const std::vector<double>& bounds = kernel.row_bounds();
     for (int p = 0; p < n; ++p) {
+      kernel.BoundRow(p);
       for (int q = p + 1; q < n; ++q, ++index) {
-        if (scored[index] || variances[index] < threshold) continue;
+        if (next_first != first.end() && *next_first == static_cast<int>(index)) {
+          ++next_first;
+          continue;
+        }
+        if (bounds[q] < threshold || kernel.PsiVariance(p, q) < threshold) continue;
         const double score = kernel.Score(p, q);
         if (Better(score, p, q, best)) {
           best = {p, q, score};
@@ -139,6 +121,49 @@ class InformationGainSelector final : public QuerySelector {
   static std::uint64_t NextId() {
     static std::atomic<std::uint64_t> next{1};
     return next.fetch_add(1);
+  }
+
+  // Scores the kFirst pairs of largest PsiVariance among each row's pair of largest bound (for
+  // each p, the q > p of largest BoundRow), to find a good best quickly; returns their
+  // lexicographic indices, sorted (in the buffers).
+  std::vector<int>& ScoreFirst(internal::InformationGainKernel& kernel,
+                               SelectionScratch::Buffers& buffers, Query* best) const {
+    constexpr size_t kFirst = 32;
+    const int n = set_.size();
+    std::vector<std::pair<double, int>>& leaders = buffers.leaders;
+    leaders.clear();
+    const std::vector<double>& bounds = kernel.row_bounds();
+    int row_start = 0;  // the lexicographic index of (p, p + 1)
+    for (int p = 0; p + 1 < n; ++p) {
+      kernel.BoundRow(p);
+      const auto largest = std::max_element(bounds.begin() + p + 1, bounds.begin() + n);
+      const int q = static_cast<int>(largest - bounds.begin());
+      leaders.push_back({kernel.PsiVariance(p, q), row_start + (q - p - 1)});
+      row_start += n - p - 1;
+    }
+    auto larger = [](const std::pair<double, int>& a, const std::pair<double, int>& b) {
+      return a.first != b.first ? a.first > b.first : a.second < b.second;
+    };
+    const size_t count = std::min(kFirst, leaders.size());
+    std::partial_sort(leaders.begin(), leaders.begin() + static_cast<std::ptrdiff_t>(count),
+                      leaders.end(), larger);
+    std::vector<int>& first = buffers.first;
+    first.clear();
+    for (size_t k = 0; k < count; ++k) {
+      const auto [p, q] = PairOf(leaders[k].second);
+      const double score = kernel.Score(p, q);
+      if (Better(score, p, q, *best)) *best = {p, q, score};
+      first.push_back(leaders[k].second);
+    }
+    std::sort(first.begin(), first.end());
+    return first;
+  }
+
+  // The pair of a lexicographic index over p < q.
+  std::pair<int, int> PairOf(int index) const {
+    int p = 0;
+    for (int row = set_.size() - 1; index >= row; --row) index -= row, ++p;
+    return {p, p + 1 + index};
   }
 
   const TrajectorySet& set_;

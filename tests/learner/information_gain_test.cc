@@ -121,6 +121,50 @@ TEST(InformationGainBoundTest, GaussianChannelBoundHolds) {
   EXPECT_GT(tight, 0);  // the bound is close for some pairs (it is what makes pruning pay)
 }
 
+// The O(d) bound checked before Var(psi): the variance of the unclipped psi, from the
+// covariance of the z_m = w_m / (alpha_m delta_m), must be at least the kernel's Var(psi) for
+// every pair: random samples, the prior's draws, a posterior narrowed by answers, one sample
+// repeated (a zero covariance), alphas near 0 (huge z), features with a large common offset.
+TEST(InformationGainBoundTest, TheRowBoundIsAtLeastTheVarianceOfPsi) {
+  const Matrix features = testing::RandomFeatures(30, 4, 17);
+  const FeedbackModel model = FeedbackModel::Create(SliderScale::Scale(0.1), 0.1).value();
+  const UniformAlphaPrior prior;
+  int pairs = 0, tight = 0;
+  for (const double offset : {0.0, 1e4}) {
+    const TrajectorySet set = testing::MakeSet((features.array() + offset).matrix());
+    SamplerOptions options;
+    options.num_samples = 100;
+    const PosteriorSampler sampler(set, model, prior, options);
+    Rng rng(3);
+    const SimulatedUser user(set, Vector::Unit(4, 1), 0.5, 0.1);
+    std::vector<Answer> answers;
+    for (int k = 0; k < 12; ++k) {
+      const int p = rng.UniformInt(30), q = (p + 1 + rng.UniformInt(29)) % 30;
+      answers.push_back({p, q, user.AnswerLevel(p, q, model.scale(), rng)});
+    }
+    Posterior repeated = sampler.Sample(answers, rng).value();
+    for (PosteriorSample& s : repeated.samples) s = repeated.samples[0];
+    Posterior tiny_alphas = RandomPosterior(set, 60, 5);
+    for (size_t m = 0; m < tiny_alphas.samples.size(); m += 3) tiny_alphas.samples[m].alpha = 1e-7;
+    const Posterior posteriors[] = {RandomPosterior(set, 60, 4),
+                                    sampler.Sample(std::vector<Answer>{}, rng).value(),
+                                    sampler.Sample(answers, rng).value(), repeated, tiny_alphas};
+    for (const Posterior& posterior : posteriors) {
+      internal::InformationGainKernel kernel(set, model, posterior);
+      for (int p = 0; p < set.size(); ++p) {
+        kernel.BoundRow(p);
+        for (int q = p + 1; q < set.size(); ++q, ++pairs) {
+          const double variance = kernel.PsiVariance(p, q);
+          ASSERT_GE(kernel.row_bounds()[q], variance) << p << "," << q << " offset " << offset;
+          tight += kernel.row_bounds()[q] <= 1.1 * variance + 1e-9;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(pairs, 2 * 5 * 435);
+  EXPECT_GT(tight, 435);  // close for many pairs: what lets it skip their Var(psi)
+}
+
 // The all-pairs selector prunes pairs by the Gaussian-channel bound; scoring every pair through
 // the candidate list (no pruning) must give the same query and score, for wide posteriors (the
 // prior) and narrow ones (after many answers), fine and coarse scales, low and high noise.
