@@ -9,6 +9,7 @@ add_executable(learner_tests
   learner/max_regret_test.cc
   learner/metrics_test.cc
   learner/posterior_test.cc
+  learner/resample_move_test.cc
   learner/rng_test.cc
   learner/simulated_user_test.cc
   learner/slider_scale_test.cc

@@ -27,6 +27,15 @@ struct SamplerScratch::Buffers {
   Vector gaps;
   Eigen::ArrayXd psi;
   Vector w, proposal;  // the chain's point and its proposal
+  // Resample-move: the previous samples' new log f and delta, their log weights, the particles.
+  std::vector<double> log_f, deltas, log_weights;
+  std::vector<PosteriorSample> particles;
+  // The particles' walk: their points x = (u, alpha [, log sigma]) as columns, log f, the
+  // population's mean and covariance (its Cholesky factor), a proposal.
+  Matrix points;
+  Vector mean, point, step;
+  Matrix covariance;
+  Eigen::LLT<Matrix> cholesky;
 };
 
 namespace {
@@ -108,16 +117,19 @@ class ChainState {
     answers_ = k;
   }
 
-  // Returns log f(w, alpha [, sigma] | D) up to a constant and sets *delta; w must be a unit
-  // vector.
+  // Returns log f(w, alpha [, sigma] | D) up to a constant and sets *delta (0 outside the
+  // prior's support, where f is 0); w must be a unit vector.
   double Evaluate(const Vector& w, double alpha, double log_sigma, double* delta) {
     const double log_prior =
         prior_.LogDensity(alpha) + (sigma_prior_ ? sigma_prior_->LogDensityOfLog(log_sigma) : 0.0);
+    if (log_prior == -std::numeric_limits<double>::infinity()) {  // rejected whatever delta is
+      *delta = 0.0;
+      return log_prior;
+    }
     b_.w_float = w.cast<float>();
     b_.rewards.noalias() = features_ * b_.w_float;
     *delta =
         static_cast<double>(b_.rewards.maxCoeff()) - static_cast<double>(b_.rewards.minCoeff());
-    if (log_prior == -std::numeric_limits<double>::infinity()) return log_prior;
     auto gaps = b_.gaps.head(answers_);
     auto psi = b_.psi.head(answers_);
     gaps.noalias() = b_.data.differences.topRows(answers_) * w;
@@ -271,6 +283,187 @@ void DrawPrior(ChainState& state, const AlphaPrior& alpha_prior, const SigmaPrio
     s.log_posterior = state.Evaluate(s.w, s.alpha, log_sigma, &s.delta);
   }
   out.acceptance_rate = 1.0;
+  out.method = SamplingMethod::kPriorDraws;
+}
+
+// The particles' move in resample-move: a random walk on x = (u, alpha [, log sigma]) with u in
+// R^d, w = u / |u| and the prior u ~ N(0, I), under which w is uniform on the sphere (p(w)), and
+// the likelihood depends on u only through w. A Gaussian random walk in x is symmetric, so its
+// proposal may take the population's shape: x' = x + c L z, z ~ N(0, I), L L^T the particles'
+// covariance, fixed within a sweep (adaptive SMC; Chopin 2002). With antipodal_probability the
+// move proposes (-u, alpha) instead. |u| is independent of (w, alpha) under the target, so it
+// is drawn afresh (chi with d degrees of freedom) when the walk starts: an exact Gibbs step.
+class ParticleWalk {
+ public:
+  ParticleWalk(ChainState& state, const SamplerOptions& options, const SigmaPrior* sigma_prior,
+               int dimension, SamplerScratch::Buffers& b)
+      : state_(state), options_(options), sigma_prior_(sigma_prior), d_(dimension), b_(b) {}
+
+  // Takes the points of b.particles (their log f and delta under the current answers).
+  void Start(Rng& rng) {
+    const auto m = static_cast<Eigen::Index>(b_.particles.size());
+    b_.points.resize(dimensions(), m);
+    b_.log_f.resize(static_cast<size_t>(m));
+    b_.deltas.resize(static_cast<size_t>(m));
+    for (Eigen::Index j = 0; j < m; ++j) {
+      const PosteriorSample& s = b_.particles[static_cast<size_t>(j)];
+      double chi_square = 0.0;
+      for (int i = 0; i < d_; ++i) chi_square += Square(rng.Normal());
+      b_.points.col(j).head(d_) = std::sqrt(chi_square) * s.w;
+      b_.points(d_, j) = s.alpha;
+      if (sigma_prior_) b_.points(d_ + 1, j) = std::log(s.sigma);
+      b_.log_f[static_cast<size_t>(j)] = s.log_posterior;
+      b_.deltas[static_cast<size_t>(j)] = s.delta;
+    }
+    b_.point.resize(dimensions());
+    b_.step.resize(dimensions());
+    b_.proposal.resize(d_);
+  }
+
+  // One step for every particle with proposal scale c; returns the acceptance rate of the
+  // random-walk proposals (1 if there were none) and adds the accepted moves to *accepted.
+  double Sweep(double c, Rng& rng, long* accepted) {
+    Shape();
+    const Matrix& lower = b_.cholesky.matrixLLT();  // L in its lower triangle
+    int walks = 0, walks_accepted = 0;
+    for (Eigen::Index j = 0; j < b_.points.cols(); ++j) {
+      const bool antipodal = rng.Uniform() < options_.antipodal_probability;
+      b_.point = b_.points.col(j);
+      if (antipodal) {
+        b_.point.head(d_) *= -1.0;
+      } else {
+        for (Eigen::Index i = 0; i < b_.step.size(); ++i) b_.step[i] = rng.Normal();
+        for (Eigen::Index i = 0; i < b_.point.size(); ++i)  // x += c L z
+          b_.point[i] += c * lower.row(i).head(i + 1).dot(b_.step.head(i + 1));
+      }
+      const double log_u = std::log(1.0 - rng.Uniform());  // log U(0, 1]
+      const double norm = b_.point.head(d_).norm();
+      if (norm <= 1e-12) continue;
+      b_.proposal = b_.point.head(d_) / norm;
+      double delta = 0.0;
+      const double log_f =
+          state_.Evaluate(b_.proposal, b_.point[d_], sigma_prior_ ? b_.point[d_ + 1] : 0.0, &delta);
+      const double log_ratio = log_f - b_.log_f[static_cast<size_t>(j)] -
+                               0.5 * (Square(norm) - b_.points.col(j).head(d_).squaredNorm());
+      const bool accept = log_u < log_ratio;
+      if (accept) {
+        b_.points.col(j) = b_.point;
+        b_.log_f[static_cast<size_t>(j)] = log_f;
+        b_.deltas[static_cast<size_t>(j)] = delta;
+        ++*accepted;
+      }
+      walks += !antipodal;
+      walks_accepted += !antipodal && accept;
+    }
+    return walks > 0 ? static_cast<double>(walks_accepted) / walks : 1.0;
+  }
+
+  // The points back into b.particles.
+  void Finish() {
+    for (size_t j = 0; j < b_.particles.size(); ++j) {
+      PosteriorSample& s = b_.particles[j];
+      const auto col = static_cast<Eigen::Index>(j);
+      s.w = b_.points.col(col).head(d_);
+      s.w.normalize();
+      s.alpha = b_.points(d_, col);
+      s.sigma = sigma_prior_ ? std::exp(b_.points(d_ + 1, col)) : 0.0;
+      s.log_posterior = b_.log_f[j];
+      s.delta = b_.deltas[j];
+    }
+  }
+
+  // The proposal's scale at the start: Roberts, Gelman and Gilks' 2.38 / sqrt(dimensions).
+  double initial_scale() const { return 2.38 / std::sqrt(static_cast<double>(dimensions())); }
+
+ private:
+  static double Square(double x) { return x * x; }
+  Eigen::Index dimensions() const { return d_ + 1 + (sigma_prior_ ? 1 : 0); }
+
+  // b.cholesky := the Cholesky factor of the particles' covariance (a small ridge keeps it
+  // positive definite when particles coincide; their diagonal alone if it is not).
+  void Shape() {
+    const double m = static_cast<double>(b_.points.cols());
+    b_.mean = b_.points.rowwise().sum() / m;
+    b_.covariance.noalias() = b_.points * b_.points.transpose();
+    b_.covariance /= m;
+    b_.covariance.noalias() -= b_.mean * b_.mean.transpose();
+    b_.covariance.diagonal().array() += 1e-10 + 1e-6 * b_.covariance.diagonal().mean();
+    b_.cholesky.compute(b_.covariance);
+    if (b_.cholesky.info() != Eigen::Success) {
+      b_.covariance = Matrix(b_.covariance.diagonal().asDiagonal());
+      b_.cholesky.compute(b_.covariance);
+    }
+  }
+
+  ChainState& state_;
+  const SamplerOptions& options_;
+  const SigmaPrior* sigma_prior_;
+  const int d_;
+  SamplerScratch::Buffers& b_;
+};
+
+// Resample-move from `previous`, a posterior over a prefix of the current answers (or the same
+// ones) with the same priors, into `out`: importance weights f_new / f_old (each sample's stored
+// log f), systematic resampling to num_samples, then move_sweeps sweeps of ParticleWalk, its
+// scale adapted between sweeps towards target_acceptance. Returns false, having drawn no random
+// number and written nothing to `out`, when the weights' effective size (sum w)^2 / sum w^2 is
+// below min_effective_fraction of the previous samples' number. Keeps the chain's step size.
+bool ResampleMove(ChainState& state, const SamplerOptions& options, const SigmaPrior* sigma_prior,
+                  int dimension, const Posterior& previous, Rng& rng, SamplerScratch::Buffers& b,
+                  Posterior& out) {
+  const size_t n = previous.samples.size();
+  b.log_f.resize(n);
+  b.deltas.resize(n);
+  std::vector<double>& weights = b.log_weights;
+  weights.resize(n);
+  double max_log_weight = -std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < n; ++i) {
+    const PosteriorSample& s = previous.samples[i];
+    if (!std::isfinite(s.log_posterior) || s.w.size() != dimension ||
+        (sigma_prior && !(s.sigma > 0.0)))
+      return false;
+    b.log_f[i] = state.Evaluate(s.w, s.alpha, sigma_prior ? std::log(s.sigma) : 0.0, &b.deltas[i]);
+    weights[i] = b.log_f[i] - s.log_posterior;
+    max_log_weight = std::max(max_log_weight, weights[i]);
+  }
+  if (!std::isfinite(max_log_weight)) return false;
+  double sum = 0.0, sum_squares = 0.0;
+  for (double& w : weights) {
+    w = std::exp(w - max_log_weight);
+    sum += w;
+    sum_squares += w * w;
+  }
+  if (sum * sum < options.min_effective_fraction * static_cast<double>(n) * sum_squares)
+    return false;
+
+  const auto m = static_cast<size_t>(options.num_samples);
+  b.particles.resize(m);
+  const double offset = rng.Uniform();
+  double cumulative = weights[0];
+  size_t i = 0;
+  for (size_t j = 0; j < m; ++j) {
+    const double position = (offset + static_cast<double>(j)) * sum / static_cast<double>(m);
+    while (position >= cumulative && i + 1 < n) cumulative += weights[++i];
+    b.particles[j] = previous.samples[i];
+    b.particles[j].log_posterior = b.log_f[i];
+    b.particles[j].delta = b.deltas[i];
+  }
+
+  ParticleWalk walk(state, options, sigma_prior, dimension, b);
+  walk.Start(rng);
+  double log_scale = std::log(walk.initial_scale());
+  long accepted = 0;
+  for (int sweep = 0; sweep < options.move_sweeps; ++sweep) {
+    const double rate = walk.Sweep(std::exp(log_scale), rng, &accepted);
+    if (options.adapt_step) log_scale += rate - options.target_acceptance;
+  }
+  walk.Finish();
+  out.samples.swap(b.particles);
+  out.acceptance_rate =
+      static_cast<double>(accepted) / (static_cast<double>(m) * options.move_sweeps);
+  out.step_size = previous.step_size;
+  out.method = SamplingMethod::kResampleMove;
+  return true;
 }
 
 }  // namespace
@@ -329,6 +522,10 @@ base::Status SamplerOptions::Validate() const {
   }
   if (!(antipodal_probability >= 0.0 && antipodal_probability < 1.0)) {
     return base::Status::Error("antipodal_probability must be in [0, 1)");
+  }
+  if (move_sweeps < 0) return base::Status::Error("move_sweeps must be non-negative");
+  if (!(min_effective_fraction >= 0.0 && min_effective_fraction <= 1.0)) {
+    return base::Status::Error("min_effective_fraction must be in [0, 1]");
   }
   return base::Status::Ok();
 }
@@ -419,6 +616,10 @@ base::Status PosteriorSampler::SampleInto(std::span<const ModelledAnswer> answer
   // Read before `out`, which may be the warm start, is written.
   const bool warm = warm_start != nullptr && !warm_start->samples.empty() &&
                     warm_start->samples.back().w.size() == set_.dimension();
+  if (!answers.empty() && warm && options_.move_sweeps > 0 &&
+      ResampleMove(state, options_, sigma_prior, set_.dimension(), *warm_start, rng, b, out)) {
+    return base::Status::Ok();
+  }
   const double warm_step = warm_start ? warm_start->step_size : options_.step_size;
   double step = options_.step_size;
   if (!answers.empty() && warm) step = chain.StartAt(warm_start->samples.back(), warm_step, rng);
@@ -432,6 +633,7 @@ base::Status PosteriorSampler::SampleInto(std::span<const ModelledAnswer> answer
   step = chain.BurnIn(step, rng);
   out.acceptance_rate = chain.Keep(step, rng, out.samples);
   out.step_size = step;
+  out.method = SamplingMethod::kChain;
   return base::Status::Ok();
 }
 

@@ -161,6 +161,9 @@ std::optional<int> ReadSimulateOptions(const std::vector<std::string>& args, Sim
       "adapt the MH step during burn-in towards 30% acceptance (true/false)")(
       "antipodal", po::value(&spec.sampler.antipodal_probability)->default_value(0.1, "0.1"),
       "probability of an antipodal (-w) MH proposal")(
+      "move-sweeps",
+      po::value(&spec.sampler.move_sweeps)->default_value(learner::SamplerOptions{}.move_sweeps),
+      "resample-move sweeps per answer (0: a new chain after every answer)")(
       "validation", po::value(&spec.validation_queries)->default_value(20),
       "random validation queries per user, answered with scale feedback (epsilon 0.1)")(
       "seed", po::value(&spec.seed)->default_value(1), "random seed")(
@@ -267,6 +270,7 @@ base::Status WriteOutputs(const SimulateOptions& options, const learner::Traject
       {"step_size", spec.sampler.step_size},
       {"adapt_step", spec.sampler.adapt_step},
       {"antipodal_probability", spec.sampler.antipodal_probability},
+      {"move_sweeps", spec.sampler.move_sweeps},
       {"validation", spec.validation_queries},
       {"seed", spec.seed}};
   json doc = {{"config", config},

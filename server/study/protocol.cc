@@ -369,8 +369,8 @@ Status ParseLearnedSigma(const Node& sigma, Protocol& p) {
 
 Status ParseModel(const Node& m, Protocol& p) {
   SCALESTUDY_RETURN_IF_ERROR(m.ExpectObject());
-  SCALESTUDY_RETURN_IF_ERROR(m.OnlyKeys(
-      {"sigma", "samples", "burn_in", "thinning", "step_size", "adapt_step", "alpha_prior"}));
+  SCALESTUDY_RETURN_IF_ERROR(m.OnlyKeys({"sigma", "samples", "burn_in", "thinning", "step_size",
+                                         "adapt_step", "move_sweeps", "alpha_prior"}));
   if (m.Has("sigma") && m["sigma"].value().is_object()) {
     SCALESTUDY_RETURN_IF_ERROR(ParseLearnedSigma(m["sigma"], p));
   } else {
@@ -381,6 +381,7 @@ Status ParseModel(const Node& m, Protocol& p) {
   SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sampler.thinning, "thinning", false));
   SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sampler.step_size, "step_size", false));
   SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sampler.adapt_step, "adapt_step"));
+  SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.sampler.move_sweeps, "move_sweeps", false));
   SCALESTUDY_RETURN_IF_ERROR(m.Read(p.model.alpha_prior, "alpha_prior", false));
   if (!(p.model.sigma >= 1e-3 && p.model.sigma <= 100))
     return m.Error("sigma must be in [0.001, 100]");

@@ -61,15 +61,21 @@ class PosteriorQuadratureTest : public ::testing::Test {
  protected:
   PosteriorQuadratureTest() : set_(testing::MakeSet(testing::RandomFeatures(8, 2, 41))) {}
 
-  void ExpectMatchesQuadrature(double epsilon, const std::vector<Answer>& answers) {
+  // How the posterior is drawn: one chain over all the answers, or the server's way, from the
+  // prior's draws through one resample-move update per answer.
+  enum class Drawn { kByOneChain, kAnswerByAnswer };
+
+  void ExpectMatchesQuadrature(double epsilon, const std::vector<Answer>& answers,
+                               Drawn drawn = Drawn::kByOneChain) {
     const FeedbackModel model = FeedbackModel::Create(SliderScale::Scale(epsilon), 0.1).value();
     std::vector<ModelledAnswer> modelled;
     for (const Answer& a : answers) modelled.push_back({a, &model});
-    ExpectMatchesQuadrature(model, modelled);
+    ExpectMatchesQuadrature(model, modelled, drawn);
   }
   // `sampler_model` is the sampler's own; each answer says its model.
   void ExpectMatchesQuadrature(const FeedbackModel& sampler_model,
-                               const std::vector<ModelledAnswer>& answers) {
+                               const std::vector<ModelledAnswer>& answers,
+                               Drawn drawn = Drawn::kByOneChain) {
     const FeedbackModel& model = sampler_model;
     SamplerOptions options;
     options.num_samples = 4000;
@@ -78,7 +84,20 @@ class PosteriorQuadratureTest : public ::testing::Test {
     const UniformAlphaPrior prior;
     const PosteriorSampler sampler(set_, model, prior, options);
     Rng rng(2024);
-    const Posterior posterior = sampler.Sample(answers, rng).value();
+    Posterior posterior;
+    if (drawn == Drawn::kByOneChain) {
+      posterior = sampler.Sample(answers, rng).value();
+    } else {
+      posterior = sampler.Sample(std::span<const ModelledAnswer>(), rng).value();
+      // Where the previous particles fit the new answer too poorly, the update falls back to a
+      // chain; most updates here must not.
+      size_t resampled = 0;
+      for (size_t k = 1; k <= answers.size(); ++k) {
+        posterior = sampler.Sample(std::span(answers).first(k), rng, &posterior).value();
+        resampled += posterior.method == SamplingMethod::kResampleMove;
+      }
+      ASSERT_GE(2 * resampled, answers.size());
+    }
     const Moments expected = QuadratureMoments(set_, answers);
     const Vector mean_w = posterior.MeanW();
     // Tolerance: ~4 Monte Carlo standard errors of a chain with ~10% efficiency.
@@ -144,6 +163,30 @@ TEST_F(PosteriorQuadratureTest, ScaleAndSoftChoiceAnswersInOnePosterior) {
   }
   std::swap(answers[0], answers[4]);  // interleaved kinds
   ExpectMatchesQuadrature(soft, answers);
+}
+
+// Resample-move (the server's update after each answer) targets the same posterior: the same
+// checks on the particles after one update per answer, from the prior's exact draws.
+TEST_F(PosteriorQuadratureTest, AnswerByAnswerUpdatesOfASimulatedUser) {
+  Vector w_true(2);
+  w_true << 0.6, -0.8;
+  const SimulatedUser user(set_, w_true, 0.5, 0.1);
+  const SliderScale scale = SliderScale::Scale(0.1);
+  Rng rng(3);
+  std::vector<Answer> answers;
+  for (auto [p, q] : {std::pair{0, 1}, {2, 3}, {4, 5}, {6, 7}, {1, 6}, {3, 4}, {0, 7}, {2, 5}}) {
+    answers.push_back({p, q, user.AnswerLevel(p, q, scale, rng)});
+  }
+  ExpectMatchesQuadrature(0.1, answers, Drawn::kAnswerByAnswer);
+}
+
+TEST_F(PosteriorQuadratureTest, AnswerByAnswerUpdatesStrongPreference) {
+  ExpectMatchesQuadrature(0.1, {{0, 1, 20}, {2, 3, 0}, {4, 5, 20}}, Drawn::kAnswerByAnswer);
+}
+
+TEST_F(PosteriorQuadratureTest, AnswerByAnswerUpdatesSoftChoice) {
+  ExpectMatchesQuadrature(1.0, {{0, 1, 2}, {2, 3, 1}, {4, 5, 0}, {6, 7, 2}},
+                          Drawn::kAnswerByAnswer);
 }
 
 // Eq. 19 factorises over the answers: the mixed log posterior is the sum of its parts' (the
@@ -224,6 +267,7 @@ TEST_F(PosteriorSamplerTest, WarmStartContinuesFromTheLastSampleAndStep) {
   options.thinning = 1;
   options.num_samples = 1;
   options.adapt_step = false;
+  options.move_sweeps = 0;  // the chain's warm start, not resample-move
   const PosteriorSampler one_step(set_, model_, prior_, options);
   const Posterior next = one_step.Sample(answers, rng, &previous).value();
   EXPECT_EQ(next.step_size, 0.123);

@@ -30,11 +30,19 @@ inline double SigmaOf(const PosteriorSample& sample, const FeedbackModel& model)
   return sample.sigma > 0.0 ? sample.sigma : model.sigma();
 }
 
+// How a Posterior's samples were drawn (see PosteriorSampler).
+enum class SamplingMethod {
+  kPriorDraws,    // no answers: exact draws from the prior
+  kChain,         // one Metropolis-Hastings chain, burn-in then thinning
+  kResampleMove,  // from the previous posterior: reweighted, resampled and moved
+};
+
 // M samples from f(w, alpha | D). Samples are equally weighted.
 struct Posterior {
   std::vector<PosteriorSample> samples;
-  double acceptance_rate = 1.0;  // of the MH chain (1 for exact prior draws)
-  double step_size = 0.05;       // final, possibly adapted, random-walk step
+  double acceptance_rate = 1.0;  // of the MH moves (1 for exact prior draws)
+  double step_size = 0.05;       // the chain's final, possibly adapted, random-walk step
+  SamplingMethod method = SamplingMethod::kPriorDraws;
 
   Vector MeanW() const;      // E[w | D] (not normalised)
   double MeanAlpha() const;  // E[alpha | D]
@@ -72,6 +80,13 @@ struct SamplerOptions {
   // chain stays in one of the two modes. A deterministic involution, so a valid MH move; it is
   // simply rejected once the answers break the symmetry. In [0, 1).
   double antipodal_probability = 0.1;
+  // Updating from a warm start by resample-move (a sequential Monte Carlo step; Chopin 2002):
+  // the previous posterior's samples are reweighted by f_new / f_old, resampled, then moved by
+  // `move_sweeps` MH sweeps over all of them (each sweep one step per sample, the step adapted
+  // between sweeps). 0: always run the chain above. The update falls back to the chain when the
+  // reweighted samples' effective size is below `min_effective_fraction` of their number.
+  int move_sweeps = 15;
+  double min_effective_fraction = 0.1;  // in [0, 1]
 
   // An error naming the first invalid field, or OK.
   base::Status Validate() const;
@@ -114,8 +129,10 @@ class PosteriorSampler {
 
   // `answers` index trajectories of the set and levels of the model's scale; an error names
   // the first out-of-range answer or an invalid option. `warm_start`, when given and not empty,
-  // starts the chain at its last sample with its tuned step (the paper's reuse of the previous
-  // chain).
+  // is a posterior of this sampler (or one over a prefix of `answers` with the same priors):
+  // with move_sweeps > 0 it is updated by resample-move; otherwise, or when its samples fit
+  // the new answers too poorly, the chain starts at its last sample with its tuned step (the
+  // paper's reuse of the previous chain).
   base::StatusOr<Posterior> Sample(std::span<const Answer> answers, Rng& rng,
                                    const Posterior* warm_start = nullptr) const;
   // The same for answers of several kinds, each with its own model (the sampler's own model is
