@@ -1,5 +1,7 @@
 // Learner hot paths at the paper's sizes. Targets (one core of the 2-core CI machine):
 //   answer -> updated posterior -> next query, N = 200, d = 10, M = 200, epsilon = 0.1: < 20 ms
+//   (issue 30: 3x faster than before resample-move; compare two builds with
+//   scripts/bench-learner-side-by-side)
 //   the same with sigma learned (log-uniform prior on [0.05, 1]): < 10 ms
 //   information gain over all pairs, N = 200, M = 1000: < 50 ms
 // Run: build/bench/learner_benchmark --benchmark_min_time=1
@@ -124,6 +126,41 @@ void AnswerToNextQuery(benchmark::State& state, const FeedbackModel& model, int 
     benchmark::DoNotOptimize(query);
   }
 }
+
+// The same after a new answer, as the server runs it: the previous posterior is over the first
+// k - 1 answers (each posterior from the one before, from the prior), the update adds answer k.
+// Arg: k.
+void BM_AnswerToNextQueryAfterANewAnswer(benchmark::State& state) {
+  const int k = static_cast<int>(state.range(0));
+  const TrajectorySet set = MakeExampleTrajectorySet(200, kDimension, 1);
+  const FeedbackModel model = Model(0.1);
+  const auto answers = SimulatedAnswers(set, model.scale(), k);
+  const UniformAlphaPrior prior;
+  const PosteriorSampler sampler(set, model, prior, SamplerOptions{});
+  const auto selector = CreateQuerySelector(QueryStrategy::kInformationGain, set, model);
+  Rng rng(3);
+  Posterior previous = sampler.Sample(std::span<const Answer>(), rng).value();
+  for (int i = 1; i < k; ++i) {
+    previous = sampler.Sample(std::span(answers).first(static_cast<size_t>(i)), rng, &previous)
+                   .value();
+  }
+  SamplerScratch sampler_scratch;
+  SelectionScratch selection_scratch;
+  Posterior next;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(sampler.SampleInto(answers, rng, &previous, next, sampler_scratch));
+    auto query = selector->SelectWithScratch(next, rng, selection_scratch);
+    benchmark::DoNotOptimize(query);
+  }
+}
+BENCHMARK(BM_AnswerToNextQueryAfterANewAnswer)
+    ->Arg(5)
+    ->Arg(10)
+    ->Arg(20)
+    ->Arg(40)
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)
+    ->ComputeStatistics("min", Min);
 
 FeedbackModel LearnedSigmaModel() {
   return FeedbackModel::CreateLearned(SliderScale::Scale(0.1), SigmaPrior{0.05, 1.0}).value();
