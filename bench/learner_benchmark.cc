@@ -69,6 +69,30 @@ BENCHMARK(BM_InformationGainAllPairs)
     ->Repetitions(5)
     ->ComputeStatistics("min", Min);
 
+// Large sets (issue 30 item 3) where selection runs most: after answers. The posterior over 10
+// simulated answers (one chain; the answers' pairs at random). Arg: N; d = 10, M = 200, 21 levels.
+void BM_InformationGainAfterTenAnswers(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const TrajectorySet set = MakeExampleTrajectorySet(n, kDimension, 1);
+  const FeedbackModel model = Model(0.1);
+  const UniformAlphaPrior prior;
+  const PosteriorSampler sampler(set, model, prior, SamplerOptions{});
+  Rng rng(3);
+  const Posterior posterior = sampler.Sample(SimulatedAnswers(set, model.scale(), 10), rng).value();
+  const auto selector = CreateQuerySelector(QueryStrategy::kInformationGain, set, model);
+  SelectionScratch scratch;
+  for (auto _ : state)
+    benchmark::DoNotOptimize(selector->SelectWithScratch(posterior, rng, scratch));
+  state.counters["pairs"] = n * (n - 1) / 2.0;
+}
+BENCHMARK(BM_InformationGainAfterTenAnswers)
+    ->Arg(200)
+    ->Arg(1000)
+    ->Arg(2000)
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)
+    ->ComputeStatistics("min", Min);
+
 void BM_MaxRegret(benchmark::State& state) {
   const TrajectorySet set = MakeExampleTrajectorySet(200, kDimension, 1);
   const FeedbackModel model = Model(0.1);
@@ -141,8 +165,8 @@ void BM_AnswerToNextQueryAfterANewAnswer(benchmark::State& state) {
   Rng rng(3);
   Posterior previous = sampler.Sample(std::span<const Answer>(), rng).value();
   for (int i = 1; i < k; ++i) {
-    previous = sampler.Sample(std::span(answers).first(static_cast<size_t>(i)), rng, &previous)
-                   .value();
+    previous =
+        sampler.Sample(std::span(answers).first(static_cast<size_t>(i)), rng, &previous).value();
   }
   SamplerScratch sampler_scratch;
   SelectionScratch selection_scratch;

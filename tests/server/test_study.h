@@ -35,13 +35,15 @@ inline size_t CountOccurrences(const std::string& text, const std::string& what)
 }
 
 // A cheaper posterior sampler, for tests of what the server stores, serves, exports and analyses
-// rather than of how well it learns: 50 samples after 200 burn-in steps, thinned by 5 (the shipped
-// protocols keep 200 after 1000, by 50: 9 times the steps, 4 times the samples). Under the
-// sanitizers the sampler and information gain over its samples are most of such a test's time.
+// rather than of how well it learns: 50 samples after 200 burn-in steps, thinned by 5, and 5
+// resample-move sweeps after each answer (the shipped protocols keep 200 after 1000, by 50, with
+// 15 sweeps). Under the sanitizers the sampler and information gain over its samples are most of
+// such a test's time.
 inline study::Protocol WithLightSampler(study::Protocol protocol) {
   protocol.model.sampler.num_samples = 50;
   protocol.model.sampler.burn_in = 200;
   protocol.model.sampler.thinning = 5;
+  protocol.model.sampler.move_sweeps = 5;
   return protocol;
 }
 // The same in a protocol's JSON text, before it is parsed or written for a server process.
@@ -50,6 +52,7 @@ inline void UseLightSampler(nlohmann::json& protocol) {
   protocol["model"]["samples"] = light.num_samples;
   protocol["model"]["burn_in"] = light.burn_in;
   protocol["model"]["thinning"] = light.thinning;
+  protocol["model"]["move_sweeps"] = light.move_sweeps;
 }
 
 // The protocol's trajectory set as its "generate" section says, generated once per build: ctest
