@@ -26,7 +26,6 @@ InformationGainKernel::InformationGainKernel(const TrajectorySet& set, const Fee
       inverse_spacing_(static_cast<float>(1.0 / table_.spacing)),
       padded_levels_(std::max(table_.width, (table_.num_levels + 3) / 4 * 4)) {
   accumulator_.resize(static_cast<size_t>(kLanes) * padded_levels_);
-  cholesky_ = Eigen::LLT<Eigen::MatrixXd>(set.dimension());
 }
 
 InformationGainKernel::InformationGainKernel(const TrajectorySet& set, const FeedbackModel& model,
