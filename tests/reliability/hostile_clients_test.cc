@@ -314,7 +314,10 @@ TEST_F(HostileClientsTest, IdleSlowAndBusyConnectionsDoNotStopAParticipant) {
 }
 
 TEST_F(HostileClientsTest, IdleConnectionsCloseAfterTheKeepAliveTimeoutAndTheCapAnswers503) {
-  StartServer({"--keep-alive-timeout", "1", "--max-connections", "50"});
+  // 3 s: long enough that all 50 are open before the first times out, on a loaded machine too
+  // (at 1 s, a sanitized build under a full test run once timed some out first, so the 51st was
+  // let in).
+  StartServer({"--keep-alive-timeout", "3", "--max-connections", "50"});
   std::vector<int> fds;
   const auto opened = std::chrono::steady_clock::now();
   for (int i = 0; i < 50; ++i) fds.push_back(ConnectLoopback(port_));
@@ -323,9 +326,9 @@ TEST_F(HostileClientsTest, IdleConnectionsCloseAfterTheKeepAliveTimeoutAndTheCap
   EXPECT_EQ(ReadStatus(extra, seconds(10)), 503);
   ::close(extra);
   // The idle ones are closed after the timeout, not before: each one's close is seen by polling,
-  // and none may come sooner than the second (less a margin for the clocks' granularity).
+  // and none may come sooner than the timeout (less a margin for the clocks' granularity).
   std::vector<std::optional<std::chrono::steady_clock::duration>> closed_after(fds.size());
-  const auto deadline = opened + seconds(10);
+  const auto deadline = opened + seconds(15);
   while (std::chrono::steady_clock::now() < deadline &&
          std::count(closed_after.begin(), closed_after.end(), std::nullopt) > 0) {
     for (size_t i = 0; i < fds.size(); ++i)
@@ -334,8 +337,8 @@ TEST_F(HostileClientsTest, IdleConnectionsCloseAfterTheKeepAliveTimeoutAndTheCap
     std::this_thread::sleep_for(milliseconds(20));
   }
   for (size_t i = 0; i < fds.size(); ++i) {
-    ASSERT_TRUE(closed_after[i]) << "connection " << i << " still open after 10 s";
-    EXPECT_GE(*closed_after[i], milliseconds(900)) << "connection " << i << " closed too soon";
+    ASSERT_TRUE(closed_after[i]) << "connection " << i << " still open after 15 s";
+    EXPECT_GE(*closed_after[i], milliseconds(2900)) << "connection " << i << " closed too soon";
   }
   for (int fd : fds) ::close(fd);
   httplib::Client api(server_->url());
