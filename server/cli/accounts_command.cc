@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <iostream>
+#include <optional>
 
 #include "cli/commands.h"
 #include "cli/options.h"
@@ -35,78 +36,61 @@ void PrintAccountSetupLink(const study::SetupLink& link, const std::string& publ
             << "Send it to them privately; it sets their password and logs them in.\n";
 }
 
-}  // namespace
+// What `scalestudy accounts ACTION [EMAIL]` runs, read from its command line.
+struct AccountsOptions {
+  std::string action;  // add, list, disable, enable, reset, grant, revoke
+  std::string email;   // every action but list
+  std::string db_path, role, study_id, public_url;
+};
 
-int AccountsCommand(const std::vector<std::string>& args) {
+int AccountsUsageError(const std::string& message) {
+  std::cerr << "scalestudy accounts: " << message << "\n" << kAccountsUsage;
+  return 2;
+}
+
+std::optional<int> ReadAccountsOptions(const std::vector<std::string>& args, AccountsOptions& out) {
   namespace po = boost::program_options;
-  auto usage = [](const std::string& message) {
-    std::cerr << "scalestudy accounts: " << message << "\n" << kAccountsUsage;
-    return 2;
-  };
-  if (args.empty()) return usage("which action?");
+  if (args.empty()) return AccountsUsageError("which action?");
   if (args[0] == "--help" || args[0] == "-h") {
     std::cout << kAccountsUsage;
     return 0;
   }
-  const std::string action = args[0];
+  const std::string& action = out.action = args[0];
   const bool needs_email = action != "list";
   if (action != "add" && action != "list" && action != "disable" && action != "enable" &&
       action != "reset" && action != "grant" && action != "revoke")
-    return usage("unknown action '" + action + "'");
+    return AccountsUsageError("unknown action '" + action + "'");
   if (needs_email && (args.size() < 2 || args[1].rfind("--", 0) == 0))
-    return usage(action + " needs an EMAIL");
-  const std::string email = needs_email ? args[1] : "";
-  std::string db_path, role, study_id, public_url;
+    return AccountsUsageError(action + " needs an EMAIL");
+  if (needs_email) out.email = args[1];
   po::options_description options("options");
   options.add_options()("help,h", "show this help")(
-      "db", po::value(&db_path), "the study database (SQLite file or PostgreSQL URI)")(
-      "role", po::value(&role), "add: superuser|experimenter; grant: owner|analyst|viewer")(
-      "study", po::value(&study_id), "grant, revoke: the study id")(
-      "public-url", po::value(&public_url),
+      "db", po::value(&out.db_path), "the study database (SQLite file or PostgreSQL URI)")(
+      "role", po::value(&out.role), "add: superuser|experimenter; grant: owner|analyst|viewer")(
+      "study", po::value(&out.study_id), "grant, revoke: the study id")(
+      "public-url", po::value(&out.public_url),
       "the server's address, for the printed setup link (default http://127.0.0.1:8080)");
   po::variables_map vm;
   const std::vector<std::string> rest(args.begin() + (needs_email ? 2 : 1), args.end());
   if (auto exit_code =
           ParseOptions(rest, options, vm, "scalestudy accounts " + action, kAccountsUsage))
-    return *exit_code;
-  if (db_path.empty()) return usage("--db DB is required");
-  if ((action == "add" || action == "grant") && role.empty())
-    return usage(action + " needs --role");
-  if ((action == "grant" || action == "revoke") && study_id.empty())
-    return usage(action + " needs --study ID");
+    return exit_code;
+  if (out.db_path.empty()) return AccountsUsageError("--db DB is required");
+  if ((action == "add" || action == "grant") && out.role.empty())
+    return AccountsUsageError(action + " needs --role");
+  if ((action == "grant" || action == "revoke") && out.study_id.empty())
+    return AccountsUsageError(action + " needs --study ID");
+  return std::nullopt;
+}
 
-  auto fail = [](const base::Status& status) {
-    std::cerr << "scalestudy accounts: " << status.message() << "\n";
-    return status.code() == base::StatusCode::kInvalidArgument ? 2 : 1;
-  };
-  auto db = store::Database::Open(db_path);
-  if (!db.ok()) return fail(db.status());
-  if (auto migrated = store::Migrate(**db); !migrated.ok()) return fail(migrated.status());
-  const std::string actor = CommandActor();
-  if (action == "add" || action == "reset") {
-    auto link = action == "add" ? study::AddAccount(**db, email, role, actor)
-                                : study::ResetAccount(**db, email, actor);
-    if (!link.ok()) return fail(link.status());
-    PrintAccountSetupLink(*link, public_url);
-    return 0;
-  }
-  if (action == "disable" || action == "enable") {
-    if (base::Status s = study::SetAccountDisabled(**db, email, action == "disable", actor);
-        !s.ok())
-      return fail(s);
-    std::cout << email << ": " << action << "d\n";
-    return 0;
-  }
-  if (action == "grant" || action == "revoke") {
-    base::Status s = action == "grant" ? study::GrantStudyRole(**db, email, study_id, role, actor)
-                                       : study::RevokeStudyRole(**db, email, study_id, actor);
-    if (!s.ok()) return fail(s);
-    std::cout << email << (action == "grant" ? ": " + role + " of " : ": no longer a member of ")
-              << study_id << "\n";
-    return 0;
-  }
-  auto listing = study::ListAccounts(**db);
-  if (!listing.ok()) return fail(listing.status());
+int AccountsFailure(const base::Status& status) {
+  std::cerr << "scalestudy accounts: " << status.message() << "\n";
+  return status.code() == base::StatusCode::kInvalidArgument ? 2 : 1;
+}
+
+int ListAccounts(store::Database& db) {
+  auto listing = study::ListAccounts(db);
+  if (!listing.ok()) return AccountsFailure(listing.status());
   if (listing->empty()) std::cout << "no accounts (the admin token is the only credential)\n";
   for (const study::AccountListing& entry : *listing) {
     const store::AccountRow& a = entry.account;
@@ -120,6 +104,48 @@ int AccountsCommand(const std::vector<std::string>& args) {
     std::cout << "\n";
   }
   return 0;
+}
+
+int RunAccounts(const AccountsOptions& o) {
+  auto db = store::Database::Open(o.db_path);
+  if (!db.ok()) return AccountsFailure(db.status());
+  if (auto migrated = store::Migrate(**db); !migrated.ok())
+    return AccountsFailure(migrated.status());
+  const std::string actor = CommandActor();
+  const std::string& action = o.action;
+  if (action == "add" || action == "reset") {
+    auto link = action == "add" ? study::AddAccount(**db, o.email, o.role, actor)
+                                : study::ResetAccount(**db, o.email, actor);
+    if (!link.ok()) return AccountsFailure(link.status());
+    PrintAccountSetupLink(*link, o.public_url);
+    return 0;
+  }
+  if (action == "disable" || action == "enable") {
+    if (base::Status s = study::SetAccountDisabled(**db, o.email, action == "disable", actor);
+        !s.ok())
+      return AccountsFailure(s);
+    std::cout << o.email << ": " << action << "d\n";
+    return 0;
+  }
+  if (action == "grant" || action == "revoke") {
+    base::Status s = action == "grant"
+                         ? study::GrantStudyRole(**db, o.email, o.study_id, o.role, actor)
+                         : study::RevokeStudyRole(**db, o.email, o.study_id, actor);
+    if (!s.ok()) return AccountsFailure(s);
+    std::cout << o.email
+              << (action == "grant" ? ": " + o.role + " of " : ": no longer a member of ")
+              << o.study_id << "\n";
+    return 0;
+  }
+  return ListAccounts(**db);
+}
+
+}  // namespace
+
+int AccountsCommand(const std::vector<std::string>& args) {
+  AccountsOptions options;
+  if (auto exit_code = ReadAccountsOptions(args, options)) return *exit_code;
+  return RunAccounts(options);
 }
 
 }  // namespace scalestudy

@@ -53,6 +53,75 @@ struct VersionRequest {
   bool include_previews = false;
 };
 
+// The study's version that `file` is, and every version named for messages ("1 (sha256 ...)").
+struct FileVersion {
+  const store::ProtocolVersionRow* row = nullptr;
+  std::string known;
+};
+
+// An error when `file` is none of `rows`, or when its trajectory set has changed since.
+base::StatusOr<FileVersion> FindFileVersion(const std::vector<store::ProtocolVersionRow>& rows,
+                                            const study::Protocol& file,
+                                            const std::string& file_path,
+                                            const learner::TrajectorySet& set) {
+  const std::string sha = study::Sha256Hex(file.source_text);
+  FileVersion out;
+  for (const auto& row : rows) {
+    if (row.protocol_sha256 == sha) out.row = &row;
+    out.known += (out.known.empty() ? "" : ", ") + std::to_string(row.version) + " (sha256 " +
+                 row.protocol_sha256.substr(0, 12) + ")";
+  }
+  if (!out.row)
+    return base::Status::Error(
+        file_path + " is none of the protocol versions study '" + file.study_id +
+        "' was served with (" + out.known +
+        "): use the file it was served with; the export's protocol_versions table holds each "
+        "version's text");
+  if (out.row->trajectory_set_sha256 &&
+      *out.row->trajectory_set_sha256 != study::TrajectorySetSha256(set))
+    return base::Status::Error(file_path +
+                               ": its trajectory set (features or normalization) "
+                               "has changed since the study was served; restore those files");
+  return out;
+}
+
+// The rows `request` names: `only`, or every version with participants (previews counted when
+// asked), else the file's; the file's version first, when it is among them (the report is
+// written in its blocks).
+base::StatusOr<std::vector<const store::ProtocolVersionRow*>> ChosenRows(
+    const std::vector<store::ProtocolVersionRow>& rows, const FileVersion& file,
+    const std::string& study_id, const VersionRequest& request) {
+  std::vector<const store::ProtocolVersionRow*> chosen;
+  for (const auto& row : rows) {
+    const std::int64_t counted = row.participants - (request.include_previews ? 0 : row.previews);
+    if (request.only ? row.version == *request.only : counted > 0) chosen.push_back(&row);
+  }
+  if (request.only && chosen.empty())
+    return base::Status::InvalidArgument(
+        "protocol-version", "study '" + study_id + "' has no version " +
+                                std::to_string(*request.only) + " (it has " + file.known + ")");
+  if (chosen.empty()) chosen.push_back(file.row);
+  std::stable_partition(chosen.begin(), chosen.end(),
+                        [&](const auto* row) { return row == file.row; });
+  return chosen;
+}
+
+// Version `row` with its protocol: the file's, or the stored text (no learner yet).
+base::StatusOr<AnalysedVersion> LoadAnalysedVersion(const store::ProtocolVersionRow& row,
+                                                    const FileVersion& file_version,
+                                                    const study::Protocol& file) {
+  AnalysedVersion v;
+  v.version = row.version;
+  if (&row == file_version.row) {
+    v.protocol = std::make_unique<study::Protocol>(file);
+  } else {
+    auto stored = study::StoredVersionProtocol(file.study_id, row, file.source_dir);
+    if (!stored.ok()) return stored.status();
+    v.protocol = std::make_unique<study::Protocol>(std::move(stored).value());
+  }
+  return v;
+}
+
 // The versions to analyse: `only`, or every version with participants, refused when their
 // learning or validation differs from the file's (study/protocol_versions.h: LearningDifference)
 // unless `pool`. `file` must be one of the study's versions.
@@ -62,54 +131,20 @@ base::StatusOr<VersionChoice> ChooseVersions(store::Database& db, const study::P
                                              const VersionRequest& request) {
   auto rows = store::ProtocolVersionStore(db).Versions(file.study_id);
   if (!rows.ok()) return rows.status();
-  const std::string sha = study::Sha256Hex(file.source_text);
-  const store::ProtocolVersionRow* reference = nullptr;
-  std::string known;
-  for (const auto& row : *rows) {
-    if (row.protocol_sha256 == sha) reference = &row;
-    known += (known.empty() ? "" : ", ") + std::to_string(row.version) + " (sha256 " +
-             row.protocol_sha256.substr(0, 12) + ")";
-  }
-  if (!reference)
-    return base::Status::Error(
-        file_path + " is none of the protocol versions study '" + file.study_id +
-        "' was served with (" + known +
-        "): use the file it was served with; the export's protocol_versions table holds each "
-        "version's text");
-  if (reference->trajectory_set_sha256 &&
-      *reference->trajectory_set_sha256 != study::TrajectorySetSha256(set))
-    return base::Status::Error(file_path +
-                               ": its trajectory set (features or normalization) "
-                               "has changed since the study was served; restore those files");
-  std::vector<const store::ProtocolVersionRow*> chosen;
-  for (const auto& row : *rows) {
-    const std::int64_t counted = row.participants - (request.include_previews ? 0 : row.previews);
-    if (request.only ? row.version == *request.only : counted > 0) chosen.push_back(&row);
-  }
-  if (request.only && chosen.empty())
-    return base::Status::InvalidArgument(
-        "protocol-version", "study '" + file.study_id + "' has no version " +
-                                std::to_string(*request.only) + " (it has " + known + ")");
-  if (chosen.empty()) chosen.push_back(reference);
-  // The file's version first, when it is analysed: the report is written in its blocks.
-  std::stable_partition(chosen.begin(), chosen.end(),
-                        [&](const auto* row) { return row == reference; });
+  auto file_version = FindFileVersion(*rows, file, file_path, set);
+  if (!file_version.ok()) return file_version.status();
+  auto chosen = ChosenRows(*rows, *file_version, file.study_id, request);
+  if (!chosen.ok()) return chosen.status();
   VersionChoice choice;
-  for (const auto* row : chosen) {
-    AnalysedVersion v;
-    v.version = row->version;
-    if (row == reference) {
-      v.protocol = std::make_unique<study::Protocol>(file);
-    } else {
-      auto stored = study::StoredVersionProtocol(file.study_id, *row, file.source_dir);
-      if (!stored.ok()) return stored.status();
-      v.protocol = std::make_unique<study::Protocol>(std::move(stored).value());
-    }
+  for (const auto* row : *chosen) {
+    auto v = LoadAnalysedVersion(*row, *file_version, file);
+    if (!v.ok()) return v.status();
     if (!choice.versions.empty()) {
       if (auto difference =
-              study::LearningDifference(*choice.versions.front().protocol, *v.protocol)) {
+              study::LearningDifference(*choice.versions.front().protocol, *v->protocol)) {
         const std::string where = "versions " + std::to_string(choice.versions.front().version) +
-                                  " and " + std::to_string(v.version) + " differ in " + *difference;
+                                  " and " + std::to_string(v->version) + " differ in " +
+                                  *difference;
         if (!request.pool)
           return base::Status::Error(where +
                                      ": analyse one version with --protocol-version N, or pool "
@@ -117,10 +152,10 @@ base::StatusOr<VersionChoice> ChooseVersions(store::Database& db, const study::P
         if (!choice.difference) choice.difference = where;
       }
     }
-    auto made = study::StudyLearner::Create(*v.protocol, set);
+    auto made = study::StudyLearner::Create(*v->protocol, set);
     if (!made.ok()) return made.status();
-    v.learner = std::move(made).value();
-    choice.versions.push_back(std::move(v));
+    v->learner = std::move(made).value();
+    choice.versions.push_back(std::move(v).value());
   }
   return choice;
 }
@@ -142,12 +177,11 @@ int Fail(const std::string& message, int code = 1) {
   return code;
 }
 
-// The command line into `out`; an exit code when the command stops here (--help: 0; a usage
-// error: 2, said on stderr).
-std::optional<int> ReadAnalyzeOptions(const std::vector<std::string>& args, AnalyzeOptions& out) {
+// The options of `scalestudy analyze`, read into `out`, `fit_sigma` and `protocol_version`.
+boost::program_options::options_description AnalyzeOptionsDescription(AnalyzeOptions& out,
+                                                                      std::string& fit_sigma,
+                                                                      int& protocol_version) {
   namespace po = boost::program_options;
-  std::string fit_sigma;
-  int protocol_version = 0;
   po::options_description options(
       "scalestudy analyze: the paper's dependent measures (section 6) of a study database - the "
       "validation log-likelihood per learning block, Likert ratings, the post-survey - with mean "
@@ -188,7 +222,16 @@ std::optional<int> ReadAnalyzeOptions(const std::vector<std::string>& args, Anal
       "from its first --first-answers K answers; writes mixed_validation.json and "
       "figure_mixed_validation.svg")("first-answers", po::value(&out.first_answers),
                                      "K for --mixed-validation (the appendix: 7)");
-  po::variables_map vm;
+  return options;
+}
+
+// The command line into `out`; an exit code when the command stops here (--help: 0; a usage
+// error: 2, said on stderr).
+std::optional<int> ReadAnalyzeOptions(const std::vector<std::string>& args, AnalyzeOptions& out) {
+  std::string fit_sigma;
+  int protocol_version = 0;
+  const auto options = AnalyzeOptionsDescription(out, fit_sigma, protocol_version);
+  boost::program_options::variables_map vm;
   if (auto exit_code = ParseOptions(args, options, vm, "scalestudy analyze")) return *exit_code;
   if (vm.count("protocol-version")) out.protocol_version = protocol_version;
   out.pool_versions = vm.count("pool-versions") > 0;
@@ -402,50 +445,49 @@ bool WriteAnalysis(const std::string& out_dir, const analysis::StudyAnalysis& re
          });
 }
 
-// The study's protocol versions chosen, measured, the extra analyses run, and the files written.
-int RunAnalyze(const AnalyzeOptions& o) {
+// The analysed study: its database, its trajectory set (the learners refer to it) and the
+// protocol versions chosen.
+struct AnalysedStudy {
+  std::unique_ptr<store::Database> db;
+  std::unique_ptr<learner::TrajectorySet> set;
+  VersionChoice choice;
+};
+
+// Opens the database and chooses the versions; an exit code (said) when that fails.
+std::optional<int> OpenAnalysedStudy(const AnalyzeOptions& o, AnalysedStudy& out) {
   auto file_protocol = study::LoadProtocol(o.protocol_path);
   if (!file_protocol.ok()) return Fail(file_protocol.status().message());
   auto db = store::Database::Open(o.db_path, store::DatabaseOptions{.create = false});
   if (!db.ok()) return Fail(db.status().message());
-  if (base::Status s = store::CheckSchemaCurrent(**db); !s.ok()) return Fail(s.message());
-  auto stored = store::AdminStore(**db).StoredProtocolSha256(file_protocol->study_id);
+  out.db = std::move(db).value();
+  if (base::Status s = store::CheckSchemaCurrent(*out.db); !s.ok()) return Fail(s.message());
+  auto stored = store::AdminStore(*out.db).StoredProtocolSha256(file_protocol->study_id);
   if (!stored.ok()) return Fail(o.db_path + ": " + stored.status().message());
   if (!stored->has_value())
     return Fail(o.db_path + " has no study '" + file_protocol->study_id + "' (the id in " +
                 o.protocol_path + ")");
-  auto set = study::LoadTrajectories(*file_protocol);  // the learners below refer to it
+  auto set = study::LoadTrajectories(*file_protocol);
   if (!set.ok()) return Fail(o.protocol_path + ": " + set.status().message());
-  auto choice = ChooseVersions(**db, *file_protocol, o.protocol_path, *set,
+  out.set = std::make_unique<learner::TrajectorySet>(std::move(set).value());
+  auto choice = ChooseVersions(*out.db, *file_protocol, o.protocol_path, *out.set,
                                {.only = o.protocol_version,
                                 .pool = o.pool_versions,
                                 .include_previews = o.include_previews});
   if (!choice.ok()) return Fail(choice.status().message(), choice.status().field().empty() ? 1 : 2);
-  const study::Protocol& protocol = *choice->versions.front().protocol;
-  const study::StudyLearner& learner = *choice->versions.front().learner;
-  auto measured = MeasureVersions(**db, *choice, o);
-  if (!measured.ok()) return Fail(o.db_path + ": " + measured.status().message());
-  std::optional<analysis::StudyAnalysis> everyone;  // --include-all
-  if (o.include_all) everyone = AnalyseVersions(*choice, *measured, nullptr);
-  const study::ExclusionRules rules = ExclusionRulesOf(protocol, o);
-  auto result = std::make_optional(AnalyseVersions(*choice, std::move(measured).value(), &rules));
-  if (!o.preregistration.empty()) {
-    auto check = CheckAgainstPreregistration(o.preregistration, *choice,
-                                             static_cast<int>(result->participants.size()));
-    if (!check.ok()) return Fail(check.status().message());
-    result->preregistration = *check;
-    if (everyone) everyone->preregistration = *check;
-  }
-  SayExclusionsAndPlan(*result);
-  if (choice->difference)
-    std::cerr << "scalestudy analyze: pooling " << *choice->difference << "\n";
+  out.choice = std::move(choice).value();
+  return std::nullopt;
+}
 
-  std::error_code error;
-  std::filesystem::create_directories(o.out_dir, error);
-  if (error) return Fail(o.out_dir + ": " + error.message());
-  auto figures = analysis::AnalysisFigures(*result);
+// --mixed-validation and --fit-sigma, when asked for, their figures added to `figures`.
+struct ExtraAnalyses {
   std::optional<analysis::StudyAnalysis> mixed;
   std::optional<analysis::SigmaFit> sigma_fit;
+};
+
+std::optional<int> RunExtraAnalyses(const AnalysedStudy& study, const AnalyzeOptions& o,
+                                    const std::vector<analysis::Exclusion>& excluded,
+                                    std::vector<analysis::Figure>& figures, ExtraAnalyses& out) {
+  const study::Protocol& protocol = *study.choice.versions.front().protocol;
   std::optional<analysis::MixedValidationSpec> spec;
   if (!o.mixed_validation.empty()) {
     auto parsed = analysis::ParseMixedValidation(protocol, o.mixed_validation, o.first_answers);
@@ -453,28 +495,58 @@ int RunAnalyze(const AnalyzeOptions& o) {
       return Fail("--" + parsed.status().field() + ": " + parsed.status().message(), 2);
     spec = std::move(parsed).value();
   }
+  if (!spec && o.sigmas.empty()) return std::nullopt;
   // The participants both extra analyses read, loaded once.
-  std::vector<store::ParticipantResults> chosen;
-  if (spec || !o.sigmas.empty()) {
-    auto loaded = ChosenParticipants(**db, protocol.study_id, *choice, o, result->excluded);
-    if (!loaded.ok()) return Fail(o.db_path + ": " + loaded.status().message());
-    chosen = std::move(loaded).value();
-  }
+  auto chosen = ChosenParticipants(*study.db, protocol.study_id, study.choice, o, excluded);
+  if (!chosen.ok()) return Fail(o.db_path + ": " + chosen.status().message());
   if (spec) {
-    auto measured = MixedValidation(protocol, learner, chosen, *spec, o, figures);
+    auto measured = MixedValidation(protocol, *study.choice.versions.front().learner, *chosen,
+                                    *spec, o, figures);
     if (!measured.ok()) return Fail(o.db_path + ": " + measured.status().message());
-    mixed = std::move(measured).value();
+    out.mixed = std::move(measured).value();
   }
   if (!o.sigmas.empty()) {
-    auto fit = SigmaFitOf(protocol, *set, chosen, o, figures);
+    auto fit = SigmaFitOf(protocol, *study.set, *chosen, o, figures);
     if (!fit.ok()) return Fail(fit.status().message());
-    sigma_fit = std::move(fit).value();
+    out.sigma_fit = std::move(fit).value();
   }
-  if (!WriteAnalysis(o.out_dir, *result, everyone ? &*everyone : nullptr, protocol, mixed,
-                     sigma_fit, figures))
+  return std::nullopt;
+}
+
+// The study's protocol versions chosen, measured, the extra analyses run, and the files written.
+int RunAnalyze(const AnalyzeOptions& o) {
+  AnalysedStudy study;
+  if (auto exit_code = OpenAnalysedStudy(o, study)) return *exit_code;
+  const VersionChoice& choice = study.choice;
+  const study::Protocol& protocol = *choice.versions.front().protocol;
+  auto measured = MeasureVersions(*study.db, choice, o);
+  if (!measured.ok()) return Fail(o.db_path + ": " + measured.status().message());
+  std::optional<analysis::StudyAnalysis> everyone;  // --include-all
+  if (o.include_all) everyone = AnalyseVersions(choice, *measured, nullptr);
+  const study::ExclusionRules rules = ExclusionRulesOf(protocol, o);
+  analysis::StudyAnalysis result = AnalyseVersions(choice, std::move(measured).value(), &rules);
+  if (!o.preregistration.empty()) {
+    auto check = CheckAgainstPreregistration(o.preregistration, choice,
+                                             static_cast<int>(result.participants.size()));
+    if (!check.ok()) return Fail(check.status().message());
+    result.preregistration = *check;
+    if (everyone) everyone->preregistration = *check;
+  }
+  SayExclusionsAndPlan(result);
+  if (choice.difference) std::cerr << "scalestudy analyze: pooling " << *choice.difference << "\n";
+
+  std::error_code error;
+  std::filesystem::create_directories(o.out_dir, error);
+  if (error) return Fail(o.out_dir + ": " + error.message());
+  auto figures = analysis::AnalysisFigures(result);
+  ExtraAnalyses extra;
+  if (auto exit_code = RunExtraAnalyses(study, o, result.excluded, figures, extra))
+    return *exit_code;
+  if (!WriteAnalysis(o.out_dir, result, everyone ? &*everyone : nullptr, protocol, extra.mixed,
+                     extra.sigma_fit, figures))
     return 1;
-  std::cerr << "analysed " << result->participants.size() << " participants of study '"
-            << result->study_id << "'\n";
+  std::cerr << "analysed " << result.participants.size() << " participants of study '"
+            << result.study_id << "'\n";
   return 0;
 }
 

@@ -7,6 +7,7 @@
 #include <iostream>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "cli/commands.h"
@@ -56,94 +57,67 @@ base::StatusOr<RenderJobs> LoadRenderJobs(const std::string& dir, const std::str
                     }};
 }
 
-}  // namespace
-
-int RenderCommand(const std::vector<std::string>& args) {
-  namespace po = boost::program_options;
-  std::string dir;
+// What `scalestudy render` runs, read from its command line.
+struct RenderOptions {
+  std::string dir;  // --set
   int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  bool force = false;
+  bool force = false;  // --force: the up-to-date videos too
+};
+
+std::optional<int> ReadRenderOptions(const std::vector<std::string>& args, RenderOptions& out) {
+  namespace po = boost::program_options;
   po::options_description options(
       "scalestudy render: one MP4 (H.264) and one JPEG poster per trajectory, into SET/videos/");
-  options.add_options()("help,h", "show this help")("set", po::value(&dir), "the set's folder")(
-      "threads", po::value(&threads), "videos rendered in parallel")(
-      "force", po::bool_switch(&force), "render even the videos that are up to date");
+  options.add_options()("help,h", "show this help")("set", po::value(&out.dir), "the set's folder")(
+      "threads", po::value(&out.threads), "videos rendered in parallel")(
+      "force", po::bool_switch(&out.force), "render even the videos that are up to date");
   po::variables_map vm;
-  if (auto exit_code = ParseOptions(args, options, vm, "scalestudy render")) return *exit_code;
-  if (dir.empty()) {
+  if (auto exit_code = ParseOptions(args, options, vm, "scalestudy render")) return exit_code;
+  if (out.dir.empty()) {
     std::cerr << "scalestudy render: --set DIR is required\n";
     return 2;
   }
-  if (auto s = environments::CheckFfmpeg(); !s.ok()) {
-    std::cerr << "scalestudy render: " << s.message() << "\n";
-    return 1;
-  }
-  auto environment = environments::ReadEnvironmentName(dir);
-  if (!environment.ok()) {
-    std::cerr << "scalestudy render: " << environment.status().message() << "\n";
-    return 1;
-  }
-  auto jobs = LoadRenderJobs(dir, *environment);
-  if (!jobs.ok()) {
-    std::cerr << "scalestudy render: " << jobs.status().message() << "\n";
-    return 1;
-  }
-  const std::vector<std::string>& ids = jobs->ids;
-  const fs::path& input = jobs->input;
-  const auto& render = jobs->render;
-  const fs::path videos = fs::path(dir) / "videos";
-  std::error_code error;
-  fs::create_directories(videos, error);
-  if (error) {
-    std::cerr << "scalestudy render: cannot create " << videos << ": " << error.message() << "\n";
-    return 1;
-  }
-  const auto start = std::chrono::steady_clock::now();
-  auto seconds = [&] {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  };
-  // What is to be rendered, and a line of progress each tenth of it (a first render of a set
-  // takes minutes; it must not look stuck).
-  std::vector<size_t> todo;
-  int skipped = 0;
-  for (size_t i = 0; i < ids.size(); ++i) {
-    if (!force && UpToDate(videos / (ids[i] + ".mp4"), videos / (ids[i] + ".jpg"), input)) {
-      ++skipped;
-    } else {
-      todo.push_back(i);
-    }
-  }
-  if (!todo.empty())
-    std::cerr << "rendering " << todo.size() << " videos on " << threads << " threads (" << skipped
-              << " up to date)\n";
+  return std::nullopt;
+}
+
+int RenderFailure(const std::string& message) {
+  std::cerr << "scalestudy render: " << message << "\n";
+  return 1;
+}
+
+// Renders the trajectories `todo` of `jobs` into `videos` on `threads` threads, each under a
+// temporary name renamed when done (an interrupted run leaves no half video), with a line of
+// progress each tenth (a first render of a set takes minutes; it must not look stuck). How many
+// were rendered, or the first failure.
+base::StatusOr<int> RenderAll(const RenderJobs& jobs, const std::vector<size_t>& todo,
+                              const fs::path& videos, int threads,
+                              const std::function<double()>& seconds) {
   const size_t report_every = std::max<size_t>(1, todo.size() / 10);
   std::atomic<size_t> next{0};
   std::atomic<int> rendered{0};
-  std::mutex error_mutex;  // also orders the progress lines
-  std::string first_error;
+  std::mutex mutex;  // the first error; also orders the progress lines
+  base::Status first_error;
+  auto render_one = [&](size_t i) {
+    const std::string& id = jobs.ids[i];
+    const fs::path tmp_mp4 = videos / (id + ".tmp.mp4"), tmp_poster = videos / (id + ".tmp.jpg");
+    base::Status s = jobs.render(i, tmp_mp4.string(), tmp_poster.string());
+    if (!s.ok()) return s;
+    std::error_code e;
+    fs::rename(tmp_poster, videos / (id + ".jpg"), e);
+    if (!e) fs::rename(tmp_mp4, videos / (id + ".mp4"), e);
+    return e ? base::Status::Error((videos / (id + ".mp4")).string() + ": " + e.message())
+             : base::Status::Ok();
+  };
   auto worker = [&] {
     for (size_t k = next++; k < todo.size(); k = next++) {
-      const size_t i = todo[k];
-      const fs::path mp4 = videos / (ids[i] + ".mp4");
-      const fs::path poster = videos / (ids[i] + ".jpg");
-      // Write under temporary names and rename, so an interrupted run leaves no half video.
-      const fs::path tmp_mp4 = videos / (ids[i] + ".tmp.mp4");
-      const fs::path tmp_poster = videos / (ids[i] + ".tmp.jpg");
-      base::Status s = render(i, tmp_mp4.string(), tmp_poster.string());
-      if (s.ok()) {
-        std::error_code e;
-        fs::rename(tmp_poster, poster, e);
-        if (!e) fs::rename(tmp_mp4, mp4, e);
-        if (e) s = base::Status::Error(mp4.string() + ": " + e.message());
-      }
-      if (!s.ok()) {
-        std::lock_guard lock(error_mutex);
-        if (first_error.empty()) first_error = s.message();
+      if (base::Status s = render_one(todo[k]); !s.ok()) {
+        std::lock_guard lock(mutex);
+        if (first_error.ok()) first_error = s;
         continue;
       }
       const int done = ++rendered;
       if (done % report_every == 0 || done == static_cast<int>(todo.size())) {
-        std::lock_guard lock(error_mutex);
+        std::lock_guard lock(mutex);
         std::cerr << "  " << done << " / " << todo.size() << " videos (" << std::fixed
                   << std::setprecision(0) << seconds() << " s)\n"
                   << std::defaultfloat;
@@ -154,14 +128,51 @@ int RenderCommand(const std::vector<std::string>& args) {
   for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
   worker();
   for (auto& t : pool) t.join();
-  if (!first_error.empty()) {
-    std::cerr << "scalestudy render: " << first_error << "\n";
-    return 1;
+  if (!first_error.ok()) return first_error;
+  return rendered.load();
+}
+
+int RunRender(const RenderOptions& options) {
+  if (auto s = environments::CheckFfmpeg(); !s.ok()) return RenderFailure(s.message());
+  auto environment = environments::ReadEnvironmentName(options.dir);
+  if (!environment.ok()) return RenderFailure(environment.status().message());
+  auto jobs = LoadRenderJobs(options.dir, *environment);
+  if (!jobs.ok()) return RenderFailure(jobs.status().message());
+  const fs::path videos = fs::path(options.dir) / "videos";
+  std::error_code error;
+  fs::create_directories(videos, error);
+  if (error) return RenderFailure("cannot create \"" + videos.string() + "\": " + error.message());
+  const auto start = std::chrono::steady_clock::now();
+  auto seconds = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  std::vector<size_t> todo;
+  int skipped = 0;
+  for (size_t i = 0; i < jobs->ids.size(); ++i) {
+    const std::string& id = jobs->ids[i];
+    if (!options.force && UpToDate(videos / (id + ".mp4"), videos / (id + ".jpg"), jobs->input)) {
+      ++skipped;
+    } else {
+      todo.push_back(i);
+    }
   }
-  std::cerr << "rendered " << rendered << " videos, " << skipped << " up to date, into "
+  if (!todo.empty())
+    std::cerr << "rendering " << todo.size() << " videos on " << options.threads << " threads ("
+              << skipped << " up to date)\n";
+  auto rendered = RenderAll(*jobs, todo, videos, options.threads, seconds);
+  if (!rendered.ok()) return RenderFailure(rendered.status().message());
+  std::cerr << "rendered " << *rendered << " videos, " << skipped << " up to date, into "
             << videos.string() << " in " << std::fixed << std::setprecision(1) << seconds()
             << " s\n";
   return 0;
+}
+
+}  // namespace
+
+int RenderCommand(const std::vector<std::string>& args) {
+  RenderOptions options;
+  if (auto exit_code = ReadRenderOptions(args, options)) return *exit_code;
+  return RunRender(options);
 }
 
 }  // namespace scalestudy

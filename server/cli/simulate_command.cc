@@ -116,11 +116,20 @@ struct SimulateOptions {
   SimulationSpec spec;                  // the rest; SimulationSpec::Validate checks it
 };
 
-// Reads `args` into `out`; an exit code when the command should stop now (0 after --help, 2 after
-// a usage error, printed with the option's name).
-std::optional<int> ReadSimulateOptions(const std::vector<std::string>& args, SimulateOptions& out) {
-  std::string feedback_list, algorithm_list, alpha_list, learn_sigma;
+// The options given as text, read after the command line is parsed.
+struct SimulateOptionLists {
+  std::string feedback, algorithms, alphas, learn_sigma;
   double learner_sigma = 0.0;
+};
+
+int SimulateUsageError(const std::string& message) {
+  std::cerr << "scalestudy simulate: " << message << "\n";
+  return 2;
+}
+
+// The options of `scalestudy simulate`, each read into `out` or `lists`.
+po::options_description SimulateOptionsDescription(SimulateOptions& out,
+                                                   SimulateOptionLists& lists) {
   SimulationSpec& spec = out.spec;
   po::options_description options(
       "scalestudy simulate: the paper's simulation protocol (section 5) over a features CSV.\n"
@@ -135,20 +144,20 @@ std::optional<int> ReadSimulateOptions(const std::vector<std::string>& args, Sim
       "default: a built-in 120 x 4 example set")(
       "max-trajectories", po::value(&out.max_trajectories)->default_value(0),
       "use only the first N trajectories of the set (0: all)")(
-      "feedback", po::value(&feedback_list)->default_value("scale,soft_choice"),
+      "feedback", po::value(&lists.feedback)->default_value("scale,soft_choice"),
       "comma-separated feedback types: scale (step --epsilon), soft_choice (epsilon 1), strict "
       "(2)")("epsilon", po::value(&out.epsilon)->default_value(0.1, "0.1"),
              "slider step of 'scale' feedback")(
-      "algorithm", po::value(&algorithm_list)->default_value("information,regret,random"),
+      "algorithm", po::value(&lists.algorithms)->default_value("information,regret,random"),
       "comma-separated query strategies: information, regret, random")(
       "users", po::value(&spec.users)->default_value(10), "number of hidden users w*")(
-      "alphas", po::value(&alpha_list)->default_value("0.25,0.5,0.75,1"),
+      "alphas", po::value(&lists.alphas)->default_value("0.25,0.5,0.75,1"),
       "comma-separated alpha* values; every user is run with each")(
       "sigma", po::value(&spec.sigma)->default_value(0.1, "0.1"),
       "the users' answer noise sigma (also the learner's, unless --learner-sigma or "
-      "--learn-sigma)")("learner-sigma", po::value(&learner_sigma),
+      "--learn-sigma)")("learner-sigma", po::value(&lists.learner_sigma),
                         "the learner's fixed sigma, when it differs from the users' noise")(
-      "learn-sigma", po::value(&learn_sigma),
+      "learn-sigma", po::value(&lists.learn_sigma),
       "MIN:MAX: learn sigma online, log-uniform prior on [MIN, MAX] (e.g. 0.05:1)")(
       "iterations", po::value(&spec.iterations)->default_value(20), "queries per run (K)")(
       "samples", po::value(&spec.sampler.num_samples)->default_value(200),
@@ -172,57 +181,80 @@ std::optional<int> ReadSimulateOptions(const std::vector<std::string>& args, Sim
       "worker threads (the result does not depend on it)")(
       "out", po::value(&out.out_path), "write results as JSON to this file, and a CSV beside it")(
       "quiet,q", po::bool_switch(&out.quiet), "no progress bar");
-  po::variables_map vm;
-  if (auto exit_code = ParseOptions(args, options, vm, "scalestudy simulate")) return exit_code;
-  auto usage_error = [](const std::string& message) {
-    std::cerr << "scalestudy simulate: " << message << "\n";
-    return 2;
-  };
-  out.feedback = SplitList(feedback_list);
+  return options;
+}
+
+// --feedback's names into spec.feedback; an exit code for an unknown one.
+std::optional<int> ReadFeedbackTypes(const std::string& list, SimulateOptions& out) {
+  out.feedback = SplitList(list);
   for (const auto& name : out.feedback) {
     if (name == "scale") {
-      spec.feedback.push_back({name, out.epsilon});
+      out.spec.feedback.push_back({name, out.epsilon});
     } else if (name == "soft_choice" || name == "soft") {  // "soft": the name before 0.2
-      spec.feedback.push_back({"soft_choice", 1.0});
+      out.spec.feedback.push_back({"soft_choice", 1.0});
     } else if (name == "strict") {
-      spec.feedback.push_back({name, 2.0});
+      out.spec.feedback.push_back({name, 2.0});
     } else {
-      return usage_error("--feedback: unknown type '" + name +
-                         "' (expected scale, soft_choice or strict)");
+      return SimulateUsageError("--feedback: unknown type '" + name +
+                                "' (expected scale, soft_choice or strict)");
     }
   }
-  out.algorithms = SplitList(algorithm_list);
+  return std::nullopt;
+}
+
+// --learn-sigma's MIN:MAX.
+std::optional<learner::SigmaPrior> ReadSigmaRange(const std::string& text) {
+  const size_t colon = text.find(':');
+  if (colon == std::string::npos) return std::nullopt;
+  const std::string lo = text.substr(0, colon), hi = text.substr(colon + 1);
+  char* end_min = nullptr;
+  char* end_max = nullptr;
+  learner::SigmaPrior prior;
+  prior.min = std::strtod(lo.c_str(), &end_min);
+  prior.max = std::strtod(hi.c_str(), &end_max);
+  if (lo.empty() || hi.empty() || *end_min != '\0' || *end_max != '\0') return std::nullopt;
+  return prior;
+}
+
+// The text options into `out`; an exit code after a usage error.
+std::optional<int> ReadSimulateLists(const SimulateOptionLists& lists, const po::variables_map& vm,
+                                     SimulateOptions& out) {
+  SimulationSpec& spec = out.spec;
+  if (auto exit_code = ReadFeedbackTypes(lists.feedback, out)) return exit_code;
+  out.algorithms = SplitList(lists.algorithms);
   for (const auto& name : out.algorithms) {
     auto strategy = learner::ParseQueryStrategy(name);
-    if (!strategy.ok()) return usage_error("--algorithm: " + strategy.status().message());
+    if (!strategy.ok()) return SimulateUsageError("--algorithm: " + strategy.status().message());
     spec.algorithms.push_back(*strategy);
   }
   spec.alphas.clear();
-  for (const auto& item : SplitList(alpha_list)) {
+  for (const auto& item : SplitList(lists.alphas)) {
     char* end = nullptr;
     const double alpha = std::strtod(item.c_str(), &end);
     if (end != item.c_str() + item.size())
-      return usage_error("--alphas: '" + item + "' is not a number");
+      return SimulateUsageError("--alphas: '" + item + "' is not a number");
     spec.alphas.push_back(alpha);
   }
-  if (vm.count("learner-sigma")) spec.learner_sigma = learner_sigma;
+  if (vm.count("learner-sigma")) spec.learner_sigma = lists.learner_sigma;
   if (vm.count("learn-sigma")) {
-    const size_t colon = learn_sigma.find(':');
-    char* end_min = nullptr;
-    char* end_max = nullptr;
-    learner::SigmaPrior prior;
-    if (colon != std::string::npos) {
-      const std::string lo = learn_sigma.substr(0, colon), hi = learn_sigma.substr(colon + 1);
-      prior.min = std::strtod(lo.c_str(), &end_min);
-      prior.max = std::strtod(hi.c_str(), &end_max);
-      if (lo.empty() || hi.empty() || *end_min != '\0' || *end_max != '\0') end_min = nullptr;
-    }
-    if (colon == std::string::npos || end_min == nullptr)
-      return usage_error("--learn-sigma: expected MIN:MAX, e.g. 0.05:1, got '" + learn_sigma + "'");
-    spec.learned_sigma = prior;
+    spec.learned_sigma = ReadSigmaRange(lists.learn_sigma);
+    if (!spec.learned_sigma)
+      return SimulateUsageError("--learn-sigma: expected MIN:MAX, e.g. 0.05:1, got '" +
+                                lists.learn_sigma + "'");
   }
-  if (out.max_trajectories < 0) return usage_error("--max-trajectories: must be at least 0");
-  if (base::Status s = spec.Validate(); !s.ok()) return usage_error("--" + s.message());
+  return std::nullopt;
+}
+
+// Reads `args` into `out`; an exit code when the command should stop now (0 after --help, 2 after
+// a usage error, printed with the option's name).
+std::optional<int> ReadSimulateOptions(const std::vector<std::string>& args, SimulateOptions& out) {
+  SimulateOptionLists lists;
+  const po::options_description options = SimulateOptionsDescription(out, lists);
+  po::variables_map vm;
+  if (auto exit_code = ParseOptions(args, options, vm, "scalestudy simulate")) return exit_code;
+  if (auto exit_code = ReadSimulateLists(lists, vm, out)) return exit_code;
+  if (out.max_trajectories < 0) return SimulateUsageError("--max-trajectories: must be at least 0");
+  if (base::Status s = out.spec.Validate(); !s.ok()) return SimulateUsageError("--" + s.message());
   return std::nullopt;
 }
 

@@ -10,9 +10,11 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -35,16 +37,54 @@ namespace {
 namespace po = boost::program_options;
 using nlohmann::json;
 
-}  // namespace
-
-int SimulateProtocolCommand(const std::vector<std::string>& args) {
+// What `scalestudy simulate --protocol` runs, read from its command line.
+struct SimulateProtocolOptions {
+  std::string protocol_path;  // --protocol
+  std::string out_dir;        // --out: simulation.json, report.html, preregistration.*; "": none
+  bool quiet = false;         // --quiet: no progress bar
+  std::string call;           // the command line, as the preregistration quotes it
   ProtocolSimulationSpec spec;
-  std::string protocol_path, out_dir, alphas, search;
-  bool quiet = false;
+};
+
+// Comma-separated numbers into `out`; false for anything else, and for whole numbers (ints) a
+// fraction is refused, not cut. Empty items are skipped.
+template <typename Number>
+bool ReadNumberList(const std::string& text, std::vector<Number>& out) {
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    if (item.empty()) continue;
+    std::size_t used = 0;
+    double value = 0.0;
+    try {
+      value = std::stod(item, &used);
+    } catch (...) {
+      return false;
+    }
+    if (used != item.size()) return false;
+    if (std::is_integral_v<Number> &&
+        (value != std::floor(value) || std::fabs(value) > std::numeric_limits<Number>::max()))
+      return false;
+    out.push_back(static_cast<Number>(value));
+  }
+  return true;
+}
+
+int UsageError(const std::string& message) {
+  std::cerr << "scalestudy simulate: " << message << "\n";
+  return 2;
+}
+
+// Reads `args` into `out`; an exit code when the command should stop now (0 after --help, 2 after
+// a usage error, printed with the option's name).
+std::optional<int> ReadSimulateProtocolOptions(const std::vector<std::string>& args,
+                                               SimulateProtocolOptions& out) {
+  ProtocolSimulationSpec& spec = out.spec;
+  std::string alphas, search;
   po::options_description options(
       "scalestudy simulate --protocol FILE: the protocol played by simulated participants");
   options.add_options()("help,h", "show this help")(
-      "protocol", po::value(&protocol_path)->required(), "the study protocol")(
+      "protocol", po::value(&out.protocol_path)->required(), "the study protocol")(
       "participants", po::value(&spec.participants)->default_value(18),
       "planned study size N: the total over all between-subject conditions")(
       "replications", po::value(&spec.replications)->default_value(20),
@@ -57,9 +97,9 @@ int SimulateProtocolCommand(const std::vector<std::string>& args) {
       "alpha* of participant i: the (i mod k)-th of these")(
       "search-n", po::value(&search),
       "other study sizes, comma-separated, to find the smallest N with 80% power")(
-      "out", po::value(&out_dir),
+      "out", po::value(&out.out_dir),
       "write simulation.json, report.html and preregistration.md / .html here")(
-      "quiet,q", po::bool_switch(&quiet), "no progress bar");
+      "quiet,q", po::bool_switch(&out.quiet), "no progress bar");
   // --help wherever it is, even right after --protocol (where it would be taken for the file).
   if (std::find(args.begin(), args.end(), "--help") != args.end() ||
       std::find(args.begin(), args.end(), "-h") != args.end()) {
@@ -67,61 +107,22 @@ int SimulateProtocolCommand(const std::vector<std::string>& args) {
     return 0;
   }
   po::variables_map vm;
-  if (auto exit_code = ParseOptions(args, options, vm, "scalestudy simulate")) return *exit_code;
-  auto usage = [](const std::string& message) {
-    std::cerr << "scalestudy simulate: " << message << "\n";
-    return 2;
-  };
-  // Comma-separated numbers; for whole numbers (ints) a fraction is refused, not cut.
-  auto numbers = [](const std::string& text, auto& out) {
-    using Number = typename std::decay_t<decltype(out)>::value_type;
-    std::stringstream in(text);
-    std::string item;
-    while (std::getline(in, item, ',')) {
-      if (item.empty()) continue;
-      std::size_t used = 0;
-      double value = 0.0;
-      try {
-        value = std::stod(item, &used);
-      } catch (...) {
-        return false;
-      }
-      if (used != item.size()) return false;
-      if (std::is_integral_v<Number> &&
-          (value != std::floor(value) || std::fabs(value) > std::numeric_limits<Number>::max()))
-        return false;
-      out.push_back(static_cast<Number>(value));
-    }
-    return true;
-  };
+  if (auto exit_code = ParseOptions(args, options, vm, "scalestudy simulate")) return exit_code;
   spec.alphas.clear();
-  if (!numbers(alphas, spec.alphas))
-    return usage("--alphas: expected numbers, got '" + alphas + "'");
-  if (!numbers(search, spec.search_sizes))
-    return usage("--search-n: expected whole numbers, got '" + search + "'");
-  if (base::Status s = spec.Validate(); !s.ok()) return usage(s.message());
-  auto protocol = study::LoadProtocol(protocol_path);
-  if (!protocol.ok()) return usage(protocol.status().message());
-  auto set = study::LoadTrajectories(*protocol);
-  if (!set.ok()) return usage(protocol_path + ": " + set.status().message());
-  // --out is made before the simulation, so a bad one costs nothing.
-  if (!out_dir.empty()) {
-    std::error_code error;
-    std::filesystem::create_directories(out_dir, error);
-    if (error) return usage("--out " + out_dir + ": " + error.message());
-  }
-  const bool show = !quiet && isatty(STDERR_FILENO);
-  std::mutex mutex;
-  auto progress = [&](int done, int total) {
-    if (!show) return;
-    std::lock_guard lock(mutex);
-    const int width = 40, filled = width * done / total;
-    std::cerr << "\r[" << std::string(filled, '#') << std::string(width - filled, ' ') << "] "
-              << done << "/" << total << " simulated studies" << std::flush;
-    if (done == total) std::cerr << "\n";
-  };
-  // Ctrl-C or a kill: the replications' databases (in /dev/shm, memory, until reboot) are
-  // removed before the process ends. Blocked before any thread exists, so only this one waits.
+  if (!ReadNumberList(alphas, spec.alphas))
+    return UsageError("--alphas: expected numbers, got '" + alphas + "'");
+  if (!ReadNumberList(search, spec.search_sizes))
+    return UsageError("--search-n: expected whole numbers, got '" + search + "'");
+  if (base::Status s = spec.Validate(); !s.ok()) return UsageError(s.message());
+  out.call = "scalestudy simulate";
+  for (const std::string& arg : args) out.call += " " + arg;
+  return std::nullopt;
+}
+
+// Ctrl-C or a kill: the replications' databases (in /dev/shm, memory, until reboot) are removed
+// before the process ends. Blocks the signals in the calling thread before any other thread
+// exists, so only the waiting thread started here receives them.
+void RemoveScratchOnStopSignals() {
   sigset_t stop_signals;
   sigemptyset(&stop_signals);
   for (int signal : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&stop_signals, signal);
@@ -134,41 +135,80 @@ int SimulateProtocolCommand(const std::vector<std::string>& args) {
               << "; its temporary databases are removed\n";
     std::_Exit(128 + signal);
   }).detach();
-  auto result = SimulateProtocol(*protocol, *set, spec, progress);
+}
+
+// The progress bar on stderr, when it is a terminal and not --quiet; safe from every thread.
+std::function<void(int, int)> ProgressBar(bool quiet) {
+  if (quiet || !isatty(STDERR_FILENO)) return [](int, int) {};
+  auto mutex = std::make_shared<std::mutex>();
+  return [mutex](int done, int total) {
+    std::lock_guard lock(*mutex);
+    const int width = 40, filled = width * done / total;
+    std::cerr << "\r[" << std::string(filled, '#') << std::string(width - filled, ' ') << "] "
+              << done << "/" << total << " simulated studies" << std::flush;
+    if (done == total) std::cerr << "\n";
+  };
+}
+
+// simulation.json (the configuration and the results), report.html and the preregistration in
+// --out; false after a failed write (reported).
+bool WriteSimulationFiles(const SimulateProtocolOptions& options, const study::Protocol& protocol,
+                          const ProtocolSimulationResult& result) {
+  const ProtocolSimulationSpec& spec = options.spec;
+  const json doc = {{"config",
+                     {{"protocol", options.protocol_path},
+                      {"participants", spec.participants},
+                      {"replications", spec.replications},
+                      {"seed", spec.seed},
+                      {"true_sigma", spec.true_sigma},
+                      {"alphas", spec.alphas},
+                      {"search_n", spec.search_sizes}}},
+                    {"results", ProtocolSimulationJson(result)}};
+  const std::string command = "scalestudy simulate";
+  const std::string& dir = options.out_dir;
+  const PreregistrationText preregistration =
+      WritePreregistration(protocol, spec, result, options.call);
+  auto write = [&](const std::string& name, const std::string& text) {
+    return WriteOutputFile(command, dir + "/" + name, [&](std::ostream& out) { out << text; });
+  };
+  const bool ok = write("simulation.json", doc.dump(2) + "\n") &&
+                  write("report.html", ProtocolSimulationReportHtml(protocol, spec, result)) &&
+                  write("preregistration.md", preregistration.markdown) &&
+                  write("preregistration.html", preregistration.html);
+  if (ok)
+    std::cerr << "wrote " << dir << "/preregistration.md and .html (protocol SHA-256 "
+              << study::Sha256Hex(protocol.source_text).substr(0, 12) << "...)\n";
+  return ok;
+}
+
+int RunSimulateProtocol(const SimulateProtocolOptions& options) {
+  auto protocol = study::LoadProtocol(options.protocol_path);
+  if (!protocol.ok()) return UsageError(protocol.status().message());
+  auto set = study::LoadTrajectories(*protocol);
+  if (!set.ok()) return UsageError(options.protocol_path + ": " + set.status().message());
+  // --out is made before the simulation, so a bad one costs nothing.
+  if (!options.out_dir.empty()) {
+    std::error_code error;
+    std::filesystem::create_directories(options.out_dir, error);
+    if (error) return UsageError("--out " + options.out_dir + ": " + error.message());
+  }
+  RemoveScratchOnStopSignals();
+  auto result = SimulateProtocol(*protocol, *set, options.spec, ProgressBar(options.quiet));
   if (!result.ok()) {
     std::cerr << "scalestudy simulate: " << result.status().message() << "\n";
     return 1;
   }
   std::cout << ProtocolSimulationSummary(*result);
-  if (out_dir.empty()) return 0;
-  json doc = {{"config",
-               {{"protocol", protocol_path},
-                {"participants", spec.participants},
-                {"replications", spec.replications},
-                {"seed", spec.seed},
-                {"true_sigma", spec.true_sigma},
-                {"alphas", spec.alphas},
-                {"search_n", spec.search_sizes}}},
-              {"results", ProtocolSimulationJson(*result)}};
-  const std::string command = "scalestudy simulate";
-  const bool ok = WriteOutputFile(command, out_dir + "/simulation.json",
-                                  [&](std::ostream& out) { out << doc.dump(2) << "\n"; }) &&
-                  WriteOutputFile(command, out_dir + "/report.html", [&](std::ostream& out) {
-                    out << ProtocolSimulationReportHtml(*protocol, spec, *result);
-                  });
-  if (!ok) return 1;
-  std::string call = "scalestudy simulate";
-  for (const std::string& arg : args) call += " " + arg;
-  const PreregistrationText preregistration = WritePreregistration(*protocol, spec, *result, call);
-  const bool written =
-      WriteOutputFile(command, out_dir + "/preregistration.md",
-                      [&](std::ostream& out) { out << preregistration.markdown; }) &&
-      WriteOutputFile(command, out_dir + "/preregistration.html",
-                      [&](std::ostream& out) { out << preregistration.html; });
-  if (written)
-    std::cerr << "wrote " << out_dir << "/preregistration.md and .html (protocol SHA-256 "
-              << study::Sha256Hex(protocol->source_text).substr(0, 12) << "...)\n";
-  return written ? 0 : 1;
+  if (options.out_dir.empty()) return 0;
+  return WriteSimulationFiles(options, *protocol, *result) ? 0 : 1;
+}
+
+}  // namespace
+
+int SimulateProtocolCommand(const std::vector<std::string>& args) {
+  SimulateProtocolOptions options;
+  if (auto exit_code = ReadSimulateProtocolOptions(args, options)) return *exit_code;
+  return RunSimulateProtocol(options);
 }
 
 }  // namespace scalestudy
