@@ -14,7 +14,7 @@
 #include "learner/query_selection.h"
 #include "learner/simulated_user.h"
 
-namespace learner {
+namespace scalestudy::learner {
 namespace {
 
 constexpr int kDimension = 10;
@@ -228,4 +228,4 @@ BENCHMARK(BM_AnswerToNextQueryLearnedSigma)
     ->ComputeStatistics("min", Min);
 
 }  // namespace
-}  // namespace learner
+}  // namespace scalestudy::learner

@@ -9,9 +9,30 @@ add_custom_command(
           -DOUTPUT=${SCALESTUDY_EMBEDDED_MIGRATIONS} -P ${CMAKE_CURRENT_SOURCE_DIR}/store/embed_migrations.cmake
   DEPENDS ${SCALESTUDY_MIGRATIONS} ${CMAKE_CURRENT_SOURCE_DIR}/store/embed_migrations.cmake
   COMMENT "Embedding migrations/*.sql")
-# The study's vocabulary (study/vocabulary.h): the one part of study/ that the store sees.
-add_library(scalestudy_vocabulary study/vocabulary.cc)
-target_include_directories(scalestudy_vocabulary PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# Each library exposes only its own folder: its headers are found as "<folder>/name.h" through an
+# include root of its own in the build tree that holds one link, <folder> -> server/<folder> (or,
+# with HEADERS, a folder of links to just those headers). So an include that crosses the layering
+# (the store including the engine) finds no file, unless the target links that folder's library.
+function(scalestudy_expose target folder)
+  cmake_parse_arguments(PARSE_ARGV 2 EXPOSE "" "" HEADERS)
+  set(root ${CMAKE_CURRENT_BINARY_DIR}/include/${target})
+  file(REMOVE_RECURSE ${root})
+  if(EXPOSE_HEADERS)
+    file(MAKE_DIRECTORY ${root}/${folder})
+    foreach(header IN LISTS EXPOSE_HEADERS)
+      file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/${header} ${root}/${folder}/${header}
+           SYMBOLIC)
+    endforeach()
+  else()
+    file(MAKE_DIRECTORY ${root})
+    file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/${folder} ${root}/${folder} SYMBOLIC)
+  endif()
+  target_include_directories(${target} PUBLIC ${root})
+endfunction()
+
+# The study's vocabulary (vocabulary/vocabulary.h): the words the store's rows and the study share.
+add_library(scalestudy_vocabulary vocabulary/vocabulary.cc)
+scalestudy_expose(scalestudy_vocabulary vocabulary)
 target_link_libraries(scalestudy_vocabulary PUBLIC base)
 
 # One store, two backends: SQLite (embedded, the default) and PostgreSQL through libpq (replicas).
@@ -22,14 +43,14 @@ add_library(scalestudy_store store/database.cc store/sql_dialect.cc store/sqlite
   store/participant_store.cc store/response_store.cc store/admin_store.cc store/account_store.cc
   store/protocol_version_store.cc
   store/study_export.cc store/study_results.cc store/study_copy.cc ${SCALESTUDY_EMBEDDED_MIGRATIONS})
-target_include_directories(scalestudy_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+scalestudy_expose(scalestudy_store store)
 target_link_libraries(scalestudy_store PUBLIC base scalestudy_vocabulary SQLite::SQLite3
   PRIVATE PkgConfig::LIBPQ)
 
 # Video clips for the web: probing (ffprobe), checking and preparing (ffmpeg) a study's clips.
 add_library(scalestudy_media media/subprocess.cc media/clip_probe.cc media/clip_check.cc
   media/clip_preparation.cc)
-target_include_directories(scalestudy_media PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+scalestudy_expose(scalestudy_media media)
 target_link_libraries(scalestudy_media PUBLIC base nlohmann_json::nlohmann_json Threads::Threads)
 
 # The pages' message catalogs (web/i18n/*.json), compiled in for the protocol's default texts.
@@ -52,7 +73,7 @@ add_library(scalestudy_study study/protocol.cc study/analysis_plan.cc study/mess
   study/steps/step_types.cc study/steps/consent_step.cc study/steps/instructions_step.cc
   study/steps/quiz_step.cc study/steps/form_step.cc study/steps/query_step.cc study/steps/attention_check_step.cc
   study/steps/rating_step.cc study/steps/complete_step.cc)
-target_include_directories(scalestudy_study PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+scalestudy_expose(scalestudy_study study)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 # Experimenters' passwords: argon2id from libsodium (Debian libsodium-dev).
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
@@ -61,33 +82,39 @@ target_link_libraries(scalestudy_study PUBLIC learner scalestudy_vocabulary scal
 
 # Export formats (CSV, wide table, JSON) for experimenters.
 add_library(scalestudy_export export/table_formats.cc export/codebook.cc)
-target_include_directories(scalestudy_export PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+scalestudy_expose(scalestudy_export export)
 target_link_libraries(scalestudy_export PUBLIC scalestudy_store nlohmann_json::nlohmann_json)
 
 # The paper's analysis (section 6): measures, statistics (Boost.Math), figures and report.
 add_library(scalestudy_analysis analysis/statistics.cc analysis/study_measures.cc analysis/exclusions.cc analysis/preregistration_check.cc
   analysis/study_analysis.cc analysis/bar_chart_svg.cc analysis/analysis_report.cc
   analysis/sigma_fit.cc analysis/mixed_validation.cc)
-target_include_directories(scalestudy_analysis PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+scalestudy_expose(scalestudy_analysis analysis)
 target_link_libraries(scalestudy_analysis PUBLIC scalestudy_study scalestudy_store Boost::headers
   nlohmann_json::nlohmann_json)
 
 # The experimenters' dashboard data (HTTP-independent, like the engine).
 add_library(scalestudy_admin admin/dashboard.cc)
-target_include_directories(scalestudy_admin PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+scalestudy_expose(scalestudy_admin admin)
 target_link_libraries(scalestudy_admin PUBLIC scalestudy_study scalestudy_analysis)
 
-# HTTP: the server on Boost.Beast / Boost.Asio (header-only), the bots on cpp-httplib's client
-# (from Debian, a compiled library: its pkg-config flags must be used).
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+# The bots: participants played through the HTTP API as the pages use it, on cpp-httplib's client
+# (from Debian, a compiled library: its pkg-config flags must be used). They know the learner's
+# simulated user and the API's JSON, nothing of the server's code.
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)  # the tests use it too
+add_library(scalestudy_bot bot/study_bot.cc)
+scalestudy_expose(scalestudy_bot bot)
+target_link_libraries(scalestudy_bot PUBLIC base learner PRIVATE nlohmann_json::nlohmann_json
+  Threads::Threads PkgConfig::HTTPLIB)
+
+# HTTP: the server on Boost.Beast / Boost.Asio (header-only).
 # The request limits (body sizes, JSON depth, rate limits) alone, for the request fuzzer.
 add_library(scalestudy_request_limits http/request_limits.cc)
-target_include_directories(scalestudy_request_limits PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+scalestudy_expose(scalestudy_request_limits http HEADERS request_limits.h)
 add_library(scalestudy_http http/byte_range.cc http/form_body.cc
   http/message.cc http/router.cc http/body_budget.cc http/http_server.cc http/api_error.cc
-  http/static_files.cc http/study_catalog.cc http/study_server.cc
-  bot/study_bot.cc)
-target_include_directories(scalestudy_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  http/static_files.cc http/study_catalog.cc http/study_server.cc)
+scalestudy_expose(scalestudy_http http)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # GCC 12 reports a false -Wmaybe-uninitialized inside libstdc++'s <regex> (GCC bug 105562),
   # depending on what is inlined with it; the router is the only file that builds regexes.
@@ -95,7 +122,7 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
                               SKIP_UNITY_BUILD_INCLUSION ON)
 endif()
 target_link_libraries(scalestudy_http PUBLIC scalestudy_study scalestudy_request_limits
-  scalestudy_export scalestudy_admin Boost::headers Threads::Threads PkgConfig::HTTPLIB)
+  scalestudy_export scalestudy_admin Boost::headers Threads::Threads)
 
 # Command-line application: subcommands wiring the learner, environments and the store.
 add_library(scalestudy_cli
@@ -121,8 +148,8 @@ add_library(scalestudy_cli
   cli/copy_db_command.cc
 )
 target_compile_definitions(scalestudy_cli PRIVATE SCALESTUDY_WEB_DIR="${PROJECT_SOURCE_DIR}/web")
-target_include_directories(scalestudy_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(scalestudy_cli PUBLIC learner environments scalestudy_store scalestudy_study scalestudy_http scalestudy_export scalestudy_analysis Boost::program_options nlohmann_json::nlohmann_json
+scalestudy_expose(scalestudy_cli cli)
+target_link_libraries(scalestudy_cli PUBLIC learner environments scalestudy_store scalestudy_study scalestudy_http scalestudy_export scalestudy_analysis scalestudy_bot Boost::program_options nlohmann_json::nlohmann_json
   Threads::Threads)
 
 add_executable(scalestudy cli/main.cc)

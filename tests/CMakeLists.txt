@@ -93,7 +93,8 @@ add_executable(api_tests server/api_test.cc server/byte_range_test.cc server/exp
   server/protocol_simulation_test.cc server/postgres_study_test.cc server/many_studies_test.cc
   server/protocol_versions_test.cc server/media_test.cc server/analysis_plan_test.cc
   server/prolific_lifecycle_test.cc)
-target_link_libraries(api_tests PRIVATE scalestudy_http scalestudy_cli environments GTest::gtest_main)
+target_link_libraries(api_tests PRIVATE scalestudy_http scalestudy_cli scalestudy_bot environments
+  PkgConfig::HTTPLIB GTest::gtest_main)
 # The largest test target in batches of 8, not 16: ninja (1.11, Debian 12) does not schedule by
 # the longest path, and one 16-file batch compiled last left a core idle for ~40 s of each build.
 set_target_properties(api_tests PROPERTIES UNITY_BUILD_BATCH_SIZE 8)
@@ -119,8 +120,8 @@ add_test(NAME cli.serve_bot_and_shutdown
 if(SCALESTUDY_BROWSER_TESTS)
   add_executable(browser_tests web/browser_test.cc web/participant_pages_test.cc
     web/languages_test.cc web/keyboard_test.cc web/axe_test.cc)
-  target_link_libraries(browser_tests PRIVATE scalestudy_http scalestudy_analysis environments
-    GTest::gtest_main)
+  target_link_libraries(browser_tests PRIVATE scalestudy_http scalestudy_analysis scalestudy_bot
+    environments PkgConfig::HTTPLIB GTest::gtest_main)
   target_compile_definitions(browser_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SCALESTUDY_TEST_SET_CACHE="${SCALESTUDY_TEST_SET_CACHE}"
     SCALESTUDY_SCREENSHOT_DIR="${CMAKE_BINARY_DIR}/screenshots")
@@ -131,7 +132,8 @@ endif()
 # clients (limits, memory, idle and slow connections).
 add_executable(reliability_tests reliability/crash_test.cc reliability/hostile_clients_test.cc
   reliability/replicas_test.cc)
-target_link_libraries(reliability_tests PRIVATE scalestudy_http environments GTest::gtest_main)
+target_link_libraries(reliability_tests PRIVATE scalestudy_http scalestudy_bot environments
+  PkgConfig::HTTPLIB GTest::gtest_main)
 target_compile_definitions(reliability_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SCALESTUDY_TEST_SET_CACHE="${SCALESTUDY_TEST_SET_CACHE}"
   SCALESTUDY_BINARY="$<TARGET_FILE:scalestudy>")

@@ -1,6 +1,6 @@
 #include "base/status.h"
 
-namespace base {
+namespace scalestudy::base {
 
 std::string_view ToString(StatusCode code) {
   switch (code) {
@@ -24,4 +24,4 @@ std::string_view ToString(StatusCode code) {
   return "unknown";
 }
 
-}  // namespace base
+}  // namespace scalestudy::base

@@ -5,7 +5,7 @@
 #include <cctype>
 #include <cmath>
 
-namespace environments {
+namespace scalestudy::environments {
 namespace {
 
 // 5x7 glyphs, one byte per row, bit 4 = leftmost column.
@@ -191,4 +191,4 @@ void Canvas::Text(double x, double y, std::string_view text, int scale, Color c)
   }
 }
 
-}  // namespace environments
+}  // namespace scalestudy::environments

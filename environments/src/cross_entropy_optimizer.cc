@@ -4,7 +4,7 @@
 #include <numeric>
 #include <vector>
 
-namespace environments {
+namespace scalestudy::environments {
 
 OptimizationResult MaximizeCrossEntropy(const std::function<double(const learner::Vector&)>& f,
                                         int dimension, double lower, double upper,
@@ -42,4 +42,4 @@ OptimizationResult MaximizeCrossEntropy(const std::function<double(const learner
   return best;
 }
 
-}  // namespace environments
+}  // namespace scalestudy::environments

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-namespace environments {
+namespace scalestudy::environments {
 
 CarState StepCar(const CarState& s, double steer, double acceleration) {
   const double dt = DriverScenario::kDt;
@@ -77,4 +77,4 @@ learner::Vector DriverFeatures(const std::vector<DriverStep>& steps, DriverVaria
   return f;
 }
 
-}  // namespace environments
+}  // namespace scalestudy::environments

@@ -2,7 +2,7 @@
 
 #include <cstdio>
 
-namespace environments {
+namespace scalestudy::environments {
 
 base::StatusOr<DriverSet> GenerateDriverSet(const DriverSetOptions& options) {
   if (options.size < 2) return base::Status::Error("size must be at least 2");
@@ -58,4 +58,4 @@ base::StatusOr<DriverSet> GenerateDriverSet(const DriverSetOptions& options) {
                    std::move(rollouts)};
 }
 
-}  // namespace environments
+}  // namespace scalestudy::environments

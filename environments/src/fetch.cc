@@ -8,7 +8,7 @@
 
 #include "learner/rng.h"
 
-namespace environments {
+namespace scalestudy::environments {
 namespace {
 
 constexpr double kPanRadius = 0.12;
@@ -133,4 +133,4 @@ base::StatusOr<FetchSet> GenerateFetchSet(int size, std::uint64_t seed) {
   return FetchSet{std::move(set).value(), std::move(chosen)};
 }
 
-}  // namespace environments
+}  // namespace scalestudy::environments

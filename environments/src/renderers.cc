@@ -7,7 +7,7 @@
 
 #include "environments/video_writer.h"
 
-namespace environments {
+namespace scalestudy::environments {
 namespace {
 
 constexpr Color kGrass{96, 148, 84};
@@ -268,4 +268,4 @@ base::Status RenderFetchVideo(const FetchTrajectory& t, const std::string& mp4_p
   return (*writer)->Close();
 }
 
-}  // namespace environments
+}  // namespace scalestudy::environments

@@ -5,7 +5,7 @@
 #include <functional>
 #include <sstream>
 
-namespace environments {
+namespace scalestudy::environments {
 namespace {
 
 base::Status Prepare(const std::string& dir) {
@@ -199,4 +199,4 @@ base::Status WriteFetchSet(const FetchSet& set, const std::string& dir) {
   return Check(info, dir + "/environment.txt");
 }
 
-}  // namespace environments
+}  // namespace scalestudy::environments

@@ -4,7 +4,7 @@
 
 #include <cstdlib>
 
-namespace environments {
+namespace scalestudy::environments {
 namespace {
 
 std::string Quote(const std::string& s) {
@@ -81,4 +81,4 @@ base::Status VideoWriter::Close() {
   return base::Status::Ok();
 }
 
-}  // namespace environments
+}  // namespace scalestudy::environments

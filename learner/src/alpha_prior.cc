@@ -2,7 +2,7 @@
 
 #include <limits>
 
-namespace learner {
+namespace scalestudy::learner {
 
 double UniformAlphaPrior::LogDensity(double alpha) const {
   return alpha > 0.0 && alpha <= 1.0 ? 0.0 : -std::numeric_limits<double>::infinity();
@@ -10,4 +10,4 @@ double UniformAlphaPrior::LogDensity(double alpha) const {
 
 double UniformAlphaPrior::Sample(Rng& rng) const { return 1.0 - rng.Uniform(); }  // (0, 1]
 
-}  // namespace learner
+}  // namespace scalestudy::learner

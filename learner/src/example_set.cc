@@ -4,7 +4,7 @@
 
 #include "learner/rng.h"
 
-namespace learner {
+namespace scalestudy::learner {
 
 TrajectorySet MakeExampleTrajectorySet(int n, int d, std::uint64_t seed) {
   Rng rng(seed);
@@ -28,4 +28,4 @@ TrajectorySet MakeExampleTrajectorySet(int n, int d, std::uint64_t seed) {
   return TrajectorySet::Create(std::move(features), std::move(names), std::move(ids)).value();
 }
 
-}  // namespace learner
+}  // namespace scalestudy::learner

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <string>
 
-namespace learner {
+namespace scalestudy::learner {
 
 std::string_view ToString(FeatureScaling scaling) {
   switch (scaling) {
@@ -66,4 +66,4 @@ TrajectorySet ScaleFeatures(const TrajectorySet& set, FeatureScaling scaling) {
   return TrajectorySet::Create(std::move(phi), set.feature_names(), set.ids()).value();
 }
 
-}  // namespace learner
+}  // namespace scalestudy::learner

@@ -5,7 +5,7 @@
 #include <limits>
 #include <numbers>
 
-namespace learner {
+namespace scalestudy::learner {
 namespace internal {
 
 // log P(mu_k | psi) on a uniform psi grid over [-1, 1]: size x levels, row-major by grid point.
@@ -220,4 +220,4 @@ double FeedbackModel::SumTabulatedLogProbability(
 
 const ProbabilityTable& FeedbackModel::probability_table() const { return tables_->probability; }
 
-}  // namespace learner
+}  // namespace scalestudy::learner

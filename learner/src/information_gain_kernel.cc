@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-namespace learner::internal {
+namespace scalestudy::learner::internal {
 namespace {
 
 // Samples are spread over this many accumulator copies, so that consecutive samples adding into
@@ -358,4 +358,4 @@ float InformationGainKernel::AccumulateLearned(const float* reward_p, const floa
   return entropy_sum;
 }
 
-}  // namespace learner::internal
+}  // namespace scalestudy::learner::internal

@@ -9,7 +9,7 @@
 #include "learner/probability_table.h"
 #include "learner/trajectory_set.h"
 
-namespace learner::internal {
+namespace scalestudy::learner::internal {
 
 // Precomputes, for one posterior, the rewards of every trajectory under every sample and the
 // per-sample scale 1 / (alpha delta), then scores pairs with the model's ProbabilityTable; when
@@ -104,6 +104,6 @@ class InformationGainKernel {
   double geometric_mean_sigma2_ = 0.0;
 };
 
-}  // namespace learner::internal
+}  // namespace scalestudy::learner::internal
 
 #endif  // LEARNER_SRC_INFORMATION_GAIN_KERNEL_H_

@@ -2,7 +2,7 @@
 
 #include "learner/metrics.h"
 
-namespace learner {
+namespace scalestudy::learner {
 
 base::StatusOr<std::vector<IterationMetrics>> RunLearning(
     const TrajectorySet& set, const FeedbackModel& model, const QuerySelector& selector,
@@ -40,4 +40,4 @@ base::StatusOr<std::vector<IterationMetrics>> RunLearning(
   return history;
 }
 
-}  // namespace learner
+}  // namespace scalestudy::learner

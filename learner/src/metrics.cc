@@ -5,7 +5,7 @@
 #include <limits>
 #include <vector>
 
-namespace learner {
+namespace scalestudy::learner {
 
 double Alignment(const Vector& w_hat, const Vector& w_true) {
   const double norms = w_hat.norm() * w_true.norm();
@@ -50,4 +50,4 @@ double ValidationLogLikelihood(const TrajectorySet& set, const FeedbackModel& mo
   return ValidationLogLikelihood(set, posterior, std::span(&part, 1));
 }
 
-}  // namespace learner
+}  // namespace scalestudy::learner

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-namespace learner {
+namespace scalestudy::learner {
 
 struct SamplerScratch::Buffers {
   // The answers in the form the likelihood needs: feature differences phi_P - phi_Q (the first K
@@ -637,4 +637,4 @@ base::Status PosteriorSampler::SampleInto(std::span<const ModelledAnswer> answer
   return base::Status::Ok();
 }
 
-}  // namespace learner
+}  // namespace scalestudy::learner

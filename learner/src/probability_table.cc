@@ -7,7 +7,7 @@
 
 #include "learner/feedback_model.h"
 
-namespace learner {
+namespace scalestudy::learner {
 namespace {
 
 constexpr int kAlignFloats = 16;  // 64 bytes
@@ -95,4 +95,4 @@ ProbabilityTable ProbabilityTable::Build(const FeedbackModel& model, double sigm
   return table;
 }
 
-}  // namespace learner
+}  // namespace scalestudy::learner

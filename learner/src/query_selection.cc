@@ -9,7 +9,7 @@
 
 #include "information_gain_kernel.h"
 
-namespace learner {
+namespace scalestudy::learner {
 
 struct SelectionScratch::Buffers {
   // The kernel of the selector numbered `kernel_owner` (numbers are never reused, so a kernel of
@@ -296,4 +296,4 @@ double InformationGain(const TrajectorySet& set, const FeedbackModel& model,
   return kernel.Score(p, q);
 }
 
-}  // namespace learner
+}  // namespace scalestudy::learner

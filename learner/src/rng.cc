@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-namespace learner {
+namespace scalestudy::learner {
 namespace {
 
 std::uint64_t SplitMix64(std::uint64_t& state) {
@@ -81,4 +81,4 @@ std::uint64_t DeriveSeed(std::uint64_t base, std::initializer_list<std::uint64_t
   return seed;
 }
 
-}  // namespace learner
+}  // namespace scalestudy::learner

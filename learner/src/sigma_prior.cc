@@ -4,7 +4,7 @@
 #include <limits>
 #include <string>
 
-namespace learner {
+namespace scalestudy::learner {
 
 base::Status SigmaPrior::Validate() const {
   if (!(min >= 1e-3 && min <= 100.0))
@@ -27,4 +27,4 @@ double SigmaPrior::SampleLog(Rng& rng) const {
   return lo + (hi - lo) * rng.Uniform();
 }
 
-}  // namespace learner
+}  // namespace scalestudy::learner

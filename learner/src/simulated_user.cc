@@ -2,7 +2,7 @@
 
 #include "learner/feedback_model.h"
 
-namespace learner {
+namespace scalestudy::learner {
 
 SimulatedUser::SimulatedUser(const TrajectorySet& set, Vector w_true, double alpha, double sigma)
     : set_(set),
@@ -21,4 +21,4 @@ int SimulatedUser::AnswerLevel(int p, int q, const SliderScale& scale, Rng& rng)
   return scale.NearestLevel(NoiselessPsi(p, q) + noise);
 }
 
-}  // namespace learner
+}  // namespace scalestudy::learner

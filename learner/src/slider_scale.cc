@@ -3,7 +3,7 @@
 #include <cmath>
 #include <limits>
 
-namespace learner {
+namespace scalestudy::learner {
 
 base::StatusOr<SliderScale> SliderScale::Create(double epsilon) {
   if (!(epsilon > 0.0 && epsilon <= 2.0)) {
@@ -52,4 +52,4 @@ double SliderScale::BinUpper(int k) const {
   return Level(k) + epsilon_ / 2.0;
 }
 
-}  // namespace learner
+}  // namespace scalestudy::learner

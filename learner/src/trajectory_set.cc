@@ -6,7 +6,7 @@
 #include <sstream>
 #include <unordered_set>
 
-namespace learner {
+namespace scalestudy::learner {
 namespace {
 
 std::string Location(std::string_view source, int line, int column) {
@@ -192,4 +192,4 @@ base::StatusOr<TrajectorySet> LoadTrajectorySetCsv(const std::string& path) {
   return ParseTrajectorySetCsv(buffer.str(), path);
 }
 
-}  // namespace learner
+}  // namespace scalestudy::learner

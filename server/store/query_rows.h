@@ -16,7 +16,7 @@ inline std::optional<std::string> OptionalText(const Statement& s, int column) {
   return s.ColumnText(column);
 }
 
-// A stored word read back into its enum (study/vocabulary.h); a word the vocabulary does not
+// A stored word read back into its enum (vocabulary/vocabulary.h); a word the vocabulary does not
 // know means the database was changed outside the server (the schema's CHECKs allow only known
 // words).
 template <typename Parse>

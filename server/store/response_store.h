@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "store/database.h"
-#include "study/vocabulary.h"
+#include "vocabulary/vocabulary.h"
 
 namespace scalestudy::store {
 

@@ -3,7 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "store/participant_timing.h"
-#include "study/vocabulary.h"
+#include "vocabulary/vocabulary.h"
 
 namespace scalestudy::store {
 

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "base/status.h"
-#include "study/vocabulary.h"
+#include "vocabulary/vocabulary.h"
 
 namespace scalestudy::study {
 

@@ -16,7 +16,7 @@
 #include "learner/posterior.h"
 #include "learner/sigma_prior.h"
 #include "study/analysis_plan.h"
-#include "study/vocabulary.h"
+#include "vocabulary/vocabulary.h"
 
 namespace scalestudy::study {
 

@@ -82,7 +82,7 @@ class Node {
     out = n.value_.get<bool>();
     return Status::Ok();
   }
-  // A word of the vocabulary (study/vocabulary.h), read with its Parse function.
+  // A word of the vocabulary (vocabulary/vocabulary.h), read with its Parse function.
   template <typename Enum, typename Parse>
   Status ReadWord(Enum& out, const std::string& key, bool required, Parse parse) const {
     std::string word;
@@ -173,9 +173,9 @@ class Node {
 
 }  // namespace scalestudy::study::protocol_parsing
 
-#define SCALESTUDY_RETURN_IF_ERROR(expr)                 \
-  do {                                                   \
-    if (::base::Status _s = (expr); !_s.ok()) return _s; \
+#define SCALESTUDY_RETURN_IF_ERROR(expr)                             \
+  do {                                                               \
+    if (::scalestudy::base::Status _s = (expr); !_s.ok()) return _s; \
   } while (false)
 
 #endif  // SERVER_STUDY_PROTOCOL_NODE_H_

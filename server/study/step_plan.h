@@ -9,7 +9,7 @@
 
 #include "base/status.h"
 #include "study/protocol.h"
-#include "study/vocabulary.h"
+#include "vocabulary/vocabulary.h"
 
 namespace scalestudy::study {
 

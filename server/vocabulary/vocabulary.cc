@@ -1,4 +1,4 @@
-#include "study/vocabulary.h"
+#include "vocabulary/vocabulary.h"
 
 #include <span>
 #include <string>

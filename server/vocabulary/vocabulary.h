@@ -6,8 +6,8 @@
 //
 // The store sees this header (its rows carry these enums and convert at the SQL boundary); it
 // depends on base/ only.
-#ifndef SERVER_STUDY_VOCABULARY_H_
-#define SERVER_STUDY_VOCABULARY_H_
+#ifndef SERVER_VOCABULARY_VOCABULARY_H_
+#define SERVER_VOCABULARY_VOCABULARY_H_
 
 #include <string>
 #include <string_view>
@@ -104,4 +104,4 @@ std::vector<std::string> WordsOf();
 
 }  // namespace scalestudy::study
 
-#endif  // SERVER_STUDY_VOCABULARY_H_
+#endif  // SERVER_VOCABULARY_VOCABULARY_H_

@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-namespace base {
+namespace scalestudy::base {
 namespace {
 
 TEST(StatusTest, OkHasNoCodeFieldOrMessage) {
@@ -42,4 +42,4 @@ TEST(StatusTest, StatusOrHoldsAValueOrTheError) {
 }
 
 }  // namespace
-}  // namespace base
+}  // namespace scalestudy::base

@@ -8,7 +8,7 @@
 #include "environments/driver_set.h"
 #include "learner/rng.h"
 
-namespace environments {
+namespace scalestudy::environments {
 namespace {
 
 constexpr double kStraight = std::numbers::pi / 2;
@@ -131,4 +131,4 @@ TEST(DriverSetTest, OriginalVariantHasFourFeatures) {
 }
 
 }  // namespace
-}  // namespace environments
+}  // namespace scalestudy::environments

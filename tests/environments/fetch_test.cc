@@ -5,7 +5,7 @@
 #include <cmath>
 #include <set>
 
-namespace environments {
+namespace scalestudy::environments {
 namespace {
 
 TEST(FetchSetTest, HundredTwentyDistinctBalancedRows) {
@@ -75,4 +75,4 @@ TEST(FetchHitTest, MatchesTheDocumentedGeometry) {
 }
 
 }  // namespace
-}  // namespace environments
+}  // namespace scalestudy::environments

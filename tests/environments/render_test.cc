@@ -12,7 +12,7 @@
 #include "environments/renderers.h"
 #include "environments/video_writer.h"
 
-namespace environments {
+namespace scalestudy::environments {
 namespace {
 
 TEST(CanvasTest, ShapesCoverTheirPixels) {
@@ -129,4 +129,4 @@ TEST(FetchFrameTest, HitIsVisibleFromTheFirstContact) {
 }
 
 }  // namespace
-}  // namespace environments
+}  // namespace scalestudy::environments

@@ -8,7 +8,7 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);
-  auto set = learner::ParseTrajectorySetCsv(text, "fuzz.csv");
+  auto set = scalestudy::learner::ParseTrajectorySetCsv(text, "fuzz.csv");
   if (set.ok() && (set->size() < 2 || set->dimension() < 1)) __builtin_trap();  // the contract
   if (!set.ok() && set.status().message().empty()) __builtin_trap();
   return 0;

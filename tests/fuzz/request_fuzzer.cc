@@ -33,10 +33,10 @@ struct Fixture {
     protocol = study::LoadProtocol(source).value();
     protocol.allow_withdrawal = true;
     // Any small set: the bodies do not depend on the trajectories.
-    learner::Matrix features = learner::Matrix::Random(12, 3);
+    scalestudy::learner::Matrix features = scalestudy::learner::Matrix::Random(12, 3);
     std::vector<std::string> ids;
     for (int i = 0; i < 12; ++i) ids.push_back("t" + std::to_string(i));
-    auto set = learner::TrajectorySet::Create(features, {"a", "b", "c"}, ids).value();
+    auto set = scalestudy::learner::TrajectorySet::Create(features, {"a", "b", "c"}, ids).value();
     const std::string dir =
         std::filesystem::temp_directory_path() / ("scalestudy_fuzz_" + std::to_string(::getpid()));
     std::filesystem::remove_all(dir);
@@ -61,13 +61,13 @@ Fixture& TheFixture() {
 }
 
 // Every refusal has a code and says why.
-void ExpectExplained(const base::Status& status) {
+void ExpectExplained(const scalestudy::base::Status& status) {
   if (!status.ok() && status.message().empty()) __builtin_trap();
 }
 template <typename T>
-void ExpectParsedOrField(const base::StatusOr<T>& parsed) {
+void ExpectParsedOrField(const scalestudy::base::StatusOr<T>& parsed) {
   ExpectExplained(parsed.status());
-  if (!parsed.ok() && parsed.status().code() != base::StatusCode::kInvalidArgument)
+  if (!parsed.ok() && parsed.status().code() != scalestudy::base::StatusCode::kInvalidArgument)
     __builtin_trap();  // a participant's response is refused as an invalid argument
 }
 

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-namespace learner {
+namespace scalestudy::learner {
 namespace {
 
 // Speed around 1 m/s beside energy around 100 J, and a constant feature.
@@ -72,4 +72,4 @@ TEST(FeatureScalingTest, WordsRoundTrip) {
 }
 
 }  // namespace
-}  // namespace learner
+}  // namespace scalestudy::learner

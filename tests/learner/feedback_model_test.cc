@@ -10,7 +10,7 @@
 
 #include "test_util.h"
 
-namespace learner {
+namespace scalestudy::learner {
 namespace {
 
 using testing::NormalPdf;
@@ -204,4 +204,4 @@ TEST(PsiTest, FollowsEquationSevenAndNeverDividesByZero) {
 }
 
 }  // namespace
-}  // namespace learner
+}  // namespace scalestudy::learner

@@ -8,7 +8,7 @@
 #include "learner/simulated_user.h"
 #include "test_util.h"
 
-namespace learner {
+namespace scalestudy::learner {
 namespace {
 
 using testing::BruteForceMutualInformation;
@@ -238,9 +238,9 @@ TEST(QueryStrategyTest, NamesRoundTrip) {
 }
 
 }  // namespace
-}  // namespace learner
+}  // namespace scalestudy::learner
 
-namespace learner {
+namespace scalestudy::learner {
 namespace {
 
 // Differences and delta(w) do not depend on a common offset of the features; the
@@ -261,4 +261,4 @@ TEST(InformationGainRobustnessTest, LargeFeatureOffsetsDoNotChangeTheGain) {
 }
 
 }  // namespace
-}  // namespace learner
+}  // namespace scalestudy::learner

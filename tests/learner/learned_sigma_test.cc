@@ -14,7 +14,7 @@
 #include "learner/simulated_user.h"
 #include "test_util.h"
 
-namespace learner {
+namespace scalestudy::learner {
 namespace {
 
 constexpr SigmaPrior kPrior{0.05, 1.0};
@@ -232,4 +232,4 @@ TEST(LearnedSigmaTest, RecoversTheNoiseOfASimulatedUser) {
 }
 
 }  // namespace
-}  // namespace learner
+}  // namespace scalestudy::learner

@@ -4,7 +4,7 @@
 #include "learner/learning_run.h"
 #include "learner/metrics.h"
 
-namespace learner {
+namespace scalestudy::learner {
 namespace {
 
 // The paper's core claim in miniature: with d = 4 and sigma = 0.1, 30 information-gain scale
@@ -57,4 +57,4 @@ TEST(LearningTest, RunsAreDeterministicForASeed) {
 }
 
 }  // namespace
-}  // namespace learner
+}  // namespace scalestudy::learner

@@ -7,7 +7,7 @@
 #include "learner/query_selection.h"
 #include "test_util.h"
 
-namespace learner {
+namespace scalestudy::learner {
 namespace {
 
 Posterior SamplesWithDensities(const TrajectorySet& set, int m, std::uint64_t seed) {
@@ -105,4 +105,4 @@ TEST(RandomQueryTest, DistinctUniformAndSeeded) {
 }
 
 }  // namespace
-}  // namespace learner
+}  // namespace scalestudy::learner

@@ -6,7 +6,7 @@
 
 #include "test_util.h"
 
-namespace learner {
+namespace scalestudy::learner {
 namespace {
 
 TEST(AlignmentTest, IsTheCosine) {
@@ -110,4 +110,4 @@ TEST(ValidationLogLikelihoodTest, StableWhenEveryLikelihoodUnderflows) {
 }
 
 }  // namespace
-}  // namespace learner
+}  // namespace scalestudy::learner

@@ -65,7 +65,7 @@ int posix_memalign(void** out, std::size_t alignment, std::size_t size) {
 void free(void* pointer) { __libc_free(pointer); }
 }
 
-namespace learner {
+namespace scalestudy::learner {
 namespace {
 
 // Allocations made by `f`.
@@ -129,4 +129,4 @@ TEST(NoAllocationTest, TwentyAnswersToNextQueriesAllocateNothingAfterWarmUp) {
 }
 
 }  // namespace
-}  // namespace learner
+}  // namespace scalestudy::learner

@@ -8,7 +8,7 @@
 #include "learner/simulated_user.h"
 #include "test_util.h"
 
-namespace learner {
+namespace scalestudy::learner {
 namespace {
 
 struct Moments {
@@ -344,4 +344,4 @@ TEST(PosteriorSummaryTest, StandardDeviationsAreTheSampleOnesComputedByHand) {
 }
 
 }  // namespace
-}  // namespace learner
+}  // namespace scalestudy::learner

@@ -12,7 +12,7 @@
 #include "learner/query_selection.h"
 #include "learner/simulated_user.h"
 
-namespace learner {
+namespace scalestudy::learner {
 namespace {
 
 struct Errors {
@@ -119,4 +119,4 @@ TEST(ResampleMoveTest, UpdatesFromThePreviousPosteriorUnlessItFitsTooPoorly) {
 }
 
 }  // namespace
-}  // namespace learner
+}  // namespace scalestudy::learner

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-namespace learner {
+namespace scalestudy::learner {
 namespace {
 
 TEST(RngTest, SameSeedSameStream) {
@@ -58,4 +58,4 @@ TEST(RngTest, DerivedSeedsDependOnThePath) {
 }
 
 }  // namespace
-}  // namespace learner
+}  // namespace scalestudy::learner

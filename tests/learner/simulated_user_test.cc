@@ -5,7 +5,7 @@
 #include "learner/feedback_model.h"
 #include "test_util.h"
 
-namespace learner {
+namespace scalestudy::learner {
 namespace {
 
 TEST(SimulatedUserTest, NoiselessPsiFollowsEquationSeven) {
@@ -46,4 +46,4 @@ TEST(SimulatedUserTest, AnswerFrequenciesMatchTheModel) {
 }
 
 }  // namespace
-}  // namespace learner
+}  // namespace scalestudy::learner

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-namespace learner {
+namespace scalestudy::learner {
 namespace {
 
 TEST(SliderScaleTest, LevelCountsMatchThePaper) {
@@ -63,4 +63,4 @@ TEST(SliderScaleTest, RejectsStepsThatDoNotDivideTwo) {
 }
 
 }  // namespace
-}  // namespace learner
+}  // namespace scalestudy::learner

@@ -12,7 +12,7 @@
 #include "learner/rng.h"
 #include "learner/trajectory_set.h"
 
-namespace learner::testing {
+namespace scalestudy::learner::testing {
 
 // Composite Simpson's rule on [a, b] with `intervals` (even) sub-intervals.
 inline double Simpson(const std::function<double(double)>& f, double a, double b,
@@ -82,6 +82,6 @@ inline double BruteForceMutualInformation(const TrajectorySet& set, const Feedba
   return information;
 }
 
-}  // namespace learner::testing
+}  // namespace scalestudy::learner::testing
 
 #endif  // TESTS_LEARNER_TEST_UTIL_H_

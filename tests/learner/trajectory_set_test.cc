@@ -4,7 +4,7 @@
 
 #include <filesystem>
 
-namespace learner {
+namespace scalestudy::learner {
 namespace {
 
 TEST(TrajectorySetCsvTest, ParsesWithAnIdColumn) {
@@ -96,4 +96,4 @@ TEST(TrajectorySetCsvTest, ReferenceFeatureSetsLoad) {
 }
 
 }  // namespace
-}  // namespace learner
+}  // namespace scalestudy::learner

@@ -1,6 +1,6 @@
 // The vocabulary: every word parses back to its enum, unknown words name the known ones, and the
 // algorithms' words are the learner's.
-#include "study/vocabulary.h"
+#include "vocabulary/vocabulary.h"
 
 #include <gtest/gtest.h>
 

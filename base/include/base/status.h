@@ -11,7 +11,7 @@
 #include <utility>
 #include <variant>
 
-namespace base {
+namespace scalestudy::base {
 
 enum class StatusCode {
   kOk,
@@ -116,6 +116,6 @@ class [[nodiscard]] StatusOr {
   std::variant<T, Status> state_;
 };
 
-}  // namespace base
+}  // namespace scalestudy::base
 
 #endif  // BASE_STATUS_H_

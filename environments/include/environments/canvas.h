@@ -7,7 +7,7 @@
 #include <string_view>
 #include <vector>
 
-namespace environments {
+namespace scalestudy::environments {
 
 struct Color {
   std::uint8_t r = 0, g = 0, b = 0;
@@ -49,6 +49,6 @@ class Canvas {
   std::vector<std::uint8_t> pixels_;
 };
 
-}  // namespace environments
+}  // namespace scalestudy::environments
 
 #endif  // ENVIRONMENTS_CANVAS_H_

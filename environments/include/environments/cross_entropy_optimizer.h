@@ -12,7 +12,7 @@
 #include "learner/rng.h"
 #include "learner/types.h"
 
-namespace environments {
+namespace scalestudy::environments {
 
 struct CrossEntropyOptions {
   int population = 64;  // samples per iteration
@@ -34,6 +34,6 @@ OptimizationResult MaximizeCrossEntropy(const std::function<double(const learner
                                         int dimension, double lower, double upper,
                                         const CrossEntropyOptions& options, learner::Rng& rng);
 
-}  // namespace environments
+}  // namespace scalestudy::environments
 
 #endif  // ENVIRONMENTS_CROSS_ENTROPY_OPTIMIZER_H_

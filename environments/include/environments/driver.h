@@ -16,7 +16,7 @@
 
 #include "learner/types.h"
 
-namespace environments {
+namespace scalestudy::environments {
 
 struct CarState {
   double x = 0.0;      // across the road
@@ -74,6 +74,6 @@ const std::vector<std::string>& DriverFeatureNames(DriverVariant variant);
 // dx, dy are robot minus other car. y(0) is the start position.
 learner::Vector DriverFeatures(const std::vector<DriverStep>& steps, DriverVariant variant);
 
-}  // namespace environments
+}  // namespace scalestudy::environments
 
 #endif  // ENVIRONMENTS_DRIVER_H_

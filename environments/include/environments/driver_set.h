@@ -11,7 +11,7 @@
 #include "environments/driver.h"
 #include "learner/trajectory_set.h"
 
-namespace environments {
+namespace scalestudy::environments {
 
 struct DriverSetOptions {
   int size = 200;  // N trajectories kept
@@ -33,6 +33,6 @@ struct DriverSet {
 // Deterministic for the options. An error if N distinct trajectories cannot be found.
 base::StatusOr<DriverSet> GenerateDriverSet(const DriverSetOptions& options);
 
-}  // namespace environments
+}  // namespace scalestudy::environments
 
 #endif  // ENVIRONMENTS_DRIVER_SET_H_

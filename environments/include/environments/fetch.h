@@ -26,7 +26,7 @@
 #include "base/status.h"
 #include "learner/trajectory_set.h"
 
-namespace environments {
+namespace scalestudy::environments {
 
 enum class Drink { kOrangeJuice = 0, kWater = 1, kMilk = 2 };
 std::string ToString(Drink drink);
@@ -69,6 +69,6 @@ struct FetchSet {
 // seed). size must be a multiple of 12 in [12, 192].
 base::StatusOr<FetchSet> GenerateFetchSet(int size = 120, std::uint64_t seed = 1);
 
-}  // namespace environments
+}  // namespace scalestudy::environments
 
 #endif  // ENVIRONMENTS_FETCH_H_

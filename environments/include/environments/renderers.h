@@ -10,7 +10,7 @@
 #include "environments/driver.h"
 #include "environments/fetch.h"
 
-namespace environments {
+namespace scalestudy::environments {
 
 inline constexpr int kVideoWidth = 640;
 inline constexpr int kVideoHeight = 360;
@@ -33,6 +33,6 @@ base::Status RenderDriverVideo(const std::vector<DriverStep>& rollout, const std
 base::Status RenderFetchVideo(const FetchTrajectory& t, const std::string& mp4_path,
                               const std::string& poster_path);
 
-}  // namespace environments
+}  // namespace scalestudy::environments
 
 #endif  // ENVIRONMENTS_RENDERERS_H_

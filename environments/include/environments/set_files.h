@@ -10,7 +10,7 @@
 #include "environments/driver_set.h"
 #include "environments/fetch.h"
 
-namespace environments {
+namespace scalestudy::environments {
 
 // dir/features.csv (id + features), dir/controls.csv (id + steer_k, acceleration_k),
 // dir/weights.csv (the weights each trajectory was optimised for), dir/states.csv (id, step,
@@ -41,6 +41,6 @@ base::StatusOr<std::string> ReadEnvironmentName(const std::string& dir);
 // The features CSV alone, as the learner's loader reads it.
 base::Status WriteFeaturesCsv(const learner::TrajectorySet& set, const std::string& path);
 
-}  // namespace environments
+}  // namespace scalestudy::environments
 
 #endif  // ENVIRONMENTS_SET_FILES_H_

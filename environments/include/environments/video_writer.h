@@ -10,7 +10,7 @@
 #include "base/status.h"
 #include "environments/canvas.h"
 
-namespace environments {
+namespace scalestudy::environments {
 
 // OK if an ffmpeg executable answers; otherwise an error that says how to install it.
 base::Status CheckFfmpeg();
@@ -46,6 +46,6 @@ class VideoWriter {
   bool poster_written_ = false;
 };
 
-}  // namespace environments
+}  // namespace scalestudy::environments
 
 #endif  // ENVIRONMENTS_VIDEO_WRITER_H_

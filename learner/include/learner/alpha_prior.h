@@ -4,7 +4,7 @@
 
 #include "learner/rng.h"
 
-namespace learner {
+namespace scalestudy::learner {
 
 // A prior density over alpha with support within (0, 1]. Implementations are immutable and
 // thread-safe.
@@ -24,6 +24,6 @@ class UniformAlphaPrior final : public AlphaPrior {
   double Sample(Rng& rng) const override;
 };
 
-}  // namespace learner
+}  // namespace scalestudy::learner
 
 #endif  // LEARNER_ALPHA_PRIOR_H_

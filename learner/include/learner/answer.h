@@ -2,7 +2,7 @@
 #ifndef LEARNER_ANSWER_H_
 #define LEARNER_ANSWER_H_
 
-namespace learner {
+namespace scalestudy::learner {
 
 // The user was shown trajectories p (first, left, "A") and q (second, right, "B"), indices into
 // the TrajectorySet, and answered the slider level with index `level` (see SliderScale).
@@ -12,6 +12,6 @@ struct Answer {
   int level = 0;
 };
 
-}  // namespace learner
+}  // namespace scalestudy::learner
 
 #endif  // LEARNER_ANSWER_H_

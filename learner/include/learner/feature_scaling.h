@@ -14,7 +14,7 @@
 #include "base/status.h"
 #include "learner/trajectory_set.h"
 
-namespace learner {
+namespace scalestudy::learner {
 
 enum class FeatureScaling {
   kNone,    // the features as given
@@ -37,6 +37,6 @@ std::vector<double> FeatureSpreads(const TrajectorySet& set);
 // features spread at all.
 double FeatureSpreadRatio(const TrajectorySet& set);
 
-}  // namespace learner
+}  // namespace scalestudy::learner
 
 #endif  // LEARNER_FEATURE_SCALING_H_

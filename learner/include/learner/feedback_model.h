@@ -16,7 +16,7 @@
 #include "learner/sigma_prior.h"
 #include "learner/slider_scale.h"
 
-namespace learner {
+namespace scalestudy::learner {
 
 // Noiseless scale feedback (eq. 7): psi = clip(reward_gap / (alpha * max_reward_gap), -1, 1),
 // where reward_gap = r(P, w) - r(Q, w) and max_reward_gap = delta(w) >= 0.
@@ -102,6 +102,6 @@ class FeedbackModel {
   std::shared_ptr<const Tables> tables_;
 };
 
-}  // namespace learner
+}  // namespace scalestudy::learner
 
 #endif  // LEARNER_FEEDBACK_MODEL_H_

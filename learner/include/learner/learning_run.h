@@ -16,7 +16,7 @@
 #include "learner/simulated_user.h"
 #include "learner/trajectory_set.h"
 
-namespace learner {
+namespace scalestudy::learner {
 
 struct LearningRunConfig {
   int iterations = 20;  // K
@@ -42,6 +42,6 @@ base::StatusOr<std::vector<IterationMetrics>> RunLearning(
     const SimulatedUser& user, const FeedbackModel& validation_model,
     std::span<const Answer> validation, const LearningRunConfig& config, Rng& rng);
 
-}  // namespace learner
+}  // namespace scalestudy::learner
 
 #endif  // LEARNER_LEARNING_RUN_H_

@@ -10,7 +10,7 @@
 #include "learner/trajectory_set.h"
 #include "learner/types.h"
 
-namespace learner {
+namespace scalestudy::learner {
 
 // Alignment = w_hat . w_true / (|w_hat| |w_true|), the cosine similarity; 0 if either is 0.
 double Alignment(const Vector& w_hat, const Vector& w_true);
@@ -40,6 +40,6 @@ double ValidationLogLikelihood(const TrajectorySet& set, const Posterior& poster
 double ValidationLogLikelihood(const TrajectorySet& set, const FeedbackModel& model,
                                const Posterior& posterior, std::span<const Answer> validation);
 
-}  // namespace learner
+}  // namespace scalestudy::learner
 
 #endif  // LEARNER_METRICS_H_

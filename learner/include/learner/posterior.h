@@ -15,7 +15,7 @@
 #include "learner/trajectory_set.h"
 #include "learner/types.h"
 
-namespace learner {
+namespace scalestudy::learner {
 
 struct PosteriorSample {
   Vector w;                    // on the unit sphere (psi is invariant to the scale of w)
@@ -167,6 +167,6 @@ class PosteriorSampler {
   Eigen::MatrixXf centred_features_;
 };
 
-}  // namespace learner
+}  // namespace scalestudy::learner
 
 #endif  // LEARNER_POSTERIOR_H_

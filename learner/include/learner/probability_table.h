@@ -5,7 +5,7 @@
 #include <cstddef>
 #include <vector>
 
-namespace learner {
+namespace scalestudy::learner {
 
 class FeedbackModel;
 
@@ -52,6 +52,6 @@ struct ProbabilityTable {
   std::vector<float> storage_;  // cells x block_size floats, plus alignment slack
 };
 
-}  // namespace learner
+}  // namespace scalestudy::learner
 
 #endif  // LEARNER_PROBABILITY_TABLE_H_

@@ -16,7 +16,7 @@
 #include "learner/rng.h"
 #include "learner/trajectory_set.h"
 
-namespace learner {
+namespace scalestudy::learner {
 
 enum class QueryStrategy {
   kInformationGain,  // eq. 13 (estimated as in eq. 16 over the posterior samples)
@@ -89,6 +89,6 @@ Query RandomQuery(const TrajectorySet& set, Rng& rng);
 double InformationGain(const TrajectorySet& set, const FeedbackModel& model,
                        const Posterior& posterior, int p, int q);
 
-}  // namespace learner
+}  // namespace scalestudy::learner
 
 #endif  // LEARNER_QUERY_SELECTION_H_

@@ -10,7 +10,7 @@
 
 #include "learner/types.h"
 
-namespace learner {
+namespace scalestudy::learner {
 
 // xoshiro256** seeded through splitmix64. Not thread-safe: one Rng per thread or per task.
 class Rng {
@@ -37,6 +37,6 @@ class Rng {
 // so that parallel work can be seeded without depending on scheduling order.
 std::uint64_t DeriveSeed(std::uint64_t base, std::initializer_list<std::uint64_t> path);
 
-}  // namespace learner
+}  // namespace scalestudy::learner
 
 #endif  // LEARNER_RNG_H_

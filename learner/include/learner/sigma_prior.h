@@ -6,7 +6,7 @@
 #include "base/status.h"
 #include "learner/rng.h"
 
-namespace learner {
+namespace scalestudy::learner {
 
 // sigma log-uniform on [min, max]: log sigma uniform on [log min, log max]. The sampler moves
 // log sigma, so the density below is that of log sigma.
@@ -24,6 +24,6 @@ struct SigmaPrior {
   bool operator==(const SigmaPrior&) const = default;
 };
 
-}  // namespace learner
+}  // namespace scalestudy::learner
 
 #endif  // LEARNER_SIGMA_PRIOR_H_

@@ -7,7 +7,7 @@
 #include "learner/trajectory_set.h"
 #include "learner/types.h"
 
-namespace learner {
+namespace scalestudy::learner {
 
 // Hidden preferences w* (any non-zero scale), saturation alpha* in (0, 1] and noise sigma >= 0.
 // Holds a reference to the set, which must outlive the user.
@@ -32,6 +32,6 @@ class SimulatedUser {
   double delta_;
 };
 
-}  // namespace learner
+}  // namespace scalestudy::learner
 
 #endif  // LEARNER_SIMULATED_USER_H_

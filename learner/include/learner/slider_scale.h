@@ -6,7 +6,7 @@
 
 #include "base/status.h"
 
-namespace learner {
+namespace scalestudy::learner {
 
 // Levels mu_k = -1 + k * epsilon, k = 0 .. L-1, L = 2 / epsilon + 1, spanning [-1, 1]:
 // epsilon = 0.1 gives the 21-level scale, epsilon = 1 soft choice {-1, 0, 1}, epsilon = 2 strict
@@ -38,6 +38,6 @@ class SliderScale {
   int num_levels_;
 };
 
-}  // namespace learner
+}  // namespace scalestudy::learner
 
 #endif  // LEARNER_SLIDER_SCALE_H_

@@ -9,7 +9,7 @@
 #include "base/status.h"
 #include "learner/types.h"
 
-namespace learner {
+namespace scalestudy::learner {
 
 // Immutable N x d feature matrix phi (row i is phi(P_i)) with feature names and trajectory ids.
 // Rewards are linear in the features: r(P_i, w) = phi.row(i) . w (paper eq. 1).
@@ -60,6 +60,6 @@ base::StatusOr<TrajectorySet> ParseTrajectorySetCsv(std::string_view text,
 // Reads and parses the file at `path` (the learner's only file I/O).
 base::StatusOr<TrajectorySet> LoadTrajectorySetCsv(const std::string& path);
 
-}  // namespace learner
+}  // namespace scalestudy::learner
 
 #endif  // LEARNER_TRAJECTORY_SET_H_

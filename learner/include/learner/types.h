@@ -4,12 +4,12 @@
 
 #include <Eigen/Dense>
 
-namespace learner {
+namespace scalestudy::learner {
 
 using Vector = Eigen::VectorXd;
 // Row-major so that one trajectory's features (a row) are contiguous.
 using Matrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-}  // namespace learner
+}  // namespace scalestudy::learner
 
 #endif  // LEARNER_TYPES_H_

@@ -1,5 +1,5 @@
-// A kind of step (study/vocabulary.h's StepKind) as one object: what the page is given when the
-// step is shown (Payload) and what an answer to it stores (Accept). The engine keeps only the
+// A kind of step (StepKind, vocabulary/vocabulary.h) as one object: what the page is given when
+// the step is shown (Payload) and what an answer to it stores (Accept). The engine keeps only the
 // generic flow (docs/architecture.md, "Step types"): it finds the step, handles retries and
 // conflicts, waits for a learning slot when a step asks for its posterior, and writes the step's
 // rows in one transaction with the next step.
@@ -22,7 +22,7 @@
 #include "study/session.h"
 #include "study/step_plan.h"
 #include "study/study_context.h"
-#include "study/vocabulary.h"
+#include "vocabulary/vocabulary.h"
 
 namespace scalestudy::study {
 
