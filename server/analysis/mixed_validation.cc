@@ -99,10 +99,10 @@ base::StatusOr<std::vector<ParticipantMeasures>> MeasureOnMixedValidation(
         complete = false;
         break;
       }
-      validation.push_back(
-          {&learner.model(index), std::span<const learner::Answer>(list).subspan(
-                                      static_cast<size_t>(part.first - 1),
-                                      static_cast<size_t>(part.last - part.first + 1))});
+      validation.push_back({&learner.model(study::BlockIndex(index)),
+                            std::span<const learner::Answer>(list).subspan(
+                                static_cast<size_t>(part.first - 1),
+                                static_cast<size_t>(part.last - part.first + 1))});
     }
     if (!complete) continue;
     ParticipantMeasures measures;
@@ -115,12 +115,12 @@ base::StatusOr<std::vector<ParticipantMeasures>> MeasureOnMixedValidation(
       const auto& list = answers[static_cast<int>(index)];
       if (static_cast<int>(list.size()) < spec.learn_from) continue;
       // A block with a prior starts from that block's final posterior (all its answers).
-      const int position = position_of[static_cast<int>(index)];
-      auto start =
-          learner.StartOf(participant.block_order, participant.seed, position, by_position);
+      const study::SeedPath path{participant.seed,
+                                 study::BlockPosition(position_of[static_cast<int>(index)])};
+      auto start = learner.StartOf(participant.block_order, path, by_position);
       if (!start.ok()) return start.status();
       auto posterior = learner.Replay(
-          static_cast<int>(index), participant.seed, position,
+          study::BlockIndex(static_cast<int>(index)), path,
           std::span<const learner::Answer>(list).first(static_cast<size_t>(spec.learn_from)),
           *start);
       if (!posterior.ok()) return posterior.status();

@@ -165,7 +165,8 @@ base::StatusOr<ParticipantMeasures> MeasureParticipant(
   for (int position = 0; position < positions; ++position) {
     if (block_at(position)->role != study::BlockRole::kValidation) continue;
     validation_complete &= complete(position);
-    validation.push_back({&learner.model(participant.block_order[position]), answers[position]});
+    validation.push_back(
+        {&learner.model(study::BlockIndex(participant.block_order[position])), answers[position]});
   }
 
   for (int position = 0; position < positions; ++position) {
@@ -187,10 +188,11 @@ base::StatusOr<ParticipantMeasures> MeasureParticipant(
       }
     }
     if (!posterior) {
-      auto start = learner.StartOf(participant.block_order, participant.seed, position, answers);
+      const study::SeedPath path{participant.seed, study::BlockPosition(position)};
+      auto start = learner.StartOf(participant.block_order, path, answers);
       if (!start.ok()) return start.status();
       auto replayed =
-          learner.Replay(block_index, participant.seed, position, answers[position], *start);
+          learner.Replay(study::BlockIndex(block_index), path, answers[position], *start);
       if (!replayed.ok()) return replayed.status();
       posterior = std::move(replayed).value();
     }

@@ -1,5 +1,7 @@
 #include "http/api_error.h"
 
+#include "study/current_step_detail.h"
+
 namespace scalestudy::http {
 
 int HttpStatusOf(base::StatusCode code) {
@@ -32,12 +34,12 @@ void SendJson(Response& res, int status, const nlohmann::json& body) {
 
 void SendStatus(Response& res, const base::Status& error) {
   const int status = HttpStatusOf(error.code());
-  if (error.detail().empty()) return SendError(res, status, error.field(), error.message());
-  // With detail (a conflict's current step): the detail's members beside "error".
-  nlohmann::json body = nlohmann::json::parse(error.detail(), nullptr, false);
-  if (!body.is_object()) body = nlohmann::json::object();
-  body["error"] = {{"field", error.field()}, {"message", error.message()}};
-  SendJson(res, status, body);
+  const auto* current = error.detail<study::CurrentStepDetail>();
+  if (current == nullptr) return SendError(res, status, error.field(), error.message());
+  // A conflict's current step beside "error".
+  SendJson(res, status,
+           {{"error", {{"field", error.field()}, {"message", error.message()}}},
+            {"current", current->current}});
 }
 
 void SendTooManyRequests(Response& res, const std::string& field, const std::string& what,

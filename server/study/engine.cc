@@ -6,6 +6,7 @@
 
 #include "store/stores.h"
 #include "study/client_events.h"
+#include "study/current_step_detail.h"
 #include "study/step_views.h"
 #include "study/steps/step_type.h"
 #include "study/token.h"
@@ -419,7 +420,7 @@ base::StatusOr<SubmitReply> StudyEngine::SubmitStep(std::string_view token,
       if ((*session)->row.status == ParticipantStatus::kTimedOut)
         return base::Status::Conflict("participant",
                                       "the time for this study ran out; nothing more is stored")
-            .WithDetail(json{{"current", TimedOutStepJson(*(*session)->study, **session)}}.dump());
+            .WithDetail(CurrentStepDetail{TimedOutStepJson(*(*session)->study, **session)});
       auto reply = Submit(**session, step_id, body);
       if (!reply.ok() && IsRevisionConflict(reply.status())) {
         // Another server wrote the participant between our read and our commit: nothing of
@@ -490,7 +491,7 @@ base::StatusOr<SubmitReply> StudyEngine::Submit(Session& session, std::string_vi
   if (index < 0) return base::Status::NotFound("step_id", "no such step for this participant");
   auto conflict = [&](base::Status status) {
     return std::move(status).WithDetail(
-        json{{"current", StepJson(*session.study, session, current)}}.dump());
+        CurrentStepDetail{StepJson(*session.study, session, current)});
   };
   const std::string request_sha = Sha256Hex(body.dump());
   const store::StepRow& step = session.steps[static_cast<size_t>(index)];
@@ -507,7 +508,7 @@ base::StatusOr<SubmitReply> StudyEngine::Submit(Session& session, std::string_vi
   // type first asks for a posterior; the slot is released before the transaction.
   std::optional<FifoGate::Pass> learning_pass;
   std::optional<BlockPosterior> updated;  // this answer's update of its block's posterior
-  auto posterior_of = [&](int block_position) -> PosteriorSource {
+  auto posterior_of = [&](BlockPosition block_position) -> PosteriorSource {
     return [&, block_position]() -> base::StatusOr<const BlockPosterior*> {
       if (!learning_pass) learning_pass.emplace(*learning_gate_);
       if (updated && planned.block_position == block_position) return &*updated;
@@ -540,8 +541,9 @@ base::StatusOr<SubmitReply> StudyEngine::Submit(Session& session, std::string_vi
   std::optional<NewStep> next;
   if (write.advance) {
     const int next_index = index + 1;
-    const int next_block =
-        write.declined ? -1 : session.plan[static_cast<size_t>(next_index)].block_position;
+    const BlockPosition next_block =
+        write.declined ? BlockPosition()
+                       : session.plan[static_cast<size_t>(next_index)].block_position;
     auto made =
         MakeStep(*session.study, session, next_index, write.declined, posterior_of(next_block));
     if (!made.ok()) return Failure(Operation::kSaveAnswer, made.status());

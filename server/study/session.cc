@@ -5,7 +5,8 @@
 namespace scalestudy::study {
 
 base::StatusOr<BlockPosterior> ReplayBlockPosterior(const StudyContext& study,
-                                                    const Session& session, int block_position) {
+                                                    const Session& session,
+                                                    BlockPosition position) {
   // Every learning position's stored answers: a block may continue from an earlier one.
   std::vector<std::vector<learner::Answer>> answers(session.block_order.size());
   {
@@ -21,14 +22,13 @@ base::StatusOr<BlockPosterior> ReplayBlockPosterior(const StudyContext& study,
       answers[static_cast<size_t>(a.block_position)].push_back({p, q, a.level});
     }
   }
-  const int block_index = session.block_order[static_cast<size_t>(block_position)];
-  auto start =
-      study.learner().StartOf(session.block_order, session.row.seed, block_position, answers);
+  const BlockIndex block_index(session.block_order[position.at()]);
+  const SeedPath path{session.row.seed, position};
+  auto start = study.learner().StartOf(session.block_order, path, answers);
   if (!start.ok()) return start.status();
   BlockPosterior block;
-  block.answers = std::move(answers[static_cast<size_t>(block_position)]);
-  auto posterior =
-      study.learner().Replay(block_index, session.row.seed, block_position, block.answers, *start);
+  block.answers = std::move(answers[position.at()]);
+  auto posterior = study.learner().Replay(block_index, path, block.answers, *start);
   if (!posterior.ok()) return posterior.status();
   block.posterior = std::move(posterior).value();
   block.inherited = std::move(start->inherited);

@@ -47,17 +47,17 @@ struct Session {
   std::vector<store::StepRow> steps;  // shown so far; the last is current
   // The current step's stored attempts that did not complete it (a quiz's wrong answers).
   std::vector<store::QuizAttemptRow> attempts;
-  std::map<int, BlockPosterior> blocks;  // learning blocks' posteriors by position, lazily
+  std::map<BlockPosition, BlockPosterior> blocks;  // learning blocks' posteriors, lazily
 
   const store::StepRow& current() const { return steps.back(); }
   int current_index() const { return static_cast<int>(steps.size()) - 1; }
 };
 
-// The posterior of the participant's block at `block_position` from its stored answers, replayed
+// The posterior of the participant's block at `position` from its stored answers, replayed
 // with the participant's seed (StudyLearner: bit-identical to the one computed live), from its
 // prior block's final posterior when it has one.
 base::StatusOr<BlockPosterior> ReplayBlockPosterior(const StudyContext& study,
-                                                    const Session& session, int block_position);
+                                                    const Session& session, BlockPosition position);
 
 class SessionCache {
  public:

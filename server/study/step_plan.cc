@@ -103,36 +103,37 @@ std::vector<int> BlockOrder(const Protocol& protocol, long long slot) {
 }
 
 int ShownPosition(const Protocol& protocol, const PlannedStep& step) {
-  const Block& block = protocol.blocks[step.block_index];
-  int position = step.query_index;  // the queries before it
+  const Block& block = protocol.blocks[step.block_index.at()];
+  const int queries_before = step.query_index.value();
+  int position = queries_before;
   for (int c = 0; c < static_cast<int>(block.attention_checks.size()); ++c) {
     const int after = block.attention_checks[c].after_query;
     const bool before =
         step.kind == StepKind::kAttentionCheck
-            ? after < step.query_index || (after == step.query_index && c < step.check_index)
-            : after <= step.query_index;
+            ? after < queries_before || (after == queries_before && c < step.check_index)
+            : after <= queries_before;
     position += before;
   }
   return position;
 }
 
 std::optional<PlannedStep> NextQuestion(const Protocol& protocol, const PlannedStep& step) {
-  const Block& block = protocol.blocks[step.block_index];
+  const Block& block = protocol.blocks[step.block_index.at()];
   // A check placed after `queries` queries, later in the protocol's list than `after_check`.
   auto check_after = [&](int queries, int after_check) -> std::optional<PlannedStep> {
     for (int c = after_check + 1; c < static_cast<int>(block.attention_checks.size()); ++c)
       if (block.attention_checks[c].after_query == queries)
         return PlannedStep{StepKind::kAttentionCheck, step.block_position, step.block_index,
-                           queries, c};
+                           QueryIndex(queries), c};
     return std::nullopt;
   };
-  const int queries_before =
-      step.kind == StepKind::kAttentionCheck ? step.query_index : step.query_index + 1;
+  const int queries_before = step.query_index.value() + (step.kind != StepKind::kAttentionCheck);
   if (auto check = check_after(queries_before,
                                step.kind == StepKind::kAttentionCheck ? step.check_index : -1))
     return check;
   if (queries_before < block.queries)
-    return PlannedStep{StepKind::kQuery, step.block_position, step.block_index, queries_before};
+    return PlannedStep{StepKind::kQuery, step.block_position, step.block_index,
+                       QueryIndex(queries_before)};
   return std::nullopt;
 }
 
@@ -145,15 +146,16 @@ std::vector<PlannedStep> PlanSteps(const Protocol& protocol, const std::vector<i
   if (!protocol.quiz.empty()) steps.push_back({StepKind::kQuiz});
   if (!protocol.preference_form.empty()) steps.push_back({StepKind::kForm});
   for (int position = 0; position < static_cast<int>(block_order.size()); ++position) {
-    const int index = block_order[position];
-    const Block& block = protocol.blocks[index];
+    const BlockPosition at(position);
+    const BlockIndex index(block_order[position]);
+    const Block& block = protocol.blocks[index.at()];
     for (int q = 0; q < block.queries; ++q) {
-      steps.push_back({StepKind::kQuery, position, index, q});
+      steps.push_back({StepKind::kQuery, at, index, QueryIndex(q)});
       for (int c = 0; c < static_cast<int>(block.attention_checks.size()); ++c)
         if (block.attention_checks[c].after_query == q + 1)
-          steps.push_back({StepKind::kAttentionCheck, position, index, q + 1, c});
+          steps.push_back({StepKind::kAttentionCheck, at, index, QueryIndex(q + 1), c});
     }
-    if (block.role == BlockRole::kLearning) steps.push_back({StepKind::kRating, position, index});
+    if (block.role == BlockRole::kLearning) steps.push_back({StepKind::kRating, at, index});
   }
   if (!protocol.post_survey.empty()) steps.push_back({StepKind::kSurvey});
   steps.push_back({StepKind::kComplete});

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "base/status.h"
+#include "study/block_indices.h"
 #include "study/protocol.h"
 #include "vocabulary/vocabulary.h"
 
@@ -15,10 +16,10 @@ namespace scalestudy::study {
 
 struct PlannedStep {
   StepKind kind;
-  int block_position = -1;  // query and rating steps: position in the participant's block order
-  int block_index = -1;     // ... and the protocol's index of that block
-  int query_index = -1;     // query steps: 0 .. queries - 1 within the block
-  int check_index = -1;     // attention checks: the index in the block's attention_checks
+  BlockPosition block_position{};  // query and rating steps: position in the participant's order
+  BlockIndex block_index{};        // ... and the protocol's index of that block
+  QueryIndex query_index{};  // queries: 0 .. queries - 1; attention checks: the queries before
+  int check_index = -1;      // attention checks: the index in the block's attention_checks
 };
 
 // Where a query or attention check is among its block's questions as the participant sees them

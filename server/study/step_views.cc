@@ -18,7 +18,7 @@ base::StatusOr<NewStep> MakeStep(const StudyContext& study, const Session& sessi
   out.row.index = index;
   out.row.public_id = ToHex(id);
   out.row.kind = planned.kind;
-  if (planned.block_position >= 0) out.row.block_position = planned.block_position;
+  if (planned.block_position.has_value()) out.row.block_position = planned.block_position.value();
   out.row.payload_json = payload->payload.dump();
   out.query = std::move(payload->query);
   return out;

@@ -12,10 +12,10 @@ namespace {
 // Independent random streams of one participant.
 enum Stream : std::uint64_t { kPosteriorStream = 1, kQueryStream = 2, kValidationStream = 3 };
 
-// The seed of query `query_index` of the block at `block_position`.
-std::uint64_t QuerySeed(std::uint64_t seed, int block_position, int query_index) {
-  return learner::DeriveSeed(seed, {kQueryStream, static_cast<std::uint64_t>(block_position),
-                                    static_cast<std::uint64_t>(query_index)});
+// The seed of the draws of `stream` at `path`, then `count`.
+std::uint64_t SeedOf(SeedPath path, Stream stream, std::uint64_t count) {
+  return learner::DeriveSeed(path.participant_seed,
+                             {stream, static_cast<std::uint64_t>(path.position.value()), count});
 }
 
 }  // namespace
@@ -82,12 +82,10 @@ base::StatusOr<std::unique_ptr<StudyLearner>> StudyLearner::Create(
 }
 
 base::StatusOr<learner::Posterior> StudyLearner::Update(
-    int block_index, std::uint64_t seed, int block_position,
-    std::span<const learner::Answer> answers, const learner::Posterior* previous,
-    std::span<const learner::ModelledAnswer> inherited) const {
-  const learner::PosteriorSampler& sampler = samplers_[block_index];
-  learner::Rng rng(learner::DeriveSeed(
-      seed, {kPosteriorStream, static_cast<std::uint64_t>(block_position), answers.size()}));
+    BlockIndex block, SeedPath path, std::span<const learner::Answer> answers,
+    const learner::Posterior* previous, std::span<const learner::ModelledAnswer> inherited) const {
+  const learner::PosteriorSampler& sampler = samplers_[block.at()];
+  learner::Rng rng(SeedOf(path, kPosteriorStream, answers.size()));
   // The chain's buffers, kept per request thread (the sampler is shared and const).
   thread_local learner::SamplerScratch scratch;
   learner::Posterior posterior;
@@ -97,49 +95,48 @@ base::StatusOr<learner::Posterior> StudyLearner::Update(
   } else {
     // Eq. 19 over the inherited answers and this block's, each under its own block's model.
     std::vector<learner::ModelledAnswer> all(inherited.begin(), inherited.end());
-    for (const learner::Answer& a : answers) all.push_back({a, &models_[block_index]});
+    for (const learner::Answer& a : answers) all.push_back({a, &models_[block.at()]});
     sampled = sampler.SampleInto(all, rng, previous, posterior, scratch);
   }
   if (!sampled.ok()) return sampled;
   return posterior;
 }
 
-base::StatusOr<learner::Posterior> StudyLearner::Replay(int block_index, std::uint64_t seed,
-                                                        int block_position,
+base::StatusOr<learner::Posterior> StudyLearner::Replay(BlockIndex block, SeedPath path,
                                                         std::span<const learner::Answer> answers,
                                                         const PosteriorStart& start) const {
-  auto posterior = start.posterior ? base::StatusOr<learner::Posterior>(*start.posterior)
-                                   : Update(block_index, seed, block_position, answers.first(0),
-                                            nullptr, start.inherited);
+  auto posterior = start.posterior
+                       ? base::StatusOr<learner::Posterior>(*start.posterior)
+                       : Update(block, path, answers.first(0), nullptr, start.inherited);
   for (size_t k = 1; posterior.ok() && k <= answers.size(); ++k) {
     const learner::Posterior previous = std::move(posterior).value();
-    posterior =
-        Update(block_index, seed, block_position, answers.first(k), &previous, start.inherited);
+    posterior = Update(block, path, answers.first(k), &previous, start.inherited);
   }
   return posterior;
 }
 
 base::StatusOr<PosteriorStart> StudyLearner::StartOf(
-    std::span<const int> block_order, std::uint64_t seed, int block_position,
+    std::span<const int> block_order, SeedPath path,
     const std::vector<std::vector<learner::Answer>>& answers_by_position) const {
-  const int block_index = block_order[static_cast<size_t>(block_position)];
+  const int block_index = block_order[path.position.at()];
   const int prior_index = protocol_.blocks[static_cast<size_t>(block_index)].prior_index;
   if (prior_index < 0) return PosteriorStart{};
   const auto found = std::find(block_order.begin(), block_order.end(), prior_index);
   const int prior_position = static_cast<int>(found - block_order.begin());
-  if (found == block_order.end() || prior_position >= block_position)
+  if (found == block_order.end() || prior_position >= path.position.value())
     return base::Status::Error("block '" + protocol_.blocks[static_cast<size_t>(block_index)].id +
                                "' continues from block '" +
                                protocol_.blocks[static_cast<size_t>(prior_index)].id +
                                "', which is not earlier in the participant's block order");
-  auto prior_start = StartOf(block_order, seed, prior_position, answers_by_position);
+  const SeedPath prior_path{path.participant_seed, BlockPosition(prior_position)};
+  auto prior_start = StartOf(block_order, prior_path, answers_by_position);
   if (!prior_start.ok()) return prior_start.status();
   const std::vector<learner::Answer> none;
   const std::vector<learner::Answer>& prior_answers =
       static_cast<size_t>(prior_position) < answers_by_position.size()
           ? answers_by_position[static_cast<size_t>(prior_position)]
           : none;
-  auto final_posterior = Replay(prior_index, seed, prior_position, prior_answers, *prior_start);
+  auto final_posterior = Replay(BlockIndex(prior_index), prior_path, prior_answers, *prior_start);
   if (!final_posterior.ok()) return final_posterior.status();
   PosteriorStart start{std::move(prior_start->inherited), std::move(final_posterior).value()};
   for (const learner::Answer& a : prior_answers)
@@ -148,29 +145,26 @@ base::StatusOr<PosteriorStart> StudyLearner::StartOf(
 }
 
 base::StatusOr<learner::Query> StudyLearner::SelectQuery(
-    int block_index, std::uint64_t seed, int block_position, int query_index,
-    const learner::Posterior& posterior) const {
-  learner::Rng rng(QuerySeed(seed, block_position, query_index));
+    BlockIndex block, SeedPath path, QueryIndex query, const learner::Posterior& posterior) const {
+  learner::Rng rng(SeedOf(path, kQueryStream, static_cast<std::uint64_t>(query.value())));
   thread_local learner::SelectionScratch scratch;  // per request thread
-  return selectors_[block_index]->SelectWithScratch(posterior, rng, scratch);
+  return selectors_[block.at()]->SelectWithScratch(posterior, rng, scratch);
 }
 
-std::optional<std::pair<int, int>> StudyLearner::PlannedQuery(int block_index, std::uint64_t seed,
-                                                              int block_position,
-                                                              int query_index) const {
-  const Block& block = protocol_.blocks[block_index];
-  if (block.role != BlockRole::kLearning || block.algorithm != Algorithm::kRandom)
+std::optional<std::pair<int, int>> StudyLearner::PlannedQuery(BlockIndex block, SeedPath path,
+                                                              QueryIndex query) const {
+  const Block& planned = protocol_.blocks[block.at()];
+  if (planned.role != BlockRole::kLearning || planned.algorithm != Algorithm::kRandom)
     return std::nullopt;
-  learner::Rng rng(QuerySeed(seed, block_position, query_index));
-  const learner::Query query = learner::RandomQuery(set_, rng);
-  return std::pair{query.p, query.q};
+  learner::Rng rng(SeedOf(path, kQueryStream, static_cast<std::uint64_t>(query.value())));
+  const learner::Query random = learner::RandomQuery(set_, rng);
+  return std::pair{random.p, random.q};
 }
 
-std::vector<std::pair<int, int>> StudyLearner::ValidationQueries(std::uint64_t seed,
-                                                                 int block_position,
-                                                                 int count) const {
+std::vector<std::pair<int, int>> StudyLearner::ValidationQueries(SeedPath path, int count) const {
   learner::Rng rng(
-      learner::DeriveSeed(seed, {kValidationStream, static_cast<std::uint64_t>(block_position)}));
+      learner::DeriveSeed(path.participant_seed,
+                          {kValidationStream, static_cast<std::uint64_t>(path.position.value())}));
   std::set<std::pair<int, int>> seen;  // unordered pairs, so no query is asked twice
   std::vector<std::pair<int, int>> queries;
   while (static_cast<int>(queries.size()) < count) {

@@ -25,9 +25,16 @@ TEST(StatusTest, EachErrorKeepsItsCodeFieldMessageAndDetail) {
   EXPECT_EQ(Status::Unavailable("x").code(), StatusCode::kUnavailable);
   EXPECT_EQ(Status::Internal("x").code(), StatusCode::kInternal);
   EXPECT_EQ(Status::Error("x").code(), StatusCode::kInternal);
-  const Status conflict = Status::Conflict("step_id", "answered").WithDetail(R"({"current":1})");
+  struct Current {
+    int step = 0;
+  };
+  const Status conflict = Status::Conflict("step_id", "answered").WithDetail(Current{1});
   EXPECT_EQ(conflict.code(), StatusCode::kConflict);
-  EXPECT_EQ(conflict.detail(), R"({"current":1})");
+  ASSERT_NE(conflict.detail<Current>(), nullptr);
+  EXPECT_EQ(conflict.detail<Current>()->step, 1);
+  EXPECT_EQ(conflict.detail<int>(), nullptr);  // a detail is read as the type it was given
+  const Status without = Status::Conflict("step_id", "answered");
+  EXPECT_EQ(without.detail<Current>(), nullptr);
   EXPECT_EQ(ToString(StatusCode::kTooManyRequests), "too_many_requests");
 }
 

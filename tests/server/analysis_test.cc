@@ -359,7 +359,10 @@ TEST_F(AnalysisTest, MixedValidationSetMatchesAComputationByHandAndTheCommandWri
       std::vector<learner::Answer> first;
       for (int k = 0; k < 7; ++k) first.push_back({learned[k].a, learned[k].b, learned[k].level});
       const learner::Posterior posterior =
-          learner->Replay(static_cast<int>(b), p.seed, learned[0].position, first).value();
+          learner
+              ->Replay(study::BlockIndex(static_cast<int>(b)),
+                       study::SeedPath{p.seed, study::BlockPosition(learned[0].position)}, first)
+              .value();
       // It is the posterior the study had after 7 answers.
       auto snapshot = db->Query(
                             "SELECT mean_w_json FROM posterior_snapshots WHERE participant_id = ? "

@@ -151,7 +151,11 @@ TEST_F(StudyApiTest, LearningMovesThePosteriorTowardsTheBotsPreferences) {
     for (int position = 0; position < static_cast<int>(order.size()); ++position) {
       if (protocol_.blocks[order[position]].role != study::BlockRole::kLearning) continue;
       // The prior the block started from, and the posterior mean stored after its last answer.
-      const auto start = learner->Replay(order[position], participant.seed, position, {}).value();
+      const auto start =
+          learner
+              ->Replay(study::BlockIndex(order[position]),
+                       study::SeedPath{participant.seed, study::BlockPosition(position)}, {})
+              .value();
       auto last = db->Query(
                         "SELECT posterior_mean_w_json FROM answers a JOIN queries q ON "
                         "q.step_id = a.step_id JOIN steps s ON s.id = a.step_id WHERE "

@@ -6,6 +6,7 @@
 
 #include "engine_harness.h"
 #include "store/stores.h"
+#include "study/current_step_detail.h"
 #include "study/step_plan.h"
 #include "study/steps/step_type.h"
 #include "study/token.h"
@@ -99,8 +100,10 @@ TEST_F(EngineTest, ARetryGetsTheSameReplyAndAnotherAnswerAConflictWithTheCurrent
   const auto changed = Answer(token, consent, {{"response", {{"consent", false}}}});
   ASSERT_FALSE(changed.ok());
   EXPECT_EQ(changed.status().code(), base::StatusCode::kConflict);
-  const json detail = json::parse(changed.status().detail());
-  EXPECT_EQ(detail["current"]["id"], first->next["id"]);
+  const base::Status conflict = changed.status();
+  const auto* detail = conflict.detail<study::CurrentStepDetail>();
+  ASSERT_NE(detail, nullptr);
+  EXPECT_EQ(detail->current["id"], first->next["id"]);
 }
 
 TEST_F(EngineTest, AWrongQuizAttemptStaysAndTheWrongQuestionsAreNamed) {

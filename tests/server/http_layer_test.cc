@@ -15,6 +15,7 @@
 #include "http/http_server.h"
 #include "http/message.h"
 #include "http/router.h"
+#include "study/current_step_detail.h"
 
 namespace scalestudy::http {
 namespace {
@@ -63,7 +64,7 @@ TEST(ApiErrorTest, EachCodeHasItsStatusAndTheDetailJoinsTheBody) {
   EXPECT_EQ(HttpStatusOf(base::StatusCode::kInternal), 500);
   Response res;
   SendStatus(res, base::Status::Conflict("step_id", "already answered")
-                      .WithDetail(R"({"current": {"id": "abc"}})"));
+                      .WithDetail(study::CurrentStepDetail{nlohmann::json{{"id", "abc"}}}));
   EXPECT_EQ(res.status, 409);
   const auto body = nlohmann::json::parse(res.body);
   EXPECT_EQ(body["error"]["field"], "step_id");

@@ -56,7 +56,10 @@ TEST(PriorBlockStudyTest, TheScaleBlockContinuesFromTheSoftChoicePosterior) {
                        p.id, scale)
                      .value();
     ASSERT_TRUE(first.Step().value());
-    const learner::Query expected = learner->SelectQuery(0, p.seed, scale, 0, soft_final).value();
+    const study::SeedPath scale_path{p.seed, study::BlockPosition(scale)};
+    const study::BlockIndex block0(0);
+    const learner::Query expected =
+        learner->SelectQuery(block0, scale_path, study::QueryIndex(0), soft_final).value();
     EXPECT_EQ(std::minmax(SetFor(protocol).IndexOf(first.ColumnText(0)),
                           SetFor(protocol).IndexOf(first.ColumnText(1))),
               std::minmax(expected.p, expected.q))
@@ -68,11 +71,12 @@ TEST(PriorBlockStudyTest, TheScaleBlockContinuesFromTheSoftChoicePosterior) {
     std::vector<std::vector<learner::Answer>> by_position(order.size());
     for (const auto& a : listed) by_position[a.block_position].push_back(a.answer);
     ASSERT_EQ(by_position[soft].size(), 5u);
-    const auto start = learner->StartOf(order, p.seed, scale, by_position).value();
+    const auto start = learner->StartOf(order, scale_path, by_position).value();
     EXPECT_EQ(start.inherited.size(), 5u);
     const learner::Posterior chained =
-        learner->Replay(0, p.seed, scale, by_position[scale], start).value();
-    const learner::Posterior alone = learner->Replay(0, p.seed, scale, by_position[scale]).value();
+        learner->Replay(block0, scale_path, by_position[scale], start).value();
+    const learner::Posterior alone =
+        learner->Replay(block0, scale_path, by_position[scale]).value();
     auto final_scale = db->Query(
                              "SELECT mean_w_json FROM posterior_snapshots WHERE participant_id = "
                              "? AND block_position = ? AND answer_count = 5",

@@ -25,24 +25,24 @@ TEST(StepPlanTest, DemoSequenceIsWhatTheProtocolDefines) {
   EXPECT_EQ(steps[2].kind, StepKind::kQuiz);
   for (int q = 0; q < 5; ++q) {
     EXPECT_EQ(steps[3 + q].kind, StepKind::kQuery);
-    EXPECT_EQ(steps[3 + q].block_position, 0);
-    EXPECT_EQ(steps[3 + q].query_index, q);
+    EXPECT_EQ(steps[3 + q].block_position.value(), 0);
+    EXPECT_EQ(steps[3 + q].query_index.value(), q);
   }
   EXPECT_EQ(steps[8].kind, StepKind::kRating);
   EXPECT_EQ(steps[14].kind, StepKind::kRating);
-  EXPECT_EQ(steps[15].block_index, 2);  // validation: no rating after it
+  EXPECT_EQ(steps[15].block_index.value(), 2);  // validation: no rating after it
   EXPECT_EQ(steps[18].kind, StepKind::kAttentionCheck);
-  EXPECT_EQ(steps[18].block_position, 2);
+  EXPECT_EQ(steps[18].block_position.value(), 2);
   EXPECT_EQ(steps[18].check_index, 0);
-  EXPECT_EQ(steps[18].query_index, 3);  // after 3 queries
+  EXPECT_EQ(steps[18].query_index.value(), 3);  // after 3 queries
   EXPECT_EQ(steps[19].kind, StepKind::kQuery);
-  EXPECT_EQ(steps[19].query_index, 3);
+  EXPECT_EQ(steps[19].query_index.value(), 3);
   EXPECT_EQ(steps[21].kind, StepKind::kSurvey);
   EXPECT_EQ(steps.back().kind, StepKind::kComplete);
   // Reordered blocks move their queries and ratings with them.
   const auto reordered = PlanSteps(p, {2, 0, 1});
-  EXPECT_EQ(reordered[3].block_index, 2);
-  EXPECT_EQ(reordered[9].block_index, 0);  // after the 5 validation queries and the check
+  EXPECT_EQ(reordered[3].block_index.value(), 2);
+  EXPECT_EQ(reordered[9].block_index.value(), 0);  // after the 5 validation queries and the check
   EXPECT_EQ(reordered[9].kind, StepKind::kQuery);
 }
 
@@ -149,7 +149,7 @@ TEST(StepPlanTest, AttentionChecksTakeTheirPlaceAmongTheBlocksQuestions) {
   const auto steps = PlanSteps(p, {0, 1, 2});
   std::vector<std::pair<StepKind, int>> block0;  // kind, shown position
   for (const auto& s : steps)
-    if (s.block_position == 0 && s.kind != StepKind::kRating)
+    if (s.block_position.value() == 0 && s.kind != StepKind::kRating)
       block0.emplace_back(s.kind, ShownPosition(p, s));
   const auto q = StepKind::kQuery, c = StepKind::kAttentionCheck;
   EXPECT_EQ(block0, (std::vector<std::pair<StepKind, int>>{

@@ -5,6 +5,7 @@
 #ifndef BASE_STATUS_H_
 #define BASE_STATUS_H_
 
+#include <any>
 #include <cstdlib>
 #include <string>
 #include <string_view>
@@ -68,11 +69,19 @@ class [[nodiscard]] Status {
   const std::string& field() const { return field_; }
   const std::string& message() const { return message_; }
 
-  // Structured detail for the caller, as JSON text (e.g. a conflict's current step); "" when
-  // none. The HTTP layer adds it to the error body.
-  const std::string& detail() const { return detail_; }
-  Status WithDetail(std::string json_text) && {
-    detail_ = std::move(json_text);
+  // Structured detail for the caller, a value of a type that the layer reading it knows (the
+  // engine's CurrentStepDetail, which the HTTP layer adds to the error body). Null when the
+  // status has none, or detail of another type.
+  // Not on a temporary (StatusOr::status() returns a copy): the pointer would dangle.
+  template <typename Detail>
+  const Detail* detail() const& {
+    return std::any_cast<Detail>(&detail_);
+  }
+  template <typename Detail>
+  const Detail* detail() const&& = delete;
+  template <typename Detail>
+  Status WithDetail(Detail detail) && {
+    detail_ = std::move(detail);
     return std::move(*this);
   }
 
@@ -84,7 +93,7 @@ class [[nodiscard]] Status {
   StatusCode code_ = StatusCode::kOk;
   std::string field_;
   std::string message_;
-  std::string detail_;
+  std::any detail_;
 };
 
 // A value of type T, or the error Status that prevented computing it.

@@ -44,11 +44,11 @@ class AttentionCheckStep final : public StepType {
 
   base::StatusOr<StepWrite> Accept(const AnswerContext& context, const json& body) const override {
     if (base::Status s = CheckAnswerNotTooSoon(context); !s.ok()) return s;
-    const Block& block = context.study.protocol().blocks[context.planned.block_index];
+    const Block& block = context.study.protocol().blocks[context.planned.block_index.at()];
     auto answer = ParseQueryResponse(body, block.feedback);
     if (!answer.ok()) return answer.status();
     const AttentionCheck& check = CheckOf(context);
-    const store::AttentionCheckRow row{context.planned.block_position,
+    const store::AttentionCheckRow row{context.planned.block_position.value(),
                                        context.planned.check_index,
                                        check.a,
                                        check.b,
@@ -67,7 +67,7 @@ class AttentionCheckStep final : public StepType {
 
  private:
   static const AttentionCheck& CheckOf(const StepContext& context) {
-    const Block& block = context.study.protocol().blocks[context.planned.block_index];
+    const Block& block = context.study.protocol().blocks[context.planned.block_index.at()];
     return block.attention_checks[static_cast<size_t>(context.planned.check_index)];
   }
 };

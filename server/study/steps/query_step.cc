@@ -73,34 +73,33 @@ class QueryStep final : public StepType {
   StepKind kind() const override { return StepKind::kQuery; }
 
   bool Learns(const Protocol& protocol, const PlannedStep& planned) const override {
-    return protocol.blocks[planned.block_index].role == BlockRole::kLearning;
+    return protocol.blocks[planned.block_index.at()].role == BlockRole::kLearning;
   }
 
   base::StatusOr<StepPayload> Payload(const StepContext& context) const override {
     const StudyContext& study = context.study;
     const PlannedStep& planned = context.planned;
-    const Block& block = study.protocol().blocks[planned.block_index];
+    const Block& block = study.protocol().blocks[planned.block_index.at()];
     const bool learning = block.role == BlockRole::kLearning;
+    const SeedPath path{context.participant.seed, planned.block_position};
     StepPayload out;
     int p = 0, q = 1;
     double score = 0.0;
     if (learning) {
       auto posterior = context.posterior();
       if (!posterior.ok()) return posterior.status();
-      auto query = study.learner().SelectQuery(planned.block_index, context.participant.seed,
-                                               planned.block_position, planned.query_index,
+      auto query = study.learner().SelectQuery(planned.block_index, path, planned.query_index,
                                                (*posterior)->posterior);
       if (!query.ok()) return query.status();
       p = query->p, q = query->q, score = query->score;
     } else {
-      const auto pairs = study.learner().ValidationQueries(context.participant.seed,
-                                                           planned.block_position, block.queries);
-      std::tie(p, q) = pairs[static_cast<size_t>(planned.query_index)];
+      const auto pairs = study.learner().ValidationQueries(path, block.queries);
+      std::tie(p, q) = pairs[planned.query_index.at()];
     }
     if (auto prefetch = NextQuestionPrefetch(context)) out.payload["prefetch"] = *prefetch;
     out.payload["query"] = QueryPayload(study, planned, p, q);
-    out.query = store::QueryRow{planned.block_position,
-                                planned.query_index,
+    out.query = store::QueryRow{planned.block_position.value(),
+                                planned.query_index.value(),
                                 block.role,
                                 block.feedback.kind,
                                 block.feedback.epsilon,
@@ -115,7 +114,7 @@ class QueryStep final : public StepType {
     if (base::Status s = CheckAnswerNotTooSoon(context); !s.ok()) return s;
     const StudyContext& study = context.study;
     const PlannedStep& planned = context.planned;
-    const Block& block = study.protocol().blocks[planned.block_index];
+    const Block& block = study.protocol().blocks[planned.block_index.at()];
     auto answer = ParseQueryResponse(body, block.feedback);
     if (!answer.ok()) return answer.status();
     StepWrite out;
@@ -138,14 +137,14 @@ class QueryStep final : public StepType {
       BlockPosterior next = **previous;
       next.answers.push_back({study.set().IndexOf(query.trajectory_a),
                               study.set().IndexOf(query.trajectory_b), answer->level});
-      auto posterior = study.learner().Update(planned.block_index, context.participant.seed,
-                                              planned.block_position, next.answers, &next.posterior,
-                                              next.inherited);
+      auto posterior = study.learner().Update(
+          planned.block_index, SeedPath{context.participant.seed, planned.block_position},
+          next.answers, &next.posterior, next.inherited);
       if (!posterior.ok()) return base::Status::Internal(posterior.status().message());
       next.posterior = std::move(posterior).value();
       const int answered = static_cast<int>(next.answers.size());
-      snapshot =
-          SnapshotOf(next.posterior, planned.block_position, answered, answered == block.queries);
+      snapshot = SnapshotOf(next.posterior, planned.block_position.value(), answered,
+                            answered == block.queries);
       row.posterior_mean_w_json = snapshot->mean_w_json;
       row.posterior_mean_alpha = snapshot->mean_alpha;
       row.posterior_mean_sigma = snapshot->mean_sigma;
@@ -166,7 +165,7 @@ class QueryStep final : public StepType {
 
 std::optional<json> NextQuestionPrefetch(const StepContext& context) {
   const StudyContext& study = context.study;
-  const Block& block = study.protocol().blocks[context.planned.block_index];
+  const Block& block = study.protocol().blocks[context.planned.block_index.at()];
   const auto next = NextQuestion(study.protocol(), context.planned);
   if (!next) return std::nullopt;
   int p = 0, q = 0;
@@ -175,11 +174,11 @@ std::optional<json> NextQuestionPrefetch(const StepContext& context) {
     p = study.set().IndexOf(check.a), q = study.set().IndexOf(check.b);
   } else if (block.role == BlockRole::kValidation) {
     const auto pairs = study.learner().ValidationQueries(
-        context.participant.seed, context.planned.block_position, block.queries);
-    std::tie(p, q) = pairs[static_cast<size_t>(next->query_index)];
-  } else if (auto planned =
-                 study.learner().PlannedQuery(next->block_index, context.participant.seed,
-                                              next->block_position, next->query_index)) {
+        SeedPath{context.participant.seed, context.planned.block_position}, block.queries);
+    std::tie(p, q) = pairs[next->query_index.at()];
+  } else if (auto planned = study.learner().PlannedQuery(
+                 next->block_index, SeedPath{context.participant.seed, next->block_position},
+                 next->query_index)) {
     std::tie(p, q) = *planned;
   } else {
     return std::nullopt;  // chosen from this answer's posterior
@@ -190,10 +189,10 @@ std::optional<json> NextQuestionPrefetch(const StepContext& context) {
 
 json QueryPayload(const StudyContext& study, const PlannedStep& planned, int a, int b) {
   const Protocol& protocol = study.protocol();
-  const Block& block = protocol.blocks[planned.block_index];
+  const Block& block = protocol.blocks[planned.block_index.at()];
   return {{"block",
            {{"id", block.id},
-            {"position", planned.block_position},
+            {"position", planned.block_position.value()},
             {"role", std::string(ToString(block.role))}}},
           {"index", ShownPosition(protocol, planned)},
           {"count", ShownQuestions(block)},

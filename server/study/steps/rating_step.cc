@@ -20,8 +20,8 @@ class RatingStep final : public StepType {
     const Protocol& protocol = context.study.protocol();
     StepPayload out;
     out.payload["rating"] = {{"block",
-                              {{"id", protocol.blocks[context.planned.block_index].id},
-                               {"position", context.planned.block_position}}},
+                              {{"id", protocol.blocks[context.planned.block_index.at()].id},
+                               {"position", context.planned.block_position.value()}}},
                              {"statement", protocol.rating.statement},
                              {"explanation", protocol.rating.explanation},
                              {"labels", protocol.rating.labels},
@@ -40,7 +40,7 @@ class RatingStep final : public StepType {
       return base::Status::Internal("rating step " + std::to_string(context.step.id) +
                                     " has no trajectory in its payload");
     StepWrite out;
-    out.write = [position = context.planned.block_position,
+    out.write = [position = context.planned.block_position.value(),
                  trajectory = payload[kTrajectory].get<std::string>(),
                  rating = *rating](store::Stores& stores, std::int64_t step_id) {
       return stores.responses.InsertRating(step_id, position, trajectory, rating);
