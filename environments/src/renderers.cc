@@ -76,17 +76,17 @@ int DriverFrameCount() {
       std::lround(DriverScenario::kSteps * DriverScenario::kDt * VideoWriter::kFps));
 }
 
-void DrawDriverFrame(const std::vector<DriverStep>& rollout, int frame, Canvas& canvas) {
-  const DriverStep s = StateAt(rollout, static_cast<double>(frame) / VideoWriter::kFps);
-  const Camera camera = CameraFor(s.robot);
+namespace {
+
+// The road along the robot's lane: asphalt, its edges, the dashed lane lines fixed to it (they move
+// as the camera follows the robot) and distance marks every 0.5 units beside it.
+void DrawRoad(const Camera& camera, Canvas& canvas) {
   const double camera_y = camera.y;
   const double road_y = camera.ScreenY(0.0);
-  canvas.Fill(kGrass);
   const double half_road = 1.5 * DriverScenario::kLaneWidth * kPixelsPerUnit;
   canvas.FillRect(0, road_y - half_road, canvas.width(), road_y + half_road, kAsphalt);
   canvas.FillRect(0, road_y - half_road - 3, canvas.width(), road_y - half_road, kMarking);
   canvas.FillRect(0, road_y + half_road, canvas.width(), road_y + half_road + 3, kMarking);
-  // Dashed lane lines fixed to the road (they move as the camera follows the robot).
   const double dash = 0.1, period = 0.2;
   const double first = std::floor((camera_y - kRobotScreenX / kPixelsPerUnit) / period) * period;
   for (double y = first; (y - camera_y) * kPixelsPerUnit + kRobotScreenX < canvas.width() + 50;
@@ -97,7 +97,6 @@ void DrawDriverFrame(const std::vector<DriverStep>& rollout, int frame, Canvas& 
       canvas.FillRect(x0, ly - 1.5, x0 + dash * kPixelsPerUnit, ly + 1.5, kMarking);
     }
   }
-  // Distance marks every 0.5 units beside the road.
   for (double y = std::floor(camera_y / 0.5 - 2) * 0.5; y < camera_y + 2.0; y += 0.5) {
     const double x = kRobotScreenX + (y - camera_y) * kPixelsPerUnit;
     canvas.FillRect(x - 1, road_y + half_road + 6, x + 1, road_y + half_road + 18, kMarking);
@@ -105,7 +104,13 @@ void DrawDriverFrame(const std::vector<DriverStep>& rollout, int frame, Canvas& 
     std::snprintf(label, sizeof(label), "%.1f", y - DriverScenario::RobotStart().y);
     canvas.Text(x + 4, road_y + half_road + 8, label, 1, kMarking);
   }
-  // The road off screen: a band on the edge towards it, with its distance.
+}
+
+// What is off screen, on the edge towards it: the road (a band, with its distance) and the other
+// car (a marker).
+void DrawOffScreen(const DriverStep& s, const Camera& camera, Canvas& canvas) {
+  const double road_y = camera.ScreenY(0.0);
+  const double half_road = 1.5 * DriverScenario::kLaneWidth * kPixelsPerUnit;
   if (road_y + half_road < 26 || road_y - half_road > canvas.height()) {
     const bool above = road_y < 26;
     const double band_y = above ? 26 : canvas.height() - 16;
@@ -118,7 +123,6 @@ void DrawDriverFrame(const std::vector<DriverStep>& rollout, int frame, Canvas& 
   }
   DrawCar(canvas, s.other, camera, kOther);
   DrawCar(canvas, s.robot, camera, kRobot);
-  // The other car off screen: a marker on the edge, in its direction.
   const double ox = camera.ScreenX(s.other.y), oy = camera.ScreenY(s.other.x);
   if (ox < 0 || ox > canvas.width() || oy < 26 || oy > canvas.height()) {
     const double mx = std::clamp(ox, 12.0, canvas.width() - 12.0);
@@ -128,6 +132,16 @@ void DrawDriverFrame(const std::vector<DriverStep>& rollout, int frame, Canvas& 
     canvas.Text(std::clamp(mx - 9.0, 2.0, canvas.width() - 20.0), my + (my > 180 ? -20 : 12), "CAR",
                 1, kOther);
   }
+}
+
+}  // namespace
+
+void DrawDriverFrame(const std::vector<DriverStep>& rollout, int frame, Canvas& canvas) {
+  const DriverStep s = StateAt(rollout, static_cast<double>(frame) / VideoWriter::kFps);
+  const Camera camera = CameraFor(s.robot);
+  canvas.Fill(kGrass);
+  DrawRoad(camera, canvas);
+  DrawOffScreen(s, camera, canvas);  // with the cars, drawn over the road band, under the marker
   char status[48];
   std::snprintf(status, sizeof(status), "SPEED %.2f", s.robot.v);
   canvas.FillRect(0, 0, canvas.width(), 26, Color{30, 30, 36});

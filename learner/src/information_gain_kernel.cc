@@ -108,61 +108,52 @@ double InformationGainKernel::Score(int p, int q) {
   } else {
     Locate(reward_p, reward_q);
   }
-  switch (learned ? (table_.rows ? -table_.width : -1) : table_.rows ? table_.width : 0) {
-    case -1:
-      break;
+  if (!learned || table_.rows) entropy_sum = AccumulateLocated(learned);
+  const float inverse_m = 1.0f / static_cast<float>(num_samples_);
+  return std::max(0.0, static_cast<double>(MarginalEntropy() - entropy_sum * inverse_m));
+}
+
+// After Locate, or LocateLearned (a learned sigma's table in rows).
+float InformationGainKernel::AccumulateLocated(bool learned) {
+  switch (learned ? -table_.width : table_.rows ? table_.width : 0) {
     case -4:
-      entropy_sum = AccumulateLearnedRows<4>();
-      break;
+      return AccumulateLearnedRows<4>();
     case -8:
-      entropy_sum = AccumulateLearnedRows<8>();
-      break;
+      return AccumulateLearnedRows<8>();
     case -12:
-      entropy_sum = AccumulateLearnedRows<12>();
-      break;
+      return AccumulateLearnedRows<12>();
     case -16:
-      entropy_sum = AccumulateLearnedRows<16>();
-      break;
+      return AccumulateLearnedRows<16>();
     case -20:
-      entropy_sum = AccumulateLearnedRows<20>();
-      break;
+      return AccumulateLearnedRows<20>();
     case -24:
-      entropy_sum = AccumulateLearnedRows<24>();
-      break;
+      return AccumulateLearnedRows<24>();
     case -28:
-      entropy_sum = AccumulateLearnedRows<28>();
-      break;
+      return AccumulateLearnedRows<28>();
     case -32:
-      entropy_sum = AccumulateLearnedRows<32>();
-      break;
+      return AccumulateLearnedRows<32>();
     case 4:
-      entropy_sum = AccumulateRows<4>();
-      break;
+      return AccumulateRows<4>();
     case 8:
-      entropy_sum = AccumulateRows<8>();
-      break;
+      return AccumulateRows<8>();
     case 12:
-      entropy_sum = AccumulateRows<12>();
-      break;
+      return AccumulateRows<12>();
     case 16:
-      entropy_sum = AccumulateRows<16>();
-      break;
+      return AccumulateRows<16>();
     case 20:
-      entropy_sum = AccumulateRows<20>();
-      break;
+      return AccumulateRows<20>();
     case 24:
-      entropy_sum = AccumulateRows<24>();
-      break;
+      return AccumulateRows<24>();
     case 28:
-      entropy_sum = AccumulateRows<28>();
-      break;
+      return AccumulateRows<28>();
     case 32:
-      entropy_sum = AccumulateRows<32>();
-      break;
+      return AccumulateRows<32>();
     default:
-      entropy_sum = AccumulateBands();
-      break;
+      return AccumulateBands();
   }
+}
+
+float InformationGainKernel::MarginalEntropy() const {
   const float inverse_m = 1.0f / static_cast<float>(num_samples_);
   float marginal_entropy = 0.0f;
   for (int l = 0; l < table_.num_levels; ++l) {
@@ -171,7 +162,7 @@ double InformationGainKernel::Score(int p, int q) {
     const float q_l = sum * inverse_m;
     if (q_l > 0.0f) marginal_entropy -= q_l * std::log2(q_l);
   }
-  return std::max(0.0, static_cast<double>(marginal_entropy - entropy_sum * inverse_m));
+  return marginal_entropy;
 }
 
 // z_m with the kernel's own (single-precision) scales, so the bound is on the variance that

@@ -56,6 +56,11 @@ class InformationGainKernel {
   float AccumulateRows();
   // Bands at varying starts, summed in kLanes memory copies:
   float AccumulateBands();
+  // AccumulateRows, AccumulateLearnedRows or AccumulateBands, as the table's width and the model
+  // want (one instantiation per width): sum_m H(P(. | psi_m)), the mass in accumulator_.
+  float AccumulateLocated(bool learned);
+  // H(mean_m P(. | psi_m)) from accumulator_ (eq. 16's first term).
+  float MarginalEntropy() const;
   // Learned sigma: two weighted tables per sample. Rows: summed in registers, as above, after
   // LocateLearned; bands: in kLanes copies.
   void LocateLearned(const float* reward_p, const float* reward_q);

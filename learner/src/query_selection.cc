@@ -56,32 +56,40 @@ class InformationGainSelector final : public QuerySelector {
     }
     internal::InformationGainKernel& kernel = *buffers.kernel;
     kernel.Reset(posterior);
+    return candidates_ ? BestCandidate(kernel) : BestPair(kernel, buffers);
+  }
+
+ private:
+  // The best of the candidate pairs by eq. 13 (ties: the first).
+  base::StatusOr<Query> BestCandidate(internal::InformationGainKernel& kernel) const {
+    if (candidates_->empty()) return base::Status::Error("candidates: the list of pairs is empty");
     Query best{0, 1, kNegInf};
-    if (candidates_) {
-      if (candidates_->empty())
-        return base::Status::Error("candidates: the list of pairs is empty");
-      for (size_t c = 0; c < candidates_->size(); ++c) {
-        const auto [p, q] = (*candidates_)[c];
-        if (p < 0 || q < 0 || p >= set_.size() || q >= set_.size() || p == q) {
-          return base::Status::Error("candidates[" + std::to_string(c) +
-                                     "]: needs two distinct trajectory indices in [0, " +
-                                     std::to_string(set_.size()) + ")");
-        }
-        const double score = kernel.Score(p, q);
-        if (Better(score, p, q, best)) best = {p, q, score};
+    for (size_t c = 0; c < candidates_->size(); ++c) {
+      const auto [p, q] = (*candidates_)[c];
+      if (p < 0 || q < 0 || p >= set_.size() || q >= set_.size() || p == q) {
+        return base::Status::Error("candidates[" + std::to_string(c) +
+                                   "]: needs two distinct trajectory indices in [0, " +
+                                   std::to_string(set_.size()) + ")");
       }
-      return best;
+      const double score = kernel.Score(p, q);
+      if (Better(score, p, q, best)) best = {p, q, score};
     }
-    // Branch and bound over all pairs, with the same result as scoring every pair. mu is a
-    // function of y = psi + nu, nu ~ N(0, sigma_m^2), so by data processing and the Gaussian
-    // channel's maximum entropy, I(mu; m) <= I(y; m) = h(y) - h(y | m)
-    //   <= 1/2 log2(2 pi e (Var_m(psi_m) + E[sigma_m^2])) - E[1/2 log2(2 pi e sigma_m^2)]
-    //   = 1/2 log2((Var_m(psi_m) + S) / G), S = E[sigma_m^2], G = exp(E[log sigma_m^2])
-    // (with a fixed sigma, S = G = sigma^2: 1/2 log2(1 + Var / sigma^2)).
-    // Var(psi) is bounded in turn by the kernel's O(d) BoundRow, which is checked first.
-    // The pairs with the largest bounds are scored first; then every pair whose bounds are not
-    // below the best score (minus a margin for the table's and single precision's error, above
-    // both) is scored in lexicographic order, so ties still go to the smallest pair.
+    return best;
+  }
+
+  // The best of all pairs by eq. 13: branch and bound, with the same result as scoring every
+  // pair. mu is a function of y = psi + nu, nu ~ N(0, sigma_m^2), so by data processing and the
+  // Gaussian channel's maximum entropy, I(mu; m) <= I(y; m) = h(y) - h(y | m)
+  //   <= 1/2 log2(2 pi e (Var_m(psi_m) + E[sigma_m^2])) - E[1/2 log2(2 pi e sigma_m^2)]
+  //   = 1/2 log2((Var_m(psi_m) + S) / G), S = E[sigma_m^2], G = exp(E[log sigma_m^2])
+  // (with a fixed sigma, S = G = sigma^2: 1/2 log2(1 + Var / sigma^2)).
+  // Var(psi) is bounded in turn by the kernel's O(d) BoundRow, which is checked first.
+  // The pairs with the largest bounds are scored first; then every pair whose bounds are not
+  // below the best score (minus a margin for the table's and single precision's error, above
+  // both) is scored in lexicographic order, so ties still go to the smallest pair.
+  Query BestPair(internal::InformationGainKernel& kernel,
+                 SelectionScratch::Buffers& buffers) const {
+    Query best{0, 1, kNegInf};
     const double margin = 2.0 * kernel.score_error();  // bits
     const int n = set_.size();
     const double mean_sigma2 = kernel.mean_sigma2();
@@ -117,7 +125,6 @@ class InformationGainSelector final : public QuerySelector {
     return best;
   }
 
- private:
   static std::uint64_t NextId() {
     static std::atomic<std::uint64_t> next{1};
     return next.fetch_add(1);

@@ -97,15 +97,76 @@ int TrajectorySet::Optimal(const Vector& w) const {
   return static_cast<int>(best);
 }
 
-base::StatusOr<TrajectorySet> ParseTrajectorySetCsv(std::string_view text,
-                                                    std::string_view source) {
+namespace {
+
+// A features CSV as it is read: the header's feature names, then each row's id and values.
+struct CsvTable {
   std::vector<std::string> feature_names;
   std::vector<std::string> ids;
-  std::vector<double> values;
+  std::vector<double> values;  // row-major
   std::unordered_set<std::string> seen_ids;
   bool has_header = false;
   bool has_id_column = false;
   int header_line = 0;
+};
+
+// The header row: an optional first column "id", then one named column per feature.
+base::Status ReadHeader(const std::vector<std::string>& fields, std::string_view source,
+                        int line_number, CsvTable& table) {
+  table.has_header = true;
+  table.header_line = line_number;
+  table.has_id_column = !fields.empty() && fields[0] == "id";
+  for (size_t c = table.has_id_column ? 1 : 0; c < fields.size(); ++c) {
+    if (fields[c].empty())
+      return base::Status::Error(Location(source, line_number, static_cast<int>(c) + 1) +
+                                 "empty feature name in the header");
+    table.feature_names.push_back(fields[c]);
+  }
+  if (table.feature_names.empty())
+    return base::Status::Error(Location(source, line_number, 0) +
+                               "the header names no feature columns");
+  return base::Status::Ok();
+}
+
+// A data row: as many columns as the header, a new id (or the row's number), finite numbers.
+base::Status ReadRow(const std::vector<std::string>& fields, std::string_view source,
+                     int line_number, CsvTable& table) {
+  const size_t first = table.has_id_column ? 1 : 0;
+  const size_t expected = table.feature_names.size() + first;
+  if (fields.size() != expected)
+    return base::Status::Error(Location(source, line_number, 0) + "expected " +
+                               std::to_string(expected) + " columns as in the header (line " +
+                               std::to_string(table.header_line) + "), found " +
+                               std::to_string(fields.size()));
+  std::string id = table.has_id_column ? fields[0] : std::to_string(table.ids.size());
+  if (table.has_id_column && id.empty())
+    return base::Status::Error(Location(source, line_number, 1) + "empty trajectory id");
+  if (!table.seen_ids.insert(id).second)
+    return base::Status::Error(Location(source, line_number, 1) + "duplicate trajectory id '" + id +
+                               "'");
+  table.ids.push_back(std::move(id));
+  for (size_t c = first; c < fields.size(); ++c) {
+    const std::string& cell = fields[c];
+    const int column = static_cast<int>(c) + 1;
+    double value = 0.0;
+    const auto [ptr, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), value);
+    if (cell.empty() || ec != std::errc() || ptr != cell.data() + cell.size())
+      return base::Status::Error(Location(source, line_number, column) + "'" + cell +
+                                 "' is not a number (feature '" + table.feature_names[c - first] +
+                                 "')");
+    if (!std::isfinite(value))
+      return base::Status::Error(Location(source, line_number, column) + "'" + cell +
+                                 "' is not a finite number");
+    table.values.push_back(value);
+  }
+  return base::Status::Ok();
+}
+
+}  // namespace
+
+base::StatusOr<TrajectorySet> ParseTrajectorySetCsv(std::string_view text,
+                                                    std::string_view source) {
+  CsvTable table;
   int line_number = 0;
   int last_data_line = 0;
   size_t pos = 0;
@@ -119,69 +180,23 @@ base::StatusOr<TrajectorySet> ParseTrajectorySetCsv(std::string_view text,
     if (line_number == 1 && line.substr(0, 3) == "\xEF\xBB\xBF") line.remove_prefix(3);
     if (line.find_first_not_of(" \t") == std::string_view::npos) continue;
     last_data_line = line_number;
-
     auto fields = SplitRecord(line, source, line_number);
     if (!fields.ok()) return fields.status();
-    if (!has_header) {
-      has_header = true;
-      header_line = line_number;
-      has_id_column = !fields->empty() && (*fields)[0] == "id";
-      for (size_t c = has_id_column ? 1 : 0; c < fields->size(); ++c) {
-        if ((*fields)[c].empty()) {
-          return base::Status::Error(Location(source, line_number, static_cast<int>(c) + 1) +
-                                     "empty feature name in the header");
-        }
-        feature_names.push_back((*fields)[c]);
-      }
-      if (feature_names.empty()) {
-        return base::Status::Error(Location(source, line_number, 0) +
-                                   "the header names no feature columns");
-      }
-      continue;
-    }
-    const size_t expected = feature_names.size() + (has_id_column ? 1 : 0);
-    if (fields->size() != expected) {
-      return base::Status::Error(Location(source, line_number, 0) + "expected " +
-                                 std::to_string(expected) + " columns as in the header (line " +
-                                 std::to_string(header_line) + "), found " +
-                                 std::to_string(fields->size()));
-    }
-    std::string id = has_id_column ? (*fields)[0] : std::to_string(ids.size());
-    if (has_id_column && id.empty()) {
-      return base::Status::Error(Location(source, line_number, 1) + "empty trajectory id");
-    }
-    if (!seen_ids.insert(id).second) {
-      return base::Status::Error(Location(source, line_number, 1) + "duplicate trajectory id '" +
-                                 id + "'");
-    }
-    ids.push_back(std::move(id));
-    for (size_t c = has_id_column ? 1 : 0; c < fields->size(); ++c) {
-      const std::string& cell = (*fields)[c];
-      const int column = static_cast<int>(c) + 1;
-      double value = 0.0;
-      const auto [ptr, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), value);
-      if (cell.empty() || ec != std::errc() || ptr != cell.data() + cell.size()) {
-        return base::Status::Error(Location(source, line_number, column) + "'" + cell +
-                                   "' is not a number (feature '" +
-                                   feature_names[c - (has_id_column ? 1 : 0)] + "')");
-      }
-      if (!std::isfinite(value)) {
-        return base::Status::Error(Location(source, line_number, column) + "'" + cell +
-                                   "' is not a finite number");
-      }
-      values.push_back(value);
-    }
+    const base::Status read = table.has_header ? ReadRow(*fields, source, line_number, table)
+                                               : ReadHeader(*fields, source, line_number, table);
+    if (!read.ok()) return read;
   }
-  if (!has_header) return base::Status::Error(Location(source, 1, 0) + "empty file: no header row");
-  if (ids.size() < 2) {
+  if (!table.has_header)
+    return base::Status::Error(Location(source, 1, 0) + "empty file: no header row");
+  if (table.ids.size() < 2)
     return base::Status::Error(Location(source, last_data_line, 0) + "found " +
-                               std::to_string(ids.size()) +
+                               std::to_string(table.ids.size()) +
                                " trajectories; a trajectory set needs at least 2");
-  }
-  const int n = static_cast<int>(ids.size());
-  const int d = static_cast<int>(feature_names.size());
-  Matrix features = Eigen::Map<const Matrix>(values.data(), n, d);
-  return TrajectorySet::Create(std::move(features), std::move(feature_names), std::move(ids));
+  const int n = static_cast<int>(table.ids.size());
+  const int d = static_cast<int>(table.feature_names.size());
+  Matrix features = Eigen::Map<const Matrix>(table.values.data(), n, d);
+  return TrajectorySet::Create(std::move(features), std::move(table.feature_names),
+                               std::move(table.ids));
 }
 
 base::StatusOr<TrajectorySet> LoadTrajectorySetCsv(const std::string& path) {

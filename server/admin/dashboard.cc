@@ -1,5 +1,6 @@
 #include "admin/dashboard.h"
 
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -84,6 +85,89 @@ json JsonArray(const std::string& text) {
   return parsed.is_array() ? parsed : json::array();
 }
 
+// The id of the block at `position` of participant `p`'s order ("" past its end).
+std::string BlockIdAt(const study::Protocol& protocol, const store::ParticipantResults& p,
+                      int position) {
+  return position < static_cast<int>(p.block_order.size())
+             ? protocol.blocks.at(p.block_order[position]).id
+             : std::string();
+}
+
+json AnswersJson(const study::Protocol& protocol, const store::ParticipantResults& p) {
+  json answers = json::array();
+  for (const auto& a : p.answers)
+    answers.push_back({{"block_id", BlockIdAt(protocol, p, a.block_position)},
+                       {"block_position", a.block_position},
+                       {"query_index", a.query_index},
+                       {"role", std::string(study::ToString(a.role))},
+                       {"feedback", std::string(study::ToString(a.feedback))},
+                       {"algorithm", std::string(study::ToString(a.algorithm))},
+                       {"trajectory_a", a.trajectory_a},
+                       {"trajectory_b", a.trajectory_b},
+                       {"value", a.value},
+                       {"rt_ms", OrNull(a.rt_ms)},
+                       {"moved", OrNull(a.moved)},
+                       {"replays", OrNull(a.replays)},
+                       {"score", OrNull(a.score)},
+                       {"shown_at", a.shown_at},
+                       {"received_at", a.received_at}});
+  return answers;
+}
+
+// The posterior history of each learning block, in the participant's block order.
+json LearningBlocksJson(const study::Protocol& protocol, const store::ParticipantResults& p,
+                        const std::vector<store::PosteriorSnapshotRow>& snapshots) {
+  json blocks = json::array();
+  for (int position = 0; position < static_cast<int>(p.block_order.size()); ++position) {
+    const study::Block& block = protocol.blocks.at(p.block_order[position]);
+    if (block.role != study::BlockRole::kLearning) continue;
+    json history = json::array();
+    for (const auto& s : snapshots) {
+      if (s.block_position != position) continue;
+      history.push_back({{"answers", s.answer_count},
+                         {"mean_w", JsonArray(s.mean_w_json)},
+                         {"sd_w", JsonArray(s.sd_w_json)},
+                         {"mean_alpha", s.mean_alpha},
+                         {"sd_alpha", s.sd_alpha},
+                         {"mean_sigma", s.mean_sigma ? json(*s.mean_sigma) : json(nullptr)},
+                         {"sd_sigma", s.sd_sigma ? json(*s.sd_sigma) : json(nullptr)}});
+    }
+    blocks.push_back({{"block_id", block.id},
+                      {"block_position", position},
+                      {"feedback", std::string(study::ToString(block.feedback.kind))},
+                      {"algorithm", std::string(study::ToString(block.algorithm))},
+                      {"queries", block.queries},
+                      {"prior", block.prior.empty() ? json(nullptr) : json(block.prior)},
+                      {"history", history}});
+  }
+  return blocks;
+}
+
+// The completed participants' measures analysed as `analyze` does: the protocol's exclusion
+// rules applied (previews are not measured here), each participant measured under their own
+// version, and the versions pooled named, with where their learning differs from the served
+// version's (as `analyze` would refuse to pool them).
+analysis::StudyAnalysis AnalyseCompleted(
+    const study::Protocol& protocol, int served_version,
+    std::vector<analysis::ParticipantMeasures> measures,
+    const std::function<const study::Protocol&(int)>& protocol_of) {
+  std::set<int> versions;
+  for (const auto& m : measures) versions.insert(m.protocol_version);
+  std::vector<analysis::Exclusion> excluded = analysis::FindExclusions(RulesOf(protocol), measures);
+  const int before = static_cast<int>(measures.size());
+  analysis::StudyAnalysis analysed =
+      analysis::Analyze(protocol, analysis::WithoutExcluded(std::move(measures), excluded));
+  analysed.excluded = std::move(excluded);
+  analysed.participants_before_exclusions = before;
+  analysed.protocol_versions.assign(versions.begin(), versions.end());
+  for (int v : versions)
+    if (auto difference = study::LearningDifference(protocol, protocol_of(v));
+        difference && !analysed.pooled_difference)
+      analysed.pooled_difference = "versions " + std::to_string(served_version) + " and " +
+                                   std::to_string(v) + " differ in " + *difference;
+  return analysed;
+}
+
 }  // namespace
 
 const study::StudyContext& Dashboard::VersionOf(int protocol_version) const {
@@ -148,62 +232,14 @@ base::StatusOr<json> Dashboard::Participant(std::int64_t participant_id) {
   }
   const store::ParticipantResults& p = found.front();
   const study::Protocol& protocol = VersionOf(p.protocol_version).protocol();
-  auto block_id = [&](int position) {
-    return position < static_cast<int>(p.block_order.size())
-               ? protocol.blocks.at(p.block_order[position]).id
-               : std::string();
-  };
-
-  json answers = json::array();
-  for (const auto& a : p.answers)
-    answers.push_back({{"block_id", block_id(a.block_position)},
-                       {"block_position", a.block_position},
-                       {"query_index", a.query_index},
-                       {"role", std::string(study::ToString(a.role))},
-                       {"feedback", std::string(study::ToString(a.feedback))},
-                       {"algorithm", std::string(study::ToString(a.algorithm))},
-                       {"trajectory_a", a.trajectory_a},
-                       {"trajectory_b", a.trajectory_b},
-                       {"value", a.value},
-                       {"rt_ms", OrNull(a.rt_ms)},
-                       {"moved", OrNull(a.moved)},
-                       {"replays", OrNull(a.replays)},
-                       {"score", OrNull(a.score)},
-                       {"shown_at", a.shown_at},
-                       {"received_at", a.received_at}});
   json ratings = json::array();
   for (const auto& [position, rating] : p.ratings)
-    ratings.push_back({{"block_id", block_id(position)}, {"rating", rating}});
-
-  // Posterior history per learning block, in the participant's block order.
-  json blocks = json::array();
-  for (int position = 0; position < static_cast<int>(p.block_order.size()); ++position) {
-    const study::Block& block = protocol.blocks.at(p.block_order[position]);
-    if (block.role != study::BlockRole::kLearning) continue;
-    json history = json::array();
-    for (const auto& s : snapshots) {
-      if (s.block_position != position) continue;
-      history.push_back({{"answers", s.answer_count},
-                         {"mean_w", JsonArray(s.mean_w_json)},
-                         {"sd_w", JsonArray(s.sd_w_json)},
-                         {"mean_alpha", s.mean_alpha},
-                         {"sd_alpha", s.sd_alpha},
-                         {"mean_sigma", s.mean_sigma ? json(*s.mean_sigma) : json(nullptr)},
-                         {"sd_sigma", s.sd_sigma ? json(*s.sd_sigma) : json(nullptr)}});
-    }
-    blocks.push_back({{"block_id", block.id},
-                      {"block_position", position},
-                      {"feedback", std::string(study::ToString(block.feedback.kind))},
-                      {"algorithm", std::string(study::ToString(block.algorithm))},
-                      {"queries", block.queries},
-                      {"prior", block.prior.empty() ? json(nullptr) : json(block.prior)},
-                      {"history", history}});
-  }
+    ratings.push_back({{"block_id", BlockIdAt(protocol, p, position)}, {"rating", rating}});
   json order = json::array();
   for (int index : p.block_order) order.push_back(protocol.blocks.at(index).id);
   json block_seconds = json::array();  // blocks are answered in order: a prefix of block_order
   for (size_t position = 0; position < p.block_seconds.size(); ++position)
-    block_seconds.push_back({{"block_id", block_id(static_cast<int>(position))},
+    block_seconds.push_back({{"block_id", BlockIdAt(protocol, p, static_cast<int>(position))},
                              {"seconds", p.block_seconds[position]}});
   return json{{"id", p.id},
               {"label", OrNull(p.label)},
@@ -221,11 +257,11 @@ base::StatusOr<json> Dashboard::Participant(std::int64_t participant_id) {
               {"block_seconds", block_seconds},
               {"block_order", order},
               {"features", study_.set().feature_names()},
-              {"answers", answers},
+              {"answers", AnswersJson(protocol, p)},
               {"ratings", ratings},
               {"attention_checks",
                {{"passed", p.attention_checks_passed}, {"failed", p.attention_checks_failed}}},
-              {"learning_blocks", blocks}};
+              {"learning_blocks", LearningBlocksJson(protocol, p, snapshots)}};
 }
 
 base::StatusOr<std::vector<std::string>> Dashboard::ProlificApprovals() {
@@ -286,23 +322,9 @@ base::StatusOr<json> Dashboard::Summary() {
     completed_measures_.emplace(p->id, *measured);
     measures.push_back(std::move(measured).value());
   }
-  // Each participant measured under their own version; the versions pooled are named, with
-  // where their learning differs (as `analyze` would refuse to pool them).
-  std::set<int> versions;
-  for (const auto& m : measures) versions.insert(m.protocol_version);
-  // The protocol's exclusion rules, as `analyze` applies them (previews are not measured here).
-  std::vector<analysis::Exclusion> excluded = analysis::FindExclusions(RulesOf(protocol), measures);
-  const int before = static_cast<int>(measures.size());
-  analysis::StudyAnalysis analysed =
-      analysis::Analyze(protocol, analysis::WithoutExcluded(std::move(measures), excluded));
-  analysed.excluded = std::move(excluded);
-  analysed.participants_before_exclusions = before;
-  analysed.protocol_versions.assign(versions.begin(), versions.end());
-  for (int v : versions)
-    if (auto difference = study::LearningDifference(protocol, VersionOf(v).protocol());
-        difference && !analysed.pooled_difference)
-      analysed.pooled_difference = "versions " + std::to_string(study_.protocol_version()) +
-                                   " and " + std::to_string(v) + " differ in " + *difference;
+  analysis::StudyAnalysis analysed = AnalyseCompleted(
+      protocol, study_.protocol_version(), std::move(measures),
+      [this](int version) -> const study::Protocol& { return VersionOf(version).protocol(); });
   json body = analysis::AnalysisJson(analysed);
   body["counts"] = state.counts;
   return body;

@@ -163,9 +163,10 @@ std::vector<Figure> AnalysisFigures(const StudyAnalysis& analysis) {
   return figures;
 }
 
-std::string ReportHtml(const StudyAnalysis& analysis, const std::vector<Figure>& figures,
-                       const StudyAnalysis* sensitivity) {
-  std::ostringstream html;
+namespace {
+
+// The report's head: the title, the styles and the opening paragraph.
+void WriteReportHead(std::ostream& html, const StudyAnalysis& analysis) {
   html << "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>"
        << XmlEscape(analysis.title) << " - analysis</title>\n<style>"
        << "body{font-family:sans-serif;margin:2em;max-width:75em;color:#222}"
@@ -185,13 +186,10 @@ std::string ReportHtml(const StudyAnalysis& analysis, const std::vector<Figure>&
                      ") before learning")
        << ". " << VersionsSentence(analysis) << "</p>\n"
        << "<div class=\"figures\">\n";
-  for (const auto& f : figures) html << "<figure>" << f.svg << "</figure>\n";
-  html << "</div>\n"
-       << PreregistrationHtml(analysis) << ExclusionsHtml(analysis)
-       << PlannedHtml(analysis, sensitivity)
-       << "<h2>Conditions</h2>\n<table><tr><th>Condition</th><th>Block</th>"
-       << "<th>n</th><th>Log-likelihood</th><th>s.e.</th><th>n</th><th>Rating</th>"
-       << "<th>s.e.</th></tr>\n";
+}
+
+// The conditions' table rows, and the post-survey's table.
+void WriteConditionsAndSurvey(std::ostream& html, const StudyAnalysis& analysis) {
   for (const auto& c : analysis.conditions)
     html << "<tr><td>" << XmlEscape(c.condition.label) << "</td><td>"
          << XmlEscape(c.condition.block_id) << "</td><td>" << c.log_likelihood.n << "</td><td>"
@@ -209,6 +207,10 @@ std::string ReportHtml(const StudyAnalysis& analysis, const std::vector<Figure>&
            << Fixed(s.value.standard_error, 2) << "</td></tr>\n";
     html << "</table>\n";
   }
+}
+
+// Every comparison's t-test (exploratory when the protocol has a plan).
+void WriteTests(std::ostream& html, const StudyAnalysis& analysis) {
   html << (analysis.plan ? "<h2>Exploratory t-tests</h2>\n<p>Not planned: every pair, without "
                            "correction. "
                          : "<h2>t-tests</h2>\n<p>")
@@ -233,7 +235,25 @@ std::string ReportHtml(const StudyAnalysis& analysis, const std::vector<Figure>&
          << Fixed(c.effect.low, 2) << ", " << Fixed(c.effect.high, 2) << "]</td>"
          << "<td style=\"text-align: left\">" << XmlEscape(c.reason) << "</td></tr>\n";
   }
-  html << "</table>\n<p>Files: measures.csv (one row per participant and condition), "
+  html << "</table>\n";
+}
+
+}  // namespace
+
+std::string ReportHtml(const StudyAnalysis& analysis, const std::vector<Figure>& figures,
+                       const StudyAnalysis* sensitivity) {
+  std::ostringstream html;
+  WriteReportHead(html, analysis);
+  for (const auto& f : figures) html << "<figure>" << f.svg << "</figure>\n";
+  html << "</div>\n"
+       << PreregistrationHtml(analysis) << ExclusionsHtml(analysis)
+       << PlannedHtml(analysis, sensitivity)
+       << "<h2>Conditions</h2>\n<table><tr><th>Condition</th><th>Block</th>"
+       << "<th>n</th><th>Log-likelihood</th><th>s.e.</th><th>n</th><th>Rating</th>"
+       << "<th>s.e.</th></tr>\n";
+  WriteConditionsAndSurvey(html, analysis);
+  WriteTests(html, analysis);
+  html << "<p>Files: measures.csv (one row per participant and condition), "
        << "survey.csv, analysis.json and the figures as SVG.</p>\n</body></html>\n";
   return html.str();
 }

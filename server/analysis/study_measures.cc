@@ -136,6 +136,50 @@ ParticipantMeasures FactsOf(const store::ParticipantResults& participant) {
   return out;
 }
 
+namespace {
+
+// The final posterior of the learning block at `position`: its stored samples (after all its
+// answers) when `source` allows, else replayed from the answers of every position.
+base::StatusOr<learner::Posterior> FinalPosterior(
+    const study::StudyLearner& learner, const store::ParticipantResults& participant,
+    const std::vector<store::PosteriorSnapshotRow>& snapshots, PosteriorSource source,
+    const Block& block, int position, const std::vector<std::vector<learner::Answer>>& answers) {
+  std::optional<learner::Posterior> posterior;
+  if (source == PosteriorSource::kStoredOrReplay) {
+    for (const auto& snapshot : snapshots) {
+      if (snapshot.block_position != position || snapshot.answer_count != block.queries ||
+          !snapshot.samples_json)
+        continue;
+      auto parsed = ParseStoredSamples(*snapshot.samples_json, learner.set().dimension());
+      if (!parsed.ok())
+        return Status::Error("participant " + std::to_string(participant.id) + ", block '" +
+                             block.id + "': " + parsed.status().message());
+      posterior = std::move(parsed).value();
+    }
+  }
+  if (posterior) return *std::move(posterior);
+  const study::SeedPath path{participant.seed, study::BlockPosition(position)};
+  auto start = learner.StartOf(participant.block_order, path, answers);
+  if (!start.ok()) return start.status();
+  return learner.Replay(study::BlockIndex(participant.block_order[position]), path,
+                        answers[position], *start);
+}
+
+// The post-survey's Likert answers, by field.
+void ReadSurveyAnswers(const study::Protocol& protocol,
+                       const store::ParticipantResults& participant, ParticipantMeasures& out) {
+  const std::vector<std::string> likert = SurveyLikertFields(protocol);
+  for (const auto& response_json : participant.post_surveys_json) {
+    const json response = json::parse(response_json, nullptr, false);
+    if (!response.is_object()) continue;
+    for (const auto& field : likert)
+      if (response.contains(field) && response[field].is_number())
+        out.survey[field] = response[field].get<double>();
+  }
+}
+
+}  // namespace
+
 base::StatusOr<ParticipantMeasures> MeasureParticipant(
     const study::Protocol& protocol, const study::StudyLearner& learner,
     const store::ParticipantResults& participant,
@@ -171,46 +215,18 @@ base::StatusOr<ParticipantMeasures> MeasureParticipant(
 
   for (int position = 0; position < positions; ++position) {
     const Block& block = *block_at(position);
-    const int block_index = participant.block_order[position];
     if (block.role != study::BlockRole::kLearning) continue;
     if (!validation_complete || validation.empty() || !complete(position)) continue;
-    std::optional<learner::Posterior> posterior;
-    if (source == PosteriorSource::kStoredOrReplay) {
-      for (const auto& snapshot : snapshots) {
-        if (snapshot.block_position != position || snapshot.answer_count != block.queries ||
-            !snapshot.samples_json)
-          continue;
-        auto parsed = ParseStoredSamples(*snapshot.samples_json, set.dimension());
-        if (!parsed.ok())
-          return Status::Error("participant " + std::to_string(participant.id) + ", block '" +
-                               block.id + "': " + parsed.status().message());
-        posterior = std::move(parsed).value();
-      }
-    }
-    if (!posterior) {
-      const study::SeedPath path{participant.seed, study::BlockPosition(position)};
-      auto start = learner.StartOf(participant.block_order, path, answers);
-      if (!start.ok()) return start.status();
-      auto replayed =
-          learner.Replay(study::BlockIndex(block_index), path, answers[position], *start);
-      if (!replayed.ok()) return replayed.status();
-      posterior = std::move(replayed).value();
-    }
-    out.validation_log_likelihood[block_index] =
+    auto posterior =
+        FinalPosterior(learner, participant, snapshots, source, block, position, answers);
+    if (!posterior.ok()) return posterior.status();
+    out.validation_log_likelihood[participant.block_order[position]] =
         learner::ValidationLogLikelihood(set, *posterior, validation);
   }
 
   for (const auto& [position, rating] : participant.ratings)
     if (block_at(position)) out.rating[participant.block_order[position]] = rating;
-
-  const std::vector<std::string> likert = SurveyLikertFields(protocol);
-  for (const auto& response_json : participant.post_surveys_json) {
-    const json response = json::parse(response_json, nullptr, false);
-    if (!response.is_object()) continue;
-    for (const auto& field : likert)
-      if (response.contains(field) && response[field].is_number())
-        out.survey[field] = response[field].get<double>();
-  }
+  ReadSurveyAnswers(protocol, participant, out);
   return out;
 }
 

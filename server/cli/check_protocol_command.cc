@@ -1,4 +1,6 @@
 #include <iostream>
+#include <string>
+#include <vector>
 
 #include "cli/commands.h"
 #include "cli/progress_bar.h"
@@ -37,6 +39,45 @@ base::StatusOr<study::Protocol> Check(const std::string& path, bool protocol_onl
   return std::move(files->protocol);
 }
 
+// The queries one participant answers in `blocks` (indices into the protocol's blocks).
+int QueriesOf(const study::Protocol& protocol, const std::vector<int>& blocks) {
+  int queries = 0;
+  for (int b : blocks) queries += protocol.blocks[static_cast<size_t>(b)].queries;
+  return queries;
+}
+
+// The "ok" line of a checked protocol: its blocks, queries per participant (with conditions,
+// those of each condition's blocks), quiz, conditions, sigma and normalization.
+void PrintSummary(const std::string& path, const study::Protocol& protocol, bool protocol_only,
+                  size_t missing_media) {
+  std::vector<int> every_block(protocol.blocks.size());
+  for (size_t b = 0; b < every_block.size(); ++b) every_block[b] = static_cast<int>(b);
+  std::cout << path << ": ok: study '" << protocol.study_id << "', " << protocol.blocks.size()
+            << " blocks, ";
+  if (protocol.conditions.empty())
+    std::cout << QueriesOf(protocol, every_block) << " queries per participant, ";
+  std::cout << protocol.quiz.size() << " quiz questions";
+  if (!protocol.conditions.empty()) {
+    std::cout << ", " << protocol.conditions.size() << " between-subject conditions (";
+    for (size_t c = 0; c < protocol.conditions.size(); ++c) {
+      const study::Condition& condition = protocol.conditions[c];
+      std::cout << (c ? "; " : "") << condition.id << ":";
+      for (int b : condition.blocks) std::cout << " " << protocol.blocks[static_cast<size_t>(b)].id;
+      std::cout << ", " << QueriesOf(protocol, condition.blocks) << " queries per participant";
+    }
+    std::cout << ")";
+  }
+  if (protocol.model.learned_sigma)
+    std::cout << ", sigma learned in [" << protocol.model.learned_sigma->min << ", "
+              << protocol.model.learned_sigma->max << "]";
+  if (protocol.trajectories.normalize != learner::FeatureScaling::kNone)
+    std::cout << ", features normalized (" << learner::ToString(protocol.trajectories.normalize)
+              << ")";
+  if (protocol_only) std::cout << " (the protocol only: its set and media were not checked)";
+  if (missing_media > 0) std::cout << ", " << missing_media << " media files missing";
+  std::cout << "\n";
+}
+
 }  // namespace
 
 int CheckProtocolCommand(const std::vector<std::string>& args) {
@@ -71,39 +112,7 @@ int CheckProtocolCommand(const std::vector<std::string>& args) {
       ++failures;
       continue;
     }
-    // Queries are counted per participant: with conditions, those of the condition's blocks.
-    auto queries_of = [&](const std::vector<int>& blocks) {
-      int queries = 0;
-      for (int b : blocks) queries += protocol->blocks[static_cast<size_t>(b)].queries;
-      return queries;
-    };
-    std::vector<int> every_block(protocol->blocks.size());
-    for (size_t b = 0; b < every_block.size(); ++b) every_block[b] = static_cast<int>(b);
-    std::cout << path << ": ok: study '" << protocol->study_id << "', " << protocol->blocks.size()
-              << " blocks, ";
-    if (protocol->conditions.empty())
-      std::cout << queries_of(every_block) << " queries per participant, ";
-    std::cout << protocol->quiz.size() << " quiz questions";
-    if (!protocol->conditions.empty()) {
-      std::cout << ", " << protocol->conditions.size() << " between-subject conditions (";
-      for (size_t c = 0; c < protocol->conditions.size(); ++c) {
-        const study::Condition& condition = protocol->conditions[c];
-        std::cout << (c ? "; " : "") << condition.id << ":";
-        for (int b : condition.blocks)
-          std::cout << " " << protocol->blocks[static_cast<size_t>(b)].id;
-        std::cout << ", " << queries_of(condition.blocks) << " queries per participant";
-      }
-      std::cout << ")";
-    }
-    if (protocol->model.learned_sigma)
-      std::cout << ", sigma learned in [" << protocol->model.learned_sigma->min << ", "
-                << protocol->model.learned_sigma->max << "]";
-    if (protocol->trajectories.normalize != learner::FeatureScaling::kNone)
-      std::cout << ", features normalized (" << learner::ToString(protocol->trajectories.normalize)
-                << ")";
-    if (protocol_only) std::cout << " (the protocol only: its set and media were not checked)";
-    if (missing_media > 0) std::cout << ", " << missing_media << " media files missing";
-    std::cout << "\n";
+    PrintSummary(path, *protocol, protocol_only, missing_media);
   }
   return failures == 0 ? 0 : 1;
 }

@@ -2,6 +2,9 @@
 #include <chrono>
 #include <filesystem>
 #include <iostream>
+#include <optional>
+#include <string>
+#include <vector>
 
 #include "cli/commands.h"
 #include "cli/options.h"
@@ -46,26 +49,17 @@ int Check(const std::string& dir) {
   return findings.empty() ? 0 : 1;
 }
 
-}  // namespace
+int MediaUsageError(const std::string& message) {
+  std::cerr << "scalestudy media: " << message << "\n" << kMediaUsage;
+  return 2;
+}
 
-int MediaCommand(const std::vector<std::string>& args) {
+// `media prepare IN_DIR OUT_DIR [options]` (args after "prepare"): the folders and the options
+// into `in_out` and `prepare`; an exit code when the command stops here.
+std::optional<int> ReadPrepareOptions(const std::vector<std::string>& args,
+                                      std::vector<std::string>& in_out,
+                                      media::PreparationOptions& prepare) {
   namespace po = boost::program_options;
-  auto usage = [](const std::string& message) {
-    std::cerr << "scalestudy media: " << message << "\n" << kMediaUsage;
-    return 2;
-  };
-  if (args.empty()) return usage("which action, check or prepare?");
-  if (args[0] == "--help" || args[0] == "-h") {
-    std::cout << kMediaUsage;
-    return 0;
-  }
-  const std::string action = args[0];
-  if (action == "check") {
-    if (args.size() != 2) return usage("check takes one folder");
-    return Check(args[1]);
-  }
-  if (action != "prepare") return usage("unknown action '" + action + "'");
-  media::PreparationOptions prepare;
   po::options_description options("media prepare options");
   options.add_options()("help,h", "show this help")(
       "height", po::value(&prepare.height)->default_value(720),
@@ -75,24 +69,29 @@ int MediaCommand(const std::vector<std::string>& args) {
       "1080 kbit/s played after a median 1.5 s, at 440 kbit/s after 0.8 s)")(
       "jobs", po::value(&prepare.jobs)->default_value(0),
       "clips encoded at once (0: one per core)");
-  std::vector<std::string> positional, rest;
-  for (size_t i = 1; i < args.size(); ++i) {
+  std::vector<std::string> rest;
+  for (size_t i = 0; i < args.size(); ++i) {
     if (args[i].rfind("-", 0) == 0) {
       rest.push_back(args[i]);
       if (args[i] != "--help" && args[i] != "-h" && args[i].find('=') == std::string::npos &&
           i + 1 < args.size())
         rest.push_back(args[++i]);
     } else {
-      positional.push_back(args[i]);
+      in_out.push_back(args[i]);
     }
   }
   po::variables_map vm;
   if (auto exit_code = ParseOptions(rest, options, vm, "scalestudy media prepare", kMediaUsage))
-    return *exit_code;
-  if (positional.size() != 2) return usage("prepare takes IN_DIR and OUT_DIR");
+    return exit_code;
+  if (in_out.size() != 2) return MediaUsageError("prepare takes IN_DIR and OUT_DIR");
+  return std::nullopt;
+}
+
+int Prepare(const std::string& in_dir, const std::string& out_dir,
+            media::PreparationOptions prepare) {
   prepare.progress = ProgressBar("preparing");
   const auto started = std::chrono::steady_clock::now();
-  auto report = media::PrepareClips(positional[0], positional[1], prepare);
+  auto report = media::PrepareClips(in_dir, out_dir, prepare);
   if (!report.ok()) {
     std::cerr << "scalestudy media prepare: --" << report.status().field() << ": "
               << report.status().message() << "\n";
@@ -102,13 +101,34 @@ int MediaCommand(const std::vector<std::string>& args) {
     std::cerr << "scalestudy media prepare: " << failure << "\n";
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  std::cout << "prepared " << report->prepared << " clips into " << positional[1] << " in "
+  std::cout << "prepared " << report->prepared << " clips into " << out_dir << " in "
             << static_cast<int>(seconds + 0.5) << " s"
             << (report->failures.empty()
                     ? ""
                     : "; " + std::to_string(report->failures.size()) + " failed")
             << "\n";
   return report->failures.empty() ? 0 : 1;
+}
+
+}  // namespace
+
+int MediaCommand(const std::vector<std::string>& args) {
+  if (args.empty()) return MediaUsageError("which action, check or prepare?");
+  if (args[0] == "--help" || args[0] == "-h") {
+    std::cout << kMediaUsage;
+    return 0;
+  }
+  const std::string action = args[0];
+  if (action == "check") {
+    if (args.size() != 2) return MediaUsageError("check takes one folder");
+    return Check(args[1]);
+  }
+  if (action != "prepare") return MediaUsageError("unknown action '" + action + "'");
+  std::vector<std::string> in_out;
+  media::PreparationOptions prepare;
+  if (auto exit_code = ReadPrepareOptions({args.begin() + 1, args.end()}, in_out, prepare))
+    return *exit_code;
+  return Prepare(in_out[0], in_out[1], prepare);
 }
 
 }  // namespace scalestudy

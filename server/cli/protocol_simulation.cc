@@ -96,37 +96,24 @@ struct Replication {
   std::vector<store::ParticipantResults> participants;
 };
 
-// One simulated study of `n` participants: served on a temporary database, played by bots,
-// analysed.
-base::StatusOr<Replication> RunOnce(const study::Protocol& protocol,
-                                    const learner::TrajectorySet& set,
-                                    const study::StudyLearner& learner,
-                                    const ProtocolSimulationSpec& spec, int n, int replication,
-                                    const std::string& call) {
-  const std::uint64_t seed = learner::DeriveSeed(
-      spec.seed, {static_cast<std::uint64_t>(n), static_cast<std::uint64_t>(replication)});
-  const std::filesystem::path dir =
-      ScratchFolder(kScratchBytesPerParticipant * static_cast<std::uintmax_t>(n) *
-                    static_cast<std::uintmax_t>(spec.threads)) /
-      call / (std::to_string(n) + "_" + std::to_string(replication));
-  {
-    // No folder is made once RemoveProtocolSimulationScratch has begun.
-    std::lock_guard lock(TheScratch().mutex);
-    if (TheScratch().removed) return base::Status::Error("stopped");
-    std::error_code error;
-    std::filesystem::remove_all(dir, error);
-    if (std::filesystem::create_directories(dir, error); error)
-      return base::Status::Error("cannot make a scratch folder " + dir.string() + ": " +
-                                 error.message() + " (set TMPDIR to a writable folder)");
-  }
-  struct Cleanup {
-    std::filesystem::path dir;
-    ~Cleanup() {
-      std::error_code ignored;
-      std::filesystem::remove_all(dir, ignored);
-    }
-  } cleanup{dir};
-  const std::string db_path = (dir / "study.sqlite3").string();
+// Makes the replication's empty scratch folder `dir`; none once RemoveProtocolSimulationScratch
+// has begun.
+base::Status MakeScratchFolder(const std::filesystem::path& dir) {
+  std::lock_guard lock(TheScratch().mutex);
+  if (TheScratch().removed) return base::Status::Error("stopped");
+  std::error_code error;
+  std::filesystem::remove_all(dir, error);
+  if (std::filesystem::create_directories(dir, error); error)
+    return base::Status::Error("cannot make a scratch folder " + dir.string() + ": " +
+                               error.message() + " (set TMPDIR to a writable folder)");
+  return base::Status::Ok();
+}
+
+// The study served on the database `db_path` (no videos) and played by `n` bots seeded by
+// `seed`; an error unless every one completes.
+base::Status ServeAndPlay(const study::Protocol& protocol, const learner::TrajectorySet& set,
+                          const ProtocolSimulationSpec& spec, int n, std::uint64_t seed,
+                          const std::filesystem::path& dir, const std::string& db_path) {
   study::EngineOptions engine_options;
   engine_options.database = db_path;
   engine_options.secret_key = "scalestudy-simulate-" + std::to_string(seed);
@@ -162,6 +149,32 @@ base::StatusOr<Replication> RunOnce(const study::Protocol& protocol,
         std::to_string(n - report.completed) + " of " + std::to_string(n) +
         " simulated participants failed" +
         (report.errors.empty() ? "" : " (" + report.errors.begin()->first + ")"));
+  return base::Status::Ok();
+}
+
+// One simulated study of `n` participants: served on a temporary database, played by bots,
+// analysed.
+base::StatusOr<Replication> RunOnce(const study::Protocol& protocol,
+                                    const learner::TrajectorySet& set,
+                                    const study::StudyLearner& learner,
+                                    const ProtocolSimulationSpec& spec, int n, int replication,
+                                    const std::string& call) {
+  const std::uint64_t seed = learner::DeriveSeed(
+      spec.seed, {static_cast<std::uint64_t>(n), static_cast<std::uint64_t>(replication)});
+  const std::filesystem::path dir =
+      ScratchFolder(kScratchBytesPerParticipant * static_cast<std::uintmax_t>(n) *
+                    static_cast<std::uintmax_t>(spec.threads)) /
+      call / (std::to_string(n) + "_" + std::to_string(replication));
+  if (base::Status s = MakeScratchFolder(dir); !s.ok()) return s;
+  struct Cleanup {
+    std::filesystem::path dir;
+    ~Cleanup() {
+      std::error_code ignored;
+      std::filesystem::remove_all(dir, ignored);
+    }
+  } cleanup{dir};
+  const std::string db_path = (dir / "study.sqlite3").string();
+  if (base::Status s = ServeAndPlay(protocol, set, spec, n, seed, dir, db_path); !s.ok()) return s;
   auto db = store::Database::Open(db_path);
   if (!db.ok()) return db.status();
   auto measures = analysis::MeasureStudy(**db, protocol, learner,
@@ -217,23 +230,14 @@ void CountPlanned(const std::vector<analysis::PlannedResult>& results,
   }
 }
 
-// R replications at size n, summarised.
-base::StatusOr<PredictionAtSize> RunSize(const study::Protocol& protocol,
-                                         const learner::TrajectorySet& set,
-                                         const study::StudyLearner& learner,
-                                         const ProtocolSimulationSpec& spec, int n,
-                                         const std::string& call,
-                                         const std::function<void()>& one_done) {
-  PredictionAtSize out;
-  out.participants = n;
-  out.replications = spec.replications;
-  std::map<std::string, std::vector<double>> ll_mean, ll_sd, rating;  // by block id
-  std::vector<PredictedTest> tests;
-  std::vector<std::vector<double>> g_values;   // tests[t]'s Hedges' g over the replications
-  std::vector<std::vector<double>> planned_g;  // the same of out.planned[t]
-  const auto start = std::chrono::steady_clock::now();
-  // The replications on spec.threads workers, each its own server and database; summarised in
-  // replication order, so the result does not depend on the scheduling.
+// The replications at size n on spec.threads workers, each its own server and database, in
+// replication order (so the result does not depend on the scheduling); `one_done` after each.
+std::vector<base::StatusOr<Replication>> RunReplications(const study::Protocol& protocol,
+                                                         const learner::TrajectorySet& set,
+                                                         const study::StudyLearner& learner,
+                                                         const ProtocolSimulationSpec& spec, int n,
+                                                         const std::string& call,
+                                                         const std::function<void()>& one_done) {
   std::vector<std::optional<base::StatusOr<Replication>>> runs(
       static_cast<size_t>(spec.replications));
   std::atomic<int> next{0};
@@ -249,14 +253,22 @@ base::StatusOr<PredictionAtSize> RunSize(const study::Protocol& protocol,
   for (int t = 1; t < std::min(spec.threads, spec.replications); ++t) pool.emplace_back(worker);
   worker();
   for (std::thread& thread : pool) thread.join();
-  out.attention_checks = AttentionChecksOf(protocol);
-  for (int r = 0; r < spec.replications; ++r) {
-    const auto& run = *runs[static_cast<size_t>(r)];
-    if (!run.ok()) return run.status();
-    CountAttentionChecks(protocol, run->participants, out.attention_checks);
-    const analysis::StudyAnalysis* analysed = &run->analysis;
-    for (const analysis::ConditionSummary& c : analysed->conditions) {
-      if (out.conditions.size() < analysed->conditions.size())
+  std::vector<base::StatusOr<Replication>> out;
+  for (auto& run : runs) out.push_back(std::move(*run));
+  return out;
+}
+
+// The replications' results gathered, to be summarised at the size.
+struct SizeTally {
+  std::map<std::string, std::vector<double>> ll_mean, ll_sd, rating;  // by block id
+  std::vector<PredictedTest> tests;
+  std::vector<std::vector<double>> g_values;   // tests[t]'s Hedges' g over the replications
+  std::vector<std::vector<double>> planned_g;  // the same of the planned comparisons
+
+  // One replication's conditions and tests; `out`'s conditions and planned comparisons too.
+  void Add(const analysis::StudyAnalysis& analysed, PredictionAtSize& out) {
+    for (const analysis::ConditionSummary& c : analysed.conditions) {
+      if (out.conditions.size() < analysed.conditions.size())
         out.conditions.push_back({c.condition.block_id, c.condition.label, {}, {}, {}});
       if (c.log_likelihood.n > 0) ll_mean[c.condition.block_id].push_back(c.log_likelihood.mean);
       if (c.log_likelihood.n > 1)
@@ -264,7 +276,7 @@ base::StatusOr<PredictionAtSize> RunSize(const study::Protocol& protocol,
                                               std::sqrt(c.log_likelihood.n));
       if (c.rating.n > 0) rating[c.condition.block_id].push_back(c.rating.mean);
     }
-    for (const analysis::Comparison& c : analysed->comparisons) {
+    for (const analysis::Comparison& c : analysed.comparisons) {
       const PredictedTest test{c.measure, c.a, c.b, c.design, {}, 0.0, 0.0, 1.0, {}};
       auto found = std::find_if(tests.begin(), tests.end(),
                                 [&](const PredictedTest& t) { return SameTest(t, test); });
@@ -277,33 +289,60 @@ base::StatusOr<PredictionAtSize> RunSize(const study::Protocol& protocol,
       if (std::isfinite(c.effect.g))
         g_values[static_cast<size_t>(found - tests.begin())].push_back(c.effect.g);
     }
-    CountPlanned(analysed->planned, out.planned, planned_g);
+    CountPlanned(analysed.planned, out.planned, planned_g);
+  }
+
+  // The summaries over R replications into `out`: means across them, and each test's power
+  // (the share significant at 0.05; a replication that could not run the test counts as not
+  // significant) with its Clopper-Pearson interval.
+  void Summarise(int replications, PredictionAtSize& out) {
+    for (PredictedCondition& c : out.conditions) {
+      c.log_likelihood_mean = Across(ll_mean[c.block_id]);
+      c.log_likelihood_sd = Across(ll_sd[c.block_id]);
+      c.rating_mean = Across(rating[c.block_id]);
+    }
+    for (size_t i = 0; i < tests.size(); ++i) {
+      PredictedTest& t = tests[i];
+      const auto significant =
+          std::count_if(t.p_values.begin(), t.p_values.end(), [](double p) { return p < 0.05; });
+      t.power = static_cast<double>(significant) / replications;
+      const analysis::Proportion interval =
+          analysis::ClopperPearson(static_cast<int>(significant), replications);
+      t.power_low = interval.low;
+      t.power_high = interval.high;
+      t.hedges_g = Across(g_values[i]);
+    }
+    for (size_t i = 0; i < out.planned.size(); ++i) {
+      out.planned[i].power = analysis::ClopperPearson(out.planned[i].supported, replications);
+      out.planned[i].hedges_g = Across(planned_g[i]);
+    }
+    out.tests = std::move(tests);
+  }
+};
+
+// R replications at size n, summarised.
+base::StatusOr<PredictionAtSize> RunSize(const study::Protocol& protocol,
+                                         const learner::TrajectorySet& set,
+                                         const study::StudyLearner& learner,
+                                         const ProtocolSimulationSpec& spec, int n,
+                                         const std::string& call,
+                                         const std::function<void()>& one_done) {
+  PredictionAtSize out;
+  out.participants = n;
+  out.replications = spec.replications;
+  const auto start = std::chrono::steady_clock::now();
+  const auto runs = RunReplications(protocol, set, learner, spec, n, call, one_done);
+  out.attention_checks = AttentionChecksOf(protocol);
+  SizeTally tally;
+  for (const auto& run : runs) {
+    if (!run.ok()) return run.status();
+    CountAttentionChecks(protocol, run->participants, out.attention_checks);
+    tally.Add(run->analysis, out);
   }
   out.seconds_per_replication =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() /
       spec.replications;
-  for (PredictedCondition& c : out.conditions) {
-    c.log_likelihood_mean = Across(ll_mean[c.block_id]);
-    c.log_likelihood_sd = Across(ll_sd[c.block_id]);
-    c.rating_mean = Across(rating[c.block_id]);
-  }
-  for (size_t i = 0; i < tests.size(); ++i) {
-    PredictedTest& t = tests[i];
-    const auto significant =
-        std::count_if(t.p_values.begin(), t.p_values.end(), [](double p) { return p < 0.05; });
-    // A replication that could not run the test counts as not significant.
-    t.power = static_cast<double>(significant) / spec.replications;
-    const analysis::Proportion interval =
-        analysis::ClopperPearson(static_cast<int>(significant), spec.replications);
-    t.power_low = interval.low;
-    t.power_high = interval.high;
-    t.hedges_g = Across(g_values[i]);
-  }
-  for (size_t i = 0; i < out.planned.size(); ++i) {
-    out.planned[i].power = analysis::ClopperPearson(out.planned[i].supported, spec.replications);
-    out.planned[i].hedges_g = Across(planned_g[i]);
-  }
-  out.tests = std::move(tests);
+  tally.Summarise(spec.replications, out);
   return out;
 }
 

@@ -95,10 +95,11 @@ json ProtocolSimulationJson(const ProtocolSimulationResult& result) {
   return {{"sizes", sizes}, {"smallest_n_for_80_percent_power", smallest}};
 }
 
-std::string ProtocolSimulationReportHtml(const study::Protocol& protocol,
-                                         const ProtocolSimulationSpec& spec,
-                                         const ProtocolSimulationResult& result) {
-  std::ostringstream html;
+namespace {
+
+// The report's parts, in order, each written to `html`.
+void WriteReportIntro(std::ostream& html, const study::Protocol& protocol,
+                      const ProtocolSimulationSpec& spec) {
   html << "<!doctype html><html lang=\"en\"><meta charset=\"utf-8\"><meta name=\"viewport\" "
        << "content=\"width=device-width, initial-scale=1\"><title>Simulated: "
        << XmlEscape(protocol.title) << "</title><style>body{font-family:sans-serif;max-width:70em;"
@@ -122,9 +123,10 @@ std::string ProtocolSimulationReportHtml(const study::Protocol& protocol,
                      " between-subject conditions, assigned in turn (about N / " +
                      std::to_string(protocol.conditions.size()) + " each).")
        << "</p>\n";
+}
 
-  // The planned size's log-likelihood per condition, as a real study of that size would plot it.
-  const PredictionAtSize& planned = result.sizes.front();
+// The planned size's log-likelihood per condition, as a real study of that size would plot it.
+void WritePlannedFigure(std::ostream& html, const PredictionAtSize& planned) {
   analysis::BarChart chart{"Predicted validation log-likelihood, " +
                                std::to_string(planned.participants) + " participants",
                            "log-likelihood",
@@ -137,7 +139,10 @@ std::string ProtocolSimulationReportHtml(const study::Protocol& protocol,
   html << "<figure>" << analysis::BarChartSvg(chart) << "<figcaption>Mean over the replications; "
        << "the whisker is the standard error a study of " << planned.participants
        << " would show (the s.d. over participants / &#8730;N).</figcaption></figure>\n";
+}
 
+void WritePowerBySize(std::ostream& html, const ProtocolSimulationResult& result) {
+  const PredictionAtSize& planned = result.sizes.front();
   // Power by size, ascending, and the smallest size reaching 80 %.
   std::vector<const PredictionAtSize*> ascending;
   for (const PredictionAtSize& at : result.sizes) ascending.push_back(&at);
@@ -165,24 +170,30 @@ std::string ProtocolSimulationReportHtml(const study::Protocol& protocol,
          << "</td></tr>\n";
   }
   html << "</table></div>\n";
+}
 
+void WriteAttentionChecks(std::ostream& html, const ProtocolSimulationSpec& spec,
+                          const PredictionAtSize& planned) {
   // How often honest participants pass each attention check: a check most of them fail excludes
   // attentive people.
-  if (!planned.attention_checks.empty()) {
-    html << "<h2>Attention checks</h2>\n<p>The share of the simulated participants (answering "
-         << "honestly, with noise sigma = " << spec.true_sigma << ") who passed each check, over "
-         << "all replications of the planned size. A check expecting \"equal\" passes within its "
-         << "tolerance of the slider's centre.</p>\n<div class=\"scroll\"><table><tr><th "
-         << "class=\"text\">Block</th><th>Check</th><th class=\"text\">Expects</th><th>Tolerance"
-         << "</th><th>Answered</th><th>Pass rate</th></tr>\n";
-    for (const PredictedAttentionCheck& c : planned.attention_checks)
-      html << "<tr><td class=\"text\">" << XmlEscape(c.block_id) << "</td><td>" << c.check_index + 1
-           << "</td><td class=\"text\">" << XmlEscape(c.expect) << "</td><td>"
-           << (c.expect == "equal" ? Fixed(c.tolerance, 2) : "—") << "</td><td>" << c.answered
-           << "</td><td>" << (c.answered > 0 ? Fixed(c.pass_rate(), 2) : "—") << "</td></tr>\n";
-    html << "</table></div>\n";
-  }
+  if (planned.attention_checks.empty()) return;
+  html << "<h2>Attention checks</h2>\n<p>The share of the simulated participants (answering "
+       << "honestly, with noise sigma = " << spec.true_sigma << ") who passed each check, over "
+       << "all replications of the planned size. A check expecting \"equal\" passes within its "
+       << "tolerance of the slider's centre.</p>\n<div class=\"scroll\"><table><tr><th "
+       << "class=\"text\">Block</th><th>Check</th><th class=\"text\">Expects</th><th>Tolerance"
+       << "</th><th>Answered</th><th>Pass rate</th></tr>\n";
+  for (const PredictedAttentionCheck& c : planned.attention_checks)
+    html << "<tr><td class=\"text\">" << XmlEscape(c.block_id) << "</td><td>" << c.check_index + 1
+         << "</td><td class=\"text\">" << XmlEscape(c.expect) << "</td><td>"
+         << (c.expect == "equal" ? Fixed(c.tolerance, 2) : "—") << "</td><td>" << c.answered
+         << "</td><td>" << (c.answered > 0 ? Fixed(c.pass_rate(), 2) : "—") << "</td></tr>\n";
+  html << "</table></div>\n";
+}
 
+// Each size's conditions and tests.
+void WriteSizes(std::ostream& html, const ProtocolSimulationResult& result) {
+  const PredictionAtSize& planned = result.sizes.front();
   for (const PredictionAtSize& at : result.sizes) {
     html << "<h2>" << at.participants << " participants"
          << (&at == &planned ? " (the planned size)" : "")
@@ -207,6 +218,19 @@ std::string ProtocolSimulationReportHtml(const study::Protocol& protocol,
            << Fixed(t.hedges_g.mean, 2) << "</td></tr>\n";
     html << "</table></div>\n";
   }
+}
+
+}  // namespace
+
+std::string ProtocolSimulationReportHtml(const study::Protocol& protocol,
+                                         const ProtocolSimulationSpec& spec,
+                                         const ProtocolSimulationResult& result) {
+  std::ostringstream html;
+  WriteReportIntro(html, protocol, spec);
+  WritePlannedFigure(html, result.sizes.front());
+  WritePowerBySize(html, result);
+  WriteAttentionChecks(html, spec, result.sizes.front());
+  WriteSizes(html, result);
   html << "</html>\n";
   return html.str();
 }

@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <mutex>
 #include <optional>
@@ -186,26 +187,58 @@ std::string RereadSummary(const nlohmann::json& report) {
   return line;
 }
 
-int RunServe(const ServeOptions& options) {
-  auto fail = [](const std::string& message) {
-    std::cerr << "scalestudy serve: " << message << "\n";
-    return 1;
-  };
-  // The database's default name is the study's (one protocol) or "studies" (a folder).
-  std::string default_name = "studies";
-  if (!options.protocol_path.empty()) {
-    auto protocol = study::LoadProtocol(options.protocol_path);
-    if (!protocol.ok()) return fail(protocol.status().message());
-    default_name = protocol->study_id;
+int ServeFailure(const std::string& message) {
+  std::cerr << "scalestudy serve: " << message << "\n";
+  return 1;
+}
+
+// The database's default name: the study's (one protocol) or "studies" (a folder).
+base::StatusOr<std::string> DefaultDatabaseName(const ServeOptions& options) {
+  if (options.protocol_path.empty()) return std::string("studies");
+  auto protocol = study::LoadProtocol(options.protocol_path);
+  if (!protocol.ok()) return protocol.status();
+  return protocol->study_id;
+}
+
+// The study of --protocol, or the studies of --studies: those of the lab's other studies that
+// load are served; each refused file is said, and a reread (SIGHUP) tries it again once fixed.
+base::Status LoadServedStudies(const ServeOptions& options, StudiesFolder& studies) {
+  if (!options.protocol_path.empty()) return studies.LoadFile(options.protocol_path);
+  auto loaded = studies.LoadFolder(options.studies_dir);
+  if (!loaded.ok()) return loaded.status();
+  for (const auto& refused : (*loaded)["refused"])
+    std::cerr << "scalestudy serve: warning: not serving " << refused["file"].get<std::string>()
+              << ": " << refused["reason"].get<std::string>() << "\n";
+  return base::Status::Ok();
+}
+
+// SIGHUP: the studies folder reread (`reread`), and the reread audited; with one protocol file
+// there is nothing to reread.
+void RereadOnSighup(const ServeOptions& options,
+                    const std::function<base::StatusOr<nlohmann::json>()>& reread,
+                    study::AdminAuth& admin, const std::function<void(const std::string&)>& log) {
+  if (options.studies_dir.empty()) {
+    log("SIGHUP: nothing to reread (one protocol file, --protocol; restart to change it)");
+    return;
   }
-  auto storage = OpenStorage(options, default_name);
-  if (!storage.ok()) return fail(storage.status().message());
+  auto report = reread();
+  if (!report.ok()) return log("SIGHUP: " + report.status().message());
+  if (base::Status s = admin.Audit("SIGHUP", "reread_studies", std::nullopt, report->dump(), "");
+      !s.ok())
+    log("storage error (audit log, SIGHUP reread): " + s.message());
+}
+
+int RunServe(const ServeOptions& options) {
+  auto default_name = DefaultDatabaseName(options);
+  if (!default_name.ok()) return ServeFailure(default_name.status().message());
+  auto storage = OpenStorage(options, *default_name);
+  if (!storage.ok()) return ServeFailure(storage.status().message());
   if (!std::filesystem::is_regular_file(options.web_dir + "/participant.html"))
-    return fail("--web " + options.web_dir + ": participant.html not found there");
+    return ServeFailure("--web " + options.web_dir + ": participant.html not found there");
 
   // Failures (what a 503 or 500 does not tell the client) are logged even with --quiet.
   std::mutex log_mutex;
-  auto log = [&log_mutex](const std::string& line) {
+  std::function<void(const std::string&)> log = [&log_mutex](const std::string& line) {
     std::lock_guard lock(log_mutex);
     std::cerr << UtcNow() << " " << line << "\n";
   };
@@ -219,17 +252,8 @@ int RunServe(const ServeOptions& options) {
                                std::cerr << "scalestudy serve: warning: " << warning << "\n";
                              },
                          .media_progress = ProgressBar("scalestudy serve: inspecting videos")});
-  if (options.protocol_path.empty()) {
-    auto loaded = studies.LoadFolder(options.studies_dir);
-    if (!loaded.ok()) return fail(loaded.status().message());
-    // The lab's other studies are served; each refused file is said, and a reread (SIGHUP)
-    // tries it again once it is fixed.
-    for (const auto& refused : (*loaded)["refused"])
-      std::cerr << "scalestudy serve: warning: not serving " << refused["file"].get<std::string>()
-                << ": " << refused["reason"].get<std::string>() << "\n";
-  } else if (base::Status loaded = studies.LoadFile(options.protocol_path); !loaded.ok()) {
-    return fail(loaded.message());
-  }
+  if (base::Status loaded = LoadServedStudies(options, studies); !loaded.ok())
+    return ServeFailure(loaded.message());
 
   // The experimenters' token: SCALESTUDY_ADMIN_TOKEN, or generated now (printed below, once).
   std::string generated_admin_token;
@@ -237,12 +261,12 @@ int RunServe(const ServeOptions& options) {
   if (const char* value = std::getenv("SCALESTUDY_ADMIN_TOKEN"); value != nullptr && *value)
     environment_token = value;
   auto admin = study::AdminAuth::Open(storage->db_path, environment_token, &generated_admin_token);
-  if (!admin.ok()) return fail(admin.status().message());
+  if (!admin.ok()) return ServeFailure(admin.status().message());
 
   RaiseOpenFileLimit(options.max_connections);
   http::ServerOptions server_options = HttpOptions(options, "", admin->get(), log);
   server_options.failure_log = log;
-  auto reread = [&studies, log]() -> base::StatusOr<nlohmann::json> {
+  std::function<base::StatusOr<nlohmann::json>()> reread = [&studies, log] {
     auto report = studies.Reread();
     if (report.ok()) log(RereadSummary(*report));
     return report;
@@ -252,26 +276,13 @@ int RunServe(const ServeOptions& options) {
   // Blocked before the server's threads exist, so that only the stopper takes them.
   sigset_t signals;
   sigemptyset(&signals);
-  sigaddset(&signals, SIGINT);
-  sigaddset(&signals, SIGTERM);
-  sigaddset(&signals, SIGHUP);
+  for (int signal : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&signals, signal);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
   auto bound = server.Bind(options.host, options.port);
-  if (!bound.ok()) return fail(bound.status().message());
+  if (!bound.ok()) return ServeFailure(bound.status().message());
   PrintLinks(studies.catalog().All(), options.host, *bound, options.public_url, storage->db_path,
              environment_token.has_value(), generated_admin_token);
-  ServeUntilStopped(server, signals, [&] {
-    if (options.studies_dir.empty()) {
-      log("SIGHUP: nothing to reread (one protocol file, --protocol; restart to change it)");
-      return;
-    }
-    auto report = reread();
-    if (!report.ok()) return log("SIGHUP: " + report.status().message());
-    if (base::Status s =
-            (*admin)->Audit("SIGHUP", "reread_studies", std::nullopt, report->dump(), "");
-        !s.ok())
-      log("storage error (audit log, SIGHUP reread): " + s.message());
-  });
+  ServeUntilStopped(server, signals, [&] { RereadOnSighup(options, reread, **admin, log); });
   std::cerr << "scalestudy: stopped\n";
   return 0;
 }

@@ -52,9 +52,12 @@ base::Status ServeOptions::Validate() const {
   return base::Status::Ok();
 }
 
-std::optional<int> ReadServeOptions(const std::vector<std::string>& args, ServeOptions& out) {
+namespace {
+
+// The options of `scalestudy serve`, read into `out` (and --seed's text into `seed_text`).
+boost::program_options::options_description ServeOptionsDescription(ServeOptions& out,
+                                                                    std::string& seed_text) {
   namespace po = boost::program_options;
-  std::string seed_text;
   const ServeOptions defaults;
   po::options_description options("scalestudy serve: run a study (pages, JSON API, videos)");
   options.add_options()("help,h", "show this help")("protocol", po::value(&out.protocol_path),
@@ -101,7 +104,15 @@ std::optional<int> ReadServeOptions(const std::vector<std::string>& args, ServeO
       "the study's seed, replacing the protocol's: each participant's queries follow from it and "
       "their position in registration order, so the same answers give the same queries again "
       "(default: the protocol's seed, else random)")("quiet", "no request log");
-  po::variables_map vm;
+  return options;
+}
+
+}  // namespace
+
+std::optional<int> ReadServeOptions(const std::vector<std::string>& args, ServeOptions& out) {
+  std::string seed_text;
+  const auto options = ServeOptionsDescription(out, seed_text);
+  boost::program_options::variables_map vm;
   if (auto exit_code = ParseOptions(args, options, vm, "scalestudy serve")) return exit_code;
   out.allow_missing_videos = vm.count("allow-missing-videos") > 0;
   out.behind_proxy = vm.count("behind-proxy") > 0;

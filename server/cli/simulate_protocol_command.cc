@@ -138,7 +138,7 @@ void RemoveScratchOnStopSignals() {
 }
 
 // The progress bar on stderr, when it is a terminal and not --quiet; safe from every thread.
-std::function<void(int, int)> ProgressBar(bool quiet) {
+std::function<void(int, int)> SimulationProgress(bool quiet) {
   if (quiet || !isatty(STDERR_FILENO)) return [](int, int) {};
   auto mutex = std::make_shared<std::mutex>();
   return [mutex](int done, int total) {
@@ -193,7 +193,7 @@ int RunSimulateProtocol(const SimulateProtocolOptions& options) {
     if (error) return UsageError("--out " + options.out_dir + ": " + error.message());
   }
   RemoveScratchOnStopSignals();
-  auto result = SimulateProtocol(*protocol, *set, options.spec, ProgressBar(options.quiet));
+  auto result = SimulateProtocol(*protocol, *set, options.spec, SimulationProgress(options.quiet));
   if (!result.ok()) {
     std::cerr << "scalestudy simulate: " << result.status().message() << "\n";
     return 1;

@@ -116,6 +116,50 @@ base::StatusOr<json> StudiesFolder::LoadFolder(const std::string& dir) {
   return report;
 }
 
+namespace {
+
+void Refuse(json& report, const std::string& file, const std::string& reason) {
+  report["refused"].push_back({{"file", file}, {"reason", reason}});
+}
+
+}  // namespace
+
+void StudiesFolder::CloseStudy(const std::string& study_id, json& report) {
+  const auto study = catalog_.Find(study_id);
+  if (!study) return;
+  if (base::Status closed = study->engine->SetStudyOpen(false); !closed.ok())
+    return Refuse(report, study->source,
+                  "could not close study '" + study_id + "': " + closed.message());
+  report["closed"].push_back(study_id);
+}
+
+void StudiesFolder::RereadFile(const std::string& file, json& report) {
+  const std::string text = ReadText(file);
+  const auto known = files_.find(file);
+  if (known != files_.end() && known->second.text == text) {
+    report["unchanged"].push_back(known->second.study_id);
+    return;
+  }
+  const std::string kept = known != files_.end() ? " (study '" + known->second.study_id +
+                                                       "' keeps being served as it was)"
+                                                 : "";
+  auto named = StudyIdOf(file);
+  if (!named.ok()) return Refuse(report, file, named.status().message() + kept);
+  const std::string id = *named;
+  const auto existing = catalog_.Find(id);
+  const bool same_file = known != files_.end() && known->second.study_id == id;
+  if (existing && !same_file && existing->source != file)
+    return Refuse(report, file,
+                  "study id '" + id + "' is already the study of " + existing->source);
+  auto study = Load(file);
+  if (!study.ok()) return Refuse(report, file, study.status().message() + kept);
+  if (known != files_.end() && known->second.study_id != id)
+    CloseStudy(known->second.study_id, report);
+  report[same_file ? "reloaded" : "added"].push_back(id);
+  files_[file] = {id, text};
+  catalog_.Put(std::move(*study));
+}
+
 base::StatusOr<json> StudiesFolder::Reread() {
   std::lock_guard lock(mutex_);
   if (dir_.empty())
@@ -126,59 +170,18 @@ base::StatusOr<json> StudiesFolder::Reread() {
                  {"closed", json::array()},
                  {"unchanged", json::array()},
                  {"refused", json::array()}};
-  auto refuse = [&](const std::string& file, const std::string& reason) {
-    report["refused"].push_back({{"file", file}, {"reason", reason}});
-  };
-  auto close = [&](const std::string& study_id) {
-    const auto study = catalog_.Find(study_id);
-    if (!study) return;
-    if (base::Status closed = study->engine->SetStudyOpen(false); !closed.ok())
-      return refuse(study->source, "could not close study '" + study_id + "': " + closed.message());
-    report["closed"].push_back(study_id);
-  };
   const std::vector<std::string> files = ProtocolFiles();
   const std::set<std::string> present(files.begin(), files.end());
-  // Removed files: their studies close (still served until the restart, for those in progress).
+  // Removed files: their studies close.
   for (auto it = files_.begin(); it != files_.end();) {
     if (present.count(it->first)) {
       ++it;
       continue;
     }
-    close(it->second.study_id);
+    CloseStudy(it->second.study_id, report);
     it = files_.erase(it);
   }
-  for (const std::string& file : files) {
-    const std::string text = ReadText(file);
-    const auto known = files_.find(file);
-    if (known != files_.end() && known->second.text == text) {
-      report["unchanged"].push_back(known->second.study_id);
-      continue;
-    }
-    const std::string kept = known != files_.end() ? " (study '" + known->second.study_id +
-                                                         "' keeps being served as it was)"
-                                                   : "";
-    auto named = StudyIdOf(file);
-    if (!named.ok()) {
-      refuse(file, named.status().message() + kept);
-      continue;
-    }
-    const std::string id = *named;
-    const auto existing = catalog_.Find(id);
-    const bool same_file = known != files_.end() && known->second.study_id == id;
-    if (existing && !same_file && existing->source != file) {
-      refuse(file, "study id '" + id + "' is already the study of " + existing->source);
-      continue;
-    }
-    auto study = Load(file);
-    if (!study.ok()) {
-      refuse(file, study.status().message() + kept);
-      continue;
-    }
-    if (known != files_.end() && known->second.study_id != id) close(known->second.study_id);
-    report[same_file ? "reloaded" : "added"].push_back(id);
-    files_[file] = {id, text};
-    catalog_.Put(std::move(*study));
-  }
+  for (const std::string& file : files) RereadFile(file, report);
   return report;
 }
 

@@ -55,6 +55,10 @@ class StudiesFolder {
   // The study of `file` as an engine on the database, with its media folder.
   base::StatusOr<std::shared_ptr<http::ServedStudy>> Load(const std::string& file);
   std::vector<std::string> ProtocolFiles() const;
+  // Reread's steps, under `mutex_`, each adding to `report`: closing the study `study_id` (still
+  // served until the restart, for those in progress), and the one file `file`.
+  void CloseStudy(const std::string& study_id, nlohmann::json& report);
+  void RereadFile(const std::string& file, nlohmann::json& report);
 
   StudiesFolderOptions options_;
   http::StudyCatalog catalog_;

@@ -69,6 +69,82 @@ void WriteCsv(const store::Table& table, std::ostream& out, bool byte_order_mark
   }
 }
 
+namespace {
+
+// The wide table's extra columns, in a stable order (by block id, then query index; then the
+// ratings; then the survey fields, by kind and field id), and each participant's value of each.
+struct WideColumns {
+  std::set<std::pair<std::string, std::int64_t>> queries;  // (block, query index)
+  std::set<std::string> ratings, surveys;
+  std::map<std::pair<std::int64_t, std::string>, store::Cell> values;  // (participant, column)
+};
+
+WideColumns CollectWideColumns(const store::Table& answers, const store::Table& ratings,
+                               const store::Table& surveys) {
+  const int a_participant = ColumnIndex(answers, "participant"),
+            a_block = ColumnIndex(answers, "block"), a_index = ColumnIndex(answers, "query_index"),
+            a_response = ColumnIndex(answers, "response");
+  const int r_participant = ColumnIndex(ratings, "participant"),
+            r_block = ColumnIndex(ratings, "block"), r_rating = ColumnIndex(ratings, "rating");
+  const int v_participant = ColumnIndex(surveys, "participant"),
+            v_kind = ColumnIndex(surveys, "kind"), v_field = ColumnIndex(surveys, "field"),
+            v_value = ColumnIndex(surveys, "value");
+  WideColumns out;
+  for (const auto& row : answers.rows) {
+    const std::string column = CellText(row[a_block]) + "_q" + CellText(row[a_index]);
+    out.queries.insert({CellText(row[a_block]), std::get<std::int64_t>(row[a_index])});
+    out.values[{std::get<std::int64_t>(row[a_participant]), column}] = row[a_response];
+  }
+  for (const auto& row : ratings.rows) {
+    const std::string column = CellText(row[r_block]) + "_rating";
+    out.ratings.insert(column);
+    out.values[{std::get<std::int64_t>(row[r_participant]), column}] = row[r_rating];
+  }
+  if (v_participant >= 0 && v_kind >= 0 && v_field >= 0 && v_value >= 0) {
+    for (const auto& row : surveys.rows) {
+      const std::string column = CellText(row[v_kind]) + "_" + CellText(row[v_field]);
+      out.surveys.insert(column);
+      out.values[{std::get<std::int64_t>(row[v_participant]), column}] = row[v_value];
+    }
+  }
+  return out;
+}
+
+// The extra columns' names, in order, their codebook entries appended to `docs`.
+std::vector<std::string> WideColumnNames(const WideColumns& columns,
+                                         std::vector<store::ColumnDoc>& docs) {
+  std::vector<std::string> names;
+  for (const auto& [block, index] : columns.queries) {
+    names.push_back(block + "_q" + std::to_string(index));
+    docs.push_back({store::ValueType::kNumber,
+                    "",
+                    "the answer to query " + std::to_string(index) + " (from 0) of block " + block +
+                        ", in [-1, 1]; > 0 prefers A",
+                    {}});
+  }
+  for (const auto& column : columns.ratings) {
+    names.push_back(column);
+    docs.push_back({store::ValueType::kInteger,
+                    "",
+                    "the rating (1 .. 5) of block " +
+                        column.substr(0, column.size() - std::string("_rating").size()) +
+                        "'s learned optimum",
+                    {"1", "2", "3", "4", "5"}});
+  }
+  for (const auto& column : columns.surveys) {
+    names.push_back(column);
+    const bool form = column.rfind("form_", 0) == 0;
+    docs.push_back({store::ValueType::kText,
+                    "",
+                    "the answer to field " + column.substr(column.find('_') + 1) + " of the " +
+                        (form ? "preference form" : "post-survey") + " (surveys.csv's value)",
+                    {}});
+  }
+  return names;
+}
+
+}  // namespace
+
 store::Table WideTable(const store::Table& participants, const store::Table& answers,
                        const store::Table& ratings, const store::Table& surveys) {
   store::Table wide{"participants_wide",
@@ -78,71 +154,16 @@ store::Table WideTable(const store::Table& participants, const store::Table& ans
                     "query's answer, each rating and each survey field's answer",
                     participants.docs};
   wide.docs.resize(wide.columns.size());
-  const int a_participant = ColumnIndex(answers, "participant"),
-            a_block = ColumnIndex(answers, "block"), a_index = ColumnIndex(answers, "query_index"),
-            a_response = ColumnIndex(answers, "response");
-  const int r_participant = ColumnIndex(ratings, "participant"),
-            r_block = ColumnIndex(ratings, "block"), r_rating = ColumnIndex(ratings, "rating");
-  const int v_participant = ColumnIndex(surveys, "participant"),
-            v_kind = ColumnIndex(surveys, "kind"), v_field = ColumnIndex(surveys, "field"),
-            v_value = ColumnIndex(surveys, "value");
-  // Columns in a stable order: by block id, then query index, then the ratings, then the survey
-  // fields (by kind and field id).
-  std::set<std::pair<std::string, std::int64_t>> query_columns;
-  std::set<std::string> rating_columns, survey_columns;
-  std::map<std::pair<std::int64_t, std::string>, store::Cell> values;  // (participant, column)
-  for (const auto& row : answers.rows) {
-    const std::string column = CellText(row[a_block]) + "_q" + CellText(row[a_index]);
-    query_columns.insert({CellText(row[a_block]), std::get<std::int64_t>(row[a_index])});
-    values[{std::get<std::int64_t>(row[a_participant]), column}] = row[a_response];
-  }
-  for (const auto& row : ratings.rows) {
-    const std::string column = CellText(row[r_block]) + "_rating";
-    rating_columns.insert(column);
-    values[{std::get<std::int64_t>(row[r_participant]), column}] = row[r_rating];
-  }
-  if (v_participant >= 0 && v_kind >= 0 && v_field >= 0 && v_value >= 0) {
-    for (const auto& row : surveys.rows) {
-      const std::string column = CellText(row[v_kind]) + "_" + CellText(row[v_field]);
-      survey_columns.insert(column);
-      values[{std::get<std::int64_t>(row[v_participant]), column}] = row[v_value];
-    }
-  }
-  std::vector<std::string> extra;
-  for (const auto& [block, index] : query_columns) {
-    extra.push_back(block + "_q" + std::to_string(index));
-    wide.docs.push_back({store::ValueType::kNumber,
-                         "",
-                         "the answer to query " + std::to_string(index) + " (from 0) of block " +
-                             block + ", in [-1, 1]; > 0 prefers A",
-                         {}});
-  }
-  for (const auto& column : rating_columns) {
-    extra.push_back(column);
-    wide.docs.push_back({store::ValueType::kInteger,
-                         "",
-                         "the rating (1 .. 5) of block " +
-                             column.substr(0, column.size() - std::string("_rating").size()) +
-                             "'s learned optimum",
-                         {"1", "2", "3", "4", "5"}});
-  }
-  for (const auto& column : survey_columns) {
-    extra.push_back(column);
-    const bool form = column.rfind("form_", 0) == 0;
-    wide.docs.push_back({store::ValueType::kText,
-                         "",
-                         "the answer to field " + column.substr(column.find('_') + 1) + " of the " +
-                             (form ? "preference form" : "post-survey") + " (surveys.csv's value)",
-                         {}});
-  }
+  const WideColumns columns = CollectWideColumns(answers, ratings, surveys);
+  const std::vector<std::string> extra = WideColumnNames(columns, wide.docs);
   wide.columns.insert(wide.columns.end(), extra.begin(), extra.end());
   const int p_participant = ColumnIndex(participants, "participant");
   for (const auto& row : participants.rows) {
     std::vector<store::Cell> out = row;
     const std::int64_t id = std::get<std::int64_t>(row[p_participant]);
     for (const auto& column : extra) {
-      const auto it = values.find({id, column});
-      out.push_back(it == values.end() ? store::Cell{} : it->second);
+      const auto it = columns.values.find({id, column});
+      out.push_back(it == columns.values.end() ? store::Cell{} : it->second);
     }
     wide.rows.push_back(std::move(out));
   }

@@ -142,26 +142,35 @@ double PredictedPairWaitSeconds(const ClipInfo& a, const ClipInfo& b) {
   return trips * kSlowLinkRoundTripSeconds + (StartKilobits(a) + StartKilobits(b)) / kSlowLinkKbps;
 }
 
-base::StatusOr<Inspection> InspectClips(const std::string& dir,
-                                        const std::vector<std::string>& files,
-                                        const InspectionOptions& options) {
-  const std::string cache_path = dir + "/" + kCacheFile;
+namespace {
+
+// The probe cache of `dir` (kCacheFile): the clips probed before, by file name; empty when there is
+// none or it is of another version.
+json ReadProbeCache(const std::string& cache_path) {
   json cache = json::parse(std::ifstream(cache_path), nullptr, false);
   if (!cache.is_object() || cache.value("version", 0) != kCacheVersion ||
       !cache.contains("clips") || !cache["clips"].is_object())
-    cache = {{"version", kCacheVersion}, {"clips", json::object()}};
-  const json cached = cache["clips"];
+    return json::object();
+  return cache["clips"];
+}
 
-  // What the cache has is taken as it is; the rest is probed in parallel, with progress.
-  std::vector<std::optional<base::StatusOr<ClipInfo>>> results(files.size());
-  std::vector<std::string> stamps(files.size());
-  std::vector<size_t> to_probe;
-  for (size_t i = 0; i < files.size(); ++i) {
-    stamps[i] = Stamp(dir + "/" + files[i]);
-    if (cached.contains(files[i]) && cached[files[i]].value("stamp", "") == stamps[i])
-      if (auto clip = FromJson(cached[files[i]])) results[i] = *clip;
-    if (!results[i]) to_probe.push_back(i);
+// Best effort: a read-only folder is probed again next time.
+void WriteProbeCache(const std::string& cache_path, const json& clips) {
+  std::error_code error;
+  const std::string partial = cache_path + ".partial";
+  {
+    std::ofstream out(partial);
+    out << json{{"version", kCacheVersion}, {"clips", clips}}.dump() << "\n";
+    if (!out) error = std::make_error_code(std::errc::io_error);
   }
+  if (!error) std::filesystem::rename(partial, cache_path, error);
+  if (error) std::filesystem::remove(partial, error);
+}
+
+// Probes `files[i]` of `dir` for every i in `to_probe` into `results`, in parallel, with progress.
+void ProbeInParallel(const std::string& dir, const std::vector<std::string>& files,
+                     const std::vector<size_t>& to_probe, const InspectionOptions& options,
+                     std::vector<std::optional<base::StatusOr<ClipInfo>>>& results) {
   const int total = static_cast<int>(to_probe.size());
   std::atomic<size_t> next{0};
   int done = 0;
@@ -182,9 +191,29 @@ base::StatusOr<Inspection> InspectClips(const std::string& dir,
   for (int t = 1; t < threads; ++t) pool.emplace_back(work);
   work();
   for (auto& t : pool) t.join();
+}
+
+}  // namespace
+
+base::StatusOr<Inspection> InspectClips(const std::string& dir,
+                                        const std::vector<std::string>& files,
+                                        const InspectionOptions& options) {
+  const std::string cache_path = dir + "/" + kCacheFile;
+  const json cached = ReadProbeCache(cache_path);
+  // What the cache has is taken as it is; the rest is probed.
+  std::vector<std::optional<base::StatusOr<ClipInfo>>> results(files.size());
+  std::vector<std::string> stamps(files.size());
+  std::vector<size_t> to_probe;
+  for (size_t i = 0; i < files.size(); ++i) {
+    stamps[i] = Stamp(dir + "/" + files[i]);
+    if (cached.contains(files[i]) && cached[files[i]].value("stamp", "") == stamps[i])
+      if (auto clip = FromJson(cached[files[i]])) results[i] = *clip;
+    if (!results[i]) to_probe.push_back(i);
+  }
+  ProbeInParallel(dir, files, to_probe, options, results);
 
   Inspection inspection;
-  inspection.probed = total;
+  inspection.probed = static_cast<int>(to_probe.size());
   json fresh = json::object();
   for (size_t i = 0; i < files.size(); ++i) {
     const auto& result = *results[i];
@@ -203,17 +232,7 @@ base::StatusOr<Inspection> InspectClips(const std::string& dir,
     entry["stamp"] = stamps[i];
     fresh[files[i]] = entry;
   }
-  if (inspection.probed > 0) {  // best effort: a read-only folder is probed again next time
-    std::error_code error;
-    const std::string partial = cache_path + ".partial";
-    {
-      std::ofstream out(partial);
-      out << json{{"version", kCacheVersion}, {"clips", fresh}}.dump() << "\n";
-      if (!out) error = std::make_error_code(std::errc::io_error);
-    }
-    if (!error) std::filesystem::rename(partial, cache_path, error);
-    if (error) std::filesystem::remove(partial, error);
-  }
+  if (inspection.probed > 0) WriteProbeCache(cache_path, fresh);
   return inspection;
 }
 

@@ -51,9 +51,13 @@ std::vector<std::string> PosterCommand(const std::string& out_mp4, const std::st
           out_mp4,  "-frames:v",    "1",         "-q:v",  "3",        out_jpg};
 }
 
-base::StatusOr<PreparationReport> PrepareClips(const std::string& in_dir,
-                                               const std::string& out_dir,
-                                               const PreparationOptions& options) {
+namespace {
+
+// The clips of `in_dir` to prepare, sorted; an error (naming the option) for a bad folder or
+// option, two clips of one name, or none.
+base::StatusOr<std::vector<fs::path>> ClipsToPrepare(const std::string& in_dir,
+                                                     const std::string& out_dir,
+                                                     const PreparationOptions& options) {
   std::error_code error;
   if (!fs::is_directory(in_dir, error))
     return base::Status::InvalidArgument("in", in_dir + ": no such folder");
@@ -80,7 +84,47 @@ base::StatusOr<PreparationReport> PrepareClips(const std::string& in_dir,
                     " (with different extensions); each trajectory needs one");
   if (clips.empty())
     return base::Status::InvalidArgument("in", in_dir + ": no clips (*.mp4, *.mov, *.webm, ...)");
+  return clips;
+}
 
+// One clip's web-ready copy and poster in `out_dir`; what failed, or "". The copy is written
+// under a temporary name: never a half clip under its name.
+std::string PrepareClip(const fs::path& clip, const std::string& out_dir,
+                        const PreparationOptions& options) {
+  const std::string stem = clip.stem().string();
+  const std::string mp4 = (fs::path(out_dir) / (stem + ".mp4")).string();
+  const std::string jpg = (fs::path(out_dir) / (stem + ".jpg")).string();
+  const std::string partial = mp4 + ".partial.mp4";
+  std::string failure;
+  auto video = RunProgram(VideoCommand(clip.string(), partial, options));
+  if (!video.ok()) {
+    failure = video.status().message() + " (apt-get install ffmpeg)";
+  } else if (video->exit_code != 0) {
+    failure = "ffmpeg failed: " + LastLine(video->err);
+  } else {
+    std::error_code renamed;
+    fs::rename(partial, mp4, renamed);
+    if (renamed) failure = renamed.message();
+  }
+  if (failure.empty()) {
+    auto poster = RunProgram(PosterCommand(mp4, jpg));
+    if (!poster.ok() || poster->exit_code != 0)
+      failure =
+          "the poster failed: " + (poster.ok() ? LastLine(poster->err) : poster.status().message());
+  }
+  std::error_code ignored;
+  fs::remove(partial, ignored);
+  return failure;
+}
+
+}  // namespace
+
+base::StatusOr<PreparationReport> PrepareClips(const std::string& in_dir,
+                                               const std::string& out_dir,
+                                               const PreparationOptions& options) {
+  auto listed = ClipsToPrepare(in_dir, out_dir, options);
+  if (!listed.ok()) return listed.status();
+  const std::vector<fs::path>& clips = *listed;
   PreparationReport report;
   std::mutex mutex;  // guards report and progress
   std::atomic<size_t> next{0};
@@ -88,29 +132,7 @@ base::StatusOr<PreparationReport> PrepareClips(const std::string& in_dir,
   const int total = static_cast<int>(clips.size());
   auto work = [&] {
     for (size_t i = next++; i < clips.size(); i = next++) {
-      const std::string stem = clips[i].stem().string();
-      const std::string mp4 = (fs::path(out_dir) / (stem + ".mp4")).string();
-      const std::string jpg = (fs::path(out_dir) / (stem + ".jpg")).string();
-      const std::string partial = mp4 + ".partial.mp4";  // never a half clip under its name
-      std::string failure;
-      auto video = RunProgram(VideoCommand(clips[i].string(), partial, options));
-      if (!video.ok()) {
-        failure = video.status().message() + " (apt-get install ffmpeg)";
-      } else if (video->exit_code != 0) {
-        failure = "ffmpeg failed: " + LastLine(video->err);
-      } else {
-        std::error_code renamed;
-        fs::rename(partial, mp4, renamed);
-        if (renamed) failure = renamed.message();
-      }
-      if (failure.empty()) {
-        auto poster = RunProgram(PosterCommand(mp4, jpg));
-        if (!poster.ok() || poster->exit_code != 0)
-          failure = "the poster failed: " +
-                    (poster.ok() ? LastLine(poster->err) : poster.status().message());
-      }
-      std::error_code ignored;
-      fs::remove(partial, ignored);
+      const std::string failure = PrepareClip(clips[i], out_dir, options);
       std::lock_guard lock(mutex);
       if (failure.empty()) {
         ++report.prepared;

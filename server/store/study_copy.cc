@@ -217,6 +217,33 @@ const std::vector<CopiedTable>& StudyTables() {
   return tables;
 }
 
+// Binds column `c` of `table` from the source row's column `column` to the insert's parameter
+// `parameter`, a remapped id through `ids`.
+Status BindCopied(const CopiedTable& table, size_t c, const Statement& source, int column,
+                  Statement& target, int parameter,
+                  std::map<Remap, std::map<std::int64_t, std::int64_t>>& ids) {
+  switch (source.Type(column)) {
+    case ColumnType::kNull:
+      return target.BindNull(parameter);
+    case ColumnType::kInteger: {
+      std::int64_t value = source.ColumnInt(column);
+      if (const Remap remap = table.columns[c].remap; remap != Remap::kNone) {
+        const auto found = ids[remap].find(value);
+        if (found == ids[remap].end())
+          return Status::Error(std::string(table.name) + "." + table.columns[c].name + " " +
+                               std::to_string(value) + " refers to a row outside the study");
+        value = found->second;
+      }
+      return target.Bind(parameter, value);
+    }
+    case ColumnType::kReal:
+      return target.Bind(parameter, source.ColumnDouble(column));
+    case ColumnType::kText:
+      return target.Bind(parameter, source.ColumnText(column));
+  }
+  return Status::Ok();
+}
+
 // Copies the study's rows of one table, filling `ids` (by Remap) as it goes.
 Status CopyTable(Database& from, Database& to, const CopiedTable& table,
                  const std::string& study_id,
@@ -242,34 +269,11 @@ Status CopyTable(Database& from, Database& to, const CopiedTable& table,
     if (!*row) return Status::Ok();
     auto target = to.Prepare(insert);
     if (!target.ok()) return target.status();
-    for (size_t c = 0; c < table.columns.size(); ++c) {
-      const int column = first + static_cast<int>(c), parameter = static_cast<int>(c) + 1;
-      Status bound;
-      switch (source->Type(column)) {
-        case ColumnType::kNull:
-          bound = target->BindNull(parameter);
-          break;
-        case ColumnType::kInteger: {
-          std::int64_t value = source->ColumnInt(column);
-          if (const Remap remap = table.columns[c].remap; remap != Remap::kNone) {
-            const auto found = ids[remap].find(value);
-            if (found == ids[remap].end())
-              return Status::Error(std::string(table.name) + "." + table.columns[c].name + " " +
-                                   std::to_string(value) + " refers to a row outside the study");
-            value = found->second;
-          }
-          bound = target->Bind(parameter, value);
-          break;
-        }
-        case ColumnType::kReal:
-          bound = target->Bind(parameter, source->ColumnDouble(column));
-          break;
-        case ColumnType::kText:
-          bound = target->Bind(parameter, source->ColumnText(column));
-          break;
-      }
-      if (!bound.ok()) return bound;
-    }
+    for (size_t c = 0; c < table.columns.size(); ++c)
+      if (Status bound = BindCopied(table, c, *source, first + static_cast<int>(c), *target,
+                                    static_cast<int>(c) + 1, ids);
+          !bound.ok())
+        return bound;
     auto inserted = target->Step();
     if (!inserted.ok()) return inserted.status();
     if (table.generated_id && table.produces != Remap::kNone) {

@@ -1,6 +1,7 @@
 #include "store/study_results.h"
 
 #include <sstream>
+#include <string>
 #include <unordered_map>
 
 #include "store/participant_timing.h"
@@ -84,6 +85,79 @@ Status ReadAnsweredQuery(ParticipantResults& p, const Statement& s) {
   return Status::Ok();
 }
 
+Status ReadBlockAssignment(ParticipantResults& p, const Statement& s) {
+  p.block_order.push_back(static_cast<int>(s.ColumnInt(1)));
+  return Status::Ok();
+}
+
+Status ReadRating(ParticipantResults& p, const Statement& s) {
+  p.ratings.emplace_back(static_cast<int>(s.ColumnInt(1)), static_cast<int>(s.ColumnInt(2)));
+  return Status::Ok();
+}
+
+Status ReadPostSurvey(ParticipantResults& p, const Statement& s) {
+  p.post_surveys_json.push_back(s.ColumnText(1));
+  return Status::Ok();
+}
+
+Status ReadAttentionCheck(ParticipantResults& p, const Statement& s) {
+  const bool passed = s.ColumnInt(1) != 0;
+  (passed ? p.attention_checks_passed : p.attention_checks_failed) += 1;
+  p.attention_checks.push_back(
+      {static_cast<int>(s.ColumnInt(2)), static_cast<int>(s.ColumnInt(3)), passed});
+  return Status::Ok();
+}
+
+// What is filed into each participant after the participants themselves: the (participant id,
+// ...) rows of each statement, each row filed by its reader.
+struct ParticipantRows {
+  std::string sql;
+  Status (*read)(ParticipantResults&, const Statement&);
+};
+
+const std::vector<ParticipantRows>& ParticipantRowReaders() {
+  static const std::vector<ParticipantRows> kRows = {
+      {std::string("SELECT st.participant_id, st.block_index FROM block_assignments st") +
+           kOfParticipants + "ORDER BY st.participant_id, st.position",
+       ReadBlockAssignment},
+      {std::string("SELECT st.participant_id, q.block_position, q.query_index, q.role, "
+                   "q.feedback, q.algorithm, q.trajectory_a, q.trajectory_b, a.level, a.value, "
+                   "a.rt_ms, a.replays, a.slider_start, a.query_score, a.moved, st.shown_at, "
+                   "a.received_at FROM answers a JOIN queries q ON q.step_id = a.step_id "
+                   "JOIN steps st ON st.id = a.step_id") +
+           kOfParticipants + "ORDER BY st.participant_id, st.step_index",
+       ReadAnsweredQuery},
+      {std::string("SELECT st.participant_id, r.block_position, r.rating FROM ratings r "
+                   "JOIN steps st ON st.id = r.step_id") +
+           kOfParticipants + "ORDER BY st.participant_id, r.block_position",
+       ReadRating},
+      {std::string("SELECT st.participant_id, v.response_json FROM surveys v "
+                   "JOIN steps st ON st.id = v.step_id") +
+           kOfParticipants + "AND v.kind = 'survey' ORDER BY st.participant_id, st.step_index",
+       ReadPostSurvey},
+      {std::string("SELECT st.participant_id, c.passed, c.block_position, c.check_index FROM "
+                   "attention_checks c JOIN steps st ON st.id = c.step_id") +
+           kOfParticipants + "ORDER BY st.participant_id, st.step_index",
+       ReadAttentionCheck},
+  };
+  return kRows;
+}
+
+// Runs `rows.sql` and files each row into its participant of `by_id` (rows of others are skipped).
+Status FileRows(Database& db, const ParticipantRows& rows, const std::string& study_id,
+                std::optional<std::int64_t> participant_id,
+                const std::unordered_map<std::int64_t, ParticipantResults*>& by_id) {
+  auto statement = db.Query(rows.sql, study_id, participant_id);
+  if (!statement.ok()) return statement.status();
+  while (true) {
+    auto row = statement->Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return Status::Ok();
+    if (auto it = by_id.find(statement->ColumnInt(0)); it != by_id.end())
+      if (Status s = rows.read(*it->second, *statement); !s.ok()) return s;
+  }
+}
+
 }  // namespace
 
 StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
@@ -103,66 +177,8 @@ StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
   if (!participants.ok()) return participants.status();
   std::unordered_map<std::int64_t, ParticipantResults*> by_id;
   for (auto& p : *participants) by_id[p.id] = &p;
-  // Each statement below reads (participant id, ...) rows; `read` files them.
-  auto read_rows = [&](const std::string& sql, auto read) -> Status {
-    auto statement = db.Query(sql, study_id, participant_id);
-    if (!statement.ok()) return statement.status();
-    while (true) {
-      auto row = statement->Step();
-      if (!row.ok()) return row.status();
-      if (!*row) return Status::Ok();
-      if (auto it = by_id.find(statement->ColumnInt(0)); it != by_id.end()) {
-        if (Status s = read(*it->second, *statement); !s.ok()) return s;
-      }
-    }
-  };
-  Status status =
-      read_rows(std::string("SELECT st.participant_id, st.block_index FROM block_assignments st") +
-                    kOfParticipants + "ORDER BY st.participant_id, st.position",
-                [](ParticipantResults& p, const Statement& s) {
-                  p.block_order.push_back(static_cast<int>(s.ColumnInt(1)));
-                  return Status::Ok();
-                });
-  if (!status.ok()) return status;
-  status = read_rows(
-      std::string("SELECT st.participant_id, q.block_position, q.query_index, q.role, "
-                  "q.feedback, q.algorithm, q.trajectory_a, q.trajectory_b, a.level, a.value, "
-                  "a.rt_ms, a.replays, a.slider_start, a.query_score, a.moved, st.shown_at, "
-                  "a.received_at FROM answers a JOIN queries q ON q.step_id = a.step_id "
-                  "JOIN steps st ON st.id = a.step_id") +
-          kOfParticipants + "ORDER BY st.participant_id, st.step_index",
-      ReadAnsweredQuery);
-  if (!status.ok()) return status;
-  status = read_rows(
-      std::string("SELECT st.participant_id, r.block_position, r.rating FROM ratings r "
-                  "JOIN steps st ON st.id = r.step_id") +
-          kOfParticipants + "ORDER BY st.participant_id, r.block_position",
-      [](ParticipantResults& p, const Statement& s) {
-        p.ratings.emplace_back(static_cast<int>(s.ColumnInt(1)), static_cast<int>(s.ColumnInt(2)));
-        return Status::Ok();
-      });
-  if (!status.ok()) return status;
-  status = read_rows(std::string("SELECT st.participant_id, v.response_json FROM surveys v "
-                                 "JOIN steps st ON st.id = v.step_id") +
-                         kOfParticipants +
-                         "AND v.kind = 'survey' ORDER BY st.participant_id, st.step_index",
-                     [](ParticipantResults& p, const Statement& s) {
-                       p.post_surveys_json.push_back(s.ColumnText(1));
-                       return Status::Ok();
-                     });
-  if (!status.ok()) return status;
-  status = read_rows(
-      std::string("SELECT st.participant_id, c.passed, c.block_position, c.check_index FROM "
-                  "attention_checks c JOIN steps st ON st.id = c.step_id") +
-          kOfParticipants + "ORDER BY st.participant_id, st.step_index",
-      [](ParticipantResults& p, const Statement& s) {
-        const bool passed = s.ColumnInt(1) != 0;
-        (passed ? p.attention_checks_passed : p.attention_checks_failed) += 1;
-        p.attention_checks.push_back(
-            {static_cast<int>(s.ColumnInt(2)), static_cast<int>(s.ColumnInt(3)), passed});
-        return Status::Ok();
-      });
-  if (!status.ok()) return status;
+  for (const ParticipantRows& rows : ParticipantRowReaders())
+    if (Status s = FileRows(db, rows, study_id, participant_id, by_id); !s.ok()) return s;
   return participants;
 }
 

@@ -481,13 +481,73 @@ base::Status StudyEngine::Commit(const Session& session, const store::StepRow& s
   return (*transaction)->Commit();
 }
 
+namespace {
+
+// The shown step `step_id` of `session` (the current one or an earlier one); -1 for none.
+int ShownIndexOf(const Session& session, std::string_view step_id) {
+  int index = -1;
+  for (int i = session.current_index(); i >= 0; --i)
+    if (session.steps[static_cast<size_t>(i)].public_id == step_id) index = i;
+  return index;
+}
+
+// What an answer's learning holds while it is handled: a slot of the learning gate, taken once
+// when a step type first asks for a posterior (this answer's update, the next step's query
+// selection or the rating's optimum, replays after a restart) and released before the
+// transaction; and this answer's update of its block's posterior.
+struct AnswerLearning {
+  std::optional<FifoGate::Pass> pass;
+  std::optional<BlockPosterior> updated;
+};
+
+// The posterior of the block at `position` as a step type asks for it: this answer's update
+// when it is the answered step's block, else the session's (the committed state), replayed from
+// the stored answers when it is not in memory.
+PosteriorSource PosteriorOf(FifoGate& gate, Session& session, const PlannedStep& answered,
+                            AnswerLearning& learning, BlockPosition position) {
+  return [&, position]() -> base::StatusOr<const BlockPosterior*> {
+    if (!learning.pass) learning.pass.emplace(gate);
+    if (learning.updated && answered.block_position == position) return &*learning.updated;
+    if (auto it = session.blocks.find(position); it != session.blocks.end()) return &it->second;
+    auto replayed = ReplayBlockPosterior(*session.study, session, position);
+    if (!replayed.ok()) return replayed.status();
+    return &(session.blocks[position] = std::move(replayed).value());
+  };
+}
+
+// The participant's status once the answer is stored: in progress after their first, returned
+// after declining; completed is decided with the next step.
+ParticipantStatus StatusAfter(ParticipantStatus status, const StepWrite& write) {
+  if (write.declined) return ParticipantStatus::kReturned;
+  return status == ParticipantStatus::kStarted ? ParticipantStatus::kInProgress : status;
+}
+
+// The session after the answer to step `index` is committed: its new revision, status and current
+// step, the block's updated posterior, the attempt, the next step shown.
+void MoveOn(Session& session, int index, const PlannedStep& answered, StepWrite& write,
+            AnswerLearning& learning, const std::optional<NewStep>& next, ParticipantStatus status,
+            const std::string& response_json, const std::string& request_sha) {
+  ++session.row.revision;
+  session.row.status = status;
+  session.row.current_step = write.advance ? index + 1 : index;
+  if (learning.updated) session.blocks[answered.block_position] = std::move(*learning.updated);
+  if (write.attempt) session.attempts.push_back(*write.attempt);
+  if (write.advance) {
+    session.steps[static_cast<size_t>(index)].request_sha256 = request_sha;
+    session.steps[static_cast<size_t>(index)].response_json = response_json;
+    session.steps.push_back(next->row);
+    session.attempts.clear();
+  }
+  if (!IsActive(status)) session.blocks.clear();  // no more learning
+}
+
+}  // namespace
+
 // The generic flow of an answer; the step's own checks and rows are its step type's.
 base::StatusOr<SubmitReply> StudyEngine::Submit(Session& session, std::string_view step_id,
                                                 const json& body) {
   const int current = session.current_index();
-  int index = -1;
-  for (int i = current; i >= 0; --i)
-    if (session.steps[static_cast<size_t>(i)].public_id == step_id) index = i;
+  const int index = ShownIndexOf(session, step_id);
   if (index < 0) return base::Status::NotFound("step_id", "no such step for this participant");
   auto conflict = [&](base::Status status) {
     return std::move(status).WithDetail(
@@ -502,25 +562,9 @@ base::StatusOr<SubmitReply> StudyEngine::Submit(Session& session, std::string_vi
     return conflict(base::Status::Conflict("step_id", "this step was already answered"));
   }
   const PlannedStep& planned = session.plan[static_cast<size_t>(index)];
-
-  // Learning (this answer's posterior update, the next step's query selection or the rating's
-  // optimum, replays after a restart) waits for a slot of the learning gate, once, when a step
-  // type first asks for a posterior; the slot is released before the transaction.
-  std::optional<FifoGate::Pass> learning_pass;
-  std::optional<BlockPosterior> updated;  // this answer's update of its block's posterior
-  auto posterior_of = [&](BlockPosition block_position) -> PosteriorSource {
-    return [&, block_position]() -> base::StatusOr<const BlockPosterior*> {
-      if (!learning_pass) learning_pass.emplace(*learning_gate_);
-      if (updated && planned.block_position == block_position) return &*updated;
-      if (auto it = session.blocks.find(block_position); it != session.blocks.end())
-        return &it->second;
-      auto replayed = ReplayBlockPosterior(*session.study, session, block_position);
-      if (!replayed.ok()) return replayed.status();
-      return &(session.blocks[block_position] = std::move(replayed).value());  // committed state
-    };
-  };
-
-  const PosteriorSource this_posterior = posterior_of(planned.block_position);
+  AnswerLearning learning;
+  const PosteriorSource this_posterior =
+      PosteriorOf(*learning_gate_, session, planned, learning, planned.block_position);
   const AnswerContext answer{
       {*session.study, session.row, planned, this_posterior}, step, session.attempts, request_sha};
   auto accepted = type.Accept(answer, body);
@@ -531,12 +575,9 @@ base::StatusOr<SubmitReply> StudyEngine::Submit(Session& session, std::string_vi
   StepWrite& write = *accepted;
   if (write.already_stored)
     return SubmitReply{StepJson(*session.study, session, current), std::move(write.reply)};
-  if (write.posterior) updated = std::move(write.posterior);
+  if (write.posterior) learning.updated = std::move(write.posterior);
 
-  ParticipantStatus status = session.row.status == ParticipantStatus::kStarted
-                                 ? ParticipantStatus::kInProgress
-                                 : session.row.status;
-  if (write.declined) status = ParticipantStatus::kReturned;
+  ParticipantStatus status = StatusAfter(session.row.status, write);
   // The next step (its query selected from the updated posterior) before the transaction.
   std::optional<NewStep> next;
   if (write.advance) {
@@ -544,35 +585,21 @@ base::StatusOr<SubmitReply> StudyEngine::Submit(Session& session, std::string_vi
     const BlockPosition next_block =
         write.declined ? BlockPosition()
                        : session.plan[static_cast<size_t>(next_index)].block_position;
-    auto made =
-        MakeStep(*session.study, session, next_index, write.declined, posterior_of(next_block));
+    auto made = MakeStep(*session.study, session, next_index, write.declined,
+                         PosteriorOf(*learning_gate_, session, planned, learning, next_block));
     if (!made.ok()) return Failure(Operation::kSaveAnswer, made.status());
     next = std::move(made).value();
     next->row.shown_at = UtcTimestamp(study_->Now());  // served with this reply, once committed
     if (next->row.kind == StepKind::kComplete && !write.declined)
       status = ParticipantStatus::kCompleted;
   }
-  learning_pass.reset();  // the transaction needs no slot
-
-  const int new_current = write.advance ? index + 1 : index;
+  learning.pass.reset();  // the transaction needs no slot
   if (base::Status s = Commit(session, step, write, body.dump(), request_sha, next, status);
       !s.ok())
     return IsRevisionConflict(s) ? s : StorageFailure(Operation::kSaveAnswer, s);
-
-  // Committed: now the session may move on.
-  ++session.row.revision;
-  session.row.status = status;
-  session.row.current_step = new_current;
-  if (updated) session.blocks[planned.block_position] = std::move(*updated);
-  if (write.attempt) session.attempts.push_back(*write.attempt);
-  if (write.advance) {
-    session.steps[static_cast<size_t>(index)].request_sha256 = request_sha;
-    session.steps[static_cast<size_t>(index)].response_json = body.dump();
-    session.steps.push_back(next->row);
-    session.attempts.clear();
-  }
-  if (!IsActive(status)) session.blocks.clear();  // no more learning
-  return SubmitReply{StepJson(*session.study, session, new_current), std::move(write.reply)};
+  MoveOn(session, index, planned, write, learning, next, status, body.dump(), request_sha);
+  return SubmitReply{StepJson(*session.study, session, session.row.current_step),
+                     std::move(write.reply)};
 }
 
 }  // namespace scalestudy::study

@@ -149,6 +149,90 @@ base::StatusOr<Protocol> StoredVersionProtocol(const std::string& study_id,
   return protocol;
 }
 
+namespace {
+
+// The study's versions as stored: the one with this text (if any), the current one, the highest
+// number, and how many participants there are in all.
+struct StoredVersions {
+  const store::ProtocolVersionRow* same = nullptr;
+  const store::ProtocolVersionRow* current = nullptr;
+  int last = 0;
+  std::int64_t participants = 0;
+};
+
+StoredVersions SurveyVersions(const std::vector<store::ProtocolVersionRow>& versions,
+                              const std::string& sha256, int current) {
+  StoredVersions out;
+  for (const auto& v : versions) {
+    out.participants += v.participants;
+    if (v.protocol_sha256 == sha256) out.same = &v;
+    if (v.version == current) out.current = &v;
+    out.last = std::max(out.last, v.version);
+  }
+  return out;
+}
+
+// Which version the text is, storing it when it is new: the same text as a stored version is
+// that version again; a changed text replaces the current version when no one registered under
+// it, else it is the next version.
+base::StatusOr<SettledVersion> StoreVersion(store::ProtocolVersionStore& store,
+                                            const Protocol& protocol,
+                                            const store::ProtocolText& text,
+                                            const std::vector<store::ProtocolVersionRow>& versions,
+                                            const StoredVersions& stored, int current) {
+  SettledVersion settled;
+  const std::string& study = protocol.study_id;
+  if (stored.same) {
+    settled.version = stored.same->version;
+    settled.change =
+        stored.same->version == current ? VersionChange::kSame : VersionChange::kBackToEarlier;
+    if (base::Status s =
+            CheckAgainstServed(protocol, text.trajectory_set_sha256, versions, settled.version);
+        !s.ok())
+      return s;
+    if (!stored.same->trajectory_set_sha256)  // stored before versions: its set is this one
+      if (base::Status s = store.ReplaceVersion(study, settled.version, text); !s.ok()) return s;
+    return settled;
+  }
+  if (stored.current->participants == 0) {
+    settled.version = current;
+    settled.change = VersionChange::kStored;
+    if (base::Status s =
+            CheckAgainstServed(protocol, text.trajectory_set_sha256, versions, current);
+        !s.ok())
+      return s;
+    if (base::Status s = store.ReplaceVersion(study, current, text); !s.ok()) return s;
+    return settled;
+  }
+  settled.version = stored.last + 1;
+  settled.change = VersionChange::kNewVersion;
+  if (base::Status s = CheckAgainstServed(protocol, text.trajectory_set_sha256, versions, 0);
+      !s.ok())
+    return s;
+  auto inserted = store.InsertVersion(study, settled.version, text);
+  if (!inserted.ok()) return inserted.status();
+  if (!*inserted)
+    return base::Status::Error("study '" + study + "': another server stored version " +
+                               std::to_string(settled.version) +
+                               " at the same time; start this one again");
+  return settled;
+}
+
+// The audit log's line for a version that changed (none for the same text again).
+base::Status AuditVersionChange(store::Database& db, const std::string& study_id,
+                                const SettledVersion& settled, const std::string& sha256) {
+  if (settled.change == VersionChange::kSame) return base::Status::Ok();
+  static constexpr const char* kWhat[] = {"", "replaced (no one had registered under it)", "new",
+                                          "an earlier text, current again"};
+  return store::AccountStore(db).InsertAudit("server", "protocol_version", study_id,
+                                             "version " + std::to_string(settled.version) + ", " +
+                                                 kWhat[static_cast<int>(settled.change)] +
+                                                 ", sha256 " + sha256,
+                                             "");
+}
+
+}  // namespace
+
 base::StatusOr<SettledVersion> SettleProtocolVersion(store::Database& db, const Protocol& protocol,
                                                      const std::string& set_sha256) {
   const store::ProtocolText text{protocol.source_text, Sha256Hex(protocol.source_text), set_sha256};
@@ -162,69 +246,22 @@ base::StatusOr<SettledVersion> SettleProtocolVersion(store::Database& db, const 
   if (!versions.ok()) return versions.status();
   auto current = store.CurrentVersion(protocol.study_id);
   if (!current.ok()) return current.status();
-  std::int64_t participants = 0;
-  const store::ProtocolVersionRow* same = nullptr;
-  const store::ProtocolVersionRow* current_row = nullptr;
-  int last = 0;
-  for (const auto& v : *versions) {
-    participants += v.participants;
-    if (v.protocol_sha256 == text.sha256) same = &v;
-    if (v.version == *current) current_row = &v;
-    last = std::max(last, v.version);
-  }
-  if (!current_row)
+  const StoredVersions stored = SurveyVersions(*versions, text.sha256, *current);
+  if (!stored.current)
     return base::Status::Error("study '" + protocol.study_id + "' has no stored protocol version " +
                                std::to_string(*current));
-  SettledVersion settled;
-  if (same) {
-    settled.version = same->version;
-    settled.change =
-        same->version == *current ? VersionChange::kSame : VersionChange::kBackToEarlier;
-    if (base::Status s = CheckAgainstServed(protocol, set_sha256, *versions, same->version);
-        !s.ok())
-      return s;
-    if (!same->trajectory_set_sha256) {  // stored before versions: its set is this one
-      if (base::Status s = store.ReplaceVersion(protocol.study_id, same->version, text); !s.ok())
-        return s;
-    }
-  } else if (current_row->participants == 0) {
-    settled.version = *current;
-    settled.change = VersionChange::kStored;
-    if (base::Status s = CheckAgainstServed(protocol, set_sha256, *versions, *current); !s.ok())
-      return s;
-    if (base::Status s = store.ReplaceVersion(protocol.study_id, *current, text); !s.ok()) return s;
-  } else {
-    settled.version = last + 1;
-    settled.change = VersionChange::kNewVersion;
-    if (base::Status s = CheckAgainstServed(protocol, set_sha256, *versions, 0); !s.ok()) return s;
-    auto inserted = store.InsertVersion(protocol.study_id, settled.version, text);
-    if (!inserted.ok()) return inserted.status();
-    if (!*inserted)
-      return base::Status::Error("study '" + protocol.study_id +
-                                 "': another server stored "
-                                 "version " +
-                                 std::to_string(settled.version) +
-                                 " at the same time; start this one again");
-  }
+  auto settled = StoreVersion(store, protocol, text, *versions, stored, *current);
+  if (!settled.ok()) return settled.status();
   // The open state is the experimenters' (the dashboard's) but for a changed file of a study
   // no one has registered for yet.
-  const bool file_decides = settled.change == VersionChange::kStored && participants == 0;
+  const bool file_decides = settled->change == VersionChange::kStored && stored.participants == 0;
   if (base::Status s =
-          store.MakeCurrent(protocol.study_id, settled.version, protocol.title,
+          store.MakeCurrent(protocol.study_id, settled->version, protocol.title,
                             file_decides ? std::optional<bool>(protocol.open) : std::nullopt);
       !s.ok())
     return s;
-  if (settled.change != VersionChange::kSame) {
-    static constexpr const char* kWhat[] = {"", "replaced (no one had registered under it)", "new",
-                                            "an earlier text, current again"};
-    if (base::Status s = store::AccountStore(db).InsertAudit(
-            "server", "protocol_version", protocol.study_id,
-            "version " + std::to_string(settled.version) + ", " +
-                kWhat[static_cast<int>(settled.change)] + ", sha256 " + text.sha256,
-            "");
-        !s.ok())
-      return s;
-  }
+  if (base::Status s = AuditVersionChange(db, protocol.study_id, *settled, text.sha256); !s.ok())
+    return s;
   if (base::Status s = (*transaction)->Commit(); !s.ok()) return s;
   return settled;
 }

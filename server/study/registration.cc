@@ -88,13 +88,118 @@ std::string PreviewKey(const std::string& secret_key, const std::string& study_i
   return DeriveToken(secret_key, "preview:" + study_id);
 }
 
+namespace {
+
+// The participant a registration finds already there: the one with this Prolific id (when the
+// protocol keeps recruitment ids) or made by this client request id (a retry whose reply was
+// lost), with their link. nullopt: a new participant.
+base::StatusOr<std::optional<Registration>> FindRegistered(
+    store::ParticipantStore& store, const Protocol& protocol, const RegistrationOptions& options,
+    Fields& fields, bool preview, const std::optional<std::string>& client_request_sha) {
+  auto resume = [&](const store::ParticipantRow& existing) {
+    return Registration{DeriveToken(options.secret_key, existing.token_nonce), true, existing.id};
+  };
+  if (protocol.store_recruitment_ids && fields["prolific_pid"] && !preview) {
+    auto existing = store.FindParticipantByProlificId(protocol.study_id, *fields["prolific_pid"]);
+    if (!existing.ok()) return Stored(existing.status());
+    if (existing->has_value()) return std::optional(resume(**existing));  // the same token
+  }
+  if (client_request_sha) {
+    auto existing = store.FindParticipantByClientRequest(protocol.study_id, *client_request_sha);
+    if (!existing.ok()) return Stored(existing.status());
+    if (existing->has_value()) return std::optional(resume(**existing));
+  }
+  return std::optional<Registration>();
+}
+
+// Refuses a new participant of a closed or full study; a preview may be taken of either (before
+// the study opens, for an ethics board).
+base::Status CheckTakesParticipants(store::ParticipantStore& store, const Protocol& protocol,
+                                    bool open, bool preview) {
+  if (preview) return base::Status::Ok();
+  if (!open)
+    return base::Status::PermissionDenied(
+        "study", "this study is closed and does not take new participants");
+  if (!protocol.participant_cap) return base::Status::Ok();
+  auto active = store.ActiveParticipants(protocol.study_id);
+  if (!active.ok()) return Stored(active.status());
+  if (*active >= *protocol.participant_cap)
+    return base::Status::Conflict("study", "this study is full (" +
+                                               std::to_string(*protocol.participant_cap) +
+                                               " participants); thank you for your interest");
+  return base::Status::Ok();
+}
+
+// A new participant's row at counterbalancing slot `slot`, and their link.
+struct NewRegistration {
+  store::NewParticipant row;
+  std::string token;
+};
+
+base::StatusOr<NewRegistration> NewParticipantAt(const StudyContext& study,
+                                                 const RegistrationOptions& options, Fields& fields,
+                                                 long long slot, bool preview,
+                                                 std::string_view user_agent) {
+  const Protocol& protocol = study.protocol();
+  std::uint8_t nonce[16];
+  if (base::Status s = RandomBytes(nonce, sizeof(nonce)); !s.ok()) return s;
+  auto seed = ParticipantSeed(options.seed ? options.seed : protocol.seed, slot);
+  if (!seed.ok()) return seed.status();
+  NewRegistration out;
+  store::NewParticipant& participant = out.row;
+  participant.study_id = protocol.study_id;
+  participant.token_nonce = ToHex(nonce);
+  out.token = DeriveToken(options.secret_key, participant.token_nonce);
+  participant.token_sha256 = Sha256Hex(out.token);
+  participant.seed = *seed;
+  participant.counterbalance_slot = slot;
+  if (!protocol.conditions.empty())  // with the slot, in this transaction: balanced and atomic
+    participant.condition =
+        protocol.conditions[static_cast<size_t>(ConditionOfSlot(protocol, slot))].id;
+  participant.label = fields["label"];
+  participant.preview = preview;
+  participant.protocol_version = study.protocol_version();
+  participant.created_at = UtcTimestamp(study.Now());
+  if (protocol.store_recruitment_ids) {
+    participant.prolific_pid = fields["prolific_pid"];
+    participant.prolific_study_id = fields["study_id"];
+    participant.prolific_session_id = fields["session_id"];
+    participant.mturk_worker_id = fields["mturk_worker_id"];
+    participant.mturk_assignment_id = fields["mturk_assignment_id"];
+  }
+  if (protocol.store_user_agent && !user_agent.empty())
+    participant.user_agent = std::string(user_agent.substr(0, 500));
+  return out;
+}
+
+// Participant `id`'s block order (of `slot`) and first step: consent needs no learning, so it is
+// made here, in the registration's transaction.
+base::Status InsertOrderAndFirstStep(const StudyContext& study, store::ParticipantStore& store,
+                                     std::int64_t id, long long slot) {
+  const std::vector<int> order = BlockOrder(study.protocol(), slot);
+  if (base::Status s = store.InsertBlockOrder(id, order); !s.ok()) return Stored(s);
+  Session fresh;
+  fresh.row.id = id;
+  fresh.plan = PlanSteps(study.protocol(), order);
+  const PosteriorSource no_posterior = [] {
+    return base::StatusOr<const BlockPosterior*>(
+        base::Status::Internal("the first step has no posterior"));
+  };
+  auto first = MakeStep(study, fresh, 0, false, no_posterior);
+  if (!first.ok()) return first.status();
+  first->row.shown_at = UtcTimestamp(study.Now());
+  if (auto step = store.InsertStep(id, first->row); !step.ok()) return Stored(step.status());
+  return base::Status::Ok();
+}
+
+}  // namespace
+
 base::StatusOr<Registration> Register(const StudyContext& study, const RegistrationOptions& options,
                                       const json& request, std::string_view user_agent) {
   auto parsed = ParseFields(request);
   if (!parsed.ok()) return parsed.status();
   Fields& fields = *parsed;
   const Protocol& protocol = study.protocol();
-  const bool keep_ids = protocol.store_recruitment_ids;
   auto db = study.pool().Acquire();
   store::ParticipantStore store(*db);
   const bool preview = fields["preview"].has_value();
@@ -118,80 +223,20 @@ base::StatusOr<Registration> Register(const StudyContext& study, const Registrat
   if (!slot.ok()) return Stored(slot.status());
   auto open = store::AdminStore(*db).IsOpen(protocol.study_id);
   if (!open.ok()) return Stored(open.status());
-  auto resume = [&](const store::ParticipantRow& existing) {
-    return Registration{DeriveToken(options.secret_key, existing.token_nonce), true, existing.id};
-  };
-  if (keep_ids && fields["prolific_pid"] && !preview) {
-    auto existing = store.FindParticipantByProlificId(protocol.study_id, *fields["prolific_pid"]);
-    if (!existing.ok()) return Stored(existing.status());
-    if (existing->has_value()) return resume(**existing);  // the same participant and token
-  }
   std::optional<std::string> client_request_sha;
-  if (fields["client_request_id"]) {
-    // A retried registration (its reply was lost): the participant it made, not a second one.
-    client_request_sha = Sha256Hex(*fields["client_request_id"]);
-    auto existing = store.FindParticipantByClientRequest(protocol.study_id, *client_request_sha);
-    if (!existing.ok()) return Stored(existing.status());
-    if (existing->has_value()) return resume(**existing);
-  }
-  // A preview may be taken of a closed or full study (before it opens, for an ethics board).
-  if (!*open && !preview)
-    return base::Status::PermissionDenied(
-        "study", "this study is closed and does not take new participants");
-  if (protocol.participant_cap && !preview) {
-    auto active = store.ActiveParticipants(protocol.study_id);
-    if (!active.ok()) return Stored(active.status());
-    if (*active >= *protocol.participant_cap)
-      return base::Status::Conflict("study", "this study is full (" +
-                                                 std::to_string(*protocol.participant_cap) +
-                                                 " participants); thank you for your interest");
-  }
-  std::uint8_t nonce[16];
-  if (base::Status s = RandomBytes(nonce, sizeof(nonce)); !s.ok()) return s;
-  auto seed = ParticipantSeed(options.seed ? options.seed : protocol.seed, *slot);
-  if (!seed.ok()) return seed.status();
-  store::NewParticipant participant;
-  participant.study_id = protocol.study_id;
-  participant.token_nonce = ToHex(nonce);
-  const std::string token = DeriveToken(options.secret_key, participant.token_nonce);
-  participant.token_sha256 = Sha256Hex(token);
-  participant.seed = *seed;
-  participant.counterbalance_slot = *slot;
-  if (!protocol.conditions.empty())  // with the slot, in this transaction: balanced and atomic
-    participant.condition =
-        protocol.conditions[static_cast<size_t>(ConditionOfSlot(protocol, *slot))].id;
-  participant.label = fields["label"];
-  participant.preview = preview;
-  participant.protocol_version = study.protocol_version();
-  participant.client_request_sha256 = client_request_sha;
-  participant.created_at = UtcTimestamp(study.Now());
-  if (keep_ids) {
-    participant.prolific_pid = fields["prolific_pid"];
-    participant.prolific_study_id = fields["study_id"];
-    participant.prolific_session_id = fields["session_id"];
-    participant.mturk_worker_id = fields["mturk_worker_id"];
-    participant.mturk_assignment_id = fields["mturk_assignment_id"];
-  }
-  if (protocol.store_user_agent && !user_agent.empty())
-    participant.user_agent = std::string(user_agent.substr(0, 500));
-  auto id = store.InsertParticipant(participant);
+  if (fields["client_request_id"]) client_request_sha = Sha256Hex(*fields["client_request_id"]);
+  auto registered = FindRegistered(store, protocol, options, fields, preview, client_request_sha);
+  if (!registered.ok()) return registered.status();
+  if (*registered) return **registered;
+  if (base::Status s = CheckTakesParticipants(store, protocol, *open, preview); !s.ok()) return s;
+  auto made = NewParticipantAt(study, options, fields, *slot, preview, user_agent);
+  if (!made.ok()) return made.status();
+  made->row.client_request_sha256 = client_request_sha;
+  auto id = store.InsertParticipant(made->row);
   if (!id.ok()) return Stored(id.status());
-  const std::vector<int> order = BlockOrder(protocol, *slot);
-  if (base::Status s = store.InsertBlockOrder(*id, order); !s.ok()) return Stored(s);
-  // The first step (consent) needs no learning, so it is made here, in the same transaction.
-  Session fresh;
-  fresh.row.id = *id;
-  fresh.plan = PlanSteps(protocol, order);
-  const PosteriorSource no_posterior = [] {
-    return base::StatusOr<const BlockPosterior*>(
-        base::Status::Internal("the first step has no posterior"));
-  };
-  auto first = MakeStep(study, fresh, 0, false, no_posterior);
-  if (!first.ok()) return first.status();
-  first->row.shown_at = UtcTimestamp(study.Now());
-  if (auto step = store.InsertStep(*id, first->row); !step.ok()) return Stored(step.status());
+  if (base::Status s = InsertOrderAndFirstStep(study, store, *id, *slot); !s.ok()) return s;
   if (base::Status s = (*transaction)->Commit(); !s.ok()) return Stored(s);
-  return Registration{token, false, *id};
+  return Registration{made->token, false, *id};
 }
 
 }  // namespace scalestudy::study

@@ -64,6 +64,44 @@ base::Status CheckObject(const json& v, const std::string& field) {
   return base::Status::Ok();
 }
 
+// An answer's "meta" object (docs/api.md) into `out`: the response time, where the slider
+// started, the page's flags and counters, each checked.
+base::Status ParseAnswerMeta(const json& meta, QueryResponse& out) {
+  if (base::Status e = CheckObject(meta, "meta"); !e.ok()) return e;
+  out.meta = meta;
+  if (meta.contains("rt_ms")) {
+    const json& v = meta["rt_ms"];
+    if (!v.is_number() || !(v.get<double>() >= 0) ||
+        !(v.get<double>() <= static_cast<double>(kMaxResponseTimeMs)))
+      return base::Status::InvalidArgument("meta.rt_ms",
+                                           "expected a number of milliseconds in [0, " +
+                                               std::to_string(kMaxResponseTimeMs) + "] (one day)");
+    out.rt_ms = std::llround(v.get<double>());
+  }
+  if (meta.contains("slider_start") && !meta["slider_start"].is_null()) {
+    const json& v = meta["slider_start"];
+    if (!v.is_number() || !(v.get<double>() >= -1) || !(v.get<double>() <= 1))
+      return base::Status::InvalidArgument("meta.slider_start",
+                                           "expected a number in [-1, 1] (or null)");
+    out.slider_start = v.get<double>();
+  }
+  for (const char* flag : kMetaFlags) {
+    if (meta.contains(flag) && !meta[flag].is_null() && !meta[flag].is_boolean())
+      return base::Status::InvalidArgument(std::string("meta.") + flag,
+                                           "expected true, false or null");
+  }
+  if (meta.contains("moved") && meta["moved"].is_boolean()) out.moved = meta["moved"].get<bool>();
+  for (const char* counter : kMetaCounters) {
+    if (meta.contains(counter) && !IsIntegerIn(meta[counter], 0, kMaxCounter))
+      return base::Status::InvalidArgument(
+          std::string("meta.") + counter,
+          "expected an integer in [0, " + std::to_string(kMaxCounter) + "]");
+  }
+  if (meta.contains("replays"))
+    out.replays = static_cast<std::int64_t>(meta["replays"].get<double>());
+  return base::Status::Ok();
+}
+
 }  // namespace
 
 base::StatusOr<QueryResponse> ParseQueryResponse(const json& body, const FeedbackType& feedback) {
@@ -91,41 +129,8 @@ base::StatusOr<QueryResponse> ParseQueryResponse(const json& body, const Feedbac
                                              json(feedback.epsilon).dump() + " for an integer k");
   }
   out.value = std::round(scale.Level(out.level) * 1e9) / 1e9;  // 0.3, not 0.30000000000000004
-  if (body.contains("meta")) {
-    const json& meta = body["meta"];
-    if (base::Status e = CheckObject(meta, "meta"); !e.ok()) return e;
-    out.meta = meta;
-    if (meta.contains("rt_ms")) {
-      const json& v = meta["rt_ms"];
-      if (!v.is_number() || !(v.get<double>() >= 0) ||
-          !(v.get<double>() <= static_cast<double>(kMaxResponseTimeMs)))
-        return base::Status::InvalidArgument(
-            "meta.rt_ms", "expected a number of milliseconds in [0, " +
-                              std::to_string(kMaxResponseTimeMs) + "] (one day)");
-      out.rt_ms = std::llround(v.get<double>());
-    }
-    if (meta.contains("slider_start") && !meta["slider_start"].is_null()) {
-      const json& v = meta["slider_start"];
-      if (!v.is_number() || !(v.get<double>() >= -1) || !(v.get<double>() <= 1))
-        return base::Status::InvalidArgument("meta.slider_start",
-                                             "expected a number in [-1, 1] (or null)");
-      out.slider_start = v.get<double>();
-    }
-    for (const char* flag : kMetaFlags) {
-      if (meta.contains(flag) && !meta[flag].is_null() && !meta[flag].is_boolean())
-        return base::Status::InvalidArgument(std::string("meta.") + flag,
-                                             "expected true, false or null");
-    }
-    if (meta.contains("moved") && meta["moved"].is_boolean()) out.moved = meta["moved"].get<bool>();
-    for (const char* counter : kMetaCounters) {
-      if (meta.contains(counter) && !IsIntegerIn(meta[counter], 0, kMaxCounter))
-        return base::Status::InvalidArgument(
-            std::string("meta.") + counter,
-            "expected an integer in [0, " + std::to_string(kMaxCounter) + "]");
-    }
-    if (meta.contains("replays"))
-      out.replays = static_cast<std::int64_t>(meta["replays"].get<double>());
-  }
+  if (body.contains("meta"))
+    if (base::Status e = ParseAnswerMeta(body["meta"], out); !e.ok()) return e;
   return out;
 }
 
