@@ -140,5 +140,21 @@ target_compile_definitions(reliability_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PR
 add_dependencies(reliability_tests scalestudy)
 gtest_discover_tests(reliability_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 
+# Layers the build enforces: a file of a library sees only the folders of the libraries it links.
+# Each probe includes a header of a layer above its library; building it must fail on that header
+# (not for any other reason). Not part of `all`: built only by these tests.
+function(scalestudy_layering_probe name library source missing)
+  add_library(layering_probe_${name} OBJECT EXCLUDE_FROM_ALL layering/${source})
+  target_link_libraries(layering_probe_${name} PRIVATE ${library})
+  add_test(NAME layering.${name}
+    COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target layering_probe_${name})
+  set_tests_properties(layering.${name} PROPERTIES
+    PASS_REGULAR_EXPRESSION "${missing}: No such file or directory" RESOURCE_LOCK ninja)
+endfunction()
+scalestudy_layering_probe(the_store_cannot_include_the_engine scalestudy_store
+  store_includes_engine.cc "study/engine\\.h")
+scalestudy_layering_probe(the_engine_cannot_include_http scalestudy_study study_includes_http.cc
+  "http/study_server\\.h")
+
 # Fuzz targets: the seed corpus and regressions replayed in every build (fuzz/CMakeLists.txt).
 add_subdirectory(fuzz)
