@@ -77,9 +77,14 @@ if(SCALESTUDY_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "SCALESTUDY_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
   endif()
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
                       -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
+  # libFuzzer's coverage only where the fuzzers' inputs are parsed: the study library, the
+  # vocabulary, the request limits and the features CSV reader (server/ and learner/
+  # CMakeLists.txt). scripts/test builds the fuzzers in its ASan tree, and the rest of the code,
+  # which the sanitized tests run there, is not slowed by coverage counters.
+  set(SCALESTUDY_FUZZ_COVERAGE -fsanitize=fuzzer-no-link)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

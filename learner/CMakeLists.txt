@@ -17,3 +17,9 @@ add_library(learner
 )
 target_include_directories(learner PUBLIC include PRIVATE src)
 target_link_libraries(learner PUBLIC base Eigen3::Eigen)
+# The features CSV reader is fuzzed (tests/fuzz): libFuzzer's coverage for it alone, not for the
+# kernels (CMakeLists.txt, SCALESTUDY_FUZZ_COVERAGE).
+if(SCALESTUDY_FUZZ)
+  set_source_files_properties(src/trajectory_set.cc PROPERTIES
+    COMPILE_OPTIONS "${SCALESTUDY_FUZZ_COVERAGE}" SKIP_UNITY_BUILD_INCLUSION ON)
+endif()

@@ -33,6 +33,7 @@ endfunction()
 # The study's vocabulary (vocabulary/vocabulary.h): the words the store's rows and the study share.
 add_library(scalestudy_vocabulary vocabulary/vocabulary.cc)
 scalestudy_expose(scalestudy_vocabulary vocabulary)
+target_compile_options(scalestudy_vocabulary PRIVATE ${SCALESTUDY_FUZZ_COVERAGE})
 target_link_libraries(scalestudy_vocabulary PUBLIC base)
 
 # One store, two backends: SQLite (embedded, the default) and PostgreSQL through libpq (replicas).
@@ -74,6 +75,7 @@ add_library(scalestudy_study study/protocol.cc study/analysis_plan.cc study/mess
   study/steps/quiz_step.cc study/steps/form_step.cc study/steps/query_step.cc study/steps/attention_check_step.cc
   study/steps/rating_step.cc study/steps/complete_step.cc)
 scalestudy_expose(scalestudy_study study)
+target_compile_options(scalestudy_study PRIVATE ${SCALESTUDY_FUZZ_COVERAGE})
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 # Experimenters' passwords: argon2id from libsodium (Debian libsodium-dev).
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
@@ -111,6 +113,7 @@ target_link_libraries(scalestudy_bot PUBLIC base learner PRIVATE nlohmann_json::
 # The request limits (body sizes, JSON depth, rate limits) alone, for the request fuzzer.
 add_library(scalestudy_request_limits http/request_limits.cc)
 scalestudy_expose(scalestudy_request_limits http HEADERS request_limits.h)
+target_compile_options(scalestudy_request_limits PRIVATE ${SCALESTUDY_FUZZ_COVERAGE})
 add_library(scalestudy_http http/byte_range.cc http/form_body.cc
   http/message.cc http/router.cc http/body_budget.cc http/http_server.cc http/api_error.cc
   http/static_files.cc http/study_catalog.cc http/study_server.cc)
