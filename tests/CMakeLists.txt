@@ -148,8 +148,10 @@ function(scalestudy_layering_probe name library source missing)
   target_link_libraries(layering_probe_${name} PRIVATE ${library})
   add_test(NAME layering.${name}
     COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target layering_probe_${name})
+  # GCC: "study/engine.h: No such file or directory"; clang: "'study/engine.h' file not found".
   set_tests_properties(layering.${name} PROPERTIES
-    PASS_REGULAR_EXPRESSION "${missing}: No such file or directory" RESOURCE_LOCK ninja)
+    PASS_REGULAR_EXPRESSION "${missing}(: No such file or directory|' file not found)"
+    RESOURCE_LOCK ninja)
 endfunction()
 scalestudy_layering_probe(the_store_cannot_include_the_engine scalestudy_store
   store_includes_engine.cc "study/engine\\.h")
