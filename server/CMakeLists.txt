@@ -3,11 +3,22 @@ find_package(SQLite3 REQUIRED)
 file(GLOB SCALESTUDY_MIGRATIONS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/migrations/*.sql
   ${PROJECT_SOURCE_DIR}/migrations/postgresql/*.sql)
 set(SCALESTUDY_EMBEDDED_MIGRATIONS ${CMAKE_CURRENT_BINARY_DIR}/embedded_migrations.cc)
+# The list of files, rewritten only when it changes: a removed or renamed migration re-embeds too
+# (a file's removal leaves the other dependencies older than the output).
+set(SCALESTUDY_MIGRATION_LIST ${CMAKE_CURRENT_BINARY_DIR}/migration_files.txt)
+set(listed "")
+if(EXISTS ${SCALESTUDY_MIGRATION_LIST})
+  file(READ ${SCALESTUDY_MIGRATION_LIST} listed)
+endif()
+if(NOT listed STREQUAL "${SCALESTUDY_MIGRATIONS}")
+  file(WRITE ${SCALESTUDY_MIGRATION_LIST} "${SCALESTUDY_MIGRATIONS}")
+endif()
 add_custom_command(
   OUTPUT ${SCALESTUDY_EMBEDDED_MIGRATIONS}
   COMMAND ${CMAKE_COMMAND} -DMIGRATIONS_DIR=${PROJECT_SOURCE_DIR}/migrations
           -DOUTPUT=${SCALESTUDY_EMBEDDED_MIGRATIONS} -P ${CMAKE_CURRENT_SOURCE_DIR}/store/embed_migrations.cmake
-  DEPENDS ${SCALESTUDY_MIGRATIONS} ${CMAKE_CURRENT_SOURCE_DIR}/store/embed_migrations.cmake
+  DEPENDS ${SCALESTUDY_MIGRATIONS} ${SCALESTUDY_MIGRATION_LIST}
+          ${CMAKE_CURRENT_SOURCE_DIR}/store/embed_migrations.cmake
   COMMENT "Embedding migrations/*.sql")
 # Each library exposes only its own folder: its headers are found as "<folder>/name.h" through an
 # include root of its own in the build tree that holds one link, <folder> -> server/<folder> (or,
@@ -43,7 +54,8 @@ add_library(scalestudy_store store/database.cc store/sql_dialect.cc store/sqlite
   store/postgres_database.cc store/migrations.cc store/connection_pool.cc
   store/participant_store.cc store/response_store.cc store/admin_store.cc store/account_store.cc
   store/protocol_version_store.cc
-  store/study_export.cc store/study_results.cc store/study_copy.cc ${SCALESTUDY_EMBEDDED_MIGRATIONS})
+  store/study_export.cc store/step_table.cc store/study_results.cc store/study_copy.cc
+  ${SCALESTUDY_EMBEDDED_MIGRATIONS})
 scalestudy_expose(scalestudy_store store)
 target_link_libraries(scalestudy_store PUBLIC base scalestudy_vocabulary SQLite::SQLite3
   PRIVATE PkgConfig::LIBPQ)
@@ -70,7 +82,7 @@ add_library(scalestudy_study study/protocol.cc study/analysis_plan.cc study/mess
   study/server_secret.cc study/study_learner.cc study/responses.cc study/client_events.cc study/utc_time.cc
   study/admin_auth.cc study/passwords.cc study/accounts.cc study/study_context.cc study/protocol_versions.cc study/session.cc study/registration.cc
   study/step_views.cc study/engine.cc study/study_files.cc
-  # One step type per kind (steps/step_type.h), picked by kind in steps/step_types.cc.
+  # One step type per kind (steps/step_type.h), registered in steps/step_types.cc.
   study/steps/step_types.cc study/steps/consent_step.cc study/steps/instructions_step.cc
   study/steps/quiz_step.cc study/steps/form_step.cc study/steps/query_step.cc study/steps/attention_check_step.cc
   study/steps/rating_step.cc study/steps/complete_step.cc)

@@ -58,7 +58,8 @@ scalestudy_cli_test(envs_generate_and_render envs_cli_test.cmake)
 
 # The store on both backends (PostgreSQL when SCALESTUDY_TEST_POSTGRES names a server).
 add_executable(store_tests server/store_test.cc server/schema_equality_test.cc)
-target_link_libraries(store_tests PRIVATE scalestudy_store GTest::gtest_main)
+# scalestudy_study for the step kinds' own tables (study::StepTables), which copy-db copies too.
+target_link_libraries(store_tests PRIVATE scalestudy_store scalestudy_study GTest::gtest_main)
 gtest_discover_tests(store_tests DISCOVERY_TIMEOUT 60)
 
 scalestudy_cli_test(migrate migrate_cli_test.cmake)

@@ -6,6 +6,7 @@
 #include "store/database.h"
 #include "store/migrations.h"
 #include "store/study_copy.h"
+#include "study/steps/step_type.h"
 
 namespace scalestudy {
 
@@ -40,7 +41,7 @@ int CopyDbCommand(const std::vector<std::string>& args) {
   if (!target.ok()) return fail(target.status().message());
   if (auto migrated = store::Migrate(**target); !migrated.ok())
     return fail(to + ": " + migrated.status().message());
-  auto copied = store::CopyStudy(**source, **target, *study);
+  auto copied = store::CopyStudy(**source, **target, *study, study::StepTables());
   if (!copied.ok()) return fail(copied.status().message());
   std::int64_t rows = 0;
   for (const auto& [table, n] : copied->rows) rows += n;

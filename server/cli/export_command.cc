@@ -15,6 +15,7 @@
 #include "export/table_formats.h"
 #include "store/database.h"
 #include "store/study_export.h"
+#include "study/steps/step_type.h"
 
 namespace scalestudy {
 namespace {
@@ -105,7 +106,7 @@ int RunExport(const ExportOptions& options) {
   if (!study.ok())
     return ExportFailure(study.status().message(),
                          study.status().code() == base::StatusCode::kInvalidArgument ? 2 : 1);
-  auto tables = store::ExportAll(**db, *study);
+  auto tables = store::ExportAll(**db, *study, study::StepTables());
   if (!tables.ok()) return ExportFailure(db_path + ": " + tables.status().message());
   exporting::InsertWideTable(*tables);
   std::error_code error;

@@ -10,7 +10,9 @@
 namespace scalestudy::store {
 
 struct Stores {
-  explicit Stores(Database& db) : participants(db), responses(db), admin(db) {}
+  explicit Stores(Database& database)
+      : db(database), participants(database), responses(database), admin(database) {}
+  Database& db;                   // the connection: the step kinds' own tables (step_table.h)
   ParticipantStore participants;  // participants and steps
   ResponseStore responses;        // answers and posteriors
   AdminStore admin;               // the study row and access

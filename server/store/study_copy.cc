@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "store/query_rows.h"
+#include "store/step_table.h"
 #include "store/study_export.h"
 
 namespace scalestudy::store {
@@ -336,7 +337,26 @@ class SnapshotRead {
 
 }  // namespace
 
-StatusOr<CopyReport> CopyStudy(Database& from, Database& to, const std::string& study_id) {
+namespace {
+
+// The store's tables, then the step kinds' own (step_table.h: step_id, their columns,
+// received_at). The kinds' tables are static: the names outlive the copy.
+std::vector<CopiedTable> TablesToCopy(std::span<const StepTable* const> step_tables) {
+  std::vector<CopiedTable> tables = StudyTables();
+  for (const StepTable* table : step_tables) {
+    std::vector<CopiedColumn> columns = {{"step_id", Remap::kStep}};
+    for (const StepTableColumn& column : table->columns) columns.push_back({column.name.c_str()});
+    columns.push_back({"received_at"});
+    tables.push_back(
+        {table->name.c_str(), std::move(columns), nullptr, Remap::kNone, kOfStudySteps});
+  }
+  return tables;
+}
+
+}  // namespace
+
+StatusOr<CopyReport> CopyStudy(Database& from, Database& to, const std::string& study_id,
+                               std::span<const StepTable* const> step_tables) {
   const SnapshotRead snapshot(from);
   if (!snapshot.status().ok()) return snapshot.status();
   auto present = QueryInt(from.Query("SELECT COUNT(*) FROM studies WHERE id = ?", study_id));
@@ -371,15 +391,15 @@ StatusOr<CopyReport> CopyStudy(Database& from, Database& to, const std::string& 
 
   CopyReport report;
   std::map<Remap, std::map<std::int64_t, std::int64_t>> ids;
-  for (const CopiedTable& table : StudyTables()) {
+  for (const CopiedTable& table : TablesToCopy(step_tables)) {
     std::int64_t& rows = report.rows[table.name];
     if (Status s = CopyTable(from, to, table, study_id, ids, rows); !s.ok())
       return Status::Error("copying " + std::string(table.name) + ": " + s.message());
   }
   // The copy as experimenters will read it, before it is committed.
-  auto original = ExportAll(from, study_id);
+  auto original = ExportAll(from, study_id, step_tables);
   if (!original.ok()) return original.status();
-  auto copied = ExportAll(to, study_id);
+  auto copied = ExportAll(to, study_id, step_tables);
   if (!copied.ok()) return copied.status();
   if (Status s = SameExports(*original, *copied, ids[Remap::kParticipant]); !s.ok())
     return Status::Error(s.message() + "; nothing was copied");
@@ -388,9 +408,10 @@ StatusOr<CopyReport> CopyStudy(Database& from, Database& to, const std::string& 
   return report;
 }
 
-std::vector<std::pair<std::string, std::vector<std::string>>> CopiedColumns() {
+std::vector<std::pair<std::string, std::vector<std::string>>> CopiedColumns(
+    std::span<const StepTable* const> step_tables) {
   std::vector<std::pair<std::string, std::vector<std::string>>> out;
-  for (const CopiedTable& table : StudyTables()) {
+  for (const CopiedTable& table : TablesToCopy(step_tables)) {
     std::vector<std::string> columns;
     if (table.generated_id) columns.push_back(table.generated_id);
     for (const CopiedColumn& c : table.columns) columns.push_back(c.name);

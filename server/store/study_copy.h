@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <map>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -24,7 +25,8 @@ struct CopyReport {
 
 // Copies study `study_id` with all of its rows (participants, their block orders, steps,
 // queries, answers, ratings, surveys, attention checks, quiz attempts, client events, posterior
-// snapshots, and the record of its deletions) from `from` to `to`, which must be migrated to the
+// snapshots, the record of its deletions, and the step kinds' own tables (`step_tables`,
+// study::StepTables()) from `from` to `to`, which must be migrated to the
 // same schema version. Refused (kConflict, field "study") when the target holds the study
 // already, and when the two databases' participant links were made with different secrets (the
 // link-secret fingerprints): a server holds one secret for all its studies. Nothing is written
@@ -33,10 +35,14 @@ struct CopyReport {
 // Before it commits, the copy is checked: every export table of the study (study_export.h)
 // read from the target equals the source's, cell by cell, participant ids mapped; a difference
 // is an error naming the table, row and column, and nothing is written.
-StatusOr<CopyReport> CopyStudy(Database& from, Database& to, const std::string& study_id);
+struct StepTable;  // step_table.h
+StatusOr<CopyReport> CopyStudy(Database& from, Database& to, const std::string& study_id,
+                               std::span<const StepTable* const> step_tables = {});
 
-// The tables and columns CopyStudy copies (for the test that compares them with the schema).
-std::vector<std::pair<std::string, std::vector<std::string>>> CopiedColumns();
+// The tables and columns CopyStudy copies with `step_tables` (for the test that compares them
+// with the schema).
+std::vector<std::pair<std::string, std::vector<std::string>>> CopiedColumns(
+    std::span<const StepTable* const> step_tables = {});
 
 }  // namespace scalestudy::store
 

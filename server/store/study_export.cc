@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "store/participant_timing.h"
+#include "store/step_table.h"
 #include "vocabulary/vocabulary.h"
 
 namespace scalestudy::store {
@@ -422,12 +423,41 @@ StatusOr<Table> ExportProtocolVersions(Database& db, const std::string& study_id
              "FROM protocol_versions v WHERE v.study_id = ? ORDER BY v.version");
 }
 
-StatusOr<std::vector<Table>> ExportAll(Database& db, const std::string& study_id) {
+StatusOr<Table> ExportStepTable(Database& db, const StepTable& table, const std::string& study_id) {
+  if (!IsPlainSqlName(table.name))
+    return Status::InvalidArgument(table.name, "not a plain SQL name");
+  std::vector<Column> columns = WithShortIds(
+      {{"step_index", "s.step_index", IntegerDoc("the step's place in the participant's plan")}});
+  for (const StepTableColumn& c : table.columns) {
+    if (!IsPlainSqlName(c.name))
+      return Status::InvalidArgument(table.name + "." + c.name, "not a plain SQL name");
+    columns.push_back({c.name, "t." + c.name, c.doc});
+  }
+  columns.insert(columns.end(),
+                 {{"shown_at", "s.shown_at", TimeDoc("when the server first served the step")},
+                  {"answered_at", "t.received_at", TimeDoc("when the server stored the answer")},
+                  {"server_ms", ServerMsSql(db.sql(), "t"),
+                   IntegerDoc("first served to answer stored, by the server's clock", "ms")},
+                  kPreview,
+                  kProtocolVersion});
+  return Run(db, study_id, table.name, table.description, columns,
+             "FROM " + table.name +
+                 " t JOIN steps s ON s.id = t.step_id JOIN participants p ON p.id = "
+                 "s.participant_id WHERE p.study_id = ? ORDER BY p.id, s.step_index");
+}
+
+StatusOr<std::vector<Table>> ExportAll(Database& db, const std::string& study_id,
+                                       std::span<const StepTable* const> step_tables) {
   std::vector<Table> tables;
   for (auto export_table :
        {ExportAnswers, ExportParticipants, ExportRatings, ExportSurveys, ExportQuizAttempts,
         ExportAttentionChecks, ExportClientEvents, ExportProtocolVersions, ExportStudy}) {
     auto table = export_table(db, study_id);
+    if (!table.ok()) return table.status();
+    tables.push_back(std::move(table).value());
+  }
+  for (const StepTable* step_table : step_tables) {
+    auto table = ExportStepTable(db, *step_table, study_id);
     if (!table.ok()) return table.status();
     tables.push_back(std::move(table).value());
   }

@@ -7,6 +7,7 @@
 #define SERVER_STORE_STUDY_EXPORT_H_
 
 #include <cstdint>
+#include <span>
 #include <string>
 #include <string_view>
 #include <variant>
@@ -67,8 +68,17 @@ StatusOr<Table> ExportStudy(Database& db, const std::string& study_id);
 // stored, its participants and previews, and its text.
 StatusOr<Table> ExportProtocolVersions(Database& db, const std::string& study_id);
 
-// All of the above, in that order.
-StatusOr<std::vector<Table>> ExportAll(Database& db, const std::string& study_id);
+struct StepTable;  // step_table.h
+
+// A step kind's own table (step_table.h): the participant's short ids, the step's place
+// (step_index), the kind's columns, when the step was shown and answered and the server's time
+// between, the preview flag and the protocol version; in the participants' and their steps' order.
+StatusOr<Table> ExportStepTable(Database& db, const StepTable& table, const std::string& study_id);
+
+// All of the above, in that order, then `step_tables` (the step kinds' own tables,
+// study::StepTables()) in theirs.
+StatusOr<std::vector<Table>> ExportAll(Database& db, const std::string& study_id,
+                                       std::span<const StepTable* const> step_tables = {});
 
 // The ids of the studies the database holds, in alphabetical order.
 StatusOr<std::vector<std::string>> StudyIds(Database& db);

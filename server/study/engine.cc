@@ -332,7 +332,7 @@ base::StatusOr<std::vector<store::Table>> StudyEngine::ExportTables() {
   return NoThrow<base::StatusOr<std::vector<store::Table>>>(
       *this, [&]() -> base::StatusOr<std::vector<store::Table>> {
         auto db = study_->pool().Acquire();
-        auto tables = store::ExportAll(*db, study_->study_id());
+        auto tables = store::ExportAll(*db, study_->study_id(), StepTables());
         if (!tables.ok()) return StorageFailure(Operation::kAdminRead, tables.status());
         return tables;
       });
@@ -518,7 +518,7 @@ PosteriorSource PosteriorOf(FifoGate& gate, Session& session, const PlannedStep&
 // The participant's status once the answer is stored: in progress after their first, returned
 // after declining; completed is decided with the next step.
 ParticipantStatus StatusAfter(ParticipantStatus status, const StepWrite& write) {
-  if (write.declined) return ParticipantStatus::kReturned;
+  if (write.flow == StepFlow::kEnd) return ParticipantStatus::kReturned;
   return status == ParticipantStatus::kStarted ? ParticipantStatus::kInProgress : status;
 }
 
@@ -529,16 +529,28 @@ void MoveOn(Session& session, int index, const PlannedStep& answered, StepWrite&
             const std::string& response_json, const std::string& request_sha) {
   ++session.row.revision;
   session.row.status = status;
-  session.row.current_step = write.advance ? index + 1 : index;
+  const bool stays = write.flow == StepFlow::kStay;
+  session.row.current_step = stays ? index : index + 1;
   if (learning.updated) session.blocks[answered.block_position] = std::move(*learning.updated);
-  if (write.attempt) session.attempts.push_back(*write.attempt);
-  if (write.advance) {
+  if (stays && write.attempt) session.attempts.push_back(*write.attempt);
+  if (!stays) {
     session.steps[static_cast<size_t>(index)].request_sha256 = request_sha;
     session.steps[static_cast<size_t>(index)].response_json = response_json;
     session.steps.push_back(next->row);
     session.attempts.clear();
   }
   if (!IsActive(status)) session.blocks.clear();  // no more learning
+}
+
+// The reply to an identical retry of the request that answered step `index`: as it was then.
+SubmitReply ReplayedReply(const Session& session, int index, const StepType& type,
+                          const json& body) {
+  const PosteriorSource none = []() -> base::StatusOr<const BlockPosterior*> {
+    return base::Status::Internal("a replayed reply has no posterior");
+  };
+  const StepContext context{*session.study, session.row, session.plan[static_cast<size_t>(index)],
+                            none};
+  return SubmitReply{StepJson(*session.study, session, index + 1), type.ReplayReply(context, body)};
 }
 
 }  // namespace
@@ -558,7 +570,7 @@ base::StatusOr<SubmitReply> StudyEngine::Submit(Session& session, std::string_vi
   const StepType& type = StepTypeFor(step.kind);
   if (step.request_sha256) {  // answered before: the same request again gets the same reply
     if (*step.request_sha256 == request_sha && index < current)
-      return SubmitReply{StepJson(*session.study, session, index + 1), type.ReplayReply()};
+      return ReplayedReply(session, index, type, body);
     return conflict(base::Status::Conflict("step_id", "this step was already answered"));
   }
   const PlannedStep& planned = session.plan[static_cast<size_t>(index)];
@@ -580,17 +592,17 @@ base::StatusOr<SubmitReply> StudyEngine::Submit(Session& session, std::string_vi
   ParticipantStatus status = StatusAfter(session.row.status, write);
   // The next step (its query selected from the updated posterior) before the transaction.
   std::optional<NewStep> next;
-  if (write.advance) {
+  if (write.flow != StepFlow::kStay) {
     const int next_index = index + 1;
+    const bool ends = write.flow == StepFlow::kEnd;
     const BlockPosition next_block =
-        write.declined ? BlockPosition()
-                       : session.plan[static_cast<size_t>(next_index)].block_position;
-    auto made = MakeStep(*session.study, session, next_index, write.declined,
+        ends ? BlockPosition() : session.plan[static_cast<size_t>(next_index)].block_position;
+    auto made = MakeStep(*session.study, session, next_index, ends,
                          PosteriorOf(*learning_gate_, session, planned, learning, next_block));
     if (!made.ok()) return Failure(Operation::kSaveAnswer, made.status());
     next = std::move(made).value();
     next->row.shown_at = UtcTimestamp(study_->Now());  // served with this reply, once committed
-    if (next->row.kind == StepKind::kComplete && !write.declined)
+    if (!ends && next_index + 1 == static_cast<int>(session.plan.size()))  // the plan's end
       status = ParticipantStatus::kCompleted;
   }
   learning.pass.reset();  // the transaction needs no slot

@@ -14,6 +14,7 @@
 #include "study/message_catalog.h"
 #include "study/protocol_node.h"
 #include "study/step_plan.h"
+#include "study/steps/step_type.h"
 
 namespace scalestudy::study {
 namespace {
@@ -59,39 +60,6 @@ Status ParseFields(const Node& list, std::vector<FormField>& out) {
         break;
     }
     out.push_back(std::move(field));
-  }
-  return Status::Ok();
-}
-
-Status ParseAttentionChecks(const Node& list, Block& block) {
-  SCALESTUDY_RETURN_IF_ERROR(list.ExpectArray());
-  for (size_t i = 0; i < list.value().size(); ++i) {
-    const Node c = list.At(i);
-    SCALESTUDY_RETURN_IF_ERROR(c.ExpectObject());
-    SCALESTUDY_RETURN_IF_ERROR(c.OnlyKeys({"after_query", "a", "b", "expect", "tolerance"}));
-    AttentionCheck check;
-    SCALESTUDY_RETURN_IF_ERROR(c.Read(check.after_query, "after_query", true));
-    SCALESTUDY_RETURN_IF_ERROR(c.Read(check.a, "a", true));
-    SCALESTUDY_RETURN_IF_ERROR(c.Read(check.b, "b", true));
-    SCALESTUDY_RETURN_IF_ERROR(c.ReadWord(check.expect, "expect", true, ParseAttentionExpectation));
-    if (check.after_query < 1 || check.after_query > block.queries)
-      return c["after_query"].Error("must be in [1, " + std::to_string(block.queries) +
-                                    "] (the check follows that many of the block's queries)");
-    if (check.expect != AttentionExpectation::kEqual && check.a == check.b)
-      return c["expect"].Error("a check expecting \"" + std::string(ToString(check.expect)) +
-                               "\" needs two different trajectories (a clearly dominated pair)");
-    if (c.Has("tolerance")) {
-      if (check.expect != AttentionExpectation::kEqual)
-        return c["tolerance"].Error(
-            "only a check expecting \"equal\" has a tolerance (an \"a\" or \"b\" check passes "
-            "when the answer prefers that side)");
-      SCALESTUDY_RETURN_IF_ERROR(c.Read(check.tolerance, "tolerance", true));
-      if (!(check.tolerance >= 0 && check.tolerance <= 1))
-        return c["tolerance"].Error(
-            "must be in [0, 1] (how far from the slider's centre an answer still says "
-            "\"about equal\")");
-    }
-    block.attention_checks.push_back(std::move(check));
   }
   return Status::Ok();
 }
@@ -274,8 +242,11 @@ Status ParseQuiz(const Node& quiz, Protocol& p) {
 
 Status ParseBlock(const Node& b, Block& block, const std::string& language) {
   SCALESTUDY_RETURN_IF_ERROR(b.ExpectObject());
-  SCALESTUDY_RETURN_IF_ERROR(b.OnlyKeys({"id", "role", "feedback", "algorithm", "queries",
-                                         "attention_checks", "require_watched", "prior"}));
+  std::vector<const char*> keys = {
+      "id", "role", "feedback", "algorithm", "queries", "require_watched", "prior"};
+  for (const StepType* type : StepTypes())
+    if (const char* key = type->block_key()) keys.push_back(key);
+  SCALESTUDY_RETURN_IF_ERROR(b.OnlyKeys(keys));
   SCALESTUDY_RETURN_IF_ERROR(b.Read(block.id, "id", true));
   SCALESTUDY_RETURN_IF_ERROR(b.ReadWord(block.role, "role", false, ParseBlockRole));
   SCALESTUDY_RETURN_IF_ERROR(b.Read(block.queries, "queries", true));
@@ -290,8 +261,10 @@ Status ParseBlock(const Node& b, Block& block, const std::string& language) {
     if (b.Has("algorithm"))
       return b["algorithm"].Error("validation blocks are random pairs; remove 'algorithm'");
   }
-  if (b.Has("attention_checks"))
-    SCALESTUDY_RETURN_IF_ERROR(ParseAttentionChecks(b["attention_checks"], block));
+  for (const StepType* type : StepTypes()) {  // the step kinds' fragments (step_type.h)
+    const char* key = type->block_key();
+    if (key && b.Has(key)) SCALESTUDY_RETURN_IF_ERROR(type->ParseBlockFragment(b[key], block));
+  }
   if (b.Has("require_watched")) {
     bool required = false;
     SCALESTUDY_RETURN_IF_ERROR(b.Read(required, "require_watched"));

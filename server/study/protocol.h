@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -103,6 +104,12 @@ struct AttentionCheck {
   double tolerance = 0.2;
 };
 
+// A step kind's own part of a block (its block_key's value, study/steps/step_type.h), read by
+// the kind and used only by it: the kind's file defines the derived type.
+struct StepFragment {
+  virtual ~StepFragment() = default;
+};
+
 struct Block {
   std::string id;
   BlockRole role = BlockRole::kLearning;
@@ -119,6 +126,8 @@ struct Block {
   // prior block comes earlier in every participant's block order. -1 / "": from the prior.
   std::string prior;
   int prior_index = -1;
+  // The fragments of step kinds that keep theirs to themselves (practice), by kind.
+  std::map<StepKind, std::shared_ptr<const StepFragment>> fragments;
 };
 
 // A between-subject condition (protocol "conditions"): the blocks its participants answer, as

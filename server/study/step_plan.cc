@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <numeric>
 
+#include "study/steps/step_type.h"
+
 namespace scalestudy::study {
 namespace {
 
@@ -142,23 +144,25 @@ int ShownQuestions(const Block& block) {
 }
 
 std::vector<PlannedStep> PlanSteps(const Protocol& protocol, const std::vector<int>& block_order) {
-  std::vector<PlannedStep> steps = {{StepKind::kConsent}, {StepKind::kInstructions}};
-  if (!protocol.quiz.empty()) steps.push_back({StepKind::kQuiz});
-  if (!protocol.preference_form.empty()) steps.push_back({StepKind::kForm});
+  std::vector<PlannedStep> steps;
+  auto plan = [&](PlanPlace place, BlockPosition at, BlockIndex index) {
+    for (const StepType* type : StepTypes()) type->Plan({protocol, place, at, index}, steps);
+  };
+  plan(PlanPlace::kOpening, {}, {});
   for (int position = 0; position < static_cast<int>(block_order.size()); ++position) {
     const BlockPosition at(position);
     const BlockIndex index(block_order[position]);
-    const Block& block = protocol.blocks[index.at()];
-    for (int q = 0; q < block.queries; ++q) {
-      steps.push_back({StepKind::kQuery, at, index, QueryIndex(q)});
-      for (int c = 0; c < static_cast<int>(block.attention_checks.size()); ++c)
-        if (block.attention_checks[c].after_query == q + 1)
-          steps.push_back({StepKind::kAttentionCheck, at, index, QueryIndex(q + 1), c});
-    }
-    if (block.role == BlockRole::kLearning) steps.push_back({StepKind::kRating, at, index});
+    plan(PlanPlace::kBeforeBlock, at, index);
+    const auto questions = static_cast<std::ptrdiff_t>(steps.size());
+    plan(PlanPlace::kInBlock, at, index);
+    // By the queries shown before them; at equal counts, in registration order (step_type.h).
+    std::stable_sort(steps.begin() + questions, steps.end(),
+                     [](const PlannedStep& x, const PlannedStep& y) {
+                       return x.query_index.value() < y.query_index.value();
+                     });
+    plan(PlanPlace::kAfterBlock, at, index);
   }
-  if (!protocol.post_survey.empty()) steps.push_back({StepKind::kSurvey});
-  steps.push_back({StepKind::kComplete});
+  plan(PlanPlace::kClosing, {}, {});
   return steps;
 }
 

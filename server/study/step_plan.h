@@ -18,8 +18,9 @@ struct PlannedStep {
   StepKind kind;
   BlockPosition block_position{};  // query and rating steps: position in the participant's order
   BlockIndex block_index{};        // ... and the protocol's index of that block
-  QueryIndex query_index{};  // queries: 0 .. queries - 1; attention checks: the queries before
-  int check_index = -1;      // attention checks: the index in the block's attention_checks
+  // Queries: 0 .. queries - 1; attention checks: the queries before; practice: 0.
+  QueryIndex query_index{};
+  int check_index = -1;  // attention checks: the index in the block's attention_checks
 };
 
 // Where a query or attention check is among its block's questions as the participant sees them
@@ -51,10 +52,12 @@ inline constexpr size_t kMaxBlocksWithPriors = 8;
 // fixed order is the protocol's (of the condition's blocks).
 std::vector<int> BlockOrder(const Protocol& protocol, long long slot);
 
-// consent, instructions, quiz (if the protocol has one), preference form (if any), then per
-// block in `block_order`: its queries with its attention checks among them (each after its
-// after_query-th query) and, after a learning block, the rating of the learned optimum; the
-// post-survey (if any); complete.
+// The participant's plan: what each registered step kind places (StepType::Plan) at the study's
+// opening, then per block in `block_order` before, among and after its questions, then at the
+// closing. With the kinds of today: consent, instructions, quiz (if the protocol has one),
+// preference form (if any), then per block its practice question (if any), its queries with its
+// attention checks among them (each after its after_query-th query) and, after a learning block,
+// the rating of the learned optimum; the post-survey (if any); complete.
 std::vector<PlannedStep> PlanSteps(const Protocol& protocol, const std::vector<int>& block_order);
 
 }  // namespace scalestudy::study

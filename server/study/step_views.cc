@@ -6,10 +6,11 @@
 namespace scalestudy::study {
 
 base::StatusOr<NewStep> MakeStep(const StudyContext& study, const Session& session, int index,
-                                 bool declined, const PosteriorSource& posterior) {
+                                 bool ended_early, const PosteriorSource& posterior) {
+  // Ended early: the plan's last step (the end), at this index.
   const PlannedStep planned =
-      declined ? PlannedStep{StepKind::kComplete} : session.plan[static_cast<size_t>(index)];
-  const StepContext context{study, session.row, planned, posterior, declined};
+      session.plan[ended_early ? session.plan.size() - 1 : static_cast<size_t>(index)];
+  const StepContext context{study, session.row, planned, posterior, ended_early};
   auto payload = StepTypeFor(planned.kind).Payload(context);
   if (!payload.ok()) return payload.status();
   std::uint8_t id[12];

@@ -22,11 +22,11 @@ struct NewStep {
   std::optional<store::QueryRow> query;
 };
 
-// The step at plan position `index` of `session` (the end instead, when `declined`), with a new
-// random public id. `posterior` is the step's block posterior, asked for only by step types that
-// learn.
+// The step at plan position `index` of `session` (the plan's end instead, when `ended_early`), with
+// a new random public id. `posterior` is the step's block posterior, asked for only by step types
+// that learn.
 base::StatusOr<NewStep> MakeStep(const StudyContext& study, const Session& session, int index,
-                                 bool declined, const PosteriorSource& posterior);
+                                 bool ended_early, const PosteriorSource& posterior);
 
 // The JSON of the shown step `index` of `session`: its payload with id, kind (as shown), index,
 // total and withdrawal, and its step type's live state when it is the current step.

@@ -2,6 +2,7 @@
 
 #include "store/migrations.h"
 #include "study/protocol_versions.h"
+#include "study/steps/step_type.h"
 #include "study/token.h"
 
 namespace scalestudy::study {
@@ -9,6 +10,7 @@ namespace scalestudy::study {
 base::StatusOr<std::unique_ptr<StudyContext>> StudyContext::Open(Protocol protocol,
                                                                  learner::TrajectorySet set,
                                                                  StudyContextOptions options) {
+  if (base::Status s = CheckStepFragments(protocol, set); !s.ok()) return s;
   std::string set_sha256 = TrajectorySetSha256(set);
   int version = 1;
   {
@@ -39,6 +41,7 @@ base::StatusOr<std::unique_ptr<StudyContext>> StudyContext::ForVersion(
                                study_id() + "' was served with another trajectory set");
   auto protocol = StoredVersionProtocol(study_id(), version, protocol_.source_dir);
   if (!protocol.ok()) return protocol.status();
+  if (base::Status s = CheckStepFragments(*protocol, *set_); !s.ok()) return s;
   std::unique_ptr<StudyContext> context(
       new StudyContext(std::move(protocol).value(), version.version, set_, set_sha256_, options_));
   auto learner = StudyLearner::Create(context->protocol_, *context->set_);

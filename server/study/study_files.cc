@@ -5,6 +5,7 @@
 
 #include "learner/feature_scaling.h"
 #include "media/clip_check.h"
+#include "study/steps/step_type.h"
 #include "study/study_learner.h"
 
 namespace scalestudy::study {
@@ -107,6 +108,8 @@ base::StatusOr<StudyFiles> LoadStudyFiles(const std::string& path, StudyFilesOpt
   auto set = LoadTrajectories(*protocol);
   if (!set.ok()) return base::Status::Error(path + ": " + set.status().message());
   if (base::Status s = CheckTrajectoryIds(*protocol, *set, path); !s.ok()) return s;
+  if (base::Status s = CheckStepFragments(*protocol, *set); !s.ok())
+    return base::Status::Error(path + ": " + s.message());
   if (auto learner = StudyLearner::Create(*protocol, *set); !learner.ok())
     return base::Status::Error(path + ": " + learner.status().message());
 

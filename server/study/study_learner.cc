@@ -62,16 +62,6 @@ base::StatusOr<std::unique_ptr<StudyLearner>> StudyLearner::Create(
     learner->samplers_.emplace_back(set, learner->models_[b], learner->alpha_prior_,
                                     protocol.model.sampler);
   }
-  for (const Block& block : protocol.blocks) {
-    for (size_t c = 0; c < block.attention_checks.size(); ++c) {
-      for (const std::string& id : {block.attention_checks[c].a, block.attention_checks[c].b})
-        if (set.IndexOf(id) < 0)
-          return base::Status::InvalidArgument("blocks." + block.id + ".attention_checks",
-                                               "block '" + block.id + "' attention check " +
-                                                   std::to_string(c + 1) + " names trajectory '" +
-                                                   id + "', which is not in the trajectory set");
-    }
-  }
   const long long pairs = static_cast<long long>(set.size()) * (set.size() - 1) / 2;
   for (const Block& block : protocol.blocks) {
     if (block.role == BlockRole::kValidation && block.queries > pairs)

@@ -1,8 +1,8 @@
 // The study's vocabulary: every word that names a kind of thing and is stored, sent or exported
 // has one enum here and one spelling, the same in the protocol files, on the wire (docs/api.md),
-// in the database (the CHECK constraints in migrations/) and in the exports. Each enum has one
-// ToString / Parse pair; Parse names the known words when it fails (kInvalidArgument, no field:
-// the caller knows which field it read).
+// in the database (the CHECK constraints in migrations/; step kinds have none) and in the exports.
+// Each enum has one ToString / Parse pair; Parse names the known words when it fails
+// (kInvalidArgument, no field: the caller knows which field it read).
 //
 // The store sees this header (its rows carry these enums and convert at the SQL boundary); it
 // depends on base/ only.

@@ -14,6 +14,7 @@
 #include "export/table_formats.h"
 #include "store/study_export.h"
 #include "study/admin_auth.h"
+#include "study/steps/step_type.h"
 #include "study/utc_time.h"
 #include "test_server.h"
 
@@ -93,7 +94,7 @@ class ExportTest : public ::testing::Test {
 
 TEST_F(ExportTest, CsvRoundTripsTheDatabase) {
   auto db = store::Database::Open(db_).value();
-  const auto tables = store::ExportAll(*db, "demo_driver").value();
+  const auto tables = store::ExportAll(*db, "demo_driver", study::StepTables()).value();
   const store::Table& answers = tables[0];
   const store::Table& participants = tables[1];
 
@@ -149,7 +150,7 @@ TEST_F(ExportTest, CsvRoundTripsTheDatabase) {
 // answer's arrival after its query was served.
 TEST_F(ExportTest, TimesAreTheServersClock) {
   auto db = store::Database::Open(db_).value();
-  const auto tables = store::ExportAll(*db, "demo_driver").value();
+  const auto tables = store::ExportAll(*db, "demo_driver", study::StepTables()).value();
   auto seconds = [](const std::string& from, const std::string& to) {
     return std::chrono::duration<double>(study::ParseUtcTimestamp(to).value() -
                                          study::ParseUtcTimestamp(from).value())
@@ -207,7 +208,7 @@ TEST_F(ExportTest, TimesAreTheServersClock) {
 
 TEST_F(ExportTest, WideTableAndJsonAgreeWithTheLongTable) {
   auto db = store::Database::Open(db_).value();
-  const auto tables = store::ExportAll(*db, "demo_driver").value();
+  const auto tables = store::ExportAll(*db, "demo_driver", study::StepTables()).value();
   ASSERT_EQ(tables[3].name, "surveys");
   const store::Table wide = exporting::WideTable(tables[1], tables[0], tables[2], tables[3]);
   ASSERT_EQ(wide.rows.size(), 4u);
@@ -263,7 +264,8 @@ TEST_F(ExportTest, WideTableAndJsonAgreeWithTheLongTable) {
 // has each field's answer.
 TEST_F(ExportTest, TheCodebookDescribesEveryExportedColumnAndNothingElse) {
   auto db = store::Database::Open(db_).value();
-  std::vector<store::Table> tables = store::ExportAll(*db, "demo_driver").value();
+  std::vector<store::Table> tables =
+      store::ExportAll(*db, "demo_driver", study::StepTables()).value();
   exporting::InsertWideTable(tables);
   const json description = exporting::DatasetDescription(tables);
   EXPECT_EQ(description["@type"], "Dataset");
@@ -329,7 +331,8 @@ TEST_F(ExportTest, TheCodebookDescribesEveryExportedColumnAndNothingElse) {
 // the text as it is.
 TEST_F(ExportTest, TextThatSpreadsheetsWouldEvaluateIsNeutralisedInCsvOnly) {
   auto db = store::Database::Open(db_).value();
-  std::vector<store::Table> tables = store::ExportAll(*db, "demo_driver").value();
+  std::vector<store::Table> tables =
+      store::ExportAll(*db, "demo_driver", study::StepTables()).value();
   exporting::InsertWideTable(tables);
   int numbers = 0, negative_numbers = 0;
   for (char first : {'=', '+', '-', '@', '\t', '\r'}) {
@@ -412,7 +415,7 @@ TEST_F(ExportTest, TwoStudiesOnOneDatabaseExportApart) {
             (std::vector<std::string>{"demo_driver", "second_study"}));
   for (const auto& [study, participants] :
        std::vector<std::pair<std::string, size_t>>{{"demo_driver", 4}, {"second_study", 2}}) {
-    const auto tables = store::ExportAll(*db, study).value();
+    const auto tables = store::ExportAll(*db, study, study::StepTables()).value();
     EXPECT_EQ(tables[1].rows.size(), participants) << study;
     // Every row of every table is of a participant of that study.
     std::set<std::int64_t> ids;
@@ -425,10 +428,12 @@ TEST_F(ExportTest, TwoStudiesOnOneDatabaseExportApart) {
       for (const auto& row : table.rows)
         EXPECT_TRUE(ids.count(std::get<std::int64_t>(row[0]))) << study << ": " << table.name;
     }
-    ASSERT_EQ(tables.back().name, "study");
-    ASSERT_EQ(tables.back().rows.size(), 1u);
-    EXPECT_EQ(std::get<std::string>(tables.back().rows[0][0]), study);
-    EXPECT_EQ(std::get<std::string>(tables.back().rows[0][3]), "zscore");  // the demo's
+    // The store's tables end with the study's row; the step kinds' own follow.
+    const store::Table& study_row = tables[tables.size() - 1 - study::StepTables().size()];
+    ASSERT_EQ(study_row.name, "study");
+    ASSERT_EQ(study_row.rows.size(), 1u);
+    EXPECT_EQ(std::get<std::string>(study_row.rows[0][0]), study);
+    EXPECT_EQ(std::get<std::string>(study_row.rows[0][3]), "zscore");  // the demo's
   }
   const std::string out = dir_ + "/two_studies";
   EXPECT_EQ(ExportCommand({"--db", db_, "--out", out}), 2) << "which study, with two?";

@@ -20,6 +20,7 @@
 #include "store/protocol_version_store.h"
 #include "store/sqlite_database.h"
 #include "store/study_copy.h"
+#include "study/steps/step_type.h"
 #include "test_databases.h"
 
 namespace scalestudy::store {
@@ -272,9 +273,9 @@ TEST_P(StoreTest, DeletingAParticipantCascadesToTheirRowsOnly) {
   EXPECT_FALSE(db->Exec("UPDATE participants SET status = 'lost' WHERE id = 2").ok());
 }
 
-// Migration 7 lets steps.kind be 'attention_check' (SQLite rebuilds the table, PostgreSQL changes
-// the CHECK): a database with steps, queries, answers and quiz attempts keeps every row, and the
-// cascades from participants still reach every table that refers to steps.
+// Migration 7 lets steps.kind be 'attention_check' and 16 any kind (SQLite rebuilds the table,
+// PostgreSQL changes the CHECK): a database with steps, queries, answers and quiz attempts keeps
+// every row, and the cascades from participants still reach every table that refers to steps.
 TEST_P(StoreTest, TheAttentionCheckMigrationKeepsEveryStepAndTheCascades) {
   auto db = Open();
   const std::vector<Migration> first_six(Migrations().begin(), Migrations().begin() + 6);
@@ -299,7 +300,8 @@ TEST_P(StoreTest, TheAttentionCheckMigrationKeepsEveryStepAndTheCascades) {
       "INSERT INTO steps (id, participant_id, step_index, public_id, kind, "
       "payload_json) VALUES (";
   EXPECT_TRUE(db->Exec(step + "30, 1, 1, 'p30', 'attention_check', '{}')").ok());
-  EXPECT_FALSE(db->Exec(step + "31, 1, 2, 'p31', 'video', '{}')").ok());
+  // 0016: the database lists no kinds (the server registers them and writes only those).
+  EXPECT_TRUE(db->Exec(step + "31, 1, 2, 'p31', 'practice', '{}')").ok());
   EXPECT_FALSE(db->Exec(step + "32, 1, 1, 'p32', 'query', '{}')").ok());  // (participant, index)
   ASSERT_TRUE(db->Exec("INSERT INTO attention_checks (step_id, block_position, check_index, "
                        "trajectory_a, trajectory_b, expect, level, value, passed) VALUES "
@@ -527,7 +529,7 @@ TEST_P(StoreTest, CopyStudyKnowsEveryColumnOfTheSchema) {
     return names;
   };
   std::set<std::string> copied_tables;
-  for (const auto& [table, columns] : CopiedColumns()) {
+  for (const auto& [table, columns] : CopiedColumns(study::StepTables())) {
     copied_tables.insert(table);
     EXPECT_EQ(std::set<std::string>(columns.begin(), columns.end()), columns_of(table)) << table;
   }

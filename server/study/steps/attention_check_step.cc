@@ -4,6 +4,7 @@
 // goes to attention_checks with whether it passed.
 #include <cmath>
 
+#include "study/protocol_node.h"
 #include "study/responses.h"
 #include "study/steps/step_types.h"
 
@@ -11,6 +12,41 @@ namespace scalestudy::study {
 namespace {
 
 using nlohmann::json;
+using protocol_parsing::Node;
+
+// The block's "attention_checks": [{"after_query", "a", "b", "expect", "tolerance"}, ...].
+base::Status ParseAttentionChecks(const Node& list, Block& block) {
+  SCALESTUDY_RETURN_IF_ERROR(list.ExpectArray());
+  for (size_t i = 0; i < list.value().size(); ++i) {
+    const Node c = list.At(i);
+    SCALESTUDY_RETURN_IF_ERROR(c.ExpectObject());
+    SCALESTUDY_RETURN_IF_ERROR(c.OnlyKeys({"after_query", "a", "b", "expect", "tolerance"}));
+    AttentionCheck check;
+    SCALESTUDY_RETURN_IF_ERROR(c.Read(check.after_query, "after_query", true));
+    SCALESTUDY_RETURN_IF_ERROR(c.Read(check.a, "a", true));
+    SCALESTUDY_RETURN_IF_ERROR(c.Read(check.b, "b", true));
+    SCALESTUDY_RETURN_IF_ERROR(c.ReadWord(check.expect, "expect", true, ParseAttentionExpectation));
+    if (check.after_query < 1 || check.after_query > block.queries)
+      return c["after_query"].Error("must be in [1, " + std::to_string(block.queries) +
+                                    "] (the check follows that many of the block's queries)");
+    if (check.expect != AttentionExpectation::kEqual && check.a == check.b)
+      return c["expect"].Error("a check expecting \"" + std::string(ToString(check.expect)) +
+                               "\" needs two different trajectories (a clearly dominated pair)");
+    if (c.Has("tolerance")) {
+      if (check.expect != AttentionExpectation::kEqual)
+        return c["tolerance"].Error(
+            "only a check expecting \"equal\" has a tolerance (an \"a\" or \"b\" check passes "
+            "when the answer prefers that side)");
+      SCALESTUDY_RETURN_IF_ERROR(c.Read(check.tolerance, "tolerance", true));
+      if (!(check.tolerance >= 0 && check.tolerance <= 1))
+        return c["tolerance"].Error(
+            "must be in [0, 1] (how far from the slider's centre an answer still says "
+            "\"about equal\")");
+    }
+    block.attention_checks.push_back(std::move(check));
+  }
+  return base::Status::Ok();
+}
 
 // "equal": within the check's tolerance of 0 (a slider is hard to set exactly at its centre); a
 // soft choice must be the About-equal button (its other answers are -1 and 1).
@@ -30,6 +66,39 @@ class AttentionCheckStep final : public StepType {
  public:
   StepKind kind() const override { return StepKind::kAttentionCheck; }
   StepKind shown_as() const override { return StepKind::kQuery; }
+
+  const char* block_key() const override { return "attention_checks"; }
+  base::Status ParseBlockFragment(const Node& fragment, Block& block) const override {
+    return ParseAttentionChecks(fragment, block);
+  }
+  base::Status CheckFragment(const Block& block, const learner::TrajectorySet& set) const override {
+    for (size_t c = 0; c < block.attention_checks.size(); ++c) {
+      for (const std::string& id : {block.attention_checks[c].a, block.attention_checks[c].b})
+        if (set.IndexOf(id) < 0)
+          return base::Status::InvalidArgument("blocks." + block.id + ".attention_checks",
+                                               "block '" + block.id + "' attention check " +
+                                                   std::to_string(c + 1) + " names trajectory '" +
+                                                   id + "', which is not in the trajectory set");
+    }
+    return base::Status::Ok();
+  }
+
+  // Among the block's questions, each after its after_query-th query.
+  void Plan(const PlanContext& at, std::vector<PlannedStep>& steps) const override {
+    if (at.place != PlanPlace::kInBlock) return;
+    const Block& block = at.protocol.blocks[at.block_index.at()];
+    for (int c = 0; c < static_cast<int>(block.attention_checks.size()); ++c)
+      steps.push_back({kind(), at.block_position, at.block_index,
+                       QueryIndex(block.attention_checks[c].after_query), c});
+  }
+
+  std::optional<std::pair<int, int>> KnownPair(const StepContext& shown,
+                                               const PlannedStep& next) const override {
+    const AttentionCheck& check = shown.study.protocol()
+                                      .blocks[next.block_index.at()]
+                                      .attention_checks[static_cast<size_t>(next.check_index)];
+    return std::pair{shown.study.set().IndexOf(check.a), shown.study.set().IndexOf(check.b)};
+  }
 
   base::StatusOr<StepPayload> Payload(const StepContext& context) const override {
     const AttentionCheck& check = CheckOf(context);

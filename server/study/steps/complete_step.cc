@@ -22,14 +22,18 @@ std::string Substitute(std::string text, const std::map<std::string, std::string
 class CompleteStep final : public StepType {
  public:
   StepKind kind() const override { return StepKind::kComplete; }
+  // Last: the plan's last step is its end (the engine completes a participant there).
+  void Plan(const PlanContext& at, std::vector<PlannedStep>& steps) const override {
+    if (at.place == PlanPlace::kClosing) steps.push_back({kind()});
+  }
 
   base::StatusOr<StepPayload> Payload(const StepContext& context) const override {
     const Completion& completion = context.study.protocol().completion;
     const store::ParticipantRow& p = context.participant;
-    json complete = {{"declined", context.declined}};
+    json complete = {{"declined", context.ended_early}};
     // After declined consent: the protocol's screen-out code and redirect, if it has them.
     const ExitCode* exit =
-        context.declined ? (completion.declined ? &*completion.declined : nullptr) : &completion;
+        context.ended_early ? (completion.declined ? &*completion.declined : nullptr) : &completion;
     if (exit) {
       complete["code"] = exit->code;
       if (!exit->redirect_url_template.empty()) {

@@ -10,6 +10,10 @@ class ConsentStep final : public StepType {
  public:
   StepKind kind() const override { return StepKind::kConsent; }
 
+  void Plan(const PlanContext& at, std::vector<PlannedStep>& steps) const override {
+    if (at.place == PlanPlace::kOpening) steps.push_back({kind()});
+  }
+
   base::StatusOr<StepPayload> Payload(const StepContext& context) const override {
     const Consent& consent = context.study.protocol().consent;
     StepPayload out;
@@ -22,7 +26,7 @@ class ConsentStep final : public StepType {
     auto given = ParseConsentResponse(body);
     if (!given.ok()) return given.status();
     StepWrite out;
-    out.declined = !*given;
+    out.flow = *given ? StepFlow::kAdvance : StepFlow::kEnd;
     out.write = [participant = context.participant.id,
                  version = context.study.protocol().consent.version,
                  given = *given](store::Stores& stores, std::int64_t) {

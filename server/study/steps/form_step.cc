@@ -14,9 +14,15 @@ class FormStep final : public StepType {
   // The fields of the protocol that a participant (of a condition, or none) is given, shown
   // under `kind`'s name.
   using Fields = std::vector<FormField> (*)(const Protocol&, const std::optional<std::string>&);
-  FormStep(StepKind kind, Fields fields) : kind_(kind), fields_(fields) {}
+  FormStep(StepKind kind, Fields fields, PlanPlace place)
+      : kind_(kind), fields_(fields), place_(place) {}
 
   StepKind kind() const override { return kind_; }
+
+  // Once, at its place, when the protocol has fields for it.
+  void Plan(const PlanContext& at, std::vector<PlannedStep>& steps) const override {
+    if (at.place == place_ && !fields_(at.protocol, std::nullopt).empty()) steps.push_back({kind_});
+  }
 
   base::StatusOr<StepPayload> Payload(const StepContext& context) const override {
     StepPayload out;
@@ -40,6 +46,7 @@ class FormStep final : public StepType {
  private:
   StepKind kind_;
   Fields fields_;
+  PlanPlace place_;
 };
 
 }  // namespace
@@ -74,12 +81,13 @@ json FieldsJson(const std::vector<FormField>& fields) {
 const StepType& FormStepType() {
   static const FormStep type(
       StepKind::kForm,
-      [](const Protocol& p, const std::optional<std::string>&) { return p.preference_form; });
+      [](const Protocol& p, const std::optional<std::string>&) { return p.preference_form; },
+      PlanPlace::kOpening);
   return type;
 }
 
 const StepType& SurveyStepType() {
-  static const FormStep type(StepKind::kSurvey, &PostSurveyOf);
+  static const FormStep type(StepKind::kSurvey, &PostSurveyOf, PlanPlace::kClosing);
   return type;
 }
 

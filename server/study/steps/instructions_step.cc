@@ -10,6 +10,10 @@ class InstructionsStep final : public StepType {
  public:
   StepKind kind() const override { return StepKind::kInstructions; }
 
+  void Plan(const PlanContext& at, std::vector<PlannedStep>& steps) const override {
+    if (at.place == PlanPlace::kOpening) steps.push_back({kind()});
+  }
+
   base::StatusOr<StepPayload> Payload(const StepContext& context) const override {
     StepPayload out;
     out.payload["instructions"] = {

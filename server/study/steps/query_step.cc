@@ -72,6 +72,13 @@ class QueryStep final : public StepType {
  public:
   StepKind kind() const override { return StepKind::kQuery; }
 
+  // The block's queries, among its questions.
+  void Plan(const PlanContext& at, std::vector<PlannedStep>& steps) const override {
+    if (at.place != PlanPlace::kInBlock) return;
+    for (int q = 0; q < at.protocol.blocks[at.block_index.at()].queries; ++q)
+      steps.push_back({kind(), at.block_position, at.block_index, QueryIndex(q)});
+  }
+
   bool Learns(const Protocol& protocol, const PlannedStep& planned) const override {
     return protocol.blocks[planned.block_index.at()].role == BlockRole::kLearning;
   }
@@ -159,32 +166,29 @@ class QueryStep final : public StepType {
     };
     return out;
   }
+
+  // A validation pair, or a learning block's pair that its algorithm fixes in advance (random);
+  // an information-gain or max-regret pair is chosen from the answers before it.
+  std::optional<std::pair<int, int>> KnownPair(const StepContext& shown,
+                                               const PlannedStep& next) const override {
+    const StudyContext& study = shown.study;
+    const Block& block = study.protocol().blocks[next.block_index.at()];
+    const SeedPath path{shown.participant.seed, next.block_position};
+    if (block.role == BlockRole::kValidation)
+      return study.learner().ValidationQueries(path, block.queries)[next.query_index.at()];
+    return study.learner().PlannedQuery(next.block_index, path, next.query_index);
+  }
 };
 
 }  // namespace
 
 std::optional<json> NextQuestionPrefetch(const StepContext& context) {
-  const StudyContext& study = context.study;
-  const Block& block = study.protocol().blocks[context.planned.block_index.at()];
-  const auto next = NextQuestion(study.protocol(), context.planned);
+  const auto next = NextQuestion(context.study.protocol(), context.planned);
   if (!next) return std::nullopt;
-  int p = 0, q = 0;
-  if (next->kind == StepKind::kAttentionCheck) {
-    const AttentionCheck& check = block.attention_checks[static_cast<size_t>(next->check_index)];
-    p = study.set().IndexOf(check.a), q = study.set().IndexOf(check.b);
-  } else if (block.role == BlockRole::kValidation) {
-    const auto pairs = study.learner().ValidationQueries(
-        SeedPath{context.participant.seed, context.planned.block_position}, block.queries);
-    std::tie(p, q) = pairs[next->query_index.at()];
-  } else if (auto planned = study.learner().PlannedQuery(
-                 next->block_index, SeedPath{context.participant.seed, next->block_position},
-                 next->query_index)) {
-    std::tie(p, q) = *planned;
-  } else {
-    return std::nullopt;  // chosen from this answer's posterior
-  }
-  if (p < 0 || q < 0) return std::nullopt;
-  return json{study.MediaUrl(p, ".mp4"), study.MediaUrl(q, ".mp4")};
+  const auto pair = StepTypeFor(next->kind).KnownPair(context, *next);
+  if (!pair || pair->first < 0 || pair->second < 0) return std::nullopt;
+  return json{context.study.MediaUrl(pair->first, ".mp4"),
+              context.study.MediaUrl(pair->second, ".mp4")};
 }
 
 json QueryPayload(const StudyContext& study, const PlannedStep& planned, int a, int b) {

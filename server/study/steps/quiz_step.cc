@@ -13,6 +13,10 @@ class QuizStep final : public StepType {
  public:
   StepKind kind() const override { return StepKind::kQuiz; }
 
+  void Plan(const PlanContext& at, std::vector<PlannedStep>& steps) const override {
+    if (at.place == PlanPlace::kOpening && !at.protocol.quiz.empty()) steps.push_back({kind()});
+  }
+
   base::StatusOr<StepPayload> Payload(const StepContext& context) const override {
     json questions = json::array();
     for (const auto& q : context.study.protocol().quiz)  // the correct answers stay here
@@ -52,7 +56,7 @@ class QuizStep final : public StepType {
     if (quiz->attempt == sent && sent > 0 &&
         context.attempts.back().request_sha256 == context.request_sha256) {
       out.already_stored = true;  // a retried wrong attempt
-      out.advance = false;
+      out.flow = StepFlow::kStay;
       out.reply["correct"] = false;
       return out;
     }
@@ -66,7 +70,7 @@ class QuizStep final : public StepType {
     }
     out.attempt = store::QuizAttemptRow{quiz->attempt, context.request_sha256,
                                         body["response"].dump(), correct};
-    out.advance = correct;
+    out.flow = correct ? StepFlow::kAdvance : StepFlow::kStay;
     out.reply["correct"] = correct;
     out.write = [row = *out.attempt](store::Stores& stores, std::int64_t step_id) {
       return stores.responses.InsertQuizAttempt(step_id, row);
@@ -74,7 +78,7 @@ class QuizStep final : public StepType {
     return out;
   }
 
-  json ReplayReply() const override { return {{"correct", true}}; }
+  json ReplayReply(const StepContext&, const json&) const override { return {{"correct", true}}; }
 };
 
 }  // namespace

@@ -11,6 +11,13 @@ using nlohmann::json;
 class RatingStep final : public StepType {
  public:
   StepKind kind() const override { return StepKind::kRating; }
+
+  // After a learning block: the rating of its learned optimum.
+  void Plan(const PlanContext& at, std::vector<PlannedStep>& steps) const override {
+    if (at.place == PlanPlace::kAfterBlock &&
+        at.protocol.blocks[at.block_index.at()].role == BlockRole::kLearning)
+      steps.push_back({kind(), at.block_position, at.block_index});
+  }
   bool Learns(const Protocol&, const PlannedStep&) const override { return true; }
 
   base::StatusOr<StepPayload> Payload(const StepContext& context) const override {

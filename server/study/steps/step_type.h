@@ -1,12 +1,16 @@
-// A kind of step (StepKind, vocabulary/vocabulary.h) as one object: what the page is given when
-// the step is shown (Payload) and what an answer to it stores (Accept). The engine keeps only the
-// generic flow (docs/architecture.md, "Step types"): it finds the step, handles retries and
-// conflicts, waits for a learning slot when a step asks for its posterior, and writes the step's
-// rows in one transaction with the next step.
+// A kind of step (StepKind, vocabulary/vocabulary.h) as one object that owns all of its parts:
+// its protocol fragment (ParseBlockFragment, CheckFragment), where its steps go in a
+// participant's plan (Plan), what the page is given when it is shown (Payload), what an answer
+// to it does and stores (Accept), and its exported table (table). The protocol parser, the
+// planner, the engine and the export iterate over the registration table (StepTypes(),
+// steps/step_types.cc); none of them names a kind. The engine keeps only the generic flow
+// (docs/architecture.md, "Step types"): it finds the step, handles retries and conflicts, waits
+// for a learning slot when a step asks for its posterior, and writes the step's rows in one
+// transaction with the next step.
 //
-// Step types are stateless singletons (StepTypeFor); everything they need comes in the context,
-// the posterior included: they never see the engine's session cache. Called under the
-// participant's lock, from request threads.
+// Step types are stateless singletons; everything they need comes in the context, the posterior
+// included: they never see the engine's session cache. Called under the participant's lock, from
+// request threads (Plan and the fragment hooks: while a protocol is read).
 #ifndef SERVER_STUDY_STEPS_STEP_TYPE_H_
 #define SERVER_STUDY_STEPS_STEP_TYPE_H_
 
@@ -16,13 +20,20 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "base/status.h"
+#include "store/step_table.h"
 #include "store/stores.h"
 #include "study/session.h"
 #include "study/step_plan.h"
 #include "study/study_context.h"
 #include "vocabulary/vocabulary.h"
+
+namespace scalestudy::study::protocol_parsing {
+class Node;
+}
 
 namespace scalestudy::study {
 
@@ -37,7 +48,8 @@ struct StepContext {
   const PlannedStep& planned;
   // The posterior of `planned`'s block (only for steps whose Learns() is true).
   const PosteriorSource& posterior;
-  bool declined = false;  // complete: the participant declined consent
+  // The end shown because an answer ended the study early (StepFlow::kEnd: declined consent).
+  bool ended_early = false;
 };
 
 // What a step shows: its payload (the step's JSON beside id, kind, index, total) and, for a
@@ -54,16 +66,22 @@ struct AnswerContext : StepContext {
   const std::string& request_sha256;                // of the whole request body
 };
 
-// What an accepted answer does, computed before the transaction.
+// Where an accepted answer takes the participant.
+enum class StepFlow {
+  kAdvance,  // to the next step of their plan
+  kStay,     // to this step again (its `attempt` is kept: AnswerContext::attempts)
+  kEnd,      // to the end, early: their status becomes "returned" (declined consent)
+};
+
+// What an accepted answer does, computed before the transaction: where it leads, and the kind's
+// own typed write.
 struct StepWrite {
+  StepFlow flow = StepFlow::kAdvance;
   // The step's own rows, written in the answer's transaction. Null: nothing of its own.
   std::function<base::Status(store::Stores&, std::int64_t step_id)> write;
-  // False: the participant stays on this step (a quiz's wrong attempt is stored as `attempt`).
-  bool advance = true;
+  // kStay: this try, kept as the step's attempts until the step is left.
   std::optional<store::QuizAttemptRow> attempt;
-  // The participant declined (consent): the next step is the end, and their status "returned".
-  bool declined = false;
-  // This answer's update of the step's block posterior (learning queries).
+  // This answer's update of the step's block posterior (steps whose Learns() is true).
   std::optional<BlockPosterior> posterior;
   // Stored by an earlier identical request: reply as then, write nothing.
   bool already_stored = false;
@@ -71,11 +89,46 @@ struct StepWrite {
   nlohmann::json reply = nlohmann::json::object();
 };
 
+// Where a kind's steps go in a participant's plan (PlanSteps, step_plan.h): the study's opening
+// (before the first block), each block (before its questions, among them, after them), the
+// study's closing. Within a place, steps follow the registration order; among a block's
+// questions, by the queries shown before them (PlannedStep::query_index), then registration order.
+enum class PlanPlace { kOpening, kBeforeBlock, kInBlock, kAfterBlock, kClosing };
+
+struct PlanContext {
+  const Protocol& protocol;
+  PlanPlace place;
+  BlockPosition block_position{};  // the block places only
+  BlockIndex block_index{};
+};
+
 class StepType {
  public:
   virtual ~StepType() = default;
 
   virtual StepKind kind() const = 0;
+
+  // The key of the kind's fragment in a protocol block ("attention_checks", "practice"); null:
+  // none. ParseBlockFragment reads it (called only when the block has the key) with errors that
+  // name its JSON path (protocol_node.h); CheckFragment checks it against the trajectory set
+  // (kInvalidArgument naming the field).
+  virtual const char* block_key() const { return nullptr; }
+  virtual base::Status ParseBlockFragment(const protocol_parsing::Node& /*fragment*/,
+                                          Block& /*block*/) const {
+    return base::Status::Ok();
+  }
+  virtual base::Status CheckFragment(const Block& /*block*/,
+                                     const learner::TrajectorySet& /*set*/) const {
+    return base::Status::Ok();
+  }
+
+  // Appends the kind's steps at `context`'s place of the plan.
+  virtual void Plan(const PlanContext& /*context*/, std::vector<PlannedStep>& /*steps*/) const {}
+
+  // The table the kind stores its answers in, exported and copied with the study (its migration
+  // creates it); null: none of its own (its rows are in the store's tables).
+  virtual const store::StepTable* table() const { return nullptr; }
+
   // The kind the page and the API are told; attention checks are shown as queries.
   virtual StepKind shown_as() const { return kind(); }
   // Whether the step needs its block's posterior, when shown or answered at `planned` (then the
@@ -97,13 +150,31 @@ class StepType {
   virtual base::StatusOr<StepWrite> Accept(const AnswerContext& context,
                                            const nlohmann::json& body) const = 0;
 
-  // Reply fields for an identical retry of the request that answered the step (quiz:
-  // {"correct": true}).
-  virtual nlohmann::json ReplayReply() const { return nlohmann::json::object(); }
+  // Reply fields for an identical retry of the request that answered the step, whose body was
+  // `stored` (quiz: {"correct": true}; practice: its feedback again).
+  virtual nlohmann::json ReplayReply(const StepContext& /*context*/,
+                                     const nlohmann::json& /*stored*/) const {
+    return nlohmann::json::object();
+  }
+
+  // The pair (set indices) of the question at `next`, when it is known before the step shown
+  // before it is answered, so the page can load its videos early (NextQuestionPrefetch).
+  virtual std::optional<std::pair<int, int>> KnownPair(const StepContext& /*shown*/,
+                                                       const PlannedStep& /*next*/) const {
+    return std::nullopt;
+  }
 };
 
-// The step type of `kind`; every StepKind has one (steps/step_types.cc).
+// The registration table: every kind's step type, in registration order (steps/step_types.cc).
+std::span<const StepType* const> StepTypes();
+// The step type of `kind`; every StepKind has one.
 const StepType& StepTypeFor(StepKind kind);
+// Every block's fragments checked against the trajectory set (StepType::CheckFragment), when a
+// study is opened with its set.
+base::Status CheckStepFragments(const Protocol& protocol, const learner::TrajectorySet& set);
+// The kinds' own tables (StepType::table), in registration order: what the export and the
+// copy of a study carry beside the store's tables.
+std::vector<const store::StepTable*> StepTables();
 
 }  // namespace scalestudy::study
 

@@ -1,31 +1,44 @@
 #include "study/steps/step_types.h"
 
+#include <array>
 #include <cstdlib>
 
 namespace scalestudy::study {
+namespace {
+
+// The registration table: one line per kind. Its order is the plan's within a place (PlanPlace):
+// the opening's steps, a block's questions at equal query counts (an attention check before the
+// query it precedes), the closing's.
+const std::array<const StepType*, 9>& Registered() {
+  static const std::array<const StepType*, 9> types = {
+      &ConsentStepType(), &InstructionsStepType(),   &QuizStepType(),
+      &FormStepType(),    &AttentionCheckStepType(), &QueryStepType(),
+      &RatingStepType(),  &SurveyStepType(),         &CompleteStepType()};
+  return types;
+}
+
+}  // namespace
+
+std::span<const StepType* const> StepTypes() { return Registered(); }
 
 const StepType& StepTypeFor(StepKind kind) {
-  switch (kind) {
-    case StepKind::kConsent:
-      return ConsentStepType();
-    case StepKind::kInstructions:
-      return InstructionsStepType();
-    case StepKind::kQuiz:
-      return QuizStepType();
-    case StepKind::kForm:
-      return FormStepType();
-    case StepKind::kQuery:
-      return QueryStepType();
-    case StepKind::kAttentionCheck:
-      return AttentionCheckStepType();
-    case StepKind::kRating:
-      return RatingStepType();
-    case StepKind::kSurvey:
-      return SurveyStepType();
-    case StepKind::kComplete:
-      return CompleteStepType();
-  }
-  std::abort();  // a StepKind without a step type is a bug
+  for (const StepType* type : Registered())
+    if (type->kind() == kind) return *type;
+  std::abort();  // a StepKind without a step type is a bug (a test checks every word has one)
+}
+
+base::Status CheckStepFragments(const Protocol& protocol, const learner::TrajectorySet& set) {
+  for (const Block& block : protocol.blocks)
+    for (const StepType* type : Registered())
+      if (base::Status s = type->CheckFragment(block, set); !s.ok()) return s;
+  return base::Status::Ok();
+}
+
+std::vector<const store::StepTable*> StepTables() {
+  std::vector<const store::StepTable*> tables;
+  for (const StepType* type : Registered())
+    if (const store::StepTable* table = type->table()) tables.push_back(table);
+  return tables;
 }
 
 }  // namespace scalestudy::study

@@ -1,4 +1,4 @@
-// The step types, one per file in this folder; StepTypeFor (step_type.h) picks them by kind.
+// The step types, one per file in this folder, registered in step_types.cc (StepTypes()).
 // Internal to the engine: code outside study/ uses step_type.h.
 #ifndef SERVER_STUDY_STEPS_STEP_TYPES_H_
 #define SERVER_STUDY_STEPS_STEP_TYPES_H_
@@ -23,9 +23,9 @@ const StepType& CompleteStepType();
 nlohmann::json QueryPayload(const StudyContext& study, const PlannedStep& planned, int a, int b);
 
 // The videos of the question shown after this one in its block, when its pair does not depend
-// on this answer, so the page can load them while this one is shown: [a.mp4, b.mp4]. That is an
-// attention check, a validation query, or a query of a random learning block; an information-gain
-// or max-regret query depends on the answer, so it has none.
+// on this answer (its kind's KnownPair), so the page can load them while this one is shown:
+// [a.mp4, b.mp4]. That is an attention check, a validation query, or a query of a random learning
+// block; an information-gain or max-regret query depends on the answer, so it has none.
 std::optional<nlohmann::json> NextQuestionPrefetch(const StepContext& context);
 
 // Refuses (kConflict, field "response") an answer that arrives sooner than the protocol's
