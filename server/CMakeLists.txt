@@ -85,6 +85,7 @@ add_library(scalestudy_study study/protocol.cc study/analysis_plan.cc study/mess
   # One step type per kind (steps/step_type.h), registered in steps/step_types.cc.
   study/steps/step_types.cc study/steps/consent_step.cc study/steps/instructions_step.cc
   study/steps/quiz_step.cc study/steps/form_step.cc study/steps/query_step.cc study/steps/attention_check_step.cc
+  study/steps/practice_step.cc
   study/steps/rating_step.cc study/steps/complete_step.cc)
 scalestudy_expose(scalestudy_study study)
 target_compile_options(scalestudy_study PRIVATE ${SCALESTUDY_FUZZ_COVERAGE})

@@ -67,7 +67,8 @@ scalestudy_cli_test(migrate migrate_cli_test.cmake)
 # The study without HTTP: protocols, plans, tokens, responses, the vocabulary, the status codes,
 # and the engine itself (engine_harness.h: a temporary database, no server).
 add_executable(study_tests server/protocol_test.cc server/step_plan_test.cc server/token_test.cc
-  server/responses_test.cc server/vocabulary_test.cc base/status_test.cc server/engine_test.cc)
+  server/responses_test.cc server/vocabulary_test.cc base/status_test.cc server/engine_test.cc
+  server/practice_step_test.cc)
 target_link_libraries(study_tests PRIVATE scalestudy_study environments GTest::gtest_main)
 target_compile_definitions(study_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SCALESTUDY_TEST_SET_CACHE="${SCALESTUDY_TEST_SET_CACHE}")

@@ -29,11 +29,11 @@ base::StatusOr<Enum> ParseWord(std::string_view word, Words<Enum> words, std::st
 }
 
 constexpr std::pair<StepKind, std::string_view> kStepKinds[] = {
-    {StepKind::kConsent, "consent"},  {StepKind::kInstructions, "instructions"},
-    {StepKind::kQuiz, "quiz"},        {StepKind::kForm, "form"},
-    {StepKind::kQuery, "query"},      {StepKind::kAttentionCheck, "attention_check"},
-    {StepKind::kRating, "rating"},    {StepKind::kSurvey, "survey"},
-    {StepKind::kComplete, "complete"}};
+    {StepKind::kConsent, "consent"},   {StepKind::kInstructions, "instructions"},
+    {StepKind::kQuiz, "quiz"},         {StepKind::kForm, "form"},
+    {StepKind::kQuery, "query"},       {StepKind::kAttentionCheck, "attention_check"},
+    {StepKind::kPractice, "practice"}, {StepKind::kRating, "rating"},
+    {StepKind::kSurvey, "survey"},     {StepKind::kComplete, "complete"}};
 
 constexpr std::pair<ParticipantStatus, std::string_view> kStatuses[] = {
     {ParticipantStatus::kStarted, "started"},     {ParticipantStatus::kInProgress, "in_progress"},

@@ -25,6 +25,7 @@ enum class StepKind {
   kForm,
   kQuery,
   kAttentionCheck,  // shown as a query; never learned from
+  kPractice,        // shown as a query before its block, with feedback; never learned from
   kRating,
   kSurvey,
   kComplete

@@ -463,8 +463,8 @@ TEST_F(ExportTest, CommandWritesDatedFiles) {
   EXPECT_EQ(names, (std::set<std::string>{
                        "all.json", "answers.csv", "attention_checks.csv", "client_events.csv",
                        "codebook.md", "dataset_description.json", "participants.csv",
-                       "participants_wide.csv", "protocol_versions.csv", "study.csv",
-                       "quiz_attempts.csv", "ratings.csv", "surveys.csv"}));
+                       "participants_wide.csv", "practice_answers.csv", "protocol_versions.csv",
+                       "study.csv", "quiz_attempts.csv", "ratings.csv", "surveys.csv"}));
   EXPECT_EQ(ExportCommand({"--db", dir_ + "/missing.sqlite3", "--out", out}), 1);
   EXPECT_EQ(ExportCommand({"--db", db_, "--out", out, "--format", "xml"}), 2);
 }

@@ -162,7 +162,7 @@ TEST(StepPlanTest, AttentionChecksTakeTheirPlaceAmongTheBlocksQuestions) {
 
 TEST(StepKindTest, NamesRoundTripAndMatchTheSchema) {
   for (const char* name : {"consent", "instructions", "quiz", "form", "query", "attention_check",
-                           "rating", "survey", "complete"}) {
+                           "practice", "rating", "survey", "complete"}) {
     EXPECT_EQ(ToString(ParseStepKind(name).value()), name);
   }
   EXPECT_FALSE(ParseStepKind("video").ok());

@@ -1003,3 +1003,72 @@ TEST_F(BrowserTest, ReportChartsKeepEveryLabelInside) {
 
 }  // namespace
 }  // namespace scalestudy::testing
+
+namespace scalestudy::testing {
+namespace {
+
+// Every block of the demo with a practice question (study/steps/practice_step.cc).
+study::Protocol DemoWithPracticeQuestions() {
+  std::ifstream in(std::string(SCALESTUDY_SOURCE_DIR) + "/study_protocols/demo_driver.json");
+  nlohmann::json j = nlohmann::json::parse(in);
+  const nlohmann::json scale = nlohmann::json::array(
+      {{{"min", 0.3}, {"max", 1}, {"text", "You said you prefer {A}."}},
+       {{"min", -0.2}, {"max", 0.2}, {"text", "You said they are about equal."}},
+       {{"min", -1}, {"max", -0.3}, {"text", "You said you prefer {B}."}}});
+  for (auto& block : j["blocks"])
+    block["practice"] = {
+        {"title", "Practice question"}, {"a", "d001"}, {"b", "d002"}, {"feedback", scale}};
+  return study::ParseProtocol(j.dump(), "practice.json",
+                              std::string(SCALESTUDY_SOURCE_DIR) + "/study_protocols")
+      .value();
+}
+
+// A practice question looks like a question without the block's counter; its answer is followed
+// by the protocol's words for it (sides named as the participant sees them), then Continue goes
+// to the block's first question. At desktop and phone sizes (screenshots practice_*).
+TEST_F(BrowserTest, APracticeQuestionAnswersBackInTheProtocolsWords) {
+  protocol_ = DemoWithPracticeQuestions();
+  StartServer();
+  for (const auto& [name, width, height] : std::vector<std::tuple<std::string, int, int>>{
+           {"desktop", 1280, 800}, {"phone", 390, 844}}) {
+    browser_->SetWindowSize(width, height);
+    browser_->Navigate(server_->url() + "/p/" + ParticipantAt("query"));
+    ASSERT_TRUE(
+        browser_->WaitFor("return document.getElementById('app').dataset.kind === 'query';"));
+    EXPECT_EQ(browser_->Execute("return document.querySelector('.practice-banner').textContent;"),
+              "Practice question");
+    EXPECT_EQ(browser_->Execute("return document.querySelector('.progress').textContent"
+                                ".includes('question');"),
+              false);
+    EXPECT_EQ(browser_->Execute("return document.title.startsWith('Practice question');"), true);
+    const bool slider = ShowsSlider();
+    WaitUntilAnswerable();
+    Shot("practice_question_" + name);
+    if (slider) {
+      browser_->Type("#slider", "\ue012\ue012\ue012\ue012");  // four steps towards A: 0.4
+      WaitUntilEnabled("#submit");
+      browser_->Click("#submit");
+    } else {
+      WaitUntilEnabled("button.choice[data-value='1']");
+      browser_->Click("button.choice[data-value='1']");
+    }
+    ASSERT_TRUE(browser_->WaitFor(
+        "return document.getElementById('app').dataset.kind === 'practice_feedback';"));
+    const std::string side = width < 700 ? "A (top)" : "A (left)";
+    EXPECT_EQ(browser_->Execute("return document.querySelector('.practice-feedback').textContent;"),
+              "You said you prefer " + side + ".");
+    Shot("practice_feedback_" + name);
+    browser_->Click("#continue");
+    ASSERT_TRUE(browser_->WaitFor(
+        "const a = document.getElementById('app'); return a.dataset.kind === 'query' && "
+        "!document.querySelector('.practice-banner');"));
+    EXPECT_EQ(browser_->Execute("return document.querySelector('.progress').textContent"
+                                ".includes('question 1 of');"),
+              true);
+  }
+  EXPECT_EQ(CountRows(db_, "practice_answers"), 2);
+  EXPECT_EQ(CountRows(db_, "answers"), 0);
+}
+
+}  // namespace
+}  // namespace scalestudy::testing

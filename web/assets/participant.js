@@ -50,15 +50,20 @@ function el(tag, attributes = {}, ...children) {
   return node;
 }
 
+// A practice question (query.practice) is shown before its block and is not one of its questions.
+const isQuestion = (step) => step.kind === 'query' && !step.query.practice;
+
 function progress(step) {
   const values = { n: step.index + 1, total: step.total };
-  if (step.kind === 'query') Object.assign(values, { q: step.query.index + 1, count: step.query.count });
-  return el('p', { class: 'progress', text: t(step.kind === 'query' ? 'progress.step_question' : 'progress.step', values) });
+  if (isQuestion(step)) Object.assign(values, { q: step.query.index + 1, count: step.query.count });
+  return el('p', { class: 'progress', text: t(isQuestion(step) ? 'progress.step_question' : 'progress.step', values) });
 }
 
 function titleOf(step) {
   const what = step.kind === 'query'
-    ? t('title.question', { q: step.query.index + 1, count: step.query.count }) : t('title.' + step.kind);
+    ? (step.query.practice ? place(step.query.practice.title)
+      : t('title.question', { q: step.query.index + 1, count: step.query.count }))
+    : t('title.' + step.kind);
   return step.study && step.study.title ? what + ' - ' + step.study.title : what;
 }
 
@@ -96,6 +101,7 @@ async function submit(step, response, meta, button) {
   if (meta) body.meta = meta;
   const reply = await Api.request(
     'POST', '/api/participants/' + encodeURIComponent(token) + '/steps/' + encodeURIComponent(step.id), body);
+  if (reply.status === 200 && reply.body.practice) return showPracticeFeedback(step, reply.body);
   if (reply.status === 200) return show(reply.body.next, reply.body);
   if (reply.status === 409 && reply.body.current) return show(reply.body.current);
   if (restoreControls) restoreControls();
@@ -163,6 +169,25 @@ function showConsent(step) {
     onclick: () => submit(step, { consent: false }, null, decline) });
   app.append(el('h1', { text: t('consent.heading') }), placed('p', { class: 'text' }, step.consent.text),
     el('div', { class: 'actions' }, decline, agree), el('p', { class: 'form-error', role: 'alert' }));
+}
+
+// After a practice question's answer (stored: a reload shows the next step): the protocol's words
+// for that answer, then Continue to the block's first question.
+function showPracticeFeedback(step, reply) {
+  for (const video of app.querySelectorAll('video')) {
+    video.removeAttribute('src');
+    video.load();
+  }
+  const next = el('button', { class: 'primary', id: 'continue', text: t('common.continue'),
+    onclick: () => show(reply.next, reply) });
+  app.replaceChildren(el('div', { class: 'topline' }, progress(step)),
+    placed('h1', {}, step.query.practice.title),
+    placed('p', { class: 'text practice-feedback', role: 'status' }, reply.practice.feedback),
+    el('div', { class: 'actions' }, next));
+  app.dataset.kind = 'practice_feedback';
+  const heading = app.querySelector('h1');
+  heading.tabIndex = -1;
+  heading.focus();
 }
 
 function showInstructions(step) {
@@ -477,6 +502,7 @@ function showQuery(step, reply, loaded) {
     focuses: attention.focuses,
   }, extra);
   const scale = q.feedback.type === 'scale';
+  if (q.practice) app.append(placed('p', { class: 'part-banner practice-banner' }, q.practice.title));
   if (q.index === 0) app.append(el('p', { class: 'part-banner', role: 'status', text: t('part.' + q.feedback.type) }));
   app.append(el('h1', { text: t(scale ? 'query.heading_scale' : 'query.heading_choice') }),
     ...videoPair(q.a, q.b, counters, () => update()));

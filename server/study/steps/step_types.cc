@@ -9,11 +9,11 @@ namespace {
 // The registration table: one line per kind. Its order is the plan's within a place (PlanPlace):
 // the opening's steps, a block's questions at equal query counts (an attention check before the
 // query it precedes), the closing's.
-const std::array<const StepType*, 9>& Registered() {
-  static const std::array<const StepType*, 9> types = {
-      &ConsentStepType(), &InstructionsStepType(),   &QuizStepType(),
-      &FormStepType(),    &AttentionCheckStepType(), &QueryStepType(),
-      &RatingStepType(),  &SurveyStepType(),         &CompleteStepType()};
+const std::array<const StepType*, 10>& Registered() {
+  static const std::array<const StepType*, 10> types = {
+      &ConsentStepType(),  &InstructionsStepType(),   &QuizStepType(),  &FormStepType(),
+      &PracticeStepType(), &AttentionCheckStepType(), &QueryStepType(), &RatingStepType(),
+      &SurveyStepType(),   &CompleteStepType()};
   return types;
 }
 

@@ -13,6 +13,7 @@ const StepType& QuizStepType();
 const StepType& FormStepType();    // the preference form
 const StepType& SurveyStepType();  // the post-survey
 const StepType& QueryStepType();
+const StepType& PracticeStepType();  // a query before a block, with feedback, never learned from
 const StepType& AttentionCheckStepType();
 const StepType& RatingStepType();
 const StepType& CompleteStepType();
