@@ -43,14 +43,9 @@ struct AccountsOptions {
   std::string db_path, role, study_id, public_url;
 };
 
-int AccountsUsageError(const std::string& message) {
-  std::cerr << "scalestudy accounts: " << message << "\n" << kAccountsUsage;
-  return 2;
-}
-
 std::optional<int> ReadAccountsOptions(const std::vector<std::string>& args, AccountsOptions& out) {
   namespace po = boost::program_options;
-  if (args.empty()) return AccountsUsageError("which action?");
+  if (args.empty()) return CommandError("accounts", "which action?", 2, kAccountsUsage);
   if (args[0] == "--help" || args[0] == "-h") {
     std::cout << kAccountsUsage;
     return 0;
@@ -59,9 +54,9 @@ std::optional<int> ReadAccountsOptions(const std::vector<std::string>& args, Acc
   const bool needs_email = action != "list";
   if (action != "add" && action != "list" && action != "disable" && action != "enable" &&
       action != "reset" && action != "grant" && action != "revoke")
-    return AccountsUsageError("unknown action '" + action + "'");
+    return CommandError("accounts", "unknown action '" + action + "'", 2, kAccountsUsage);
   if (needs_email && (args.size() < 2 || args[1].rfind("--", 0) == 0))
-    return AccountsUsageError(action + " needs an EMAIL");
+    return CommandError("accounts", action + " needs an EMAIL", 2, kAccountsUsage);
   if (needs_email) out.email = args[1];
   po::options_description options("options");
   options.add_options()("help,h", "show this help")(
@@ -75,17 +70,18 @@ std::optional<int> ReadAccountsOptions(const std::vector<std::string>& args, Acc
   if (auto exit_code =
           ParseOptions(rest, options, vm, "scalestudy accounts " + action, kAccountsUsage))
     return exit_code;
-  if (out.db_path.empty()) return AccountsUsageError("--db DB is required");
+  if (out.db_path.empty())
+    return CommandError("accounts", "--db DB is required", 2, kAccountsUsage);
   if ((action == "add" || action == "grant") && out.role.empty())
-    return AccountsUsageError(action + " needs --role");
+    return CommandError("accounts", action + " needs --role", 2, kAccountsUsage);
   if ((action == "grant" || action == "revoke") && out.study_id.empty())
-    return AccountsUsageError(action + " needs --study ID");
+    return CommandError("accounts", action + " needs --study ID", 2, kAccountsUsage);
   return std::nullopt;
 }
 
 int AccountsFailure(const base::Status& status) {
-  std::cerr << "scalestudy accounts: " << status.message() << "\n";
-  return status.code() == base::StatusCode::kInvalidArgument ? 2 : 1;
+  return CommandError("accounts", status.message(),
+                      status.code() == base::StatusCode::kInvalidArgument ? 2 : 1);
 }
 
 int ListAccounts(store::Database& db) {

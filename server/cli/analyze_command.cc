@@ -172,11 +172,6 @@ struct AnalyzeOptions {
   int first_answers = 0;
 };
 
-int Fail(const std::string& message, int code = 1) {
-  std::cerr << "scalestudy analyze: " << message << "\n";
-  return code;
-}
-
 // The options of `scalestudy analyze`, read into `out`, `fit_sigma` and `protocol_version`.
 boost::program_options::options_description AnalyzeOptionsDescription(AnalyzeOptions& out,
                                                                       std::string& fit_sigma,
@@ -240,15 +235,16 @@ std::optional<int> ReadAnalyzeOptions(const std::vector<std::string>& args, Anal
   out.include_all = vm.count("include-all") > 0;
   out.replay = vm.count("replay") > 0;
   if (out.db_path.empty() || out.protocol_path.empty() || out.out_dir.empty())
-    return Fail("--db FILE, --protocol FILE and --out DIR are required", 2);
+    return CommandError("analyze", "--db FILE, --protocol FILE and --out DIR are required", 2);
   if (!store::IsPostgresTarget(out.db_path) && !std::filesystem::is_regular_file(out.db_path))
-    return Fail(out.db_path + ": no such database");
+    return CommandError("analyze", out.db_path + ": no such database");
   if (!out.mixed_validation.empty() && out.first_answers == 0)
-    return Fail(
+    return CommandError(
+        "analyze",
         "--mixed-validation needs --first-answers K (the answers each posterior learns from)", 2);
   if (!fit_sigma.empty()) {
     auto grid = analysis::ParseSigmaGrid(fit_sigma);
-    if (!grid.ok()) return Fail("--fit-sigma: " + grid.status().message(), 2);
+    if (!grid.ok()) return CommandError("analyze", "--fit-sigma: " + grid.status().message(), 2);
     out.sigmas = std::move(grid).value();
   }
   return std::nullopt;
@@ -456,24 +452,27 @@ struct AnalysedStudy {
 // Opens the database and chooses the versions; an exit code (said) when that fails.
 std::optional<int> OpenAnalysedStudy(const AnalyzeOptions& o, AnalysedStudy& out) {
   auto file_protocol = study::LoadProtocol(o.protocol_path);
-  if (!file_protocol.ok()) return Fail(file_protocol.status().message());
+  if (!file_protocol.ok()) return CommandError("analyze", file_protocol.status().message());
   auto db = store::Database::Open(o.db_path, store::DatabaseOptions{.create = false});
-  if (!db.ok()) return Fail(db.status().message());
+  if (!db.ok()) return CommandError("analyze", db.status().message());
   out.db = std::move(db).value();
-  if (base::Status s = store::CheckSchemaCurrent(*out.db); !s.ok()) return Fail(s.message());
+  if (base::Status s = store::CheckSchemaCurrent(*out.db); !s.ok())
+    return CommandError("analyze", s.message());
   auto stored = store::AdminStore(*out.db).StoredProtocolSha256(file_protocol->study_id);
-  if (!stored.ok()) return Fail(o.db_path + ": " + stored.status().message());
+  if (!stored.ok()) return CommandError("analyze", o.db_path + ": " + stored.status().message());
   if (!stored->has_value())
-    return Fail(o.db_path + " has no study '" + file_protocol->study_id + "' (the id in " +
-                o.protocol_path + ")");
+    return CommandError("analyze", o.db_path + " has no study '" + file_protocol->study_id +
+                                       "' (the id in " + o.protocol_path + ")");
   auto set = study::LoadTrajectories(*file_protocol);
-  if (!set.ok()) return Fail(o.protocol_path + ": " + set.status().message());
+  if (!set.ok()) return CommandError("analyze", o.protocol_path + ": " + set.status().message());
   out.set = std::make_unique<learner::TrajectorySet>(std::move(set).value());
   auto choice = ChooseVersions(*out.db, *file_protocol, o.protocol_path, *out.set,
                                {.only = o.protocol_version,
                                 .pool = o.pool_versions,
                                 .include_previews = o.include_previews});
-  if (!choice.ok()) return Fail(choice.status().message(), choice.status().field().empty() ? 1 : 2);
+  if (!choice.ok())
+    return CommandError("analyze", choice.status().message(),
+                        choice.status().field().empty() ? 1 : 2);
   out.choice = std::move(choice).value();
   return std::nullopt;
 }
@@ -492,22 +491,24 @@ std::optional<int> RunExtraAnalyses(const AnalysedStudy& study, const AnalyzeOpt
   if (!o.mixed_validation.empty()) {
     auto parsed = analysis::ParseMixedValidation(protocol, o.mixed_validation, o.first_answers);
     if (!parsed.ok())
-      return Fail("--" + parsed.status().field() + ": " + parsed.status().message(), 2);
+      return CommandError("analyze",
+                          "--" + parsed.status().field() + ": " + parsed.status().message(), 2);
     spec = std::move(parsed).value();
   }
   if (!spec && o.sigmas.empty()) return std::nullopt;
   // The participants both extra analyses read, loaded once.
   auto chosen = ChosenParticipants(*study.db, protocol.study_id, study.choice, o, excluded);
-  if (!chosen.ok()) return Fail(o.db_path + ": " + chosen.status().message());
+  if (!chosen.ok()) return CommandError("analyze", o.db_path + ": " + chosen.status().message());
   if (spec) {
     auto measured = MixedValidation(protocol, *study.choice.versions.front().learner, *chosen,
                                     *spec, o, figures);
-    if (!measured.ok()) return Fail(o.db_path + ": " + measured.status().message());
+    if (!measured.ok())
+      return CommandError("analyze", o.db_path + ": " + measured.status().message());
     out.mixed = std::move(measured).value();
   }
   if (!o.sigmas.empty()) {
     auto fit = SigmaFitOf(protocol, *study.set, *chosen, o, figures);
-    if (!fit.ok()) return Fail(fit.status().message());
+    if (!fit.ok()) return CommandError("analyze", fit.status().message());
     out.sigma_fit = std::move(fit).value();
   }
   return std::nullopt;
@@ -520,7 +521,8 @@ int RunAnalyze(const AnalyzeOptions& o) {
   const VersionChoice& choice = study.choice;
   const study::Protocol& protocol = *choice.versions.front().protocol;
   auto measured = MeasureVersions(*study.db, choice, o);
-  if (!measured.ok()) return Fail(o.db_path + ": " + measured.status().message());
+  if (!measured.ok())
+    return CommandError("analyze", o.db_path + ": " + measured.status().message());
   std::optional<analysis::StudyAnalysis> everyone;  // --include-all
   if (o.include_all) everyone = AnalyseVersions(choice, *measured, nullptr);
   const study::ExclusionRules rules = ExclusionRulesOf(protocol, o);
@@ -528,7 +530,7 @@ int RunAnalyze(const AnalyzeOptions& o) {
   if (!o.preregistration.empty()) {
     auto check = CheckAgainstPreregistration(o.preregistration, choice,
                                              static_cast<int>(result.participants.size()));
-    if (!check.ok()) return Fail(check.status().message());
+    if (!check.ok()) return CommandError("analyze", check.status().message());
     result.preregistration = *check;
     if (everyone) everyone->preregistration = *check;
   }
@@ -537,7 +539,7 @@ int RunAnalyze(const AnalyzeOptions& o) {
 
   std::error_code error;
   std::filesystem::create_directories(o.out_dir, error);
-  if (error) return Fail(o.out_dir + ": " + error.message());
+  if (error) return CommandError("analyze", o.out_dir + ": " + error.message());
   auto figures = analysis::AnalysisFigures(result);
   ExtraAnalyses extra;
   if (auto exit_code = RunExtraAnalyses(study, o, result.excluded, figures, extra))

@@ -17,11 +17,6 @@ struct BackupOptions {
   std::string secret_path;  // default: <db>.secret
 };
 
-int BackupFailure(const std::string& message, int code = 1) {
-  std::cerr << "scalestudy backup: " << message << "\n";
-  return code;
-}
-
 std::optional<int> ReadBackupOptions(const std::vector<std::string>& args, BackupOptions& out) {
   namespace po = boost::program_options;
   po::options_description options(
@@ -35,9 +30,10 @@ std::optional<int> ReadBackupOptions(const std::vector<std::string>& args, Backu
   po::variables_map vm;
   if (auto exit_code = ParseOptions(args, options, vm, "scalestudy backup")) return exit_code;
   if (out.db_path.empty() || out.out_path.empty())
-    return BackupFailure("--db FILE and --out FILE are required", 2);
+    return CommandError("backup", "--db FILE and --out FILE are required", 2);
   if (store::IsPostgresTarget(out.db_path))
-    return BackupFailure(
+    return CommandError(
+        "backup",
         "a PostgreSQL database is backed up by PostgreSQL's own tools (pg_dump, or the "
         "server's continuous archiving); to copy one study out of it, use scalestudy copy-db",
         2);
@@ -74,28 +70,29 @@ int CopySecret(const BackupOptions& o) {
     std::filesystem::permissions(
         out_secret, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write,
         std::filesystem::perm_options::replace, error);
-  if (error) return BackupFailure(out_secret + ": " + error.message());
+  if (error) return CommandError("backup", out_secret + ": " + error.message());
   std::cout << o.out_path << " (integrity ok) and " << out_secret << "\n";
   return 0;
 }
 
 int RunBackup(const BackupOptions& o) {
   if (!std::filesystem::is_regular_file(o.db_path))
-    return BackupFailure(o.db_path + ": no such database");
+    return CommandError("backup", o.db_path + ": no such database");
   std::error_code error;
   if (std::filesystem::equivalent(o.db_path, o.out_path, error))
-    return BackupFailure("--out is the database itself");
+    return CommandError("backup", "--out is the database itself");
   auto db = store::SqliteDatabase::Open(o.db_path, store::DatabaseOptions{.create = false});
-  if (!db.ok()) return BackupFailure(db.status().message());
+  if (!db.ok()) return CommandError("backup", db.status().message());
   // The copy's folder is made when missing (backups/ on a first backup).
   if (const auto folder = std::filesystem::path(o.out_path).parent_path();
       !folder.empty() && !std::filesystem::exists(folder, error)) {
     std::filesystem::create_directories(folder, error);
     if (error)
-      return BackupFailure("cannot create the folder " + folder.string() + ": " + error.message());
+      return CommandError("backup",
+                          "cannot create the folder " + folder.string() + ": " + error.message());
   }
-  if (auto s = (*db)->BackupTo(o.out_path); !s.ok()) return BackupFailure(s.message());
-  if (base::Status s = CheckCopy(o.out_path); !s.ok()) return BackupFailure(s.message());
+  if (auto s = (*db)->BackupTo(o.out_path); !s.ok()) return CommandError("backup", s.message());
+  if (base::Status s = CheckCopy(o.out_path); !s.ok()) return CommandError("backup", s.message());
   return CopySecret(o);
 }
 

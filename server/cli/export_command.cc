@@ -27,11 +27,6 @@ struct ExportOptions {
   bool bom = false;            // CSV files start with a UTF-8 byte-order mark (for Excel)
 };
 
-int ExportFailure(const std::string& message, int code = 1) {
-  std::cerr << "scalestudy export: " << message << "\n";
-  return code;
-}
-
 std::optional<int> ReadExportOptions(const std::vector<std::string>& args, ExportOptions& out) {
   namespace po = boost::program_options;
   po::options_description options(
@@ -47,9 +42,9 @@ std::optional<int> ReadExportOptions(const std::vector<std::string>& args, Expor
   po::variables_map vm;
   if (auto exit_code = ParseOptions(args, options, vm, "scalestudy export")) return exit_code;
   if (out.db_path.empty() || out.out_dir.empty())
-    return ExportFailure("--db FILE and --out DIR are required", 2);
+    return CommandError("export", "--db FILE and --out DIR are required", 2);
   if (out.format != "csv" && out.format != "json")
-    return ExportFailure("--format must be csv or json", 2);
+    return CommandError("export", "--format must be csv or json", 2);
   return std::nullopt;
 }
 
@@ -99,19 +94,19 @@ bool WriteExportFiles(const std::vector<store::Table>& tables, const ExportOptio
 int RunExport(const ExportOptions& options) {
   const std::string& db_path = options.db_path;
   if (!store::IsPostgresTarget(db_path) && !std::filesystem::is_regular_file(db_path))
-    return ExportFailure(db_path + ": no such database");
+    return CommandError("export", db_path + ": no such database");
   auto db = store::Database::Open(db_path, store::DatabaseOptions{.create = false});
-  if (!db.ok()) return ExportFailure(db.status().message());
+  if (!db.ok()) return CommandError("export", db.status().message());
   auto study = ChooseStudy(**db, options.study_id);
   if (!study.ok())
-    return ExportFailure(study.status().message(),
-                         study.status().code() == base::StatusCode::kInvalidArgument ? 2 : 1);
+    return CommandError("export", study.status().message(),
+                        study.status().code() == base::StatusCode::kInvalidArgument ? 2 : 1);
   auto tables = store::ExportAll(**db, *study, study::StepTables());
-  if (!tables.ok()) return ExportFailure(db_path + ": " + tables.status().message());
+  if (!tables.ok()) return CommandError("export", db_path + ": " + tables.status().message());
   exporting::InsertWideTable(*tables);
   std::error_code error;
   std::filesystem::create_directories(options.out_dir, error);
-  if (error) return ExportFailure(options.out_dir + ": " + error.message());
+  if (error) return CommandError("export", options.out_dir + ": " + error.message());
   return WriteExportFiles(*tables, options, *study + "_" + TodayUtc() + "_") ? 0 : 1;
 }
 

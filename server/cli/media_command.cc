@@ -49,11 +49,6 @@ int Check(const std::string& dir) {
   return findings.empty() ? 0 : 1;
 }
 
-int MediaUsageError(const std::string& message) {
-  std::cerr << "scalestudy media: " << message << "\n" << kMediaUsage;
-  return 2;
-}
-
 // `media prepare IN_DIR OUT_DIR [options]` (args after "prepare"): the folders and the options
 // into `in_out` and `prepare`; an exit code when the command stops here.
 std::optional<int> ReadPrepareOptions(const std::vector<std::string>& args,
@@ -83,7 +78,8 @@ std::optional<int> ReadPrepareOptions(const std::vector<std::string>& args,
   po::variables_map vm;
   if (auto exit_code = ParseOptions(rest, options, vm, "scalestudy media prepare", kMediaUsage))
     return exit_code;
-  if (in_out.size() != 2) return MediaUsageError("prepare takes IN_DIR and OUT_DIR");
+  if (in_out.size() != 2)
+    return CommandError("media", "prepare takes IN_DIR and OUT_DIR", 2, kMediaUsage);
   return std::nullopt;
 }
 
@@ -113,17 +109,18 @@ int Prepare(const std::string& in_dir, const std::string& out_dir,
 }  // namespace
 
 int MediaCommand(const std::vector<std::string>& args) {
-  if (args.empty()) return MediaUsageError("which action, check or prepare?");
+  if (args.empty()) return CommandError("media", "which action, check or prepare?", 2, kMediaUsage);
   if (args[0] == "--help" || args[0] == "-h") {
     std::cout << kMediaUsage;
     return 0;
   }
   const std::string action = args[0];
   if (action == "check") {
-    if (args.size() != 2) return MediaUsageError("check takes one folder");
+    if (args.size() != 2) return CommandError("media", "check takes one folder", 2, kMediaUsage);
     return Check(args[1]);
   }
-  if (action != "prepare") return MediaUsageError("unknown action '" + action + "'");
+  if (action != "prepare")
+    return CommandError("media", "unknown action '" + action + "'", 2, kMediaUsage);
   std::vector<std::string> in_out;
   media::PreparationOptions prepare;
   if (auto exit_code = ReadPrepareOptions({args.begin() + 1, args.end()}, in_out, prepare))

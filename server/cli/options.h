@@ -6,6 +6,7 @@
 #include <iostream>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace scalestudy {
@@ -29,6 +30,14 @@ inline std::optional<int> ParseOptions(const std::vector<std::string>& args,
     return 0;
   }
   return std::nullopt;
+}
+
+// Prints "scalestudy <command>: <message>" on stderr, then `usage` if given, and returns
+// `exit_code`: 1 when the command failed, 2 when it was used wrongly.
+inline int CommandError(std::string_view command, const std::string& message, int exit_code = 1,
+                        std::string_view usage = "") {
+  std::cerr << "scalestudy " << command << ": " << message << "\n" << usage;
+  return exit_code;
 }
 
 }  // namespace scalestudy

@@ -80,11 +80,6 @@ std::optional<int> ReadRenderOptions(const std::vector<std::string>& args, Rende
   return std::nullopt;
 }
 
-int RenderFailure(const std::string& message) {
-  std::cerr << "scalestudy render: " << message << "\n";
-  return 1;
-}
-
 // Renders the trajectories `todo` of `jobs` into `videos` on `threads` threads, each under a
 // temporary name renamed when done (an interrupted run leaves no half video), with a line of
 // progress each tenth (a first render of a set takes minutes; it must not look stuck). How many
@@ -133,15 +128,16 @@ base::StatusOr<int> RenderAll(const RenderJobs& jobs, const std::vector<size_t>&
 }
 
 int RunRender(const RenderOptions& options) {
-  if (auto s = environments::CheckFfmpeg(); !s.ok()) return RenderFailure(s.message());
+  if (auto s = environments::CheckFfmpeg(); !s.ok()) return CommandError("render", s.message());
   auto environment = environments::ReadEnvironmentName(options.dir);
-  if (!environment.ok()) return RenderFailure(environment.status().message());
+  if (!environment.ok()) return CommandError("render", environment.status().message());
   auto jobs = LoadRenderJobs(options.dir, *environment);
-  if (!jobs.ok()) return RenderFailure(jobs.status().message());
+  if (!jobs.ok()) return CommandError("render", jobs.status().message());
   const fs::path videos = fs::path(options.dir) / "videos";
   std::error_code error;
   fs::create_directories(videos, error);
-  if (error) return RenderFailure("cannot create \"" + videos.string() + "\": " + error.message());
+  if (error)
+    return CommandError("render", "cannot create \"" + videos.string() + "\": " + error.message());
   const auto start = std::chrono::steady_clock::now();
   auto seconds = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -160,7 +156,7 @@ int RunRender(const RenderOptions& options) {
     std::cerr << "rendering " << todo.size() << " videos on " << options.threads << " threads ("
               << skipped << " up to date)\n";
   auto rendered = RenderAll(*jobs, todo, videos, options.threads, seconds);
-  if (!rendered.ok()) return RenderFailure(rendered.status().message());
+  if (!rendered.ok()) return CommandError("render", rendered.status().message());
   std::cerr << "rendered " << *rendered << " videos, " << skipped << " up to date, into "
             << videos.string() << " in " << std::fixed << std::setprecision(1) << seconds()
             << " s\n";

@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "cli/commands.h"
+#include "cli/options.h"
 #include "cli/progress_bar.h"
 #include "cli/serve_options.h"
 #include "cli/studies_folder.h"
@@ -187,11 +188,6 @@ std::string RereadSummary(const nlohmann::json& report) {
   return line;
 }
 
-int ServeFailure(const std::string& message) {
-  std::cerr << "scalestudy serve: " << message << "\n";
-  return 1;
-}
-
 // The database's default name: the study's (one protocol) or "studies" (a folder).
 base::StatusOr<std::string> DefaultDatabaseName(const ServeOptions& options) {
   if (options.protocol_path.empty()) return std::string("studies");
@@ -230,11 +226,11 @@ void RereadOnSighup(const ServeOptions& options,
 
 int RunServe(const ServeOptions& options) {
   auto default_name = DefaultDatabaseName(options);
-  if (!default_name.ok()) return ServeFailure(default_name.status().message());
+  if (!default_name.ok()) return CommandError("serve", default_name.status().message());
   auto storage = OpenStorage(options, *default_name);
-  if (!storage.ok()) return ServeFailure(storage.status().message());
+  if (!storage.ok()) return CommandError("serve", storage.status().message());
   if (!std::filesystem::is_regular_file(options.web_dir + "/participant.html"))
-    return ServeFailure("--web " + options.web_dir + ": participant.html not found there");
+    return CommandError("serve", "--web " + options.web_dir + ": participant.html not found there");
 
   // Failures (what a 503 or 500 does not tell the client) are logged even with --quiet.
   std::mutex log_mutex;
@@ -253,7 +249,7 @@ int RunServe(const ServeOptions& options) {
                              },
                          .media_progress = ProgressBar("scalestudy serve: inspecting videos")});
   if (base::Status loaded = LoadServedStudies(options, studies); !loaded.ok())
-    return ServeFailure(loaded.message());
+    return CommandError("serve", loaded.message());
 
   // The experimenters' token: SCALESTUDY_ADMIN_TOKEN, or generated now (printed below, once).
   std::string generated_admin_token;
@@ -261,7 +257,7 @@ int RunServe(const ServeOptions& options) {
   if (const char* value = std::getenv("SCALESTUDY_ADMIN_TOKEN"); value != nullptr && *value)
     environment_token = value;
   auto admin = study::AdminAuth::Open(storage->db_path, environment_token, &generated_admin_token);
-  if (!admin.ok()) return ServeFailure(admin.status().message());
+  if (!admin.ok()) return CommandError("serve", admin.status().message());
 
   RaiseOpenFileLimit(options.max_connections);
   http::ServerOptions server_options = HttpOptions(options, "", admin->get(), log);
@@ -279,7 +275,7 @@ int RunServe(const ServeOptions& options) {
   for (int signal : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&signals, signal);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
   auto bound = server.Bind(options.host, options.port);
-  if (!bound.ok()) return ServeFailure(bound.status().message());
+  if (!bound.ok()) return CommandError("serve", bound.status().message());
   PrintLinks(studies.catalog().All(), options.host, *bound, options.public_url, storage->db_path,
              environment_token.has_value(), generated_admin_token);
   ServeUntilStopped(server, signals, [&] { RereadOnSighup(options, reread, **admin, log); });

@@ -122,11 +122,6 @@ struct SimulateOptionLists {
   double learner_sigma = 0.0;
 };
 
-int SimulateUsageError(const std::string& message) {
-  std::cerr << "scalestudy simulate: " << message << "\n";
-  return 2;
-}
-
 // The options of `scalestudy simulate`, each read into `out` or `lists`.
 po::options_description SimulateOptionsDescription(SimulateOptions& out,
                                                    SimulateOptionLists& lists) {
@@ -195,8 +190,9 @@ std::optional<int> ReadFeedbackTypes(const std::string& list, SimulateOptions& o
     } else if (name == "strict") {
       out.spec.feedback.push_back({name, 2.0});
     } else {
-      return SimulateUsageError("--feedback: unknown type '" + name +
-                                "' (expected scale, soft_choice or strict)");
+      return CommandError(
+          "simulate",
+          "--feedback: unknown type '" + name + "' (expected scale, soft_choice or strict)", 2);
     }
   }
   return std::nullopt;
@@ -224,7 +220,8 @@ std::optional<int> ReadSimulateLists(const SimulateOptionLists& lists, const po:
   out.algorithms = SplitList(lists.algorithms);
   for (const auto& name : out.algorithms) {
     auto strategy = learner::ParseQueryStrategy(name);
-    if (!strategy.ok()) return SimulateUsageError("--algorithm: " + strategy.status().message());
+    if (!strategy.ok())
+      return CommandError("simulate", "--algorithm: " + strategy.status().message(), 2);
     spec.algorithms.push_back(*strategy);
   }
   spec.alphas.clear();
@@ -232,15 +229,16 @@ std::optional<int> ReadSimulateLists(const SimulateOptionLists& lists, const po:
     char* end = nullptr;
     const double alpha = std::strtod(item.c_str(), &end);
     if (end != item.c_str() + item.size())
-      return SimulateUsageError("--alphas: '" + item + "' is not a number");
+      return CommandError("simulate", "--alphas: '" + item + "' is not a number", 2);
     spec.alphas.push_back(alpha);
   }
   if (vm.count("learner-sigma")) spec.learner_sigma = lists.learner_sigma;
   if (vm.count("learn-sigma")) {
     spec.learned_sigma = ReadSigmaRange(lists.learn_sigma);
     if (!spec.learned_sigma)
-      return SimulateUsageError("--learn-sigma: expected MIN:MAX, e.g. 0.05:1, got '" +
-                                lists.learn_sigma + "'");
+      return CommandError(
+          "simulate",
+          "--learn-sigma: expected MIN:MAX, e.g. 0.05:1, got '" + lists.learn_sigma + "'", 2);
   }
   return std::nullopt;
 }
@@ -253,8 +251,10 @@ std::optional<int> ReadSimulateOptions(const std::vector<std::string>& args, Sim
   po::variables_map vm;
   if (auto exit_code = ParseOptions(args, options, vm, "scalestudy simulate")) return exit_code;
   if (auto exit_code = ReadSimulateLists(lists, vm, out)) return exit_code;
-  if (out.max_trajectories < 0) return SimulateUsageError("--max-trajectories: must be at least 0");
-  if (base::Status s = out.spec.Validate(); !s.ok()) return SimulateUsageError("--" + s.message());
+  if (out.max_trajectories < 0)
+    return CommandError("simulate", "--max-trajectories: must be at least 0", 2);
+  if (base::Status s = out.spec.Validate(); !s.ok())
+    return CommandError("simulate", "--" + s.message(), 2);
   return std::nullopt;
 }
 

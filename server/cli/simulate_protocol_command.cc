@@ -70,11 +70,6 @@ bool ReadNumberList(const std::string& text, std::vector<Number>& out) {
   return true;
 }
 
-int UsageError(const std::string& message) {
-  std::cerr << "scalestudy simulate: " << message << "\n";
-  return 2;
-}
-
 // Reads `args` into `out`; an exit code when the command should stop now (0 after --help, 2 after
 // a usage error, printed with the option's name).
 std::optional<int> ReadSimulateProtocolOptions(const std::vector<std::string>& args,
@@ -110,10 +105,10 @@ std::optional<int> ReadSimulateProtocolOptions(const std::vector<std::string>& a
   if (auto exit_code = ParseOptions(args, options, vm, "scalestudy simulate")) return exit_code;
   spec.alphas.clear();
   if (!ReadNumberList(alphas, spec.alphas))
-    return UsageError("--alphas: expected numbers, got '" + alphas + "'");
+    return CommandError("simulate", "--alphas: expected numbers, got '" + alphas + "'", 2);
   if (!ReadNumberList(search, spec.search_sizes))
-    return UsageError("--search-n: expected whole numbers, got '" + search + "'");
-  if (base::Status s = spec.Validate(); !s.ok()) return UsageError(s.message());
+    return CommandError("simulate", "--search-n: expected whole numbers, got '" + search + "'", 2);
+  if (base::Status s = spec.Validate(); !s.ok()) return CommandError("simulate", s.message(), 2);
   out.call = "scalestudy simulate";
   for (const std::string& arg : args) out.call += " " + arg;
   return std::nullopt;
@@ -183,14 +178,16 @@ bool WriteSimulationFiles(const SimulateProtocolOptions& options, const study::P
 
 int RunSimulateProtocol(const SimulateProtocolOptions& options) {
   auto protocol = study::LoadProtocol(options.protocol_path);
-  if (!protocol.ok()) return UsageError(protocol.status().message());
+  if (!protocol.ok()) return CommandError("simulate", protocol.status().message(), 2);
   auto set = study::LoadTrajectories(*protocol);
-  if (!set.ok()) return UsageError(options.protocol_path + ": " + set.status().message());
+  if (!set.ok())
+    return CommandError("simulate", options.protocol_path + ": " + set.status().message(), 2);
   // --out is made before the simulation, so a bad one costs nothing.
   if (!options.out_dir.empty()) {
     std::error_code error;
     std::filesystem::create_directories(options.out_dir, error);
-    if (error) return UsageError("--out " + options.out_dir + ": " + error.message());
+    if (error)
+      return CommandError("simulate", "--out " + options.out_dir + ": " + error.message(), 2);
   }
   RemoveScratchOnStopSignals();
   auto result = SimulateProtocol(*protocol, *set, options.spec, SimulationProgress(options.quiet));
