@@ -153,19 +153,16 @@ analysis::StudyAnalysis AnalyseCompleted(
     const std::function<const study::Protocol&(int)>& protocol_of) {
   std::set<int> versions;
   for (const auto& m : measures) versions.insert(m.protocol_version);
-  std::vector<analysis::Exclusion> excluded = analysis::FindExclusions(RulesOf(protocol), measures);
-  const int before = static_cast<int>(measures.size());
-  analysis::StudyAnalysis analysed =
-      analysis::Analyze(protocol, analysis::WithoutExcluded(std::move(measures), excluded));
-  analysed.excluded = std::move(excluded);
-  analysed.participants_before_exclusions = before;
-  analysed.protocol_versions.assign(versions.begin(), versions.end());
+  std::optional<std::string> pooled_difference;
   for (int v : versions)
     if (auto difference = study::LearningDifference(protocol, protocol_of(v));
-        difference && !analysed.pooled_difference)
-      analysed.pooled_difference = "versions " + std::to_string(served_version) + " and " +
-                                   std::to_string(v) + " differ in " + *difference;
-  return analysed;
+        difference && !pooled_difference)
+      pooled_difference = "versions " + std::to_string(served_version) + " and " +
+                          std::to_string(v) + " differ in " + *difference;
+  const study::ExclusionRules rules = RulesOf(protocol);
+  return analysis::AnalyzeAfterExclusions(protocol, std::move(measures), &rules,
+                                          {versions.begin(), versions.end()},
+                                          std::move(pooled_difference));
 }
 
 }  // namespace

@@ -276,6 +276,25 @@ StudyAnalysis Analyze(const study::Protocol& protocol,
   return out;
 }
 
+StudyAnalysis AnalyzeAfterExclusions(const study::Protocol& protocol,
+                                     std::vector<ParticipantMeasures> measured,
+                                     const study::ExclusionRules* rules, std::vector<int> versions,
+                                     std::optional<std::string> pooled_difference) {
+  std::vector<Exclusion> excluded;
+  const int before = static_cast<int>(measured.size());
+  if (rules) {
+    excluded = FindExclusions(*rules, measured);
+    measured = WithoutExcluded(std::move(measured), excluded);
+  }
+  StudyAnalysis result = Analyze(protocol, std::move(measured));
+  result.excluded = std::move(excluded);
+  result.participants_before_exclusions = before;
+  std::sort(versions.begin(), versions.end());
+  result.protocol_versions = std::move(versions);
+  result.pooled_difference = std::move(pooled_difference);
+  return result;
+}
+
 json AnalysisJson(const StudyAnalysis& analysis) {
   json conditions = json::array(), survey = json::array(), comparisons = json::array();
   for (const auto& c : analysis.conditions)

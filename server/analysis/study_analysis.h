@@ -101,6 +101,14 @@ struct StudyAnalysis {
 StudyAnalysis Analyze(const study::Protocol& protocol,
                       std::vector<ParticipantMeasures> participants);
 
+// What experimenters are shown (the dashboard, `scalestudy analyze`): Analyze over the
+// participants that `rules` leave (every one when null), with who was excluded and how many there
+// were before, the protocol versions pooled (sorted) and where they differ, if they do.
+StudyAnalysis AnalyzeAfterExclusions(const study::Protocol& protocol,
+                                     std::vector<ParticipantMeasures> measured,
+                                     const study::ExclusionRules* rules, std::vector<int> versions,
+                                     std::optional<std::string> pooled_difference);
+
 nlohmann::json AnalysisJson(const StudyAnalysis& analysis);
 
 // One row per participant and condition: participant, label, status, block id, condition,

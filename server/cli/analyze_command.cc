@@ -283,21 +283,10 @@ base::StatusOr<std::vector<analysis::ParticipantMeasures>> MeasureVersions(
 analysis::StudyAnalysis AnalyseVersions(const VersionChoice& choice,
                                         std::vector<analysis::ParticipantMeasures> measured,
                                         const study::ExclusionRules* rules) {
-  std::vector<analysis::Exclusion> excluded;
-  const int before = static_cast<int>(measured.size());
-  if (rules) {
-    excluded = analysis::FindExclusions(*rules, measured);
-    measured = analysis::WithoutExcluded(std::move(measured), excluded);
-  }
-  analysis::StudyAnalysis result =
-      analysis::Analyze(*choice.versions.front().protocol, std::move(measured));
-  result.excluded = std::move(excluded);
-  result.participants_before_exclusions = before;
-  result.protocol_versions.clear();
-  for (const auto& version : choice.versions) result.protocol_versions.push_back(version.version);
-  std::sort(result.protocol_versions.begin(), result.protocol_versions.end());
-  result.pooled_difference = choice.difference;
-  return result;
+  std::vector<int> versions;
+  for (const auto& version : choice.versions) versions.push_back(version.version);
+  return analysis::AnalyzeAfterExclusions(*choice.versions.front().protocol, std::move(measured),
+                                          rules, std::move(versions), choice.difference);
 }
 
 // The participants the extra analyses read: the completed ones (all with --include-incomplete)
