@@ -51,6 +51,26 @@ json ProgressJson(const study::StudyProgress& progress) {
   return out;
 }
 
+// `handler(req, res, study, body)` with the request's body parsed: nested too deep or not JSON is
+// a 400 before the engine sees it; an empty body is {} when `empty_is_object` (registration).
+template <typename Handler>
+auto WithJsonBody(Handler handler, bool empty_is_object = false) {
+  return [handler, empty_is_object](const Request& req, Response& res, ServedStudy& study) {
+    if (!JsonNestingWithin(req.body, kMaxJsonDepth)) {
+      SendError(res, 400, "",
+                "JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+      return;
+    }
+    const json body = req.body.empty() && empty_is_object ? json::object()
+                                                          : json::parse(req.body, nullptr, false);
+    if (body.is_discarded()) {
+      SendError(res, 400, "", "the body is not valid JSON");
+      return;
+    }
+    handler(req, res, study, body);
+  };
+}
+
 // Sends `result`'s value as JSON (`to_json` converts it) with `status`, or its error.
 template <typename T, typename ToJson>
 void Send(Response& res, const base::StatusOr<T>& result, ToJson to_json, int status = 200) {
@@ -210,31 +230,18 @@ void StudyServer::Routes() {
         res.SetContent(R"({"status":"ok"})", "application/json");
       },
       RunOn::kIoThread);
+  ParticipantRoutes();
+}
 
-  // The JSON API, on the worker pool (the engine waits for the database, the learning gate and
-  // participants' locks). POST bodies are parsed here: nested too deep or not JSON is a 400
-  // before the engine sees them; an empty registration body is {}.
-  auto json_body = [](auto handler, bool empty_is_object = false) {
-    return [handler, empty_is_object](const Request& req, Response& res, ServedStudy& study) {
-      if (!JsonNestingWithin(req.body, kMaxJsonDepth)) {
-        SendError(res, 400, "",
-                  "JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
-        return;
-      }
-      const json body = req.body.empty() && empty_is_object ? json::object()
-                                                            : json::parse(req.body, nullptr, false);
-      if (body.is_discarded()) {
-        SendError(res, 400, "", "the body is not valid JSON");
-        return;
-      }
-      handler(req, res, study, body);
-    };
-  };
+// The JSON API, on the worker pool (the engine waits for the database, the learning gate and
+// participants' locks).
+void StudyServer::ParticipantRoutes() {
+  Router& s = router_;
   s.Get(R"(/api/studies/([^/]+))", OfStudy([](const Request&, Response& res, ServedStudy& study) {
           Send(res, study.engine->Info(), StudyInfoJson);
         }));
   s.Post(R"(/api/studies/([^/]+)/participants)",
-         OfStudy(json_body(
+         OfStudy(WithJsonBody(
              [this](const Request& req, Response& res, ServedStudy& study, const json& body) {
                // Each address may register so many per minute: a script cannot fill the cap or
                // the counterbalancing slots.
@@ -254,7 +261,7 @@ void StudyServer::Routes() {
           SendJson(res, 200, *step);
         }));
   s.Post(R"(/api/participants/([^/]+)/steps/([^/]+))",
-         OfParticipant(json_body(
+         OfParticipant(WithJsonBody(
              [this](const Request& req, Response& res, ServedStudy& study, const json& body) {
                auto reply = study.engine->SubmitStep(req.captures[1], req.captures[2], body);
                if (!reply.ok()) return SendParticipantError(req, res, reply.status());
@@ -264,7 +271,7 @@ void StudyServer::Routes() {
              })));
 
   s.Post(R"(/api/participants/([^/]+)/withdraw)",
-         OfParticipant(json_body(
+         OfParticipant(WithJsonBody(
              [this](const Request& req, Response& res, ServedStudy& study, const json& body) {
                auto deleted = study.engine->Withdraw(req.captures[1], body);
                if (!deleted.ok()) return SendParticipantError(req, res, deleted.status());
@@ -273,7 +280,7 @@ void StudyServer::Routes() {
   // The page's events (visibility, focus, reloads, replays, syncs, video failures), batched;
   // sent with navigator.sendBeacon when the page is hidden, so its reply is often not read.
   s.Post(R"(/api/participants/([^/]+)/events)",
-         OfParticipant(json_body(
+         OfParticipant(WithJsonBody(
              [this](const Request& req, Response& res, ServedStudy& study, const json& body) {
                auto stored = study.engine->RecordClientEvents(req.captures[1], body);
                if (!stored.ok()) return SendParticipantError(req, res, stored.status());
@@ -503,6 +510,33 @@ json AuditJson(const std::vector<store::AuditRow>& rows) {
   return out;
 }
 
+// What a dashboard reply holds, for what a viewer may not see of it.
+enum class DashboardHolds { kParticipantList, kParticipant, kAggregates };
+
+// The dashboard's data, for a viewer without the participants' identifying fields (of each row
+// of a list, of the one participant, or of the summary's excluded participants).
+void SendDashboard(const base::StatusOr<json>& data, study::StudyRole role, DashboardHolds holds,
+                   Response& res) {
+  if (!data.ok()) return SendStatus(res, data.status());
+  json out = *data;
+  const bool viewer = role == study::StudyRole::kViewer;
+  if (viewer && holds == DashboardHolds::kParticipantList)
+    for (json& row : out["participants"]) HideIdentifyingFields(row);
+  if (viewer && holds == DashboardHolds::kParticipant) HideIdentifyingFields(out);
+  if (viewer && holds == DashboardHolds::kAggregates && out.contains("excluded"))
+    for (json& row : out["excluded"]) HideIdentifyingFields(row);
+  SendJson(res, 200, out);
+}
+
+// A study's progress, with the experimenter's role in it.
+void SendProgress(Response& res, ServedStudy& study, study::StudyRole role) {
+  auto p = study.engine->Progress();
+  if (!p.ok()) return SendStatus(res, p.status());
+  json out = ProgressJson(*p);
+  out["role"] = study::ToString(role);
+  SendJson(res, 200, out);
+}
+
 }  // namespace
 
 // Experimenters: every route checks the admin token (Bearer header) or a login session (cookie);
@@ -511,32 +545,16 @@ json AuditJson(const std::vector<store::AuditRow>& rows) {
 // A study's routes need a role in it (AdminOfStudy): viewer (the dashboard without identifying
 // columns), analyst (the dashboard, exports), owner (open, close, delete, the audit log).
 void StudyServer::AdminRoutes() {
+  AdminStudyRoutes();
+  AdminDashboardRoutes();
+  AdminDownloadRoutes();
+  AdminServerRoutes();
+}
+
+// The studies, each one's progress, opening and closing it, deleting participants.
+void StudyServer::AdminStudyRoutes() {
   Router& s = router_;
   using study::StudyRole;
-  // The dashboard's data; for a viewer without the participants' identifying fields (of each
-  // row of a list, or of the one participant).
-  enum class Holds { kParticipantList, kParticipant, kAggregates };
-  const auto dashboard = [](const base::StatusOr<json>& data, const StudyAccess& access,
-                            Holds holds, Response& res) {
-    if (!data.ok()) return SendStatus(res, data.status());
-    json out = *data;
-    if (access.role == StudyRole::kViewer && holds == Holds::kParticipantList)
-      for (json& row : out["participants"]) HideIdentifyingFields(row);
-    if (access.role == StudyRole::kViewer && holds == Holds::kParticipant)
-      HideIdentifyingFields(out);
-    // The summary's excluded participants carry their label and Prolific id.
-    if (access.role == StudyRole::kViewer && holds == Holds::kAggregates &&
-        out.contains("excluded"))
-      for (json& row : out["excluded"]) HideIdentifyingFields(row);
-    SendJson(res, 200, out);
-  };
-  const auto progress = [](Response& res, ServedStudy& study, StudyRole role) {
-    auto p = study.engine->Progress();
-    if (!p.ok()) return SendStatus(res, p.status());
-    json out = ProgressJson(*p);
-    out["role"] = study::ToString(role);
-    SendJson(res, 200, out);
-  };
   s.Get("/api/admin/studies",
         Guarded([this](const Request&, Response& res, const study::AdminIdentity& who) {
           // Every study the experimenter is a member of, by id.
@@ -556,17 +574,17 @@ void StudyServer::AdminRoutes() {
         }));
   s.Get(R"(/api/admin/studies/([^/]+))",
         AdminOfStudy(StudyRole::kViewer,
-                     [progress](const Request&, Response& res, ServedStudy& study,
-                                const StudyAccess& a) { progress(res, study, a.role); }));
+                     [](const Request&, Response& res, ServedStudy& study, const StudyAccess& a) {
+                       SendProgress(res, study, a.role);
+                     }));
   s.Post(R"(/api/admin/studies/([^/]+)/(open|close))",
          AdminOfStudy(
              StudyRole::kOwner,
-             [this, progress](const Request& req, Response& res, ServedStudy& study,
-                              const StudyAccess& a) {
+             [this](const Request& req, Response& res, ServedStudy& study, const StudyAccess& a) {
                if (base::Status s = study.engine->SetStudyOpen(req.captures[2] == "open"); !s.ok())
                  return SendStatus(res, s);
                Audit(req, a.who.Actor(), req.captures[2], study.id());
-               progress(res, study, a.role);
+               SendProgress(res, study, a.role);
              },
              true));
   s.Delete(R"(/api/admin/studies/([^/]+)/participants/([0-9]{1,18}))",
@@ -593,22 +611,28 @@ void StudyServer::AdminRoutes() {
                  SendJson(res, 200, {{"deleted", *deleted}});
                },
                true));
-  // The dashboard's data (admin/dashboard.h).
+}
+
+// The dashboard's data (admin/dashboard.h) and Prolific's approval list.
+void StudyServer::AdminDashboardRoutes() {
+  Router& s = router_;
+  using study::StudyRole;
   s.Get(R"(/api/admin/studies/([^/]+)/participants)",
-        AdminOfStudy(StudyRole::kViewer, [dashboard](const Request&, Response& res,
-                                                     ServedStudy& study, const StudyAccess& a) {
-          dashboard(study.dashboard.Participants(), a, Holds::kParticipantList, res);
-        }));
+        AdminOfStudy(StudyRole::kViewer,
+                     [](const Request&, Response& res, ServedStudy& study, const StudyAccess& a) {
+                       SendDashboard(study.dashboard.Participants(), a.role,
+                                     DashboardHolds::kParticipantList, res);
+                     }));
   s.Get(R"(/api/admin/studies/([^/]+)/participants/([0-9]{1,18}))",
-        AdminOfStudy(StudyRole::kViewer, [dashboard](const Request& req, Response& res,
-                                                     ServedStudy& study, const StudyAccess& a) {
-          dashboard(study.dashboard.Participant(std::stoll(req.captures[2])), a,
-                    Holds::kParticipant, res);
+        AdminOfStudy(StudyRole::kViewer, [](const Request& req, Response& res, ServedStudy& study,
+                                            const StudyAccess& a) {
+          SendDashboard(study.dashboard.Participant(std::stoll(req.captures[2])), a.role,
+                        DashboardHolds::kParticipant, res);
         }));
   s.Get(R"(/api/admin/studies/([^/]+)/summary)",
-        AdminOfStudy(StudyRole::kViewer, [dashboard](const Request&, Response& res,
-                                                     ServedStudy& study, const StudyAccess& a) {
-          dashboard(study.dashboard.Summary(), a, Holds::kAggregates, res);
+        AdminOfStudy(StudyRole::kViewer, [](const Request&, Response& res, ServedStudy& study,
+                                            const StudyAccess& a) {
+          SendDashboard(study.dashboard.Summary(), a.role, DashboardHolds::kAggregates, res);
         }));
   // Prolific's bulk approval (analysts and owners): the completed, not excluded participants'
   // Prolific ids, one per line.
@@ -625,6 +649,11 @@ void StudyServer::AdminRoutes() {
                         "attachment; filename=\"" + served.id() + "_prolific_approvals.csv\"");
           res.SetContent(text, "text/csv; charset=utf-8");
         }));
+}
+
+void StudyServer::AdminDownloadRoutes() {
+  Router& s = router_;
+  using study::StudyRole;
   // Downloads (analysts and owners): export.json, export/<table>.csv (?bom=1 for Excel), and
   // the data dictionary, export/codebook.md and export/dataset_description.json.
   s.Get(
@@ -670,6 +699,12 @@ void StudyServer::AdminRoutes() {
         }
         SendError(res, 404, "table", "no such table");
       }));
+}
+
+// The audit logs, who is signed in, and rereading the studies folder.
+void StudyServer::AdminServerRoutes() {
+  Router& s = router_;
+  using study::StudyRole;
   // The audit log of a study (owners), and of the whole server (superusers): read only; no route
   // writes or changes a row.
   s.Get(R"(/api/admin/studies/([^/]+)/audit(\.csv)?)",

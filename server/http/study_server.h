@@ -88,10 +88,15 @@ class StudyServer {
   using AdminStudyHandler =
       std::function<void(const Request&, Response&, ServedStudy&, const StudyAccess&)>;
 
-  void Init();             // the routes and the HTTP server
-  void Routes();           // the participants' JSON API and /healthz
-  void FileRoutes();       // media, pages and assets
-  void AdminRoutes();      // the experimenters' JSON API and downloads
+  void Init();               // the routes and the HTTP server
+  void Routes();             // the participants' JSON API and /healthz
+  void ParticipantRoutes();  // ... the JSON API itself
+  void FileRoutes();         // media, pages and assets
+  void AdminRoutes();        // the experimenters' JSON API and downloads
+  void AdminStudyRoutes();   // ... its groups, in AdminRoutes' order
+  void AdminDashboardRoutes();
+  void AdminDownloadRoutes();
+  void AdminServerRoutes();
   void AdminPageRoutes();  // the dashboard page, login and logout
   AdminRequest Admin(const Request& req) const;
   // `handler` for an admin route: 401 without a credential; with the session cookie, a route
