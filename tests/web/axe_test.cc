@@ -82,5 +82,26 @@ TEST_F(AxeTest, EveryPageKindAtThreeSizesHasNoViolation) {
   }
 }
 
+// The practice question and the feedback after it, at desktop and phone sizes.
+TEST_F(AxeTest, ThePracticeQuestionAndItsFeedbackHaveNoViolation) {
+  ASSERT_TRUE(std::ifstream(kAxePath).good());
+  protocol_ = DemoWithPracticeQuestions();
+  for (auto& block : protocol_.blocks) block.feedback.min_exposure_ms = 0;
+  StartServer();
+  for (const auto& [width, height, phone] :
+       std::vector<std::tuple<int, int, bool>>{{1280, 720, false}, {390, 844, true}}) {
+    const std::string size = std::to_string(width) + "x" + std::to_string(height);
+    browser_->EmulateViewport(width, height, phone);
+    browser_->Navigate(server_->url() + "/p/" + ParticipantAt("query"));
+    ASSERT_TRUE(browser_->WaitFor("return !!document.querySelector('.practice-banner');"));
+    WaitUntilAnswerable();
+    EXPECT_EQ(Violations(), "") << size << " practice question";
+    AnswerByClicks("query");
+    ASSERT_TRUE(browser_->WaitFor(
+        "return document.getElementById('app').dataset.kind === 'practice_feedback';"));
+    EXPECT_EQ(Violations(), "") << size << " practice feedback";
+  }
+}
+
 }  // namespace
 }  // namespace scalestudy::testing

@@ -8,6 +8,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <string>
 
@@ -152,6 +153,22 @@ class BrowserTest : public ::testing::Test {
   std::unique_ptr<TestServer> server_;
   std::unique_ptr<WebDriver> browser_;
 };
+
+// Every block of the demo with a practice question (study/steps/practice_step.cc).
+inline study::Protocol DemoWithPracticeQuestions() {
+  std::ifstream in(std::string(SCALESTUDY_SOURCE_DIR) + "/study_protocols/demo_driver.json");
+  nlohmann::json j = nlohmann::json::parse(in);
+  const nlohmann::json scale = nlohmann::json::array(
+      {{{"min", 0.3}, {"max", 1}, {"text", "You said you prefer {A}."}},
+       {{"min", -0.2}, {"max", 0.2}, {"text", "You said they are about equal."}},
+       {{"min", -1}, {"max", -0.3}, {"text", "You said you prefer {B}."}}});
+  for (auto& block : j["blocks"])
+    block["practice"] = {
+        {"title", "Practice question"}, {"a", "d001"}, {"b", "d002"}, {"feedback", scale}};
+  return study::ParseProtocol(j.dump(), "practice.json",
+                              std::string(SCALESTUDY_SOURCE_DIR) + "/study_protocols")
+      .value();
+}
 
 // A step's kind, and for a query its kind of feedback: "consent", "query/scale", ...
 inline std::string Shape(const nlohmann::json& step) {

@@ -1007,22 +1007,6 @@ TEST_F(BrowserTest, ReportChartsKeepEveryLabelInside) {
 namespace scalestudy::testing {
 namespace {
 
-// Every block of the demo with a practice question (study/steps/practice_step.cc).
-study::Protocol DemoWithPracticeQuestions() {
-  std::ifstream in(std::string(SCALESTUDY_SOURCE_DIR) + "/study_protocols/demo_driver.json");
-  nlohmann::json j = nlohmann::json::parse(in);
-  const nlohmann::json scale = nlohmann::json::array(
-      {{{"min", 0.3}, {"max", 1}, {"text", "You said you prefer {A}."}},
-       {{"min", -0.2}, {"max", 0.2}, {"text", "You said they are about equal."}},
-       {{"min", -1}, {"max", -0.3}, {"text", "You said you prefer {B}."}}});
-  for (auto& block : j["blocks"])
-    block["practice"] = {
-        {"title", "Practice question"}, {"a", "d001"}, {"b", "d002"}, {"feedback", scale}};
-  return study::ParseProtocol(j.dump(), "practice.json",
-                              std::string(SCALESTUDY_SOURCE_DIR) + "/study_protocols")
-      .value();
-}
-
 // A practice question looks like a question without the block's counter; its answer is followed
 // by the protocol's words for it (sides named as the participant sees them), then Continue goes
 // to the block's first question. At desktop and phone sizes (screenshots practice_*).
