@@ -7,9 +7,10 @@ CREATE TABLE practice_answers (
   block TEXT NOT NULL,                      -- the block's id in the protocol
   trajectory_a TEXT NOT NULL,
   trajectory_b TEXT NOT NULL,
+  feedback TEXT NOT NULL CHECK (feedback IN ('scale', 'soft_choice')),  -- the block's
   response REAL NOT NULL,                   -- -1 + level * epsilon; > 0 prefers A
   level INTEGER NOT NULL,
-  feedback TEXT NOT NULL,                   -- the protocol's text the participant was shown
+  feedback_text TEXT NOT NULL,              -- the protocol's text the participant was shown
   rt_ms INTEGER,
   meta TEXT NOT NULL DEFAULT '{}',
   received_at TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))

@@ -5,9 +5,10 @@ CREATE TABLE practice_answers (
   block TEXT NOT NULL,
   trajectory_a TEXT NOT NULL,
   trajectory_b TEXT NOT NULL,
+  feedback TEXT NOT NULL CHECK (feedback IN ('scale', 'soft_choice')),
   response DOUBLE PRECISION NOT NULL,
   level BIGINT NOT NULL,
-  feedback TEXT NOT NULL,
+  feedback_text TEXT NOT NULL,
   rt_ms BIGINT,
   meta TEXT NOT NULL DEFAULT '{}',
   received_at TEXT NOT NULL DEFAULT scalestudy_now()

@@ -63,7 +63,7 @@ std::string TodayUtc() {
 // <file_prefix>codebook.md and <file_prefix>dataset_description.json.
 bool WriteExportFiles(const std::vector<store::Table>& tables, const ExportOptions& options,
                       const std::string& file_prefix) {
-  const std::string prefix = options.out_dir + "/" + file_prefix;
+  const std::string prefix = (std::filesystem::path(options.out_dir) / file_prefix).string();
   auto write = [](const std::string& path, auto&& body) {
     return WriteOutputFile("scalestudy export", path, body);
   };

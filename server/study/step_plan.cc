@@ -143,6 +143,18 @@ int ShownQuestions(const Block& block) {
   return block.queries + static_cast<int>(block.attention_checks.size());
 }
 
+std::vector<PlannedStep> BlockQuestions(const Protocol& protocol, BlockPosition at,
+                                        BlockIndex index) {
+  std::vector<PlannedStep> steps;
+  for (const StepType* type : StepTypes())
+    type->Plan({protocol, PlanPlace::kInBlock, at, index}, steps);
+  // By the queries shown before them; at equal counts, in registration order (step_type.h).
+  std::stable_sort(steps.begin(), steps.end(), [](const PlannedStep& x, const PlannedStep& y) {
+    return x.query_index.value() < y.query_index.value();
+  });
+  return steps;
+}
+
 std::vector<PlannedStep> PlanSteps(const Protocol& protocol, const std::vector<int>& block_order) {
   std::vector<PlannedStep> steps;
   auto plan = [&](PlanPlace place, BlockPosition at, BlockIndex index) {
@@ -153,13 +165,8 @@ std::vector<PlannedStep> PlanSteps(const Protocol& protocol, const std::vector<i
     const BlockPosition at(position);
     const BlockIndex index(block_order[position]);
     plan(PlanPlace::kBeforeBlock, at, index);
-    const auto questions = static_cast<std::ptrdiff_t>(steps.size());
-    plan(PlanPlace::kInBlock, at, index);
-    // By the queries shown before them; at equal counts, in registration order (step_type.h).
-    std::stable_sort(steps.begin() + questions, steps.end(),
-                     [](const PlannedStep& x, const PlannedStep& y) {
-                       return x.query_index.value() < y.query_index.value();
-                     });
+    const std::vector<PlannedStep> questions = BlockQuestions(protocol, at, index);
+    steps.insert(steps.end(), questions.begin(), questions.end());
     plan(PlanPlace::kAfterBlock, at, index);
   }
   plan(PlanPlace::kClosing, {}, {});

@@ -27,6 +27,10 @@ struct PlannedStep {
 // (both count), from 0; and how many questions the block shows.
 int ShownPosition(const Protocol& protocol, const PlannedStep& step);
 int ShownQuestions(const Block& block);
+// The block's questions in the order shown (its queries and attention checks: each kind's
+// kInBlock steps), the block at `at` of the participant's order being the protocol's `index`.
+std::vector<PlannedStep> BlockQuestions(const Protocol& protocol, BlockPosition at,
+                                        BlockIndex index);
 // The question (query or attention check) shown after `step` in its block, if any.
 std::optional<PlannedStep> NextQuestion(const Protocol& protocol, const PlannedStep& step);
 

@@ -6,11 +6,24 @@
 #include "study/token.h"
 
 namespace scalestudy::study {
+namespace {
+
+// The trajectory ids the protocol's blocks name are in `set` (study_files.h says the same with
+// the features file and the set's ids, for check-protocol and serve).
+base::Status CheckTrajectoriesOf(const Protocol& protocol, const learner::TrajectorySet& set) {
+  const auto unknown = FindUnknownTrajectory(protocol, set);
+  if (!unknown) return base::Status::Ok();
+  return base::Status::InvalidArgument(
+      unknown->field,
+      "$." + unknown->field + ": trajectory '" + unknown->id + "' is not in the trajectory set");
+}
+
+}  // namespace
 
 base::StatusOr<std::unique_ptr<StudyContext>> StudyContext::Open(Protocol protocol,
                                                                  learner::TrajectorySet set,
                                                                  StudyContextOptions options) {
-  if (base::Status s = CheckStepFragments(protocol, set); !s.ok()) return s;
+  if (base::Status s = CheckTrajectoriesOf(protocol, set); !s.ok()) return s;
   std::string set_sha256 = TrajectorySetSha256(set);
   int version = 1;
   {
@@ -41,7 +54,7 @@ base::StatusOr<std::unique_ptr<StudyContext>> StudyContext::ForVersion(
                                study_id() + "' was served with another trajectory set");
   auto protocol = StoredVersionProtocol(study_id(), version, protocol_.source_dir);
   if (!protocol.ok()) return protocol.status();
-  if (base::Status s = CheckStepFragments(*protocol, *set_); !s.ok()) return s;
+  if (base::Status s = CheckTrajectoriesOf(*protocol, *set_); !s.ok()) return s;
   std::unique_ptr<StudyContext> context(
       new StudyContext(std::move(protocol).value(), version.version, set_, set_sha256_, options_));
   auto learner = StudyLearner::Create(context->protocol_, *context->set_);

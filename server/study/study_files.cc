@@ -43,21 +43,11 @@ base::Status CheckTrajectoryIds(const Protocol& protocol, const learner::Traject
                                          ": trajectory '" + id + "' is not in " +
                                          protocol.trajectories.features + " (" + IdsOf(set) + ")");
   }
-  for (size_t b = 0; b < protocol.blocks.size(); ++b) {
-    const Block& block = protocol.blocks[b];
-    for (size_t c = 0; c < block.attention_checks.size(); ++c) {
-      const AttentionCheck& check = block.attention_checks[c];
-      for (const auto& [field, id] : {std::pair{"a", check.a}, std::pair{"b", check.b}}) {
-        if (set.IndexOf(id) >= 0) continue;
-        return base::Status::InvalidArgument(
-            "blocks[" + std::to_string(b) + "].attention_checks[" + std::to_string(c) + "]." +
-                field,
-            path + ": $.blocks[" + std::to_string(b) + "].attention_checks[" + std::to_string(c) +
-                "]." + field + ": trajectory '" + id + "' is not in " +
-                protocol.trajectories.features + " (" + IdsOf(set) + ")");
-      }
-    }
-  }
+  if (const auto unknown = FindUnknownTrajectory(protocol, set))  // the step kinds' fragments
+    return base::Status::InvalidArgument(
+        unknown->field, path + ": $." + unknown->field + ": trajectory '" + unknown->id +
+                            "' is not in " + protocol.trajectories.features + " (" + IdsOf(set) +
+                            ")");
   return base::Status::Ok();
 }
 
@@ -108,8 +98,6 @@ base::StatusOr<StudyFiles> LoadStudyFiles(const std::string& path, StudyFilesOpt
   auto set = LoadTrajectories(*protocol);
   if (!set.ok()) return base::Status::Error(path + ": " + set.status().message());
   if (base::Status s = CheckTrajectoryIds(*protocol, *set, path); !s.ok()) return s;
-  if (base::Status s = CheckStepFragments(*protocol, *set); !s.ok())
-    return base::Status::Error(path + ": " + s.message());
   if (auto learner = StudyLearner::Create(*protocol, *set); !learner.ok())
     return base::Status::Error(path + ": " + learner.status().message());
 

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "engine_harness.h"
@@ -113,10 +114,10 @@ TEST(PracticeProtocolTest, ATrajectoryOutsideTheSetIsRefusedWhenTheStudyOpens) {
   json j = DemoWithPractice();
   j["blocks"][0]["practice"]["b"] = "no_such_trajectory";
   const study::Protocol p = Parsed(j);
-  const auto status = study::CheckStepFragments(p, SetFor(p));
-  ASSERT_FALSE(status.ok());
-  EXPECT_EQ(status.field(), "blocks.scale_information.practice");
-  EXPECT_NE(status.message().find("'no_such_trajectory'"), std::string::npos);
+  const auto unknown = study::FindUnknownTrajectory(p, SetFor(p));
+  ASSERT_TRUE(unknown.has_value());
+  EXPECT_EQ(unknown->field, "blocks[0].practice.b");
+  EXPECT_EQ(unknown->id, "no_such_trajectory");
 }
 
 // A participant through the engine: the practice is shown as a query with its title, its answer
@@ -178,11 +179,11 @@ TEST(PracticeEngineTest, FeedbackInTheProtocolsWordsStoredApartNeverLearnedFrom)
       return static_cast<size_t>(std::find(table.columns.begin(), table.columns.end(), name) -
                                  table.columns.begin());
     };
-    ASSERT_LT(column("feedback"), table.columns.size());
+    ASSERT_LT(column("feedback_text"), table.columns.size());
     ASSERT_EQ(table.docs.size(), table.columns.size());  // every column in the codebook
     std::vector<std::string> texts;
     for (const auto& row : table.rows)
-      texts.push_back(std::get<std::string>(row[column("feedback")]));
+      texts.push_back(std::get<std::string>(row[column("feedback_text")]));
     std::vector<std::string> sorted_expected = expected, sorted_texts = texts;
     std::sort(sorted_expected.begin(), sorted_expected.end());
     std::sort(sorted_texts.begin(), sorted_texts.end());
@@ -190,6 +191,34 @@ TEST(PracticeEngineTest, FeedbackInTheProtocolsWordsStoredApartNeverLearnedFrom)
     EXPECT_EQ(std::get<std::string>(table.rows[0][column("trajectory_a")]).substr(0, 1), "d");
   }
   EXPECT_TRUE(exported);
+}
+
+// Before a validation block (random pairs, fixed per participant) the practice prefetches the
+// block's first question's videos; before an information-gain block, whose first pair is chosen
+// when it is shown, it has none.
+TEST(PracticeEngineTest, ThePracticePrefetchesTheBlocksFirstQuestionWhenItIsKnown) {
+  json j = DemoWithPractice();
+  j["blocks"][2]["practice"] = j["blocks"][0]["practice"];
+  EngineHarness harness(WithoutAnswerFloor(WithLightSampler(Parsed(j))), "engine_prefetch");
+  const std::string token = harness.Register();
+  json step = harness.engine().CurrentStep(token).value();
+  std::map<std::string, json> practice_of;  // block id -> the practice step
+  while (step["kind"] != "complete") {
+    if (step["kind"] == "query" && step["query"].contains("practice"))
+      practice_of[step["query"]["block"]["id"]] = step;
+    else if (step["kind"] == "query" && step["query"]["index"] == 0 &&
+             step["query"]["block"]["id"] == "validation") {
+      ASSERT_TRUE(practice_of["validation"].contains("prefetch"));
+      EXPECT_EQ(practice_of["validation"]["prefetch"][0], step["query"]["a"]["video"]);
+      EXPECT_EQ(practice_of["validation"]["prefetch"][1], step["query"]["b"]["video"]);
+    }
+    auto reply = harness.engine().SubmitStep(token, step["id"].get<std::string>(),
+                                             harness.AnswerFor(step, 0.5));
+    ASSERT_TRUE(reply.ok()) << reply.status().message();
+    step = reply->next;
+  }
+  ASSERT_EQ(practice_of.size(), 3u);
+  EXPECT_FALSE(practice_of["scale_information"].contains("prefetch"));
 }
 
 // Every kind of the vocabulary has its registered step type, once.

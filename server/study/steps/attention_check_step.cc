@@ -71,16 +71,15 @@ class AttentionCheckStep final : public StepType {
   base::Status ParseBlockFragment(const Node& fragment, Block& block) const override {
     return ParseAttentionChecks(fragment, block);
   }
-  base::Status CheckFragment(const Block& block, const learner::TrajectorySet& set) const override {
+  std::vector<std::pair<std::string, std::string>> TrajectoryIds(
+      const Block& block) const override {
+    std::vector<std::pair<std::string, std::string>> ids;
     for (size_t c = 0; c < block.attention_checks.size(); ++c) {
-      for (const std::string& id : {block.attention_checks[c].a, block.attention_checks[c].b})
-        if (set.IndexOf(id) < 0)
-          return base::Status::InvalidArgument("blocks." + block.id + ".attention_checks",
-                                               "block '" + block.id + "' attention check " +
-                                                   std::to_string(c + 1) + " names trajectory '" +
-                                                   id + "', which is not in the trajectory set");
+      const std::string at = "attention_checks[" + std::to_string(c) + "].";
+      ids.emplace_back(at + "a", block.attention_checks[c].a);
+      ids.emplace_back(at + "b", block.attention_checks[c].b);
     }
-    return base::Status::Ok();
+    return ids;
   }
 
   // Among the block's questions, each after its after_query-th query.
@@ -103,7 +102,7 @@ class AttentionCheckStep final : public StepType {
   base::StatusOr<StepPayload> Payload(const StepContext& context) const override {
     const AttentionCheck& check = CheckOf(context);
     const int a = context.study.set().IndexOf(check.a), b = context.study.set().IndexOf(check.b);
-    if (a < 0 || b < 0)  // StudyLearner::Create checked them
+    if (a < 0 || b < 0)  // FindUnknownTrajectory checked them
       return base::Status::Internal("attention check names a trajectory not in the set");
     StepPayload out;
     out.payload["query"] = QueryPayload(context.study, context.planned, a, b);

@@ -94,16 +94,11 @@ class PracticeStep final : public StepType {
     return base::Status::Ok();
   }
 
-  base::Status CheckFragment(const Block& block, const learner::TrajectorySet& set) const override {
+  std::vector<std::pair<std::string, std::string>> TrajectoryIds(
+      const Block& block) const override {
     const PracticeQuestion* practice = Of(block);
-    if (!practice) return base::Status::Ok();
-    for (const std::string& id : {practice->a, practice->b})
-      if (set.IndexOf(id) < 0)
-        return base::Status::InvalidArgument("blocks." + block.id + ".practice",
-                                             "block '" + block.id +
-                                                 "' practice names trajectory '" + id +
-                                                 "', which is not in the trajectory set");
-    return base::Status::Ok();
+    if (!practice) return {};
+    return {{"practice.a", practice->a}, {"practice.b", practice->b}};
   }
 
   // Before the block's questions, when it has one.
@@ -118,11 +113,16 @@ class PracticeStep final : public StepType {
     const PracticeQuestion& practice = OfStep(context);
     const int a = context.study.set().IndexOf(practice.a);
     const int b = context.study.set().IndexOf(practice.b);
-    if (a < 0 || b < 0)  // CheckFragment checked them
+    if (a < 0 || b < 0)  // FindUnknownTrajectory checked them
       return base::Status::Internal("practice question names a trajectory not in the set");
     StepPayload out;
     out.payload["query"] = QueryPayload(context.study, context.planned, a, b);
     out.payload["query"]["practice"] = {{"title", practice.title}};
+    // The block's first question, when its pair does not depend on answers yet to come.
+    const auto first = BlockQuestions(context.study.protocol(), context.planned.block_position,
+                                      context.planned.block_index);
+    if (!first.empty())
+      if (auto prefetch = PrefetchOf(context, first.front())) out.payload["prefetch"] = *prefetch;
     return out;
   }
 
@@ -138,6 +138,7 @@ class PracticeStep final : public StepType {
                                     block.id,
                                     practice.a,
                                     practice.b,
+                                    std::string(ToString(block.feedback.kind)),
                                     answer->value,
                                     std::int64_t{answer->level},
                                     *text,
@@ -182,9 +183,14 @@ class PracticeStep final : public StepType {
          {"block", {ValueType::kText, "", "the block's id in the protocol"}},
          {"trajectory_a", {ValueType::kText, "", "the trajectory id shown as A"}},
          {"trajectory_b", {ValueType::kText, "", "the trajectory id shown as B"}},
+         {"feedback",
+          {ValueType::kText, "", "how it was answered (the block's)", WordsOf<FeedbackKind>()}},
          {"response", {ValueType::kNumber, "", "the answer in [-1, 1]; > 0 prefers A"}},
-         {"level", {ValueType::kInteger, "", "the answer's index on the slider's grid, from 0"}},
-         {"feedback", {ValueType::kText, "", "the protocol's text shown for the answer"}},
+         {"level",
+          {ValueType::kInteger, "",
+           "the answer's index on the block's grid, from 0 at -1 (soft choice: 0 B, 1 about "
+           "equal, 2 A)"}},
+         {"feedback_text", {ValueType::kText, "", "the protocol's text shown for the answer"}},
          {"rt_ms", {ValueType::kInteger, "ms", "the page's response time"}},
          {"meta", {ValueType::kJson, "", "every measurement the page sent with the answer"}}}};
     return table;

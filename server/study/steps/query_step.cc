@@ -185,10 +185,14 @@ class QueryStep final : public StepType {
 std::optional<json> NextQuestionPrefetch(const StepContext& context) {
   const auto next = NextQuestion(context.study.protocol(), context.planned);
   if (!next) return std::nullopt;
-  const auto pair = StepTypeFor(next->kind).KnownPair(context, *next);
+  return PrefetchOf(context, *next);
+}
+
+std::optional<json> PrefetchOf(const StepContext& shown, const PlannedStep& next) {
+  const auto pair = StepTypeFor(next.kind).KnownPair(shown, next);
   if (!pair || pair->first < 0 || pair->second < 0) return std::nullopt;
-  return json{context.study.MediaUrl(pair->first, ".mp4"),
-              context.study.MediaUrl(pair->second, ".mp4")};
+  return json{shown.study.MediaUrl(pair->first, ".mp4"),
+              shown.study.MediaUrl(pair->second, ".mp4")};
 }
 
 json QueryPayload(const StudyContext& study, const PlannedStep& planned, int a, int b) {

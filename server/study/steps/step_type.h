@@ -1,5 +1,5 @@
 // A kind of step (StepKind, vocabulary/vocabulary.h) as one object that owns all of its parts:
-// its protocol fragment (ParseBlockFragment, CheckFragment), where its steps go in a
+// its protocol fragment (ParseBlockFragment, TrajectoryIds), where its steps go in a
 // participant's plan (Plan), what the page is given when it is shown (Payload), what an answer
 // to it does and stores (Accept), and its exported table (table). The protocol parser, the
 // planner, the engine and the export iterate over the registration table (StepTypes(),
@@ -110,16 +110,17 @@ class StepType {
 
   // The key of the kind's fragment in a protocol block ("attention_checks", "practice"); null:
   // none. ParseBlockFragment reads it (called only when the block has the key) with errors that
-  // name its JSON path (protocol_node.h); CheckFragment checks it against the trajectory set
-  // (kInvalidArgument naming the field).
+  // name its JSON path (protocol_node.h). TrajectoryIds: the trajectory ids it names, each with
+  // its JSON path below the block ("attention_checks[0].a"), checked against the set when a study
+  // opens (FindUnknownTrajectory).
   virtual const char* block_key() const { return nullptr; }
   virtual base::Status ParseBlockFragment(const protocol_parsing::Node& /*fragment*/,
                                           Block& /*block*/) const {
     return base::Status::Ok();
   }
-  virtual base::Status CheckFragment(const Block& /*block*/,
-                                     const learner::TrajectorySet& /*set*/) const {
-    return base::Status::Ok();
+  virtual std::vector<std::pair<std::string, std::string>> TrajectoryIds(
+      const Block& /*block*/) const {
+    return {};
   }
 
   // Appends the kind's steps at `context`'s place of the plan.
@@ -169,9 +170,13 @@ class StepType {
 std::span<const StepType* const> StepTypes();
 // The step type of `kind`; every StepKind has one.
 const StepType& StepTypeFor(StepKind kind);
-// Every block's fragments checked against the trajectory set (StepType::CheckFragment), when a
-// study is opened with its set.
-base::Status CheckStepFragments(const Protocol& protocol, const learner::TrajectorySet& set);
+// The first trajectory id a block's fragment names (StepType::TrajectoryIds) that `set` does not
+// hold: its JSON path in the protocol ("blocks[1].practice.b") and the id.
+struct UnknownTrajectory {
+  std::string field, id;
+};
+std::optional<UnknownTrajectory> FindUnknownTrajectory(const Protocol& protocol,
+                                                       const learner::TrajectorySet& set);
 // The kinds' own tables (StepType::table), in registration order: what the export and the
 // copy of a study carry beside the store's tables.
 std::vector<const store::StepTable*> StepTables();

@@ -27,11 +27,14 @@ const StepType& StepTypeFor(StepKind kind) {
   std::abort();  // a StepKind without a step type is a bug (a test checks every word has one)
 }
 
-base::Status CheckStepFragments(const Protocol& protocol, const learner::TrajectorySet& set) {
-  for (const Block& block : protocol.blocks)
+std::optional<UnknownTrajectory> FindUnknownTrajectory(const Protocol& protocol,
+                                                       const learner::TrajectorySet& set) {
+  for (size_t b = 0; b < protocol.blocks.size(); ++b)
     for (const StepType* type : Registered())
-      if (base::Status s = type->CheckFragment(block, set); !s.ok()) return s;
-  return base::Status::Ok();
+      for (const auto& [path, id] : type->TrajectoryIds(protocol.blocks[b]))
+        if (set.IndexOf(id) < 0)
+          return UnknownTrajectory{"blocks[" + std::to_string(b) + "]." + path, id};
+  return std::nullopt;
 }
 
 std::vector<const store::StepTable*> StepTables() {

@@ -34,6 +34,10 @@ std::optional<nlohmann::json> NextQuestionPrefetch(const StepContext& context);
 // the next question. Nothing is stored; the page shows the question again.
 base::Status CheckAnswerNotTooSoon(const AnswerContext& context);
 
+// The videos of the question `next` (its kind's KnownPair), if they are known while the step of
+// `shown` is on screen: [a.mp4, b.mp4].
+std::optional<nlohmann::json> PrefetchOf(const StepContext& shown, const PlannedStep& next);
+
 // The form fields as the pages are given them (form and survey steps).
 nlohmann::json FieldsJson(const std::vector<FormField>& fields);
 
