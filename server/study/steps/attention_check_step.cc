@@ -111,9 +111,7 @@ class AttentionCheckStep final : public StepType {
   }
 
   base::StatusOr<StepWrite> Accept(const AnswerContext& context, const json& body) const override {
-    if (base::Status s = CheckAnswerNotTooSoon(context); !s.ok()) return s;
-    const Block& block = context.study.protocol().blocks[context.planned.block_index.at()];
-    auto answer = ParseQueryResponse(body, block.feedback);
+    auto answer = ParseBlockAnswer(context, body);
     if (!answer.ok()) return answer.status();
     const AttentionCheck& check = CheckOf(context);
     const store::AttentionCheckRow row{context.planned.block_position.value(),

@@ -127,10 +127,9 @@ class PracticeStep final : public StepType {
   }
 
   base::StatusOr<StepWrite> Accept(const AnswerContext& context, const json& body) const override {
-    if (base::Status s = CheckAnswerNotTooSoon(context); !s.ok()) return s;
-    const Block& block = context.study.protocol().blocks[context.planned.block_index.at()];
-    auto answer = ParseQueryResponse(body, block.feedback);
+    auto answer = ParseBlockAnswer(context, body);
     if (!answer.ok()) return answer.status();
+    const Block& block = context.study.protocol().blocks[context.planned.block_index.at()];
     const PracticeQuestion& practice = OfStep(context);
     const std::string* text = FeedbackFor(practice, answer->value);
     if (!text) return base::Status::Internal("practice question without a text for the answer");

@@ -66,6 +66,12 @@ base::Status CheckAnswerNotTooSoon(const AnswerContext& context) {
                       "answer again");
 }
 
+base::StatusOr<QueryResponse> ParseBlockAnswer(const AnswerContext& context, const json& body) {
+  if (base::Status s = CheckAnswerNotTooSoon(context); !s.ok()) return s;
+  return ParseQueryResponse(
+      body, context.study.protocol().blocks[context.planned.block_index.at()].feedback);
+}
+
 namespace {
 
 class QueryStep final : public StepType {
@@ -118,11 +124,10 @@ class QueryStep final : public StepType {
   }
 
   base::StatusOr<StepWrite> Accept(const AnswerContext& context, const json& body) const override {
-    if (base::Status s = CheckAnswerNotTooSoon(context); !s.ok()) return s;
+    auto answer = ParseBlockAnswer(context, body);
     const StudyContext& study = context.study;
     const PlannedStep& planned = context.planned;
     const Block& block = study.protocol().blocks[planned.block_index.at()];
-    auto answer = ParseQueryResponse(body, block.feedback);
     if (!answer.ok()) return answer.status();
     StepWrite out;
     std::optional<store::PosteriorSnapshotRow> snapshot;

@@ -3,6 +3,7 @@
 #ifndef SERVER_STUDY_STEPS_STEP_TYPES_H_
 #define SERVER_STUDY_STEPS_STEP_TYPES_H_
 
+#include "study/responses.h"
 #include "study/steps/step_type.h"
 
 namespace scalestudy::study {
@@ -33,6 +34,11 @@ std::optional<nlohmann::json> NextQuestionPrefetch(const StepContext& context);
 // min_answer_ms after the step was served, by the server's clock: a double click that reached
 // the next question. Nothing is stored; the page shows the question again.
 base::Status CheckAnswerNotTooSoon(const AnswerContext& context);
+
+// An answer to a question of a block (query, attention check, practice): not too soon
+// (CheckAnswerNotTooSoon), then `body` read with the block's feedback (ParseQueryResponse).
+base::StatusOr<QueryResponse> ParseBlockAnswer(const AnswerContext& context,
+                                               const nlohmann::json& body);
 
 // The videos of the question `next` (its kind's KnownPair), if they are known while the step of
 // `shown` is on screen: [a.mp4, b.mp4].
