@@ -104,45 +104,6 @@ std::vector<int> BlockOrder(const Protocol& protocol, long long slot) {
   return OrderOf(protocol, BlocksOf(protocol, ConditionOfSlot(protocol, slot)), slot / conditions);
 }
 
-int ShownPosition(const Protocol& protocol, const PlannedStep& step) {
-  const Block& block = protocol.blocks[step.block_index.at()];
-  const int queries_before = step.query_index.value();
-  int position = queries_before;
-  for (int c = 0; c < static_cast<int>(block.attention_checks.size()); ++c) {
-    const int after = block.attention_checks[c].after_query;
-    const bool before =
-        step.kind == StepKind::kAttentionCheck
-            ? after < queries_before || (after == queries_before && c < step.check_index)
-            : after <= queries_before;
-    position += before;
-  }
-  return position;
-}
-
-std::optional<PlannedStep> NextQuestion(const Protocol& protocol, const PlannedStep& step) {
-  const Block& block = protocol.blocks[step.block_index.at()];
-  // A check placed after `queries` queries, later in the protocol's list than `after_check`.
-  auto check_after = [&](int queries, int after_check) -> std::optional<PlannedStep> {
-    for (int c = after_check + 1; c < static_cast<int>(block.attention_checks.size()); ++c)
-      if (block.attention_checks[c].after_query == queries)
-        return PlannedStep{StepKind::kAttentionCheck, step.block_position, step.block_index,
-                           QueryIndex(queries), c};
-    return std::nullopt;
-  };
-  const int queries_before = step.query_index.value() + (step.kind != StepKind::kAttentionCheck);
-  if (auto check = check_after(queries_before,
-                               step.kind == StepKind::kAttentionCheck ? step.check_index : -1))
-    return check;
-  if (queries_before < block.queries)
-    return PlannedStep{StepKind::kQuery, step.block_position, step.block_index,
-                       QueryIndex(queries_before)};
-  return std::nullopt;
-}
-
-int ShownQuestions(const Block& block) {
-  return block.queries + static_cast<int>(block.attention_checks.size());
-}
-
 std::vector<PlannedStep> BlockQuestions(const Protocol& protocol, BlockPosition at,
                                         BlockIndex index) {
   std::vector<PlannedStep> steps;
@@ -153,6 +114,43 @@ std::vector<PlannedStep> BlockQuestions(const Protocol& protocol, BlockPosition 
     return x.query_index.value() < y.query_index.value();
   });
   return steps;
+}
+
+namespace {
+
+// Whether `x` and `y` are the same question of a block.
+bool SameQuestion(const PlannedStep& x, const PlannedStep& y) {
+  return x.kind == y.kind && x.query_index.value() == y.query_index.value() &&
+         x.check_index == y.check_index;
+}
+
+// Where `step` is in `questions` (BlockQuestions of its block); the size when absent.
+size_t PositionIn(const std::vector<PlannedStep>& questions, const PlannedStep& step) {
+  return static_cast<size_t>(
+      std::find_if(questions.begin(), questions.end(),
+                   [&](const PlannedStep& q) { return SameQuestion(q, step); }) -
+      questions.begin());
+}
+
+}  // namespace
+
+int ShownPosition(const Protocol& protocol, const PlannedStep& step) {
+  const std::vector<PlannedStep> questions =
+      BlockQuestions(protocol, step.block_position, step.block_index);
+  const size_t position = PositionIn(questions, step);
+  return position < questions.size() ? static_cast<int>(position) : 0;
+}
+
+int ShownQuestions(const Protocol& protocol, BlockIndex block) {
+  return static_cast<int>(BlockQuestions(protocol, BlockPosition(0), block).size());
+}
+
+std::optional<PlannedStep> NextQuestion(const Protocol& protocol, const PlannedStep& step) {
+  const std::vector<PlannedStep> questions =
+      BlockQuestions(protocol, step.block_position, step.block_index);
+  const size_t next = PositionIn(questions, step) + 1;
+  if (next >= questions.size()) return std::nullopt;
+  return questions[next];
 }
 
 std::vector<PlannedStep> PlanSteps(const Protocol& protocol, const std::vector<int>& block_order) {

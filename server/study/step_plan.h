@@ -23,15 +23,15 @@ struct PlannedStep {
   int check_index = -1;  // attention checks: the index in the block's attention_checks
 };
 
-// Where a query or attention check is among its block's questions as the participant sees them
-// (both count), from 0; and how many questions the block shows.
-int ShownPosition(const Protocol& protocol, const PlannedStep& step);
-int ShownQuestions(const Block& block);
 // The block's questions in the order shown (its queries and attention checks: each kind's
 // kInBlock steps), the block at `at` of the participant's order being the protocol's `index`.
 std::vector<PlannedStep> BlockQuestions(const Protocol& protocol, BlockPosition at,
                                         BlockIndex index);
-// The question (query or attention check) shown after `step` in its block, if any.
+// Where the question `step` is among its block's questions (BlockQuestions), from 0 (a step shown
+// before them, a practice question: 0); how many questions the block shows; and the question
+// shown after `step` in its block, if any.
+int ShownPosition(const Protocol& protocol, const PlannedStep& step);
+int ShownQuestions(const Protocol& protocol, BlockIndex block);
 std::optional<PlannedStep> NextQuestion(const Protocol& protocol, const PlannedStep& step);
 
 // Counterbalancing. Participants get successive slots 0, 1, 2, ... at registration. Slot s is in

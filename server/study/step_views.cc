@@ -49,8 +49,9 @@ nlohmann::json StepJson(const StudyContext& study, const Session& session, int i
 }
 
 nlohmann::json TimedOutStepJson(const StudyContext& study, const Session& session) {
+  const std::string end(ToString(session.plan.back().kind));  // the plan's last step is its end
   return {{"id", "timed_out"},
-          {"kind", std::string(ToString(StepKind::kComplete))},
+          {"kind", end},
           {"index", session.current_index()},
           {"total", static_cast<int>(session.plan.size())},
           {"withdrawal", study.protocol().allow_withdrawal},
@@ -58,7 +59,7 @@ nlohmann::json TimedOutStepJson(const StudyContext& study, const Session& sessio
            {{"title", study.protocol().title},
             {"language", study.protocol().language},
             {"dir", TextDirection(study.protocol().language)}}},
-          {"complete", {{"declined", false}, {"timed_out", true}}}};
+          {end, {{"declined", false}, {"timed_out", true}}}};
 }
 
 }  // namespace scalestudy::study

@@ -107,7 +107,7 @@ TEST(PracticeProtocolTest, ThePracticeComesBeforeItsBlock) {
   EXPECT_EQ(std::count_if(steps.begin(), steps.end(),
                           [&](const study::PlannedStep& s) { return s.kind == practice; }),
             2);
-  EXPECT_EQ(study::ShownQuestions(p.blocks[0]), 5);  // not one of the block's questions
+  EXPECT_EQ(study::ShownQuestions(p, study::BlockIndex(0)), 5);  // not one of the block's questions
 }
 
 TEST(PracticeProtocolTest, ATrajectoryOutsideTheSetIsRefusedWhenTheStudyOpens) {

@@ -154,7 +154,7 @@ TEST(StepPlanTest, AttentionChecksTakeTheirPlaceAmongTheBlocksQuestions) {
   const auto q = StepKind::kQuery, c = StepKind::kAttentionCheck;
   EXPECT_EQ(block0, (std::vector<std::pair<StepKind, int>>{
                         {q, 0}, {c, 1}, {c, 2}, {q, 3}, {q, 4}, {q, 5}, {q, 6}, {c, 7}}));
-  EXPECT_EQ(ShownQuestions(block), 8);
+  EXPECT_EQ(ShownQuestions(p, BlockIndex(0)), 8);
   // The checks' order within one place is the protocol's.
   EXPECT_EQ(steps[4].check_index, 0);
   EXPECT_EQ(steps[5].check_index, 2);
