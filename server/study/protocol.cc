@@ -28,42 +28,6 @@ std::string Resolve(const std::string& base_dir, const std::string& path) {
   return (std::filesystem::path(base_dir) / path).lexically_normal().string();
 }
 
-Status ParseFields(const Node& list, std::vector<FormField>& out) {
-  SCALESTUDY_RETURN_IF_ERROR(list.ExpectArray());
-  std::set<std::string> ids;
-  for (size_t i = 0; i < list.value().size(); ++i) {
-    const Node f = list.At(i);
-    SCALESTUDY_RETURN_IF_ERROR(f.ExpectObject());
-    SCALESTUDY_RETURN_IF_ERROR(
-        f.OnlyKeys({"id", "label", "type", "required", "options", "max_length", "min", "max"}));
-    FormField field;
-    SCALESTUDY_RETURN_IF_ERROR(f.Read(field.id, "id", true));
-    SCALESTUDY_RETURN_IF_ERROR(f.ReadText(field.label, "label", true));
-    SCALESTUDY_RETURN_IF_ERROR(f.ReadWord(field.type, "type", true, ParseFormFieldType));
-    SCALESTUDY_RETURN_IF_ERROR(f.Read(field.required, "required"));
-    if (!ids.insert(field.id).second) return f["id"].Error("duplicate field id '" + field.id + "'");
-    switch (field.type) {
-      case FormFieldType::kChoice:
-      case FormFieldType::kLikert:
-        SCALESTUDY_RETURN_IF_ERROR(f.ReadTexts(field.options, "options", true));
-        if (field.options.size() < 2) return f["options"].Error("needs at least 2 options");
-        break;
-      case FormFieldType::kText:
-        SCALESTUDY_RETURN_IF_ERROR(f.Read(field.max_length, "max_length", false));
-        if (field.max_length < 1 || field.max_length > 10000)
-          return f.Error("max_length must be in [1, 10000]");
-        break;
-      case FormFieldType::kNumber:
-        SCALESTUDY_RETURN_IF_ERROR(f.Read(field.min, "min", true));
-        SCALESTUDY_RETURN_IF_ERROR(f.Read(field.max, "max", true));
-        if (!(field.min < field.max)) return f.Error("min must be less than max");
-        break;
-    }
-    out.push_back(std::move(field));
-  }
-  return Status::Ok();
-}
-
 // The default text `key` of the protocol's language (message_catalog.h).
 std::string DefaultText(const std::string& language, const char* key) {
   return CatalogText(language, key).get<std::string>();
@@ -208,35 +172,6 @@ Status ParseModel(const Node& m, Protocol& p) {
   if (p.model.alpha_prior != "uniform")
     return m["alpha_prior"].Error("only 'uniform' is available");
   if (auto s = p.model.sampler.Validate(); !s.ok()) return m.Error(s.message());
-  return Status::Ok();
-}
-
-Status ParseConsent(const Node& consent, Protocol& p) {
-  SCALESTUDY_RETURN_IF_ERROR(consent.ExpectObject());
-  SCALESTUDY_RETURN_IF_ERROR(consent.OnlyKeys({"version", "text"}));
-  SCALESTUDY_RETURN_IF_ERROR(consent.Read(p.consent.version, "version", true));
-  return consent.ReadText(p.consent.text, "text", true);
-}
-
-Status ParseQuiz(const Node& quiz, Protocol& p) {
-  SCALESTUDY_RETURN_IF_ERROR(quiz.ExpectArray());
-  std::set<std::string> ids;
-  for (size_t i = 0; i < quiz.value().size(); ++i) {
-    const Node q = quiz.At(i);
-    SCALESTUDY_RETURN_IF_ERROR(q.ExpectObject());
-    SCALESTUDY_RETURN_IF_ERROR(q.OnlyKeys({"id", "question", "options", "correct", "explanation"}));
-    QuizQuestion question;
-    SCALESTUDY_RETURN_IF_ERROR(q.Read(question.id, "id", true));
-    SCALESTUDY_RETURN_IF_ERROR(q.ReadText(question.question, "question", true));
-    SCALESTUDY_RETURN_IF_ERROR(q.ReadTexts(question.options, "options", true));
-    SCALESTUDY_RETURN_IF_ERROR(q.ReadText(question.explanation, "explanation", false));
-    SCALESTUDY_RETURN_IF_ERROR(q.Read(question.correct, "correct", true));
-    if (question.options.size() < 2) return q["options"].Error("needs at least 2 options");
-    if (question.correct < 0 || question.correct >= static_cast<int>(question.options.size()))
-      return q["correct"].Error("must be the index (from 0) of one of the options");
-    if (!ids.insert(question.id).second) return q["id"].Error("duplicate question id");
-    p.quiz.push_back(std::move(question));
-  }
   return Status::Ok();
 }
 
@@ -423,33 +358,6 @@ Status ParseSeed(const Node& seed, Protocol& p) {
   return Status::Ok();
 }
 
-Status ParseRating(const Node& r, Protocol& p) {
-  SCALESTUDY_RETURN_IF_ERROR(r.ExpectObject());
-  SCALESTUDY_RETURN_IF_ERROR(r.OnlyKeys({"statement", "explanation", "labels"}));
-  SCALESTUDY_RETURN_IF_ERROR(r.ReadText(p.rating.statement, "statement", false));
-  SCALESTUDY_RETURN_IF_ERROR(r.ReadText(p.rating.explanation, "explanation", false));
-  SCALESTUDY_RETURN_IF_ERROR(r.ReadTexts(p.rating.labels, "labels", false));
-  if (p.rating.labels.size() != 5) return r.Error("labels: a 5-point Likert scale needs 5 labels");
-  return Status::Ok();
-}
-
-// {"code", "redirect_url"}: the code required, the redirect https:// when given.
-Status ParseExitCode(const Node& c, ExitCode& out, std::initializer_list<const char*> keys) {
-  SCALESTUDY_RETURN_IF_ERROR(c.ExpectObject());
-  SCALESTUDY_RETURN_IF_ERROR(c.OnlyKeys(keys));
-  SCALESTUDY_RETURN_IF_ERROR(c.Read(out.code, "code", true));
-  SCALESTUDY_RETURN_IF_ERROR(c.Read(out.redirect_url_template, "redirect_url", false));
-  if (!out.redirect_url_template.empty() && out.redirect_url_template.rfind("https://", 0) != 0)
-    return c["redirect_url"].Error("must start with https://");
-  return Status::Ok();
-}
-
-Status ParseCompletion(const Node& c, Protocol& p) {
-  SCALESTUDY_RETURN_IF_ERROR(ParseExitCode(c, p.completion, {"code", "redirect_url", "declined"}));
-  if (!c.Has("declined")) return Status::Ok();
-  return ParseExitCode(c["declined"], p.completion.declined.emplace(), {"code", "redirect_url"});
-}
-
 Status ParseParticipants(const Node& pp, Protocol& p) {
   SCALESTUDY_RETURN_IF_ERROR(pp.ExpectObject());
   SCALESTUDY_RETURN_IF_ERROR(pp.OnlyKeys({"cap", "open", "store_recruitment_ids",
@@ -475,7 +383,8 @@ Status ParseParticipants(const Node& pp, Protocol& p) {
 }
 
 // "language": a language of the pages' catalogs; the texts the protocol leaves out default to
-// that language's (the rating's here, the feedback labels with their block).
+// that language's (the step kinds' here: StepType::ApplyDefaults; the feedback labels with their
+// block).
 Status ParseLanguage(const Node& root, Protocol& p) {
   SCALESTUDY_RETURN_IF_ERROR(root.Read(p.language, "language", false));
   if (!HasCatalog(p.language)) {
@@ -485,10 +394,7 @@ Status ParseLanguage(const Node& root, Protocol& p) {
     return root["language"].Error("unknown language '" + p.language + "' (the pages speak " +
                                   known + "; web/i18n/ has a file per language)");
   }
-  p.rating.statement = DefaultText(p.language, "protocol.rating_statement");
-  p.rating.explanation = DefaultText(p.language, "protocol.rating_explanation");
-  p.rating.labels =
-      CatalogText(p.language, "protocol.rating_labels").get<std::vector<std::string>>();
+  for (const StepType* type : StepTypes()) type->ApplyDefaults(p);
   return Status::Ok();
 }
 
@@ -502,18 +408,17 @@ Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
     std::function<Status(const Node&)> parse;
     bool even_if_absent = false;  // checks what other keys gave (min_answer_ms's default)
   };
-  const Key keys[] = {
+  std::vector<Key> keys = {
       {"language", nullptr, [&](const Node&) { return ParseLanguage(root, p); }, true},
       {"study", "{\"id\", \"title\"}", [&](const Node& n) { return ParseStudy(n, p); }},
       {"trajectories", "", [&](const Node& n) { return ParseTrajectories(n, p, base_dir); }},
       {"model", nullptr, [&](const Node& n) { return ParseModel(n, p); }},
-      {"consent", "{\"version\", \"text\"}", [&](const Node& n) { return ParseConsent(n, p); }},
-      {"instructions", "a string",
-       [&](const Node&) { return root.ReadText(p.instructions, "instructions", true); }},
-      {"quiz", nullptr, [&](const Node& n) { return ParseQuiz(n, p); }},
-      {"preference_form", nullptr,
-       [&](const Node& n) { return ParseFields(n, p.preference_form); }},
-      {"post_survey", nullptr, [&](const Node& n) { return ParseFields(n, p.post_survey); }},
+  };
+  for (const StepType* type : StepTypes())  // the step kinds' sections (step_type.h)
+    if (const std::optional<ProtocolSection> section = type->section())
+      keys.push_back({section->key, section->required,
+                      [&p, type](const Node& n) { return type->ParseSection(n, p); }});
+  const Key rest[] = {
       {"blocks", "the query blocks", [&](const Node& n) { return ParseBlocks(n, p); }},
       {"block_order", nullptr, [&](const Node&) { return ParseBlockOrder(root, p); }},
       {"blocks", nullptr, [&](const Node& n) { return ResolvePriors(n, p); }},
@@ -522,17 +427,17 @@ Status ParseRoot(const Node& root, Protocol& p, const std::string& base_dir) {
        [&](const Node&) { return root.Read(p.require_videos_watched, "require_videos_watched"); }},
       {"min_answer_ms", nullptr, [&](const Node&) { return ParseMinAnswerMs(root, p); }, true},
       {"seed", nullptr, [&](const Node& n) { return ParseSeed(n, p); }},
-      {"rating", nullptr, [&](const Node& n) { return ParseRating(n, p); }},
-      {"completion", "{\"code\"}", [&](const Node& n) { return ParseCompletion(n, p); }},
       {"participants", nullptr, [&](const Node& n) { return ParseParticipants(n, p); }},
       {"analysis", nullptr,
        [&](const Node& n) { return ParseAnalysisPlan(n, p, p.analysis.emplace()); }},
   };
-  SCALESTUDY_RETURN_IF_ERROR(
-      root.OnlyKeys({"language", "study", "trajectories", "model", "consent", "instructions",
-                     "quiz", "preference_form", "blocks", "conditions", "block_order",
-                     "require_videos_watched", "min_answer_ms", "seed", "rating", "post_survey",
-                     "completion", "participants", "analysis"}));
+  keys.insert(keys.end(), std::begin(rest), std::end(rest));
+  std::vector<const char*> names;
+  for (const Key& key : keys)
+    if (std::none_of(names.begin(), names.end(),
+                     [&](const char* name) { return std::string_view(name) == key.name; }))
+      names.push_back(key.name);
+  SCALESTUDY_RETURN_IF_ERROR(root.OnlyKeys(names));
   for (const Key& key : keys) {
     if (!root.Has(key.name) && !key.even_if_absent) {
       if (key.required == nullptr) continue;

@@ -232,5 +232,34 @@ TEST(StepRegistryTest, EveryKindIsRegisteredOnce) {
   EXPECT_EQ(study::StepTypes().size(), study::WordsOf<study::StepKind>().size());
 }
 
+// A kind's top-level protocol section is read by the kind (StepType::ParseSection): a wrong
+// value is refused at the section's path, a missing required one names its key, and the parser
+// knows every kind's key.
+TEST(StepRegistryTest, EachKindReadsItsOwnProtocolSection) {
+  int sections = 0;
+  for (const study::StepType* type : study::StepTypes()) {
+    const auto section = type->section();
+    if (!section) continue;
+    ++sections;
+    const std::string key = section->key;
+    json wrong = Demo();
+    wrong[key] = 12345;  // no section is a number
+    auto parsed = study::ParseProtocol(wrong.dump(), "p.json", "");
+    ASSERT_FALSE(parsed.ok()) << key;
+    EXPECT_NE(parsed.status().message().find("$." + key + ": expected"), std::string::npos)
+        << parsed.status().message();
+    json absent = Demo();
+    absent.erase(key);
+    parsed = study::ParseProtocol(absent.dump(), "p.json", "");
+    EXPECT_EQ(parsed.ok(), section->required == nullptr) << key;
+    if (section->required) {
+      EXPECT_NE(parsed.status().message().find("missing required field '" + key + "'"),
+                std::string::npos)
+          << parsed.status().message();
+    }
+  }
+  EXPECT_EQ(sections, 7);  // consent, instructions, quiz, preference form, rating, survey, end
+}
+
 }  // namespace
 }  // namespace scalestudy::testing

@@ -2,12 +2,25 @@
 // protocol's screen-out code and redirect, or only a thank-you). Nothing can be submitted to it.
 #include <map>
 
+#include "study/protocol_node.h"
 #include "study/steps/step_types.h"
 
 namespace scalestudy::study {
 namespace {
 
 using nlohmann::json;
+using protocol_parsing::Node;
+
+// {"code", "redirect_url"}: the code required, the redirect https:// when given.
+base::Status ParseExitCode(const Node& c, ExitCode& out, std::initializer_list<const char*> keys) {
+  SCALESTUDY_RETURN_IF_ERROR(c.ExpectObject());
+  SCALESTUDY_RETURN_IF_ERROR(c.OnlyKeys(keys));
+  SCALESTUDY_RETURN_IF_ERROR(c.Read(out.code, "code", true));
+  SCALESTUDY_RETURN_IF_ERROR(c.Read(out.redirect_url_template, "redirect_url", false));
+  if (!out.redirect_url_template.empty() && out.redirect_url_template.rfind("https://", 0) != 0)
+    return c["redirect_url"].Error("must start with https://");
+  return base::Status::Ok();
+}
 
 std::string Substitute(std::string text, const std::map<std::string, std::string>& values) {
   for (const auto& [key, value] : values) {
@@ -22,6 +35,17 @@ std::string Substitute(std::string text, const std::map<std::string, std::string
 class CompleteStep final : public StepType {
  public:
   StepKind kind() const override { return StepKind::kComplete; }
+
+  // "completion": {"code", "redirect_url", "declined": {"code", "redirect_url"}}, required.
+  std::optional<ProtocolSection> section() const override {
+    return ProtocolSection{"completion", "{\"code\"}"};
+  }
+  base::Status ParseSection(const Node& c, Protocol& protocol) const override {
+    Completion& completion = protocol.completion;
+    SCALESTUDY_RETURN_IF_ERROR(ParseExitCode(c, completion, {"code", "redirect_url", "declined"}));
+    if (!c.Has("declined")) return base::Status::Ok();
+    return ParseExitCode(c["declined"], completion.declined.emplace(), {"code", "redirect_url"});
+  }
   // Last: the plan's last step is its end (the engine completes a participant there).
   void Plan(const PlanContext& at, std::vector<PlannedStep>& steps) const override {
     if (at.place == PlanPlace::kClosing) steps.push_back({kind()});

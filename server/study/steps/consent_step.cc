@@ -1,5 +1,6 @@
 // Consent: the protocol's text and version; "I agree" continues, "I do not agree" ends the
 // study (the participant's status becomes "returned").
+#include "study/protocol_node.h"
 #include "study/responses.h"
 #include "study/steps/step_types.h"
 
@@ -9,6 +10,18 @@ namespace {
 class ConsentStep final : public StepType {
  public:
   StepKind kind() const override { return StepKind::kConsent; }
+
+  // "consent": {"version", "text"}, required.
+  std::optional<ProtocolSection> section() const override {
+    return ProtocolSection{"consent", "{\"version\", \"text\"}"};
+  }
+  base::Status ParseSection(const protocol_parsing::Node& consent,
+                            Protocol& protocol) const override {
+    SCALESTUDY_RETURN_IF_ERROR(consent.ExpectObject());
+    SCALESTUDY_RETURN_IF_ERROR(consent.OnlyKeys({"version", "text"}));
+    SCALESTUDY_RETURN_IF_ERROR(consent.Read(protocol.consent.version, "version", true));
+    return consent.ReadText(protocol.consent.text, "text", true);
+  }
 
   void Plan(const PlanContext& at, std::vector<PlannedStep>& steps) const override {
     if (at.place == PlanPlace::kOpening) steps.push_back({kind()});

@@ -1,6 +1,9 @@
 // The preference form (before the queries) and the post-survey (after them): the protocol's
 // fields (the post-survey's questions as the participant's condition words them); a response is
 // checked field by field and stored as sent (surveys).
+#include <set>
+
+#include "study/protocol_node.h"
 #include "study/responses.h"
 #include "study/steps/step_types.h"
 
@@ -8,16 +11,62 @@ namespace scalestudy::study {
 namespace {
 
 using nlohmann::json;
+using protocol_parsing::Node;
+
+// [{"id", "label", "type", "required", and the type's "options" | "max_length" | "min", "max"}]
+base::Status ParseFields(const Node& list, std::vector<FormField>& out) {
+  SCALESTUDY_RETURN_IF_ERROR(list.ExpectArray());
+  std::set<std::string> ids;
+  for (size_t i = 0; i < list.value().size(); ++i) {
+    const Node f = list.At(i);
+    SCALESTUDY_RETURN_IF_ERROR(f.ExpectObject());
+    SCALESTUDY_RETURN_IF_ERROR(
+        f.OnlyKeys({"id", "label", "type", "required", "options", "max_length", "min", "max"}));
+    FormField field;
+    SCALESTUDY_RETURN_IF_ERROR(f.Read(field.id, "id", true));
+    SCALESTUDY_RETURN_IF_ERROR(f.ReadText(field.label, "label", true));
+    SCALESTUDY_RETURN_IF_ERROR(f.ReadWord(field.type, "type", true, ParseFormFieldType));
+    SCALESTUDY_RETURN_IF_ERROR(f.Read(field.required, "required"));
+    if (!ids.insert(field.id).second) return f["id"].Error("duplicate field id '" + field.id + "'");
+    switch (field.type) {
+      case FormFieldType::kChoice:
+      case FormFieldType::kLikert:
+        SCALESTUDY_RETURN_IF_ERROR(f.ReadTexts(field.options, "options", true));
+        if (field.options.size() < 2) return f["options"].Error("needs at least 2 options");
+        break;
+      case FormFieldType::kText:
+        SCALESTUDY_RETURN_IF_ERROR(f.Read(field.max_length, "max_length", false));
+        if (field.max_length < 1 || field.max_length > 10000)
+          return f.Error("max_length must be in [1, 10000]");
+        break;
+      case FormFieldType::kNumber:
+        SCALESTUDY_RETURN_IF_ERROR(f.Read(field.min, "min", true));
+        SCALESTUDY_RETURN_IF_ERROR(f.Read(field.max, "max", true));
+        if (!(field.min < field.max)) return f.Error("min must be less than max");
+        break;
+    }
+    out.push_back(std::move(field));
+  }
+  return base::Status::Ok();
+}
 
 class FormStep final : public StepType {
  public:
   // The fields of the protocol that a participant (of a condition, or none) is given, shown
   // under `kind`'s name.
   using Fields = std::vector<FormField> (*)(const Protocol&, const std::optional<std::string>&);
-  FormStep(StepKind kind, Fields fields, PlanPlace place)
-      : kind_(kind), fields_(fields), place_(place) {}
+  // `key`: the protocol's section of fields, read into `stored`.
+  FormStep(StepKind kind, const char* key, std::vector<FormField> Protocol::*stored, Fields fields,
+           PlanPlace place)
+      : kind_(kind), key_(key), stored_(stored), fields_(fields), place_(place) {}
 
   StepKind kind() const override { return kind_; }
+
+  // Optional: no fields, no step.
+  std::optional<ProtocolSection> section() const override { return ProtocolSection{key_}; }
+  base::Status ParseSection(const Node& fields, Protocol& protocol) const override {
+    return ParseFields(fields, protocol.*stored_);
+  }
 
   // Once, at its place, when the protocol has fields for it.
   void Plan(const PlanContext& at, std::vector<PlannedStep>& steps) const override {
@@ -45,6 +94,8 @@ class FormStep final : public StepType {
 
  private:
   StepKind kind_;
+  const char* key_;
+  std::vector<FormField> Protocol::*stored_;
   Fields fields_;
   PlanPlace place_;
 };
@@ -80,14 +131,15 @@ json FieldsJson(const std::vector<FormField>& fields) {
 
 const StepType& FormStepType() {
   static const FormStep type(
-      StepKind::kForm,
+      StepKind::kForm, "preference_form", &Protocol::preference_form,
       [](const Protocol& p, const std::optional<std::string>&) { return p.preference_form; },
       PlanPlace::kOpening);
   return type;
 }
 
 const StepType& SurveyStepType() {
-  static const FormStep type(StepKind::kSurvey, &PostSurveyOf, PlanPlace::kClosing);
+  static const FormStep type(StepKind::kSurvey, "post_survey", &Protocol::post_survey,
+                             &PostSurveyOf, PlanPlace::kClosing);
   return type;
 }
 

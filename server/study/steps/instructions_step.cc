@@ -1,5 +1,6 @@
 // Instructions: the protocol's text (or the participant's condition's), acknowledged with
 // {"response": {}}; nothing stored beside the step's answer.
+#include "study/protocol_node.h"
 #include "study/responses.h"
 #include "study/steps/step_types.h"
 
@@ -9,6 +10,17 @@ namespace {
 class InstructionsStep final : public StepType {
  public:
   StepKind kind() const override { return StepKind::kInstructions; }
+
+  // "instructions": a text, required (a condition may word its own: protocol.h).
+  std::optional<ProtocolSection> section() const override {
+    return ProtocolSection{"instructions", "a string"};
+  }
+  base::Status ParseSection(const protocol_parsing::Node& text, Protocol& protocol) const override {
+    if (!text.value().is_string()) return text.Error("expected a string");
+    protocol.instructions = text.value().get<std::string>();
+    if (protocol.instructions.empty()) return text.Error("must not be empty");
+    return text.CheckPlaceholders(protocol.instructions);
+  }
 
   void Plan(const PlanContext& at, std::vector<PlannedStep>& steps) const override {
     if (at.place == PlanPlace::kOpening) steps.push_back({kind()});

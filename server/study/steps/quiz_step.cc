@@ -1,6 +1,9 @@
 // The comprehension quiz: every attempt is stored (quiz_attempts); a wrong one keeps the
 // participant on the step and the page asks the wrong questions again; the right one continues.
 // Attempts are numbered by the client, so a retried request is recognised.
+#include <set>
+
+#include "study/protocol_node.h"
 #include "study/responses.h"
 #include "study/steps/step_types.h"
 
@@ -8,10 +11,36 @@ namespace scalestudy::study {
 namespace {
 
 using nlohmann::json;
+using protocol_parsing::Node;
 
 class QuizStep final : public StepType {
  public:
   StepKind kind() const override { return StepKind::kQuiz; }
+
+  // "quiz": [{"id", "question", "options", "correct", "explanation"}, ...], optional.
+  std::optional<ProtocolSection> section() const override { return ProtocolSection{"quiz"}; }
+  base::Status ParseSection(const Node& quiz, Protocol& protocol) const override {
+    SCALESTUDY_RETURN_IF_ERROR(quiz.ExpectArray());
+    std::set<std::string> ids;
+    for (size_t i = 0; i < quiz.value().size(); ++i) {
+      const Node q = quiz.At(i);
+      SCALESTUDY_RETURN_IF_ERROR(q.ExpectObject());
+      SCALESTUDY_RETURN_IF_ERROR(
+          q.OnlyKeys({"id", "question", "options", "correct", "explanation"}));
+      QuizQuestion question;
+      SCALESTUDY_RETURN_IF_ERROR(q.Read(question.id, "id", true));
+      SCALESTUDY_RETURN_IF_ERROR(q.ReadText(question.question, "question", true));
+      SCALESTUDY_RETURN_IF_ERROR(q.ReadTexts(question.options, "options", true));
+      SCALESTUDY_RETURN_IF_ERROR(q.ReadText(question.explanation, "explanation", false));
+      SCALESTUDY_RETURN_IF_ERROR(q.Read(question.correct, "correct", true));
+      if (question.options.size() < 2) return q["options"].Error("needs at least 2 options");
+      if (question.correct < 0 || question.correct >= static_cast<int>(question.options.size()))
+        return q["correct"].Error("must be the index (from 0) of one of the options");
+      if (!ids.insert(question.id).second) return q["id"].Error("duplicate question id");
+      protocol.quiz.push_back(std::move(question));
+    }
+    return base::Status::Ok();
+  }
 
   void Plan(const PlanContext& at, std::vector<PlannedStep>& steps) const override {
     if (at.place == PlanPlace::kOpening && !at.protocol.quiz.empty()) steps.push_back({kind()});

@@ -1,5 +1,7 @@
 // After a learning block: the trajectory the block's posterior rates best (the learned optimum)
 // is shown for a rating on the protocol's labels (ratings).
+#include "study/message_catalog.h"
+#include "study/protocol_node.h"
 #include "study/responses.h"
 #include "study/steps/step_types.h"
 
@@ -11,6 +13,29 @@ using nlohmann::json;
 class RatingStep final : public StepType {
  public:
   StepKind kind() const override { return StepKind::kRating; }
+
+  // "rating": {"statement", "explanation", "labels"}, optional: what it leaves out is the
+  // protocol language's (message_catalog.h).
+  std::optional<ProtocolSection> section() const override { return ProtocolSection{"rating"}; }
+  void ApplyDefaults(Protocol& protocol) const override {
+    const std::string& language = protocol.language;
+    protocol.rating.statement =
+        CatalogText(language, "protocol.rating_statement").get<std::string>();
+    protocol.rating.explanation =
+        CatalogText(language, "protocol.rating_explanation").get<std::string>();
+    protocol.rating.labels =
+        CatalogText(language, "protocol.rating_labels").get<std::vector<std::string>>();
+  }
+  base::Status ParseSection(const protocol_parsing::Node& r, Protocol& protocol) const override {
+    Rating& rating = protocol.rating;
+    SCALESTUDY_RETURN_IF_ERROR(r.ExpectObject());
+    SCALESTUDY_RETURN_IF_ERROR(r.OnlyKeys({"statement", "explanation", "labels"}));
+    SCALESTUDY_RETURN_IF_ERROR(r.ReadText(rating.statement, "statement", false));
+    SCALESTUDY_RETURN_IF_ERROR(r.ReadText(rating.explanation, "explanation", false));
+    SCALESTUDY_RETURN_IF_ERROR(r.ReadTexts(rating.labels, "labels", false));
+    if (rating.labels.size() != 5) return r.Error("labels: a 5-point Likert scale needs 5 labels");
+    return base::Status::Ok();
+  }
 
   // After a learning block: the rating of its learned optimum.
   void Plan(const PlanContext& at, std::vector<PlannedStep>& steps) const override {

@@ -1,8 +1,8 @@
 // A kind of step (StepKind, vocabulary/vocabulary.h) as one object that owns all of its parts:
-// its protocol fragment (ParseBlockFragment, TrajectoryIds), where its steps go in a
-// participant's plan (Plan), what the page is given when it is shown (Payload), what an answer
-// to it does and stores (Accept), and its exported table (table). The protocol parser, the
-// planner, the engine and the export iterate over the registration table (StepTypes(),
+// its protocol section or block fragment (ParseSection, ParseBlockFragment, TrajectoryIds), where
+// its steps go in a participant's plan (Plan), what the page is given when it is shown (Payload),
+// what an answer to it does and stores (Accept), and its exported table (table). The protocol
+// parser, the planner, the engine and the export iterate over the registration table (StepTypes(),
 // steps/step_types.cc); none of them names a kind. The engine keeps only the generic flow
 // (docs/architecture.md, "Step types"): it finds the step, handles retries and conflicts, waits
 // for a learning slot when a step asks for its posterior, and writes the step's rows in one
@@ -102,11 +102,31 @@ struct PlanContext {
   BlockIndex block_index{};
 };
 
+// A kind's top-level section of a protocol file.
+struct ProtocolSection {
+  const char* key;  // "consent"
+  // When every protocol must have it: the hint of the "missing" error ("{\"code\"}"); else null.
+  const char* required = nullptr;
+};
+
 class StepType {
  public:
   virtual ~StepType() = default;
 
   virtual StepKind kind() const = 0;
+
+  // The kind's top-level section of a protocol file ("consent", "quiz"); null: none.
+  // ParseSection reads it (called only when the file has it) into the protocol's fields, with
+  // errors that name its JSON path; ApplyDefaults sets what the section may leave out, in the
+  // protocol's language, before any section is read. The sections are read in registration
+  // order, after "model" and before "blocks" (a condition's survey_labels name the post-survey's
+  // fields).
+  virtual std::optional<ProtocolSection> section() const { return std::nullopt; }
+  virtual base::Status ParseSection(const protocol_parsing::Node& /*section*/,
+                                    Protocol& /*protocol*/) const {
+    return base::Status::Ok();
+  }
+  virtual void ApplyDefaults(Protocol& /*protocol*/) const {}
 
   // The key of the kind's fragment in a protocol block ("attention_checks", "practice"); null:
   // none. ParseBlockFragment reads it (called only when the block has the key) with errors that
