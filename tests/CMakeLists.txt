@@ -140,7 +140,12 @@ target_compile_definitions(reliability_tests PRIVATE SCALESTUDY_SOURCE_DIR="${PR
   SCALESTUDY_TEST_SET_CACHE="${SCALESTUDY_TEST_SET_CACHE}"
   SCALESTUDY_BINARY="$<TARGET_FILE:scalestudy>")
 add_dependencies(reliability_tests scalestudy)
-gtest_discover_tests(reliability_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+# The test that restarts the shared PostgreSQL server (SCALESTUDY_TEST_POSTGRES_RESTART) runs
+# alone: any test on that server meanwhile would meet the restart (a replica that cannot start).
+gtest_discover_tests(reliability_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-*PostgresRestart*"
+  PROPERTIES TIMEOUT 900)
+gtest_discover_tests(reliability_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "*PostgresRestart*"
+  PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
 
 # Layers the build enforces: a file of a library sees only the folders of the libraries it links.
 # Each probe includes a header of a layer above its library; building it must fail on that header
