@@ -66,26 +66,10 @@ StatusOr<std::vector<AnsweredQuery>> ResponseStore::LoadLearningAnswers(
       });
 }
 
-Status ResponseStore::InsertRating(std::int64_t step_id, int block_position,
-                                   const std::string& trajectory, int rating) {
-  return db_.Run(
-      "INSERT INTO ratings (step_id, block_position, trajectory, rating) VALUES (?, ?, ?, ?)",
-      step_id, block_position, trajectory, rating);
-}
-
 Status ResponseStore::InsertSurvey(std::int64_t step_id, study::StepKind kind,
                                    const std::string& response_json) {
   return db_.Run("INSERT INTO surveys (step_id, kind, response_json) VALUES (?, ?, ?)", step_id,
                  study::ToString(kind), response_json);
-}
-
-Status ResponseStore::InsertAttentionCheck(std::int64_t step_id, const AttentionCheckRow& c) {
-  return db_.Run(
-      "INSERT INTO attention_checks (step_id, block_position, check_index, trajectory_a, "
-      "trajectory_b, expect, level, value, passed, rt_ms, meta_json) "
-      "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-      step_id, c.block_position, c.check_index, c.trajectory_a, c.trajectory_b,
-      study::ToString(c.expect), c.level, c.value, c.passed, c.rt_ms, c.meta_json);
 }
 
 Status ResponseStore::InsertQuizAttempt(std::int64_t step_id, const QuizAttemptRow& a) {

@@ -1,6 +1,7 @@
 // What participants answer and what the learner makes of it: the queries shown, their answers,
-// ratings, forms and surveys, attention checks, quiz attempts, and the posterior snapshots after
-// each learning answer. On one connection, inside the caller's Transaction.
+// forms and surveys, quiz attempts, and the posterior snapshots after each learning answer (the
+// kinds with a table of their own write it through step_table.h). On one connection, inside the
+// caller's Transaction.
 #ifndef SERVER_STORE_RESPONSE_STORE_H_
 #define SERVER_STORE_RESPONSE_STORE_H_
 
@@ -65,19 +66,6 @@ struct QuizAttemptRow {
   bool correct = false;
 };
 
-// An answered attention check (attention_checks).
-struct AttentionCheckRow {
-  int block_position = 0;
-  int check_index = 0;
-  std::string trajectory_a, trajectory_b;
-  study::AttentionExpectation expect = study::AttentionExpectation::kEqual;
-  int level = 0;
-  double value = 0.0;
-  bool passed = false;
-  std::optional<std::int64_t> rt_ms;
-  std::string meta_json = "{}";
-};
-
 class ResponseStore {
  public:
   explicit ResponseStore(Database& db) : db_(db) {}
@@ -88,10 +76,7 @@ class ResponseStore {
   // The answered learning queries of a participant, by block position then query index.
   StatusOr<std::vector<AnsweredQuery>> LoadLearningAnswers(std::int64_t participant_id);
 
-  Status InsertRating(std::int64_t step_id, int block_position, const std::string& trajectory,
-                      int rating);
   Status InsertSurvey(std::int64_t step_id, study::StepKind kind, const std::string& response_json);
-  Status InsertAttentionCheck(std::int64_t step_id, const AttentionCheckRow& check);
   Status InsertQuizAttempt(std::int64_t step_id, const QuizAttemptRow& attempt);
   StatusOr<std::vector<QuizAttemptRow>> LoadQuizAttempts(std::int64_t step_id);
 

@@ -10,18 +10,60 @@ bool IsPlainSqlName(const std::string& name) {
   });
 }
 
+StepTableColumn StepIndexColumn() {
+  return {"step_index",
+          {ValueType::kInteger, "", "the step's place in the participant's plan"},
+          StepColumnSource::kStepIndex};
+}
+StepTableColumn ShownAtColumn(const std::string& what) {
+  return {"shown_at",
+          {ValueType::kTime, "UTC ISO 8601", "when the server first served " + what},
+          StepColumnSource::kShownAt};
+}
+StepTableColumn AnsweredAtColumn(const std::string& what) {
+  return {"answered_at",
+          {ValueType::kTime, "UTC ISO 8601", "when the server stored " + what},
+          StepColumnSource::kAnsweredAt};
+}
+StepTableColumn ServerMsColumn() {
+  return {"server_ms",
+          {ValueType::kInteger, "ms", "first served to answer stored, by the server's clock"},
+          StepColumnSource::kServerMs};
+}
+
+StepTableColumn BlockPositionColumn() {
+  return {
+      "block_position",
+      {ValueType::kInteger, "", "the block's position in the participant's block order, from 0"}};
+}
+StepTableColumn BlockIdColumn(const std::string& path) {
+  return {"block",
+          {ValueType::kText, "", "the block's id in the protocol"},
+          StepColumnSource::kPayloadText,
+          path};
+}
+
+std::vector<std::string> StoredColumns(const StepTable& table) {
+  std::vector<std::string> names;
+  for (const StepTableColumn& column : table.columns)
+    if (column.source == StepColumnSource::kStored)
+      names.push_back(column.sql.empty() ? column.name : column.sql);
+  return names;
+}
+
 Status InsertStepTableRow(Database& db, const StepTable& table, std::int64_t step_id,
                           const std::vector<Cell>& cells) {
-  if (cells.size() != table.columns.size())
-    return Status::InvalidArgument(table.name, "expected " + std::to_string(table.columns.size()) +
+  const std::vector<std::string> stored = StoredColumns(table);
+  if (cells.size() != stored.size())
+    return Status::InvalidArgument(table.name, "expected " + std::to_string(stored.size()) +
                                                    " cells, got " + std::to_string(cells.size()));
   if (!IsPlainSqlName(table.name))
     return Status::InvalidArgument(table.name, "not a plain SQL name");
   std::string names = "step_id", values = "?";
-  for (const StepTableColumn& column : table.columns) {
-    if (!IsPlainSqlName(column.name))
-      return Status::InvalidArgument(table.name + "." + column.name, "not a plain SQL name");
-    names += ", " + column.name;
+  for (const std::string& column : stored) {
+    if (!IsPlainSqlName(column))
+      return Status::InvalidArgument(table.name + "." + column, "not a plain SQL name");
+    names += ", " + column;
     values += ", ?";
   }
   auto statement =

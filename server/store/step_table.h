@@ -1,8 +1,9 @@
 // A step kind's own table (StepType::table, study/steps/step_type.h): one row per answered step
 // of the kind, keyed by step_id, with received_at set by the database. The kind declares its
-// columns and their codebook entries here; the store writes (InsertStepTableRow), exports
-// (ExportStepTable, study_export.h) and copies (study_copy.h) the table from this description,
-// and the kind's migration creates it:
+// columns, its export's columns (its own, the step's place, times and payload) and their codebook
+// entries here; the store writes (InsertStepTableRow), exports (ExportStepTable, study_export.h)
+// and copies (study_copy.h) the table from this description, and the kind's migration creates
+// it:
 //
 //   CREATE TABLE <name> (step_id ... PRIMARY KEY REFERENCES steps (id) ON DELETE CASCADE,
 //                        <columns>..., received_at ... DEFAULT <now>)
@@ -18,21 +19,53 @@
 
 namespace scalestudy::store {
 
-struct StepTableColumn {
-  std::string name;  // the SQL column and the export's column: [a-z_]+
-  ColumnDoc doc;
+// Where an exported column of a step table comes from.
+enum class StepColumnSource {
+  kStored,       // the table's own column (written by InsertStepTableRow)
+  kStepIndex,    // the step's place in the participant's plan
+  kPayloadText,  // a text in the step's payload (what the page was given) at a dotted path
+  kShownAt,      // when the server first served the step
+  kAnsweredAt,   // when the server stored the row (its received_at)
+  kServerMs,     // first served to stored, by the server's clock
 };
+
+struct StepTableColumn {
+  std::string name;  // the export's column: [a-z_]+
+  ColumnDoc doc;
+  StepColumnSource source = StepColumnSource::kStored;
+  // kStored: the SQL column, when it is not `name` ("meta_json" exported as "meta"), [a-z_]+;
+  // kPayloadText: the dotted path ("rating.block.id"), [a-z_.]+.
+  std::string sql = {};
+};
+
+// The export's usual step columns, with their codebook entries; `what` names the step ("the
+// check") where the entry says what was served.
+StepTableColumn StepIndexColumn();
+StepTableColumn ShownAtColumn(const std::string& what = "the step");
+StepTableColumn AnsweredAtColumn(const std::string& what = "the answer");
+StepTableColumn ServerMsColumn();
+// A block's steps: the stored block_position, and the block's id read from the payload at
+// `path` ("rating.block.id").
+StepTableColumn BlockPositionColumn();
+StepTableColumn BlockIdColumn(const std::string& path);
 
 struct StepTable {
   std::string name;         // the SQL table and the export's table: [a-z_]+
   std::string description;  // what one row is ("one row per answered practice question")
-  std::vector<StepTableColumn> columns;  // beside step_id and received_at, in export order
+  // In export order, between the participant's ids and the preview flag and protocol version;
+  // the kStored ones are the table's columns beside step_id and received_at, in that order.
+  std::vector<StepTableColumn> columns;
+  // The export table this one follows (store::ExportAll); empty: after the store's own tables.
+  std::string export_after = {};
 };
 
-// Stores the row of step `step_id` in `table`: `cells` in the order of its columns (NULL for
-// monostate). kInvalidArgument when the count differs or a name is not [a-z_]+.
+// Stores the row of step `step_id` in `table`: `cells` in the order of its kStored columns (NULL
+// for monostate). kInvalidArgument when the count differs or a name is not [a-z_]+.
 Status InsertStepTableRow(Database& db, const StepTable& table, std::int64_t step_id,
                           const std::vector<Cell>& cells);
+
+// The SQL columns the table stores, in its kStored columns' order (beside step_id, received_at).
+std::vector<std::string> StoredColumns(const StepTable& table);
 
 // Whether `name` may be spliced into SQL as a table or column name: [a-z_]+, 1..63 characters.
 bool IsPlainSqlName(const std::string& name);

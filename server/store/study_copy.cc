@@ -145,29 +145,8 @@ const std::vector<CopiedTable>& StudyTables() {
        nullptr,
        Remap::kNone,
        kOfStudySteps},
-      {"ratings",
-       {{"step_id", Remap::kStep}, {"block_position"}, {"trajectory"}, {"rating"}, {"received_at"}},
-       nullptr,
-       Remap::kNone,
-       kOfStudySteps},
       {"surveys",
        {{"step_id", Remap::kStep}, {"kind"}, {"response_json"}, {"received_at"}},
-       nullptr,
-       Remap::kNone,
-       kOfStudySteps},
-      {"attention_checks",
-       {{"step_id", Remap::kStep},
-        {"block_position"},
-        {"check_index"},
-        {"trajectory_a"},
-        {"trajectory_b"},
-        {"expect"},
-        {"level"},
-        {"value"},
-        {"passed"},
-        {"rt_ms"},
-        {"meta_json"},
-        {"received_at"}},
        nullptr,
        Remap::kNone,
        kOfStudySteps},
@@ -345,7 +324,10 @@ std::vector<CopiedTable> TablesToCopy(std::span<const StepTable* const> step_tab
   std::vector<CopiedTable> tables = StudyTables();
   for (const StepTable* table : step_tables) {
     std::vector<CopiedColumn> columns = {{"step_id", Remap::kStep}};
-    for (const StepTableColumn& column : table->columns) columns.push_back({column.name.c_str()});
+    for (const StepTableColumn& column : table->columns) {
+      if (column.source != StepColumnSource::kStored) continue;
+      columns.push_back({column.sql.empty() ? column.name.c_str() : column.sql.c_str()});
+    }
     columns.push_back({"received_at"});
     tables.push_back(
         {table->name.c_str(), std::move(columns), nullptr, Remap::kNone, kOfStudySteps});

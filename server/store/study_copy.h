@@ -37,12 +37,12 @@ struct CopyReport {
 // is an error naming the table, row and column, and nothing is written.
 struct StepTable;  // step_table.h
 StatusOr<CopyReport> CopyStudy(Database& from, Database& to, const std::string& study_id,
-                               std::span<const StepTable* const> step_tables = {});
+                               std::span<const StepTable* const> step_tables);
 
 // The tables and columns CopyStudy copies with `step_tables` (for the test that compares them
 // with the schema).
 std::vector<std::pair<std::string, std::vector<std::string>>> CopiedColumns(
-    std::span<const StepTable* const> step_tables = {});
+    std::span<const StepTable* const> step_tables);
 
 }  // namespace scalestudy::store
 

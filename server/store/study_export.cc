@@ -1,5 +1,6 @@
 #include "store/study_export.h"
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 
 #include "store/participant_timing.h"
@@ -245,27 +246,6 @@ StatusOr<Table> ExportParticipants(Database& db, const std::string& study_id) {
              "FROM participants p WHERE p.study_id = ? ORDER BY p.id");
 }
 
-StatusOr<Table> ExportRatings(Database& db, const std::string& study_id) {
-  const std::vector<Column> columns = WithShortIds(
-      {At(kBlockPosition, "r.block_position"),
-       BlockId(db.sql(), "rating.block.id"),
-       {"trajectory", "r.trajectory", TextDoc("the rated trajectory: the block's learned optimum")},
-       {"rating",
-        "r.rating",
-        {ValueType::kInteger,
-         "",
-         "agreement that the trajectory fits the participant's "
-         "preferences (1 strongly disagree .. 5 strongly agree)",
-         {"1", "2", "3", "4", "5"}}},
-       {"shown_at", "s.shown_at", TimeDoc("when the server first served the rating")},
-       {"answered_at", "r.received_at", TimeDoc("when the server stored the rating")},
-       kPreview,
-       kProtocolVersion});
-  return Run(db, study_id, "ratings", "one row per rating of a learning block's optimum", columns,
-             "FROM ratings r JOIN steps s ON s.id = r.step_id JOIN participants p ON p.id = "
-             "s.participant_id WHERE p.study_id = ? ORDER BY p.id, s.step_index");
-}
-
 StatusOr<Table> ExportSurveys(Database& db, const std::string& study_id) {
   // One response (a JSON object) per row from SQL, then one row per field.
   const std::vector<Column> stored = WithShortIds(
@@ -339,31 +319,6 @@ StatusOr<Table> ExportQuizAttempts(Database& db, const std::string& study_id) {
              "= s.participant_id WHERE p.study_id = ? ORDER BY p.id, a.attempt");
 }
 
-StatusOr<Table> ExportAttentionChecks(Database& db, const std::string& study_id) {
-  const std::vector<Column> columns = WithShortIds(
-      {At(kBlockPosition, "c.block_position"),
-       BlockId(db.sql(), "query.block.id"),
-       {"check_index", "c.check_index",
-        IntegerDoc("the check's index in its block's attention_checks, from 0")},
-       {"trajectory_a", "c.trajectory_a", TextDoc("the trajectory id shown as A")},
-       {"trajectory_b", "c.trajectory_b", TextDoc("the trajectory id shown as B")},
-       {"expect", "c.expect", WordDoc<study::AttentionExpectation>("the answer the check expects")},
-       {"response", "c.value", NumberDoc("the answer in [-1, 1]; > 0 prefers A")},
-       {"level", "c.level", IntegerDoc("the answer's index on the slider's grid, from 0")},
-       {"passed", "c.passed", BooleanDoc("1 when the answer is the expected one")},
-       {"rt_ms", "c.rt_ms", IntegerDoc("the page's response time", "ms")},
-       {"meta", "c.meta_json", JsonDoc("every measurement the page sent with the answer")},
-       {"shown_at", "s.shown_at", TimeDoc("when the server first served the check")},
-       {"answered_at", "c.received_at", TimeDoc("when the server stored the answer")},
-       {"server_ms", ServerMsSql(db.sql(), "c"),
-        IntegerDoc("first served to answer stored, by the server's clock", "ms")},
-       kPreview,
-       kProtocolVersion});
-  return Run(db, study_id, "attention_checks", "one row per answered attention check", columns,
-             "FROM attention_checks c JOIN steps s ON s.id = c.step_id JOIN participants p ON "
-             "p.id = s.participant_id WHERE p.study_id = ? ORDER BY p.id, s.step_index");
-}
-
 StatusOr<Table> ExportClientEvents(Database& db, const std::string& study_id) {
   const std::vector<Column> columns = WithShortIds(
       {{"step_index", "s.step_index", IntegerDoc("the step the page showed, from 0")},
@@ -423,23 +378,46 @@ StatusOr<Table> ExportProtocolVersions(Database& db, const std::string& study_id
              "FROM protocol_versions v WHERE v.study_id = ? ORDER BY v.version");
 }
 
+namespace {
+
+// The SQL of a step table's exported column (the table aliased t, its step s).
+StatusOr<std::string> StepColumnSql(const SqlDialect& sql, const StepTable& table,
+                                    const StepTableColumn& c) {
+  const bool path = c.source == StepColumnSource::kPayloadText;
+  const bool plain_sql = c.sql.size() <= 63 && std::all_of(c.sql.begin(), c.sql.end(), [&](char x) {
+                           return (x >= 'a' && x <= 'z') || x == '_' || (path && x == '.');
+                         });
+  if (!IsPlainSqlName(c.name) || !plain_sql || (path && c.sql.empty()))
+    return Status::InvalidArgument(table.name + "." + c.name, "not a plain SQL name or path");
+  switch (c.source) {
+    case StepColumnSource::kStored:
+      return "t." + (c.sql.empty() ? c.name : c.sql);
+    case StepColumnSource::kStepIndex:
+      return std::string("s.step_index");
+    case StepColumnSource::kPayloadText:
+      return sql.JsonText("s.payload_json", c.sql);
+    case StepColumnSource::kShownAt:
+      return std::string("s.shown_at");
+    case StepColumnSource::kAnsweredAt:
+      return std::string("t.received_at");
+    case StepColumnSource::kServerMs:
+      return ServerMsSql(sql, "t");
+  }
+  return Status::Internal("unknown column source");
+}
+
+}  // namespace
+
 StatusOr<Table> ExportStepTable(Database& db, const StepTable& table, const std::string& study_id) {
   if (!IsPlainSqlName(table.name))
     return Status::InvalidArgument(table.name, "not a plain SQL name");
-  std::vector<Column> columns = WithShortIds(
-      {{"step_index", "s.step_index", IntegerDoc("the step's place in the participant's plan")}});
+  std::vector<Column> columns = WithShortIds({});
   for (const StepTableColumn& c : table.columns) {
-    if (!IsPlainSqlName(c.name))
-      return Status::InvalidArgument(table.name + "." + c.name, "not a plain SQL name");
-    columns.push_back({c.name, "t." + c.name, c.doc});
+    auto sql = StepColumnSql(db.sql(), table, c);
+    if (!sql.ok()) return sql.status();
+    columns.push_back({c.name, std::move(sql).value(), c.doc});
   }
-  columns.insert(columns.end(),
-                 {{"shown_at", "s.shown_at", TimeDoc("when the server first served the step")},
-                  {"answered_at", "t.received_at", TimeDoc("when the server stored the answer")},
-                  {"server_ms", ServerMsSql(db.sql(), "t"),
-                   IntegerDoc("first served to answer stored, by the server's clock", "ms")},
-                  kPreview,
-                  kProtocolVersion});
+  columns.insert(columns.end(), {kPreview, kProtocolVersion});
   return Run(db, study_id, table.name, table.description, columns,
              "FROM " + table.name +
                  " t JOIN steps s ON s.id = t.step_id JOIN participants p ON p.id = "
@@ -449,17 +427,18 @@ StatusOr<Table> ExportStepTable(Database& db, const StepTable& table, const std:
 StatusOr<std::vector<Table>> ExportAll(Database& db, const std::string& study_id,
                                        std::span<const StepTable* const> step_tables) {
   std::vector<Table> tables;
-  for (auto export_table :
-       {ExportAnswers, ExportParticipants, ExportRatings, ExportSurveys, ExportQuizAttempts,
-        ExportAttentionChecks, ExportClientEvents, ExportProtocolVersions, ExportStudy}) {
+  for (auto export_table : {ExportAnswers, ExportParticipants, ExportSurveys, ExportQuizAttempts,
+                            ExportClientEvents, ExportProtocolVersions, ExportStudy}) {
     auto table = export_table(db, study_id);
     if (!table.ok()) return table.status();
     tables.push_back(std::move(table).value());
   }
-  for (const StepTable* step_table : step_tables) {
+  for (const StepTable* step_table : step_tables) {  // each after its export_after, else last
     auto table = ExportStepTable(db, *step_table, study_id);
     if (!table.ok()) return table.status();
-    tables.push_back(std::move(table).value());
+    auto after = std::find_if(tables.begin(), tables.end(),
+                              [&](const Table& t) { return t.name == step_table->export_after; });
+    tables.insert(after == tables.end() ? tables.end() : after + 1, std::move(table).value());
   }
   return tables;
 }

@@ -51,13 +51,10 @@ StatusOr<Table> ExportAnswers(Database& db, const std::string& study_id);
 // One row per participant: ids, status, completed flag, consent, times, block order, counts.
 StatusOr<Table> ExportParticipants(Database& db, const std::string& study_id);
 
-StatusOr<Table> ExportRatings(Database& db, const std::string& study_id);
 // Preference forms and post-surveys in long form: one row per answered field (kind form or
 // survey, the field's id, its value: a number for Likert and number fields, else text).
 StatusOr<Table> ExportSurveys(Database& db, const std::string& study_id);
 StatusOr<Table> ExportQuizAttempts(Database& db, const std::string& study_id);
-// Every answered attention check with the expected answer and whether it passed.
-StatusOr<Table> ExportAttentionChecks(Database& db, const std::string& study_id);
 StatusOr<Table> ExportClientEvents(Database& db, const std::string& study_id);
 
 // One row: the study's id, title, the SHA-256 of its current protocol version, how its
@@ -70,15 +67,16 @@ StatusOr<Table> ExportProtocolVersions(Database& db, const std::string& study_id
 
 struct StepTable;  // step_table.h
 
-// A step kind's own table (step_table.h): the participant's short ids, the step's place
-// (step_index), the kind's columns, when the step was shown and answered and the server's time
-// between, the preview flag and the protocol version; in the participants' and their steps' order.
+// A step kind's own table (step_table.h): the participant's short ids, the kind's export
+// columns (its own, the step's place, times and payload texts), the preview flag and the
+// protocol version; in the participants' and their steps' order. The ratings (the rating kind's)
+// and the attention checks are such tables.
 StatusOr<Table> ExportStepTable(Database& db, const StepTable& table, const std::string& study_id);
 
-// All of the above, in that order, then `step_tables` (the step kinds' own tables,
-// study::StepTables()) in theirs.
+// All of the above, in that order, with `step_tables` (the step kinds' own tables,
+// study::StepTables()) each after its export_after table, else at the end in their order.
 StatusOr<std::vector<Table>> ExportAll(Database& db, const std::string& study_id,
-                                       std::span<const StepTable* const> step_tables = {});
+                                       std::span<const StepTable* const> step_tables);
 
 // The ids of the studies the database holds, in alphabetical order.
 StatusOr<std::vector<std::string>> StudyIds(Database& db);

@@ -19,6 +19,7 @@
 #include "store/database.h"
 #include "store/study_export.h"
 #include "store/study_results.h"
+#include "study/steps/step_type.h"
 
 namespace scalestudy::testing {
 namespace {
@@ -62,7 +63,8 @@ TEST(BetweenSubjectsStudyTest, EachParticipantAnswersTheirConditionAndEveryTable
   EXPECT_EQ(counts, (std::map<std::string, int>{{"scale_info", 2}, {"soft_info", 2}}));
 
   // Every export table with a participant has the condition, and it is the participant's.
-  std::vector<store::Table> tables = store::ExportAll(*db, protocol.study_id).value();
+  std::vector<store::Table> tables =
+      store::ExportAll(*db, protocol.study_id, study::StepTables()).value();
   exporting::InsertWideTable(tables);
   int checked_tables = 0;
   for (const store::Table& table : tables) {

@@ -3,6 +3,7 @@
 // participants are included and flagged; the wide table and JSON agree with the long table.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <map>
 #include <set>
@@ -91,6 +92,18 @@ class ExportTest : public ::testing::Test {
   static constexpr char kLabel[] = "pilot, \"second\"\nline";
   std::string dir_, db_;
 };
+
+// The step kinds' tables (step_table.h) take their export_after places: the export's order is
+// the one experimenters' scripts and the codebook have always had.
+TEST_F(ExportTest, TheTablesKeepTheirOrderWithTheKindsTablesInTheirPlaces) {
+  auto db = store::Database::Open(db_).value();
+  const auto tables = store::ExportAll(*db, "demo_driver", study::StepTables()).value();
+  std::vector<std::string> names;
+  for (const store::Table& table : tables) names.push_back(table.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"answers", "participants", "ratings", "surveys",
+                                             "quiz_attempts", "attention_checks", "client_events",
+                                             "protocol_versions", "study", "practice_answers"}));
+}
 
 TEST_F(ExportTest, CsvRoundTripsTheDatabase) {
   auto db = store::Database::Open(db_).value();
@@ -428,9 +441,10 @@ TEST_F(ExportTest, TwoStudiesOnOneDatabaseExportApart) {
       for (const auto& row : table.rows)
         EXPECT_TRUE(ids.count(std::get<std::int64_t>(row[0]))) << study << ": " << table.name;
     }
-    // The store's tables end with the study's row; the step kinds' own follow.
-    const store::Table& study_row = tables[tables.size() - 1 - study::StepTables().size()];
-    ASSERT_EQ(study_row.name, "study");
+    const auto study_table = std::find_if(tables.begin(), tables.end(),
+                                          [](const store::Table& t) { return t.name == "study"; });
+    ASSERT_NE(study_table, tables.end());
+    const store::Table& study_row = *study_table;
     ASSERT_EQ(study_row.rows.size(), 1u);
     EXPECT_EQ(std::get<std::string>(study_row.rows[0][0]), study);
     EXPECT_EQ(std::get<std::string>(study_row.rows[0][3]), "zscore");  // the demo's

@@ -15,6 +15,7 @@
 #include "store/account_store.h"
 #include "store/database.h"
 #include "store/study_export.h"
+#include "study/steps/step_type.h"
 #include "study/token.h"
 #include "test_server.h"
 #include "test_study.h"
@@ -200,7 +201,7 @@ TEST_F(ProtocolEditTest, ParticipantsFinishOnTheirVersionAndTheExportSaysWhich) 
 
   // Every export table says which version served each row.
   auto db = store::Database::Open(db_).value();
-  const auto tables = store::ExportAll(*db, "demo_driver").value();
+  const auto tables = store::ExportAll(*db, "demo_driver", study::StepTables()).value();
   auto table_named = [&](const std::string& name) -> const store::Table& {
     return *std::find_if(tables.begin(), tables.end(),
                          [&](const store::Table& t) { return t.name == name; });

@@ -114,24 +114,60 @@ class AttentionCheckStep final : public StepType {
     auto answer = ParseBlockAnswer(context, body);
     if (!answer.ok()) return answer.status();
     const AttentionCheck& check = CheckOf(context);
-    const store::AttentionCheckRow row{context.planned.block_position.value(),
-                                       context.planned.check_index,
-                                       check.a,
-                                       check.b,
-                                       check.expect,
-                                       answer->level,
-                                       answer->value,
-                                       Passed(check, answer->value),
-                                       answer->rt_ms,
-                                       answer->meta.dump()};
+    // In the table's stored columns' order (Table()).
+    std::vector<store::Cell> row = {std::int64_t{context.planned.block_position.value()},
+                                    std::int64_t{context.planned.check_index},
+                                    check.a,
+                                    check.b,
+                                    std::string(ToString(check.expect)),
+                                    answer->value,
+                                    std::int64_t{answer->level},
+                                    std::int64_t{Passed(check, answer->value)},
+                                    store::Cell(),
+                                    answer->meta.dump()};
+    if (answer->rt_ms) row[8] = std::int64_t{*answer->rt_ms};
     StepWrite out;
-    out.write = [row](store::Stores& stores, std::int64_t step_id) {
-      return stores.responses.InsertAttentionCheck(step_id, row);
+    out.write = [row = std::move(row)](store::Stores& stores, std::int64_t step_id) {
+      return store::InsertStepTableRow(stores.db, Table(), step_id, row);
     };
     return out;
   }
 
+  const store::StepTable* table() const override { return &Table(); }
+
  private:
+  // attention_checks, as migrations/0007 creates it; exported after the quiz attempts.
+  static const store::StepTable& Table() {
+    using store::ValueType;
+    static const store::StepTable table{
+        "attention_checks",
+        "one row per answered attention check",
+        {store::BlockPositionColumn(),
+         store::BlockIdColumn("query.block.id"),
+         {"check_index",
+          {ValueType::kInteger, "", "the check's index in its block's attention_checks, from 0"}},
+         {"trajectory_a", {ValueType::kText, "", "the trajectory id shown as A"}},
+         {"trajectory_b", {ValueType::kText, "", "the trajectory id shown as B"}},
+         {"expect",
+          {ValueType::kText, "", "the answer the check expects", WordsOf<AttentionExpectation>()}},
+         {"response",
+          {ValueType::kNumber, "", "the answer in [-1, 1]; > 0 prefers A"},
+          store::StepColumnSource::kStored,
+          "value"},
+         {"level", {ValueType::kInteger, "", "the answer's index on the slider's grid, from 0"}},
+         {"passed", {ValueType::kBoolean, "", "1 when the answer is the expected one", {"0", "1"}}},
+         {"rt_ms", {ValueType::kInteger, "ms", "the page's response time"}},
+         {"meta",
+          {ValueType::kJson, "", "every measurement the page sent with the answer"},
+          store::StepColumnSource::kStored,
+          "meta_json"},
+         store::ShownAtColumn("the check"),
+         store::AnsweredAtColumn(),
+         store::ServerMsColumn()},
+        "quiz_attempts"};
+    return table;
+  }
+
   static const AttentionCheck& CheckOf(const StepContext& context) {
     const Block& block = context.study.protocol().blocks[context.planned.block_index.at()];
     return block.attention_checks[static_cast<size_t>(context.planned.check_index)];

@@ -170,14 +170,15 @@ class PracticeStep final : public StepType {
     return *Of(context.study.protocol().blocks[context.planned.block_index.at()]);
   }
 
-  // practice_answers, as migrations/0017 creates it; the export adds the participant's ids, the
-  // step's times, preview and protocol version (study_export.h).
+  // practice_answers, as migrations/0017 creates it; the export adds the participant's ids,
+  // preview and protocol version (study_export.h).
   static const store::StepTable& Table() {
     using store::ValueType;
     static const store::StepTable table{
         "practice_answers",
         "one row per answered practice question (never learned from)",
-        {{"block_position",
+        {store::StepIndexColumn(),
+         {"block_position",
           {ValueType::kInteger, "", "the block's position in the participant's block order"}},
          {"block", {ValueType::kText, "", "the block's id in the protocol"}},
          {"trajectory_a", {ValueType::kText, "", "the trajectory id shown as A"}},
@@ -191,7 +192,10 @@ class PracticeStep final : public StepType {
            "equal, 2 A)"}},
          {"feedback_text", {ValueType::kText, "", "the protocol's text shown for the answer"}},
          {"rt_ms", {ValueType::kInteger, "ms", "the page's response time"}},
-         {"meta", {ValueType::kJson, "", "every measurement the page sent with the answer"}}}};
+         {"meta", {ValueType::kJson, "", "every measurement the page sent with the answer"}},
+         store::ShownAtColumn(),
+         store::AnsweredAtColumn(),
+         store::ServerMsColumn()}};
     return table;
   }
 };

@@ -72,12 +72,38 @@ class RatingStep final : public StepType {
       return base::Status::Internal("rating step " + std::to_string(context.step.id) +
                                     " has no trajectory in its payload");
     StepWrite out;
-    out.write = [position = context.planned.block_position.value(),
-                 trajectory = payload[kTrajectory].get<std::string>(),
-                 rating = *rating](store::Stores& stores, std::int64_t step_id) {
-      return stores.responses.InsertRating(step_id, position, trajectory, rating);
+    out.write = [row = std::vector<store::Cell>{
+                     std::int64_t{context.planned.block_position.value()},
+                     payload[kTrajectory].get<std::string>(),
+                     std::int64_t{*rating}}](store::Stores& stores, std::int64_t step_id) {
+      return store::InsertStepTableRow(stores.db, Table(), step_id, row);
     };
     return out;
+  }
+
+  const store::StepTable* table() const override { return &Table(); }
+
+ private:
+  // ratings, as migrations/0001 creates it; exported after the participants.
+  static const store::StepTable& Table() {
+    using store::ValueType;
+    static const store::StepTable table{
+        "ratings",
+        "one row per rating of a learning block's optimum",
+        {store::BlockPositionColumn(),
+         store::BlockIdColumn("rating.block.id"),
+         {"trajectory",
+          {ValueType::kText, "", "the rated trajectory: the block's learned optimum"}},
+         {"rating",
+          {ValueType::kInteger,
+           "",
+           "agreement that the trajectory fits the participant's preferences (1 strongly "
+           "disagree .. 5 strongly agree)",
+           {"1", "2", "3", "4", "5"}}},
+         store::ShownAtColumn("the rating"),
+         store::AnsweredAtColumn("the rating")},
+        "participants"};
+    return table;
   }
 };
 
