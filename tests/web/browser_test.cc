@@ -641,6 +641,25 @@ TEST_F(BrowserTest, ADoubleClickAnswersOneQuestion) {
   EXPECT_EQ(answers, questions);
 }
 
+// A tap on the slider while it is locked (min_exposure_ms) is not an answer: Submit stays
+// disabled when the lock ends, and a tap then is one.
+TEST_F(BrowserTest, ATapOnTheLockedSliderIsNotAnAnswer) {
+  protocol_.randomize_block_order = false;  // the scale block first
+  for (auto& block : protocol_.blocks) block.feedback.min_exposure_ms = 1500;
+  StartServer();
+  browser_->Navigate(server_->url() + "/p/" + ParticipantAt("query"));
+  ASSERT_TRUE(browser_->WaitFor("return !!document.getElementById('slider');"));
+  ASSERT_EQ(browser_->Execute("return document.getElementById('slider').disabled;"), true);
+  browser_->ClickAt("#slider", 0, 0);  // on the handle at 0, before the lock ends
+  WaitUntilEnabled("#slider");
+  EXPECT_EQ(browser_->Execute("return document.getElementById('submit').disabled;"), true)
+      << "a tap during the lock enabled Submit";
+  EXPECT_EQ(browser_->Execute("return document.getElementById('slider-value').textContent;"),
+            "Move the slider");  // web/i18n/en.json's slider.move, not "No preference"
+  browser_->ClickAt("#slider", 0, 0);
+  EXPECT_TRUE(browser_->WaitFor("return !document.getElementById('submit').disabled;"));
+}
+
 TEST_F(BrowserTest, WithdrawingDeletesTheParticipant) {
   protocol_.allow_withdrawal = true;
   StartServer();

@@ -523,6 +523,9 @@ function showQuery(step, reply, loaded) {
       gate.hidden = watched();
     };
     const choose = () => {
+      // Locked (min_exposure_ms, videos not started): a tap is not an answer. A disabled input
+      // still gets pointer events in Chromium.
+      if (slider.disabled) return;
       chosen = true;
       value.textContent = sliderText(sliderToValue(Number(slider.value)), q.feedback.labels);
       slider.setAttribute('aria-valuetext', value.textContent);  // what a screen reader says
