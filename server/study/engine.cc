@@ -571,7 +571,8 @@ base::StatusOr<SubmitReply> StudyEngine::Submit(Session& session, std::string_vi
   if (step.request_sha256) {  // answered before: the same request again gets the same reply
     if (*step.request_sha256 == request_sha && index < current)
       return ReplayedReply(session, index, type, body);
-    return conflict(base::Status::Conflict("step_id", "this step was already answered"));
+    return conflict(base::Status::Conflict(
+        "step_id", "this step was already answered with another answer; go on with current"));
   }
   const PlannedStep& planned = session.plan[static_cast<size_t>(index)];
   AnswerLearning learning;

@@ -328,10 +328,11 @@ Status ParseBlocks(const Node& blocks, Protocol& p) {
 }
 
 Status ParseBlockOrder(const Node& root, Protocol& p) {
-  std::string order;
-  SCALESTUDY_RETURN_IF_ERROR(root.Read(order, "block_order", false));
+  if (!root.Has("block_order")) return Status::Ok();
+  const json& order = root["block_order"].value();
   if (order != "balanced" && order != "fixed")
-    return root["block_order"].Error("expected balanced or fixed");
+    return root["block_order"].Error(
+        "expected \"balanced\" (every order equally often) or \"fixed\" (the blocks' order)");
   p.randomize_block_order = order == "balanced";
   return Status::Ok();
 }

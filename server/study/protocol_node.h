@@ -111,11 +111,16 @@ class Node {
   Status CheckPlaceholders(const std::string& text) const {
     for (size_t at = text.find('{'); at != std::string::npos; at = text.find('{', at + 1)) {
       const std::string_view rest = std::string_view(text).substr(at);
-      if (rest.substr(0, 3) != "{A}" && rest.substr(0, 3) != "{B}")
+      if (rest.substr(0, 3) != "{A}" && rest.substr(0, 3) != "{B}") {
+        // The placeholder whole when it closes before the next one opens.
+        const size_t close = rest.find_first_of("{}", 1);
+        const size_t shown =
+            close != std::string_view::npos && rest[close] == '}' && close < 24 ? close + 1 : 12;
         return Error(
             "the only placeholders are {A} and {B} (the two videos, named by their "
             "position on the participant's screen); found '" +
-            std::string(rest.substr(0, std::min<size_t>(rest.size(), 12))) + "'");
+            std::string(rest.substr(0, std::min(rest.size(), shown))) + "'");
+      }
     }
     if (const std::string side = SideWord(text); !side.empty() && warnings_ != nullptr)
       warnings_->push_back(path_ + ": says '" + side +

@@ -35,7 +35,8 @@ class QuizStep final : public StepType {
       SCALESTUDY_RETURN_IF_ERROR(q.Read(question.correct, "correct", true));
       if (question.options.size() < 2) return q["options"].Error("needs at least 2 options");
       if (question.correct < 0 || question.correct >= static_cast<int>(question.options.size()))
-        return q["correct"].Error("must be the index (from 0) of one of the options");
+        return q["correct"].Error("must be the index (from 0) of one of the options: 0 to " +
+                                  std::to_string(question.options.size() - 1));
       if (!ids.insert(question.id).second) return q["id"].Error("duplicate question id");
       protocol.quiz.push_back(std::move(question));
     }

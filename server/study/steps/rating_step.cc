@@ -33,7 +33,9 @@ class RatingStep final : public StepType {
     SCALESTUDY_RETURN_IF_ERROR(r.ReadText(rating.statement, "statement", false));
     SCALESTUDY_RETURN_IF_ERROR(r.ReadText(rating.explanation, "explanation", false));
     SCALESTUDY_RETURN_IF_ERROR(r.ReadTexts(rating.labels, "labels", false));
-    if (rating.labels.size() != 5) return r.Error("labels: a 5-point Likert scale needs 5 labels");
+    if (rating.labels.size() != 5)  // only given labels can be wrong: the defaults are 5
+      return r["labels"].Error("a 5-point Likert scale needs 5 labels, not " +
+                               std::to_string(rating.labels.size()));
     return base::Status::Ok();
   }
 
