@@ -66,12 +66,6 @@ StatusOr<std::vector<AnsweredQuery>> ResponseStore::LoadLearningAnswers(
       });
 }
 
-Status ResponseStore::InsertSurvey(std::int64_t step_id, study::StepKind kind,
-                                   const std::string& response_json) {
-  return db_.Run("INSERT INTO surveys (step_id, kind, response_json) VALUES (?, ?, ?)", step_id,
-                 study::ToString(kind), response_json);
-}
-
 Status ResponseStore::InsertQuizAttempt(std::int64_t step_id, const QuizAttemptRow& a) {
   return db_.Run(
       "INSERT INTO quiz_attempts (step_id, attempt, response_json, correct, request_sha256) "

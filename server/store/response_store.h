@@ -1,7 +1,7 @@
 // What participants answer and what the learner makes of it: the queries shown, their answers,
-// forms and surveys, quiz attempts, and the posterior snapshots after each learning answer (the
-// kinds with a table of their own write it through step_table.h). On one connection, inside the
-// caller's Transaction.
+// quiz attempts, and the posterior snapshots after each learning answer (the kinds with a table
+// of their own write it through step_table.h). On one connection, inside the caller's
+// Transaction.
 #ifndef SERVER_STORE_RESPONSE_STORE_H_
 #define SERVER_STORE_RESPONSE_STORE_H_
 
@@ -76,7 +76,6 @@ class ResponseStore {
   // The answered learning queries of a participant, by block position then query index.
   StatusOr<std::vector<AnsweredQuery>> LoadLearningAnswers(std::int64_t participant_id);
 
-  Status InsertSurvey(std::int64_t step_id, study::StepKind kind, const std::string& response_json);
   Status InsertQuizAttempt(std::int64_t step_id, const QuizAttemptRow& attempt);
   StatusOr<std::vector<QuizAttemptRow>> LoadQuizAttempts(std::int64_t step_id);
 

@@ -46,7 +46,8 @@ StepTableColumn BlockIdColumn(const std::string& path) {
 std::vector<std::string> StoredColumns(const StepTable& table) {
   std::vector<std::string> names;
   for (const StepTableColumn& column : table.columns)
-    if (column.source == StepColumnSource::kStored)
+    if (column.source == StepColumnSource::kStored ||
+        column.source == StepColumnSource::kJsonMemberName)
       names.push_back(column.sql.empty() ? column.name : column.sql);
   return names;
 }

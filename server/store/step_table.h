@@ -27,6 +27,11 @@ enum class StepColumnSource {
   kShownAt,      // when the server first served the step
   kAnsweredAt,   // when the server stored the row (its received_at)
   kServerMs,     // first served to stored, by the server's clock
+  // A stored JSON object (its SQL column: `sql`) exported one row per member: this column is the
+  // member's name, and the next one, kJsonMemberValue of the same column, its value (a number,
+  // else the text). A row whose object is empty or not an object is left out.
+  kJsonMemberName,
+  kJsonMemberValue,
 };
 
 struct StepTableColumn {
@@ -34,7 +39,7 @@ struct StepTableColumn {
   ColumnDoc doc;
   StepColumnSource source = StepColumnSource::kStored;
   // kStored: the SQL column, when it is not `name` ("meta_json" exported as "meta"), [a-z_]+;
-  // kPayloadText: the dotted path ("rating.block.id"), [a-z_.]+.
+  // kPayloadText: the dotted path ("rating.block.id"), [a-z_.]+; kJsonMember*: the SQL column.
   std::string sql = {};
 };
 
@@ -64,7 +69,8 @@ struct StepTable {
 Status InsertStepTableRow(Database& db, const StepTable& table, std::int64_t step_id,
                           const std::vector<Cell>& cells);
 
-// The SQL columns the table stores, in its kStored columns' order (beside step_id, received_at).
+// The SQL columns the table stores, in its kStored and kJsonMemberName columns' order (beside
+// step_id and received_at).
 std::vector<std::string> StoredColumns(const StepTable& table);
 
 // Whether `name` may be spliced into SQL as a table or column name: [a-z_]+, 1..63 characters.

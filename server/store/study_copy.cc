@@ -145,11 +145,6 @@ const std::vector<CopiedTable>& StudyTables() {
        nullptr,
        Remap::kNone,
        kOfStudySteps},
-      {"surveys",
-       {{"step_id", Remap::kStep}, {"kind"}, {"response_json"}, {"received_at"}},
-       nullptr,
-       Remap::kNone,
-       kOfStudySteps},
       {"quiz_attempts",
        {{"step_id", Remap::kStep},
         {"attempt"},
@@ -325,7 +320,9 @@ std::vector<CopiedTable> TablesToCopy(std::span<const StepTable* const> step_tab
   for (const StepTable* table : step_tables) {
     std::vector<CopiedColumn> columns = {{"step_id", Remap::kStep}};
     for (const StepTableColumn& column : table->columns) {
-      if (column.source != StepColumnSource::kStored) continue;
+      if (column.source != StepColumnSource::kStored &&
+          column.source != StepColumnSource::kJsonMemberName)
+        continue;
       columns.push_back({column.sql.empty() ? column.name.c_str() : column.sql.c_str()});
     }
     columns.push_back({"received_at"});

@@ -246,65 +246,6 @@ StatusOr<Table> ExportParticipants(Database& db, const std::string& study_id) {
              "FROM participants p WHERE p.study_id = ? ORDER BY p.id");
 }
 
-StatusOr<Table> ExportSurveys(Database& db, const std::string& study_id) {
-  // One response (a JSON object) per row from SQL, then one row per field.
-  const std::vector<Column> stored = WithShortIds(
-      {{"kind",
-        "v.kind",
-        {ValueType::kText,
-         "",
-         "the preference form (before the queries) or the post-survey",
-         {"form", "survey"}}},
-       {"response", "v.response_json", JsonDoc("")},
-       {"answered_at", "v.received_at", TimeDoc("when the server stored the response")},
-       kPreview,
-       kProtocolVersion});
-  auto responses = Run(db, study_id, "surveys", "", stored,
-                       "FROM surveys v JOIN steps s ON s.id = v.step_id JOIN participants p ON "
-                       "p.id = s.participant_id WHERE p.study_id = ? ORDER BY p.id, s.step_index");
-  if (!responses.ok()) return responses.status();
-  Table table{
-      "surveys", {}, {}, "one row per answered field of a preference form or post-survey", {}};
-  const size_t response_at = 5;  // after the ids and kind
-  for (size_t c = 0; c < stored.size(); ++c) {
-    if (c == response_at) {
-      table.columns.insert(table.columns.end(), {"field", "value"});
-      table.docs.push_back(TextDoc("the field's id in the protocol (its question: codebook.md)"));
-      table.docs.push_back({ValueType::kText,
-                            "",
-                            "the answer: a number for Likert (1 .. k) and number fields, else "
-                            "the text or the chosen option",
-                            {}});
-      continue;
-    }
-    table.columns.push_back(stored[c].name);
-    table.docs.push_back(stored[c].doc);
-  }
-  for (const auto& row : responses->rows) {
-    const auto* text = std::get_if<std::string>(&row[response_at]);
-    const nlohmann::json response =
-        text ? nlohmann::json::parse(*text, nullptr, false) : nlohmann::json();
-    if (!response.is_object()) continue;
-    for (const auto& [field, value] : response.items()) {
-      std::vector<Cell> out(row.begin(), row.begin() + response_at);
-      out.emplace_back(field);
-      if (value.is_number_integer())
-        out.emplace_back(value.get<std::int64_t>());
-      else if (value.is_number())
-        out.emplace_back(value.get<double>());
-      else if (value.is_string())
-        out.emplace_back(value.get<std::string>());
-      else if (value.is_null())
-        out.emplace_back(std::monostate{});
-      else
-        out.emplace_back(value.dump());
-      out.insert(out.end(), row.begin() + response_at + 1, row.end());
-      table.rows.push_back(std::move(out));
-    }
-  }
-  return table;
-}
-
 StatusOr<Table> ExportQuizAttempts(Database& db, const std::string& study_id) {
   const std::vector<Column> columns = WithShortIds(
       {{"attempt", "a.attempt", IntegerDoc("the attempt's number, from 1")},
@@ -387,7 +328,8 @@ StatusOr<std::string> StepColumnSql(const SqlDialect& sql, const StepTable& tabl
   const bool plain_sql = c.sql.size() <= 63 && std::all_of(c.sql.begin(), c.sql.end(), [&](char x) {
                            return (x >= 'a' && x <= 'z') || x == '_' || (path && x == '.');
                          });
-  if (!IsPlainSqlName(c.name) || !plain_sql || (path && c.sql.empty()))
+  const bool needs_sql = path || c.source == StepColumnSource::kJsonMemberName;
+  if (!IsPlainSqlName(c.name) || !plain_sql || (needs_sql && c.sql.empty()))
     return Status::InvalidArgument(table.name + "." + c.name, "not a plain SQL name or path");
   switch (c.source) {
     case StepColumnSource::kStored:
@@ -402,8 +344,41 @@ StatusOr<std::string> StepColumnSql(const SqlDialect& sql, const StepTable& tabl
       return std::string("t.received_at");
     case StepColumnSource::kServerMs:
       return ServerMsSql(sql, "t");
+    case StepColumnSource::kJsonMemberName:
+      return "t." + c.sql;
+    case StepColumnSource::kJsonMemberValue:
+      return std::string("NULL");  // filled from the name column's object (ExpandJsonMembers)
   }
   return Status::Internal("unknown column source");
+}
+
+// A JSON value as a cell: integers and numbers as numbers, text as text, null as NULL, else its
+// JSON text.
+Cell CellOf(const nlohmann::json& value) {
+  if (value.is_number_integer()) return value.get<std::int64_t>();
+  if (value.is_number()) return value.get<double>();
+  if (value.is_string()) return value.get<std::string>();
+  if (value.is_null()) return std::monostate{};
+  return value.dump();
+}
+
+// Each row one row per member of the JSON object in column `at` (StepColumnSource's
+// kJsonMemberName): its name there, its value in the next column.
+void ExpandJsonMembers(Table& table, size_t at) {
+  std::vector<std::vector<Cell>> rows;
+  for (auto& row : table.rows) {
+    const auto* text = std::get_if<std::string>(&row[at]);
+    const nlohmann::json object =
+        text ? nlohmann::json::parse(*text, nullptr, false) : nlohmann::json();
+    if (!object.is_object()) continue;
+    for (const auto& [name, value] : object.items()) {
+      std::vector<Cell> out = row;
+      out[at] = name;
+      out[at + 1] = CellOf(value);
+      rows.push_back(std::move(out));
+    }
+  }
+  table.rows = std::move(rows);
 }
 
 }  // namespace
@@ -418,28 +393,54 @@ StatusOr<Table> ExportStepTable(Database& db, const StepTable& table, const std:
     columns.push_back({c.name, std::move(sql).value(), c.doc});
   }
   columns.insert(columns.end(), {kPreview, kProtocolVersion});
-  return Run(db, study_id, table.name, table.description, columns,
-             "FROM " + table.name +
-                 " t JOIN steps s ON s.id = t.step_id JOIN participants p ON p.id = "
-                 "s.participant_id WHERE p.study_id = ? ORDER BY p.id, s.step_index");
+  auto exported = Run(db, study_id, table.name, table.description, columns,
+                      "FROM " + table.name +
+                          " t JOIN steps s ON s.id = t.step_id JOIN participants p ON p.id = "
+                          "s.participant_id WHERE p.study_id = ? ORDER BY p.id, s.step_index");
+  if (!exported.ok()) return exported;
+  const size_t ids = columns.size() - table.columns.size() - 2;  // before the table's columns
+  for (size_t c = 0; c < table.columns.size(); ++c) {
+    if (table.columns[c].source != StepColumnSource::kJsonMemberName) continue;
+    if (c + 1 == table.columns.size() ||
+        table.columns[c + 1].source != StepColumnSource::kJsonMemberValue)
+      return Status::InvalidArgument(table.name + "." + table.columns[c].name,
+                                     "a member's name column needs its value column next");
+    ExpandJsonMembers(*exported, ids + c);
+  }
+  return exported;
 }
 
 StatusOr<std::vector<Table>> ExportAll(Database& db, const std::string& study_id,
                                        std::span<const StepTable* const> step_tables) {
   std::vector<Table> tables;
-  for (auto export_table : {ExportAnswers, ExportParticipants, ExportSurveys, ExportQuizAttempts,
+  for (auto export_table : {ExportAnswers, ExportParticipants, ExportQuizAttempts,
                             ExportClientEvents, ExportProtocolVersions, ExportStudy}) {
     auto table = export_table(db, study_id);
     if (!table.ok()) return table.status();
     tables.push_back(std::move(table).value());
   }
-  for (const StepTable* step_table : step_tables) {  // each after its export_after, else last
+  std::vector<Table> pending;
+  for (const StepTable* step_table : step_tables) {
     auto table = ExportStepTable(db, *step_table, study_id);
     if (!table.ok()) return table.status();
-    auto after = std::find_if(tables.begin(), tables.end(),
-                              [&](const Table& t) { return t.name == step_table->export_after; });
-    tables.insert(after == tables.end() ? tables.end() : after + 1, std::move(table).value());
+    pending.push_back(std::move(table).value());
   }
+  // Each after its export_after table (which may be another step table), else at the end.
+  for (bool placed = true; placed;) {
+    placed = false;
+    for (size_t k = 0; k < pending.size(); ++k) {
+      if (pending[k].name.empty()) continue;  // placed already
+      auto after = std::find_if(tables.begin(), tables.end(), [&](const Table& t) {
+        return t.name == step_tables[k]->export_after;
+      });
+      if (after == tables.end()) continue;
+      tables.insert(after + 1, std::move(pending[k]));
+      pending[k].name.clear();
+      placed = true;
+    }
+  }
+  for (Table& table : pending)
+    if (!table.name.empty()) tables.push_back(std::move(table));
   return tables;
 }
 

@@ -51,9 +51,6 @@ StatusOr<Table> ExportAnswers(Database& db, const std::string& study_id);
 // One row per participant: ids, status, completed flag, consent, times, block order, counts.
 StatusOr<Table> ExportParticipants(Database& db, const std::string& study_id);
 
-// Preference forms and post-surveys in long form: one row per answered field (kind form or
-// survey, the field's id, its value: a number for Likert and number fields, else text).
-StatusOr<Table> ExportSurveys(Database& db, const std::string& study_id);
 StatusOr<Table> ExportQuizAttempts(Database& db, const std::string& study_id);
 StatusOr<Table> ExportClientEvents(Database& db, const std::string& study_id);
 
@@ -69,8 +66,9 @@ struct StepTable;  // step_table.h
 
 // A step kind's own table (step_table.h): the participant's short ids, the kind's export
 // columns (its own, the step's place, times and payload texts), the preview flag and the
-// protocol version; in the participants' and their steps' order. The ratings (the rating kind's)
-// and the attention checks are such tables.
+// protocol version; in the participants' and their steps' order. The ratings (the rating kind's),
+// the surveys (the preference form's and post-survey's, one row per field) and the attention
+// checks are such tables.
 StatusOr<Table> ExportStepTable(Database& db, const StepTable& table, const std::string& study_id);
 
 // All of the above, in that order, with `step_tables` (the step kinds' own tables,

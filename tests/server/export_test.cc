@@ -13,6 +13,7 @@
 #include "cli/commands.h"
 #include "export/codebook.h"
 #include "export/table_formats.h"
+#include "store/step_table.h"
 #include "store/study_export.h"
 #include "study/admin_auth.h"
 #include "study/steps/step_type.h"
@@ -103,6 +104,25 @@ TEST_F(ExportTest, TheTablesKeepTheirOrderWithTheKindsTablesInTheirPlaces) {
   EXPECT_EQ(names, (std::vector<std::string>{"answers", "participants", "ratings", "surveys",
                                              "quiz_attempts", "attention_checks", "client_events",
                                              "protocol_versions", "study", "practice_answers"}));
+}
+
+// A step table's description is checked before any SQL is made of it.
+TEST_F(ExportTest, AStepTableWithABadDescriptionIsRefused) {
+  auto db = store::Database::Open(db_).value();
+  using store::StepColumnSource;
+  const store::ColumnDoc doc{store::ValueType::kText, "", "x", {}};
+  const store::StepTable injected{
+      "surveys", "", {{"kind", doc, StepColumnSource::kStored, "kind; --"}}};
+  const store::StepTable path{"surveys", "", {{"block", doc, StepColumnSource::kPayloadText, ""}}};
+  const store::StepTable alone{
+      "surveys", "", {{"field", doc, StepColumnSource::kJsonMemberName, "response_json"}}};
+  for (const store::StepTable* table : {&injected, &path, &alone}) {
+    auto exported = store::ExportStepTable(*db, *table, "demo_driver");
+    ASSERT_FALSE(exported.ok());
+    EXPECT_EQ(exported.status().code(), base::StatusCode::kInvalidArgument)
+        << exported.status().message();
+  }
+  EXPECT_FALSE(store::InsertStepTableRow(*db, injected, 1, {std::string("form")}).ok());
 }
 
 TEST_F(ExportTest, CsvRoundTripsTheDatabase) {

@@ -50,6 +50,34 @@ base::Status ParseFields(const Node& list, std::vector<FormField>& out) {
   return base::Status::Ok();
 }
 
+// surveys, as migrations/0001 creates it: the preference form's and the post-survey's answers,
+// exported one row per field after the ratings.
+const store::StepTable& SurveysTable() {
+  using store::StepColumnSource;
+  using store::ValueType;
+  static const store::StepTable table{
+      "surveys",
+      "one row per answered field of a preference form or post-survey",
+      {{"kind",
+        {ValueType::kText,
+         "",
+         "the preference form (before the queries) or the post-survey",
+         {"form", "survey"}}},
+       {"field",
+        {ValueType::kText, "", "the field's id in the protocol (its question: codebook.md)"},
+        StepColumnSource::kJsonMemberName,
+        "response_json"},
+       {"value",
+        {ValueType::kText, "",
+         "the answer: a number for Likert (1 .. k) and number fields, else the text or the "
+         "chosen option"},
+        StepColumnSource::kJsonMemberValue,
+        "response_json"},
+       store::AnsweredAtColumn("the response")},
+      "ratings"};
+  return table;
+}
+
 class FormStep final : public StepType {
  public:
   // The fields of the protocol that a participant (of a condition, or none) is given, shown
@@ -85,12 +113,15 @@ class FormStep final : public StepType {
         ParseFormResponse(body, fields_(context.study.protocol(), context.participant.condition));
     if (!response.ok()) return response.status();
     StepWrite out;
-    out.write = [kind = kind_, text = response->dump()](store::Stores& stores,
-                                                        std::int64_t step_id) {
-      return stores.responses.InsertSurvey(step_id, kind, text);
+    out.write = [row = std::vector<store::Cell>{std::string(ToString(kind_)), response->dump()}](
+                    store::Stores& stores, std::int64_t step_id) {
+      return store::InsertStepTableRow(stores.db, SurveysTable(), step_id, row);
     };
     return out;
   }
+
+  // Both kinds' table (StepTables() lists it once).
+  const store::StepTable* table() const override { return &SurveysTable(); }
 
  private:
   StepKind kind_;

@@ -1,5 +1,6 @@
 #include "study/steps/step_types.h"
 
+#include <algorithm>
 #include <array>
 #include <cstdlib>
 
@@ -39,8 +40,10 @@ std::optional<UnknownTrajectory> FindUnknownTrajectory(const Protocol& protocol,
 
 std::vector<const store::StepTable*> StepTables() {
   std::vector<const store::StepTable*> tables;
-  for (const StepType* type : Registered())
-    if (const store::StepTable* table = type->table()) tables.push_back(table);
+  for (const StepType* type : Registered())  // once each: the form and the survey share one
+    if (const store::StepTable* table = type->table();
+        table && std::find(tables.begin(), tables.end(), table) == tables.end())
+      tables.push_back(table);
   return tables;
 }
 
