@@ -56,7 +56,8 @@ void PrintSummary(const std::string& path, const study::Protocol& protocol, bool
             << " blocks, ";
   if (protocol.conditions.empty())
     std::cout << QueriesOf(protocol, every_block) << " queries per participant, ";
-  std::cout << protocol.quiz.size() << " quiz questions";
+  std::cout << protocol.quiz.size()
+            << (protocol.quiz.size() == 1 ? " quiz question" : " quiz questions");
   if (!protocol.conditions.empty()) {
     std::cout << ", " << protocol.conditions.size() << " between-subject conditions (";
     for (size_t c = 0; c < protocol.conditions.size(); ++c) {
