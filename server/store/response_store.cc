@@ -66,24 +66,6 @@ StatusOr<std::vector<AnsweredQuery>> ResponseStore::LoadLearningAnswers(
       });
 }
 
-Status ResponseStore::InsertQuizAttempt(std::int64_t step_id, const QuizAttemptRow& a) {
-  return db_.Run(
-      "INSERT INTO quiz_attempts (step_id, attempt, response_json, correct, request_sha256) "
-      "VALUES (?, ?, ?, ?, ?)",
-      step_id, a.attempt, a.response_json, a.correct, a.request_sha256);
-}
-
-StatusOr<std::vector<QuizAttemptRow>> ResponseStore::LoadQuizAttempts(std::int64_t step_id) {
-  return QueryAll<QuizAttemptRow>(
-      db_.Query("SELECT attempt, request_sha256, response_json, correct FROM quiz_attempts "
-                "WHERE step_id = ? ORDER BY attempt",
-                step_id),
-      [](const Statement& s) {
-        return QuizAttemptRow{static_cast<int>(s.ColumnInt(0)), s.ColumnText(1), s.ColumnText(2),
-                              s.ColumnInt(3) == 1};
-      });
-}
-
 Status ResponseStore::InsertPosteriorSnapshot(std::int64_t participant_id,
                                               const PosteriorSnapshotRow& row) {
   return db_.Run(

@@ -1,5 +1,5 @@
-// What participants answer and what the learner makes of it: the queries shown, their answers,
-// quiz attempts, and the posterior snapshots after each learning answer (the kinds with a table
+// What participants answer and what the learner makes of it: the queries shown, their answers
+// and the posterior snapshots after each learning answer (the kinds with a table
 // of their own write it through step_table.h). On one connection, inside the caller's
 // Transaction.
 #ifndef SERVER_STORE_RESPONSE_STORE_H_
@@ -59,13 +59,6 @@ struct AnsweredQuery {
   int level = 0;
 };
 
-struct QuizAttemptRow {
-  int attempt = 0;
-  std::string request_sha256;
-  std::string response_json;
-  bool correct = false;
-};
-
 class ResponseStore {
  public:
   explicit ResponseStore(Database& db) : db_(db) {}
@@ -75,9 +68,6 @@ class ResponseStore {
   Status InsertAnswer(std::int64_t step_id, const AnswerRow& answer);
   // The answered learning queries of a participant, by block position then query index.
   StatusOr<std::vector<AnsweredQuery>> LoadLearningAnswers(std::int64_t participant_id);
-
-  Status InsertQuizAttempt(std::int64_t step_id, const QuizAttemptRow& attempt);
-  StatusOr<std::vector<QuizAttemptRow>> LoadQuizAttempts(std::int64_t step_id);
 
   Status InsertPosteriorSnapshot(std::int64_t participant_id, const PosteriorSnapshotRow& row);
   // A participant's snapshots, by block position and answer count.

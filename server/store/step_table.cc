@@ -4,10 +4,12 @@
 
 namespace scalestudy::store {
 
-bool IsPlainSqlName(const std::string& name) {
-  return !name.empty() && name.size() <= 63 && std::all_of(name.begin(), name.end(), [](char c) {
-    return (c >= 'a' && c <= 'z') || c == '_';
-  });
+bool IsPlainSqlName(const std::string& name, bool dotted) {
+  const auto plain = [&](char c) {
+    return (c >= 'a' && c <= 'z') || c == '_' || (c >= '0' && c <= '9') || (dotted && c == '.');
+  };
+  return !name.empty() && name.size() <= 63 && !(name[0] >= '0' && name[0] <= '9') &&
+         std::all_of(name.begin(), name.end(), plain);
 }
 
 StepTableColumn StepIndexColumn() {
@@ -47,9 +49,48 @@ std::vector<std::string> StoredColumns(const StepTable& table) {
   std::vector<std::string> names;
   for (const StepTableColumn& column : table.columns)
     if (column.source == StepColumnSource::kStored ||
+        column.source == StepColumnSource::kUnexported ||
         column.source == StepColumnSource::kJsonMemberName)
       names.push_back(column.sql.empty() ? column.name : column.sql);
   return names;
+}
+
+namespace {
+
+// The table's stored columns, comma separated, once every name is plain SQL.
+StatusOr<std::string> StoredColumnList(const StepTable& table) {
+  if (!IsPlainSqlName(table.name))
+    return Status::InvalidArgument(table.name, "not a plain SQL name");
+  std::string names;
+  for (const std::string& column : StoredColumns(table)) {
+    if (!IsPlainSqlName(column))
+      return Status::InvalidArgument(table.name + "." + column, "not a plain SQL name");
+    names += (names.empty() ? "" : ", ") + column;
+  }
+  if (!table.rows_by.empty() && !IsPlainSqlName(table.rows_by))
+    return Status::InvalidArgument(table.name + ".rows_by", "not a plain SQL name");
+  return names;
+}
+
+}  // namespace
+
+StatusOr<std::vector<std::vector<Cell>>> LoadStepTableRows(Database& db, const StepTable& table,
+                                                           std::int64_t step_id) {
+  auto names = StoredColumnList(table);
+  if (!names.ok()) return names.status();
+  const int count = static_cast<int>(StoredColumns(table).size());
+  if (count == 0) return Status::InvalidArgument(table.name, "stores no columns");
+  std::string sql = "SELECT " + *names + " FROM " + table.name + " WHERE step_id = ?";
+  if (!table.rows_by.empty()) sql += " ORDER BY " + table.rows_by;
+  auto statement = db.Query(sql, step_id);
+  if (!statement.ok()) return statement.status();
+  std::vector<std::vector<Cell>> rows;
+  while (true) {
+    auto row = statement->Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return rows;
+    rows.push_back(RowCells(*statement, count));
+  }
 }
 
 Status InsertStepTableRow(Database& db, const StepTable& table, std::int64_t step_id,
@@ -58,17 +99,12 @@ Status InsertStepTableRow(Database& db, const StepTable& table, std::int64_t ste
   if (cells.size() != stored.size())
     return Status::InvalidArgument(table.name, "expected " + std::to_string(stored.size()) +
                                                    " cells, got " + std::to_string(cells.size()));
-  if (!IsPlainSqlName(table.name))
-    return Status::InvalidArgument(table.name, "not a plain SQL name");
-  std::string names = "step_id", values = "?";
-  for (const std::string& column : stored) {
-    if (!IsPlainSqlName(column))
-      return Status::InvalidArgument(table.name + "." + column, "not a plain SQL name");
-    names += ", " + column;
-    values += ", ?";
-  }
-  auto statement =
-      db.Prepare("INSERT INTO " + table.name + " (" + names + ") VALUES (" + values + ")");
+  auto names = StoredColumnList(table);
+  if (!names.ok()) return names.status();
+  std::string values = "?";
+  for (size_t c = 0; c < stored.size(); ++c) values += ", ?";
+  auto statement = db.Prepare("INSERT INTO " + table.name + " (step_id" +
+                              (stored.empty() ? "" : ", ") + *names + ") VALUES (" + values + ")");
   if (!statement.ok()) return statement.status();
   if (Status s = statement->Bind(1, step_id); !s.ok()) return s;
   for (size_t c = 0; c < cells.size(); ++c) {

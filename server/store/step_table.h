@@ -1,12 +1,16 @@
 // A step kind's own table (StepType::table, study/steps/step_type.h): one row per answered step
-// of the kind, keyed by step_id, with received_at set by the database. The kind declares its
-// columns, its export's columns (its own, the step's place, times and payload) and their codebook
-// entries here; the store writes (InsertStepTableRow), exports (ExportStepTable, study_export.h)
-// and copies (study_copy.h) the table from this description, and the kind's migration creates
-// it:
+// of the kind, keyed by step_id, with received_at set by the database; or several, numbered by
+// one of its columns (rows_by: a quiz's attempts). The kind declares its columns, its export's
+// columns (its own, the step's place, times and payload) and their codebook entries here; the
+// store writes (InsertStepTableRow), reads back (LoadStepTableRows), exports (ExportStepTable,
+// study_export.h) and copies (study_copy.h) the table from this description, and the kind's
+// migration creates it:
 //
 //   CREATE TABLE <name> (step_id ... PRIMARY KEY REFERENCES steps (id) ON DELETE CASCADE,
 //                        <columns>..., received_at ... DEFAULT <now>)
+//
+// or, with rows_by, `id INTEGER PRIMARY KEY, step_id ... NOT NULL REFERENCES ...` and
+// UNIQUE (step_id, <rows_by>).
 #ifndef SERVER_STORE_STEP_TABLE_H_
 #define SERVER_STORE_STEP_TABLE_H_
 
@@ -22,6 +26,7 @@ namespace scalestudy::store {
 // Where an exported column of a step table comes from.
 enum class StepColumnSource {
   kStored,       // the table's own column (written by InsertStepTableRow)
+  kUnexported,   // the table's own column, kept for the server (a request's hash), not exported
   kStepIndex,    // the step's place in the participant's plan
   kPayloadText,  // a text in the step's payload (what the page was given) at a dotted path
   kShownAt,      // when the server first served the step
@@ -35,11 +40,12 @@ enum class StepColumnSource {
 };
 
 struct StepTableColumn {
-  std::string name;  // the export's column: [a-z_]+
+  std::string name;  // the export's column: a plain SQL name (IsPlainSqlName)
   ColumnDoc doc;
   StepColumnSource source = StepColumnSource::kStored;
-  // kStored: the SQL column, when it is not `name` ("meta_json" exported as "meta"), [a-z_]+;
-  // kPayloadText: the dotted path ("rating.block.id"), [a-z_.]+; kJsonMember*: the SQL column.
+  // kStored: the SQL column, when it is not `name` ("meta_json" exported as "meta");
+  // kUnexported: its SQL column is `name`;
+  // kPayloadText: the dotted path ("rating.block.id"); kJsonMember*: the SQL column.
   std::string sql = {};
 };
 
@@ -55,26 +61,35 @@ StepTableColumn BlockPositionColumn();
 StepTableColumn BlockIdColumn(const std::string& path);
 
 struct StepTable {
-  std::string name;         // the SQL table and the export's table: [a-z_]+
+  std::string name;         // the SQL table and the export's table: a plain SQL name
   std::string description;  // what one row is ("one row per answered practice question")
   // In export order, between the participant's ids and the preview flag and protocol version;
   // the kStored ones are the table's columns beside step_id and received_at, in that order.
   std::vector<StepTableColumn> columns;
   // The export table this one follows (store::ExportAll); empty: after the store's own tables.
   std::string export_after = {};
+  // Several rows per step: the kStored column that numbers a step's rows (their order in the
+  // export and in LoadStepTableRows); empty: one row per step.
+  std::string rows_by = {};
 };
 
-// Stores the row of step `step_id` in `table`: `cells` in the order of its kStored columns (NULL
-// for monostate). kInvalidArgument when the count differs or a name is not [a-z_]+.
+// Stores a row of step `step_id` in `table`: `cells` in the order of StoredColumns (NULL
+// for monostate). kInvalidArgument when the count differs or a name is not plain SQL.
 Status InsertStepTableRow(Database& db, const StepTable& table, std::int64_t step_id,
                           const std::vector<Cell>& cells);
 
-// The SQL columns the table stores, in its kStored and kJsonMemberName columns' order (beside
-// step_id and received_at).
+// The rows of step `step_id` in `table`, in rows_by order: each its cells in the order of
+// StoredColumns.
+StatusOr<std::vector<std::vector<Cell>>> LoadStepTableRows(Database& db, const StepTable& table,
+                                                           std::int64_t step_id);
+
+// The SQL columns the table stores, in its kStored, kUnexported and kJsonMemberName columns'
+// order (beside step_id and received_at).
 std::vector<std::string> StoredColumns(const StepTable& table);
 
-// Whether `name` may be spliced into SQL as a table or column name: [a-z_]+, 1..63 characters.
-bool IsPlainSqlName(const std::string& name);
+// Whether `name` may be spliced into SQL as a table or column name: [a-z_][a-z0-9_]* (with
+// `dotted`, dots allowed too: a payload path), 1..63 characters.
+bool IsPlainSqlName(const std::string& name, bool dotted = false);
 
 }  // namespace scalestudy::store
 

@@ -145,16 +145,6 @@ const std::vector<CopiedTable>& StudyTables() {
        nullptr,
        Remap::kNone,
        kOfStudySteps},
-      {"quiz_attempts",
-       {{"step_id", Remap::kStep},
-        {"attempt"},
-        {"response_json"},
-        {"correct"},
-        {"request_sha256"},
-        {"received_at"}},
-       "id",
-       Remap::kNone,
-       kOfStudySteps},
       {"client_events",
        {{"participant_id", Remap::kParticipant},
         {"step_id", Remap::kStep},
@@ -314,20 +304,23 @@ class SnapshotRead {
 namespace {
 
 // The store's tables, then the step kinds' own (step_table.h: step_id, their columns,
-// received_at). The kinds' tables are static: the names outlive the copy.
+// received_at, and their id when they have several rows per step). The kinds' tables are
+// static: the names outlive the copy.
 std::vector<CopiedTable> TablesToCopy(std::span<const StepTable* const> step_tables) {
   std::vector<CopiedTable> tables = StudyTables();
   for (const StepTable* table : step_tables) {
     std::vector<CopiedColumn> columns = {{"step_id", Remap::kStep}};
     for (const StepTableColumn& column : table->columns) {
       if (column.source != StepColumnSource::kStored &&
+          column.source != StepColumnSource::kUnexported &&
           column.source != StepColumnSource::kJsonMemberName)
         continue;
       columns.push_back({column.sql.empty() ? column.name.c_str() : column.sql.c_str()});
     }
     columns.push_back({"received_at"});
-    tables.push_back(
-        {table->name.c_str(), std::move(columns), nullptr, Remap::kNone, kOfStudySteps});
+    // A table of several rows per step has its own ids (step_table.h), made anew in order.
+    const char* id = table->rows_by.empty() ? nullptr : "id";
+    tables.push_back({table->name.c_str(), std::move(columns), id, Remap::kNone, kOfStudySteps});
   }
   return tables;
 }

@@ -60,6 +60,31 @@ ColumnDoc WordDoc(std::string description) {
   return {ValueType::kText, "", std::move(description), study::WordsOf<Enum>()};
 }
 
+}  // namespace
+
+std::vector<Cell> RowCells(const Statement& statement, int count) {
+  std::vector<Cell> values;
+  for (int c = 0; c < count; ++c) {
+    switch (statement.Type(c)) {
+      case ColumnType::kNull:
+        values.emplace_back(std::monostate{});
+        break;
+      case ColumnType::kInteger:
+        values.emplace_back(statement.ColumnInt(c));
+        break;
+      case ColumnType::kReal:
+        values.emplace_back(statement.ColumnDouble(c));
+        break;
+      default:
+        values.emplace_back(statement.ColumnText(c));
+        break;
+    }
+  }
+  return values;
+}
+
+namespace {
+
 // Runs SELECT <columns' SQL> <from> with the study's id as its one parameter.
 StatusOr<Table> Run(Database& db, const std::string& study_id, const std::string& name,
                     const std::string& description, const std::vector<Column>& columns,
@@ -77,23 +102,7 @@ StatusOr<Table> Run(Database& db, const std::string& study_id, const std::string
     auto row = statement->Step();
     if (!row.ok()) return row.status();
     if (!*row) return table;
-    std::vector<Cell> values;
-    for (int c = 0; c < static_cast<int>(columns.size()); ++c) {
-      switch (statement->Type(c)) {
-        case ColumnType::kNull:
-          values.emplace_back(std::monostate{});
-          break;
-        case ColumnType::kInteger:
-          values.emplace_back(statement->ColumnInt(c));
-          break;
-        case ColumnType::kReal:
-          values.emplace_back(statement->ColumnDouble(c));
-          break;
-        default:
-          values.emplace_back(statement->ColumnText(c));
-          break;
-      }
-    }
+    std::vector<Cell> values = RowCells(*statement, static_cast<int>(columns.size()));
     table.rows.push_back(std::move(values));
   }
 }
@@ -246,20 +255,6 @@ StatusOr<Table> ExportParticipants(Database& db, const std::string& study_id) {
              "FROM participants p WHERE p.study_id = ? ORDER BY p.id");
 }
 
-StatusOr<Table> ExportQuizAttempts(Database& db, const std::string& study_id) {
-  const std::vector<Column> columns = WithShortIds(
-      {{"attempt", "a.attempt", IntegerDoc("the attempt's number, from 1")},
-       {"correct", "a.correct", BooleanDoc("1 when every question was answered right")},
-       {"response", "a.response_json", JsonDoc("the chosen option per question id")},
-       {"answered_at", "a.received_at", TimeDoc("when the server stored the attempt")},
-       kPreview,
-       kProtocolVersion});
-  return Run(db, study_id, "quiz_attempts", "one row per attempt at the comprehension quiz",
-             columns,
-             "FROM quiz_attempts a JOIN steps s ON s.id = a.step_id JOIN participants p ON p.id "
-             "= s.participant_id WHERE p.study_id = ? ORDER BY p.id, a.attempt");
-}
-
 StatusOr<Table> ExportClientEvents(Database& db, const std::string& study_id) {
   const std::vector<Column> columns = WithShortIds(
       {{"step_index", "s.step_index", IntegerDoc("the step the page showed, from 0")},
@@ -325,15 +320,15 @@ namespace {
 StatusOr<std::string> StepColumnSql(const SqlDialect& sql, const StepTable& table,
                                     const StepTableColumn& c) {
   const bool path = c.source == StepColumnSource::kPayloadText;
-  const bool plain_sql = c.sql.size() <= 63 && std::all_of(c.sql.begin(), c.sql.end(), [&](char x) {
-                           return (x >= 'a' && x <= 'z') || x == '_' || (path && x == '.');
-                         });
+  const bool plain_sql = c.sql.empty() || IsPlainSqlName(c.sql, /*dotted=*/path);
   const bool needs_sql = path || c.source == StepColumnSource::kJsonMemberName;
   if (!IsPlainSqlName(c.name) || !plain_sql || (needs_sql && c.sql.empty()))
     return Status::InvalidArgument(table.name + "." + c.name, "not a plain SQL name or path");
   switch (c.source) {
     case StepColumnSource::kStored:
       return "t." + (c.sql.empty() ? c.name : c.sql);
+    case StepColumnSource::kUnexported:
+      return Status::Internal("an unexported column is not exported");
     case StepColumnSource::kStepIndex:
       return std::string("s.step_index");
     case StepColumnSource::kPayloadText:
@@ -386,35 +381,41 @@ void ExpandJsonMembers(Table& table, size_t at) {
 StatusOr<Table> ExportStepTable(Database& db, const StepTable& table, const std::string& study_id) {
   if (!IsPlainSqlName(table.name))
     return Status::InvalidArgument(table.name, "not a plain SQL name");
+  if (!table.rows_by.empty() && !IsPlainSqlName(table.rows_by))
+    return Status::InvalidArgument(table.name + ".rows_by", "not a plain SQL name");
   std::vector<Column> columns = WithShortIds({});
+  const size_t ids = columns.size();  // before the table's columns
+  std::vector<const StepTableColumn*> exported;
   for (const StepTableColumn& c : table.columns) {
+    if (c.source == StepColumnSource::kUnexported) continue;
     auto sql = StepColumnSql(db.sql(), table, c);
     if (!sql.ok()) return sql.status();
     columns.push_back({c.name, std::move(sql).value(), c.doc});
+    exported.push_back(&c);
   }
   columns.insert(columns.end(), {kPreview, kProtocolVersion});
-  auto exported = Run(db, study_id, table.name, table.description, columns,
-                      "FROM " + table.name +
-                          " t JOIN steps s ON s.id = t.step_id JOIN participants p ON p.id = "
-                          "s.participant_id WHERE p.study_id = ? ORDER BY p.id, s.step_index");
-  if (!exported.ok()) return exported;
-  const size_t ids = columns.size() - table.columns.size() - 2;  // before the table's columns
-  for (size_t c = 0; c < table.columns.size(); ++c) {
-    if (table.columns[c].source != StepColumnSource::kJsonMemberName) continue;
-    if (c + 1 == table.columns.size() ||
-        table.columns[c + 1].source != StepColumnSource::kJsonMemberValue)
-      return Status::InvalidArgument(table.name + "." + table.columns[c].name,
+  const std::string order = table.rows_by.empty() ? "" : ", t." + table.rows_by;
+  auto rows = Run(db, study_id, table.name, table.description, columns,
+                  "FROM " + table.name +
+                      " t JOIN steps s ON s.id = t.step_id JOIN participants p ON p.id = "
+                      "s.participant_id WHERE p.study_id = ? ORDER BY p.id, s.step_index" +
+                      order);
+  if (!rows.ok()) return rows;
+  for (size_t c = 0; c < exported.size(); ++c) {
+    if (exported[c]->source != StepColumnSource::kJsonMemberName) continue;
+    if (c + 1 == exported.size() || exported[c + 1]->source != StepColumnSource::kJsonMemberValue)
+      return Status::InvalidArgument(table.name + "." + exported[c]->name,
                                      "a member's name column needs its value column next");
-    ExpandJsonMembers(*exported, ids + c);
+    ExpandJsonMembers(*rows, ids + c);
   }
-  return exported;
+  return rows;
 }
 
 StatusOr<std::vector<Table>> ExportAll(Database& db, const std::string& study_id,
                                        std::span<const StepTable* const> step_tables) {
   std::vector<Table> tables;
-  for (auto export_table : {ExportAnswers, ExportParticipants, ExportQuizAttempts,
-                            ExportClientEvents, ExportProtocolVersions, ExportStudy}) {
+  for (auto export_table : {ExportAnswers, ExportParticipants, ExportClientEvents,
+                            ExportProtocolVersions, ExportStudy}) {
     auto table = export_table(db, study_id);
     if (!table.ok()) return table.status();
     tables.push_back(std::move(table).value());

@@ -18,6 +18,8 @@
 namespace scalestudy::store {
 
 using Cell = std::variant<std::monostate, std::int64_t, double, std::string>;  // monostate: NULL
+// The first `count` columns of `statement`'s current row (after Step() gave true).
+std::vector<Cell> RowCells(const Statement& statement, int count);
 
 // What a column of an exported table holds, for its codebook (export/codebook.h). The columns
 // of every export are generated from these (study_export.cc), so the codebook cannot drift from
@@ -51,7 +53,6 @@ StatusOr<Table> ExportAnswers(Database& db, const std::string& study_id);
 // One row per participant: ids, status, completed flag, consent, times, block order, counts.
 StatusOr<Table> ExportParticipants(Database& db, const std::string& study_id);
 
-StatusOr<Table> ExportQuizAttempts(Database& db, const std::string& study_id);
 StatusOr<Table> ExportClientEvents(Database& db, const std::string& study_id);
 
 // One row: the study's id, title, the SHA-256 of its current protocol version, how its
@@ -66,9 +67,9 @@ struct StepTable;  // step_table.h
 
 // A step kind's own table (step_table.h): the participant's short ids, the kind's export
 // columns (its own, the step's place, times and payload texts), the preview flag and the
-// protocol version; in the participants' and their steps' order. The ratings (the rating kind's),
-// the surveys (the preference form's and post-survey's, one row per field) and the attention
-// checks are such tables.
+// protocol version; in the participants' and their steps' order (and a step's rows in rows_by
+// order). The quiz attempts, the ratings (the rating kind's), the surveys (the preference form's
+// and post-survey's, one row per field) and the attention checks are such tables.
 StatusOr<Table> ExportStepTable(Database& db, const StepTable& table, const std::string& study_id);
 
 // All of the above, in that order, with `step_tables` (the step kinds' own tables,

@@ -498,6 +498,11 @@ int ShownIndexOf(const Session& session, std::string_view step_id) {
 struct AnswerLearning {
   std::optional<FifoGate::Pass> pass;
   std::optional<BlockPosterior> updated;
+
+  // What a step type hands this answer's update to (AnswerContext::learned).
+  PosteriorUpdate Recorder() {
+    return [this](BlockPosterior posterior) { updated = std::move(posterior); };
+  }
 };
 
 // The posterior of the block at `position` as a step type asks for it: this answer's update
@@ -523,23 +528,46 @@ ParticipantStatus StatusAfter(ParticipantStatus status, const StepWrite& write) 
 }
 
 // The session after the answer to step `index` is committed: its new revision, status and current
-// step, the block's updated posterior, the attempt, the next step shown.
+// step, the block's updated posterior, the try kept (kStay) or the next step shown.
 void MoveOn(Session& session, int index, const PlannedStep& answered, StepWrite& write,
             AnswerLearning& learning, const std::optional<NewStep>& next, ParticipantStatus status,
-            const std::string& response_json, const std::string& request_sha) {
+            const json& body, const std::string& request_sha) {
   ++session.row.revision;
   session.row.status = status;
   const bool stays = write.flow == StepFlow::kStay;
   session.row.current_step = stays ? index : index + 1;
   if (learning.updated) session.blocks[answered.block_position] = std::move(*learning.updated);
-  if (stays && write.attempt) session.attempts.push_back(*write.attempt);
+  if (stays) session.tries.push_back({request_sha, body.value("response", json()).dump()});
   if (!stays) {
     session.steps[static_cast<size_t>(index)].request_sha256 = request_sha;
-    session.steps[static_cast<size_t>(index)].response_json = response_json;
+    session.steps[static_cast<size_t>(index)].response_json = body.dump();
     session.steps.push_back(next->row);
-    session.attempts.clear();
+    session.tries.clear();
   }
   if (!IsActive(status)) session.blocks.clear();  // no more learning
+}
+
+// The step after the answer to step `index`, made before the transaction (its query selected
+// from the updated posterior) and served with the reply once committed; none when the answer
+// stays. `status` becomes completed when the next step is the plan's end.
+base::StatusOr<std::optional<NewStep>> NextStepAfter(FifoGate& gate, const StudyContext& server,
+                                                     Session& session, int index,
+                                                     const StepWrite& write,
+                                                     AnswerLearning& learning,
+                                                     ParticipantStatus& status) {
+  if (write.flow == StepFlow::kStay) return std::optional<NewStep>();
+  const PlannedStep& answered = session.plan[static_cast<size_t>(index)];
+  const int next_index = index + 1;
+  const bool ends = write.flow == StepFlow::kEnd;
+  const BlockPosition next_block =
+      ends ? BlockPosition() : session.plan[static_cast<size_t>(next_index)].block_position;
+  auto made = MakeStep(*session.study, session, next_index, ends,
+                       PosteriorOf(gate, session, answered, learning, next_block));
+  if (!made.ok()) return made.status();
+  made->row.shown_at = UtcTimestamp(server.Now());  // served with this reply, once committed
+  if (!ends && next_index + 1 == static_cast<int>(session.plan.size()))  // the plan's end
+    status = ParticipantStatus::kCompleted;
+  return std::optional<NewStep>(std::move(made).value());
 }
 
 // The reply to an identical retry of the request that answered step `index`: as it was then.
@@ -578,8 +606,12 @@ base::StatusOr<SubmitReply> StudyEngine::Submit(Session& session, std::string_vi
   AnswerLearning learning;
   const PosteriorSource this_posterior =
       PosteriorOf(*learning_gate_, session, planned, learning, planned.block_position);
-  const AnswerContext answer{
-      {*session.study, session.row, planned, this_posterior}, step, session.attempts, request_sha};
+  const PosteriorUpdate learned = learning.Recorder();
+  const AnswerContext answer{{*session.study, session.row, planned, this_posterior},
+                             step,
+                             session.tries,
+                             request_sha,
+                             learned};
   auto accepted = type.Accept(answer, body);
   if (!accepted.ok()) {
     if (accepted.status().code() == base::StatusCode::kConflict) return conflict(accepted.status());
@@ -588,29 +620,15 @@ base::StatusOr<SubmitReply> StudyEngine::Submit(Session& session, std::string_vi
   StepWrite& write = *accepted;
   if (write.already_stored)
     return SubmitReply{StepJson(*session.study, session, current), std::move(write.reply)};
-  if (write.posterior) learning.updated = std::move(write.posterior);
 
   ParticipantStatus status = StatusAfter(session.row.status, write);
-  // The next step (its query selected from the updated posterior) before the transaction.
-  std::optional<NewStep> next;
-  if (write.flow != StepFlow::kStay) {
-    const int next_index = index + 1;
-    const bool ends = write.flow == StepFlow::kEnd;
-    const BlockPosition next_block =
-        ends ? BlockPosition() : session.plan[static_cast<size_t>(next_index)].block_position;
-    auto made = MakeStep(*session.study, session, next_index, ends,
-                         PosteriorOf(*learning_gate_, session, planned, learning, next_block));
-    if (!made.ok()) return Failure(Operation::kSaveAnswer, made.status());
-    next = std::move(made).value();
-    next->row.shown_at = UtcTimestamp(study_->Now());  // served with this reply, once committed
-    if (!ends && next_index + 1 == static_cast<int>(session.plan.size()))  // the plan's end
-      status = ParticipantStatus::kCompleted;
-  }
+  auto next = NextStepAfter(*learning_gate_, *study_, session, index, write, learning, status);
+  if (!next.ok()) return Failure(Operation::kSaveAnswer, next.status());
   learning.pass.reset();  // the transaction needs no slot
-  if (base::Status s = Commit(session, step, write, body.dump(), request_sha, next, status);
+  if (base::Status s = Commit(session, step, write, body.dump(), request_sha, *next, status);
       !s.ok())
     return IsRevisionConflict(s) ? s : StorageFailure(Operation::kSaveAnswer, s);
-  MoveOn(session, index, planned, write, learning, next, status, body.dump(), request_sha);
+  MoveOn(session, index, planned, write, learning, *next, status, body, request_sha);
   return SubmitReply{StepJson(*session.study, session, session.row.current_step),
                      std::move(write.reply)};
 }

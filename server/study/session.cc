@@ -1,5 +1,6 @@
 #include "study/session.h"
 
+#include "study/steps/step_type.h"
 #include "study/token.h"
 
 namespace scalestudy::study {
@@ -83,9 +84,9 @@ base::StatusOr<std::shared_ptr<Session>> SessionCache::Load(const std::string& t
   session->steps = *steps;
   if (session->steps.empty())
     return base::Status::Error("participant " + std::to_string(session->row.id) + " has no steps");
-  auto attempts = store::ResponseStore(*db).LoadQuizAttempts(session->current().id);
-  if (!attempts.ok()) return base::Status::Unavailable(attempts.status().message());
-  session->attempts = *attempts;
+  auto tries = StepTypeFor(session->current().kind).LoadTries(*db, session->current().id);
+  if (!tries.ok()) return base::Status::Unavailable(tries.status().message());
+  session->tries = std::move(tries).value();
   return session;
 }
 

@@ -34,6 +34,14 @@ struct BlockPosterior {
   std::vector<learner::ModelledAnswer> inherited;
 };
 
+// An answer that kept the participant on its step (StepFlow::kStay: a quiz's wrong attempt): the
+// hash of its whole request and its "response" as JSON text, as the step's kind stores them
+// (StepType::LoadTries gives them back).
+struct StepTry {
+  std::string request_sha256;
+  std::string response_json;
+};
+
 struct Session {
   std::mutex mutex;    // serialises this participant's requests
   bool stale = false;  // set when a write failed: the next request reloads from the database
@@ -44,9 +52,8 @@ struct Session {
   store::ParticipantRow row;
   std::vector<int> block_order;
   std::vector<PlannedStep> plan;
-  std::vector<store::StepRow> steps;  // shown so far; the last is current
-  // The current step's stored attempts that did not complete it (a quiz's wrong answers).
-  std::vector<store::QuizAttemptRow> attempts;
+  std::vector<store::StepRow> steps;               // shown so far; the last is current
+  std::vector<StepTry> tries;                      // the current step's, oldest first
   std::map<BlockPosition, BlockPosterior> blocks;  // learning blocks' posteriors, lazily
 
   const store::StepRow& current() const { return steps.back(); }

@@ -42,9 +42,7 @@ nlohmann::json StepJson(const StudyContext& study, const Session& session, int i
   if (session.row.condition) j["study"]["condition"] = *session.row.condition;
   const bool current = index == session.current_index();
   type.Present(study.protocol(),
-               current ? std::span<const store::QuizAttemptRow>(session.attempts)
-                       : std::span<const store::QuizAttemptRow>(),
-               j);
+               current ? std::span<const StepTry>(session.tries) : std::span<const StepTry>(), j);
   return j;
 }
 

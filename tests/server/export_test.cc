@@ -13,6 +13,7 @@
 #include "cli/commands.h"
 #include "export/codebook.h"
 #include "export/table_formats.h"
+#include "store/query_rows.h"
 #include "store/step_table.h"
 #include "store/study_export.h"
 #include "study/admin_auth.h"
@@ -123,6 +124,55 @@ TEST_F(ExportTest, AStepTableWithABadDescriptionIsRefused) {
         << exported.status().message();
   }
   EXPECT_FALSE(store::InsertStepTableRow(*db, injected, 1, {std::string("form")}).ok());
+}
+
+// A table of several rows per step (rows_by) gives them back and exports them in that order,
+// whatever order they were stored in, and keeps its kUnexported columns out of the export (the
+// quiz's attempts and their requests' hashes).
+TEST_F(ExportTest, AStepTableOfSeveralRowsPerStepKeepsTheirOrderAndItsUnexportedColumn) {
+  auto db = store::Database::Open(db_).value();
+  const store::Table quiz =
+      store::ExportStepTable(*db, *study::StepTypeFor(study::StepKind::kQuiz).table(),
+                             "demo_driver")
+          .value();
+  EXPECT_EQ(std::count(quiz.columns.begin(), quiz.columns.end(), "request_sha256"), 0);
+  EXPECT_EQ(quiz.rows.size(), static_cast<size_t>(CountRows(db_, "quiz_attempts")));
+
+  // No index orders this table's rows: only rows_by does.
+  ASSERT_TRUE(db->Run("CREATE TABLE test_tries (id INTEGER PRIMARY KEY, step_id INTEGER NOT "
+                      "NULL, n INTEGER NOT NULL, sha TEXT NOT NULL, received_at TEXT NOT NULL "
+                      "DEFAULT 'now')")
+                  .ok());
+  using store::StepColumnSource;
+  const store::StepTable tries{
+      "test_tries",
+      "one row per try",
+      {{"n", {store::ValueType::kInteger, "", "the try's number"}},
+       {"sha", {store::ValueType::kText, "", "its hash"}, StepColumnSource::kUnexported}},
+      "",
+      "n"};
+  const std::int64_t step_id = store::QueryInt(db->Query("SELECT MIN(id) FROM steps")).value();
+  for (std::int64_t n : {2, 3, 1})
+    ASSERT_TRUE(
+        store::InsertStepTableRow(*db, tries, step_id, {n, "sha-" + std::to_string(n)}).ok());
+  const auto rows = store::LoadStepTableRows(*db, tries, step_id).value();
+  ASSERT_EQ(rows.size(), 3u);
+  for (std::int64_t n = 1; n <= 3; ++n) {
+    EXPECT_EQ(rows[n - 1][0], store::Cell(n));
+    EXPECT_EQ(rows[n - 1][1], store::Cell("sha-" + std::to_string(n)));
+  }
+  const store::Table exported = store::ExportStepTable(*db, tries, "demo_driver").value();
+  EXPECT_EQ(std::count(exported.columns.begin(), exported.columns.end(), "sha"), 0);
+  const size_t n = static_cast<size_t>(
+      std::find(exported.columns.begin(), exported.columns.end(), "n") - exported.columns.begin());
+  ASSERT_EQ(exported.rows.size(), 3u);
+  for (std::int64_t r = 0; r < 3; ++r)
+    EXPECT_EQ(exported.rows[static_cast<size_t>(r)][n], store::Cell(r + 1));
+
+  EXPECT_TRUE(store::IsPlainSqlName("request_sha256"));
+  EXPECT_FALSE(store::IsPlainSqlName("2nd"));
+  EXPECT_FALSE(store::IsPlainSqlName("rating.block.id"));
+  EXPECT_TRUE(store::IsPlainSqlName("rating.block.id", /*dotted=*/true));
 }
 
 TEST_F(ExportTest, CsvRoundTripsTheDatabase) {

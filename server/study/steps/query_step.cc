@@ -161,7 +161,7 @@ class QueryStep final : public StepType {
       row.posterior_mean_alpha = snapshot->mean_alpha;
       row.posterior_mean_sigma = snapshot->mean_sigma;
       row.acceptance_rate = next.posterior.acceptance_rate;
-      out.posterior = std::move(next);
+      context.learned(std::move(next));
     }
     out.write = [row, snapshot, participant = context.participant.id](store::Stores& stores,
                                                                       std::int64_t step_id) {

@@ -1,6 +1,7 @@
-// The comprehension quiz: every attempt is stored (quiz_attempts); a wrong one keeps the
-// participant on the step and the page asks the wrong questions again; the right one continues.
-// Attempts are numbered by the client, so a retried request is recognised.
+// The comprehension quiz: every attempt is stored in its table (quiz_attempts, several rows per
+// step); a wrong one keeps the participant on the step (a try) and the page asks the wrong
+// questions again; the right one continues. Attempts are numbered by the client, so a retried
+// request is recognised.
 #include <set>
 
 #include "study/protocol_node.h"
@@ -56,7 +57,7 @@ class QuizStep final : public StepType {
     return out;
   }
 
-  void Present(const Protocol& protocol, std::span<const store::QuizAttemptRow> attempts,
+  void Present(const Protocol& protocol, std::span<const StepTry> attempts,
                json& step) const override {
     step["quiz"]["attempts"] = attempts.size();
     json incorrect = json::array();      // of the last attempt: ask these again
@@ -81,10 +82,10 @@ class QuizStep final : public StepType {
     const Protocol& protocol = context.study.protocol();
     auto quiz = ParseQuizResponse(body, protocol.quiz);
     if (!quiz.ok()) return quiz.status();
-    const int sent = static_cast<int>(context.attempts.size());
+    const int sent = static_cast<int>(context.tries.size());
     StepWrite out;
     if (quiz->attempt == sent && sent > 0 &&
-        context.attempts.back().request_sha256 == context.request_sha256) {
+        context.tries.back().request_sha256 == context.request_sha256) {
       out.already_stored = true;  // a retried wrong attempt
       out.flow = StepFlow::kStay;
       out.reply["correct"] = false;
@@ -98,17 +99,59 @@ class QuizStep final : public StepType {
       const auto answer = quiz->answers.find(q.id);
       correct &= answer != quiz->answers.end() && answer->second == q.correct;
     }
-    out.attempt = store::QuizAttemptRow{quiz->attempt, context.request_sha256,
-                                        body["response"].dump(), correct};
     out.flow = correct ? StepFlow::kAdvance : StepFlow::kStay;
     out.reply["correct"] = correct;
-    out.write = [row = *out.attempt](store::Stores& stores, std::int64_t step_id) {
-      return stores.responses.InsertQuizAttempt(step_id, row);
+    // The try as the engine keeps it (StepTry): this request's hash and its "response".
+    std::vector<store::Cell> row = {std::int64_t{quiz->attempt}, std::int64_t{correct},
+                                    body["response"].dump(), context.request_sha256};
+    out.write = [row = std::move(row)](store::Stores& stores, std::int64_t step_id) {
+      return store::InsertStepTableRow(stores.db, Table(), step_id, row);
     };
     return out;
   }
 
   json ReplayReply(const StepContext&, const json&) const override { return {{"correct", true}}; }
+
+  base::StatusOr<std::vector<StepTry>> LoadTries(store::Database& db,
+                                                 std::int64_t step_id) const override {
+    auto rows = store::LoadStepTableRows(db, Table(), step_id);
+    if (!rows.ok()) return rows.status();
+    std::vector<StepTry> tries;
+    for (const auto& row : *rows) {
+      const auto* response = std::get_if<std::string>(&row[2]);
+      const auto* request_sha256 = std::get_if<std::string>(&row[3]);
+      if (response == nullptr || request_sha256 == nullptr)
+        return base::Status::Internal("quiz_attempts: a row without its response or hash");
+      tries.push_back({*request_sha256, *response});
+    }
+    return tries;
+  }
+
+  const store::StepTable* table() const override { return &Table(); }
+
+ private:
+  // quiz_attempts, as migrations/0001 creates it (several rows per step: rows_by "attempt");
+  // exported after the surveys.
+  static const store::StepTable& Table() {
+    using store::ValueType;
+    static const store::StepTable table{
+        "quiz_attempts",
+        "one row per attempt at the comprehension quiz",
+        {{"attempt", {ValueType::kInteger, "", "the attempt's number, from 1"}},
+         {"correct",
+          {ValueType::kBoolean, "", "1 when every question was answered right", {"0", "1"}}},
+         {"response",
+          {ValueType::kJson, "", "the chosen option per question id"},
+          store::StepColumnSource::kStored,
+          "response_json"},
+         {"request_sha256",
+          {ValueType::kText, "", "the attempt's request, hashed: a retry is recognised"},
+          store::StepColumnSource::kUnexported},
+         store::AnsweredAtColumn("the attempt")},
+        "surveys",
+        "attempt"};
+    return table;
+  }
 };
 
 }  // namespace

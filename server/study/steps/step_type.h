@@ -59,17 +59,23 @@ struct StepPayload {
   std::optional<store::QueryRow> query;
 };
 
-// An answer's place: the step row being answered and its earlier attempts.
+// This answer's update of its block's posterior (kinds whose Learns() is true): the engine keeps
+// it for the rest of the request (the next step's query is selected from it) and makes it the
+// block's posterior once the answer is committed.
+using PosteriorUpdate = std::function<void(BlockPosterior)>;
+
+// An answer's place: the step row being answered and its earlier tries.
 struct AnswerContext : StepContext {
   const store::StepRow& step;
-  std::span<const store::QuizAttemptRow> attempts;  // of this step, oldest first
-  const std::string& request_sha256;                // of the whole request body
+  std::span<const StepTry> tries;     // of this step, oldest first
+  const std::string& request_sha256;  // of the whole request body
+  const PosteriorUpdate& learned;
 };
 
 // Where an accepted answer takes the participant.
 enum class StepFlow {
   kAdvance,  // to the next step of their plan
-  kStay,     // to this step again (its `attempt` is kept: AnswerContext::attempts)
+  kStay,     // to this step again, the answer kept as a try (AnswerContext::tries)
   kEnd,      // to the end, early: their status becomes "returned" (declined consent)
 };
 
@@ -79,10 +85,6 @@ struct StepWrite {
   StepFlow flow = StepFlow::kAdvance;
   // The step's own rows, written in the answer's transaction. Null: nothing of its own.
   std::function<base::Status(store::Stores&, std::int64_t step_id)> write;
-  // kStay: this try, kept as the step's attempts until the step is left.
-  std::optional<store::QuizAttemptRow> attempt;
-  // This answer's update of the step's block posterior (steps whose Learns() is true).
-  std::optional<BlockPosterior> posterior;
   // Stored by an earlier identical request: reply as then, write nothing.
   bool already_stored = false;
   // Fields the reply carries beside "next" (quiz: {"correct": bool}).
@@ -160,10 +162,18 @@ class StepType {
   // kUnavailable), never the participant's.
   virtual base::StatusOr<StepPayload> Payload(const StepContext& context) const = 0;
 
-  // Live state added to the step's JSON whenever it is sent; `attempts` are the step's stored
-  // attempts when it is the current step, else empty.
-  virtual void Present(const Protocol&, std::span<const store::QuizAttemptRow> /*attempts*/,
+  // Live state added to the step's JSON whenever it is sent; `tries` are the step's when it is
+  // the current step, else empty.
+  virtual void Present(const Protocol&, std::span<const StepTry> /*tries*/,
                        nlohmann::json& /*step*/) const {}
+
+  // The tries of step `step_id` as its kind stored them (its write on StepFlow::kStay), oldest
+  // first, when a participant's session is read: a kind whose answers may stay gives back each
+  // try's request hash and response as the engine kept them (StepTry).
+  virtual base::StatusOr<std::vector<StepTry>> LoadTries(store::Database& /*db*/,
+                                                         std::int64_t /*step_id*/) const {
+    return std::vector<StepTry>{};
+  }
 
   // Checks `body` ({"response": ..., "meta": ...}) and says what it stores. Errors:
   // kInvalidArgument naming the field; kConflict when the answer does not fit the step's state
