@@ -11,6 +11,7 @@
 #include "store/study_results.h"
 #include "study/protocol_versions.h"
 #include "study/step_plan.h"
+#include "study/steps/step_type.h"
 
 namespace scalestudy::admin {
 namespace {
@@ -72,7 +73,7 @@ struct StudyState {
 };
 
 base::StatusOr<StudyState> LoadStudyState(const study::StudyContext& study, store::Database& db) {
-  auto participants = store::LoadParticipantResults(db, study.study_id());
+  auto participants = store::LoadParticipantResults(db, study.study_id(), study::StoredStepKinds());
   if (!participants.ok()) return StorageError(study, participants.status());
   auto deletions = store::DeletionCounts(db, study.study_id());
   if (!deletions.ok()) return StorageError(study, deletions.status());
@@ -219,7 +220,8 @@ base::StatusOr<json> Dashboard::Participant(std::int64_t participant_id) {
   std::vector<store::PosteriorSnapshotRow> snapshots;
   {
     auto db = study_.pool().Acquire();
-    auto results = store::LoadParticipantResults(*db, study_.study_id(), participant_id);
+    auto results = store::LoadParticipantResults(*db, study_.study_id(), study::StoredStepKinds(),
+                                                 participant_id);
     if (!results.ok()) return StorageError(study_, results.status());
     if (results->empty()) return base::Status::NotFound("participant", "no such participant");
     auto stored = store::ResponseStore(*db).LoadPosteriorSnapshots(results->front().id);
@@ -265,7 +267,8 @@ base::StatusOr<std::vector<std::string>> Dashboard::ProlificApprovals() {
   std::vector<analysis::ParticipantMeasures> completed;
   {
     auto db = study_.pool().Acquire();
-    auto participants = store::LoadParticipantResults(*db, study_.study_id());
+    auto participants =
+        store::LoadParticipantResults(*db, study_.study_id(), study::StoredStepKinds());
     if (!participants.ok()) return StorageError(study_, participants.status());
     for (const auto& p : *participants)
       if (p.status == ParticipantStatus::kCompleted && !p.preview && p.prolific_pid)

@@ -4,6 +4,8 @@
 #include <nlohmann/json.hpp>
 
 #include "learner/metrics.h"
+#include "store/step_table.h"
+#include "study/steps/step_type.h"
 
 namespace scalestudy::analysis {
 namespace {
@@ -234,7 +236,8 @@ base::StatusOr<std::vector<ParticipantMeasures>> MeasureStudy(
     store::Database& db, const study::Protocol& protocol, const study::StudyLearner& learner,
     PosteriorSource source, bool include_incomplete, bool include_previews,
     std::optional<int> protocol_version) {
-  auto participants = store::LoadParticipantResults(db, protocol.study_id);
+  auto participants =
+      store::LoadParticipantResults(db, protocol.study_id, study::StoredStepKinds());
   if (!participants.ok()) return participants.status();
   std::vector<ParticipantMeasures> measures;
   for (const auto& p : *participants) {

@@ -23,6 +23,7 @@
 #include "store/protocol_version_store.h"
 #include "study/protocol.h"
 #include "study/protocol_versions.h"
+#include "study/steps/step_type.h"
 #include "study/study_files.h"
 #include "study/study_learner.h"
 #include "study/token.h"
@@ -294,7 +295,7 @@ analysis::StudyAnalysis AnalyseVersions(const VersionChoice& choice,
 base::StatusOr<std::vector<store::ParticipantResults>> ChosenParticipants(
     store::Database& db, const std::string& study_id, const VersionChoice& choice,
     const AnalyzeOptions& options, const std::vector<analysis::Exclusion>& excluded) {
-  auto all = store::LoadParticipantResults(db, study_id);
+  auto all = store::LoadParticipantResults(db, study_id, study::StoredStepKinds());
   if (!all.ok()) return all.status();
   std::vector<store::ParticipantResults> chosen;
   for (auto& p : *all) {

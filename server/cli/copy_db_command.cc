@@ -41,7 +41,7 @@ int CopyDbCommand(const std::vector<std::string>& args) {
   if (!target.ok()) return fail(target.status().message());
   if (auto migrated = store::Migrate(**target); !migrated.ok())
     return fail(to + ": " + migrated.status().message());
-  auto copied = store::CopyStudy(**source, **target, *study, study::StepTables());
+  auto copied = store::CopyStudy(**source, **target, *study, study::StoredStepKinds());
   if (!copied.ok()) return fail(copied.status().message());
   std::int64_t rows = 0;
   for (const auto& [table, n] : copied->rows) rows += n;

@@ -101,7 +101,7 @@ int RunExport(const ExportOptions& options) {
   if (!study.ok())
     return CommandError("export", study.status().message(),
                         study.status().code() == base::StatusCode::kInvalidArgument ? 2 : 1);
-  auto tables = store::ExportAll(**db, *study, study::StepTables());
+  auto tables = store::ExportAll(**db, *study, study::StoredStepKinds());
   if (!tables.ok()) return CommandError("export", db_path + ": " + tables.status().message());
   exporting::InsertWideTable(*tables);
   std::error_code error;

@@ -20,6 +20,7 @@
 #include "store/database.h"
 #include "store/study_results.h"
 #include "study/engine.h"
+#include "study/steps/step_type.h"
 #include "study/study_learner.h"
 
 namespace scalestudy {
@@ -180,7 +181,8 @@ base::StatusOr<Replication> RunOnce(const study::Protocol& protocol,
   auto measures = analysis::MeasureStudy(**db, protocol, learner,
                                          analysis::PosteriorSource::kStoredOrReplay, false);
   if (!measures.ok()) return measures.status();
-  auto participants = store::LoadParticipantResults(**db, protocol.study_id);
+  auto participants =
+      store::LoadParticipantResults(**db, protocol.study_id, study::StoredStepKinds());
   if (!participants.ok()) return participants.status();
   return Replication{analysis::Analyze(protocol, std::move(measures).value()),
                      std::move(participants).value()};

@@ -6,6 +6,7 @@
 #define SERVER_STORE_PARTICIPANT_TIMING_H_
 
 #include <string>
+#include <vector>
 
 #include "store/sql_dialect.h"
 
@@ -20,9 +21,22 @@ inline std::string SecondsToCompleteSql(const SqlDialect& sql) {
          TenthsOfMs(sql.MillisecondsBetween("p.created_at", "p.completed_at")) + " / 10.0 END)";
 }
 
+// `words` as an SQL list of text literals ("'query', 'attention_check'"); "NULL" when empty.
+inline std::string SqlTextList(const std::vector<std::string>& words) {
+  std::string list;
+  for (const std::string& word : words) {
+    list += (list.empty() ? "'" : ", '");
+    for (char c : word) list += c == '\'' ? std::string("''") : std::string(1, c);
+    list += "'";
+  }
+  return list.empty() ? "NULL" : list;
+}
+
 // Seconds per block, in the participant's block order, space separated ("61.2 48.0"): from its
-// first question shown to its last question answered, for the blocks with an answered question.
-inline std::string BlockSecondsSql(const SqlDialect& sql) {
+// first question shown to its last question answered (the steps of the kinds `questions`:
+// StepKinds::block_questions), for the blocks with an answered question.
+inline std::string BlockSecondsSql(const SqlDialect& sql,
+                                   const std::vector<std::string>& questions) {
   const std::string tenths =
       TenthsOfMs(sql.MillisecondsBetween("MIN(b.shown_at)", "MAX(b.answered_at)"));
   return "(SELECT " + sql.GroupConcat("seconds", "' '", "position") +
@@ -31,7 +45,9 @@ inline std::string BlockSecondsSql(const SqlDialect& sql) {
          "CAST(" +
          tenths +
          " % 10 AS TEXT) AS seconds FROM steps b WHERE b.participant_id = p.id "
-         "AND b.kind IN ('query', 'attention_check') GROUP BY b.block_position HAVING "
+         "AND b.kind IN (" +
+         SqlTextList(questions) +
+         ") GROUP BY b.block_position HAVING "
          "MAX(b.answered_at) IS NOT NULL ORDER BY b.block_position) AS blocks)";
 }
 

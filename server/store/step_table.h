@@ -73,6 +73,14 @@ struct StepTable {
   std::string rows_by = {};
 };
 
+// What the store is told of the study layer's step kinds (study::StoredStepKinds()): their own
+// tables, exported and copied with a study, and the words of the kinds whose steps are a block's
+// questions (a block's time runs from the first of them shown to the last answered).
+struct StepKinds {
+  std::vector<const StepTable*> tables;
+  std::vector<std::string> block_questions;
+};
+
 // Stores a row of step `step_id` in `table`: `cells` in the order of StoredColumns (NULL
 // for monostate). kInvalidArgument when the count differs or a name is not plain SQL.
 Status InsertStepTableRow(Database& db, const StepTable& table, std::int64_t step_id,

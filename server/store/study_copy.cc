@@ -328,7 +328,7 @@ std::vector<CopiedTable> TablesToCopy(std::span<const StepTable* const> step_tab
 }  // namespace
 
 StatusOr<CopyReport> CopyStudy(Database& from, Database& to, const std::string& study_id,
-                               std::span<const StepTable* const> step_tables) {
+                               const StepKinds& kinds) {
   const SnapshotRead snapshot(from);
   if (!snapshot.status().ok()) return snapshot.status();
   auto present = QueryInt(from.Query("SELECT COUNT(*) FROM studies WHERE id = ?", study_id));
@@ -363,15 +363,15 @@ StatusOr<CopyReport> CopyStudy(Database& from, Database& to, const std::string& 
 
   CopyReport report;
   std::map<Remap, std::map<std::int64_t, std::int64_t>> ids;
-  for (const CopiedTable& table : TablesToCopy(step_tables)) {
+  for (const CopiedTable& table : TablesToCopy(kinds.tables)) {
     std::int64_t& rows = report.rows[table.name];
     if (Status s = CopyTable(from, to, table, study_id, ids, rows); !s.ok())
       return Status::Error("copying " + std::string(table.name) + ": " + s.message());
   }
   // The copy as experimenters will read it, before it is committed.
-  auto original = ExportAll(from, study_id, step_tables);
+  auto original = ExportAll(from, study_id, kinds);
   if (!original.ok()) return original.status();
-  auto copied = ExportAll(to, study_id, step_tables);
+  auto copied = ExportAll(to, study_id, kinds);
   if (!copied.ok()) return copied.status();
   if (Status s = SameExports(*original, *copied, ids[Remap::kParticipant]); !s.ok())
     return Status::Error(s.message() + "; nothing was copied");

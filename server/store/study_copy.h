@@ -24,9 +24,9 @@ struct CopyReport {
 };
 
 // Copies study `study_id` with all of its rows (participants, their block orders, steps,
-// queries, answers, ratings, surveys, attention checks, quiz attempts, client events, posterior
-// snapshots, the record of its deletions, and the step kinds' own tables (`step_tables`,
-// study::StepTables()) from `from` to `to`, which must be migrated to the
+// queries, answers, client events, posterior snapshots, the record of its deletions, and the
+// step kinds' own tables (`kinds.tables`, study::StoredStepKinds(): quiz attempts, ratings,
+// surveys, attention checks, practice answers) from `from` to `to`, which must be migrated to the
 // same schema version. Refused (kConflict, field "study") when the target holds the study
 // already, and when the two databases' participant links were made with different secrets (the
 // link-secret fingerprints): a server holds one secret for all its studies. Nothing is written
@@ -36,8 +36,9 @@ struct CopyReport {
 // read from the target equals the source's, cell by cell, participant ids mapped; a difference
 // is an error naming the table, row and column, and nothing is written.
 struct StepTable;  // step_table.h
+struct StepKinds;  // step_table.h
 StatusOr<CopyReport> CopyStudy(Database& from, Database& to, const std::string& study_id,
-                               std::span<const StepTable* const> step_tables);
+                               const StepKinds& kinds);
 
 // The tables and columns CopyStudy copies with `step_tables` (for the test that compares them
 // with the schema).

@@ -1,6 +1,7 @@
 #include "store/study_export.h"
 
 #include <algorithm>
+#include <functional>
 #include <nlohmann/json.hpp>
 
 #include "store/participant_timing.h"
@@ -212,7 +213,8 @@ StatusOr<Table> ExportAnswers(Database& db, const std::string& study_id) {
              "ORDER BY p.id, s.step_index");
 }
 
-StatusOr<Table> ExportParticipants(Database& db, const std::string& study_id) {
+StatusOr<Table> ExportParticipants(Database& db, const std::string& study_id,
+                                   const StepKinds& kinds) {
   const SqlDialect& sql = db.sql();
   const auto count_checks = [](const char* passed) {
     return std::string(
@@ -246,7 +248,7 @@ StatusOr<Table> ExportParticipants(Database& db, const std::string& study_id) {
        {"attention_checks_failed", count_checks("0"), IntegerDoc("attention checks failed")},
        {"seconds_to_complete", SecondsToCompleteSql(sql),
         NumberDoc("registration to completion, to 0.1 s", "s")},
-       {"block_seconds", BlockSecondsSql(sql),
+       {"block_seconds", BlockSecondsSql(sql, kinds.block_questions),
         TextDoc("seconds per block in the order shown, space separated (first query shown to last "
                 "answered)")},
        kPreview,
@@ -412,10 +414,15 @@ StatusOr<Table> ExportStepTable(Database& db, const StepTable& table, const std:
 }
 
 StatusOr<std::vector<Table>> ExportAll(Database& db, const std::string& study_id,
-                                       std::span<const StepTable* const> step_tables) {
+                                       const StepKinds& kinds) {
+  const std::vector<const StepTable*>& step_tables = kinds.tables;
   std::vector<Table> tables;
-  for (auto export_table : {ExportAnswers, ExportParticipants, ExportClientEvents,
-                            ExportProtocolVersions, ExportStudy}) {
+  using Export = std::function<StatusOr<Table>(Database&, const std::string&)>;
+  const Export participants = [&](Database& from, const std::string& id) {
+    return ExportParticipants(from, id, kinds);
+  };
+  for (const Export& export_table : std::initializer_list<Export>{
+           ExportAnswers, participants, ExportClientEvents, ExportProtocolVersions, ExportStudy}) {
     auto table = export_table(db, study_id);
     if (!table.ok()) return table.status();
     tables.push_back(std::move(table).value());

@@ -50,8 +50,13 @@ struct Table {
 // information blocks).
 StatusOr<Table> ExportAnswers(Database& db, const std::string& study_id);
 
+struct StepTable;  // step_table.h
+struct StepKinds;  // step_table.h
+
 // One row per participant: ids, status, completed flag, consent, times, block order, counts.
-StatusOr<Table> ExportParticipants(Database& db, const std::string& study_id);
+// Its block seconds are over the steps of `kinds`' block questions.
+StatusOr<Table> ExportParticipants(Database& db, const std::string& study_id,
+                                   const StepKinds& kinds);
 
 StatusOr<Table> ExportClientEvents(Database& db, const std::string& study_id);
 
@@ -63,8 +68,6 @@ StatusOr<Table> ExportStudy(Database& db, const std::string& study_id);
 // stored, its participants and previews, and its text.
 StatusOr<Table> ExportProtocolVersions(Database& db, const std::string& study_id);
 
-struct StepTable;  // step_table.h
-
 // A step kind's own table (step_table.h): the participant's short ids, the kind's export
 // columns (its own, the step's place, times and payload texts), the preview flag and the
 // protocol version; in the participants' and their steps' order (and a step's rows in rows_by
@@ -72,10 +75,10 @@ struct StepTable;  // step_table.h
 // and post-survey's, one row per field) and the attention checks are such tables.
 StatusOr<Table> ExportStepTable(Database& db, const StepTable& table, const std::string& study_id);
 
-// All of the above, in that order, with `step_tables` (the step kinds' own tables,
-// study::StepTables()) each after its export_after table, else at the end in their order.
+// All of the above, in that order, with the step kinds' own tables (`kinds.tables`,
+// study::StoredStepKinds()) each after its export_after table, else at the end in their order.
 StatusOr<std::vector<Table>> ExportAll(Database& db, const std::string& study_id,
-                                       std::span<const StepTable* const> step_tables);
+                                       const StepKinds& kinds);
 
 // The ids of the studies the database holds, in alphabetical order.
 StatusOr<std::vector<std::string>> StudyIds(Database& db);

@@ -6,6 +6,7 @@
 
 #include "store/participant_timing.h"
 #include "store/query_rows.h"
+#include "store/step_table.h"
 
 namespace scalestudy::store {
 namespace {
@@ -161,7 +162,8 @@ Status FileRows(Database& db, const ParticipantRows& rows, const std::string& st
 }  // namespace
 
 StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
-    Database& db, const std::string& study_id, std::optional<std::int64_t> participant_id) {
+    Database& db, const std::string& study_id, const StepKinds& kinds,
+    std::optional<std::int64_t> participant_id) {
   auto participants = QueryAll<ParticipantResults>(
       db.Query(
           "SELECT p.id, p.label, p.prolific_pid, p.status, p.current_step, "
@@ -169,7 +171,8 @@ StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
           "AND s.step_index = p.current_step), ''), p.seed, p.counterbalance_slot, "
           "p.created_at, p.last_seen_at, p.completed_at, (" +
               db.sql().MillisecondsBetween("p.last_seen_at", db.sql().Now()) + ") / 1000, " +
-              SecondsToCompleteSql(db.sql()) + ", " + BlockSecondsSql(db.sql()) +
+              SecondsToCompleteSql(db.sql()) + ", " +
+              BlockSecondsSql(db.sql(), kinds.block_questions) +
               ", p.condition_id, p.preview, p.protocol_version FROM participants p "
               "WHERE p.study_id = ?1 AND (CAST(?2 AS BIGINT) IS NULL OR p.id = ?2) ORDER BY p.id",
           study_id, participant_id),

@@ -62,9 +62,11 @@ struct ParticipantResults {
   int attention_checks_passed = 0, attention_checks_failed = 0;
 };
 
-// The study's participants by id, or only `participant_id` when given (empty if not found).
+// The study's participants by id, or only `participant_id` when given (empty if not found);
+// their block seconds are over the steps of `kinds`' block questions.
+struct StepKinds;  // step_table.h
 StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
-    Database& db, const std::string& study_id,
+    Database& db, const std::string& study_id, const StepKinds& kinds,
     std::optional<std::int64_t> participant_id = std::nullopt);
 
 // How many participants of the study were deleted, by reason.

@@ -332,7 +332,7 @@ base::StatusOr<std::vector<store::Table>> StudyEngine::ExportTables() {
   return NoThrow<base::StatusOr<std::vector<store::Table>>>(
       *this, [&]() -> base::StatusOr<std::vector<store::Table>> {
         auto db = study_->pool().Acquire();
-        auto tables = store::ExportAll(*db, study_->study_id(), StepTables());
+        auto tables = store::ExportAll(*db, study_->study_id(), StoredStepKinds());
         if (!tables.ok()) return StorageFailure(Operation::kAdminRead, tables.status());
         return tables;
       });

@@ -108,7 +108,7 @@ std::vector<PlannedStep> BlockQuestions(const Protocol& protocol, BlockPosition 
                                         BlockIndex index) {
   std::vector<PlannedStep> steps;
   for (const StepType* type : StepTypes())
-    type->Plan({protocol, PlanPlace::kInBlock, at, index}, steps);
+    if (type->place() == PlanPlace::kInBlock) type->Plan({protocol, at, index}, steps);
   // By the queries shown before them; at equal counts, in registration order (step_type.h).
   std::stable_sort(steps.begin(), steps.end(), [](const PlannedStep& x, const PlannedStep& y) {
     return x.query_index.value() < y.query_index.value();
@@ -156,7 +156,8 @@ std::optional<PlannedStep> NextQuestion(const Protocol& protocol, const PlannedS
 std::vector<PlannedStep> PlanSteps(const Protocol& protocol, const std::vector<int>& block_order) {
   std::vector<PlannedStep> steps;
   auto plan = [&](PlanPlace place, BlockPosition at, BlockIndex index) {
-    for (const StepType* type : StepTypes()) type->Plan({protocol, place, at, index}, steps);
+    for (const StepType* type : StepTypes())
+      if (type->place() == place) type->Plan({protocol, at, index}, steps);
   };
   plan(PlanPlace::kOpening, {}, {});
   for (int position = 0; position < static_cast<int>(block_order.size()); ++position) {

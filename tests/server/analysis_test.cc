@@ -19,6 +19,7 @@
 #include "analysis/study_measures.h"
 #include "bot/study_bot.h"
 #include "cli/commands.h"
+#include "study/steps/step_type.h"
 #include "study/study_learner.h"
 #include "test_server.h"
 
@@ -308,7 +309,7 @@ TEST_F(AnalysisTest, MixedValidationSetMatchesAComputationByHandAndTheCommandWri
   auto db = store::Database::Open(*db_).value();
   std::vector<store::ParticipantResults> completed;
   std::vector<store::ParticipantResults> all =
-      store::LoadParticipantResults(*db, protocol_->study_id).value();
+      store::LoadParticipantResults(*db, protocol_->study_id, study::StoredStepKinds()).value();
   for (auto& p : all)
     if (p.status == study::ParticipantStatus::kCompleted) completed.push_back(std::move(p));
   ASSERT_EQ(completed.size(), 5u);

@@ -45,7 +45,8 @@ TEST(BetweenSubjectsStudyTest, EachParticipantAnswersTheirConditionAndEveryTable
   EXPECT_EQ(json::parse(step->body)["study"]["condition"], "scale_info");
 
   auto db = store::Database::Open(study.db_path).value();
-  const auto participants = store::LoadParticipantResults(*db, protocol.study_id).value();
+  const auto participants =
+      store::LoadParticipantResults(*db, protocol.study_id, study::StoredStepKinds()).value();
   ASSERT_EQ(participants.size(), 5u);
   std::map<std::int64_t, std::string> condition_of;
   std::map<std::string, int> counts;
@@ -64,7 +65,7 @@ TEST(BetweenSubjectsStudyTest, EachParticipantAnswersTheirConditionAndEveryTable
 
   // Every export table with a participant has the condition, and it is the participant's.
   std::vector<store::Table> tables =
-      store::ExportAll(*db, protocol.study_id, study::StepTables()).value();
+      store::ExportAll(*db, protocol.study_id, study::StoredStepKinds()).value();
   exporting::InsertWideTable(tables);
   int checked_tables = 0;
   for (const store::Table& table : tables) {

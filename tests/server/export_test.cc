@@ -99,7 +99,7 @@ class ExportTest : public ::testing::Test {
 // the one experimenters' scripts and the codebook have always had.
 TEST_F(ExportTest, TheTablesKeepTheirOrderWithTheKindsTablesInTheirPlaces) {
   auto db = store::Database::Open(db_).value();
-  const auto tables = store::ExportAll(*db, "demo_driver", study::StepTables()).value();
+  const auto tables = store::ExportAll(*db, "demo_driver", study::StoredStepKinds()).value();
   std::vector<std::string> names;
   for (const store::Table& table : tables) names.push_back(table.name);
   EXPECT_EQ(names, (std::vector<std::string>{"answers", "participants", "ratings", "surveys",
@@ -177,7 +177,7 @@ TEST_F(ExportTest, AStepTableOfSeveralRowsPerStepKeepsTheirOrderAndItsUnexported
 
 TEST_F(ExportTest, CsvRoundTripsTheDatabase) {
   auto db = store::Database::Open(db_).value();
-  const auto tables = store::ExportAll(*db, "demo_driver", study::StepTables()).value();
+  const auto tables = store::ExportAll(*db, "demo_driver", study::StoredStepKinds()).value();
   const store::Table& answers = tables[0];
   const store::Table& participants = tables[1];
 
@@ -233,7 +233,7 @@ TEST_F(ExportTest, CsvRoundTripsTheDatabase) {
 // answer's arrival after its query was served.
 TEST_F(ExportTest, TimesAreTheServersClock) {
   auto db = store::Database::Open(db_).value();
-  const auto tables = store::ExportAll(*db, "demo_driver", study::StepTables()).value();
+  const auto tables = store::ExportAll(*db, "demo_driver", study::StoredStepKinds()).value();
   auto seconds = [](const std::string& from, const std::string& to) {
     return std::chrono::duration<double>(study::ParseUtcTimestamp(to).value() -
                                          study::ParseUtcTimestamp(from).value())
@@ -291,7 +291,7 @@ TEST_F(ExportTest, TimesAreTheServersClock) {
 
 TEST_F(ExportTest, WideTableAndJsonAgreeWithTheLongTable) {
   auto db = store::Database::Open(db_).value();
-  const auto tables = store::ExportAll(*db, "demo_driver", study::StepTables()).value();
+  const auto tables = store::ExportAll(*db, "demo_driver", study::StoredStepKinds()).value();
   ASSERT_EQ(tables[3].name, "surveys");
   const store::Table wide = exporting::WideTable(tables[1], tables[0], tables[2], tables[3]);
   ASSERT_EQ(wide.rows.size(), 4u);
@@ -348,7 +348,7 @@ TEST_F(ExportTest, WideTableAndJsonAgreeWithTheLongTable) {
 TEST_F(ExportTest, TheCodebookDescribesEveryExportedColumnAndNothingElse) {
   auto db = store::Database::Open(db_).value();
   std::vector<store::Table> tables =
-      store::ExportAll(*db, "demo_driver", study::StepTables()).value();
+      store::ExportAll(*db, "demo_driver", study::StoredStepKinds()).value();
   exporting::InsertWideTable(tables);
   const json description = exporting::DatasetDescription(tables);
   EXPECT_EQ(description["@type"], "Dataset");
@@ -415,7 +415,7 @@ TEST_F(ExportTest, TheCodebookDescribesEveryExportedColumnAndNothingElse) {
 TEST_F(ExportTest, TextThatSpreadsheetsWouldEvaluateIsNeutralisedInCsvOnly) {
   auto db = store::Database::Open(db_).value();
   std::vector<store::Table> tables =
-      store::ExportAll(*db, "demo_driver", study::StepTables()).value();
+      store::ExportAll(*db, "demo_driver", study::StoredStepKinds()).value();
   exporting::InsertWideTable(tables);
   int numbers = 0, negative_numbers = 0;
   for (char first : {'=', '+', '-', '@', '\t', '\r'}) {
@@ -498,7 +498,7 @@ TEST_F(ExportTest, TwoStudiesOnOneDatabaseExportApart) {
             (std::vector<std::string>{"demo_driver", "second_study"}));
   for (const auto& [study, participants] :
        std::vector<std::pair<std::string, size_t>>{{"demo_driver", 4}, {"second_study", 2}}) {
-    const auto tables = store::ExportAll(*db, study, study::StepTables()).value();
+    const auto tables = store::ExportAll(*db, study, study::StoredStepKinds()).value();
     EXPECT_EQ(tables[1].rows.size(), participants) << study;
     // Every row of every table is of a participant of that study.
     std::set<std::int64_t> ids;

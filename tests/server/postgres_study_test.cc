@@ -58,8 +58,8 @@ TEST_F(PostgresStudyTest, ASeededBotRunExportsAndAnalysesTheSameOnBothBackends) 
 
   auto a = store::Database::Open(sqlite.target()).value();
   auto b = store::Database::Open(postgres.target()).value();
-  const auto tables_a = store::ExportAll(*a, protocol_.study_id, study::StepTables()).value();
-  const auto tables_b = store::ExportAll(*b, protocol_.study_id, study::StepTables()).value();
+  const auto tables_a = store::ExportAll(*a, protocol_.study_id, study::StoredStepKinds()).value();
+  const auto tables_b = store::ExportAll(*b, protocol_.study_id, study::StoredStepKinds()).value();
   ASSERT_EQ(tables_a.size(), tables_b.size());
   int compared = 0;
   for (size_t t = 0; t < tables_a.size(); ++t) {
@@ -169,11 +169,14 @@ TEST_F(PostgresStudyTest, CopyingBesideAnotherStudyRenumbersItsParticipants) {
   PlayBots(sqlite.target(), sqlite.folder());
   auto from = store::Database::Open(sqlite.target()).value();
   auto to = store::Database::Open(postgres.target()).value();
-  const auto copied = store::CopyStudy(*from, *to, protocol_.study_id, study::StepTables()).value();
+  const auto copied =
+      store::CopyStudy(*from, *to, protocol_.study_id, study::StoredStepKinds()).value();
   EXPECT_EQ(copied.participant_ids, (std::map<std::int64_t, std::int64_t>{{1, 3}, {2, 4}, {3, 5}}));
-  EXPECT_EQ(store::ExportAll(*to, protocol_.study_id, study::StepTables()).value()[1].rows.size(),
-            3u);
-  EXPECT_EQ(store::ExportAll(*to, other.study_id, study::StepTables()).value()[1].rows.size(), 2u);
+  EXPECT_EQ(
+      store::ExportAll(*to, protocol_.study_id, study::StoredStepKinds()).value()[1].rows.size(),
+      3u);
+  EXPECT_EQ(store::ExportAll(*to, other.study_id, study::StoredStepKinds()).value()[1].rows.size(),
+            2u);
   EXPECT_EQ(store::StudyIds(*to).value(), (std::vector<std::string>{"demo_driver", "other_study"}));
 }
 

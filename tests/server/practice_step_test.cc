@@ -6,9 +6,12 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "engine_harness.h"
 #include "store/database.h"
+#include "store/participant_timing.h"
+#include "store/step_table.h"
 #include "study/step_plan.h"
 #include "study/steps/step_type.h"
 
@@ -230,6 +233,28 @@ TEST(StepRegistryTest, EveryKindIsRegisteredOnce) {
     EXPECT_EQ(registered, 1) << word;
   }
   EXPECT_EQ(study::StepTypes().size(), study::WordsOf<study::StepKind>().size());
+}
+
+// The store is told the kinds from the registration table: every kind's table, and as a block's
+// questions (whose times are a block's seconds) the kinds placed among them; each kind's steps
+// are planned at its place only.
+TEST(StepRegistryTest, TheStoreIsToldTheBlocksQuestionsByTheirPlace) {
+  const store::StepKinds kinds = study::StoredStepKinds();
+  EXPECT_EQ(kinds.tables, study::StepTables());
+  EXPECT_EQ(std::set<std::string>(kinds.block_questions.begin(), kinds.block_questions.end()),
+            (std::set<std::string>{"query", "attention_check"}));
+  const study::Protocol protocol = ShippedProtocol("demo_driver");
+  std::vector<int> order(protocol.blocks.size());
+  for (size_t b = 0; b < order.size(); ++b) order[b] = static_cast<int>(b);
+  for (const study::PlannedStep& step : study::PlanSteps(protocol, order)) {
+    const bool in_block = study::StepTypeFor(step.kind).place() == study::PlanPlace::kInBlock;
+    EXPECT_EQ(std::count(kinds.block_questions.begin(), kinds.block_questions.end(),
+                         study::ToString(step.kind)),
+              in_block ? 1 : 0);
+  }
+  // The words become SQL text literals, quotes doubled.
+  EXPECT_EQ(store::SqlTextList({"query", "o'k"}), "'query', 'o''k'");
+  EXPECT_EQ(store::SqlTextList({}), "NULL");
 }
 
 // A kind's top-level protocol section is read by the kind (StepType::ParseSection): a wrong

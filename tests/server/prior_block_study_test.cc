@@ -14,6 +14,7 @@
 #include "bot_played_study.h"
 #include "store/database.h"
 #include "store/study_results.h"
+#include "study/steps/step_type.h"
 
 namespace scalestudy::testing {
 namespace {
@@ -30,7 +31,8 @@ TEST(PriorBlockStudyTest, TheScaleBlockContinuesFromTheSoftChoicePosterior) {
 
   auto learner = study::StudyLearner::Create(protocol, SetFor(protocol)).value();
   auto db = store::Database::Open(study.db_path).value();
-  const auto participants = store::LoadParticipantResults(*db, protocol.study_id).value();
+  const auto participants =
+      store::LoadParticipantResults(*db, protocol.study_id, study::StoredStepKinds()).value();
   ASSERT_EQ(participants.size(), 3u);
   std::set<std::vector<int>> orders;
   for (const store::ParticipantResults& p : participants) {

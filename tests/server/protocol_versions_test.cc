@@ -201,7 +201,7 @@ TEST_F(ProtocolEditTest, ParticipantsFinishOnTheirVersionAndTheExportSaysWhich) 
 
   // Every export table says which version served each row.
   auto db = store::Database::Open(db_).value();
-  const auto tables = store::ExportAll(*db, "demo_driver", study::StepTables()).value();
+  const auto tables = store::ExportAll(*db, "demo_driver", study::StoredStepKinds()).value();
   auto table_named = [&](const std::string& name) -> const store::Table& {
     return *std::find_if(tables.begin(), tables.end(),
                          [&](const store::Table& t) { return t.name == name; });

@@ -14,6 +14,7 @@
 #include "api_client.h"
 #include "bot/study_bot.h"
 #include "store/study_export.h"
+#include "study/steps/step_type.h"
 #include "test_server.h"
 
 namespace scalestudy::testing {
@@ -54,7 +55,8 @@ TEST_F(RegistrationTest, ARetriedRegistrationReturnsTheSameParticipant) {
   EXPECT_EQ(second.body["participant"], 2);
   EXPECT_EQ(api.Post(path, json::object()).body["participant"], 3);
   auto db = store::Database::Open(db_).value();
-  const store::Table participants = store::ExportParticipants(*db, protocol_.study_id).value();
+  const store::Table participants =
+      store::ExportParticipants(*db, protocol_.study_id, study::StoredStepKinds()).value();
   const auto column =
       std::find(participants.columns.begin(), participants.columns.end(), "participant") -
       participants.columns.begin();

@@ -14,6 +14,7 @@
 #include "cli/commands.h"
 #include "store/database.h"
 #include "store/study_results.h"
+#include "study/steps/step_type.h"
 #include "test_server.h"
 
 namespace scalestudy::testing {
@@ -63,7 +64,8 @@ class SigmaFitTest : public ::testing::Test {
 
   static analysis::SigmaFit Fit(int participants, const std::vector<double>& sigmas) {
     auto db = store::Database::Open(*db_).value();
-    auto all = store::LoadParticipantResults(*db, protocol_->study_id).value();
+    auto all =
+        store::LoadParticipantResults(*db, protocol_->study_id, study::StoredStepKinds()).value();
     all.resize(static_cast<size_t>(participants));
     // A shorter chain than the study's (M = 100 of 2500 steps): the curve, not the last digit.
     learner::SamplerOptions sampler = protocol_->model.sampler;

@@ -83,8 +83,8 @@ class AttentionCheckStep final : public StepType {
   }
 
   // Among the block's questions, each after its after_query-th query.
+  PlanPlace place() const override { return PlanPlace::kInBlock; }
   void Plan(const PlanContext& at, std::vector<PlannedStep>& steps) const override {
-    if (at.place != PlanPlace::kInBlock) return;
     const Block& block = at.protocol.blocks[at.block_index.at()];
     for (int c = 0; c < static_cast<int>(block.attention_checks.size()); ++c)
       steps.push_back({kind(), at.block_position, at.block_index,

@@ -47,8 +47,9 @@ class CompleteStep final : public StepType {
     return ParseExitCode(c["declined"], completion.declined.emplace(), {"code", "redirect_url"});
   }
   // Last: the plan's last step is its end (the engine completes a participant there).
-  void Plan(const PlanContext& at, std::vector<PlannedStep>& steps) const override {
-    if (at.place == PlanPlace::kClosing) steps.push_back({kind()});
+  PlanPlace place() const override { return PlanPlace::kClosing; }
+  void Plan(const PlanContext&, std::vector<PlannedStep>& steps) const override {
+    steps.push_back({kind()});
   }
 
   base::StatusOr<StepPayload> Payload(const StepContext& context) const override {

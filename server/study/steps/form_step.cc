@@ -97,8 +97,9 @@ class FormStep final : public StepType {
   }
 
   // Once, at its place, when the protocol has fields for it.
+  PlanPlace place() const override { return place_; }
   void Plan(const PlanContext& at, std::vector<PlannedStep>& steps) const override {
-    if (at.place == place_ && !fields_(at.protocol, std::nullopt).empty()) steps.push_back({kind_});
+    if (!fields_(at.protocol, std::nullopt).empty()) steps.push_back({kind_});
   }
 
   base::StatusOr<StepPayload> Payload(const StepContext& context) const override {

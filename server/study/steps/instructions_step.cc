@@ -22,8 +22,9 @@ class InstructionsStep final : public StepType {
     return text.CheckPlaceholders(protocol.instructions);
   }
 
-  void Plan(const PlanContext& at, std::vector<PlannedStep>& steps) const override {
-    if (at.place == PlanPlace::kOpening) steps.push_back({kind()});
+  PlanPlace place() const override { return PlanPlace::kOpening; }
+  void Plan(const PlanContext&, std::vector<PlannedStep>& steps) const override {
+    steps.push_back({kind()});
   }
 
   base::StatusOr<StepPayload> Payload(const StepContext& context) const override {

@@ -102,8 +102,9 @@ class PracticeStep final : public StepType {
   }
 
   // Before the block's questions, when it has one.
+  PlanPlace place() const override { return PlanPlace::kBeforeBlock; }
   void Plan(const PlanContext& at, std::vector<PlannedStep>& steps) const override {
-    if (at.place == PlanPlace::kBeforeBlock && Of(at.protocol.blocks[at.block_index.at()]))
+    if (Of(at.protocol.blocks[at.block_index.at()]))
       steps.push_back({kind(), at.block_position, at.block_index, QueryIndex(0)});
   }
 

@@ -79,8 +79,8 @@ class QueryStep final : public StepType {
   StepKind kind() const override { return StepKind::kQuery; }
 
   // The block's queries, among its questions.
+  PlanPlace place() const override { return PlanPlace::kInBlock; }
   void Plan(const PlanContext& at, std::vector<PlannedStep>& steps) const override {
-    if (at.place != PlanPlace::kInBlock) return;
     for (int q = 0; q < at.protocol.blocks[at.block_index.at()].queries; ++q)
       steps.push_back({kind(), at.block_position, at.block_index, QueryIndex(q)});
   }

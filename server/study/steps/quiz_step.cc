@@ -44,8 +44,9 @@ class QuizStep final : public StepType {
     return base::Status::Ok();
   }
 
+  PlanPlace place() const override { return PlanPlace::kOpening; }
   void Plan(const PlanContext& at, std::vector<PlannedStep>& steps) const override {
-    if (at.place == PlanPlace::kOpening && !at.protocol.quiz.empty()) steps.push_back({kind()});
+    if (!at.protocol.quiz.empty()) steps.push_back({kind()});
   }
 
   base::StatusOr<StepPayload> Payload(const StepContext& context) const override {

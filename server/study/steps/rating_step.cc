@@ -40,9 +40,9 @@ class RatingStep final : public StepType {
   }
 
   // After a learning block: the rating of its learned optimum.
+  PlanPlace place() const override { return PlanPlace::kAfterBlock; }
   void Plan(const PlanContext& at, std::vector<PlannedStep>& steps) const override {
-    if (at.place == PlanPlace::kAfterBlock &&
-        at.protocol.blocks[at.block_index.at()].role == BlockRole::kLearning)
+    if (at.protocol.blocks[at.block_index.at()].role == BlockRole::kLearning)
       steps.push_back({kind(), at.block_position, at.block_index});
   }
   bool Learns(const Protocol&, const PlannedStep&) const override { return true; }

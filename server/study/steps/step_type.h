@@ -99,7 +99,6 @@ enum class PlanPlace { kOpening, kBeforeBlock, kInBlock, kAfterBlock, kClosing }
 
 struct PlanContext {
   const Protocol& protocol;
-  PlanPlace place;
   BlockPosition block_position{};  // the block places only
   BlockIndex block_index{};
 };
@@ -145,7 +144,9 @@ class StepType {
     return {};
   }
 
-  // Appends the kind's steps at `context`'s place of the plan.
+  // Where the kind's steps go in the plan; Plan appends them there (called at that place only,
+  // for each block at a block's places).
+  virtual PlanPlace place() const = 0;
   virtual void Plan(const PlanContext& /*context*/, std::vector<PlannedStep>& /*steps*/) const {}
 
   // The table the kind stores its answers in, exported and copied with the study (its migration
@@ -210,6 +211,9 @@ std::optional<UnknownTrajectory> FindUnknownTrajectory(const Protocol& protocol,
 // The kinds' own tables (StepType::table), in registration order: what the export and the
 // copy of a study carry beside the store's tables.
 std::vector<const store::StepTable*> StepTables();
+// What the store's export, copy and results are told of the kinds: their tables (StepTables)
+// and the words of the kinds whose steps are a block's questions (PlanPlace::kInBlock).
+store::StepKinds StoredStepKinds();
 
 }  // namespace scalestudy::study
 

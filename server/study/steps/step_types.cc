@@ -47,4 +47,12 @@ std::vector<const store::StepTable*> StepTables() {
   return tables;
 }
 
+store::StepKinds StoredStepKinds() {
+  store::StepKinds kinds{StepTables(), {}};
+  for (const StepType* type : Registered())
+    if (type->place() == PlanPlace::kInBlock)
+      kinds.block_questions.emplace_back(ToString(type->kind()));
+  return kinds;
+}
+
 }  // namespace scalestudy::study
