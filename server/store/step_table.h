@@ -60,6 +60,15 @@ StepTableColumn ServerMsColumn();
 StepTableColumn BlockPositionColumn();
 StepTableColumn BlockIdColumn(const std::string& path);
 
+// A column of the participants' export that counts a participant's rows of a step table: those
+// whose stored integer column `where` is `equals` (an attention check passed), or all of them.
+struct ParticipantCount {
+  std::string name;         // the export's column: a plain SQL name
+  std::string description;  // its codebook entry (an integer)
+  std::string where = {};   // a kStored column; empty: every row
+  std::int64_t equals = 0;
+};
+
 struct StepTable {
   std::string name;         // the SQL table and the export's table: a plain SQL name
   std::string description;  // what one row is ("one row per answered practice question")
@@ -71,6 +80,8 @@ struct StepTable {
   // Several rows per step: the kStored column that numbers a step's rows (their order in the
   // export and in LoadStepTableRows); empty: one row per step.
   std::string rows_by = {};
+  // The participants' export's counts of this table's rows, after its user_agent column.
+  std::vector<ParticipantCount> participant_counts = {};
 };
 
 // What the store is told of the study layer's step kinds (study::StoredStepKinds()): their own

@@ -213,16 +213,34 @@ StatusOr<Table> ExportAnswers(Database& db, const std::string& study_id) {
              "ORDER BY p.id, s.step_index");
 }
 
+namespace {
+
+// The kinds' counts of a participant's rows (StepTable::participant_counts), in their order.
+StatusOr<std::vector<Column>> ParticipantCounts(const StepKinds& kinds) {
+  std::vector<Column> columns;
+  for (const StepTable* table : kinds.tables) {
+    for (const ParticipantCount& count : table->participant_counts) {
+      if (!IsPlainSqlName(table->name) || !IsPlainSqlName(count.name) ||
+          (!count.where.empty() && !IsPlainSqlName(count.where)))
+        return Status::InvalidArgument(table->name + "." + count.name, "not a plain SQL name");
+      std::string sql = "(SELECT COUNT(*) FROM " + table->name +
+                        " t JOIN steps s ON s.id = t.step_id WHERE s.participant_id = p.id";
+      if (!count.where.empty())
+        sql += " AND t." + count.where + " = " + std::to_string(count.equals);
+      columns.push_back({count.name, sql + ")", IntegerDoc(count.description)});
+    }
+  }
+  return columns;
+}
+
+}  // namespace
+
 StatusOr<Table> ExportParticipants(Database& db, const std::string& study_id,
                                    const StepKinds& kinds) {
   const SqlDialect& sql = db.sql();
-  const auto count_checks = [](const char* passed) {
-    return std::string(
-               "(SELECT COUNT(*) FROM attention_checks c JOIN steps s ON s.id = "
-               "c.step_id WHERE s.participant_id = p.id AND c.passed = ") +
-           passed + ")";
-  };
-  const std::vector<Column> columns = WithParticipantIds(
+  auto counts = ParticipantCounts(kinds);
+  if (!counts.ok()) return counts.status();
+  std::vector<Column> columns = WithParticipantIds(
       {{"status", "p.status", WordDoc<study::ParticipantStatus>("where the participant is")},
        kCompleted,
        {"counterbalance_slot", "p.counterbalance_slot",
@@ -243,16 +261,16 @@ StatusOr<Table> ExportParticipants(Database& db, const std::string& study_id,
         "(SELECT COUNT(*) FROM answers a JOIN steps s ON s.id = a.step_id WHERE s.participant_id "
         "= p.id)",
         IntegerDoc("answered queries")},
-       {"user_agent", "p.user_agent", TextDoc("the browser's User-Agent, when stored")},
-       {"attention_checks_passed", count_checks("1"), IntegerDoc("attention checks passed")},
-       {"attention_checks_failed", count_checks("0"), IntegerDoc("attention checks failed")},
-       {"seconds_to_complete", SecondsToCompleteSql(sql),
-        NumberDoc("registration to completion, to 0.1 s", "s")},
-       {"block_seconds", BlockSecondsSql(sql, kinds.block_questions),
-        TextDoc("seconds per block in the order shown, space separated (first query shown to last "
-                "answered)")},
-       kPreview,
-       kProtocolVersion});
+       {"user_agent", "p.user_agent", TextDoc("the browser's User-Agent, when stored")}});
+  columns.insert(columns.end(), counts->begin(), counts->end());
+  columns.insert(columns.end(),
+                 {{"seconds_to_complete", SecondsToCompleteSql(sql),
+                   NumberDoc("registration to completion, to 0.1 s", "s")},
+                  {"block_seconds", BlockSecondsSql(sql, kinds.block_questions),
+                   TextDoc("seconds per block in the order shown, space separated (first query "
+                           "shown to last answered)")},
+                  kPreview,
+                  kProtocolVersion});
   return Run(db, study_id, "participants", "one row per participant", columns,
              "FROM participants p WHERE p.study_id = ? ORDER BY p.id");
 }

@@ -255,9 +255,20 @@ TEST_F(EngineTest, AnAttentionCheckLooksLikeAQueryAndIsStoredWithItsOutcome) {
     if (table.name == "attention_checks") {
       EXPECT_EQ(table.rows.size(), 2u);
     }
-    if (table.name == "participants") {
-      EXPECT_NE(std::find(table.columns.begin(), table.columns.end(), "attention_checks_failed"),
-                table.columns.end());
+    if (table.name == "participants") {  // the kind's counts: the first passed, the second not
+      const auto at = [&](const char* name) {
+        return static_cast<size_t>(std::find(table.columns.begin(), table.columns.end(), name) -
+                                   table.columns.begin());
+      };
+      ASSERT_LT(at("attention_checks_failed"), table.columns.size());
+      ASSERT_EQ(table.rows.size(), 2u);
+      using Cell = store::Cell;
+      EXPECT_EQ(table.rows[0][at("attention_checks_passed")], Cell(std::int64_t{1}));
+      EXPECT_EQ(table.rows[0][at("attention_checks_failed")], Cell(std::int64_t{0}));
+      EXPECT_EQ(table.rows[1][at("attention_checks_passed")], Cell(std::int64_t{0}));
+      EXPECT_EQ(table.rows[1][at("attention_checks_failed")], Cell(std::int64_t{1}));
+      EXPECT_EQ(at("attention_checks_passed") + 1, at("attention_checks_failed"));
+      EXPECT_EQ(at("user_agent") + 1, at("attention_checks_passed"));
     }
   }
 }

@@ -136,7 +136,8 @@ class AttentionCheckStep final : public StepType {
   const store::StepTable* table() const override { return &Table(); }
 
  private:
-  // attention_checks, as migrations/0007 creates it; exported after the quiz attempts.
+  // attention_checks, as migrations/0007 creates it; exported after the quiz attempts, and
+  // counted in the participants' export.
   static const store::StepTable& Table() {
     using store::ValueType;
     static const store::StepTable table{
@@ -164,7 +165,10 @@ class AttentionCheckStep final : public StepType {
          store::ShownAtColumn("the check"),
          store::AnsweredAtColumn(),
          store::ServerMsColumn()},
-        "quiz_attempts"};
+        "quiz_attempts",
+        "",
+        {{"attention_checks_passed", "attention checks passed", "passed", 1},
+         {"attention_checks_failed", "attention checks failed", "passed", 0}}};
     return table;
   }
 
