@@ -1,11 +1,11 @@
 // A kind of step (StepKind, vocabulary/vocabulary.h) as one object that owns all of its parts:
 // its protocol section or block fragment (ParseSection, ParseBlockFragment, TrajectoryIds), where
-// its steps go in a participant's plan (place, Plan), what the page is given when it is shown (Payload),
-// what an answer to it does and stores (Accept), and its exported table (table). The protocol
-// parser, the planner, the engine and the export iterate over the registration table (StepTypes(),
-// steps/step_types.cc); none of them names a kind. The engine keeps only the generic flow
-// (docs/architecture.md, "Step types"): it finds the step, handles retries and conflicts, waits
-// for a learning slot when a step asks for its posterior, and writes the step's rows in one
+// its steps go in a participant's plan (place, Plan), what the page is given when it is shown
+// (Payload), what an answer to it does and stores (Accept), and its exported table (table). The
+// protocol parser, the planner, the engine and the export iterate over the registration table
+// (StepTypes(), steps/step_types.cc); none of them names a kind. The engine keeps only the generic
+// flow (docs/architecture.md, "Step types"): it finds the step, handles retries and conflicts,
+// waits for a learning slot when a step asks for its posterior, and writes the step's rows in one
 // transaction with the next step.
 //
 // Step types are stateless singletons; everything they need comes in the context, the posterior
