@@ -621,8 +621,10 @@ TEST_F(BrowserTest, ADoubleClickAnswersOneQuestion) {
     }
     ++questions;
     WaitForStepAfter(step);
-    // The second click did not answer the question now shown.
+    // The second click did not answer the question now shown, nor select its words.
     EXPECT_EQ(CountRows(db_, "answers"), questions) << "after question " << questions;
+    EXPECT_EQ(browser_->Execute("return String(window.getSelection());"), "")
+        << "after question " << questions;
   }
   EXPECT_EQ(soft_values.size(), 3u);
   EXPECT_GE(sliders, 2);

@@ -112,9 +112,17 @@ async function submit(step, response, meta, button) {
   else showError(reply);
 }
 
+// When the step shown now replaced the one before. The second click of a double click that
+// answered that one lands here: it selects no words of this step (nor focuses a control).
+let stepShownAt = 0;
+document.addEventListener('mousedown', (event) => {
+  if (event.detail > 1 && performance.now() - stepShownAt < 1000) event.preventDefault();
+});
+
 // Shows `step`; `reply` is the answer's reply that led here (a quiz's "correct"); `loaded`: the
 // page was (re)loaded to show it, not reached by answering.
 function show(step, reply, loaded = false) {
+  stepShownAt = performance.now();
   window.scrollTo(0, 0);
   const render = {
     consent: showConsent, instructions: showInstructions, quiz: showQuiz, form: showForm,
@@ -238,7 +246,7 @@ function showQuiz(step, reply) {
     form.append(set);
   }
   const note = el('p', { class: 'form-error', role: 'alert',
-    text: reply && reply.correct === false ? t('quiz.not_quite') : '' });
+    text: incorrect.size > 0 ? t('quiz.not_quite') : '' });  // after a reload too
   const send = el('button', { class: 'primary', type: 'submit', text: t('quiz.check') });
   form.append(note, el('div', { class: 'actions' }, send));
   form.addEventListener('submit', (event) => {
