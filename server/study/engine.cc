@@ -537,8 +537,9 @@ void MoveOn(Session& session, int index, const PlannedStep& answered, StepWrite&
   const bool stays = write.flow == StepFlow::kStay;
   session.row.current_step = stays ? index : index + 1;
   if (learning.updated) session.blocks[answered.block_position] = std::move(*learning.updated);
-  if (stays) session.tries.push_back({request_sha, body.value("response", json()).dump()});
-  if (!stays) {
+  if (stays) {
+    session.tries.push_back({request_sha, body.value("response", json()).dump()});
+  } else {
     session.steps[static_cast<size_t>(index)].request_sha256 = request_sha;
     session.steps[static_cast<size_t>(index)].response_json = body.dump();
     session.steps.push_back(next->row);
