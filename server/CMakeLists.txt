@@ -42,7 +42,7 @@ function(scalestudy_expose target folder)
 endfunction()
 
 # The study's vocabulary (vocabulary/vocabulary.h): the words the store's rows and the study share.
-add_library(scalestudy_vocabulary vocabulary/vocabulary.cc)
+add_library(scalestudy_vocabulary vocabulary/vocabulary.cc vocabulary/step_kind.cc)
 scalestudy_expose(scalestudy_vocabulary vocabulary)
 target_compile_options(scalestudy_vocabulary PRIVATE ${SCALESTUDY_FUZZ_COVERAGE})
 target_link_libraries(scalestudy_vocabulary PUBLIC base)

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "store/database.h"
+#include "vocabulary/step_kind.h"
 #include "vocabulary/vocabulary.h"
 
 namespace scalestudy::store {
@@ -54,7 +55,7 @@ struct StepRow {
   std::int64_t id = 0;
   int index = 0;
   std::string public_id;
-  study::StepKind kind = study::StepKind::kConsent;
+  study::StepKind kind;
   std::optional<int> block_position;
   std::string payload_json;
   // When the step was first served, UTC ISO 8601 with milliseconds; empty at insert: now.

@@ -84,10 +84,12 @@ struct StepTable {
   std::vector<ParticipantCount> participant_counts = {};
 };
 
-// What the store is told of the study layer's step kinds (study::StoredStepKinds()): their own
-// tables, exported and copied with a study, and the words of the kinds whose steps are a block's
-// questions (a block's time runs from the first of them shown to the last answered).
+// What the store is told of the study layer's step kinds (study::StoredStepKinds()): their words
+// (the codebook's values of a step's kind), their own tables, exported and copied with a study,
+// and the words of the kinds whose steps are a block's questions (a block's time runs from the
+// first of them shown to the last answered).
 struct StepKinds {
+  std::vector<std::string> words;
   std::vector<const StepTable*> tables;
   std::vector<std::string> block_questions;
 };

@@ -60,6 +60,9 @@ template <typename Enum>
 ColumnDoc WordDoc(std::string description) {
   return {ValueType::kText, "", std::move(description), study::WordsOf<Enum>()};
 }
+ColumnDoc WordDoc(std::string description, std::vector<std::string> words) {
+  return {ValueType::kText, "", std::move(description), std::move(words)};
+}
 
 }  // namespace
 
@@ -275,10 +278,11 @@ StatusOr<Table> ExportParticipants(Database& db, const std::string& study_id,
              "FROM participants p WHERE p.study_id = ? ORDER BY p.id");
 }
 
-StatusOr<Table> ExportClientEvents(Database& db, const std::string& study_id) {
+StatusOr<Table> ExportClientEvents(Database& db, const std::string& study_id,
+                                   const StepKinds& kinds) {
   const std::vector<Column> columns = WithShortIds(
       {{"step_index", "s.step_index", IntegerDoc("the step the page showed, from 0")},
-       {"step_kind", "s.kind", WordDoc<study::StepKind>("the kind of that step")},
+       {"step_kind", "s.kind", WordDoc("the kind of that step", kinds.words)},
        {"kind", "e.kind", WordDoc<study::ClientEventKind>("what happened in the page")},
        {"payload", "e.payload_json", JsonDoc("the event's details")},
        {"client_time", db.sql().TimeOfEpochMs("e.client_time_ms"),
@@ -439,8 +443,11 @@ StatusOr<std::vector<Table>> ExportAll(Database& db, const std::string& study_id
   const Export participants = [&](Database& from, const std::string& id) {
     return ExportParticipants(from, id, kinds);
   };
+  const Export client_events = [&](Database& from, const std::string& id) {
+    return ExportClientEvents(from, id, kinds);
+  };
   for (const Export& export_table : std::initializer_list<Export>{
-           ExportAnswers, participants, ExportClientEvents, ExportProtocolVersions, ExportStudy}) {
+           ExportAnswers, participants, client_events, ExportProtocolVersions, ExportStudy}) {
     auto table = export_table(db, study_id);
     if (!table.ok()) return table.status();
     tables.push_back(std::move(table).value());

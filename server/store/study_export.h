@@ -58,7 +58,9 @@ struct StepKinds;  // step_table.h
 StatusOr<Table> ExportParticipants(Database& db, const std::string& study_id,
                                    const StepKinds& kinds);
 
-StatusOr<Table> ExportClientEvents(Database& db, const std::string& study_id);
+// One row per event a page reported; the codebook lists `kinds`' words as its steps' kinds.
+StatusOr<Table> ExportClientEvents(Database& db, const std::string& study_id,
+                                   const StepKinds& kinds);
 
 // One row: the study's id, title, the SHA-256 of its current protocol version, how its
 // features were normalized before learning (the protocol's trajectories.normalize: zscore,

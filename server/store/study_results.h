@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "store/database.h"
+#include "vocabulary/step_kind.h"
 #include "vocabulary/vocabulary.h"
 
 namespace scalestudy::store {

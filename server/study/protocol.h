@@ -17,6 +17,7 @@
 #include "learner/posterior.h"
 #include "learner/sigma_prior.h"
 #include "study/analysis_plan.h"
+#include "vocabulary/step_kind.h"
 #include "vocabulary/vocabulary.h"
 
 namespace scalestudy::study {

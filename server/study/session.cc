@@ -84,6 +84,12 @@ base::StatusOr<std::shared_ptr<Session>> SessionCache::Load(const std::string& t
   session->steps = *steps;
   if (session->steps.empty())
     return base::Status::Error("participant " + std::to_string(session->row.id) + " has no steps");
+  for (const store::StepRow& step : session->steps)  // steps.kind is any plain word
+    if (!FindStepType(step.kind))
+      return base::Status::Error("participant " + std::to_string(session->row.id) + "'s step " +
+                                 std::to_string(step.index) + " is of kind '" +
+                                 std::string(ToString(step.kind)) +
+                                 "', which no step type declares");
   auto tries = StepTypeFor(session->current().kind).LoadTries(*db, session->current().id);
   if (!tries.ok()) return base::Status::Unavailable(tries.status().message());
   session->tries = std::move(tries).value();

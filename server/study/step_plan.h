@@ -10,7 +10,7 @@
 #include "base/status.h"
 #include "study/block_indices.h"
 #include "study/protocol.h"
-#include "vocabulary/vocabulary.h"
+#include "vocabulary/step_kind.h"
 
 namespace scalestudy::study {
 

@@ -28,13 +28,6 @@ base::StatusOr<Enum> ParseWord(std::string_view word, Words<Enum> words, std::st
       "", "unknown " + std::string(what) + " '" + std::string(word) + "' (known: " + known + ")");
 }
 
-constexpr std::pair<StepKind, std::string_view> kStepKinds[] = {
-    {StepKind::kConsent, "consent"},   {StepKind::kInstructions, "instructions"},
-    {StepKind::kQuiz, "quiz"},         {StepKind::kForm, "form"},
-    {StepKind::kQuery, "query"},       {StepKind::kAttentionCheck, "attention_check"},
-    {StepKind::kPractice, "practice"}, {StepKind::kRating, "rating"},
-    {StepKind::kSurvey, "survey"},     {StepKind::kComplete, "complete"}};
-
 constexpr std::pair<ParticipantStatus, std::string_view> kStatuses[] = {
     {ParticipantStatus::kStarted, "started"},     {ParticipantStatus::kInProgress, "in_progress"},
     {ParticipantStatus::kCompleted, "completed"}, {ParticipantStatus::kWithdrawn, "withdrawn"},
@@ -77,11 +70,6 @@ constexpr std::pair<ClientEventKind, std::string_view> kClientEventKinds[] = {
     {ClientEventKind::kTapToPlay, "tap_to_play"}};
 
 }  // namespace
-
-std::string_view ToString(StepKind kind) { return WordOf<StepKind>(kind, kStepKinds); }
-base::StatusOr<StepKind> ParseStepKind(std::string_view word) {
-  return ParseWord<StepKind>(word, kStepKinds, "step kind");
-}
 
 std::string_view ToString(ParticipantStatus status) {
   return WordOf<ParticipantStatus>(status, kStatuses);
@@ -143,10 +131,6 @@ std::vector<std::string> ListOf(Words<Enum> words) {
 }
 }  // namespace
 
-template <>
-std::vector<std::string> WordsOf<StepKind>() {
-  return ListOf<StepKind>(kStepKinds);
-}
 template <>
 std::vector<std::string> WordsOf<ParticipantStatus>() {
   return ListOf<ParticipantStatus>(kStatuses);

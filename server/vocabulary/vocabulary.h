@@ -1,6 +1,7 @@
 // The study's vocabulary: every word that names a kind of thing and is stored, sent or exported
 // has one enum here and one spelling, the same in the protocol files, on the wire (docs/api.md),
-// in the database (the CHECK constraints in migrations/; step kinds have none) and in the exports.
+// in the database (the CHECK constraints in migrations/) and in the exports. The kinds of step are
+// no enum: each step type declares its own word (step_kind.h).
 // Each enum has one ToString / Parse pair; Parse names the known words when it fails
 // (kInvalidArgument, no field: the caller knows which field it read).
 //
@@ -16,22 +17,6 @@
 #include "base/status.h"
 
 namespace scalestudy::study {
-
-// The kinds of page a participant is shown (steps.kind).
-enum class StepKind {
-  kConsent,
-  kInstructions,
-  kQuiz,
-  kForm,
-  kQuery,
-  kAttentionCheck,  // shown as a query; never learned from
-  kPractice,        // shown as a query before its block, with feedback; never learned from
-  kRating,
-  kSurvey,
-  kComplete
-};
-std::string_view ToString(StepKind kind);
-base::StatusOr<StepKind> ParseStepKind(std::string_view word);
 
 // Where a participant is (participants.status): registered, answering, done, deleted on their
 // request (the row survives only in deletion counts), or declined consent.

@@ -10,6 +10,7 @@
 #include "api_client.h"
 #include "store/database.h"
 #include "store/study_export.h"
+#include "study/steps/step_type.h"
 #include "test_server.h"
 
 namespace scalestudy::testing {
@@ -61,7 +62,8 @@ TEST_F(ClientEventsTest, ABatchSentTwiceIsStoredOnce) {
   EXPECT_EQ(CountRows(db_, "client_events"), 3);
 
   auto db = store::Database::Open(db_).value();
-  const store::Table events = store::ExportClientEvents(*db, "demo_driver").value();
+  const store::Table events =
+      store::ExportClientEvents(*db, "demo_driver", study::StoredStepKinds()).value();
   ASSERT_EQ(events.rows.size(), 3u);
   auto cell = [&](size_t row, const std::string& column) {
     const auto at = std::find(events.columns.begin(), events.columns.end(), column);

@@ -3,6 +3,7 @@
 #ifndef TESTS_SERVER_ENGINE_HARNESS_H_
 #define TESTS_SERVER_ENGINE_HARNESS_H_
 
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -17,14 +18,22 @@ class EngineHarness {
   // Serves `protocol` (min_answer_ms 0 unless given) on a fresh database in a temporary folder.
   explicit EngineHarness(study::Protocol protocol, const std::string& name = "engine")
       : protocol_(std::move(protocol)), dir_(TempDir(name)) {
-    engine_ = study::StudyEngine::Create(protocol_, SetFor(protocol_),
-                                         {.database = dir_ + "/study.sqlite3",
-                                          .secret_key = "0123456789abcdef0123456789abcdef"})
-                  .value();
+    Restart();
   }
   ~EngineHarness() {
     engine_.reset();
     std::filesystem::remove_all(dir_);
+  }
+
+  // A new engine on the same database, as after a server restart: sessions are read from it.
+  // `log`: the engine's log of failures (EngineOptions::log).
+  void Restart(std::function<void(const std::string&)> log = nullptr) {
+    engine_.reset();
+    engine_ = study::StudyEngine::Create(protocol_, SetFor(protocol_),
+                                         {.database = database_path(),
+                                          .secret_key = "0123456789abcdef0123456789abcdef",
+                                          .log = std::move(log)})
+                  .value();
   }
 
   study::StudyEngine& engine() { return *engine_; }

@@ -53,10 +53,41 @@ TEST_F(EngineTest, PlaysEveryStepOfThePlanAndCompletes) {
   std::vector<std::string> planned;
   for (const auto& s :
        study::PlanSteps(harness_.protocol(), store.LoadBlockOrder(participant->id).value()))
-    if (s.kind != study::StepKind::kComplete)  // as shown: attention checks are queries
+    if (s.kind != study::StepKind("complete"))  // as shown: attention checks are queries
       planned.emplace_back(study::ToString(study::StepTypeFor(s.kind).shown_as()));
   EXPECT_EQ(kinds, planned);
   EXPECT_EQ(engine().Progress().value().completed, 1);
+}
+
+// steps.kind holds any plain word (no SQL lists the kinds): a stored step of a kind that no step
+// type declares (a database written by another build) is refused by name when its participant's
+// session is read, and nothing is changed.
+TEST_F(EngineTest, AStoredStepOfAnUnregisteredKindIsRefusedByName) {
+  const std::string token = harness_.Register();
+  const json consent = Current(token);
+  ASSERT_TRUE(Answer(token, consent, harness_.AnswerFor(consent)).ok());
+  {
+    auto db = store::Database::Open(harness_.database_path()).value();
+    ASSERT_TRUE(db->Run("UPDATE steps SET kind = 'video' WHERE step_index = 0").ok());
+  }
+  std::vector<std::string> log;
+  harness_.Restart([&log](const std::string& line) { log.push_back(line); });
+  const auto step = engine().CurrentStep(token);
+  ASSERT_FALSE(step.ok());
+  EXPECT_EQ(step.status().code(), base::StatusCode::kInternal);  // the page's words; logged:
+  ASSERT_EQ(log.size(), 1u);
+  EXPECT_NE(log[0].find("step 0 is of kind 'video', which no step type declares"),
+            std::string::npos)
+      << log[0];
+  auto db = store::Database::Open(harness_.database_path()).value();
+  store::ParticipantStore store(*db);
+  const auto participant = store.FindParticipantByTokenHash(study::Sha256Hex(token)).value();
+  ASSERT_TRUE(participant.has_value());
+  const auto steps = store.LoadSteps(participant->id).value();
+  ASSERT_EQ(steps.size(), 2u);  // the answered consent and the step shown after it
+  EXPECT_EQ(study::ToString(steps[0].kind), "video");
+  EXPECT_TRUE(steps[0].response_json.has_value());
+  harness_.Restart();  // no engine logs to `log` past its scope
 }
 
 TEST_F(EngineTest, UnknownLinksAndStepsAreNotFoundWithTheirField) {

@@ -132,7 +132,7 @@ TEST_F(ExportTest, AStepTableWithABadDescriptionIsRefused) {
 TEST_F(ExportTest, AStepTableOfSeveralRowsPerStepKeepsTheirOrderAndItsUnexportedColumn) {
   auto db = store::Database::Open(db_).value();
   const store::Table quiz =
-      store::ExportStepTable(*db, *study::StepTypeFor(study::StepKind::kQuiz).table(),
+      store::ExportStepTable(*db, *study::StepTypeFor(study::StepKind("quiz")).table(),
                              "demo_driver")
           .value();
   EXPECT_EQ(std::count(quiz.columns.begin(), quiz.columns.end(), "request_sha256"), 0);

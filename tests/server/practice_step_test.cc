@@ -101,7 +101,7 @@ TEST(PracticeProtocolTest, ThePracticeComesBeforeItsBlock) {
   std::vector<std::pair<study::StepKind, int>> seen;  // kind, block position
   for (const auto& s : steps)
     if (s.block_position.has_value()) seen.emplace_back(s.kind, s.block_position.value());
-  const auto practice = study::StepKind::kPractice, query = study::StepKind::kQuery;
+  const auto practice = study::StepKind("practice"), query = study::StepKind("query");
   ASSERT_GE(seen.size(), 8u);
   EXPECT_EQ(seen[0], std::pair(practice, 0));  // block 1 (soft choice) is shown first
   EXPECT_EQ(seen[1], std::pair(query, 0));
@@ -224,15 +224,19 @@ TEST(PracticeEngineTest, ThePracticePrefetchesTheBlocksFirstQuestionWhenItIsKnow
   EXPECT_FALSE(practice_of["scale_information"].contains("prefetch"));
 }
 
-// Every kind of the vocabulary has its registered step type, once.
-TEST(StepRegistryTest, EveryKindIsRegisteredOnce) {
-  for (const std::string& word : study::WordsOf<study::StepKind>()) {
-    const study::StepKind kind = study::ParseStepKind(word).value();
-    int registered = 0;
-    for (const study::StepType* type : study::StepTypes()) registered += type->kind() == kind;
-    EXPECT_EQ(registered, 1) << word;
+// Every registered kind declares a plain word of its own, and is found by it; the store is told
+// the words in registration order (the codebook's values of a step's kind).
+TEST(StepRegistryTest, EveryKindDeclaresAPlainWordOfItsOwn) {
+  std::vector<std::string> words;
+  for (const study::StepType* type : study::StepTypes()) {
+    const std::string word(study::ToString(type->kind()));
+    EXPECT_TRUE(study::ParseStepKind(word).ok()) << word;
+    EXPECT_EQ(std::count(words.begin(), words.end(), word), 0) << word;
+    EXPECT_EQ(study::FindStepType(type->kind()), type) << word;
+    words.push_back(word);
   }
-  EXPECT_EQ(study::StepTypes().size(), study::WordsOf<study::StepKind>().size());
+  EXPECT_EQ(study::StoredStepKinds().words, words);
+  EXPECT_EQ(study::FindStepType(study::StepKind("video")), nullptr);
 }
 
 // The store is told the kinds from the registration table: every kind's table, and as a block's

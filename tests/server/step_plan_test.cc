@@ -7,6 +7,7 @@
 #include <set>
 
 #include "shipped_protocol_path.h"
+#include "study/steps/step_type.h"
 
 namespace scalestudy::study {
 namespace {
@@ -20,30 +21,30 @@ TEST(StepPlanTest, DemoSequenceIsWhatTheProtocolDefines) {
   // with an attention check after the third, post-survey, complete (no preference form in the
   // demo).
   ASSERT_EQ(steps.size(), 2u + 1 + 6 + 6 + 6 + 1 + 1);
-  EXPECT_EQ(steps[0].kind, StepKind::kConsent);
-  EXPECT_EQ(steps[1].kind, StepKind::kInstructions);
-  EXPECT_EQ(steps[2].kind, StepKind::kQuiz);
+  EXPECT_EQ(steps[0].kind, StepKind("consent"));
+  EXPECT_EQ(steps[1].kind, StepKind("instructions"));
+  EXPECT_EQ(steps[2].kind, StepKind("quiz"));
   for (int q = 0; q < 5; ++q) {
-    EXPECT_EQ(steps[3 + q].kind, StepKind::kQuery);
+    EXPECT_EQ(steps[3 + q].kind, StepKind("query"));
     EXPECT_EQ(steps[3 + q].block_position.value(), 0);
     EXPECT_EQ(steps[3 + q].query_index.value(), q);
   }
-  EXPECT_EQ(steps[8].kind, StepKind::kRating);
-  EXPECT_EQ(steps[14].kind, StepKind::kRating);
+  EXPECT_EQ(steps[8].kind, StepKind("rating"));
+  EXPECT_EQ(steps[14].kind, StepKind("rating"));
   EXPECT_EQ(steps[15].block_index.value(), 2);  // validation: no rating after it
-  EXPECT_EQ(steps[18].kind, StepKind::kAttentionCheck);
+  EXPECT_EQ(steps[18].kind, StepKind("attention_check"));
   EXPECT_EQ(steps[18].block_position.value(), 2);
   EXPECT_EQ(steps[18].check_index, 0);
   EXPECT_EQ(steps[18].query_index.value(), 3);  // after 3 queries
-  EXPECT_EQ(steps[19].kind, StepKind::kQuery);
+  EXPECT_EQ(steps[19].kind, StepKind("query"));
   EXPECT_EQ(steps[19].query_index.value(), 3);
-  EXPECT_EQ(steps[21].kind, StepKind::kSurvey);
-  EXPECT_EQ(steps.back().kind, StepKind::kComplete);
+  EXPECT_EQ(steps[21].kind, StepKind("survey"));
+  EXPECT_EQ(steps.back().kind, StepKind("complete"));
   // Reordered blocks move their queries and ratings with them.
   const auto reordered = PlanSteps(p, {2, 0, 1});
   EXPECT_EQ(reordered[3].block_index.value(), 2);
   EXPECT_EQ(reordered[9].block_index.value(), 0);  // after the 5 validation queries and the check
-  EXPECT_EQ(reordered[9].kind, StepKind::kQuery);
+  EXPECT_EQ(reordered[9].kind, StepKind("query"));
 }
 
 TEST(StepPlanTest, FetchExperimentOneHasFortyQueriesThreeRatingsAndAForm) {
@@ -51,10 +52,10 @@ TEST(StepPlanTest, FetchExperimentOneHasFortyQueriesThreeRatingsAndAForm) {
   const auto steps = PlanSteps(p, BlockOrder(p, 5));
   std::map<StepKind, int> counts;
   for (const auto& s : steps) ++counts[s.kind];
-  EXPECT_EQ(counts[StepKind::kQuery], 40);
-  EXPECT_EQ(counts[StepKind::kRating], 3);
-  EXPECT_EQ(counts[StepKind::kForm], 1);
-  EXPECT_EQ(counts[StepKind::kSurvey], 1);
+  EXPECT_EQ(counts[StepKind("query")], 40);
+  EXPECT_EQ(counts[StepKind("rating")], 3);
+  EXPECT_EQ(counts[StepKind("form")], 1);
+  EXPECT_EQ(counts[StepKind("survey")], 1);
 }
 
 TEST(StepPlanTest, BlockOrdersAreCompletelyCounterbalanced) {
@@ -149,9 +150,9 @@ TEST(StepPlanTest, AttentionChecksTakeTheirPlaceAmongTheBlocksQuestions) {
   const auto steps = PlanSteps(p, {0, 1, 2});
   std::vector<std::pair<StepKind, int>> block0;  // kind, shown position
   for (const auto& s : steps)
-    if (s.block_position.value() == 0 && s.kind != StepKind::kRating)
+    if (s.block_position.value() == 0 && s.kind != StepKind("rating"))
       block0.emplace_back(s.kind, ShownPosition(p, s));
-  const auto q = StepKind::kQuery, c = StepKind::kAttentionCheck;
+  const auto q = StepKind("query"), c = StepKind("attention_check");
   EXPECT_EQ(block0, (std::vector<std::pair<StepKind, int>>{
                         {q, 0}, {c, 1}, {c, 2}, {q, 3}, {q, 4}, {q, 5}, {q, 6}, {c, 7}}));
   EXPECT_EQ(ShownQuestions(p, BlockIndex(0)), 8);
@@ -160,12 +161,15 @@ TEST(StepPlanTest, AttentionChecksTakeTheirPlaceAmongTheBlocksQuestions) {
   EXPECT_EQ(steps[5].check_index, 2);
 }
 
-TEST(StepKindTest, NamesRoundTripAndMatchTheSchema) {
+// The words databases already hold (steps.kind) keep their step types.
+TEST(StepKindTest, TheStoredWordsKeepTheirStepTypes) {
   for (const char* name : {"consent", "instructions", "quiz", "form", "query", "attention_check",
                            "practice", "rating", "survey", "complete"}) {
-    EXPECT_EQ(ToString(ParseStepKind(name).value()), name);
+    const auto kind = ParseStepKind(name);
+    ASSERT_TRUE(kind.ok()) << name;
+    ASSERT_NE(FindStepType(*kind), nullptr) << name;
+    EXPECT_EQ(ToString(FindStepType(*kind)->kind()), name);
   }
-  EXPECT_FALSE(ParseStepKind("video").ok());
 }
 
 }  // namespace

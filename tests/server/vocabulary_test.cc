@@ -6,6 +6,7 @@
 
 #include "learner/query_selection.h"
 #include "study/study_learner.h"
+#include "vocabulary/step_kind.h"
 
 namespace scalestudy::study {
 namespace {
@@ -25,10 +26,6 @@ void ExpectRoundTrip(std::initializer_list<Enum> values, Parse parse) {
 }
 
 TEST(VocabularyTest, EveryWordParsesBackToItsValue) {
-  ExpectRoundTrip({StepKind::kConsent, StepKind::kInstructions, StepKind::kQuiz, StepKind::kForm,
-                   StepKind::kQuery, StepKind::kAttentionCheck, StepKind::kRating,
-                   StepKind::kSurvey, StepKind::kComplete},
-                  ParseStepKind);
   ExpectRoundTrip(
       {ParticipantStatus::kStarted, ParticipantStatus::kInProgress, ParticipantStatus::kCompleted,
        ParticipantStatus::kWithdrawn, ParticipantStatus::kReturned},
@@ -55,8 +52,20 @@ TEST(VocabularyTest, EveryWordParsesBackToItsValue) {
 TEST(VocabularyTest, WordsAreTheStoredOnes) {
   EXPECT_EQ(ToString(FeedbackKind::kSoftChoice), "soft_choice");
   EXPECT_EQ(ToString(ParticipantStatus::kInProgress), "in_progress");
-  EXPECT_EQ(ToString(StepKind::kInstructions), "instructions");
   EXPECT_EQ(ToString(Algorithm::kInformationGain), "information");
+}
+
+// A step kind is an open word (each step type declares its own): any plain word parses, as
+// itself; anything else is refused by what it is.
+TEST(VocabularyTest, AStepKindIsAnyPlainWord) {
+  for (const char* word : {"consent", "attention_check", "practice2", "video"})
+    EXPECT_EQ(ToString(ParseStepKind(word).value()), word);
+  for (const char* word : {"", "Query", "2nd", "_x", "a-b", "a b", "x'); DROP TABLE steps;--"}) {
+    const auto kind = ParseStepKind(word);
+    ASSERT_FALSE(kind.ok()) << word;
+    EXPECT_EQ(kind.status().code(), base::StatusCode::kInvalidArgument);
+    EXPECT_NE(kind.status().message().find("not a plain word"), std::string::npos);
+  }
 }
 
 TEST(VocabularyTest, AlgorithmsAreTheLearnersStrategiesByTheSameWord) {

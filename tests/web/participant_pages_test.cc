@@ -13,6 +13,7 @@
 #include "browser_fixture.h"
 #include "store/database.h"
 #include "store/study_export.h"
+#include "study/steps/step_type.h"
 
 namespace scalestudy::testing {
 namespace {
@@ -506,7 +507,8 @@ TEST_F(ParticipantPagesTest, ResponseTimesSurviveAReloadAndEventsAreStored) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   EXPECT_TRUE(kinds().count("sync")) << "sync";
   EXPECT_TRUE(kinds().count("reload")) << "reload";
-  const store::Table events = store::ExportClientEvents(*db, protocol_.study_id).value();
+  const store::Table events =
+      store::ExportClientEvents(*db, protocol_.study_id, study::StoredStepKinds()).value();
   EXPECT_GE(events.rows.size(), 2u);
   EXPECT_NE(std::find(events.columns.begin(), events.columns.end(), "client_time"),
             events.columns.end());

@@ -64,8 +64,8 @@ bool Passed(const AttentionCheck& check, double value) {
 
 class AttentionCheckStep final : public StepType {
  public:
-  StepKind kind() const override { return StepKind::kAttentionCheck; }
-  StepKind shown_as() const override { return StepKind::kQuery; }
+  StepKind kind() const override { return StepKind("attention_check"); }
+  StepKind shown_as() const override { return QueryStepType().kind(); }
 
   const char* block_key() const override { return "attention_checks"; }
   base::Status ParseBlockFragment(const Node& fragment, Block& block) const override {

@@ -34,7 +34,7 @@ std::string Substitute(std::string text, const std::map<std::string, std::string
 
 class CompleteStep final : public StepType {
  public:
-  StepKind kind() const override { return StepKind::kComplete; }
+  StepKind kind() const override { return StepKind("complete"); }
 
   // "completion": {"code", "redirect_url", "declined": {"code", "redirect_url"}}, required.
   std::optional<ProtocolSection> section() const override {

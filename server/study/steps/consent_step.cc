@@ -9,7 +9,7 @@ namespace {
 
 class ConsentStep final : public StepType {
  public:
-  StepKind kind() const override { return StepKind::kConsent; }
+  StepKind kind() const override { return StepKind("consent"); }
 
   // "consent": {"version", "text"}, required.
   std::optional<ProtocolSection> section() const override {

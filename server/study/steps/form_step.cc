@@ -163,14 +163,14 @@ json FieldsJson(const std::vector<FormField>& fields) {
 
 const StepType& FormStepType() {
   static const FormStep type(
-      StepKind::kForm, "preference_form", &Protocol::preference_form,
+      StepKind("form"), "preference_form", &Protocol::preference_form,
       [](const Protocol& p, const std::optional<std::string>&) { return p.preference_form; },
       PlanPlace::kOpening);
   return type;
 }
 
 const StepType& SurveyStepType() {
-  static const FormStep type(StepKind::kSurvey, "post_survey", &Protocol::post_survey,
+  static const FormStep type(StepKind("survey"), "post_survey", &Protocol::post_survey,
                              &PostSurveyOf, PlanPlace::kClosing);
   return type;
 }

@@ -9,7 +9,7 @@ namespace {
 
 class InstructionsStep final : public StepType {
  public:
-  StepKind kind() const override { return StepKind::kInstructions; }
+  StepKind kind() const override { return StepKind("instructions"); }
 
   // "instructions": a text, required (a condition may word its own: protocol.h).
   std::optional<ProtocolSection> section() const override {

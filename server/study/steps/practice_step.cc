@@ -64,8 +64,8 @@ base::Status ParseBands(const Node& list, PracticeQuestion& out) {
 
 class PracticeStep final : public StepType {
  public:
-  StepKind kind() const override { return StepKind::kPractice; }
-  StepKind shown_as() const override { return StepKind::kQuery; }
+  StepKind kind() const override { return StepKind("practice"); }
+  StepKind shown_as() const override { return QueryStepType().kind(); }
 
   const char* block_key() const override { return "practice"; }
 
@@ -163,7 +163,7 @@ class PracticeStep final : public StepType {
 
  private:
   static const PracticeQuestion* Of(const Block& block) {
-    const auto it = block.fragments.find(StepKind::kPractice);
+    const auto it = block.fragments.find(PracticeStepType().kind());
     return it == block.fragments.end() ? nullptr
                                        : static_cast<const PracticeQuestion*>(it->second.get());
   }

@@ -76,7 +76,7 @@ namespace {
 
 class QueryStep final : public StepType {
  public:
-  StepKind kind() const override { return StepKind::kQuery; }
+  StepKind kind() const override { return StepKind("query"); }
 
   // The block's queries, among its questions.
   PlanPlace place() const override { return PlanPlace::kInBlock; }

@@ -16,7 +16,7 @@ using protocol_parsing::Node;
 
 class QuizStep final : public StepType {
  public:
-  StepKind kind() const override { return StepKind::kQuiz; }
+  StepKind kind() const override { return StepKind("quiz"); }
 
   // "quiz": [{"id", "question", "options", "correct", "explanation"}, ...], optional.
   std::optional<ProtocolSection> section() const override { return ProtocolSection{"quiz"}; }

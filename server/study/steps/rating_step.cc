@@ -12,7 +12,7 @@ using nlohmann::json;
 
 class RatingStep final : public StepType {
  public:
-  StepKind kind() const override { return StepKind::kRating; }
+  StepKind kind() const override { return StepKind("rating"); }
 
   // "rating": {"statement", "explanation", "labels"}, optional: what it leaves out is the
   // protocol language's (message_catalog.h).

@@ -1,12 +1,12 @@
-// A kind of step (StepKind, vocabulary/vocabulary.h) as one object that owns all of its parts:
-// its protocol section or block fragment (ParseSection, ParseBlockFragment, TrajectoryIds), where
-// its steps go in a participant's plan (place, Plan), what the page is given when it is shown
-// (Payload), what an answer to it does and stores (Accept), and its exported table (table). The
-// protocol parser, the planner, the engine and the export iterate over the registration table
-// (StepTypes(), steps/step_types.cc); none of them names a kind. The engine keeps only the generic
-// flow (docs/architecture.md, "Step types"): it finds the step, handles retries and conflicts,
-// waits for a learning slot when a step asks for its posterior, and writes the step's rows in one
-// transaction with the next step.
+// A kind of step as one object that owns all of its parts: its word (kind(), vocabulary/
+// step_kind.h), its protocol section or block fragment (ParseSection, ParseBlockFragment,
+// TrajectoryIds), where its steps go in a participant's plan (place, Plan), what the page is given
+// when it is shown (Payload), what an answer to it does and stores (Accept), and its exported table
+// (table). The protocol parser, the planner, the engine and the export iterate over the
+// registration table (StepTypes(), steps/step_types.cc); none of them names a kind. The engine
+// keeps only the generic flow (docs/architecture.md, "Step types"): it finds the step, handles
+// retries and conflicts, waits for a learning slot when a step asks for its posterior, and writes
+// the step's rows in one transaction with the next step.
 //
 // Step types are stateless singletons; everything they need comes in the context, the posterior
 // included: they never see the engine's session cache. Called under the participant's lock, from
@@ -29,7 +29,7 @@
 #include "study/session.h"
 #include "study/step_plan.h"
 #include "study/study_context.h"
-#include "vocabulary/vocabulary.h"
+#include "vocabulary/step_kind.h"
 
 namespace scalestudy::study::protocol_parsing {
 class Node;
@@ -199,8 +199,12 @@ class StepType {
 
 // The registration table: every kind's step type, in registration order (steps/step_types.cc).
 std::span<const StepType* const> StepTypes();
-// The step type of `kind`; every StepKind has one.
-const StepType& StepTypeFor(StepKind kind);
+// The step type of `kind`, or null when no registered type declares that word (a stored step
+// of a kind this build does not know).
+const StepType* FindStepType(const StepKind& kind);
+// The step type of a registered `kind`: a planned step's, or a stored step's (each is checked
+// when its session is read, study/session.cc).
+const StepType& StepTypeFor(const StepKind& kind);
 // The first trajectory id a block's fragment names (StepType::TrajectoryIds) that `set` does not
 // hold: its JSON path in the protocol ("blocks[1].practice.b") and the id.
 struct UnknownTrajectory {
@@ -211,8 +215,9 @@ std::optional<UnknownTrajectory> FindUnknownTrajectory(const Protocol& protocol,
 // The kinds' own tables (StepType::table), in registration order: what the export and the
 // copy of a study carry beside the store's tables.
 std::vector<const store::StepTable*> StepTables();
-// What the store's export, copy and results are told of the kinds: their tables (StepTables)
-// and the words of the kinds whose steps are a block's questions (PlanPlace::kInBlock).
+// What the store's export, copy and results are told of the kinds: their words, their tables
+// (StepTables) and the words of the kinds whose steps are a block's questions
+// (PlanPlace::kInBlock).
 store::StepKinds StoredStepKinds();
 
 }  // namespace scalestudy::study

@@ -22,10 +22,15 @@ const std::array<const StepType*, 10>& Registered() {
 
 std::span<const StepType* const> StepTypes() { return Registered(); }
 
-const StepType& StepTypeFor(StepKind kind) {
+const StepType* FindStepType(const StepKind& kind) {
   for (const StepType* type : Registered())
-    if (type->kind() == kind) return *type;
-  std::abort();  // a StepKind without a step type is a bug (a test checks every word has one)
+    if (type->kind() == kind) return type;
+  return nullptr;
+}
+
+const StepType& StepTypeFor(const StepKind& kind) {
+  if (const StepType* type = FindStepType(kind)) return *type;
+  std::abort();  // callers pass planned or checked kinds: an unknown one here is a bug
 }
 
 std::optional<UnknownTrajectory> FindUnknownTrajectory(const Protocol& protocol,
@@ -48,10 +53,12 @@ std::vector<const store::StepTable*> StepTables() {
 }
 
 store::StepKinds StoredStepKinds() {
-  store::StepKinds kinds{StepTables(), {}};
-  for (const StepType* type : Registered())
+  store::StepKinds kinds{{}, StepTables(), {}};
+  for (const StepType* type : Registered()) {
+    kinds.words.emplace_back(ToString(type->kind()));
     if (type->place() == PlanPlace::kInBlock)
       kinds.block_questions.emplace_back(ToString(type->kind()));
+  }
   return kinds;
 }
 
