@@ -55,24 +55,42 @@ std::vector<std::string> StoredColumns(const StepTable& table) {
   return names;
 }
 
-namespace {
-
-// The table's stored columns, comma separated, once every name is plain SQL.
-StatusOr<std::string> StoredColumnList(const StepTable& table) {
+StatusOr<std::string> StoredColumnList(const StepTable& table, const std::string& prefix) {
   if (!IsPlainSqlName(table.name))
     return Status::InvalidArgument(table.name, "not a plain SQL name");
   std::string names;
   for (const std::string& column : StoredColumns(table)) {
     if (!IsPlainSqlName(column))
       return Status::InvalidArgument(table.name + "." + column, "not a plain SQL name");
-    names += (names.empty() ? "" : ", ") + column;
+    names += (names.empty() ? "" : ", ") + prefix + column;
   }
   if (!table.rows_by.empty() && !IsPlainSqlName(table.rows_by))
     return Status::InvalidArgument(table.name + ".rows_by", "not a plain SQL name");
   return names;
 }
 
+namespace {
+
+const Cell* CellOf(const StepTable& table, const std::vector<Cell>& row,
+                   const std::string& column) {
+  const std::vector<std::string> stored = StoredColumns(table);
+  const size_t at =
+      static_cast<size_t>(std::find(stored.begin(), stored.end(), column) - stored.begin());
+  return at < stored.size() && at < row.size() ? &row[at] : nullptr;
+}
+
 }  // namespace
+
+const std::int64_t* IntegerCell(const StepTable& table, const std::vector<Cell>& row,
+                                const std::string& column) {
+  const Cell* cell = CellOf(table, row, column);
+  return cell ? std::get_if<std::int64_t>(cell) : nullptr;
+}
+const std::string* TextCell(const StepTable& table, const std::vector<Cell>& row,
+                            const std::string& column) {
+  const Cell* cell = CellOf(table, row, column);
+  return cell ? std::get_if<std::string>(cell) : nullptr;
+}
 
 StatusOr<std::vector<std::vector<Cell>>> LoadStepTableRows(Database& db, const StepTable& table,
                                                            std::int64_t step_id) {

@@ -69,6 +69,12 @@ struct ParticipantCount {
   std::int64_t equals = 0;
 };
 
+struct ParticipantResults;  // study_results.h: what the dashboard and the analysis read
+
+// Files one stored row of a step table (its cells in StoredColumns' order) into its
+// participant's results; an error (kInternal) for a row it cannot read.
+using ResultsFiler = Status (*)(ParticipantResults& participant, const std::vector<Cell>& row);
+
 struct StepTable {
   std::string name;         // the SQL table and the export's table: a plain SQL name
   std::string description;  // what one row is ("one row per answered practice question")
@@ -82,6 +88,9 @@ struct StepTable {
   std::string rows_by = {};
   // The participants' export's counts of this table's rows, after its user_agent column.
   std::vector<ParticipantCount> participant_counts = {};
+  // How LoadParticipantResults (study_results.h) files each row, a participant's in the order of
+  // their steps (and rows_by), for the dashboard and the analysis; null: they read none of it.
+  ResultsFiler file_results = nullptr;
 };
 
 // What the store is told of the study layer's step kinds (study::StoredStepKinds()): their words
@@ -107,6 +116,17 @@ StatusOr<std::vector<std::vector<Cell>>> LoadStepTableRows(Database& db, const S
 // The SQL columns the table stores, in its kStored, kUnexported and kJsonMemberName columns'
 // order (beside step_id and received_at).
 std::vector<std::string> StoredColumns(const StepTable& table);
+// StoredColumns as an SQL list, each after `prefix` ("t."), once the table's name, its columns
+// and rows_by are plain SQL names (else kInvalidArgument naming the one that is not).
+StatusOr<std::string> StoredColumnList(const StepTable& table, const std::string& prefix = "");
+
+// The cell of stored SQL column `column` (a StoredColumns name) in a row of `table` read back
+// (LoadStepTableRows, ResultsFiler), as an integer or a text; null when the table stores no
+// such column, the row is short or the cell holds another type.
+const std::int64_t* IntegerCell(const StepTable& table, const std::vector<Cell>& row,
+                                const std::string& column);
+const std::string* TextCell(const StepTable& table, const std::vector<Cell>& row,
+                            const std::string& column);
 
 // Whether `name` may be spliced into SQL as a table or column name: [a-z_][a-z0-9_]* (with
 // `dotted`, dots allowed too: a payload path), 1..63 characters.

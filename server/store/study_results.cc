@@ -1,5 +1,6 @@
 #include "store/study_results.h"
 
+#include <functional>
 #include <sstream>
 #include <string>
 #include <unordered_map>
@@ -91,32 +92,15 @@ Status ReadBlockAssignment(ParticipantResults& p, const Statement& s) {
   return Status::Ok();
 }
 
-Status ReadRating(ParticipantResults& p, const Statement& s) {
-  p.ratings.emplace_back(static_cast<int>(s.ColumnInt(1)), static_cast<int>(s.ColumnInt(2)));
-  return Status::Ok();
-}
-
-Status ReadPostSurvey(ParticipantResults& p, const Statement& s) {
-  p.post_surveys_json.push_back(s.ColumnText(1));
-  return Status::Ok();
-}
-
-Status ReadAttentionCheck(ParticipantResults& p, const Statement& s) {
-  const bool passed = s.ColumnInt(1) != 0;
-  (passed ? p.attention_checks_passed : p.attention_checks_failed) += 1;
-  p.attention_checks.push_back(
-      {static_cast<int>(s.ColumnInt(2)), static_cast<int>(s.ColumnInt(3)), passed});
-  return Status::Ok();
-}
-
 // What is filed into each participant after the participants themselves: the (participant id,
 // ...) rows of each statement, each row filed by its reader.
 struct ParticipantRows {
   std::string sql;
-  Status (*read)(ParticipantResults&, const Statement&);
+  std::function<Status(ParticipantResults&, const Statement&)> read;
 };
 
-const std::vector<ParticipantRows>& ParticipantRowReaders() {
+// The store's own rows: the block order and the answered queries.
+const std::vector<ParticipantRows>& StoreRowReaders() {
   static const std::vector<ParticipantRows> kRows = {
       {std::string("SELECT st.participant_id, st.block_index FROM block_assignments st") +
            kOfParticipants + "ORDER BY st.participant_id, st.position",
@@ -128,20 +112,27 @@ const std::vector<ParticipantRows>& ParticipantRowReaders() {
                    "JOIN steps st ON st.id = a.step_id") +
            kOfParticipants + "ORDER BY st.participant_id, st.step_index",
        ReadAnsweredQuery},
-      {std::string("SELECT st.participant_id, r.block_position, r.rating FROM ratings r "
-                   "JOIN steps st ON st.id = r.step_id") +
-           kOfParticipants + "ORDER BY st.participant_id, r.block_position",
-       ReadRating},
-      {std::string("SELECT st.participant_id, v.response_json FROM surveys v "
-                   "JOIN steps st ON st.id = v.step_id") +
-           kOfParticipants + "AND v.kind = 'survey' ORDER BY st.participant_id, st.step_index",
-       ReadPostSurvey},
-      {std::string("SELECT st.participant_id, c.passed, c.block_position, c.check_index FROM "
-                   "attention_checks c JOIN steps st ON st.id = c.step_id") +
-           kOfParticipants + "ORDER BY st.participant_id, st.step_index",
-       ReadAttentionCheck},
   };
   return kRows;
+}
+
+// A step kind's table that its kind files (StepTable::file_results): its stored columns after
+// the participant id, a participant's rows in the order of their steps (and rows_by).
+StatusOr<ParticipantRows> StepTableRows(const StepTable& table) {
+  auto names = StoredColumnList(table, "t.");
+  if (!names.ok()) return names.status();
+  const int count = static_cast<int>(StoredColumns(table).size());
+  ParticipantRows rows;
+  rows.sql = "SELECT st.participant_id" + (count > 0 ? ", " + *names : "") + " FROM " + table.name +
+             " t JOIN steps st ON st.id = t.step_id" + kOfParticipants +
+             "ORDER BY st.participant_id, st.step_index" +
+             (table.rows_by.empty() ? "" : ", t." + table.rows_by);
+  rows.read = [&table, count](ParticipantResults& p, const Statement& s) {
+    std::vector<Cell> row = RowCells(s, count + 1);
+    row.erase(row.begin());  // the participant id
+    return table.file_results(p, row);
+  };
+  return rows;
 }
 
 // Runs `rows.sql` and files each row into its participant of `by_id` (rows of others are skipped).
@@ -180,8 +171,14 @@ StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
   if (!participants.ok()) return participants.status();
   std::unordered_map<std::int64_t, ParticipantResults*> by_id;
   for (auto& p : *participants) by_id[p.id] = &p;
-  for (const ParticipantRows& rows : ParticipantRowReaders())
+  for (const ParticipantRows& rows : StoreRowReaders())
     if (Status s = FileRows(db, rows, study_id, participant_id, by_id); !s.ok()) return s;
+  for (const StepTable* table : kinds.tables) {
+    if (!table->file_results) continue;
+    auto rows = StepTableRows(*table);
+    if (!rows.ok()) return rows.status();
+    if (Status s = FileRows(db, *rows, study_id, participant_id, by_id); !s.ok()) return s;
+  }
   return participants;
 }
 

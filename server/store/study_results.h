@@ -1,6 +1,7 @@
 // What the analysis (`scalestudy analyze`) and the experimenters' dashboard read about a study's
-// participants: progress, block order, answered queries with their timings, ratings and
-// post-survey responses, in one query per table. Reads only; safe while the server runs.
+// participants: progress, block order, answered queries with their timings, in one query per
+// table; and what the step kinds file from their own tables (StepTable::file_results: ratings,
+// post-survey responses, attention checks). Reads only; safe while the server runs.
 #ifndef SERVER_STORE_STUDY_RESULTS_H_
 #define SERVER_STORE_STUDY_RESULTS_H_
 
@@ -64,7 +65,8 @@ struct ParticipantResults {
 };
 
 // The study's participants by id, or only `participant_id` when given (empty if not found);
-// their block seconds are over the steps of `kinds`' block questions.
+// their block seconds are over the steps of `kinds`' block questions, and each of `kinds`'
+// tables with a file_results is filed into them.
 struct StepKinds;  // step_table.h
 StatusOr<std::vector<ParticipantResults>> LoadParticipantResults(
     Database& db, const std::string& study_id, const StepKinds& kinds,

@@ -6,6 +6,7 @@
 
 #include "engine_harness.h"
 #include "store/stores.h"
+#include "store/study_results.h"
 #include "study/current_step_detail.h"
 #include "study/step_plan.h"
 #include "study/steps/step_type.h"
@@ -302,6 +303,49 @@ TEST_F(EngineTest, AnAttentionCheckLooksLikeAQueryAndIsStoredWithItsOutcome) {
       EXPECT_EQ(at("user_agent") + 1, at("attention_checks_passed"));
     }
   }
+}
+
+// The dashboard's and the analysis' read model (store::LoadParticipantResults) is what the kinds
+// file from their own tables: each rating at its block's position, each attention check with its
+// outcome, and the post-survey's response but not the preference form's (one table, two kinds).
+TEST(EngineResultsTest, TheKindsFileTheirRowsIntoTheParticipantsResults) {
+  study::Protocol protocol = WithoutAnswerFloor(WithLightSampler(ShippedProtocol("demo_driver")));
+  protocol.preference_form = protocol.post_survey;
+  EngineHarness harness(protocol, "results");
+  const std::string token = harness.Register();
+  json step = harness.engine().CurrentStep(token).value();
+  for (int guard = 0; step["kind"] != "complete" && guard < 100; ++guard) {
+    // 0.6 fails the validation block's "equal" check.
+    auto reply = harness.engine().SubmitStep(token, step["id"].get<std::string>(),
+                                             harness.AnswerFor(step, 0.6));
+    ASSERT_TRUE(reply.ok()) << step["kind"] << ": " << reply.status().message();
+    step = reply->next;
+  }
+  auto db = store::Database::Open(harness.database_path()).value();
+  const auto results =
+      store::LoadParticipantResults(*db, protocol.study_id, study::StoredStepKinds()).value();
+  ASSERT_EQ(results.size(), 1u);
+  const store::ParticipantResults& p = results[0];
+  std::vector<std::pair<int, int>> ratings;  // (position, the harness's rating 3)
+  int validation_at = -1;
+  for (size_t at = 0; at < p.block_order.size(); ++at) {
+    if (protocol.blocks[p.block_order[at]].role == study::BlockRole::kLearning)
+      ratings.emplace_back(static_cast<int>(at), 3);
+    else
+      validation_at = static_cast<int>(at);
+  }
+  ASSERT_EQ(ratings.size(), 2u);
+  EXPECT_EQ(p.ratings, ratings);
+  ASSERT_EQ(p.attention_checks.size(), 1u);
+  EXPECT_EQ(p.attention_checks[0].block_position, validation_at);
+  EXPECT_EQ(p.attention_checks[0].check_index, 0);
+  EXPECT_FALSE(p.attention_checks[0].passed);
+  EXPECT_EQ(p.attention_checks_passed, 0);
+  EXPECT_EQ(p.attention_checks_failed, 1);
+  auto survey = db->Prepare("SELECT response_json FROM surveys WHERE kind = 'survey'").value();
+  ASSERT_TRUE(survey.Step().value());
+  EXPECT_EQ(p.post_surveys_json, std::vector<std::string>{survey.ColumnText(0)});
+  EXPECT_EQ(p.answers.size(), 15u);  // the store's own rows, beside the kinds'
 }
 
 // An "equal" check's tolerance is the protocol's: 0.6 fails the default 0.2 (above) and passes

@@ -4,6 +4,7 @@
 // goes to attention_checks with whether it passed.
 #include <cmath>
 
+#include "store/study_results.h"
 #include "study/protocol_node.h"
 #include "study/responses.h"
 #include "study/steps/step_types.h"
@@ -168,8 +169,23 @@ class AttentionCheckStep final : public StepType {
         "quiz_attempts",
         "",
         {{"attention_checks_passed", "attention checks passed", "passed", 1},
-         {"attention_checks_failed", "attention checks failed", "passed", 0}}};
+         {"attention_checks_failed", "attention checks failed", "passed", 0}},
+        FileCheck};
     return table;
+  }
+
+  // A stored check, for the dashboard and the analysis.
+  static base::Status FileCheck(store::ParticipantResults& participant,
+                                const std::vector<store::Cell>& row) {
+    const std::int64_t* position = store::IntegerCell(Table(), row, "block_position");
+    const std::int64_t* check = store::IntegerCell(Table(), row, "check_index");
+    const std::int64_t* passed = store::IntegerCell(Table(), row, "passed");
+    if (!position || !check || !passed)
+      return base::Status::Error("an attention_checks row has no position, index or outcome");
+    (*passed != 0 ? participant.attention_checks_passed : participant.attention_checks_failed) += 1;
+    participant.attention_checks.push_back(
+        {static_cast<int>(*position), static_cast<int>(*check), *passed != 0});
+    return base::Status::Ok();
   }
 
   static const AttentionCheck& CheckOf(const StepContext& context) {

@@ -3,6 +3,7 @@
 // checked field by field and stored as sent (surveys).
 #include <set>
 
+#include "store/study_results.h"
 #include "study/protocol_node.h"
 #include "study/responses.h"
 #include "study/steps/step_types.h"
@@ -52,6 +53,20 @@ base::Status ParseFields(const Node& list, std::vector<FormField>& out) {
 
 // surveys, as migrations/0001 creates it: the preference form's and the post-survey's answers,
 // exported one row per field after the ratings.
+const store::StepTable& SurveysTable();
+
+// A stored form: the post-survey's responses are read by the dashboard and the analysis, the
+// preference form's are only exported.
+base::Status FilePostSurvey(store::ParticipantResults& participant,
+                            const std::vector<store::Cell>& row) {
+  const std::string* kind = store::TextCell(SurveysTable(), row, "kind");
+  const std::string* response = store::TextCell(SurveysTable(), row, "response_json");
+  if (!kind || !response) return base::Status::Error("a surveys row has no kind or response");
+  if (*kind == ToString(SurveyStepType().kind()))
+    participant.post_surveys_json.push_back(*response);
+  return base::Status::Ok();
+}
+
 const store::StepTable& SurveysTable() {
   using store::StepColumnSource;
   using store::ValueType;
@@ -74,7 +89,10 @@ const store::StepTable& SurveysTable() {
         StepColumnSource::kJsonMemberValue,
         "response_json"},
        store::AnsweredAtColumn("the response")},
-      "ratings"};
+      "ratings",
+      "",
+      {},
+      FilePostSurvey};
   return table;
 }
 

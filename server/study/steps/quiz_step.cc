@@ -119,8 +119,8 @@ class QuizStep final : public StepType {
     if (!rows.ok()) return rows.status();
     std::vector<StepTry> tries;
     for (const auto& row : *rows) {
-      const auto* response = std::get_if<std::string>(&row[2]);
-      const auto* request_sha256 = std::get_if<std::string>(&row[3]);
+      const std::string* response = store::TextCell(Table(), row, "response_json");
+      const std::string* request_sha256 = store::TextCell(Table(), row, "request_sha256");
       if (response == nullptr || request_sha256 == nullptr)
         return base::Status::Internal("quiz_attempts: a row without its response or hash");
       tries.push_back({*request_sha256, *response});

@@ -1,5 +1,6 @@
 // After a learning block: the trajectory the block's posterior rates best (the learned optimum)
 // is shown for a rating on the protocol's labels (ratings).
+#include "store/study_results.h"
 #include "study/message_catalog.h"
 #include "study/protocol_node.h"
 #include "study/responses.h"
@@ -104,8 +105,21 @@ class RatingStep final : public StepType {
            {"1", "2", "3", "4", "5"}}},
          store::ShownAtColumn("the rating"),
          store::AnsweredAtColumn("the rating")},
-        "participants"};
+        "participants",
+        "",
+        {},
+        FileRating};
     return table;
+  }
+
+  // A stored rating, for the dashboard and the analysis.
+  static base::Status FileRating(store::ParticipantResults& participant,
+                                 const std::vector<store::Cell>& row) {
+    const std::int64_t* position = store::IntegerCell(Table(), row, "block_position");
+    const std::int64_t* rating = store::IntegerCell(Table(), row, "rating");
+    if (!position || !rating) return base::Status::Error("a ratings row has no position or rating");
+    participant.ratings.emplace_back(static_cast<int>(*position), static_cast<int>(*rating));
+    return base::Status::Ok();
   }
 };
 
