@@ -377,6 +377,16 @@ TEST_F(ExportTest, TheCodebookDescribesEveryExportedColumnAndNothingElse) {
   EXPECT_NE(codebook.find("| status | text |  | started, in_progress, completed, withdrawn"),
             std::string::npos);
   EXPECT_NE(codebook.find("## Survey fields"), std::string::npos);
+  // A step's kind is an open word: its allowed values are the registered kinds' words.
+  const auto events = std::find_if(tables.begin(), tables.end(),
+                                   [](const store::Table& t) { return t.name == "client_events"; });
+  ASSERT_NE(events, tables.end());
+  const size_t step_kind =
+      static_cast<size_t>(std::find(events->columns.begin(), events->columns.end(), "step_kind") -
+                          events->columns.begin());
+  ASSERT_LT(step_kind, events->columns.size());
+  EXPECT_EQ(events->docs[step_kind].levels, study::StoredStepKinds().words);
+  EXPECT_EQ(events->docs[step_kind].levels.size(), study::StepTypes().size());
   // surveys.csv: one row per answered field, each with its value.
   const store::Table& surveys = tables[4];
   ASSERT_EQ(surveys.name, "surveys");
