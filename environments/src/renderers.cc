@@ -145,10 +145,11 @@ void DrawDriverFrame(const std::vector<DriverStep>& rollout, int frame, Canvas& 
   char status[48];
   std::snprintf(status, sizeof(status), "SPEED %.2f", s.robot.v);
   canvas.FillRect(0, 0, canvas.width(), 26, Color{30, 30, 36});
-  canvas.Text(10, 6, "ROBOT", 2, kRobot);
-  canvas.Text(80, 6, status, 2, kText);
+  // Right of the page's A / B badge (renderers.h).
+  canvas.Text(kBadgeCornerWidth, 6, "ROBOT", 2, kRobot);
+  canvas.Text(kBadgeCornerWidth + 72, 6, status, 2, kText);
   if (std::abs(s.robot.x) > 1.5 * DriverScenario::kLaneWidth)
-    canvas.Text(260, 6, "OFF ROAD", 2, Color{255, 90, 90});
+    canvas.Text(kBadgeCornerWidth + 210, 6, "OFF ROAD", 2, Color{255, 90, 90});
   std::snprintf(status, sizeof(status), "T %.1f S", static_cast<double>(frame) / VideoWriter::kFps);
   canvas.Text(canvas.width() - Canvas::TextWidth(status, 2) - 10, 6, status, 2, kText);
 }
@@ -222,7 +223,7 @@ void DrawFetchFrame(const FetchTrajectory& t, int frame, Canvas& canvas) {
   const double s = std::clamp(static_cast<double>(frame) / (frames - 1), 0.0, 1.0);
   canvas.Fill(kRoom);
   canvas.Line(320, 0, 320, canvas.height(), 2, kDark);
-  canvas.Text(20, 10, "TOP VIEW", 2, kDark);
+  canvas.Text(kBadgeCornerWidth, 10, "TOP VIEW", 2, kDark);  // right of the page's badge
   canvas.Text(340, 10, "SIDE VIEW", 2, kDark);
 
   // Top view: table, robot, customer, pan with handle, path.
@@ -265,9 +266,9 @@ void DrawFetchFrame(const FetchTrajectory& t, int frame, Canvas& canvas) {
   std::string caption = ToString(t.drink);
   caption += t.route == FetchRoute::kOver ? "  OVER THE PAN" : "  BEHIND THE PAN";
   canvas.Text(10, canvas.height() - 20, caption, 2, kText);
-  if (touched)
-    canvas.Text(canvas.width() - Canvas::TextWidth("HIT!", 2) - 10, canvas.height() - 20, "HIT!", 2,
-                kHit);
+  if (touched)  // left of the page's Replay button, shown over the last frame (renderers.h)
+    canvas.Text(canvas.width() - kReplayCornerWidth - Canvas::TextWidth("HIT!", 2) - 10,
+                canvas.height() - 20, "HIT!", 2, kHit);
 }
 
 base::Status RenderFetchVideo(const FetchTrajectory& t, const std::string& mp4_path,

@@ -128,5 +128,41 @@ TEST(FetchFrameTest, HitIsVisibleFromTheFirstContact) {
   EXPECT_GT(red_pixels(frames - 1), 50);
 }
 
+// The page's overlays (renderers.h) hide no text: in the frames' text rows, the corners under
+// the A / B badge and the Replay button are one plain colour, from the first frame to the last
+// (a hit, whose "HIT!" is shown at the end).
+TEST(FrameCornersTest, NoTextUnderThePagesBadgeOrReplayButton) {
+  // The pixels of [x0, x1) x [y0, y1) that differ from its first.
+  const auto marked = [](const Canvas& c, int x0, int y0, int x1, int y1) {
+    int count = 0;
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) {
+        const Color p = c.At(x, y), first = c.At(x0, y0);
+        count += p.r != first.r || p.g != first.g || p.b != first.b;
+      }
+    return count;
+  };
+  DriverSetOptions options;
+  options.size = 6;
+  const DriverSet set = GenerateDriverSet(options).value();
+  for (const auto& rollout : set.rollouts)
+    for (int frame : {0, DriverFrameCount() - 1}) {
+      Canvas canvas(kVideoWidth, kVideoHeight);
+      DrawDriverFrame(rollout, frame, canvas);
+      EXPECT_EQ(marked(canvas, 0, 0, kBadgeCornerWidth, 26), 0) << "driver frame " << frame;
+    }
+  const FetchTrajectory hit{Drink::kOrangeJuice, 0, FetchRoute::kOver, 0.0, 0.0};
+  ASSERT_TRUE(FirstContact(hit).has_value());
+  for (const FetchTrajectory& t :
+       {hit, FetchTrajectory{Drink::kMilk, 1, FetchRoute::kBehind, 1.0, 1.0}}) {
+    Canvas canvas(kVideoWidth, kVideoHeight);
+    DrawFetchFrame(t, FetchFrameCount(t) - 1, canvas);
+    EXPECT_EQ(marked(canvas, 0, 0, kBadgeCornerWidth, 30), 0);
+    EXPECT_EQ(marked(canvas, kVideoWidth - kReplayCornerWidth, kVideoHeight - 26, kVideoWidth,
+                     kVideoHeight),
+              0);
+  }
+}
+
 }  // namespace
 }  // namespace scalestudy::environments

@@ -15,6 +15,13 @@ namespace scalestudy::environments {
 inline constexpr int kVideoWidth = 640;
 inline constexpr int kVideoHeight = 360;
 
+// The participant's page lays its A / B badge over a video's top-left corner and, once the video
+// has ended, its Replay button over the bottom-right corner (web/assets/style.css). In frame
+// pixels, at a phone's width where they cover the most (a 310 px wide video), the frames keep
+// their text out of these corners.
+inline constexpr int kBadgeCornerWidth = 120, kBadgeCornerHeight = 104;
+inline constexpr int kReplayCornerWidth = 220, kReplayCornerHeight = 60;
+
 // Driver: a top-down road running left to right (the left lane at the top), the robot car in
 // orange, the other car in white; the camera follows the robot, with distance marks on the
 // road. 5 s (the 50-step horizon) at 30 frames per second, states interpolated between steps.
