@@ -9,6 +9,8 @@
 namespace scalestudy::exporting {
 namespace {
 
+constexpr char kWideTableName[] = "participants_wide";
+
 using nlohmann::json;
 
 int ColumnIndex(const store::Table& table, const std::string& name) {
@@ -147,7 +149,7 @@ std::vector<std::string> WideColumnNames(const WideColumns& columns,
 
 store::Table WideTable(const store::Table& participants, const store::Table& answers,
                        const store::Table& ratings, const store::Table& surveys) {
-  store::Table wide{"participants_wide",
+  store::Table wide{kWideTableName,
                     participants.columns,
                     {},
                     "one row per participant: the participants table's columns, then each "
@@ -196,6 +198,14 @@ json TablesJson(const std::vector<store::Table>& tables) {
     out[table.name] = std::move(rows);
   }
   return out;
+}
+
+void InsertWideTableName(std::vector<std::string>& names) {
+  const auto has = [&](const char* name) {
+    return std::find(names.begin(), names.end(), name) != names.end();
+  };
+  if (!has("participants") || !has("answers") || !has("ratings")) return;
+  names.insert(std::find(names.begin(), names.end(), "participants") + 1, kWideTableName);
 }
 
 void InsertWideTable(std::vector<store::Table>& tables) {

@@ -35,6 +35,8 @@ store::Table WideTable(const store::Table& participants, const store::Table& ans
 // Inserts WideTable after the "participants" table of `tables` (store::ExportAll's list); does
 // nothing if the participants, answers or ratings table is missing.
 void InsertWideTable(std::vector<store::Table>& tables);
+// The same for the tables' names (store::ExportTableNames): the files an export writes.
+void InsertWideTableName(std::vector<std::string>& names);
 
 // {"<table>": [{"<column>": value, ...}, ...], ...}; JSON text columns (meta, response, payload,
 // posterior_mean_w) are embedded as JSON.

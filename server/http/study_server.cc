@@ -487,6 +487,19 @@ Handler StudyServer::AdminOfStudy(study::StudyRole needed, AdminStudyHandler han
 
 namespace {
 
+// The participant id of an admin route's path: a positive decimal integer as the store numbers
+// participants (no sign, no leading zero, at most 18 digits). Anything else names no participant:
+// the answer of an unknown id (404, field "participant"), so "0004" is not participant 4.
+base::StatusOr<std::int64_t> ParticipantIdOfPath(const std::string& text) {
+  const bool canonical =
+      !text.empty() && text.size() <= 18 && text[0] != '0' &&
+      std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
+  if (!canonical)
+    return base::Status::NotFound("participant",
+                                  "no such participant (an id is a positive integer)");
+  return std::stoll(text);
+}
+
 // What a viewer may not see of a participant (identifying columns): nulled in `participant`, one
 // participant's object of the dashboard's data. (The summary has no participant's.)
 void HideIdentifyingFields(json& participant) {
@@ -529,12 +542,21 @@ void SendDashboard(const base::StatusOr<json>& data, study::StudyRole role, Dash
 }
 
 // A study's progress, with the experimenter's role in it.
+// A study's progress as an experimenter sees it: with their role and the export's files.
+json AdminProgressJson(const study::StudyProgress& progress, const ServedStudy& study,
+                       study::StudyRole role) {
+  json out = ProgressJson(progress);
+  out["role"] = study::ToString(role);
+  std::vector<std::string> tables = study.engine->ExportTableNames();
+  exporting::InsertWideTableName(tables);
+  out["export_tables"] = tables;
+  return out;
+}
+
 void SendProgress(Response& res, ServedStudy& study, study::StudyRole role) {
   auto p = study.engine->Progress();
   if (!p.ok()) return SendStatus(res, p.status());
-  json out = ProgressJson(*p);
-  out["role"] = study::ToString(role);
-  SendJson(res, 200, out);
+  SendJson(res, 200, AdminProgressJson(*p, study, role));
 }
 
 }  // namespace
@@ -566,9 +588,7 @@ void StudyServer::AdminStudyRoutes() {
             if (!*role) continue;
             auto p = study->engine->Progress();
             if (!p.ok()) return SendStatus(res, p.status());
-            json entry = ProgressJson(*p);
-            entry["role"] = study::ToString(**role);
-            list.push_back(entry);
+            list.push_back(AdminProgressJson(*p, *study, **role));
           }
           SendJson(res, 200, list);
         }));
@@ -587,12 +607,13 @@ void StudyServer::AdminStudyRoutes() {
                SendProgress(res, study, a.role);
              },
              true));
-  s.Delete(R"(/api/admin/studies/([^/]+)/participants/([0-9]{1,18}))",
+  s.Delete(R"(/api/admin/studies/([^/]+)/participants/([^/]+))",
            AdminOfStudy(
                StudyRole::kOwner,
                [this](const Request& req, Response& res, ServedStudy& study, const StudyAccess& a) {
-                 if (base::Status s = study.engine->DeleteParticipant(std::stoll(req.captures[2]));
-                     !s.ok())
+                 const auto id = ParticipantIdOfPath(req.captures[2]);
+                 if (!id.ok()) return SendStatus(res, id.status());
+                 if (base::Status s = study.engine->DeleteParticipant(*id); !s.ok())
                    return SendStatus(res, s);
                  Audit(req, a.who.Actor(), "delete_participant", study.id(),
                        "participant " + req.captures[2]);
@@ -623,11 +644,13 @@ void StudyServer::AdminDashboardRoutes() {
                        SendDashboard(study.dashboard.Participants(), a.role,
                                      DashboardHolds::kParticipantList, res);
                      }));
-  s.Get(R"(/api/admin/studies/([^/]+)/participants/([0-9]{1,18}))",
+  s.Get(R"(/api/admin/studies/([^/]+)/participants/([^/]+))",
         AdminOfStudy(StudyRole::kViewer, [](const Request& req, Response& res, ServedStudy& study,
                                             const StudyAccess& a) {
-          SendDashboard(study.dashboard.Participant(std::stoll(req.captures[2])), a.role,
-                        DashboardHolds::kParticipant, res);
+          const auto id = ParticipantIdOfPath(req.captures[2]);
+          if (!id.ok()) return SendStatus(res, id.status());
+          SendDashboard(study.dashboard.Participant(*id), a.role, DashboardHolds::kParticipant,
+                        res);
         }));
   s.Get(R"(/api/admin/studies/([^/]+)/summary)",
         AdminOfStudy(StudyRole::kViewer, [](const Request&, Response& res, ServedStudy& study,

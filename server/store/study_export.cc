@@ -435,9 +435,28 @@ StatusOr<Table> ExportStepTable(Database& db, const StepTable& table, const std:
   return rows;
 }
 
+std::vector<std::string> ExportTableNames(const StepKinds& kinds) {
+  std::vector<std::string> order = {"answers", "participants", "client_events", "protocol_versions",
+                                    "study"};
+  std::vector<bool> placed(kinds.tables.size(), false);
+  // Each after its export_after table (which may be another step table), else at the end.
+  for (bool moved = true; moved;) {
+    moved = false;
+    for (size_t k = 0; k < kinds.tables.size(); ++k) {
+      if (placed[k]) continue;
+      const auto after = std::find(order.begin(), order.end(), kinds.tables[k]->export_after);
+      if (after == order.end()) continue;
+      order.insert(after + 1, kinds.tables[k]->name);
+      placed[k] = moved = true;
+    }
+  }
+  for (size_t k = 0; k < kinds.tables.size(); ++k)
+    if (!placed[k]) order.push_back(kinds.tables[k]->name);
+  return order;
+}
+
 StatusOr<std::vector<Table>> ExportAll(Database& db, const std::string& study_id,
                                        const StepKinds& kinds) {
-  const std::vector<const StepTable*>& step_tables = kinds.tables;
   std::vector<Table> tables;
   using Export = std::function<StatusOr<Table>(Database&, const std::string&)>;
   const Export participants = [&](Database& from, const std::string& id) {
@@ -452,29 +471,21 @@ StatusOr<std::vector<Table>> ExportAll(Database& db, const std::string& study_id
     if (!table.ok()) return table.status();
     tables.push_back(std::move(table).value());
   }
-  std::vector<Table> pending;
-  for (const StepTable* step_table : step_tables) {
+  for (const StepTable* step_table : kinds.tables) {
     auto table = ExportStepTable(db, *step_table, study_id);
     if (!table.ok()) return table.status();
-    pending.push_back(std::move(table).value());
+    tables.push_back(std::move(table).value());
   }
-  // Each after its export_after table (which may be another step table), else at the end.
-  for (bool placed = true; placed;) {
-    placed = false;
-    for (size_t k = 0; k < pending.size(); ++k) {
-      if (pending[k].name.empty()) continue;  // placed already
-      auto after = std::find_if(tables.begin(), tables.end(), [&](const Table& t) {
-        return t.name == step_tables[k]->export_after;
-      });
-      if (after == tables.end()) continue;
-      tables.insert(after + 1, std::move(pending[k]));
-      pending[k].name.clear();
-      placed = true;
-    }
+  std::vector<Table> ordered;
+  for (const std::string& name : ExportTableNames(kinds)) {
+    const auto table = std::find_if(tables.begin(), tables.end(), [&](const Table& t) {
+      return !t.name.empty() && t.name == name;
+    });
+    if (table == tables.end()) return Status::Error("the export has no table '" + name + "'");
+    ordered.push_back(std::move(*table));
+    table->name.clear();  // moved
   }
-  for (Table& table : pending)
-    if (!table.name.empty()) tables.push_back(std::move(table));
-  return tables;
+  return ordered;
 }
 
 StatusOr<std::vector<std::string>> StudyIds(Database& db) {

@@ -77,8 +77,12 @@ StatusOr<Table> ExportProtocolVersions(Database& db, const std::string& study_id
 // and post-survey's, one row per field) and the attention checks are such tables.
 StatusOr<Table> ExportStepTable(Database& db, const StepTable& table, const std::string& study_id);
 
-// All of the above, in that order, with the step kinds' own tables (`kinds.tables`,
+// The names of ExportAll's tables, in its order, without reading the database: the store's
+// tables below in that order, with the step kinds' own tables (`kinds.tables`,
 // study::StoredStepKinds()) each after its export_after table, else at the end in their order.
+std::vector<std::string> ExportTableNames(const StepKinds& kinds);
+
+// All of the above, in ExportTableNames' order.
 StatusOr<std::vector<Table>> ExportAll(Database& db, const std::string& study_id,
                                        const StepKinds& kinds);
 

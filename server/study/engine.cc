@@ -338,6 +338,10 @@ base::StatusOr<std::vector<store::Table>> StudyEngine::ExportTables() {
       });
 }
 
+std::vector<std::string> StudyEngine::ExportTableNames() const {
+  return store::ExportTableNames(StoredStepKinds());
+}
+
 base::StatusOr<Registration> StudyEngine::CreateParticipant(const json& request,
                                                             std::string_view user_agent) {
   return NoThrow<base::StatusOr<Registration>>(*this, [&]() -> base::StatusOr<Registration> {

@@ -127,6 +127,8 @@ class StudyEngine {
   base::Status SetStudyOpen(bool open);
   // Every export table (store/study_export.h), read on one connection.
   base::StatusOr<std::vector<store::Table>> ExportTables();
+  // The names of ExportTables' tables, in its order (store::ExportTableNames).
+  std::vector<std::string> ExportTableNames() const;
   // The context serving protocol version `version` (study/protocol_versions.h): the current one,
   // or another stored one, loaded from the database on first use and kept as long as the engine.
   base::StatusOr<const StudyContext*> VersionContext(int version);

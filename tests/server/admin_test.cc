@@ -169,6 +169,19 @@ TEST_F(AdminTest, LoginSetsAnHttpOnlyCookieAndThePageFollowsIt) {
   auto all = json::parse(client.Get("/api/admin/studies/demo_driver/export.json", auth)->body);
   EXPECT_EQ(all["participants"].size(), 1u);
   EXPECT_EQ(client.Get("/api/admin/studies/demo_driver/export/nothing.csv", auth)->status, 404);
+  // The study lists its export's files (the dashboard's downloads), each one served: every
+  // table of export.json, the wide one and the kinds' own tables included.
+  std::vector<std::string> listed = status["export_tables"], exported;
+  for (const auto& [name, rows] : all.items()) exported.push_back(name);
+  EXPECT_EQ(std::set<std::string>(listed.begin(), listed.end()),
+            std::set<std::string>(exported.begin(), exported.end()));
+  EXPECT_EQ(listed.size(), exported.size());
+  for (const char* name : {"participants_wide", "practice_answers", "protocol_versions", "study"})
+    EXPECT_NE(std::find(listed.begin(), listed.end(), name), listed.end()) << name;
+  for (const std::string& name : listed)
+    EXPECT_EQ(client.Get("/api/admin/studies/demo_driver/export/" + name + ".csv", auth)->status,
+              200)
+        << name;
 }
 
 TEST_F(AdminTest, DeletingAParticipantNeedsTheTokenAndRemovesOnlyThem) {
@@ -187,6 +200,20 @@ TEST_F(AdminTest, DeletingAParticipantNeedsTheTokenAndRemovesOnlyThem) {
   EXPECT_EQ(CountRows(db_, "participants"), 1);
   EXPECT_EQ(CountRows(db_, "steps"), 1);  // the other participant's consent step
   EXPECT_EQ(CountRows(db_, "deletions"), 1);
+  // A path that is no participant id is an unknown participant, named, and deletes nothing:
+  // not "no such route", and "0002" is not participant 2.
+  for (const char* id :
+       {"1%20OR%201=1", "-2", "+2", "2.0", "2e0", "0x2", "0002", "0", "1234567890123456789", "x"}) {
+    for (const bool remove : {false, true}) {
+      const std::string at = "/api/admin/studies/demo_driver/participants/" + std::string(id);
+      const auto reply = remove ? client.Delete(at, auth) : client.Get(at, auth);
+      ASSERT_TRUE(reply) << id;
+      EXPECT_EQ(reply->status, 404) << id;
+      EXPECT_EQ(json::parse(reply->body)["error"]["field"], "participant") << id << reply->body;
+    }
+  }
+  EXPECT_EQ(client.Get("/api/admin/studies/demo_driver/participants/2", auth)->status, 200);
+  EXPECT_EQ(CountRows(db_, "participants"), 1);
 }
 
 // Prolific's bulk approval: the completed participants' Prolific ids, one per line, in

@@ -377,6 +377,12 @@ TEST_F(ExportTest, TheCodebookDescribesEveryExportedColumnAndNothingElse) {
   EXPECT_NE(codebook.find("| status | text |  | started, in_progress, completed, withdrawn"),
             std::string::npos);
   EXPECT_NE(codebook.find("## Survey fields"), std::string::npos);
+  // The tables' names and order are known without reading the database (the dashboard's list).
+  std::vector<std::string> names;
+  for (const store::Table& table : tables) names.push_back(table.name);
+  std::vector<std::string> expected = store::ExportTableNames(study::StoredStepKinds());
+  exporting::InsertWideTableName(expected);
+  EXPECT_EQ(names, expected);
   // A step's kind is an open word: its allowed values are the registered kinds' words.
   const auto events = std::find_if(tables.begin(), tables.end(),
                                    [](const store::Table& t) { return t.name == "client_events"; });

@@ -918,6 +918,9 @@ TEST_F(BrowserTest, DashboardShowsParticipantsPlotsAndUpdatesLive) {
   EXPECT_EQ(count("[data-chart=log-likelihood] path.error-bar"), 2);
   EXPECT_EQ(count("[data-chart=rating] rect.bar"), 2);
   EXPECT_EQ(count("#participant-table [data-participant]"), 4);
+  // The downloads are the export's files, the step kinds' own tables included.
+  for (const char* file : {"answers", "participants_wide", "practice_answers", "study"})
+    EXPECT_EQ(count(std::string("a[href$='/export/") + file + ".csv']"), 1) << file;
   EXPECT_EQ(
       browser_->Execute("return document.querySelector('[data-status=completed]').textContent;")
           .get<std::string>(),

@@ -5,8 +5,6 @@
 'use strict';
 
 const POLL_MS = 5000;
-const TABLES = ['answers', 'participants', 'participants_wide', 'ratings', 'surveys',
-  'quiz_attempts', 'attention_checks', 'client_events'];
 const STATUS_NAMES = { started: 'started', in_progress: 'in progress', completed: 'completed',
   returned: 'returned (no consent)', timed_out: 'timed out', withdrawn: 'withdrawn',
   deleted_by_admin: 'deleted by you' };
@@ -95,7 +93,7 @@ function layout(study, studies, me) {
   const logout = el('form', { method: 'post', action: '/admin/logout', class: 'inline' },
     el('button', { type: 'submit', text: 'Log out' }));
   const downloads = el('ul', {}, el('li', {}, el('a', { href: base + '/export.json', text: 'Everything (JSON)' })),
-    ...TABLES.map((t) => el('li', {}, el('a', { href: base + '/export/' + t + '.csv', text: t + '.csv' }),
+    ...study.export_tables.map((t) => el('li', {}, el('a', { href: base + '/export/' + t + '.csv', text: t + '.csv' }),
       ' (', el('a', { href: base + '/export/' + t + '.csv?bom=1', text: 'for Excel' }), ')')),
     el('li', {}, el('a', { href: base + '/prolific_approvals.csv', text: 'prolific_approvals.csv' }),
       ": the completed, not excluded participants' Prolific ids, for Prolific's bulk approval"),
