@@ -240,17 +240,26 @@ base::StatusOr<json> Dashboard::Participant(std::int64_t participant_id) {
   for (size_t position = 0; position < p.block_seconds.size(); ++position)
     block_seconds.push_back({{"block_id", BlockIdAt(protocol, p, static_cast<int>(position))},
                              {"seconds", p.block_seconds[position]}});
+  json checks = json::array();
+  for (const store::AttentionCheckResult& c : p.attention_checks)
+    checks.push_back({{"block_id", BlockIdAt(protocol, p, c.block_position)},
+                      {"index", c.check_index},
+                      {"value", c.value},
+                      {"passed", c.passed}});
   return json{{"id", p.id},
               {"label", OrNull(p.label)},
               {"condition", OrNull(p.condition)},
+              {"preview", p.preview},
               {"protocol_version", p.protocol_version},
               {"prolific_pid", OrNull(p.prolific_pid)},
               {"status", ShownStatus(p)},
+              {"stored_status", std::string(study::ToString(p.status))},
               {"current_step", p.current_step},
               {"current_kind", KindJson(p.current_kind)},
               {"steps_total", study::PlanSteps(protocol, p.block_order).size()},
               {"created_at", p.created_at},
               {"last_seen_at", p.last_seen_at},
+              {"idle_seconds", p.idle_seconds},
               {"completed_at", OrNull(p.completed_at)},
               {"seconds_to_complete", OrNull(p.seconds_to_complete)},
               {"block_seconds", block_seconds},
@@ -259,7 +268,9 @@ base::StatusOr<json> Dashboard::Participant(std::int64_t participant_id) {
               {"answers", AnswersJson(protocol, p)},
               {"ratings", ratings},
               {"attention_checks",
-               {{"passed", p.attention_checks_passed}, {"failed", p.attention_checks_failed}}},
+               {{"passed", p.attention_checks_passed},
+                {"failed", p.attention_checks_failed},
+                {"checks", checks}}},
               {"learning_blocks", LearningBlocksJson(protocol, p, snapshots)}};
 }
 

@@ -396,7 +396,8 @@ bool WriteAnalysis(const std::string& out_dir, const analysis::StudyAnalysis& re
                    const std::optional<analysis::SigmaFit>& sigma_fit,
                    const std::vector<analysis::Figure>& figures) {
   auto write = [&](const std::string& name, auto&& body) {
-    return WriteOutputFile("scalestudy analyze", out_dir + "/" + name, body);
+    return WriteOutputFile("scalestudy analyze", (std::filesystem::path(out_dir) / name).string(),
+                           body);
   };
   bool ok = write("analysis.json", [&](std::ostream& out) {
     out << analysis::AnalysisJson(result).dump(2) << "\n";

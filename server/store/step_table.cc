@@ -91,6 +91,14 @@ const std::string* TextCell(const StepTable& table, const std::vector<Cell>& row
   const Cell* cell = CellOf(table, row, column);
   return cell ? std::get_if<std::string>(cell) : nullptr;
 }
+std::optional<double> NumberCell(const StepTable& table, const std::vector<Cell>& row,
+                                 const std::string& column) {
+  const Cell* cell = CellOf(table, row, column);
+  if (!cell) return std::nullopt;
+  if (const auto* real = std::get_if<double>(cell)) return *real;
+  if (const auto* integer = std::get_if<std::int64_t>(cell)) return static_cast<double>(*integer);
+  return std::nullopt;
+}
 
 StatusOr<std::vector<std::vector<Cell>>> LoadStepTableRows(Database& db, const StepTable& table,
                                                            std::int64_t step_id) {

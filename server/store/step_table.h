@@ -15,6 +15,7 @@
 #define SERVER_STORE_STEP_TABLE_H_
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -127,6 +128,9 @@ const std::int64_t* IntegerCell(const StepTable& table, const std::vector<Cell>&
                                 const std::string& column);
 const std::string* TextCell(const StepTable& table, const std::vector<Cell>& row,
                             const std::string& column);
+// The same cell as a number: an integer or a real one; none otherwise.
+std::optional<double> NumberCell(const StepTable& table, const std::vector<Cell>& row,
+                                 const std::string& column);
 
 // Whether `name` may be spliced into SQL as a table or column name: [a-z_][a-z0-9_]* (with
 // `dotted`, dots allowed too: a payload path), 1..63 characters.

@@ -33,10 +33,12 @@ struct AnsweredQueryResult {
 };
 
 // An answered attention check: where it was shown (block position in the participant's order,
-// its index in the block's attention_checks) and whether it passed.
+// its index in the block's attention_checks), the answer (in [-1, 1], > 0 prefers A) and whether
+// it passed.
 struct AttentionCheckResult {
   int block_position = 0;
   int check_index = 0;
+  double value = 0.0;
   bool passed = false;
 };
 

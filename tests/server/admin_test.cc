@@ -316,6 +316,16 @@ TEST_F(AdminTest, DashboardDataFollowsTheStudy) {
   const json detail = get("/participants/1");
   EXPECT_EQ(detail["answers"].size(), 15u);
   EXPECT_EQ(detail["ratings"].size(), 2u);
+  // The list's fields are all there (api.md: "the same fields"), and the attention check (the
+  // demo's validation block has one) with its answer.
+  for (const auto& [key, value] : list["participants"][0].items())
+    EXPECT_TRUE(detail.contains(key)) << key;
+  ASSERT_EQ(detail["attention_checks"]["checks"].size(), 1u);
+  const json& check = detail["attention_checks"]["checks"][0];
+  EXPECT_EQ(check["block_id"], "validation");
+  EXPECT_EQ(check["index"], 0);
+  EXPECT_TRUE(check["value"].is_number());
+  EXPECT_EQ(check["passed"].get<bool>() ? 1 : 0, detail["attention_checks"]["passed"]);
   ASSERT_EQ(detail["learning_blocks"].size(), 2u);
   EXPECT_EQ(detail["features"].size(), static_cast<size_t>(SetFor(protocol_).dimension()));
   for (const json& block : detail["learning_blocks"]) {

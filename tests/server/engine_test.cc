@@ -339,6 +339,7 @@ TEST(EngineResultsTest, TheKindsFileTheirRowsIntoTheParticipantsResults) {
   ASSERT_EQ(p.attention_checks.size(), 1u);
   EXPECT_EQ(p.attention_checks[0].block_position, validation_at);
   EXPECT_EQ(p.attention_checks[0].check_index, 0);
+  EXPECT_DOUBLE_EQ(p.attention_checks[0].value, 0.6);
   EXPECT_FALSE(p.attention_checks[0].passed);
   EXPECT_EQ(p.attention_checks_passed, 0);
   EXPECT_EQ(p.attention_checks_failed, 1);

@@ -117,7 +117,7 @@ function layout(study, studies, me) {
     section('overview', 'Study-wide (completed participants, mean ± s.e.)'),
     section('participants', 'Participants'),
     el('section', { id: 'participant-detail', class: 'admin-section', hidden: true }),
-    data, role === 'owner' ? section('audit', 'Audit log') : null);
+    data, role === 'owner' ? section('audit', 'Audit log of this study') : null);
   app.setAttribute('data-dashboard', 'ready');
 }
 
@@ -296,7 +296,17 @@ function showDetail(p) {
       (p.block_seconds.length ? ' (' + p.block_seconds.map((b) => b.block_id + ' ' + duration(b.seconds)).join(', ') + ')' : '') }),
     ...p.learning_blocks.map((b) => posteriorCharts(b, p.features)),
     el('h3', { text: 'Answers' }), p.answers.length ? answers : el('p', { text: 'No answers yet.' }),
+    ...attentionChecks(p.attention_checks.checks),
     role === 'owner' ? el('div', { class: 'actions' }, remove) : null);
+}
+
+// The participant's answered attention checks (none: nothing shown), each with its answer.
+function attentionChecks(checks) {
+  if (!checks || !checks.length) return [];
+  return [el('h3', { text: 'Attention checks' }), el('table', { class: 'data', id: 'attention-table' },
+    el('tr', {}, ...['Block', 'Check', 'Response', 'Outcome'].map((h) => el('th', { text: h }))),
+    ...checks.map((c) => el('tr', {}, ...[c.block_id, c.index + 1, c.value, c.passed ? 'passed' : 'failed']
+      .map((v) => el('td', { text: String(v) })))))];
 }
 
 // The owners' audit log: who did what in the study, newest first (read only).
@@ -304,11 +314,12 @@ function showAudit(rows) {
   const node = document.getElementById('audit');
   if (!node || !rows) return;
   const recent = rows.slice(-50).reverse();
-  node.replaceChildren(el('h2', { text: 'Audit log' }),
+  node.replaceChildren(el('h2', { text: 'Audit log of this study' }),
     el('p', {}, el('a', { href: base + '/audit.csv', text: 'Download the whole log (CSV)' })), recent.length ? el('table', { class: 'data', id: 'audit-table' },
     el('tr', {}, ...['When (UTC)', 'Who', 'What', 'Detail', 'From'].map((h) => el('th', { text: h }))),
     ...recent.map((r) => el('tr', {}, ...[r.at.replace('T', ' ').slice(0, 19), r.actor, r.action.replace(/_/g, ' '),
-      r.detail, r.address].map((v) => el('td', { text: v }))))) : el('p', { text: 'Nothing yet.' }));
+      r.detail, r.address].map((v) => el('td', { text: v }))))) :
+      el('p', { text: 'Nothing done in this study yet (sign-ins are in the server\'s log: /api/admin/audit).' }));
 }
 
 async function select(id) {

@@ -180,11 +180,13 @@ class AttentionCheckStep final : public StepType {
     const std::int64_t* position = store::IntegerCell(Table(), row, "block_position");
     const std::int64_t* check = store::IntegerCell(Table(), row, "check_index");
     const std::int64_t* passed = store::IntegerCell(Table(), row, "passed");
-    if (!position || !check || !passed)
-      return base::Status::Error("an attention_checks row has no position, index or outcome");
+    const std::optional<double> value = store::NumberCell(Table(), row, "value");
+    if (!position || !check || !passed || !value)
+      return base::Status::Error(
+          "an attention_checks row has no position, index, answer or outcome");
     (*passed != 0 ? participant.attention_checks_passed : participant.attention_checks_failed) += 1;
     participant.attention_checks.push_back(
-        {static_cast<int>(*position), static_cast<int>(*check), *passed != 0});
+        {static_cast<int>(*position), static_cast<int>(*check), *value, *passed != 0});
     return base::Status::Ok();
   }
 
