@@ -5,6 +5,9 @@
 'use strict';
 
 const POLL_MS = 5000;
+// The analysis' measure ids in the report's words (analysis_report.cc); a post-survey field keeps
+// its id.
+const MEASURE_NAMES = { log_likelihood: 'Validation log-likelihood', rating: 'Rating of the learned optimum' };
 const STATUS_NAMES = { started: 'started', in_progress: 'in progress', completed: 'completed',
   returned: 'returned (no consent)', timed_out: 'timed out', withdrawn: 'withdrawn',
   deleted_by_admin: 'deleted by you' };
@@ -177,7 +180,7 @@ function showOverview(summary) {
     : `${formatNumber(c.hedges_g.g)} [${formatNumber(c.hedges_g.ci95[0])}, ${formatNumber(c.hedges_g.ci95[1])}]`;
   const tests = el('table', { class: 'data' }, el('tr', {}, ...['Measure', 'A', 'B', 'Test', 'n',
     'mean(A - B)', 't', 'p', "Hedges' g [95% CI]"].map((h) => el('th', { text: h }))),
-  ...summary.comparisons.map((c) => el('tr', { title: c.reason }, ...[c.measure, c.a, c.b, c.test,
+  ...summary.comparisons.map((c) => el('tr', { title: c.reason }, ...[MEASURE_NAMES[c.measure] || c.measure, c.a, c.b, c.test,
     c.design === 'within' ? c.n : `${c.n_a} + ${c.n_b}`, formatNumber(c.mean_difference),
     c.t === null ? '∞' : formatNumber(c.t), c.p < 0.001 ? '< .001' : formatNumber(c.p), g(c)]
     .map((v) => el('td', { text: String(v) })))));

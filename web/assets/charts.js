@@ -75,8 +75,10 @@ function barChart(bars, options = {}) {
       svg.append(svgEl('text', { x: cx, y: zero - 4, 'text-anchor': 'middle', class: 'chart-tick' }, 'n/a'));
     }
     // Under the bar when it fits its slot (about 6 px a character), on two lines at ' - ' if
-    // need be, else turned.
-    const lines = b.label.length * 6 < slot ? [b.label] : b.label.split(' - ');
+    // need be (the dash kept at the end of the first), else turned.
+    const parts = b.label.split(' - ');
+    const lines = b.label.length * 6 < slot ? [b.label]
+      : parts.map((part, k) => (k < parts.length - 1 ? part + ' -' : part));
     if (lines.every((line) => line.length * 6 < slot)) {
       lines.forEach((line, k) => svg.append(svgEl('text', { x: cx, y: top + plotH + 15 + 13 * k,
         'text-anchor': 'middle', class: 'chart-tick' }, line)));
