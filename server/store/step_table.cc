@@ -71,6 +71,7 @@ StatusOr<std::string> StoredColumnList(const StepTable& table, const std::string
 
 namespace {
 
+// The cell of stored column `column` in `row` (cells in StoredColumns' order); null if none.
 const Cell* CellOf(const StepTable& table, const std::vector<Cell>& row,
                    const std::string& column) {
   const std::vector<std::string> stored = StoredColumns(table);

@@ -51,8 +51,6 @@ base::Status ParseFields(const Node& list, std::vector<FormField>& out) {
   return base::Status::Ok();
 }
 
-// surveys, as migrations/0001 creates it: the preference form's and the post-survey's answers,
-// exported one row per field after the ratings.
 const store::StepTable& SurveysTable();
 
 // A stored form: the post-survey's responses are read by the dashboard and the analysis, the
@@ -67,6 +65,8 @@ base::Status FilePostSurvey(store::ParticipantResults& participant,
   return base::Status::Ok();
 }
 
+// surveys, as migrations/0001 creates it: the preference form's and the post-survey's answers,
+// exported one row per field after the ratings.
 const store::StepTable& SurveysTable() {
   using store::StepColumnSource;
   using store::ValueType;
