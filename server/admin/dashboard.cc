@@ -177,6 +177,17 @@ const study::StudyContext& Dashboard::VersionOf(int protocol_version) const {
   return study_;
 }
 
+// The participant's post-survey responses as stored ({field id: answer}), in the order answered;
+// one that is not JSON (never written so) as its text.
+json PostSurveyJson(const store::ParticipantResults& p) {
+  json out = json::array();
+  for (const std::string& text : p.post_surveys_json) {
+    json response = json::parse(text, nullptr, false);
+    out.push_back(response.is_discarded() ? json(text) : std::move(response));
+  }
+  return out;
+}
+
 base::StatusOr<json> Dashboard::Participants() {
   auto loaded = LoadStudyState(study_, *study_.pool().Acquire());
   if (!loaded.ok()) return loaded.status();
@@ -271,6 +282,7 @@ base::StatusOr<json> Dashboard::Participant(std::int64_t participant_id) {
                {{"passed", p.attention_checks_passed},
                 {"failed", p.attention_checks_failed},
                 {"checks", checks}}},
+              {"post_survey", PostSurveyJson(p)},
               {"learning_blocks", LearningBlocksJson(protocol, p, snapshots)}};
 }
 

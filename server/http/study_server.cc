@@ -500,12 +500,13 @@ base::StatusOr<std::int64_t> ParticipantIdOfPath(const std::string& text) {
   return std::stoll(text);
 }
 
-// What a viewer may not see of a participant (identifying columns): nulled in `participant`, one
-// participant's object of the dashboard's data. (The summary has no participant's.)
+// What a viewer may not see of a participant (identifying columns, and the post-survey's free
+// text): nulled in `participant`, one participant's object of the dashboard's data. (The summary
+// has no participant's.)
 void HideIdentifyingFields(json& participant) {
   static const char* const kIdentifying[] = {
       "label",           "prolific_pid",        "prolific_study_id", "prolific_session_id",
-      "mturk_worker_id", "mturk_assignment_id", "user_agent"};
+      "mturk_worker_id", "mturk_assignment_id", "user_agent",        "post_survey"};
   for (const char* key : kIdentifying)
     if (participant.contains(key)) participant[key] = nullptr;
 }

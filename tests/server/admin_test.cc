@@ -320,6 +320,10 @@ TEST_F(AdminTest, DashboardDataFollowsTheStudy) {
   // demo's validation block has one) with its answer.
   for (const auto& [key, value] : list["participants"][0].items())
     EXPECT_TRUE(detail.contains(key)) << key;
+  // The post-survey as answered: the demo's one free-text field.
+  ASSERT_EQ(detail["post_survey"].size(), 1u);
+  ASSERT_TRUE(detail["post_survey"][0].is_object());
+  EXPECT_EQ(detail["post_survey"][0].size(), protocol_.post_survey.size());
   ASSERT_EQ(detail["attention_checks"]["checks"].size(), 1u);
   const json& check = detail["attention_checks"]["checks"][0];
   EXPECT_EQ(check["block_id"], "validation");

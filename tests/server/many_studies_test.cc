@@ -395,6 +395,10 @@ TEST_F(AccountsTest, EachRoleSeesAndDoesWhatItMayAndANonMemberFindsNothing) {
     const auto reply = api.Get("/api/admin/studies/lab_driving" + path, viewer.headers);
     EXPECT_EQ(reply->body.find("PPID-0123456789"), std::string::npos) << path;
   }
+  // Nor the post-survey (its free text may identify); an analyst sees it.
+  const std::string detail = "/api/admin/studies/lab_driving/participants/" + std::to_string(id);
+  EXPECT_TRUE(json::parse(api.Get(detail, viewer.headers)->body)["post_survey"].is_null());
+  EXPECT_TRUE(json::parse(api.Get(detail, analyst.headers)->body)["post_survey"].is_array());
   // The summary's charts keep their labels (the conditions', not a participant's).
   const json summary =
       json::parse(api.Get("/api/admin/studies/lab_driving/summary", viewer.headers)->body);

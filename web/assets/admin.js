@@ -300,7 +300,18 @@ function showDetail(p) {
     ...p.learning_blocks.map((b) => posteriorCharts(b, p.features)),
     el('h3', { text: 'Answers' }), p.answers.length ? answers : el('p', { text: 'No answers yet.' }),
     ...attentionChecks(p.attention_checks.checks),
+    ...postSurvey(p.post_survey),
     role === 'owner' ? el('div', { class: 'actions' }, remove) : null);
+}
+
+// The participant's post-survey answers by field id (none, or hidden from a viewer: nothing).
+function postSurvey(responses) {
+  if (!responses || !responses.length) return [];
+  const rows = responses.flatMap((r) => (typeof r === 'object' && r !== null ? Object.entries(r) : [['', r]]));
+  return [el('h3', { text: 'Post-survey' }), el('table', { class: 'data', id: 'survey-table' },
+    el('tr', {}, ...['Field', 'Answer'].map((h) => el('th', { text: h }))),
+    ...rows.map(([field, answer]) => el('tr', {}, el('td', { text: field }),
+      el('td', { text: typeof answer === 'string' ? answer : JSON.stringify(answer) }))))];
 }
 
 // The participant's answered attention checks (none: nothing shown), each with its answer.
