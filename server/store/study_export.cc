@@ -485,6 +485,9 @@ StatusOr<std::vector<Table>> ExportAll(Database& db, const std::string& study_id
     ordered.push_back(std::move(*table));
     table->name.clear();  // moved
   }
+  for (const Table& table : tables)  // a table ExportTableNames does not list is a bug, not dropped
+    if (!table.name.empty())
+      return Status::Error("the export's table '" + table.name + "' is not in ExportTableNames");
   return ordered;
 }
 
