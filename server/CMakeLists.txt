@@ -52,7 +52,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
 add_library(scalestudy_store store/database.cc store/sql_dialect.cc store/sqlite_database.cc
   store/postgres_database.cc store/migrations.cc store/connection_pool.cc
-  store/participant_store.cc store/response_store.cc store/admin_store.cc store/account_store.cc
+  store/participant_store.cc store/posterior_store.cc store/admin_store.cc store/account_store.cc
   store/protocol_version_store.cc
   store/study_export.cc store/step_table.cc store/study_results.cc store/study_copy.cc
   ${SCALESTUDY_EMBEDDED_MIGRATIONS})
@@ -84,7 +84,8 @@ add_library(scalestudy_study study/protocol.cc study/analysis_plan.cc study/mess
   study/step_views.cc study/engine.cc study/study_files.cc
   # One step type per kind (steps/step_type.h), registered in steps/step_types.cc.
   study/steps/step_types.cc study/steps/consent_step.cc study/steps/instructions_step.cc
-  study/steps/quiz_step.cc study/steps/form_step.cc study/steps/query_step.cc study/steps/attention_check_step.cc
+  study/steps/quiz_step.cc study/steps/form_step.cc study/steps/query_step.cc study/steps/query_tables.cc
+  study/steps/attention_check_step.cc
   study/steps/practice_step.cc
   study/steps/rating_step.cc study/steps/complete_step.cc)
 scalestudy_expose(scalestudy_study study)

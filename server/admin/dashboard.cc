@@ -7,7 +7,7 @@
 #include "analysis/exclusions.h"
 #include "analysis/study_analysis.h"
 #include "store/database.h"
-#include "store/response_store.h"
+#include "store/posterior_store.h"
 #include "store/study_results.h"
 #include "study/protocol_versions.h"
 #include "study/step_plan.h"
@@ -235,7 +235,7 @@ base::StatusOr<json> Dashboard::Participant(std::int64_t participant_id) {
                                                  participant_id);
     if (!results.ok()) return StorageError(study_, results.status());
     if (results->empty()) return base::Status::NotFound("participant", "no such participant");
-    auto stored = store::ResponseStore(*db).LoadPosteriorSnapshots(results->front().id);
+    auto stored = store::PosteriorStore(*db).LoadPosteriorSnapshots(results->front().id);
     if (!stored.ok()) return StorageError(study_, stored.status());
     found = std::move(results).value();
     snapshots = std::move(stored).value();
@@ -325,7 +325,7 @@ base::StatusOr<json> Dashboard::Summary() {
           continue;
         }
       }
-      auto snapshots = store::ResponseStore(*db).LoadPosteriorSnapshots(p.id);
+      auto snapshots = store::PosteriorStore(*db).LoadPosteriorSnapshots(p.id);
       if (!snapshots.ok()) return StorageError(study_, snapshots.status());
       to_measure.emplace_back(&p, std::move(snapshots).value());
     }

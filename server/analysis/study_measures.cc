@@ -244,7 +244,7 @@ base::StatusOr<std::vector<ParticipantMeasures>> MeasureStudy(
     if (!include_incomplete && p.status != study::ParticipantStatus::kCompleted) continue;
     if (p.preview && !include_previews) continue;
     if (protocol_version && p.protocol_version != *protocol_version) continue;
-    auto snapshots = store::ResponseStore(db).LoadPosteriorSnapshots(p.id);
+    auto snapshots = store::PosteriorStore(db).LoadPosteriorSnapshots(p.id);
     if (!snapshots.ok()) return snapshots.status();
     auto measured = MeasureParticipant(protocol, learner, p, *snapshots, source);
     if (!measured.ok()) return measured.status();

@@ -13,7 +13,7 @@
 
 #include "base/status.h"
 #include "learner/posterior.h"
-#include "store/response_store.h"
+#include "store/posterior_store.h"
 #include "store/study_results.h"
 #include "study/protocol.h"
 #include "study/study_learner.h"
@@ -78,7 +78,7 @@ base::StatusOr<std::vector<LearnerAnswer>> LearnerAnswers(
 // (the dashboard's exclusions and Prolific approvals).
 ParticipantMeasures FactsOf(const store::ParticipantResults& participant);
 
-// `snapshots` are the participant's posterior snapshots (ResponseStore::LoadPosteriorSnapshots).
+// `snapshots` are the participant's posterior snapshots (PosteriorStore::LoadPosteriorSnapshots).
 base::StatusOr<ParticipantMeasures> MeasureParticipant(
     const study::Protocol& protocol, const study::StudyLearner& learner,
     const store::ParticipantResults& participant,

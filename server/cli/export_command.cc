@@ -101,9 +101,10 @@ int RunExport(const ExportOptions& options) {
   if (!study.ok())
     return CommandError("export", study.status().message(),
                         study.status().code() == base::StatusCode::kInvalidArgument ? 2 : 1);
-  auto tables = store::ExportAll(**db, *study, study::StoredStepKinds());
+  const store::StepKinds kinds = study::StoredStepKinds();
+  auto tables = store::ExportAll(**db, *study, kinds);
   if (!tables.ok()) return CommandError("export", db_path + ": " + tables.status().message());
-  exporting::InsertWideTable(*tables);
+  exporting::InsertWideTable(*tables, kinds);
   std::error_code error;
   std::filesystem::create_directories(options.out_dir, error);
   if (error) return CommandError("export", options.out_dir + ": " + error.message());

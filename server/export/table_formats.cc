@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <charconv>
 #include <map>
-#include <set>
 #include <string_view>
 
 namespace scalestudy::exporting {
@@ -73,82 +72,53 @@ void WriteCsv(const store::Table& table, std::ostream& out, bool byte_order_mark
 
 namespace {
 
-// The wide table's extra columns, in a stable order (by block id, then query index; then the
-// ratings; then the survey fields, by kind and field id), and each participant's value of each.
-struct WideColumns {
-  std::set<std::pair<std::string, std::int64_t>> queries;  // (block, query index)
-  std::set<std::string> ratings, surveys;
+// A family's columns (store::WideColumns) in its order, with their codebook entries, and each
+// participant's value of each.
+struct WideFamily {
+  std::map<std::vector<store::Cell>, std::pair<std::string, store::ColumnDoc>> columns;
   std::map<std::pair<std::int64_t, std::string>, store::Cell> values;  // (participant, column)
 };
 
-WideColumns CollectWideColumns(const store::Table& answers, const store::Table& ratings,
-                               const store::Table& surveys) {
-  const int a_participant = ColumnIndex(answers, "participant"),
-            a_block = ColumnIndex(answers, "block"), a_index = ColumnIndex(answers, "query_index"),
-            a_response = ColumnIndex(answers, "response");
-  const int r_participant = ColumnIndex(ratings, "participant"),
-            r_block = ColumnIndex(ratings, "block"), r_rating = ColumnIndex(ratings, "rating");
-  const int v_participant = ColumnIndex(surveys, "participant"),
-            v_kind = ColumnIndex(surveys, "kind"), v_field = ColumnIndex(surveys, "field"),
-            v_value = ColumnIndex(surveys, "value");
-  WideColumns out;
-  for (const auto& row : answers.rows) {
-    const std::string column = CellText(row[a_block]) + "_q" + CellText(row[a_index]);
-    out.queries.insert({CellText(row[a_block]), std::get<std::int64_t>(row[a_index])});
-    out.values[{std::get<std::int64_t>(row[a_participant]), column}] = row[a_response];
-  }
-  for (const auto& row : ratings.rows) {
-    const std::string column = CellText(row[r_block]) + "_rating";
-    out.ratings.insert(column);
-    out.values[{std::get<std::int64_t>(row[r_participant]), column}] = row[r_rating];
-  }
-  if (v_participant >= 0 && v_kind >= 0 && v_field >= 0 && v_value >= 0) {
-    for (const auto& row : surveys.rows) {
-      const std::string column = CellText(row[v_kind]) + "_" + CellText(row[v_field]);
-      out.surveys.insert(column);
-      out.values[{std::get<std::int64_t>(row[v_participant]), column}] = row[v_value];
-    }
+// `family`'s columns from the rows of `table`; none when it lacks one of the family's columns.
+WideFamily CollectWideFamily(const store::Table& table, const store::WideColumns& family) {
+  WideFamily out;
+  const int participant = ColumnIndex(table, "participant");
+  const int value = ColumnIndex(table, family.value);
+  std::vector<int> keys;
+  for (const std::string& key : family.keys) keys.push_back(ColumnIndex(table, key));
+  if (participant < 0 || value < 0 || !family.name || !family.doc ||
+      std::find(keys.begin(), keys.end(), -1) != keys.end())
+    return out;
+  for (const auto& row : table.rows) {
+    std::vector<store::Cell> key_cells;
+    for (int key : keys) key_cells.push_back(row[static_cast<size_t>(key)]);
+    const std::string name = family.name(key_cells);
+    const std::vector<store::Cell> order =
+        family.ordered_by_keys ? key_cells : std::vector<store::Cell>{name};
+    out.columns.try_emplace(order, name, family.doc(key_cells));
+    const auto* id = std::get_if<std::int64_t>(&row[static_cast<size_t>(participant)]);
+    if (id) out.values[{*id, name}] = row[static_cast<size_t>(value)];
   }
   return out;
 }
 
-// The extra columns' names, in order, their codebook entries appended to `docs`.
-std::vector<std::string> WideColumnNames(const WideColumns& columns,
-                                         std::vector<store::ColumnDoc>& docs) {
-  std::vector<std::string> names;
-  for (const auto& [block, index] : columns.queries) {
-    names.push_back(block + "_q" + std::to_string(index));
-    docs.push_back({store::ValueType::kNumber,
-                    "",
-                    "the answer to query " + std::to_string(index) + " (from 0) of block " + block +
-                        ", in [-1, 1]; > 0 prefers A",
-                    {}});
-  }
-  for (const auto& column : columns.ratings) {
-    names.push_back(column);
-    docs.push_back({store::ValueType::kInteger,
-                    "",
-                    "the rating (1 .. 5) of block " +
-                        column.substr(0, column.size() - std::string("_rating").size()) +
-                        "'s learned optimum",
-                    {"1", "2", "3", "4", "5"}});
-  }
-  for (const auto& column : columns.surveys) {
-    names.push_back(column);
-    const bool form = column.rfind("form_", 0) == 0;
-    docs.push_back({store::ValueType::kText,
-                    "",
-                    "the answer to field " + column.substr(column.find('_') + 1) + " of the " +
-                        (form ? "preference form" : "post-survey") + " (surveys.csv's value)",
-                    {}});
-  }
-  return names;
+// The exported tables of `kinds` that fill wide columns, in the order of `tables`.
+std::vector<std::pair<const store::Table*, const store::WideColumns*>> WideSources(
+    const std::vector<store::Table>& tables, const store::StepKinds& kinds) {
+  std::vector<std::pair<const store::Table*, const store::WideColumns*>> sources;
+  for (const store::Table& table : tables)
+    for (const store::StepTable* step_table : kinds.tables)
+      if (step_table->exported && step_table->name == table.name)
+        for (const store::WideColumns& family : step_table->wide)
+          sources.emplace_back(&table, &family);
+  return sources;
 }
 
 }  // namespace
 
-store::Table WideTable(const store::Table& participants, const store::Table& answers,
-                       const store::Table& ratings, const store::Table& surveys) {
+store::Table WideTable(
+    const store::Table& participants,
+    const std::vector<std::pair<const store::Table*, const store::WideColumns*>>& sources) {
   store::Table wide{kWideTableName,
                     participants.columns,
                     {},
@@ -156,16 +126,24 @@ store::Table WideTable(const store::Table& participants, const store::Table& ans
                     "query's answer, each rating and each survey field's answer",
                     participants.docs};
   wide.docs.resize(wide.columns.size());
-  const WideColumns columns = CollectWideColumns(answers, ratings, surveys);
-  const std::vector<std::string> extra = WideColumnNames(columns, wide.docs);
+  std::vector<std::string> extra;
+  std::map<std::pair<std::int64_t, std::string>, store::Cell> values;
+  for (const auto& [table, family] : sources) {
+    WideFamily collected = CollectWideFamily(*table, *family);
+    for (auto& [order, column] : collected.columns) {
+      extra.push_back(column.first);
+      wide.docs.push_back(std::move(column.second));
+    }
+    values.merge(collected.values);
+  }
   wide.columns.insert(wide.columns.end(), extra.begin(), extra.end());
   const int p_participant = ColumnIndex(participants, "participant");
   for (const auto& row : participants.rows) {
     std::vector<store::Cell> out = row;
     const std::int64_t id = std::get<std::int64_t>(row[p_participant]);
     for (const auto& column : extra) {
-      const auto it = columns.values.find({id, column});
-      out.push_back(it == columns.values.end() ? store::Cell{} : it->second);
+      const auto it = values.find({id, column});
+      out.push_back(it == values.end() ? store::Cell{} : it->second);
     }
     wide.rows.push_back(std::move(out));
   }
@@ -200,24 +178,23 @@ json TablesJson(const std::vector<store::Table>& tables) {
   return out;
 }
 
-void InsertWideTableName(std::vector<std::string>& names) {
-  const auto has = [&](const char* name) {
-    return std::find(names.begin(), names.end(), name) != names.end();
-  };
-  if (!has("participants") || !has("answers") || !has("ratings")) return;
-  names.insert(std::find(names.begin(), names.end(), "participants") + 1, kWideTableName);
+void InsertWideTableName(std::vector<std::string>& names, const store::StepKinds& kinds) {
+  const auto participants = std::find(names.begin(), names.end(), "participants");
+  if (participants == names.end()) return;
+  const bool filled = std::any_of(kinds.tables.begin(), kinds.tables.end(), [&](const auto* t) {
+    return t->exported && !t->wide.empty() &&
+           std::find(names.begin(), names.end(), t->name) != names.end();
+  });
+  if (filled) names.insert(participants + 1, kWideTableName);
 }
 
-void InsertWideTable(std::vector<store::Table>& tables) {
-  auto find = [&](const std::string& name) {
-    return std::find_if(tables.begin(), tables.end(),
-                        [&](const store::Table& t) { return t.name == name; });
-  };
-  const auto participants = find("participants"), answers = find("answers"),
-             ratings = find("ratings"), surveys = find("surveys");
-  if (participants == tables.end() || answers == tables.end() || ratings == tables.end()) return;
-  store::Table wide = WideTable(*participants, *answers, *ratings,
-                                surveys == tables.end() ? store::Table{} : *surveys);
+void InsertWideTable(std::vector<store::Table>& tables, const store::StepKinds& kinds) {
+  const auto participants = std::find_if(
+      tables.begin(), tables.end(), [](const store::Table& t) { return t.name == "participants"; });
+  if (participants == tables.end()) return;
+  const auto sources = WideSources(tables, kinds);
+  if (sources.empty()) return;
+  store::Table wide = WideTable(*participants, sources);
   tables.insert(participants + 1, std::move(wide));
 }
 

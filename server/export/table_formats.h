@@ -6,7 +6,10 @@
 #include <nlohmann/json.hpp>
 #include <ostream>
 #include <string>
+#include <utility>
+#include <vector>
 
+#include "store/step_table.h"
 #include "store/study_export.h"
 
 namespace scalestudy::exporting {
@@ -24,19 +27,22 @@ std::string NeutralisedText(const std::string& text);
 // number).
 void WriteCsv(const store::Table& table, std::ostream& out, bool byte_order_mark);
 
-// One row per participant: the participants table's columns, then per block id and query index
-// "<block>_q<k>" (the response), per learning block "<block>_rating", and per field of the
-// (long) surveys table "<kind>_<field>" (form_<field>, survey_<field>: its value). Keyed by
-// block id, so the columns mean the same whatever order a participant saw the blocks in; each
-// column documented (Table::docs) for the codebook.
-store::Table WideTable(const store::Table& participants, const store::Table& answers,
-                       const store::Table& ratings, const store::Table& surveys);
+// One row per participant: the participants table's columns, then the columns the step kinds'
+// tables fill (store::WideColumns), each family in its table's place in `sources` (the
+// export's order): per block id and query index "<block>_q<k>" (the response), per learning
+// block "<block>_rating", per field of the (long) surveys table "<kind>_<field>" (form_<field>,
+// survey_<field>: its value). Keyed by block id, so the columns mean the same whatever order a
+// participant saw the blocks in; each column documented (Table::docs) for the codebook.
+store::Table WideTable(
+    const store::Table& participants,
+    const std::vector<std::pair<const store::Table*, const store::WideColumns*>>& sources);
 
-// Inserts WideTable after the "participants" table of `tables` (store::ExportAll's list); does
-// nothing if the participants, answers or ratings table is missing.
-void InsertWideTable(std::vector<store::Table>& tables);
+// Inserts WideTable after the "participants" table of `tables` (store::ExportAll's list), from
+// the tables of `kinds` there that fill wide columns; does nothing without the participants or
+// such a table.
+void InsertWideTable(std::vector<store::Table>& tables, const store::StepKinds& kinds);
 // The same for the tables' names (store::ExportTableNames): the files an export writes.
-void InsertWideTableName(std::vector<std::string>& names);
+void InsertWideTableName(std::vector<std::string>& names, const store::StepKinds& kinds);
 
 // {"<table>": [{"<column>": value, ...}, ...], ...}; JSON text columns (meta, response, payload,
 // posterior_mean_w) are embedded as JSON.

@@ -11,6 +11,7 @@
 #include "http/form_body.h"
 #include "http/static_files.h"
 #include "study/message_catalog.h"
+#include "study/steps/step_type.h"
 #include "study/token.h"
 
 namespace scalestudy::http {
@@ -549,7 +550,7 @@ json AdminProgressJson(const study::StudyProgress& progress, const ServedStudy& 
   json out = ProgressJson(progress);
   out["role"] = study::ToString(role);
   std::vector<std::string> tables = study.engine->ExportTableNames();
-  exporting::InsertWideTableName(tables);
+  exporting::InsertWideTableName(tables, study::StoredStepKinds());
   out["export_tables"] = tables;
   return out;
 }
@@ -686,7 +687,7 @@ void StudyServer::AdminDownloadRoutes() {
                                                ServedStudy& served, const StudyAccess& a) {
         auto tables = served.engine->ExportTables();
         if (!tables.ok()) return SendStatus(res, tables.status());
-        exporting::InsertWideTable(*tables);
+        exporting::InsertWideTable(*tables, study::StoredStepKinds());
         const std::string study = served.id();
         res.SetHeader("Cache-Control", "no-store");
         if (req.captures[2] == ".json") {

@@ -1,6 +1,7 @@
 #include "store/admin_store.h"
 
 #include "store/query_rows.h"
+#include "store/step_table.h"
 
 namespace scalestudy::store {
 
@@ -20,13 +21,20 @@ Status AdminStore::SetOpen(const std::string& study_id, bool open) {
   return db_.Run("UPDATE studies SET is_open = ? WHERE id = ?", open, study_id);
 }
 
-StatusOr<StudyCounts> AdminStore::Counts(const std::string& study_id) {
+StatusOr<StudyCounts> AdminStore::Counts(const std::string& study_id, const StepKinds& kinds) {
+  std::string answers = "0";
+  for (const StepTable* table : kinds.tables) {
+    if (!table->progress_answers) continue;
+    if (!IsPlainSqlName(table->name))
+      return Status::InvalidArgument(table->name, "not a plain SQL name");
+    answers += " + (SELECT COUNT(*) FROM " + table->name +
+               " t JOIN steps s ON s.id = t.step_id JOIN participants q ON q.id = "
+               "s.participant_id WHERE q.study_id = ?1 AND q.preview = 0)";
+  }
   auto row = QueryOne<StudyCounts>(
       db_.Query("SELECT COALESCE(SUM(1 - preview), 0), COALESCE(SUM(CASE WHEN status = "
-                "'completed' AND preview = 0 THEN 1 ELSE 0 END), 0), (SELECT COUNT(*) FROM "
-                "answers a JOIN steps s ON s.id = a.step_id JOIN participants q ON q.id = "
-                "s.participant_id WHERE q.study_id = ?1 AND q.preview = 0), "
-                "COALESCE(SUM(preview), 0) FROM participants WHERE study_id = ?1",
+                "'completed' AND preview = 0 THEN 1 ELSE 0 END), 0), " +
+                    answers + ", COALESCE(SUM(preview), 0) FROM participants WHERE study_id = ?1",
                 study_id),
       [](const Statement& s) {
         return StudyCounts{s.ColumnInt(0), s.ColumnInt(1), s.ColumnInt(2), s.ColumnInt(3)};

@@ -13,7 +13,10 @@
 
 namespace scalestudy::store {
 
-// The study's participants (previews left out), completed ones and answers, and its previews.
+struct StepKinds;  // step_table.h
+
+// The study's participants (previews left out), completed ones and answers (the rows of the
+// step kinds' tables that count as answers, StepTable::progress_answers), and its previews.
 struct StudyCounts {
   std::int64_t participants = 0, completed = 0, answers = 0, previews = 0;
 };
@@ -34,7 +37,7 @@ class AdminStore {
   StatusOr<std::optional<std::string>> StoredProtocolSha256(const std::string& study_id);
   StatusOr<bool> IsOpen(const std::string& study_id);
   Status SetOpen(const std::string& study_id, bool open);
-  StatusOr<StudyCounts> Counts(const std::string& study_id);
+  StatusOr<StudyCounts> Counts(const std::string& study_id, const StepKinds& kinds);
 
   // The stored admin token's SHA-256 (hex), if one was generated.
   StatusOr<std::optional<std::string>> AdminTokenHash();

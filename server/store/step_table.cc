@@ -45,13 +45,56 @@ StepTableColumn BlockIdColumn(const std::string& path) {
           path};
 }
 
+namespace {
+
+bool IsStored(const StepTableColumn& column) {
+  return column.source == StepColumnSource::kStored ||
+         column.source == StepColumnSource::kUnexported ||
+         column.source == StepColumnSource::kJsonMemberName;
+}
+
+// The place of `column` among ResultColumns(table), without making the list (a filer looks up
+// each cell of each row); none when the table reads no such column.
+std::optional<size_t> ResultColumnIndex(const StepTable& table, const std::string& column) {
+  size_t at = 0;
+  for (const StepTable* part : {&table, table.joined}) {
+    if (!part) continue;
+    for (const StepTableColumn& c : part->columns) {
+      if (!IsStored(c)) continue;
+      if ((c.sql.empty() ? c.name : c.sql) == column) return at;
+      ++at;
+    }
+  }
+  if (column == "shown_at") return at;
+  if (column == "received_at" && table.received_at) return at + 1;
+  return std::nullopt;
+}
+
+// The cell of column `column` in `row` (cells in ResultColumns' order); null if none.
+const Cell* CellOf(const StepTable& table, const std::vector<Cell>& row,
+                   const std::string& column) {
+  const auto at = ResultColumnIndex(table, column);
+  return at && *at < row.size() ? &row[*at] : nullptr;
+}
+
+// The rows `statement` gives, each its first `count` cells.
+StatusOr<std::vector<std::vector<Cell>>> ReadRows(StatusOr<Statement> statement, int count) {
+  if (!statement.ok()) return statement.status();
+  std::vector<std::vector<Cell>> rows;
+  while (true) {
+    auto row = statement->Step();
+    if (!row.ok()) return row.status();
+    if (!*row) return rows;
+    rows.push_back(RowCells(*statement, count));
+  }
+}
+
+}  // namespace
+
 std::vector<std::string> StoredColumns(const StepTable& table) {
   std::vector<std::string> names;
   for (const StepTableColumn& column : table.columns)
-    if (column.source == StepColumnSource::kStored ||
-        column.source == StepColumnSource::kUnexported ||
-        column.source == StepColumnSource::kJsonMemberName)
-      names.push_back(column.sql.empty() ? column.name : column.sql);
+    if (IsStored(column)) names.push_back(column.sql.empty() ? column.name : column.sql);
   return names;
 }
 
@@ -69,18 +112,43 @@ StatusOr<std::string> StoredColumnList(const StepTable& table, const std::string
   return names;
 }
 
-namespace {
-
-// The cell of stored column `column` in `row` (cells in StoredColumns' order); null if none.
-const Cell* CellOf(const StepTable& table, const std::vector<Cell>& row,
-                   const std::string& column) {
-  const std::vector<std::string> stored = StoredColumns(table);
-  const size_t at =
-      static_cast<size_t>(std::find(stored.begin(), stored.end(), column) - stored.begin());
-  return at < stored.size() && at < row.size() ? &row[at] : nullptr;
+std::vector<std::string> ResultColumns(const StepTable& table) {
+  std::vector<std::string> names = StoredColumns(table);
+  if (table.joined) {
+    const std::vector<std::string> joined = StoredColumns(*table.joined);
+    names.insert(names.end(), joined.begin(), joined.end());
+  }
+  names.push_back("shown_at");
+  if (table.received_at) names.push_back("received_at");
+  return names;
 }
 
-}  // namespace
+StatusOr<ResultRowsSql> ResultRowsSqlOf(const StepTable& table) {
+  auto own = StoredColumnList(table, "t.");
+  if (!own.ok()) return own.status();
+  ResultRowsSql out{*own, table.name + " t JOIN steps st ON st.id = t.step_id"};
+  if (table.joined) {
+    auto joined = StoredColumnList(*table.joined, "j.");
+    if (!joined.ok()) return joined.status();
+    if (!joined->empty()) out.columns += (out.columns.empty() ? "" : ", ") + *joined;
+    out.from += " JOIN " + table.joined->name + " j ON j.step_id = t.step_id";
+  }
+  out.columns += std::string(out.columns.empty() ? "" : ", ") + "st.shown_at";
+  if (table.received_at) out.columns += ", t.received_at";
+  return out;
+}
+
+StatusOr<std::vector<std::vector<Cell>>> LoadParticipantStepRows(Database& db,
+                                                                 const StepTable& table,
+                                                                 std::int64_t participant_id) {
+  auto sql = ResultRowsSqlOf(table);
+  if (!sql.ok()) return sql.status();
+  return ReadRows(db.Query("SELECT " + sql->columns + " FROM " + sql->from +
+                               " WHERE st.participant_id = ? ORDER BY st.step_index" +
+                               (table.rows_by.empty() ? "" : ", t." + table.rows_by),
+                           participant_id),
+                  static_cast<int>(ResultColumns(table).size()));
+}
 
 const std::int64_t* IntegerCell(const StepTable& table, const std::vector<Cell>& row,
                                 const std::string& column) {
@@ -109,15 +177,7 @@ StatusOr<std::vector<std::vector<Cell>>> LoadStepTableRows(Database& db, const S
   if (count == 0) return Status::InvalidArgument(table.name, "stores no columns");
   std::string sql = "SELECT " + *names + " FROM " + table.name + " WHERE step_id = ?";
   if (!table.rows_by.empty()) sql += " ORDER BY " + table.rows_by;
-  auto statement = db.Query(sql, step_id);
-  if (!statement.ok()) return statement.status();
-  std::vector<std::vector<Cell>> rows;
-  while (true) {
-    auto row = statement->Step();
-    if (!row.ok()) return row.status();
-    if (!*row) return rows;
-    rows.push_back(RowCells(*statement, count));
-  }
+  return ReadRows(db.Query(sql, step_id), count);
 }
 
 Status InsertStepTableRow(Database& db, const StepTable& table, std::int64_t step_id,

@@ -10,7 +10,8 @@
 //                        <columns>..., received_at ... DEFAULT <now>)
 //
 // or, with rows_by, `id INTEGER PRIMARY KEY, step_id ... NOT NULL REFERENCES ...` and
-// UNIQUE (step_id, <rows_by>).
+// UNIQUE (step_id, <rows_by>); a table written when its step is served has no received_at, and a
+// table that joins it references it (answers' step_id references queries).
 #ifndef SERVER_STORE_STEP_TABLE_H_
 #define SERVER_STORE_STEP_TABLE_H_
 
@@ -38,6 +39,11 @@ enum class StepColumnSource {
   // else the text). A row whose object is empty or not an object is left out.
   kJsonMemberName,
   kJsonMemberValue,
+  // A number at a member of a stored JSON column, `sql` the column and the member, dotted
+  // ("meta_json.reloads"); NULL when the member is missing.
+  kStoredJsonNumber,
+  // A stored column of the joined table (StepTable::joined), its SQL column `sql`.
+  kJoined,
 };
 
 struct StepTableColumn {
@@ -46,7 +52,8 @@ struct StepTableColumn {
   StepColumnSource source = StepColumnSource::kStored;
   // kStored: the SQL column, when it is not `name` ("meta_json" exported as "meta");
   // kUnexported: its SQL column is `name`;
-  // kPayloadText: the dotted path ("rating.block.id"); kJsonMember*: the SQL column.
+  // kPayloadText: the dotted path ("rating.block.id"); kJsonMember*: the SQL column;
+  // kStoredJsonNumber: the SQL column and the member, dotted; kJoined: the joined table's column.
   std::string sql = {};
 };
 
@@ -68,6 +75,27 @@ struct ParticipantCount {
   std::string description;  // its codebook entry (an integer)
   std::string where = {};   // a kStored column; empty: every row
   std::int64_t equals = 0;
+  // The participants' column it follows ("completed_at"); empty: the table's user_agent column.
+  std::string after = {};
+};
+
+// Who an exported row of a step table belongs to: the short ids (participant, prolific_pid,
+// condition, completed) or every id a recruiter gives (study, label, Prolific's and MTurk's
+// ids), as the participants table has them, then completed.
+enum class ParticipantIds { kShort, kAll };
+
+// A family of columns of the participants' wide table (exporting::WideTable) that a step table's
+// export rows fill: each row names its column from its `keys` cells (export columns) and gives
+// it its `value` cell; a participant without such a row has an empty cell.
+struct WideColumns {
+  std::vector<std::string> keys;  // export columns of the table ("block", "query_index")
+  std::string value;              // the export column the wide column holds ("response")
+  // The wide column's name and codebook entry from a row's `keys` cells.
+  std::string (*name)(const std::vector<Cell>& keys) = nullptr;
+  ColumnDoc (*doc)(const std::vector<Cell>& keys) = nullptr;
+  // The family's columns in the order of their keys' cells (a query index as a number); else
+  // in the order of their names.
+  bool ordered_by_keys = false;
 };
 
 struct ParticipantResults;  // study_results.h: what the dashboard and the analysis read
@@ -92,6 +120,23 @@ struct StepTable {
   // How LoadParticipantResults (study_results.h) files each row, a participant's in the order of
   // their steps (and rows_by), for the dashboard and the analysis; null: they read none of it.
   ResultsFiler file_results = nullptr;
+  // Another table of the kind, with one row per step, that each row of this one belongs to (its
+  // foreign key: an answer's query): exported with this one (kJoined columns), read with its
+  // rows (ResultColumns), stored and copied before it. Null: none.
+  const StepTable* joined = nullptr;
+  // Whether the table has received_at (the answer's time); false for a row written when the step
+  // is first served (the query shown), which has no answer's time.
+  bool received_at = true;
+  // Whether the table is exported on its own; false: only through a table that joins it.
+  bool exported = true;
+  // Exported first, before the store's tables (the answers); else after export_after.
+  bool export_first = false;
+  ParticipantIds ids = ParticipantIds::kShort;
+  // The participants' wide table's columns this table's rows fill; empty: none.
+  std::vector<WideColumns> wide = {};
+  // Whether its rows are the study's answers in its progress (AdminStore::Counts, the
+  // dashboard's and the API's "answers"): the answered queries.
+  bool progress_answers = false;
 };
 
 // What the store is told of the study layer's step kinds (study::StoredStepKinds()): their words
@@ -121,9 +166,26 @@ std::vector<std::string> StoredColumns(const StepTable& table);
 // and rows_by are plain SQL names (else kInvalidArgument naming the one that is not).
 StatusOr<std::string> StoredColumnList(const StepTable& table, const std::string& prefix = "");
 
-// The cell of stored SQL column `column` (a StoredColumns name) in a row of `table` read back
-// (LoadStepTableRows, ResultsFiler), as an integer or a text; null when the table stores no
-// such column, the row is short or the cell holds another type.
+// The columns of a row of `table` as LoadParticipantResults and LoadParticipantStepRows read it:
+// StoredColumns, then the joined table's StoredColumns, then the step's "shown_at" and the
+// row's "received_at" (when the table has it). LoadStepTableRows' rows are StoredColumns only.
+std::vector<std::string> ResultColumns(const StepTable& table);
+
+// A participant's rows of `table`, in the order of their steps (and rows_by), each its cells in
+// ResultColumns' order.
+StatusOr<std::vector<std::vector<Cell>>> LoadParticipantStepRows(Database& db,
+                                                                 const StepTable& table,
+                                                                 std::int64_t participant_id);
+// The SQL that reads ResultColumns: the select list and the tables (t the table, j the joined
+// one, st the step), for LoadParticipantStepRows and LoadParticipantResults.
+struct ResultRowsSql {
+  std::string columns, from;
+};
+StatusOr<ResultRowsSql> ResultRowsSqlOf(const StepTable& table);
+
+// The cell of column `column` (a ResultColumns name) in a row of `table` read back
+// (LoadStepTableRows, LoadParticipantStepRows, ResultsFiler), as an integer or a text; null when
+// the table reads no such column, the row is short or the cell holds another type.
 const std::int64_t* IntegerCell(const StepTable& table, const std::vector<Cell>& row,
                                 const std::string& column);
 const std::string* TextCell(const StepTable& table, const std::vector<Cell>& row,

@@ -5,16 +5,16 @@
 
 #include "store/admin_store.h"
 #include "store/participant_store.h"
-#include "store/response_store.h"
+#include "store/posterior_store.h"
 
 namespace scalestudy::store {
 
 struct Stores {
   explicit Stores(Database& database)
-      : db(database), participants(database), responses(database), admin(database) {}
+      : db(database), participants(database), posteriors(database), admin(database) {}
   Database& db;                   // the connection: the step kinds' own tables (step_table.h)
   ParticipantStore participants;  // participants and steps
-  ResponseStore responses;        // answers and posteriors
+  PosteriorStore posteriors;      // the posterior snapshots
   AdminStore admin;               // the study row and access
 };
 

@@ -113,38 +113,6 @@ const std::vector<CopiedTable>& StudyTables() {
        "id",
        Remap::kStep,
        kOfStudyParticipants},
-      {"queries",
-       {{"step_id", Remap::kStep},
-        {"block_position"},
-        {"query_index"},
-        {"role"},
-        {"feedback"},
-        {"epsilon"},
-        {"algorithm"},
-        {"trajectory_a"},
-        {"trajectory_b"},
-        {"score"}},
-       nullptr,
-       Remap::kNone,
-       kOfStudySteps},
-      {"answers",
-       {{"step_id", Remap::kStep},
-        {"level"},
-        {"value"},
-        {"rt_ms"},
-        {"slider_start"},
-        {"moved"},
-        {"replays"},
-        {"meta_json"},
-        {"posterior_mean_w_json"},
-        {"posterior_mean_alpha"},
-        {"acceptance_rate"},
-        {"query_score"},
-        {"received_at"},
-        {"posterior_mean_sigma"}},
-       nullptr,
-       Remap::kNone,
-       kOfStudySteps},
       {"client_events",
        {{"participant_id", Remap::kParticipant},
         {"step_id", Remap::kStep},
@@ -304,7 +272,8 @@ class SnapshotRead {
 namespace {
 
 // The store's tables, then the step kinds' own (step_table.h: step_id, their columns,
-// received_at, and their id when they have several rows per step). The kinds' tables are
+// received_at when they have it, and their id when they have several rows per step), a joined
+// table before the one that joins it (StoredStepKinds' order). The kinds' tables are
 // static: the names outlive the copy.
 std::vector<CopiedTable> TablesToCopy(std::span<const StepTable* const> step_tables) {
   std::vector<CopiedTable> tables = StudyTables();
@@ -317,7 +286,7 @@ std::vector<CopiedTable> TablesToCopy(std::span<const StepTable* const> step_tab
         continue;
       columns.push_back({column.sql.empty() ? column.name.c_str() : column.sql.c_str()});
     }
-    columns.push_back({"received_at"});
+    if (table->received_at) columns.push_back({"received_at"});
     // A table of several rows per step has its own ids (step_table.h), made anew in order.
     const char* id = table->rows_by.empty() ? nullptr : "id";
     tables.push_back({table->name.c_str(), std::move(columns), id, Remap::kNone, kOfStudySteps});

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <functional>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "store/participant_timing.h"
@@ -151,76 +152,19 @@ std::vector<Column> WithShortIds(std::initializer_list<Column> columns) {
   return out;
 }
 
-Column BlockId(const SqlDialect& sql, const char* path) {
-  return {"block", sql.JsonText("s.payload_json", path), TextDoc("the block's id in the protocol")};
-}
-const Column kBlockPosition{"block_position", "",
-                            IntegerDoc("the block's position in the "
-                                       "participant's block order, from 0")};
-Column At(Column c, std::string sql) {
-  c.sql = std::move(sql);
-  return c;
-}
-
 }  // namespace
-
-StatusOr<Table> ExportAnswers(Database& db, const std::string& study_id) {
-  const SqlDialect& sql = db.sql();
-  const std::vector<Column> columns = WithParticipantIds(
-      {kCompleted,
-       At(kBlockPosition, "q.block_position"),
-       BlockId(sql, "query.block.id"),
-       {"role", "q.role", WordDoc<study::BlockRole>("what the block's answers are for")},
-       {"feedback", "q.feedback", WordDoc<study::FeedbackKind>("how the query was answered")},
-       {"epsilon", "q.epsilon",
-        NumberDoc("the slider's step (1 for soft choice): the answer's bins are this wide")},
-       {"algorithm", "q.algorithm",
-        WordDoc<study::Algorithm>("how the query was chosen: information gain (eq. 13), max regret "
-                                  "(eq. 14) or a random pair")},
-       {"query_index", "q.query_index", IntegerDoc("the query's index in its block, from 0")},
-       {"trajectory_a", "q.trajectory_a", TextDoc("the trajectory id shown as A")},
-       {"trajectory_b", "q.trajectory_b", TextDoc("the trajectory id shown as B")},
-       {"response", "a.value",
-        NumberDoc(
-            "the answer psi in [-1, 1] on the epsilon grid; > 0 prefers A (soft choice: -1, 0, "
-            "1)")},
-       {"level", "a.level", IntegerDoc("the answer's index on the slider's grid, from 0 (at -1)")},
-       {"rt_ms", "a.rt_ms",
-        IntegerDoc("the page's response time: query shown to answer sent, by the browser", "ms")},
-       {"slider_start", "a.slider_start", NumberDoc("where the slider started (scale feedback)")},
-       {"moved", "a.moved", BooleanDoc("1 when the participant moved the slider before answering")},
-       {"replays", "a.replays", IntegerDoc("how often the participant replayed the videos")},
-       {"meta", "a.meta_json", JsonDoc("every measurement the page sent with the answer")},
-       {"reloads", sql.JsonNumber("a.meta_json", "reloads"),
-        IntegerDoc("page reloads while the query was shown")},
-       {"shown_at", "s.shown_at", TimeDoc("when the server first served the query")},
-       {"answered_at", "a.received_at", TimeDoc("when the server stored the answer")},
-       {"server_ms", ServerMsSql(sql, "a"),
-        IntegerDoc("first served to answer stored, by the server's clock", "ms")},
-       {"posterior_mean_w", "a.posterior_mean_w_json",
-        JsonDoc("E[w | D] after this answer (learning blocks): the reward weights, a unit vector")},
-       {"posterior_mean_alpha", "a.posterior_mean_alpha",
-        NumberDoc("E[alpha | D] after this answer: the participant's answer scale (section 3)")},
-       {"posterior_mean_sigma", "a.posterior_mean_sigma",
-        NumberDoc("E[sigma | D] after this answer, when sigma is learned")},
-       {"acceptance_rate", "a.acceptance_rate",
-        NumberDoc("the posterior sampler's acceptance rate for this update")},
-       {"query_score", "a.query_score",
-        NumberDoc(
-            "the chosen query's score: information gain in bits (eq. 13) or regret (eq. 14)")},
-       kPreview,
-       kProtocolVersion});
-  return Run(db, study_id, "answers", "one row per answered query", columns,
-             "FROM answers a JOIN queries q ON q.step_id = a.step_id JOIN steps s ON s.id = "
-             "a.step_id JOIN participants p ON p.id = s.participant_id WHERE p.study_id = ? "
-             "ORDER BY p.id, s.step_index");
-}
 
 namespace {
 
+// A participant count's column, and the participants' column it follows (empty: user_agent).
+struct CountColumn {
+  Column column;
+  std::string after;
+};
+
 // The kinds' counts of a participant's rows (StepTable::participant_counts), in their order.
-StatusOr<std::vector<Column>> ParticipantCounts(const StepKinds& kinds) {
-  std::vector<Column> columns;
+StatusOr<std::vector<CountColumn>> ParticipantCounts(const StepKinds& kinds) {
+  std::vector<CountColumn> columns;
   for (const StepTable* table : kinds.tables) {
     for (const ParticipantCount& count : table->participant_counts) {
       if (!IsPlainSqlName(table->name) || !IsPlainSqlName(count.name) ||
@@ -230,7 +174,7 @@ StatusOr<std::vector<Column>> ParticipantCounts(const StepKinds& kinds) {
                         " t JOIN steps s ON s.id = t.step_id WHERE s.participant_id = p.id";
       if (!count.where.empty())
         sql += " AND t." + count.where + " = " + std::to_string(count.equals);
-      columns.push_back({count.name, sql + ")", IntegerDoc(count.description)});
+      columns.push_back({{count.name, sql + ")", IntegerDoc(count.description)}, count.after});
     }
   }
   return columns;
@@ -260,12 +204,18 @@ StatusOr<Table> ExportParticipants(Database& db, const std::string& study_id,
        {"created_at", "p.created_at", TimeDoc("registration")},
        {"last_seen_at", "p.last_seen_at", TimeDoc("the participant's last request")},
        {"completed_at", "p.completed_at", TimeDoc("completion")},
-       {"answers",
-        "(SELECT COUNT(*) FROM answers a JOIN steps s ON s.id = a.step_id WHERE s.participant_id "
-        "= p.id)",
-        IntegerDoc("answered queries")},
        {"user_agent", "p.user_agent", TextDoc("the browser's User-Agent, when stored")}});
-  columns.insert(columns.end(), counts->begin(), counts->end());
+  // Each count after its column and the counts already placed there (the kinds' order).
+  std::map<std::string, size_t> placed;
+  for (CountColumn& count : *counts) {
+    const std::string after = count.after.empty() ? "user_agent" : count.after;
+    const auto at = std::find_if(columns.begin(), columns.end(),
+                                 [&](const Column& c) { return c.name == after; });
+    if (at == columns.end())
+      return Status::InvalidArgument(count.column.name, "follows no participants' column " + after);
+    const auto offset = static_cast<std::ptrdiff_t>(placed[after]++);
+    columns.insert(at + 1 + offset, std::move(count.column));
+  }
   columns.insert(columns.end(),
                  {{"seconds_to_complete", SecondsToCompleteSql(sql),
                    NumberDoc("registration to completion, to 0.1 s", "s")},
@@ -343,9 +293,13 @@ namespace {
 // The SQL of a step table's exported column (the table aliased t, its step s).
 StatusOr<std::string> StepColumnSql(const SqlDialect& sql, const StepTable& table,
                                     const StepTableColumn& c) {
-  const bool path = c.source == StepColumnSource::kPayloadText;
+  const bool path =
+      c.source == StepColumnSource::kPayloadText || c.source == StepColumnSource::kStoredJsonNumber;
   const bool plain_sql = c.sql.empty() || IsPlainSqlName(c.sql, /*dotted=*/path);
-  const bool needs_sql = path || c.source == StepColumnSource::kJsonMemberName;
+  const bool needs_sql = path || c.source == StepColumnSource::kJsonMemberName ||
+                         c.source == StepColumnSource::kJoined;
+  if (c.source == StepColumnSource::kJoined && !table.joined)
+    return Status::InvalidArgument(table.name + "." + c.name, "a joined column without a join");
   if (!IsPlainSqlName(c.name) || !plain_sql || (needs_sql && c.sql.empty()))
     return Status::InvalidArgument(table.name + "." + c.name, "not a plain SQL name or path");
   switch (c.source) {
@@ -367,6 +321,14 @@ StatusOr<std::string> StepColumnSql(const SqlDialect& sql, const StepTable& tabl
       return "t." + c.sql;
     case StepColumnSource::kJsonMemberValue:
       return std::string("NULL");  // filled from the name column's object (ExpandJsonMembers)
+    case StepColumnSource::kStoredJsonNumber: {
+      const size_t dot = c.sql.find('.');
+      if (dot == std::string::npos || c.sql.find('.', dot + 1) != std::string::npos)
+        return Status::InvalidArgument(table.name + "." + c.name, "needs column.member");
+      return sql.JsonNumber("t." + c.sql.substr(0, dot), c.sql.substr(dot + 1));
+    }
+    case StepColumnSource::kJoined:
+      return "j." + c.sql;
   }
   return Status::Internal("unknown column source");
 }
@@ -407,7 +369,8 @@ StatusOr<Table> ExportStepTable(Database& db, const StepTable& table, const std:
     return Status::InvalidArgument(table.name, "not a plain SQL name");
   if (!table.rows_by.empty() && !IsPlainSqlName(table.rows_by))
     return Status::InvalidArgument(table.name + ".rows_by", "not a plain SQL name");
-  std::vector<Column> columns = WithShortIds({});
+  std::vector<Column> columns =
+      table.ids == ParticipantIds::kAll ? WithParticipantIds({kCompleted}) : WithShortIds({});
   const size_t ids = columns.size();  // before the table's columns
   std::vector<const StepTableColumn*> exported;
   for (const StepTableColumn& c : table.columns) {
@@ -419,9 +382,15 @@ StatusOr<Table> ExportStepTable(Database& db, const StepTable& table, const std:
   }
   columns.insert(columns.end(), {kPreview, kProtocolVersion});
   const std::string order = table.rows_by.empty() ? "" : ", t." + table.rows_by;
+  std::string joined;
+  if (table.joined) {
+    if (!IsPlainSqlName(table.joined->name))
+      return Status::InvalidArgument(table.joined->name, "not a plain SQL name");
+    joined = " JOIN " + table.joined->name + " j ON j.step_id = t.step_id";
+  }
   auto rows = Run(db, study_id, table.name, table.description, columns,
-                  "FROM " + table.name +
-                      " t JOIN steps s ON s.id = t.step_id JOIN participants p ON p.id = "
+                  "FROM " + table.name + " t" + joined +
+                      " JOIN steps s ON s.id = t.step_id JOIN participants p ON p.id = "
                       "s.participant_id WHERE p.study_id = ? ORDER BY p.id, s.step_index" +
                       order);
   if (!rows.ok()) return rows;
@@ -436,9 +405,17 @@ StatusOr<Table> ExportStepTable(Database& db, const StepTable& table, const std:
 }
 
 std::vector<std::string> ExportTableNames(const StepKinds& kinds) {
-  std::vector<std::string> order = {"answers", "participants", "client_events", "protocol_versions",
-                                    "study"};
+  std::vector<std::string> order = {"participants", "client_events", "protocol_versions", "study"};
   std::vector<bool> placed(kinds.tables.size(), false);
+  size_t first = 0;
+  for (size_t k = 0; k < kinds.tables.size(); ++k) {
+    if (!kinds.tables[k]->exported) {
+      placed[k] = true;
+    } else if (kinds.tables[k]->export_first) {
+      order.insert(order.begin() + static_cast<std::ptrdiff_t>(first++), kinds.tables[k]->name);
+      placed[k] = true;
+    }
+  }
   // Each after its export_after table (which may be another step table), else at the end.
   for (bool moved = true; moved;) {
     moved = false;
@@ -466,12 +443,13 @@ StatusOr<std::vector<Table>> ExportAll(Database& db, const std::string& study_id
     return ExportClientEvents(from, id, kinds);
   };
   for (const Export& export_table : std::initializer_list<Export>{
-           ExportAnswers, participants, client_events, ExportProtocolVersions, ExportStudy}) {
+           participants, client_events, ExportProtocolVersions, ExportStudy}) {
     auto table = export_table(db, study_id);
     if (!table.ok()) return table.status();
     tables.push_back(std::move(table).value());
   }
   for (const StepTable* step_table : kinds.tables) {
+    if (!step_table->exported) continue;
     auto table = ExportStepTable(db, *step_table, study_id);
     if (!table.ok()) return table.status();
     tables.push_back(std::move(table).value());

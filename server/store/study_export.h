@@ -42,14 +42,6 @@ struct Table {
   std::vector<ColumnDoc> docs = {};  // per column, when documented (every export table is)
 };
 
-// The long table, one row per answered query: participant and recruitment ids, whether the
-// participant completed, block position / id / role, feedback, algorithm, query index, trajectory
-// ids A and B, response (value and level), rt_ms, slider_start, moved, replays, every client
-// measurement (meta JSON), server times (shown, answered), the posterior mean w (JSON) and alpha
-// after the answer, the acceptance rate and the query's score (information gain in bits for
-// information blocks).
-StatusOr<Table> ExportAnswers(Database& db, const std::string& study_id);
-
 struct StepTable;  // step_table.h
 struct StepKinds;  // step_table.h
 
@@ -70,16 +62,18 @@ StatusOr<Table> ExportStudy(Database& db, const std::string& study_id);
 // stored, its participants and previews, and its text.
 StatusOr<Table> ExportProtocolVersions(Database& db, const std::string& study_id);
 
-// A step kind's own table (step_table.h): the participant's short ids, the kind's export
-// columns (its own, the step's place, times and payload texts), the preview flag and the
-// protocol version; in the participants' and their steps' order (and a step's rows in rows_by
-// order). The quiz attempts, the ratings (the rating kind's), the surveys (the preference form's
-// and post-survey's, one row per field) and the attention checks are such tables.
+// A step kind's own table (step_table.h): the participant's ids (short, or all of them), the
+// kind's export columns (its own, its joined table's, the step's place, times and payload
+// texts), the preview flag and the protocol version; in the participants' and their steps' order
+// (and a step's rows in rows_by order). The answers (the query kind's, joined with its queries),
+// the quiz attempts, the ratings, the surveys (the preference form's and post-survey's, one row
+// per field) and the attention checks are such tables.
 StatusOr<Table> ExportStepTable(Database& db, const StepTable& table, const std::string& study_id);
 
-// The names of ExportAll's tables, in its order, without reading the database: the store's
-// tables below in that order, with the step kinds' own tables (`kinds.tables`,
-// study::StoredStepKinds()) each after its export_after table, else at the end in their order.
+// The names of ExportAll's tables, in its order, without reading the database: the step kinds'
+// tables exported first (`kinds.tables`, study::StoredStepKinds(): the answers), the store's
+// tables below in that order, and the kinds' other exported tables each after its export_after
+// table, else at the end in their order.
 std::vector<std::string> ExportTableNames(const StepKinds& kinds);
 
 // All of the above, in ExportTableNames' order.

@@ -12,16 +12,6 @@
 namespace scalestudy::store {
 namespace {
 
-std::optional<std::int64_t> OptionalInt(const Statement& s, int column) {
-  if (s.ColumnIsNull(column)) return std::nullopt;
-  return s.ColumnInt(column);
-}
-
-std::optional<double> OptionalDouble(const Statement& s, int column) {
-  if (s.ColumnIsNull(column)) return std::nullopt;
-  return s.ColumnDouble(column);
-}
-
 // Every query selects the participant id first and filters by ?1 = study and ?2 = participant
 // (NULL: all).
 constexpr char kOfParticipants[] =
@@ -58,35 +48,6 @@ StatusOr<ParticipantResults> ReadParticipantResults(const Statement& s) {
   return p;
 }
 
-// An answered query (answers joined with queries and steps), filed under its participant.
-Status ReadAnsweredQuery(ParticipantResults& p, const Statement& s) {
-  auto role = ColumnWord(s, 3, study::ParseBlockRole);
-  if (!role.ok()) return role.status();
-  auto feedback = ColumnWord(s, 4, study::ParseFeedbackKind);
-  if (!feedback.ok()) return feedback.status();
-  auto algorithm = ColumnWord(s, 5, study::ParseAlgorithm);
-  if (!algorithm.ok()) return algorithm.status();
-  AnsweredQueryResult a;
-  a.block_position = static_cast<int>(s.ColumnInt(1));
-  a.query_index = static_cast<int>(s.ColumnInt(2));
-  a.role = *role;
-  a.feedback = *feedback;
-  a.algorithm = *algorithm;
-  a.trajectory_a = s.ColumnText(6);
-  a.trajectory_b = s.ColumnText(7);
-  a.level = static_cast<int>(s.ColumnInt(8));
-  a.value = s.ColumnDouble(9);
-  a.rt_ms = OptionalInt(s, 10);
-  a.replays = OptionalInt(s, 11);
-  a.slider_start = OptionalDouble(s, 12);
-  a.score = OptionalDouble(s, 13);
-  if (auto moved = OptionalInt(s, 14)) a.moved = *moved != 0;
-  a.shown_at = s.ColumnText(15);
-  a.received_at = s.ColumnText(16);
-  p.answers.push_back(std::move(a));
-  return Status::Ok();
-}
-
 Status ReadBlockAssignment(ParticipantResults& p, const Statement& s) {
   p.block_order.push_back(static_cast<int>(s.ColumnInt(1)));
   return Status::Ok();
@@ -99,32 +60,24 @@ struct ParticipantRows {
   std::function<Status(ParticipantResults&, const Statement&)> read;
 };
 
-// The store's own rows: the block order and the answered queries.
+// The store's own rows: the block order.
 const std::vector<ParticipantRows>& StoreRowReaders() {
   static const std::vector<ParticipantRows> kRows = {
       {std::string("SELECT st.participant_id, st.block_index FROM block_assignments st") +
            kOfParticipants + "ORDER BY st.participant_id, st.position",
        ReadBlockAssignment},
-      {std::string("SELECT st.participant_id, q.block_position, q.query_index, q.role, "
-                   "q.feedback, q.algorithm, q.trajectory_a, q.trajectory_b, a.level, a.value, "
-                   "a.rt_ms, a.replays, a.slider_start, a.query_score, a.moved, st.shown_at, "
-                   "a.received_at FROM answers a JOIN queries q ON q.step_id = a.step_id "
-                   "JOIN steps st ON st.id = a.step_id") +
-           kOfParticipants + "ORDER BY st.participant_id, st.step_index",
-       ReadAnsweredQuery},
   };
   return kRows;
 }
 
-// A step kind's table that its kind files (StepTable::file_results): its stored columns after
-// the participant id, a participant's rows in the order of their steps (and rows_by).
+// A step kind's table that its kind files (StepTable::file_results): its ResultColumns after the
+// participant id, a participant's rows in the order of their steps (and rows_by).
 StatusOr<ParticipantRows> StepTableRows(const StepTable& table) {
-  auto names = StoredColumnList(table, "t.");
-  if (!names.ok()) return names.status();
-  const int count = static_cast<int>(StoredColumns(table).size());
+  auto sql = ResultRowsSqlOf(table);
+  if (!sql.ok()) return sql.status();
+  const int count = static_cast<int>(ResultColumns(table).size());
   ParticipantRows rows;
-  rows.sql = "SELECT st.participant_id" + (count > 0 ? ", " + *names : "") + " FROM " + table.name +
-             " t JOIN steps st ON st.id = t.step_id" + kOfParticipants +
+  rows.sql = "SELECT st.participant_id, " + sql->columns + " FROM " + sql->from + kOfParticipants +
              "ORDER BY st.participant_id, st.step_index" +
              (table.rows_by.empty() ? "" : ", t." + table.rows_by);
   rows.read = [&table, count](ParticipantResults& p, const Statement& s) {

@@ -1,6 +1,6 @@
 // What the analysis (`scalestudy analyze`) and the experimenters' dashboard read about a study's
-// participants: progress, block order, answered queries with their timings, in one query per
-// table; and what the step kinds file from their own tables (StepTable::file_results: ratings,
+// participants: progress and block order, in one query per table; and what the step kinds file
+// from their own tables (StepTable::file_results: answered queries with their timings, ratings,
 // post-survey responses, attention checks). Reads only; safe while the server runs.
 #ifndef SERVER_STORE_STUDY_RESULTS_H_
 #define SERVER_STORE_STUDY_RESULTS_H_

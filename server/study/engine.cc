@@ -202,7 +202,7 @@ base::StatusOr<StudyProgress> StudyEngine::Progress() {
     store::AdminStore store(*db);
     auto open = store.IsOpen(study_->study_id());
     if (!open.ok()) return StorageFailure(Operation::kAdminRead, open.status());
-    auto counts = store.Counts(study_->study_id());
+    auto counts = store.Counts(study_->study_id(), StoredStepKinds());
     if (!counts.ok()) return StorageFailure(Operation::kAdminRead, counts.status());
     auto versions = store::ProtocolVersionStore(*db).Versions(study_->study_id());
     if (!versions.ok()) return StorageFailure(Operation::kAdminRead, versions.status());
@@ -478,8 +478,8 @@ base::Status StudyEngine::Commit(const Session& session, const store::StepRow& s
     auto id = stores.participants.InsertStep(session.row.id, next->row);
     if (!id.ok()) return id.status();
     next->row.id = *id;
-    if (next->query) {
-      if (base::Status s = stores.responses.InsertQuery(*id, *next->query); !s.ok()) return s;
+    if (next->served) {
+      if (base::Status s = next->served(stores, *id); !s.ok()) return s;
     }
   }
   return (*transaction)->Commit();

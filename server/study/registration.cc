@@ -187,6 +187,8 @@ base::Status InsertOrderAndFirstStep(const StudyContext& study, store::Participa
   };
   auto first = MakeStep(study, fresh, 0, false, no_posterior);
   if (!first.ok()) return first.status();
+  if (first->served)  // consent, always first (a required section), stores nothing when served
+    return base::Status::Internal("the first step's kind stores rows when served");
   first->row.shown_at = UtcTimestamp(study.Now());
   if (auto step = store.InsertStep(id, first->row); !step.ok()) return Stored(step.status());
   return base::Status::Ok();

@@ -1,5 +1,6 @@
 #include "study/session.h"
 
+#include "study/steps/query_tables.h"
 #include "study/steps/step_type.h"
 #include "study/token.h"
 
@@ -12,7 +13,7 @@ base::StatusOr<BlockPosterior> ReplayBlockPosterior(const StudyContext& study,
   std::vector<std::vector<learner::Answer>> answers(session.block_order.size());
   {
     auto db = study.pool().Acquire();
-    auto stored = store::ResponseStore(*db).LoadLearningAnswers(session.row.id);
+    auto stored = LoadLearningAnswers(*db, session.row.id);
     if (!stored.ok()) return base::Status::Unavailable(stored.status().message());
     for (const auto& a : *stored) {
       if (a.block_position < 0 || a.block_position >= static_cast<int>(answers.size()))

@@ -20,7 +20,7 @@
 #include "learner/answer.h"
 #include "learner/posterior.h"
 #include "store/participant_store.h"
-#include "store/response_store.h"
+#include "store/posterior_store.h"
 #include "study/step_plan.h"
 #include "study/study_context.h"
 

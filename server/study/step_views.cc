@@ -21,7 +21,7 @@ base::StatusOr<NewStep> MakeStep(const StudyContext& study, const Session& sessi
   out.row.kind = planned.kind;
   if (planned.block_position.has_value()) out.row.block_position = planned.block_position.value();
   out.row.payload_json = payload->payload.dump();
-  out.query = std::move(payload->query);
+  out.served = std::move(payload->served);
   return out;
 }
 

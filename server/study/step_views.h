@@ -8,18 +8,17 @@
 
 #include "base/status.h"
 #include "store/participant_store.h"
-#include "store/response_store.h"
 #include "study/session.h"
 #include "study/steps/step_type.h"
 #include "study/study_context.h"
 
 namespace scalestudy::study {
 
-// A step made before its transaction: the row (shown_at still empty) and, for a query, its
-// query row.
+// A step made before its transaction: the row (shown_at still empty) and what its kind stores
+// of it once the row is (StepPayload::served).
 struct NewStep {
   store::StepRow row;
-  std::optional<store::QueryRow> query;
+  StepRowsWrite served;
 };
 
 // The step at plan position `index` of `session` (the plan's end instead, when `ended_early`), with

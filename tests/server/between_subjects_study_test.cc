@@ -66,7 +66,7 @@ TEST(BetweenSubjectsStudyTest, EachParticipantAnswersTheirConditionAndEveryTable
   // Every export table with a participant has the condition, and it is the participant's.
   std::vector<store::Table> tables =
       store::ExportAll(*db, protocol.study_id, study::StoredStepKinds()).value();
-  exporting::InsertWideTable(tables);
+  exporting::InsertWideTable(tables, study::StoredStepKinds());
   int checked_tables = 0;
   for (const store::Table& table : tables) {
     const auto participant = std::find(table.columns.begin(), table.columns.end(), "participant");

@@ -126,6 +126,84 @@ TEST_F(ExportTest, AStepTableWithABadDescriptionIsRefused) {
   EXPECT_FALSE(store::InsertStepTableRow(*db, injected, 1, {std::string("form")}).ok());
 }
 
+// A table that joins another of its kind (an answer its query) exports the joined columns beside
+// its own, only for its rows, with every recruiter id when it asks; the joined table is not
+// exported on its own, the joining one goes first, and its count sits where it says.
+TEST_F(ExportTest, AJoinedTableIsExportedThroughTheTableThatJoinsIt) {
+  auto db = store::Database::Open(db_).value();
+  ASSERT_TRUE(db->Run("CREATE TABLE test_served (step_id INTEGER PRIMARY KEY, pair TEXT)").ok());
+  ASSERT_TRUE(db->Run("CREATE TABLE test_picks (step_id INTEGER PRIMARY KEY, pick INTEGER, "
+                      "meta_json TEXT, received_at TEXT NOT NULL DEFAULT 'now')")
+                  .ok());
+  using store::StepColumnSource;
+  const store::ColumnDoc doc{store::ValueType::kText, "", "x", {}};
+  store::StepTable served{"test_served", "one row per pair served", {{"pair", doc}}};
+  served.received_at = false;
+  served.exported = false;
+  store::StepTable picks{
+      "test_picks",
+      "one row per pick",
+      {{"pair", doc, StepColumnSource::kJoined, "pair"},
+       {"pick", doc},
+       {"reloads", doc, StepColumnSource::kStoredJsonNumber, "meta_json.reloads"}}};
+  picks.columns.push_back({"meta", doc, StepColumnSource::kStored, "meta_json"});
+  picks.joined = &served;
+  picks.export_first = true;
+  picks.ids = store::ParticipantIds::kAll;
+  picks.participant_counts = {{"picks", "picks", "", 0, "completed_at"}};
+  const std::int64_t first = store::QueryInt(db->Query("SELECT MIN(id) FROM steps")).value();
+  const std::int64_t participant =
+      store::QueryInt(db->Query("SELECT participant_id FROM steps WHERE id = ?", first)).value();
+  ASSERT_TRUE(store::InsertStepTableRow(*db, served, first, {std::string("a|b")}).ok());
+  ASSERT_TRUE(store::InsertStepTableRow(*db, served, first + 1, {std::string("c|d")}).ok());
+  ASSERT_TRUE(store::InsertStepTableRow(*db, picks, first,
+                                        {std::int64_t{1}, std::string(R"({"reloads":2})")})
+                  .ok());
+
+  const store::Table exported = store::ExportStepTable(*db, picks, "demo_driver").value();
+  ASSERT_EQ(exported.rows.size(), 1u);  // the pair served but not picked is not a row
+  const auto cell = [&](const char* name) {
+    const auto at = std::find(exported.columns.begin(), exported.columns.end(), name);
+    EXPECT_NE(at, exported.columns.end()) << name;
+    return exported.rows[0][static_cast<size_t>(at - exported.columns.begin())];
+  };
+  EXPECT_EQ(cell("pair"), store::Cell(std::string("a|b")));
+  EXPECT_EQ(cell("reloads"), store::Cell(std::int64_t{2}));
+  EXPECT_EQ(cell("participant"), store::Cell(participant));
+  EXPECT_EQ(exported.columns[1], "study");  // every id, as the answers have them
+  EXPECT_EQ(exported.columns[9], "completed");
+
+  const store::StepKinds kinds{{}, {&served, &picks}, {}};
+  const std::vector<std::string> names = store::ExportTableNames(kinds);
+  EXPECT_EQ(names.front(), "test_picks");
+  EXPECT_EQ(std::count(names.begin(), names.end(), "test_served"), 0);
+  const store::Table participants = store::ExportParticipants(*db, "demo_driver", kinds).value();
+  const auto completed_at =
+      std::find(participants.columns.begin(), participants.columns.end(), "completed_at");
+  ASSERT_NE(completed_at + 1, participants.columns.end());
+  EXPECT_EQ(*(completed_at + 1), "picks");
+
+  // The read model's rows: the table's columns, the joined one's, the step's and the row's times.
+  const auto rows = store::LoadParticipantStepRows(*db, picks, participant).value();
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(store::ResultColumns(picks),
+            (std::vector<std::string>{"pick", "meta_json", "pair", "shown_at", "received_at"}));
+  ASSERT_NE(store::TextCell(picks, rows[0], "pair"), nullptr);
+  EXPECT_EQ(*store::TextCell(picks, rows[0], "pair"), "a|b");
+  EXPECT_EQ(*store::TextCell(picks, rows[0], "received_at"), "now");
+
+  // A member without its column, and a joined column without a join, are refused.
+  store::StepTable no_member = picks;
+  no_member.columns = {{"reloads", doc, StepColumnSource::kStoredJsonNumber, "meta_json"}};
+  store::StepTable no_join = picks;
+  no_join.joined = nullptr;
+  for (const store::StepTable* table : {&no_member, &no_join}) {
+    auto refused = store::ExportStepTable(*db, *table, "demo_driver");
+    ASSERT_FALSE(refused.ok());
+    EXPECT_EQ(refused.status().code(), base::StatusCode::kInvalidArgument);
+  }
+}
+
 // A table of several rows per step (rows_by) gives them back and exports them in that order,
 // whatever order they were stored in, and keeps its kUnexported columns out of the export (the
 // quiz's attempts and their requests' hashes).
@@ -293,7 +371,10 @@ TEST_F(ExportTest, WideTableAndJsonAgreeWithTheLongTable) {
   auto db = store::Database::Open(db_).value();
   const auto tables = store::ExportAll(*db, "demo_driver", study::StoredStepKinds()).value();
   ASSERT_EQ(tables[3].name, "surveys");
-  const store::Table wide = exporting::WideTable(tables[1], tables[0], tables[2], tables[3]);
+  std::vector<store::Table> with_wide = tables;
+  exporting::InsertWideTable(with_wide, study::StoredStepKinds());
+  ASSERT_EQ(with_wide[2].name, "participants_wide");
+  const store::Table wide = with_wide[2];
   ASSERT_EQ(wide.rows.size(), 4u);
   // 15 query columns and 2 rating columns, named by block id, and one per survey field.
   for (const char* c : {"scale_information_q0", "soft_information_q4", "validation_q2",
@@ -349,7 +430,7 @@ TEST_F(ExportTest, TheCodebookDescribesEveryExportedColumnAndNothingElse) {
   auto db = store::Database::Open(db_).value();
   std::vector<store::Table> tables =
       store::ExportAll(*db, "demo_driver", study::StoredStepKinds()).value();
-  exporting::InsertWideTable(tables);
+  exporting::InsertWideTable(tables, study::StoredStepKinds());
   const json description = exporting::DatasetDescription(tables);
   EXPECT_EQ(description["@type"], "Dataset");
   std::vector<std::string> described, exported;
@@ -381,7 +462,7 @@ TEST_F(ExportTest, TheCodebookDescribesEveryExportedColumnAndNothingElse) {
   std::vector<std::string> names;
   for (const store::Table& table : tables) names.push_back(table.name);
   std::vector<std::string> expected = store::ExportTableNames(study::StoredStepKinds());
-  exporting::InsertWideTableName(expected);
+  exporting::InsertWideTableName(expected, study::StoredStepKinds());
   EXPECT_EQ(names, expected);
   // A step's kind is an open word: its allowed values are the registered kinds' words.
   const auto events = std::find_if(tables.begin(), tables.end(),
@@ -432,7 +513,7 @@ TEST_F(ExportTest, TextThatSpreadsheetsWouldEvaluateIsNeutralisedInCsvOnly) {
   auto db = store::Database::Open(db_).value();
   std::vector<store::Table> tables =
       store::ExportAll(*db, "demo_driver", study::StoredStepKinds()).value();
-  exporting::InsertWideTable(tables);
+  exporting::InsertWideTable(tables, study::StoredStepKinds());
   int numbers = 0, negative_numbers = 0;
   for (char first : {'=', '+', '-', '@', '\t', '\r'}) {
     for (store::Table table : tables) {

@@ -10,6 +10,7 @@
 #include "bot_played_study.h"
 #include "store/database.h"
 #include "store/study_export.h"
+#include "study/steps/query_tables.h"
 
 namespace scalestudy::testing {
 namespace {
@@ -52,7 +53,8 @@ TEST(LearnedSigmaStudyTest, BotsDashboardExportAndAnalysisCarrySigma) {
   EXPECT_EQ(with_samples, 4 * 2);
 
   // The answers export: posterior_mean_sigma on learning answers, empty on validation ones.
-  const store::Table answers = store::ExportAnswers(*db, protocol.study_id).value();
+  const store::Table answers =
+      store::ExportStepTable(*db, study::AnswersTable(), protocol.study_id).value();
   const auto column =
       std::find(answers.columns.begin(), answers.columns.end(), "posterior_mean_sigma") -
       answers.columns.begin();

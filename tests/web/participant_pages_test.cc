@@ -13,6 +13,7 @@
 #include "browser_fixture.h"
 #include "store/database.h"
 #include "store/study_export.h"
+#include "study/steps/query_tables.h"
 #include "study/steps/step_type.h"
 
 namespace scalestudy::testing {
@@ -512,7 +513,8 @@ TEST_F(ParticipantPagesTest, ResponseTimesSurviveAReloadAndEventsAreStored) {
   EXPECT_GE(events.rows.size(), 2u);
   EXPECT_NE(std::find(events.columns.begin(), events.columns.end(), "client_time"),
             events.columns.end());
-  const store::Table answers = store::ExportAnswers(*db, protocol_.study_id).value();
+  const store::Table answers =
+      store::ExportStepTable(*db, study::AnswersTable(), protocol_.study_id).value();
   const auto server_ms = std::find(answers.columns.begin(), answers.columns.end(), "server_ms");
   ASSERT_NE(server_ms, answers.columns.end());
   EXPECT_GE(std::get<std::int64_t>(

@@ -65,34 +65,55 @@ base::Status FilePostSurvey(store::ParticipantResults& participant,
   return base::Status::Ok();
 }
 
+// The participants' wide table's column of a field's answer: "<kind>_<field>" (form_age).
+std::string FieldColumnName(const std::vector<store::Cell>& keys) {
+  const auto* kind = std::get_if<std::string>(&keys[0]);
+  const auto* field = std::get_if<std::string>(&keys[1]);
+  return (kind ? *kind : "") + "_" + (field ? *field : "");
+}
+store::ColumnDoc FieldColumnDoc(const std::vector<store::Cell>& keys) {
+  const auto* kind = std::get_if<std::string>(&keys[0]);
+  const auto* field = std::get_if<std::string>(&keys[1]);
+  const bool form = kind && *kind == ToString(FormStepType().kind());
+  return {store::ValueType::kText,
+          "",
+          "the answer to field " + (field ? *field : "") + " of the " +
+              (form ? "preference form" : "post-survey") + " (surveys.csv's value)",
+          {}};
+}
+
 // surveys, as migrations/0001 creates it: the preference form's and the post-survey's answers,
 // exported one row per field after the ratings.
 const store::StepTable& SurveysTable() {
   using store::StepColumnSource;
   using store::ValueType;
-  static const store::StepTable table{
-      "surveys",
-      "one row per answered field of a preference form or post-survey",
-      {{"kind",
-        {ValueType::kText,
-         "",
-         "the preference form (before the queries) or the post-survey",
-         {"form", "survey"}}},
-       {"field",
-        {ValueType::kText, "", "the field's id in the protocol (its question: codebook.md)"},
-        StepColumnSource::kJsonMemberName,
-        "response_json"},
-       {"value",
-        {ValueType::kText, "",
-         "the answer: a number for Likert (1 .. k) and number fields, else the text or the "
-         "chosen option"},
-        StepColumnSource::kJsonMemberValue,
-        "response_json"},
-       store::AnsweredAtColumn("the response")},
-      "ratings",
-      "",
-      {},
-      FilePostSurvey};
+  static const store::StepTable table = [] {
+    store::StepTable t{
+        "surveys",
+        "one row per answered field of a preference form or post-survey",
+        {{"kind",
+          {ValueType::kText,
+           "",
+           "the preference form (before the queries) or the post-survey",
+           {"form", "survey"}}},
+         {"field",
+          {ValueType::kText, "", "the field's id in the protocol (its question: codebook.md)"},
+          StepColumnSource::kJsonMemberName,
+          "response_json"},
+         {"value",
+          {ValueType::kText, "",
+           "the answer: a number for Likert (1 .. k) and number fields, else the text or the "
+           "chosen option"},
+          StepColumnSource::kJsonMemberValue,
+          "response_json"},
+         store::AnsweredAtColumn("the response")},
+        "ratings",
+        "",
+        {},
+        FilePostSurvey};
+    t.wide = {{{"kind", "field"}, "value", FieldColumnName, FieldColumnDoc}};
+    return t;
+  }();
   return table;
 }
 

@@ -5,6 +5,7 @@
 #include <chrono>
 
 #include "study/responses.h"
+#include "study/steps/query_tables.h"
 #include "study/steps/step_types.h"
 
 namespace scalestudy::study {
@@ -111,15 +112,13 @@ class QueryStep final : public StepType {
     }
     if (auto prefetch = NextQuestionPrefetch(context)) out.payload["prefetch"] = *prefetch;
     out.payload["query"] = QueryPayload(study, planned, p, q);
-    out.query = store::QueryRow{planned.block_position.value(),
-                                planned.query_index.value(),
-                                block.role,
-                                block.feedback.kind,
-                                block.feedback.epsilon,
-                                learning ? block.algorithm : Algorithm::kRandom,
-                                study.set().ids()[p],
-                                study.set().ids()[q],
-                                score};
+    out.served = [row = QueryCells({planned.block_position, planned.query_index, block.role,
+                                    block.feedback.kind, block.feedback.epsilon,
+                                    learning ? block.algorithm : Algorithm::kRandom,
+                                    study.set().ids()[p], study.set().ids()[q], score})](
+                     store::Stores& stores, std::int64_t step_id) {
+      return store::InsertStepTableRow(stores.db, QueriesTable(), step_id, row);
+    };
     return out;
   }
 
@@ -131,16 +130,22 @@ class QueryStep final : public StepType {
     if (!answer.ok()) return answer.status();
     StepWrite out;
     std::optional<store::PosteriorSnapshotRow> snapshot;
-    store::QueryRow query;
+    ServedQuery query;
     {
       auto db = study.pool().Acquire();
-      auto loaded = store::ResponseStore(*db).LoadQuery(context.step.id);
+      auto loaded = LoadServedQuery(*db, context.step.id);
       if (!loaded.ok()) return base::Status::Unavailable(loaded.status().message());
       query = *loaded;
     }
-    store::AnswerRow row{answer->level, answer->value,   answer->rt_ms,       answer->slider_start,
-                         answer->moved, answer->replays, answer->meta.dump(), std::nullopt,
-                         std::nullopt,  std::nullopt,    query.score,         std::nullopt};
+    StoredAnswer row;
+    row.level = answer->level;
+    row.value = answer->value;
+    row.rt_ms = answer->rt_ms;
+    row.slider_start = answer->slider_start;
+    row.moved = answer->moved;
+    row.replays = answer->replays;
+    row.meta_json = answer->meta.dump();
+    row.query_score = query.score;
     if (block.role == BlockRole::kLearning) {
       // The paper's "between requests": update this block's posterior with the answer (eq. 19)
       // now; the next query is selected from it before the response is sent.
@@ -163,14 +168,19 @@ class QueryStep final : public StepType {
       row.acceptance_rate = next.posterior.acceptance_rate;
       context.learned(std::move(next));
     }
-    out.write = [row, snapshot, participant = context.participant.id](store::Stores& stores,
-                                                                      std::int64_t step_id) {
-      if (base::Status s = stores.responses.InsertAnswer(step_id, row); !s.ok()) return s;
-      return snapshot ? stores.responses.InsertPosteriorSnapshot(participant, *snapshot)
+    out.write = [row = AnswerCells(row), snapshot, participant = context.participant.id](
+                    store::Stores& stores, std::int64_t step_id) {
+      if (base::Status s = store::InsertStepTableRow(stores.db, AnswersTable(), step_id, row);
+          !s.ok())
+        return s;
+      return snapshot ? stores.posteriors.InsertPosteriorSnapshot(participant, *snapshot)
                       : base::Status::Ok();
     };
     return out;
   }
+
+  // Its queries, joined (query_tables.h).
+  const store::StepTable* table() const override { return &AnswersTable(); }
 
   // A validation pair, or a learning block's pair that its algorithm fixes in advance (random);
   // an information-gain or max-regret pair is chosen from the answers before it.

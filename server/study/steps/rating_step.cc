@@ -90,26 +90,43 @@ class RatingStep final : public StepType {
   // ratings, as migrations/0001 creates it; exported after the participants.
   static const store::StepTable& Table() {
     using store::ValueType;
-    static const store::StepTable table{
-        "ratings",
-        "one row per rating of a learning block's optimum",
-        {store::BlockPositionColumn(),
-         store::BlockIdColumn("rating.block.id"),
-         {"trajectory",
-          {ValueType::kText, "", "the rated trajectory: the block's learned optimum"}},
-         {"rating",
-          {ValueType::kInteger,
-           "",
-           "agreement that the trajectory fits the participant's preferences (1 strongly "
-           "disagree .. 5 strongly agree)",
-           {"1", "2", "3", "4", "5"}}},
-         store::ShownAtColumn("the rating"),
-         store::AnsweredAtColumn("the rating")},
-        "participants",
-        "",
-        {},
-        FileRating};
+    static const store::StepTable table = [] {
+      store::StepTable t{
+          "ratings",
+          "one row per rating of a learning block's optimum",
+          {store::BlockPositionColumn(),
+           store::BlockIdColumn("rating.block.id"),
+           {"trajectory",
+            {ValueType::kText, "", "the rated trajectory: the block's learned optimum"}},
+           {"rating",
+            {ValueType::kInteger,
+             "",
+             "agreement that the trajectory fits the participant's preferences (1 strongly "
+             "disagree .. 5 strongly agree)",
+             {"1", "2", "3", "4", "5"}}},
+           store::ShownAtColumn("the rating"),
+           store::AnsweredAtColumn("the rating")},
+          "participants",
+          "",
+          {},
+          FileRating};
+      t.wide = {{{"block"}, "rating", RatingColumnName, RatingColumnDoc}};
+      return t;
+    }();
     return table;
+  }
+
+  // The participants' wide table's column of a block's rating: "<block>_rating".
+  static std::string RatingColumnName(const std::vector<store::Cell>& keys) {
+    const auto* block = std::get_if<std::string>(&keys[0]);
+    return (block ? *block : "") + "_rating";
+  }
+  static store::ColumnDoc RatingColumnDoc(const std::vector<store::Cell>& keys) {
+    const auto* block = std::get_if<std::string>(&keys[0]);
+    return {store::ValueType::kInteger,
+            "",
+            "the rating (1 .. 5) of block " + (block ? *block : "") + "'s learned optimum",
+            {"1", "2", "3", "4", "5"}};
   }
 
   // A stored rating, for the dashboard and the analysis.

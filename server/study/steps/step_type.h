@@ -52,11 +52,14 @@ struct StepContext {
   bool ended_early = false;
 };
 
-// What a step shows: its payload (the step's JSON beside id, kind, index, total) and, for a
-// query, the query row stored with it.
+// A kind's own rows of step `step_id`, written in a transaction the engine opens.
+using StepRowsWrite = std::function<base::Status(store::Stores&, std::int64_t step_id)>;
+
+// What a step shows: its payload (the step's JSON beside id, kind, index, total) and what the
+// kind stores of it when it is first served (a query: the pair shown); null: nothing.
 struct StepPayload {
   nlohmann::json payload = nlohmann::json::object();
-  std::optional<store::QueryRow> query;
+  StepRowsWrite served;
 };
 
 // This answer's update of its block's posterior (kinds whose Learns() is true): the engine keeps
@@ -84,7 +87,7 @@ enum class StepFlow {
 struct StepWrite {
   StepFlow flow = StepFlow::kAdvance;
   // The step's own rows, written in the answer's transaction. Null: nothing of its own.
-  std::function<base::Status(store::Stores&, std::int64_t step_id)> write;
+  StepRowsWrite write;
   // Stored by an earlier identical request: reply as then, write nothing.
   bool already_stored = false;
   // Fields the reply carries beside "next" (quiz: {"correct": bool}).
@@ -149,8 +152,8 @@ class StepType {
   virtual PlanPlace place() const = 0;
   virtual void Plan(const PlanContext& /*context*/, std::vector<PlannedStep>& /*steps*/) const {}
 
-  // The table the kind stores its answers in, exported and copied with the study (its migration
-  // creates it); null: none of its own (its rows are in the store's tables).
+  // The table the kind stores its answers in (and the one it joins), exported and copied with the
+  // study (its migration creates them); null: none of its own (its rows are in the store's).
   virtual const store::StepTable* table() const { return nullptr; }
 
   // The kind the page and the API are told; attention checks are shown as queries.
@@ -212,8 +215,8 @@ struct UnknownTrajectory {
 };
 std::optional<UnknownTrajectory> FindUnknownTrajectory(const Protocol& protocol,
                                                        const learner::TrajectorySet& set);
-// The kinds' own tables (StepType::table), in registration order: what the export and the
-// copy of a study carry beside the store's tables.
+// The kinds' own tables (StepType::table, each after the table it joins), in registration order:
+// what the export and the copy of a study carry beside the store's tables.
 std::vector<const store::StepTable*> StepTables();
 // What the store's export, copy and results are told of the kinds: their words, their tables
 // (StepTables) and the words of the kinds whose steps are a block's questions

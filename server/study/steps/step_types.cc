@@ -45,10 +45,16 @@ std::optional<UnknownTrajectory> FindUnknownTrajectory(const Protocol& protocol,
 
 std::vector<const store::StepTable*> StepTables() {
   std::vector<const store::StepTable*> tables;
-  for (const StepType* type : Registered())  // once each: the form and the survey share one
-    if (const store::StepTable* table = type->table();
-        table && std::find(tables.begin(), tables.end(), table) == tables.end())
+  const auto add = [&](const store::StepTable* table) {
+    if (table && std::find(tables.begin(), tables.end(), table) == tables.end())
       tables.push_back(table);
+  };
+  for (const StepType* type : Registered()) {  // once each: the form and the survey share one
+    if (const store::StepTable* table = type->table()) {
+      add(table->joined);  // first: its rows are the foreign keys of the table's
+      add(table);
+    }
+  }
   return tables;
 }
 
