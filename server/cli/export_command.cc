@@ -61,24 +61,26 @@ std::string TodayUtc() {
 // Writes `tables` as <file_prefix><table>.csv (or <file_prefix>all.json) into `dir`, with the data
 // dictionary beside the data, named like it (two studies may share a folder):
 // <file_prefix>codebook.md and <file_prefix>dataset_description.json.
-bool WriteExportFiles(const std::vector<store::Table>& tables, const ExportOptions& options,
-                      const std::string& file_prefix) {
+bool WriteExportFiles(const std::vector<store::Table>& tables, const store::StepKinds& kinds,
+                      const ExportOptions& options, const std::string& file_prefix) {
   const std::string prefix = (std::filesystem::path(options.out_dir) / file_prefix).string();
   auto write = [](const std::string& path, auto&& body) {
     return WriteOutputFile("scalestudy export", path, body);
   };
   const bool json = options.format == "json";
-  const bool described =
-      write(prefix + "codebook.md",
-            [&](std::ostream& out) {
-              out << exporting::CodebookMarkdown(tables, [&](const std::string& table) {
-                return json ? file_prefix + "all.json (\"" + table + "\")"
-                            : file_prefix + table + ".csv";
-              });
-            }) &&
-      write(prefix + "dataset_description.json", [&](std::ostream& out) {
-        out << exporting::DatasetDescription(tables).dump(2) << "\n";
-      });
+  const bool described = write(prefix + "codebook.md",
+                               [&](std::ostream& out) {
+                                 out << exporting::CodebookMarkdown(
+                                     tables,
+                                     [&](const std::string& table) {
+                                       return json ? file_prefix + "all.json (\"" + table + "\")"
+                                                   : file_prefix + table + ".csv";
+                                     },
+                                     kinds);
+                               }) &&
+                         write(prefix + "dataset_description.json", [&](std::ostream& out) {
+                           out << exporting::DatasetDescription(tables).dump(2) << "\n";
+                         });
   if (!described) return false;
   if (json)
     return write(prefix + "all.json",
@@ -108,7 +110,7 @@ int RunExport(const ExportOptions& options) {
   std::error_code error;
   std::filesystem::create_directories(options.out_dir, error);
   if (error) return CommandError("export", options.out_dir + ": " + error.message());
-  return WriteExportFiles(*tables, options, *study + "_" + TodayUtc() + "_") ? 0 : 1;
+  return WriteExportFiles(*tables, kinds, options, *study + "_" + TodayUtc() + "_") ? 0 : 1;
 }
 
 }  // namespace

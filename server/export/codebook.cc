@@ -3,6 +3,7 @@
 #include <sstream>
 
 #include "export/table_formats.h"
+#include "store/step_table.h"
 
 namespace scalestudy::exporting {
 namespace {
@@ -37,46 +38,39 @@ std::string Levels(const std::vector<std::string>& levels) {
   return out;
 }
 
-// The survey fields of every protocol version: where, id, question, type, allowed answers.
-void SurveyFields(const std::vector<store::Table>& tables, std::ostringstream& md) {
+// The protocol versions' texts, from the protocol_versions table (none without it).
+std::vector<store::ProtocolVersionText> ProtocolTexts(const std::vector<store::Table>& tables) {
+  std::vector<store::ProtocolVersionText> texts;
   const store::Table* versions = Find(tables, "protocol_versions");
-  if (!versions || versions->rows.empty()) return;
-  md << "## Survey fields\n\nThe fields of `surveys.csv` (`field`) and of `participants_wide.csv` "
-        "(`form_<field>`, `survey_<field>`), as the protocol asks them.\n\n"
-     << "| version | kind | field | question | type | answers |\n|---|---|---|---|---|---|\n";
+  if (!versions) return texts;
   for (size_t r = 0; r < versions->rows.size(); ++r) {
-    const json protocol = json::parse(TextCell(*versions, r, "protocol"), nullptr, false);
-    if (!protocol.is_object()) continue;
-    for (const auto& [key, kind] :
-         {std::pair{"preference_form", "form"}, {"post_survey", "survey"}}) {
-      if (!protocol.contains(key) || !protocol[key].is_array()) continue;
-      for (const json& field : protocol[key]) {
-        std::string answers;
-        if (field.contains("options") && field["options"].is_array()) {
-          const bool likert = field.value("type", "") == "likert";
-          for (size_t i = 0; i < field["options"].size(); ++i)
-            answers += (i ? "; " : "") + (likert ? std::to_string(i + 1) + " = " : std::string()) +
-                       field["options"][i].get<std::string>();
-        } else if (field.value("type", "") == "number") {
-          answers = field.value("min", 0.0) == 0 && field.value("max", 0.0) == 0
-                        ? ""
-                        : "from " + json(field.value("min", 0.0)).dump() + " to " +
-                              json(field.value("max", 0.0)).dump();
-        }
-        md << "| " << TextCell(*versions, r, "protocol_version") << " | " << kind << " | "
-           << Cell(field.value("id", "")) << " | " << Cell(field.value("label", "")) << " | "
-           << Cell(field.value("type", "")) << " | " << Cell(answers) << " |\n";
-      }
-    }
+    json protocol = json::parse(TextCell(*versions, r, "protocol"), nullptr, false);
+    if (protocol.is_object())
+      texts.push_back({TextCell(*versions, r, "protocol_version"), std::move(protocol)});
   }
-  md << "\nA between-subject condition may word a question its own way (the protocol's "
-        "`conditions[].survey_labels`); the field and its answers are the same.\n\n";
+  return texts;
+}
+
+void WriteSection(const store::CodebookSection& section, std::ostringstream& md) {
+  md << "## " << section.title << "\n\n" << section.intro << "\n\n|";
+  for (const std::string& column : section.header) md << " " << Cell(column) << " |";
+  md << "\n|";
+  for (size_t c = 0; c < section.header.size(); ++c) md << "---|";
+  md << "\n";
+  for (const auto& row : section.rows) {
+    md << "|";
+    for (const std::string& cell : row) md << " " << Cell(cell) << " |";
+    md << "\n";
+  }
+  md << "\n";
+  if (!section.outro.empty()) md << section.outro << "\n\n";
 }
 
 }  // namespace
 
 std::string CodebookMarkdown(const std::vector<store::Table>& tables,
-                             const std::function<std::string(const std::string&)>& file_of) {
+                             const std::function<std::string(const std::string&)>& file_of,
+                             const store::StepKinds& kinds) {
   std::ostringstream md;
   const store::Table* study = Find(tables, "study");
   const std::string id = study ? TextCell(*study, 0, "study") : "";
@@ -96,7 +90,10 @@ std::string CodebookMarkdown(const std::vector<store::Table>& tables,
     }
     md << "\n";
   }
-  SurveyFields(tables, md);
+  const std::vector<store::ProtocolVersionText> texts = ProtocolTexts(tables);
+  for (const store::StepTable* table : kinds.tables)
+    if (table->codebook_section)
+      if (const auto section = table->codebook_section(texts)) WriteSection(*section, md);
   return md.str();
 }
 

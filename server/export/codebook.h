@@ -11,14 +11,17 @@
 #include <string>
 #include <vector>
 
+#include "store/step_table.h"
 #include "store/study_export.h"
 
 namespace scalestudy::exporting {
 
-// `file_of(table)` names a table's file (the CLI's "<study>_<date>_answers.csv"). The survey
-// fields' questions and allowed answers come from the protocol_versions table's texts.
+// `file_of(table)` names a table's file (the CLI's "<study>_<date>_answers.csv"). After the
+// tables, the sections of `kinds`' tables (StepTable::codebook_section) from the protocol_versions
+// table's texts: the survey fields' questions and allowed answers.
 std::string CodebookMarkdown(const std::vector<store::Table>& tables,
-                             const std::function<std::string(const std::string&)>& file_of);
+                             const std::function<std::string(const std::string&)>& file_of,
+                             const store::StepKinds& kinds);
 
 // {"@context": "https://schema.org/", "@type": "Dataset", "name", "description",
 //  "variableMeasured": [{"@type": "PropertyValue", "propertyID": "<table>.<column>", "name",

@@ -702,7 +702,8 @@ void StudyServer::AdminDownloadRoutes() {
                         "attachment; filename=\"" + study + "_codebook.md\"");
           res.SetContent(
               exporting::CodebookMarkdown(
-                  *tables, [&](const std::string& table) { return study + "_" + table + ".csv"; }),
+                  *tables, [&](const std::string& table) { return study + "_" + table + ".csv"; },
+                  study::StoredStepKinds()),
               "text/markdown; charset=utf-8");
           return;
         }

@@ -16,6 +16,7 @@
 #define SERVER_STORE_STEP_TABLE_H_
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -98,6 +99,25 @@ struct WideColumns {
   bool ordered_by_keys = false;
 };
 
+// A protocol version of the study as the codebook is given it: its number and its parsed text.
+struct ProtocolVersionText {
+  std::string version;
+  nlohmann::json protocol;
+};
+
+// A section of the codebook after its tables (export/codebook.h): a heading, a paragraph, a table
+// (rows of plain texts, escaped when written) and a closing paragraph.
+struct CodebookSection {
+  std::string title, intro;
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+  std::string outro = {};
+};
+// A kind's section of the codebook from the study's protocol versions (the survey fields'
+// questions); none when it has nothing to say.
+using CodebookSectionOf =
+    std::optional<CodebookSection> (*)(const std::vector<ProtocolVersionText>&);
+
 struct ParticipantResults;  // study_results.h: what the dashboard and the analysis read
 
 // Files one stored row of a step table (its cells in StoredColumns' order) into its
@@ -137,6 +157,8 @@ struct StepTable {
   // Whether its rows are the study's answers in its progress (AdminStore::Counts, the
   // dashboard's and the API's "answers"): the answered queries.
   bool progress_answers = false;
+  // Its section of the codebook after the tables; null: none.
+  CodebookSectionOf codebook_section = nullptr;
 };
 
 // What the store is told of the study layer's step kinds (study::StoredStepKinds()): their words

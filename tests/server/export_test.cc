@@ -438,8 +438,8 @@ TEST_F(ExportTest, TheCodebookDescribesEveryExportedColumnAndNothingElse) {
     described.push_back(v["propertyID"]);
     EXPECT_FALSE(v["description"].get<std::string>().ends_with(": ")) << v.dump();
   }
-  const std::string codebook =
-      exporting::CodebookMarkdown(tables, [](const std::string& t) { return t + ".csv"; });
+  const std::string codebook = exporting::CodebookMarkdown(
+      tables, [](const std::string& t) { return t + ".csv"; }, study::StoredStepKinds());
   for (const store::Table& table : tables) {
     ASSERT_EQ(table.docs.size(), table.columns.size()) << table.name;
     EXPECT_NE(codebook.find("## " + table.name + ".csv\n\n" + table.description), std::string::npos)

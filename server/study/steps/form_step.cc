@@ -82,6 +82,49 @@ store::ColumnDoc FieldColumnDoc(const std::vector<store::Cell>& keys) {
           {}};
 }
 
+// A field's allowed answers as the codebook lists them: Likert's numbered options, a choice's
+// options, a number's range.
+std::string AllowedAnswers(const nlohmann::json& field) {
+  std::string answers;
+  if (field.contains("options") && field["options"].is_array()) {
+    const bool likert = field.value("type", "") == "likert";
+    for (size_t i = 0; i < field["options"].size(); ++i)
+      answers += (i ? "; " : "") + (likert ? std::to_string(i + 1) + " = " : std::string()) +
+                 field["options"][i].get<std::string>();
+  } else if (field.value("type", "") == "number") {
+    answers = field.value("min", 0.0) == 0 && field.value("max", 0.0) == 0
+                  ? ""
+                  : "from " + nlohmann::json(field.value("min", 0.0)).dump() + " to " +
+                        nlohmann::json(field.value("max", 0.0)).dump();
+  }
+  return answers;
+}
+
+// The codebook's survey fields of every protocol version: where, id, question, type, answers.
+std::optional<store::CodebookSection> SurveyFieldsSection(
+    const std::vector<store::ProtocolVersionText>& versions) {
+  if (versions.empty()) return std::nullopt;
+  store::CodebookSection section{
+      "Survey fields",
+      "The fields of `surveys.csv` (`field`) and of `participants_wide.csv` (`form_<field>`, "
+      "`survey_<field>`), as the protocol asks them.",
+      {"version", "kind", "field", "question", "type", "answers"},
+      {},
+      "A between-subject condition may word a question its own way (the protocol's "
+      "`conditions[].survey_labels`); the field and its answers are the same."};
+  for (const store::ProtocolVersionText& version : versions) {
+    for (const StepType* type : {&FormStepType(), &SurveyStepType()}) {
+      const char* key = type->section()->key;
+      if (!version.protocol.contains(key) || !version.protocol[key].is_array()) continue;
+      for (const nlohmann::json& field : version.protocol[key])
+        section.rows.push_back({version.version, std::string(ToString(type->kind())),
+                                field.value("id", ""), field.value("label", ""),
+                                field.value("type", ""), AllowedAnswers(field)});
+    }
+  }
+  return section;
+}
+
 // surveys, as migrations/0001 creates it: the preference form's and the post-survey's answers,
 // exported one row per field after the ratings.
 const store::StepTable& SurveysTable() {
@@ -112,6 +155,7 @@ const store::StepTable& SurveysTable() {
         {},
         FilePostSurvey};
     t.wide = {{{"kind", "field"}, "value", FieldColumnName, FieldColumnDoc}};
+    t.codebook_section = SurveyFieldsSection;
     return t;
   }();
   return table;
