@@ -161,14 +161,24 @@ struct StepTable {
   CodebookSectionOf codebook_section = nullptr;
 };
 
+// A column of the participants table that a kind writes (consent's version, answer and time:
+// migration 0001), exported in the participants' table after the column `after` names.
+struct ParticipantColumn {
+  std::string name;    // the export's column: a plain SQL name
+  std::string column;  // the participants table's column: a plain SQL name
+  ColumnDoc doc;
+  std::string after;  // a participants' export column ("current_step")
+};
+
 // What the store is told of the study layer's step kinds (study::StoredStepKinds()): their words
 // (the codebook's values of a step's kind), their own tables, exported and copied with a study,
-// and the words of the kinds whose steps are a block's questions (a block's time runs from the
-// first of them shown to the last answered).
+// the words of the kinds whose steps are a block's questions (a block's time runs from the
+// first of them shown to the last answered), and the participants' columns they write.
 struct StepKinds {
   std::vector<std::string> words;
   std::vector<const StepTable*> tables;
   std::vector<std::string> block_questions;
+  std::vector<ParticipantColumn> participant_columns = {};
 };
 
 // Stores a row of step `step_id` in `table`: `cells` in the order of StoredColumns (NULL

@@ -156,15 +156,15 @@ std::vector<Column> WithShortIds(std::initializer_list<Column> columns) {
 
 namespace {
 
-// A participant count's column, and the participants' column it follows (empty: user_agent).
-struct CountColumn {
+// A kind's column of the participants' export, and the column it follows (empty: user_agent).
+struct PlacedColumn {
   Column column;
   std::string after;
 };
 
 // The kinds' counts of a participant's rows (StepTable::participant_counts), in their order.
-StatusOr<std::vector<CountColumn>> ParticipantCounts(const StepKinds& kinds) {
-  std::vector<CountColumn> columns;
+StatusOr<std::vector<PlacedColumn>> ParticipantCounts(const StepKinds& kinds) {
+  std::vector<PlacedColumn> columns;
   for (const StepTable* table : kinds.tables) {
     for (const ParticipantCount& count : table->participant_counts) {
       if (!IsPlainSqlName(table->name) || !IsPlainSqlName(count.name) ||
@@ -198,16 +198,21 @@ StatusOr<Table> ExportParticipants(Database& db, const std::string& study_id,
             "= p.id ORDER BY position) AS blocks)",
         TextDoc("the protocol's block indices in the order shown, space separated")},
        {"current_step", "p.current_step", IntegerDoc("the index of the step shown now")},
-       {"consent_version", "p.consent_version", TextDoc("the consent text's version agreed to")},
-       {"consent_given", "p.consent_given", BooleanDoc("1 when the participant consented")},
-       {"consent_at", "p.consent_at", TimeDoc("when the participant consented")},
        {"created_at", "p.created_at", TimeDoc("registration")},
        {"last_seen_at", "p.last_seen_at", TimeDoc("the participant's last request")},
        {"completed_at", "p.completed_at", TimeDoc("completion")},
        {"user_agent", "p.user_agent", TextDoc("the browser's User-Agent, when stored")}});
-  // Each count after its column and the counts already placed there (the kinds' order).
+  // The kinds' columns, then their counts, each after its column and the ones already placed
+  // there (the kinds' order).
+  std::vector<PlacedColumn> placed_columns;
+  for (const ParticipantColumn& c : kinds.participant_columns) {
+    if (!IsPlainSqlName(c.name) || !IsPlainSqlName(c.column))
+      return Status::InvalidArgument(c.name, "not a plain SQL name");
+    placed_columns.push_back({{c.name, "p." + c.column, c.doc}, c.after});
+  }
+  placed_columns.insert(placed_columns.end(), counts->begin(), counts->end());
   std::map<std::string, size_t> placed;
-  for (CountColumn& count : *counts) {
+  for (PlacedColumn& count : placed_columns) {
     const std::string after = count.after.empty() ? "user_agent" : count.after;
     const auto at = std::find_if(columns.begin(), columns.end(),
                                  [&](const Column& c) { return c.name == after; });

@@ -23,6 +23,23 @@ class ConsentStep final : public StepType {
     return consent.ReadText(protocol.consent.text, "text", true);
   }
 
+  // Its answer is the participant's: their consent's version, answer and time.
+  std::vector<store::ParticipantColumn> participant_columns() const override {
+    using store::ValueType;
+    return {{"consent_version",
+             "consent_version",
+             {ValueType::kText, "", "the consent text's version agreed to"},
+             "current_step"},
+            {"consent_given",
+             "consent_given",
+             {ValueType::kBoolean, "", "1 when the participant consented", {"0", "1"}},
+             "current_step"},
+            {"consent_at",
+             "consent_at",
+             {ValueType::kTime, "UTC ISO 8601", "when the participant consented"},
+             "current_step"}};
+  }
+
   PlanPlace place() const override { return PlanPlace::kOpening; }
   void Plan(const PlanContext&, std::vector<PlannedStep>& steps) const override {
     steps.push_back({kind()});

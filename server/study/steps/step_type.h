@@ -152,6 +152,9 @@ class StepType {
   virtual PlanPlace place() const = 0;
   virtual void Plan(const PlanContext& /*context*/, std::vector<PlannedStep>& /*steps*/) const {}
 
+  // The columns of the participants table the kind writes, exported with the participants.
+  virtual std::vector<store::ParticipantColumn> participant_columns() const { return {}; }
+
   // The table the kind stores its answers in (and the one it joins), exported and copied with the
   // study (its migration creates them); null: none of its own (its rows are in the store's).
   virtual const store::StepTable* table() const { return nullptr; }

@@ -62,6 +62,8 @@ store::StepKinds StoredStepKinds() {
   store::StepKinds kinds{{}, StepTables(), {}};
   for (const StepType* type : Registered()) {
     kinds.words.emplace_back(ToString(type->kind()));
+    for (store::ParticipantColumn& column : type->participant_columns())
+      kinds.participant_columns.push_back(std::move(column));
     if (type->place() == PlanPlace::kInBlock)
       kinds.block_questions.emplace_back(ToString(type->kind()));
   }
