@@ -273,6 +273,37 @@ TEST_P(StoreTest, DeletingAParticipantCascadesToTheirRowsOnly) {
   EXPECT_FALSE(db->Exec("UPDATE participants SET status = 'lost' WHERE id = 2").ok());
 }
 
+// A deleted participant's id is never given again (SQLite gave the highest one again until
+// migration 18): earlier exports, the participant's records and the audit log name it. The
+// rebuilt participants table keeps every row and the cascades to the tables that refer to it.
+TEST_P(StoreTest, ADeletedParticipantsIdIsNotGivenAgain) {
+  auto db = Open();
+  const std::vector<Migration> before(Migrations().begin(), Migrations().begin() + 17);
+  ASSERT_EQ(Migrate(*db, before)->to_version, 17);
+  if (GetParam() == Backend::kSqlite) {  // explicit ids would not move PostgreSQL's identity
+    ASSERT_TRUE(db->Exec(kTwoParticipantsWithAQueryStepEach).ok());
+  }
+  ASSERT_TRUE(Migrate(*db).ok());
+  ASSERT_TRUE(ProtocolVersionStore(*db).InsertStudy("s2", "Other", {"{}", "h", "set"}, true).ok());
+  NewParticipant p;
+  p.study_id = "s2";
+  std::vector<std::int64_t> ids;
+  for (const char* token : {"x", "y"}) {
+    p.token_sha256 = token;
+    p.token_nonce = token;
+    ids.push_back(ParticipantStore(*db).InsertParticipant(p).value());
+  }
+  ASSERT_TRUE(db->Run("DELETE FROM participants WHERE id = ?", ids.back()).ok());
+  p.token_sha256 = p.token_nonce = "z";
+  EXPECT_GT(ParticipantStore(*db).InsertParticipant(p).value(), ids.back());
+  if (GetParam() == Backend::kSqlite) {
+    EXPECT_EQ(ids.front(), 3);  // after the two kept by the rebuild
+    EXPECT_EQ(Count(*db, "SELECT count(*) FROM steps WHERE participant_id IN (1, 2)"), 2);
+    ASSERT_TRUE(db->Exec("DELETE FROM participants WHERE id = 1").ok());
+    EXPECT_EQ(Count(*db, "SELECT count(*) FROM steps"), 1);  // the cascade still reaches steps
+  }
+}
+
 // Migration 7 lets steps.kind be 'attention_check' and 16 any kind (SQLite rebuilds the table,
 // PostgreSQL changes the CHECK): a database with steps, queries, answers and quiz attempts keeps
 // every row, and the cascades from participants still reach every table that refers to steps.
@@ -452,8 +483,8 @@ TEST_P(StoreTest, AClientEventSentTwiceIsStoredOnce) {
   ASSERT_TRUE(Migrate(*db).ok());
   ASSERT_TRUE(db->Exec(kTwoParticipantsWithAQueryStepEach).ok());
   ParticipantStore store(*db);
-  const ClientEventRow event{"p10", study::ClientEventKind::kReplay, "{\"n\": 1}", 1.5e12, "tab",
-                             1};
+  const ClientEventRow event{
+      "p10", study::ClientEventKind::kReplay, "{\"n\": 1}", 1.5e12, "tab", 1};
   EXPECT_TRUE(store.InsertClientEvent(1, event).value());
   EXPECT_FALSE(store.InsertClientEvent(1, event).value());
   ClientEventRow elsewhere = event;
