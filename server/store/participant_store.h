@@ -69,7 +69,7 @@ struct ClientEventRow {
   std::string step_public_id;  // of the participant's step it happened on; "" or another's: null
   study::ClientEventKind kind = study::ClientEventKind::kVisibility;
   std::string detail_json = "{}";
-  double client_time_ms = 0;
+  std::int64_t client_time_ms = 0;  // whole milliseconds since 1970
   std::string tab;
   std::int64_t seq = 0;
 };

@@ -67,12 +67,15 @@ std::string SqlDialect::GroupConcat(std::string_view value, std::string_view sep
          Text(order_by) + ")";
 }
 
+std::string SqlDialect::WholeNumber(std::string_view number) const {
+  return dialect_ == Dialect::kSqlite ? "CAST(" + Text(number) + " AS INTEGER)"  // truncates
+                                      : "CAST(floor(" + Text(number) + ") AS bigint)";
+}
+
 std::string SqlDialect::TimeOfEpochMs(std::string_view milliseconds) const {
   // Whole milliseconds first, then the date of their seconds and the three digits after them:
   // the same text on both backends, whatever their rounding of fractions.
-  const std::string ms = dialect_ == Dialect::kSqlite
-                             ? "CAST(" + Text(milliseconds) + " AS INTEGER)"  // truncates
-                             : "CAST(floor(" + Text(milliseconds) + ") AS bigint)";
+  const std::string ms = WholeNumber(milliseconds);
   if (dialect_ == Dialect::kSqlite)
     return "(strftime('%Y-%m-%dT%H:%M:%S', " + ms +
            " / 1000, 'unixepoch') || '.' || substr('00' || (" + ms + " % 1000), -3) || 'Z')";

@@ -40,6 +40,9 @@ class SqlDialect {
   // The stored-time text of `milliseconds` since the Unix epoch (a number; its fraction is
   // dropped).
   std::string TimeOfEpochMs(std::string_view milliseconds) const;
+  // A non-negative number without its fraction, as an integer: the same on both backends
+  // (SQLite's CAST truncates, PostgreSQL's rounds).
+  std::string WholeNumber(std::string_view number) const;
 
  private:
   explicit SqlDialect(Dialect dialect) : dialect_(dialect) {}

@@ -33,11 +33,13 @@ base::StatusOr<ClientEvent> ParseEvent(const json& e, const std::string& path) {
       return base::Status::InvalidArgument(path + ".step", "must be a step id or null");
     out.step = e["step"].get<std::string>();
   }
+  // Checked as a number before it is converted: 1e300 is refused, not stored as a time no export
+  // can write; a fraction of a millisecond is rounded.
   if (!e.contains("at") || !e["at"].is_number() || !std::isfinite(e["at"].get<double>()) ||
-      e["at"].get<double>() < 0)
-    return base::Status::InvalidArgument(path + ".at",
-                                         "must be the browser's time in milliseconds since 1970");
-  out.at_ms = e["at"].get<double>();
+      e["at"].get<double>() < 0 || e["at"].get<double>() > static_cast<double>(kMaxClientTimeMs))
+    return base::Status::InvalidArgument(
+        path + ".at", "must be the browser's time in milliseconds since 1970 (up to year 9999)");
+  out.at_ms = std::llround(e["at"].get<double>());
   if (!e.contains("seq") || !e["seq"].is_number_integer() || e["seq"].get<std::int64_t>() < 1 ||
       e["seq"].get<std::int64_t>() > (std::int64_t{1} << 53))
     return base::Status::InvalidArgument(path + ".seq", "must be an integer from 1, per tab");

@@ -20,13 +20,16 @@ inline constexpr int kMaxClientEventsPerBatch = 50;
 inline constexpr int kMaxClientEventsPerParticipant = 5000;
 inline constexpr int kMaxClientEventDetailBytes = 1000;  // serialised JSON
 inline constexpr int kMaxClientTabIdLength = 64;
+// The latest browser time taken: 9999-12-31T23:59:59.999Z, the last the export can write as a
+// time (client_events.csv's client_time).
+inline constexpr std::int64_t kMaxClientTimeMs = 253402300799999;
 
 struct ClientEvent {
   ClientEventKind kind = ClientEventKind::kVisibility;
   std::optional<std::string> step;  // the step's public id, as the API gives it
-  double at_ms = 0;                 // the browser's clock: milliseconds since 1970 (Date.now())
-  std::int64_t seq = 0;             // 1, 2, ... within the tab
-  std::string detail_json = "{}";   // a JSON object
+  std::int64_t at_ms = 0;  // the browser's clock: whole milliseconds since 1970 (Date.now())
+  std::int64_t seq = 0;    // 1, 2, ... within the tab
+  std::string detail_json = "{}";  // a JSON object
 };
 
 struct ClientEventBatch {

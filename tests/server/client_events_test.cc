@@ -76,8 +76,10 @@ TEST_F(ClientEventsTest, ABatchSentTwiceIsStoredOnce) {
   EXPECT_EQ(std::get<std::int64_t>(cell(0, "step_index")), 0);
   EXPECT_EQ(std::get<std::string>(cell(0, "tab")), "tab-1");
   EXPECT_EQ(std::get<std::int64_t>(cell(1, "seq")), 2);
-  // 1797000000001 ms after 1970: the browser's time as UTC text, to the millisecond.
+  // 1797000000001 ms after 1970: the browser's time as UTC text, to the millisecond, and as the
+  // integer the codebook says (the column is REAL: it was written as 1.797000000001e+12).
   EXPECT_EQ(std::get<std::string>(cell(0, "client_time")).substr(0, 23), "2026-12-11T14:40:00.001");
+  EXPECT_EQ(cell(0, "client_time_ms"), store::Cell(std::int64_t{1797000000001}));
   EXPECT_EQ(std::get<std::string>(cell(0, "payload")), R"({"video":"A"})");
 }
 
@@ -94,6 +96,11 @@ TEST_F(ClientEventsTest, EveryBadFieldIsNamed) {
       {{{"tab", "t"}, {"events", {json{{"type", "sync"}, {"at", 1}, {"seq", 0}}}}},
        "events[0].seq"},
       {{{"tab", "t"}, {"events", {json{{"type", "sync"}, {"at", "now"}, {"seq", 1}}}}},
+       "events[0].at"},
+      // Past year 9999: no time the export could write (1e300 was stored and exported as is).
+      {{{"tab", "t"}, {"events", {json{{"type", "sync"}, {"at", 1e300}, {"seq", 1}}}}},
+       "events[0].at"},
+      {{{"tab", "t"}, {"events", {json{{"type", "sync"}, {"at", 253402300800000.0}, {"seq", 1}}}}},
        "events[0].at"},
       {{{"tab", "t"}, {"events", {json{{"type", "sync"}, {"at", 1}, {"seq", 1}, {"x", 1}}}}},
        "events[0].x"},

@@ -484,7 +484,7 @@ TEST_P(StoreTest, AClientEventSentTwiceIsStoredOnce) {
   ASSERT_TRUE(db->Exec(kTwoParticipantsWithAQueryStepEach).ok());
   ParticipantStore store(*db);
   const ClientEventRow event{
-      "p10", study::ClientEventKind::kReplay, "{\"n\": 1}", 1.5e12, "tab", 1};
+      "p10", study::ClientEventKind::kReplay, "{\"n\": 1}", 1500000000000, "tab", 1};
   EXPECT_TRUE(store.InsertClientEvent(1, event).value());
   EXPECT_FALSE(store.InsertClientEvent(1, event).value());
   ClientEventRow elsewhere = event;
