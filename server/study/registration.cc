@@ -5,6 +5,7 @@
 
 #include "learner/rng.h"
 #include "store/stores.h"
+#include "study/responses.h"
 #include "study/session.h"
 #include "study/step_views.h"
 #include "study/token.h"
@@ -73,9 +74,11 @@ base::StatusOr<Fields> ParseFields(const json& request) {
             "expected 16 to 64 characters of A-Z, a-z, 0-9, '-' and '_' (a random id the client "
             "keeps for this registration, e.g. 22 base64url characters)");
     } else if (!value.is_string() || value.get<std::string>().empty() ||
-               value.get<std::string>().size() > 200) {
+               value.get<std::string>().size() > 200 ||
+               !IsPlainText(value.get<std::string>(), /*multiline=*/true)) {
       return base::Status::InvalidArgument(key,
-                                           "expected a non-empty string of at most 200 characters");
+                                           "expected a non-empty string of at most 200 characters, "
+                                           "without control characters but line breaks and tabs");
     }
     fields[key] = value.get<std::string>();
   }

@@ -52,6 +52,18 @@ bool IsIntegerIn(const json& v, std::int64_t lo, std::int64_t hi) {
   return d >= static_cast<double>(lo) && d <= static_cast<double>(hi);
 }
 
+}  // namespace
+
+bool IsPlainText(const std::string& text, bool multiline) {
+  for (unsigned char c : text) {
+    const bool line_break = c == '\n' || c == '\r' || c == '\t';
+    if ((c < 0x20 || c == 0x7f) && !(multiline && line_break)) return false;
+  }
+  return true;
+}
+
+namespace {
+
 // Unicode code points of valid UTF-8 text (the server refuses invalid UTF-8 before parsing).
 size_t CodePoints(const std::string& text) {
   size_t n = 0;
@@ -204,6 +216,9 @@ base::StatusOr<json> ParseFormResponse(const json& body, const std::vector<FormF
       }
       case FormFieldType::kText:
         if (!v.is_string()) return base::Status::InvalidArgument(field, "expected a string");
+        if (!IsPlainText(v.get<std::string>(), /*multiline=*/true))
+          return base::Status::InvalidArgument(
+              field, "has a control character (only line breaks and tabs are taken)");
         if (CodePoints(v.get<std::string>()) > static_cast<size_t>(f.max_length))
           return base::Status::InvalidArgument(
               field, "longer than " + std::to_string(f.max_length) + " characters");

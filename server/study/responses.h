@@ -57,10 +57,16 @@ base::StatusOr<QuizResponse> ParseQuizResponse(const nlohmann::json& body,
 
 // {"response": {"<field id>": value, ...}} for a preference form or post-survey: choice = one of
 // the options (string), text = string of at most max_length characters (code points, as a
-// browser's maxlength counts), number in [min, max], likert = integer 1 .. number of labels;
-// required fields present, no unknown fields. An optional field may be absent, null or "".
+// browser's maxlength counts) that IsPlainText (multiline), number in [min, max], likert = integer
+// 1 .. number of labels; required fields present, no unknown fields. An optional field may be
+// absent, null or "".
 base::StatusOr<nlohmann::json> ParseFormResponse(const nlohmann::json& body,
                                                  const std::vector<FormField>& fields);
+
+// Whether `text` has no control character (U+0000 .. U+001F, U+007F), a text area's line
+// breaks and tabs allowed when `multiline`: such characters would end up raw in the export's
+// CSV files (a NUL makes them binary).
+bool IsPlainText(const std::string& text, bool multiline);
 
 // {"response": {"rating": 1 .. labels}}.
 base::StatusOr<int> ParseRatingResponse(const nlohmann::json& body, int points);

@@ -185,6 +185,9 @@ TEST_F(EngineTest, AClosedStudyRefusesNewParticipantsButResumesKnownOnes) {
   EXPECT_TRUE(resumed->resumed);
   EXPECT_EQ(resumed->token, first->token);
   EXPECT_EQ(engine().CreateParticipant({{"label", 3}}, "").status().field(), "label");
+  // A control character would be raw in the export's CSV files (a NUL makes them binary).
+  for (const std::string& label : {std::string("a\0b", 3), std::string("a\x1b[2Jb")})
+    EXPECT_EQ(engine().CreateParticipant({{"label", label}}, "").status().field(), "label");
   EXPECT_FALSE(engine().Info().value().open);
 }
 

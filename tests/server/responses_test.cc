@@ -43,6 +43,8 @@ TEST(FormResponseTest, NamesTheOffendingField) {
       {{{"response", {{"drink", "Water"}, {"easy", 2}, {"comments", "01234567890"}}}},
        "response.comments"},  // longer than 10
       {{{"response", {{"drink", "Water"}, {"easy", 2}, {"age", 17}}}}, "response.age"},
+      {{{"response", {{"drink", "Water"}, {"easy", 2}, {"comments", std::string("a\0b", 3)}}}},
+       "response.comments"},  // a NUL would be raw in surveys.csv
       {{{"response", {{"drink", "Water"}, {"easy", 2}, {"age", "30"}}}}, "response.age"},
       {{{"response", {{"drink", "Water"}, {"easy", 2}, {"extra", 1}}}}, "response.extra"},
       {{{"response", json::array()}}, "response"},
