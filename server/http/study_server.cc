@@ -34,6 +34,18 @@ json StudyInfoJson(const study::StudyInfo& info) {
           {"dir", study::TextDirection(info.language)}};
 }
 
+// Refuses (422, the body) a body on a route whose path says all it does (open, close, a
+// deletion, a reread): {"open": false} sent to /open must not open the study quietly. An empty
+// body or {} is none.
+bool RefusedBody(const Request& req, Response& res) {
+  const auto first = req.body.find_first_not_of(" \t\r\n");
+  if (first == std::string::npos) return false;
+  const json body = json::parse(req.body, nullptr, false);
+  if (body.is_object() && body.empty()) return false;
+  SendError(res, 422, "", "this route takes no body: its path says what it does");
+  return true;
+}
+
 json ProgressJson(const study::StudyProgress& progress) {
   json out = StudyInfoJson(progress.info);
   out["participants"] = progress.participants;
@@ -570,12 +582,13 @@ void SendProgress(Response& res, ServedStudy& study, study::StudyRole role) {
 // columns), analyst (the dashboard, exports), owner (open, close, delete, the audit log).
 void StudyServer::AdminRoutes() {
   AdminStudyRoutes();
+  AdminDeletionRoutes();
   AdminDashboardRoutes();
   AdminDownloadRoutes();
   AdminServerRoutes();
 }
 
-// The studies, each one's progress, opening and closing it, deleting participants.
+// The studies, each one's progress, opening and closing it.
 void StudyServer::AdminStudyRoutes() {
   Router& s = router_;
   using study::StudyRole;
@@ -603,18 +616,26 @@ void StudyServer::AdminStudyRoutes() {
          AdminOfStudy(
              StudyRole::kOwner,
              [this](const Request& req, Response& res, ServedStudy& study, const StudyAccess& a) {
+               if (RefusedBody(req, res)) return;
                if (base::Status s = study.engine->SetStudyOpen(req.captures[2] == "open"); !s.ok())
                  return SendStatus(res, s);
                Audit(req, a.who.Actor(), req.captures[2], study.id());
                SendProgress(res, study, a.role);
              },
              true));
+}
+
+// A study's deletions (owners): one participant, or the preview participants.
+void StudyServer::AdminDeletionRoutes() {
+  Router& s = router_;
+  using study::StudyRole;
   s.Delete(R"(/api/admin/studies/([^/]+)/participants/([^/]+))",
            AdminOfStudy(
                StudyRole::kOwner,
                [this](const Request& req, Response& res, ServedStudy& study, const StudyAccess& a) {
                  const auto id = ParticipantIdOfPath(req.captures[2]);
                  if (!id.ok()) return SendStatus(res, id.status());
+                 if (RefusedBody(req, res)) return;
                  if (base::Status s = study.engine->DeleteParticipant(*id); !s.ok())
                    return SendStatus(res, s);
                  Audit(req, a.who.Actor(), "delete_participant", study.id(),
@@ -627,6 +648,7 @@ void StudyServer::AdminStudyRoutes() {
            AdminOfStudy(
                StudyRole::kOwner,
                [this](const Request& req, Response& res, ServedStudy& study, const StudyAccess& a) {
+                 if (RefusedBody(req, res)) return;
                  auto deleted = study.engine->DeletePreviews();
                  if (!deleted.ok()) return SendStatus(res, deleted.status());
                  Audit(req, a.who.Actor(), "delete_previews", study.id(),
@@ -778,6 +800,7 @@ void StudyServer::AdminServerRoutes() {
                  return SendError(res, 404, "",
                                   "this server does not serve a studies folder (serve --studies "
                                   "DIR)");
+               if (RefusedBody(req, res)) return;
                auto report = options_.reload();
                if (!report.ok()) return SendStatus(res, report.status());
                Audit(req, who.Actor(), "reread_studies", std::nullopt, report->dump());

@@ -94,6 +94,7 @@ class StudyServer {
   void FileRoutes();         // media, pages and assets
   void AdminRoutes();        // the experimenters' JSON API and downloads
   void AdminStudyRoutes();   // ... its groups, in AdminRoutes' order
+  void AdminDeletionRoutes();
   void AdminDashboardRoutes();
   void AdminDownloadRoutes();
   void AdminServerRoutes();

@@ -159,6 +159,16 @@ TEST_F(AdminTest, LoginSetsAnHttpOnlyCookieAndThePageFollowsIt) {
       true);
   EXPECT_EQ(client.Post("/api/studies/demo_driver/participants", "{}", "application/json")->status,
             201);
+  // The path says what it does: a body that says something else is refused, {} is none.
+  for (const char* body : {R"({"open": true})", "[1]", "{\"x\":"}) {
+    const auto refused =
+        client.Post("/api/admin/studies/demo_driver/close", auth, body, "text/plain");
+    EXPECT_EQ(refused->status, 422) << body;
+    EXPECT_EQ(json::parse(refused->body)["error"]["field"], "") << refused->body;
+  }
+  EXPECT_EQ(json::parse(client.Get("/api/studies/demo_driver")->body)["open"], true);
+  EXPECT_EQ(client.Post("/api/admin/studies/demo_driver/open", auth, "{}", "text/plain")->status,
+            200);
   auto status = json::parse(client.Get("/api/admin/studies/demo_driver", auth)->body);
   EXPECT_EQ(status["participants"], 1);
   // The downloads are the export's tables.
@@ -195,6 +205,8 @@ TEST_F(AdminTest, DeletingAParticipantNeedsTheTokenAndRemovesOnlyThem) {
   EXPECT_EQ(client.Delete(path, {{"Authorization", "Bearer wrong-token-0123456789"}})->status, 401);
   EXPECT_EQ(CountRows(db_, "participants"), 2);
   const httplib::Headers auth = {{"Authorization", std::string("Bearer ") + kToken}};
+  EXPECT_EQ(client.Delete(path, auth, R"({"dry_run": true})", "application/json")->status, 422);
+  EXPECT_EQ(CountRows(db_, "participants"), 2);
   EXPECT_EQ(client.Delete(path, auth)->status, 200);
   EXPECT_EQ(client.Delete(path, auth)->status, 404);  // already gone
   EXPECT_EQ(CountRows(db_, "participants"), 1);
